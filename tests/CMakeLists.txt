@@ -1,0 +1,9 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where tests find the sample configs and the shared compatibility corpus.
+set(TESSERA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared CACHE PATH "the shared/ folder beside the checkout")
+
+add_subdirectory(unit)
+add_subdirectory(bench)
+add_subdirectory(fuzz)

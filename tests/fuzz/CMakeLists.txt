@@ -1,0 +1,1 @@
+# Fuzz harnesses and their sanitized replay tests.

@@ -1,0 +1,24 @@
+# One test executable per library; one test file per source file, named
+# after it.
+function(tessera_unit_tests name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_SOURCES)
+    return()
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock tessera_warnings)
+  target_compile_definitions(${name} PRIVATE
+    TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    TESSERA_SHARED_DIR="${TESSERA_SHARED_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS unit
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB core_tests CONFIGURE_DEPENDS core/*_test.cpp)
+tessera_unit_tests(tessera_core_tests SOURCES ${core_tests} LIBS tessera_core)
+
+file(GLOB composite_tests CONFIGURE_DEPENDS composite/*_test.cpp)
+tessera_unit_tests(tessera_composite_tests SOURCES ${composite_tests} LIBS tessera_composite)
