@@ -1,7 +1,10 @@
 # One test executable per library; one test file per source file, named
 # after it.
 function(tessera_unit_tests name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
   if(NOT ARG_SOURCES)
     return()
   endif()
@@ -12,7 +15,7 @@ function(tessera_unit_tests name)
     TESSERA_SHARED_DIR="${TESSERA_SHARED_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name}
-    PROPERTIES LABELS unit
+    PROPERTIES LABELS ${ARG_LABEL}
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -22,3 +25,9 @@ tessera_unit_tests(tessera_core_tests SOURCES ${core_tests} LIBS tessera_core)
 
 file(GLOB composite_tests CONFIGURE_DEPENDS composite/*_test.cpp)
 tessera_unit_tests(tessera_composite_tests SOURCES ${composite_tests} LIBS tessera_composite)
+
+# Render tests need a GL context (EGL surfaceless or OSMesa on Mesa).
+if(TARGET tessera_render)
+  file(GLOB render_tests CONFIGURE_DEPENDS render/*_test.cpp)
+  tessera_unit_tests(tessera_render_tests SOURCES ${render_tests} LIBS tessera_render tessera_core tessera_composite LABEL render)
+endif()
