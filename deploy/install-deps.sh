@@ -10,6 +10,9 @@ packages=(
   libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   # tessera_composite
   liblz4-dev libzstd-dev libturbojpeg0-dev libjpeg62-turbo-dev libopenimageio-dev
+  # tessera_render: VTK, GL backends (EGL, OSMesa, GLFW under Xvfb), data sets
+  libvtk9-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libglfw3-dev libglew-dev
+  xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
 )
