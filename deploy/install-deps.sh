@@ -14,7 +14,7 @@ packages=(
   libvtk9-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libglfw3-dev libglew-dev
   xvfb xauth mricron-data
   # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev python3
+  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
 )
 
 missing=()
