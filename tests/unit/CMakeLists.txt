@@ -22,6 +22,10 @@ endfunction()
 
 file(GLOB core_tests CONFIGURE_DEPENDS core/*_test.cpp)
 tessera_unit_tests(tessera_core_tests SOURCES ${core_tests} LIBS tessera_core)
+# Private headers (the lexer) are specified by their own tests.
+if(TARGET tessera_core_tests)
+  target_include_directories(tessera_core_tests PRIVATE ${CMAKE_SOURCE_DIR}/service/core/src)
+endif()
 
 file(GLOB composite_tests CONFIGURE_DEPENDS composite/*_test.cpp)
 tessera_unit_tests(tessera_composite_tests SOURCES ${composite_tests} LIBS tessera_composite)

@@ -6,6 +6,10 @@
 // Attributes a compound inherits from its parent are `std::optional`: unset
 // means "inherit", which the planner resolves. Every element remembers where
 // it came from so that validation and the planner can name the place.
+//
+// operator== compares meaning, not origin: it ignores every `where`, so a
+// config read from text equals the same config read back from its printed
+// or JSON form.
 #pragma once
 
 #include <array>
@@ -114,6 +118,11 @@ struct Channel {
     std::optional<Viewport> viewport;  // within its window; unset = whole window
     std::vector<Attribute> attributes;
     SourceLocation where;
+    friend bool operator==(const Channel& a, const Channel& b) {
+        return a.name == b.name &&
+               a.viewport == b.viewport &&
+               a.attributes == b.attributes;
+    }
 };
 
 struct Window {
@@ -122,6 +131,12 @@ struct Window {
     std::vector<Attribute> attributes;
     std::vector<Channel> channels;
     SourceLocation where;
+    friend bool operator==(const Window& a, const Window& b) {
+        return a.name == b.name &&
+               a.viewport == b.viewport &&
+               a.attributes == b.attributes &&
+               a.channels == b.channels;
+    }
 };
 
 struct Pipe {
@@ -131,11 +146,21 @@ struct Pipe {
     std::vector<Attribute> attributes;
     std::vector<Window> windows;
     SourceLocation where;
+    friend bool operator==(const Pipe& a, const Pipe& b) {
+        return a.name == b.name &&
+               a.device == b.device &&
+               a.port == b.port &&
+               a.attributes == b.attributes &&
+               a.windows == b.windows;
+    }
 };
 
 struct Connection {
     std::vector<Attribute> attributes;  // hostname, port, type, …
     SourceLocation where;
+    friend bool operator==(const Connection& a, const Connection& b) {
+        return a.attributes == b.attributes;
+    }
 };
 
 struct Node {
@@ -146,6 +171,14 @@ struct Node {
     std::vector<Attribute> attributes;
     std::vector<Pipe> pipes;
     SourceLocation where;
+    friend bool operator==(const Node& a, const Node& b) {
+        return a.name == b.name &&
+               a.host == b.host &&
+               a.app_node == b.app_node &&
+               a.connections == b.connections &&
+               a.attributes == b.attributes &&
+               a.pipes == b.pipes;
+    }
 };
 
 // ---- display description (Equalizer 1.x) --------------------------------
@@ -157,6 +190,10 @@ struct Observer {
     std::string name;
     std::vector<Attribute> attributes;  // eye_base, focus_distance, focus_mode, …
     SourceLocation where;
+    friend bool operator==(const Observer& a, const Observer& b) {
+        return a.name == b.name &&
+               a.attributes == b.attributes;
+    }
 };
 
 struct View {
@@ -168,38 +205,78 @@ struct View {
     std::optional<Frustum> frustum;
     std::vector<Attribute> attributes;
     SourceLocation where;
+    friend bool operator==(const View& a, const View& b) {
+        return a.name == b.name &&
+               a.observer == b.observer &&
+               a.mode == b.mode &&
+               a.viewport == b.viewport &&
+               a.frustum == b.frustum &&
+               a.attributes == b.attributes;
+    }
 };
 
 struct Layout {
     std::string name;
     std::vector<View> views;
     SourceLocation where;
+    friend bool operator==(const Layout& a, const Layout& b) {
+        return a.name == b.name &&
+               a.views == b.views;
+    }
 };
 
 struct SwapBarrier {
     std::string name;  // empty: one barrier per compound tree, Equalizer's default
-    bool nv_group = false;
-    bool nv_barrier = false;
+    bool nv_group = false;    // `NV_group N` given: a hardware swap group is used
+    bool nv_barrier = false;  // `NV_barrier N` given
+    int nv_group_id = 0;      // N of `NV_group N`
+    int nv_barrier_id = 0;    // N of `NV_barrier N`
     SourceLocation where;
+    friend bool operator==(const SwapBarrier& a, const SwapBarrier& b) {
+        return a.name == b.name &&
+               a.nv_group == b.nv_group &&
+               a.nv_barrier == b.nv_barrier &&
+               a.nv_group_id == b.nv_group_id &&
+               a.nv_barrier_id == b.nv_barrier_id;
+    }
 };
 
 struct Segment {
     std::string name;
     std::optional<Ref> channel;        // the resource channel showing this segment
+    SourceLocation channel_where;      // of the `channel` attribute, for messages
     std::optional<Viewport> viewport;  // within the canvas
     std::optional<EyeMask> eyes;       // passive stereo: one eye per segment
     std::optional<Frustum> frustum;
     std::optional<SwapBarrier> swap_barrier;
     SourceLocation where;
+    friend bool operator==(const Segment& a, const Segment& b) {
+        return a.name == b.name &&
+               a.channel == b.channel &&
+               a.viewport == b.viewport &&
+               a.eyes == b.eyes &&
+               a.frustum == b.frustum &&
+               a.swap_barrier == b.swap_barrier;
+    }
 };
+
+// `layout OFF` in a canvas: a null layout, stored as this index.
+inline constexpr int layout_off = -1;
 
 struct Canvas {
     std::string name;
-    std::vector<Ref> layouts;  // a null layout is written `layout OFF`
+    std::vector<Ref> layouts;  // a null layout is written `layout OFF`: index layout_off
     std::optional<Frustum> frustum;
     std::optional<SwapBarrier> swap_barrier;
     std::vector<Segment> segments;
     SourceLocation where;
+    friend bool operator==(const Canvas& a, const Canvas& b) {
+        return a.name == b.name &&
+               a.layouts == b.layouts &&
+               a.frustum == b.frustum &&
+               a.swap_barrier == b.swap_barrier &&
+               a.segments == b.segments;
+    }
 };
 
 // ---- compounds ----------------------------------------------------------
@@ -225,6 +302,13 @@ struct Frame {
     std::optional<Type> type;
     std::optional<std::array<double, 2>> zoom;  // refused by the planner
     SourceLocation where;
+    friend bool operator==(const Frame& a, const Frame& b) {
+        return a.name == b.name &&
+               a.buffers == b.buffers &&
+               a.viewport == b.viewport &&
+               a.type == b.type &&
+               a.zoom == b.zoom;
+    }
 };
 
 struct Equalizer {
@@ -237,6 +321,14 @@ struct Equalizer {
     std::optional<std::array<int, 2>> tile_size;  // tile_equalizer
     std::vector<Attribute> attributes;  // anything else the block carried
     SourceLocation where;
+    friend bool operator==(const Equalizer& a, const Equalizer& b) {
+        return a.kind == b.kind &&
+               a.mode == b.mode &&
+               a.damping == b.damping &&
+               a.framerate == b.framerate &&
+               a.tile_size == b.tile_size &&
+               a.attributes == b.attributes;
+    }
 };
 
 // Sort-last shorthand on a DB compound: the planner generates the tile
@@ -246,13 +338,17 @@ enum class Compositing : std::uint8_t { direct_send, binary_swap };
 // A pixel or subpixel decomposition `[x y w h]` / `[index size]`; kept so
 // that configs using them parse and the planner can refuse them by place.
 struct PixelKernel {
-    std::array<int, 4> values{};
+    std::array<int, 4> values{};  // subpixel uses the first two: [index size]
     SourceLocation where;
+    friend bool operator==(const PixelKernel& a, const PixelKernel& b) {
+        return a.values == b.values;
+    }
 };
 
 struct Compound {
     std::string name;
     std::optional<ChannelRef> channel;
+    SourceLocation channel_where;  // of the `channel` attribute, for messages
     std::optional<TaskMask> tasks;
     std::optional<BufferMask> buffers;
     std::optional<Viewport> viewport;
@@ -273,6 +369,28 @@ struct Compound {
     std::optional<std::array<double, 2>> zoom;
     std::vector<Compound> children;
     SourceLocation where;
+    friend bool operator==(const Compound& a, const Compound& b) {
+        return a.name == b.name &&
+               a.channel == b.channel &&
+               a.tasks == b.tasks &&
+               a.buffers == b.buffers &&
+               a.viewport == b.viewport &&
+               a.range == b.range &&
+               a.eyes == b.eyes &&
+               a.frustum == b.frustum &&
+               a.swap_barrier == b.swap_barrier &&
+               a.compositing == b.compositing &&
+               a.input_frames == b.input_frames &&
+               a.output_frames == b.output_frames &&
+               a.equalizers == b.equalizers &&
+               a.attributes == b.attributes &&
+               a.period == b.period &&
+               a.phase == b.phase &&
+               a.pixel == b.pixel &&
+               a.subpixel == b.subpixel &&
+               a.zoom == b.zoom &&
+               a.children == b.children;
+    }
 };
 
 struct Config {
@@ -285,6 +403,16 @@ struct Config {
     std::vector<Canvas> canvases;
     std::vector<Compound> compounds;
     SourceLocation where;
+    friend bool operator==(const Config& a, const Config& b) {
+        return a.name == b.name &&
+               a.latency == b.latency &&
+               a.attributes == b.attributes &&
+               a.nodes == b.nodes &&
+               a.observers == b.observers &&
+               a.layouts == b.layouts &&
+               a.canvases == b.canvases &&
+               a.compounds == b.compounds;
+    }
 };
 
 // A whole `.eqc` file: header version, `global { }`, `server { }`.
@@ -293,6 +421,7 @@ struct ConfigFile {
     std::vector<Attribute> global;
     std::vector<Connection> server_connections;
     std::vector<Config> configs;
+    friend bool operator==(const ConfigFile&, const ConfigFile&) = default;
 };
 
 }  // namespace tessera::core
