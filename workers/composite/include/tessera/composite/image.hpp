@@ -4,6 +4,7 @@
 // space.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -26,6 +27,16 @@ constexpr std::size_t bytes_per_pixel(ColorFormat f) {
     return 0;
 }
 
+const char* to_string(ColorFormat f);
+
+// The value a channel's clear task writes. The region of interest is
+// defined against it, bit for bit, so -0.0 differs from +0.0.
+struct ClearValue {
+    std::array<float, 4> color{0.f, 0.f, 0.f, 0.f};
+    float depth = 1.f;
+    friend bool operator==(const ClearValue&, const ClearValue&) = default;
+};
+
 struct Image {
     // Offset and size in the destination channel; rows run bottom-up.
     PixelViewport viewport;
@@ -38,9 +49,38 @@ struct Image {
     // Bounding box, relative to the image, of pixels that differ from the
     // clear value. Written by kernels (see roi.hpp), never by callers.
     PixelViewport roi;
+    // What pixels outside the region of interest hold.
+    ClearValue clear;
 
     bool has_color() const { return color_format != ColorFormat::none; }
     bool has_depth() const { return !depth.empty(); }
+    std::size_t color_stride() const {
+        return static_cast<std::size_t>(viewport.w) * bytes_per_pixel(color_format);
+    }
+};
+
+// An image of the given size filled with the clear value; its region of
+// interest is empty.
+Image make_image(PixelViewport viewport, ColorFormat color_format, bool depth,
+                 const ClearValue& clear = {});
+
+// Throws std::invalid_argument naming `where` when the buffers do not match
+// the viewport and format, or the region of interest leaves the image:
+// images arrive from the network and are checked before any kernel runs.
+void validate(const Image& image, const char* where);
+
+// The clear color encoded in `format`, as the bytes of one pixel.
+std::array<std::uint8_t, 16> clear_color_bytes(ColorFormat format, const ClearValue& clear);
+
+// The same pixels in another color format. rgba8 stores round(v * 255) of
+// v clamped to [0, 1]; rgba16f rounds to nearest even.
+Image convert_color(const Image& image, ColorFormat format);
+
+// An input of a composite and its place in the composite order: ties in
+// depth go to the lower order, alpha runs back to front from order 0.
+struct CompositeInput {
+    const Image* image = nullptr;
+    int order = 0;
 };
 
 }  // namespace tessera::composite

@@ -1,0 +1,22 @@
+// Region of interest: the bounding box of the pixels that differ from the
+// image's clear value, so transfers and compositing skip empty space.
+#pragma once
+
+#include "tessera/composite/image.hpp"
+
+namespace tessera::composite {
+
+// Bounding box, relative to the image, of every pixel whose color or depth
+// differs bit for bit from image.clear; empty ({0, 0, 0, 0}) when none does.
+PixelViewport detect_roi(const Image& image, int threads = 1);
+
+// Sets image.roi to detect_roi(image, threads).
+void update_roi(Image& image, int threads = 1);
+
+// The smallest rectangle holding both; an empty rectangle adds nothing.
+PixelViewport unite(const PixelViewport& a, const PixelViewport& b);
+
+// The common part, or {0, 0, 0, 0} when they do not overlap.
+PixelViewport intersect(const PixelViewport& a, const PixelViewport& b);
+
+}  // namespace tessera::composite

@@ -1,0 +1,284 @@
+// Vectorization (GCC 12, -O3, baseline x86-64; check with
+// -fopt-info-vec-optimized): over8 and over8_in_place vectorize on 16-bit
+// lanes; load_row, over_row and store_row vectorize for rgba8, rgba16f
+// (through the branch-free half.hpp conversions) and rgba32f.
+#include "tessera/composite/alpha_composite.hpp"
+
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+#include "composite_inputs.hpp"
+#include "tessera/composite/half.hpp"
+#include "tessera/composite/row_parallel.hpp"
+
+namespace tessera::composite {
+
+namespace {
+
+// round(x / 255) for x in [0, 255 * 255]: with t = x + 128,
+// (t + (t >> 8)) >> 8 equals (x + 127) / 255, which is exact rounding to
+// nearest because x / 255 is never a half-integer (255 is odd). The sum
+// stays below 2^16, so the arithmetic fits 16-bit lanes.
+inline std::uint16_t div255(std::uint16_t x) {
+    const auto t = static_cast<std::uint16_t>(x + 128u);
+    return static_cast<std::uint16_t>((t + (t >> 8)) >> 8);
+}
+
+// front over back, per channel: f + round(b * (255 - f_a) / 255). Valid
+// premultiplied input (c <= a) never exceeds 255; the clamp keeps invalid
+// input from wrapping.
+inline std::uint8_t over_channel(std::uint8_t front, std::uint8_t back, std::uint16_t inverse) {
+    const auto sum = static_cast<std::uint16_t>(
+        front + div255(static_cast<std::uint16_t>(back * inverse)));
+    return static_cast<std::uint8_t>(sum > 255 ? 255 : sum);
+}
+
+void over8(const std::uint8_t* __restrict front, const std::uint8_t* __restrict back,
+           std::uint8_t* __restrict out, int n) {
+    for (int i = 0; i < n; ++i) {
+        const auto inverse = static_cast<std::uint16_t>(255 - front[4 * i + 3]);
+        for (int c = 0; c < 4; ++c) {
+            out[4 * i + c] = over_channel(front[4 * i + c], back[4 * i + c], inverse);
+        }
+    }
+}
+
+void over8_in_place(const std::uint8_t* __restrict front, std::uint8_t* __restrict inout, int n) {
+    for (int i = 0; i < n; ++i) {
+        const auto inverse = static_cast<std::uint16_t>(255 - front[4 * i + 3]);
+        for (int c = 0; c < 4; ++c) {
+            inout[4 * i + c] = over_channel(front[4 * i + c], inout[4 * i + c], inverse);
+        }
+    }
+}
+
+struct Rgba8 {
+    static float load(const std::uint8_t* p, int i) { return static_cast<float>(p[i]) / 255.f; }
+    static void store(std::uint8_t* p, int i, float v) {
+        // Written so NaN clamps to 0 and the loop stays branch-free.
+        const float c = v > 0.f ? (v < 1.f ? v : 1.f) : 0.f;
+        p[i] = static_cast<std::uint8_t>(c * 255.f + 0.5f);
+    }
+};
+
+struct Rgba16f {
+    static float load(const std::uint8_t* p, int i) {
+        std::uint16_t h;
+        std::memcpy(&h, p + 2 * i, 2);
+        return half_to_float(h);
+    }
+    static void store(std::uint8_t* p, int i, float v) {
+        const std::uint16_t h = float_to_half(v);
+        std::memcpy(p + 2 * i, &h, 2);
+    }
+};
+
+struct Rgba32f {
+    static float load(const std::uint8_t* p, int i) {
+        float f;
+        std::memcpy(&f, p + 4 * i, 4);
+        return f;
+    }
+    static void store(std::uint8_t* p, int i, float v) { std::memcpy(p + 4 * i, &v, 4); }
+};
+
+template <typename Format>
+void load_row(const std::uint8_t* __restrict src, float* __restrict acc, int n) {
+    for (int i = 0; i < 4 * n; ++i) acc[i] = Format::load(src, i);
+}
+
+template <typename Format>
+void over_row(const std::uint8_t* __restrict src, float* __restrict acc, int n) {
+    for (int i = 0; i < n; ++i) {
+        const float inverse = 1.f - Format::load(src, 4 * i + 3);
+        for (int c = 0; c < 4; ++c) {
+            acc[4 * i + c] = Format::load(src, 4 * i + c) + acc[4 * i + c] * inverse;
+        }
+    }
+}
+
+template <typename Format>
+void store_row(const float* __restrict acc, std::uint8_t* __restrict dst, int n) {
+    for (int i = 0; i < 4 * n; ++i) Format::store(dst, i, acc[i]);
+}
+
+template <typename Visit>
+void dispatch(ColorFormat format, Visit&& visit) {
+    switch (format) {
+        case ColorFormat::rgba8: visit(Rgba8{}); return;
+        case ColorFormat::rgba16f: visit(Rgba16f{}); return;
+        case ColorFormat::rgba32f: visit(Rgba32f{}); return;
+        case ColorFormat::none: return;
+    }
+}
+
+// The rows of `region`, clearing those outside `box` and handing each
+// row's part inside it to segment(y, x, n).
+template <typename Segment>
+void for_box_rows(Image& destination, const PixelViewport& region, const PixelViewport& box,
+                  int threads, Segment&& segment) {
+    for_row_bands(region.h, threads, [&](int band_begin, int band_end) {
+        std::vector<float> acc(4 * static_cast<std::size_t>(box.w));
+        for (int y = region.y + band_begin; y < region.y + band_end; ++y) {
+            const bool in_box = !box.empty() && y >= box.y && y < box.y + box.h;
+            if (!in_box) {
+                detail::fill_clear(destination, y, region.x, region.x + region.w);
+                continue;
+            }
+            detail::fill_clear(destination, y, region.x, box.x);
+            detail::fill_clear(destination, y, box.x + box.w, region.x + region.w);
+            segment(y, box.x, box.w, acc.data());
+        }
+    });
+}
+
+void composite_rgba8(const std::vector<CompositeInput>& inputs, Image& destination,
+                     const PixelViewport& region, const PixelViewport& box, int threads) {
+    for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float*) {
+        std::uint8_t* out = detail::color_at(destination, x, y);
+        const std::uint8_t* back = detail::color_at(*inputs[0].image, x, y);
+        if (inputs.size() == 1) {
+            std::memcpy(out, back, 4 * static_cast<std::size_t>(n));
+            return;
+        }
+        over8(detail::color_at(*inputs[1].image, x, y), back, out, n);
+        for (std::size_t i = 2; i < inputs.size(); ++i) {
+            over8_in_place(detail::color_at(*inputs[i].image, x, y), out, n);
+        }
+    });
+}
+
+void composite_float(const std::vector<CompositeInput>& inputs, Image& destination,
+                     const PixelViewport& region, const PixelViewport& box, int threads) {
+    for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float* acc) {
+        dispatch(inputs[0].image->color_format, [&](auto format) {
+            load_row<decltype(format)>(detail::color_at(*inputs[0].image, x, y), acc, n);
+        });
+        for (std::size_t i = 1; i < inputs.size(); ++i) {
+            dispatch(inputs[i].image->color_format, [&](auto format) {
+                over_row<decltype(format)>(detail::color_at(*inputs[i].image, x, y), acc, n);
+            });
+        }
+        dispatch(destination.color_format, [&](auto format) {
+            store_row<decltype(format)>(acc, detail::color_at(destination, x, y), n);
+        });
+    });
+}
+
+bool transparent_black(const ClearValue& clear) {
+    for (float c : clear.color) {
+        if (c != 0.f) return false;
+    }
+    return true;
+}
+
+template <typename Pixel>
+void for_pixels(Image& image, Pixel&& pixel) {
+    const auto pixels = static_cast<std::size_t>(image.viewport.area());
+    dispatch(image.color_format, [&](auto format) {
+        using Format = decltype(format);
+        const std::size_t bpp = bytes_per_pixel(image.color_format);
+        for (std::size_t i = 0; i < pixels; ++i) {
+            std::uint8_t* p = image.color.data() + i * bpp;
+            float v[4];
+            for (int c = 0; c < 4; ++c) v[c] = Format::load(p, c);
+            pixel(v);
+            for (int c = 0; c < 4; ++c) Format::store(p, c, v[c]);
+        }
+    });
+}
+
+}  // namespace
+
+void composite_alpha(std::span<const CompositeInput> inputs, Image& destination,
+                     const PixelViewport& region, Accumulation accumulation, int threads) {
+    const auto sorted = detail::sorted_inputs(inputs, destination, region, "composite_alpha");
+    if (!transparent_black(destination.clear)) {
+        throw std::invalid_argument(
+            "composite_alpha: the clear color must be transparent black, the identity of over");
+    }
+    if (destination.has_depth()) {
+        throw std::invalid_argument(
+            "composite_alpha: the destination has a depth buffer; alpha compositing yields none");
+    }
+    if (!destination.has_color()) {
+        throw std::invalid_argument("composite_alpha: the destination has no color buffer");
+    }
+    for (const CompositeInput& input : sorted) {
+        const Image& image = *input.image;
+        const std::string name = "composite_alpha: input of order " + std::to_string(input.order);
+        if (!image.has_color()) throw std::invalid_argument(name + " has no color");
+        if (!image.premultiplied) {
+            throw std::invalid_argument(name + " has straight alpha; premultiply it first");
+        }
+        if (accumulation == Accumulation::rgba8 && image.color_format != ColorFormat::rgba8) {
+            throw std::invalid_argument(name + " is " + to_string(image.color_format) +
+                                        "; 8-bit accumulation takes rgba8 inputs only");
+        }
+    }
+    if (accumulation == Accumulation::rgba8 && destination.color_format != ColorFormat::rgba8) {
+        throw std::invalid_argument(std::string("composite_alpha: destination is ") +
+                                    to_string(destination.color_format) +
+                                    "; 8-bit accumulation writes rgba8 only");
+    }
+    destination.premultiplied = true;
+    if (region.empty()) return;
+    const PixelViewport box = detail::union_roi(sorted, region);
+    if (accumulation == Accumulation::rgba8) {
+        composite_rgba8(sorted, destination, region, box, threads);
+    } else {
+        composite_float(sorted, destination, region, box, threads);
+    }
+    detail::update_destination_roi(destination, region, box);
+}
+
+void composite_alpha(std::span<const CompositeInput> inputs, Image& destination,
+                     Accumulation accumulation, int threads) {
+    composite_alpha(inputs, destination, destination.viewport, accumulation, threads);
+}
+
+void premultiply(Image& image) {
+    validate(image, "premultiply");
+    if (!image.premultiplied) {
+        if (image.color_format == ColorFormat::rgba8) {
+            const auto pixels = static_cast<std::size_t>(image.viewport.area());
+            for (std::size_t i = 0; i < pixels; ++i) {
+                std::uint8_t* p = image.color.data() + 4 * i;
+                for (int c = 0; c < 3; ++c) {
+                    p[c] = static_cast<std::uint8_t>(div255(static_cast<std::uint16_t>(p[c] * p[3])));
+                }
+            }
+        } else {
+            for_pixels(image, [](float* v) {
+                for (int c = 0; c < 3; ++c) v[c] *= v[3];
+            });
+        }
+    }
+    image.premultiplied = true;
+}
+
+void unpremultiply(Image& image) {
+    validate(image, "unpremultiply");
+    if (image.premultiplied) {
+        if (image.color_format == ColorFormat::rgba8) {
+            const auto pixels = static_cast<std::size_t>(image.viewport.area());
+            for (std::size_t i = 0; i < pixels; ++i) {
+                std::uint8_t* p = image.color.data() + 4 * i;
+                const unsigned a = p[3];
+                for (int c = 0; c < 3; ++c) {
+                    const unsigned straight = a == 0 ? 0u : (p[c] * 255u + a / 2) / a;
+                    p[c] = static_cast<std::uint8_t>(straight > 255u ? 255u : straight);
+                }
+            }
+        } else {
+            for_pixels(image, [](float* v) {
+                for (int c = 0; c < 3; ++c) v[c] = v[3] == 0.f ? 0.f : v[c] / v[3];
+            });
+        }
+    }
+    image.premultiplied = false;
+}
+
+}  // namespace tessera::composite

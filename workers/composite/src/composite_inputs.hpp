@@ -1,0 +1,79 @@
+// Checks shared by the depth and alpha kernels: every input valid and
+// covering the region, orders distinct, inputs sorted by order so the
+// result never depends on the order they arrived in.
+#pragma once
+
+#include <algorithm>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pixel_rows.hpp"
+#include "tessera/composite/image.hpp"
+#include "tessera/composite/roi.hpp"
+
+namespace tessera::composite::detail {
+
+inline std::string describe(const PixelViewport& v) {
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
+           " " + std::to_string(v.h) + "]";
+}
+
+inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput> inputs,
+                                                 const Image& destination,
+                                                 const PixelViewport& region, const char* where) {
+    const std::string w = where;
+    if (inputs.empty()) throw std::invalid_argument(w + ": no inputs");
+    validate(destination, (w + ": destination").c_str());
+    if (!covers(destination.viewport, region)) {
+        throw std::invalid_argument(w + ": region " + describe(region) +
+                                    " is not inside the destination " +
+                                    describe(destination.viewport));
+    }
+    std::vector<CompositeInput> sorted(inputs.begin(), inputs.end());
+    std::sort(sorted.begin(), sorted.end(),
+              [](const CompositeInput& a, const CompositeInput& b) { return a.order < b.order; });
+    for (std::size_t i = 0; i < sorted.size(); ++i) {
+        const std::string input = w + ": input of order " + std::to_string(sorted[i].order);
+        if (sorted[i].image == nullptr) throw std::invalid_argument(input + " has no image");
+        if (sorted[i].image == &destination) {
+            throw std::invalid_argument(input + " is the destination; composite into another image");
+        }
+        if (i > 0 && sorted[i].order == sorted[i - 1].order) {
+            throw std::invalid_argument(w + ": two inputs have order " +
+                                        std::to_string(sorted[i].order) +
+                                        "; orders must be distinct");
+        }
+        const Image& image = *sorted[i].image;
+        validate(image, input.c_str());
+        if (!covers(image.viewport, region)) {
+            throw std::invalid_argument(input + ": viewport " + describe(image.viewport) +
+                                        " does not cover the region " + describe(region));
+        }
+        if (!(image.clear == destination.clear)) {
+            throw std::invalid_argument(input + ": clear value differs from the destination's");
+        }
+    }
+    return sorted;
+}
+
+// Outside the union of the inputs' regions of interest every input holds
+// the clear value, and so does the composite.
+inline PixelViewport union_roi(const std::vector<CompositeInput>& inputs,
+                               const PixelViewport& region) {
+    PixelViewport box;
+    for (const CompositeInput& input : inputs) {
+        box = unite(box, intersect(roi_in_channel(*input.image), region));
+    }
+    return box;
+}
+
+// After compositing `region`, with the non-clear part inside `box`.
+inline void update_destination_roi(Image& destination, const PixelViewport& region,
+                                   const PixelViewport& box) {
+    const PixelViewport local = roi_in_image(box, destination);
+    destination.roi = region == destination.viewport ? local : unite(destination.roi, local);
+}
+
+}  // namespace tessera::composite::detail

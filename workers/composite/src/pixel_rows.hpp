@@ -1,0 +1,75 @@
+// Row addressing shared by the kernels: pointers to pixel (x, y) of an
+// image given in destination-channel coordinates.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "tessera/composite/image.hpp"
+
+namespace tessera::composite::detail {
+
+inline std::uint8_t* color_at(Image& image, int x, int y) {
+    const std::size_t bpp = bytes_per_pixel(image.color_format);
+    const auto index = static_cast<std::size_t>(y - image.viewport.y) *
+                           static_cast<std::size_t>(image.viewport.w) +
+                       static_cast<std::size_t>(x - image.viewport.x);
+    return image.color.data() + index * bpp;
+}
+
+inline const std::uint8_t* color_at(const Image& image, int x, int y) {
+    return color_at(const_cast<Image&>(image), x, y);
+}
+
+inline float* depth_at(Image& image, int x, int y) {
+    const auto index = static_cast<std::size_t>(y - image.viewport.y) *
+                           static_cast<std::size_t>(image.viewport.w) +
+                       static_cast<std::size_t>(x - image.viewport.x);
+    return image.depth.data() + index;
+}
+
+inline const float* depth_at(const Image& image, int x, int y) {
+    return depth_at(const_cast<Image&>(image), x, y);
+}
+
+// The region of interest in destination-channel coordinates.
+inline PixelViewport roi_in_channel(const Image& image) {
+    if (image.roi.empty()) return {};
+    return {image.roi.x + image.viewport.x, image.roi.y + image.viewport.y, image.roi.w,
+            image.roi.h};
+}
+
+inline PixelViewport roi_in_image(const PixelViewport& channel_roi, const Image& image) {
+    if (channel_roi.empty()) return {};
+    return {channel_roi.x - image.viewport.x, channel_roi.y - image.viewport.y, channel_roi.w,
+            channel_roi.h};
+}
+
+inline bool covers(const PixelViewport& outer, const PixelViewport& inner) {
+    return inner.x >= outer.x && inner.y >= outer.y && inner.x + inner.w <= outer.x + outer.w &&
+           inner.y + inner.h <= outer.y + outer.h;
+}
+
+// Writes the clear value into columns [x0, x1) of row y.
+inline void fill_clear(Image& image, int y, int x0, int x1) {
+    if (x1 <= x0) return;
+    const auto count = static_cast<std::size_t>(x1 - x0);
+    if (image.has_color()) {
+        const std::size_t bpp = bytes_per_pixel(image.color_format);
+        const auto pattern = clear_color_bytes(image.color_format, image.clear);
+        std::uint8_t* out = color_at(image, x0, y);
+        if (std::all_of(pattern.begin(), pattern.begin() + static_cast<long>(bpp),
+                        [](std::uint8_t b) { return b == 0; })) {
+            std::memset(out, 0, count * bpp);
+        } else {
+            for (std::size_t i = 0; i < count; ++i) std::memcpy(out + i * bpp, pattern.data(), bpp);
+        }
+    }
+    if (image.has_depth()) std::fill_n(depth_at(image, x0, y), count, image.clear.depth);
+}
+
+
+}  // namespace tessera::composite::detail

@@ -1,0 +1,185 @@
+#include "tessera/composite/roi.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <mutex>
+
+#include "tessera/composite/row_parallel.hpp"
+
+namespace tessera::composite {
+
+namespace {
+
+// A buffer seen as rows of fixed-size words; a pixel is `words` words.
+// Comparing words rather than floats keeps NaN and -0.0 distinct from the
+// clear value, which is the definition of the region of interest.
+template <typename Word>
+struct Plane {
+    const Word* data;
+    int width;  // in pixels
+    int words;  // words per pixel
+    const Word* clear;
+
+    const Word* row(int y) const {
+        return data + static_cast<std::size_t>(y) * static_cast<std::size_t>(width * words);
+    }
+};
+
+// Chunks let the XOR-OR reduction vectorize while still stopping early.
+constexpr int chunk = 16;
+
+template <typename Word>
+bool differs(const Plane<Word>& p, const Word* row, int x) {
+    Word acc = 0;
+    for (int k = 0; k < p.words; ++k) acc |= row[x * p.words + k] ^ p.clear[k];
+    return acc != 0;
+}
+
+template <typename Word>
+Word chunk_difference(const Plane<Word>& p, const Word* row, int from, int to) {
+    Word acc = 0;
+    const int words = p.words;
+    if (words == 1) {
+        const Word c = p.clear[0];
+        for (int i = from; i < to; ++i) acc |= row[i] ^ c;
+    } else {
+        for (int i = from * words; i < to * words; ++i) acc |= row[i] ^ p.clear[i % words];
+    }
+    return acc;
+}
+
+// First pixel in [from, to) that differs, or `to`.
+template <typename Word>
+int first_differing(const Plane<Word>& p, const Word* row, int from, int to) {
+    for (int x = from; x < to; x += chunk) {
+        const int end = std::min(x + chunk, to);
+        if (chunk_difference(p, row, x, end) != 0) {
+            for (int i = x; i < end; ++i) {
+                if (differs(p, row, i)) return i;
+            }
+        }
+    }
+    return to;
+}
+
+// Last pixel in [from, to) that differs, or from - 1.
+template <typename Word>
+int last_differing(const Plane<Word>& p, const Word* row, int from, int to) {
+    for (int x = to; x > from; x -= chunk) {
+        const int begin = std::max(x - chunk, from);
+        if (chunk_difference(p, row, begin, x) != 0) {
+            for (int i = x - 1; i >= begin; --i) {
+                if (differs(p, row, i)) return i;
+            }
+        }
+    }
+    return from - 1;
+}
+
+// Bounding box over rows [y_begin, y_end). Rows outside the first and last
+// non-clear row are scanned once; rows between only in the margins left
+// and right of the box found so far.
+template <typename Word>
+PixelViewport band_box(const Plane<Word>& p, int y_begin, int y_end) {
+    const int w = p.width;
+    int y0 = y_begin;
+    int x0 = w;
+    for (; y0 < y_end; ++y0) {
+        x0 = first_differing(p, p.row(y0), 0, w);
+        if (x0 < w) break;
+    }
+    if (y0 == y_end) return {};
+    int x1 = last_differing(p, p.row(y0), x0, w);
+    int y1 = y_end - 1;
+    for (; y1 > y0; --y1) {
+        const int first = first_differing(p, p.row(y1), 0, w);
+        if (first < w) {
+            x0 = std::min(x0, first);
+            x1 = std::max(x1, last_differing(p, p.row(y1), first, w));
+            break;
+        }
+    }
+    for (int y = y0 + 1; y < y1; ++y) {
+        const Word* row = p.row(y);
+        x0 = first_differing(p, row, 0, x0);
+        x1 = std::max(x1, last_differing(p, row, x1 + 1, w));
+    }
+    return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+template <typename Word>
+PixelViewport plane_box(const Plane<Word>& p, int height, int threads) {
+    PixelViewport box;
+    std::mutex mutex;
+    for_row_bands(height, threads, [&](int y_begin, int y_end) {
+        const PixelViewport band = band_box(p, y_begin, y_end);
+        const std::scoped_lock lock(mutex);
+        box = unite(box, band);
+    });
+    return box;
+}
+
+}  // namespace
+
+PixelViewport unite(const PixelViewport& a, const PixelViewport& b) {
+    if (a.empty()) return b.empty() ? PixelViewport{} : b;
+    if (b.empty()) return a;
+    const int x0 = std::min(a.x, b.x);
+    const int y0 = std::min(a.y, b.y);
+    const int x1 = std::max(a.x + a.w, b.x + b.w);
+    const int y1 = std::max(a.y + a.h, b.y + b.h);
+    return {x0, y0, x1 - x0, y1 - y0};
+}
+
+PixelViewport intersect(const PixelViewport& a, const PixelViewport& b) {
+    const int x0 = std::max(a.x, b.x);
+    const int y0 = std::max(a.y, b.y);
+    const int x1 = std::min(a.x + a.w, b.x + b.w);
+    const int y1 = std::min(a.y + a.h, b.y + b.h);
+    if (x1 <= x0 || y1 <= y0) return {};
+    return {x0, y0, x1 - x0, y1 - y0};
+}
+
+PixelViewport detect_roi(const Image& image, int threads) {
+    validate(image, "detect_roi");
+    const int w = image.viewport.w;
+    const int h = image.viewport.h;
+    if (w == 0 || h == 0) return {};
+    PixelViewport box;
+    if (image.has_color()) {
+        const auto bytes = clear_color_bytes(image.color_format, image.clear);
+        switch (image.color_format) {
+            case ColorFormat::rgba8: {
+                std::uint32_t clear;
+                std::memcpy(&clear, bytes.data(), 4);
+                const Plane<std::uint32_t> p{
+                    reinterpret_cast<const std::uint32_t*>(image.color.data()), w, 1, &clear};
+                box = plane_box(p, h, threads);
+                break;
+            }
+            case ColorFormat::rgba16f:
+            case ColorFormat::rgba32f: {
+                std::uint64_t clear[2];
+                std::memcpy(clear, bytes.data(), 16);
+                const int words = image.color_format == ColorFormat::rgba16f ? 1 : 2;
+                const Plane<std::uint64_t> p{
+                    reinterpret_cast<const std::uint64_t*>(image.color.data()), w, words, clear};
+                box = plane_box(p, h, threads);
+                break;
+            }
+            case ColorFormat::none: break;
+        }
+    }
+    if (image.has_depth()) {
+        const auto clear = std::bit_cast<std::uint32_t>(image.clear.depth);
+        const Plane<std::uint32_t> p{reinterpret_cast<const std::uint32_t*>(image.depth.data()),
+                                     w, 1, &clear};
+        box = unite(box, plane_box(p, h, threads));
+    }
+    return box;
+}
+
+void update_roi(Image& image, int threads) { image.roi = detect_roi(image, threads); }
+
+}  // namespace tessera::composite

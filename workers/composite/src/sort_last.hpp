@@ -1,0 +1,54 @@
+// What direct send and binary swap share: the per-pixel operation behind
+// CompositeOp and the checks on a participant's image.
+#pragma once
+
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include "tessera/composite/alpha_composite.hpp"
+#include "tessera/composite/depth_composite.hpp"
+#include "tessera/composite/row_parallel.hpp"
+#include "tessera/composite/schedule.hpp"
+
+namespace tessera::composite::detail {
+
+enum Tag : int { tag_part = 1, tag_band = 2, tag_fold = 3, tag_round = 16 };
+
+inline void check_local(const Image& local, CompositeOp op, const char* where) {
+    validate(local, where);
+    if (op == CompositeOp::tile) {
+        throw std::invalid_argument(std::string(where) +
+                                    ": tile assembly is not a sort-last composite");
+    }
+    if (op == CompositeOp::depth && !local.has_depth() && !local.viewport.empty()) {
+        throw std::invalid_argument(std::string(where) + ": depth composite of an image without depth");
+    }
+    if (op == CompositeOp::alpha && !local.has_color()) {
+        throw std::invalid_argument(std::string(where) + ": alpha composite of an image without color");
+    }
+}
+
+// An image for the composite of `region`, in `format`.
+inline Image make_destination(const Image& like, const PixelViewport& region, ColorFormat format,
+                              CompositeOp op) {
+    return make_image(region, format, op == CompositeOp::depth && like.has_depth(), like.clear);
+}
+
+inline void composite_into(CompositeOp op, std::span<const CompositeInput> inputs,
+                           Image& destination, const PixelViewport& region, int threads) {
+    if (op == CompositeOp::depth) {
+        composite_depth(inputs, destination, region, threads);
+    } else {
+        composite_alpha(inputs, destination, region, Accumulation::float32, threads);
+    }
+}
+
+// Band i of n over the rows of `viewport`, edges as the planner splits.
+inline PixelViewport band(const PixelViewport& viewport, int i, int n) {
+    const int y0 = split_edge(i, n, viewport.h);
+    const int y1 = split_edge(i + 1, n, viewport.h);
+    return {viewport.x, viewport.y + y0, viewport.w, y1 - y0};
+}
+
+}  // namespace tessera::composite::detail
