@@ -32,12 +32,16 @@ struct FrameInput {
     std::string name;          // the output frame's name
     std::string from_channel;  // the channel whose readback produced it
     CompositeOp op = CompositeOp::tile;
-    int order = 0;  // composite order: ties in depth go to the lower order; alpha goes back to front by order
+    int order = 0;
+    PixelViewport pixel_viewport;        // where the frame lands in this channel's window
+    PixelViewport destination_viewport;  // the same in the destination channel  // composite order: ties in depth go to the lower order; alpha goes back to front by order
 };
 
 struct PlanTask {
     TaskKind kind = TaskKind::draw;
     int destination = 0;                 // index into FramePlan::destinations
+    std::string compound;                // compound_path() of the compound it comes from, for
+                                         // the statistics the equalizers read
     PixelViewport pixel_viewport;        // within the channel's window
     PixelViewport destination_viewport;  // where these pixels land in the destination channel
     PlanFrustum frustum;
@@ -61,7 +65,9 @@ struct ChannelPlan {
 // A root compound's destination channel: what a screen or the stream shows.
 struct Destination {
     std::string channel;
-    PixelViewport size;  // x, y = 0
+    PixelViewport size;            // x, y = 0
+    PixelViewport pixel_viewport;  // in the channel's window: a view covers part of a segment
+    EyeMask eyes;                  // the eyes shown: LEFT and RIGHT for a stereo view
 };
 
 struct FramePlan {

@@ -1,0 +1,129 @@
+#include "channel_index.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <variant>
+
+#include "tessera/core/config_error.hpp"
+#include "tessera/core/tiling.hpp"
+
+namespace tessera::core {
+
+namespace {
+
+// Unnamed resources get their kind and position, so that a plan can still
+// say which node or window a task runs on.
+std::string name_or(const std::string& name, const char* kind, std::size_t index) {
+    return name.empty() ? kind + std::to_string(index) : name;
+}
+
+// Equalizer reads a channel viewport with a component above 1 as pixels of
+// the window, as it does for window viewports; a fraction that overshoots
+// the window by a printed-digit's worth (`.6667 + .3334`) is cut at the edge
+// the writer meant.
+PixelViewport channel_pixels(const Channel& channel, const PixelViewport& window) {
+    if (!channel.viewport) return window;
+    const Viewport& vp = *channel.viewport;
+    if (vp.x > 1 || vp.y > 1 || vp.w > 1 || vp.h > 1) {
+        const auto to_int = [](double v) { return static_cast<int>(std::lround(v)); };
+        const PixelViewport pixels{to_int(vp.x), to_int(vp.y), to_int(vp.w), to_int(vp.h)};
+        if (pixels.x < 0 || pixels.y < 0 || pixels.x + pixels.w > window.w ||
+            pixels.y + pixels.h > window.h || pixels.empty()) {
+            throw ConfigError(channel.where, "channel viewport [" + std::to_string(pixels.x) + " " +
+                                                 std::to_string(pixels.y) + " " +
+                                                 std::to_string(pixels.w) + " " +
+                                                 std::to_string(pixels.h) + "] outside its " +
+                                                 std::to_string(window.w) + "x" +
+                                                 std::to_string(window.h) + " window");
+        }
+        return pixels;
+    }
+    constexpr double printed_slack = 1e-3;
+    Viewport clipped = vp;
+    if (vp.x >= 0 && vp.y >= 0 && vp.x + vp.w <= 1 + printed_slack &&
+        vp.y + vp.h <= 1 + printed_slack) {
+        clipped.w = std::min(vp.w, 1 - vp.x);
+        clipped.h = std::min(vp.h, 1 - vp.y);
+    }
+    try {
+        return apply_viewport(window, clipped);
+    } catch (const std::invalid_argument& error) {
+        throw ConfigError(channel.where, std::string("channel viewport: ") + error.what());
+    }
+}
+
+PixelViewport window_size(const Window& window, const PlanRequest& request) {
+    if (request.window) return {0, 0, request.window->w, request.window->h};
+    if (!window.viewport) return {0, 0, request.screen.w, request.screen.h};
+    if (const auto* pixels = std::get_if<PixelViewport>(&*window.viewport)) {
+        return {0, 0, pixels->w, pixels->h};
+    }
+    try {
+        const PixelViewport on_screen = apply_viewport(
+            {0, 0, request.screen.w, request.screen.h}, std::get<Viewport>(*window.viewport));
+        return {0, 0, on_screen.w, on_screen.h};
+    } catch (const std::invalid_argument& error) {
+        throw ConfigError(window.where, std::string("window viewport: ") + error.what());
+    }
+}
+
+}  // namespace
+
+ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
+    for (std::size_t n = 0; n < config.nodes.size(); ++n) {
+        const Node& node = config.nodes[n];
+        for (std::size_t p = 0; p < node.pipes.size(); ++p) {
+            const Pipe& pipe = node.pipes[p];
+            for (std::size_t w = 0; w < pipe.windows.size(); ++w) {
+                const Window& window = pipe.windows[w];
+                const PixelViewport size = window_size(window, request);
+                if (size.empty()) {
+                    throw ConfigError(window.where, "window " + name_or(window.name, "window", w) +
+                                                        " has no pixels (" +
+                                                        std::to_string(size.w) + "x" +
+                                                        std::to_string(size.h) + ")");
+                }
+                for (const Channel& channel : window.channels) {
+                    ChannelEntry entry;
+                    entry.index = static_cast<int>(entries_.size());
+                    entry.channel = name_or(channel.name, "channel", entries_.size());
+                    entry.node = name_or(node.name, "node", n);
+                    entry.pipe = name_or(pipe.name, "pipe", p);
+                    entry.window = name_or(window.name, "window", w);
+                    entry.window_size = size;
+                    entry.pixel_viewport = channel_pixels(channel, size);
+                    entry.model = &channel;
+                    for (const ChannelEntry& other : entries_) {
+                        if (other.channel == entry.channel) {
+                            throw ConfigError(channel.where,
+                                              "duplicate channel name \"" + entry.channel + "\"");
+                        }
+                    }
+                    entries_.push_back(std::move(entry));
+                }
+            }
+        }
+    }
+}
+
+const ChannelEntry& ChannelIndex::find(const std::string& name,
+                                       const SourceLocation& where) const {
+    for (const ChannelEntry& entry : entries_) {
+        if (entry.channel == name) return entry;
+    }
+    throw ConfigError(where, "unknown channel \"" + name + "\"");
+}
+
+const ChannelEntry& ChannelIndex::find(const Ref& ref, const SourceLocation& where) const {
+    if (const auto* name = std::get_if<std::string>(&ref)) return find(*name, where);
+    const int index = std::get<int>(ref);
+    if (index < 0 || index >= static_cast<int>(entries_.size())) {
+        throw ConfigError(where, "channel index " + std::to_string(index) +
+                                     " out of range: the config has " +
+                                     std::to_string(entries_.size()) + " channels");
+    }
+    return entries_[static_cast<std::size_t>(index)];
+}
+
+}  // namespace tessera::core

@@ -1,0 +1,38 @@
+// A root compound's destination channel: for `channel "name"` the resource
+// channel itself; for `channel ( canvas segment layout view )` the part of
+// the segment's channel that the view covers, with the frustum of that part.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "channel_index.hpp"
+#include "tessera/core/config.hpp"
+
+namespace tessera::core {
+
+struct ResolvedDestination {
+    const ChannelEntry* channel = nullptr;
+    PixelViewport pixel_viewport;  // in the channel's window
+    std::optional<Wall> wall;      // unset: the compounds give the frustum
+    EyeMask eyes;
+    double eye_base = 0;
+    std::optional<SwapBarrier> swap_barrier;
+    std::string barrier_scope;  // names an unnamed barrier: one per canvas
+};
+
+// Eye separation of Equalizer's default observer, in meters.
+inline constexpr double default_eye_base = .05;
+
+// Resolves the destination of a compound whose channel is `ref`; unset parts
+// of a view/segment reference are index 0 (of the config's canvases and
+// layouts, of the canvas's segments, of the layout's views). Returns
+// nothing for a view of a layout that is not its canvas's active one (the
+// first): such compounds are inactive. Throws ConfigError for references
+// that name nothing.
+std::optional<ResolvedDestination> resolve_destination(const Config& config,
+                                                       const ChannelIndex& channels,
+                                                       const ChannelRef& ref,
+                                                       const SourceLocation& where);
+
+}  // namespace tessera::core

@@ -1,0 +1,125 @@
+#include "initial_splits.hpp"
+
+#include <stdexcept>
+
+namespace tessera::core {
+
+namespace {
+
+double fraction(std::size_t i, std::size_t n) {
+    return static_cast<double>(i) / static_cast<double>(n);
+}
+
+// Equalizer's 2D split: a k-d tree that halves the children and the area
+// alternately along x and y, so 2 children get two columns, 4 a 2x2 grid,
+// 3 one column beside two tiles.
+void split_2d(const Viewport& area, std::size_t first, std::size_t count, bool along_x,
+              std::vector<Viewport>& out) {
+    if (count == 1) {
+        out[first] = area;
+        return;
+    }
+    const std::size_t left = count / 2;
+    const double share = fraction(left, count);
+    Viewport a = area;
+    Viewport b = area;
+    if (along_x) {
+        a.w = area.w * share;
+        b.x = area.x + a.w;
+        b.w = area.w - a.w;
+    } else {
+        a.h = area.h * share;
+        b.y = area.y + a.h;
+        b.h = area.h - a.h;
+    }
+    split_2d(a, first, left, !along_x, out);
+    split_2d(b, first + left, count - left, !along_x, out);
+}
+
+bool is_db(Equalizer::Mode mode) { return mode == Equalizer::Mode::db; }
+
+void check_unit(double start, double size, const std::string& key, const char* what) {
+    if (!(start >= 0 && size > 0 && start + size <= 1 + 1e-12)) {
+        throw std::invalid_argument("splits[\"" + key + "\"]: " + what +
+                                    " outside [0, 1] or empty");
+    }
+}
+
+void check_split(const EqualizerSplit& split, Equalizer::Mode mode, std::size_t children,
+                 const std::string& key) {
+    const std::size_t given = is_db(mode) ? split.ranges.size() : split.viewports.size();
+    const std::size_t other = is_db(mode) ? split.viewports.size() : split.ranges.size();
+    const char* kind = is_db(mode) ? "ranges" : "viewports";
+    if (given != children || other != 0) {
+        throw std::invalid_argument("splits[\"" + key + "\"]: expected " +
+                                    std::to_string(children) + " " + kind + ", one per child, got " +
+                                    std::to_string(split.viewports.size()) + " viewports and " +
+                                    std::to_string(split.ranges.size()) + " ranges");
+    }
+    for (const Range& range : split.ranges) {
+        check_unit(range.start, range.end - range.start, key, "range");
+    }
+    for (const Viewport& viewport : split.viewports) {
+        check_unit(viewport.x, viewport.w, key, "viewport");
+        check_unit(viewport.y, viewport.h, key, "viewport");
+    }
+}
+
+}  // namespace
+
+EqualizerSplit initial_split(Equalizer::Mode mode, std::size_t children) {
+    EqualizerSplit split;
+    if (children == 0) return split;
+    for (std::size_t i = 0; i < children; ++i) {
+        const double start = fraction(i, children);
+        const double end = fraction(i + 1, children);
+        switch (mode) {
+            case Equalizer::Mode::db:
+                split.ranges.push_back({start, end});
+                break;
+            case Equalizer::Mode::vertical:
+                split.viewports.push_back({start, 0, end - start, 1});
+                break;
+            case Equalizer::Mode::horizontal:
+                split.viewports.push_back({0, start, 1, end - start});
+                break;
+            case Equalizer::Mode::two_d:
+                break;
+        }
+    }
+    if (mode == Equalizer::Mode::two_d) {
+        split.viewports.resize(children);
+        split_2d(Viewport{}, 0, children, true, split.viewports);
+    }
+    return split;
+}
+
+void apply_splits(Compound& compound, std::vector<int>& path,
+                  const std::map<std::string, EqualizerSplit>& splits) {
+    for (const Equalizer& equalizer : compound.equalizers) {
+        if (equalizer.kind != Equalizer::Kind::load && equalizer.kind != Equalizer::Kind::tree) {
+            continue;
+        }
+        const Equalizer::Mode mode = equalizer.mode.value_or(Equalizer::Mode::two_d);
+        const std::string key = compound_path(path);
+        const auto given = splits.find(key);
+        if (given != splits.end()) check_split(given->second, mode, compound.children.size(), key);
+        const EqualizerSplit split = given != splits.end()
+                                         ? given->second
+                                         : initial_split(mode, compound.children.size());
+        for (std::size_t i = 0; i < compound.children.size(); ++i) {
+            if (is_db(mode)) {
+                compound.children[i].range = split.ranges[i];
+            } else {
+                compound.children[i].viewport = split.viewports[i];
+            }
+        }
+    }
+    for (std::size_t i = 0; i < compound.children.size(); ++i) {
+        path.push_back(static_cast<int>(i));
+        apply_splits(compound.children[i], path, splits);
+        path.pop_back();
+    }
+}
+
+}  // namespace tessera::core
