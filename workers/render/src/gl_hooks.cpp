@@ -3,11 +3,13 @@
 // dynamic linker resolves VTK's and GLEW's references to the executable's
 // definitions first, and the originals are reached with RTLD_NEXT.
 //
-// Why: Debian builds GLEW for GLX. Under EGL or OSMesa there is no GLX
-// display, so glewInit loads every function pointer and then fails in
-// glxewInit with GLEW_ERROR_NO_GLX_DISPLAY; VTK takes that as "GLEW could not
-// be initialized" on every render. The GL functions are loaded by then, so
-// that one code means success for us. And GLEW loads its pointers with
+// Why: Debian builds GLEW for GLX. glewInit is glewContextInit (every GL
+// function pointer) followed by glxewInit (GLX extensions). Under EGL or
+// OSMesa there is no GLX display, so the second part fails, with
+// GLEW_ERROR_NO_GLX_DISPLAY, or with GLEW_ERROR_GLX_VERSION_11_ONLY where
+// glvnd hands out no GLX entry points without an X display (Debian 12), and
+// VTK reports "GLEW could not be initialized" on every render. The GL
+// functions are loaded by then, so those two codes mean success for us. And GLEW loads its pointers with
 // glXGetProcAddressARB, whose glvnd stubs dispatch to GLX/EGL contexts only;
 // while an OSMesa context is current they must come from OSMesa instead.
 #include <GL/osmesa.h>
@@ -19,6 +21,7 @@
 namespace {
 
 constexpr unsigned glew_ok = 0;
+constexpr unsigned glew_error_glx_version_11_only = 3;
 constexpr unsigned glew_error_no_glx_display = 4;
 
 using GlewInit = unsigned (*)();
@@ -49,7 +52,9 @@ extern "C" {
 __attribute__((visibility("default"))) unsigned glewInit() {
     static const GlewInit next = next_symbol<GlewInit>("glewInit");
     const unsigned result = next();
-    return result == glew_error_no_glx_display ? glew_ok : result;
+    const bool only_glx_failed =
+        result == glew_error_no_glx_display || result == glew_error_glx_version_11_only;
+    return only_glx_failed ? glew_ok : result;
 }
 
 __attribute__((visibility("default"))) void (*glXGetProcAddressARB(const unsigned char* name))() {

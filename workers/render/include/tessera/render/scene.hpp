@@ -1,0 +1,116 @@
+// A scene file (configs/scenes/*.json): what the worker draws, as data.
+// Parsing checks every field; loading the meshes and volumes it names is
+// scene_data.hpp's job. All geometry is fitted into the planner's normalized
+// model, the cube [-0.5, 0.5]^3, so cameras and data ranges mean the same
+// for every data set.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tessera/core/config.hpp"
+#include "tessera/core/planner.hpp"
+
+namespace tessera::render {
+
+using Color = std::array<double, 3>;
+
+// What a scene asks the worker to enable; anything not asked for is off.
+enum class Effect : std::uint8_t {
+    lighting = 1,        // Phong shading of meshes; off: flat, unlit color
+    transparency = 2,    // meshes with opacity < 1 and alpha in the frame
+    volume_shading = 4,  // gradient shading of volumes
+    anti_aliasing = 8,   // multisampling (4x)
+};
+using EffectMask = core::Mask<Effect>;
+
+struct Light {
+    enum class Kind : std::uint8_t { headlight, scene };
+    Kind kind = Kind::headlight;
+    core::Vec3 position{1, 1, 1};  // scene lights only, in model coordinates
+    Color color{1, 1, 1};
+    double intensity = 1;
+};
+
+struct CameraPreset {
+    std::string name;
+    core::Camera camera;
+};
+
+// A mesh from a file (PLY, gzipped PLY, OBJ, STL, VTP, OFF) or a procedural
+// one with about `triangles` triangles.
+struct Mesh {
+    std::filesystem::path file;  // empty: procedural
+    enum class Shape : std::uint8_t { sphere, wave } shape = Shape::sphere;
+    long long triangles = 20000;
+    Color color{.8, .8, .8};
+    double opacity = 1;
+};
+
+struct TransferFunction {
+    std::vector<std::array<double, 4>> color;    // value, r, g, b
+    std::vector<std::array<double, 2>> opacity;  // value, alpha per unit length
+};
+
+// Raw voxels: the header a .raw file has no room for.
+struct RawHeader {
+    std::array<int, 3> dimensions{0, 0, 0};
+    std::array<double, 3> spacing{1, 1, 1};
+    enum class Type : std::uint8_t { uint8, uint16, float32 } type = Type::uint8;
+    bool little_endian = true;
+};
+
+// A volume from a file (VTI, MHA, NIfTI, raw) or a procedural scalar field.
+struct Volume {
+    std::filesystem::path file;  // empty: procedural
+    std::optional<RawHeader> raw;
+    std::array<int, 3> dimensions{64, 64, 64};  // procedural only
+    TransferFunction transfer_function;
+    // Ray step in voxels: the accuracy/time knob (1 = one sample per voxel).
+    double sample_distance = 1;
+    bool labels = false;  // label data: nearest interpolation, no blending of classes
+};
+
+struct Scene {
+    std::string name;
+    Color background{0, 0, 0};
+    EffectMask effects;
+    std::vector<Light> lights;
+    std::vector<CameraPreset> cameras;  // the first is the default
+    std::vector<Mesh> meshes;
+    std::vector<Volume> volumes;
+
+    bool opaque() const { return volumes.empty() && !effects.has(Effect::transparency); }
+    // The named preset; throws std::invalid_argument listing the names.
+    const core::Camera& camera(std::string_view preset) const;
+};
+
+// A fault in a scene file: the file, the JSON field path and what was
+// expected, e.g. `dragon.json: meshes[0].triangles: expected a positive
+// integer, got -3`.
+class SceneError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+// Parses scene JSON. Relative file names resolve against `directory`, then
+// against the data folder (see resolve_data_file).
+Scene parse_scene(std::string_view json, std::string_view file_name,
+                  const std::filesystem::path& directory);
+// Reads and parses a scene file; throws SceneError (unreadable file too).
+Scene load_scene(const std::filesystem::path& file);
+
+// `name` as given when absolute or found beside the scene; else under
+// $TESSERA_DATA_DIR, else under the build's data folder. Throws SceneError
+// listing the places searched.
+std::filesystem::path resolve_data_file(const std::filesystem::path& name,
+                                        const std::filesystem::path& directory,
+                                        std::string_view field);
+
+}  // namespace tessera::render

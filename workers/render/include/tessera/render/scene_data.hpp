@@ -1,0 +1,34 @@
+// A scene loaded for rendering: meshes read, fitted into the normalized cube
+// [-0.5, 0.5]^3 and partitioned once for data ranges (mesh_partition.hpp);
+// volumes read and fitted the same way. Loaded once per process on one
+// thread, then shared read-only by every pipe's windows.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+
+#include "tessera/render/scene.hpp"
+
+namespace tessera::render {
+
+class SceneData {
+public:
+    // Reads every file the scene names; throws SceneError naming the file
+    // and what is wrong with it.
+    explicit SceneData(Scene scene);
+    ~SceneData();
+    SceneData(const SceneData&) = delete;
+    SceneData& operator=(const SceneData&) = delete;
+
+    const Scene& scene() const;
+    std::size_t triangles() const;  // all meshes together
+    std::size_t voxels() const;     // all volumes together
+
+    struct Impl;  // the VTK objects; see src/scene_data_impl.hpp
+    const Impl& impl() const { return *impl_; }
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::render

@@ -1,0 +1,50 @@
+// A window of a plan on its pipe's thread: a context of the chosen backend,
+// VTK's generic render window on top, and the scene instantiated in it.
+// Executes a channel's clear, draw and readback tasks exactly as planned:
+// the plan's frustum as an explicit projection, the plan's view matrix, the
+// plan's data range, and only the buffers the plan names.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "tessera/composite/image.hpp"
+#include "tessera/core/frame_plan.hpp"
+#include "tessera/render/context.hpp"
+#include "tessera/render/scene_data.hpp"
+#include "tessera/render/task_statistics.hpp"
+
+namespace tessera::render {
+
+class Window {
+public:
+    // Creates the context and makes it current on the calling thread, which
+    // from then on is the only one that may use this window.
+    Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
+           const std::string& name);
+    ~Window();
+    Window(const Window&) = delete;
+    Window& operator=(const Window&) = delete;
+
+    // Runs one clear, draw or readback task (std::invalid_argument for an
+    // assemble task, or a viewport outside the window). A readback returns
+    // its image, in destination-channel coordinates, premultiplied RGBA8
+    // with float depth when the task's buffers name depth.
+    std::optional<composite::Image> execute(const core::PlanTask& task, TaskStatistics& stats);
+
+    // Shows an assembled image in the window (on-screen destinations).
+    void show(const composite::Image& image);
+
+    // The clear value of this scene's frames: the background for opaque
+    // scenes, transparent black (the identity of "over") otherwise.
+    composite::ClearValue clear_value() const;
+
+    Backend backend() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::render

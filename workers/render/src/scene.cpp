@@ -1,0 +1,361 @@
+#include "tessera/render/scene.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace tessera::render {
+namespace {
+
+using nlohmann::json;
+
+// Walks one JSON object, remembering the field path for error messages and
+// refusing keys it was not asked about, so a typo is an error, not a default.
+class Fields {
+public:
+    Fields(const json& object, std::string path, const std::string& file)
+        : object_(object), path_(std::move(path)), file_(file) {
+        if (!object_.is_object()) fail(path_, "expected an object", object_);
+    }
+
+    [[noreturn]] void fail(const std::string& field, const std::string& expected,
+                           const json& got) const {
+        throw SceneError(file_ + ": " + (field.empty() ? "(top level)" : field) + ": " + expected +
+                         ", got " + got.dump());
+    }
+
+    std::string field(std::string_view key) const {
+        return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+    }
+
+    const json* find(std::string_view key) {
+        seen_.emplace_back(key);
+        auto it = object_.find(std::string(key));
+        return it == object_.end() ? nullptr : &*it;
+    }
+
+    std::string string(std::string_view key, std::string fallback) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        if (!v->is_string()) fail(field(key), "expected a string", *v);
+        return v->get<std::string>();
+    }
+
+    double number(std::string_view key, double fallback, double min, double max) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        if (!v->is_number() || v->get<double>() < min || v->get<double>() > max) {
+            std::ostringstream expected;
+            expected << "expected a number in [" << min << ", " << max << "]";
+            fail(field(key), expected.str(), *v);
+        }
+        return v->get<double>();
+    }
+
+    long long positive_integer(std::string_view key, long long fallback) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        if (!v->is_number_integer() || v->get<long long>() <= 0) {
+            fail(field(key), "expected a positive integer", *v);
+        }
+        return v->get<long long>();
+    }
+
+    bool boolean(std::string_view key, bool fallback) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        if (!v->is_boolean()) fail(field(key), "expected true or false", *v);
+        return v->get<bool>();
+    }
+
+    template <std::size_t N>
+    std::array<double, N> numbers(const json& v, const std::string& where, double min,
+                                  double max) const {
+        if (!v.is_array() || v.size() != N) {
+            fail(where, "expected an array of " + std::to_string(N) + " numbers", v);
+        }
+        std::array<double, N> out{};
+        for (std::size_t i = 0; i < N; ++i) {
+            if (!v[i].is_number() || v[i].get<double>() < min || v[i].get<double>() > max) {
+                std::ostringstream expected;
+                expected << "expected " << N << " numbers in [" << min << ", " << max << "]";
+                fail(where, expected.str(), v);
+            }
+            out[i] = v[i].get<double>();
+        }
+        return out;
+    }
+
+    template <std::size_t N>
+    std::array<double, N> numbers(std::string_view key, std::array<double, N> fallback,
+                                  double min = -1e300, double max = 1e300) {
+        const json* v = find(key);
+        return v ? numbers<N>(*v, field(key), min, max) : fallback;
+    }
+
+    core::Vec3 vec3(std::string_view key, core::Vec3 fallback) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        auto a = numbers<3>(*v, field(key), -1e300, 1e300);
+        return {a[0], a[1], a[2]};
+    }
+
+    template <typename E>
+    E choice(std::string_view key, E fallback,
+             std::initializer_list<std::pair<std::string_view, E>> names) {
+        const json* v = find(key);
+        if (!v) return fallback;
+        return choice_of(*v, field(key), names);
+    }
+
+    template <typename E>
+    E choice_of(const json& v, const std::string& where,
+                std::initializer_list<std::pair<std::string_view, E>> names) const {
+        std::string expected = "expected one of";
+        for (const auto& [name, value] : names) {
+            if (v.is_string() && v.get<std::string>() == name) return value;
+            expected += std::string(" ") + std::string(name);
+        }
+        fail(where, expected, v);
+    }
+
+    const json* array(std::string_view key) {
+        const json* v = find(key);
+        if (v && !v->is_array()) fail(field(key), "expected an array", *v);
+        return v;
+    }
+
+    // Call last: every key present must have been asked for.
+    void finish() const {
+        for (const auto& [key, value] : object_.items()) {
+            bool known = false;
+            for (const auto& s : seen_) known = known || s == key;
+            if (!known) {
+                std::string expected = "unknown field; expected one of";
+                for (const auto& s : seen_) expected += " " + s;
+                fail(field(key), expected, value);
+            }
+        }
+    }
+
+    const std::string& file() const { return file_; }
+
+private:
+    const json& object_;
+    std::string path_;
+    const std::string& file_;
+    std::vector<std::string> seen_;
+};
+
+std::string item(const std::string& path, std::size_t i) {
+    return path + "[" + std::to_string(i) + "]";
+}
+
+Light parse_light(const json& v, const std::string& path, const std::string& file) {
+    Fields f(v, path, file);
+    Light light;
+    light.kind = f.choice<Light::Kind>("kind", Light::Kind::headlight,
+                                       {{"headlight", Light::Kind::headlight},
+                                        {"scene", Light::Kind::scene}});
+    light.position = f.vec3("position", light.position);
+    light.color = f.numbers<3>("color", light.color, 0, 1);
+    light.intensity = f.number("intensity", light.intensity, 0, 100);
+    f.finish();
+    return light;
+}
+
+CameraPreset parse_camera(const json& v, const std::string& path, const std::string& file) {
+    Fields f(v, path, file);
+    CameraPreset preset;
+    preset.name = f.string("name", "");
+    if (preset.name.empty()) f.fail(f.field("name"), "expected a non-empty name", v);
+    preset.camera.position = f.vec3("position", {0, 0, 2.2});
+    preset.camera.focal_point = f.vec3("focal_point", {0, 0, 0});
+    preset.camera.view_up = f.vec3("view_up", {0, 1, 0});
+    f.finish();
+    return preset;
+}
+
+Mesh parse_mesh(const json& v, const std::string& path, const std::string& file,
+                const std::filesystem::path& directory) {
+    Fields f(v, path, file);
+    Mesh mesh;
+    const std::string name = f.string("file", "");
+    if (!name.empty()) mesh.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
+    mesh.shape = f.choice<Mesh::Shape>("shape", mesh.shape,
+                                       {{"sphere", Mesh::Shape::sphere},
+                                        {"wave", Mesh::Shape::wave}});
+    mesh.triangles = f.positive_integer("triangles", mesh.triangles);
+    mesh.color = f.numbers<3>("color", mesh.color, 0, 1);
+    mesh.opacity = f.number("opacity", mesh.opacity, 0, 1);
+    f.finish();
+    return mesh;
+}
+
+TransferFunction parse_transfer_function(const json& v, const std::string& path,
+                                         const std::string& file) {
+    Fields f(v, path, file);
+    TransferFunction tf;
+    if (const json* color = f.array("color")) {
+        for (std::size_t i = 0; i < color->size(); ++i) {
+            tf.color.push_back(f.numbers<4>((*color)[i], item(f.field("color"), i), -1e300, 1e300));
+        }
+    }
+    if (const json* opacity = f.array("opacity")) {
+        for (std::size_t i = 0; i < opacity->size(); ++i) {
+            tf.opacity.push_back(
+                f.numbers<2>((*opacity)[i], item(f.field("opacity"), i), -1e300, 1e300));
+        }
+    }
+    if (tf.color.empty()) f.fail(f.field("color"), "expected at least one [value r g b]", v);
+    if (tf.opacity.empty()) f.fail(f.field("opacity"), "expected at least one [value alpha]", v);
+    f.finish();
+    return tf;
+}
+
+RawHeader parse_raw(const json& v, const std::string& path, const std::string& file) {
+    Fields f(v, path, file);
+    RawHeader raw;
+    const json* dims = f.find("dimensions");
+    if (!dims) f.fail(f.field("dimensions"), "expected the voxel counts [x y z]", v);
+    auto d = f.numbers<3>(*dims, f.field("dimensions"), 1, 1 << 16);
+    raw.dimensions = {int(d[0]), int(d[1]), int(d[2])};
+    raw.spacing = f.numbers<3>("spacing", raw.spacing, 1e-9, 1e9);
+    raw.type = f.choice<RawHeader::Type>("type", raw.type,
+                                         {{"uint8", RawHeader::Type::uint8},
+                                          {"uint16", RawHeader::Type::uint16},
+                                          {"float32", RawHeader::Type::float32}});
+    raw.little_endian = f.choice<bool>("endian", true, {{"little", true}, {"big", false}});
+    f.finish();
+    return raw;
+}
+
+Volume parse_volume(const json& v, const std::string& path, const std::string& file,
+                    const std::filesystem::path& directory) {
+    Fields f(v, path, file);
+    Volume volume;
+    const std::string name = f.string("file", "");
+    if (!name.empty()) volume.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
+    if (const json* raw = f.find("raw")) volume.raw = parse_raw(*raw, f.field("raw"), file);
+    if (volume.raw && volume.file.empty()) {
+        f.fail(f.field("raw"), "expected a \"file\" for the raw header to describe", v);
+    }
+    auto d = f.numbers<3>("dimensions", {64., 64., 64.}, 2, 4096);
+    volume.dimensions = {int(d[0]), int(d[1]), int(d[2])};
+    const json* tf = f.find("transfer_function");
+    if (!tf) f.fail(f.field("transfer_function"), "expected a transfer function", v);
+    volume.transfer_function = parse_transfer_function(*tf, f.field("transfer_function"), file);
+    volume.sample_distance = f.number("sample_distance", volume.sample_distance, 0.05, 64);
+    volume.labels = f.boolean("labels", volume.labels);
+    f.finish();
+    return volume;
+}
+
+}  // namespace
+
+const core::Camera& Scene::camera(std::string_view preset) const {
+    std::string names;
+    for (const auto& c : cameras) {
+        if (c.name == preset) return c.camera;
+        names += (names.empty() ? "" : ", ") + c.name;
+    }
+    throw std::invalid_argument("camera: no preset \"" + std::string(preset) + "\" in scene \"" +
+                                name + "\"; it has " + names);
+}
+
+Scene parse_scene(std::string_view text, std::string_view file_name,
+                  const std::filesystem::path& directory) {
+    const std::string file(file_name);
+    json root;
+    try {
+        root = json::parse(text);
+    } catch (const json::parse_error& e) {
+        throw SceneError(file + ": not JSON: " + e.what());
+    }
+    Fields f(root, "", file);
+    Scene scene;
+    scene.name = f.string("name", std::filesystem::path(file).stem().string());
+    scene.background = f.numbers<3>("background", scene.background, 0, 1);
+    if (const json* effects = f.array("effects")) {
+        for (std::size_t i = 0; i < effects->size(); ++i) {
+            scene.effects = scene.effects |
+                            f.choice_of<Effect>((*effects)[i], item("effects", i),
+                                                {{"lighting", Effect::lighting},
+                                                 {"transparency", Effect::transparency},
+                                                 {"volume_shading", Effect::volume_shading},
+                                                 {"anti_aliasing", Effect::anti_aliasing}});
+        }
+    }
+    if (const json* lights = f.array("lights")) {
+        for (std::size_t i = 0; i < lights->size(); ++i) {
+            scene.lights.push_back(parse_light((*lights)[i], item("lights", i), file));
+        }
+    }
+    if (const json* cameras = f.array("cameras")) {
+        for (std::size_t i = 0; i < cameras->size(); ++i) {
+            scene.cameras.push_back(parse_camera((*cameras)[i], item("cameras", i), file));
+        }
+    }
+    if (scene.cameras.empty()) {
+        // Far enough that the normalized cube's bounding sphere fits the
+        // default wall frustum (half angle atan 0.5).
+        scene.cameras = {{"front", {{0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}}},
+                         {"side", {{2.2, 0, 0}, {0, 0, 0}, {0, 1, 0}}},
+                         {"top", {{0, 2.2, 0}, {0, 0, 0}, {0, 0, -1}}},
+                         {"iso", {{1.27, 1.27, 1.27}, {0, 0, 0}, {0, 1, 0}}}};
+    }
+    if (const json* meshes = f.array("meshes")) {
+        for (std::size_t i = 0; i < meshes->size(); ++i) {
+            scene.meshes.push_back(parse_mesh((*meshes)[i], item("meshes", i), file, directory));
+            if (scene.meshes.back().opacity < 1 && !scene.effects.has(Effect::transparency)) {
+                f.fail(item("meshes", i) + ".opacity",
+                       "expected 1 unless \"effects\" lists \"transparency\"",
+                       (*meshes)[i]["opacity"]);
+            }
+        }
+    }
+    if (const json* volumes = f.array("volumes")) {
+        for (std::size_t i = 0; i < volumes->size(); ++i) {
+            scene.volumes.push_back(
+                parse_volume((*volumes)[i], item("volumes", i), file, directory));
+        }
+    }
+    if (scene.meshes.empty() && scene.volumes.empty()) {
+        f.fail("meshes", "expected at least one mesh or volume", root);
+    }
+    f.finish();
+    return scene;
+}
+
+Scene load_scene(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw SceneError(file.string() + ": cannot open the scene file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return parse_scene(text.str(), file.string(), file.parent_path());
+}
+
+std::filesystem::path resolve_data_file(const std::filesystem::path& name,
+                                        const std::filesystem::path& directory,
+                                        std::string_view field) {
+    if (name.is_absolute()) {
+        if (std::filesystem::exists(name)) return name;
+        throw SceneError(std::string(field) + ": no file " + name.string());
+    }
+    std::vector<std::filesystem::path> places{directory};
+    if (const char* env = std::getenv("TESSERA_DATA_DIR")) places.emplace_back(env);
+    places.emplace_back(TESSERA_DATA_DIR);
+    std::string searched;
+    for (const auto& place : places) {
+        auto candidate = place / name;
+        if (std::filesystem::exists(candidate)) return candidate;
+        searched += " " + candidate.string();
+    }
+    throw SceneError(std::string(field) + ": no file " + name.string() + "; searched" + searched +
+                     " (run deploy/fetch-data.sh for the shipped data sets)");
+}
+
+}  // namespace tessera::render

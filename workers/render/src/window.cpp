@@ -1,0 +1,455 @@
+#include "tessera/render/window.hpp"
+
+#include <vtkActor.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkFloatArray.h>
+#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkIdTypeArray.h>
+#include <vtkLight.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <tuple>
+
+#include "scene_data_impl.hpp"
+#include "tessera/composite/roi.hpp"
+#include "tessera/core/matrix.hpp"
+#include "tessera/render/mesh_partition.hpp"
+
+namespace tessera::render {
+namespace {
+
+using core::PixelViewport;
+using core::PlanTask;
+using core::TaskKind;
+
+// What makes two draws the same picture; the scene itself does not change
+// within a window's life.
+struct DrawKey {
+    PixelViewport pixel_viewport;
+    core::PlanFrustum frustum;
+    core::Matrix4 view_matrix;
+    core::Range range;
+    friend bool operator==(const DrawKey&, const DrawKey&) = default;
+};
+
+bool inside(const PixelViewport& inner, const PixelViewport& outer) {
+    return !inner.empty() && inner.x >= outer.x && inner.y >= outer.y &&
+           inner.x + inner.w <= outer.x + outer.w && inner.y + inner.h <= outer.y + outer.h;
+}
+
+std::string describe(const PixelViewport& v) {
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
+           " " + std::to_string(v.h) + "]";
+}
+
+}  // namespace
+
+struct Window::Impl {
+    std::unique_ptr<Context> context;
+    std::shared_ptr<const SceneData> scene;
+    vtkNew<vtkGenericOpenGLRenderWindow> window;
+    vtkNew<vtkRenderer> renderer;
+    PixelViewport size;
+    bool opaque = true;
+    int samples = 0;
+
+    // Props per (mesh, first triangle, end) and per (volume, range): built
+    // on first use, kept while the window lives.
+    std::map<std::tuple<std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>> pieces;
+    std::map<std::tuple<std::size_t, double, double>, vtkSmartPointer<vtkVolume>> slabs;
+
+    bool clear_pending = false;
+    std::optional<DrawKey> last_draw;
+
+    static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
+        static_cast<Impl*>(self)->context->make_current();
+    }
+    static void on_is_current(vtkObject*, unsigned long, void* self, void* answer) {
+        *static_cast<bool*>(answer) = static_cast<Impl*>(self)->context->is_current();
+    }
+    static void on_frame(vtkObject*, unsigned long, void* self, void*) {
+        static_cast<Impl*>(self)->context->present();
+    }
+
+    void setup(const std::string& name);
+    vtkActor* piece(std::size_t mesh, const TriangleRun& run);
+    vtkVolume* slab(std::size_t volume, core::Range range);
+    void place_camera(const PlanTask& task);
+    void draw(const PlanTask& task, TaskStatistics& stats);
+    composite::Image readback(const PlanTask& task, TaskStatistics& stats);
+    composite::ClearValue clear() const;
+};
+
+composite::ClearValue Window::Impl::clear() const {
+    composite::ClearValue value;
+    if (opaque) {
+        const auto& b = scene->scene().background;
+        value.color = {float(b[0]), float(b[1]), float(b[2]), 1.f};
+    }
+    return value;
+}
+
+void Window::Impl::setup(const std::string& name) {
+    const Scene& s = scene->scene();
+    opaque = s.opaque();
+    samples = s.effects.has(Effect::anti_aliasing) ? 4 : 0;
+    context->make_current();
+
+    vtkNew<vtkCallbackCommand> make_current;
+    make_current->SetCallback(&Impl::on_make_current);
+    make_current->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowMakeCurrentEvent, make_current);
+    vtkNew<vtkCallbackCommand> is_current;
+    is_current->SetCallback(&Impl::on_is_current);
+    is_current->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowIsCurrentEvent, is_current);
+    vtkNew<vtkCallbackCommand> frame;
+    frame->SetCallback(&Impl::on_frame);
+    frame->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowFrameEvent, frame);
+
+    window->SetWindowName(name.c_str());
+    window->SetSize(size.w, size.h);
+    // VTK 9.1 defaults to 8x multisampling, which triples draw time on
+    // llvmpipe and makes readback resolve first.
+    window->SetMultiSamples(samples);
+    window->SetAlphaBitPlanes(opaque ? 0 : 1);
+    window->SetIsDirect(true);
+    window->SetSupportsOpenGL(true);
+    window->SetReadyForRendering(true);
+    // Off-screen windows have no framebuffer 0 worth a blit; the on-screen
+    // one shows VTK's frame.
+    if (context->backend() == Backend::glfw) {
+        window->SetFrameBlitModeToBlitToHardware();
+    } else {
+        window->SetFrameBlitModeToNoBlit();
+    }
+    if (!window->InitializeFromCurrentContext()) {
+        throw std::runtime_error("window " + name + ": VTK could not initialize OpenGL on the " +
+                                 std::string(to_string(context->backend())) + " context");
+    }
+    window->AddRenderer(renderer);
+
+    renderer->AutomaticLightCreationOff();
+    std::array<double, 3> background = opaque ? s.background : Color{0, 0, 0};
+    renderer->SetBackground(background.data());
+    renderer->SetBackgroundAlpha(opaque ? 1 : 0);
+    const bool translucent_meshes =
+        s.effects.has(Effect::transparency) &&
+        std::any_of(s.meshes.begin(), s.meshes.end(), [](const Mesh& m) { return m.opacity < 1; });
+    renderer->SetUseDepthPeeling(translucent_meshes);
+    if (s.effects.has(Effect::lighting) || s.effects.has(Effect::volume_shading)) {
+        std::vector<Light> lights = s.lights;
+        if (lights.empty()) lights.push_back(Light{});
+        for (const Light& l : lights) {
+            vtkNew<vtkLight> light;
+            if (l.kind == Light::Kind::headlight) {
+                light->SetLightTypeToHeadlight();
+            } else {
+                light->SetLightTypeToSceneLight();
+                light->SetPosition(l.position.x, l.position.y, l.position.z);
+                light->SetFocalPoint(0, 0, 0);
+            }
+            light->SetColor(l.color.data());
+            light->SetIntensity(l.intensity);
+            renderer->AddLight(light);
+        }
+    }
+}
+
+vtkActor* Window::Impl::piece(std::size_t mesh, const TriangleRun& run) {
+    auto key = std::make_tuple(mesh, run.begin, run.end);
+    if (auto it = pieces.find(key); it != pieces.end()) return it->second;
+    const LoadedMesh& m = scene->impl().meshes[mesh];
+    // Points and normals are shared by every piece of every window; a VTK
+    // window keeps one vertex buffer per array, so they upload once.
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->SetPoints(m.points->GetPoints());
+    poly->GetPointData()->SetNormals(m.points->GetPointData()->GetNormals());
+    vtkNew<vtkIdTypeArray> connectivity;
+    connectivity->SetNumberOfValues(vtkIdType(run.size() * 3));
+    std::memcpy(connectivity->GetPointer(0), &m.triangles[run.begin * 3],
+                run.size() * 3 * sizeof(vtkIdType));
+    vtkNew<vtkCellArray> cells;
+    cells->SetData(3, connectivity);
+    poly->SetPolys(cells);
+    poly->GetBounds();
+
+    vtkNew<vtkPolyDataMapper> mapper;
+    mapper->SetInputData(poly);
+    mapper->ScalarVisibilityOff();
+    mapper->StaticOn();
+    auto actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(mapper);
+    vtkProperty* property = actor->GetProperty();
+    Color color = m.description->color;
+    property->SetColor(color.data());
+    property->SetOpacity(m.description->opacity);
+    const bool lighting = scene->scene().effects.has(Effect::lighting);
+    property->SetLighting(lighting);
+    if (!lighting) {
+        property->SetAmbient(1);
+        property->SetDiffuse(0);
+        property->SetSpecular(0);
+    }
+    pieces.emplace(key, actor);
+    return actor;
+}
+
+vtkVolume* Window::Impl::slab(std::size_t volume, core::Range range) {
+    auto key = std::make_tuple(volume, range.start, range.end);
+    if (auto it = slabs.find(key); it != slabs.end()) return it->second;
+    const LoadedVolume& v = scene->impl().volumes[volume];
+    vtkImageData* image = v.image;
+    int dims[3];
+    image->GetDimensions(dims);
+    double origin[3], spacing[3], bounds[6];
+    image->GetOrigin(origin);
+    image->GetSpacing(spacing);
+    image->GetBounds(bounds);
+
+    // The range is a slab along z of the volume's own extent, the order the
+    // planner sorts slabs in. Rays are cropped to the slab exactly; the
+    // copy keeps one sample beyond each face so that interpolation at the
+    // seams sees the same neighbours as in the whole volume.
+    const double z0 = bounds[4] + range.start * (bounds[5] - bounds[4]);
+    const double z1 = bounds[4] + range.end * (bounds[5] - bounds[4]);
+    const int k0 = std::max(0, int(std::floor((z0 - origin[2]) / spacing[2])) - 1);
+    const int k1 = std::min(dims[2] - 1, int(std::ceil((z1 - origin[2]) / spacing[2])) + 1);
+    vtkDataArray* scalars = image->GetPointData()->GetScalars();
+    const std::size_t slice = std::size_t(dims[0]) * dims[1] *
+                              std::size_t(scalars->GetNumberOfComponents()) *
+                              std::size_t(scalars->GetDataTypeSize());
+    auto copy = vtk::TakeSmartPointer(scalars->NewInstance());
+    copy->SetNumberOfComponents(scalars->GetNumberOfComponents());
+    copy->SetNumberOfTuples(vtkIdType(dims[0]) * dims[1] * (k1 - k0 + 1));
+    std::memcpy(copy->GetVoidPointer(0),
+                static_cast<const char*>(scalars->GetVoidPointer(0)) + slice * std::size_t(k0),
+                slice * std::size_t(k1 - k0 + 1));
+    copy->SetName(scalars->GetName());
+    auto part = vtkSmartPointer<vtkImageData>::New();
+    part->SetDimensions(dims[0], dims[1], k1 - k0 + 1);
+    part->SetSpacing(spacing);
+    part->SetOrigin(origin[0], origin[1], origin[2] + k0 * spacing[2]);
+    part->GetPointData()->SetScalars(copy);
+
+    const Volume& d = *v.description;
+    vtkNew<vtkGPUVolumeRayCastMapper> mapper;
+    mapper->SetInputData(part);
+    mapper->SetAutoAdjustSampleDistances(0);
+    const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
+    mapper->SetSampleDistance(float(d.sample_distance * voxel));
+    mapper->SetCropping(1);
+    mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
+    mapper->SetCroppingRegionFlagsToSubVolume();
+
+    vtkNew<vtkColorTransferFunction> color;
+    for (const auto& p : d.transfer_function.color) color->AddRGBPoint(p[0], p[1], p[2], p[3]);
+    vtkNew<vtkPiecewiseFunction> opacity;
+    for (const auto& p : d.transfer_function.opacity) opacity->AddPoint(p[0], p[1]);
+    vtkNew<vtkVolumeProperty> property;
+    property->SetColor(color);
+    property->SetScalarOpacity(opacity);
+    property->SetScalarOpacityUnitDistance(voxel);
+    if (d.labels) {
+        property->SetInterpolationTypeToNearest();
+    } else {
+        property->SetInterpolationTypeToLinear();
+    }
+    property->SetShade(scene->scene().effects.has(Effect::volume_shading));
+
+    auto prop = vtkSmartPointer<vtkVolume>::New();
+    prop->SetMapper(mapper);
+    prop->SetProperty(property);
+    slabs.emplace(key, prop);
+    return prop;
+}
+
+void Window::Impl::place_camera(const PlanTask& task) {
+    const core::Matrix4 p = core::projection_matrix(task.frustum);
+    vtkNew<vtkMatrix4x4> projection;
+    for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) projection->SetElement(r, c, p[std::size_t(c * 4 + r)]);
+    }
+    vtkCamera* camera = renderer->GetActiveCamera();
+    camera->SetExplicitProjectionTransformMatrix(projection);
+    camera->UseExplicitProjectionTransformMatrixOn();
+    camera->SetClippingRange(task.frustum.near, task.frustum.far);
+
+    // The view matrix is rigid (rotation R, translation t): the eye sits at
+    // -Rᵀt, looks along -R's third row, with R's second row up.
+    const auto& v = task.view_matrix;
+    auto row = [&](int r) { return std::array<double, 3>{v[std::size_t(r)], v[std::size_t(4 + r)],
+                                                         v[std::size_t(8 + r)]}; };
+    const auto x = row(0), y = row(1), z = row(2);
+    const double t[3] = {v[12], v[13], v[14]};
+    double eye[3];
+    for (int a = 0; a < 3; ++a) {
+        eye[a] = -(x[std::size_t(a)] * t[0] + y[std::size_t(a)] * t[1] + z[std::size_t(a)] * t[2]);
+    }
+    camera->SetPosition(eye);
+    camera->SetFocalPoint(eye[0] - z[0], eye[1] - z[1], eye[2] - z[2]);
+    camera->SetViewUp(y[0], y[1], y[2]);
+}
+
+void Window::Impl::draw(const PlanTask& task, TaskStatistics& stats) {
+    const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range};
+    stats.samples = samples;
+    stats.lighting = scene->scene().effects.has(Effect::lighting);
+    stats.depth_peeling = renderer->GetUseDepthPeeling();
+    if (last_draw && *last_draw == key) {
+        // The framebuffer still holds this very picture.
+        stats.unchanged = true;
+        clear_pending = false;
+        return;
+    }
+    renderer->RemoveAllViewProps();
+    const auto& data = scene->impl();
+    for (std::size_t m = 0; m < data.meshes.size(); ++m) {
+        const std::size_t triangles = data.meshes[m].triangles.size() / 3;
+        for (const TriangleRun& run : range_pieces(task.range, triangles, data.meshes[m].chunk)) {
+            renderer->AddActor(piece(m, run));
+            ++stats.pieces;
+        }
+    }
+    for (std::size_t v = 0; v < data.volumes.size(); ++v) {
+        if (task.range.end > task.range.start) {
+            renderer->AddVolume(slab(v, task.range));
+            ++stats.pieces;
+        }
+    }
+    place_camera(task);
+    const double w = size.w, h = size.h;
+    const PixelViewport& pv = task.pixel_viewport;
+    renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
+    // A draw without a clear task before it draws over what is there.
+    renderer->SetErase(clear_pending);
+    window->Render();
+    stats.pieces_drawn = std::size_t(renderer->GetNumberOfPropsRendered());
+    clear_pending = false;
+    last_draw = key;
+}
+
+composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& stats) {
+    const PixelViewport& pv = task.pixel_viewport;
+    PixelViewport where = task.destination_viewport;
+    where.w = pv.w;
+    where.h = pv.h;
+    const bool depth = task.buffers.has(core::Buffer::depth);
+    const bool color = task.buffers.has(core::Buffer::color);
+    composite::Image image = composite::make_image(
+        where, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
+        clear());
+    if (color) {
+        vtkNew<vtkUnsignedCharArray> rgba;
+        window->GetRGBACharPixelData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, 0, rgba);
+        std::memcpy(image.color.data(), rgba->GetPointer(0), image.color.size());
+        if (opaque) {
+            // No alpha planes: the framebuffer's alpha is undefined, and an
+            // opaque scene's pixels are all opaque.
+            for (std::size_t i = 3; i < image.color.size(); i += 4) image.color[i] = 255;
+        }
+        stats.color = true;
+        stats.alpha = !opaque;
+    }
+    if (depth) {
+        window->GetZbufferData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, image.depth.data());
+        stats.depth = true;
+    }
+    composite::update_roi(image);
+    return image;
+}
+
+Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
+               const std::string& name)
+    : impl_(std::make_unique<Impl>()) {
+    if (!scene) throw std::invalid_argument("window " + name + ": no scene");
+    impl_->context = create_context(backend, size.w, size.h, name);
+    impl_->scene = std::move(scene);
+    impl_->size = {0, 0, size.w, size.h};
+    impl_->setup(name);
+}
+
+Window::~Window() {
+    // VTK frees its GL objects on Finalize; the context must be current.
+    impl_->context->make_current();
+    impl_->renderer->RemoveAllViewProps();
+    impl_->pieces.clear();
+    impl_->slabs.clear();
+    impl_->window->Finalize();
+    impl_->context->release();
+}
+
+std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatistics& stats) {
+    const auto start = std::chrono::steady_clock::now();
+    stats.kind = task.kind;
+    stats.eye = task.eye;
+    stats.range = task.range;
+    stats.pixel_viewport = task.pixel_viewport;
+    stats.compound = task.compound;
+    if (task.kind == TaskKind::assemble) {
+        throw std::invalid_argument("window: an assemble task is for the compositor, not a window");
+    }
+    if (!inside(task.pixel_viewport, impl_->size)) {
+        throw std::invalid_argument("window: task pixel viewport " +
+                                    describe(task.pixel_viewport) + " is not inside the window " +
+                                    describe(impl_->size));
+    }
+    if (!impl_->context->is_current()) impl_->context->make_current();
+    std::optional<composite::Image> image;
+    switch (task.kind) {
+        case TaskKind::clear:
+            impl_->clear_pending = true;
+            break;
+        case TaskKind::draw:
+            impl_->draw(task, stats);
+            break;
+        case TaskKind::readback:
+            image = impl_->readback(task, stats);
+            break;
+        case TaskKind::assemble:
+            break;
+    }
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return image;
+}
+
+void Window::show(const composite::Image& image) {
+    if (image.color_format != composite::ColorFormat::rgba8 ||
+        image.viewport.w != impl_->size.w || image.viewport.h != impl_->size.h) {
+        throw std::invalid_argument("window show: expected an rgba8 image of the window's size " +
+                                    describe(impl_->size) + ", got " + describe(image.viewport));
+    }
+    if (!impl_->context->is_current()) impl_->context->make_current();
+    std::vector<unsigned char> pixels(image.color.begin(), image.color.end());
+    vtkOpenGLRenderWindow* window = impl_->window;
+    window->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1,
+                                        pixels.data(), 0, 0, 0);
+    window->Frame();
+    impl_->last_draw.reset();
+}
+
+composite::ClearValue Window::clear_value() const { return impl_->clear(); }
+
+Backend Window::backend() const { return impl_->context->backend(); }
+
+}  // namespace tessera::render
