@@ -25,6 +25,13 @@ void put(const Viewport& v, v1::Viewport* out) {
     out->set_h(v.h);
 }
 
+void put(const PixelViewport& v, v1::PixelViewport* out) {
+    out->set_x(v.x);
+    out->set_y(v.y);
+    out->set_w(v.w);
+    out->set_h(v.h);
+}
+
 void put(const std::array<double, 2>& v, v1::Vec2* out) {
     out->set_x(v[0]);
     out->set_y(v[1]);
@@ -104,6 +111,7 @@ void put(const Connection& c, v1::Connection* out) { put(c.attributes, out->muta
 void put(const Channel& c, v1::Channel* out) {
     out->set_name(c.name);
     if (c.viewport) put(*c.viewport, out->mutable_viewport());
+    if (c.pixel_viewport) put(*c.pixel_viewport, out->mutable_pixel_viewport());
     put(c.attributes, out->mutable_attributes());
 }
 
@@ -111,11 +119,7 @@ void put(const Window& w, v1::Window* out) {
     out->set_name(w.name);
     if (w.viewport) {
         if (const auto* pixels = std::get_if<PixelViewport>(&*w.viewport)) {
-            v1::PixelViewport* p = out->mutable_pixel_viewport();
-            p->set_x(pixels->x);
-            p->set_y(pixels->y);
-            p->set_w(pixels->w);
-            p->set_h(pixels->h);
+            put(*pixels, out->mutable_pixel_viewport());
         } else {
             put(std::get<Viewport>(*w.viewport), out->mutable_viewport());
         }
@@ -294,6 +298,7 @@ private:
 
 Vec3 get(const v1::Vec3& v) { return Vec3{v.x(), v.y(), v.z()}; }
 Viewport get(const v1::Viewport& v) { return Viewport{v.x(), v.y(), v.w(), v.h()}; }
+PixelViewport get(const v1::PixelViewport& v) { return PixelViewport{v.x(), v.y(), v.w(), v.h()}; }
 std::array<double, 2> get(const v1::Vec2& v) { return {v.x(), v.y()}; }
 
 template <typename Repeated>
@@ -406,6 +411,7 @@ Channel get(const v1::Channel& m, const Path& path) {
     Channel c;
     c.name = m.name();
     if (m.has_viewport()) c.viewport = get(m.viewport());
+    if (m.has_pixel_viewport()) c.pixel_viewport = get(m.pixel_viewport());
     c.attributes = get_attributes(m.attributes(), path);
     c.where = path.where();
     return c;
@@ -417,8 +423,7 @@ Window get(const v1::Window& m, const Path& path) {
     if (m.has_viewport()) {
         w.viewport = get(m.viewport());
     } else if (m.has_pixel_viewport()) {
-        const v1::PixelViewport& p = m.pixel_viewport();
-        w.viewport = PixelViewport{p.x(), p.y(), p.w(), p.h()};
+        w.viewport = get(m.pixel_viewport());
     }
     w.attributes = get_attributes(m.attributes(), path);
     for (int i = 0; i < m.channels_size(); ++i)

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "lexer.hpp"
+#include "number_text.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/parse.hpp"
 
@@ -388,15 +389,15 @@ private:
         return result;
     }
 
-    // Equalizer's rule: a window viewport with any value above 1 is in
-    // pixels, otherwise it is a fraction of the screen.
-    WindowViewport window_viewport(const Token& key) {
-        const Viewport v = viewport("window viewport");
+    // Equalizer's rule for windows and channels: a viewport with any value
+    // above 1 is in pixels, otherwise it is a fraction of the parent.
+    WindowViewport pixels_or_fraction(const Token& key, const std::string& owner) {
+        const Viewport v = viewport(owner + " viewport");
         if (v.x <= 1 && v.y <= 1 && v.w <= 1 && v.h <= 1) return v;
         for (double value : {v.x, v.y, v.w, v.h}) {
             if (value != std::floor(value) || std::abs(value) > 2147483647.0)
-                throw ConfigError(where(key), "window viewport in pixels needs integers, got " +
-                                                  std::to_string(value));
+                throw ConfigError(where(key), owner + " viewport in pixels needs integers, got " +
+                                                  detail::number_text(value));
         }
         return PixelViewport{static_cast<int>(v.x), static_cast<int>(v.y), static_cast<int>(v.w),
                              static_cast<int>(v.h)};
@@ -409,7 +410,7 @@ private:
             if (key.text == "name") {
                 result.name = string_value("window name");
             } else if (key.text == "viewport") {
-                result.viewport = window_viewport(key);
+                result.viewport = pixels_or_fraction(key, "window");
             } else if (key.text == "attributes") {
                 result.attributes = attribute_block("window attributes", window_attributes);
             } else {
@@ -426,7 +427,12 @@ private:
             if (key.text == "name") {
                 result.name = string_value("channel name");
             } else if (key.text == "viewport") {
-                result.viewport = viewport("channel viewport");
+                const WindowViewport v = pixels_or_fraction(key, "channel");
+                if (const auto* pixels = std::get_if<PixelViewport>(&v)) {
+                    result.pixel_viewport = *pixels;
+                } else {
+                    result.viewport = std::get<Viewport>(v);
+                }
             } else {
                 result.attributes = attribute_block("channel attributes", channel_attributes);
             }

@@ -1,18 +1,14 @@
-#include <charconv>
 #include <string>
 #include <vector>
 
+#include "number_text.hpp"
 #include "tessera/core/print.hpp"
 
 namespace tessera::core {
 
 namespace {
 
-std::string number(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
+std::string number(double value) { return detail::number_text(value); }
 
 std::string quoted(const std::string& text) {
     std::string out = "\"";
@@ -36,6 +32,10 @@ std::string list(const Values& values) {
 
 std::string list(const Vec3& v) { return list(std::array<double, 3>{v.x, v.y, v.z}); }
 std::string list(const Viewport& v) { return list(std::array<double, 4>{v.x, v.y, v.w, v.h}); }
+
+std::string pixels(const PixelViewport& v) {
+    return list(std::array<int, 4>{v.x, v.y, v.w, v.h});
+}
 
 std::string ref(const Ref& value) {
     if (const int* index = std::get_if<int>(&value)) return std::to_string(*index);
@@ -158,9 +158,8 @@ private:
         open("window");
         name(w.name);
         if (w.viewport) {
-            if (const auto* pixels = std::get_if<PixelViewport>(&*w.viewport)) {
-                line("viewport [ " + std::to_string(pixels->x) + " " + std::to_string(pixels->y) +
-                     " " + std::to_string(pixels->w) + " " + std::to_string(pixels->h) + " ]");
+            if (const auto* p = std::get_if<PixelViewport>(&*w.viewport)) {
+                line("viewport " + pixels(*p));
             } else {
                 line("viewport " + list(std::get<Viewport>(*w.viewport)));
             }
@@ -174,6 +173,7 @@ private:
         open("channel");
         name(c.name);
         if (c.viewport) line("viewport " + list(*c.viewport));
+        if (c.pixel_viewport) line("viewport " + pixels(*c.pixel_viewport));
         attributes(c.attributes);
         close();
     }

@@ -116,7 +116,7 @@ TEST(Parser, WindowViewportAboveOneIsInPixels) {
 
 TEST(Parser, PixelWindowViewportNeedsIntegers) {
     EXPECT_EQ(error_of("server { config { node { pipe { window { viewport [ 0 0 10.5 2 ] } } } } }"),
-              "t.eqc:1:42: window viewport in pixels needs integers, got 10.500000");
+              "t.eqc:1:42: window viewport in pixels needs integers, got 10.5");
 }
 
 TEST(Parser, ReadsObserverLayoutViewCanvasSegment) {

@@ -116,11 +116,15 @@ using Frustum = std::variant<Wall, Projection>;
 struct Channel {
     std::string name;
     std::optional<Viewport> viewport;  // within its window; unset = whole window
+    // Set instead of viewport where the text gives pixels (any value > 1,
+    // Equalizer's rule as for windows).
+    std::optional<PixelViewport> pixel_viewport;
     std::vector<Attribute> attributes;
     SourceLocation where;
     friend bool operator==(const Channel& a, const Channel& b) {
         return a.name == b.name &&
                a.viewport == b.viewport &&
+               a.pixel_viewport == b.pixel_viewport &&
                a.attributes == b.attributes;
     }
 };
