@@ -6,3 +6,7 @@ target_include_directories(tessera_composite PUBLIC include PRIVATE src)
 target_link_libraries(tessera_composite
   PUBLIC tessera_core_headers Threads::Threads
   PRIVATE tessera_warnings)
+
+# Codecs (src/codecs/): LZ4, zstd and TurboJPEG.
+pkg_check_modules(tessera_codec_libs REQUIRED IMPORTED_TARGET GLOBAL liblz4 libzstd libturbojpeg)
+target_link_libraries(tessera_composite PRIVATE PkgConfig::tessera_codec_libs)

@@ -1,0 +1,133 @@
+// Depth: float32 kept as is, or quantized to 24- or 16-bit unsigned
+// normalized, then any lossless codec. Quantization is the only loss:
+// q = round(d * (2^bits - 1)), so a decoded depth is off by at most half a
+// step (plus float32 rounding), i.e. within 1 / (2^bits - 1) of the range.
+//
+// Quantized depth is defined for window depth in [0, 1]; anything else
+// (NaN, infinities, out of range) is refused at encode rather than clamped,
+// because compositing gives NaN a meaning that no quantized value has.
+// float32 carries such depth unchanged.
+//
+// The header's detail byte is the bit depth; the payload is the following
+// codec's complete encoding (its own header included) of the depth32f,
+// depth24 or depth16 plane.
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "codecs/codec_kinds.hpp"
+#include "tessera/composite/codec_header.hpp"
+
+namespace tessera::composite {
+
+namespace {
+
+PlaneFormat quantized_format(int bits) {
+    switch (bits) {
+        case 16: return PlaneFormat::depth16;
+        case 24: return PlaneFormat::depth24;
+        default: return PlaneFormat::depth32f;
+    }
+}
+
+class DepthCodec final : public Codec {
+public:
+    DepthCodec(int bits, std::unique_ptr<Codec> then) : bits_(bits), then_(std::move(then)) {}
+
+    CodecKind kind() const override { return CodecKind::depth; }
+    std::string name() const override {
+        return "depth" + std::to_string(bits_) + "+" + then_->name();
+    }
+    bool lossless() const override { return bits_ == 32; }
+    bool accepts(PlaneFormat format) const override { return format == PlaneFormat::depth32f; }
+
+protected:
+    std::uint8_t detail() const override { return static_cast<std::uint8_t>(bits_); }
+
+    void encode_payload(const PlaneView& plane, std::vector<std::uint8_t>& out) const override {
+        std::vector<std::uint8_t> encoded;
+        if (bits_ == 32) {
+            encoded = then_->encode(plane);
+        } else {
+            const PlaneShape shape{quantized_format(bits_), plane.shape.width, plane.shape.height};
+            const std::vector<std::uint8_t> quantized = quantize(plane, shape);
+            encoded = then_->encode(PlaneView{shape, quantized});
+        }
+        out.insert(out.end(), encoded.begin(), encoded.end());
+    }
+
+    void decode_payload(std::span<const std::uint8_t> payload, const PlaneShape& shape,
+                        std::uint8_t detail, std::span<std::uint8_t> out) const override {
+        if (detail != 16 && detail != 24 && detail != 32) {
+            codec_fail("depth", "decode",
+                       "header states " + std::to_string(detail) + " bits, expected 16, 24 or 32");
+        }
+        EncodedHeader inner;
+        try {
+            inner = read_header(payload);
+        } catch (const CodecError& e) {
+            codec_fail("depth", "decode", std::string("inner encoding: ") + e.what());
+        }
+        if (inner.codec == CodecKind::depth || inner.codec == CodecKind::jpeg) {
+            codec_fail("depth", "decode",
+                       "inner codec " + std::string(to_string(inner.codec)) +
+                           ", expected raw, rle, lz4 or zstd");
+        }
+        const int bits = detail;
+        const PlaneShape quantized{quantized_format(bits), shape.width, shape.height};
+        const auto decoder = make_codec(CodecSpec{.kind = inner.codec});
+        if (bits == 32) {
+            decoder->decode(payload, quantized, out);
+            return;
+        }
+        const std::vector<std::uint8_t> q = decoder->decode(payload, quantized);
+        dequantize(q, bits, out);
+    }
+
+private:
+    std::vector<std::uint8_t> quantize(const PlaneView& plane, const PlaneShape& shape) const {
+        const std::size_t pixels = std::size_t{plane.shape.width} * plane.shape.height;
+        const std::size_t step = bytes_per_pixel(shape.format);
+        const double scale = std::ldexp(1.0, bits_) - 1.0;
+        std::vector<std::uint8_t> q(pixels * step);
+        for (std::size_t i = 0; i < pixels; ++i) {
+            float d;
+            std::memcpy(&d, plane.pixels.data() + 4 * i, sizeof d);
+            if (!(d >= 0.0f && d <= 1.0f)) {
+                codec_fail(name(), "encode",
+                           "depth " + std::to_string(d) + " at pixel (" +
+                               std::to_string(i % plane.shape.width) + ", " +
+                               std::to_string(i / plane.shape.width) +
+                               "), expected window depth in [0, 1]; depth32 carries any float");
+            }
+            const auto v = static_cast<std::uint32_t>(std::lround(double{d} * scale));
+            std::uint8_t* to = q.data() + i * step;
+            for (std::size_t b = 0; b < step; ++b) to[b] = static_cast<std::uint8_t>(v >> (8 * b));
+        }
+        return q;
+    }
+
+    static void dequantize(const std::vector<std::uint8_t>& q, int bits,
+                           std::span<std::uint8_t> out) {
+        const std::size_t step = static_cast<std::size_t>(bits / 8);
+        const std::size_t pixels = out.size() / 4;
+        const double scale = std::ldexp(1.0, bits) - 1.0;
+        for (std::size_t i = 0; i < pixels; ++i) {
+            std::uint32_t v = 0;
+            for (std::size_t b = 0; b < step; ++b) v |= std::uint32_t{q[i * step + b]} << (8 * b);
+            const auto d = static_cast<float>(v / scale);
+            std::memcpy(out.data() + 4 * i, &d, sizeof d);
+        }
+    }
+
+    int bits_;
+    std::unique_ptr<Codec> then_;
+};
+
+}  // namespace
+
+std::unique_ptr<Codec> make_depth_codec(int bits, std::unique_ptr<Codec> then) {
+    return std::make_unique<DepthCodec>(bits, std::move(then));
+}
+
+}  // namespace tessera::composite

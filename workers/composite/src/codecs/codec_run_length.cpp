@@ -1,0 +1,86 @@
+#include "tessera/composite/codec_run_length.hpp"
+
+#include <string>
+
+#include "codecs/codec_kinds.hpp"
+
+namespace tessera::composite::run_length {
+
+namespace {
+
+constexpr std::size_t max_literal = 128;
+constexpr std::size_t min_run = 3;
+constexpr std::size_t max_run = 130;
+constexpr std::uint8_t run_bias = 125;
+
+}  // namespace
+
+void encode(const std::uint8_t* first, std::size_t count, std::size_t stride,
+            std::vector<std::uint8_t>& out) {
+    const auto at = [&](std::size_t i) { return first[i * stride]; };
+    const auto run_starts = [&](std::size_t i) {
+        return i + 2 < count && at(i) == at(i + 1) && at(i) == at(i + 2);
+    };
+    out.reserve(out.size() + max_encoded_size(count));
+    std::size_t i = 0;
+    while (i < count) {
+        if (run_starts(i)) {
+            const std::uint8_t value = at(i);
+            std::size_t run = min_run;
+            while (i + run < count && run < max_run && at(i + run) == value) ++run;
+            out.push_back(static_cast<std::uint8_t>(run + run_bias));
+            out.push_back(value);
+            i += run;
+            continue;
+        }
+        const std::size_t start = i;
+        while (i < count && i - start < max_literal && !run_starts(i)) ++i;
+        out.push_back(static_cast<std::uint8_t>(i - start - 1));
+        for (std::size_t j = start; j < i; ++j) out.push_back(at(j));
+    }
+}
+
+void decode(std::span<const std::uint8_t> in, std::uint8_t* first, std::size_t count,
+            std::size_t stride, std::string_view codec) {
+    std::size_t pos = 0;
+    std::size_t written = 0;
+    while (written < count) {
+        if (pos >= in.size()) {
+            codec_fail(codec, "decode",
+                       "run-length stream ends after " + std::to_string(written) +
+                           " bytes, expected " + std::to_string(count));
+        }
+        const std::uint8_t control = in[pos++];
+        const bool run = control >= max_literal;
+        const std::size_t length = run ? std::size_t{control} - run_bias : std::size_t{control} + 1;
+        if (length > count - written) {
+            codec_fail(codec, "decode",
+                       "run-length token of " + std::to_string(length) + " bytes at offset " +
+                           std::to_string(pos - 1) + " overruns the plane: " +
+                           std::to_string(count - written) + " bytes left");
+        }
+        const std::size_t needs = run ? 1 : length;
+        if (needs > in.size() - pos) {
+            codec_fail(codec, "decode",
+                       "run-length stream truncated at offset " + std::to_string(pos) +
+                           ": token needs " + std::to_string(needs) + " bytes, got " +
+                           std::to_string(in.size() - pos));
+        }
+        std::uint8_t* to = first + written * stride;
+        if (run) {
+            const std::uint8_t value = in[pos++];
+            for (std::size_t j = 0; j < length; ++j) to[j * stride] = value;
+        } else {
+            for (std::size_t j = 0; j < length; ++j) to[j * stride] = in[pos + j];
+            pos += length;
+        }
+        written += length;
+    }
+    if (pos != in.size()) {
+        codec_fail(codec, "decode",
+                   "run-length stream has " + std::to_string(in.size() - pos) +
+                       " trailing bytes after the plane's " + std::to_string(count));
+    }
+}
+
+}  // namespace tessera::composite::run_length
