@@ -67,4 +67,10 @@ inline int max_byte_difference(const Image& a, const Image& b) {
     return worst;
 }
 
+// Depth buffers compared bit for bit, so NaN equals NaN.
+inline bool same_depth_bits(const Image& a, const Image& b) {
+    return a.depth.size() == b.depth.size() &&
+           std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+}
+
 }  // namespace tessera::composite::testing

@@ -47,7 +47,7 @@ inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput>
         }
         const Image& image = *sorted[i].image;
         validate(image, input.c_str());
-        if (!covers(image.viewport, region)) {
+        if (!region.empty() && !covers(image.viewport, region)) {
             throw std::invalid_argument(input + ": viewport " + describe(image.viewport) +
                                         " does not cover the region " + describe(region));
         }

@@ -61,6 +61,8 @@ void copy_area(const Image& source, Image& target, const PixelViewport& area,
 void assemble_tile(const Image& tile, Image& destination, int threads) {
     validate(tile, "assemble_tile: tile");
     validate(destination, "assemble_tile: destination");
+    // A tile without pixels has no buffers to compare, and places nothing.
+    if (tile.viewport.empty()) return;
     require_same_layout(tile, destination, "assemble_tile");
     const PixelViewport area = intersect(tile.viewport, destination.viewport);
     if (area.empty()) return;

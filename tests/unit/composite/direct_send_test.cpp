@@ -1,0 +1,65 @@
+#include "tessera/composite/direct_send.hpp"
+
+#include <gtest/gtest.h>
+
+#include "schedule_harness.hpp"
+#include "tessera/composite/roi.hpp"
+
+namespace tessera::composite {
+namespace {
+
+const testing::ScheduleFunction schedule = [](Communicator& c, const Image& local, CompositeOp op,
+                                              int threads) {
+    return direct_send(c, local, op, threads);
+};
+
+class DirectSendOddProcessCounts : public ::testing::TestWithParam<int> {};
+
+TEST_P(DirectSendOddProcessCounts, DepthEqualsTheSequentialCompositeBitForBit) {
+    const auto images = testing::depth_images(GetParam(), {0, 0, 97, 61});
+    const Image expected = composite_images(images, CompositeOp::depth);
+    const Image result = testing::run_schedule(schedule, images, CompositeOp::depth);
+    EXPECT_EQ(result.viewport, expected.viewport);
+    EXPECT_EQ(result.color, expected.color);
+    EXPECT_TRUE(testing::same_depth_bits(result, expected));
+    EXPECT_EQ(detect_roi(result), detect_roi(expected));
+}
+
+TEST_P(DirectSendOddProcessCounts, AlphaEqualsTheSequentialCompositeBitForBit) {
+    const auto images = testing::alpha_images(GetParam(), {0, 0, 97, 61});
+    const Image expected = composite_images(images, CompositeOp::alpha);
+    const Image result = testing::run_schedule(schedule, images, CompositeOp::alpha);
+    EXPECT_EQ(result.color, expected.color);
+}
+
+INSTANTIATE_TEST_SUITE_P(Participants, DirectSendOddProcessCounts,
+                         ::testing::Values(1, 2, 3, 4, 5, 7, 8));
+
+TEST(DirectSend, OddImageSizes) {
+    // Fewer rows than participants leaves some bands empty.
+    for (PixelViewport viewport : {PixelViewport{0, 0, 1, 1}, PixelViewport{3, 4, 5, 3},
+                                   PixelViewport{0, 0, 33, 7}}) {
+        const auto images = testing::depth_images(7, viewport);
+        const Image expected = composite_images(images, CompositeOp::depth);
+        const Image result = testing::run_schedule(schedule, images, CompositeOp::depth, 2);
+        EXPECT_EQ(result.color, expected.color);
+        EXPECT_TRUE(testing::same_depth_bits(result, expected));
+    }
+}
+
+TEST(DirectSend, BlankTiles) {
+    std::vector<Image> images(5, make_image({0, 0, 40, 30}, ColorFormat::rgba8, true));
+    const Image result = testing::run_schedule(schedule, images, CompositeOp::depth);
+    EXPECT_TRUE(result.roi.empty());
+    EXPECT_EQ(result.color, images[0].color);
+    EXPECT_EQ(result.depth, images[0].depth);
+}
+
+TEST(DirectSend, FailsOnEveryRankWhenOneImageIsBroken) {
+    auto images = testing::depth_images(3, {0, 0, 10, 10});
+    images[1].depth.clear();
+    EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tessera::composite
