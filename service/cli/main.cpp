@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     tessera::cli::PlanOptions plan;
     std::string window;
     auto* plan_command = app.add_subcommand("plan", "print the plan of one frame of a config");
+    plan_command->fallthrough();
     plan_command->add_option("CONFIG", plan.config, "the .eqc config file")->required();
     plan_command->add_option("--frame", plan.frame, "the frame number");
     plan_command

@@ -12,6 +12,7 @@
 #include "tessera/core/frame_plan_text.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/core/validate.hpp"
 
 namespace tessera::cli {
 
@@ -45,6 +46,7 @@ int run_plan(const PlanOptions& options, std::ostream& out, std::ostream& err) {
     text << file.rdbuf();
     try {
         const core::ConfigFile config = core::parse_config(text.str(), options.config);
+        core::validate(config);
         core::PlanRequest request;
         request.frame = options.frame;
         request.window = options.window;
