@@ -315,26 +315,34 @@ std::vector<Attribute> get_attributes(const Repeated& attributes, const Path& pa
 
 Ref get(const v1::Ref& ref, const Path& path) {
     switch (ref.ref_case()) {
-        case v1::Ref::kIndex: return ref.index();
-        case v1::Ref::kName: return ref.name();
-        default: path.fail("reference holds neither index nor name");
+        case v1::Ref::kIndex:
+            return ref.index();
+        case v1::Ref::kName:
+            return ref.name();
+        default:
+            path.fail("reference holds neither index nor name");
     }
 }
 
 template <typename Mask, typename Set, typename Convert>
 Mask get_mask(const Set& set, const Path& path, Convert convert) {
     Mask mask;
-    for (int i = 0; i < set.values_size(); ++i) mask = mask | convert(set.values(i), path("values", i));
+    for (int i = 0; i < set.values_size(); ++i)
+        mask = mask | convert(set.values(i), path("values", i));
     return mask;
 }
 
 EyeMask get(const v1::EyeSet& set, const Path& path) {
     return get_mask<EyeMask>(set, path, [](int value, const Path& at) -> EyeMask {
         switch (value) {
-            case v1::EYE_CYCLOP: return Eye::cyclop;
-            case v1::EYE_LEFT: return Eye::left;
-            case v1::EYE_RIGHT: return Eye::right;
-            default: at.fail("eye unspecified; expected one of: EYE_CYCLOP, EYE_LEFT, EYE_RIGHT");
+            case v1::EYE_CYCLOP:
+                return Eye::cyclop;
+            case v1::EYE_LEFT:
+                return Eye::left;
+            case v1::EYE_RIGHT:
+                return Eye::right;
+            default:
+                at.fail("eye unspecified; expected one of: EYE_CYCLOP, EYE_LEFT, EYE_RIGHT");
         }
     });
 }
@@ -342,10 +350,14 @@ EyeMask get(const v1::EyeSet& set, const Path& path) {
 TaskMask get(const v1::TaskSet& set, const Path& path) {
     return get_mask<TaskMask>(set, path, [](int value, const Path& at) -> TaskMask {
         switch (value) {
-            case v1::TASK_CLEAR: return Task::clear;
-            case v1::TASK_DRAW: return Task::draw;
-            case v1::TASK_ASSEMBLE: return Task::assemble;
-            case v1::TASK_READBACK: return Task::readback;
+            case v1::TASK_CLEAR:
+                return Task::clear;
+            case v1::TASK_DRAW:
+                return Task::draw;
+            case v1::TASK_ASSEMBLE:
+                return Task::assemble;
+            case v1::TASK_READBACK:
+                return Task::readback;
             default:
                 at.fail(
                     "task unspecified; expected one of: TASK_CLEAR, TASK_DRAW, TASK_ASSEMBLE, "
@@ -357,9 +369,12 @@ TaskMask get(const v1::TaskSet& set, const Path& path) {
 BufferMask get(const v1::BufferSet& set, const Path& path) {
     return get_mask<BufferMask>(set, path, [](int value, const Path& at) -> BufferMask {
         switch (value) {
-            case v1::BUFFER_COLOR: return Buffer::color;
-            case v1::BUFFER_DEPTH: return Buffer::depth;
-            default: at.fail("buffer unspecified; expected one of: BUFFER_COLOR, BUFFER_DEPTH");
+            case v1::BUFFER_COLOR:
+                return Buffer::color;
+            case v1::BUFFER_DEPTH:
+                return Buffer::depth;
+            default:
+                at.fail("buffer unspecified; expected one of: BUFFER_COLOR, BUFFER_DEPTH");
         }
     });
 }
@@ -370,10 +385,14 @@ Wall get(const v1::Wall& m, const Path& path) {
     if (!m.has_top_left()) (path / "top_left").fail("missing wall corner");
     Wall wall{get(m.bottom_left()), get(m.bottom_right()), get(m.top_left()), Wall::Type::fixed};
     switch (m.type()) {
-        case v1::WALL_TYPE_FIXED: break;
-        case v1::WALL_TYPE_HMD: wall.type = Wall::Type::hmd; break;
+        case v1::WALL_TYPE_FIXED:
+            break;
+        case v1::WALL_TYPE_HMD:
+            wall.type = Wall::Type::hmd;
+            break;
         default:
-            (path / "type").fail("wall type unspecified; expected one of: WALL_TYPE_FIXED, WALL_TYPE_HMD");
+            (path / "type")
+                .fail("wall type unspecified; expected one of: WALL_TYPE_FIXED, WALL_TYPE_HMD");
     }
     return wall;
 }
@@ -467,10 +486,16 @@ View get(const v1::View& m, const Path& path) {
     if (m.has_observer()) v.observer = get(m.observer(), path / "observer");
     if (m.has_mode()) {
         switch (m.mode()) {
-            case v1::VIEW_MODE_MONO: v.mode = View::Mode::mono; break;
-            case v1::VIEW_MODE_STEREO: v.mode = View::Mode::stereo; break;
+            case v1::VIEW_MODE_MONO:
+                v.mode = View::Mode::mono;
+                break;
+            case v1::VIEW_MODE_STEREO:
+                v.mode = View::Mode::stereo;
+                break;
             default:
-                (path / "mode").fail("view mode unspecified; expected one of: VIEW_MODE_MONO, VIEW_MODE_STEREO");
+                (path / "mode")
+                    .fail(
+                        "view mode unspecified; expected one of: VIEW_MODE_MONO, VIEW_MODE_STEREO");
         }
     }
     if (m.has_viewport()) v.viewport = get(m.viewport());
@@ -509,13 +534,18 @@ Canvas get(const v1::Canvas& m, const Path& path) {
     for (int i = 0; i < m.layouts_size(); ++i) {
         const v1::CanvasLayout& l = m.layouts(i);
         switch (l.layout_case()) {
-            case v1::CanvasLayout::kIndex: c.layouts.emplace_back(l.index()); break;
-            case v1::CanvasLayout::kName: c.layouts.emplace_back(l.name()); break;
+            case v1::CanvasLayout::kIndex:
+                c.layouts.emplace_back(l.index());
+                break;
+            case v1::CanvasLayout::kName:
+                c.layouts.emplace_back(l.name());
+                break;
             case v1::CanvasLayout::kOff:
                 if (!l.off()) path("layouts", i).fail("\"off\" must be true when given");
                 c.layouts.emplace_back(layout_off);
                 break;
-            default: path("layouts", i).fail("layout holds neither index, name nor off");
+            default:
+                path("layouts", i).fail("layout holds neither index, name nor off");
         }
     }
     c.frustum = get_frustum(m, path);
@@ -533,10 +563,17 @@ Frame get(const v1::Frame& m, const Path& path) {
     if (m.has_viewport()) f.viewport = get(m.viewport());
     if (m.has_type()) {
         switch (m.type()) {
-            case v1::FRAME_TYPE_MEMORY: f.type = Frame::Type::memory; break;
-            case v1::FRAME_TYPE_TEXTURE: f.type = Frame::Type::texture; break;
+            case v1::FRAME_TYPE_MEMORY:
+                f.type = Frame::Type::memory;
+                break;
+            case v1::FRAME_TYPE_TEXTURE:
+                f.type = Frame::Type::texture;
+                break;
             default:
-                (path / "type").fail("frame type unspecified; expected one of: FRAME_TYPE_MEMORY, FRAME_TYPE_TEXTURE");
+                (path / "type")
+                    .fail(
+                        "frame type unspecified; expected one of: FRAME_TYPE_MEMORY, "
+                        "FRAME_TYPE_TEXTURE");
         }
     }
     if (m.has_zoom()) f.zoom = get(m.zoom());
@@ -556,7 +593,8 @@ Equalizer get(const v1::Equalizer& m, const Path& path) {
     }
     if (m.has_damping()) e.damping = m.damping();
     if (m.has_framerate()) e.framerate = m.framerate();
-    if (m.has_tile_size()) e.tile_size = std::array<int, 2>{m.tile_size().width(), m.tile_size().height()};
+    if (m.has_tile_size())
+        e.tile_size = std::array<int, 2>{m.tile_size().width(), m.tile_size().height()};
     e.attributes = get_attributes(m.attributes(), path);
     e.where = path.where();
     return e;
@@ -582,7 +620,8 @@ Compound get(const v1::Compound& m, const Path& path) {
             c.channel_where = at.where();
             break;
         }
-        default: break;
+        default:
+            break;
     }
     if (m.has_tasks()) c.tasks = get(m.tasks(), path / "tasks");
     if (m.has_buffers()) c.buffers = get(m.buffers(), path / "buffers");
@@ -593,10 +632,17 @@ Compound get(const v1::Compound& m, const Path& path) {
     if (m.has_swap_barrier()) c.swap_barrier = get(m.swap_barrier(), path / "swap_barrier");
     if (m.has_compositing()) {
         switch (m.compositing()) {
-            case v1::COMPOSITING_DIRECT_SEND: c.compositing = Compositing::direct_send; break;
-            case v1::COMPOSITING_BINARY_SWAP: c.compositing = Compositing::binary_swap; break;
+            case v1::COMPOSITING_DIRECT_SEND:
+                c.compositing = Compositing::direct_send;
+                break;
+            case v1::COMPOSITING_BINARY_SWAP:
+                c.compositing = Compositing::binary_swap;
+                break;
             default:
-                (path / "compositing").fail("compositing unspecified; expected one of: COMPOSITING_DIRECT_SEND, COMPOSITING_BINARY_SWAP");
+                (path / "compositing")
+                    .fail(
+                        "compositing unspecified; expected one of: COMPOSITING_DIRECT_SEND, "
+                        "COMPOSITING_BINARY_SWAP");
         }
     }
     for (int i = 0; i < m.input_frames_size(); ++i)
@@ -681,7 +727,8 @@ ConfigFile config_from_json(std::string_view json) {
     const auto status = google::protobuf::util::JsonStringToMessage(
         google::protobuf::StringPiece(json.data(), json.size()), &message, options);
     if (!status.ok())
-        throw ConfigError(SourceLocation{}, "invalid config JSON: " + std::string(status.message()));
+        throw ConfigError(SourceLocation{},
+                          "invalid config JSON: " + std::string(status.message()));
     return from_proto(message);
 }
 

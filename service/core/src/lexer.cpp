@@ -39,7 +39,8 @@ public:
                 token.kind = Token::Kind::character;
                 token.text = quoted('\'', token);
                 if (token.text.size() != 1)
-                    fail(token, "a character literal holds one character, got '" + token.text + "'");
+                    fail(token,
+                         "a character literal holds one character, got '" + token.text + "'");
             } else if (starts_number()) {
                 number(token);
             } else if (is_word_char(c)) {
@@ -79,8 +80,7 @@ private:
     }
 
     bool starts_header() const {
-        return text_.substr(pos_, header_.size()) == header_ &&
-               !is_word_char(peek(header_.size()));
+        return text_.substr(pos_, header_.size()) == header_ && !is_word_char(peek(header_.size()));
     }
 
     void skip_blanks_and_comments() {
@@ -164,13 +164,20 @@ private:
 
     Token::Kind punctuation(char c) {
         switch (c) {
-            case '{': return Token::Kind::open_brace;
-            case '}': return Token::Kind::close_brace;
-            case '[': return Token::Kind::open_bracket;
-            case ']': return Token::Kind::close_bracket;
-            case '(': return Token::Kind::open_paren;
-            case ')': return Token::Kind::close_paren;
-            default: break;
+            case '{':
+                return Token::Kind::open_brace;
+            case '}':
+                return Token::Kind::close_brace;
+            case '[':
+                return Token::Kind::open_bracket;
+            case ']':
+                return Token::Kind::close_bracket;
+            case '(':
+                return Token::Kind::open_paren;
+            case ')':
+                return Token::Kind::close_paren;
+            default:
+                break;
         }
         Token at;
         at.line = line_;
@@ -192,11 +199,16 @@ private:
 
 std::string describe(const Token& token) {
     switch (token.kind) {
-        case Token::Kind::end: return "end of file";
-        case Token::Kind::string: return "string \"" + token.text + "\"";
-        case Token::Kind::character: return "character '" + token.text + "'";
-        case Token::Kind::number: return "number " + token.text;
-        default: return "\"" + token.text + "\"";
+        case Token::Kind::end:
+            return "end of file";
+        case Token::Kind::string:
+            return "string \"" + token.text + "\"";
+        case Token::Kind::character:
+            return "character '" + token.text + "'";
+        case Token::Kind::number:
+            return "number " + token.text;
+        default:
+            return "\"" + token.text + "\"";
     }
 }
 

@@ -22,54 +22,76 @@ using Keywords = std::initializer_list<std::string_view>;
 // Attribute names Equalizer accepts in each `attributes { }` block.
 const Keywords config_attributes = {"eye_base", "robustness"};
 const Keywords node_attributes = {"thread_model",   "launch_command", "launch_command_quote",
-                                      "launch_timeout", "hint_affinity",  "hint_statistics"};
+                                  "launch_timeout", "hint_affinity",  "hint_statistics"};
 const Keywords pipe_attributes = {"hint_thread", "hint_affinity", "hint_cuda_GL_interop"};
 const Keywords window_attributes = {
-    "hint_stereo",       "hint_doublebuffer", "hint_fullscreen",    "hint_decoration",
-    "hint_swapsync",     "hint_drawable",     "hint_statistics",    "hint_screensaver",
-    "hint_grab_pointer", "hint_core_profile", "hint_opengl_major",  "hint_opengl_minor",
-    "planes_color",      "planes_alpha",      "planes_depth",       "planes_stencil",
+    "hint_stereo",       "hint_doublebuffer",  "hint_fullscreen",   "hint_decoration",
+    "hint_swapsync",     "hint_drawable",      "hint_statistics",   "hint_screensaver",
+    "hint_grab_pointer", "hint_core_profile",  "hint_opengl_major", "hint_opengl_minor",
+    "planes_color",      "planes_alpha",       "planes_depth",      "planes_stencil",
     "planes_accum",      "planes_accum_alpha", "planes_samples"};
 const Keywords channel_attributes = {"hint_statistics", "hint_sendtoken", "dump_image"};
 const Keywords view_attributes = {"deflect_host", "displaycluster"};
 const Keywords compound_attributes = {"stereo_mode", "stereo_anaglyph_left_mask",
-                                          "stereo_anaglyph_right_mask", "update_FOV"};
-const Keywords observer_keys = {"name",          "eye_base",       "eye_left",
-                                    "eye_right",     "eye_cyclop",     "focus_distance",
-                                    "focus_mode",    "opencv_camera",  "vrpn_tracker"};
+                                      "stereo_anaglyph_right_mask", "update_FOV"};
+const Keywords observer_keys = {"name",       "eye_base",      "eye_left",
+                                "eye_right",  "eye_cyclop",    "focus_distance",
+                                "focus_mode", "opencv_camera", "vrpn_tracker"};
 const Keywords load_equalizer_keys = {"mode", "damping", "boundary", "resistance",
-                                          "assemble_only_limit"};
+                                      "assemble_only_limit"};
 const Keywords dfr_equalizer_keys = {"framerate", "damping"};
 const Keywords tile_equalizer_keys = {"name", "size"};
 const Keywords no_keys = {};
-const Keywords connection_settings = {"type",     "hostname", "interface",
-                                          "port",     "filename", "bandwidth",
-                                          "TCPIP_port", "PIPE_filename"};
-const Keywords global_attributes = {
-    "EQ_CONNECTION_SATTR_HOSTNAME",     "EQ_CONNECTION_SATTR_LAUNCH_COMMAND",
-    "EQ_CONNECTION_CATTR_LAUNCH_COMMAND_QUOTE", "EQ_CONNECTION_IATTR_LAUNCH_TIMEOUT",
-    "EQ_CONNECTION_IATTR_TYPE",         "EQ_CONNECTION_IATTR_TCPIP_PORT",
-    "EQ_CONNECTION_IATTR_PORT",         "EQ_CONNECTION_SATTR_PIPE_FILENAME",
-    "EQ_CONNECTION_SATTR_FILENAME",     "EQ_CONNECTION_IATTR_BANDWIDTH",
-    "EQ_CONFIG_FATTR_EYE_BASE",         "EQ_CONFIG_IATTR_ROBUSTNESS",
-    "EQ_NODE_SATTR_LAUNCH_COMMAND",     "EQ_NODE_CATTR_LAUNCH_COMMAND_QUOTE",
-    "EQ_NODE_IATTR_THREAD_MODEL",       "EQ_NODE_IATTR_HINT_AFFINITY",
-    "EQ_NODE_IATTR_LAUNCH_TIMEOUT",     "EQ_NODE_IATTR_HINT_STATISTICS",
-    "EQ_PIPE_IATTR_HINT_THREAD",        "EQ_PIPE_IATTR_HINT_AFFINITY",
-    "EQ_PIPE_IATTR_HINT_CUDA_GL_INTEROP", "EQ_VIEW_SATTR_DISPLAYCLUSTER",
-    "EQ_WINDOW_IATTR_HINT_CORE_PROFILE", "EQ_WINDOW_IATTR_HINT_OPENGL_MAJOR",
-    "EQ_WINDOW_IATTR_HINT_OPENGL_MINOR", "EQ_WINDOW_IATTR_HINT_STEREO",
-    "EQ_WINDOW_IATTR_HINT_DOUBLEBUFFER", "EQ_WINDOW_IATTR_HINT_FULLSCREEN",
-    "EQ_WINDOW_IATTR_HINT_DECORATION",  "EQ_WINDOW_IATTR_HINT_SWAPSYNC",
-    "EQ_WINDOW_IATTR_HINT_DRAWABLE",    "EQ_WINDOW_IATTR_HINT_STATISTICS",
-    "EQ_WINDOW_IATTR_HINT_SCREENSAVER", "EQ_WINDOW_IATTR_HINT_GRAB_POINTER",
-    "EQ_WINDOW_IATTR_PLANES_COLOR",     "EQ_WINDOW_IATTR_PLANES_ALPHA",
-    "EQ_WINDOW_IATTR_PLANES_DEPTH",     "EQ_WINDOW_IATTR_PLANES_STENCIL",
-    "EQ_WINDOW_IATTR_PLANES_ACCUM",     "EQ_WINDOW_IATTR_PLANES_ACCUM_ALPHA",
-    "EQ_WINDOW_IATTR_PLANES_SAMPLES",   "EQ_CHANNEL_IATTR_HINT_STATISTICS",
-    "EQ_CHANNEL_IATTR_HINT_SENDTOKEN",  "EQ_CHANNEL_SATTR_DUMP_IMAGE",
-    "EQ_COMPOUND_IATTR_STEREO_MODE",    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_LEFT_MASK",
-    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_RIGHT_MASK", "EQ_COMPOUND_IATTR_UPDATE_FOV"};
+const Keywords connection_settings = {"type",     "hostname",  "interface",  "port",
+                                      "filename", "bandwidth", "TCPIP_port", "PIPE_filename"};
+const Keywords global_attributes = {"EQ_CONNECTION_SATTR_HOSTNAME",
+                                    "EQ_CONNECTION_SATTR_LAUNCH_COMMAND",
+                                    "EQ_CONNECTION_CATTR_LAUNCH_COMMAND_QUOTE",
+                                    "EQ_CONNECTION_IATTR_LAUNCH_TIMEOUT",
+                                    "EQ_CONNECTION_IATTR_TYPE",
+                                    "EQ_CONNECTION_IATTR_TCPIP_PORT",
+                                    "EQ_CONNECTION_IATTR_PORT",
+                                    "EQ_CONNECTION_SATTR_PIPE_FILENAME",
+                                    "EQ_CONNECTION_SATTR_FILENAME",
+                                    "EQ_CONNECTION_IATTR_BANDWIDTH",
+                                    "EQ_CONFIG_FATTR_EYE_BASE",
+                                    "EQ_CONFIG_IATTR_ROBUSTNESS",
+                                    "EQ_NODE_SATTR_LAUNCH_COMMAND",
+                                    "EQ_NODE_CATTR_LAUNCH_COMMAND_QUOTE",
+                                    "EQ_NODE_IATTR_THREAD_MODEL",
+                                    "EQ_NODE_IATTR_HINT_AFFINITY",
+                                    "EQ_NODE_IATTR_LAUNCH_TIMEOUT",
+                                    "EQ_NODE_IATTR_HINT_STATISTICS",
+                                    "EQ_PIPE_IATTR_HINT_THREAD",
+                                    "EQ_PIPE_IATTR_HINT_AFFINITY",
+                                    "EQ_PIPE_IATTR_HINT_CUDA_GL_INTEROP",
+                                    "EQ_VIEW_SATTR_DISPLAYCLUSTER",
+                                    "EQ_WINDOW_IATTR_HINT_CORE_PROFILE",
+                                    "EQ_WINDOW_IATTR_HINT_OPENGL_MAJOR",
+                                    "EQ_WINDOW_IATTR_HINT_OPENGL_MINOR",
+                                    "EQ_WINDOW_IATTR_HINT_STEREO",
+                                    "EQ_WINDOW_IATTR_HINT_DOUBLEBUFFER",
+                                    "EQ_WINDOW_IATTR_HINT_FULLSCREEN",
+                                    "EQ_WINDOW_IATTR_HINT_DECORATION",
+                                    "EQ_WINDOW_IATTR_HINT_SWAPSYNC",
+                                    "EQ_WINDOW_IATTR_HINT_DRAWABLE",
+                                    "EQ_WINDOW_IATTR_HINT_STATISTICS",
+                                    "EQ_WINDOW_IATTR_HINT_SCREENSAVER",
+                                    "EQ_WINDOW_IATTR_HINT_GRAB_POINTER",
+                                    "EQ_WINDOW_IATTR_PLANES_COLOR",
+                                    "EQ_WINDOW_IATTR_PLANES_ALPHA",
+                                    "EQ_WINDOW_IATTR_PLANES_DEPTH",
+                                    "EQ_WINDOW_IATTR_PLANES_STENCIL",
+                                    "EQ_WINDOW_IATTR_PLANES_ACCUM",
+                                    "EQ_WINDOW_IATTR_PLANES_ACCUM_ALPHA",
+                                    "EQ_WINDOW_IATTR_PLANES_SAMPLES",
+                                    "EQ_CHANNEL_IATTR_HINT_STATISTICS",
+                                    "EQ_CHANNEL_IATTR_HINT_SENDTOKEN",
+                                    "EQ_CHANNEL_SATTR_DUMP_IMAGE",
+                                    "EQ_COMPOUND_IATTR_STEREO_MODE",
+                                    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_LEFT_MASK",
+                                    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_RIGHT_MASK",
+                                    "EQ_COMPOUND_IATTR_UPDATE_FOV"};
 
 bool contains(Keywords keys, std::string_view word) {
     return std::find(keys.begin(), keys.end(), word) != keys.end();
@@ -251,22 +273,22 @@ private:
     }
 
     EyeMask eyes(std::string_view context) {
-        return EyeMask::from_bits(flags(context, {"CYCLOP", "LEFT", "RIGHT"},
-                                        {static_cast<std::uint8_t>(Eye::cyclop),
-                                         static_cast<std::uint8_t>(Eye::left),
-                                         static_cast<std::uint8_t>(Eye::right)}));
+        return EyeMask::from_bits(
+            flags(context, {"CYCLOP", "LEFT", "RIGHT"},
+                  {static_cast<std::uint8_t>(Eye::cyclop), static_cast<std::uint8_t>(Eye::left),
+                   static_cast<std::uint8_t>(Eye::right)}));
     }
     TaskMask tasks(std::string_view context) {
-        return TaskMask::from_bits(flags(context, {"CLEAR", "DRAW", "ASSEMBLE", "READBACK"},
-                                         {static_cast<std::uint8_t>(Task::clear),
-                                          static_cast<std::uint8_t>(Task::draw),
-                                          static_cast<std::uint8_t>(Task::assemble),
-                                          static_cast<std::uint8_t>(Task::readback)}));
+        return TaskMask::from_bits(
+            flags(context, {"CLEAR", "DRAW", "ASSEMBLE", "READBACK"},
+                  {static_cast<std::uint8_t>(Task::clear), static_cast<std::uint8_t>(Task::draw),
+                   static_cast<std::uint8_t>(Task::assemble),
+                   static_cast<std::uint8_t>(Task::readback)}));
     }
     BufferMask buffers(std::string_view context) {
-        return BufferMask::from_bits(flags(context, {"COLOR", "DEPTH"},
-                                           {static_cast<std::uint8_t>(Buffer::color),
-                                            static_cast<std::uint8_t>(Buffer::depth)}));
+        return BufferMask::from_bits(flags(
+            context, {"COLOR", "DEPTH"},
+            {static_cast<std::uint8_t>(Buffer::color), static_cast<std::uint8_t>(Buffer::depth)}));
     }
 
     // `0` or `"name"`.
@@ -282,10 +304,13 @@ private:
     std::string attribute_value(std::string_view context) {
         const Token token = next();
         switch (token.kind) {
-            case Kind::string: return quote(token.text, '"');
-            case Kind::character: return quote(token.text, '\'');
+            case Kind::string:
+                return quote(token.text, '"');
+            case Kind::character:
+                return quote(token.text, '\'');
             case Kind::number:
-            case Kind::word: return token.text;
+            case Kind::word:
+                return token.text;
             case Kind::open_bracket: {
                 std::string list = "[";
                 for (;;) {
@@ -296,7 +321,8 @@ private:
                     list += " " + item.text;
                 }
             }
-            default: unexpected(token, context, "a value");
+            default:
+                unexpected(token, context, "a value");
         }
     }
 
@@ -445,14 +471,13 @@ private:
     Observer observer(const Token& keyword) {
         Observer result;
         result.where = where(keyword);
-        block("observer", observer_keys,
-              [&](const Token& key) {
-                  if (key.text == "name") {
-                      result.name = string_value("observer name");
-                  } else {
-                      result.attributes.push_back(attribute(key, "observer"));
-                  }
-              });
+        block("observer", observer_keys, [&](const Token& key) {
+            if (key.text == "name") {
+                result.name = string_value("observer name");
+            } else {
+                result.attributes.push_back(attribute(key, "observer"));
+            }
+        });
         return result;
     }
 
@@ -481,7 +506,7 @@ private:
                 result.top_left = vec3(context + " top_left");
             } else {
                 result.type = choice(context + " type", {"fixed", "HMD"}) == 0 ? Wall::Type::fixed
-                                                                                : Wall::Type::hmd;
+                                                                               : Wall::Type::hmd;
             }
         });
         return result;
@@ -644,21 +669,20 @@ private:
     }
 
     Equalizer equalizer(const Token& keyword) {
-        static const Keywords kinds = {"load_equalizer",      "tree_equalizer",
-                                           "view_equalizer",      "framerate_equalizer",
-                                           "DFR_equalizer",       "monitor_equalizer",
-                                           "tile_equalizer"};
+        static const Keywords kinds = {"load_equalizer",      "tree_equalizer", "view_equalizer",
+                                       "framerate_equalizer", "DFR_equalizer",  "monitor_equalizer",
+                                       "tile_equalizer"};
         Equalizer result;
         result.where = where(keyword);
         result.kind = static_cast<Equalizer::Kind>(
             std::find(kinds.begin(), kinds.end(), keyword.text) - kinds.begin());
         const std::string context = keyword.text;
-        const Keywords& keys = result.kind == Equalizer::Kind::load ||
-                                       result.kind == Equalizer::Kind::tree
-                                   ? load_equalizer_keys
-                               : result.kind == Equalizer::Kind::dfr  ? dfr_equalizer_keys
-                               : result.kind == Equalizer::Kind::tile ? tile_equalizer_keys
-                                                                      : no_keys;
+        const Keywords& keys =
+            result.kind == Equalizer::Kind::load || result.kind == Equalizer::Kind::tree
+                ? load_equalizer_keys
+            : result.kind == Equalizer::Kind::dfr  ? dfr_equalizer_keys
+            : result.kind == Equalizer::Kind::tile ? tile_equalizer_keys
+                                                   : no_keys;
         block(context, keys, [&](const Token& key) {
             if (key.text == "mode") {
                 result.mode = static_cast<Equalizer::Mode>(
@@ -682,8 +706,7 @@ private:
         const std::string context = "compound " + keyword.text;
         expect(Kind::open_bracket, context, "\"[\"");
         for (std::size_t i = 0; i < count; ++i) result.values[i] = integer(context);
-        expect(Kind::close_bracket, context,
-               "\"]\" after " + std::to_string(count) + " integers");
+        expect(Kind::close_bracket, context, "\"]\" after " + std::to_string(count) + " integers");
         return result;
     }
 
@@ -691,13 +714,34 @@ private:
         Compound result;
         result.where = where(keyword);
         block("compound",
-              {"name",           "channel",        "task",           "buffer",
-               "buffers",        "viewport",       "range",          "eye",
-               "wall",           "projection",     "swapbarrier",    "inputframe",
-               "outputframe",    "load_equalizer", "tree_equalizer", "view_equalizer",
-               "framerate_equalizer", "DFR_equalizer", "monitor_equalizer", "tile_equalizer",
-               "attributes",     "period",         "phase",          "pixel",
-               "subpixel",       "zoom",           "compositing",    "compound"},
+              {"name",
+               "channel",
+               "task",
+               "buffer",
+               "buffers",
+               "viewport",
+               "range",
+               "eye",
+               "wall",
+               "projection",
+               "swapbarrier",
+               "inputframe",
+               "outputframe",
+               "load_equalizer",
+               "tree_equalizer",
+               "view_equalizer",
+               "framerate_equalizer",
+               "DFR_equalizer",
+               "monitor_equalizer",
+               "tile_equalizer",
+               "attributes",
+               "period",
+               "phase",
+               "pixel",
+               "subpixel",
+               "zoom",
+               "compositing",
+               "compound"},
               [&](const Token& key) {
                   const std::string& k = key.text;
                   if (k == "name") {

@@ -33,9 +33,7 @@ std::string list(const Values& values) {
 std::string list(const Vec3& v) { return list(std::array<double, 3>{v.x, v.y, v.z}); }
 std::string list(const Viewport& v) { return list(std::array<double, 4>{v.x, v.y, v.w, v.h}); }
 
-std::string pixels(const PixelViewport& v) {
-    return list(std::array<int, 4>{v.x, v.y, v.w, v.h});
-}
+std::string pixels(const PixelViewport& v) { return list(std::array<int, 4>{v.x, v.y, v.w, v.h}); }
 
 std::string ref(const Ref& value) {
     if (const int* index = std::get_if<int>(&value)) return std::to_string(*index);
@@ -215,7 +213,8 @@ private:
         open("view");
         name(v.name);
         if (v.observer) line("observer " + ref(*v.observer));
-        if (v.mode) line(std::string("mode ") + (*v.mode == View::Mode::stereo ? "STEREO" : "MONO"));
+        if (v.mode)
+            line(std::string("mode ") + (*v.mode == View::Mode::stereo ? "STEREO" : "MONO"));
         if (v.viewport) line("viewport " + list(*v.viewport));
         if (v.frustum) frustum(*v.frustum);
         attributes(v.attributes);
@@ -281,10 +280,9 @@ private:
     }
 
     void equalizer(const Equalizer& e) {
-        static constexpr const char* kinds[] = {"load_equalizer",      "tree_equalizer",
-                                                "view_equalizer",      "framerate_equalizer",
-                                                "DFR_equalizer",       "monitor_equalizer",
-                                                "tile_equalizer"};
+        static constexpr const char* kinds[] = {
+            "load_equalizer", "tree_equalizer",    "view_equalizer", "framerate_equalizer",
+            "DFR_equalizer",  "monitor_equalizer", "tile_equalizer"};
         static constexpr const char* modes[] = {"2D", "DB", "HORIZONTAL", "VERTICAL"};
         std::vector<std::string> items;
         if (e.mode) items.push_back(std::string("mode ") + modes[static_cast<int>(*e.mode)]);

@@ -81,12 +81,12 @@ public:
 private:
     // What a compound inherits from its ancestors, as far as checks need it.
     struct Context {
-        std::string channel;            // the resolved channel name; empty when unknown
-        const View* view = nullptr;     // of a view/segment destination
+        std::string channel;         // the resolved channel name; empty when unknown
+        const View* view = nullptr;  // of a view/segment destination
         const Segment* segment = nullptr;
-        std::string view_text;          // how messages name that view
-        bool stereo_mode = false;       // a `stereo_mode` attribute on the way down
-        std::optional<int> phase;       // DPlex: the frame phase this subtree runs in
+        std::string view_text;     // how messages name that view
+        bool stereo_mode = false;  // a `stereo_mode` attribute on the way down
+        std::optional<int> phase;  // DPlex: the frame phase this subtree runs in
     };
 
     struct FrameUse {
@@ -111,7 +111,8 @@ private:
         if (!(v.w > 0) || !(v.h > 0)) {
             fault(where, what + " viewport " + text(v) + " is empty");
         } else if (!(v.x >= -fraction_tolerance) || !(v.y >= -fraction_tolerance) ||
-                   !(v.x + v.w <= 1 + fraction_tolerance) || !(v.y + v.h <= 1 + fraction_tolerance)) {
+                   !(v.x + v.w <= 1 + fraction_tolerance) ||
+                   !(v.y + v.h <= 1 + fraction_tolerance)) {
             fault(where, what + " viewport " + text(v) + " is outside [0,1]");
         }
     }
@@ -175,9 +176,8 @@ private:
             if (const auto* pixels = std::get_if<PixelViewport>(&*w.viewport)) {
                 if (pixels->empty())
                     fault(w.where, "window viewport [ " + std::to_string(pixels->x) + " " +
-                                       std::to_string(pixels->y) + " " +
-                                       std::to_string(pixels->w) + " " +
-                                       std::to_string(pixels->h) + " ] is empty");
+                                       std::to_string(pixels->y) + " " + std::to_string(pixels->w) +
+                                       " " + std::to_string(pixels->h) + " ] is empty");
             } else {
                 fraction(std::get<Viewport>(*w.viewport), w.where, "window");
             }
@@ -261,8 +261,8 @@ private:
         const auto canvas_index = find(c.canvases, canvas_ref);
         if (!canvas_index) {
             fault(where, "unknown canvas " + ref_text(canvas_ref) + " (" +
-                             plural(c.canvases.size(), "canvas") + ": " +
-                             known_names(c.canvases) + ")");
+                             plural(c.canvases.size(), "canvas") + ": " + known_names(c.canvases) +
+                             ")");
             return;
         }
         const Canvas& canvas = c.canvases[*canvas_index];
@@ -285,12 +285,12 @@ private:
                                  known_names(c.layouts) + ")");
                 return;
             }
-            const bool on_canvas = std::any_of(
-                canvas.layouts.begin(), canvas.layouts.end(),
-                [&](const Ref& l) { return find(c.layouts, l) == layout_index; });
+            const bool on_canvas =
+                std::any_of(canvas.layouts.begin(), canvas.layouts.end(),
+                            [&](const Ref& l) { return find(c.layouts, l) == layout_index; });
             if (!on_canvas) {
-                fault(where, "layout " + ref_text(*ref.layout) + " is not on canvas " +
-                                 canvas_text);
+                fault(where,
+                      "layout " + ref_text(*ref.layout) + " is not on canvas " + canvas_text);
                 return;
             }
         } else {
@@ -315,10 +315,10 @@ private:
         }
         ctx.view = &layout.views[*view_index];
         ctx.segment = &segment;
-        ctx.view_text = "view " +
-                        (ctx.view->name.empty() ? std::to_string(*view_index)
-                                                : quoted(ctx.view->name)) +
-                        " of layout " + layout_text;
+        ctx.view_text =
+            "view " +
+            (ctx.view->name.empty() ? std::to_string(*view_index) : quoted(ctx.view->name)) +
+            " of layout " + layout_text;
         // Equalizer generates the destination channel as a copy of the
         // segment's channel, name included; default frame names use it.
         if (segment.channel) {
@@ -346,7 +346,9 @@ private:
         if (ctx.segment && ctx.segment->eyes && has_eye_pass(*ctx.segment->eyes)) return;
         if (ctx.view->mode == View::Mode::stereo) return;
         const bool both = c.eyes->has(Eye::left) && c.eyes->has(Eye::right);
-        const std::string eyes = both ? "[ LEFT RIGHT ]" : c.eyes->has(Eye::left) ? "[ LEFT ]" : "[ RIGHT ]";
+        const std::string eyes = both                     ? "[ LEFT RIGHT ]"
+                                 : c.eyes->has(Eye::left) ? "[ LEFT ]"
+                                                          : "[ RIGHT ]";
         fault(c.where, "eye pass " + eyes + " renders nothing: " + ctx.view_text +
                            " is MONO (set its mode STEREO or add CYCLOP)");
     }

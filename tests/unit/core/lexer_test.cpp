@@ -26,11 +26,11 @@ std::string error_of(std::string_view text) {
 
 TEST(Lexer, SplitsPunctuationWordsStringsAndNumbers) {
     const auto tokens = tokenize("channel { name \"c1\" viewport [ 0 .5 ] } ( )", "t.eqc");
-    EXPECT_EQ(kinds(tokens),
-              (std::vector<Kind>{Kind::word, Kind::open_brace, Kind::word, Kind::string,
-                                 Kind::word, Kind::open_bracket, Kind::number, Kind::number,
-                                 Kind::close_bracket, Kind::close_brace, Kind::open_paren,
-                                 Kind::close_paren, Kind::end}));
+    EXPECT_EQ(
+        kinds(tokens),
+        (std::vector<Kind>{Kind::word, Kind::open_brace, Kind::word, Kind::string, Kind::word,
+                           Kind::open_bracket, Kind::number, Kind::number, Kind::close_bracket,
+                           Kind::close_brace, Kind::open_paren, Kind::close_paren, Kind::end}));
     EXPECT_EQ(tokens[3].text, "c1");
 }
 

@@ -115,8 +115,9 @@ TEST(Parser, WindowViewportAboveOneIsInPixels) {
 }
 
 TEST(Parser, PixelWindowViewportNeedsIntegers) {
-    EXPECT_EQ(error_of("server { config { node { pipe { window { viewport [ 0 0 10.5 2 ] } } } } }"),
-              "t.eqc:1:42: window viewport in pixels needs integers, got 10.5");
+    EXPECT_EQ(
+        error_of("server { config { node { pipe { window { viewport [ 0 0 10.5 2 ] } } } } }"),
+        "t.eqc:1:42: window viewport in pixels needs integers, got 10.5");
 }
 
 TEST(Parser, ReadsObserverLayoutViewCanvasSegment) {
@@ -259,7 +260,8 @@ TEST(Parser, ShortViewportSaysHowManyNumbers) {
 
 TEST(Parser, UnknownWindowAttribute) {
     EXPECT_EQ(
-        error_of("server { config { node { pipe { window { attributes { hint_colour ON } } } } } }"),
+        error_of(
+            "server { config { node { pipe { window { attributes { hint_colour ON } } } } } }"),
         "t.eqc:1:55: unexpected \"hint_colour\" in window attributes; expected one of: "
         "hint_stereo, hint_doublebuffer, hint_fullscreen, hint_decoration, hint_swapsync, "
         "hint_drawable, hint_statistics, hint_screensaver, hint_grab_pointer, hint_core_profile, "
@@ -285,8 +287,9 @@ TEST(Parser, MissingCloseBraceReportsEndOfFile) {
 }
 
 TEST(Parser, TextAfterServerIsAnError) {
-    EXPECT_EQ(error_of("server { } server { }"),
-              "t.eqc:1:12: unexpected \"server\" in the file; expected end of file after server { }");
+    EXPECT_EQ(
+        error_of("server { } server { }"),
+        "t.eqc:1:12: unexpected \"server\" in the file; expected end of file after server { }");
 }
 
 TEST(Parser, FileMustStartWithServer) {

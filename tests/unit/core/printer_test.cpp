@@ -6,7 +6,9 @@
 namespace tessera::core {
 namespace {
 
-ConfigFile round_trip(const ConfigFile& file) { return parse_config(print_config(file), "printed"); }
+ConfigFile round_trip(const ConfigFile& file) {
+    return parse_config(print_config(file), "printed");
+}
 
 TEST(Printer, WritesCanonicalEqualizer1xText) {
     const ConfigFile file = parse_config(R"(#Equalizer 1.1 ascii

@@ -50,8 +50,9 @@ TEST(Validate, SegmentIndexOutOfRange) {
 
 TEST(Validate, ViewIndexOutOfRange) {
     EXPECT_EQ(
-        faults("layout { name \"L\" view { } } canvas { layout 0 segment { channel \"channel1\" } }\n"
-               "compound { channel ( segment 0 view 2 ) }"),
+        faults(
+            "layout { name \"L\" view { } } canvas { layout 0 segment { channel \"channel1\" } }\n"
+            "compound { channel ( segment 0 view 2 ) }"),
         Faults{"t.eqc:7:20: unknown view index 2 of layout \"L\" (1 view)"});
 }
 
@@ -106,11 +107,12 @@ TEST(Validate, OutputFramesOfOtherCompoundTreesDoNotMatch) {
 }
 
 TEST(Validate, FrameRoutingCycle) {
-    EXPECT_EQ(faults("compound { channel \"channel1\"\n"
-                     "  compound { name \"A\" outputframe { name \"a\" } inputframe { name \"b\" } }\n"
-                     "  compound { name \"B\" outputframe { name \"b\" } inputframe { name \"a\" } } }"),
-              Faults{"t.eqc:7:3: frame routing cycle: compound \"A\" waits for frame \"b\" from "
-                     "compound \"B\" waits for frame \"a\" from compound \"A\""});
+    EXPECT_EQ(
+        faults("compound { channel \"channel1\"\n"
+               "  compound { name \"A\" outputframe { name \"a\" } inputframe { name \"b\" } }\n"
+               "  compound { name \"B\" outputframe { name \"b\" } inputframe { name \"a\" } } }"),
+        Faults{"t.eqc:7:3: frame routing cycle: compound \"A\" waits for frame \"b\" from "
+               "compound \"B\" waits for frame \"a\" from compound \"A\""});
 }
 
 TEST(Validate, CompoundWaitingOnItsOwnFrameIsACycle) {
@@ -128,11 +130,12 @@ TEST(Validate, DuplicateOutputFrameName) {
 }
 
 TEST(Validate, DPlexPhasesMayShareAnOutputFrame) {
-    EXPECT_EQ(faults("compound { channel \"channel1\"\n"
-                     "  compound { channel \"channel2\" period 2 phase 0 outputframe { name \"d\" } }\n"
-                     "  compound { period 2 phase 1 outputframe { name \"d\" } }\n"
-                     "  inputframe { name \"d\" } }"),
-              Faults{});
+    EXPECT_EQ(
+        faults("compound { channel \"channel1\"\n"
+               "  compound { channel \"channel2\" period 2 phase 0 outputframe { name \"d\" } }\n"
+               "  compound { period 2 phase 1 outputframe { name \"d\" } }\n"
+               "  inputframe { name \"d\" } }"),
+        Faults{});
 }
 
 TEST(Validate, CompoundViewportOutsideTheUnitSquare) {
@@ -170,7 +173,8 @@ TEST(Validate, DuplicateChannelName) {
   window { channel { name "c" } } } } } })";
     const std::vector<ConfigError> errors = validation_errors(parse_config(text, "t.eqc"));
     ASSERT_EQ(errors.size(), 1u);
-    EXPECT_STREQ(errors[0].what(), "t.eqc:3:12: duplicate channel name \"c\" (first at t.eqc:2:12)");
+    EXPECT_STREQ(errors[0].what(),
+                 "t.eqc:3:12: duplicate channel name \"c\" (first at t.eqc:2:12)");
 }
 
 TEST(Validate, DuplicateLayoutName) {
@@ -179,11 +183,13 @@ TEST(Validate, DuplicateLayoutName) {
 }
 
 TEST(Validate, LeftEyeAloneInAMonoViewRendersNothing) {
-    EXPECT_EQ(faults("layout { name \"L\" view { } } canvas { layout 0 segment { channel \"channel1\" } }\n"
-                     "compound { channel ( segment 0 view 0 )\n"
-                     "  compound { eye [ LEFT ] } }"),
-              Faults{"t.eqc:8:3: eye pass [ LEFT ] renders nothing: view 0 of layout \"L\" is MONO "
-                     "(set its mode STEREO or add CYCLOP)"});
+    EXPECT_EQ(
+        faults(
+            "layout { name \"L\" view { } } canvas { layout 0 segment { channel \"channel1\" } }\n"
+            "compound { channel ( segment 0 view 0 )\n"
+            "  compound { eye [ LEFT ] } }"),
+        Faults{"t.eqc:8:3: eye pass [ LEFT ] renders nothing: view 0 of layout \"L\" is MONO "
+               "(set its mode STEREO or add CYCLOP)"});
 }
 
 TEST(Validate, EyePassWithCyclopWorksInAMonoView) {
@@ -193,9 +199,11 @@ TEST(Validate, EyePassWithCyclopWorksInAMonoView) {
 }
 
 TEST(Validate, EyePassInAStereoView) {
-    EXPECT_EQ(faults("layout { view { mode STEREO } } canvas { layout 0 segment { channel \"channel1\" } }\n"
-                     "compound { channel ( segment 0 view 0 ) compound { eye [ RIGHT ] } }"),
-              Faults{});
+    EXPECT_EQ(
+        faults(
+            "layout { view { mode STEREO } } canvas { layout 0 segment { channel \"channel1\" } }\n"
+            "compound { channel ( segment 0 view 0 ) compound { eye [ RIGHT ] } }"),
+        Faults{});
 }
 
 TEST(Validate, EyePassOnAPassiveStereoSegment) {
@@ -213,8 +221,9 @@ TEST(Validate, EyePassWithAStereoModeAttribute) {
 }
 
 TEST(Validate, NegativeLatency) {
-    EXPECT_EQ(validation_errors(parse_config("server { config { latency -1 } }", "t.eqc")).at(0).what(),
-              std::string("t.eqc:1:10: latency must be >= 0, got -1"));
+    EXPECT_EQ(
+        validation_errors(parse_config("server { config { latency -1 } }", "t.eqc")).at(0).what(),
+        std::string("t.eqc:1:10: latency must be >= 0, got -1"));
 }
 
 TEST(Validate, ReportsEveryFaultInDocumentOrder) {
@@ -226,7 +235,8 @@ TEST(Validate, ReportsEveryFaultInDocumentOrder) {
 
 TEST(Validate, ThrowingFormRaisesTheFirstFault) {
     const ConfigFile file = parse_config(
-        std::string(resources) + "compound { channel \"x\" }\ncompound { channel \"y\" } } }", "t.eqc");
+        std::string(resources) + "compound { channel \"x\" }\ncompound { channel \"y\" } } }",
+        "t.eqc");
     try {
         validate(file);
         FAIL() << "validate accepted an unknown channel";
@@ -237,7 +247,8 @@ TEST(Validate, ThrowingFormRaisesTheFirstFault) {
 }
 
 TEST(Validate, ThrowingFormAcceptsAValidConfig) {
-    EXPECT_NO_THROW(validate(parse_config(std::string(resources) + "compound { channel \"channel1\" } } }", "t.eqc")));
+    EXPECT_NO_THROW(validate(
+        parse_config(std::string(resources) + "compound { channel \"channel1\" } } }", "t.eqc")));
 }
 
 }  // namespace

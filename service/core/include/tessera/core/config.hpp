@@ -60,7 +60,11 @@ struct Mask {
     std::uint8_t bits = 0;
     constexpr Mask() = default;
     constexpr Mask(E e) : bits(static_cast<std::uint8_t>(e)) {}  // NOLINT: a flag is a mask
-    constexpr static Mask from_bits(std::uint8_t b) { Mask m; m.bits = b; return m; }
+    constexpr static Mask from_bits(std::uint8_t b) {
+        Mask m;
+        m.bits = b;
+        return m;
+    }
     constexpr bool has(E e) const { return bits & static_cast<std::uint8_t>(e); }
     constexpr bool empty() const { return bits == 0; }
     constexpr Mask operator|(Mask o) const { return from_bits(bits | o.bits); }
@@ -122,10 +126,8 @@ struct Channel {
     std::vector<Attribute> attributes;
     SourceLocation where;
     friend bool operator==(const Channel& a, const Channel& b) {
-        return a.name == b.name &&
-               a.viewport == b.viewport &&
-               a.pixel_viewport == b.pixel_viewport &&
-               a.attributes == b.attributes;
+        return a.name == b.name && a.viewport == b.viewport &&
+               a.pixel_viewport == b.pixel_viewport && a.attributes == b.attributes;
     }
 };
 
@@ -136,9 +138,7 @@ struct Window {
     std::vector<Channel> channels;
     SourceLocation where;
     friend bool operator==(const Window& a, const Window& b) {
-        return a.name == b.name &&
-               a.viewport == b.viewport &&
-               a.attributes == b.attributes &&
+        return a.name == b.name && a.viewport == b.viewport && a.attributes == b.attributes &&
                a.channels == b.channels;
     }
 };
@@ -151,11 +151,8 @@ struct Pipe {
     std::vector<Window> windows;
     SourceLocation where;
     friend bool operator==(const Pipe& a, const Pipe& b) {
-        return a.name == b.name &&
-               a.device == b.device &&
-               a.port == b.port &&
-               a.attributes == b.attributes &&
-               a.windows == b.windows;
+        return a.name == b.name && a.device == b.device && a.port == b.port &&
+               a.attributes == b.attributes && a.windows == b.windows;
     }
 };
 
@@ -176,12 +173,8 @@ struct Node {
     std::vector<Pipe> pipes;
     SourceLocation where;
     friend bool operator==(const Node& a, const Node& b) {
-        return a.name == b.name &&
-               a.host == b.host &&
-               a.app_node == b.app_node &&
-               a.connections == b.connections &&
-               a.attributes == b.attributes &&
-               a.pipes == b.pipes;
+        return a.name == b.name && a.host == b.host && a.app_node == b.app_node &&
+               a.connections == b.connections && a.attributes == b.attributes && a.pipes == b.pipes;
     }
 };
 
@@ -195,8 +188,7 @@ struct Observer {
     std::vector<Attribute> attributes;  // eye_base, focus_distance, focus_mode, …
     SourceLocation where;
     friend bool operator==(const Observer& a, const Observer& b) {
-        return a.name == b.name &&
-               a.attributes == b.attributes;
+        return a.name == b.name && a.attributes == b.attributes;
     }
 };
 
@@ -210,12 +202,8 @@ struct View {
     std::vector<Attribute> attributes;
     SourceLocation where;
     friend bool operator==(const View& a, const View& b) {
-        return a.name == b.name &&
-               a.observer == b.observer &&
-               a.mode == b.mode &&
-               a.viewport == b.viewport &&
-               a.frustum == b.frustum &&
-               a.attributes == b.attributes;
+        return a.name == b.name && a.observer == b.observer && a.mode == b.mode &&
+               a.viewport == b.viewport && a.frustum == b.frustum && a.attributes == b.attributes;
     }
 };
 
@@ -224,24 +212,20 @@ struct Layout {
     std::vector<View> views;
     SourceLocation where;
     friend bool operator==(const Layout& a, const Layout& b) {
-        return a.name == b.name &&
-               a.views == b.views;
+        return a.name == b.name && a.views == b.views;
     }
 };
 
 struct SwapBarrier {
-    std::string name;  // empty: one barrier per compound tree, Equalizer's default
+    std::string name;         // empty: one barrier per compound tree, Equalizer's default
     bool nv_group = false;    // `NV_group N` given: a hardware swap group is used
     bool nv_barrier = false;  // `NV_barrier N` given
     int nv_group_id = 0;      // N of `NV_group N`
     int nv_barrier_id = 0;    // N of `NV_barrier N`
     SourceLocation where;
     friend bool operator==(const SwapBarrier& a, const SwapBarrier& b) {
-        return a.name == b.name &&
-               a.nv_group == b.nv_group &&
-               a.nv_barrier == b.nv_barrier &&
-               a.nv_group_id == b.nv_group_id &&
-               a.nv_barrier_id == b.nv_barrier_id;
+        return a.name == b.name && a.nv_group == b.nv_group && a.nv_barrier == b.nv_barrier &&
+               a.nv_group_id == b.nv_group_id && a.nv_barrier_id == b.nv_barrier_id;
     }
 };
 
@@ -255,12 +239,8 @@ struct Segment {
     std::optional<SwapBarrier> swap_barrier;
     SourceLocation where;
     friend bool operator==(const Segment& a, const Segment& b) {
-        return a.name == b.name &&
-               a.channel == b.channel &&
-               a.viewport == b.viewport &&
-               a.eyes == b.eyes &&
-               a.frustum == b.frustum &&
-               a.swap_barrier == b.swap_barrier;
+        return a.name == b.name && a.channel == b.channel && a.viewport == b.viewport &&
+               a.eyes == b.eyes && a.frustum == b.frustum && a.swap_barrier == b.swap_barrier;
     }
 };
 
@@ -275,11 +255,8 @@ struct Canvas {
     std::vector<Segment> segments;
     SourceLocation where;
     friend bool operator==(const Canvas& a, const Canvas& b) {
-        return a.name == b.name &&
-               a.layouts == b.layouts &&
-               a.frustum == b.frustum &&
-               a.swap_barrier == b.swap_barrier &&
-               a.segments == b.segments;
+        return a.name == b.name && a.layouts == b.layouts && a.frustum == b.frustum &&
+               a.swap_barrier == b.swap_barrier && a.segments == b.segments;
     }
 };
 
@@ -300,18 +277,15 @@ using ChannelRef = std::variant<std::string, ViewSegmentRef>;
 
 struct Frame {
     enum class Type : std::uint8_t { memory, texture };
-    std::string name;                  // empty: the default `frame.<channel>`
+    std::string name;                   // empty: the default `frame.<channel>`
     std::optional<BufferMask> buffers;  // output frames only; unset = compound's buffers
     std::optional<Viewport> viewport;   // output frames only: part of the compound's viewport
     std::optional<Type> type;
     std::optional<std::array<double, 2>> zoom;  // refused by the planner
     SourceLocation where;
     friend bool operator==(const Frame& a, const Frame& b) {
-        return a.name == b.name &&
-               a.buffers == b.buffers &&
-               a.viewport == b.viewport &&
-               a.type == b.type &&
-               a.zoom == b.zoom;
+        return a.name == b.name && a.buffers == b.buffers && a.viewport == b.viewport &&
+               a.type == b.type && a.zoom == b.zoom;
     }
 };
 
@@ -321,16 +295,13 @@ struct Equalizer {
     Kind kind = Kind::load;
     std::optional<Mode> mode;
     std::optional<double> damping;
-    std::optional<double> framerate;  // DFR_equalizer
+    std::optional<double> framerate;              // DFR_equalizer
     std::optional<std::array<int, 2>> tile_size;  // tile_equalizer
-    std::vector<Attribute> attributes;  // anything else the block carried
+    std::vector<Attribute> attributes;            // anything else the block carried
     SourceLocation where;
     friend bool operator==(const Equalizer& a, const Equalizer& b) {
-        return a.kind == b.kind &&
-               a.mode == b.mode &&
-               a.damping == b.damping &&
-               a.framerate == b.framerate &&
-               a.tile_size == b.tile_size &&
+        return a.kind == b.kind && a.mode == b.mode && a.damping == b.damping &&
+               a.framerate == b.framerate && a.tile_size == b.tile_size &&
                a.attributes == b.attributes;
     }
 };
@@ -374,25 +345,13 @@ struct Compound {
     std::vector<Compound> children;
     SourceLocation where;
     friend bool operator==(const Compound& a, const Compound& b) {
-        return a.name == b.name &&
-               a.channel == b.channel &&
-               a.tasks == b.tasks &&
-               a.buffers == b.buffers &&
-               a.viewport == b.viewport &&
-               a.range == b.range &&
-               a.eyes == b.eyes &&
-               a.frustum == b.frustum &&
-               a.swap_barrier == b.swap_barrier &&
-               a.compositing == b.compositing &&
-               a.input_frames == b.input_frames &&
-               a.output_frames == b.output_frames &&
-               a.equalizers == b.equalizers &&
-               a.attributes == b.attributes &&
-               a.period == b.period &&
-               a.phase == b.phase &&
-               a.pixel == b.pixel &&
-               a.subpixel == b.subpixel &&
-               a.zoom == b.zoom &&
+        return a.name == b.name && a.channel == b.channel && a.tasks == b.tasks &&
+               a.buffers == b.buffers && a.viewport == b.viewport && a.range == b.range &&
+               a.eyes == b.eyes && a.frustum == b.frustum && a.swap_barrier == b.swap_barrier &&
+               a.compositing == b.compositing && a.input_frames == b.input_frames &&
+               a.output_frames == b.output_frames && a.equalizers == b.equalizers &&
+               a.attributes == b.attributes && a.period == b.period && a.phase == b.phase &&
+               a.pixel == b.pixel && a.subpixel == b.subpixel && a.zoom == b.zoom &&
                a.children == b.children;
     }
 };
@@ -408,14 +367,9 @@ struct Config {
     std::vector<Compound> compounds;
     SourceLocation where;
     friend bool operator==(const Config& a, const Config& b) {
-        return a.name == b.name &&
-               a.latency == b.latency &&
-               a.attributes == b.attributes &&
-               a.nodes == b.nodes &&
-               a.observers == b.observers &&
-               a.layouts == b.layouts &&
-               a.canvases == b.canvases &&
-               a.compounds == b.compounds;
+        return a.name == b.name && a.latency == b.latency && a.attributes == b.attributes &&
+               a.nodes == b.nodes && a.observers == b.observers && a.layouts == b.layouts &&
+               a.canvases == b.canvases && a.compounds == b.compounds;
     }
 };
 
