@@ -17,14 +17,18 @@ double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * 
 Vec3 cross(const Vec3& a, const Vec3& b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const Vec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 std::string text(double value) {
     char buffer[32];
     const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
     return std::string(buffer, result.ptr);
 }
-std::string text(const Vec3& v) { return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]"; }
+std::string text(const Vec3& v) {
+    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]";
+}
 std::string text(const Viewport& v) {
     return "[" + text(v.x) + " " + text(v.y) + " " + text(v.w) + " " + text(v.h) + "]";
 }
@@ -68,14 +72,17 @@ Wall wall_of(const Projection& projection) {
     }
     const double half_width = projection.distance * std::tan(fov[0] * std::numbers::pi / 360);
     const double half_height = projection.distance * std::tan(fov[1] * std::numbers::pi / 360);
-    const Matrix4 orientation =
-        multiply(rotation({0, 1, 0}, projection.hpr.x),
-                 multiply(rotation({1, 0, 0}, projection.hpr.y), rotation({0, 0, 1}, projection.hpr.z)));
+    // Equalizer's order: roll in the projector's image plane, then pitch,
+    // then heading; hpr.x is the heading, hpr.y the pitch, hpr.z the roll.
+    const Matrix4 pitch_roll =
+        multiply(rotation({1, 0, 0}, projection.hpr.y), rotation({0, 0, 1}, projection.hpr.z));
+    const Matrix4 orientation = multiply(rotation({0, 1, 0}, projection.hpr.x), pitch_roll);
     const Matrix4 placement = multiply(translation(projection.origin), orientation);
     Wall wall;
-    wall.bottom_left = transform_point(placement, {-half_width, -half_height, -projection.distance});
-    wall.bottom_right = transform_point(placement, {half_width, -half_height, -projection.distance});
-    wall.top_left = transform_point(placement, {-half_width, half_height, -projection.distance});
+    const double d = projection.distance;
+    wall.bottom_left = transform_point(placement, {-half_width, -half_height, -d});
+    wall.bottom_right = transform_point(placement, {half_width, -half_height, -d});
+    wall.top_left = transform_point(placement, {-half_width, half_height, -d});
     wall.type = Wall::Type::fixed;
     return wall;
 }

@@ -24,7 +24,9 @@ std::string text(double value) {
     const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
     return std::string(buffer, result.ptr);
 }
-std::string text(const Vec3& v) { return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]"; }
+std::string text(const Vec3& v) {
+    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]";
+}
 
 }  // namespace
 
