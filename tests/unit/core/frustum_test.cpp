@@ -64,7 +64,8 @@ TEST(WallOf, FieldOfViewSizesTheWall) {
     const Wall wall = wall_of(projection);
     EXPECT_NEAR(wall.bottom_right.x - wall.bottom_left.x, 6 * std::tan(27 * std::numbers::pi / 180),
                 tolerance);
-    EXPECT_NEAR(wall.top_left.y - wall.bottom_left.y, 6 * std::tan(20 * std::numbers::pi / 180), tolerance);
+    EXPECT_NEAR(wall.top_left.y - wall.bottom_left.y, 6 * std::tan(20 * std::numbers::pi / 180),
+                tolerance);
 }
 
 TEST(WallOf, HeadingTurnsAboutYTowardsNegativeX) {
@@ -357,7 +358,7 @@ TEST(FrustumProperty, SubWallSeenFromTheEyeIsTheSubFrustum) {
         const EyeFrustum whole = eye_frustum(scene.wall, scene.eye, 0.1, 100);
         const Wall part_wall = sub_wall(scene.wall, fraction);
         const EyeFrustum part = eye_frustum(part_wall, scene.eye, 0.1, 100);
-        // The bound: a sub-viewport's frustum is the matching
+        // The planner's contract: a sub-viewport's frustum is the matching
         // sub-rectangle of its parent's to 1e-12 relative. It holds for
         // display geometry (walls within 3 m, tiles from 1% of a wall up):
         // sub_wall stores corners in observer space, each rounded to an ulp

@@ -120,7 +120,7 @@ TEST(NumericalHardCases, ObserverOneMicrometreFromTheWallPlane) {
     EXPECT_NEAR(tr.x, 1, 1e-12);
     EXPECT_NEAR(tr.y, 1, 1e-12);
     // A 16 x 9 display-wall tiling: each tile's sub-wall seen from the eye is
-    // its sub-frustum to the 1e-12. The plane's distance comes out
+    // its sub-frustum to the contract's 1e-12. The plane's distance comes out
     // bit-identical for every tile of an axis-aligned wall, so the 1e-6
     // distance costs nothing.
     for (int i = 0; i < 16; ++i) {

@@ -318,7 +318,7 @@ TEST(TilingProperty, FrustaOfRandomRecursiveSplitsReassembleTheParent) {
         if (HasFatalFailure()) return;
         for (const Tile& leaf : leaves) {
             // Nested lerps agree with one lerp from the root to a few ulps of
-            // the root's extent; 1e-12 is the bound.
+            // the root's extent; 1e-12 is the planner's contract.
             ASSERT_LE(relative_error(leaf.frustum,
                                      sub_frustum(root.frustum, root.pixels, leaf.pixels),
                                      root.frustum),

@@ -32,8 +32,8 @@ TEST(ApplyViewport, HalvesOfAnOddWidthShareTheMiddleEdge) {
 }
 
 TEST(ApplyViewport, DecimalNeighboursShareTheirEdgeForEverySize) {
-    // .33 + .34 is 0.6700000000000000400 in double, .67 is 0.6700000000000000400
-    // or a neighbour; .7 + .1 is below .8 by one ulp. Every size must agree.
+    // .7 + .1 is one ulp below .8 in double, .25 + .1 and .33 + .34 happen to
+    // hit .35 and .67; every size must agree either way.
     for (int size = 1; size <= 8192; ++size) {
         const PixelViewport parent{0, 0, size, size};
         ASSERT_EQ(apply_viewport(parent, {0.33, 0, 0.34, 1}).x +

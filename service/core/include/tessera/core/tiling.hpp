@@ -11,8 +11,8 @@
 namespace tessera::core {
 
 // Fraction edges are snapped to this grid before rounding to pixels: configs
-// write decimals (`.33` beside `.34`) whose sums differ from the written
-// neighbour by a few ulps, and any two edges within 1e-9 of the same decimal
+// write decimals whose sums miss the neighbour's written edge by an ulp
+// (.7 + .1 < .8 in double), and any two edges within 1e-9 of the same decimal
 // of up to 8 digits snap to one value.
 inline constexpr double fraction_edge_grid = 1e-8;
 
@@ -21,8 +21,9 @@ inline constexpr double fraction_edge_grid = 1e-8;
 // y + h), snapped to fraction_edge_grid and then rounded half up in exact
 // integer arithmetic, so the rounding is one function of (edge, parent) for
 // every compound: siblings whose fractional edges meet share their pixel edge.
-// Nested compounds stay exact when applied level by level to the parent's
-// pixel viewport. A tile narrower than a pixel may come out empty (w or h 0).
+// Nested compounds tile exactly whether applied level by level to the
+// parent's pixel viewport or composed to the root first; a tile narrower than
+// a pixel may come out empty (w or h 0).
 // Throws std::invalid_argument for a non-finite fraction, a negative size, an
 // edge outside [0, 1] by more than half the grid, or a parent of negative size;
 // a config's viewport beyond its parent is the validator's to report or clip
