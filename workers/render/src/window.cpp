@@ -78,6 +78,9 @@ struct Window::Impl {
     std::map<std::tuple<std::size_t, double, double>, vtkSmartPointer<vtkVolume>> slabs;
 
     bool clear_pending = false;
+    // Window-sized color and depth holding assembled frames: compositing
+    // happens in memory, and later readbacks of the window must see it.
+    std::optional<composite::Image> assembled;
     std::optional<DrawKey> last_draw;
 
     static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
@@ -96,6 +99,7 @@ struct Window::Impl {
     void place_camera(const PlanTask& task);
     void draw(const PlanTask& task, TaskStatistics& stats);
     composite::Image readback(const PlanTask& task, TaskStatistics& stats);
+    composite::Image read(PixelViewport pv, PixelViewport destination, bool color, bool depth);
     composite::ClearValue clear() const;
 };
 
@@ -349,16 +353,29 @@ void Window::Impl::draw(const PlanTask& task, TaskStatistics& stats) {
     last_draw = key;
 }
 
-composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& stats) {
-    const PixelViewport& pv = task.pixel_viewport;
-    PixelViewport where = task.destination_viewport;
+composite::Image Window::Impl::read(PixelViewport pv, PixelViewport destination, bool color,
+                                    bool depth) {
+    PixelViewport where = destination;
     where.w = pv.w;
     where.h = pv.h;
-    const bool depth = task.buffers.has(core::Buffer::depth);
-    const bool color = task.buffers.has(core::Buffer::color);
     composite::Image image = composite::make_image(
         where, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
         clear());
+    if (assembled) {
+        const std::size_t W = std::size_t(size.w);
+        for (int row = 0; row < pv.h; ++row) {
+            const std::size_t from = (std::size_t(pv.y + row) * W + std::size_t(pv.x));
+            const std::size_t to = std::size_t(row) * std::size_t(pv.w);
+            if (color) {
+                std::memcpy(&image.color[to * 4], &assembled->color[from * 4], std::size_t(pv.w) * 4);
+            }
+            if (depth && assembled->has_depth()) {
+                std::memcpy(&image.depth[to], &assembled->depth[from], std::size_t(pv.w) * 4);
+            }
+        }
+        composite::update_roi(image);
+        return image;
+    }
     if (color) {
         vtkNew<vtkUnsignedCharArray> rgba;
         window->GetRGBACharPixelData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, 0, rgba);
@@ -368,15 +385,21 @@ composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& st
             // opaque scene's pixels are all opaque.
             for (std::size_t i = 3; i < image.color.size(); i += 4) image.color[i] = 255;
         }
-        stats.color = true;
-        stats.alpha = !opaque;
     }
     if (depth) {
         window->GetZbufferData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, image.depth.data());
-        stats.depth = true;
     }
     composite::update_roi(image);
     return image;
+}
+
+composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& stats) {
+    const bool depth = task.buffers.has(core::Buffer::depth);
+    const bool color = task.buffers.has(core::Buffer::color);
+    stats.color = color;
+    stats.alpha = color && !opaque;
+    stats.depth = depth;
+    return read(task.pixel_viewport, task.destination_viewport, color, depth);
 }
 
 Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
@@ -419,8 +442,10 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
     switch (task.kind) {
         case TaskKind::clear:
             impl_->clear_pending = true;
+            impl_->assembled.reset();
             break;
         case TaskKind::draw:
+            impl_->assembled.reset();
             impl_->draw(task, stats);
             break;
         case TaskKind::readback:
@@ -431,6 +456,50 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
     }
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return image;
+}
+
+composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
+                                 bool depth) {
+    if (!inside(pixel_viewport, impl_->size)) {
+        throw std::invalid_argument("window capture: " + describe(pixel_viewport) +
+                                    " is not inside the window " + describe(impl_->size));
+    }
+    if (!impl_->context->is_current()) impl_->context->make_current();
+    return impl_->read(pixel_viewport, destination_viewport, true, depth);
+}
+
+void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
+    if (!inside(pixel_viewport, impl_->size) || image.viewport.w != pixel_viewport.w ||
+        image.viewport.h != pixel_viewport.h ||
+        image.color_format != composite::ColorFormat::rgba8) {
+        throw std::invalid_argument("window replace: expected an rgba8 image of " +
+                                    describe(pixel_viewport) + " inside the window " +
+                                    describe(impl_->size) + ", got " + describe(image.viewport));
+    }
+    Impl& d = *impl_;
+    if (!d.assembled) {
+        d.assembled = d.read(d.size, d.size, true, image.has_depth());
+    } else if (image.has_depth() && !d.assembled->has_depth()) {
+        // The depth of what was drawn, from GL rather than the color-only
+        // assembled copy.
+        auto color_only = std::move(d.assembled);
+        d.assembled.reset();
+        auto with_depth = d.read(d.size, d.size, false, true);
+        d.assembled = std::move(color_only);
+        d.assembled->depth = std::move(with_depth.depth);
+    }
+    const std::size_t W = std::size_t(d.size.w);
+    for (int row = 0; row < pixel_viewport.h; ++row) {
+        const std::size_t to = std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
+        const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
+        std::memcpy(&d.assembled->color[to * 4], &image.color[from * 4],
+                    std::size_t(pixel_viewport.w) * 4);
+        if (image.has_depth()) {
+            std::memcpy(&d.assembled->depth[to], &image.depth[from],
+                        std::size_t(pixel_viewport.w) * 4);
+        }
+    }
+    d.last_draw.reset();
 }
 
 void Window::show(const composite::Image& image) {

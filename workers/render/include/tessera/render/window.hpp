@@ -33,6 +33,16 @@ public:
     // with float depth when the task's buffers name depth.
     std::optional<composite::Image> execute(const core::PlanTask& task, TaskStatistics& stats);
 
+    // The window's pixels in `pixel_viewport` as an image placed at
+    // `destination_viewport`, with depth when asked: what a readback of that
+    // region returns, assembled frames included.
+    composite::Image capture(core::PixelViewport pixel_viewport,
+                             core::PixelViewport destination_viewport, bool depth);
+    // Puts an assembled image (as capture returned it, then composited) back
+    // into the window at `pixel_viewport`, for the readbacks that follow.
+    // The next clear or draw discards it.
+    void replace(core::PixelViewport pixel_viewport, const composite::Image& image);
+
     // Shows an assembled image in the window (on-screen destinations).
     void show(const composite::Image& image);
 

@@ -1,0 +1,46 @@
+// The paper's stand-alone mode: a whole FramePlan executed in one process.
+// Every pipe of the plan gets one thread, which owns the pipe's windows
+// (one context each) and runs its channels' tasks in plan order; output
+// frames pass to input frames in memory, and assemble tasks composite them
+// with tessera_composite. Windows live as long as the pipeline, so a frame
+// that repeats the last one's draw is not drawn again.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "tessera/composite/image.hpp"
+#include "tessera/core/frame_plan.hpp"
+#include "tessera/render/context.hpp"
+#include "tessera/render/scene_data.hpp"
+#include "tessera/render/task_statistics.hpp"
+
+namespace tessera::render {
+
+struct FrameResult {
+    // One per plan destination: its channel's pixel viewport after every
+    // task, over the scene's background, RGBA8 (rows bottom-up), with depth
+    // when the destination channel's tasks read or composited depth.
+    std::vector<composite::Image> destinations;
+    // Every clear, draw, readback and assemble task, pipe by pipe in order.
+    std::vector<TaskStatistics> statistics;
+};
+
+class Pipeline {
+public:
+    Pipeline(std::shared_ptr<const SceneData> scene, Backend backend);
+    ~Pipeline();
+    Pipeline(const Pipeline&) = delete;
+    Pipeline& operator=(const Pipeline&) = delete;
+
+    // Runs one frame. Throws std::runtime_error naming the channel and task
+    // that failed (an input frame nobody produced, a GL failure); the
+    // pipeline stays usable for the next frame.
+    FrameResult run(const core::FramePlan& plan);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::render

@@ -1,0 +1,331 @@
+#include "tessera/render/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include "pipe_thread.hpp"
+#include "tessera/composite/alpha_composite.hpp"
+#include "tessera/composite/depth_composite.hpp"
+#include "tessera/composite/roi.hpp"
+#include "tessera/composite/tile_assembly.hpp"
+#include "tessera/render/window.hpp"
+
+namespace tessera::render {
+namespace {
+
+using core::ChannelPlan;
+using core::CompositeOp;
+using core::PlanTask;
+using core::TaskKind;
+
+// A frame waits at most this long for its inputs; a correct plan never
+// comes near it (a frame of the largest test scene takes seconds), so
+// reaching it means a producer failed or the routing is circular.
+constexpr auto input_timeout = std::chrono::seconds(120);
+
+std::string frame_key(const std::string& channel, const std::string& frame) {
+    return channel + "/" + frame;
+}
+
+// Output frames of the running frame, passed between pipe threads.
+class FrameExchange {
+public:
+    void put(std::string key, composite::Image image) {
+        {
+            std::lock_guard lock(mutex_);
+            frames_.insert_or_assign(std::move(key), std::move(image));
+        }
+        changed_.notify_all();
+    }
+
+    bool has_all(const std::vector<core::FrameInput>& inputs) {
+        std::lock_guard lock(mutex_);
+        return std::all_of(inputs.begin(), inputs.end(), [&](const core::FrameInput& in) {
+            return frames_.count(frame_key(in.from_channel, in.name)) > 0;
+        });
+    }
+
+    // The images stay in the exchange until the frame ends, so pointers to
+    // them are stable (std::map) and reading needs no copy.
+    const composite::Image& get(const core::FrameInput& in) {
+        std::lock_guard lock(mutex_);
+        return frames_.at(frame_key(in.from_channel, in.name));
+    }
+
+    // Waits until a frame arrives or a pipe fails; false on timeout.
+    bool wait(std::size_t seen) {
+        std::unique_lock lock(mutex_);
+        return changed_.wait_for(lock, input_timeout,
+                                 [&] { return failed_ || frames_.size() != seen; });
+    }
+    std::size_t size() {
+        std::lock_guard lock(mutex_);
+        return frames_.size();
+    }
+
+    void fail() {
+        {
+            std::lock_guard lock(mutex_);
+            failed_ = true;
+        }
+        changed_.notify_all();
+    }
+    bool failed() {
+        std::lock_guard lock(mutex_);
+        return failed_;
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::map<std::string, composite::Image> frames_;
+    bool failed_ = false;
+};
+
+std::string place(const ChannelPlan& channel, std::size_t task) {
+    return "channel " + channel.channel + " task " + std::to_string(task);
+}
+
+// "Over" of premultiplied color onto an opaque background.
+void flatten(composite::Image& image, const Color& background) {
+    for (std::size_t i = 0; i < image.color.size(); i += 4) {
+        const double keep = 1 - image.color[i + 3] / 255.0;
+        for (int c = 0; c < 3; ++c) {
+            const double v = image.color[i + std::size_t(c)] + keep * background[std::size_t(c)] * 255;
+            image.color[i + std::size_t(c)] = static_cast<std::uint8_t>(std::clamp(v + .5, 0., 255.));
+        }
+        image.color[i + 3] = 255;
+    }
+    image.clear.color = {float(background[0]), float(background[1]), float(background[2]), 1.f};
+    composite::update_roi(image);
+}
+
+}  // namespace
+
+struct Pipeline::Impl {
+    std::shared_ptr<const SceneData> scene;
+    Backend backend;
+    // The destructor resets every window on its own thread; the map itself
+    // goes before the threads do.
+    std::map<std::string, std::unique_ptr<PipeThread>> pipes;
+    std::map<std::string, std::unique_ptr<Window>> windows;  // touched only on their pipe's thread
+
+    static std::string pipe_key(const ChannelPlan& c) { return c.node + "/" + c.pipe; }
+    static std::string window_key(const ChannelPlan& c) { return pipe_key(c) + "/" + c.window; }
+
+    Window& window_of(const ChannelPlan& c) {
+        auto& w = windows[window_key(c)];
+        if (!w) w = std::make_unique<Window>(backend, c.window_size, scene, c.window);
+        return *w;
+    }
+
+    void assemble(Window& window, const PlanTask& task, FrameExchange& exchange);
+    void run_pipe(const std::vector<const ChannelPlan*>& channels, FrameExchange& exchange,
+                  std::vector<TaskStatistics>& stats);
+};
+
+void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchange& exchange) {
+    if (task.input_frames.empty()) return;
+    const CompositeOp op = task.input_frames.front().op;
+    for (const auto& in : task.input_frames) {
+        if (in.op != op) {
+            throw std::runtime_error("assemble: input frames mix composite operations");
+        }
+    }
+    composite::Image current =
+        window.capture(task.pixel_viewport, task.destination_viewport, op == CompositeOp::depth);
+    int lowest = task.input_frames.front().order;
+    for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
+    // The channel's own pixels win ties and lie at the back: they were
+    // there first, as in a framebuffer that frames are drawn into.
+    const int own_order = lowest - 1;
+
+    if (op == CompositeOp::tile) {
+        for (const auto& in : task.input_frames) composite::assemble_tile(exchange.get(in), current);
+    } else if (op == CompositeOp::depth) {
+        for (const auto& in : task.input_frames) {
+            const composite::Image& frame = exchange.get(in);
+            const auto region = composite::intersect(frame.viewport, current.viewport);
+            if (region.empty()) continue;
+            const composite::Image base = current;
+            const composite::CompositeInput inputs[] = {{&base, own_order}, {&frame, in.order}};
+            composite::composite_depth(inputs, current, region);
+        }
+    } else {
+        std::vector<composite::CompositeInput> inputs{{nullptr, own_order}};
+        const composite::Image base = current;
+        inputs.front().image = &base;
+        auto region = current.viewport;
+        for (const auto& in : task.input_frames) {
+            const composite::Image& frame = exchange.get(in);
+            inputs.push_back({&frame, in.order});
+            region = composite::intersect(region, frame.viewport);
+        }
+        composite::composite_alpha(inputs, current, region, composite::Accumulation::float32);
+    }
+    window.replace(task.pixel_viewport, current);
+}
+
+void Pipeline::Impl::run_pipe(const std::vector<const ChannelPlan*>& channels,
+                              FrameExchange& exchange, std::vector<TaskStatistics>& stats) {
+    std::vector<std::size_t> next(channels.size(), 0);
+    auto done = [&] {
+        for (std::size_t c = 0; c < channels.size(); ++c) {
+            if (next[c] < channels[c]->tasks.size()) return false;
+        }
+        return true;
+    };
+    while (!done()) {
+        const std::size_t seen = exchange.size();
+        bool progress = false;
+        for (std::size_t c = 0; c < channels.size(); ++c) {
+            const ChannelPlan& channel = *channels[c];
+            Window& window = window_of(channel);
+            while (next[c] < channel.tasks.size()) {
+                const PlanTask& task = channel.tasks[next[c]];
+                if (task.kind == TaskKind::assemble && !exchange.has_all(task.input_frames)) break;
+                TaskStatistics s;
+                s.channel = channel.channel;
+                try {
+                    if (task.kind == TaskKind::assemble) {
+                        const auto start = std::chrono::steady_clock::now();
+                        assemble(window, task, exchange);
+                        s.kind = task.kind;
+                        s.eye = task.eye;
+                        s.range = task.range;
+                        s.compound = task.compound;
+                        s.pixel_viewport = task.pixel_viewport;
+                        s.seconds = std::chrono::duration<double>(
+                                        std::chrono::steady_clock::now() - start).count();
+                    } else if (auto image = window.execute(task, s)) {
+                        exchange.put(frame_key(channel.channel, task.output_frame),
+                                     std::move(*image));
+                    }
+                } catch (const std::exception& e) {
+                    throw std::runtime_error(place(channel, next[c]) + ": " + e.what());
+                }
+                stats.push_back(std::move(s));
+                ++next[c];
+                progress = true;
+            }
+        }
+        if (progress || done()) continue;
+        if (exchange.failed()) throw std::runtime_error("another pipe failed");
+        if (!exchange.wait(seen)) {
+            for (std::size_t c = 0; c < channels.size(); ++c) {
+                if (next[c] < channels[c]->tasks.size()) {
+                    std::string missing;
+                    for (const auto& in : channels[c]->tasks[next[c]].input_frames) {
+                        missing += " \"" + in.name + "\" from " + in.from_channel;
+                    }
+                    throw std::runtime_error(place(*channels[c], next[c]) +
+                                             ": input frames never arrived:" + missing);
+                }
+            }
+        }
+    }
+}
+
+Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend)
+    : impl_(std::make_unique<Impl>()) {
+    if (!scene) throw std::invalid_argument("pipeline: no scene");
+    impl_->scene = std::move(scene);
+    impl_->backend = backend;
+}
+
+Pipeline::~Pipeline() {
+    // Each window goes on the thread that made its context.
+    std::vector<std::future<void>> gone;
+    for (auto& [key, pipe] : impl_->pipes) {
+        gone.push_back(pipe->post([this, prefix = key + "/"] {
+            for (auto it = impl_->windows.begin(); it != impl_->windows.end();) {
+                if (it->first.rfind(prefix, 0) == 0) {
+                    it->second.reset();
+                }
+                ++it;
+            }
+        }));
+    }
+    for (auto& g : gone) g.wait();
+}
+
+FrameResult Pipeline::run(const core::FramePlan& plan) {
+    std::map<std::string, std::vector<const ChannelPlan*>> by_pipe;
+    for (const ChannelPlan& c : plan.channels) by_pipe[Impl::pipe_key(c)].push_back(&c);
+    // Window objects are created on the pipe threads; the map entries for
+    // them are made here, so no thread changes the map's shape.
+    for (const ChannelPlan& c : plan.channels) impl_->windows[Impl::window_key(c)];
+    for (const auto& [key, channels] : by_pipe) {
+        auto& pipe = impl_->pipes[key];
+        if (!pipe) pipe = std::make_unique<PipeThread>();
+    }
+
+    FrameExchange exchange;
+    std::map<std::string, std::vector<TaskStatistics>> stats;
+    for (const auto& [key, channels] : by_pipe) stats[key];
+    std::vector<std::pair<std::string, std::future<void>>> running;
+    for (const auto& [key, channels] : by_pipe) {
+        running.emplace_back(key, impl_->pipes[key]->post([&, key = key, channels = channels] {
+            try {
+                impl_->run_pipe(channels, exchange, stats[key]);
+            } catch (...) {
+                exchange.fail();
+                throw;
+            }
+        }));
+    }
+    std::string failures;
+    for (auto& [key, done] : running) {
+        try {
+            done.get();
+        } catch (const std::exception& e) {
+            if (std::string(e.what()) != "another pipe failed") {
+                failures += (failures.empty() ? "" : "; ") + std::string("pipe ") + key + ": " +
+                            e.what();
+            }
+        }
+    }
+    if (!failures.empty()) throw std::runtime_error("frame " + std::to_string(plan.frame) + ": " +
+                                                    failures);
+
+    FrameResult result;
+    for (auto& [key, s] : stats) {
+        for (auto& t : s) result.statistics.push_back(std::move(t));
+    }
+    const Scene& scene = impl_->scene->scene();
+    for (const core::Destination& d : plan.destinations) {
+        auto channel = std::find_if(plan.channels.begin(), plan.channels.end(),
+                                    [&](const ChannelPlan& c) { return c.channel == d.channel; });
+        if (channel == plan.channels.end()) {
+            throw std::runtime_error("frame " + std::to_string(plan.frame) + ": destination " +
+                                     d.channel + " has no tasks in the plan");
+        }
+        composite::Image image;
+        const bool depth = std::any_of(
+            channel->tasks.begin(), channel->tasks.end(), [](const PlanTask& t) {
+                return t.buffers.has(core::Buffer::depth) ||
+                       std::any_of(t.input_frames.begin(), t.input_frames.end(),
+                                   [](const core::FrameInput& in) {
+                                       return in.op == CompositeOp::depth;
+                                   });
+            });
+        const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
+        impl_->pipes[Impl::pipe_key(*channel)]
+            ->post([&] {
+                Window& window = impl_->window_of(*channel);
+                image = window.capture(pv, {0, 0, pv.w, pv.h}, depth);
+                if (!scene.opaque()) flatten(image, scene.background);
+                const bool whole = pv.w == channel->window_size.w && pv.h == channel->window_size.h;
+                if (window.backend() == Backend::glfw && whole) window.show(image);
+            })
+            .get();
+        result.destinations.push_back(std::move(image));
+    }
+    return result;
+}
+
+}  // namespace tessera::render
