@@ -87,6 +87,15 @@ TEST(AlphaComposite, EightBitOverRoundsExactlyForEveryPixelPair) {
         const int expected = pair[1].color[p] + (pair[0].color[p] * (255 - a) + 127) / 255;
         ASSERT_EQ(out.color[p], expected) << "pixel " << p / 4;
     }
+    // One "over" rounds once either way, so float accumulation into rgba8
+    // (which the kernel may serve with the integer path) agrees, and so
+    // does the float path proper, through an rgba32f destination.
+    Image through_float = make_image(pair[0].viewport, ColorFormat::rgba8, false);
+    composite_alpha(in_order(pair), through_float, Accumulation::float32);
+    EXPECT_EQ(through_float.color, out.color);
+    Image wide = make_image(pair[0].viewport, ColorFormat::rgba32f, false);
+    composite_alpha(in_order(pair), wide, Accumulation::float32);
+    EXPECT_EQ(convert_color(wide, ColorFormat::rgba8).color, out.color);
 }
 
 TEST(AlphaComposite, BackToFrontInTheOrderGiven) {

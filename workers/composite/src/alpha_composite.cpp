@@ -4,6 +4,7 @@
 // (through the branch-free half.hpp conversions) and rgba32f.
 #include "tessera/composite/alpha_composite.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -57,9 +58,10 @@ void over8_in_place(const std::uint8_t* __restrict front, std::uint8_t* __restri
 struct Rgba8 {
     static float load(const std::uint8_t* p, int i) { return static_cast<float>(p[i]) / 255.f; }
     static void store(std::uint8_t* p, int i, float v) {
-        // Written so NaN clamps to 0 and the loop stays branch-free.
-        const float c = v > 0.f ? (v < 1.f ? v : 1.f) : 0.f;
-        p[i] = static_cast<std::uint8_t>(c * 255.f + 0.5f);
+        // maxps and minps: NaN clamps to 0 and the loop stays branch-free.
+        float c = v > 0.f ? v : 0.f;
+        c = c < 1.f ? c : 1.f;
+        p[i] = static_cast<std::uint8_t>(static_cast<int>(c * 255.f + 0.5f));
     }
 };
 
@@ -167,6 +169,17 @@ void composite_float(const std::vector<CompositeInput>& inputs, Image& destinati
     });
 }
 
+// For one "over" of rgba8 onto rgba8 both accumulations round once: the
+// exact value f + b * (255 - a) / 255 lies at least 1/510 of a step from a
+// rounding boundary (its fraction is k / 255), far beyond float's error,
+// so the integer kernel gives the float result bit for bit, faster.
+bool two_rgba8(const std::vector<CompositeInput>& inputs, const Image& destination) {
+    return inputs.size() <= 2 && destination.color_format == ColorFormat::rgba8 &&
+           std::all_of(inputs.begin(), inputs.end(), [](const CompositeInput& input) {
+               return input.image->color_format == ColorFormat::rgba8;
+           });
+}
+
 bool transparent_black(const ClearValue& clear) {
     for (float c : clear.color) {
         if (c != 0.f) return false;
@@ -226,7 +239,7 @@ void composite_alpha(std::span<const CompositeInput> inputs, Image& destination,
     destination.premultiplied = true;
     if (region.empty()) return;
     const PixelViewport box = detail::union_roi(sorted, region);
-    if (accumulation == Accumulation::rgba8) {
+    if (accumulation == Accumulation::rgba8 || two_rgba8(sorted, destination)) {
         composite_rgba8(sorted, destination, region, box, threads);
     } else {
         composite_float(sorted, destination, region, box, threads);

@@ -1,7 +1,8 @@
 // Vectorization (GCC 12, -O3, baseline x86-64; check with
 // -fopt-info-vec-optimized): the loops in depth_pair and depth_update
 // vectorize for every color word type; the NaN rule is written with
-// bitwise operators so it stays a mask, not a branch.
+// bitwise operators and the color picked through a mask, so both stay
+// branch-free.
 #include "tessera/composite/depth_composite.hpp"
 
 #include <cstdint>
@@ -28,8 +29,9 @@ void depth_pair(const float* __restrict da, const Word* __restrict ca, const flo
         const float b = db[x];
         const bool take = nearer(b, a);
         dout[x] = take ? b : a;
+        const Word mask = static_cast<Word>(0) - static_cast<Word>(take);
         for (int k = 0; k < Words; ++k) {
-            cout[x * Words + k] = take ? cb[x * Words + k] : ca[x * Words + k];
+            cout[x * Words + k] = (cb[x * Words + k] & mask) | (ca[x * Words + k] & ~mask);
         }
     }
 }
@@ -42,8 +44,9 @@ void depth_update(float* __restrict dout, Word* __restrict cout, const float* __
         const float b = db[x];
         const bool take = nearer(b, a);
         dout[x] = take ? b : a;
+        const Word mask = static_cast<Word>(0) - static_cast<Word>(take);
         for (int k = 0; k < Words; ++k) {
-            cout[x * Words + k] = take ? cb[x * Words + k] : cout[x * Words + k];
+            cout[x * Words + k] = (cb[x * Words + k] & mask) | (cout[x * Words + k] & ~mask);
         }
     }
 }

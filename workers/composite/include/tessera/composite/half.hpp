@@ -17,12 +17,13 @@ inline float half_to_float(std::uint16_t h) {
     const std::uint32_t exponent = bits & exponent_mask;
     bits += (127u - 15u) << 23;
     // Infinity and NaN keep an all-ones exponent.
-    bits += exponent == exponent_mask ? (128u - 16u) << 23 : 0u;
+    const std::uint32_t special = 0u - static_cast<std::uint32_t>(exponent == exponent_mask);
+    bits += special & ((128u - 16u) << 23);
     // Subnormals: renormalize through one float subtraction.
-    const float normal = std::bit_cast<float>(bits);
-    const float subnormal =
-        std::bit_cast<float>(bits + (1u << 23)) - std::bit_cast<float>(113u << 23);
-    const std::uint32_t magnitude = std::bit_cast<std::uint32_t>(exponent == 0 ? subnormal : normal);
+    const std::uint32_t subnormal = std::bit_cast<std::uint32_t>(
+        std::bit_cast<float>(bits + (1u << 23)) - std::bit_cast<float>(113u << 23));
+    const std::uint32_t is_subnormal = 0u - static_cast<std::uint32_t>(exponent == 0);
+    const std::uint32_t magnitude = (subnormal & is_subnormal) | (bits & ~is_subnormal);
     return std::bit_cast<float>(magnitude | sign);
 }
 
@@ -39,10 +40,12 @@ inline std::uint16_t float_to_half(float value) {
     const std::uint32_t subnormal = std::bit_cast<std::uint32_t>(aligned) - denormal_magic;
     const std::uint32_t odd = (magnitude >> 13) & 1u;
     const std::uint32_t normal = (magnitude + ((15u - 127u) << 23) + 0xfffu + odd) >> 13;
-    const std::uint32_t special = magnitude > 0x7f800000u ? 0x7e00u : 0x7c00u;
-    std::uint32_t out = magnitude >= 0x47800000u ? special
-                        : magnitude < 0x38800000u ? subnormal
-                                                  : normal;
+    // Infinity 0x7c00, NaN 0x7e00.
+    const std::uint32_t special = 0x7c00u | (static_cast<std::uint32_t>(magnitude > 0x7f800000u) << 9);
+    const std::uint32_t is_special = 0u - static_cast<std::uint32_t>(magnitude >= 0x47800000u);
+    const std::uint32_t is_subnormal = 0u - static_cast<std::uint32_t>(magnitude < 0x38800000u);
+    const std::uint32_t finite = (subnormal & is_subnormal) | (normal & ~is_subnormal);
+    const std::uint32_t out = (special & is_special) | (finite & ~is_special);
     return static_cast<std::uint16_t>(out | sign);
 }
 
