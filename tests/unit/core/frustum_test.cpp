@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -307,6 +309,13 @@ struct Scene {
     Vec3 eye;
 };
 
+// Three digits of a measured worst case, for the test report.
+std::string text(double value) {
+    std::ostringstream out;
+    out << std::setprecision(3) << value;
+    return out.str();
+}
+
 double length(const Vec3& v) { return std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z); }
 Vec3 minus(const Vec3& a, const Vec3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 
@@ -378,7 +387,7 @@ TEST(FrustumProperty, SubWallSeenFromTheEyeIsTheSubFrustum) {
             ASSERT_NEAR(part.view_matrix[k], whole.view_matrix[k], bound) << "case " << i;
         }
     }
-    RecordProperty("worst_relative_error", std::to_string(worst));
+    RecordProperty("worst_relative_error", text(worst));
 }
 
 TEST(FrustumProperty, SubWallErrorGrowsOnlyWithCornerRoundingOverTileSize) {
@@ -405,7 +414,7 @@ TEST(FrustumProperty, SubWallErrorGrowsOnlyWithCornerRoundingOverTileSize) {
             << "case " << i;
         worst = std::max(worst, error / (std::numeric_limits<double>::epsilon() * conditioning));
     }
-    RecordProperty("worst_error_over_eps_conditioning", std::to_string(worst));
+    RecordProperty("worst_error_over_eps_conditioning", text(worst));
 }
 
 TEST(FrustumProperty, ViewportTilesOfASplitMeetWithinRounding) {
