@@ -1,4 +1,4 @@
-#include "initial_splits.hpp"
+#include "tessera/core/initial_splits.hpp"
 
 #include <stdexcept>
 

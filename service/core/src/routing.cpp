@@ -1,4 +1,4 @@
-#include "routing.hpp"
+#include "tessera/core/routing.hpp"
 
 #include <algorithm>
 #include <cmath>
