@@ -34,9 +34,10 @@ struct EyeFrustum {
 // near plane. frustum is [left right bottom top] at `near`, plus near and far.
 // A wall whose corners miss a right angle by less than 1e-3 (corners printed
 // with few digits) is treated as the rectangle spanned by its bottom edge and
-// the part of its left edge orthogonal to it. Throws std::invalid_argument for
-// a degenerate or clearly non-rectangular wall or bad near/far, and
-// std::domain_error when the eye is not in front of the wall.
+// the part of its left edge orthogonal to it. An HMD wall moves with the
+// head: pass it already transformed by the head matrix. Throws
+// std::invalid_argument for a degenerate or clearly non-rectangular wall or
+// bad near/far, and std::domain_error when the eye is not in front of the wall.
 EyeFrustum eye_frustum(const Wall& wall, const Vec3& eye, double near, double far);
 
 // The sub-rectangle of a frustum a fractional viewport covers:
