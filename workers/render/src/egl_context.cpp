@@ -37,8 +37,6 @@ EGLDisplay surfaceless_display() {
             failure = egl_error("eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA)");
         } else if (!eglInitialize(d, &major, &minor)) {
             failure = egl_error("eglInitialize");
-        } else if (!eglBindAPI(EGL_OPENGL_API)) {
-            failure = egl_error("eglBindAPI(EGL_OPENGL_API)");
         } else {
             display = d;
         }
@@ -47,9 +45,16 @@ EGLDisplay surfaceless_display() {
     return display;
 }
 
+// The bound API is per thread and starts as OpenGL ES: every thread that
+// creates, binds or releases a desktop GL context must bind it first.
+void bind_opengl_api() {
+    if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error(egl_error("eglBindAPI(EGL_OPENGL_API)"));
+}
+
 class EglContext final : public Context {
 public:
     EglContext(int width, int height) : Context(width, height), display_(surfaceless_display()) {
+        bind_opengl_api();
         const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
                                             EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
                                             EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
@@ -82,11 +87,13 @@ public:
     }
 
     void make_current() override {
+        bind_opengl_api();
         if (!eglMakeCurrent(display_, surface_, surface_, context_)) {
             throw std::runtime_error(egl_error("eglMakeCurrent"));
         }
     }
     void release() override {
+        eglBindAPI(EGL_OPENGL_API);
         eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     }
     bool is_current() const override { return eglGetCurrentContext() == context_; }

@@ -90,6 +90,21 @@ std::string place(const ChannelPlan& channel, std::size_t task) {
     return "channel " + channel.channel + " task " + std::to_string(task);
 }
 
+// A color-only tile into an image with depth (or the reverse): the color
+// of the overlap is copied, the depth there left as it was.
+void place_color(const composite::Image& tile, composite::Image& into) {
+    const auto region = composite::intersect(tile.viewport, into.viewport);
+    for (int y = region.y; y < region.y + region.h; ++y) {
+        const std::size_t from = std::size_t(y - tile.viewport.y) * std::size_t(tile.viewport.w) +
+                                 std::size_t(region.x - tile.viewport.x);
+        const std::size_t to = std::size_t(y - into.viewport.y) * std::size_t(into.viewport.w) +
+                               std::size_t(region.x - into.viewport.x);
+        std::copy_n(&tile.color[from * 4], std::size_t(region.w) * 4, &into.color[to * 4]);
+    }
+    into.roi = composite::unite(into.roi, {region.x - into.viewport.x, region.y - into.viewport.y,
+                                           region.w, region.h});
+}
+
 // "Over" of premultiplied color onto an opaque background.
 void flatten(composite::Image& image, const Color& background) {
     for (std::size_t i = 0; i < image.color.size(); i += 4) {
@@ -130,42 +145,49 @@ struct Pipeline::Impl {
 
 void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchange& exchange) {
     if (task.input_frames.empty()) return;
-    const CompositeOp op = task.input_frames.front().op;
-    for (const auto& in : task.input_frames) {
-        if (in.op != op) {
-            throw std::runtime_error("assemble: input frames mix composite operations");
-        }
-    }
+    const bool depth = std::any_of(task.input_frames.begin(), task.input_frames.end(),
+                                   [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
     composite::Image current =
-        window.capture(task.pixel_viewport, task.destination_viewport, op == CompositeOp::depth);
+        window.capture(task.pixel_viewport, task.destination_viewport, depth);
     int lowest = task.input_frames.front().order;
     for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
     // The channel's own pixels win ties and lie at the back: they were
     // there first, as in a framebuffer that frames are drawn into.
     const int own_order = lowest - 1;
 
-    if (op == CompositeOp::tile) {
-        for (const auto& in : task.input_frames) composite::assemble_tile(exchange.get(in), current);
-    } else if (op == CompositeOp::depth) {
-        for (const auto& in : task.input_frames) {
-            const composite::Image& frame = exchange.get(in);
-            const auto region = composite::intersect(frame.viewport, current.viewport);
-            if (region.empty()) continue;
-            const composite::Image base = current;
-            const composite::CompositeInput inputs[] = {{&base, own_order}, {&frame, in.order}};
-            composite::composite_depth(inputs, current, region);
+    // Tiles and depth frames in the order given; translucent frames after,
+    // all at once, back to front.
+    std::vector<composite::CompositeInput> translucent;
+    auto region_of_alpha = current.viewport;
+    for (const auto& in : task.input_frames) {
+        const composite::Image& frame = exchange.get(in);
+        const auto region = composite::intersect(frame.viewport, current.viewport);
+        if (region.empty()) continue;
+        switch (in.op) {
+            case CompositeOp::tile:
+                if (frame.has_depth() == current.has_depth()) {
+                    composite::assemble_tile(frame, current);
+                } else {
+                    place_color(frame, current);
+                }
+                break;
+            case CompositeOp::depth: {
+                const composite::Image base = current;
+                const composite::CompositeInput inputs[] = {{&base, own_order}, {&frame, in.order}};
+                composite::composite_depth(inputs, current, region);
+                break;
+            }
+            case CompositeOp::alpha:
+                translucent.push_back({&frame, in.order});
+                region_of_alpha = composite::intersect(region_of_alpha, frame.viewport);
+                break;
         }
-    } else {
-        std::vector<composite::CompositeInput> inputs{{nullptr, own_order}};
+    }
+    if (!translucent.empty()) {
         const composite::Image base = current;
-        inputs.front().image = &base;
-        auto region = current.viewport;
-        for (const auto& in : task.input_frames) {
-            const composite::Image& frame = exchange.get(in);
-            inputs.push_back({&frame, in.order});
-            region = composite::intersect(region, frame.viewport);
-        }
-        composite::composite_alpha(inputs, current, region, composite::Accumulation::float32);
+        translucent.push_back({&base, own_order});
+        composite::composite_alpha(translucent, current, region_of_alpha,
+                                   composite::Accumulation::float32);
     }
     window.replace(task.pixel_viewport, current);
 }
