@@ -2,13 +2,18 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <string>
 
+#include "attribute_syntax.hpp"
 #include "tessera/core/config_error.hpp"
 
 namespace tessera::core {
 
 namespace {
+
+using namespace detail::attribute_names;
+const detail::Keywords no_attributes = {};
 
 // ---- model -> message -----------------------------------------------------
 
@@ -301,16 +306,44 @@ Viewport get(const v1::Viewport& v) { return Viewport{v.x(), v.y(), v.w(), v.h()
 PixelViewport get(const v1::PixelViewport& v) { return PixelViewport{v.x(), v.y(), v.w(), v.h()}; }
 std::array<double, 2> get(const v1::Vec2& v) { return {v.x(), v.y()}; }
 
-template <typename Repeated>
-std::vector<Attribute> get_attributes(const Repeated& attributes, const Path& path) {
-    std::vector<Attribute> out;
-    for (int i = 0; i < attributes.size(); ++i) {
-        const Path at = path("attributes", i);
-        if (attributes[i].name().empty()) (at / "name").fail("attribute without a name");
-        if (attributes[i].value().empty()) (at / "value").fail("attribute without a value");
-        out.push_back(Attribute{attributes[i].name(), attributes[i].value(), at.where()});
+std::string join(detail::Keywords names) {
+    std::string out;
+    for (std::string_view name : names) {
+        if (!out.empty()) out += ", ";
+        out += name;
     }
     return out;
+}
+
+// Settings must be what the text form can carry: a name its block knows
+// and one value in canonical form, or printing would write another config.
+template <typename Repeated>
+std::vector<Attribute> get_attributes(const Repeated& attributes, const Path& path,
+                                      std::string_view block, detail::Keywords names,
+                                      std::string_view field = "attributes") {
+    std::vector<Attribute> out;
+    for (int i = 0; i < attributes.size(); ++i) {
+        const Path at = path(field, i);
+        const std::string& name = attributes[i].name();
+        const std::string& value = attributes[i].value();
+        if (std::find(names.begin(), names.end(), name) == names.end())
+            (at / "name")
+                .fail("unknown " + std::string(block) + " setting \"" + name + "\"; expected " +
+                      (names.size() == 0 ? std::string("none") : "one of: " + join(names)));
+        if (!detail::is_attribute_value(value))
+            (at / "value")
+                .fail("\"" + value +
+                      "\" is not one value (a string, a character, a number, a word or "
+                      "[ words ]) in its canonical form");
+        out.push_back(Attribute{name, value, at.where()});
+    }
+    return out;
+}
+
+// The text form cannot carry a line break inside a quoted name.
+const std::string& text(const std::string& value, const Path& path) {
+    if (value.find('\n') != std::string::npos) path.fail("a name cannot hold a line break");
+    return value;
 }
 
 Ref get(const v1::Ref& ref, const Path& path) {
@@ -318,7 +351,7 @@ Ref get(const v1::Ref& ref, const Path& path) {
         case v1::Ref::kIndex:
             return ref.index();
         case v1::Ref::kName:
-            return ref.name();
+            return text(ref.name(), path / "name");
         default:
             path.fail("reference holds neither index nor name");
     }
@@ -413,7 +446,7 @@ std::optional<Frustum> get_frustum(const Message& m, const Path& path) {
 
 SwapBarrier get(const v1::SwapBarrier& m, const Path& path) {
     SwapBarrier b;
-    b.name = m.name();
+    b.name = text(m.name(), path / "name");
     b.nv_group = m.has_nv_group();
     b.nv_group_id = m.nv_group();
     b.nv_barrier = m.has_nv_barrier();
@@ -423,28 +456,29 @@ SwapBarrier get(const v1::SwapBarrier& m, const Path& path) {
 }
 
 Connection get(const v1::Connection& m, const Path& path) {
-    return Connection{get_attributes(m.attributes(), path), path.where()};
+    return Connection{get_attributes(m.attributes(), path, "connection", connection_attributes),
+                      path.where()};
 }
 
 Channel get(const v1::Channel& m, const Path& path) {
     Channel c;
-    c.name = m.name();
+    c.name = text(m.name(), path / "name");
     if (m.has_viewport()) c.viewport = get(m.viewport());
     if (m.has_pixel_viewport()) c.pixel_viewport = get(m.pixel_viewport());
-    c.attributes = get_attributes(m.attributes(), path);
+    c.attributes = get_attributes(m.attributes(), path, "channel", channel_attributes);
     c.where = path.where();
     return c;
 }
 
 Window get(const v1::Window& m, const Path& path) {
     Window w;
-    w.name = m.name();
+    w.name = text(m.name(), path / "name");
     if (m.has_viewport()) {
         w.viewport = get(m.viewport());
     } else if (m.has_pixel_viewport()) {
         w.viewport = get(m.pixel_viewport());
     }
-    w.attributes = get_attributes(m.attributes(), path);
+    w.attributes = get_attributes(m.attributes(), path, "window", window_attributes);
     for (int i = 0; i < m.channels_size(); ++i)
         w.channels.push_back(get(m.channels(i), path("channels", i)));
     w.where = path.where();
@@ -453,10 +487,10 @@ Window get(const v1::Window& m, const Path& path) {
 
 Pipe get(const v1::Pipe& m, const Path& path) {
     Pipe p;
-    p.name = m.name();
+    p.name = text(m.name(), path / "name");
     if (m.has_device()) p.device = m.device();
     if (m.has_port()) p.port = m.port();
-    p.attributes = get_attributes(m.attributes(), path);
+    p.attributes = get_attributes(m.attributes(), path, "pipe", pipe_attributes);
     for (int i = 0; i < m.windows_size(); ++i)
         p.windows.push_back(get(m.windows(i), path("windows", i)));
     p.where = path.where();
@@ -465,24 +499,26 @@ Pipe get(const v1::Pipe& m, const Path& path) {
 
 Node get(const v1::Node& m, const Path& path) {
     Node n;
-    n.name = m.name();
-    if (m.has_host()) n.host = m.host();
+    n.name = text(m.name(), path / "name");
+    if (m.has_host()) n.host = text(m.host(), path / "host");
     n.app_node = m.app_node();
     for (int i = 0; i < m.connections_size(); ++i)
         n.connections.push_back(get(m.connections(i), path("connections", i)));
-    n.attributes = get_attributes(m.attributes(), path);
+    n.attributes = get_attributes(m.attributes(), path, "node", node_attributes);
     for (int i = 0; i < m.pipes_size(); ++i) n.pipes.push_back(get(m.pipes(i), path("pipes", i)));
     n.where = path.where();
     return n;
 }
 
 Observer get(const v1::Observer& m, const Path& path) {
-    return Observer{m.name(), get_attributes(m.attributes(), path), path.where()};
+    return Observer{text(m.name(), path / "name"),
+                    get_attributes(m.attributes(), path, "observer", observer_attributes),
+                    path.where()};
 }
 
 View get(const v1::View& m, const Path& path) {
     View v;
-    v.name = m.name();
+    v.name = text(m.name(), path / "name");
     if (m.has_observer()) v.observer = get(m.observer(), path / "observer");
     if (m.has_mode()) {
         switch (m.mode()) {
@@ -500,14 +536,14 @@ View get(const v1::View& m, const Path& path) {
     }
     if (m.has_viewport()) v.viewport = get(m.viewport());
     v.frustum = get_frustum(m, path);
-    v.attributes = get_attributes(m.attributes(), path);
+    v.attributes = get_attributes(m.attributes(), path, "view", view_attributes);
     v.where = path.where();
     return v;
 }
 
 Layout get(const v1::Layout& m, const Path& path) {
     Layout l;
-    l.name = m.name();
+    l.name = text(m.name(), path / "name");
     for (int i = 0; i < m.views_size(); ++i) l.views.push_back(get(m.views(i), path("views", i)));
     l.where = path.where();
     return l;
@@ -515,7 +551,7 @@ Layout get(const v1::Layout& m, const Path& path) {
 
 Segment get(const v1::Segment& m, const Path& path) {
     Segment s;
-    s.name = m.name();
+    s.name = text(m.name(), path / "name");
     if (m.has_channel()) {
         s.channel = get(m.channel(), path / "channel");
         s.channel_where = (path / "channel").where();
@@ -530,7 +566,7 @@ Segment get(const v1::Segment& m, const Path& path) {
 
 Canvas get(const v1::Canvas& m, const Path& path) {
     Canvas c;
-    c.name = m.name();
+    c.name = text(m.name(), path / "name");
     for (int i = 0; i < m.layouts_size(); ++i) {
         const v1::CanvasLayout& l = m.layouts(i);
         switch (l.layout_case()) {
@@ -538,7 +574,7 @@ Canvas get(const v1::Canvas& m, const Path& path) {
                 c.layouts.emplace_back(l.index());
                 break;
             case v1::CanvasLayout::kName:
-                c.layouts.emplace_back(l.name());
+                c.layouts.emplace_back(text(l.name(), path("layouts", i) / "name"));
                 break;
             case v1::CanvasLayout::kOff:
                 if (!l.off()) path("layouts", i).fail("\"off\" must be true when given");
@@ -558,7 +594,7 @@ Canvas get(const v1::Canvas& m, const Path& path) {
 
 Frame get(const v1::Frame& m, const Path& path) {
     Frame f;
-    f.name = m.name();
+    f.name = text(m.name(), path / "name");
     if (m.has_buffers()) f.buffers = get(m.buffers(), path / "buffers");
     if (m.has_viewport()) f.viewport = get(m.viewport());
     if (m.has_type()) {
@@ -595,17 +631,28 @@ Equalizer get(const v1::Equalizer& m, const Path& path) {
     if (m.has_framerate()) e.framerate = m.framerate();
     if (m.has_tile_size())
         e.tile_size = std::array<int, 2>{m.tile_size().width(), m.tile_size().height()};
-    e.attributes = get_attributes(m.attributes(), path);
+    const bool load = e.kind == Equalizer::Kind::load || e.kind == Equalizer::Kind::tree;
+    const bool tile = e.kind == Equalizer::Kind::tile;
+    e.attributes = get_attributes(m.attributes(), path, "equalizer",
+                                  load   ? load_equalizer_attributes
+                                  : tile ? tile_equalizer_attributes
+                                         : no_attributes);
+    for (std::size_t i = 0; i < e.attributes.size(); ++i) {
+        // The text form reads `size [ w h ]` as the tile size itself.
+        if (e.attributes[i].name == "size" && e.attributes[i].value.starts_with("["))
+            (path("attributes", static_cast<int>(i)) / "value")
+                .fail("a tile size [ w h ] belongs in tile_size");
+    }
     e.where = path.where();
     return e;
 }
 
 Compound get(const v1::Compound& m, const Path& path) {
     Compound c;
-    c.name = m.name();
+    c.name = text(m.name(), path / "name");
     switch (m.channel_case()) {
         case v1::Compound::kChannelName:
-            c.channel = m.channel_name();
+            c.channel = text(m.channel_name(), path / "channel_name");
             c.channel_where = (path / "channel_name").where();
             break;
         case v1::Compound::kViewSegment: {
@@ -651,7 +698,7 @@ Compound get(const v1::Compound& m, const Path& path) {
         c.output_frames.push_back(get(m.output_frames(i), path("output_frames", i)));
     for (int i = 0; i < m.equalizers_size(); ++i)
         c.equalizers.push_back(get(m.equalizers(i), path("equalizers", i)));
-    c.attributes = get_attributes(m.attributes(), path);
+    c.attributes = get_attributes(m.attributes(), path, "compound", compound_attributes);
     if (m.has_period()) c.period = m.period();
     if (m.has_phase()) c.phase = m.phase();
     if (m.has_pixel()) {
@@ -670,9 +717,9 @@ Compound get(const v1::Compound& m, const Path& path) {
 
 Config get(const v1::Config& m, const Path& path) {
     Config c;
-    c.name = m.name();
+    c.name = text(m.name(), path / "name");
     if (m.has_latency()) c.latency = m.latency();
-    c.attributes = get_attributes(m.attributes(), path);
+    c.attributes = get_attributes(m.attributes(), path, "config", config_attributes);
     for (int i = 0; i < m.nodes_size(); ++i) c.nodes.push_back(get(m.nodes(i), path("nodes", i)));
     for (int i = 0; i < m.observers_size(); ++i)
         c.observers.push_back(get(m.observers(i), path("observers", i)));
@@ -701,7 +748,11 @@ ConfigFile from_proto(const v1::ConfigFile& message) {
     const Path root;
     ConfigFile file;
     file.version = message.version();
-    file.global = get_attributes(message.global(), root);
+    if (!file.version.empty() &&
+        (!detail::is_attribute_value(file.version) ||
+         std::string_view("\"'[").find(file.version[0]) != std::string_view::npos))
+        (root / "version").fail("version \"" + file.version + "\" is not a word or a number");
+    file.global = get_attributes(message.global(), root, "global", global_attributes, "global");
     for (int i = 0; i < message.server_connections_size(); ++i)
         file.server_connections.push_back(
             get(message.server_connections(i), root("server_connections", i)));

@@ -6,6 +6,7 @@
 #include <initializer_list>
 #include <string>
 
+#include "attribute_syntax.hpp"
 #include "lexer.hpp"
 #include "number_text.hpp"
 #include "tessera/core/config_error.hpp"
@@ -17,23 +18,10 @@ namespace {
 
 using detail::Token;
 using Kind = Token::Kind;
-using Keywords = std::initializer_list<std::string_view>;
+using detail::Keywords;
+using namespace detail::attribute_names;
 
-// Attribute names Equalizer accepts in each `attributes { }` block.
-const Keywords config_attributes = {"eye_base", "robustness"};
-const Keywords node_attributes = {"thread_model",   "launch_command", "launch_command_quote",
-                                  "launch_timeout", "hint_affinity",  "hint_statistics"};
-const Keywords pipe_attributes = {"hint_thread", "hint_affinity", "hint_cuda_GL_interop"};
-const Keywords window_attributes = {
-    "hint_stereo",       "hint_doublebuffer",  "hint_fullscreen",   "hint_decoration",
-    "hint_swapsync",     "hint_drawable",      "hint_statistics",   "hint_screensaver",
-    "hint_grab_pointer", "hint_core_profile",  "hint_opengl_major", "hint_opengl_minor",
-    "planes_color",      "planes_alpha",       "planes_depth",      "planes_stencil",
-    "planes_accum",      "planes_accum_alpha", "planes_samples"};
-const Keywords channel_attributes = {"hint_statistics", "hint_sendtoken", "dump_image"};
-const Keywords view_attributes = {"deflect_host", "displaycluster"};
-const Keywords compound_attributes = {"stereo_mode", "stereo_anaglyph_left_mask",
-                                      "stereo_anaglyph_right_mask", "update_FOV"};
+// Keywords of blocks whose settings are partly model fields.
 const Keywords observer_keys = {"name",       "eye_base",      "eye_left",
                                 "eye_right",  "eye_cyclop",    "focus_distance",
                                 "focus_mode", "opencv_camera", "vrpn_tracker"};
@@ -42,56 +30,6 @@ const Keywords load_equalizer_keys = {"mode", "damping", "boundary", "resistance
 const Keywords dfr_equalizer_keys = {"framerate", "damping"};
 const Keywords tile_equalizer_keys = {"name", "size"};
 const Keywords no_keys = {};
-const Keywords connection_settings = {"type",     "hostname",  "interface",  "port",
-                                      "filename", "bandwidth", "TCPIP_port", "PIPE_filename"};
-const Keywords global_attributes = {"EQ_CONNECTION_SATTR_HOSTNAME",
-                                    "EQ_CONNECTION_SATTR_LAUNCH_COMMAND",
-                                    "EQ_CONNECTION_CATTR_LAUNCH_COMMAND_QUOTE",
-                                    "EQ_CONNECTION_IATTR_LAUNCH_TIMEOUT",
-                                    "EQ_CONNECTION_IATTR_TYPE",
-                                    "EQ_CONNECTION_IATTR_TCPIP_PORT",
-                                    "EQ_CONNECTION_IATTR_PORT",
-                                    "EQ_CONNECTION_SATTR_PIPE_FILENAME",
-                                    "EQ_CONNECTION_SATTR_FILENAME",
-                                    "EQ_CONNECTION_IATTR_BANDWIDTH",
-                                    "EQ_CONFIG_FATTR_EYE_BASE",
-                                    "EQ_CONFIG_IATTR_ROBUSTNESS",
-                                    "EQ_NODE_SATTR_LAUNCH_COMMAND",
-                                    "EQ_NODE_CATTR_LAUNCH_COMMAND_QUOTE",
-                                    "EQ_NODE_IATTR_THREAD_MODEL",
-                                    "EQ_NODE_IATTR_HINT_AFFINITY",
-                                    "EQ_NODE_IATTR_LAUNCH_TIMEOUT",
-                                    "EQ_NODE_IATTR_HINT_STATISTICS",
-                                    "EQ_PIPE_IATTR_HINT_THREAD",
-                                    "EQ_PIPE_IATTR_HINT_AFFINITY",
-                                    "EQ_PIPE_IATTR_HINT_CUDA_GL_INTEROP",
-                                    "EQ_VIEW_SATTR_DISPLAYCLUSTER",
-                                    "EQ_WINDOW_IATTR_HINT_CORE_PROFILE",
-                                    "EQ_WINDOW_IATTR_HINT_OPENGL_MAJOR",
-                                    "EQ_WINDOW_IATTR_HINT_OPENGL_MINOR",
-                                    "EQ_WINDOW_IATTR_HINT_STEREO",
-                                    "EQ_WINDOW_IATTR_HINT_DOUBLEBUFFER",
-                                    "EQ_WINDOW_IATTR_HINT_FULLSCREEN",
-                                    "EQ_WINDOW_IATTR_HINT_DECORATION",
-                                    "EQ_WINDOW_IATTR_HINT_SWAPSYNC",
-                                    "EQ_WINDOW_IATTR_HINT_DRAWABLE",
-                                    "EQ_WINDOW_IATTR_HINT_STATISTICS",
-                                    "EQ_WINDOW_IATTR_HINT_SCREENSAVER",
-                                    "EQ_WINDOW_IATTR_HINT_GRAB_POINTER",
-                                    "EQ_WINDOW_IATTR_PLANES_COLOR",
-                                    "EQ_WINDOW_IATTR_PLANES_ALPHA",
-                                    "EQ_WINDOW_IATTR_PLANES_DEPTH",
-                                    "EQ_WINDOW_IATTR_PLANES_STENCIL",
-                                    "EQ_WINDOW_IATTR_PLANES_ACCUM",
-                                    "EQ_WINDOW_IATTR_PLANES_ACCUM_ALPHA",
-                                    "EQ_WINDOW_IATTR_PLANES_SAMPLES",
-                                    "EQ_CHANNEL_IATTR_HINT_STATISTICS",
-                                    "EQ_CHANNEL_IATTR_HINT_SENDTOKEN",
-                                    "EQ_CHANNEL_SATTR_DUMP_IMAGE",
-                                    "EQ_COMPOUND_IATTR_STEREO_MODE",
-                                    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_LEFT_MASK",
-                                    "EQ_COMPOUND_IATTR_STEREO_ANAGLYPH_RIGHT_MASK",
-                                    "EQ_COMPOUND_IATTR_UPDATE_FOV"};
 
 bool contains(Keywords keys, std::string_view word) {
     return std::find(keys.begin(), keys.end(), word) != keys.end();
@@ -103,17 +41,6 @@ std::string join(Keywords keys) {
         if (!out.empty()) out += ", ";
         out += key;
     }
-    return out;
-}
-
-// The canonical text of an attribute value: what the printer writes back.
-std::string quote(std::string_view text, char mark) {
-    std::string out(1, mark);
-    for (char c : text) {
-        if (c == mark || c == '\\') out += '\\';
-        out += c;
-    }
-    out += mark;
     return out;
 }
 
@@ -299,31 +226,11 @@ private:
         unexpected(next(), context, "an index or a quoted name");
     }
 
-    // A value kept as text: a string, a character, a number, a word or a
-    // bracketed list of words and numbers.
     std::string attribute_value(std::string_view context) {
-        const Token token = next();
-        switch (token.kind) {
-            case Kind::string:
-                return quote(token.text, '"');
-            case Kind::character:
-                return quote(token.text, '\'');
-            case Kind::number:
-            case Kind::word:
-                return token.text;
-            case Kind::open_bracket: {
-                std::string list = "[";
-                for (;;) {
-                    const Token item = next();
-                    if (item.kind == Kind::close_bracket) return list + " ]";
-                    if (item.kind != Kind::word && item.kind != Kind::number)
-                        unexpected(item, context, "a word, a number or \"]\"");
-                    list += " " + item.text;
-                }
-            }
-            default:
-                unexpected(token, context, "a value");
-        }
+        std::optional<std::string> value = detail::read_attribute_value(tokens_, pos_);
+        if (!value)
+            unexpected(next(), context, "a string, a character, a number, a word or [ words ]");
+        return *std::move(value);
     }
 
     Attribute attribute(const Token& key, std::string_view context) {
@@ -342,7 +249,7 @@ private:
     Connection connection(const Token& keyword) {
         Connection result;
         result.where = where(keyword);
-        block("connection", connection_settings,
+        block("connection", connection_attributes,
               [&](const Token& key) { result.attributes.push_back(attribute(key, "connection")); });
         return result;
     }
@@ -710,7 +617,22 @@ private:
         return result;
     }
 
+    // Real configs nest compounds a handful deep; the bound keeps the
+    // recursion here and in everything that walks the tree finite on
+    // hostile input, and matches what the JSON form can nest.
+    static constexpr int max_compound_depth = 64;
+
     Compound compound(const Token& keyword) {
+        if (compound_depth_ == max_compound_depth)
+            throw ConfigError(where(keyword),
+                              "compounds nested deeper than " + std::to_string(max_compound_depth));
+        ++compound_depth_;
+        Compound result = compound_body(keyword);
+        --compound_depth_;
+        return result;
+    }
+
+    Compound compound_body(const Token& keyword) {
         Compound result;
         result.where = where(keyword);
         block("compound",
@@ -804,6 +726,7 @@ private:
     std::vector<Token> tokens_;
     std::string file_;
     std::size_t pos_ = 0;
+    int compound_depth_ = 0;
 };
 
 }  // namespace

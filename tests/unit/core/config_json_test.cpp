@@ -113,5 +113,48 @@ TEST(ConfigJson, ElementsRememberTheirFieldPath) {
     EXPECT_EQ(child.channel_where.file, "configs[0].compounds[1].children[0].channel_name");
 }
 
+TEST(ConfigJson, SettingUnknownToItsBlockIsRejected) {
+    EXPECT_EQ(error_of(R"({"configs":[{"nodes":[{"pipes":[{"windows":[{"attributes":[)"
+                       R"({"name":"hint_colour","value":"ON"}]}]}]}]}]})"),
+              "configs[0].nodes[0].pipes[0].windows[0].attributes[0].name: unknown window "
+              "setting \"hint_colour\"; expected one of: hint_stereo, hint_doublebuffer, "
+              "hint_fullscreen, hint_decoration, hint_swapsync, hint_drawable, hint_statistics, "
+              "hint_screensaver, hint_grab_pointer, hint_core_profile, hint_opengl_major, "
+              "hint_opengl_minor, planes_color, planes_alpha, planes_depth, planes_stencil, "
+              "planes_accum, planes_accum_alpha, planes_samples");
+}
+
+TEST(ConfigJson, SettingValueMustBeOneCanonicalValue) {
+    EXPECT_EQ(error_of(R"({"global":[{"name":"EQ_WINDOW_IATTR_HINT_FULLSCREEN",)"
+                       R"("value":"ON } compound {"}]})"),
+              "global[0].value: \"ON } compound {\" is not one value (a string, a "
+              "character, a number, a word or [ words ]) in its canonical form");
+}
+
+TEST(ConfigJson, EqualizerWithoutSettingsRefusesAttributes) {
+    EXPECT_EQ(error_of(R"({"configs":[{"compounds":[{"equalizers":[{"kind":"EQUALIZER_KIND_VIEW",)"
+                       R"("attributes":[{"name":"mode","value":"2D"}]}]}]}]})"),
+              "configs[0].compounds[0].equalizers[0].attributes[0].name: unknown equalizer "
+              "setting \"mode\"; expected none");
+}
+
+TEST(ConfigJson, TileSizeListBelongsInItsField) {
+    EXPECT_EQ(error_of(R"({"configs":[{"compounds":[{"equalizers":[{"kind":"EQUALIZER_KIND_TILE",)"
+                       R"("attributes":[{"name":"size","value":"[ 4 4 ]"}]}]}]}]})"),
+              "configs[0].compounds[0].equalizers[0].attributes[0].value: a tile size [ w h ] "
+              "belongs in tile_size");
+}
+
+TEST(ConfigJson, NameWithALineBreakIsRejected) {
+    EXPECT_EQ(error_of(R"({"configs":[{"layouts":[{"name":"two\nlines"}]}]})"),
+              "configs[0].layouts[0].name: a name cannot hold a line break");
+}
+
+TEST(ConfigJson, VersionMustBeAWordOrANumber) {
+    EXPECT_EQ(error_of(R"({"version":"1.1 ascii"})"),
+              "version: version \"1.1 ascii\" is not a word or a number");
+    EXPECT_EQ(config_from_json(R"({"version":"1.2"})").version, "1.2");
+}
+
 }  // namespace
 }  // namespace tessera::core

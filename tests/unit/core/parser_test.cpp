@@ -302,5 +302,21 @@ TEST(Parser, ChannelPartNamedTwiceIsAnError) {
               "t.eqc:1:47: channel ( ) names view twice");
 }
 
+std::string nested_compounds(int depth) {
+    std::string text = "server { config { ";
+    for (int i = 0; i < depth; ++i) text += "compound { ";
+    for (int i = 0; i < depth; ++i) text += "} ";
+    return text + "} }";
+}
+
+TEST(Parser, CompoundsNestSixtyFourDeep) {
+    EXPECT_NO_THROW(parse_config(nested_compounds(64), "t.eqc"));
+}
+
+TEST(Parser, DeeperNestingIsRefusedBeforeItExhaustsTheStack) {
+    EXPECT_EQ(error_of(nested_compounds(65)), "t.eqc:1:723: compounds nested deeper than 64");
+    EXPECT_EQ(error_of(nested_compounds(100000)), "t.eqc:1:723: compounds nested deeper than 64");
+}
+
 }  // namespace
 }  // namespace tessera::core
