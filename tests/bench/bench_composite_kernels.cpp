@@ -186,7 +186,7 @@ BENCHMARK(BM_RoiDetection)->Apply(kernel_args);
 // on rank 0: extracting and handing over the bands, compositing, and
 // gathering. range(0) = 1: every pixel covered; 0: a sphere per
 // participant over a cleared background. Includes starting the
-// participant threads each frame.
+// participant threads and allocating the parts and bands sent, each frame.
 void direct_send_frame(benchmark::State& state, CompositeOp op) {
     const bool full = state.range(0) == 1;
     const bool depth = op == CompositeOp::depth;
@@ -197,11 +197,15 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
                               : sphere_image(1280, 1024, ColorFormat::rgba8, depth,
                                              r == 0 ? 0.4f : 0.6f, seed));
     }
+    // Rank 0 keeps its result across frames, as a destination channel does.
+    Image result;
     for (auto _ : state) {
         run_participants(2, [&](Communicator& c) {
-            Image result = direct_send(c, images[static_cast<std::size_t>(c.rank())], op);
-            benchmark::DoNotOptimize(result.color.data());
+            Image unused;
+            direct_send(c, images[static_cast<std::size_t>(c.rank())], op,
+                        c.rank() == 0 ? result : unused);
         });
+        benchmark::DoNotOptimize(result.color.data());
     }
     state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                                     benchmark::Counter::kIsRate);

@@ -9,8 +9,8 @@ namespace tessera::composite {
 namespace {
 
 const testing::ScheduleFunction schedule = [](Communicator& c, const Image& local, CompositeOp op,
-                                              int threads) {
-    return direct_send(c, local, op, threads);
+                                              Image& result, int threads) {
+    direct_send(c, local, op, result, threads);
 };
 
 class DirectSendOddProcessCounts : public ::testing::TestWithParam<int> {};
@@ -59,6 +59,30 @@ TEST(DirectSend, FailsOnEveryRankWhenOneImageIsBroken) {
     auto images = testing::depth_images(3, {0, 0, 10, 10});
     images[1].depth.clear();
     EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth), std::invalid_argument);
+}
+
+TEST(DirectSend, ResultBuffersAreReusedAcrossFrames) {
+    const auto first = testing::depth_images(3, {0, 0, 64, 48});
+    auto second = first;
+    std::swap(second[0], second[2]);
+    // Rank 0 keeps one result across two frames; the second frame must
+    // not show anything of the first.
+    Image kept;
+    const auto frame = [&](const std::vector<Image>& images) {
+        run_participants(3, [&](Communicator& c) {
+            Image scratch;
+            direct_send(c, images[static_cast<std::size_t>(c.rank())], CompositeOp::depth,
+                  c.rank() == 0 ? kept : scratch);
+        });
+    };
+    frame(first);
+    const auto* buffer = kept.color.data();
+    frame(second);
+    EXPECT_EQ(kept.color.data(), buffer);
+    const Image expected = composite_images(second, CompositeOp::depth);
+    EXPECT_EQ(kept.color, expected.color);
+    EXPECT_TRUE(testing::same_depth_bits(kept, expected));
+    EXPECT_EQ(kept.roi, expected.roi);
 }
 
 }  // namespace

@@ -14,18 +14,20 @@
 
 namespace tessera::composite::testing {
 
-using ScheduleFunction = std::function<Image(Communicator&, const Image&, CompositeOp, int)>;
+using ScheduleFunction =
+    std::function<void(Communicator&, const Image&, CompositeOp, Image&, int)>;
 
 // images[r] is rank r's; returns rank 0's result and checks that the other
-// ranks return images without pixels.
+// ranks leave theirs untouched.
 inline Image run_schedule(const ScheduleFunction& schedule, const std::vector<Image>& images,
                           CompositeOp op, int threads = 1) {
     Image result;
     std::vector<int> others_with_pixels;
     std::mutex mutex;
     run_participants(static_cast<int>(images.size()), [&](Communicator& communicator) {
-        Image mine = schedule(communicator, images[static_cast<std::size_t>(communicator.rank())],
-                              op, threads);
+        Image mine;
+        schedule(communicator, images[static_cast<std::size_t>(communicator.rank())], op, mine,
+                 threads);
         const std::scoped_lock lock(mutex);
         if (communicator.rank() == 0) {
             result = std::move(mine);
@@ -33,7 +35,7 @@ inline Image run_schedule(const ScheduleFunction& schedule, const std::vector<Im
             others_with_pixels.push_back(communicator.rank());
         }
     });
-    EXPECT_TRUE(others_with_pixels.empty()) << "ranks other than 0 returned pixels";
+    EXPECT_TRUE(others_with_pixels.empty()) << "ranks other than 0 wrote their result";
     return result;
 }
 

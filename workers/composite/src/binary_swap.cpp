@@ -27,9 +27,23 @@ Image composite_pair(const Image& back, const Image& front, const PixelViewport&
     return out;
 }
 
+// The half of `region` that virtual rank `self` keeps in the round of
+// `bit`: the lower half of the pair keeps the lower rows.
+PixelViewport kept_band(const PixelViewport& region, int self, int bit) {
+    return detail::band(region, (self & bit) == 0 ? 0 : 1, 2);
+}
+
+// The band virtual rank `self` holds after every round.
+PixelViewport final_band(const PixelViewport& viewport, int self, int active) {
+    PixelViewport region = viewport;
+    for (int bit = 1; bit < active; bit <<= 1) region = kept_band(region, self, bit);
+    return region;
+}
+
 }  // namespace
 
-Image binary_swap(Communicator& communicator, const Image& local, CompositeOp op, int threads) {
+void binary_swap(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
+                 int threads) {
     detail::check_local(local, op, "binary_swap");
     const int n = communicator.size();
     const int rank = communicator.rank();
@@ -41,7 +55,7 @@ Image binary_swap(Communicator& communicator, const Image& local, CompositeOp op
     // below and take no further part.
     if (rank < 2 * folded && rank % 2 == 1) {
         communicator.send(rank - 1, detail::tag_fold, extract_tile(local, local.viewport, threads));
-        return {};
+        return;
     }
     const auto rank_of = [folded](int virtual_rank) {
         return virtual_rank < folded ? 2 * virtual_rank : virtual_rank + folded;
@@ -62,7 +76,7 @@ Image binary_swap(Communicator& communicator, const Image& local, CompositeOp op
         const bool lower = (self & bit) == 0;
         const PixelViewport low = detail::band(region, 0, 2);
         const PixelViewport high = detail::band(region, 1, 2);
-        const PixelViewport keep = lower ? low : high;
+        const PixelViewport keep = kept_band(region, self, bit);
         communicator.send(rank_of(partner), detail::tag_round + round,
                           extract_tile(*held, lower ? high : low, threads));
         const Image received = communicator.receive(rank_of(partner), detail::tag_round + round);
@@ -78,14 +92,16 @@ Image binary_swap(Communicator& communicator, const Image& local, CompositeOp op
     if (band.color_format != local.color_format) band = convert_color(band, local.color_format);
     if (rank != 0) {
         communicator.send(0, detail::tag_band, std::move(band));
-        return {};
+        return;
     }
-    Image result = detail::make_destination(local, local.viewport, local.color_format, op);
+    detail::reset_result(result, local, op);
     assemble_tile(band, result, threads);
     for (int v = 1; v < active; ++v) {
-        assemble_tile(communicator.receive(rank_of(v), detail::tag_band), result, threads);
+        const Image received = communicator.receive(rank_of(v), detail::tag_band);
+        detail::check_band(received, final_band(local.viewport, v, active), rank_of(v),
+                           "binary_swap");
+        assemble_tile(received, result, threads);
     }
-    return result;
 }
 
 }  // namespace tessera::composite

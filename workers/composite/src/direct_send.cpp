@@ -7,7 +7,8 @@
 
 namespace tessera::composite {
 
-Image direct_send(Communicator& communicator, const Image& local, CompositeOp op, int threads) {
+void direct_send(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
+                 int threads) {
     detail::check_local(local, op, "direct_send");
     const int n = communicator.size();
     const int rank = communicator.rank();
@@ -32,15 +33,16 @@ Image direct_send(Communicator& communicator, const Image& local, CompositeOp op
         Image composite = detail::make_destination(local, own, local.color_format, op);
         detail::composite_into(op, inputs, composite, own, threads);
         communicator.send(0, detail::tag_band, std::move(composite));
-        return {};
+        return;
     }
     // Rank 0 composites its band in place in the result.
-    Image result = detail::make_destination(local, local.viewport, local.color_format, op);
+    detail::reset_result(result, local, op);
     detail::composite_into(op, inputs, result, own, threads);
     for (int peer = 1; peer < n; ++peer) {
-        assemble_tile(communicator.receive(peer, detail::tag_band), result, threads);
+        const Image band = communicator.receive(peer, detail::tag_band);
+        detail::check_band(band, detail::band(local.viewport, peer, n), peer, "direct_send");
+        assemble_tile(band, result, threads);
     }
-    return result;
 }
 
 }  // namespace tessera::composite

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "pixel_rows.hpp"
 #include "tessera/composite/half.hpp"
 
 namespace tessera::composite {
@@ -87,8 +88,9 @@ Image make_image(PixelViewport viewport, ColorFormat color_format, bool depth,
     const std::size_t bpp = bytes_per_pixel(color_format);
     image.color.resize(pixels * bpp);
     const auto pattern = clear_color_bytes(color_format, clear);
-    for (std::size_t i = 0; i < pixels; ++i) {
-        std::memcpy(image.color.data() + i * bpp, pattern.data(), bpp);
+    // The vector starts zeroed, which is the usual transparent black.
+    if (std::any_of(pattern.begin(), pattern.end(), [](std::uint8_t b) { return b != 0; })) {
+        detail::fill_pattern(image.color.data(), pixels, pattern.data(), bpp);
     }
     if (depth) image.depth.assign(pixels, clear.depth);
     return image;

@@ -53,6 +53,18 @@ inline bool covers(const PixelViewport& outer, const PixelViewport& inner) {
            inner.y + inner.h <= outer.y + outer.h;
 }
 
+// `count` copies of the `bpp`-byte pattern: one memcpy per doubling, not
+// one call per pixel.
+inline void fill_pattern(std::uint8_t* out, std::size_t count, const std::uint8_t* pattern,
+                         std::size_t bpp) {
+    const std::size_t total = count * bpp;
+    if (total == 0) return;
+    std::memcpy(out, pattern, bpp);
+    for (std::size_t filled = bpp; filled < total; filled *= 2) {
+        std::memcpy(out + filled, out, std::min(filled, total - filled));
+    }
+}
+
 // Writes the clear value into columns [x0, x1) of row y.
 inline void fill_clear(Image& image, int y, int x0, int x1) {
     if (x1 <= x0) return;
@@ -65,7 +77,7 @@ inline void fill_clear(Image& image, int y, int x0, int x1) {
                         [](std::uint8_t b) { return b == 0; })) {
             std::memset(out, 0, count * bpp);
         } else {
-            for (std::size_t i = 0; i < count; ++i) std::memcpy(out + i * bpp, pattern.data(), bpp);
+            fill_pattern(out, count, pattern.data(), bpp);
         }
     }
     if (image.has_depth()) std::fill_n(depth_at(image, x0, y), count, image.clear.depth);

@@ -32,11 +32,11 @@ Image composite_images(std::span<const Image> images, CompositeOp op, int thread
     return result;
 }
 
-Image composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
-                          CompositeOp op, int threads) {
+void composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
+                         CompositeOp op, Image& result, int threads) {
     switch (schedule) {
-        case Schedule::direct_send: return direct_send(communicator, local, op, threads);
-        case Schedule::binary_swap: return binary_swap(communicator, local, op, threads);
+        case Schedule::direct_send: return direct_send(communicator, local, op, result, threads);
+        case Schedule::binary_swap: return binary_swap(communicator, local, op, result, threads);
     }
     throw std::invalid_argument("composite_sort_last: unknown schedule " +
                                 std::to_string(static_cast<int>(schedule)));

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "composite_inputs.hpp"
 #include "tessera/composite/alpha_composite.hpp"
 #include "tessera/composite/depth_composite.hpp"
 #include "tessera/composite/row_parallel.hpp"
@@ -33,6 +34,32 @@ inline void check_local(const Image& local, CompositeOp op, const char* where) {
 inline Image make_destination(const Image& like, const PixelViewport& region, ColorFormat format,
                               CompositeOp op) {
     return make_image(region, format, op == CompositeOp::depth && like.has_depth(), like.clear);
+}
+
+// Makes `result` an image of `like`'s viewport and layout without filling
+// it: the bands the schedules write tile the viewport, so every pixel is
+// written. Buffers that are large enough are kept, which spares the page
+// faults of a fresh allocation per frame.
+inline void reset_result(Image& result, const Image& like, CompositeOp op) {
+    const auto pixels = static_cast<std::size_t>(like.viewport.area());
+    result.viewport = like.viewport;
+    result.color_format = like.color_format;
+    result.premultiplied = true;
+    result.clear = like.clear;
+    result.roi = {};
+    result.color.resize(pixels * bytes_per_pixel(like.color_format));
+    result.depth.resize(op == CompositeOp::depth && like.has_depth() ? pixels : 0);
+}
+
+// A band from a peer must be the one expected, or the result would keep
+// stale pixels.
+inline void check_band(const Image& band, const PixelViewport& expected, int peer,
+                       const char* where) {
+    if (!(band.viewport == expected)) {
+        throw std::invalid_argument(std::string(where) + ": rank " + std::to_string(peer) +
+                                    " sent band " + describe(band.viewport) + ", expected " +
+                                    describe(expected));
+    }
 }
 
 inline void composite_into(CompositeOp op, std::span<const CompositeInput> inputs,

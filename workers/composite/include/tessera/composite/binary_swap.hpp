@@ -13,7 +13,7 @@ namespace tessera::composite {
 // See composite_sort_last. Alpha halves travel as rgba16f when the images
 // are rgba8, so the rounds add under a quarter of an 8-bit step and only
 // the final conversion rounds to 8 bits.
-Image binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
-                  int threads = 1);
+void binary_swap(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
+                 int threads = 1);
 
 }  // namespace tessera::composite

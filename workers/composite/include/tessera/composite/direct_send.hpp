@@ -10,7 +10,7 @@ namespace tessera::composite {
 
 // See composite_sort_last; the bands composite in one pass over all parts,
 // so alpha results equal composite_images bit for bit too.
-Image direct_send(Communicator& communicator, const Image& local, CompositeOp op,
-                  int threads = 1);
+void direct_send(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
+                 int threads = 1);
 
 }  // namespace tessera::composite

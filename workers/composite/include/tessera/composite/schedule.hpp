@@ -25,11 +25,13 @@ const char* to_string(Schedule schedule);
 Image composite_images(std::span<const Image> images, CompositeOp op, int threads = 1);
 
 // Called by every participant with its own image, whose region of
-// interest is current (update_roi after readback). Returns the composite
-// on rank 0 and an image without pixels elsewhere. Depth results equal
-// composite_images bit for bit; alpha results of rgba8 images are within
-// one unit of the last place (binary swap re-associates "over").
-Image composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
-                          CompositeOp op, int threads = 1);
+// interest is current (update_roi after readback). On rank 0 `result`
+// becomes the composite, reusing its buffers when they are large enough
+// (a destination channel keeps one across frames); other ranks leave it
+// untouched. Depth results equal composite_images bit for bit; alpha
+// results of rgba8 images are within one unit of the last place (binary
+// swap re-associates "over").
+void composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
+                         CompositeOp op, Image& result, int threads = 1);
 
 }  // namespace tessera::composite
