@@ -134,4 +134,46 @@ std::optional<ResolvedDestination> resolve_destination(const Config& config,
     return destination;
 }
 
+DestinationKey destination_key(const Config& config, const ViewSegmentRef& ref,
+                               const SourceLocation& where) {
+    DestinationKey key;
+    key.canvas = resolve(config.canvases, ref.canvas, "canvas", where);
+    const Canvas& canvas = config.canvases[key.canvas];
+    key.segment = resolve(canvas.segments, ref.segment, "segment", where);
+    key.layout = resolve(config.layouts, ref.layout, "layout", where);
+    key.view = resolve(config.layouts[key.layout].views, ref.view, "view", where);
+    return key;
+}
+
+std::vector<Compound> implicit_compounds(const Config& config, const ChannelIndex& channels,
+                                         const std::set<DestinationKey>& named) {
+    std::vector<Compound> compounds;
+    for (std::size_t c = 0; c < config.canvases.size(); ++c) {
+        const Canvas& canvas = config.canvases[c];
+        if (canvas.layouts.empty() || canvas.layouts.front() == Ref{layout_off}) continue;
+        const std::size_t layout = resolve(config.layouts, canvas.layouts.front(), "layout",
+                                           canvas.where);
+        for (std::size_t s = 0; s < canvas.segments.size(); ++s) {
+            const Segment& segment = canvas.segments[s];
+            if (!segment.channel) continue;
+            channels.find(*segment.channel, segment.channel_where);
+            const auto& views = config.layouts[layout].views;
+            for (std::size_t v = 0; v < views.size(); ++v) {
+                if (named.contains(DestinationKey{c, s, layout, v})) continue;
+                if (!intersect(segment.viewport.value_or(Viewport{}),
+                               views[v].viewport.value_or(Viewport{}))) {
+                    continue;
+                }
+                Compound compound;
+                compound.channel = ViewSegmentRef{static_cast<int>(c), static_cast<int>(s),
+                                                  static_cast<int>(layout), static_cast<int>(v)};
+                compound.where = segment.where;
+                compound.channel_where = segment.where;
+                compounds.push_back(std::move(compound));
+            }
+        }
+    }
+    return compounds;
+}
+
 }  // namespace tessera::core

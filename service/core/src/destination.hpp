@@ -3,8 +3,11 @@
 // the segment's channel that the view covers, with the frustum of that part.
 #pragma once
 
+#include <compare>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "channel_index.hpp"
 #include "tessera/core/config.hpp"
@@ -34,5 +37,22 @@ std::optional<ResolvedDestination> resolve_destination(const Config& config,
                                                        const ChannelIndex& channels,
                                                        const ChannelRef& ref,
                                                        const SourceLocation& where);
+
+// A view/segment destination by indices: canvas, segment within it, layout
+// of the config, view within it.
+struct DestinationKey {
+    std::size_t canvas = 0, segment = 0, layout = 0, view = 0;
+    friend auto operator<=>(const DestinationKey&, const DestinationKey&) = default;
+};
+
+DestinationKey destination_key(const Config& config, const ViewSegmentRef& ref,
+                               const SourceLocation& where);
+
+// Equalizer gives every view/segment destination of a canvas's active layout
+// that no compound names a compound of its own, drawing the whole view on
+// the segment's channel. These are those compounds, in canvas, segment,
+// view order; `named` holds the destinations compounds name already.
+std::vector<Compound> implicit_compounds(const Config& config, const ChannelIndex& channels,
+                                         const std::set<DestinationKey>& named);
 
 }  // namespace tessera::core

@@ -82,10 +82,14 @@ public:
             expand_direct_send(compound, std::nullopt, path, path, owners_);
             planned_.push_back(std::move(compound));
         }
+        for (Compound& compound : implicit_compounds(config_, channels_, named_destinations())) {
+            planned_.push_back(std::move(compound));
+        }
         for (std::size_t i = 0; i < planned_.size(); ++i) {
             const std::string path = std::to_string(i);
             if (auto node = resolve(planned_[i], nullptr, path, path)) {
                 check_frames(*node);
+                join_barriers(*node);
                 trees.push_back(std::move(*node));
             }
         }
@@ -96,6 +100,34 @@ public:
     }
 
 private:
+    // ---- destinations no compound names ----------------------------------
+
+    // The destinations of the compounds that start one: the first compound
+    // with a channel on each path from a root.
+    void destination_roots(const Compound& compound, std::vector<const Compound*>& out) const {
+        if (compound.channel) {
+            out.push_back(&compound);
+            return;
+        }
+        for (const Compound& child : compound.children) destination_roots(child, out);
+    }
+
+    std::vector<const Compound*> destination_roots() const {
+        std::vector<const Compound*> roots;
+        for (const Compound& compound : config_.compounds) destination_roots(compound, roots);
+        return roots;
+    }
+
+    std::set<DestinationKey> named_destinations() const {
+        std::set<DestinationKey> named;
+        for (const Compound* root : destination_roots()) {
+            if (const auto* ref = std::get_if<ViewSegmentRef>(&*root->channel)) {
+                named.insert(destination_key(config_, *ref, root->channel_where));
+            }
+        }
+        return named;
+    }
+
     // ---- inheritance ----------------------------------------------------
 
     std::optional<Node> resolve(const Compound& compound, const Node* parent, std::string path,
@@ -371,18 +403,27 @@ private:
         return task;
     }
 
+    // A compound that names a swap barrier joins it with its channel's
+    // window even when it has no task (`task [ ] swapbarrier { }`).
+    void join_barriers(const Node& node) {
+        if (node.channel && node.compound->swap_barrier) join_barrier(node);
+        for (const Node& child : node.children) join_barriers(child);
+    }
+
     void emit(const Node& node, PlanTask task) {
         channel_tasks_[node.channel->index].push_back(std::move(task));
-        if (node.swap_barrier) {
-            const std::string key = node.swap_barrier->name.empty()
-                                        ? "unnamed:" + node.barrier_scope
-                                        : "named:" + node.swap_barrier->name;
-            auto [entry, added] = barrier_index_.emplace(key, barriers_.size());
-            if (added) barriers_.emplace_back();
-            auto& members = barriers_[entry->second];
-            if (std::find(members.begin(), members.end(), node.channel->channel) == members.end()) {
-                members.push_back(node.channel->channel);
-            }
+        if (node.swap_barrier) join_barrier(node);
+    }
+
+    void join_barrier(const Node& node) {
+        const std::string key = node.swap_barrier->name.empty()
+                                    ? "unnamed:" + node.barrier_scope
+                                    : "named:" + node.swap_barrier->name;
+        auto [entry, added] = barrier_index_.emplace(key, barriers_.size());
+        if (added) barriers_.emplace_back();
+        auto& members = barriers_[entry->second];
+        if (std::find(members.begin(), members.end(), node.channel->channel) == members.end()) {
+            members.push_back(node.channel->channel);
         }
     }
 

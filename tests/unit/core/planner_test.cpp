@@ -299,12 +299,21 @@ TEST(Planner, ExplicitTasksReplaceTheDefaults) {
 
 TEST(Planner, SwapBarrierGathersTheChannelsThatNameIt) {
     const FramePlan p = plan(config_with(R"(
-        compound { channel "channel1" swapbarrier { name "s" } }
+        compound { channel ( segment 0 view 0 ) swapbarrier { name "s" } }
         compound { channel "channel2" swapbarrier { name "s" } }
-        compound { channel "channel3" })"));
+        compound { channel "channel3" task [ ] swapbarrier { name "s" } }
+        compound { channel "channel4" })"));
     ASSERT_EQ(p.swap_barriers.size(), 1u);
-    EXPECT_THAT(p.swap_barriers[0], ElementsAre("channel1", "channel2"));
-    EXPECT_EQ(p.destinations.size(), 3u);
+    // A compound without tasks still swaps its window with the others.
+    EXPECT_THAT(p.swap_barriers[0], ElementsAre("channel1", "channel2", "channel3"));
+    EXPECT_EQ(p.destinations.size(), 4u);
+}
+
+TEST(Planner, SegmentWithoutCompoundGetsOneDrawingTheWholeView) {
+    const FramePlan p = plan(config_with(R"(compound { channel "channel2" })"));
+    ASSERT_EQ(p.destinations.size(), 2u);
+    EXPECT_EQ(p.destinations[1].channel, "channel1");
+    EXPECT_THAT(kinds(channel(p, "channel1")), ElementsAre(clear, draw));
 }
 
 TEST(Planner, WindowOverrideSetsEveryWindowSize) {
