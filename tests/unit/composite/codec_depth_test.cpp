@@ -157,7 +157,8 @@ TEST_F(CodecDepthMalformed, InnerEncodingOfTheWrongFormat) {
     auto bytes = encoded;
     bytes[7] = 24;  // the inner plane is depth16, the header now says 24 bits
     EXPECT_EQ(frames::decode_error(*codec, bytes, shape),
-              "lz4 decode: header describes a depth16 16x8 plane, expected depth24 16x8");
+              "depth decode: inner encoding: lz4 decode: header describes a depth16 16x8 plane, "
+              "expected depth24 16x8");
 }
 
 TEST_F(CodecDepthMalformed, InnerCodecThatIsNotLossless) {

@@ -76,11 +76,16 @@ protected:
         const int bits = detail;
         const PlaneShape quantized{quantized_format(bits), shape.width, shape.height};
         const auto decoder = make_codec(CodecSpec{.kind = inner.codec});
-        if (bits == 32) {
-            decoder->decode(payload, quantized, out);
-            return;
+        std::vector<std::uint8_t> q;
+        try {
+            if (bits == 32) {
+                decoder->decode(payload, quantized, out);
+                return;
+            }
+            q = decoder->decode(payload, quantized);
+        } catch (const CodecError& e) {
+            codec_fail("depth", "decode", std::string("inner encoding: ") + e.what());
         }
-        const std::vector<std::uint8_t> q = decoder->decode(payload, quantized);
         dequantize(q, bits, out);
     }
 

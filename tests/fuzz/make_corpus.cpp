@@ -1,0 +1,81 @@
+// Writes the seed corpus: small valid encodings for each decoder, from the
+// deterministic planes of the unit tests. Run by hand after a format change:
+//
+//   tessera-fuzz-corpus tests/fuzz/corpus
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "../unit/composite/codec_frames.hpp"
+
+namespace {
+
+using namespace tessera::composite;
+
+struct Seed {
+    std::string decoder;
+    std::string spec;
+    std::string name;
+    PlaneShape shape;
+    std::vector<std::uint8_t> pixels;
+};
+
+std::vector<Seed> seeds() {
+    std::vector<Seed> out;
+    const auto color = [&](const std::string& decoder, const std::string& spec) {
+        out.push_back({decoder, spec, "rendered_rgba8_16x12", {PlaneFormat::rgba8, 16, 12},
+                       frames::rendered_color(16, 12)});
+        out.push_back({decoder, spec, "random_rgba8_5x3", {PlaneFormat::rgba8, 5, 3},
+                       frames::random_bytes(5 * 3 * 4, 7)});
+        out.push_back({decoder, spec, "cleared_rgba8_16x16", {PlaneFormat::rgba8, 16, 16},
+                       std::vector<std::uint8_t>(16 * 16 * 4)});
+        out.push_back({decoder, spec, "rendered_rgba8_1x1", {PlaneFormat::rgba8, 1, 1},
+                       frames::rendered_color(1, 1)});
+        out.push_back({decoder, spec, "empty_rgba8_0x4", {PlaneFormat::rgba8, 0, 4}, {}});
+    };
+    for (const char* decoder : {"raw", "rle", "lz4", "zstd"}) {
+        const std::string spec = std::string(decoder) == "zstd" ? "zstd:3" : decoder;
+        color(decoder, spec);
+        out.push_back({decoder, spec, "random_rgba16f_4x3", {PlaneFormat::rgba16f, 4, 3},
+                       frames::random_bytes(4 * 3 * 8, 8)});
+        out.push_back({decoder, spec, "rendered_depth32f_12x9", {PlaneFormat::depth32f, 12, 9},
+                       frames::depth_bytes(frames::rendered_depth(12, 9))});
+    }
+    color("jpeg", "jpeg:75");
+    auto varying = frames::rendered_color(16, 12);
+    for (std::size_t i = 3; i < varying.size(); i += 8) varying[i] = 0;
+    out.push_back({"jpeg", "jpeg:75", "alpha_rgba8_16x12", {PlaneFormat::rgba8, 16, 12}, varying});
+    for (const char* spec : {"depth16+lz4", "depth24+rle", "depth32+zstd:3", "depth16+raw"}) {
+        std::string name = std::string("rendered_12x9_") + spec;
+        for (char& c : name) c = (c == '+' || c == ':') ? '_' : c;
+        out.push_back({"depth", spec, name, {PlaneFormat::depth32f, 12, 9},
+                       frames::depth_bytes(frames::rendered_depth(12, 9))});
+    }
+    return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc != 2) {
+        std::fprintf(stderr, "usage: %s <corpus dir>\n", argv[0]);
+        return 2;
+    }
+    const std::filesystem::path root = argv[1];
+    for (const Seed& seed : seeds()) {
+        const auto encoded = make_codec(parse_codec_spec(seed.spec))->encode({seed.shape, seed.pixels});
+        std::filesystem::create_directories(root / seed.decoder);
+        const auto path = root / seed.decoder / (seed.name + ".bin");
+        std::ofstream out(path, std::ios::binary);
+        out.write(reinterpret_cast<const char*>(encoded.data()),
+                  static_cast<std::streamsize>(encoded.size()));
+        if (!out.flush()) {
+            std::fprintf(stderr, "%s: cannot write %s\n", argv[0], path.c_str());
+            return 1;
+        }
+        std::printf("%s: %zu bytes\n", path.c_str(), encoded.size());
+    }
+    return 0;
+}
