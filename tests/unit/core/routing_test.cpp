@@ -10,6 +10,7 @@
 #include <tuple>
 #include <vector>
 
+#include "tessera/core/frustum.hpp"
 #include "tessera/core/planner.hpp"
 
 namespace tessera::core {
@@ -211,6 +212,20 @@ TEST_P(RandomTrees, DrawnTilesCoverTheDestinationOnceForEveryDataRange) {
         EXPECT_EQ(ranges.back().end, 1) << "pixel " << pixel;
         for (std::size_t i = 1; i < ranges.size(); ++i) {
             ASSERT_EQ(ranges[i - 1].end, ranges[i].start) << "pixel " << pixel;
+        }
+    }
+}
+
+TEST_P(RandomTrees, EveryFrustumIsTheSubRectangleOfItsTile) {
+    PlanRequest request;
+    request.window = PixelViewport{0, 0, 61, 47};
+    const FramePlan plan = plan_frame(random_config(GetParam()), request);
+    // The generated config has no wall: Equalizer's default one, seen from
+    // the untracked cyclop eye.
+    const PlanFrustum whole = eye_frustum(Wall{}, {0, 0, 0}, request.near, request.far).frustum;
+    for (const ChannelPlan& channel : plan.channels) {
+        for (const PlanTask& task : channel.tasks) {
+            EXPECT_EQ(task.frustum, sub_frustum(whole, *request.window, task.destination_viewport));
         }
     }
 }
