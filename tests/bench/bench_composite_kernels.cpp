@@ -41,9 +41,12 @@ Image full_image(int w, int h, ColorFormat format, bool depth, std::uint32_t see
                 case ColorFormat::rgba8:
                     image.color[4 * i + c] = static_cast<std::uint8_t>(rgba[c] * 255.f + 0.5f);
                     break;
-                case ColorFormat::rgba32f: std::memcpy(&image.color[16 * i + 4 * c], &rgba[c], 4); break;
+                case ColorFormat::rgba32f:
+                    std::memcpy(&image.color[16 * i + 4 * c], &rgba[c], 4);
+                    break;
                 case ColorFormat::rgba16f:
-                case ColorFormat::none: break;
+                case ColorFormat::none:
+                    break;
             }
         }
         if (depth) image.depth[i] = 0.1f + 0.8f * unit(rng);
@@ -73,7 +76,8 @@ Image sphere_image(int w, int h, ColorFormat format, bool depth, float cx, std::
             const float shade = std::sqrt(1.f - r2);
             const float a = depth ? 1.f : 0.3f + 0.5f * shade;
             for (int c = 0; c < 3; ++c) {
-                image.color[4 * i + c] = static_cast<std::uint8_t>(a * shade * (0.5f + 0.5f * unit(rng)) * 255.f);
+                image.color[4 * i + c] =
+                    static_cast<std::uint8_t>(a * shade * (0.5f + 0.5f * unit(rng)) * 255.f);
             }
             image.color[4 * i + 3] = static_cast<std::uint8_t>(a * 255.f + 0.5f);
             if (depth) image.depth[i] = 0.5f - 0.3f * shade;
@@ -107,8 +111,8 @@ void measure(benchmark::State& state, std::size_t pixels, std::size_t bytes, Ker
     }
     const auto iterations = static_cast<double>(state.iterations());
     state.SetBytesProcessed(static_cast<std::int64_t>(bytes) * state.iterations());
-    state.counters["Mpixel/s"] =
-        benchmark::Counter(static_cast<double>(pixels) * iterations / 1e6, benchmark::Counter::kIsRate);
+    state.counters["Mpixel/s"] = benchmark::Counter(static_cast<double>(pixels) * iterations / 1e6,
+                                                    benchmark::Counter::kIsRate);
     state.counters["vs_memcpy"] = memcpy_seconds / kernel_seconds;
     state.counters["threads"] = static_cast<double>(state.range(2));
 }
@@ -162,9 +166,8 @@ void BM_RoiDetection(benchmark::State& state) {
     const int threads = static_cast<int>(state.range(2));
     const Image image = make_image({0, 0, w, h}, ColorFormat::rgba8, true);
     const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-    measure(state, pixels, 8 * pixels, [&] {
-        benchmark::DoNotOptimize(detect_roi(image, threads));
-    });
+    measure(state, pixels, 8 * pixels,
+            [&] { benchmark::DoNotOptimize(detect_roi(image, threads)); });
 }
 
 void kernel_args(benchmark::internal::Benchmark* b) {
@@ -193,9 +196,9 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
     std::vector<Image> images;
     for (int r = 0; r < 2; ++r) {
         const auto seed = static_cast<std::uint32_t>(10 + r);
-        images.push_back(full ? full_image(1280, 1024, ColorFormat::rgba8, depth, seed)
-                              : sphere_image(1280, 1024, ColorFormat::rgba8, depth,
-                                             r == 0 ? 0.4f : 0.6f, seed));
+        images.push_back(
+            full ? full_image(1280, 1024, ColorFormat::rgba8, depth, seed)
+                 : sphere_image(1280, 1024, ColorFormat::rgba8, depth, r == 0 ? 0.4f : 0.6f, seed));
     }
     // Rank 0 keeps its result across frames, as a destination channel does.
     Image result;
@@ -207,8 +210,8 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
         });
         benchmark::DoNotOptimize(result.color.data());
     }
-    state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                    benchmark::Counter::kIsRate);
+    state.counters["frames/s"] =
+        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_DirectSendDepth2x1280x1024(benchmark::State& state) {
@@ -218,8 +221,18 @@ void BM_DirectSendAlpha2x1280x1024(benchmark::State& state) {
     direct_send_frame(state, CompositeOp::alpha);
 }
 
-BENCHMARK(BM_DirectSendDepth2x1280x1024)->ArgName("full")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DirectSendAlpha2x1280x1024)->ArgName("full")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DirectSendDepth2x1280x1024)
+    ->ArgName("full")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_DirectSendAlpha2x1280x1024)
+    ->ArgName("full")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace tessera::composite

@@ -23,7 +23,8 @@ using ::testing::HasSubstr;
 Image rgba8_pixels(const std::vector<std::array<std::uint8_t, 4>>& pixels) {
     Image image = make_image({0, 0, static_cast<int>(pixels.size()), 1}, ColorFormat::rgba8, false);
     for (std::size_t i = 0; i < pixels.size(); ++i) {
-        std::copy(pixels[i].begin(), pixels[i].end(), image.color.begin() + static_cast<long>(4 * i));
+        std::copy(pixels[i].begin(), pixels[i].end(),
+                  image.color.begin() + static_cast<long>(4 * i));
     }
     update_roi(image);
     return image;
@@ -43,7 +44,8 @@ Image random_slab(PixelViewport viewport, std::mt19937& rng, int alpha_min) {
 
 std::vector<CompositeInput> in_order(const std::vector<Image>& images) {
     std::vector<CompositeInput> inputs;
-    for (std::size_t i = 0; i < images.size(); ++i) inputs.push_back({&images[i], static_cast<int>(i)});
+    for (std::size_t i = 0; i < images.size(); ++i)
+        inputs.push_back({&images[i], static_cast<int>(i)});
     return inputs;
 }
 
@@ -72,8 +74,10 @@ TEST(AlphaComposite, EightBitOverRoundsExactlyForEveryPixelPair) {
         for (int c = 0; c <= a; ++c, ++row) {
             for (int b = 0; b < 256; ++b) {
                 const auto p = static_cast<std::size_t>(4 * (row * 256 + b));
-                std::fill_n(pair[0].color.begin() + static_cast<long>(p), 4, static_cast<std::uint8_t>(b));
-                pair[1].color[p] = pair[1].color[p + 1] = pair[1].color[p + 2] = static_cast<std::uint8_t>(c);
+                std::fill_n(pair[0].color.begin() + static_cast<long>(p), 4,
+                            static_cast<std::uint8_t>(b));
+                pair[1].color[p] = pair[1].color[p + 1] = pair[1].color[p + 2] =
+                    static_cast<std::uint8_t>(c);
                 pair[1].color[p + 3] = static_cast<std::uint8_t>(a);
             }
         }
@@ -138,7 +142,8 @@ TEST(AlphaComposite, SixtyFourSlabsIn8BitVersusFloatStayWithinTheDerivedBound) {
     constexpr int alpha_min = 16;
     std::mt19937 rng(64);
     std::vector<Image> slabs;
-    for (int i = 0; i < slabs_count; ++i) slabs.push_back(random_slab({0, 0, 64, 64}, rng, alpha_min));
+    for (int i = 0; i < slabs_count; ++i)
+        slabs.push_back(random_slab({0, 0, 64, 64}, rng, alpha_min));
     const std::vector<double> exact = exact_composite(slabs);
 
     const double q = (255.0 - alpha_min) / 255.0;
@@ -213,7 +218,8 @@ TEST(AlphaComposite, BlankTilesGiveTransparentBlackAndAnEmptyRoi) {
     const Image blank = make_image({0, 0, 17, 9}, ColorFormat::rgba8, false);
     std::mt19937 rng(1);
     Image out = random_slab({0, 0, 17, 9}, rng, 1);
-    composite_alpha(std::vector<CompositeInput>{{&blank, 0}, {&blank, 1}}, out, Accumulation::float32);
+    composite_alpha(std::vector<CompositeInput>{{&blank, 0}, {&blank, 1}}, out,
+                    Accumulation::float32);
     EXPECT_TRUE(out.roi.empty());
     EXPECT_EQ(out.color, blank.color);
 }
@@ -237,7 +243,8 @@ TEST(PremultipliedAlpha, EveryValidRgba8PixelSurvivesStraightAndBack) {
     std::size_t i = 0;
     for (int a = 0; a < 256; ++a) {
         for (int c = 0; c <= a; ++c, ++i) {
-            image.color[4 * i] = image.color[4 * i + 1] = image.color[4 * i + 2] = static_cast<std::uint8_t>(c);
+            image.color[4 * i] = image.color[4 * i + 1] = image.color[4 * i + 2] =
+                static_cast<std::uint8_t>(c);
             image.color[4 * i + 3] = static_cast<std::uint8_t>(a);
         }
     }
@@ -256,12 +263,10 @@ TEST(PremultipliedAlpha, Rgba8AtAlphaZeroAndOneStep) {
     premultiply(straight);
     // Alpha 0 leaves no color; at alpha 1/255 c * 1 / 255 rounds to 1 from
     // 128 up and to 0 below.
-    EXPECT_EQ(straight.color,
-              (std::vector<std::uint8_t>{0, 0, 0, 0, 1, 1, 0, 1, 0, 0, 0, 1}));
+    EXPECT_EQ(straight.color, (std::vector<std::uint8_t>{0, 0, 0, 0, 1, 1, 0, 1, 0, 0, 0, 1}));
     unpremultiply(straight);
     // Back to straight, the one step of color is all there is: 0 or 255.
-    EXPECT_EQ(straight.color,
-              (std::vector<std::uint8_t>{0, 0, 0, 0, 255, 255, 0, 1, 0, 0, 0, 1}));
+    EXPECT_EQ(straight.color, (std::vector<std::uint8_t>{0, 0, 0, 0, 255, 255, 0, 1, 0, 0, 0, 1}));
 }
 
 TEST(PremultipliedAlpha, FloatAtAlphaZeroAndOneStep) {
@@ -299,13 +304,15 @@ TEST(AlphaComposite, RefusesWhatItCannotComposite) {
     EXPECT_THROW(composite_alpha(std::vector<CompositeInput>{{&good, 0}, {&wide, 1}}, out,
                                  Accumulation::rgba8),
                  std::invalid_argument);
-    Image grey = make_image(good.viewport, ColorFormat::rgba8, false, {{0.5f, 0.5f, 0.5f, 1.f}, 1.f});
-    EXPECT_THROW(composite_alpha(std::vector<CompositeInput>{{&good, 0}}, grey, Accumulation::rgba8),
-                 std::invalid_argument);
+    Image grey =
+        make_image(good.viewport, ColorFormat::rgba8, false, {{0.5f, 0.5f, 0.5f, 1.f}, 1.f});
+    EXPECT_THROW(
+        composite_alpha(std::vector<CompositeInput>{{&good, 0}}, grey, Accumulation::rgba8),
+        std::invalid_argument);
     Image with_depth = make_image(good.viewport, ColorFormat::rgba8, true);
-    EXPECT_THROW(composite_alpha(std::vector<CompositeInput>{{&good, 0}}, with_depth,
-                                 Accumulation::rgba8),
-                 std::invalid_argument);
+    EXPECT_THROW(
+        composite_alpha(std::vector<CompositeInput>{{&good, 0}}, with_depth, Accumulation::rgba8),
+        std::invalid_argument);
 }
 
 }  // namespace

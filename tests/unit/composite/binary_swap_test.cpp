@@ -59,8 +59,8 @@ INSTANTIATE_TEST_SUITE_P(Participants, BinarySwapOddProcessCounts,
 
 TEST(BinarySwap, OddImageSizes) {
     // Fewer rows than participants leaves some bands empty.
-    for (PixelViewport viewport : {PixelViewport{0, 0, 1, 1}, PixelViewport{3, 4, 5, 3},
-                                   PixelViewport{0, 0, 33, 7}}) {
+    for (PixelViewport viewport :
+         {PixelViewport{0, 0, 1, 1}, PixelViewport{3, 4, 5, 3}, PixelViewport{0, 0, 33, 7}}) {
         const auto images = testing::depth_images(7, viewport);
         const Image expected = composite_images(images, CompositeOp::depth);
         const Image result = testing::run_schedule(schedule, images, CompositeOp::depth, 2);
@@ -80,7 +80,8 @@ TEST(BinarySwap, BlankTiles) {
 TEST(BinarySwap, FailsOnEveryRankWhenOneImageIsBroken) {
     auto images = testing::depth_images(3, {0, 0, 10, 10});
     images[1].depth.clear();
-    EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth), std::invalid_argument);
+    EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth),
+                 std::invalid_argument);
 }
 
 TEST(BinarySwap, ResultBuffersAreReusedAcrossFrames) {
@@ -94,7 +95,7 @@ TEST(BinarySwap, ResultBuffersAreReusedAcrossFrames) {
         run_participants(3, [&](Communicator& c) {
             Image scratch;
             binary_swap(c, images[static_cast<std::size_t>(c.rank())], CompositeOp::depth,
-                  c.rank() == 0 ? kept : scratch);
+                        c.rank() == 0 ? kept : scratch);
         });
     };
     frame(first);

@@ -251,7 +251,8 @@ TEST(DepthComposite, RefusesInputsThatDoNotFit) {
     }
     EXPECT_THROW(run(no_depth), std::invalid_argument);
     EXPECT_THROW(run(other_format), std::invalid_argument);
-    EXPECT_THROW(composite_depth(std::vector<CompositeInput>{{&out, 0}}, out), std::invalid_argument);
+    EXPECT_THROW(composite_depth(std::vector<CompositeInput>{{&out, 0}}, out),
+                 std::invalid_argument);
     EXPECT_THROW(composite_depth(std::vector<CompositeInput>{}, out), std::invalid_argument);
 }
 

@@ -37,8 +37,8 @@ INSTANTIATE_TEST_SUITE_P(Participants, DirectSendOddProcessCounts,
 
 TEST(DirectSend, OddImageSizes) {
     // Fewer rows than participants leaves some bands empty.
-    for (PixelViewport viewport : {PixelViewport{0, 0, 1, 1}, PixelViewport{3, 4, 5, 3},
-                                   PixelViewport{0, 0, 33, 7}}) {
+    for (PixelViewport viewport :
+         {PixelViewport{0, 0, 1, 1}, PixelViewport{3, 4, 5, 3}, PixelViewport{0, 0, 33, 7}}) {
         const auto images = testing::depth_images(7, viewport);
         const Image expected = composite_images(images, CompositeOp::depth);
         const Image result = testing::run_schedule(schedule, images, CompositeOp::depth, 2);
@@ -58,7 +58,8 @@ TEST(DirectSend, BlankTiles) {
 TEST(DirectSend, FailsOnEveryRankWhenOneImageIsBroken) {
     auto images = testing::depth_images(3, {0, 0, 10, 10});
     images[1].depth.clear();
-    EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth), std::invalid_argument);
+    EXPECT_THROW(testing::run_schedule(schedule, images, CompositeOp::depth),
+                 std::invalid_argument);
 }
 
 TEST(DirectSend, ResultBuffersAreReusedAcrossFrames) {
@@ -72,7 +73,7 @@ TEST(DirectSend, ResultBuffersAreReusedAcrossFrames) {
         run_participants(3, [&](Communicator& c) {
             Image scratch;
             direct_send(c, images[static_cast<std::size_t>(c.rank())], CompositeOp::depth,
-                  c.rank() == 0 ? kept : scratch);
+                        c.rank() == 0 ? kept : scratch);
         });
     };
     frame(first);

@@ -13,7 +13,9 @@ namespace {
 
 // GCC's _Float16 converts in software on baseline x86-64 and serves as the
 // reference: IEEE conversions, round to nearest even.
-std::uint16_t reference_half(float f) { return std::bit_cast<std::uint16_t>(static_cast<_Float16>(f)); }
+std::uint16_t reference_half(float f) {
+    return std::bit_cast<std::uint16_t>(static_cast<_Float16>(f));
+}
 float reference_float(std::uint16_t h) { return static_cast<float>(std::bit_cast<_Float16>(h)); }
 
 TEST(Half, EveryHalfConvertsToTheSameFloatAsTheReference) {

@@ -58,7 +58,8 @@ TEST(Image, ValidateRejectsARegionOfInterestOutsideTheImage) {
         validate(image, "kernel");
         FAIL() << "validate accepted a region of interest leaving the image";
     } catch (const std::invalid_argument& e) {
-        EXPECT_THAT(e.what(), HasSubstr("region of interest [2 2 3 1] leaves the image of size 4x4"));
+        EXPECT_THAT(e.what(),
+                    HasSubstr("region of interest [2 2 3 1] leaves the image of size 4x4"));
     }
 }
 

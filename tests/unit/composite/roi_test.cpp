@@ -24,7 +24,8 @@ PixelViewport reference_roi(const Image& image) {
     for (int y = 0; y < image.viewport.h; ++y) {
         for (int x = 0; x < image.viewport.w; ++x) {
             const auto i = static_cast<std::size_t>(y * image.viewport.w + x);
-            bool differs = bpp != 0 && std::memcmp(image.color.data() + i * bpp, clear.data(), bpp) != 0;
+            bool differs =
+                bpp != 0 && std::memcmp(image.color.data() + i * bpp, clear.data(), bpp) != 0;
             if (image.has_depth()) {
                 differs = differs || std::memcmp(&image.depth[i], &image.clear.depth, 4) != 0;
             }
@@ -55,8 +56,8 @@ TEST(Roi, OnePixelImage) {
 
 TEST(Roi, SinglePixelsAtTheCornersOfOddSizedImages) {
     for (auto [w, h] : {std::pair{1, 17}, std::pair{17, 1}, std::pair{33, 31}, std::pair{35, 2}}) {
-        for (auto [x, y] : {std::pair{0, 0}, std::pair{w - 1, 0}, std::pair{0, h - 1},
-                            std::pair{w - 1, h - 1}}) {
+        for (auto [x, y] :
+             {std::pair{0, 0}, std::pair{w - 1, 0}, std::pair{0, h - 1}, std::pair{w - 1, h - 1}}) {
             Image image = make_image({0, 0, w, h}, ColorFormat::rgba8, false);
             set_rgba8(image, x, y, 9);
             EXPECT_EQ(detect_roi(image), (PixelViewport{x, y, 1, 1})) << w << "x" << h;

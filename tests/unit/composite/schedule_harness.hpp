@@ -14,8 +14,7 @@
 
 namespace tessera::composite::testing {
 
-using ScheduleFunction =
-    std::function<void(Communicator&, const Image&, CompositeOp, Image&, int)>;
+using ScheduleFunction = std::function<void(Communicator&, const Image&, CompositeOp, Image&, int)>;
 
 // images[r] is rank r's; returns rank 0's result and checks that the other
 // ranks leave theirs untouched.
@@ -69,8 +68,8 @@ inline std::vector<Image> alpha_images(int n, PixelViewport viewport) {
             images.push_back(make_image(viewport, ColorFormat::rgba8, false));
             continue;
         }
-        images.push_back(blob_image(viewport, ColorFormat::rgba8, false,
-                                    static_cast<std::uint32_t>(2000 + r)));
+        images.push_back(
+            blob_image(viewport, ColorFormat::rgba8, false, static_cast<std::uint32_t>(2000 + r)));
     }
     return images;
 }

@@ -16,9 +16,10 @@ TEST(CompositeImages, DepthIsTheDepthKernelInOrder) {
     const auto images = testing::depth_images(4, {0, 0, 20, 20});
     const Image result = composite_images(images, CompositeOp::depth);
     Image expected = make_image({0, 0, 20, 20}, ColorFormat::rgba8, true);
-    composite_depth(std::vector<CompositeInput>{{&images[3], 3}, {&images[1], 1},
-                                                {&images[0], 0}, {&images[2], 2}},
-                    expected);
+    composite_depth(
+        std::vector<CompositeInput>{
+            {&images[3], 3}, {&images[1], 1}, {&images[0], 0}, {&images[2], 2}},
+        expected);
     EXPECT_EQ(result.color, expected.color);
     EXPECT_TRUE(testing::same_depth_bits(result, expected));
 }
@@ -56,7 +57,9 @@ TEST_P(ScheduleDispatch, PicksTheNamedScheduleAndMatchesTheSequentialComposite) 
 
 INSTANTIATE_TEST_SUITE_P(Schedules, ScheduleDispatch,
                          ::testing::Values(Schedule::direct_send, Schedule::binary_swap),
-                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+                         [](const auto& param_info) {
+                             return std::string(to_string(param_info.param));
+                         });
 
 }  // namespace
 }  // namespace tessera::composite

@@ -17,14 +17,15 @@ namespace tessera::composite::testing {
 // A disc of random color and smoothly varying depth, centred at a random
 // place, on the clear value. `depth_levels` > 0 quantizes depth so that
 // different images tie often.
-inline Image blob_image(PixelViewport viewport, ColorFormat format, bool depth,
-                        std::uint32_t seed, int depth_levels = 0) {
+inline Image blob_image(PixelViewport viewport, ColorFormat format, bool depth, std::uint32_t seed,
+                        int depth_levels = 0) {
     Image image = make_image(viewport, format, depth);
     std::mt19937 rng(seed);
     std::uniform_real_distribution<float> unit(0.f, 1.f);
     const float cx = unit(rng) * static_cast<float>(viewport.w);
     const float cy = unit(rng) * static_cast<float>(viewport.h);
-    const float radius = (0.2f + 0.5f * unit(rng)) * static_cast<float>(std::max(viewport.w, viewport.h));
+    const float radius =
+        (0.2f + 0.5f * unit(rng)) * static_cast<float>(std::max(viewport.w, viewport.h));
     const std::size_t bpp = bytes_per_pixel(format);
     for (int y = 0; y < viewport.h; ++y) {
         for (int x = 0; x < viewport.w; ++x) {

@@ -31,8 +31,8 @@ inline std::uint16_t div255(std::uint16_t x) {
 // premultiplied input (c <= a) never exceeds 255; the clamp keeps invalid
 // input from wrapping.
 inline std::uint8_t over_channel(std::uint8_t front, std::uint8_t back, std::uint16_t inverse) {
-    const auto sum = static_cast<std::uint16_t>(
-        front + div255(static_cast<std::uint16_t>(back * inverse)));
+    const auto sum =
+        static_cast<std::uint16_t>(front + div255(static_cast<std::uint16_t>(back * inverse)));
     return static_cast<std::uint8_t>(sum > 255 ? 255 : sum);
 }
 
@@ -109,10 +109,17 @@ void store_row(const float* __restrict acc, std::uint8_t* __restrict dst, int n)
 template <typename Visit>
 void dispatch(ColorFormat format, Visit&& visit) {
     switch (format) {
-        case ColorFormat::rgba8: visit(Rgba8{}); return;
-        case ColorFormat::rgba16f: visit(Rgba16f{}); return;
-        case ColorFormat::rgba32f: visit(Rgba32f{}); return;
-        case ColorFormat::none: return;
+        case ColorFormat::rgba8:
+            visit(Rgba8{});
+            return;
+        case ColorFormat::rgba16f:
+            visit(Rgba16f{});
+            return;
+        case ColorFormat::rgba32f:
+            visit(Rgba32f{});
+            return;
+        case ColorFormat::none:
+            return;
     }
 }
 
@@ -260,7 +267,8 @@ void premultiply(Image& image) {
             for (std::size_t i = 0; i < pixels; ++i) {
                 std::uint8_t* p = image.color.data() + 4 * i;
                 for (int c = 0; c < 3; ++c) {
-                    p[c] = static_cast<std::uint8_t>(div255(static_cast<std::uint16_t>(p[c] * p[3])));
+                    p[c] =
+                        static_cast<std::uint8_t>(div255(static_cast<std::uint16_t>(p[c] * p[3])));
                 }
             }
         } else {

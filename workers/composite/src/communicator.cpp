@@ -59,8 +59,7 @@ private:
         if (peer < 0 || peer >= size_ || peer == rank_) {
             throw std::invalid_argument(std::string(what) + " on rank " + std::to_string(rank_) +
                                         ": peer " + std::to_string(peer) +
-                                        " is not another rank of 0.." +
-                                        std::to_string(size_ - 1));
+                                        " is not another rank of 0.." + std::to_string(size_ - 1));
         }
     }
 

@@ -16,8 +16,8 @@
 namespace tessera::composite::detail {
 
 inline std::string describe(const PixelViewport& v) {
-    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
-           " " + std::to_string(v.h) + "]";
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) + " " +
+           std::to_string(v.h) + "]";
 }
 
 inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput> inputs,
@@ -38,7 +38,8 @@ inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput>
         const std::string input = w + ": input of order " + std::to_string(sorted[i].order);
         if (sorted[i].image == nullptr) throw std::invalid_argument(input + " has no image");
         if (sorted[i].image == &destination) {
-            throw std::invalid_argument(input + " is the destination; composite into another image");
+            throw std::invalid_argument(input +
+                                        " is the destination; composite into another image");
         }
         if (i > 0 && sorted[i].order == sorted[i - 1].order) {
             throw std::invalid_argument(w + ": two inputs have order " +

@@ -78,8 +78,8 @@ void composite_rows(const std::vector<CompositeInput>& inputs, Image& destinatio
             }
             const Image& second = *inputs[1].image;
             depth_pair<Word, Words>(detail::depth_at(first, x, y), words(first, x, y),
-                                    detail::depth_at(second, x, y), words(second, x, y), dout,
-                                    cout, n);
+                                    detail::depth_at(second, x, y), words(second, x, y), dout, cout,
+                                    n);
             for (std::size_t i = 2; i < inputs.size(); ++i) {
                 const Image& next = *inputs[i].image;
                 depth_update<Word, Words>(dout, cout, detail::depth_at(next, x, y),
@@ -104,10 +104,10 @@ void composite_depth(std::span<const CompositeInput> inputs, Image& destination,
                                         std::to_string(input.order) + " has no depth buffer");
         }
         if (image.color_format != destination.color_format) {
-            throw std::invalid_argument(
-                "composite_depth: input of order " + std::to_string(input.order) + " has " +
-                to_string(image.color_format) + " color, the destination " +
-                to_string(destination.color_format));
+            throw std::invalid_argument("composite_depth: input of order " +
+                                        std::to_string(input.order) + " has " +
+                                        to_string(image.color_format) + " color, the destination " +
+                                        to_string(destination.color_format));
         }
     }
     if (region.empty()) return;

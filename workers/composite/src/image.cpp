@@ -15,8 +15,8 @@ namespace tessera::composite {
 namespace {
 
 std::string describe(const PixelViewport& v) {
-    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
-           " " + std::to_string(v.h) + "]";
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) + " " +
+           std::to_string(v.h) + "]";
 }
 
 std::uint8_t to_unorm8(float v) {
@@ -27,7 +27,8 @@ std::uint8_t to_unorm8(float v) {
 
 float load_channel(ColorFormat format, const std::uint8_t* pixel, int channel) {
     switch (format) {
-        case ColorFormat::rgba8: return static_cast<float>(pixel[channel]) / 255.f;
+        case ColorFormat::rgba8:
+            return static_cast<float>(pixel[channel]) / 255.f;
         case ColorFormat::rgba16f: {
             std::uint16_t h;
             std::memcpy(&h, pixel + 2 * channel, 2);
@@ -38,21 +39,27 @@ float load_channel(ColorFormat format, const std::uint8_t* pixel, int channel) {
             std::memcpy(&f, pixel + 4 * channel, 4);
             return f;
         }
-        case ColorFormat::none: break;
+        case ColorFormat::none:
+            break;
     }
     return 0.f;
 }
 
 void store_channel(ColorFormat format, std::uint8_t* pixel, int channel, float v) {
     switch (format) {
-        case ColorFormat::rgba8: pixel[channel] = to_unorm8(v); return;
+        case ColorFormat::rgba8:
+            pixel[channel] = to_unorm8(v);
+            return;
         case ColorFormat::rgba16f: {
             const std::uint16_t h = float_to_half(v);
             std::memcpy(pixel + 2 * channel, &h, 2);
             return;
         }
-        case ColorFormat::rgba32f: std::memcpy(pixel + 4 * channel, &v, 4); return;
-        case ColorFormat::none: return;
+        case ColorFormat::rgba32f:
+            std::memcpy(pixel + 4 * channel, &v, 4);
+            return;
+        case ColorFormat::none:
+            return;
     }
 }
 
@@ -60,10 +67,14 @@ void store_channel(ColorFormat format, std::uint8_t* pixel, int channel, float v
 
 const char* to_string(ColorFormat f) {
     switch (f) {
-        case ColorFormat::none: return "none";
-        case ColorFormat::rgba8: return "rgba8";
-        case ColorFormat::rgba16f: return "rgba16f";
-        case ColorFormat::rgba32f: return "rgba32f";
+        case ColorFormat::none:
+            return "none";
+        case ColorFormat::rgba8:
+            return "rgba8";
+        case ColorFormat::rgba16f:
+            return "rgba16f";
+        case ColorFormat::rgba32f:
+            return "rgba32f";
     }
     return "unknown";
 }

@@ -83,5 +83,4 @@ inline void fill_clear(Image& image, int y, int x0, int x1) {
     if (image.has_depth()) std::fill_n(depth_at(image, x0, y), count, image.clear.depth);
 }
 
-
 }  // namespace tessera::composite::detail

@@ -168,13 +168,14 @@ PixelViewport detect_roi(const Image& image, int threads) {
                 box = plane_box(p, h, threads);
                 break;
             }
-            case ColorFormat::none: break;
+            case ColorFormat::none:
+                break;
         }
     }
     if (image.has_depth()) {
         const auto clear = std::bit_cast<std::uint32_t>(image.clear.depth);
-        const Plane<std::uint32_t> p{reinterpret_cast<const std::uint32_t*>(image.depth.data()),
-                                     w, 1, &clear};
+        const Plane<std::uint32_t> p{reinterpret_cast<const std::uint32_t*>(image.depth.data()), w,
+                                     1, &clear};
         box = unite(box, plane_box(p, h, threads));
     }
     return box;

@@ -12,8 +12,10 @@ namespace tessera::composite {
 
 const char* to_string(Schedule schedule) {
     switch (schedule) {
-        case Schedule::direct_send: return "direct_send";
-        case Schedule::binary_swap: return "binary_swap";
+        case Schedule::direct_send:
+            return "direct_send";
+        case Schedule::binary_swap:
+            return "binary_swap";
     }
     return "unknown";
 }
@@ -35,8 +37,10 @@ Image composite_images(std::span<const Image> images, CompositeOp op, int thread
 void composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
                          CompositeOp op, Image& result, int threads) {
     switch (schedule) {
-        case Schedule::direct_send: return direct_send(communicator, local, op, result, threads);
-        case Schedule::binary_swap: return binary_swap(communicator, local, op, result, threads);
+        case Schedule::direct_send:
+            return direct_send(communicator, local, op, result, threads);
+        case Schedule::binary_swap:
+            return binary_swap(communicator, local, op, result, threads);
     }
     throw std::invalid_argument("composite_sort_last: unknown schedule " +
                                 std::to_string(static_cast<int>(schedule)));

@@ -23,10 +23,12 @@ inline void check_local(const Image& local, CompositeOp op, const char* where) {
                                     ": tile assembly is not a sort-last composite");
     }
     if (op == CompositeOp::depth && !local.has_depth() && !local.viewport.empty()) {
-        throw std::invalid_argument(std::string(where) + ": depth composite of an image without depth");
+        throw std::invalid_argument(std::string(where) +
+                                    ": depth composite of an image without depth");
     }
     if (op == CompositeOp::alpha && !local.has_color()) {
-        throw std::invalid_argument(std::string(where) + ": alpha composite of an image without color");
+        throw std::invalid_argument(std::string(where) +
+                                    ": alpha composite of an image without color");
     }
 }
 

@@ -14,8 +14,7 @@ namespace {
 
 void require_same_layout(const Image& a, const Image& b, const char* where) {
     if (a.color_format != b.color_format || a.has_depth() != b.has_depth()) {
-        throw std::invalid_argument(std::string(where) + ": tile has " +
-                                    to_string(a.color_format) +
+        throw std::invalid_argument(std::string(where) + ": tile has " + to_string(a.color_format) +
                                     (a.has_depth() ? " + depth" : "") + ", destination has " +
                                     to_string(b.color_format) + (b.has_depth() ? " + depth" : ""));
     }

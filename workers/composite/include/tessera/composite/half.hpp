@@ -41,7 +41,8 @@ inline std::uint16_t float_to_half(float value) {
     const std::uint32_t odd = (magnitude >> 13) & 1u;
     const std::uint32_t normal = (magnitude + ((15u - 127u) << 23) + 0xfffu + odd) >> 13;
     // Infinity 0x7c00, NaN 0x7e00.
-    const std::uint32_t special = 0x7c00u | (static_cast<std::uint32_t>(magnitude > 0x7f800000u) << 9);
+    const std::uint32_t special =
+        0x7c00u | (static_cast<std::uint32_t>(magnitude > 0x7f800000u) << 9);
     const std::uint32_t is_special = 0u - static_cast<std::uint32_t>(magnitude >= 0x47800000u);
     const std::uint32_t is_subnormal = 0u - static_cast<std::uint32_t>(magnitude < 0x38800000u);
     const std::uint32_t finite = (subnormal & is_subnormal) | (normal & ~is_subnormal);

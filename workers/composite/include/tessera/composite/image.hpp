@@ -19,10 +19,14 @@ enum class ColorFormat : std::uint8_t { none, rgba8, rgba16f, rgba32f };
 
 constexpr std::size_t bytes_per_pixel(ColorFormat f) {
     switch (f) {
-        case ColorFormat::none: return 0;
-        case ColorFormat::rgba8: return 4;
-        case ColorFormat::rgba16f: return 8;
-        case ColorFormat::rgba32f: return 16;
+        case ColorFormat::none:
+            return 0;
+        case ColorFormat::rgba8:
+            return 4;
+        case ColorFormat::rgba16f:
+            return 8;
+        case ColorFormat::rgba32f:
+            return 16;
     }
     return 0;
 }

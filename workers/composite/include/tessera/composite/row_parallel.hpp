@@ -30,8 +30,9 @@ void for_row_bands(int rows, int threads, Band&& band) {
     std::vector<std::jthread> workers;
     workers.reserve(static_cast<std::size_t>(parts - 1));
     for (int i = 1; i < parts; ++i) {
-        workers.emplace_back(
-            [&band, i, parts, rows] { band(split_edge(i, parts, rows), split_edge(i + 1, parts, rows)); });
+        workers.emplace_back([&band, i, parts, rows] {
+            band(split_edge(i, parts, rows), split_edge(i + 1, parts, rows));
+        });
     }
     band(0, split_edge(1, parts, rows));
 }
