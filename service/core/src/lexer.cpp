@@ -9,6 +9,41 @@ namespace tessera::core::detail {
 
 namespace {
 
+// The JSON form, like protobuf strings, carries text only as UTF-8.
+bool is_utf8(std::string_view text) {
+    std::size_t i = 0;
+    while (i < text.size()) {
+        const auto c = static_cast<unsigned char>(text[i]);
+        std::size_t extra = 0;
+        unsigned min = 0;
+        if (c < 0x80) {
+            ++i;
+            continue;
+        } else if ((c & 0xe0) == 0xc0) {
+            extra = 1;
+            min = 0x80;
+        } else if ((c & 0xf0) == 0xe0) {
+            extra = 2;
+            min = 0x800;
+        } else if ((c & 0xf8) == 0xf0) {
+            extra = 3;
+            min = 0x10000;
+        } else {
+            return false;
+        }
+        if (i + extra >= text.size()) return false;
+        unsigned code = c & (0x3fu >> extra);
+        for (std::size_t k = 1; k <= extra; ++k) {
+            const auto next = static_cast<unsigned char>(text[i + k]);
+            if ((next & 0xc0) != 0x80) return false;
+            code = (code << 6) | (next & 0x3fu);
+        }
+        if (code < min || code > 0x10ffff || (code >= 0xd800 && code <= 0xdfff)) return false;
+        i += extra + 1;
+    }
+    return true;
+}
+
 bool is_word_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 bool is_digit(char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; }
 
@@ -152,7 +187,12 @@ private:
                 fail(token, std::string("unterminated ") +
                                 (quote == '"' ? "string" : "character literal"));
             const char c = take();
-            if (c == quote) return value;
+            if (c == quote) {
+                if (!is_utf8(value))
+                    fail(token, std::string(quote == '"' ? "string" : "character literal") +
+                                    " is not valid UTF-8");
+                return value;
+            }
             // Escapes let a printed name carry quotes and backslashes.
             if (c == '\\' && (peek() == quote || peek() == '\\')) {
                 value += take();
@@ -182,9 +222,11 @@ private:
         Token at;
         at.line = line_;
         at.column = column_;
-        const std::string shown = std::isprint(static_cast<unsigned char>(c))
-                                      ? std::string(1, c)
-                                      : "\\x" + std::to_string(static_cast<unsigned char>(c));
+        static constexpr char hex[] = "0123456789abcdef";
+        const auto byte = static_cast<unsigned char>(c);
+        const std::string shown =
+            std::isprint(byte) ? std::string(1, c)
+                               : std::string("\\x") + hex[byte >> 4] + hex[byte & 0xf];
         fail(at, "unexpected character '" + shown + "'");
     }
 

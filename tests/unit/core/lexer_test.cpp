@@ -77,8 +77,21 @@ TEST(Lexer, UnterminatedStringNamesWhereItStarted) {
     EXPECT_EQ(error_of("name\n  \"open"), "t.eqc:2:3: unterminated string");
 }
 
+TEST(Lexer, StringsMustBeUtf8) {
+    EXPECT_EQ(tokenize("\"gr\xc3\xbcn\"", "t.eqc")[0].text, "gr\xc3\xbcn");
+    EXPECT_EQ(error_of("name \"a\xe1\x28b\""), "t.eqc:1:6: string is not valid UTF-8");
+    EXPECT_EQ(error_of("\"\xc0\xaf\""), "t.eqc:1:1: string is not valid UTF-8");
+    EXPECT_EQ(error_of("\"\xed\xa0\x80\""), "t.eqc:1:1: string is not valid UTF-8");
+    EXPECT_EQ(error_of("\"\xf0\x9f\x98\""), "t.eqc:1:1: string is not valid UTF-8");
+}
+
 TEST(Lexer, UnknownCharacterIsAnError) {
     EXPECT_EQ(error_of("compound ;"), "t.eqc:1:10: unexpected character ';'");
+}
+
+TEST(Lexer, UnprintableCharacterIsShownInHex) {
+    EXPECT_EQ(error_of("a \x01"), "t.eqc:1:3: unexpected character '\\x01'");
+    EXPECT_EQ(error_of("\xff"), "t.eqc:1:1: unexpected character '\\xff'");
 }
 
 TEST(Lexer, SignedWordIsAMalformedNumber) {
