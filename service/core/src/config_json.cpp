@@ -460,11 +460,28 @@ Connection get(const v1::Connection& m, const Path& path) {
                       path.where()};
 }
 
+// Windows and channels: the text form tells pixels from fractions by value
+// (any value above 1 means pixels), so each must keep to its side.
+Viewport fraction_area(const v1::Viewport& m, const Path& path) {
+    const Viewport v = get(m);
+    if (v.x > 1 || v.y > 1 || v.w > 1 || v.h > 1)
+        path.fail("a value above 1 reads as pixels in the text form; use pixel_viewport");
+    return v;
+}
+
+PixelViewport pixel_area(const v1::PixelViewport& m, const Path& path) {
+    const PixelViewport v = get(m);
+    if (v.x <= 1 && v.y <= 1 && v.w <= 1 && v.h <= 1)
+        path.fail("values of at most 1 read as fractions in the text form; use viewport");
+    return v;
+}
+
 Channel get(const v1::Channel& m, const Path& path) {
     Channel c;
     c.name = text(m.name(), path / "name");
-    if (m.has_viewport()) c.viewport = get(m.viewport());
-    if (m.has_pixel_viewport()) c.pixel_viewport = get(m.pixel_viewport());
+    if (m.has_viewport()) c.viewport = fraction_area(m.viewport(), path / "viewport");
+    if (m.has_pixel_viewport())
+        c.pixel_viewport = pixel_area(m.pixel_viewport(), path / "pixel_viewport");
     c.attributes = get_attributes(m.attributes(), path, "channel", channel_attributes);
     c.where = path.where();
     return c;
@@ -474,9 +491,9 @@ Window get(const v1::Window& m, const Path& path) {
     Window w;
     w.name = text(m.name(), path / "name");
     if (m.has_viewport()) {
-        w.viewport = get(m.viewport());
+        w.viewport = fraction_area(m.viewport(), path / "viewport");
     } else if (m.has_pixel_viewport()) {
-        w.viewport = get(m.pixel_viewport());
+        w.viewport = pixel_area(m.pixel_viewport(), path / "pixel_viewport");
     }
     w.attributes = get_attributes(m.attributes(), path, "window", window_attributes);
     for (int i = 0; i < m.channels_size(); ++i)

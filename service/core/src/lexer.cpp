@@ -224,9 +224,9 @@ private:
         at.column = column_;
         static constexpr char hex[] = "0123456789abcdef";
         const auto byte = static_cast<unsigned char>(c);
-        const std::string shown =
-            std::isprint(byte) ? std::string(1, c)
-                               : std::string("\\x") + hex[byte >> 4] + hex[byte & 0xf];
+        const std::string shown = std::isprint(byte)
+                                      ? std::string(1, c)
+                                      : std::string("\\x") + hex[byte >> 4] + hex[byte & 0xf];
         fail(at, "unexpected character '" + shown + "'");
     }
 

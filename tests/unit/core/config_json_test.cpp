@@ -72,9 +72,23 @@ TEST(ConfigJson, EmptyTaskSetDiffersFromInheritedTasks) {
 
 TEST(ConfigJson, PixelWindowViewportIsExplicit) {
     const ConfigFile file = config_from_json(
-        R"({"configs":[{"nodes":[{"pipes":[{"windows":[{"pixel_viewport":{"w":1,"h":1}}]}]}]}]})");
+        R"({"configs":[{"nodes":[{"pipes":[{"windows":[{"pixel_viewport":{"w":640,"h":480}}]}]}]}]})");
     EXPECT_EQ(file.configs[0].nodes[0].pipes[0].windows[0].viewport,
-              WindowViewport(PixelViewport{0, 0, 1, 1}));
+              WindowViewport(PixelViewport{0, 0, 640, 480}));
+}
+
+TEST(ConfigJson, PixelViewportTheTextFormWouldReadAsFractionsIsRejected) {
+    EXPECT_EQ(error_of(R"({"configs":[{"nodes":[{"pipes":[{"windows":[{"pixel_viewport":)"
+                       R"({"w":1,"h":1}}]}]}]}]})"),
+              "configs[0].nodes[0].pipes[0].windows[0].pixel_viewport: values of at most 1 read "
+              "as fractions in the text form; use viewport");
+}
+
+TEST(ConfigJson, FractionViewportTheTextFormWouldReadAsPixelsIsRejected) {
+    EXPECT_EQ(error_of(R"({"configs":[{"nodes":[{"pipes":[{"windows":[{"channels":[)"
+                       R"({"viewport":{"w":1.5,"h":1}}]}]}]}]}]})"),
+              "configs[0].nodes[0].pipes[0].windows[0].channels[0].viewport: a value above 1 "
+              "reads as pixels in the text form; use pixel_viewport");
 }
 
 TEST(ConfigJson, UnknownFieldIsRejected) {
