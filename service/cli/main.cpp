@@ -21,8 +21,7 @@ int main(int argc, char** argv) {
     plan_command->fallthrough();
     plan_command->add_option("CONFIG", plan.config, "the .eqc config file")->required();
     plan_command->add_option("--frame", plan.frame, "the frame number");
-    plan_command
-        ->add_option("--window", window, "make every window WxH pixels")
+    plan_command->add_option("--window", window, "make every window WxH pixels")
         ->check(CLI::Validator(
             [](const std::string& text) {
                 return tessera::cli::parse_window_size(text) ? std::string()

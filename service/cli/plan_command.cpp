@@ -21,7 +21,8 @@ namespace {
 std::optional<int> parse_positive(std::string_view text) {
     int value = 0;
     const auto [last, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (error != std::errc() || last != text.data() + text.size() || value <= 0) return std::nullopt;
+    if (error != std::errc() || last != text.data() + text.size() || value <= 0)
+        return std::nullopt;
     return value;
 }
 

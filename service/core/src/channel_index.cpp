@@ -60,8 +60,8 @@ PixelViewport window_size(const Window& window, const PlanRequest& request) {
         return {0, 0, pixels->w, pixels->h};
     }
     try {
-        const PixelViewport on_screen = apply_viewport(
-            {0, 0, request.screen.w, request.screen.h}, std::get<Viewport>(*window.viewport));
+        const PixelViewport on_screen = apply_viewport({0, 0, request.screen.w, request.screen.h},
+                                                       std::get<Viewport>(*window.viewport));
         return {0, 0, on_screen.w, on_screen.h};
     } catch (const std::invalid_argument& error) {
         throw ConfigError(window.where, std::string("window viewport: ") + error.what());
@@ -107,8 +107,7 @@ ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
     }
 }
 
-const ChannelEntry& ChannelIndex::find(const std::string& name,
-                                       const SourceLocation& where) const {
+const ChannelEntry& ChannelIndex::find(const std::string& name, const SourceLocation& where) const {
     for (const ChannelEntry& entry : entries_) {
         if (entry.channel == name) return entry;
     }

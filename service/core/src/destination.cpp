@@ -30,8 +30,8 @@ std::string describe(const Ref& ref) {
 }
 
 template <typename T>
-std::size_t resolve(const std::vector<T>& items, const std::optional<Ref>& ref,
-                    const char* kind, const SourceLocation& where) {
+std::size_t resolve(const std::vector<T>& items, const std::optional<Ref>& ref, const char* kind,
+                    const SourceLocation& where) {
     const Ref wanted = ref.value_or(Ref{0});
     if (const auto found = find_named(items, wanted)) return *found;
     throw ConfigError(where, std::string("unknown ") + kind + " " + describe(wanted) + " (" +
@@ -117,20 +117,20 @@ std::optional<ResolvedDestination> resolve_destination(const Config& config,
     // The most specific frustum wins: the view's own, then the segment's,
     // then the canvas's; each covers its own rectangle of the canvas.
     if (view.frustum) {
-        destination.wall = sub_wall(wall_of_frustum(*view.frustum),
-                                    relative_viewport(view_viewport, *overlap));
+        destination.wall =
+            sub_wall(wall_of_frustum(*view.frustum), relative_viewport(view_viewport, *overlap));
     } else if (segment.frustum) {
         destination.wall = sub_wall(wall_of_frustum(*segment.frustum), in_segment);
     } else if (canvas.frustum) {
         destination.wall = sub_wall(wall_of_frustum(*canvas.frustum), *overlap);
     }
-    destination.eyes = view.mode == View::Mode::stereo ? EyeMask(Eye::left) | Eye::right
-                                                       : EyeMask(Eye::cyclop);
+    destination.eyes =
+        view.mode == View::Mode::stereo ? EyeMask(Eye::left) | Eye::right : EyeMask(Eye::cyclop);
     if (segment.eyes) destination.eyes = destination.eyes & *segment.eyes;
     destination.eye_base = eye_base_of(config, view);
     destination.swap_barrier = segment.swap_barrier ? segment.swap_barrier : canvas.swap_barrier;
-    destination.barrier_scope = "canvas:" + canvas.name + "#" +
-                                std::to_string(&canvas - config.canvases.data());
+    destination.barrier_scope =
+        "canvas:" + canvas.name + "#" + std::to_string(&canvas - config.canvases.data());
     return destination;
 }
 
@@ -151,8 +151,8 @@ std::vector<Compound> implicit_compounds(const Config& config, const ChannelInde
     for (std::size_t c = 0; c < config.canvases.size(); ++c) {
         const Canvas& canvas = config.canvases[c];
         if (canvas.layouts.empty() || canvas.layouts.front() == Ref{layout_off}) continue;
-        const std::size_t layout = resolve(config.layouts, canvas.layouts.front(), "layout",
-                                           canvas.where);
+        const std::size_t layout =
+            resolve(config.layouts, canvas.layouts.front(), "layout", canvas.where);
         for (std::size_t s = 0; s < canvas.segments.size(); ++s) {
             const Segment& segment = canvas.segments[s];
             if (!segment.channel) continue;

@@ -41,9 +41,8 @@ std::vector<std::size_t> expand_here(Compound& parent, const std::optional<Chann
         }
         on_parent_channel[i] = !child.channel || child.channel == channel;
         for (std::size_t k = 0; k < i; ++k) {
-            const bool same = on_parent_channel[i]
-                                  ? on_parent_channel[k]
-                                  : parent.children[k].channel == child.channel;
+            const bool same = on_parent_channel[i] ? on_parent_channel[k]
+                                                   : parent.children[k].channel == child.channel;
             if (same) {
                 throw ConfigError(child.where,
                                   "compositing direct_send needs one channel per child: children " +

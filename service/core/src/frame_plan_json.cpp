@@ -102,12 +102,13 @@ std::string frame_plan_json(const FramePlan& plan, int indent) {
     for (const ChannelPlan& channel : plan.channels) {
         Json tasks = Json::array();
         for (const PlanTask& task : channel.tasks) tasks.push_back(task_json(task));
-        channels.push_back({{"channel", channel.channel},
-                            {"node", channel.node},
-                            {"pipe", channel.pipe},
-                            {"window", channel.window},
-                            {"window_size", Json::array({channel.window_size.w, channel.window_size.h})},
-                            {"tasks", std::move(tasks)}});
+        channels.push_back(
+            {{"channel", channel.channel},
+             {"node", channel.node},
+             {"pipe", channel.pipe},
+             {"window", channel.window},
+             {"window_size", Json::array({channel.window_size.w, channel.window_size.h})},
+             {"tasks", std::move(tasks)}});
     }
     const Json json = {{"frame", plan.frame},
                        {"destinations", std::move(destinations)},

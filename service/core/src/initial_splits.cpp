@@ -51,10 +51,10 @@ void check_split(const EqualizerSplit& split, Equalizer::Mode mode, std::size_t 
     const std::size_t other = is_db(mode) ? split.viewports.size() : split.ranges.size();
     const char* kind = is_db(mode) ? "ranges" : "viewports";
     if (given != children || other != 0) {
-        throw std::invalid_argument("splits[\"" + key + "\"]: expected " +
-                                    std::to_string(children) + " " + kind + ", one per child, got " +
-                                    std::to_string(split.viewports.size()) + " viewports and " +
-                                    std::to_string(split.ranges.size()) + " ranges");
+        throw std::invalid_argument(
+            "splits[\"" + key + "\"]: expected " + std::to_string(children) + " " + kind +
+            ", one per child, got " + std::to_string(split.viewports.size()) + " viewports and " +
+            std::to_string(split.ranges.size()) + " ranges");
     }
     for (const Range& range : split.ranges) {
         check_unit(range.start, range.end - range.start, key, "range");
@@ -104,9 +104,8 @@ void apply_splits(Compound& compound, std::vector<int>& path,
         const std::string key = compound_path(path);
         const auto given = splits.find(key);
         if (given != splits.end()) check_split(given->second, mode, compound.children.size(), key);
-        const EqualizerSplit split = given != splits.end()
-                                         ? given->second
-                                         : initial_split(mode, compound.children.size());
+        const EqualizerSplit split =
+            given != splits.end() ? given->second : initial_split(mode, compound.children.size());
         for (std::size_t i = 0; i < compound.children.size(); ++i) {
             if (is_db(mode)) {
                 compound.children[i].range = split.ranges[i];

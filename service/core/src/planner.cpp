@@ -10,11 +10,11 @@
 #include "channel_index.hpp"
 #include "destination.hpp"
 #include "direct_send.hpp"
-#include "tessera/core/initial_splits.hpp"
-#include "tessera/core/routing.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/frustum.hpp"
+#include "tessera/core/initial_splits.hpp"
 #include "tessera/core/matrix.hpp"
+#include "tessera/core/routing.hpp"
 #include "tessera/core/tiling.hpp"
 #include "unsupported.hpp"
 
@@ -27,7 +27,7 @@ constexpr Eye eye_order[] = {Eye::cyclop, Eye::left, Eye::right};
 // A compound with everything it inherits resolved.
 struct Node {
     const Compound* compound = nullptr;
-    std::string path;                      // compound_path() in the config
+    std::string path;                       // compound_path() in the config
     const ChannelEntry* channel = nullptr;  // null for a group without a channel
     int destination = -1;
     TaskMask tasks;
@@ -36,8 +36,8 @@ struct Node {
     PixelViewport region;  // the same in pixels of the destination channel
     Range range;
     EyeMask eyes;
-    Wall wall;                   // the wall this compound's frustum comes from …
-    PixelViewport wall_region;   // … and the part of the destination it covers
+    Wall wall;                     // the wall this compound's frustum comes from …
+    PixelViewport wall_region;     // … and the part of the destination it covers
     int shift_x = 0, shift_y = 0;  // region + shift: the pixels in the channel's window
     std::optional<SwapBarrier> swap_barrier;
     std::string barrier_scope;
@@ -135,7 +135,8 @@ private:
         Node node;
         node.compound = &compound;
         node.path = std::move(path);
-        node.buffers = compound.buffers.value_or(parent ? parent->buffers : BufferMask(Buffer::color));
+        node.buffers =
+            compound.buffers.value_or(parent ? parent->buffers : BufferMask(Buffer::color));
         node.eyes = compound.eyes.value_or(parent ? parent->eyes
                                                   : EyeMask(Eye::cyclop) | Eye::left | Eye::right);
         node.range = parent ? parent->range : Range{};
@@ -145,8 +146,8 @@ private:
                           node.range.start + compound.range->end * span};
         }
         node.swap_barrier = compound.swap_barrier ? compound.swap_barrier
-                            : parent           ? parent->swap_barrier
-                                               : std::nullopt;
+                            : parent              ? parent->swap_barrier
+                                                  : std::nullopt;
         node.barrier_scope = parent ? parent->barrier_scope : "compound:" + node.path;
         if (compound.swap_barrier) node.barrier_scope = "compound:" + node.path;
         node.tasks = compound.tasks.value_or(
@@ -159,7 +160,8 @@ private:
             // with a channel being one.
             node.tasks = TaskMask();
             if (compound.frustum) {
-                throw UnsupportedError(compound.where, "wall or projection on a compound without a channel");
+                throw UnsupportedError(compound.where,
+                                       "wall or projection on a compound without a channel");
             }
             resolve_children(node, compound, planned_path);
             return node;
@@ -185,13 +187,14 @@ private:
 
     // A compound with a channel under no other: the root of a destination.
     bool start_destination(Node& node, const Compound& compound) {
-        auto resolved = resolve_destination(config_, channels_, *compound.channel,
-                                            compound.channel_where);
+        auto resolved =
+            resolve_destination(config_, channels_, *compound.channel, compound.channel_where);
         if (!resolved) return false;
         const PixelViewport size{0, 0, resolved->pixel_viewport.w, resolved->pixel_viewport.h};
         if (size.empty()) {
-            throw ConfigError(compound.channel_where,
-                              "destination channel " + resolved->channel->channel + " has no pixels");
+            throw ConfigError(
+                compound.channel_where,
+                "destination channel " + resolved->channel->channel + " has no pixels");
         }
         node.destination = static_cast<int>(destinations_.size());
         node.channel = resolved->channel;
@@ -218,7 +221,8 @@ private:
 
     void inherit_placement(Node& node, const Compound& compound, const Node& parent) {
         node.destination = parent.destination;
-        node.eyes = node.eyes & destinations_[static_cast<std::size_t>(parent.destination)].resolved.eyes;
+        node.eyes =
+            node.eyes & destinations_[static_cast<std::size_t>(parent.destination)].resolved.eyes;
         if (compound.channel) {
             const auto* name = std::get_if<std::string>(&*compound.channel);
             if (!name) {
@@ -230,8 +234,8 @@ private:
             node.channel = parent.channel;
         }
         const PixelViewport& size = destination_size(node);
-        node.viewport = compound.viewport ? compose(parent.viewport, *compound.viewport)
-                                          : parent.viewport;
+        node.viewport =
+            compound.viewport ? compose(parent.viewport, *compound.viewport) : parent.viewport;
         node.region = apply_viewport(size, node.viewport);
         if (node.channel == parent.channel) {
             node.shift_x = parent.shift_x;
@@ -271,14 +275,17 @@ private:
     // a compound that only clears may be larger than its channel (a channel
     // that renders half of it keeps the transfer small), and clears only
     // what its channel has.
-    void check_fits(const Node& node, const PixelViewport& region, const SourceLocation& where) const {
+    void check_fits(const Node& node, const PixelViewport& region,
+                    const SourceLocation& where) const {
         const PixelViewport& channel = node.channel->pixel_viewport;
         const PixelViewport pixels = in_window(node, region);
-        if (pixels.x + pixels.w > channel.x + channel.w || pixels.y + pixels.h > channel.y + channel.h) {
+        if (pixels.x + pixels.w > channel.x + channel.w ||
+            pixels.y + pixels.h > channel.y + channel.h) {
             throw ConfigError(where, "channel " + node.channel->channel + " is " +
-                                         std::to_string(channel.w) + "x" + std::to_string(channel.h) +
-                                         " pixels, too small for its " + std::to_string(region.w) +
-                                         "x" + std::to_string(region.h) + " part of the destination");
+                                         std::to_string(channel.w) + "x" +
+                                         std::to_string(channel.h) + " pixels, too small for its " +
+                                         std::to_string(region.w) + "x" + std::to_string(region.h) +
+                                         " part of the destination");
         }
     }
 
@@ -292,7 +299,8 @@ private:
 
     // The part of the compound's region its channel has, in destination pixels.
     static PixelViewport clipped_region(const Node& node) {
-        const PixelViewport pixels = clip(in_window(node, node.region), node.channel->pixel_viewport);
+        const PixelViewport pixels =
+            clip(in_window(node, node.region), node.channel->pixel_viewport);
         return {pixels.x - node.shift_x, pixels.y - node.shift_y, pixels.w, pixels.h};
     }
 
@@ -308,7 +316,8 @@ private:
 
     void collect_names(const Node& node, std::set<std::string>& outputs) const {
         if (node.channel) {
-            for (const Frame& frame : node.compound->output_frames) outputs.insert(frame_name(node, frame));
+            for (const Frame& frame : node.compound->output_frames)
+                outputs.insert(frame_name(node, frame));
         }
         for (const Node& child : node.children) collect_names(child, outputs);
     }
@@ -334,7 +343,8 @@ private:
 
     bool renders(const Node& node, Eye eye) const { return node.channel && node.eyes.has(eye); }
 
-    void collect_producers(const Node& node, Eye eye, std::map<std::string, Producer>& producers) const {
+    void collect_producers(const Node& node, Eye eye,
+                           std::map<std::string, Producer>& producers) const {
         if (renders(node, eye) && node.tasks.has(Task::readback)) {
             for (const Frame& frame : node.compound->output_frames) {
                 const std::string name = frame_name(node, frame);
@@ -359,7 +369,8 @@ private:
     }
 
     // The frames some assemble takes for `eye`, by name, with their producer.
-    void collect_consumers(const Node& node, Eye eye, const std::map<std::string, Producer>& producers,
+    void collect_consumers(const Node& node, Eye eye,
+                           const std::map<std::string, Producer>& producers,
                            std::map<std::string, Producer>& consumed) const {
         if (renders(node, eye) && node.tasks.has(Task::assemble)) {
             for (const Frame& frame : node.compound->input_frames) {
@@ -374,7 +385,8 @@ private:
 
     // ---- tasks ----------------------------------------------------------
 
-    PlanTask make_task(const Node& node, TaskKind kind, Eye eye, const PixelViewport& region) const {
+    PlanTask make_task(const Node& node, TaskKind kind, Eye eye,
+                       const PixelViewport& region) const {
         PlanTask task;
         task.kind = kind;
         task.destination = node.destination;
@@ -384,7 +396,8 @@ private:
         task.range = node.range;
         task.eye = eye;
         task.buffers = node.buffers;
-        const auto& destination = destinations_[static_cast<std::size_t>(node.destination)].resolved;
+        const auto& destination =
+            destinations_[static_cast<std::size_t>(node.destination)].resolved;
         Wall wall = node.wall;
         if (wall.type == Wall::Type::hmd) {
             wall.bottom_left = transform_point(request_.head, wall.bottom_left);
@@ -466,7 +479,8 @@ private:
         }
     }
 
-    void emit_assemble(const Node& node, Eye eye, const std::map<std::string, Producer>& producers) {
+    void emit_assemble(const Node& node, Eye eye,
+                       const std::map<std::string, Producer>& producers) {
         std::vector<RoutedInput> inputs;
         for (const Frame& frame : node.compound->input_frames) {
             const std::string name = frame_name(node, frame);
@@ -475,8 +489,8 @@ private:
             RoutedInput routed;
             routed.input.name = name;
             routed.input.from_channel = producer->second.node->channel->channel;
-            routed.input.op = composite_op(producer->second.node->range, node.range,
-                                           producer->second.buffers);
+            routed.input.op =
+                composite_op(producer->second.node->range, node.range, producer->second.buffers);
             PixelViewport region = producer->second.region;
             if (producer->second.node->destination != node.destination) {
                 // A frame from another destination (an off-screen buffer

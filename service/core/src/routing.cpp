@@ -22,8 +22,7 @@ double coordinate(const Vec3& v, Axis axis) {
 
 }  // namespace
 
-CompositeOp composite_op(const Range& produced, const Range& consumed,
-                         BufferMask frame_buffers) {
+CompositeOp composite_op(const Range& produced, const Range& consumed, BufferMask frame_buffers) {
     if (produced == consumed) return CompositeOp::tile;
     return frame_buffers.has(Buffer::depth) ? CompositeOp::depth : CompositeOp::alpha;
 }

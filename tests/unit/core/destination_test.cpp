@@ -23,7 +23,8 @@ server { config {
   appNode { name "n1" pipe { window { viewport [ 0 0 1000 500 ] channel { name "left" } } } }
   node { name "n2" pipe { window { viewport [ 0 0 1000 500 ] channel { name "right" } } } }
   observer {}
-)" + layouts + R"(
+)" + layouts +
+           R"(
   canvas { layout 0 )" +
            canvas_extra + R"(
     wall { bottom_left [ -1 -.25 -1 ] bottom_right [ 1 -.25 -1 ] top_left [ -1 .25 -1 ] }
@@ -89,8 +90,7 @@ TEST(Destination, ViewWallOverridesTheSegmentAndCanvas) {
 
 TEST(Destination, OnlyTheCanvasesFirstLayoutIsPlanned) {
     const FramePlan p = plan(config_with(
-        "layout { view { observer 0 } } layout { name \"other\" view { observer 0 } }",
-        "layout 1",
+        "layout { view { observer 0 } } layout { name \"other\" view { observer 0 } }", "layout 1",
         "compound { channel ( segment 0 layout 1 view 0 ) } "
         "compound { channel ( segment 0 layout 0 view 0 ) }"));
     // Layout 0 is active; the compound of layout 1 is inactive, and segment 1

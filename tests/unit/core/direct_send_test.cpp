@@ -23,8 +23,9 @@ std::string resources(int nodes) {
                 "\" pipe { window { viewport [ 0 0 640 480 ] channel { name \"channel" + n +
                 "\" } } } }\n";
     }
-    return text + "observer {} layout { view { observer 0 } }\n"
-                  "canvas { layout 0 wall {} segment { channel \"channel1\" } }\n";
+    return text +
+           "observer {} layout { view { observer 0 } }\n"
+           "canvas { layout 0 wall {} segment { channel \"channel1\" } }\n";
 }
 
 std::string stripe(int tile, int tiles) {
@@ -46,10 +47,11 @@ std::string tile(int tile, int child) {
 // draws on the destination channel, children 1..n-1 on channel2..n. n is a
 // power of two so that the written decimals are the planner's fractions.
 std::string explicit_form(int n) {
-    std::string text = resources(n) +
-                       "compound { channel ( segment 0 view 0 ) buffer [ COLOR DEPTH ]\n";
+    std::string text =
+        resources(n) + "compound { channel ( segment 0 view 0 ) buffer [ COLOR DEPTH ]\n";
     text += "compound { " + range(0, n);
-    for (int j = 1; j < n; ++j) text += " outputframe { name " + tile(j, 0) + " " + stripe(j, n) + " }";
+    for (int j = 1; j < n; ++j)
+        text += " outputframe { name " + tile(j, 0) + " " + stripe(j, n) + " }";
     text += " }\n";
     for (int i = 1; i < n; ++i) {
         text += "compound { channel \"channel" + std::to_string(i + 1) + "\"\n  compound { " +
@@ -75,7 +77,8 @@ std::string shorthand(int n) {
                        "compositing direct_send\n";
     text += "compound { " + range(0, n) + " }\n";
     for (int i = 1; i < n; ++i) {
-        text += "compound { channel \"channel" + std::to_string(i + 1) + "\" " + range(i, n) + " }\n";
+        text +=
+            "compound { channel \"channel" + std::to_string(i + 1) + "\" " + range(i, n) + " }\n";
     }
     return text + "} } }\n";
 }

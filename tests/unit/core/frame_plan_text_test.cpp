@@ -25,7 +25,8 @@ server { config {
     PlanRequest request;
     request.frame = 3;
     const std::string printed = frame_plan_text(plan_frame(parse_config(text, "t.eqc"), request));
-    EXPECT_THAT(printed, ::testing::StartsWith("frame 3\ndestination 0: c1 64x48 at [0 0 64 48]\n"));
+    EXPECT_THAT(printed,
+                ::testing::StartsWith("frame 3\ndestination 0: c1 64x48 at [0 0 64 48]\n"));
     EXPECT_THAT(printed, HasSubstr("channel c2  node n2  pipe p2  window w2 64x48\n"));
     EXPECT_THAT(printed, HasSubstr("  readback [0 0 32 48] -> [32 0 32 48]  cyclop  range [0 1]  "
                                    "color  => \"frame.c2\"  (compound 0/1)\n"));

@@ -18,8 +18,8 @@ using Mode = Equalizer::Mode;
 
 TEST(InitialSplit, DbGivesEvenRanges) {
     const EqualizerSplit split = initial_split(Mode::db, 4);
-    EXPECT_THAT(split.ranges, ElementsAre(Range{0, .25}, Range{.25, .5}, Range{.5, .75},
-                                          Range{.75, 1}));
+    EXPECT_THAT(split.ranges,
+                ElementsAre(Range{0, .25}, Range{.25, .5}, Range{.5, .75}, Range{.75, 1}));
     EXPECT_TRUE(split.viewports.empty());
 }
 

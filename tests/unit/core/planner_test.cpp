@@ -257,8 +257,8 @@ TEST(Planner, MonoViewRendersTheCyclopEyeOnly) {
 }
 
 TEST(Planner, StereoViewRendersLeftThenRightWithEyeOffsetFrusta) {
-    const FramePlan p = plan(
-        config_with("compound { channel ( segment 0 view 0 ) }", "mode STEREO observer 0"));
+    const FramePlan p =
+        plan(config_with("compound { channel ( segment 0 view 0 ) }", "mode STEREO observer 0"));
     const ChannelPlan& c = p.channels[0];
     ASSERT_THAT(kinds(c), ElementsAre(clear, draw, clear, draw));
     EXPECT_EQ(c.tasks[1].eye, Eye::left);
@@ -277,8 +277,12 @@ TEST(Planner, CompoundEyeRestrictsAndNoTaskForAnEyeNotRendered) {
                                          "mode STEREO observer 0"));
     for (const PlanTask& task : channel(p, "channel2").tasks) EXPECT_EQ(task.eye, Eye::left);
     for (const PlanTask& task : channel(p, "channel1").tasks) {
-        if (task.kind == draw) EXPECT_EQ(task.eye, Eye::right);
-        if (task.kind == assemble) EXPECT_EQ(task.eye, Eye::left);
+        if (task.kind == draw) {
+            EXPECT_EQ(task.eye, Eye::right);
+        }
+        if (task.kind == assemble) {
+            EXPECT_EQ(task.eye, Eye::left);
+        }
     }
 }
 
@@ -363,7 +367,8 @@ TEST(Planner, SamePlanForTheSameInput) {
 
 TEST(Planner, UnknownChannelNamesThePlace) {
     try {
-        plan(config_with("compound { channel ( segment 0 view 0 ) compound { channel \"nope\" } }"));
+        plan(
+            config_with("compound { channel ( segment 0 view 0 ) compound { channel \"nope\" } }"));
         FAIL() << "expected a ConfigError";
     } catch (const ConfigError& error) {
         EXPECT_THAT(error.what(), HasSubstr("test.eqc:"));

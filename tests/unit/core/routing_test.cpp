@@ -40,9 +40,9 @@ RoutedInput routed(const std::string& name, CompositeOp op, Range range) {
 }
 
 TEST(OrderInputs, TilesAndDepthKeepTheConfigOrder) {
-    const auto ordered = order_inputs({routed("b", CompositeOp::depth, {.5, 1}),
-                                       routed("a", CompositeOp::tile, {0, 1})},
-                                      {}, {0, 0, 0});
+    const auto ordered = order_inputs(
+        {routed("b", CompositeOp::depth, {.5, 1}), routed("a", CompositeOp::tile, {0, 1})}, {},
+        {0, 0, 0});
     ASSERT_EQ(ordered.size(), 2u);
     EXPECT_EQ(ordered[0].name, "b");
     EXPECT_EQ(ordered[0].order, 0);
@@ -60,7 +60,8 @@ TEST(OrderInputs, AlphaGoesBackToFrontAlongTheDataAxisAfterTheOthers) {
     std::vector<std::string> names;
     for (const FrameInput& input : ordered) names.push_back(input.name);
     EXPECT_THAT(names, ::testing::ElementsAre("tile", "far", "middle", "near"));
-    for (std::size_t i = 0; i < ordered.size(); ++i) EXPECT_EQ(ordered[i].order, static_cast<int>(i));
+    for (std::size_t i = 0; i < ordered.size(); ++i)
+        EXPECT_EQ(ordered[i].order, static_cast<int>(i));
 }
 
 TEST(OrderInputs, EyeInsideTheDataDrawsItsOwnSlabLast) {

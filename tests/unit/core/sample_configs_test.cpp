@@ -27,9 +27,7 @@ std::string read(const fs::path& path) {
     return text.str();
 }
 
-ConfigFile load(const std::string& name) {
-    return parse_config(read(samples / name), name);
-}
+ConfigFile load(const std::string& name) { return parse_config(read(samples / name), name); }
 
 FramePlan plan(const std::string& name) {
     PlanRequest request;
@@ -89,8 +87,8 @@ TEST(SampleConfigs, SortFirstConfigsSendTilesToTheDestination) {
 }
 
 TEST(SampleConfigs, DirectSendConfigsCompositeByDepthOnEveryNode) {
-    for (const auto& [name, nodes] : {std::pair{"DB-2-ds.eqc", 2}, std::pair{"DB-3-ds.eqc", 3},
-                                      std::pair{"DB-4-ds.eqc", 4}}) {
+    for (const auto& [name, nodes] :
+         {std::pair{"DB-2-ds.eqc", 2}, std::pair{"DB-3-ds.eqc", 3}, std::pair{"DB-4-ds.eqc", 4}}) {
         const FramePlan planned = plan(name);
         EXPECT_EQ(static_cast<int>(planned.channels.size()), nodes) << name;
         // Every channel assembles its own tile; the destination also the others.

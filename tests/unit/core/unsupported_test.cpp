@@ -18,7 +18,8 @@ server { config {
   appNode { pipe { window { viewport [ 0 0 64 48 ] channel { name "c1" } }
                    window { viewport [ 0 0 64 48 ] channel { name "c2" } } } }
   compound { channel "c1"
-    compound { channel "c2" )" + attribute_text + R"( outputframe {} }
+    compound { channel "c2" )" +
+                             attribute_text + R"( outputframe {} }
     inputframe { name "frame.c2" } } } })";
     try {
         plan_frame(parse_config(text, "u.eqc"), {});

@@ -32,9 +32,11 @@ struct FrameInput {
     std::string name;          // the output frame's name
     std::string from_channel;  // the channel whose readback produced it
     CompositeOp op = CompositeOp::tile;
+    // Composite order: ties in depth go to the lower order; alpha goes back
+    // to front by order.
     int order = 0;
     PixelViewport pixel_viewport;        // where the frame lands in this channel's window
-    PixelViewport destination_viewport;  // the same in the destination channel  // composite order: ties in depth go to the lower order; alpha goes back to front by order
+    PixelViewport destination_viewport;  // the same in the destination channel
 };
 
 struct PlanTask {
@@ -48,8 +50,8 @@ struct PlanTask {
     Matrix4 view_matrix{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     Range range;
     Eye eye = Eye::cyclop;
-    BufferMask buffers;  // readback: what to read; clear: what to clear
-    std::string output_frame;  // readback only
+    BufferMask buffers;                    // readback: what to read; clear: what to clear
+    std::string output_frame;              // readback only
     std::vector<FrameInput> input_frames;  // assemble only
 };
 

@@ -44,7 +44,7 @@ struct EqualizerSplit {
 struct PlanRequest {
     std::uint64_t frame = 0;
     std::optional<Camera> camera;  // unset: the identity view
-    double near = .1;               // Equalizer's default near and far planes
+    double near = .1;              // Equalizer's default near and far planes
     double far = 100;
     // The observer's tracked head (column-major): it carries the eyes, and
     // head-mounted walls (`type HMD`) with them. Identity: untracked.
@@ -64,6 +64,8 @@ struct PlanRequest {
 
 // A compound's stable name within its config: the index of its root
 // compound, then the child index at each level, joined by '/': "0", "0/1/0".
+// The compounds the planner adds for view/segment destinations that no
+// compound names continue the root numbering after the config's own.
 std::string compound_path(std::span<const int> indices);
 
 // Plans one frame of `config`. Throws ConfigError naming the place of a
