@@ -139,9 +139,33 @@ struct Pipeline::Impl {
     }
 
     void assemble(Window& window, const PlanTask& task, FrameExchange& exchange);
-    void run_pipe(const std::vector<const ChannelPlan*>& channels, FrameExchange& exchange,
-                  std::vector<TaskStatistics>& stats);
+    void run_pipe(const core::FramePlan& plan, const std::vector<const ChannelPlan*>& channels,
+                  FrameExchange& exchange, std::vector<TaskStatistics>& stats,
+                  std::vector<DestinationImage>& shown);
+    DestinationImage show(const core::FramePlan& plan, int destination, const ChannelPlan& channel,
+                          core::Eye eye);
 };
+
+// The destination's pixels as they are now: the windows have one color
+// buffer, so each eye's image is taken before the next eye draws.
+DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destination,
+                                      const ChannelPlan& channel, core::Eye eye) {
+    const core::Destination& d = plan.destinations[std::size_t(destination)];
+    const bool depth = std::any_of(
+        channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
+            return t.buffers.has(core::Buffer::depth) ||
+                   std::any_of(t.input_frames.begin(), t.input_frames.end(),
+                               [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+        });
+    const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
+    Window& window = window_of(channel);
+    DestinationImage shown{destination, eye, window.capture(pv, {0, 0, pv.w, pv.h}, depth)};
+    const Scene& s = scene->scene();
+    if (!s.opaque()) flatten(shown.image, s.background);
+    const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
+    if (window.backend() == Backend::glfw && whole) window.show(shown.image);
+    return shown;
+}
 
 void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchange& exchange) {
     if (task.input_frames.empty()) return;
@@ -192,9 +216,17 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchang
     window.replace(task.pixel_viewport, current);
 }
 
-void Pipeline::Impl::run_pipe(const std::vector<const ChannelPlan*>& channels,
-                              FrameExchange& exchange, std::vector<TaskStatistics>& stats) {
+void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
+                              const std::vector<const ChannelPlan*>& channels,
+                              FrameExchange& exchange, std::vector<TaskStatistics>& stats,
+                              std::vector<DestinationImage>& shown) {
     std::vector<std::size_t> next(channels.size(), 0);
+    std::vector<int> destination(channels.size(), -1);
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+        for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
+            if (plan.destinations[d].channel == channels[c]->channel) destination[c] = int(d);
+        }
+    }
     auto done = [&] {
         for (std::size_t c = 0; c < channels.size(); ++c) {
             if (next[c] < channels[c]->tasks.size()) return false;
@@ -210,6 +242,11 @@ void Pipeline::Impl::run_pipe(const std::vector<const ChannelPlan*>& channels,
             while (next[c] < channel.tasks.size()) {
                 const PlanTask& task = channel.tasks[next[c]];
                 if (task.kind == TaskKind::assemble && !exchange.has_all(task.input_frames)) break;
+                if (destination[c] >= 0 && next[c] > 0 &&
+                    channel.tasks[next[c] - 1].eye != task.eye) {
+                    shown.push_back(
+                        show(plan, destination[c], channel, channel.tasks[next[c] - 1].eye));
+                }
                 TaskStatistics s;
                 s.channel = channel.channel;
                 try {
@@ -233,6 +270,9 @@ void Pipeline::Impl::run_pipe(const std::vector<const ChannelPlan*>& channels,
                 stats.push_back(std::move(s));
                 ++next[c];
                 progress = true;
+                if (destination[c] >= 0 && next[c] == channel.tasks.size()) {
+                    shown.push_back(show(plan, destination[c], channel, task.eye));
+                }
             }
         }
         if (progress || done()) continue;
@@ -288,12 +328,16 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
 
     FrameExchange exchange;
     std::map<std::string, std::vector<TaskStatistics>> stats;
-    for (const auto& [key, channels] : by_pipe) stats[key];
+    std::map<std::string, std::vector<DestinationImage>> shown;
+    for (const auto& [key, channels] : by_pipe) {
+        stats[key];
+        shown[key];
+    }
     std::vector<std::pair<std::string, std::future<void>>> running;
     for (const auto& [key, channels] : by_pipe) {
         running.emplace_back(key, impl_->pipes[key]->post([&, key = key, channels = channels] {
             try {
-                impl_->run_pipe(channels, exchange, stats[key]);
+                impl_->run_pipe(plan, channels, exchange, stats[key], shown[key]);
             } catch (...) {
                 exchange.fail();
                 throw;
@@ -311,41 +355,28 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
             }
         }
     }
-    if (!failures.empty()) throw std::runtime_error("frame " + std::to_string(plan.frame) + ": " +
-                                                    failures);
+    if (!failures.empty()) {
+        throw std::runtime_error("frame " + std::to_string(plan.frame) + ": " + failures);
+    }
 
     FrameResult result;
     for (auto& [key, s] : stats) {
         for (auto& t : s) result.statistics.push_back(std::move(t));
     }
-    const Scene& scene = impl_->scene->scene();
-    for (const core::Destination& d : plan.destinations) {
-        auto channel = std::find_if(plan.channels.begin(), plan.channels.end(),
-                                    [&](const ChannelPlan& c) { return c.channel == d.channel; });
-        if (channel == plan.channels.end()) {
+    for (auto& [key, images] : shown) {
+        for (auto& image : images) result.destinations.push_back(std::move(image));
+    }
+    std::stable_sort(result.destinations.begin(), result.destinations.end(),
+                     [](const DestinationImage& a, const DestinationImage& b) {
+                         return a.destination < b.destination;
+                     });
+    for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
+        const bool found = std::any_of(result.destinations.begin(), result.destinations.end(),
+                                       [&](const DestinationImage& i) { return i.destination == int(d); });
+        if (!found) {
             throw std::runtime_error("frame " + std::to_string(plan.frame) + ": destination " +
-                                     d.channel + " has no tasks in the plan");
+                                     plan.destinations[d].channel + " has no tasks in the plan");
         }
-        composite::Image image;
-        const bool depth = std::any_of(
-            channel->tasks.begin(), channel->tasks.end(), [](const PlanTask& t) {
-                return t.buffers.has(core::Buffer::depth) ||
-                       std::any_of(t.input_frames.begin(), t.input_frames.end(),
-                                   [](const core::FrameInput& in) {
-                                       return in.op == CompositeOp::depth;
-                                   });
-            });
-        const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
-        impl_->pipes[Impl::pipe_key(*channel)]
-            ->post([&] {
-                Window& window = impl_->window_of(*channel);
-                image = window.capture(pv, {0, 0, pv.w, pv.h}, depth);
-                if (!scene.opaque()) flatten(image, scene.background);
-                const bool whole = pv.w == channel->window_size.w && pv.h == channel->window_size.h;
-                if (window.backend() == Backend::glfw && whole) window.show(image);
-            })
-            .get();
-        result.destinations.push_back(std::move(image));
     }
     return result;
 }

@@ -142,13 +142,23 @@ std::vector<FrameResult> render_standalone(const RenderOptions& options) {
     }
     const FrameResult& last = frames.back();
     if (last.destinations.empty()) throw std::runtime_error("the plan has no destination");
-    if (!options.out.empty()) {
-        write_color(last.destinations.front(), options.out);
-        spdlog::info("wrote {}", options.out.string());
-    }
-    if (!options.depth_out.empty()) {
-        write_depth(last.destinations.front(), options.depth_out);
-        spdlog::info("wrote {}", options.depth_out.string());
+    // The first destination; a stereo one also writes its right eye to
+    // FILE-right.EXT.
+    for (const DestinationImage& shown : last.destinations) {
+        if (shown.destination != 0) continue;
+        const bool right = shown.eye == core::Eye::right;
+        auto named = [&](std::filesystem::path file) {
+            if (right) file.replace_filename(file.stem().string() + "-right" + file.extension().string());
+            return file;
+        };
+        if (!options.out.empty()) {
+            write_color(shown.image, named(options.out));
+            spdlog::info("wrote {}", named(options.out).string());
+        }
+        if (!options.depth_out.empty()) {
+            write_depth(shown.image, named(options.depth_out));
+            spdlog::info("wrote {}", named(options.depth_out).string());
+        }
     }
     if (!options.stats.empty()) {
         std::ofstream out(options.stats);

@@ -6,7 +6,7 @@
 #include <vtkCellArray.h>
 #include <vtkColorTransferFunction.h>
 #include <vtkFloatArray.h>
-#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkFixedPointVolumeRayCastMapper.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkLight.h>
@@ -78,6 +78,7 @@ struct Window::Impl {
     std::map<std::tuple<std::size_t, double, double>, vtkSmartPointer<vtkVolume>> slabs;
 
     bool clear_pending = false;
+    PixelViewport clear_viewport;
     // Window-sized color and depth holding assembled frames: compositing
     // happens in memory, and later readbacks of the window must see it.
     std::optional<composite::Image> assembled;
@@ -101,7 +102,22 @@ struct Window::Impl {
     composite::Image readback(const PlanTask& task, TaskStatistics& stats);
     composite::Image read(PixelViewport pv, PixelViewport destination, bool color, bool depth);
     composite::ClearValue clear() const;
+    void flush_clear();
 };
+
+// A clear that no draw followed, done before its pixels are read: a VTK
+// renderer clears only when it renders.
+void Window::Impl::flush_clear() {
+    if (!clear_pending) return;
+    renderer->RemoveAllViewProps();
+    const double w = size.w, h = size.h;
+    const PixelViewport& pv = clear_viewport;
+    renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
+    renderer->SetErase(true);
+    window->Render();
+    clear_pending = false;
+    last_draw.reset();
+}
 
 composite::ClearValue Window::Impl::clear() const {
     composite::ClearValue value;
@@ -257,7 +273,7 @@ vtkVolume* Window::Impl::slab(std::size_t volume, core::Range range) {
     part->GetPointData()->SetScalars(copy);
 
     const Volume& d = *v.description;
-    vtkNew<vtkGPUVolumeRayCastMapper> mapper;
+    vtkNew<vtkFixedPointVolumeRayCastMapper> mapper;
     mapper->SetInputData(part);
     mapper->SetAutoAdjustSampleDistances(0);
     const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
@@ -361,6 +377,7 @@ composite::Image Window::Impl::read(PixelViewport pv, PixelViewport destination,
     composite::Image image = composite::make_image(
         where, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
         clear());
+    flush_clear();
     if (assembled) {
         const std::size_t W = std::size_t(size.w);
         for (int row = 0; row < pv.h; ++row) {
@@ -442,6 +459,7 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
     switch (task.kind) {
         case TaskKind::clear:
             impl_->clear_pending = true;
+            impl_->clear_viewport = task.pixel_viewport;
             impl_->assembled.reset();
             break;
         case TaskKind::draw:
@@ -499,7 +517,6 @@ void Window::replace(PixelViewport pixel_viewport, const composite::Image& image
                         std::size_t(pixel_viewport.w) * 4);
         }
     }
-    d.last_draw.reset();
 }
 
 void Window::show(const composite::Image& image) {

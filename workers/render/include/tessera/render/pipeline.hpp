@@ -17,11 +17,19 @@
 
 namespace tessera::render {
 
+// A destination channel's pixels once an eye's tasks are done, over the
+// scene's background, RGBA8 (rows bottom-up), with depth when the channel's
+// tasks read or composited depth.
+struct DestinationImage {
+    int destination = 0;  // index into FramePlan::destinations
+    core::Eye eye = core::Eye::cyclop;
+    composite::Image image;
+};
+
 struct FrameResult {
-    // One per plan destination: its channel's pixel viewport after every
-    // task, over the scene's background, RGBA8 (rows bottom-up), with depth
-    // when the destination channel's tasks read or composited depth.
-    std::vector<composite::Image> destinations;
+    // Per destination, one image per eye it shows, in plan order (a stereo
+    // destination: left, then right).
+    std::vector<DestinationImage> destinations;
     // Every clear, draw, readback and assemble task, pipe by pipe in order.
     std::vector<TaskStatistics> statistics;
 };

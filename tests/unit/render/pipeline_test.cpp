@@ -1,0 +1,204 @@
+#include "tessera/render/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <barrier>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "tessera/core/parse.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/render/scene.hpp"
+
+namespace tessera::render {
+namespace {
+
+std::string read(const std::string& path) {
+    std::ifstream in(std::string(TESSERA_SOURCE_DIR) + "/" + path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+core::FramePlan plan(const std::string& config, const Scene& scene, core::PixelViewport window,
+                     std::uint64_t frame = 0) {
+    core::PlanRequest request;
+    request.frame = frame;
+    request.camera = scene.cameras.front().camera;
+    request.window = window;
+    return core::plan_frame(core::parse_config(read("configs/" + config), config), request);
+}
+
+std::shared_ptr<const SceneData> load(const std::string& json) {
+    return std::make_shared<const SceneData>(parse_scene(json, "test.json", "."));
+}
+
+// A lit sphere: shading varies across it, so a tile drawn with a wrong
+// frustum or view shows at once.
+const char* sphere = R"({"background": [0.1, 0.1, 0.15], "effects": ["lighting"],
+    "meshes": [{"shape": "sphere", "triangles": 8000, "color": [0.9, 0.6, 0.3]}]})";
+
+// A small procedural volume: volume windows cost a shader compile each.
+const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
+    "dimensions": [24, 24, 24], "sample_distance": 0.5,
+    "transfer_function": {
+      "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
+      "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
+
+struct Difference {
+    int max = 0;                 // largest difference of one channel
+    std::size_t over = 0;        // pixels with a channel differing by more than the tolerance
+    double psnr = 0;             // over RGB, in dB
+};
+
+Difference compare(const composite::Image& a, const composite::Image& b, int tolerance) {
+    EXPECT_EQ(a.viewport, b.viewport);
+    Difference d;
+    double squared = 0;
+    for (std::size_t p = 0; p + 3 < std::min(a.color.size(), b.color.size()); p += 4) {
+        bool over = false;
+        for (std::size_t c = 0; c < 3; ++c) {
+            const int e = std::abs(int(a.color[p + c]) - int(b.color[p + c]));
+            d.max = std::max(d.max, e);
+            over = over || e > tolerance;
+            squared += double(e) * e;
+        }
+        d.over += over;
+    }
+    const double mse = squared / (double(a.color.size()) / 4 * 3);
+    d.psnr = mse == 0 ? 99 : 10 * std::log10(255.0 * 255.0 / mse);
+    return d;
+}
+
+const composite::Image& first(const FrameResult& r) { return r.destinations.front().image; }
+
+constexpr core::PixelViewport small{0, 0, 96, 72};
+
+TEST(PipelineTest, TwoDTilesAssembledEqualTheSingleChannelRender) {
+    const auto scene = load(sphere);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    for (const char* config : {"2D-2.eqc", "2D-3.eqc", "2D-4.eqc"}) {
+        const auto tiled = pipeline.run(plan(config, scene->scene(), small));
+        // One step per channel: each tile's frustum is the full one cut at
+        // pixel edges, so rasterization matches up to rounding in the
+        // interpolated shading (measured here: at most 1).
+        const Difference d = compare(first(tiled), first(full), 1);
+        EXPECT_EQ(d.over, 0u) << config << ": largest difference " << d.max;
+    }
+}
+
+TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {
+    const auto scene = load(sphere);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    const auto db = pipeline.run(plan("DB-2-ds.eqc", scene->scene(), small));
+    // Each pixel is one triangle's in both, so only the depth test's ties at
+    // range seams may choose the neighbour triangle: a handful of pixels
+    // (under 1%) by up to a shading step of adjacent faces.
+    const Difference d = compare(first(db), first(full), 2);
+    EXPECT_LE(d.over, std::size_t(small.area() / 100)) << "largest difference " << d.max;
+    EXPECT_GT(d.psnr, 40);
+    EXPECT_TRUE(first(db).has_depth());
+}
+
+TEST(PipelineTest, VolumeSlabsAlphaCompositedReachFortyDecibels) {
+    const auto scene = load(blobs);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    const auto p = plan("volume-DB-alpha.eqc", scene->scene(), small);
+    const auto slabs = pipeline.run(p);
+    const Difference d = compare(first(slabs), first(full), 255);
+    // Slabs see the same samples as the whole volume (one overlap slice
+    // each side, rays cropped at the seam), and each slab rounds to 8 bits
+    // once before compositing: the issue's bar of 40 dB.
+    EXPECT_GE(d.psnr, 40) << "largest difference " << d.max;
+}
+
+// The sphere's horizontal centre of mass: where its pixels differ from the
+// background.
+double centre_x(const composite::Image& image) {
+    double sum = 0, count = 0;
+    for (int y = 0; y < image.viewport.h; ++y) {
+        for (int x = 0; x < image.viewport.w; ++x) {
+            const auto* p = &image.color[(std::size_t(y) * image.viewport.w + x) * 4];
+            if (p[0] > 60) {
+                sum += x;
+                ++count;
+            }
+        }
+    }
+    return count > 0 ? sum / count : -1;
+}
+
+TEST(PipelineTest, StereoEyesDifferWithTheRightDisparitySign) {
+    const auto scene = load(sphere);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto frame = pipeline.run(plan("eye.eqc", scene->scene(), small));
+    ASSERT_EQ(frame.destinations.size(), 2u);
+    EXPECT_EQ(frame.destinations[0].eye, core::Eye::left);
+    EXPECT_EQ(frame.destinations[1].eye, core::Eye::right);
+    const double left = centre_x(frame.destinations[0].image);
+    const double right = centre_x(frame.destinations[1].image);
+    // The sphere lies behind the wall (2.2 from the eye, the wall at 1):
+    // uncrossed disparity, so the left eye sees it further left.
+    EXPECT_GT(left, 0);
+    EXPECT_LT(left, right);
+    EXPECT_GT(right - left, 0.5) << "the eyes' images barely differ";
+}
+
+TEST(PipelineTest, SkipsWhatThePlanAndSceneDoNotNeed) {
+    const auto scene = load(sphere);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto first_frame = pipeline.run(plan("2D-2.eqc", scene->scene(), small, 0));
+    const auto second_frame = pipeline.run(plan("2D-2.eqc", scene->scene(), small, 1));
+    int draws = 0, readbacks = 0;
+    for (const auto& s : first_frame.statistics) {
+        if (s.kind == core::TaskKind::draw) {
+            ++draws;
+            EXPECT_FALSE(s.unchanged);
+            EXPECT_EQ(s.samples, 0) << "multisampling without anti_aliasing in the scene";
+            EXPECT_FALSE(s.depth_peeling) << "depth peeling for an opaque scene";
+            EXPECT_EQ(s.eye, core::Eye::cyclop);
+        }
+        if (s.kind == core::TaskKind::readback) {
+            ++readbacks;
+            EXPECT_TRUE(s.color);
+            EXPECT_FALSE(s.depth) << "depth read back for a 2D plan";
+            EXPECT_FALSE(s.alpha) << "alpha kept for an opaque scene";
+        }
+    }
+    EXPECT_EQ(draws, 2);
+    EXPECT_EQ(readbacks, 1);
+    for (const auto& s : second_frame.statistics) {
+        if (s.kind == core::TaskKind::draw) {
+            EXPECT_TRUE(s.unchanged) << "a frame that changed nothing was drawn again";
+        }
+    }
+    EXPECT_EQ(compare(first(first_frame), first(second_frame), 0).over, 0u);
+}
+
+TEST(PipelineTest, AnInputFrameFromAFailedPipeFailsTheFrameByName) {
+    const auto scene = load(sphere);
+    Pipeline pipeline(scene, Backend::egl);
+    auto broken = plan("2D-2.eqc", scene->scene(), small);
+    for (auto& channel : broken.channels) {
+        for (auto& task : channel.tasks) {
+            if (task.kind == core::TaskKind::draw) task.pixel_viewport = {0, 0, 1000, 1000};
+        }
+    }
+    try {
+        pipeline.run(broken);
+        FAIL() << "a task outside its window ran";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("is not inside the window"), std::string::npos)
+            << e.what();
+    }
+    // The pipeline keeps working after a failed frame.
+    EXPECT_EQ(pipeline.run(plan("2D-2.eqc", scene->scene(), small)).destinations.size(), 1u);
+}
+
+}  // namespace
+}  // namespace tessera::render
