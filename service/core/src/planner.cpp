@@ -199,7 +199,7 @@ private:
         node.destination = static_cast<int>(destinations_.size());
         node.channel = resolved->channel;
         node.viewport = compound.viewport.value_or(Viewport{});
-        node.region = apply_viewport(size, node.viewport);
+        node.region = pixels_of(size, node.viewport, compound.where);
         node.shift_x = resolved->pixel_viewport.x;
         node.shift_y = resolved->pixel_viewport.y;
         node.eyes = node.eyes & resolved->eyes;
@@ -236,7 +236,7 @@ private:
         const PixelViewport& size = destination_size(node);
         node.viewport =
             compound.viewport ? compose(parent.viewport, *compound.viewport) : parent.viewport;
-        node.region = apply_viewport(size, node.viewport);
+        node.region = pixels_of(size, node.viewport, compound.where);
         if (node.channel == parent.channel) {
             node.shift_x = parent.shift_x;
             node.shift_y = parent.shift_y;
@@ -253,6 +253,17 @@ private:
         } else {
             node.wall = parent.wall;
             node.wall_region = parent.wall_region;
+        }
+    }
+
+    // A viewport beyond its parent is the validator's to report; planning an
+    // unvalidated config still names the place.
+    static PixelViewport pixels_of(const PixelViewport& size, const Viewport& fraction,
+                                   const SourceLocation& where) {
+        try {
+            return apply_viewport(size, fraction);
+        } catch (const std::invalid_argument& error) {
+            throw ConfigError(where, std::string("viewport: ") + error.what());
         }
     }
 
@@ -351,7 +362,7 @@ private:
                 const Viewport fraction =
                     frame.viewport ? compose(node.viewport, *frame.viewport) : node.viewport;
                 Producer producer{&node, &frame, frame.buffers.value_or(node.buffers),
-                                  apply_viewport(destination_size(node), fraction)};
+                                  pixels_of(destination_size(node), fraction, frame.where)};
                 if (!producers.emplace(name, producer).second) {
                     throw ConfigError(frame.where, "duplicate output frame \"" + name + "\"");
                 }

@@ -382,6 +382,17 @@ TEST(Planner, InputFrameWithoutProducerIsAnError) {
                  ConfigError);
 }
 
+TEST(Planner, ViewportBeyondItsParentNamesThePlaceEvenUnvalidated) {
+    try {
+        plan(config_with(
+            "compound { channel ( segment 0 view 0 ) compound { viewport [ .5 0 .8 1 ] } }"));
+        FAIL() << "expected a ConfigError";
+    } catch (const ConfigError& error) {
+        EXPECT_THAT(error.what(), HasSubstr("test.eqc:"));
+        EXPECT_THAT(error.what(), HasSubstr("viewport"));
+    }
+}
+
 TEST(Planner, BadNearFarIsRefused) {
     PlanRequest request;
     request.near = 10;
