@@ -1,3 +1,7 @@
+// Vectorization (GCC 12, -O3, baseline x86-64; check with
+// -fopt-info-vec-optimized): both XOR-OR loops of chunk_difference
+// vectorize for every word type; the scalar scans only run inside a chunk
+// already known to hold a differing pixel.
 #include "tessera/composite/roi.hpp"
 
 #include <algorithm>
@@ -27,7 +31,7 @@ struct Plane {
 };
 
 // Chunks let the XOR-OR reduction vectorize while still stopping early.
-constexpr int chunk = 16;
+constexpr int chunk = 64;
 
 template <typename Word>
 bool differs(const Plane<Word>& p, const Word* row, int x) {

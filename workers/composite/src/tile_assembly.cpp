@@ -1,3 +1,5 @@
+// Rows are copied with memcpy and cleared with memset or fill_n, which
+// glibc and libstdc++ vectorize for the machine they run on.
 #include "tessera/composite/tile_assembly.hpp"
 
 #include <cstring>
