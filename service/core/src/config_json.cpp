@@ -17,17 +17,21 @@ const detail::Keywords no_attributes = {};
 
 // ---- model -> message -----------------------------------------------------
 
+// Protobuf's JSON reads "-0" back as 0; the sign of a zero means nothing in
+// a config, so it is dropped here and the JSON stays a fixed point.
+double unsigned_zero(double value) { return value == 0 ? 0.0 : value; }
+
 void put(const Vec3& v, v1::Vec3* out) {
-    out->set_x(v.x);
-    out->set_y(v.y);
-    out->set_z(v.z);
+    out->set_x(unsigned_zero(v.x));
+    out->set_y(unsigned_zero(v.y));
+    out->set_z(unsigned_zero(v.z));
 }
 
 void put(const Viewport& v, v1::Viewport* out) {
-    out->set_x(v.x);
-    out->set_y(v.y);
-    out->set_w(v.w);
-    out->set_h(v.h);
+    out->set_x(unsigned_zero(v.x));
+    out->set_y(unsigned_zero(v.y));
+    out->set_w(unsigned_zero(v.w));
+    out->set_h(unsigned_zero(v.h));
 }
 
 void put(const PixelViewport& v, v1::PixelViewport* out) {
@@ -38,8 +42,8 @@ void put(const PixelViewport& v, v1::PixelViewport* out) {
 }
 
 void put(const std::array<double, 2>& v, v1::Vec2* out) {
-    out->set_x(v[0]);
-    out->set_y(v[1]);
+    out->set_x(unsigned_zero(v[0]));
+    out->set_y(unsigned_zero(v[1]));
 }
 
 template <typename Repeated>
@@ -89,7 +93,7 @@ void put(const Wall& wall, v1::Wall* out) {
 
 void put(const Projection& p, v1::Projection* out) {
     put(p.origin, out->mutable_origin());
-    out->set_distance(p.distance);
+    out->set_distance(unsigned_zero(p.distance));
     put(p.fov, out->mutable_fov());
     put(p.hpr, out->mutable_hpr());
 }
@@ -210,8 +214,8 @@ void put(const Frame& f, v1::Frame* out) {
 void put(const Equalizer& e, v1::Equalizer* out) {
     out->set_kind(static_cast<v1::EqualizerKind>(static_cast<int>(e.kind) + 1));
     if (e.mode) out->set_mode(static_cast<v1::EqualizerMode>(static_cast<int>(*e.mode) + 1));
-    if (e.damping) out->set_damping(*e.damping);
-    if (e.framerate) out->set_framerate(*e.framerate);
+    if (e.damping) out->set_damping(unsigned_zero(*e.damping));
+    if (e.framerate) out->set_framerate(unsigned_zero(*e.framerate));
     if (e.tile_size) {
         out->mutable_tile_size()->set_width((*e.tile_size)[0]);
         out->mutable_tile_size()->set_height((*e.tile_size)[1]);
@@ -237,8 +241,8 @@ void put(const Compound& c, v1::Compound* out) {
     if (c.buffers) put(*c.buffers, out->mutable_buffers());
     if (c.viewport) put(*c.viewport, out->mutable_viewport());
     if (c.range) {
-        out->mutable_range()->set_start(c.range->start);
-        out->mutable_range()->set_end(c.range->end);
+        out->mutable_range()->set_start(unsigned_zero(c.range->start));
+        out->mutable_range()->set_end(unsigned_zero(c.range->end));
     }
     if (c.eyes) put(*c.eyes, out->mutable_eyes());
     put_frustum(c.frustum, out);

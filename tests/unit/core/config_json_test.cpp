@@ -62,6 +62,14 @@ TEST(ConfigJson, UsesProtoFieldNamesAndEnumNames) {
               R"("TASK_DRAW"]},"range":{"end":0.5}}]}]})");
 }
 
+TEST(ConfigJson, NegativeZeroIsWrittenAsZeroSoTheJsonIsAFixedPoint) {
+    const ConfigFile file =
+        parse_config("server { config { compound { viewport [ -0 0 1 1 ] } } }", "t.eqc");
+    const std::string json = to_json(file);
+    EXPECT_EQ(json, R"({"configs":[{"compounds":[{"viewport":{"w":1,"h":1}}]}]})");
+    EXPECT_EQ(to_json(config_from_json(json)), json);
+}
+
 TEST(ConfigJson, EmptyTaskSetDiffersFromInheritedTasks) {
     const ConfigFile empty = config_from_json(R"({"configs":[{"compounds":[{"tasks":{}}]}]})");
     ASSERT_TRUE(empty.configs[0].compounds[0].tasks.has_value());
