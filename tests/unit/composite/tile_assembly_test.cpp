@@ -92,6 +92,25 @@ TEST(TileAssembly, ExtractTileKeepsTheRegionOfInterest) {
     EXPECT_NO_THROW(validate(empty, "test"));
 }
 
+TEST(TileAssembly, ExtractTileOfFullRowsCopiesThemWhole) {
+    Image source = make_image({4, 6, 9, 10}, ColorFormat::rgba8, true);
+    for (std::size_t i = 0; i < source.color.size(); ++i) {
+        source.color[i] = static_cast<std::uint8_t>(i);
+    }
+    for (std::size_t i = 0; i < source.depth.size(); ++i) {
+        source.depth[i] = static_cast<float>(i) / 100.f;
+    }
+    update_roi(source);
+    ASSERT_EQ(source.roi, (PixelViewport{0, 0, 9, 10}));
+    const Image band = extract_tile(source, {0, 9, 100, 4});
+    EXPECT_EQ(band.viewport, (PixelViewport{4, 9, 9, 4}));
+    EXPECT_EQ(band.roi, (PixelViewport{0, 0, 9, 4}));
+    EXPECT_EQ(band.color, std::vector<std::uint8_t>(source.color.begin() + 3 * 9 * 4,
+                                                    source.color.begin() + 7 * 9 * 4));
+    EXPECT_EQ(band.depth,
+              std::vector<float>(source.depth.begin() + 3 * 9, source.depth.begin() + 7 * 9));
+}
+
 TEST(TileAssembly, ThreadCountDoesNotChangeTheResult) {
     const Image tile = testing::blob_image({3, 5, 120, 90}, ColorFormat::rgba8, true, 21);
     Image one = make_image({0, 0, 128, 100}, ColorFormat::rgba8, true);

@@ -84,12 +84,24 @@ Image extract_tile(const Image& image, const PixelViewport& region, int threads)
     tile.premultiplied = image.premultiplied;
     tile.clear = image.clear;
     const auto pixels = static_cast<std::size_t>(area.area());
+    const PixelViewport copied = intersect(detail::roi_in_channel(image), area);
+    tile.roi = detail::roi_in_image(copied, tile);
+    // Full-width rows inside the region of interest are one contiguous
+    // run: copy them in one go, without first zeroing the new buffers.
+    if (!area.empty() && copied == area && area.x == image.viewport.x &&
+        area.w == image.viewport.w) {
+        const std::uint8_t* color = detail::color_at(image, area.x, area.y);
+        tile.color.assign(color, color + pixels * bytes_per_pixel(image.color_format));
+        if (image.has_depth()) {
+            const float* depth = detail::depth_at(image, area.x, area.y);
+            tile.depth.assign(depth, depth + pixels);
+        }
+        return tile;
+    }
     tile.color.resize(pixels * bytes_per_pixel(image.color_format));
     if (image.has_depth()) tile.depth.resize(pixels);
     if (area.empty()) return tile;
-    const PixelViewport copied = intersect(detail::roi_in_channel(image), area);
     copy_area(image, tile, area, copied, threads);
-    tile.roi = detail::roi_in_image(copied, tile);
     return tile;
 }
 
