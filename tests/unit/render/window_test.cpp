@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <barrier>
+#include <functional>
 #include <cstdlib>
 #include <thread>
 
@@ -72,6 +74,122 @@ TEST(WindowTest, DrawsTheSceneInTheMiddleAndTheBackgroundAround) {
     EXPECT_EQ(corner[0], 0);
     EXPECT_EQ(corner[2], 51);
     EXPECT_FALSE(image.has_depth());
+}
+
+// The fallback backend draws the same picture as the default one.
+TEST(WindowTest, OsmesaDrawsWhatEglDraws) {
+    const PixelViewport full{0, 0, 64, 48};
+    const auto scene = scene_from(lit_sphere);
+    Window egl(Backend::egl, full, scene, "egl");
+    const auto a = render(egl, full, full);
+    Window osmesa(Backend::osmesa, full, scene, "osmesa");
+    const auto b = render(osmesa, full, full);
+    int worst = 0;
+    for (std::size_t i = 0; i < a.color.size(); ++i) {
+        worst = std::max(worst, std::abs(int(a.color[i]) - int(b.color[i])));
+    }
+    // Both are Mesa's llvmpipe rasterizer; only its rounding may differ.
+    EXPECT_LE(worst, 1);
+}
+
+TEST(WindowTest, ReadsDepthOnlyWhenThePlanAsksForIt) {
+    const PixelViewport full{0, 0, 64, 48};
+    Window window(Backend::egl, full, scene_from(flat_sphere), "test");
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full, full), stats);
+    window.execute(task(TaskKind::draw, full, full), stats);
+    const auto color = *window.execute(task(TaskKind::readback, full, full), stats);
+    EXPECT_TRUE(stats.color);
+    EXPECT_FALSE(stats.depth);
+    EXPECT_FALSE(color.has_depth());
+    const auto both = *window.execute(
+        task(TaskKind::readback, full, full, core::BufferMask(Buffer::color) | Buffer::depth), stats);
+    EXPECT_TRUE(stats.depth);
+    ASSERT_TRUE(both.has_depth());
+    // The sphere's front at 2.2 - 0.5 from the eye lies inside (0, 1); the
+    // background keeps the cleared far depth.
+    const float centre = both.depth[24 * 64 + 32];
+    EXPECT_GT(centre, 0.f);
+    EXPECT_LT(centre, 1.f);
+    EXPECT_EQ(both.depth[0], 1.f);
+}
+
+// Pieces of the mesh whose bounds miss a tile's frustum are culled, so a
+// corner tile draws fewer of them than the whole view.
+TEST(WindowTest, ATileCullsThePiecesOutsideItsFrustum) {
+    const PixelViewport full{0, 0, 64, 48};
+    Window window(Backend::egl, full, scene_from(flat_sphere), "test");
+    TaskStatistics whole, corner;
+    window.execute(task(TaskKind::clear, full, full), whole);
+    window.execute(task(TaskKind::draw, full, full), whole);
+    const PixelViewport quarter{0, 0, 24, 18};
+    window.execute(task(TaskKind::clear, quarter, full), corner);
+    window.execute(task(TaskKind::draw, quarter, full), corner);
+    EXPECT_EQ(whole.pieces, corner.pieces);
+    EXPECT_EQ(whole.pieces_drawn, whole.pieces);
+    EXPECT_LT(corner.pieces_drawn, whole.pieces_drawn / 2);
+}
+
+TEST(WindowTest, MultisamplesOnlyWhenTheSceneAsksForAntiAliasing) {
+    const PixelViewport full{0, 0, 32, 32};
+    TaskStatistics plain, smooth;
+    Window a(Backend::egl, full, scene_from(flat_sphere), "plain");
+    a.execute(task(TaskKind::draw, full, full), plain);
+    Window b(Backend::egl, full,
+             scene_from(R"({"effects": ["anti_aliasing"], "meshes": [{"triangles": 500}]})"), "aa");
+    b.execute(task(TaskKind::draw, full, full), smooth);
+    EXPECT_EQ(plain.samples, 0);
+    EXPECT_EQ(smooth.samples, 4);
+    EXPECT_FALSE(plain.lighting);
+}
+
+TEST(WindowTest, RefusesATaskOutsideTheWindowByName) {
+    const PixelViewport full{0, 0, 32, 32};
+    Window window(Backend::egl, full, scene_from(flat_sphere), "test");
+    TaskStatistics stats;
+    try {
+        window.execute(task(TaskKind::draw, {16, 16, 32, 32}, full), stats);
+        FAIL();
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "window: task pixel viewport [16 16 32 32] is not inside the window [0 0 32 32]");
+    }
+}
+
+// Two pipes, two threads, one context each, drawing at the same time: each
+// gets the picture it would get alone.
+TEST(WindowTest, TwoPipesRenderAtTheSameTime) {
+    const PixelViewport full{0, 0, 64, 48};
+    const auto scene = scene_from(lit_sphere);
+    // Three frames from one side; each frame's frustum differs a little so
+    // that each is drawn, not kept from the last.
+    auto frames = [&](double x, std::barrier<>* start) {
+        Window window(Backend::egl, full, scene, "pipe");
+        if (start) start->arrive_and_wait();
+        composite::Image out;
+        for (int frame = 0; frame < 3; ++frame) {
+            auto t = task(TaskKind::draw, full, full);
+            t.view_matrix = core::look_at({x, 0, 2.2}, {0, 0, 0}, {0, 1, 0});
+            t.frustum.near = 0.1 + 1e-6 * frame;
+            TaskStatistics stats;
+            window.execute(task(TaskKind::clear, full, full), stats);
+            window.execute(t, stats);
+            EXPECT_FALSE(stats.unchanged);
+            out = *window.execute(task(TaskKind::readback, full, full), stats);
+        }
+        return out;
+    };
+    const auto expected_left = frames(-0.5, nullptr);
+    const auto expected_right = frames(0.5, nullptr);
+    std::barrier<> start(2);
+    composite::Image left, right;
+    std::thread a([&] { left = frames(-0.5, &start); });
+    std::thread b([&] { right = frames(0.5, &start); });
+    a.join();
+    b.join();
+    EXPECT_TRUE(left.color == expected_left.color);
+    EXPECT_TRUE(right.color == expected_right.color);
+    EXPECT_FALSE(left.color == right.color);
 }
 
 }  // namespace
