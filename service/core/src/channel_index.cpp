@@ -1,7 +1,6 @@
 #include "channel_index.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <variant>
 
@@ -18,27 +17,24 @@ std::string name_or(const std::string& name, const char* kind, std::size_t index
     return name.empty() ? kind + std::to_string(index) : name;
 }
 
-// Equalizer reads a channel viewport with a component above 1 as pixels of
-// the window, as it does for window viewports; a fraction that overshoots
-// the window by a printed-digit's worth (`.6667 + .3334`) is cut at the edge
-// the writer meant.
+// A channel's viewport in pixels (the text gave values above 1) must lie in
+// its window; a fraction that overshoots the window by a printed digit's
+// worth (`.6667 + .3334`) is cut at the edge the writer meant.
 PixelViewport channel_pixels(const Channel& channel, const PixelViewport& window) {
-    if (!channel.viewport) return window;
-    const Viewport& vp = *channel.viewport;
-    if (vp.x > 1 || vp.y > 1 || vp.w > 1 || vp.h > 1) {
-        const auto to_int = [](double v) { return static_cast<int>(std::lround(v)); };
-        const PixelViewport pixels{to_int(vp.x), to_int(vp.y), to_int(vp.w), to_int(vp.h)};
-        if (pixels.x < 0 || pixels.y < 0 || pixels.x + pixels.w > window.w ||
-            pixels.y + pixels.h > window.h || pixels.empty()) {
-            throw ConfigError(channel.where, "channel viewport [" + std::to_string(pixels.x) + " " +
-                                                 std::to_string(pixels.y) + " " +
-                                                 std::to_string(pixels.w) + " " +
-                                                 std::to_string(pixels.h) + "] outside its " +
+    if (const auto& pixels = channel.pixel_viewport) {
+        if (pixels->x < 0 || pixels->y < 0 || pixels->x + pixels->w > window.w ||
+            pixels->y + pixels->h > window.h || pixels->empty()) {
+            throw ConfigError(channel.where, "channel viewport [" + std::to_string(pixels->x) +
+                                                 " " + std::to_string(pixels->y) + " " +
+                                                 std::to_string(pixels->w) + " " +
+                                                 std::to_string(pixels->h) + "] outside its " +
                                                  std::to_string(window.w) + "x" +
                                                  std::to_string(window.h) + " window");
         }
-        return pixels;
+        return *pixels;
     }
+    if (!channel.viewport) return window;
+    const Viewport& vp = *channel.viewport;
     constexpr double printed_slack = 1e-3;
     Viewport clipped = vp;
     if (vp.x >= 0 && vp.y >= 0 && vp.x + vp.w <= 1 + printed_slack &&

@@ -341,6 +341,77 @@ server { config { appNode { pipe { window { viewport [ .25 .25 .5 .5 ] channel {
     EXPECT_EQ(p.channels[0].window, "window0");
 }
 
+TEST(Planner, CompoundWithoutChannelGroupsDestinations) {
+    const FramePlan p = plan(config_with(R"(compound { buffer [ COLOR DEPTH ]
+        compound { channel "channel2" } compound { channel "channel3" } })"));
+    // Two destinations from the group, one implicit for the canvas segment.
+    ASSERT_EQ(p.destinations.size(), 3u);
+    EXPECT_EQ(first(channel(p, "channel3"), draw).buffers,
+              BufferMask(Buffer::color) | Buffer::depth);
+}
+
+TEST(Planner, FrameFromAnotherDestinationLandsAtTheConsumersOrigin) {
+    const FramePlan p = plan(config_with(R"(compound {
+        compound { channel "channel2" outputframe { name "right" viewport [ .5 0 .5 1 ] } }
+        compound { channel "channel3" task [ CLEAR ASSEMBLE ] viewport [ 0 0 .5 1 ]
+                   inputframe { name "right" } } })"));
+    const FrameInput& input = first(channel(p, "channel3"), assemble).input_frames.at(0);
+    EXPECT_EQ(input.pixel_viewport, (PixelViewport{0, 0, 400, 600}));
+    EXPECT_EQ(first(channel(p, "channel2"), readback).pixel_viewport,
+              (PixelViewport{400, 0, 400, 600}));
+}
+
+TEST(Planner, CompoundLargerThanItsChannelClearsOnlyWhatTheChannelHas) {
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config { appNode {
+  pipe { window { viewport [ 0 0 400 300 ] channel { name "dest" } }
+         window { viewport [ 0 0 200 300 ] channel { name "half" } } } }
+  compound { channel "dest"
+    compound { channel "half" compound { viewport [ 0 0 .5 1 ] outputframe {} } }
+    inputframe { name "frame.half" } } } })";
+    const FramePlan p = plan(text);
+    const ChannelPlan& half = channel(p, "half");
+    EXPECT_THAT(kinds(half), ElementsAre(clear, clear, draw, readback));
+    EXPECT_EQ(half.tasks[0].pixel_viewport, (PixelViewport{0, 0, 200, 300}));
+    EXPECT_EQ(half.tasks[2].pixel_viewport, (PixelViewport{0, 0, 200, 300}));
+}
+
+TEST(Planner, ChannelTooSmallForWhatItDrawsIsAnError) {
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config { appNode {
+  pipe { window { viewport [ 0 0 400 300 ] channel { name "dest" } }
+         window { viewport [ 0 0 200 300 ] channel { name "half" } } } }
+  compound { channel "dest" compound { channel "half" outputframe {} }
+    inputframe { name "frame.half" } } } })";
+    try {
+        plan(text);
+        FAIL() << "expected a ConfigError";
+    } catch (const ConfigError& error) {
+        EXPECT_THAT(error.what(), HasSubstr("channel half is 200x300 pixels, too small"));
+    }
+}
+
+TEST(Planner, ChannelViewportInPixelsIsReadAsPixels) {
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config { appNode { pipe { window { viewport [ 0 0 800 400 ]
+    channel { name "c" viewport [ 400 0 400 400 ] } } } }
+  compound { channel "c" } } })";
+    EXPECT_EQ(first(plan(text).channels.at(0), draw).pixel_viewport,
+              (PixelViewport{400, 0, 400, 400}));
+}
+
+TEST(Planner, HeadMountedWallMovesWithTheHead) {
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config { appNode { pipe { window { viewport [ 0 0 100 100 ] channel { name "c" } } } }
+  compound { channel "c" wall { bottom_left [ -1 -1 -1 ] bottom_right [ 1 -1 -1 ]
+                                top_left [ -1 1 -1 ] type HMD } } } })";
+    PlanRequest request;
+    request.head = translation({3, 0, 0});
+    const PlanTask& moved = first(plan(text, request).channels.at(0), draw);
+    // The wall and the eye move together: the frustum is the untracked one.
+    EXPECT_EQ(moved.frustum, first(plan(text).channels.at(0), draw).frustum);
+}
+
 TEST(Planner, FrameNumberIsCarried) {
     PlanRequest request;
     request.frame = 42;
