@@ -92,36 +92,69 @@ protected:
 private:
     std::vector<std::uint8_t> quantize(const PlaneView& plane, const PlaneShape& shape) const {
         const std::size_t pixels = std::size_t{plane.shape.width} * plane.shape.height;
-        const std::size_t step = bytes_per_pixel(shape.format);
-        const double scale = std::ldexp(1.0, bits_) - 1.0;
-        std::vector<std::uint8_t> q(pixels * step);
-        for (std::size_t i = 0; i < pixels; ++i) {
+        const std::uint8_t* bytes = plane.pixels.data();
+        const auto depth = [bytes](std::size_t i) {
             float d;
-            std::memcpy(&d, plane.pixels.data() + 4 * i, sizeof d);
-            if (!(d >= 0.0f && d <= 1.0f)) {
-                codec_fail(name(), "encode",
-                           "depth " + std::to_string(d) + " at pixel (" +
-                               std::to_string(i % plane.shape.width) + ", " +
-                               std::to_string(i / plane.shape.width) +
-                               "), expected window depth in [0, 1]; depth32 carries any float");
+            std::memcpy(&d, bytes + 4 * i, sizeof d);
+            return d;
+        };
+        // Checked in a pass of its own, so the quantizing loops below have
+        // no branch and vectorize.
+        bool in_range = true;
+        for (std::size_t i = 0; i < pixels; ++i) in_range &= depth(i) >= 0.0f && depth(i) <= 1.0f;
+        if (!in_range) {
+            std::size_t i = 0;
+            while (depth(i) >= 0.0f && depth(i) <= 1.0f) ++i;
+            codec_fail(name(), "encode",
+                       "depth " + std::to_string(depth(i)) + " at pixel (" +
+                           std::to_string(i % plane.shape.width) + ", " +
+                           std::to_string(i / plane.shape.width) +
+                           "), expected window depth in [0, 1]; depth32 carries any float");
+        }
+        const double scale = std::ldexp(1.0, bits_) - 1.0;
+        std::vector<std::uint8_t> q(pixels * bytes_per_pixel(shape.format));
+        // d >= 0, so adding a half and truncating rounds to nearest; every
+        // value fits an int32, which converts from double in SIMD.
+        const auto quantized = [&](std::size_t i) {
+            return static_cast<std::uint32_t>(
+                static_cast<std::int32_t>(static_cast<double>(depth(i)) * scale + 0.5));
+        };
+        if (bits_ == 16) {
+            for (std::size_t i = 0; i < pixels; ++i) {
+                const std::uint32_t v = quantized(i);
+                q[2 * i] = static_cast<std::uint8_t>(v);
+                q[2 * i + 1] = static_cast<std::uint8_t>(v >> 8);
             }
-            const auto v = static_cast<std::uint32_t>(std::lround(double{d} * scale));
-            std::uint8_t* to = q.data() + i * step;
-            for (std::size_t b = 0; b < step; ++b) to[b] = static_cast<std::uint8_t>(v >> (8 * b));
+        } else {
+            for (std::size_t i = 0; i < pixels; ++i) {
+                const std::uint32_t v = quantized(i);
+                q[3 * i] = static_cast<std::uint8_t>(v);
+                q[3 * i + 1] = static_cast<std::uint8_t>(v >> 8);
+                q[3 * i + 2] = static_cast<std::uint8_t>(v >> 16);
+            }
         }
         return q;
     }
 
     static void dequantize(const std::vector<std::uint8_t>& q, int bits,
                            std::span<std::uint8_t> out) {
-        const std::size_t step = static_cast<std::size_t>(bits / 8);
         const std::size_t pixels = out.size() / 4;
         const double scale = std::ldexp(1.0, bits) - 1.0;
-        for (std::size_t i = 0; i < pixels; ++i) {
-            std::uint32_t v = 0;
-            for (std::size_t b = 0; b < step; ++b) v |= std::uint32_t{q[i * step + b]} << (8 * b);
-            const auto d = static_cast<float>(v / scale);
+        const auto store = [&out](std::size_t i, std::uint32_t v, double s) {
+            const auto d = static_cast<float>(static_cast<double>(static_cast<std::int32_t>(v)) / s);
             std::memcpy(out.data() + 4 * i, &d, sizeof d);
+        };
+        if (bits == 16) {
+            for (std::size_t i = 0; i < pixels; ++i) {
+                store(i, std::uint32_t{q[2 * i]} | std::uint32_t{q[2 * i + 1]} << 8, scale);
+            }
+        } else {
+            for (std::size_t i = 0; i < pixels; ++i) {
+                store(i,
+                      std::uint32_t{q[3 * i]} | std::uint32_t{q[3 * i + 1]} << 8 |
+                          std::uint32_t{q[3 * i + 2]} << 16,
+                      scale);
+            }
         }
     }
 

@@ -17,17 +17,25 @@ constexpr std::uint8_t run_bias = 125;
 
 void encode(const std::uint8_t* first, std::size_t count, std::size_t stride,
             std::vector<std::uint8_t>& out) {
-    const auto at = [&](std::size_t i) { return first[i * stride]; };
+    if (stride != 1) {
+        // Gathering the component first costs one pass and lets the scan
+        // below run over contiguous bytes.
+        std::vector<std::uint8_t> component(count);
+        for (std::size_t i = 0; i < count; ++i) component[i] = first[i * stride];
+        encode(component.data(), count, 1, out);
+        return;
+    }
+    const std::uint8_t* b = first;
     const auto run_starts = [&](std::size_t i) {
-        return i + 2 < count && at(i) == at(i + 1) && at(i) == at(i + 2);
+        return i + 2 < count && b[i] == b[i + 1] && b[i] == b[i + 2];
     };
     out.reserve(out.size() + max_encoded_size(count));
     std::size_t i = 0;
     while (i < count) {
         if (run_starts(i)) {
-            const std::uint8_t value = at(i);
+            const std::uint8_t value = b[i];
             std::size_t run = min_run;
-            while (i + run < count && run < max_run && at(i + run) == value) ++run;
+            while (i + run < count && run < max_run && b[i + run] == value) ++run;
             out.push_back(static_cast<std::uint8_t>(run + run_bias));
             out.push_back(value);
             i += run;
@@ -36,7 +44,7 @@ void encode(const std::uint8_t* first, std::size_t count, std::size_t stride,
         const std::size_t start = i;
         while (i < count && i - start < max_literal && !run_starts(i)) ++i;
         out.push_back(static_cast<std::uint8_t>(i - start - 1));
-        for (std::size_t j = start; j < i; ++j) out.push_back(at(j));
+        out.insert(out.end(), b + start, b + i);
     }
 }
 
