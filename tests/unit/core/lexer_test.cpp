@@ -79,7 +79,7 @@ TEST(Lexer, UnterminatedStringNamesWhereItStarted) {
 
 TEST(Lexer, StringsMustBeUtf8) {
     EXPECT_EQ(tokenize("\"gr\xc3\xbcn\"", "t.eqc")[0].text, "gr\xc3\xbcn");
-    EXPECT_EQ(error_of("name \"a\xe1\x28b\""), "t.eqc:1:6: string is not valid UTF-8");
+    EXPECT_EQ(error_of("name \"a\xe1\x28" "b\""), "t.eqc:1:6: string is not valid UTF-8");
     EXPECT_EQ(error_of("\"\xc0\xaf\""), "t.eqc:1:1: string is not valid UTF-8");
     EXPECT_EQ(error_of("\"\xed\xa0\x80\""), "t.eqc:1:1: string is not valid UTF-8");
     EXPECT_EQ(error_of("\"\xf0\x9f\x98\""), "t.eqc:1:1: string is not valid UTF-8");
