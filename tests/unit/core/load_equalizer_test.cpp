@@ -1,0 +1,609 @@
+#include "tessera/core/load_equalizer.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+
+#include "tessera/core/initial_splits.hpp"
+#include "tessera/core/parse.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/core/tiling.hpp"
+
+namespace tessera::core {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using Mode = Equalizer::Mode;
+
+const PixelViewport destination{0, 0, 1280, 1024};
+
+// ---- the synthetic scene -------------------------------------------------
+
+// 90% of the cost in a Gaussian of sigma .1 around one corner of the image
+// (or one end of the range), 10% spread evenly, plus a fixed overhead per
+// child: the unbalanced scene of a model filling one corner of the view.
+struct Scene {
+    double sigma = .1;
+    double peak = .9;
+    double background = .1;
+    double overhead = .005;
+    bool far_corner = false;  // the peak at (1, 1) instead of (0, 0)
+
+    // The integral of exp(-t^2 / 2 sigma^2) over [a, b], normalized over [0, 1].
+    double gauss(double a, double b) const {
+        const double s = sigma * std::sqrt(2.0);
+        if (far_corner) std::tie(a, b) = std::pair{1 - b, 1 - a};
+        return (std::erf(b / s) - std::erf(a / s)) / std::erf(1 / s);
+    }
+    double time(const Viewport& v) const {
+        return overhead + background * v.w * v.h +
+               peak * gauss(v.x, v.x + v.w) * gauss(v.y, v.y + v.h);
+    }
+    double time(const Range& r) const {
+        return overhead + background * (r.end - r.start) + peak * gauss(r.start, r.end);
+    }
+};
+
+// What a child draws: its split share snapped to whole pixels, as the planner
+// gives it, in fractions of the destination.
+Viewport drawn(const Viewport& v) {
+    return relative_viewport(destination, apply_viewport(destination, v));
+}
+
+std::vector<LoadSample> measure(const Scene& scene, const EqualizerSplit& split, Mode mode) {
+    std::vector<LoadSample> samples;
+    if (mode == Mode::db) {
+        for (const Range& r : split.ranges) samples.push_back({{}, r, scene.time(r)});
+    } else {
+        for (const Viewport& v : split.viewports) {
+            samples.push_back({drawn(v), {}, scene.time(drawn(v))});
+        }
+    }
+    return samples;
+}
+
+double imbalance(const std::vector<LoadSample>& samples) {
+    double slowest = 0;
+    double fastest = std::numeric_limits<double>::infinity();
+    for (const LoadSample& s : samples) {
+        slowest = std::max(slowest, s.time);
+        fastest = std::min(fastest, s.time);
+    }
+    return slowest / fastest;
+}
+
+// The split partitions the compound: DB ranges cover [0 1] in order edge to
+// edge; viewports cover every pixel of the destination once, each at least
+// one pixel wide and high.
+void expect_partition(const EqualizerSplit& split, Mode mode, std::size_t children) {
+    if (mode == Mode::db) {
+        ASSERT_EQ(split.ranges.size(), children);
+        ASSERT_TRUE(split.viewports.empty());
+        EXPECT_EQ(split.ranges.front().start, 0);
+        EXPECT_EQ(split.ranges.back().end, 1);
+        for (std::size_t i = 0; i < children; ++i) {
+            const Range& r = split.ranges[i];
+            ASSERT_TRUE(std::isfinite(r.start) && std::isfinite(r.end));
+            EXPECT_GE(r.end - r.start, minimum_range * (1 - 1e-9)) << "range " << i;
+            if (i > 0) {
+                EXPECT_EQ(r.start, split.ranges[i - 1].end) << "range " << i;
+            }
+        }
+        return;
+    }
+    ASSERT_EQ(split.viewports.size(), children);
+    ASSERT_TRUE(split.ranges.empty());
+    long long area = 0;
+    std::vector<PixelViewport> tiles;
+    for (const Viewport& v : split.viewports) {
+        ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.w) &&
+                    std::isfinite(v.h));
+        const PixelViewport tile = apply_viewport(destination, v);
+        EXPECT_GE(tile.w, 1);
+        EXPECT_GE(tile.h, 1);
+        for (const PixelViewport& other : tiles) {
+            const int w = std::min(tile.x + tile.w, other.x + other.w) - std::max(tile.x, other.x);
+            const int h = std::min(tile.y + tile.h, other.y + other.h) - std::max(tile.y, other.y);
+            EXPECT_FALSE(w > 0 && h > 0) << "tiles overlap";
+        }
+        tiles.push_back(tile);
+        area += tile.area();
+    }
+    EXPECT_EQ(area, destination.area());
+}
+
+LoadEqualizerSettings settings(Mode mode, double damping = default_damping) {
+    LoadEqualizerSettings s;
+    s.mode = mode;
+    s.damping = damping;
+    s.destination = destination;
+    return s;
+}
+
+const char* mode_name(Mode mode) {
+    switch (mode) {
+        case Mode::two_d:
+            return "2D";
+        case Mode::db:
+            return "DB";
+        case Mode::horizontal:
+            return "HORIZONTAL";
+        case Mode::vertical:
+            return "VERTICAL";
+    }
+    return "?";
+}
+
+// ---- convergence on the unbalanced scene -----------------------------------
+
+struct ConvergenceCase {
+    Mode mode;
+    std::size_t children;
+    bool far_corner;
+};
+
+std::string case_name(const testing::TestParamInfo<ConvergenceCase>& info) {
+    return std::string(mode_name(info.param.mode)) + "_" + std::to_string(info.param.children) +
+           (info.param.far_corner ? "_far" : "_near");
+}
+
+class CornerScene : public testing::TestWithParam<ConvergenceCase> {};
+
+// The bound: within 10 frames the slowest child takes at most 1.15
+// times the fastest, and the split stays that good.
+TEST_P(CornerScene, ConvergesWithinTenFramesToImbalanceBelowOnePointOneFive) {
+    const auto [mode, n, far] = GetParam();
+    Scene scene;
+    scene.far_corner = far;
+    EqualizerSplit split = initial_split(mode, n);
+    const double initial = imbalance(measure(scene, split, mode));
+    int converged = -1;
+    double at_ten = 0;
+    std::vector<LoadSample> previous;
+    for (int frame = 0; frame <= 40; ++frame) {
+        const auto samples = measure(scene, split, mode);
+        const double now = imbalance(samples);
+        if (frame == 10) at_ten = now;
+        if (now <= 1.15 && converged < 0) converged = frame;
+        if (now > 1.15) converged = -1;
+        const LoadEqualizerResult next = equalize_load(split, samples, settings(mode), previous);
+        ASSERT_EQ(next.ignored, "");
+        expect_partition(next.split, mode, n);
+        split = next.split;
+        previous = samples;
+    }
+    std::cout << "[ load_equalizer ] " << mode_name(mode) << " " << n << " children, peak at "
+              << (far ? "far" : "near") << " end: initial imbalance " << initial
+              << ", frames to converge " << converged << ", imbalance at frame 10 " << at_ten
+              << ", after 40 frames " << imbalance(measure(scene, split, mode)) << "\n";
+    RecordProperty("frames_to_converge", converged);
+    RecordProperty("imbalance_at_frame_10", std::to_string(at_ten));
+    EXPECT_GE(converged, 0);
+    EXPECT_LE(converged, 10);
+    EXPECT_LE(at_ten, 1.15);
+}
+
+std::vector<ConvergenceCase> convergence_cases() {
+    std::vector<ConvergenceCase> cases;
+    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
+        for (const std::size_t n : {2u, 3u, 4u, 7u}) {
+            for (const bool far : {false, true}) cases.push_back({mode, n, far});
+        }
+    }
+    return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(LoadEqualizer, CornerScene, testing::ValuesIn(convergence_cases()),
+                         case_name);
+
+// Once converged, a static scene keeps its split: no boundary moves a pixel
+// (2D) or 1e-4 of the range (DB) in 50 frames.
+TEST(LoadEqualizer, StaticSceneDoesNotOscillate) {
+    Scene scene;
+    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
+        for (const std::size_t n : {2u, 3u, 4u, 7u}) {
+            EqualizerSplit split = initial_split(mode, n);
+            std::vector<LoadSample> previous;
+            const auto step = [&] {
+                const auto samples = measure(scene, split, mode);
+                const EqualizerSplit next =
+                    equalize_load(split, samples, settings(mode), previous).split;
+                previous = samples;
+                return next;
+            };
+            for (int frame = 0; frame < 20; ++frame) split = step();
+            double largest = 0;
+            for (int frame = 0; frame < 50; ++frame) {
+                const EqualizerSplit next = step();
+                for (std::size_t i = 0; i < n; ++i) {
+                    if (mode == Mode::db) {
+                        largest =
+                            std::max(largest, std::abs(next.ranges[i].end - split.ranges[i].end));
+                    } else {
+                        const PixelViewport a = apply_viewport(destination, split.viewports[i]);
+                        const PixelViewport b = apply_viewport(destination, next.viewports[i]);
+                        largest =
+                            std::max({largest, 1.0 * std::abs(a.x - b.x), 1.0 * std::abs(a.y - b.y),
+                                      1.0 * std::abs(a.w - b.w), 1.0 * std::abs(a.h - b.h)});
+                    }
+                }
+                split = next;
+            }
+            std::cout << "[ load_equalizer ] " << mode_name(mode) << " " << n
+                      << " children: largest boundary move in 50 converged frames " << largest
+                      << (mode == Mode::db ? " of the range\n" : " pixels\n");
+            if (mode == Mode::db) {
+                EXPECT_LT(largest, 1e-4) << n << " children";
+            } else {
+                EXPECT_LT(largest, 1) << mode_name(mode) << " " << n << " children";
+            }
+        }
+    }
+}
+
+// ---- damping -----------------------------------------------------------------
+
+// Two halves measured at 3 and 1: the density is 6 on the first half and 2 on
+// the second, so equal cost (2 each) puts the boundary at 1/3.
+std::vector<LoadSample> three_to_one(Mode mode) {
+    if (mode == Mode::db) return {{{}, {0, .5}, 3}, {{}, {.5, 1}, 1}};
+    return {{{0, 0, .5, 1}, {}, 3}, {{.5, 0, .5, 1}, {}, 1}};
+}
+
+TEST(LoadEqualizer, DampingZeroFreezesTheSplit) {
+    Scene scene;
+    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
+        const EqualizerSplit split = initial_split(mode, 7);
+        const auto next = equalize_load(split, measure(scene, split, mode), settings(mode, 0));
+        EXPECT_EQ(next.ignored, "");
+        if (mode == Mode::db) {
+            EXPECT_EQ(next.split.ranges, split.ranges);
+        } else {
+            for (std::size_t i = 0; i < 7; ++i) {
+                EXPECT_EQ(apply_viewport(destination, next.split.viewports[i]),
+                          apply_viewport(destination, split.viewports[i]));
+            }
+        }
+    }
+}
+
+TEST(LoadEqualizer, DampingOneJumpsToThePrediction) {
+    const auto db =
+        equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db), settings(Mode::db, 1));
+    // 1e-12: the boundary is one interpolation in doubles away from 1/3.
+    EXPECT_NEAR(db.split.ranges[0].end, 1.0 / 3, 1e-12);
+    const auto columns = equalize_load(initial_split(Mode::vertical, 2),
+                                       three_to_one(Mode::vertical), settings(Mode::vertical, 1));
+    EXPECT_EQ(apply_viewport(destination, columns.split.viewports[0]),
+              (PixelViewport{0, 0, 427, 1024}));  // 1280 / 3 = 426.67, rounded to a pixel
+}
+
+TEST(LoadEqualizer, DampingBetweenBlendsOldAndPredictedBoundaries) {
+    for (const double damping : {.25, .5, .75}) {
+        const auto db = equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db),
+                                      settings(Mode::db, damping));
+        // 1e-12: one blend in doubles of exact values.
+        EXPECT_NEAR(db.split.ranges[0].end, .5 + damping * (1.0 / 3 - .5), 1e-12);
+        const auto columns =
+            equalize_load(initial_split(Mode::vertical, 2), three_to_one(Mode::vertical),
+                          settings(Mode::vertical, damping));
+        const int expected = static_cast<int>(std::lround(640 + damping * (1280.0 / 3 - 640)));
+        EXPECT_EQ(apply_viewport(destination, columns.split.viewports[0]).w, expected);
+    }
+}
+
+// ---- bad measurements -------------------------------------------------------
+
+TEST(LoadEqualizer, NanNegativeOrInfiniteTimeIgnoresTheFrame) {
+    const EqualizerSplit split = initial_split(Mode::db, 3);
+    for (const double bad : {std::nan(""), -1.0, std::numeric_limits<double>::infinity()}) {
+        std::vector<LoadSample> samples{
+            {{}, split.ranges[0], 1}, {{}, split.ranges[1], bad}, {{}, split.ranges[2], 1}};
+        const auto next = equalize_load(split, samples, settings(Mode::db));
+        EXPECT_THAT(next.ignored, HasSubstr("child 1: time"));
+        EXPECT_THAT(next.ignored, HasSubstr("expected a finite time >= 0"));
+        EXPECT_EQ(next.split.ranges, split.ranges);
+    }
+}
+
+TEST(LoadEqualizer, MissingSampleIgnoresTheFrame) {
+    const EqualizerSplit split = initial_split(Mode::two_d, 3);
+    const std::vector<LoadSample> samples{{split.viewports[0], {}, 1}, {split.viewports[1], {}, 2}};
+    const auto next = equalize_load(split, samples, settings(Mode::two_d));
+    EXPECT_EQ(next.ignored, "2 samples for 3 children");
+    expect_partition(next.split, Mode::two_d, 3);
+    for (std::size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(apply_viewport(destination, next.split.viewports[i]),
+                  apply_viewport(destination, split.viewports[i]));
+    }
+}
+
+TEST(LoadEqualizer, AllZeroTimesIgnoreTheFrame) {
+    const EqualizerSplit split = initial_split(Mode::db, 2);
+    const auto next =
+        equalize_load(split, {{{{}, {0, .5}, 0}, {{}, {.5, 1}, 0}}}, settings(Mode::db));
+    EXPECT_EQ(next.ignored, "every time is zero");
+    EXPECT_EQ(next.split.ranges, split.ranges);
+}
+
+TEST(LoadEqualizer, SharesThatDoNotTileIgnoreTheFrame) {
+    const EqualizerSplit split = initial_split(Mode::db, 2);
+    const auto gap =
+        equalize_load(split, {{{{}, {0, .4}, 1}, {{}, {.5, 1}, 1}}}, settings(Mode::db));
+    EXPECT_THAT(gap.ignored, HasSubstr("gap or overlap at 0.4"));
+    const EqualizerSplit tiles = initial_split(Mode::vertical, 2);
+    const auto overlap = equalize_load(tiles, {{{{0, 0, .6, 1}, {}, 1}, {{.5, 0, .5, 1}, {}, 1}}},
+                                       settings(Mode::vertical));
+    EXPECT_THAT(overlap.ignored, HasSubstr("children 0 and 1 overlap"));
+    const auto outside = equalize_load(tiles, {{{{0, 0, .5, 1}, {}, 1}, {{.5, 0, .6, 1}, {}, 1}}},
+                                       settings(Mode::vertical));
+    EXPECT_THAT(outside.ignored, HasSubstr("child 1: viewport [0.5 0 0.6 1]"));
+}
+
+// A child that drew in no time had nothing to draw: it is given more, and the
+// split stays a partition.
+TEST(LoadEqualizer, ZeroTimeChildGetsALargerShare) {
+    const EqualizerSplit split = initial_split(Mode::db, 3);
+    const auto next = equalize_load(
+        split, {{{{}, split.ranges[0], 1}, {{}, split.ranges[1], 0}, {{}, split.ranges[2], 1}}},
+        settings(Mode::db));
+    EXPECT_EQ(next.ignored, "");
+    expect_partition(next.split, Mode::db, 3);
+    EXPECT_GT(next.split.ranges[1].end - next.split.ranges[1].start, 1.0 / 3);
+}
+
+// Seeded: any mix of tiny, huge and zero times, in any mode, still gives a
+// partition with every tile at least a pixel and every range at least
+// minimum_range.
+TEST(LoadEqualizer, ArbitraryTimesAlwaysGiveAPartition) {
+    std::mt19937 random(20261213);
+    std::uniform_int_distribution<int> mode_of(0, 3);
+    std::uniform_int_distribution<std::size_t> children_of(1, 9);
+    std::uniform_real_distribution<double> exponent(-12, 12);
+    std::bernoulli_distribution zero(.2);
+    const Mode modes[] = {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal};
+    for (int run = 0; run < 50; ++run) {
+        const Mode mode = modes[mode_of(random)];
+        const std::size_t n = children_of(random);
+        const double damping = std::uniform_real_distribution<double>(0, 1)(random);
+        EqualizerSplit split = initial_split(mode, n);
+        std::vector<LoadSample> previous;
+        for (int frame = 0; frame < 20; ++frame) {
+            std::vector<LoadSample> samples;
+            for (std::size_t i = 0; i < n; ++i) {
+                const double time = zero(random) ? 0 : std::pow(10.0, exponent(random));
+                samples.push_back(mode == Mode::db
+                                      ? LoadSample{{}, split.ranges[i], time}
+                                      : LoadSample{drawn(split.viewports[i]), {}, time});
+            }
+            split = equalize_load(split, samples, settings(mode, damping), previous).split;
+            previous = samples;
+            expect_partition(split, mode, n);
+            if (HasFailure()) {
+                FAIL() << mode_name(mode) << " " << n << " children, run " << run << " frame "
+                       << frame;
+            }
+        }
+    }
+}
+
+TEST(LoadEqualizer, SmallestDestinationGivesEveryChildOnePixel) {
+    LoadEqualizerSettings s = settings(Mode::vertical, 1);
+    s.destination = {0, 0, 7, 1};
+    const EqualizerSplit split = initial_split(Mode::vertical, 7);
+    std::vector<LoadSample> samples;
+    for (std::size_t i = 0; i < 7; ++i)
+        samples.push_back({split.viewports[i], {}, i == 0 ? 1e6 : 1});
+    const auto next = equalize_load(split, samples, s);
+    for (std::size_t i = 0; i < 7; ++i) {
+        EXPECT_EQ(apply_viewport(s.destination, next.split.viewports[i]),
+                  (PixelViewport{static_cast<int>(i), 0, 1, 1}));
+    }
+}
+
+TEST(LoadEqualizer, MinimumTileIsKept) {
+    LoadEqualizerSettings s = settings(Mode::two_d, 1);
+    s.minimum_width = 64;
+    s.minimum_height = 32;
+    Scene scene;
+    scene.sigma = .01;  // nearly all the cost in a few pixels: the corner tile wants to shrink
+    EqualizerSplit split = initial_split(Mode::two_d, 4);
+    for (int frame = 0; frame < 10; ++frame) {
+        split = equalize_load(split, measure(scene, split, Mode::two_d), s).split;
+        for (const Viewport& v : split.viewports) {
+            const PixelViewport tile = apply_viewport(destination, v);
+            EXPECT_GE(tile.w, 64);
+            EXPECT_GE(tile.h, 32);
+        }
+    }
+}
+
+// ---- what is not a measurement ----------------------------------------------
+
+TEST(LoadEqualizer, DampingOutsideZeroToOneThrows) {
+    for (const double damping : {-.1, 1.5, std::nan("")}) {
+        EXPECT_THAT(
+            [&] {
+                equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db),
+                              settings(Mode::db, damping));
+            },
+            testing::ThrowsMessage<std::invalid_argument>(HasSubstr("expected a value in [0 1]")));
+    }
+}
+
+TEST(LoadEqualizer, DestinationTooSmallThrows) {
+    LoadEqualizerSettings s = settings(Mode::two_d);
+    s.destination = {0, 0, 3, 100};
+    EXPECT_THAT([&] { equalize_load(initial_split(Mode::two_d, 7), {}, s); },
+                testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("3x100 pixels is too small for 7 children; expected at least 4x2")));
+}
+
+TEST(LoadEqualizer, CurrentSplitOutsideTheLayoutThrows) {
+    EqualizerSplit rows = initial_split(Mode::horizontal, 2);
+    EXPECT_THAT([&] { equalize_load(rows, {}, settings(Mode::vertical)); },
+                testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("is not where the layout of 2 children puts it")));
+    EqualizerSplit gap{{}, {{0, .4}, {.5, 1}}};
+    EXPECT_THAT([&] { equalize_load(gap, {}, settings(Mode::db)); },
+                testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("current range 1 is [0.5 1]; expected it to start at 0.4")));
+    EXPECT_THAT([&] { equalize_load(rows, {}, settings(Mode::db)); },
+                testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("expected 0 ranges, one per child")));
+}
+
+TEST(LoadEqualizer, SettingsComeFromTheConfigsBlock) {
+    Equalizer equalizer;
+    equalizer.mode = Mode::db;
+    equalizer.damping = .25;
+    const LoadEqualizerSettings s = load_equalizer_settings(equalizer, {0, 0, 640, 480});
+    EXPECT_EQ(s.mode, Mode::db);
+    EXPECT_EQ(s.damping, .25);
+    EXPECT_EQ(s.destination, (PixelViewport{0, 0, 640, 480}));
+    const LoadEqualizerSettings defaults = load_equalizer_settings(Equalizer{}, {0, 0, 640, 480});
+    EXPECT_EQ(defaults.mode, Mode::two_d);
+    EXPECT_EQ(defaults.damping, default_damping);
+}
+
+// ---- the frame loop -----------------------------------------------------------
+
+std::string read(const fs::path& path) {
+    std::ifstream file(path, std::ios::binary);
+    if (!file) throw std::runtime_error("cannot read " + path.string());
+    std::ostringstream text;
+    text << file.rdbuf();
+    return text.str();
+}
+
+// The draw times of a plan in the synthetic scene: each draw task costs what
+// its share of the destination (2D) or of the data (DB) costs.
+std::vector<TaskTime> run(const FramePlan& plan, const Scene& scene, bool by_range) {
+    std::vector<TaskTime> times;
+    for (std::size_t c = 0; c < plan.channels.size(); ++c) {
+        for (std::size_t t = 0; t < plan.channels[c].tasks.size(); ++t) {
+            const PlanTask& task = plan.channels[c].tasks[t];
+            if (task.kind != TaskKind::draw) continue;
+            const Destination& d = plan.destinations[static_cast<std::size_t>(task.destination)];
+            const double time =
+                by_range ? scene.time(task.range)
+                         : scene.time(relative_viewport(d.size, task.destination_viewport));
+            times.push_back({c, t, time});
+        }
+    }
+    return times;
+}
+
+// The slowest over the fastest channel's total draw time.
+double channel_imbalance(const FramePlan& plan, const std::vector<TaskTime>& times) {
+    std::map<std::size_t, double> per_channel;
+    for (const TaskTime& t : times) per_channel[t.channel] += t.time;
+    double slowest = 0;
+    double fastest = std::numeric_limits<double>::infinity();
+    for (const auto& [channel, time] : per_channel) {
+        slowest = std::max(slowest, time);
+        fastest = std::min(fastest, time);
+    }
+    EXPECT_FALSE(per_channel.empty()) << plan.channels.size() << " channels drew nothing";
+    return slowest / fastest;
+}
+
+struct LoopCase {
+    const char* file;
+    bool shared;    // from the Equalizer corpus rather than our configs/
+    bool by_range;  // the scene's cost lies in the data (DB), not the image
+};
+
+class FrameLoop : public testing::TestWithParam<LoopCase> {};
+
+std::string loop_name(const testing::TestParamInfo<LoopCase>& param) {
+    std::string name = param.param.file;
+    for (char& ch : name) {
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+    }
+    return name;
+}
+
+// plan -> run -> measure -> equalize -> plan: ten frames of a sample config
+// balance its channels on the corner scene to the 1.15.
+TEST_P(FrameLoop, BalancesTheChannelsOfASampleConfig) {
+    const LoopCase& c = GetParam();
+    const fs::path path = (c.shared ? fs::path(TESSERA_SHARED_DIR) / "equalizer-configs"
+                                    : fs::path(TESSERA_SOURCE_DIR) / "configs") /
+                          c.file;
+    const ConfigFile file = parse_config(read(path), c.file);
+    ASSERT_FALSE(file.configs.empty());
+    const Config& config = file.configs.front();
+    Scene scene;
+    PlanRequest request;
+    request.window = PixelViewport{0, 0, 1280, 1024};
+    double initial = 0;
+    double last = 0;
+    LoadHistory history;
+    for (std::uint64_t frame = 0; frame <= 10; ++frame) {
+        request.frame = frame;
+        const FramePlan plan = plan_frame(config, request);
+        const std::vector<TaskTime> times = run(plan, scene, c.by_range);
+        last = channel_imbalance(plan, times);
+        if (frame == 0) initial = last;
+        const EqualizedSplits next = equalize_splits(config, plan, times, request.splits, history);
+        EXPECT_THAT(next.ignored, testing::IsEmpty());
+        EXPECT_FALSE(next.splits.empty());
+        request.splits = next.splits;
+        history = next.history;
+    }
+    std::cout << "[ load_equalizer ] frame loop " << c.file << ": channel imbalance " << initial
+              << " at frame 0, " << last << " at frame 10\n";
+    EXPECT_LE(last, 1.15);
+}
+
+INSTANTIATE_TEST_SUITE_P(LoadEqualizer, FrameLoop,
+                         testing::Values(LoopCase{"2D-3.eqc", false, false},
+                                         LoopCase{"DB-4-ds.eqc", false, true},
+                                         LoopCase{"2-window.2D.lb.eqc", true, false},
+                                         LoopCase{"2-window.DB.lb.eqc", true, true}),
+                         loop_name);
+
+TEST(LoadEqualizer, FrameLoopKeepsTheSplitOfAnUntimedFrame) {
+    const ConfigFile file =
+        parse_config(read(fs::path(TESSERA_SOURCE_DIR) / "configs" / "2D-3.eqc"), "2D-3.eqc");
+    const Config& config = file.configs.front();
+    PlanRequest request;
+    request.window = PixelViewport{0, 0, 1280, 1024};
+    const FramePlan plan = plan_frame(config, request);
+    std::vector<TaskTime> times = run(plan, Scene{}, false);
+    times.pop_back();
+    const EqualizedSplits next = equalize_splits(config, plan, times, {});
+    ASSERT_EQ(next.ignored.size(), 1u);
+    EXPECT_THAT(next.ignored[0], HasSubstr("has a draw task without a time"));
+    ASSERT_EQ(next.splits.size(), 1u);
+    EXPECT_EQ(next.splits.begin()->second.viewports, initial_split(Mode::vertical, 3).viewports);
+}
+
+TEST(LoadEqualizer, FrameLoopRejectsATimeForATaskThePlanLacks) {
+    const ConfigFile file =
+        parse_config(read(fs::path(TESSERA_SOURCE_DIR) / "configs" / "2D-3.eqc"), "2D-3.eqc");
+    const FramePlan plan = plan_frame(file.configs.front(), PlanRequest{});
+    const std::vector<TaskTime> times{{99, 0, 1}};
+    EXPECT_THAT([&] { equalize_splits(file.configs.front(), plan, times, {}); },
+                testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("time for task 0 of channel 99; the plan has no such task")));
+}
+
+}  // namespace
+}  // namespace tessera::core
