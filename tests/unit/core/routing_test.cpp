@@ -81,6 +81,7 @@ TEST(OrderInputs, EyeInsideTheDataDrawsItsOwnSlabLast) {
 // different branches share pixels.
 struct TreeBuilder {
     std::mt19937 rng;
+    bool eyes = false;  // also restrict random children to one eye
     int channels = 1;
     int frames = 0;
 
@@ -111,6 +112,7 @@ struct TreeBuilder {
             if (kind == 0) child.viewport = Viewport{start, 0, size, 1};
             if (kind == 1) child.viewport = Viewport{0, start, 1, size};
             if (kind == 2) child.range = Range{start, edges[static_cast<std::size_t>(i) + 1]};
+            if (eyes && pick(0, 2) == 0) child.eyes = pick(0, 1) ? Eye::left : Eye::right;
             std::string own = channel;
             if (pick(0, 2) != 0) {
                 own = "c" + std::to_string(channels++);
@@ -128,10 +130,12 @@ struct TreeBuilder {
     }
 };
 
-Config random_config(unsigned seed) {
-    TreeBuilder builder{std::mt19937(seed)};
+// With `stereo`, the root shows a stereo view of a canvas segment on c0.
+Config random_config(unsigned seed, bool stereo = false) {
+    TreeBuilder builder{std::mt19937(seed), stereo};
     Compound root;
     root.channel = std::string("c0");
+    if (stereo) root.channel = ViewSegmentRef{};
     root.buffers = BufferMask(Buffer::color) | Buffer::depth;
     builder.grow(root, "c0", 4);
     Config config;
@@ -149,6 +153,20 @@ Config random_config(unsigned seed) {
     node.pipes.push_back(pipe);
     config.nodes.push_back(node);
     config.compounds.push_back(root);
+    if (stereo) {
+        Layout layout;
+        View view;
+        view.mode = View::Mode::stereo;
+        layout.views.push_back(view);
+        config.layouts.push_back(layout);
+        Canvas canvas;
+        canvas.layouts.push_back(Ref{0});
+        canvas.frustum = Wall{};
+        Segment segment;
+        segment.channel = Ref{std::string("c0")};
+        canvas.segments.push_back(segment);
+        config.canvases.push_back(canvas);
+    }
     return config;
 }
 
@@ -156,10 +174,7 @@ using FrameKey = std::tuple<std::string, Eye>;
 
 class RandomTrees : public ::testing::TestWithParam<unsigned> {};
 
-TEST_P(RandomTrees, EveryInputHasOneProducerAndEveryReadbackAConsumer) {
-    PlanRequest request;
-    request.window = PixelViewport{0, 0, 61, 47};
-    const FramePlan plan = plan_frame(random_config(GetParam()), request);
+void expect_complete_routing(const FramePlan& plan) {
     std::map<FrameKey, std::vector<std::string>> producers;
     std::map<FrameKey, int> consumers;
     for (const ChannelPlan& channel : plan.channels) {
@@ -183,6 +198,22 @@ TEST_P(RandomTrees, EveryInputHasOneProducerAndEveryReadbackAConsumer) {
     }
     for (const auto& [key, from] : producers) {
         EXPECT_EQ(consumers[key], 1) << std::get<0>(key) << " is read back for nobody";
+    }
+}
+
+TEST_P(RandomTrees, EveryInputHasOneProducerAndEveryReadbackAConsumer) {
+    PlanRequest request;
+    request.window = PixelViewport{0, 0, 61, 47};
+    expect_complete_routing(plan_frame(random_config(GetParam()), request));
+}
+
+TEST_P(RandomTrees, EyePassesRouteFramesWithinTheirEye) {
+    PlanRequest request;
+    request.window = PixelViewport{0, 0, 61, 47};
+    const FramePlan plan = plan_frame(random_config(GetParam(), true), request);
+    expect_complete_routing(plan);
+    for (const ChannelPlan& channel : plan.channels) {
+        for (const PlanTask& task : channel.tasks) EXPECT_NE(task.eye, Eye::cyclop);
     }
 }
 
