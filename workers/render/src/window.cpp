@@ -6,7 +6,7 @@
 #include <vtkCellArray.h>
 #include <vtkColorTransferFunction.h>
 #include <vtkFloatArray.h>
-#include <vtkFixedPointVolumeRayCastMapper.h>
+#include <vtkGPUVolumeRayCastMapper.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkLight.h>
@@ -273,7 +273,7 @@ vtkVolume* Window::Impl::slab(std::size_t volume, core::Range range) {
     part->GetPointData()->SetScalars(copy);
 
     const Volume& d = *v.description;
-    vtkNew<vtkFixedPointVolumeRayCastMapper> mapper;
+    vtkNew<vtkGPUVolumeRayCastMapper> mapper;
     mapper->SetInputData(part);
     mapper->SetAutoAdjustSampleDistances(0);
     const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
