@@ -90,6 +90,17 @@ TEST(PipelineTest, TwoDTilesAssembledEqualTheSingleChannelRender) {
     }
 }
 
+TEST(PipelineTest, VolumeTilesAssembledEqualTheSingleChannelRender) {
+    const auto scene = load(blobs);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    const auto tiled = pipeline.run(plan("2D-4.eqc", scene->scene(), small));
+    // Rays start from each fragment's own position, so a tile's rays are
+    // the full view's up to float rounding: a step or two per channel.
+    const Difference d = compare(first(tiled), first(full), 2);
+    EXPECT_EQ(d.over, 0u) << "largest difference " << d.max;
+}
+
 TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {
     const auto scene = load(sphere);
     Pipeline pipeline(scene, Backend::egl);
