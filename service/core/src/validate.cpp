@@ -45,7 +45,8 @@ std::string known_names(const std::vector<T>& items) {
 }
 
 std::string plural(std::size_t n, const std::string& word) {
-    return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
+    if (n == 1) return "1 " + word;
+    return std::to_string(n) + " " + word + (word.ends_with('s') ? "es" : "s");
 }
 
 // The position of ref in items: an index in range or a name that matches.

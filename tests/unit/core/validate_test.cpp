@@ -182,6 +182,28 @@ TEST(Validate, DuplicateLayoutName) {
               Faults{"t.eqc:7:1: duplicate layout name \"L\" (first at t.eqc:6:1)"});
 }
 
+TEST(Validate, DuplicateSegmentNameWithinACanvas) {
+    EXPECT_EQ(faults("layout { view { } }\n"
+                     "canvas { layout 0 segment { name \"s\" channel \"channel1\" }\n"
+                     "  segment { name \"s\" channel \"channel2\" } }"),
+              Faults{"t.eqc:8:3: duplicate segment name \"s\" (first at t.eqc:7:19)"});
+}
+
+TEST(Validate, DuplicateObserverName) {
+    EXPECT_EQ(faults("observer { name \"head\" } observer { name \"head\" }"),
+              Faults{"t.eqc:6:26: duplicate observer name \"head\" (first at t.eqc:6:1)"});
+}
+
+TEST(Validate, SegmentChannelIndexOutOfRange) {
+    EXPECT_EQ(faults("layout { view { } } canvas { layout 0 segment { channel 2 } }"),
+              Faults{"t.eqc:6:57: channel index 2 out of range (2 channels)"});
+}
+
+TEST(Validate, UnknownCanvasInADestinationChannel) {
+    EXPECT_EQ(faults("compound { channel ( canvas \"Wall\" segment 0 view 0 ) }"),
+              Faults{"t.eqc:6:20: unknown canvas \"Wall\" (0 canvases: none named)"});
+}
+
 TEST(Validate, LeftEyeAloneInAMonoViewRendersNothing) {
     EXPECT_EQ(
         faults(
