@@ -25,6 +25,13 @@ constexpr double edge_tolerance = 1e-9;
 // enough that the density stays positive for the boundary search.
 constexpr double zero_time_share = 1e-3;
 
+// How much farther than the cost model the secant may move a boundary. The
+// model misjudges a share's cost by the ratio of its densest to its average
+// part; on the corner scene of the tests a factor of 3 lets the secant reach
+// the balance in a few frames, while a secant made wild by noisy times stays
+// within a few model steps, themselves the size of the noise.
+constexpr double secant_reach = 3;
+
 std::string text(double value) {
     char buffer[32];
     const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
@@ -268,6 +275,10 @@ struct Tiler {
             secant = std::clamp(secant, std::min(now->boundary, before->boundary),
                                 std::max(now->boundary, before->boundary));
         }
+        // Noise in two close measurements makes a wild slope: the secant may
+        // go only so many times as far as the model would.
+        const double reach = secant_reach * std::abs(model - now->boundary);
+        secant = std::clamp(secant, now->boundary - reach, now->boundary + reach);
         return std::clamp(secant, box.lo(along_x), box.hi(along_x));
     }
 

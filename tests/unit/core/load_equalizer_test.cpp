@@ -307,6 +307,114 @@ TEST(LoadEqualizer, DampingBetweenBlendsOldAndPredictedBoundaries) {
     }
 }
 
+// With config latency 1 the frame measured was planned with the split before
+// the current one; the samples say which share each child drew, so the
+// equalizer still converges.
+TEST(LoadEqualizer, ConvergesWithOneFrameOfLatency) {
+    Scene scene;
+    for (const Mode mode : {Mode::two_d, Mode::db}) {
+        for (const std::size_t n : {2u, 4u, 7u}) {
+            EqualizerSplit drawing = initial_split(mode, n);
+            EqualizerSplit split = drawing;
+            std::vector<LoadSample> previous;
+            for (int frame = 0; frame < 30; ++frame) {
+                const auto samples = measure(scene, drawing, mode);
+                drawing = split;
+                split = equalize_load(split, samples, settings(mode), previous).split;
+                previous = samples;
+                expect_partition(split, mode, n);
+            }
+            const double last = imbalance(measure(scene, split, mode));
+            std::cout << "[ load_equalizer ] latency 1, " << mode_name(mode) << " " << n
+                      << " children: imbalance after 30 frames " << last << "\n";
+            EXPECT_LE(last, 1.15) << mode_name(mode) << " " << n << " children";
+        }
+    }
+}
+
+// Measured times jitter. With 5% seeded noise on every time the equalizer
+// keeps the split near the balance: it does not wander off or diverge.
+TEST(LoadEqualizer, NoisyTimesStayNearTheBalance) {
+    Scene scene;
+    std::mt19937 random(7);
+    std::uniform_real_distribution<double> noise(.95, 1.05);
+    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical}) {
+        for (const std::size_t n : {2u, 4u, 7u}) {
+            EqualizerSplit split = initial_split(mode, n);
+            std::vector<LoadSample> previous;
+            std::vector<double> imbalances;
+            for (int frame = 0; frame < 60; ++frame) {
+                auto samples = measure(scene, split, mode);
+                // The true imbalance, before the noise the equalizer sees.
+                if (frame >= 10) imbalances.push_back(imbalance(samples));
+                for (LoadSample& sample : samples) sample.time *= noise(random);
+                split = equalize_load(split, samples, settings(mode), previous).split;
+                previous = samples;
+                expect_partition(split, mode, n);
+            }
+            std::sort(imbalances.begin(), imbalances.end());
+            const double median = imbalances[imbalances.size() / 2];
+            std::cout << "[ load_equalizer ] 5% noise, " << mode_name(mode) << " " << n
+                      << " children: imbalance in frames 10-59 median " << median << ", worst "
+                      << imbalances.back() << "\n";
+            // The noise of two times compared is up to 1.05 / .95 = 1.105,
+            // and the model turns it into a larger boundary move where the
+            // peak makes the density at the boundary several times the
+            // average of the share beside it; measured worst cases are 1.3 to
+            // 1.7 on this scene, against 17 to 47 before equalizing. The bounds
+            // say "stays near", not "as good as without noise".
+            EXPECT_LE(median, 1.25) << mode_name(mode) << " " << n << " children";
+            EXPECT_LE(imbalances.back(), 2.0) << mode_name(mode) << " " << n << " children";
+        }
+    }
+}
+
+// Times that are already equal are the balance: the split stays, whatever
+// damping.
+TEST(LoadEqualizer, EqualTimesKeepTheSplit) {
+    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
+        EqualizerSplit split = initial_split(mode, 5);
+        std::vector<LoadSample> samples;
+        for (std::size_t i = 0; i < 5; ++i) {
+            samples.push_back(mode == Mode::db ? LoadSample{{}, split.ranges[i], 2}
+                                               : LoadSample{drawn(split.viewports[i]), {}, 2});
+        }
+        const auto next = equalize_load(split, samples, settings(mode, 1));
+        expect_partition(next.split, mode, 5);
+        for (std::size_t i = 0; i < 5; ++i) {
+            if (mode == Mode::db) {
+                // 1e-12: the boundary comes back through one interpolation.
+                EXPECT_NEAR(next.split.ranges[i].end, split.ranges[i].end, 1e-12);
+            } else {
+                EXPECT_EQ(apply_viewport(destination, next.split.viewports[i]),
+                          apply_viewport(destination, split.viewports[i]));
+            }
+        }
+    }
+}
+
+// A cost spread evenly over the image, measured on an uneven split: the
+// prediction is the even split, and damping 1 goes there in one frame.
+TEST(LoadEqualizer, EvenCostFromAnUnevenSplitJumpsToTheEvenSplit) {
+    const EqualizerSplit uneven{{}, {{0, .2}, {.2, 1}}};
+    const auto next =
+        equalize_load(uneven, {{{{}, {0, .2}, .2}, {{}, {.2, 1}, .8}}}, settings(Mode::db, 1));
+    // 1e-12: one interpolation in doubles of exact values.
+    EXPECT_NEAR(next.split.ranges[0].end, .5, 1e-12);
+}
+
+// The frame before helps only when it can be trusted: a broken one is left
+// out and the step is the one-frame step.
+TEST(LoadEqualizer, UnusablePreviousFrameIsLeftOut) {
+    const EqualizerSplit split = initial_split(Mode::db, 2);
+    const auto samples = three_to_one(Mode::db);
+    const std::vector<LoadSample> broken{{{}, {0, .3}, std::nan("")}, {{}, {.3, 1}, 1}};
+    const auto with = equalize_load(split, samples, settings(Mode::db), broken);
+    const auto without = equalize_load(split, samples, settings(Mode::db));
+    EXPECT_EQ(with.ignored, "");
+    EXPECT_EQ(with.split.ranges, without.split.ranges);
+}
+
 // ---- bad measurements -------------------------------------------------------
 
 TEST(LoadEqualizer, NanNegativeOrInfiniteTimeIgnoresTheFrame) {
