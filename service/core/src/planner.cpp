@@ -435,8 +435,29 @@ private:
     }
 
     void emit(const Node& node, PlanTask task) {
-        channel_tasks_[node.channel->index].push_back(std::move(task));
+        auto& tasks = channel_tasks_[node.channel->index];
+        if (task.kind != TaskKind::clear || !already_cleared(tasks, task)) {
+            tasks.push_back(std::move(task));
+        }
         if (node.swap_barrier) join_barrier(node);
+    }
+
+    // A child on its parent's channel clears what the parent has just
+    // cleared (2D: the destination's own tile); nothing was drawn in
+    // between, so the second clear would only cost fill rate.
+    static bool already_cleared(const std::vector<PlanTask>& tasks, const PlanTask& clear) {
+        for (auto it = tasks.rbegin(); it != tasks.rend() && it->kind == TaskKind::clear; ++it) {
+            if (it->eye == clear.eye && (it->buffers & clear.buffers) == clear.buffers &&
+                contains(it->pixel_viewport, clear.pixel_viewport)) {
+                return true;
+            }
+        }
+        return false;
+    }
+
+    static bool contains(const PixelViewport& outer, const PixelViewport& inner) {
+        return inner.x >= outer.x && inner.y >= outer.y && inner.x + inner.w <= outer.x + outer.w &&
+               inner.y + inner.h <= outer.y + outer.h;
     }
 
     void join_barrier(const Node& node) {

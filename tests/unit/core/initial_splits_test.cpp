@@ -119,7 +119,8 @@ server { config {
     inputframe { name "frame.c2" } inputframe { name "frame.c3" } } } })";
     const FramePlan plan = plan_frame(parse_config(text, "lb.eqc"), {});
     ASSERT_EQ(plan.channels.size(), 3u);
-    EXPECT_EQ(plan.channels[0].tasks[2].destination_viewport, (PixelViewport{0, 0, 300, 300}));
+    // The root's clear covers the first child's; the child draws next.
+    EXPECT_EQ(plan.channels[0].tasks[1].destination_viewport, (PixelViewport{0, 0, 300, 300}));
     EXPECT_EQ(plan.channels[1].tasks[1].destination_viewport, (PixelViewport{300, 0, 300, 300}));
     EXPECT_EQ(plan.channels[2].tasks[1].destination_viewport, (PixelViewport{600, 0, 300, 300}));
 }

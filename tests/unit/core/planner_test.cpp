@@ -92,8 +92,29 @@ TEST(Planner, ChildrenWorkBeforeTheParentAssemblesAndNonLeafDoesNotDraw) {
         compound { channel "channel2" viewport [ .5 0 .5 1 ] outputframe {} }
         inputframe { name "frame.channel2" } })"));
     // Root (non-leaf): clear, then its leaf child on the same channel, then assemble.
-    EXPECT_THAT(kinds(channel(p, "channel1")), ElementsAre(clear, clear, draw, assemble));
+    EXPECT_THAT(kinds(channel(p, "channel1")), ElementsAre(clear, draw, assemble));
     EXPECT_THAT(kinds(channel(p, "channel2")), ElementsAre(clear, draw, readback));
+}
+
+TEST(Planner, ClearOfWhatWasJustClearedIsDropped) {
+    const FramePlan p = plan(config_with(R"(compound { channel ( segment 0 view 0 )
+        buffer [ COLOR DEPTH ]
+        compound { viewport [ 0 0 .5 1 ] buffer [ COLOR ] }
+        compound { channel "channel2" viewport [ .5 0 .5 1 ] outputframe {} }
+        inputframe { name "frame.channel2" } })"));
+    // The root cleared color and depth of the whole channel; the child's
+    // color clear of its half adds nothing.
+    const ChannelPlan& c = channel(p, "channel1");
+    ASSERT_THAT(kinds(c), ElementsAre(clear, draw, assemble));
+    EXPECT_EQ(c.tasks[0].pixel_viewport, (PixelViewport{0, 0, 800, 600}));
+}
+
+TEST(Planner, ClearAfterADrawIsKept) {
+    const FramePlan p = plan(config_with(R"(compound { channel ( segment 0 view 0 )
+        compound { range [ 0 .5 ] }
+        compound { range [ .5 1 ] task [ CLEAR DRAW ] } })"));
+    // Two passes on one channel: the second clear wipes the first draw, as written.
+    EXPECT_THAT(kinds(channel(p, "channel1")), ElementsAre(clear, draw, clear, draw));
 }
 
 TEST(Planner, OutputFrameDefaultsToFrameDotChannelName) {
@@ -239,7 +260,7 @@ TEST(Planner, CompoundOnTheConsumersChannelLeavesItsPixelsInPlace) {
         compound { channel "channel2" range [ .5 1 ] outputframe {} }
         inputframe { name "own" } inputframe { name "frame.channel2" } })"));
     const ChannelPlan& c = channel(p, "channel1");
-    EXPECT_THAT(kinds(c), ElementsAre(clear, clear, draw, assemble));
+    EXPECT_THAT(kinds(c), ElementsAre(clear, draw, assemble));
     const auto& inputs = first(c, assemble).input_frames;
     ASSERT_EQ(inputs.size(), 1u);
     EXPECT_EQ(inputs[0].name, "frame.channel2");
@@ -371,9 +392,10 @@ server { config { appNode {
     inputframe { name "frame.half" } } } })";
     const FramePlan p = plan(text);
     const ChannelPlan& half = channel(p, "half");
-    EXPECT_THAT(kinds(half), ElementsAre(clear, clear, draw, readback));
+    // The outer compound's clear is cut to the channel and covers the inner one's.
+    EXPECT_THAT(kinds(half), ElementsAre(clear, draw, readback));
     EXPECT_EQ(half.tasks[0].pixel_viewport, (PixelViewport{0, 0, 200, 300}));
-    EXPECT_EQ(half.tasks[2].pixel_viewport, (PixelViewport{0, 0, 200, 300}));
+    EXPECT_EQ(half.tasks[1].pixel_viewport, (PixelViewport{0, 0, 200, 300}));
 }
 
 TEST(Planner, ChannelTooSmallForWhatItDrawsIsAnError) {
