@@ -14,8 +14,8 @@ namespace {
 using namespace tessera::composite;
 
 constexpr std::uint32_t width = 1280, height = 1024;
-const char* const specs[] = {"raw",     "rle",     "lz4",     "zstd:1",  "zstd:3",
-                             "zstd:9",  "jpeg:50", "jpeg:75", "jpeg:90", "jpeg:95"};
+const char* const specs[] = {"raw",    "rle",     "lz4",     "zstd:1",  "zstd:3",
+                             "zstd:9", "jpeg:50", "jpeg:75", "jpeg:90", "jpeg:95"};
 
 const std::vector<std::uint8_t>& frame() {
     static const std::vector<std::uint8_t> pixels = frames::rendered_color(width, height);
@@ -26,7 +26,8 @@ void report(benchmark::State& state, const Codec& codec, const std::vector<std::
     const PlaneShape shape{PlaneFormat::rgba8, width, height};
     const auto decoded = codec.decode(encoded, shape);
     state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * frame().size()));
-    state.counters["ratio"] = static_cast<double>(frame().size()) / static_cast<double>(encoded.size());
+    state.counters["ratio"] =
+        static_cast<double>(frame().size()) / static_cast<double>(encoded.size());
     state.counters["psnr_db"] = frames::psnr_rgb(frame(), decoded);
     state.counters["max_abs_error"] = frames::max_abs_error(frame(), decoded);
 }

@@ -15,9 +15,9 @@ namespace {
 using namespace tessera::composite;
 
 constexpr std::uint32_t width = 1280, height = 1024;
-const char* const specs[] = {"depth32+raw",    "depth32+rle",    "depth32+lz4", "depth32+zstd:3",
-                             "depth24+rle",    "depth24+lz4",    "depth24+zstd:3",
-                             "depth16+rle",    "depth16+lz4",    "depth16+zstd:3"};
+const char* const specs[] = {"depth32+raw", "depth32+rle",   "depth32+lz4",    "depth32+zstd:3",
+                             "depth24+rle", "depth24+lz4",   "depth24+zstd:3", "depth16+rle",
+                             "depth16+lz4", "depth16+zstd:3"};
 
 const std::vector<float>& depth() {
     static const std::vector<float> values = frames::rendered_depth(width, height);
@@ -33,7 +33,8 @@ void report(benchmark::State& state, const Codec& codec, const std::vector<std::
     const PlaneShape shape{PlaneFormat::depth32f, width, height};
     const auto decoded = frames::depth_values(codec.decode(encoded, shape));
     state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * frame().size()));
-    state.counters["ratio"] = static_cast<double>(frame().size()) / static_cast<double>(encoded.size());
+    state.counters["ratio"] =
+        static_cast<double>(frame().size()) / static_cast<double>(encoded.size());
     state.counters["depth_max_error"] = frames::max_depth_error(depth(), decoded);
 }
 

@@ -25,22 +25,40 @@ struct Seed {
 std::vector<Seed> seeds() {
     std::vector<Seed> out;
     const auto color = [&](const std::string& decoder, const std::string& spec) {
-        out.push_back({decoder, spec, "rendered_rgba8_16x12", {PlaneFormat::rgba8, 16, 12},
+        out.push_back({decoder,
+                       spec,
+                       "rendered_rgba8_16x12",
+                       {PlaneFormat::rgba8, 16, 12},
                        frames::rendered_color(16, 12)});
-        out.push_back({decoder, spec, "random_rgba8_5x3", {PlaneFormat::rgba8, 5, 3},
+        out.push_back({decoder,
+                       spec,
+                       "random_rgba8_5x3",
+                       {PlaneFormat::rgba8, 5, 3},
                        frames::random_bytes(5 * 3 * 4, 7)});
-        out.push_back({decoder, spec, "cleared_rgba8_16x16", {PlaneFormat::rgba8, 16, 16},
+        out.push_back({decoder,
+                       spec,
+                       "cleared_rgba8_16x16",
+                       {PlaneFormat::rgba8, 16, 16},
                        std::vector<std::uint8_t>(16 * 16 * 4)});
-        out.push_back({decoder, spec, "rendered_rgba8_1x1", {PlaneFormat::rgba8, 1, 1},
+        out.push_back({decoder,
+                       spec,
+                       "rendered_rgba8_1x1",
+                       {PlaneFormat::rgba8, 1, 1},
                        frames::rendered_color(1, 1)});
         out.push_back({decoder, spec, "empty_rgba8_0x4", {PlaneFormat::rgba8, 0, 4}, {}});
     };
     for (const char* decoder : {"raw", "rle", "lz4", "zstd"}) {
         const std::string spec = std::string(decoder) == "zstd" ? "zstd:3" : decoder;
         color(decoder, spec);
-        out.push_back({decoder, spec, "random_rgba16f_4x3", {PlaneFormat::rgba16f, 4, 3},
+        out.push_back({decoder,
+                       spec,
+                       "random_rgba16f_4x3",
+                       {PlaneFormat::rgba16f, 4, 3},
                        frames::random_bytes(4 * 3 * 8, 8)});
-        out.push_back({decoder, spec, "rendered_depth32f_12x9", {PlaneFormat::depth32f, 12, 9},
+        out.push_back({decoder,
+                       spec,
+                       "rendered_depth32f_12x9",
+                       {PlaneFormat::depth32f, 12, 9},
                        frames::depth_bytes(frames::rendered_depth(12, 9))});
     }
     color("jpeg", "jpeg:75");
@@ -50,7 +68,10 @@ std::vector<Seed> seeds() {
     for (const char* spec : {"depth16+lz4", "depth24+rle", "depth32+zstd:3", "depth16+raw"}) {
         std::string name = std::string("rendered_12x9_") + spec;
         for (char& c : name) c = (c == '+' || c == ':') ? '_' : c;
-        out.push_back({"depth", spec, name, {PlaneFormat::depth32f, 12, 9},
+        out.push_back({"depth",
+                       spec,
+                       name,
+                       {PlaneFormat::depth32f, 12, 9},
                        frames::depth_bytes(frames::rendered_depth(12, 9))});
     }
     return out;
@@ -65,7 +86,8 @@ int main(int argc, char** argv) {
     }
     const std::filesystem::path root = argv[1];
     for (const Seed& seed : seeds()) {
-        const auto encoded = make_codec(parse_codec_spec(seed.spec))->encode({seed.shape, seed.pixels});
+        const auto encoded =
+            make_codec(parse_codec_spec(seed.spec))->encode({seed.shape, seed.pixels});
         std::filesystem::create_directories(root / seed.decoder);
         const auto path = root / seed.decoder / (seed.name + ".bin");
         std::ofstream out(path, std::ios::binary);

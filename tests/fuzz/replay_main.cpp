@@ -54,7 +54,8 @@ public:
 private:
     static void fix_length(Bytes& b, std::size_t header) {
         constexpr std::uint8_t magic[] = {'T', 'S', 'P', 'L'};
-        if (b.size() >= header + 24 && std::equal(magic, magic + 4, b.begin() + static_cast<std::ptrdiff_t>(header))) {
+        if (b.size() >= header + 24 &&
+            std::equal(magic, magic + 4, b.begin() + static_cast<std::ptrdiff_t>(header))) {
             store(b, header + 16, b.size() - header - 24, 8);
         }
     }
@@ -63,9 +64,7 @@ private:
         return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_);
     }
 
-    std::uint64_t value() {
-        return below(2) ? interesting[below(interesting.size())] : rng_();
-    }
+    std::uint64_t value() { return below(2) ? interesting[below(interesting.size())] : rng_(); }
 
     void step(Bytes& b, const std::vector<Bytes>& corpus) {
         switch (below(10)) {
@@ -100,7 +99,8 @@ private:
                 store(b, below(2) ? 8 : 12, value(), 4);
                 break;
             case 7:  // corrupt codec, format or detail byte
-                if (b.size() > 7) b[5 + below(3)] = static_cast<std::uint8_t>(below(2) ? below(8) : rng_());
+                if (b.size() > 7)
+                    b[5 + below(3)] = static_cast<std::uint8_t>(below(2) ? below(8) : rng_());
                 break;
             case 8:  // corrupt a length-like field inside the payload (tables, nested headers)
                 if (b.size() > 24) store(b, 24 + below(b.size() - 24), value(), below(2) ? 4 : 8);
@@ -152,8 +152,8 @@ int main(int argc, char** argv) {
         if (entry.is_regular_file()) files.push_back(entry.path());
     }
     if (ec || files.empty()) {
-        std::fprintf(stderr, "%s: no seed files in %s%s%s\n", argv[0], dir.c_str(),
-                     ec ? ": " : "", ec ? ec.message().c_str() : "");
+        std::fprintf(stderr, "%s: no seed files in %s%s%s\n", argv[0], dir.c_str(), ec ? ": " : "",
+                     ec ? ec.message().c_str() : "");
         return 1;
     }
     // Directory order differs between file systems; the run must not.

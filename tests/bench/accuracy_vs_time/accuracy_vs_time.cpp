@@ -33,12 +33,12 @@ struct Link {
 };
 constexpr Link links[] = {{"1 GbE", 1e9}, {"10 GbE", 10e9}};
 
-const char* const color_specs[] = {"raw",    "rle",     "lz4",     "zstd:1",  "zstd:3",  "zstd:9",
-                                   "zstd:19", "jpeg:50", "jpeg:75", "jpeg:90", "jpeg:95", "jpeg:100"};
-const char* const depth_specs[] = {"depth32+raw",    "depth32+rle", "depth32+lz4",
-                                   "depth32+zstd:3", "depth24+rle", "depth24+lz4",
-                                   "depth24+zstd:3", "depth16+rle", "depth16+lz4",
-                                   "depth16+zstd:3"};
+const char* const color_specs[] = {"raw",     "rle",     "lz4",     "zstd:1",
+                                   "zstd:3",  "zstd:9",  "zstd:19", "jpeg:50",
+                                   "jpeg:75", "jpeg:90", "jpeg:95", "jpeg:100"};
+const char* const depth_specs[] = {
+    "depth32+raw", "depth32+rle",    "depth32+lz4", "depth32+zstd:3", "depth24+rle",
+    "depth24+lz4", "depth24+zstd:3", "depth16+rle", "depth16+lz4",    "depth16+zstd:3"};
 
 double thread_cpu_ms() {
     timespec t{};
@@ -82,8 +82,15 @@ Row measure(const std::string& spec, const PlaneView& plane, int repeats) {
     const double encode_ms = best_ms(repeats, [&] { encoded = codec->encode(plane); });
     const double decode_ms =
         best_ms(repeats, [&] { codec->decode(encoded, plane.shape, decoded); });
-    Row row{spec, std::string(to_string(plane.shape.format)), codec->lossless(),
-            plane.pixels.size(), encoded.size(), encode_ms, decode_ms, 0, 0};
+    Row row{spec,
+            std::string(to_string(plane.shape.format)),
+            codec->lossless(),
+            plane.pixels.size(),
+            encoded.size(),
+            encode_ms,
+            decode_ms,
+            0,
+            0};
     if (plane.shape.format == PlaneFormat::rgba8) {
         row.psnr_db = frames::psnr_rgb(plane.pixels, decoded);
         row.max_error = frames::max_abs_error(plane.pixels, decoded);
@@ -116,8 +123,8 @@ std::string fixed(double v, int digits) {
     return buf;
 }
 
-std::string markdown(const std::vector<Row>& color, const std::vector<Row>& depth,
-                     std::uint32_t w, std::uint32_t h, int repeats) {
+std::string markdown(const std::vector<Row>& color, const std::vector<Row>& depth, std::uint32_t w,
+                     std::uint32_t h, int repeats) {
     std::string md;
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     md += "# What accuracy costs in time\n\n";
@@ -130,7 +137,8 @@ std::string markdown(const std::vector<Row>& color, const std::vector<Row>& dept
           " runs. Time per frame = encode + transfer of the compressed bytes + decode, at 1 GbE "
           "(1e9 bit/s) and 10 GbE (1e10 bit/s) with no protocol overhead.\n\n";
     const auto header = [&](const char* error_columns) {
-        std::string s = "| codec | lossless | compressed (KiB) | ratio | encode (ms) | decode (ms) | ";
+        std::string s =
+            "| codec | lossless | compressed (KiB) | ratio | encode (ms) | decode (ms) | ";
         for (const Link& link : links) s += std::string("frame @ ") + link.name + " (ms) | ";
         s += error_columns;
         s += "\n|---|---|--:|--:|--:|--:|";
@@ -138,10 +146,11 @@ std::string markdown(const std::vector<Row>& color, const std::vector<Row>& dept
         return s;
     };
     const auto common = [&](const Row& r) {
-        std::string s = "| `" + r.codec + "` | " + (r.lossless ? "yes" : "no") + " | " +
-                        fixed(static_cast<double>(r.encoded_bytes) / 1024.0, 1) + " | " +
-                        fixed(static_cast<double>(r.raw_bytes) / static_cast<double>(r.encoded_bytes), 2) +
-                        " | " + fixed(r.encode_ms, 2) + " | " + fixed(r.decode_ms, 2) + " | ";
+        std::string s =
+            "| `" + r.codec + "` | " + (r.lossless ? "yes" : "no") + " | " +
+            fixed(static_cast<double>(r.encoded_bytes) / 1024.0, 1) + " | " +
+            fixed(static_cast<double>(r.raw_bytes) / static_cast<double>(r.encoded_bytes), 2) +
+            " | " + fixed(r.encode_ms, 2) + " | " + fixed(r.decode_ms, 2) + " | ";
         for (const Link& link : links) s += fixed(r.frame_ms(link), 2) + " | ";
         return s;
     };
@@ -160,9 +169,10 @@ std::string markdown(const std::vector<Row>& color, const std::vector<Row>& dept
         std::snprintf(err, sizeof err, "%.3g", r.max_error);
         md += common(r) + (r.max_error == 0 ? std::string("exact") : std::string(err)) + " |\n";
     }
-    md += "\n24-bit depth is exact wherever window depth is at least 0.5 (all of this frame): "
-          "float32 has 24 significant bits there, so the quantization step is finer than the "
-          "float's own.\n\n![time per frame against error](accuracy_vs_time.png)\n";
+    md +=
+        "\n24-bit depth is exact wherever window depth is at least 0.5 (all of this frame): "
+        "float32 has 24 significant bits there, so the quantization step is finer than the "
+        "float's own.\n\n![time per frame against error](accuracy_vs_time.png)\n";
     return md;
 }
 

@@ -52,16 +52,17 @@ TEST_P(CodecDepthQuantized, MaxErrorWithinOneStepOfTheRange) {
 // The bounds the codec states: 1 / (2^bits - 1) of the range [0, 1]. Half
 // a step is the rounding; float32 rounding of the decoded value adds at
 // most 2^-25, which for 24 bits still fits inside one step.
-INSTANTIATE_TEST_SUITE_P(
-    Bits, CodecDepthQuantized,
-    ::testing::Values(BitsBound{"depth16+lz4", 1.0 / 65535.0}, BitsBound{"depth16+rle", 1.0 / 65535.0},
-                      BitsBound{"depth24+zstd:3", 1.0 / 16777215.0},
-                      BitsBound{"depth24+raw", 1.0 / 16777215.0}),
-    [](const auto& param_info) {
-        std::string name = param_info.param.spec;
-        for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-        return name;
-    });
+INSTANTIATE_TEST_SUITE_P(Bits, CodecDepthQuantized,
+                         ::testing::Values(BitsBound{"depth16+lz4", 1.0 / 65535.0},
+                                           BitsBound{"depth16+rle", 1.0 / 65535.0},
+                                           BitsBound{"depth24+zstd:3", 1.0 / 16777215.0},
+                                           BitsBound{"depth24+raw", 1.0 / 16777215.0}),
+                         [](const auto& param_info) {
+                             std::string name = param_info.param.spec;
+                             for (char& c : name)
+                                 c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                             return name;
+                         });
 
 TEST(CodecDepth, SixteenBitsHitsHalfAStepAtWorst) {
     const auto depth = hard_depths();
@@ -171,8 +172,9 @@ TEST_F(CodecDepthMalformed, InnerCodecThatIsNotLossless) {
 TEST_F(CodecDepthMalformed, OversizedDeclaredLength) {
     auto bytes = encoded;
     bytes[encoded_header_size + 18] = 0x40;  // the inner header's payload size
-    EXPECT_THAT(frames::decode_error(*codec, bytes, shape),
-                HasSubstr("depth decode: inner encoding: header read: truncated: header declares 4194"));
+    EXPECT_THAT(
+        frames::decode_error(*codec, bytes, shape),
+        HasSubstr("depth decode: inner encoding: header read: truncated: header declares 4194"));
 }
 
 TEST_F(CodecDepthMalformed, Garbage) {

@@ -33,11 +33,15 @@ inline std::vector<Sphere> scene_spheres(std::uint32_t w, std::uint32_t h) {
             {0.80 * w, 0.70 * h, 0.12 * s, 0.90, 0.80, 0.30, 5.0}};
 }
 
-// The nearest sphere hit at pixel (x, y): its index and the unit normal's z.
-inline int hit_sphere(const std::vector<Sphere>& spheres, double x, double y, double& nz,
-                      double& nx, double& ny) {
-    int best = -1;
-    double best_z = std::numeric_limits<double>::infinity();
+// The sphere seen at a pixel, if any, and its unit normal there.
+struct Hit {
+    int sphere = -1;
+    double nx = 0, ny = 0, nz = 0;
+};
+
+inline Hit hit_sphere(const std::vector<Sphere>& spheres, double x, double y) {
+    Hit hit;
+    double nearest = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < spheres.size(); ++i) {
         const auto& s = spheres[i];
         const double dx = (x - s.cx) / s.r, dy = (y - s.cy) / s.r;
@@ -45,13 +49,12 @@ inline int hit_sphere(const std::vector<Sphere>& spheres, double x, double y, do
         if (rr >= 1.0) continue;
         const double z = std::sqrt(1.0 - rr);
         const double eye = s.z - z * 0.5;
-        if (eye < best_z) {
-            best_z = eye;
-            best = static_cast<int>(i);
-            nx = dx, ny = dy, nz = z;
+        if (eye < nearest) {
+            nearest = eye;
+            hit = {static_cast<int>(i), dx, dy, z};
         }
     }
-    return best;
+    return hit;
 }
 
 // rgba8, rows bottom-up, opaque: gradient background, checkered ground in
@@ -69,10 +72,10 @@ inline std::vector<std::uint8_t> rendered_color(std::uint32_t w, std::uint32_t h
         for (std::uint32_t x = 0; x < w; ++x) {
             double r, g, b;
             bool geometry = true;
-            double nx = 0, ny = 0, nz = 0;
-            const int hit = hit_sphere(spheres, x + 0.5, y + 0.5, nz, nx, ny);
-            if (hit >= 0) {
-                const auto& s = spheres[static_cast<std::size_t>(hit)];
+            const Hit hit = hit_sphere(spheres, x + 0.5, y + 0.5);
+            const double nx = hit.nx, ny = hit.ny, nz = hit.nz;
+            if (hit.sphere >= 0) {
+                const auto& s = spheres[static_cast<std::size_t>(hit.sphere)];
                 // Light from the upper left, in front.
                 const double lambert = std::max(0.0, -0.4 * nx + 0.5 * ny + 0.77 * nz);
                 const double spec = std::pow(std::max(0.0, 0.2 * nx + 0.3 * ny + 0.93 * nz), 40);
@@ -106,18 +109,19 @@ inline std::vector<std::uint8_t> rendered_color(std::uint32_t w, std::uint32_t h
 // projection with near 1 and far 20.
 inline std::vector<float> rendered_depth(std::uint32_t w, std::uint32_t h) {
     constexpr double near = 1.0, far = 20.0;
-    const auto window = [&](double eye) { return (1.0 / near - 1.0 / eye) / (1.0 / near - 1.0 / far); };
+    const auto window = [&](double eye) {
+        return (1.0 / near - 1.0 / eye) / (1.0 / near - 1.0 / far);
+    };
     std::vector<float> out(std::size_t{w} * h, 1.0f);
     const auto spheres = scene_spheres(w, h);
     const double ground = 0.33 * h;
     for (std::uint32_t y = 0; y < h; ++y) {
         for (std::uint32_t x = 0; x < w; ++x) {
-            double nx, ny, nz;
-            const int hit = hit_sphere(spheres, x + 0.5, y + 0.5, nz, nx, ny);
+            const Hit hit = hit_sphere(spheres, x + 0.5, y + 0.5);
             double eye = 0;
-            if (hit >= 0) {
-                const auto& s = spheres[static_cast<std::size_t>(hit)];
-                eye = s.z - nz * s.r / std::min(w, h) * 4.0;
+            if (hit.sphere >= 0) {
+                const auto& s = spheres[static_cast<std::size_t>(hit.sphere)];
+                eye = s.z - hit.nz * s.r / std::min(w, h) * 4.0;
             } else if (y < ground) {
                 eye = 2.0 + 16.0 * (y / ground);
             } else {
@@ -166,7 +170,8 @@ inline double psnr_rgb(std::span<const std::uint8_t> a, std::span<const std::uin
 
 inline int max_abs_error(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
     int worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(int{a[i]} - int{b[i]}));
+    for (std::size_t i = 0; i < a.size(); ++i)
+        worst = std::max(worst, std::abs(int{a[i]} - int{b[i]}));
     return worst;
 }
 
@@ -236,8 +241,8 @@ inline std::vector<std::uint8_t> with_payload(std::span<const std::uint8_t> enco
     EncodedHeader header = read_header(encoded);
     header.payload_size = payload.size();
     std::vector<std::uint8_t> out(encoded_header_size);
-    write_header(header, std::span<std::uint8_t, encoded_header_size>(out.data(),
-                                                                       encoded_header_size));
+    write_header(header,
+                 std::span<std::uint8_t, encoded_header_size>(out.data(), encoded_header_size));
     out.insert(out.end(), payload.begin(), payload.end());
     return out;
 }

@@ -13,8 +13,8 @@ using ::testing::HasSubstr;
 
 std::vector<std::uint8_t> encoding(const EncodedHeader& header, std::size_t payload_bytes) {
     std::vector<std::uint8_t> out(encoded_header_size + payload_bytes, 0xab);
-    write_header(header, std::span<std::uint8_t, encoded_header_size>(out.data(),
-                                                                       encoded_header_size));
+    write_header(header,
+                 std::span<std::uint8_t, encoded_header_size>(out.data(), encoded_header_size));
     return out;
 }
 
@@ -44,10 +44,10 @@ TEST(CodecHeader, RoundTripsEveryField) {
 TEST(CodecHeader, LayoutIsLittleEndianAtFixedOffsets) {
     const auto bytes = encoding(sample, 5);
     const std::array<std::uint8_t, encoded_header_size> expected = {
-        'T', 'S', 'P', 'L', 1, 4, 2, 7,  // magic, version, zstd, rgba16f, detail
-        0x00, 0x05, 0, 0,                // width 1280
-        0x00, 0x04, 0, 0,                // height 1024
-        5, 0, 0, 0, 0, 0, 0, 0};         // payload size
+        'T',  'S',  'P', 'L', 1, 4, 2, 7,   // magic, version, zstd, rgba16f, detail
+        0x00, 0x05, 0,   0,                 // width 1280
+        0x00, 0x04, 0,   0,                 // height 1024
+        5,    0,    0,   0,   0, 0, 0, 0};  // payload size
     EXPECT_TRUE(std::equal(expected.begin(), expected.end(), bytes.begin()));
 }
 

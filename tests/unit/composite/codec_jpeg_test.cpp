@@ -61,14 +61,16 @@ TEST(CodecJpeg, ConstantAlphaIsExactAndCostsOneByte) {
 TEST(CodecJpeg, VaryingAlphaIsExact) {
     auto pixels = frames::rendered_color(97, 61);
     const auto noise = frames::random_bytes(97 * 61, 8);
-    for (std::size_t i = 0; i < noise.size(); ++i) pixels[4 * i + 3] = noise[i] % 3 == 0 ? 0 : noise[i];
+    for (std::size_t i = 0; i < noise.size(); ++i)
+        pixels[4 * i + 3] = noise[i] % 3 == 0 ? 0 : noise[i];
     const auto out = round_trip("jpeg:60", pixels, 97, 61);
-    for (std::size_t i = 3; i < pixels.size(); i += 4) ASSERT_EQ(out[i], pixels[i]) << "pixel " << i / 4;
+    for (std::size_t i = 3; i < pixels.size(); i += 4)
+        ASSERT_EQ(out[i], pixels[i]) << "pixel " << i / 4;
 }
 
 TEST(CodecJpeg, OneByOneAndOddSizes) {
-    for (const auto& [w, h] : {std::pair{1u, 1u}, std::pair{1u, 9u}, std::pair{13u, 1u},
-                              std::pair{33u, 17u}}) {
+    for (const auto& [w, h] :
+         {std::pair{1u, 1u}, std::pair{1u, 9u}, std::pair{13u, 1u}, std::pair{33u, 17u}}) {
         const auto pixels = frames::rendered_color(w, h);
         const auto out = round_trip("jpeg:95", pixels, w, h);
         // Partial 8x8 blocks are padded by the encoder and cropped by the
@@ -104,8 +106,9 @@ TEST_F(CodecJpegMalformed, RefusesFloatColor) {
 }
 
 TEST_F(CodecJpegMalformed, PayloadShorterThanItsPrefix) {
-    EXPECT_EQ(frames::decode_error(*codec, frames::with_payload(encoded, payload().first(5)), shape),
-              "jpeg decode: payload of 5 bytes, expected at least 6");
+    EXPECT_EQ(
+        frames::decode_error(*codec, frames::with_payload(encoded, payload().first(5)), shape),
+        "jpeg decode: payload of 5 bytes, expected at least 6");
 }
 
 TEST_F(CodecJpegMalformed, UnknownAlphaForm) {
@@ -118,16 +121,17 @@ TEST_F(CodecJpegMalformed, UnknownAlphaForm) {
 TEST_F(CodecJpegMalformed, TruncatedJpeg) {
     const auto cut = frames::with_payload(encoded, payload().first(payload().size() - 40));
     const std::size_t jpeg = payload().size() - 6;
-    EXPECT_EQ(frames::decode_error(*codec, cut, shape),
-              "jpeg decode: JPEG truncated: declares " + std::to_string(jpeg) + " bytes, got " +
-                  std::to_string(jpeg - 40));
+    EXPECT_EQ(frames::decode_error(*codec, cut, shape), "jpeg decode: JPEG truncated: declares " +
+                                                            std::to_string(jpeg) + " bytes, got " +
+                                                            std::to_string(jpeg - 40));
 }
 
 TEST_F(CodecJpegMalformed, TruncatedJpegWithConsistentLength) {
     auto bad = payload_copy();
     bad.resize(bad.size() - 40);
     const auto jpeg_size = static_cast<std::uint32_t>(bad.size() - 6);
-    for (int b = 0; b < 4; ++b) bad[2 + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(jpeg_size >> (8 * b));
+    for (int b = 0; b < 4; ++b)
+        bad[2 + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(jpeg_size >> (8 * b));
     EXPECT_THAT(frames::decode_error(*codec, frames::with_payload(encoded, bad), shape),
                 HasSubstr("jpeg decode: malformed JPEG: "));
 }
@@ -168,7 +172,8 @@ TEST_F(CodecJpegMalformed, TruncatedAlphaStream) {
     auto varying = pixels;
     varying[3] = 0;
     auto bytes = codec->encode(PlaneView{shape, varying});
-    bytes = frames::with_payload(bytes, frames::payload_of(bytes).first(frames::payload_of(bytes).size() - 1));
+    bytes = frames::with_payload(
+        bytes, frames::payload_of(bytes).first(frames::payload_of(bytes).size() - 1));
     EXPECT_THAT(frames::decode_error(*codec, bytes, shape),
                 HasSubstr("jpeg decode: run-length stream truncated at offset "));
 }

@@ -1,7 +1,6 @@
-#include <lz4.h>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <lz4.h>
 
 #include "codec_frames.hpp"
 
@@ -32,14 +31,14 @@ protected:
 
 TEST_F(CodecLz4Malformed, TruncatedBlock) {
     const auto cut = frames::with_payload(encoded, payload().first(payload().size() / 2));
-    EXPECT_EQ(frames::decode_error(*codec, cut, shape),
-              "lz4 decode: malformed lz4 block of " + std::to_string(payload().size() / 2) +
-                  " bytes");
+    EXPECT_EQ(
+        frames::decode_error(*codec, cut, shape),
+        "lz4 decode: malformed lz4 block of " + std::to_string(payload().size() / 2) + " bytes");
 }
 
 TEST_F(CodecLz4Malformed, BlockOfASmallerPlane) {
-    const auto small = codec->encode(PlaneView{{PlaneFormat::rgba8, 64, 47},
-                                               std::span(pixels).first(64 * 47 * 4)});
+    const auto small = codec->encode(
+        PlaneView{{PlaneFormat::rgba8, 64, 47}, std::span(pixels).first(64 * 47 * 4)});
     const auto bytes = frames::with_payload(encoded, frames::payload_of(small));
     EXPECT_EQ(frames::decode_error(*codec, bytes, shape),
               "lz4 decode: block decodes to 12032 bytes, expected 12288");

@@ -41,8 +41,9 @@ TEST_F(CodecRawMalformed, PayloadOfTheWrongSize) {
 TEST_F(CodecRawMalformed, OversizedDeclaredLength) {
     auto bytes = encoded;
     bytes[19] = 0x10;
-    EXPECT_EQ(frames::decode_error(*codec, bytes, shape),
-              "raw decode: header read: truncated: header declares 268435516 payload bytes, got 60");
+    EXPECT_EQ(
+        frames::decode_error(*codec, bytes, shape),
+        "raw decode: header read: truncated: header declares 268435516 payload bytes, got 60");
 }
 
 TEST_F(CodecRawMalformed, GarbageIsNotAnEncoding) {

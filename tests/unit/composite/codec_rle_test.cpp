@@ -54,9 +54,9 @@ protected:
 TEST_F(CodecRleMalformed, TruncatedPayload) {
     const auto cut = frames::with_payload(encoded, payload().first(payload().size() - 1));
     const std::size_t last = payload()[12];  // stream 3's length, under 256 at 9x7
-    EXPECT_EQ(frames::decode_error(*codec, cut, shape),
-              "rle decode: stream 3 declares " + std::to_string(last) + " bytes, got " +
-                  std::to_string(last - 1));
+    EXPECT_EQ(frames::decode_error(*codec, cut, shape), "rle decode: stream 3 declares " +
+                                                            std::to_string(last) + " bytes, got " +
+                                                            std::to_string(last - 1));
 }
 
 TEST_F(CodecRleMalformed, PayloadShorterThanItsTable) {

@@ -73,7 +73,8 @@ TEST(CodecSpec, SettingThatIsNotANumber) {
 }
 
 TEST(CodecSpec, SettingOnACodecWithout) {
-    EXPECT_EQ(parse_error("lz4:9"), "codec spec parse: \"lz4:9\": lz4 takes no setting, got \":9\"");
+    EXPECT_EQ(parse_error("lz4:9"),
+              "codec spec parse: \"lz4:9\": lz4 takes no setting, got \":9\"");
 }
 
 }  // namespace

@@ -12,8 +12,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const char* const every_spec[] = {"raw",     "rle",         "lz4",           "zstd:3",
-                                  "jpeg:90", "depth16+lz4", "depth24+zstd:1", "depth32+rle"};
+const char* const every_spec[] = {
+    "raw", "rle", "lz4", "zstd:3", "jpeg:90", "depth16+lz4", "depth24+zstd:1", "depth32+rle"};
 
 std::string make_error(const CodecSpec& spec) {
     try {
@@ -79,16 +79,18 @@ TEST(Codec, EncodeRefusesPixelsOfTheWrongSize) {
         make_codec(parse_codec_spec("lz4"))->encode(plane);
         FAIL() << "expected CodecError";
     } catch (const CodecError& e) {
-        EXPECT_STREQ(e.what(), "lz4 encode: pixels of a rgba8 4x4 plane: got 63 bytes, expected 64");
+        EXPECT_STREQ(e.what(),
+                     "lz4 encode: pixels of a rgba8 4x4 plane: got 63 bytes, expected 64");
     }
 }
 
 TEST(Codec, EmptyPlanesRoundTripWithAnEmptyPayload) {
     for (const char* text : every_spec) {
         const auto codec = make_codec(parse_codec_spec(text));
-        const PlaneFormat f = codec->accepts(PlaneFormat::rgba8) ? PlaneFormat::rgba8
-                                                                 : PlaneFormat::depth32f;
-        for (const PlaneShape shape : {PlaneShape{f, 0, 0}, PlaneShape{f, 0, 5}, PlaneShape{f, 7, 0}}) {
+        const PlaneFormat f =
+            codec->accepts(PlaneFormat::rgba8) ? PlaneFormat::rgba8 : PlaneFormat::depth32f;
+        for (const PlaneShape shape :
+             {PlaneShape{f, 0, 0}, PlaneShape{f, 0, 5}, PlaneShape{f, 7, 0}}) {
             const auto encoded = codec->encode(PlaneView{shape, {}});
             EXPECT_EQ(encoded.size(), encoded_header_size) << text;
             EXPECT_TRUE(codec->decode(encoded, shape).empty()) << text;

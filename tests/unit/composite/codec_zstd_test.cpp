@@ -47,8 +47,8 @@ TEST_F(CodecZstdMalformed, TruncatedFrame) {
 }
 
 TEST_F(CodecZstdMalformed, FrameOfAnotherSize) {
-    const auto small = codec->encode(PlaneView{{PlaneFormat::rgba8, 64, 47},
-                                               std::span(pixels).first(64 * 47 * 4)});
+    const auto small = codec->encode(
+        PlaneView{{PlaneFormat::rgba8, 64, 47}, std::span(pixels).first(64 * 47 * 4)});
     const auto bytes = frames::with_payload(encoded, frames::payload_of(small));
     EXPECT_EQ(frames::decode_error(*codec, bytes, shape),
               "zstd decode: zstd frame declares 12032 bytes, expected 12288");

@@ -40,8 +40,8 @@ std::vector<std::uint8_t> Codec::encode(const PlaneView& plane) const {
                                .shape = plane.shape,
                                .detail = detail(),
                                .payload_size = out.size() - encoded_header_size};
-    write_header(header, std::span<std::uint8_t, encoded_header_size>(out.data(),
-                                                                       encoded_header_size));
+    write_header(header,
+                 std::span<std::uint8_t, encoded_header_size>(out.data(), encoded_header_size));
     return out;
 }
 
@@ -103,9 +103,12 @@ std::unique_ptr<Codec> make_codec(const CodecSpec& spec) {
         }
     };
     switch (spec.kind) {
-        case CodecKind::raw: return make_raw_codec();
-        case CodecKind::rle: return make_rle_codec();
-        case CodecKind::lz4: return make_lz4_codec();
+        case CodecKind::raw:
+            return make_raw_codec();
+        case CodecKind::rle:
+            return make_rle_codec();
+        case CodecKind::lz4:
+            return make_lz4_codec();
         case CodecKind::zstd:
             in_range("zstd level", spec.level, 1, 22);
             return make_zstd_codec(spec.level);
@@ -114,9 +117,9 @@ std::unique_ptr<Codec> make_codec(const CodecSpec& spec) {
             return make_jpeg_codec(spec.quality);
         case CodecKind::depth: {
             if (spec.bits != 16 && spec.bits != 24 && spec.bits != 32) {
-                codec_fail("codec spec", "check",
-                           "depth bits is " + std::to_string(spec.bits) +
-                               ", expected 16, 24 or 32");
+                codec_fail(
+                    "codec spec", "check",
+                    "depth bits is " + std::to_string(spec.bits) + ", expected 16, 24 or 32");
             }
             if (spec.then == CodecKind::depth || spec.then == CodecKind::jpeg) {
                 codec_fail("codec spec", "check",

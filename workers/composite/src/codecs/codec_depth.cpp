@@ -24,9 +24,12 @@ namespace {
 
 PlaneFormat quantized_format(int bits) {
     switch (bits) {
-        case 16: return PlaneFormat::depth16;
-        case 24: return PlaneFormat::depth24;
-        default: return PlaneFormat::depth32f;
+        case 16:
+            return PlaneFormat::depth16;
+        case 24:
+            return PlaneFormat::depth24;
+        default:
+            return PlaneFormat::depth32f;
     }
 }
 
@@ -141,7 +144,8 @@ private:
         const std::size_t pixels = out.size() / 4;
         const double scale = std::ldexp(1.0, bits) - 1.0;
         const auto store = [&out](std::size_t i, std::uint32_t v, double s) {
-            const auto d = static_cast<float>(static_cast<double>(static_cast<std::int32_t>(v)) / s);
+            const auto d =
+                static_cast<float>(static_cast<double>(static_cast<std::int32_t>(v)) / s);
             std::memcpy(out.data() + 4 * i, &d, sizeof d);
         };
         if (bits == 16) {

@@ -13,9 +13,7 @@ namespace {
 
 constexpr std::array<std::uint8_t, 4> magic = {'T', 'S', 'P', 'L'};
 
-[[noreturn]] void header_fail(const std::string& message) {
-    codec_fail("header", "read", message);
-}
+[[noreturn]] void header_fail(const std::string& message) { codec_fail("header", "read", message); }
 
 bool known_codec(std::uint8_t v) {
     return v >= static_cast<std::uint8_t>(CodecKind::raw) &&

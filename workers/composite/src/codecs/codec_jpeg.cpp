@@ -54,7 +54,8 @@ protected:
                            ", expected at most 65535 on a side");
         }
         const TjHandle handle(tjInitCompress());
-        if (!handle) codec_fail(name(), "encode", std::string("tjInitCompress: ") + tjGetErrorStr2(nullptr));
+        if (!handle)
+            codec_fail(name(), "encode", std::string("tjInitCompress: ") + tjGetErrorStr2(nullptr));
 
         const std::size_t at = out.size();
         const unsigned long bound =
@@ -90,8 +91,9 @@ protected:
         }
         const std::uint8_t form = payload[0];
         if (form != alpha_constant && form != alpha_run_length) {
-            codec_fail("jpeg", "decode",
-                       "alpha form " + std::to_string(form) + ", expected 0 (constant) or 1 (run-length)");
+            codec_fail(
+                "jpeg", "decode",
+                "alpha form " + std::to_string(form) + ", expected 0 (constant) or 1 (run-length)");
         }
         const std::size_t jpeg_size = bytes::load_le<std::uint32_t>(payload.data() + 2);
         if (jpeg_size > payload.size() - prefix_size) {
@@ -108,7 +110,9 @@ protected:
         const auto alpha = payload.subspan(prefix_size + jpeg_size);
 
         const TjHandle handle(tjInitDecompress());
-        if (!handle) codec_fail("jpeg", "decode", std::string("tjInitDecompress: ") + tjGetErrorStr2(nullptr));
+        if (!handle)
+            codec_fail("jpeg", "decode",
+                       std::string("tjInitDecompress: ") + tjGetErrorStr2(nullptr));
         int width = 0, height = 0, subsampling = 0, colorspace = 0;
         if (tjDecompressHeader3(handle.get(), jpeg.data(), jpeg.size(), &width, &height,
                                 &subsampling, &colorspace) != 0) {
@@ -150,8 +154,6 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Codec> make_jpeg_codec(int quality) {
-    return std::make_unique<JpegCodec>(quality);
-}
+std::unique_ptr<Codec> make_jpeg_codec(int quality) { return std::make_unique<JpegCodec>(quality); }
 
 }  // namespace tessera::composite

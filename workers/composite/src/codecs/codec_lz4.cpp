@@ -27,13 +27,12 @@ protected:
         const int size = static_cast<int>(plane.pixels.size());
         const std::size_t at = out.size();
         out.resize(at + static_cast<std::size_t>(LZ4_compressBound(size)));
-        const int written =
-            LZ4_compress_default(reinterpret_cast<const char*>(plane.pixels.data()),
-                                 reinterpret_cast<char*>(out.data() + at), size,
-                                 LZ4_compressBound(size));
+        const int written = LZ4_compress_default(reinterpret_cast<const char*>(plane.pixels.data()),
+                                                 reinterpret_cast<char*>(out.data() + at), size,
+                                                 LZ4_compressBound(size));
         if (written <= 0) {
-            codec_fail(name(), "encode", "LZ4_compress_default failed on " +
-                                             std::to_string(size) + " bytes");
+            codec_fail(name(), "encode",
+                       "LZ4_compress_default failed on " + std::to_string(size) + " bytes");
         }
         out.resize(at + static_cast<std::size_t>(written));
     }

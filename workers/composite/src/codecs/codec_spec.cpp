@@ -30,11 +30,11 @@ CodecSpec parse_plain(std::string_view whole, std::string_view text) {
     CodecSpec spec;
     if (kind == "raw" || kind == "rle" || kind == "lz4") {
         if (has_setting) {
-            spec_fail(whole, std::string(kind) + " takes no setting, got \":" +
-                                 std::string(setting) + "\"");
+            spec_fail(whole, std::string(kind) +
+                                 " takes no setting, got \":" + std::string(setting) + "\"");
         }
-        spec.kind = kind == "raw" ? CodecKind::raw
-                                  : (kind == "rle" ? CodecKind::rle : CodecKind::lz4);
+        spec.kind =
+            kind == "raw" ? CodecKind::raw : (kind == "rle" ? CodecKind::rle : CodecKind::lz4);
     } else if (kind == "zstd") {
         if (!has_setting) spec_fail(whole, "zstd needs its level, expected e.g. \"zstd:3\"");
         spec.kind = CodecKind::zstd;
@@ -54,12 +54,18 @@ CodecSpec parse_plain(std::string_view whole, std::string_view text) {
 
 std::string_view to_string(CodecKind kind) {
     switch (kind) {
-        case CodecKind::raw: return "raw";
-        case CodecKind::rle: return "rle";
-        case CodecKind::lz4: return "lz4";
-        case CodecKind::zstd: return "zstd";
-        case CodecKind::jpeg: return "jpeg";
-        case CodecKind::depth: return "depth";
+        case CodecKind::raw:
+            return "raw";
+        case CodecKind::rle:
+            return "rle";
+        case CodecKind::lz4:
+            return "lz4";
+        case CodecKind::zstd:
+            return "zstd";
+        case CodecKind::jpeg:
+            return "jpeg";
+        case CodecKind::depth:
+            return "depth";
     }
     return "unknown";
 }
@@ -82,12 +88,15 @@ CodecSpec parse_codec_spec(std::string_view text) {
 
 std::string to_string(const CodecSpec& spec) {
     switch (spec.kind) {
-        case CodecKind::zstd: return "zstd:" + std::to_string(spec.level);
-        case CodecKind::jpeg: return "jpeg:" + std::to_string(spec.quality);
+        case CodecKind::zstd:
+            return "zstd:" + std::to_string(spec.level);
+        case CodecKind::jpeg:
+            return "jpeg:" + std::to_string(spec.quality);
         case CodecKind::depth:
             return "depth" + std::to_string(spec.bits) + "+" +
                    to_string(CodecSpec{.kind = spec.then, .level = spec.level});
-        default: return std::string(to_string(spec.kind));
+        default:
+            return std::string(to_string(spec.kind));
     }
 }
 

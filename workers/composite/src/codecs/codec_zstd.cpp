@@ -24,10 +24,11 @@ protected:
         const std::size_t at = out.size();
         const std::size_t bound = ZSTD_compressBound(plane.pixels.size());
         out.resize(at + bound);
-        const std::size_t written = ZSTD_compress(out.data() + at, bound, plane.pixels.data(),
-                                                  plane.pixels.size(), level_);
+        const std::size_t written =
+            ZSTD_compress(out.data() + at, bound, plane.pixels.data(), plane.pixels.size(), level_);
         if (ZSTD_isError(written)) {
-            codec_fail(name(), "encode", std::string("ZSTD_compress: ") + ZSTD_getErrorName(written));
+            codec_fail(name(), "encode",
+                       std::string("ZSTD_compress: ") + ZSTD_getErrorName(written));
         }
         out.resize(at + written);
     }
@@ -39,8 +40,9 @@ protected:
             codec_fail("zstd", "decode", "payload is not a zstd frame");
         }
         if (content == ZSTD_CONTENTSIZE_UNKNOWN) {
-            codec_fail("zstd", "decode", "zstd frame does not declare its size, expected " +
-                                             std::to_string(out.size()) + " bytes");
+            codec_fail("zstd", "decode",
+                       "zstd frame does not declare its size, expected " +
+                           std::to_string(out.size()) + " bytes");
         }
         if (content != out.size()) {
             codec_fail("zstd", "decode",

@@ -27,12 +27,18 @@ enum class PlaneFormat : std::uint8_t {
 
 constexpr std::size_t bytes_per_pixel(PlaneFormat f) {
     switch (f) {
-        case PlaneFormat::rgba8: return 4;
-        case PlaneFormat::rgba16f: return 8;
-        case PlaneFormat::rgba32f: return 16;
-        case PlaneFormat::depth32f: return 4;
-        case PlaneFormat::depth24: return 3;
-        case PlaneFormat::depth16: return 2;
+        case PlaneFormat::rgba8:
+            return 4;
+        case PlaneFormat::rgba16f:
+            return 8;
+        case PlaneFormat::rgba32f:
+            return 16;
+        case PlaneFormat::depth32f:
+            return 4;
+        case PlaneFormat::depth24:
+            return 3;
+        case PlaneFormat::depth16:
+            return 2;
     }
     return 0;
 }
