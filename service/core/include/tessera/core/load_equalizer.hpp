@@ -5,6 +5,15 @@
 // data range for DB), constant over each child's last share: its time over
 // its size. New boundaries cut that density into equal parts, and damping
 // blends the old boundaries toward them.
+//
+// The children's tiles keep initial_split's layout, a binary tree whose every
+// node halves its children and its area: for 2D alternately along x and y
+// (Equalizer's k-d split), so that tiles stay near square and draw less
+// geometry twice across their edges than N stripes would, and the first
+// measured frame's shares are already the layout; VERTICAL and HORIZONTAL
+// make stripes, DB consecutive ranges, in child order. Every node's boundary
+// is balanced on its own: the two halves get time in proportion to their
+// children.
 #pragma once
 
 #include <cstddef>
@@ -67,10 +76,10 @@ struct LoadEqualizerResult {
 // Samples are measurements and may be wrong: the frame is ignored as a whole
 // (the split stays, `ignored` says why) when a child has no sample, a time is
 // negative, NaN or infinite, every time is zero, or the shares drawn do not
-// tile the compound; an unusable `previous` is ignored the same way. A zero
-// time is a measurement (nothing to draw there); it counts as a thousandth of
-// the frame's mean time so that the density is positive everywhere and the
-// new boundaries are unique.
+// tile the compound. A `previous` unusable by the same rules is left out and
+// the step is the one-frame step. A zero time is a measurement (nothing to
+// draw there); it counts as a thousandth of the frame's mean time so that the
+// density is positive everywhere and the new boundaries are unique.
 //
 // Throws std::invalid_argument for what is not a measurement: a damping
 // outside [0, 1], a current split that does not tile the compound in the
