@@ -16,7 +16,9 @@ int main(int argc, char** argv) {
     std::string window, backend = "egl";
     CLI::App* render = app.add_subcommand(
         "render", "execute every frame of a config's plan in this process, one thread per pipe");
-    render->add_option("config", options.config, "the .eqc config")->required()->check(CLI::ExistingFile);
+    render->add_option("config", options.config, "the .eqc config")
+        ->required()
+        ->check(CLI::ExistingFile);
     render->add_option("--scene", options.scene, "the scene file (configs/scenes/*.json)")
         ->required()
         ->check(CLI::ExistingFile);

@@ -47,9 +47,9 @@ PlanTask task(TaskKind kind, PixelViewport tile, const Scene& s, int frame) {
     t.destination_viewport = tile;
     const double l = -0.064, r = 0.064, b = -0.0512, top = 0.0512;
     // The frame nudges the near plane so that every iteration really draws.
-    t.frustum = {l + (r - l) * tile.x / full.w, l + (r - l) * (tile.x + tile.w) / full.w,
+    t.frustum = {l + (r - l) * tile.x / full.w,   l + (r - l) * (tile.x + tile.w) / full.w,
                  b + (top - b) * tile.y / full.h, b + (top - b) * (tile.y + tile.h) / full.h,
-                 0.1 + 1e-7 * (frame % 2), 100};
+                 0.1 + 1e-7 * (frame % 2),        100};
     const auto& c = s.cameras.front().camera;
     t.view_matrix = core::look_at(c.position, c.focal_point, c.view_up);
     return t;
@@ -151,8 +151,9 @@ void register_all() {
     benchmark::RegisterBenchmark("draw/1M_triangles/egl/anti_aliasing", draw, mesh_aa, Backend::egl,
                                  full, core::Range{0, 1});
     for (double sd : {0.5, 1.0, 2.0}) {
-        benchmark::RegisterBenchmark(("volume_128/sample_distance/" + std::to_string(sd).substr(0, 3)).c_str(),
-                                     volume_sample_distance, sd);
+        benchmark::RegisterBenchmark(
+            ("volume_128/sample_distance/" + std::to_string(sd).substr(0, 3)).c_str(),
+            volume_sample_distance, sd);
     }
 }
 

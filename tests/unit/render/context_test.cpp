@@ -49,7 +49,9 @@ TEST_P(OffscreenContextTest, GivesACoreContextCurrentOnlyOnItsThread) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, OffscreenContextTest,
                          testing::Values(Backend::egl, Backend::osmesa),
-                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+                         [](const auto& param_info) {
+                             return std::string(to_string(param_info.param));
+                         });
 
 }  // namespace
 }  // namespace tessera::render

@@ -49,7 +49,9 @@ TEST(MeshPartitionTest, NeighbouringRangesMeetExactly) {
     std::size_t covered = 0;
     for (std::size_t i = 0; i + 1 < std::size(splits); ++i) {
         const auto a = range_run({splits[i], splits[i + 1]}, n);
-        if (i > 0) EXPECT_EQ(a.begin, range_run({splits[i - 1], splits[i]}, n).end);
+        if (i > 0) {
+            EXPECT_EQ(a.begin, range_run({splits[i - 1], splits[i]}, n).end);
+        }
         covered += a.size();
     }
     EXPECT_EQ(covered, n);

@@ -48,9 +48,9 @@ const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
       "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
 
 struct Difference {
-    int max = 0;                 // largest difference of one channel
-    std::size_t over = 0;        // pixels with a channel differing by more than the tolerance
-    double psnr = 0;             // over RGB, in dB
+    int max = 0;           // largest difference of one channel
+    std::size_t over = 0;  // pixels with a channel differing by more than the tolerance
+    double psnr = 0;       // over RGB, in dB
 };
 
 Difference compare(const composite::Image& a, const composite::Image& b, int tolerance) {

@@ -27,17 +27,18 @@ protected:
 
 TEST_F(SceneDataTest, ProceduralMeshesHaveAboutTheTrianglesAsked) {
     for (long long n : {1000LL, 100000LL}) {
-        const SceneData sphere(scene(R"({"meshes": [{"shape": "sphere", "triangles": )" +
-                                     std::to_string(n) + "}]}"));
+        const SceneData sphere(
+            scene(R"({"meshes": [{"shape": "sphere", "triangles": )" + std::to_string(n) + "}]}"));
         EXPECT_NEAR(double(sphere.triangles()), double(n), 0.05 * double(n));
-        const SceneData wave(scene(R"({"meshes": [{"shape": "wave", "triangles": )" +
-                                   std::to_string(n) + "}]}"));
+        const SceneData wave(
+            scene(R"({"meshes": [{"shape": "wave", "triangles": )" + std::to_string(n) + "}]}"));
         EXPECT_NEAR(double(wave.triangles()), double(n), 0.05 * double(n));
     }
 }
 
 TEST_F(SceneDataTest, ReadsOffMeshes) {
-    std::ofstream(dir_ / "quad.off") << "OFF\n# a square\n4 1 0\n0 0 0\n2 0 0\n2 2 0\n0 2 0\n4 0 1 2 3\n";
+    std::ofstream(dir_ / "quad.off")
+        << "OFF\n# a square\n4 1 0\n0 0 0\n2 0 0\n2 2 0\n0 2 0\n4 0 1 2 3\n";
     const SceneData data(scene(R"({"meshes": [{"file": "quad.off"}]})"));
     EXPECT_EQ(data.triangles(), 2u);
 }
@@ -58,16 +59,20 @@ TEST_F(SceneDataTest, ReadsRawVolumesWithTheirHeader) {
     std::vector<unsigned char> voxels(4 * 5 * 6, 7);
     std::ofstream(dir_ / "v.raw", std::ios::binary)
         .write(reinterpret_cast<const char*>(voxels.data()), std::streamsize(voxels.size()));
-    const char* tf = R"("transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0], [255, 1]]})";
-    const SceneData data(scene(std::string(R"({"volumes": [{"file": "v.raw", "raw": {"dimensions": [4, 5, 6]}, )") +
-                               tf + "}]}"));
+    const char* tf =
+        R"("transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0], [255, 1]]})";
+    const SceneData data(
+        scene(std::string(R"({"volumes": [{"file": "v.raw", "raw": {"dimensions": [4, 5, 6]}, )") +
+              tf + "}]}"));
     EXPECT_EQ(data.voxels(), 120u);
     try {
-        SceneData(scene(std::string(R"({"volumes": [{"file": "v.raw", "raw": {"dimensions": [40, 5, 6]}, )") +
-                        tf + "}]}"));
+        SceneData(scene(
+            std::string(R"({"volumes": [{"file": "v.raw", "raw": {"dimensions": [40, 5, 6]}, )") +
+            tf + "}]}"));
         FAIL();
     } catch (const SceneError& e) {
-        EXPECT_NE(std::string(e.what()).find("raw volume too small, got 120 bytes but the header needs 1200"),
+        EXPECT_NE(std::string(e.what()).find(
+                      "raw volume too small, got 120 bytes but the header needs 1200"),
                   std::string::npos)
             << e.what();
     }
@@ -100,7 +105,9 @@ TEST(ShippedSceneTest, TheDragonHasItsTriangles) { expect_shipped("dragon.json",
 TEST(ShippedSceneTest, TheHeadIsTheColin27Volume) {
     expect_shipped("head.json", 0, 181u * 217u * 181u);
 }
-TEST(ShippedSceneTest, TheFrogIsItsLabelVolume) { expect_shipped("frog.json", 0, 500u * 470u * 136u); }
+TEST(ShippedSceneTest, TheFrogIsItsLabelVolume) {
+    expect_shipped("frog.json", 0, 500u * 470u * 136u);
+}
 
 }  // namespace
 }  // namespace tessera::render

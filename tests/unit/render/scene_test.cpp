@@ -26,7 +26,8 @@ TEST(SceneTest, ReadsEveryPartOfAScene) {
         "meshes": [{"shape": "wave", "triangles": 1000, "opacity": 0.5}],
         "volumes": [{"dimensions": [8, 9, 10], "sample_distance": 2, "labels": true,
                      "transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 1]]}}]
-    })", "all.json", ".");
+    })",
+                                "all.json", ".");
     EXPECT_EQ(s.name, "all");
     EXPECT_EQ(s.background, (Color{0.1, 0.2, 0.3}));
     EXPECT_TRUE(s.effects.has(Effect::anti_aliasing));
@@ -99,7 +100,8 @@ TEST(SceneTest, RelativeFilesResolveBesideTheScene) {
 }
 
 TEST(SceneTest, EveryShippedSceneFileParses) {
-    const std::filesystem::path scenes = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs/scenes";
+    const std::filesystem::path scenes =
+        std::filesystem::path(TESSERA_SOURCE_DIR) / "configs/scenes";
     int parsed = 0;
     for (const auto& entry : std::filesystem::directory_iterator(scenes)) {
         if (entry.path().extension() != ".json") continue;

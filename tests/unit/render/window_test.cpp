@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <barrier>
-#include <functional>
 #include <cstdlib>
+#include <functional>
 #include <thread>
 
 #include "tessera/core/matrix.hpp"
@@ -40,8 +40,11 @@ PlanTask task(TaskKind kind, PixelViewport tile, PixelViewport full,
     t.destination_viewport = tile;
     const double aspect = double(full.w) / full.h;
     const double l = -0.5 * aspect * .1, r = 0.5 * aspect * .1, b = -0.05, top = 0.05;
-    t.frustum = {l + (r - l) * tile.x / full.w, l + (r - l) * (tile.x + tile.w) / full.w,
-                 b + (top - b) * tile.y / full.h, b + (top - b) * (tile.y + tile.h) / full.h, .1,
+    t.frustum = {l + (r - l) * tile.x / full.w,
+                 l + (r - l) * (tile.x + tile.w) / full.w,
+                 b + (top - b) * tile.y / full.h,
+                 b + (top - b) * (tile.y + tile.h) / full.h,
+                 .1,
                  100};
     t.view_matrix = core::look_at({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0});
     t.buffers = buffers;
@@ -103,7 +106,8 @@ TEST(WindowTest, ReadsDepthOnlyWhenThePlanAsksForIt) {
     EXPECT_FALSE(stats.depth);
     EXPECT_FALSE(color.has_depth());
     const auto both = *window.execute(
-        task(TaskKind::readback, full, full, core::BufferMask(Buffer::color) | Buffer::depth), stats);
+        task(TaskKind::readback, full, full, core::BufferMask(Buffer::color) | Buffer::depth),
+        stats);
     EXPECT_TRUE(stats.depth);
     ASSERT_TRUE(both.has_depth());
     // The sphere's front at 2.2 - 0.5 from the eye lies inside (0, 1); the

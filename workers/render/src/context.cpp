@@ -17,9 +17,12 @@ Backend parse_backend(std::string_view name) {
 
 std::string_view to_string(Backend backend) {
     switch (backend) {
-        case Backend::egl: return "egl";
-        case Backend::osmesa: return "osmesa";
-        case Backend::glfw: return "glfw";
+        case Backend::egl:
+            return "egl";
+        case Backend::osmesa:
+            return "osmesa";
+        case Backend::glfw:
+            return "glfw";
     }
     return "unknown";
 }
@@ -27,13 +30,16 @@ std::string_view to_string(Backend backend) {
 std::unique_ptr<Context> create_context(Backend backend, int width, int height,
                                         const std::string& title) {
     if (width <= 0 || height <= 0) {
-        throw std::invalid_argument("create_context: window size " + std::to_string(width) +
-                                    "x" + std::to_string(height) + " must be positive");
+        throw std::invalid_argument("create_context: window size " + std::to_string(width) + "x" +
+                                    std::to_string(height) + " must be positive");
     }
     switch (backend) {
-        case Backend::egl: return create_egl_context(width, height);
-        case Backend::osmesa: return create_osmesa_context(width, height);
-        case Backend::glfw: return create_glfw_context(width, height, title);
+        case Backend::egl:
+            return create_egl_context(width, height);
+        case Backend::osmesa:
+            return create_osmesa_context(width, height);
+        case Backend::glfw:
+            return create_glfw_context(width, height, title);
     }
     throw std::invalid_argument("create_context: unknown backend");
 }

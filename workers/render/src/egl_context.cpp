@@ -30,8 +30,8 @@ EGLDisplay surfaceless_display() {
             failure = "egl backend: eglGetPlatformDisplayEXT is not available";
             return;
         }
-        EGLDisplay d = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY,
-                                            nullptr);
+        EGLDisplay d =
+            get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
         EGLint major = 0, minor = 0;
         if (d == EGL_NO_DISPLAY) {
             failure = egl_error("eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA)");
@@ -48,17 +48,28 @@ EGLDisplay surfaceless_display() {
 // The bound API is per thread and starts as OpenGL ES: every thread that
 // creates, binds or releases a desktop GL context must bind it first.
 void bind_opengl_api() {
-    if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error(egl_error("eglBindAPI(EGL_OPENGL_API)"));
+    if (!eglBindAPI(EGL_OPENGL_API))
+        throw std::runtime_error(egl_error("eglBindAPI(EGL_OPENGL_API)"));
 }
 
 class EglContext final : public Context {
 public:
     EglContext(int width, int height) : Context(width, height), display_(surfaceless_display()) {
         bind_opengl_api();
-        const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                            EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                                            EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
-                                            EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24,
+        const EGLint config_attributes[] = {EGL_SURFACE_TYPE,
+                                            EGL_PBUFFER_BIT,
+                                            EGL_RENDERABLE_TYPE,
+                                            EGL_OPENGL_BIT,
+                                            EGL_RED_SIZE,
+                                            8,
+                                            EGL_GREEN_SIZE,
+                                            8,
+                                            EGL_BLUE_SIZE,
+                                            8,
+                                            EGL_ALPHA_SIZE,
+                                            8,
+                                            EGL_DEPTH_SIZE,
+                                            24,
                                             EGL_NONE};
         EGLConfig config = nullptr;
         EGLint count = 0;
@@ -66,10 +77,13 @@ public:
             throw std::runtime_error(egl_error("eglChooseConfig(RGBA8, depth 24, pbuffer)"));
         }
         // VTK 9.1 needs OpenGL 3.2 core.
-        const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
-                                             EGL_CONTEXT_MINOR_VERSION, 2,
+        const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                             3,
+                                             EGL_CONTEXT_MINOR_VERSION,
+                                             2,
                                              EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                             EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                             EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                             EGL_NONE};
         context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attributes);
         if (context_ == EGL_NO_CONTEXT) {
             throw std::runtime_error(egl_error("eglCreateContext(OpenGL 3.2 core)"));

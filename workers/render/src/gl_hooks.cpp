@@ -9,9 +9,9 @@
 // GLEW_ERROR_NO_GLX_DISPLAY, or with GLEW_ERROR_GLX_VERSION_11_ONLY where
 // glvnd hands out no GLX entry points without an X display (Debian 12), and
 // VTK reports "GLEW could not be initialized" on every render. The GL
-// functions are loaded by then, so those two codes mean success for us. And GLEW loads its pointers with
-// glXGetProcAddressARB, whose glvnd stubs dispatch to GLX/EGL contexts only;
-// while an OSMesa context is current they must come from OSMesa instead.
+// functions are loaded by then, so those two codes mean success for us. And GLEW loads its pointers
+// with glXGetProcAddressARB, whose glvnd stubs dispatch to GLX/EGL contexts only; while an OSMesa
+// context is current they must come from OSMesa instead.
 #include <GL/osmesa.h>
 #include <dlfcn.h>
 

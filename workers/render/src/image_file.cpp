@@ -31,8 +31,7 @@ void write(const std::filesystem::path& file, int width, int height, int channel
     if (channels == 1) spec.channelnames = {"Z"};
     if (!out->open(file.string(), spec) || !out->write_image(type, top_down.data()) ||
         !out->close()) {
-        throw std::runtime_error(file.string() + ": cannot write " + what + ": " +
-                                 out->geterror());
+        throw std::runtime_error(file.string() + ": cannot write " + what + ": " + out->geterror());
     }
 }
 
@@ -60,8 +59,7 @@ composite::Image read_color(const std::filesystem::path& file) {
     auto in = OIIO::ImageInput::open(file.string());
     if (!in) throw std::runtime_error(file.string() + ": cannot read: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
-    std::vector<std::uint8_t> top_down(std::size_t(spec.width) * std::size_t(spec.height) * 4,
-                                       255);
+    std::vector<std::uint8_t> top_down(std::size_t(spec.width) * std::size_t(spec.height) * 4, 255);
     const int channels = std::min(spec.nchannels, 4);
     if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, top_down.data(), 4)) {
         throw std::runtime_error(file.string() + ": cannot read: " + in->geterror());

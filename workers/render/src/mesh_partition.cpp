@@ -68,8 +68,7 @@ TriangleRun range_run(core::Range range, std::size_t triangles) {
     return {at(range.start), at(range.end)};
 }
 
-std::vector<TriangleRun> range_pieces(core::Range range, std::size_t triangles,
-                                      std::size_t chunk) {
+std::vector<TriangleRun> range_pieces(core::Range range, std::size_t triangles, std::size_t chunk) {
     if (chunk == 0) throw std::invalid_argument("range_pieces: chunk must be positive");
     const TriangleRun run = range_run(range, triangles);
     std::vector<TriangleRun> pieces;

@@ -14,13 +14,20 @@ public:
     OsmesaContext(int width, int height)
         : Context(width, height), buffer_(static_cast<std::size_t>(width) * height * 4) {
         // VTK 9.1 needs OpenGL 3.2 core.
-        const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA,
-                                  OSMESA_DEPTH_BITS, 24,
-                                  OSMESA_STENCIL_BITS, 0,
-                                  OSMESA_ACCUM_BITS, 0,
-                                  OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                                  OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                                  OSMESA_CONTEXT_MINOR_VERSION, 2,
+        const int attributes[] = {OSMESA_FORMAT,
+                                  OSMESA_RGBA,
+                                  OSMESA_DEPTH_BITS,
+                                  24,
+                                  OSMESA_STENCIL_BITS,
+                                  0,
+                                  OSMESA_ACCUM_BITS,
+                                  0,
+                                  OSMESA_PROFILE,
+                                  OSMESA_CORE_PROFILE,
+                                  OSMESA_CONTEXT_MAJOR_VERSION,
+                                  3,
+                                  OSMESA_CONTEXT_MINOR_VERSION,
+                                  2,
                                   0};
         context_ = OSMesaCreateContextAttribs(attributes, nullptr);
         if (!context_) {

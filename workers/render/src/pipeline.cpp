@@ -101,8 +101,8 @@ void place_color(const composite::Image& tile, composite::Image& into) {
                                std::size_t(region.x - into.viewport.x);
         std::copy_n(&tile.color[from * 4], std::size_t(region.w) * 4, &into.color[to * 4]);
     }
-    into.roi = composite::unite(into.roi, {region.x - into.viewport.x, region.y - into.viewport.y,
-                                           region.w, region.h});
+    into.roi = composite::unite(
+        into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
 }
 
 // "Over" of premultiplied color onto an opaque background.
@@ -110,8 +110,10 @@ void flatten(composite::Image& image, const Color& background) {
     for (std::size_t i = 0; i < image.color.size(); i += 4) {
         const double keep = 1 - image.color[i + 3] / 255.0;
         for (int c = 0; c < 3; ++c) {
-            const double v = image.color[i + std::size_t(c)] + keep * background[std::size_t(c)] * 255;
-            image.color[i + std::size_t(c)] = static_cast<std::uint8_t>(std::clamp(v + .5, 0., 255.));
+            const double v =
+                image.color[i + std::size_t(c)] + keep * background[std::size_t(c)] * 255;
+            image.color[i + std::size_t(c)] =
+                static_cast<std::uint8_t>(std::clamp(v + .5, 0., 255.));
         }
         image.color[i + 3] = 255;
     }
@@ -151,11 +153,12 @@ struct Pipeline::Impl {
 DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destination,
                                       const ChannelPlan& channel, core::Eye eye) {
     const core::Destination& d = plan.destinations[std::size_t(destination)];
-    const bool depth = std::any_of(
-        channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
+    const bool depth =
+        std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
             return t.buffers.has(core::Buffer::depth) ||
-                   std::any_of(t.input_frames.begin(), t.input_frames.end(),
-                               [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+                   std::any_of(
+                       t.input_frames.begin(), t.input_frames.end(),
+                       [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
         });
     const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
     Window& window = window_of(channel);
@@ -169,8 +172,9 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
 
 void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchange& exchange) {
     if (task.input_frames.empty()) return;
-    const bool depth = std::any_of(task.input_frames.begin(), task.input_frames.end(),
-                                   [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+    const bool depth =
+        std::any_of(task.input_frames.begin(), task.input_frames.end(),
+                    [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
     composite::Image current =
         window.capture(task.pixel_viewport, task.destination_viewport, depth);
     int lowest = task.input_frames.front().order;
@@ -258,8 +262,9 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                         s.range = task.range;
                         s.compound = task.compound;
                         s.pixel_viewport = task.pixel_viewport;
-                        s.seconds = std::chrono::duration<double>(
-                                        std::chrono::steady_clock::now() - start).count();
+                        s.seconds =
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                                .count();
                     } else if (auto image = window.execute(task, s)) {
                         exchange.put(frame_key(channel.channel, task.output_frame),
                                      std::move(*image));
@@ -350,8 +355,8 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
             done.get();
         } catch (const std::exception& e) {
             if (std::string(e.what()) != "another pipe failed") {
-                failures += (failures.empty() ? "" : "; ") + std::string("pipe ") + key + ": " +
-                            e.what();
+                failures +=
+                    (failures.empty() ? "" : "; ") + std::string("pipe ") + key + ": " + e.what();
             }
         }
     }
@@ -371,8 +376,9 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
                          return a.destination < b.destination;
                      });
     for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
-        const bool found = std::any_of(result.destinations.begin(), result.destinations.end(),
-                                       [&](const DestinationImage& i) { return i.destination == int(d); });
+        const bool found =
+            std::any_of(result.destinations.begin(), result.destinations.end(),
+                        [&](const DestinationImage& i) { return i.destination == int(d); });
         if (!found) {
             throw std::runtime_error("frame " + std::to_string(plan.frame) + ": destination " +
                                      plan.destinations[d].channel + " has no tasks in the plan");

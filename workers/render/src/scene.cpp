@@ -157,9 +157,9 @@ std::string item(const std::string& path, std::size_t i) {
 Light parse_light(const json& v, const std::string& path, const std::string& file) {
     Fields f(v, path, file);
     Light light;
-    light.kind = f.choice<Light::Kind>("kind", Light::Kind::headlight,
-                                       {{"headlight", Light::Kind::headlight},
-                                        {"scene", Light::Kind::scene}});
+    light.kind = f.choice<Light::Kind>(
+        "kind", Light::Kind::headlight,
+        {{"headlight", Light::Kind::headlight}, {"scene", Light::Kind::scene}});
     light.position = f.vec3("position", light.position);
     light.color = f.numbers<3>("color", light.color, 0, 1);
     light.intensity = f.number("intensity", light.intensity, 0, 100);
@@ -184,10 +184,10 @@ Mesh parse_mesh(const json& v, const std::string& path, const std::string& file,
     Fields f(v, path, file);
     Mesh mesh;
     const std::string name = f.string("file", "");
-    if (!name.empty()) mesh.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
-    mesh.shape = f.choice<Mesh::Shape>("shape", mesh.shape,
-                                       {{"sphere", Mesh::Shape::sphere},
-                                        {"wave", Mesh::Shape::wave}});
+    if (!name.empty())
+        mesh.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
+    mesh.shape = f.choice<Mesh::Shape>(
+        "shape", mesh.shape, {{"sphere", Mesh::Shape::sphere}, {"wave", Mesh::Shape::wave}});
     mesh.triangles = f.positive_integer("triangles", mesh.triangles);
     mesh.color = f.numbers<3>("color", mesh.color, 0, 1);
     mesh.opacity = f.number("opacity", mesh.opacity, 0, 1);
@@ -238,7 +238,8 @@ Volume parse_volume(const json& v, const std::string& path, const std::string& f
     Fields f(v, path, file);
     Volume volume;
     const std::string name = f.string("file", "");
-    if (!name.empty()) volume.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
+    if (!name.empty())
+        volume.file = resolve_data_file(name, directory, file + ": " + f.field("file"));
     if (const json* raw = f.find("raw")) volume.raw = parse_raw(*raw, f.field("raw"), file);
     if (volume.raw && volume.file.empty()) {
         f.fail(f.field("raw"), "expected a \"file\" for the raw header to describe", v);
@@ -281,12 +282,12 @@ Scene parse_scene(std::string_view text, std::string_view file_name,
     scene.background = f.numbers<3>("background", scene.background, 0, 1);
     if (const json* effects = f.array("effects")) {
         for (std::size_t i = 0; i < effects->size(); ++i) {
-            scene.effects = scene.effects |
-                            f.choice_of<Effect>((*effects)[i], item("effects", i),
-                                                {{"lighting", Effect::lighting},
-                                                 {"transparency", Effect::transparency},
-                                                 {"volume_shading", Effect::volume_shading},
-                                                 {"anti_aliasing", Effect::anti_aliasing}});
+            scene.effects =
+                scene.effects | f.choice_of<Effect>((*effects)[i], item("effects", i),
+                                                    {{"lighting", Effect::lighting},
+                                                     {"transparency", Effect::transparency},
+                                                     {"volume_shading", Effect::volume_shading},
+                                                     {"anti_aliasing", Effect::anti_aliasing}});
         }
     }
     if (const json* lights = f.array("lights")) {

@@ -39,8 +39,8 @@ namespace {
 constexpr std::size_t pieces_per_mesh = 64;
 
 bool ends_with(const std::string& s, std::string_view suffix) {
-    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(),
-                                                   suffix) == 0;
+    return s.size() >= suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::string lower(std::string s) {
@@ -103,8 +103,7 @@ vtkSmartPointer<vtkPolyData> read_off(const std::filesystem::path& file) {
     for (long long i = 0; i < vertices; ++i) {
         double p[3];
         if (!next_line(line) || !(std::istringstream(line) >> p[0] >> p[1] >> p[2])) {
-            throw SceneError(file.string() + ": vertex " + std::to_string(i) +
-                             ": expected x y z");
+            throw SceneError(file.string() + ": vertex " + std::to_string(i) + ": expected x y z");
         }
         points->SetPoint(i, p);
     }
@@ -168,8 +167,9 @@ vtkSmartPointer<vtkPolyData> read_mesh(const std::filesystem::path& file) {
         return output(reader);
     }
     if (ends_with(name, ".off")) return read_off(file);
-    throw SceneError(file.string() + ": unknown mesh format; expected .ply, .ply.gz, .obj, .stl, "
-                                     ".vtp or .off");
+    throw SceneError(file.string() +
+                     ": unknown mesh format; expected .ply, .ply.gz, .obj, .stl, "
+                     ".vtp or .off");
 }
 
 vtkSmartPointer<vtkPolyData> procedural_mesh(const Mesh& mesh) {
@@ -220,9 +220,15 @@ vtkSmartPointer<vtkImageData> read_volume(const Volume& volume) {
                               raw.dimensions[2] - 1);
         reader->SetDataSpacing(raw.spacing.data());
         switch (raw.type) {
-            case RawHeader::Type::uint8: reader->SetDataScalarTypeToUnsignedChar(); break;
-            case RawHeader::Type::uint16: reader->SetDataScalarTypeToUnsignedShort(); break;
-            case RawHeader::Type::float32: reader->SetDataScalarTypeToFloat(); break;
+            case RawHeader::Type::uint8:
+                reader->SetDataScalarTypeToUnsignedChar();
+                break;
+            case RawHeader::Type::uint16:
+                reader->SetDataScalarTypeToUnsignedShort();
+                break;
+            case RawHeader::Type::float32:
+                reader->SetDataScalarTypeToFloat();
+                break;
         }
         if (raw.little_endian) {
             reader->SetDataByteOrderToLittleEndian();
@@ -258,8 +264,9 @@ vtkSmartPointer<vtkImageData> read_volume(const Volume& volume) {
         reader->SetFileName(file.c_str());
         return output(reader);
     }
-    throw SceneError(file.string() + ": unknown volume format; expected .vti, .mha, .mhd, .nii, "
-                                     ".nii.gz, or a raw file with a \"raw\" header");
+    throw SceneError(file.string() +
+                     ": unknown volume format; expected .vti, .mha, .mhd, .nii, "
+                     ".nii.gz, or a raw file with a \"raw\" header");
 }
 
 // Three soft blobs of different density: smooth gradients for shading and
@@ -282,8 +289,7 @@ vtkSmartPointer<vtkImageData> procedural_volume(const Volume& volume) {
                 double v = 0;
                 for (const auto& b : blobs) {
                     const double r2 = (p[0] - b[0]) * (p[0] - b[0]) +
-                                      (p[1] - b[1]) * (p[1] - b[1]) +
-                                      (p[2] - b[2]) * (p[2] - b[2]);
+                                      (p[1] - b[1]) * (p[1] - b[1]) + (p[2] - b[2]) * (p[2] - b[2]);
                     v = std::max(v, b[4] * std::exp(-r2 / (b[3] * b[3])));
                 }
                 voxels[i] = static_cast<unsigned char>(std::clamp(v, 0.0, 255.0));
@@ -350,9 +356,9 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
         triangulate->Update();
         vtkSmartPointer<vtkPolyData> triangles = triangulate->GetOutput();
         if (triangles->GetNumberOfPolys() == 0) {
-            throw SceneError((mesh.file.empty() ? std::string("procedural mesh")
-                                                : mesh.file.string()) +
-                             ": the mesh has no triangles");
+            throw SceneError(
+                (mesh.file.empty() ? std::string("procedural mesh") : mesh.file.string()) +
+                ": the mesh has no triangles");
         }
         extend(box, triangles->GetBounds());
         raw_meshes.push_back(triangles);
@@ -367,8 +373,7 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
     // Fit the union of all bounds into [-0.5, 0.5]^3, keeping proportions.
     const double extent = std::max({box[1] - box[0], box[3] - box[2], box[5] - box[4], 1e-30});
     const double scale = 1 / extent;
-    const double centre[3] = {(box[0] + box[1]) / 2, (box[2] + box[3]) / 2,
-                              (box[4] + box[5]) / 2};
+    const double centre[3] = {(box[0] + box[1]) / 2, (box[2] + box[3]) / 2, (box[4] + box[5]) / 2};
 
     for (std::size_t m = 0; m < raw_meshes.size(); ++m) {
         vtkPolyData* in = raw_meshes[m];
@@ -397,7 +402,8 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
         loaded.triangles = sorted_triangles(normals->GetOutput());
         loaded.points = vtkSmartPointer<vtkPolyData>::New();
         loaded.points->SetPoints(normals->GetOutput()->GetPoints());
-        loaded.points->GetPointData()->SetNormals(normals->GetOutput()->GetPointData()->GetNormals());
+        loaded.points->GetPointData()->SetNormals(
+            normals->GetOutput()->GetPointData()->GetNormals());
         // Filled now, on this thread: bounds and ranges are cached on first
         // use, and pipes must only ever read them.
         loaded.points->GetPoints()->GetBounds();

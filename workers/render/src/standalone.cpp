@@ -27,19 +27,26 @@ std::string read_text(const std::filesystem::path& file, const char* what) {
 
 const char* kind_name(core::TaskKind kind) {
     switch (kind) {
-        case core::TaskKind::clear: return "clear";
-        case core::TaskKind::draw: return "draw";
-        case core::TaskKind::readback: return "readback";
-        case core::TaskKind::assemble: return "assemble";
+        case core::TaskKind::clear:
+            return "clear";
+        case core::TaskKind::draw:
+            return "draw";
+        case core::TaskKind::readback:
+            return "readback";
+        case core::TaskKind::assemble:
+            return "assemble";
     }
     return "unknown";
 }
 
 const char* eye_name(core::Eye eye) {
     switch (eye) {
-        case core::Eye::cyclop: return "cyclop";
-        case core::Eye::left: return "left";
-        case core::Eye::right: return "right";
+        case core::Eye::cyclop:
+            return "cyclop";
+        case core::Eye::left:
+            return "left";
+        case core::Eye::right:
+            return "right";
     }
     return "unknown";
 }
@@ -59,22 +66,22 @@ core::PixelViewport parse_window_size(const std::string& text) {
 std::string statistics_json(const std::vector<FrameResult>& frames) {
     nlohmann::json out;
     out["frames"] = nlohmann::json::array();
-    nlohmann::json totals = {{"draws", 0},          {"draws_unchanged", 0},
+    nlohmann::json totals = {{"draws", 0},           {"draws_unchanged", 0},
                              {"color_readbacks", 0}, {"depth_readbacks", 0},
                              {"alpha_readbacks", 0}, {"multisampled_draws", 0},
                              {"pieces", 0},          {"pieces_culled", 0}};
     for (std::size_t f = 0; f < frames.size(); ++f) {
         nlohmann::json tasks = nlohmann::json::array();
         for (const TaskStatistics& s : frames[f].statistics) {
-            nlohmann::json t = {{"channel", s.channel},
-                                {"compound", s.compound},
-                                {"kind", kind_name(s.kind)},
-                                {"eye", eye_name(s.eye)},
-                                {"range", {s.range.start, s.range.end}},
-                                {"pixel_viewport",
-                                 {s.pixel_viewport.x, s.pixel_viewport.y, s.pixel_viewport.w,
-                                  s.pixel_viewport.h}},
-                                {"seconds", s.seconds}};
+            nlohmann::json t = {
+                {"channel", s.channel},
+                {"compound", s.compound},
+                {"kind", kind_name(s.kind)},
+                {"eye", eye_name(s.eye)},
+                {"range", {s.range.start, s.range.end}},
+                {"pixel_viewport",
+                 {s.pixel_viewport.x, s.pixel_viewport.y, s.pixel_viewport.w, s.pixel_viewport.h}},
+                {"seconds", s.seconds}};
             if (s.kind == core::TaskKind::draw) {
                 t["unchanged"] = s.unchanged;
                 t["pieces"] = s.pieces;
@@ -97,9 +104,9 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["color"] = s.color;
                 t["depth"] = s.depth;
                 t["alpha"] = s.alpha;
-                for (auto [flag, name] : {std::pair{s.color, "color_readbacks"},
-                                          std::pair{s.depth, "depth_readbacks"},
-                                          std::pair{s.alpha, "alpha_readbacks"}}) {
+                for (auto [flag, name] :
+                     {std::pair{s.color, "color_readbacks"}, std::pair{s.depth, "depth_readbacks"},
+                      std::pair{s.alpha, "alpha_readbacks"}}) {
                     if (flag) totals[name] = totals[name].get<int>() + 1;
                 }
             }
@@ -148,7 +155,8 @@ std::vector<FrameResult> render_standalone(const RenderOptions& options) {
         if (shown.destination != 0) continue;
         const bool right = shown.eye == core::Eye::right;
         auto named = [&](std::filesystem::path file) {
-            if (right) file.replace_filename(file.stem().string() + "-right" + file.extension().string());
+            if (right)
+                file.replace_filename(file.stem().string() + "-right" + file.extension().string());
             return file;
         };
         if (!options.out.empty()) {

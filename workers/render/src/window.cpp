@@ -57,8 +57,8 @@ bool inside(const PixelViewport& inner, const PixelViewport& outer) {
 }
 
 std::string describe(const PixelViewport& v) {
-    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
-           " " + std::to_string(v.h) + "]";
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) + " " +
+           std::to_string(v.h) + "]";
 }
 
 }  // namespace
@@ -318,8 +318,10 @@ void Window::Impl::place_camera(const PlanTask& task) {
     // The view matrix is rigid (rotation R, translation t): the eye sits at
     // -Rᵀt, looks along -R's third row, with R's second row up.
     const auto& v = task.view_matrix;
-    auto row = [&](int r) { return std::array<double, 3>{v[std::size_t(r)], v[std::size_t(4 + r)],
-                                                         v[std::size_t(8 + r)]}; };
+    auto row = [&](int r) {
+        return std::array<double, 3>{v[std::size_t(r)], v[std::size_t(4 + r)],
+                                     v[std::size_t(8 + r)]};
+    };
     const auto x = row(0), y = row(1), z = row(2);
     const double t[3] = {v[12], v[13], v[14]};
     double eye[3];
@@ -384,7 +386,8 @@ composite::Image Window::Impl::read(PixelViewport pv, PixelViewport destination,
             const std::size_t from = (std::size_t(pv.y + row) * W + std::size_t(pv.x));
             const std::size_t to = std::size_t(row) * std::size_t(pv.w);
             if (color) {
-                std::memcpy(&image.color[to * 4], &assembled->color[from * 4], std::size_t(pv.w) * 4);
+                std::memcpy(&image.color[to * 4], &assembled->color[from * 4],
+                            std::size_t(pv.w) * 4);
             }
             if (depth && assembled->has_depth()) {
                 std::memcpy(&image.depth[to], &assembled->depth[from], std::size_t(pv.w) * 4);
@@ -450,9 +453,8 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
         throw std::invalid_argument("window: an assemble task is for the compositor, not a window");
     }
     if (!inside(task.pixel_viewport, impl_->size)) {
-        throw std::invalid_argument("window: task pixel viewport " +
-                                    describe(task.pixel_viewport) + " is not inside the window " +
-                                    describe(impl_->size));
+        throw std::invalid_argument("window: task pixel viewport " + describe(task.pixel_viewport) +
+                                    " is not inside the window " + describe(impl_->size));
     }
     if (!impl_->context->is_current()) impl_->context->make_current();
     std::optional<composite::Image> image;
@@ -508,7 +510,8 @@ void Window::replace(PixelViewport pixel_viewport, const composite::Image& image
     }
     const std::size_t W = std::size_t(d.size.w);
     for (int row = 0; row < pixel_viewport.h; ++row) {
-        const std::size_t to = std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
+        const std::size_t to =
+            std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
         const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
         std::memcpy(&d.assembled->color[to * 4], &image.color[from * 4],
                     std::size_t(pixel_viewport.w) * 4);
@@ -520,16 +523,16 @@ void Window::replace(PixelViewport pixel_viewport, const composite::Image& image
 }
 
 void Window::show(const composite::Image& image) {
-    if (image.color_format != composite::ColorFormat::rgba8 ||
-        image.viewport.w != impl_->size.w || image.viewport.h != impl_->size.h) {
+    if (image.color_format != composite::ColorFormat::rgba8 || image.viewport.w != impl_->size.w ||
+        image.viewport.h != impl_->size.h) {
         throw std::invalid_argument("window show: expected an rgba8 image of the window's size " +
                                     describe(impl_->size) + ", got " + describe(image.viewport));
     }
     if (!impl_->context->is_current()) impl_->context->make_current();
     std::vector<unsigned char> pixels(image.color.begin(), image.color.end());
     vtkOpenGLRenderWindow* window = impl_->window;
-    window->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1,
-                                        pixels.data(), 0, 0, 0);
+    window->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1, pixels.data(), 0,
+                                 0, 0);
     window->Frame();
     impl_->last_draw.reset();
 }

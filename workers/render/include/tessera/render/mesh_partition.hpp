@@ -34,7 +34,6 @@ TriangleRun range_run(core::Range range, std::size_t triangles);
 // range_run cut at multiples of `chunk`: the pieces are drawn as separate
 // props so that the renderer culls each against a tile's frustum, and the
 // pieces wholly inside a range are the same for every range around them.
-std::vector<TriangleRun> range_pieces(core::Range range, std::size_t triangles,
-                                      std::size_t chunk);
+std::vector<TriangleRun> range_pieces(core::Range range, std::size_t triangles, std::size_t chunk);
 
 }  // namespace tessera::render

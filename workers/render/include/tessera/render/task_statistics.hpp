@@ -20,17 +20,17 @@ struct TaskStatistics {
     double seconds = 0;  // wall time of the task on its pipe's thread
 
     // draw
-    bool unchanged = false;       // same draw as last time: the frame was kept, not drawn again
-    std::size_t pieces = 0;       // props of the range
-    std::size_t pieces_drawn = 0; // of those, the ones not culled by the tile's frustum
-    int samples = 0;              // multisamples; 0 unless the scene asks for anti-aliasing
+    bool unchanged = false;        // same draw as last time: the frame was kept, not drawn again
+    std::size_t pieces = 0;        // props of the range
+    std::size_t pieces_drawn = 0;  // of those, the ones not culled by the tile's frustum
+    int samples = 0;               // multisamples; 0 unless the scene asks for anti-aliasing
     bool lighting = false;
-    bool depth_peeling = false;   // only for translucent meshes
+    bool depth_peeling = false;  // only for translucent meshes
 
     // readback
     bool color = false;
-    bool depth = false;           // float depth read: only when the plan asks for it
-    bool alpha = false;           // alpha kept: only for scenes that are not opaque
+    bool depth = false;  // float depth read: only when the plan asks for it
+    bool alpha = false;  // alpha kept: only for scenes that are not opaque
 };
 
 }  // namespace tessera::render
