@@ -555,6 +555,12 @@ struct SplitUpdater {
                 }
             }
         }
+        // A compound none of whose children drew is not active this frame (a
+        // layout not shown, an eye not drawn): nothing was measured.
+        if (std::none_of(children.begin(), children.end(),
+                         [](const ChildDraw& child) { return child.drew; })) {
+            return;
+        }
         for (std::size_t i = 0; i < n; ++i) {
             if (!children[i].drew || !children[i].timed) {
                 result.ignored.push_back(

@@ -50,13 +50,17 @@ struct Scene {
         if (far_corner) std::tie(a, b) = std::pair{1 - b, 1 - a};
         return (std::erf(b / s) - std::erf(a / s)) / std::erf(1 / s);
     }
-    double time(const Viewport& v) const {
-        return overhead + background * v.w * v.h +
-               peak * gauss(v.x, v.x + v.w) * gauss(v.y, v.y + v.h);
+    double cost(const Viewport& v) const {
+        return background * v.w * v.h + peak * gauss(v.x, v.x + v.w) * gauss(v.y, v.y + v.h);
     }
-    double time(const Range& r) const {
-        return overhead + background * (r.end - r.start) + peak * gauss(r.start, r.end);
+    double cost(const Range& r) const {
+        return background * (r.end - r.start) + peak * gauss(r.start, r.end);
     }
+    double time(const Viewport& v) const { return overhead + cost(v); }
+    double time(const Range& r) const { return overhead + cost(r); }
+    // A task that draws part of the image and part of the data: the image's
+    // and the data's cost are independent, so their shares multiply.
+    double time(const Viewport& v, const Range& r) const { return overhead + cost(v) * cost(r); }
 };
 
 // What a child draws: its split share snapped to whole pixels, as the planner
@@ -686,6 +690,69 @@ INSTANTIATE_TEST_SUITE_P(LoadEqualizer, FrameLoop,
                                          LoopCase{"2-window.2D.lb.eqc", true, false},
                                          LoopCase{"2-window.DB.lb.eqc", true, true}),
                          loop_name);
+
+// Every config of the Equalizer corpus with a load equalizer that the
+// planner plans: the loop on a scene with its cost in one corner of the image
+// and one end of the data balances every active equalizer's children to the
+// issue's 1.15. Fifteen frames, since stress.2D.eqc has 9 children, more than
+// the bound of 10 frames is asked for (2, 3, 4 and 7: CornerScene).
+TEST(LoadEqualizer, FrameLoopBalancesEveryCorpusLoadEqualizer) {
+    const fs::path corpus = fs::path(TESSERA_SHARED_DIR) / "equalizer-configs";
+    Scene scene;
+    int equalized = 0;
+    for (const auto& entry : fs::directory_iterator(corpus)) {
+        const std::string text = read(entry.path());
+        if (text.find("load_equalizer") == std::string::npos) continue;
+        const std::string name = entry.path().filename().string();
+        const ConfigFile file = parse_config(text, name);
+        if (file.configs.empty()) continue;
+        const Config& config = file.configs.front();
+        PlanRequest request;
+        request.window = PixelViewport{0, 0, 1280, 1024};
+        LoadHistory history;
+        bool planned = true;
+        for (std::uint64_t frame = 0; frame <= 15 && planned; ++frame) {
+            request.frame = frame;
+            FramePlan plan;
+            try {
+                plan = plan_frame(config, request);
+            } catch (const std::exception& e) {
+                // The planner refuses what it does not plan yet (DPlex, pixel
+                // compounds, ...); that is the planner's test, not this one's.
+                std::cout << "[ load_equalizer ] " << name << " not planned: " << e.what() << "\n";
+                planned = false;
+                break;
+            }
+            std::vector<TaskTime> times;
+            for (std::size_t c = 0; c < plan.channels.size(); ++c) {
+                for (std::size_t t = 0; t < plan.channels[c].tasks.size(); ++t) {
+                    const PlanTask& task = plan.channels[c].tasks[t];
+                    if (task.kind != TaskKind::draw) continue;
+                    const Destination& d =
+                        plan.destinations[static_cast<std::size_t>(task.destination)];
+                    times.push_back(
+                        {c, t,
+                         scene.time(relative_viewport(d.size, task.destination_viewport),
+                                    task.range)});
+                }
+            }
+            const EqualizedSplits next =
+                equalize_splits(config, plan, times, request.splits, history);
+            EXPECT_THAT(next.ignored, testing::IsEmpty()) << name;
+            request.splits = next.splits;
+            history = next.history;
+        }
+        if (!planned) continue;
+        for (const auto& [path, samples] : history) {
+            ++equalized;
+            const double last = imbalance(samples);
+            std::cout << "[ load_equalizer ] " << name << " compound " << path << ": "
+                      << samples.size() << " children, imbalance at frame 15 " << last << "\n";
+            EXPECT_LE(last, 1.15) << name << " compound " << path;
+        }
+    }
+    EXPECT_GT(equalized, 0);
+}
 
 TEST(LoadEqualizer, FrameLoopKeepsTheSplitOfAnUntimedFrame) {
     const ConfigFile file =
