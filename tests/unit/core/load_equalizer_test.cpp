@@ -161,6 +161,11 @@ struct ConvergenceCase {
     bool far_corner;
 };
 
+void PrintTo(const ConvergenceCase& c, std::ostream* os) {
+    *os << mode_name(c.mode) << ", " << c.children << " children"
+        << (c.far_corner ? ", peak at the far corner" : "");
+}
+
 std::string case_name(const testing::TestParamInfo<ConvergenceCase>& info) {
     return std::string(mode_name(info.param.mode)) + "_" + std::to_string(info.param.children) +
            (info.param.far_corner ? "_far" : "_near");
@@ -640,6 +645,8 @@ struct LoopCase {
     bool shared;    // from the Equalizer corpus rather than our configs/
     bool by_range;  // the scene's cost lies in the data (DB), not the image
 };
+
+void PrintTo(const LoopCase& c, std::ostream* os) { *os << c.file; }
 
 class FrameLoop : public testing::TestWithParam<LoopCase> {};
 
