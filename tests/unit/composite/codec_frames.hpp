@@ -7,10 +7,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <random>
 #include <span>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "tessera/composite/codec.hpp"
@@ -184,18 +186,21 @@ inline double max_depth_error(const std::vector<float>& a, const std::vector<flo
     return worst;
 }
 
-// A named plane for parameterized round trips.
+// A named plane for parameterized round trips. The pixels are made when a
+// test asks, not when the suite is instantiated: every test process
+// instantiates every suite.
 struct PlaneCase {
     std::string name;
     PlaneShape shape;
-    std::vector<std::uint8_t> pixels;
-    PlaneView view() const { return PlaneView{shape, pixels}; }
+    std::function<std::vector<std::uint8_t>()> make;
 };
 
-inline std::vector<float> rendered_color_float(std::uint32_t w, std::uint32_t h) {
+inline std::vector<std::uint8_t> rendered_color_float_bytes(std::uint32_t w, std::uint32_t h) {
     const auto bytes = rendered_color(w, h);
-    std::vector<float> out(bytes.size());
-    for (std::size_t i = 0; i < bytes.size(); ++i) out[i] = static_cast<float>(bytes[i] / 255.0);
+    std::vector<float> color(bytes.size());
+    for (std::size_t i = 0; i < bytes.size(); ++i) color[i] = static_cast<float>(bytes[i] / 255.0);
+    std::vector<std::uint8_t> out(color.size() * sizeof(float));
+    std::memcpy(out.data(), color.data(), out.size());
     return out;
 }
 
@@ -205,32 +210,34 @@ inline std::vector<float> rendered_color_float(std::uint32_t w, std::uint32_t h)
 inline std::vector<PlaneCase> lossless_cases() {
     std::vector<PlaneCase> cases;
     const auto add = [&](std::string name, PlaneFormat f, std::uint32_t w, std::uint32_t h,
-                         std::vector<std::uint8_t> pixels) {
-        cases.push_back({std::move(name), PlaneShape{f, w, h}, std::move(pixels)});
+                         std::function<std::vector<std::uint8_t>()> make) {
+        cases.push_back({std::move(name), PlaneShape{f, w, h}, std::move(make)});
     };
-    const auto random = [](PlaneFormat f, std::uint32_t w, std::uint32_t h, std::uint32_t seed) {
-        return random_bytes(std::size_t{w} * h * bytes_per_pixel(f), seed);
-    };
-    add("rendered_rgba8_1280x1024", PlaneFormat::rgba8, 1280, 1024, rendered_color(1280, 1024));
-    add("rendered_rgba8_odd_333x187", PlaneFormat::rgba8, 333, 187, rendered_color(333, 187));
-    const auto color_f = rendered_color_float(160, 96);
-    std::vector<std::uint8_t> color_f_bytes(color_f.size() * sizeof(float));
-    std::memcpy(color_f_bytes.data(), color_f.data(), color_f_bytes.size());
-    add("rendered_rgba32f_160x96", PlaneFormat::rgba32f, 160, 96, std::move(color_f_bytes));
+    add("rendered_rgba8_1280x1024", PlaneFormat::rgba8, 1280, 1024,
+        [] { return rendered_color(1280, 1024); });
+    add("rendered_rgba8_odd_333x187", PlaneFormat::rgba8, 333, 187,
+        [] { return rendered_color(333, 187); });
+    add("rendered_rgba32f_160x96", PlaneFormat::rgba32f, 160, 96,
+        [] { return rendered_color_float_bytes(160, 96); });
     add("rendered_depth32f_321x203", PlaneFormat::depth32f, 321, 203,
-        depth_bytes(rendered_depth(321, 203)));
+        [] { return depth_bytes(rendered_depth(321, 203)); });
     std::uint32_t seed = 11;
     for (PlaneFormat f : {PlaneFormat::rgba8, PlaneFormat::rgba16f, PlaneFormat::rgba32f,
                           PlaneFormat::depth32f, PlaneFormat::depth24, PlaneFormat::depth16}) {
         const std::string format(to_string(f));
-        add("random_" + format + "_64x48", f, 64, 48, random(f, 64, 48, seed++));
-        add("random_" + format + "_odd_33x17", f, 33, 17, random(f, 33, 17, seed++));
-        add("random_" + format + "_1x1", f, 1, 1, random(f, 1, 1, seed++));
-        add("random_" + format + "_1x77", f, 1, 77, random(f, 1, 77, seed++));
+        for (const auto& [label, w, h] : {std::tuple{"64x48", 64u, 48u},
+                                          {"odd_33x17", 33u, 17u},
+                                          {"1x1", 1u, 1u},
+                                          {"1x77", 1u, 77u}}) {
+            const std::size_t size = std::size_t{w} * h * bytes_per_pixel(f);
+            add("random_" + format + "_" + label, f, w, h,
+                [size, s = seed++] { return random_bytes(size, s); });
+        }
     }
-    add("cleared_rgba8_64x64", PlaneFormat::rgba8, 64, 64, std::vector<std::uint8_t>(64 * 64 * 4));
+    add("cleared_rgba8_64x64", PlaneFormat::rgba8, 64, 64,
+        [] { return std::vector<std::uint8_t>(64 * 64 * 4); });
     add("cleared_depth32f_64x64", PlaneFormat::depth32f, 64, 64,
-        depth_bytes(std::vector<float>(64 * 64, 1.0f)));
+        [] { return depth_bytes(std::vector<float>(64 * 64, 1.0f)); });
     return cases;
 }
 

@@ -14,7 +14,8 @@ class CodecLz4RoundTrip : public ::testing::TestWithParam<frames::PlaneCase> {};
 TEST_P(CodecLz4RoundTrip, IsExact) {
     const auto codec = make_codec(parse_codec_spec("lz4"));
     const auto& plane = GetParam();
-    EXPECT_EQ(codec->decode(codec->encode(plane.view()), plane.shape), plane.pixels);
+    const auto pixels = plane.make();
+    EXPECT_EQ(codec->decode(codec->encode({plane.shape, pixels}), plane.shape), pixels);
 }
 
 INSTANTIATE_TEST_SUITE_P(Planes, CodecLz4RoundTrip, ::testing::ValuesIn(frames::lossless_cases()),

@@ -11,9 +11,10 @@ class CodecRawRoundTrip : public ::testing::TestWithParam<frames::PlaneCase> {};
 TEST_P(CodecRawRoundTrip, IsExactAndCostsOnlyTheHeader) {
     const auto codec = make_codec(parse_codec_spec("raw"));
     const auto& plane = GetParam();
-    const auto encoded = codec->encode(plane.view());
-    EXPECT_EQ(encoded.size(), encoded_header_size + plane.pixels.size());
-    EXPECT_EQ(codec->decode(encoded, plane.shape), plane.pixels);
+    const auto pixels = plane.make();
+    const auto encoded = codec->encode({plane.shape, pixels});
+    EXPECT_EQ(encoded.size(), encoded_header_size + pixels.size());
+    EXPECT_EQ(codec->decode(encoded, plane.shape), pixels);
 }
 
 INSTANTIATE_TEST_SUITE_P(Planes, CodecRawRoundTrip, ::testing::ValuesIn(frames::lossless_cases()),

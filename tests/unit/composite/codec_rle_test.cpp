@@ -14,12 +14,13 @@ class CodecRleRoundTrip : public ::testing::TestWithParam<frames::PlaneCase> {};
 TEST_P(CodecRleRoundTrip, IsExactAndWithinItsBound) {
     const auto codec = make_codec(parse_codec_spec("rle"));
     const auto& plane = GetParam();
-    const auto encoded = codec->encode(plane.view());
+    const auto pixels = plane.make();
+    const auto encoded = codec->encode({plane.shape, pixels});
     const std::size_t bpp = bytes_per_pixel(plane.shape.format);
-    const std::size_t pixels = plane.pixels.size() / bpp;
+    const std::size_t count = pixels.size() / bpp;
     EXPECT_LE(encoded.size(),
-              encoded_header_size + bpp * (4 + run_length::max_encoded_size(pixels)));
-    EXPECT_EQ(codec->decode(encoded, plane.shape), plane.pixels);
+              encoded_header_size + bpp * (4 + run_length::max_encoded_size(count)));
+    EXPECT_EQ(codec->decode(encoded, plane.shape), pixels);
 }
 
 INSTANTIATE_TEST_SUITE_P(Planes, CodecRleRoundTrip, ::testing::ValuesIn(frames::lossless_cases()),

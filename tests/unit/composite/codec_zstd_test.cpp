@@ -12,9 +12,10 @@ class CodecZstdRoundTrip : public ::testing::TestWithParam<frames::PlaneCase> {}
 
 TEST_P(CodecZstdRoundTrip, IsExactAtLowMiddleAndHighLevels) {
     const auto& plane = GetParam();
+    const auto pixels = plane.make();
     for (const char* text : {"zstd:1", "zstd:9", "zstd:19"}) {
         const auto codec = make_codec(parse_codec_spec(text));
-        EXPECT_EQ(codec->decode(codec->encode(plane.view()), plane.shape), plane.pixels) << text;
+        EXPECT_EQ(codec->decode(codec->encode({plane.shape, pixels}), plane.shape), pixels) << text;
     }
 }
 
