@@ -101,6 +101,23 @@ TEST(PipelineTest, VolumeTilesAssembledEqualTheSingleChannelRender) {
     EXPECT_EQ(d.over, 0u) << "largest difference " << d.max;
 }
 
+// The real data set, once: the 871k-triangle dragon in tiles.
+TEST(PipelineTest, DragonTilesAssembledEqualTheSingleChannelRender) {
+    Scene dragon;
+    try {
+        dragon = load_scene(std::string(TESSERA_SOURCE_DIR) + "/configs/scenes/dragon.json");
+    } catch (const SceneError& e) {
+        GTEST_SKIP() << "data not fetched (" << e.what() << ")";
+    }
+    const auto scene = std::make_shared<const SceneData>(std::move(dragon));
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    const auto tiled = pipeline.run(plan("2D-2.eqc", scene->scene(), small));
+    // As for the sphere: the same rasterization, up to one step of shading.
+    const Difference d = compare(first(tiled), first(full), 1);
+    EXPECT_EQ(d.over, 0u) << "largest difference " << d.max;
+}
+
 TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {
     const auto scene = load(sphere);
     Pipeline pipeline(scene, Backend::egl);
@@ -191,7 +208,7 @@ TEST(PipelineTest, SkipsWhatThePlanAndSceneDoNotNeed) {
     EXPECT_EQ(compare(first(first_frame), first(second_frame), 0).over, 0u);
 }
 
-TEST(PipelineTest, AnInputFrameFromAFailedPipeFailsTheFrameByName) {
+TEST(PipelineTest, AFailedTaskFailsTheFrameByNameAndThePipelineGoesOn) {
     const auto scene = load(sphere);
     Pipeline pipeline(scene, Backend::egl);
     auto broken = plan("2D-2.eqc", scene->scene(), small);
