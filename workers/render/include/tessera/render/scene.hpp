@@ -55,7 +55,7 @@ struct Mesh {
 
 struct TransferFunction {
     std::vector<std::array<double, 4>> color;    // value, r, g, b
-    std::vector<std::array<double, 2>> opacity;  // value, alpha per unit length
+    std::vector<std::array<double, 2>> opacity;  // value, alpha per voxel of depth
 };
 
 // Raw voxels: the header a .raw file has no room for.
