@@ -240,13 +240,19 @@ std::optional<NodeMeasure> measure_node(const std::vector<Share>& shares, std::s
     return NodeMeasure{boundary, below / total};
 }
 
+// How far a boundary moves toward the prediction. Equalizer blends with the
+// old split by `damping` below 1 and switches damping off at 1 (its stress
+// configs write `damping 1` for an undamped equalizer); the corpus is
+// written for that rule, so Tessera reads it the same way.
+double damping_gain(double damping) { return damping >= 1 ? 1 : 1 - damping; }
+
 struct Tiler {
     const SplitLayout& layout;
     const std::vector<Box>& old;         // the current tiles
     const std::vector<Cell>* cells;      // null: keep the old boundaries
     const std::vector<Share>* measured;  // the frame the cells come from
     const std::vector<Share>* previous;  // the frame before it, when usable
-    double damping;
+    double gain;  // 1 - damping: how far a boundary goes toward the prediction
     std::vector<Box>& out;
 
     // The boundary that balances the node: where the secant through the last
@@ -283,14 +289,14 @@ struct Tiler {
     }
 
     double step(double old_boundary, double wanted) const {
-        if (!layout.pixels) return old_boundary + damping * (wanted - old_boundary);
+        if (!layout.pixels) return old_boundary + gain * (wanted - old_boundary);
         // A pixel boundary moves only when the prediction is a pixel or more
         // away: closer than that, rounding alone would make a converged split
         // flicker between neighbouring pixels. When it moves, it moves at
         // least one pixel.
         const double delta = wanted - old_boundary;
-        if (damping == 0 || std::abs(delta) < 1) return old_boundary;
-        double moved = std::round(damping * delta);
+        if (gain == 0 || std::abs(delta) < 1) return old_boundary;
+        double moved = std::round(gain * delta);
         if (moved == 0) moved = delta > 0 ? 1 : -1;
         return old_boundary + moved;
     }
@@ -463,7 +469,7 @@ LoadEqualizerResult equalize_load(const EqualizerSplit& current,
           cells.empty() ? nullptr : &cells,
           &measured,
           before.empty() ? nullptr : &before,
-          settings.damping,
+          damping_gain(settings.damping),
           next}
         .place(Box{0, 0, layout.width, layout.height}, 0, n, layout.first_along_x());
     if (is_db(settings.mode)) {

@@ -274,30 +274,30 @@ std::vector<LoadSample> three_to_one(Mode mode) {
     return {{{0, 0, .5, 1}, {}, 3}, {{.5, 0, .5, 1}, {}, 1}};
 }
 
-TEST(LoadEqualizer, DampingZeroFreezesTheSplit) {
-    Scene scene;
-    for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
-        const EqualizerSplit split = initial_split(mode, 7);
-        const auto next = equalize_load(split, measure(scene, split, mode), settings(mode, 0));
-        EXPECT_EQ(next.ignored, "");
-        if (mode == Mode::db) {
-            EXPECT_EQ(next.split.ranges, split.ranges);
-        } else {
-            for (std::size_t i = 0; i < 7; ++i) {
-                EXPECT_EQ(apply_viewport(destination, next.split.viewports[i]),
-                          apply_viewport(destination, split.viewports[i]));
-            }
-        }
-    }
+TEST(LoadEqualizer, DampingNearOneHoldsTheSplitNearlyStill) {
+    const auto db = equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db),
+                                  settings(Mode::db, .99));
+    // 1e-12: one blend in doubles of exact values; 1% of the way to 1/3.
+    EXPECT_NEAR(db.split.ranges[0].end, .5 + .01 * (1.0 / 3 - .5), 1e-12);
 }
 
-TEST(LoadEqualizer, DampingOneJumpsToThePrediction) {
-    const auto db =
+// Equalizer applies damping only below 1; its stress configs write
+// `damping 1` for an undamped equalizer.
+TEST(LoadEqualizer, DampingOneSwitchesDampingOffAsEqualizerDoes) {
+    const auto one =
         equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db), settings(Mode::db, 1));
+    const auto zero =
+        equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db), settings(Mode::db, 0));
+    EXPECT_EQ(one.split.ranges, zero.split.ranges);
+}
+
+TEST(LoadEqualizer, DampingZeroJumpsToThePrediction) {
+    const auto db =
+        equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db), settings(Mode::db, 0));
     // 1e-12: the boundary is one interpolation in doubles away from 1/3.
     EXPECT_NEAR(db.split.ranges[0].end, 1.0 / 3, 1e-12);
     const auto columns = equalize_load(initial_split(Mode::vertical, 2),
-                                       three_to_one(Mode::vertical), settings(Mode::vertical, 1));
+                                       three_to_one(Mode::vertical), settings(Mode::vertical, 0));
     EXPECT_EQ(apply_viewport(destination, columns.split.viewports[0]),
               (PixelViewport{0, 0, 427, 1024}));  // 1280 / 3 = 426.67, rounded to a pixel
 }
@@ -307,11 +307,12 @@ TEST(LoadEqualizer, DampingBetweenBlendsOldAndPredictedBoundaries) {
         const auto db = equalize_load(initial_split(Mode::db, 2), three_to_one(Mode::db),
                                       settings(Mode::db, damping));
         // 1e-12: one blend in doubles of exact values.
-        EXPECT_NEAR(db.split.ranges[0].end, .5 + damping * (1.0 / 3 - .5), 1e-12);
+        EXPECT_NEAR(db.split.ranges[0].end, .5 + (1 - damping) * (1.0 / 3 - .5), 1e-12);
         const auto columns =
             equalize_load(initial_split(Mode::vertical, 2), three_to_one(Mode::vertical),
                           settings(Mode::vertical, damping));
-        const int expected = static_cast<int>(std::lround(640 + damping * (1280.0 / 3 - 640)));
+        const int expected =
+            static_cast<int>(std::lround(640 + (1 - damping) * (1280.0 / 3 - 640)));
         EXPECT_EQ(apply_viewport(destination, columns.split.viewports[0]).w, expected);
     }
 }
@@ -388,7 +389,7 @@ TEST(LoadEqualizer, EqualTimesKeepTheSplit) {
             samples.push_back(mode == Mode::db ? LoadSample{{}, split.ranges[i], 2}
                                                : LoadSample{drawn(split.viewports[i]), {}, 2});
         }
-        const auto next = equalize_load(split, samples, settings(mode, 1));
+        const auto next = equalize_load(split, samples, settings(mode, 0));
         expect_partition(next.split, mode, 5);
         for (std::size_t i = 0; i < 5; ++i) {
             if (mode == Mode::db) {
@@ -403,11 +404,11 @@ TEST(LoadEqualizer, EqualTimesKeepTheSplit) {
 }
 
 // A cost spread evenly over the image, measured on an uneven split: the
-// prediction is the even split, and damping 1 goes there in one frame.
+// prediction is the even split, and damping 0 goes there in one frame.
 TEST(LoadEqualizer, EvenCostFromAnUnevenSplitJumpsToTheEvenSplit) {
     const EqualizerSplit uneven{{}, {{0, .2}, {.2, 1}}};
     const auto next =
-        equalize_load(uneven, {{{{}, {0, .2}, .2}, {{}, {.2, 1}, .8}}}, settings(Mode::db, 1));
+        equalize_load(uneven, {{{{}, {0, .2}, .2}, {{}, {.2, 1}, .8}}}, settings(Mode::db, 0));
     // 1e-12: one interpolation in doubles of exact values.
     EXPECT_NEAR(next.split.ranges[0].end, .5, 1e-12);
 }
@@ -520,7 +521,7 @@ TEST(LoadEqualizer, ArbitraryTimesAlwaysGiveAPartition) {
 }
 
 TEST(LoadEqualizer, SmallestDestinationGivesEveryChildOnePixel) {
-    LoadEqualizerSettings s = settings(Mode::vertical, 1);
+    LoadEqualizerSettings s = settings(Mode::vertical, 0);
     s.destination = {0, 0, 7, 1};
     const EqualizerSplit split = initial_split(Mode::vertical, 7);
     std::vector<LoadSample> samples;
@@ -534,7 +535,7 @@ TEST(LoadEqualizer, SmallestDestinationGivesEveryChildOnePixel) {
 }
 
 TEST(LoadEqualizer, MinimumTileIsKept) {
-    LoadEqualizerSettings s = settings(Mode::two_d, 1);
+    LoadEqualizerSettings s = settings(Mode::two_d, 0);
     s.minimum_width = 64;
     s.minimum_height = 32;
     Scene scene;

@@ -4,7 +4,7 @@
 // as a density over the split (the viewport for 2D, HORIZONTAL, VERTICAL; the
 // data range for DB), constant over each child's last share: its time over
 // its size. New boundaries cut that density into equal parts, and damping
-// blends the old boundaries toward them.
+// holds part of the way back at the old boundaries.
 //
 // The children's tiles keep initial_split's layout, a binary tree whose every
 // node halves its children and its area: for 2D alternately along x and y
@@ -48,8 +48,9 @@ struct LoadSample {
 
 struct LoadEqualizerSettings {
     Equalizer::Mode mode = Equalizer::Mode::two_d;
-    // 0 keeps the split as it is, 1 jumps to the prediction, in between blends
-    // the boundaries linearly.
+    // The weight of the old split, as in Equalizer's `damping`: 0 jumps to
+    // the prediction, 0.9 moves a tenth of the way (heavily damped), and 1
+    // switches damping off as Equalizer's own load equalizer does.
     double damping = default_damping;
     // The compound's size in pixels (x, y ignored); 2D, HORIZONTAL and
     // VERTICAL boundaries land on its whole pixels.
