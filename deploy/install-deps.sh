@@ -15,7 +15,14 @@ packages=(
   xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
+  # deploy/fetch-data.sh
+  unzip ca-certificates
 )
+
+# fetch-data.sh packs an npm package and downloads a PyPI wheel: any npm and
+# pip will do, so Debian's are added only where none is on the PATH.
+command -v npm >/dev/null 2>&1 || packages+=(npm)
+python3 -m pip --version >/dev/null 2>&1 || packages+=(python3-pip)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -3,6 +3,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
+bash deploy/fetch-data.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build
-ctest --test-dir build --output-on-failure -j "$(nproc)"
+# Only the GLFW window tests need a display; Xvfb gives them one.
+xvfb-run -a ctest --test-dir build --output-on-failure -j "$(nproc)"
