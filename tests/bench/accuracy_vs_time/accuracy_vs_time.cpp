@@ -170,9 +170,11 @@ std::string markdown(const std::vector<Row>& color, const std::vector<Row>& dept
         md += common(r) + (r.max_error == 0 ? std::string("exact") : std::string(err)) + " |\n";
     }
     md +=
-        "\n24-bit depth is exact wherever window depth is at least 0.5 (all of this frame): "
-        "float32 has 24 significant bits there, so the quantization step is finer than the "
-        "float's own.\n\n![time per frame against error](accuracy_vs_time.png)\n";
+        "\n24-bit depth comes back exact on this frame, whose window depth is all above 0.5: "
+        "there float32 steps by 2^-24, no finer than the quantizer's 1 / (2^24 - 1), so "
+        "rounding the decoded value to float32 undoes the quantization. Nearer depth (below "
+        "0.5) keeps the stated bound of one quantizer step.\n\n"
+        "![time per frame against error](accuracy_vs_time.png)\n";
     return md;
 }
 
