@@ -4,6 +4,7 @@
 #include <utility>
 #include <vector>
 
+#include "binary_swap.hpp"
 #include "tessera/core/config_error.hpp"
 
 namespace tessera::core {
@@ -26,9 +27,6 @@ Frame frame_named(std::string name, const SourceLocation& where) {
 // Returns the indices of the children that moved under a new compound.
 std::vector<std::size_t> expand_here(Compound& parent, const std::optional<ChannelRef>& channel,
                                      const std::string& path) {
-    if (*parent.compositing == Compositing::binary_swap) {
-        throw UnsupportedError(parent.where, "compositing binary_swap");
-    }
     const std::size_t tiles = parent.children.size();
     if (tiles == 0) {
         throw ConfigError(parent.where, "compositing direct_send needs child compounds");
@@ -107,7 +105,10 @@ void expand_direct_send(Compound& compound, const std::optional<ChannelRef>& cha
                         std::set<std::string>& owners) {
     const std::optional<ChannelRef> own = compound.channel ? compound.channel : channel;
     if (compound.compositing) {
-        for (const std::size_t i : expand_here(compound, own, path)) {
+        const std::vector<std::size_t> moved = *compound.compositing == Compositing::binary_swap
+                                                   ? expand_binary_swap(compound, own, path)
+                                                   : expand_here(compound, own, path);
+        for (const std::size_t i : moved) {
             owners.insert(planned_path + "/" + std::to_string(i));
         }
     }

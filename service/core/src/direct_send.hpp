@@ -18,7 +18,9 @@ namespace tessera::core {
 std::string direct_send_tile(const std::string& path, std::size_t tile, std::size_t child);
 std::string direct_send_tile(const std::string& path, std::size_t tile);
 
-// Rewrites every compound under `compound` that carries the shorthand.
+// Rewrites every compound under `compound` that carries the shorthand, or
+// the binary-swap one (binary_swap.hpp), so that nested shorthands of
+// either kind keep their compound paths in one walk.
 // `channel` is the channel `compound` inherits; `path` its compound_path() in
 // the config, `planned_path` in the rewritten tree. Each child of a direct
 // send compound that draws on another channel moves one level down, under a

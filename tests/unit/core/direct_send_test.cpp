@@ -173,18 +173,5 @@ TEST(DirectSend, TwoChildrenOnOneChannelAreRefused) {
     EXPECT_THROW(plan(text), ConfigError);
 }
 
-TEST(DirectSend, BinarySwapIsUnsupported) {
-    const std::string text = resources(2) +
-                             R"(compound { channel ( segment 0 view 0 ) compositing binary_swap
-                                compound { range [ 0 .5 ] }
-                                compound { channel "channel2" range [ .5 1 ] } } } })";
-    try {
-        plan(text);
-        FAIL() << "expected UnsupportedError";
-    } catch (const UnsupportedError& error) {
-        EXPECT_EQ(error.attribute(), "compositing binary_swap");
-    }
-}
-
 }  // namespace
 }  // namespace tessera::core
