@@ -1,5 +1,8 @@
 #include "tessera/composite/codec_run_length.hpp"
 
+#include <algorithm>
+#include <bit>
+#include <cstring>
 #include <string>
 
 #include "codecs/codec_kinds.hpp"
@@ -12,6 +15,36 @@ constexpr std::size_t max_literal = 128;
 constexpr std::size_t min_run = 3;
 constexpr std::size_t max_run = 130;
 constexpr std::uint8_t run_bias = 125;
+constexpr std::uint64_t ones = 0x0101010101010101ull;
+
+// next_run() reads byte k of a loaded word as the byte at offset k.
+static_assert(std::endian::native == std::endian::little, "run-length scan assumes little-endian");
+
+std::uint64_t load64(const std::uint8_t* at) {
+    std::uint64_t v;
+    std::memcpy(&v, at, sizeof v);
+    return v;
+}
+
+// The first i in [from, limit) where three equal bytes start, else limit.
+// Noise has few runs, so eight positions are tested at once: a zero byte
+// of (b[i] ^ b[i+1]) | (b[i+1] ^ b[i+2]) marks a run of three, and the
+// lowest zero byte of a word is found exactly by the borrow trick.
+std::size_t next_run(const std::uint8_t* b, std::size_t from, std::size_t limit,
+                     std::size_t count) {
+    std::size_t i = from;
+    while (i < limit && i + 10 <= count) {
+        const std::uint64_t w0 = load64(b + i), w1 = load64(b + i + 1), w2 = load64(b + i + 2);
+        const std::uint64_t x = (w0 ^ w1) | (w1 ^ w2);
+        const std::uint64_t zero = (x - ones) & ~x & (ones << 7);
+        if (zero != 0) {
+            return std::min(limit, i + static_cast<std::size_t>(std::countr_zero(zero)) / 8);
+        }
+        i += 8;
+    }
+    while (i < limit && !(i + 2 < count && b[i] == b[i + 1] && b[i] == b[i + 2])) ++i;
+    return std::min(i, limit);
+}
 
 }  // namespace
 
@@ -35,6 +68,10 @@ void encode(const std::uint8_t* first, std::size_t count, std::size_t stride,
         if (run_starts(i)) {
             const std::uint8_t value = b[i];
             std::size_t run = min_run;
+            const std::uint64_t pattern = value * ones;
+            while (i + run + 8 <= count && run + 8 <= max_run && load64(b + i + run) == pattern) {
+                run += 8;
+            }
             while (i + run < count && run < max_run && b[i + run] == value) ++run;
             out.push_back(static_cast<std::uint8_t>(run + run_bias));
             out.push_back(value);
@@ -42,7 +79,7 @@ void encode(const std::uint8_t* first, std::size_t count, std::size_t stride,
             continue;
         }
         const std::size_t start = i;
-        while (i < count && i - start < max_literal && !run_starts(i)) ++i;
+        i = next_run(b, start + 1, std::min(count, start + max_literal), count);
         out.push_back(static_cast<std::uint8_t>(i - start - 1));
         out.insert(out.end(), b + start, b + i);
     }
