@@ -412,11 +412,20 @@ TEST_P(BinarySwapChildren, EveryDestinationPixelGetsOneFinishedTile) {
     const int kept = destination_draws() ? 1 : 0;
     EXPECT_EQ(static_cast<int>(senders.size()), active() - kept);
     EXPECT_EQ(std::count_if(tiles.begin(), tiles.end(), [](int t) { return t > 1; }), 0);
-    const auto uncovered = std::count(tiles.begin(), tiles.end(), 0);
+    // What no tile covers is the band the destination holds: whole rows, one run of them.
+    std::vector<int> open_rows;
+    for (int y = 0; y < d.h; ++y) {
+        const auto row = tiles.begin() + y * d.w;
+        const auto uncovered = std::count(row, row + d.w, 0);
+        if (uncovered == 0) continue;
+        EXPECT_EQ(uncovered, d.w) << "row " << y;
+        open_rows.push_back(y);
+    }
     if (destination_draws()) {
-        EXPECT_GT(uncovered, 0);
+        ASSERT_FALSE(open_rows.empty());
+        EXPECT_EQ(open_rows.back() - open_rows.front() + 1, static_cast<int>(open_rows.size()));
     } else {
-        EXPECT_EQ(uncovered, 0);
+        EXPECT_TRUE(open_rows.empty());
     }
 }
 
@@ -486,6 +495,25 @@ TEST(BinarySwap, OneChildOnTheDestinationIsAPlainCompound) {
                               "compound { channel ( segment 0 view 0 ) buffer [ COLOR DEPTH ]\n"
                               "compound { range [ 0 1 ] } } } }\n";
     expect_same_tasks_but_frame_names(plan(shorthand(1), odd_window), plan(plain, odd_window));
+}
+
+TEST(BinarySwap, LoadEqualizedRangesSwapAsWrittenOnes) {
+    const std::string equalized = resources(4) + R"(
+        compound { channel ( segment 0 view 0 ) buffer [ COLOR DEPTH ]
+            load_equalizer { mode DB } compositing binary_swap
+            compound {} compound { channel "channel2" }
+            compound { channel "channel3" } compound { channel "channel4" } } } })";
+    const std::string written = resources(4) + R"(
+        compound { channel ( segment 0 view 0 ) buffer [ COLOR DEPTH ] compositing binary_swap
+            compound { range [ 0 .1 ] } compound { channel "channel2" range [ .1 .5 ] }
+            compound { channel "channel3" range [ .5 .6 ] }
+            compound { channel "channel4" range [ .6 1 ] } } } })";
+    PlanRequest request;
+    request.window = odd_window;
+    request.splits["0"].ranges = {{0, .1}, {.1, .5}, {.5, .6}, {.6, 1}};
+    const FramePlan p = plan_frame(parse_config(equalized, "lb.eqc"), request);
+    expect_same_tasks_but_frame_names(p, plan(written, odd_window));
+    expect_every_range_once(p);
 }
 
 TEST(BinarySwap, TasksKeepTheConfigsCompoundPaths) {
