@@ -13,6 +13,8 @@ packages=(
   # tessera_render: VTK, GL backends (EGL, OSMesa, GLFW under Xvfb), data sets
   libvtk9-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libglfw3-dev libglew-dev
   xvfb xauth mricron-data
+  # service <-> worker and worker <-> worker transport
+  libzmq3-dev cppzmq-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
   # deploy/fetch-data.sh
