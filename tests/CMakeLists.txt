@@ -7,3 +7,7 @@ set(TESSERA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared CACHE PATH "the shared/ fol
 add_subdirectory(unit)
 add_subdirectory(bench)
 add_subdirectory(fuzz)
+# Real server and worker processes on loopback (label integration).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()
