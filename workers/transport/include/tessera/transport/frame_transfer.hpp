@@ -1,0 +1,56 @@
+// Output frames between peers: an Image as a FramePart header and one
+// encoded payload per buffer, cropped to the region of interest so empty
+// space is not sent. The receiver trusts nothing the sender states: every
+// field is checked against what it expects before a pixel is decoded.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tessera/composite/codec.hpp"
+#include "tessera/composite/image.hpp"
+#include "tessera/transport/message.hpp"
+#include "tessera/v1/frame_transfer.pb.h"
+
+namespace tessera::transport {
+
+using FrameMessage = Message<v1::FramePart>;
+
+// Which output frame of which session and frame an image is.
+struct FrameLabel {
+    std::string session_id;
+    std::uint64_t frame_number = 0;
+    std::string output_frame;
+    std::string channel;
+};
+
+// Encodes the region of interest of `image`'s color buffer with `color`
+// and of its depth buffer with `depth`. Throws std::invalid_argument for
+// an invalid image and composite::CodecError for a codec that does not
+// take the buffer (JPEG of float color, a depth codec of color).
+FrameMessage encode_frame(const composite::Image& image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label = {});
+
+struct FrameExpectations {
+    // The frame's viewport lies inside it.
+    composite::PixelViewport destination;
+    // The color formats accepted (ColorFormat::none for an image without
+    // color).
+    std::vector<composite::ColorFormat> color_formats;
+    // Whether the image carries depth; an image of no pixels carries none.
+    bool depth = false;
+    // Checked when set.
+    std::optional<std::string> session_id;
+    std::optional<std::uint64_t> frame_number;
+    std::optional<std::string> output_frame;
+};
+
+// The image `message` carries, pixels outside its region of interest set
+// to its clear value. Throws TransportError naming the field, what came
+// and what was expected, for anything but a frame that meets `expected`
+// with well-formed encodings of exactly its region of interest.
+composite::Image decode_frame(const FrameMessage& message, const FrameExpectations& expected);
+
+}  // namespace tessera::transport

@@ -1,0 +1,64 @@
+// A transport message: one protobuf header part, then raw payload parts,
+// sent as one ZeroMQ multipart message. Payloads are not copied: a sent
+// part owns its buffer until ZeroMQ frees it, and a received part is read
+// in place.
+#pragma once
+
+#include <google/protobuf/message.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+#include <zmq.hpp>
+
+#include "tessera/transport/transport_error.hpp"
+
+namespace tessera::transport {
+
+// What a receiver accepts; anything beyond is refused before it is parsed.
+struct ReceiveLimits {
+    std::size_t max_payloads = 2;
+    std::size_t max_header_bytes = 64 * 1024;
+    std::size_t max_payload_bytes = std::size_t{256} << 20;
+};
+
+template <class Header>
+struct Message {
+    Header header;
+    std::vector<zmq::message_t> payloads;
+};
+
+// A payload part that owns `bytes`; ZeroMQ frees them once sent.
+zmq::message_t make_payload(std::vector<std::uint8_t> bytes);
+
+std::span<const std::uint8_t> payload_bytes(const zmq::message_t& part);
+
+namespace detail {
+void send_parts(zmq::socket_t& socket, const google::protobuf::Message& header,
+                std::vector<zmq::message_t>& payloads);
+void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
+                   std::vector<zmq::message_t>& payloads, const ReceiveLimits& limits);
+}  // namespace detail
+
+// Sends the header and the payloads; the payloads are consumed. Throws
+// zmq::error_t when the socket refuses, TransportError when its send
+// timeout expires.
+template <class Header>
+void send(zmq::socket_t& socket, Message<Header> message) {
+    detail::send_parts(socket, message.header, message.payloads);
+}
+
+// Receives one whole message and checks it before use: the part count and
+// sizes within `limits`, a header of type Header, and one payload of the
+// declared size per declared payload. A refused message is consumed whole,
+// so the next receive starts at the next message. Throws TransportError,
+// also when the socket's receive timeout expires first.
+template <class Header>
+Message<Header> receive(zmq::socket_t& socket, const ReceiveLimits& limits) {
+    Message<Header> message;
+    detail::receive_parts(socket, message.header, message.payloads, limits);
+    return message;
+}
+
+}  // namespace tessera::transport

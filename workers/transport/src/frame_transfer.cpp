@@ -1,0 +1,268 @@
+#include "tessera/transport/frame_transfer.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <span>
+#include <string>
+
+namespace tessera::transport {
+
+using composite::CodecError;
+using composite::ColorFormat;
+using composite::Image;
+using composite::PixelViewport;
+using composite::PlaneFormat;
+using composite::PlaneShape;
+
+namespace {
+
+std::string describe(const PixelViewport& v) {
+    std::string text = "[";
+    for (const int value : {v.x, v.y, v.w, v.h}) {
+        if (text.size() > 1) text += ' ';
+        text += std::to_string(value);
+    }
+    return text + "]";
+}
+
+v1::ColorFormat to_proto(ColorFormat format) {
+    switch (format) {
+        case ColorFormat::none:
+            return v1::COLOR_FORMAT_NONE;
+        case ColorFormat::rgba8:
+            return v1::COLOR_FORMAT_RGBA8;
+        case ColorFormat::rgba16f:
+            return v1::COLOR_FORMAT_RGBA16F;
+        case ColorFormat::rgba32f:
+            return v1::COLOR_FORMAT_RGBA32F;
+    }
+    return v1::COLOR_FORMAT_UNSPECIFIED;
+}
+
+std::optional<ColorFormat> from_proto(v1::ColorFormat format) {
+    switch (format) {
+        case v1::COLOR_FORMAT_NONE:
+            return ColorFormat::none;
+        case v1::COLOR_FORMAT_RGBA8:
+            return ColorFormat::rgba8;
+        case v1::COLOR_FORMAT_RGBA16F:
+            return ColorFormat::rgba16f;
+        case v1::COLOR_FORMAT_RGBA32F:
+            return ColorFormat::rgba32f;
+        default:
+            return std::nullopt;
+    }
+}
+
+void set_rect(v1::PixelRect& out, const PixelViewport& v) {
+    out.set_x(v.x);
+    out.set_y(v.y);
+    out.set_w(v.w);
+    out.set_h(v.h);
+}
+
+PixelViewport rect_of(const v1::PixelRect& r) { return {r.x(), r.y(), r.w(), r.h()}; }
+
+[[noreturn]] void fail(const std::string& what) { throw TransportError("decode_frame: " + what); }
+
+// Where the region of interest starts in a buffer of the viewport's rows.
+std::size_t offset_of(const PixelViewport& roi, const PixelViewport& viewport,
+                      std::size_t pixel_bytes) {
+    return (static_cast<std::size_t>(roi.y) * static_cast<std::size_t>(viewport.w) +
+            static_cast<std::size_t>(roi.x)) *
+           pixel_bytes;
+}
+
+bool full_rows(const PixelViewport& roi, const PixelViewport& viewport) {
+    return roi.x == 0 && roi.w == viewport.w;
+}
+
+void encode_plane(const composite::CodecSpec& spec, PlaneFormat format, const std::uint8_t* buffer,
+                  const PixelViewport& roi, const PixelViewport& viewport,
+                  v1::PlaneTransfer& transfer, std::vector<zmq::message_t>& payloads) {
+    const auto codec = composite::make_codec(spec);
+    const PlaneShape shape{format, static_cast<std::uint32_t>(roi.w),
+                           static_cast<std::uint32_t>(roi.h)};
+    const std::size_t pixel_bytes = composite::bytes_per_pixel(format);
+    const std::size_t stride = static_cast<std::size_t>(viewport.w) * pixel_bytes;
+    const std::size_t row_bytes = static_cast<std::size_t>(roi.w) * pixel_bytes;
+    const std::size_t size = row_bytes * static_cast<std::size_t>(roi.h);
+    const std::uint8_t* source = buffer + offset_of(roi, viewport, pixel_bytes);
+    std::vector<std::uint8_t> cropped;
+    std::span<const std::uint8_t> pixels;
+    if (full_rows(roi, viewport)) {
+        // Whole rows lie one after another: the codec reads them in place.
+        pixels = {source, size};
+    } else {
+        cropped.resize(size);
+        for (int y = 0; y < roi.h; ++y) {
+            std::memcpy(cropped.data() + static_cast<std::size_t>(y) * row_bytes,
+                        source + static_cast<std::size_t>(y) * stride, row_bytes);
+        }
+        pixels = cropped;
+    }
+    std::vector<std::uint8_t> encoded = codec->encode({shape, pixels});
+    transfer.set_codec(codec->name());
+    transfer.set_raw_size(size);
+    transfer.set_encoded_size(encoded.size());
+    payloads.push_back(make_payload(std::move(encoded)));
+}
+
+void decode_plane(const char* plane, const v1::PlaneTransfer& transfer, PlaneFormat format,
+                  const zmq::message_t& payload, std::uint8_t* buffer, const PixelViewport& roi,
+                  const PixelViewport& viewport) {
+    const PlaneShape shape{format, static_cast<std::uint32_t>(roi.w),
+                           static_cast<std::uint32_t>(roi.h)};
+    if (transfer.raw_size() != shape.size_bytes()) {
+        fail(std::string(plane) + " plane of " + std::to_string(transfer.raw_size()) +
+             " raw bytes, expected " + std::to_string(shape.size_bytes()) + " for " +
+             std::string(composite::to_string(format)) + " region of interest " + describe(roi));
+    }
+    if (transfer.encoded_size() != payload.size()) {
+        fail(std::string(plane) + " plane of " + std::to_string(transfer.encoded_size()) +
+             " encoded bytes, its payload holds " + std::to_string(payload.size()));
+    }
+    try {
+        const auto codec = composite::make_codec(composite::parse_codec_spec(transfer.codec()));
+        const std::size_t pixel_bytes = composite::bytes_per_pixel(format);
+        const std::size_t stride = static_cast<std::size_t>(viewport.w) * pixel_bytes;
+        const std::size_t row_bytes = static_cast<std::size_t>(roi.w) * pixel_bytes;
+        std::uint8_t* target = buffer + offset_of(roi, viewport, pixel_bytes);
+        if (full_rows(roi, viewport)) {
+            // Whole rows lie one after another: decode straight into place.
+            codec->decode(payload_bytes(payload), shape, {target, shape.size_bytes()});
+            return;
+        }
+        const std::vector<std::uint8_t> decoded = codec->decode(payload_bytes(payload), shape);
+        for (int y = 0; y < roi.h; ++y) {
+            std::memcpy(target + static_cast<std::size_t>(y) * stride,
+                        decoded.data() + static_cast<std::size_t>(y) * row_bytes, row_bytes);
+        }
+    } catch (const CodecError& e) {
+        fail(std::string(plane) + " plane: " + e.what());
+    }
+}
+
+void check_label(const v1::FramePart& header, const FrameExpectations& expected) {
+    if (expected.session_id && header.session_id() != *expected.session_id) {
+        fail("session '" + header.session_id() + "', expected '" + *expected.session_id + "'");
+    }
+    if (expected.frame_number && header.frame_number() != *expected.frame_number) {
+        fail("frame " + std::to_string(header.frame_number()) + ", expected " +
+             std::to_string(*expected.frame_number));
+    }
+    if (expected.output_frame && header.output_frame() != *expected.output_frame) {
+        fail("output frame '" + header.output_frame() + "', expected '" + *expected.output_frame +
+             "'");
+    }
+}
+
+bool inside(const PixelViewport& v, const PixelViewport& outer) {
+    const auto right = static_cast<long long>(v.x) + v.w;
+    const auto top = static_cast<long long>(v.y) + v.h;
+    return v.x >= outer.x && v.y >= outer.y && right <= static_cast<long long>(outer.x) + outer.w &&
+           top <= static_cast<long long>(outer.y) + outer.h;
+}
+
+}  // namespace
+
+FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label) {
+    composite::validate(image, "encode_frame");
+    FrameMessage message;
+    v1::FramePart& header = message.header;
+    header.set_session_id(label.session_id);
+    header.set_frame_number(label.frame_number);
+    header.set_output_frame(label.output_frame);
+    header.set_channel(label.channel);
+    set_rect(*header.mutable_viewport(), image.viewport);
+    header.set_color_format(to_proto(image.color_format));
+    header.set_premultiplied(image.premultiplied);
+    set_rect(*header.mutable_roi(), image.roi);
+    header.set_depth(image.has_depth());
+    v1::ClearValue& clear = *header.mutable_clear();
+    clear.set_red(image.clear.color[0]);
+    clear.set_green(image.clear.color[1]);
+    clear.set_blue(image.clear.color[2]);
+    clear.set_alpha(image.clear.color[3]);
+    clear.set_depth(image.clear.depth);
+    if (image.roi.empty()) return message;
+    if (image.has_color()) {
+        encode_plane(color, composite::plane_format(image.color_format), image.color.data(),
+                     image.roi, image.viewport, *header.mutable_color_plane(), message.payloads);
+    }
+    if (image.has_depth()) {
+        encode_plane(depth, PlaneFormat::depth32f,
+                     reinterpret_cast<const std::uint8_t*>(image.depth.data()), image.roi,
+                     image.viewport, *header.mutable_depth_plane(), message.payloads);
+    }
+    return message;
+}
+
+Image decode_frame(const FrameMessage& message, const FrameExpectations& expected) {
+    const v1::FramePart& header = message.header;
+    check_label(header, expected);
+    const PixelViewport viewport = rect_of(header.viewport());
+    if (viewport.w < 0 || viewport.h < 0 || !inside(viewport, expected.destination)) {
+        fail("viewport " + describe(viewport) + ", expected one inside the destination " +
+             describe(expected.destination));
+    }
+    const auto format = from_proto(header.color_format());
+    if (!format) {
+        fail("color format " + v1::ColorFormat_Name(header.color_format()) + " (" +
+             std::to_string(header.color_format()) + "), expected none, rgba8, rgba16f or rgba32f");
+    }
+    if (std::find(expected.color_formats.begin(), expected.color_formats.end(), *format) ==
+        expected.color_formats.end()) {
+        std::string accepted;
+        for (const ColorFormat f : expected.color_formats) {
+            accepted += (accepted.empty() ? "" : " or ") + std::string(composite::to_string(f));
+        }
+        fail("color format " + std::string(composite::to_string(*format)) + ", expected " +
+             (accepted.empty() ? std::string("no frame") : accepted));
+    }
+    const bool depth = expected.depth && !viewport.empty();
+    if (header.depth() != depth) {
+        fail(std::string(header.depth() ? "depth" : "no depth") + " in a frame of " +
+             describe(viewport) + ", expected " + (depth ? "depth" : "none"));
+    }
+    const PixelViewport roi = rect_of(header.roi());
+    if (roi.w < 0 || roi.h < 0 ||
+        (!roi.empty() && !inside(roi, PixelViewport{0, 0, viewport.w, viewport.h}))) {
+        fail("region of interest " + describe(roi) + " leaves the frame of size " +
+             std::to_string(viewport.w) + "x" + std::to_string(viewport.h));
+    }
+    const bool color_plane = *format != ColorFormat::none && !roi.empty();
+    const bool depth_plane = depth && !roi.empty();
+    if (header.has_color_plane() != color_plane || header.has_depth_plane() != depth_plane) {
+        fail(std::string("planes") + (header.has_color_plane() ? " color" : "") +
+             (header.has_depth_plane() ? " depth" : "") +
+             (header.has_color_plane() || header.has_depth_plane() ? "" : " none") + ", expected" +
+             (color_plane ? " color" : "") + (depth_plane ? " depth" : "") +
+             (color_plane || depth_plane ? "" : " none") + " for region of interest " +
+             describe(roi));
+    }
+    const std::size_t planes = (color_plane ? 1 : 0) + (depth_plane ? 1 : 0);
+    if (message.payloads.size() != planes) {
+        fail(std::to_string(message.payloads.size()) + " payloads, expected " +
+             std::to_string(planes) + ", one per plane");
+    }
+    const v1::ClearValue& c = header.clear();
+    Image image = composite::make_image(viewport, *format, depth,
+                                        {{c.red(), c.green(), c.blue(), c.alpha()}, c.depth()});
+    image.premultiplied = header.premultiplied();
+    image.roi = roi;
+    std::size_t part = 0;
+    if (color_plane) {
+        decode_plane("color", header.color_plane(), composite::plane_format(*format),
+                     message.payloads[part++], image.color.data(), roi, viewport);
+    }
+    if (depth_plane) {
+        decode_plane("depth", header.depth_plane(), PlaneFormat::depth32f, message.payloads[part],
+                     reinterpret_cast<std::uint8_t*>(image.depth.data()), roi, viewport);
+    }
+    return image;
+}
+
+}  // namespace tessera::transport
