@@ -19,8 +19,9 @@ using composite::Image;
 using composite::PixelViewport;
 
 // A patch covering `patch` (relative to the image) of smooth color with a
-// little seeded noise, depth quantized to `depth_levels` steps so that
-// images tie often; the region of interest is exactly the patch.
+// little seeded noise, depth quantized to `depth_levels` steps (0: not
+// quantized) so that images tie often; the region of interest is exactly
+// the patch.
 inline Image patch_image(PixelViewport viewport, ColorFormat format, bool depth,
                          PixelViewport patch, std::uint32_t seed, int depth_levels = 8) {
     Image image = composite::make_image(viewport, format, depth);
@@ -51,8 +52,8 @@ inline Image patch_image(PixelViewport viewport, ColorFormat format, bool depth,
             }
             if (depth) {
                 const float d = 0.1f + 0.8f * unit(rng);
-                image.depth[index] = std::floor(d * static_cast<float>(depth_levels)) /
-                                     static_cast<float>(depth_levels);
+                const auto levels = static_cast<float>(depth_levels);
+                image.depth[index] = depth_levels > 0 ? std::floor(d * levels) / levels : d;
             }
         }
     }

@@ -210,8 +210,8 @@ Image decode_frame(const FrameMessage& message, const FrameExpectations& expecte
     }
     const auto format = from_proto(header.color_format());
     if (!format) {
-        fail("color format " + v1::ColorFormat_Name(header.color_format()) + " (" +
-             std::to_string(header.color_format()) + "), expected none, rgba8, rgba16f or rgba32f");
+        fail("color format " + std::to_string(header.color_format()) +
+             ", expected none, rgba8, rgba16f or rgba32f");
     }
     if (std::find(expected.color_formats.begin(), expected.color_formats.end(), *format) ==
         expected.color_formats.end()) {
