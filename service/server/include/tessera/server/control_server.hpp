@@ -1,0 +1,48 @@
+// The server's control socket: agents register, heartbeat and leave on it,
+// and the CLI asks it for the inventory's status. One receive loop around
+// the Inventory; malformed, oversized or foreign-version messages are logged
+// and dropped (or refused with the reason), and the loop keeps serving.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace tessera::server {
+
+struct ControlServerOptions {
+    std::string endpoint = "tcp://127.0.0.1:0";  // port 0: a free port
+    std::chrono::milliseconds heartbeat_interval{500};
+    std::chrono::milliseconds heartbeat_timeout{3000};
+    // Control messages are a few hundred bytes; anything far larger is an
+    // error or an attack, logged and dropped.
+    std::size_t max_message_bytes = 64 * 1024;
+};
+
+class ControlServer {
+public:
+    // Binds the socket; throws std::runtime_error naming the endpoint.
+    explicit ControlServer(ControlServerOptions options);
+    ~ControlServer();
+    ControlServer(const ControlServer&) = delete;
+    ControlServer& operator=(const ControlServer&) = delete;
+
+    // The bound endpoint, its port resolved: "tcp://127.0.0.1:45123".
+    const std::string& endpoint() const;
+
+    // Serves while `keep_running` returns true; it is called at least every
+    // 100 ms, which lets the caller do its own periodic work there.
+    void run(const std::function<bool()>& keep_running);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// The endpoint a process on this host connects to for a bound endpoint:
+// a wildcard address ("*", "0.0.0.0") becomes loopback.
+std::string connectable(const std::string& bound);
+
+}  // namespace tessera::server

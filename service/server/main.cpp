@@ -1,0 +1,83 @@
+// tessera-server: flags in, the control server and its local workers wired
+// together; the logic lives in tessera_server.
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <exception>
+#include <iostream>
+#include <optional>
+
+#include "tessera/server/control_server.hpp"
+#include "tessera/server/local_workers.hpp"
+
+namespace {
+
+std::atomic<bool> stopping{false};
+
+void request_stop(int) { stopping.store(true); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"Tessera server: the resource inventory of worker agents"};
+    std::string log_level = "info";
+    app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+    tessera::server::ControlServerOptions options;
+    app.add_option("--workers", options.endpoint,
+                   "where agents join, tcp://HOST:PORT (port 0: a free one)")
+        ->capture_default_str();
+    int local_workers = 0;
+    app.add_option("--local-workers", local_workers, "agents to start on this host")
+        ->check(CLI::NonNegativeNumber);
+    int interval_ms = static_cast<int>(options.heartbeat_interval.count());
+    int timeout_ms = static_cast<int>(options.heartbeat_timeout.count());
+    app.add_option("--heartbeat-interval-ms", interval_ms, "how often agents heartbeat")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--heartbeat-timeout-ms", timeout_ms,
+                   "silence after which an agent is lost")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    CLI11_PARSE(app, argc, argv);
+    if (timeout_ms <= interval_ms) {
+        std::cerr << "--heartbeat-timeout-ms " << timeout_ms
+                  << " must exceed --heartbeat-interval-ms " << interval_ms << "\n";
+        return 2;
+    }
+    options.heartbeat_interval = std::chrono::milliseconds(interval_ms);
+    options.heartbeat_timeout = std::chrono::milliseconds(timeout_ms);
+
+    spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-server"));
+    spdlog::set_level(spdlog::level::from_str(log_level));
+
+    struct sigaction action {};
+    action.sa_handler = request_stop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGTERM, &action, nullptr);
+    sigaction(SIGINT, &action, nullptr);
+
+    try {
+        tessera::server::ControlServer server(options);
+        std::cout << "workers: " << server.endpoint() << std::endl;
+        std::optional<tessera::server::LocalWorkers> workers;
+        if (local_workers > 0) {
+            workers.emplace(tessera::server::worker_beside_this_executable(),
+                            tessera::server::connectable(server.endpoint()), local_workers,
+                            log_level);
+        }
+        server.run([&] {
+            if (workers) workers->reap();
+            return !stopping.load();
+        });
+        spdlog::info("stopping");
+        if (workers) workers->stop(std::chrono::milliseconds(3000));
+    } catch (const std::exception& e) {
+        spdlog::error("{}", e.what());
+        return 1;
+    }
+    return 0;
+}
