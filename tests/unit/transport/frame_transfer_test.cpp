@@ -276,6 +276,14 @@ TEST_F(FrameTransferRefuses, MissingPlane) {
               "[13 7 41 29]");
 }
 
+TEST_F(FrameTransferRefuses, PlanesForAnEmptyRegionOfInterest) {
+    FrameMessage m = copy(message);
+    m.header.mutable_roi()->set_w(0);
+    EXPECT_EQ(refusal(m, expected),
+              "decode_frame: planes color depth, expected none for region of interest "
+              "[13 7 0 29]");
+}
+
 TEST_F(FrameTransferRefuses, WrongPayloadCount) {
     FrameMessage m = copy(message);
     m.payloads.pop_back();

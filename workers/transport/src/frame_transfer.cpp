@@ -158,6 +158,12 @@ void check_label(const v1::FramePart& header, const FrameExpectations& expected)
     }
 }
 
+std::string describe_planes(bool color, bool depth) {
+    if (color && depth) return "color depth";
+    if (color) return "color";
+    return depth ? "depth" : "none";
+}
+
 bool inside(const PixelViewport& v, const PixelViewport& outer) {
     const auto right = static_cast<long long>(v.x) + v.w;
     const auto top = static_cast<long long>(v.y) + v.h;
@@ -236,12 +242,9 @@ Image decode_frame(const FrameMessage& message, const FrameExpectations& expecte
     const bool color_plane = *format != ColorFormat::none && !roi.empty();
     const bool depth_plane = depth && !roi.empty();
     if (header.has_color_plane() != color_plane || header.has_depth_plane() != depth_plane) {
-        fail(std::string("planes") + (header.has_color_plane() ? " color" : "") +
-             (header.has_depth_plane() ? " depth" : "") +
-             (header.has_color_plane() || header.has_depth_plane() ? "" : " none") + ", expected" +
-             (color_plane ? " color" : "") + (depth_plane ? " depth" : "") +
-             (color_plane || depth_plane ? "" : " none") + " for region of interest " +
-             describe(roi));
+        fail("planes " + describe_planes(header.has_color_plane(), header.has_depth_plane()) +
+             ", expected " + describe_planes(color_plane, depth_plane) +
+             " for region of interest " + describe(roi));
     }
     const std::size_t planes = (color_plane ? 1 : 0) + (depth_plane ? 1 : 0);
     if (message.payloads.size() != planes) {
