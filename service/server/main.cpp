@@ -38,8 +38,7 @@ int main(int argc, char** argv) {
     app.add_option("--heartbeat-interval-ms", interval_ms, "how often agents heartbeat")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    app.add_option("--heartbeat-timeout-ms", timeout_ms,
-                   "silence after which an agent is lost")
+    app.add_option("--heartbeat-timeout-ms", timeout_ms, "silence after which an agent is lost")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     CLI11_PARSE(app, argc, argv);

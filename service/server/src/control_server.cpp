@@ -18,10 +18,14 @@ constexpr std::chrono::milliseconds poll_period{100};
 
 v1::RefusalCode refusal_code(Refusal refusal) {
     switch (refusal) {
-        case Refusal::invalid_registration: return v1::REFUSAL_CODE_INVALID_REGISTRATION;
-        case Refusal::name_taken: return v1::REFUSAL_CODE_NAME_TAKEN;
-        case Refusal::unknown_agent: return v1::REFUSAL_CODE_UNKNOWN_AGENT;
-        case Refusal::pipe_taken: return v1::REFUSAL_CODE_UNSPECIFIED;
+        case Refusal::invalid_registration:
+            return v1::REFUSAL_CODE_INVALID_REGISTRATION;
+        case Refusal::name_taken:
+            return v1::REFUSAL_CODE_NAME_TAKEN;
+        case Refusal::unknown_agent:
+            return v1::REFUSAL_CODE_UNKNOWN_AGENT;
+        case Refusal::pipe_taken:
+            return v1::REFUSAL_CODE_UNSPECIFIED;
     }
     return v1::REFUSAL_CODE_UNSPECIFIED;
 }
@@ -43,9 +47,8 @@ struct ControlServer::Impl {
         // A hard ceiling far above max_message_bytes: what lies between the
         // two is received, logged and dropped; beyond it ZeroMQ cuts the peer
         // off before the bytes fill memory.
-        socket.set(zmq::sockopt::maxmsgsize,
-                   static_cast<int64_t>(std::max<std::size_t>(options.max_message_bytes * 256,
-                                                              16u << 20)));
+        socket.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(std::max<std::size_t>(
+                                                 options.max_message_bytes * 256, 16u << 20)));
         try {
             socket.bind(options.endpoint);
         } catch (const zmq::error_t& e) {
@@ -119,9 +122,10 @@ struct ControlServer::Impl {
             }
             default:
                 spdlog::warn("from peer {}: a {} message, which only the server sends; dropped",
-                             who, v1::AgentMessage::descriptor()
-                                      ->FindFieldByNumber(static_cast<int>(message.body_case()))
-                                      ->name());
+                             who,
+                             v1::AgentMessage::descriptor()
+                                 ->FindFieldByNumber(static_cast<int>(message.body_case()))
+                                 ->name());
                 return;
         }
     }
@@ -136,15 +140,17 @@ struct ControlServer::Impl {
         if (parts.size() != 2) {
             std::size_t bytes = 0;
             for (std::size_t i = 1; i < parts.size(); ++i) bytes += parts[i].size();
-            spdlog::warn("from peer {}: malformed message: {} parts ({} bytes), expected 1; dropped",
-                         preview(parts.empty() ? std::string_view{} : parts[0].to_string_view(), 8),
-                         parts.size() - 1, bytes);
+            spdlog::warn(
+                "from peer {}: malformed message: {} parts ({} bytes), expected 1; dropped",
+                preview(parts.empty() ? std::string_view{} : parts[0].to_string_view(), 8),
+                parts.size() - 1, bytes);
             return;
         }
         const auto decoded = decode(parts[1].to_string_view(), options.max_message_bytes);
         if (const auto* error = std::get_if<std::string>(&decoded)) {
-            spdlog::warn("from peer {}: {}, starting {}; dropped", preview(parts[0].to_string_view(), 8),
-                         *error, preview(parts[1].to_string_view()));
+            spdlog::warn("from peer {}: {}, starting {}; dropped",
+                         preview(parts[0].to_string_view(), 8), *error,
+                         preview(parts[1].to_string_view()));
             return;
         }
         handle(parts[0], std::get<v1::AgentMessage>(decoded), now);

@@ -10,8 +10,8 @@ namespace tessera::server {
 namespace {
 
 bool name_character(char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-           c == '-' || c == '_' || c == '.';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
 }
 
 Outcome refused(Refusal why, std::string message) { return Outcome{why, {}, std::move(message)}; }
@@ -90,15 +90,14 @@ Outcome Inventory::register_agent(const Registration& registration, std::string_
         agent.host = registration.host;
         agent.last_seen = now;
         if (agent.pipes.size() != registration.pipes.size() ||
-            !std::equal(agent.pipes.begin(), agent.pipes.end(), registration.pipes.begin(),
-                        [](const PipeSlot& s, const PipeCapability& c) {
-                            return s.capability == c;
-                        })) {
+            !std::equal(
+                agent.pipes.begin(), agent.pipes.end(), registration.pipes.begin(),
+                [](const PipeSlot& s, const PipeCapability& c) { return s.capability == c; })) {
             agent.pipes = free_slots(registration.pipes);
         }
-        return Outcome{std::nullopt, agent.id,
-                       fmt::format("'{}' registered again on its connection, still {}",
-                                   agent.name, agent.id)};
+        return Outcome{
+            std::nullopt, agent.id,
+            fmt::format("'{}' registered again on its connection, still {}", agent.name, agent.id)};
     }
     if (agent.state == AgentState::alive) {
         return refused(Refusal::name_taken,
@@ -176,13 +175,12 @@ Outcome Inventory::hold(std::string_view agent_id, int pipe_index, std::string_v
     auto slot = std::find_if(agent->pipes.begin(), agent->pipes.end(),
                              [&](const PipeSlot& s) { return s.capability.index == pipe_index; });
     if (slot == agent->pipes.end()) {
-        return refused(Refusal::pipe_taken, fmt::format("hold: agent '{}' has no pipe {}",
-                                                        agent->name, pipe_index));
+        return refused(Refusal::pipe_taken,
+                       fmt::format("hold: agent '{}' has no pipe {}", agent->name, pipe_index));
     }
     if (!slot->holder.empty()) {
-        return refused(Refusal::pipe_taken,
-                       fmt::format("hold: pipe {} of '{}' is held by '{}'", pipe_index,
-                                   agent->name, slot->holder));
+        return refused(Refusal::pipe_taken, fmt::format("hold: pipe {} of '{}' is held by '{}'",
+                                                        pipe_index, agent->name, slot->holder));
     }
     slot->holder = std::string(holder);
     return Outcome{std::nullopt, agent->id, {}};

@@ -33,9 +33,8 @@ LocalWorkers::LocalWorkers(const std::string& worker_executable, const std::stri
     const pid_t parent = getpid();
     for (int i = 0; i < count; ++i) {
         const std::string name = fmt::format("local-{}", i);
-        std::vector<std::string> args{worker_executable, "--log-level", log_level, "join",
-                                      endpoint,          "--name",      name,      "--pipes",
-                                      "1"};
+        std::vector<std::string> args{worker_executable, "--log-level", log_level, "join", endpoint,
+                                      "--name",          name,          "--pipes", "1"};
         std::vector<char*> argv;
         for (auto& arg : args) argv.push_back(arg.data());
         argv.push_back(nullptr);

@@ -145,9 +145,9 @@ Placement place(const core::Config& config, const std::vector<Agent>& agents) {
             chosen->indices.erase(chosen->indices.begin());
         }
         for (std::size_t p = 0; p < node.pipes.size(); ++p) {
-            by_node[request.node].push_back(PipePlacement{
-                node_name, display_name(node.pipes[p].name, p), chosen->agent->id,
-                chosen->agent->name, *indices[p]});
+            by_node[request.node].push_back(
+                PipePlacement{node_name, display_name(node.pipes[p].name, p), chosen->agent->id,
+                              chosen->agent->name, *indices[p]});
         }
     }
 

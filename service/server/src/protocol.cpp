@@ -44,10 +44,14 @@ namespace {
 
 std::string backend_name(v1::PipeBackend backend) {
     switch (backend) {
-        case v1::PIPE_BACKEND_EGL: return "egl";
-        case v1::PIPE_BACKEND_OSMESA: return "osmesa";
-        case v1::PIPE_BACKEND_GLFW: return "glfw";
-        default: return "unspecified";
+        case v1::PIPE_BACKEND_EGL:
+            return "egl";
+        case v1::PIPE_BACKEND_OSMESA:
+            return "osmesa";
+        case v1::PIPE_BACKEND_GLFW:
+            return "glfw";
+        default:
+            return "unspecified";
     }
 }
 
@@ -84,8 +88,10 @@ v1::StatusReply to_status(const std::vector<Agent>& agents, TimePoint now) {
         status->set_host(agent.host);
         status->set_state(agent.state == AgentState::alive ? v1::AGENT_STATE_ALIVE
                                                            : v1::AGENT_STATE_LOST);
-        const auto ago = std::chrono::duration_cast<std::chrono::milliseconds>(now - agent.last_seen);
-        status->set_last_seen_ms_ago(static_cast<std::uint64_t>(std::max<std::int64_t>(0, ago.count())));
+        const auto ago =
+            std::chrono::duration_cast<std::chrono::milliseconds>(now - agent.last_seen);
+        status->set_last_seen_ms_ago(
+            static_cast<std::uint64_t>(std::max<std::int64_t>(0, ago.count())));
         for (const auto& slot : agent.pipes) {
             auto* pipe = status->add_pipes();
             auto* capability = pipe->mutable_capability();

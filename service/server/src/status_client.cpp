@@ -17,7 +17,8 @@ tessera::v1::StatusReply query_status(const std::string& endpoint,
     try {
         socket.connect(endpoint);
     } catch (const zmq::error_t& e) {
-        throw std::runtime_error(fmt::format("status: cannot connect to '{}': {}", endpoint, e.what()));
+        throw std::runtime_error(
+            fmt::format("status: cannot connect to '{}': {}", endpoint, e.what()));
     }
     auto request = envelope();
     request.mutable_status_request();
@@ -29,8 +30,8 @@ tessera::v1::StatusReply query_status(const std::string& endpoint,
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
             deadline - std::chrono::steady_clock::now());
         if (left.count() <= 0 || zmq::poll(items, 1, left) == 0) {
-            throw std::runtime_error(fmt::format("status: no reply from '{}' within {} ms",
-                                                 endpoint, timeout.count()));
+            throw std::runtime_error(
+                fmt::format("status: no reply from '{}' within {} ms", endpoint, timeout.count()));
         }
         zmq::message_t part;
         if (!socket.recv(part, zmq::recv_flags::dontwait)) continue;
@@ -40,13 +41,13 @@ tessera::v1::StatusReply query_status(const std::string& endpoint,
         }
         const auto& message = std::get<tessera::v1::AgentMessage>(decoded);
         if (message.has_refused()) {
-            throw std::runtime_error(fmt::format("status: '{}' refused: {}", endpoint,
-                                                 message.refused().reason()));
+            throw std::runtime_error(
+                fmt::format("status: '{}' refused: {}", endpoint, message.refused().reason()));
         }
         if (!message.has_status_reply()) {
-            throw std::runtime_error(fmt::format(
-                "status: from '{}': expected a status reply, got body {}", endpoint,
-                static_cast<int>(message.body_case())));
+            throw std::runtime_error(
+                fmt::format("status: from '{}': expected a status reply, got body {}", endpoint,
+                            static_cast<int>(message.body_case())));
         }
         return message.status_reply();
     }

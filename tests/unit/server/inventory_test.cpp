@@ -17,8 +17,8 @@ TimePoint at(int ms) { return TimePoint{} + milliseconds(ms); }
 Registration agent_with_pipes(const std::string& name, int pipes, const std::string& host = "h1") {
     Registration registration{name, host, {}};
     for (int i = 0; i < pipes; ++i) {
-        registration.pipes.push_back(PipeCapability{i, "egl", "4.5 (Core Profile) Mesa",
-                                                    "llvmpipe", 1u << 30});
+        registration.pipes.push_back(
+            PipeCapability{i, "egl", "4.5 (Core Profile) Mesa", "llvmpipe", 1u << 30});
     }
     return registration;
 }

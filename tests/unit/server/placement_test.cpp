@@ -26,7 +26,8 @@ core::Config sample(const std::string& name) {
 
 Agent agent(const std::string& id, const std::string& name, const std::string& host, int pipes) {
     Agent a{id, name, host, "conn-" + id, {}, AgentState::alive, TimePoint{}};
-    for (int i = 0; i < pipes; ++i) a.pipes.push_back(PipeSlot{PipeCapability{i, "egl", {}, {}, 0}, {}});
+    for (int i = 0; i < pipes; ++i)
+        a.pipes.push_back(PipeSlot{PipeCapability{i, "egl", {}, {}, 0}, {}});
     return a;
 }
 
@@ -46,8 +47,9 @@ TEST(Placement, OneWindowGoesToTheFirstAgent) {
 TEST(Placement, UnknownConnectionHostnamesPlaceAnywhereSpreadOverAgents) {
     // 2D-4 names hosts render2..4, which this cluster does not have.
     const auto placement =
-        place(sample("2D-4.eqc"), {agent("agent-1", "local-0", "vm", 1), agent("agent-2", "local-1", "vm", 1),
-                                   agent("agent-3", "local-2", "vm", 1), agent("agent-4", "local-3", "vm", 1)});
+        place(sample("2D-4.eqc"),
+              {agent("agent-1", "local-0", "vm", 1), agent("agent-2", "local-1", "vm", 1),
+               agent("agent-3", "local-2", "vm", 1), agent("agent-4", "local-3", "vm", 1)});
     EXPECT_EQ(agents_of(placement),
               (std::vector<std::string>{"local-0", "local-1", "local-2", "local-3"}));
     EXPECT_EQ(placement.pipes[3].node, "node4");
@@ -74,9 +76,9 @@ TEST(Placement, BoundHostWithoutFreePipesNamesTheNode) {
         place(sample("2D-2.eqc"), {busy, agent("agent-2", "a", "h1", 2)});
         FAIL() << "expected a PlacementError";
     } catch (const PlacementError& e) {
-        EXPECT_THAT(e.what(), AllOf(HasSubstr("node 'node2' (2D-2.eqc:21:9)"),
-                                    HasSubstr("on host 'render2'"),
-                                    HasSubstr("none has that many free")));
+        EXPECT_THAT(e.what(),
+                    AllOf(HasSubstr("node 'node2' (2D-2.eqc:21:9)"), HasSubstr("on host 'render2'"),
+                          HasSubstr("none has that many free")));
     }
 }
 
@@ -117,8 +119,8 @@ TEST(Placement, DevicesPickTheAgentsPipeOfThatIndex) {
     auto config = sample("cave-4.eqc");
     config.nodes[0].pipes[0].device = 1;
     config.nodes[0].pipes[1].device = 0;
-    const auto placement = place(config, {agent("agent-1", "cave2", "h2", 1),
-                                          agent("agent-2", "cave1", "h1", 2)});
+    const auto placement =
+        place(config, {agent("agent-1", "cave2", "h2", 1), agent("agent-2", "cave1", "h1", 2)});
     ASSERT_EQ(placement.pipes.size(), 3u);
     EXPECT_EQ(placement.pipes[0], (PipePlacement{"cave1", "gpu0", "agent-2", "cave1", 1}));
     EXPECT_EQ(placement.pipes[1], (PipePlacement{"cave1", "gpu1", "agent-2", "cave1", 0}));
@@ -135,8 +137,8 @@ TEST(Placement, HostAttributeIsARequirement) {
         EXPECT_THAT(e.what(), AllOf(HasSubstr("node 'node1'"),
                                     HasSubstr("no alive agent is named or on host 'gpu-box'")));
     }
-    const auto placement = place(config, {agent("agent-1", "local-0", "vm", 4),
-                                          agent("agent-2", "b", "gpu-box", 1)});
+    const auto placement =
+        place(config, {agent("agent-1", "local-0", "vm", 4), agent("agent-2", "b", "gpu-box", 1)});
     EXPECT_EQ(placement.pipes[0].agent_name, "b");
 }
 
