@@ -36,7 +36,7 @@ if(TARGET tessera_render)
   tessera_unit_tests(tessera_render_tests SOURCES ${render_tests} LIBS tessera_render tessera_core tessera_composite LABEL render)
 endif()
 
-foreach(lib transport agent server)
+foreach(lib cli transport agent server)
   if(TARGET tessera_${lib})
     file(GLOB ${lib}_tests CONFIGURE_DEPENDS ${lib}/*_test.cpp)
     tessera_unit_tests(tessera_${lib}_tests SOURCES ${${lib}_tests} LIBS tessera_${lib})
