@@ -1,10 +1,32 @@
 // tessera-worker: flags in, tessera_render out.
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <exception>
 
+#include "tessera/agent/agent.hpp"
 #include "tessera/render/standalone.hpp"
+
+namespace {
+
+std::atomic<bool> stopping{false};
+
+void request_stop(int) { stopping.store(true); }
+
+int run_join(const tessera::agent::AgentOptions& options) {
+    struct sigaction action {};
+    action.sa_handler = request_stop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGTERM, &action, nullptr);
+    sigaction(SIGINT, &action, nullptr);
+    tessera::agent::run_agent(options, [] { return !stopping.load(); });
+    return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     CLI::App app{"Tessera render worker"};
@@ -31,9 +53,29 @@ int main(int argc, char** argv) {
     render->add_option("--depth-out", options.depth_out, "the destination's depth (EXR)");
     render->add_option("--stats", options.stats, "task statistics (JSON)");
 
+    tessera::agent::AgentOptions agent;
+    int pipes = 1;
+    std::string join_backend = "egl";
+    CLI::App* join = app.add_subcommand("join", "join a tessera-server as an agent offering pipes");
+    join->add_option("server", agent.server, "the server's worker endpoint, tcp://HOST:PORT")
+        ->required();
+    join->add_option("--name", agent.name, "this agent's name, unique on the server")->required();
+    join->add_option("--pipes", pipes, "pipes to offer")->check(CLI::Range(1, 64));
+    join->add_option("--backend", join_backend, "the pipes' backend: egl, osmesa or glfw")
+        ->check(CLI::IsMember({"egl", "osmesa", "glfw"}));
+    join->add_option("--host", agent.host, "the host name to report (default: this host's)");
+
     CLI11_PARSE(app, argc, argv);
     spdlog::set_level(spdlog::level::from_str(log_level));
     try {
+        if (*join) {
+            // Logs on stderr: an agent's stdout is its parent's, often a server's.
+            spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-worker"));
+            spdlog::set_level(spdlog::level::from_str(log_level));
+            if (agent.host.empty()) agent.host = tessera::agent::this_host();
+            agent.pipes = tessera::agent::host_pipes(pipes, join_backend);
+            return run_join(agent);
+        }
         if (!window.empty()) options.window = tessera::render::parse_window_size(window);
         options.backend = tessera::render::parse_backend(backend);
         tessera::render::render_standalone(options);

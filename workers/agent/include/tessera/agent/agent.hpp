@@ -1,0 +1,53 @@
+// The worker agent: joins a tessera-server's control socket, registers this
+// process's pipes, heartbeats, registers again when the server forgot it
+// (a server restart), and leaves when told to stop.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tessera::agent {
+
+// What one pipe offers. Empty strings and 0 mean "not probed".
+struct PipeOffer {
+    int index = 0;
+    std::string backend = "egl";  // "egl", "osmesa" or "glfw"
+    std::string gl_version;
+    std::string gl_renderer;
+    std::uint64_t memory_bytes = 0;
+};
+
+struct AgentOptions {
+    std::string server;  // tcp://HOST:PORT
+    std::string name;
+    std::string host;  // this host's name, as the server lists it
+    std::vector<PipeOffer> pipes;
+    // How long to wait for an answer to a register before sending it again,
+    // and before retrying a name that is taken.
+    std::chrono::milliseconds register_retry{1000};
+};
+
+// The server turned the agent down for a reason retrying cannot fix: another
+// protocol version, or a registration it finds invalid.
+class Refused : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+// Runs while `keep_running` returns true (called at least every 100 ms),
+// then sends a leave. Throws Refused, or std::runtime_error when the
+// endpoint cannot be connected to.
+void run_agent(const AgentOptions& options, const std::function<bool()>& keep_running);
+
+// `count` pipes of `backend` sharing this host's physical memory evenly,
+// since without a GPU that is the memory their contexts draw from.
+std::vector<PipeOffer> host_pipes(int count, const std::string& backend);
+
+// gethostname(), or "localhost" where it fails.
+std::string this_host();
+
+}  // namespace tessera::agent
