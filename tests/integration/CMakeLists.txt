@@ -1,0 +1,21 @@
+# Real tessera-server, tessera-worker and tessera processes on loopback, on
+# ports chosen free at run time (label integration).
+if(NOT (TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera))
+  return()
+endif()
+pkg_check_modules(TESSERA_INTEGRATION_ZMQ REQUIRED IMPORTED_TARGET libzmq)
+
+file(GLOB integration_tests CONFIGURE_DEPENDS *_test.cpp)
+add_executable(tessera_integration_tests ${integration_tests} process.cpp)
+target_link_libraries(tessera_integration_tests PRIVATE
+  tessera_server PkgConfig::TESSERA_INTEGRATION_ZMQ GTest::gtest_main GTest::gmock tessera_warnings)
+target_compile_definitions(tessera_integration_tests PRIVATE
+  TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>")
+# The tests run the executables, so building the tests builds them.
+add_dependencies(tessera_integration_tests tessera-server tessera-worker tessera)
+set_target_properties(tessera_integration_tests PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(tessera_integration_tests
+  PROPERTIES LABELS integration TIMEOUT 120
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  DISCOVERY_TIMEOUT 60)

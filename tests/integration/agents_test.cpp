@@ -1,0 +1,252 @@
+// tessera-server's inventory end to end: real server, real agents
+// (`tessera-worker join`), the `tessera status` query, and the faults the
+// server must survive.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <thread>
+#include <zmq.hpp>
+
+#include "process.hpp"
+#include "tessera/server/status_client.hpp"
+#include "tessera/v1/agent.pb.h"
+
+namespace tessera::integration {
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = tessera::v1;
+using std::chrono::milliseconds;
+using ::testing::HasSubstr;
+
+const std::string bin = TESSERA_BIN_DIR;
+
+// Loading a worker's VTK libraries takes a few seconds on a loaded 2-core
+// machine; 30 s bounds a wait that normally ends within 3.
+constexpr milliseconds startup{30000};
+
+bool wait_until(const std::function<bool()>& done, milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!done()) {
+        if (std::chrono::steady_clock::now() >= deadline) return false;
+        std::this_thread::sleep_for(milliseconds(50));
+    }
+    return true;
+}
+
+struct Server {
+    std::unique_ptr<Process> process;
+    std::string endpoint;
+    fs::path log;
+};
+
+Server start_server(const fs::path& folder, std::vector<std::string> flags,
+                    const std::string& tag = "server") {
+    Server server;
+    server.log = folder / (tag + ".err");
+    const auto out = folder / (tag + ".out");
+    std::vector<std::string> argv{bin + "/tessera-server"};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    server.process = std::make_unique<Process>(argv, out, server.log);
+    const std::string prefix = "workers: ";
+    const bool bound = wait_until([&] { return read_text(out).find('\n') != std::string::npos; },
+                                  milliseconds(10000));
+    EXPECT_TRUE(bound) << "tessera-server printed no endpoint; its log:\n" << read_text(server.log);
+    const std::string line = read_text(out).substr(0, read_text(out).find('\n'));
+    EXPECT_EQ(line.rfind(prefix, 0), 0u) << line;
+    if (line.rfind(prefix, 0) == 0) server.endpoint = line.substr(prefix.size());
+    return server;
+}
+
+std::unique_ptr<Process> join(const fs::path& folder, const std::string& endpoint,
+                              const std::string& name, int pipes) {
+    return std::make_unique<Process>(
+        std::vector<std::string>{bin + "/tessera-worker", "join", endpoint, "--name", name,
+                                 "--pipes", std::to_string(pipes)},
+        folder / (name + ".out"), folder / (name + ".err"));
+}
+
+v1::StatusReply status(const std::string& endpoint) {
+    return tessera::server::query_status(endpoint, milliseconds(3000));
+}
+
+const v1::AgentStatus* find(const v1::StatusReply& reply, const std::string& name) {
+    for (const auto& agent : reply.agents()) {
+        if (agent.name() == name) return &agent;
+    }
+    return nullptr;
+}
+
+bool in_state(const std::string& endpoint, const std::string& name, v1::AgentState state) {
+    const auto reply = status(endpoint);
+    const auto* agent = find(reply, name);
+    return agent && agent->state() == state;
+}
+
+int alive(const std::string& endpoint) {
+    int count = 0;
+    const auto reply = status(endpoint);
+    for (const auto& agent : reply.agents()) {
+        count += agent.state() == v1::AGENT_STATE_ALIVE;
+    }
+    return count;
+}
+
+std::vector<pid_t> children_of(pid_t pid) {
+    std::vector<pid_t> children;
+    const auto path = "/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children";
+    std::istringstream text(read_text(path));
+    for (pid_t child; text >> child;) children.push_back(child);
+    return children;
+}
+
+}  // namespace
+
+TEST(Agents, ServerWithLocalWorkersRegistersThemAll) {
+    const auto folder = test_folder();
+    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
+    ASSERT_FALSE(server.endpoint.empty());
+    EXPECT_TRUE(wait_until([&] { return alive(server.endpoint) == 2; }, startup))
+        << read_text(server.log);
+    const auto reply = status(server.endpoint);
+    for (const char* name : {"local-0", "local-1"}) {
+        const auto* agent = find(reply, name);
+        ASSERT_NE(agent, nullptr) << name;
+        ASSERT_EQ(agent->pipes_size(), 1);
+        EXPECT_EQ(agent->pipes(0).capability().backend(), v1::PIPE_BACKEND_EGL);
+        EXPECT_TRUE(agent->pipes(0).holder().empty());
+    }
+}
+
+TEST(Agents, WorkerJoinedByHandRegistersAndLeavesOnSigterm) {
+    const auto folder = test_folder();
+    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0"});
+    ASSERT_FALSE(server.endpoint.empty());
+    auto worker = join(folder, server.endpoint, "by-hand", 2);
+    ASSERT_TRUE(wait_until(
+        [&] { return in_state(server.endpoint, "by-hand", v1::AGENT_STATE_ALIVE); }, startup))
+        << read_text(server.log) << read_text(folder / "by-hand.err");
+    EXPECT_EQ(find(status(server.endpoint), "by-hand")->pipes_size(), 2);
+
+    worker->signal(SIGTERM);
+    const auto exit = worker->wait_for_exit(milliseconds(10000));
+    ASSERT_TRUE(exit) << "tessera-worker join did not stop on SIGTERM";
+    EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0) << read_text(folder / "by-hand.err");
+    // Its leave removes it: sooner than any heartbeat timeout.
+    EXPECT_TRUE(
+        wait_until([&] { return status(server.endpoint).agents_size() == 0; }, milliseconds(2000)));
+    EXPECT_THAT(read_text(server.log), HasSubstr("'by-hand' (agent-1) left"));
+}
+
+TEST(Agents, KilledAgentIsLostWithinTheTimeoutWhileTheOtherStaysAlive) {
+    const auto folder = test_folder();
+    constexpr int timeout_ms = 1500;
+    auto server =
+        start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--heartbeat-interval-ms", "250",
+                              "--heartbeat-timeout-ms", std::to_string(timeout_ms)});
+    ASSERT_FALSE(server.endpoint.empty());
+    auto victim = join(folder, server.endpoint, "victim", 1);
+    auto survivor = join(folder, server.endpoint, "survivor", 1);
+    ASSERT_TRUE(wait_until([&] { return alive(server.endpoint) == 2; }, startup))
+        << read_text(server.log);
+
+    victim->signal(SIGKILL);
+    victim->wait_for_exit(milliseconds(5000));
+    const auto killed = std::chrono::steady_clock::now();
+    // Lost after the timeout plus the server's 100 ms expiry period and the
+    // last heartbeat's age; 2 s more leaves room for a loaded machine.
+    EXPECT_TRUE(
+        wait_until([&] { return in_state(server.endpoint, "victim", v1::AGENT_STATE_LOST); },
+                   milliseconds(timeout_ms + 2000)))
+        << read_text(server.log);
+    EXPECT_GE(std::chrono::steady_clock::now() - killed, milliseconds(timeout_ms - 250))
+        << "lost before its heartbeats could have stopped for the timeout";
+    EXPECT_TRUE(in_state(server.endpoint, "survivor", v1::AGENT_STATE_ALIVE));
+    EXPECT_THAT(read_text(server.log), HasSubstr("'victim' (agent-"));
+    EXPECT_THAT(read_text(server.log), HasSubstr("lost: no message for more than 1500 ms"));
+}
+
+TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
+    const auto folder = test_folder();
+    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0"});
+    ASSERT_FALSE(server.endpoint.empty());
+
+    zmq::context_t context{1};
+    zmq::socket_t peer{context, zmq::socket_type::dealer};
+    peer.set(zmq::sockopt::linger, 0);
+    peer.connect(server.endpoint);
+    peer.send(zmq::str_buffer("\xff\xfe garbage that is no protobuf"));
+    peer.send(zmq::str_buffer("one"), zmq::send_flags::sndmore);
+    peer.send(zmq::str_buffer("two"));
+    peer.send(zmq::buffer(std::string(1 << 20, 'x')));
+    v1::AgentMessage foreign;
+    foreign.set_protocol_version(9);
+    foreign.mutable_registration()->set_name("from-the-future");
+    peer.send(zmq::buffer(foreign.SerializeAsString()));
+
+    // The foreign version is answered with the reason.
+    zmq::pollitem_t items[] = {{peer.handle(), 0, ZMQ_POLLIN, 0}};
+    ASSERT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1) << read_text(server.log);
+    zmq::message_t answer;
+    ASSERT_TRUE(peer.recv(answer));
+    v1::AgentMessage refused;
+    ASSERT_TRUE(refused.ParseFromString(answer.to_string()));
+    EXPECT_EQ(refused.refused().code(), v1::REFUSAL_CODE_PROTOCOL_VERSION);
+    EXPECT_THAT(refused.refused().reason(), HasSubstr("protocol version 9"));
+
+    EXPECT_EQ(status(server.endpoint).agents_size(), 0) << "the server still answers";
+    const auto log = read_text(server.log);
+    EXPECT_THAT(log, HasSubstr("malformed message: 30 bytes that are no tessera.v1.AgentMessage, "
+                               "starting fffe20"));
+    EXPECT_THAT(log, HasSubstr("malformed message: 2 parts (6 bytes), expected 1"));
+    EXPECT_THAT(log, HasSubstr("oversized message: 1048576 bytes, expected at most 65536"));
+    EXPECT_THAT(log, HasSubstr("protocol version 9 is not spoken here"));
+    EXPECT_EQ(server.process->wait_for_exit(milliseconds(0)), std::nullopt) << "still running";
+}
+
+TEST(Agents, ServerSigtermStopsItsLocalWorkers) {
+    const auto folder = test_folder();
+    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
+    ASSERT_FALSE(server.endpoint.empty());
+    ASSERT_TRUE(wait_until([&] { return alive(server.endpoint) == 2; }, startup))
+        << read_text(server.log);
+    const auto workers = children_of(server.process->pid());
+    ASSERT_EQ(workers.size(), 2u);
+
+    server.process->signal(SIGTERM);
+    const auto exit = server.process->wait_for_exit(milliseconds(10000));
+    ASSERT_TRUE(exit) << "tessera-server did not stop on SIGTERM";
+    EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0) << read_text(server.log);
+    for (pid_t worker : workers) {
+        // The server reaped them before it exited: no such process is left.
+        EXPECT_NE(kill(worker, 0), 0) << "local worker " << worker << " outlived its server";
+    }
+    EXPECT_THAT(read_text(server.log), HasSubstr("local worker local-0"));
+    EXPECT_THAT(read_text(server.log), HasSubstr("exited with status 0"));
+}
+
+TEST(Agents, AgentRegistersAgainWithARestartedServer) {
+    const auto folder = test_folder();
+    auto first = start_server(folder, {"--workers", "tcp://127.0.0.1:0"}, "first");
+    ASSERT_FALSE(first.endpoint.empty());
+    auto worker = join(folder, first.endpoint, "faithful", 1);
+    ASSERT_TRUE(wait_until(
+        [&] { return in_state(first.endpoint, "faithful", v1::AGENT_STATE_ALIVE); }, startup))
+        << read_text(first.log);
+
+    first.process->signal(SIGKILL);
+    first.process->wait_for_exit(milliseconds(5000));
+    auto second = start_server(folder, {"--workers", first.endpoint}, "second");
+    ASSERT_EQ(second.endpoint, first.endpoint) << read_text(second.log);
+    EXPECT_TRUE(
+        wait_until([&] { return in_state(second.endpoint, "faithful", v1::AGENT_STATE_ALIVE); },
+                   milliseconds(10000)))
+        << read_text(second.log) << read_text(folder / "faithful.err");
+}
+
+}  // namespace tessera::integration

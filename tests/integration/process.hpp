@@ -1,0 +1,41 @@
+// A child process of a test: started with its output in files, killed
+// (SIGKILL) and reaped when the object goes away, whatever the test did.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace tessera::integration {
+
+class Process {
+public:
+    // Throws std::runtime_error when fork fails; an exec failure shows as
+    // exit status 127.
+    Process(std::vector<std::string> argv, const std::filesystem::path& out,
+            const std::filesystem::path& err);
+    ~Process();
+    Process(const Process&) = delete;
+    Process& operator=(const Process&) = delete;
+
+    pid_t pid() const { return pid_; }
+    void signal(int number) const;
+    // The wait status once it exited, or nothing after `timeout`.
+    std::optional<int> wait_for_exit(std::chrono::milliseconds timeout);
+
+private:
+    pid_t pid_ = -1;
+    std::optional<int> status_;
+};
+
+// A file's whole text (empty when it does not exist yet).
+std::string read_text(const std::filesystem::path& path);
+
+// A folder for one test's files, made empty.
+std::filesystem::path test_folder();
+
+}  // namespace tessera::integration
