@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "plan_command.hpp"
+#include "status_command.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"Tessera: distributed parallel rendering"};
@@ -30,10 +31,21 @@ int main(int argc, char** argv) {
             "WxH"));
     plan_command->add_flag("--json", plan.json, "print the plan as JSON");
 
+    tessera::cli::StatusOptions status;
+    auto* status_command = app.add_subcommand("status", "list a server's agents and their pipes");
+    status_command->fallthrough();
+    status_command->add_option("--server", status.server, "the server's endpoint, tcp://HOST:PORT")
+        ->required();
+    status_command->add_flag("--json", status.json, "print the status as JSON");
+    status_command->add_option("--timeout-ms", status.timeout_ms, "how long to wait for the reply")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+
     CLI11_PARSE(app, argc, argv);
 
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera"));
     spdlog::set_level(spdlog::level::from_str(log_level));
+    if (*status_command) return tessera::cli::run_status(status, std::cout, std::cerr);
     if (!window.empty()) plan.window = tessera::cli::parse_window_size(window);
     return tessera::cli::run_plan(plan, std::cout, std::cerr);
 }

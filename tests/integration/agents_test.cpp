@@ -2,6 +2,7 @@
 // (`tessera-worker join`), the `tessera status` query, and the faults the
 // server must survive.
 #include <gmock/gmock.h>
+#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -247,6 +248,58 @@ TEST(Agents, AgentRegistersAgainWithARestartedServer) {
         wait_until([&] { return in_state(second.endpoint, "faithful", v1::AGENT_STATE_ALIVE); },
                    milliseconds(10000)))
         << read_text(second.log) << read_text(folder / "faithful.err");
+}
+
+// `tessera status` as a user runs it: the table and the JSON.
+TEST(Status, CommandPrintsAgentsAndPipes) {
+    const auto folder = test_folder();
+    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
+    ASSERT_FALSE(server.endpoint.empty());
+    ASSERT_TRUE(wait_until([&] { return alive(server.endpoint) == 2; }, startup))
+        << read_text(server.log);
+
+    Process table({bin + "/tessera", "status", "--server", server.endpoint}, folder / "table.out",
+                  folder / "table.err");
+    auto exit = table.wait_for_exit(milliseconds(10000));
+    ASSERT_TRUE(exit && WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0)
+        << read_text(folder / "table.err");
+    const auto text = read_text(folder / "table.out");
+    EXPECT_THAT(text, HasSubstr("2 agent(s) at " + server.endpoint));
+    EXPECT_THAT(text, ::testing::ContainsRegex("local-0 +agent-[0-9]+ +host [^ ]+ +alive"));
+    EXPECT_THAT(text, ::testing::ContainsRegex("local-1 +agent-[0-9]+ +host [^ ]+ +alive"));
+    EXPECT_THAT(text, HasSubstr("  pipe 0 egl"));
+    EXPECT_THAT(text, HasSubstr(" free"));
+
+    Process json({bin + "/tessera", "status", "--server", server.endpoint, "--json"},
+                 folder / "json.out", folder / "json.err");
+    exit = json.wait_for_exit(milliseconds(10000));
+    ASSERT_TRUE(exit && WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0)
+        << read_text(folder / "json.err");
+    v1::StatusReply reply;
+    ASSERT_TRUE(
+        google::protobuf::util::JsonStringToMessage(read_text(folder / "json.out"), &reply).ok())
+        << read_text(folder / "json.out");
+    ASSERT_EQ(reply.agents_size(), 2);
+    EXPECT_EQ(reply.agents(0).state(), v1::AGENT_STATE_ALIVE);
+    EXPECT_EQ(reply.agents(1).pipes_size(), 1);
+}
+
+TEST(Status, CommandNamesAServerThatDoesNotAnswer) {
+    const auto folder = test_folder();
+    // A ROUTER bound and never read: a free port where nothing answers.
+    zmq::context_t context{1};
+    zmq::socket_t silent{context, zmq::socket_type::router};
+    silent.set(zmq::sockopt::linger, 0);
+    silent.bind("tcp://127.0.0.1:*");
+    const std::string endpoint = silent.get(zmq::sockopt::last_endpoint);
+    Process status_command(
+        {bin + "/tessera", "status", "--server", endpoint, "--timeout-ms", "300"},
+        folder / "status.out", folder / "status.err");
+    const auto exit = status_command.wait_for_exit(milliseconds(10000));
+    ASSERT_TRUE(exit);
+    EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 1);
+    EXPECT_THAT(read_text(folder / "status.err"),
+                HasSubstr("status: no reply from '" + endpoint + "' within 300 ms"));
 }
 
 }  // namespace tessera::integration
