@@ -29,6 +29,8 @@ Process::Process(std::vector<std::string> argv, const std::filesystem::path& out
         if (out_fd < 0 || err_fd < 0) _exit(126);
         dup2(out_fd, STDOUT_FILENO);
         dup2(err_fd, STDERR_FILENO);
+        if (out_fd > STDERR_FILENO) close(out_fd);
+        if (err_fd > STDERR_FILENO) close(err_fd);
         execv(args[0], args.data());
         _exit(127);
     }
