@@ -8,6 +8,7 @@
 #include <exception>
 
 #include "tessera/agent/agent.hpp"
+#include "tessera/agent/pipe_probe.hpp"
 #include "tessera/render/standalone.hpp"
 
 namespace {
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
             spdlog::set_level(spdlog::level::from_str(log_level));
             if (agent.host.empty()) agent.host = tessera::agent::this_host();
             agent.pipes = tessera::agent::host_pipes(pipes, join_backend);
+            if (auto why = tessera::agent::probe(agent.pipes)) spdlog::warn("{}", *why);
             return run_join(agent);
         }
         if (!window.empty()) options.window = tessera::render::parse_window_size(window);
