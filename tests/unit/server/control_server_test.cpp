@@ -1,0 +1,186 @@
+#include "tessera/server/control_server.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+#include <zmq.hpp>
+
+#include "tessera/server/protocol.hpp"
+#include "tessera/server/status_client.hpp"
+
+namespace tessera::server {
+namespace {
+
+namespace v1 = tessera::v1;
+using std::chrono::milliseconds;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+// The server's loop on its own thread, stopped and joined with the test.
+class Serving {
+public:
+    explicit Serving(ControlServerOptions options) : server_(std::move(options)) {
+        thread_ = std::thread([this] { server_.run([this] { return !stop_.load(); }); });
+    }
+    ~Serving() {
+        stop_.store(true);
+        thread_.join();
+    }
+    const std::string& endpoint() const { return server_.endpoint(); }
+
+private:
+    ControlServer server_;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;
+};
+
+// An agent's socket, driven by hand.
+class Peer {
+public:
+    explicit Peer(const std::string& endpoint) {
+        socket_.set(zmq::sockopt::linger, 0);
+        socket_.connect(endpoint);
+    }
+    void send(const std::string& bytes) { socket_.send(zmq::buffer(bytes)); }
+    void send(const v1::AgentMessage& message) { send(encode(message)); }
+    zmq::socket_t& socket() { return socket_; }
+
+    // The server's answer; a failure after 5 s, far beyond a loopback round trip.
+    v1::AgentMessage receive() {
+        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+        v1::AgentMessage message;
+        if (zmq::poll(items, 1, milliseconds(5000)) == 0) {
+            ADD_FAILURE() << "no answer within 5 s";
+            return message;
+        }
+        zmq::message_t part;
+        (void)socket_.recv(part);
+        EXPECT_TRUE(message.ParseFromString(part.to_string()));
+        return message;
+    }
+
+private:
+    zmq::context_t context_{1};
+    zmq::socket_t socket_{context_, zmq::socket_type::dealer};
+};
+
+v1::AgentMessage registration(const std::string& name) {
+    auto message = envelope();
+    message.mutable_registration()->set_name(name);
+    message.mutable_registration()->set_host("vm");
+    message.mutable_registration()->add_pipes()->set_index(0);
+    return message;
+}
+
+TEST(ControlServer, BindsAFreePortAndNamesIt) {
+    ControlServer server(ControlServerOptions{});
+    EXPECT_THAT(server.endpoint(), StartsWith("tcp://127.0.0.1:"));
+    EXPECT_NE(server.endpoint(), "tcp://127.0.0.1:0");
+}
+
+TEST(ControlServer, BindFailureNamesTheEndpoint) {
+    ControlServer first(ControlServerOptions{});
+    ControlServerOptions options;
+    options.endpoint = first.endpoint();
+    try {
+        ControlServer second(options);
+        FAIL() << "bound a port that is taken";
+    } catch (const std::runtime_error& e) {
+        EXPECT_THAT(e.what(), HasSubstr("cannot bind '" + first.endpoint() + "'"));
+    }
+}
+
+TEST(ControlServer, RegisterIsAnsweredWithTheIdAndHeartbeatInterval) {
+    ControlServerOptions options;
+    options.heartbeat_interval = milliseconds(250);
+    Serving serving(options);
+    Peer peer(serving.endpoint());
+    peer.send(registration("a"));
+    const auto answer = peer.receive();
+    ASSERT_TRUE(answer.has_registered()) << answer.DebugString();
+    EXPECT_EQ(answer.registered().agent_id(), "agent-1");
+    EXPECT_EQ(answer.registered().heartbeat_interval_ms(), 250u);
+    EXPECT_EQ(answer.protocol_version(), protocol_version);
+
+    const auto status = query_status(serving.endpoint(), milliseconds(5000));
+    ASSERT_EQ(status.agents_size(), 1);
+    EXPECT_EQ(status.agents(0).name(), "a");
+    EXPECT_EQ(status.agents(0).state(), v1::AGENT_STATE_ALIVE);
+}
+
+TEST(ControlServer, InvalidRegistrationIsRefusedWithItsFault) {
+    Serving serving(ControlServerOptions{});
+    Peer peer(serving.endpoint());
+    auto message = registration("a");
+    message.mutable_registration()->clear_pipes();
+    peer.send(message);
+    const auto answer = peer.receive();
+    EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_INVALID_REGISTRATION);
+    EXPECT_THAT(answer.refused().reason(), HasSubstr("no pipes"));
+}
+
+TEST(ControlServer, HeartbeatOfAnUnknownAgentAsksForARegister) {
+    Serving serving(ControlServerOptions{});
+    Peer peer(serving.endpoint());
+    auto heartbeat = envelope();
+    heartbeat.mutable_heartbeat()->set_agent_id("agent-41");
+    peer.send(heartbeat);
+    const auto answer = peer.receive();
+    EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_UNKNOWN_AGENT);
+    EXPECT_THAT(answer.refused().reason(), HasSubstr("'agent-41'"));
+}
+
+TEST(ControlServer, AnotherVersionIsRefusedWithTheReason) {
+    Serving serving(ControlServerOptions{});
+    Peer peer(serving.endpoint());
+    auto message = registration("a");
+    message.set_protocol_version(protocol_version + 1);
+    peer.send(message);
+    const auto answer = peer.receive();
+    EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_PROTOCOL_VERSION);
+    EXPECT_THAT(answer.refused().reason(), HasSubstr("this server speaks version 1"));
+}
+
+TEST(ControlServer, GarbageMultipartAndOversizedAreDroppedAndItKeepsServing) {
+    ControlServerOptions options;
+    options.max_message_bytes = 1024;
+    Serving serving(options);
+    Peer peer(serving.endpoint());
+    peer.send("\x08\xff\xff garbage");
+    peer.socket().send(zmq::str_buffer("a"), zmq::send_flags::sndmore);
+    peer.socket().send(zmq::str_buffer("b"));
+    peer.send(std::string(4096, '\x01'));
+    peer.send(registration("still-here"));
+    const auto answer = peer.receive();
+    EXPECT_TRUE(answer.has_registered()) << "the first answer is to the valid register";
+}
+
+TEST(ControlServer, SilentAgentIsLostAfterTheTimeout) {
+    ControlServerOptions options;
+    options.heartbeat_interval = milliseconds(50);
+    options.heartbeat_timeout = milliseconds(200);
+    Serving serving(options);
+    Peer peer(serving.endpoint());
+    peer.send(registration("quiet"));
+    ASSERT_TRUE(peer.receive().has_registered());
+    // Real time here: 200 ms of silence plus the loop's 100 ms expiry
+    // period; polled for 5 s so that a loaded machine does not fail it.
+    bool lost = false;
+    for (int i = 0; i < 100 && !lost; ++i) {
+        std::this_thread::sleep_for(milliseconds(50));
+        const auto status = query_status(serving.endpoint(), milliseconds(5000));
+        lost = status.agents_size() == 1 && status.agents(0).state() == v1::AGENT_STATE_LOST;
+    }
+    EXPECT_TRUE(lost);
+}
+
+TEST(ControlServer, WildcardEndpointsAreReachedOnLoopback) {
+    EXPECT_EQ(connectable("tcp://0.0.0.0:5555"), "tcp://127.0.0.1:5555");
+    EXPECT_EQ(connectable("tcp://*:5555"), "tcp://127.0.0.1:5555");
+    EXPECT_EQ(connectable("tcp://10.0.0.2:5555"), "tcp://10.0.0.2:5555");
+}
+
+}  // namespace
+}  // namespace tessera::server
