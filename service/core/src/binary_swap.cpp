@@ -4,6 +4,7 @@
 #include <bit>
 #include <utility>
 
+#include "compositing_children.hpp"
 #include "tessera/core/config_error.hpp"
 
 namespace tessera::core {
@@ -30,41 +31,6 @@ struct Stripe {
         return lower ? Stripe{bottom, middle()} : Stripe{middle(), top};
     }
 };
-
-Frame frame_named(std::string name, const SourceLocation& where) {
-    Frame frame;
-    frame.name = std::move(name);
-    frame.where = where;
-    return frame;
-}
-
-// Which children draw on the compound's own channel; refuses what the rounds
-// cannot route.
-std::vector<bool> check_children(const Compound& parent, const std::optional<ChannelRef>& channel) {
-    const std::size_t n = parent.children.size();
-    if (n == 0) {
-        throw ConfigError(parent.where, "compositing binary_swap needs child compounds");
-    }
-    std::vector<bool> on_parent_channel(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const Compound& child = parent.children[i];
-        if (child.viewport) {
-            throw UnsupportedError(child.where, "viewport on a child of compositing binary_swap");
-        }
-        on_parent_channel[i] = !child.channel || child.channel == channel;
-        for (std::size_t k = 0; k < i; ++k) {
-            const bool same = on_parent_channel[i] ? on_parent_channel[k]
-                                                   : parent.children[k].channel == child.channel;
-            if (same) {
-                throw ConfigError(child.where,
-                                  "compositing binary_swap needs one channel per child: children " +
-                                      std::to_string(k) + " and " + std::to_string(i) +
-                                      " share one");
-            }
-        }
-    }
-    return on_parent_channel;
-}
 
 // Children 0 .. 2 * folded - 1 pair up for the fold; the others take part
 // in the rounds alone. Rank v of the rounds is the child `child(v)`.
@@ -120,7 +86,8 @@ std::string binary_swap_tile(const std::string& path, std::size_t child) {
 std::vector<std::size_t> expand_binary_swap(Compound& parent,
                                             const std::optional<ChannelRef>& channel,
                                             const std::string& path) {
-    const std::vector<bool> on_parent_channel = check_children(parent, channel);
+    const std::vector<bool> on_parent_channel =
+        children_on_parent_channel(parent, channel, "binary_swap");
     std::vector<Range> ranges;
     for (const Compound& child : parent.children) ranges.push_back(child.range.value_or(Range{}));
     const Ranks ranks(parent.children.size(), std::move(ranges));

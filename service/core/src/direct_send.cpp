@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "binary_swap.hpp"
+#include "compositing_children.hpp"
 #include "tessera/core/config_error.hpp"
 
 namespace tessera::core {
@@ -17,38 +18,12 @@ Viewport stripe(std::size_t tile, std::size_t tiles) {
     return {0, start, 1, end - start};
 }
 
-Frame frame_named(std::string name, const SourceLocation& where) {
-    Frame frame;
-    frame.name = std::move(name);
-    frame.where = where;
-    return frame;
-}
-
 // Returns the indices of the children that moved under a new compound.
 std::vector<std::size_t> expand_here(Compound& parent, const std::optional<ChannelRef>& channel,
                                      const std::string& path) {
     const std::size_t tiles = parent.children.size();
-    if (tiles == 0) {
-        throw ConfigError(parent.where, "compositing direct_send needs child compounds");
-    }
-    std::vector<bool> on_parent_channel(tiles);
-    for (std::size_t i = 0; i < tiles; ++i) {
-        const Compound& child = parent.children[i];
-        if (child.viewport) {
-            throw UnsupportedError(child.where, "viewport on a child of compositing direct_send");
-        }
-        on_parent_channel[i] = !child.channel || child.channel == channel;
-        for (std::size_t k = 0; k < i; ++k) {
-            const bool same = on_parent_channel[i] ? on_parent_channel[k]
-                                                   : parent.children[k].channel == child.channel;
-            if (same) {
-                throw ConfigError(child.where,
-                                  "compositing direct_send needs one channel per child: children " +
-                                      std::to_string(k) + " and " + std::to_string(i) +
-                                      " share one");
-            }
-        }
-    }
+    const std::vector<bool> on_parent_channel =
+        children_on_parent_channel(parent, channel, "direct_send");
 
     std::vector<Frame> parent_inputs;
     std::vector<std::size_t> moved;
