@@ -1,10 +1,11 @@
 #include "tessera/core/frustum.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "number_text.hpp"
 
 namespace tessera::core {
 
@@ -21,20 +22,11 @@ bool finite(const Vec3& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
-std::string text(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
-std::string text(const Vec3& v) {
-    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]";
-}
-std::string text(const Viewport& v) {
-    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.w) + " " + text(v.h) + "]";
-}
-std::string text(const Wall& w) {
-    return "{bottom_left " + text(w.bottom_left) + " bottom_right " + text(w.bottom_right) +
-           " top_left " + text(w.top_left) + "}";
+using detail::number_text;
+
+std::string number_text(const Wall& w) {
+    return "{bottom_left " + number_text(w.bottom_left) + " bottom_right " +
+           number_text(w.bottom_right) + " top_left " + number_text(w.top_left) + "}";
 }
 
 bool finite(const Viewport& v) {
@@ -66,9 +58,10 @@ Wall wall_of(const Projection& projection) {
         !std::isfinite(projection.distance) || !(projection.distance > 0) || !(fov[0] > 0) ||
         !(fov[0] < 180) || !(fov[1] > 0) || !(fov[1] < 180)) {
         throw std::invalid_argument(
-            "wall_of: projection {origin " + text(projection.origin) + " distance " +
-            text(projection.distance) + " fov [" + text(fov[0]) + " " + text(fov[1]) + "] hpr " +
-            text(projection.hpr) + "}; expected distance > 0 and fov angles in (0 180)");
+            "wall_of: projection {origin " + number_text(projection.origin) + " distance " +
+            number_text(projection.distance) + " fov [" + number_text(fov[0]) + " " +
+            number_text(fov[1]) + "] hpr " + number_text(projection.hpr) +
+            "}; expected distance > 0 and fov angles in (0 180)");
     }
     const double half_width = projection.distance * std::tan(fov[0] * std::numbers::pi / 360);
     const double half_height = projection.distance * std::tan(fov[1] * std::numbers::pi / 360);
@@ -89,7 +82,7 @@ Wall wall_of(const Projection& projection) {
 
 Wall sub_wall(const Wall& wall, const Viewport& fraction) {
     if (!finite(fraction)) {
-        throw std::invalid_argument("sub_wall: viewport " + text(fraction) +
+        throw std::invalid_argument("sub_wall: viewport " + number_text(fraction) +
                                     "; expected finite values");
     }
     Wall part = wall;
@@ -101,8 +94,8 @@ Wall sub_wall(const Wall& wall, const Viewport& fraction) {
 
 EyeFrustum eye_frustum(const Wall& wall, const Vec3& eye, double near, double far) {
     if (!std::isfinite(near) || !std::isfinite(far) || !(near > 0) || !(far > near)) {
-        throw std::invalid_argument("eye_frustum: near " + text(near) + " far " + text(far) +
-                                    "; expected finite 0 < near < far");
+        throw std::invalid_argument("eye_frustum: near " + number_text(near) + " far " +
+                                    number_text(far) + "; expected finite 0 < near < far");
     }
     const Vec3 u = minus(wall.bottom_right, wall.bottom_left);
     const Vec3 v = minus(wall.top_left, wall.bottom_left);
@@ -110,15 +103,15 @@ EyeFrustum eye_frustum(const Wall& wall, const Vec3& eye, double near, double fa
     const double side = std::sqrt(dot(v, v));
     if (!finite(u) || !finite(v) || !(width > 0) || !(side > 0) || !std::isfinite(width) ||
         !std::isfinite(side)) {
-        throw std::invalid_argument("eye_frustum: wall " + text(wall) +
+        throw std::invalid_argument("eye_frustum: wall " + number_text(wall) +
                                     "; expected finite corners spanning a non-empty rectangle");
     }
     const Vec3 x = scaled(u, 1 / width);
     const double along = dot(x, v);
     if (std::abs(along) > max_skew * side) {
-        throw std::invalid_argument("eye_frustum: wall " + text(wall) +
-                                    " is not a rectangle (edges at cos " + text(along / side) +
-                                    "); expected a right angle at bottom_left");
+        throw std::invalid_argument(
+            "eye_frustum: wall " + number_text(wall) + " is not a rectangle (edges at cos " +
+            number_text(along / side) + "); expected a right angle at bottom_left");
     }
     const Vec3 up = minus(v, scaled(x, along));
     const double height = std::sqrt(dot(up, up));
@@ -126,32 +119,33 @@ EyeFrustum eye_frustum(const Wall& wall, const Vec3& eye, double near, double fa
     const Vec3 z = cross(x, y);
 
     if (!finite(eye)) {
-        throw std::invalid_argument("eye_frustum: eye " + text(eye) + "; expected finite");
+        throw std::invalid_argument("eye_frustum: eye " + number_text(eye) + "; expected finite");
     }
     const Vec3 offset = minus(eye, wall.bottom_left);
     const double ex = dot(x, offset);
     const double ey = dot(y, offset);
     const double distance = dot(z, offset);
     if (!(distance > 0)) {
-        throw std::domain_error("eye_frustum: eye " + text(eye) + " is " + text(distance) +
-                                " m from the plane of wall " + text(wall) +
+        throw std::domain_error("eye_frustum: eye " + number_text(eye) + " is " +
+                                number_text(distance) + " m from the plane of wall " +
+                                number_text(wall) +
                                 "; expected it in front of the wall (distance > 0)");
     }
     const double ratio = near / distance;
 
     EyeFrustum result;
-    result.frustum = {-ex * ratio, (width - ex) * ratio, -ey * ratio, (height - ey) * ratio,
-                      near, far};
-    result.view_matrix = {x.x, y.x, z.x, 0,  //
-                          x.y, y.y, z.y, 0,  //
-                          x.z, y.z, z.z, 0,  //
+    result.frustum = {-ex * ratio, (width - ex) * ratio, -ey * ratio, (height - ey) * ratio, near,
+                      far};
+    result.view_matrix = {x.x,          y.x,          z.x,          0,  //
+                          x.y,          y.y,          z.y,          0,  //
+                          x.z,          y.z,          z.z,          0,  //
                           -dot(x, eye), -dot(y, eye), -dot(z, eye), 1};
     return result;
 }
 
 PlanFrustum sub_frustum(const PlanFrustum& parent, const Viewport& fraction) {
     if (!finite(fraction)) {
-        throw std::invalid_argument("sub_frustum: viewport " + text(fraction) +
+        throw std::invalid_argument("sub_frustum: viewport " + number_text(fraction) +
                                     "; expected finite values");
     }
     return {lerp(parent.left, parent.right, fraction.x),
@@ -184,7 +178,7 @@ PlanFrustum sub_frustum(const PlanFrustum& parent, const PixelViewport& parent_p
 
 Vec3 eye_position(Eye eye, double eye_base, const Matrix4& head) {
     if (!std::isfinite(eye_base) || eye_base < 0) {
-        throw std::invalid_argument("eye_position: eye_base " + text(eye_base) +
+        throw std::invalid_argument("eye_position: eye_base " + number_text(eye_base) +
                                     "; expected a finite distance >= 0 in meters");
     }
     switch (eye) {
@@ -195,8 +189,7 @@ Vec3 eye_position(Eye eye, double eye_base, const Matrix4& head) {
         case Eye::right:
             return transform_point(head, {eye_base / 2, 0, 0});
     }
-    throw std::invalid_argument("eye_position: eye value " +
-                                std::to_string(static_cast<int>(eye)) +
+    throw std::invalid_argument("eye_position: eye value " + std::to_string(static_cast<int>(eye)) +
                                 "; expected one of cyclop, left, right");
 }
 

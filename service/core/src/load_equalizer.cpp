@@ -1,12 +1,12 @@
 #include "tessera/core/load_equalizer.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <utility>
 
+#include "number_text.hpp"
 #include "tessera/core/initial_splits.hpp"
 #include "tessera/core/tiling.hpp"
 
@@ -32,17 +32,11 @@ constexpr double zero_time_share = 1e-3;
 // within a few model steps, themselves the size of the noise.
 constexpr double secant_reach = 3;
 
-std::string text(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
+using detail::number_text;
 
-std::string text(const Viewport& v) {
-    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.w) + " " + text(v.h) + "]";
+std::string number_text(const Range& r) {
+    return "[" + number_text(r.start) + " " + number_text(r.end) + "]";
 }
-
-std::string text(const Range& r) { return "[" + text(r.start) + " " + text(r.end) + "]"; }
 
 bool is_db(Mode mode) { return mode == Mode::db; }
 
@@ -128,7 +122,7 @@ std::optional<std::string> unusable(std::span<const LoadSample> samples, std::si
     for (std::size_t i = 0; i < samples.size(); ++i) {
         const double time = samples[i].time;
         if (!std::isfinite(time) || time < 0) {
-            return "child " + std::to_string(i) + ": time " + text(time) +
+            return "child " + std::to_string(i) + ": time " + number_text(time) +
                    "; expected a finite time >= 0";
         }
         total += time;
@@ -141,7 +135,7 @@ std::optional<std::string> unusable(std::span<const LoadSample> samples, std::si
             const Range& r = samples[i].range;
             if (!(std::isfinite(r.start) && std::isfinite(r.end) && r.start >= -edge_tolerance &&
                   r.end <= 1 + edge_tolerance && r.end > r.start)) {
-                return "child " + std::to_string(i) + ": range " + text(r) +
+                return "child " + std::to_string(i) + ": range " + number_text(r) +
                        "; expected a non-empty range in [0 1]";
             }
             ranges.push_back(r);
@@ -151,7 +145,7 @@ std::optional<std::string> unusable(std::span<const LoadSample> samples, std::si
         double edge = 0;
         for (const Range& r : ranges) {
             if (std::abs(r.start - edge) > edge_tolerance) {
-                return "ranges drawn leave a gap or overlap at " + text(edge);
+                return "ranges drawn leave a gap or overlap at " + number_text(edge);
             }
             edge = r.end;
         }
@@ -165,7 +159,7 @@ std::optional<std::string> unusable(std::span<const LoadSample> samples, std::si
               std::isfinite(v.h) && v.w > 0 && v.h > 0 && v.x >= -edge_tolerance &&
               v.y >= -edge_tolerance && v.x + v.w <= 1 + edge_tolerance &&
               v.y + v.h <= 1 + edge_tolerance)) {
-            return "child " + std::to_string(i) + ": viewport " + text(v) +
+            return "child " + std::to_string(i) + ": viewport " + number_text(v) +
                    "; expected a non-empty viewport in [0 1]";
         }
         area += v.w * v.h;
@@ -179,7 +173,7 @@ std::optional<std::string> unusable(std::span<const LoadSample> samples, std::si
         }
     }
     if (std::abs(area - 1) > edge_tolerance * static_cast<double>(samples.size())) {
-        return "viewports drawn cover " + text(area) + " of the compound; expected 1";
+        return "viewports drawn cover " + number_text(area) + " of the compound; expected 1";
     }
     return std::nullopt;
 }
@@ -351,15 +345,15 @@ std::vector<Box> current_tiles(const EqualizerSplit& current, const SplitLayout&
             if (!(std::isfinite(r.start) && std::isfinite(r.end) && r.end > r.start) ||
                 std::abs(r.start - edge) > edge_tolerance) {
                 throw std::invalid_argument("load equalizer: current range " + std::to_string(i) +
-                                            " is " + text(r) + "; expected it to start at " +
-                                            text(edge) + " and not be empty");
+                                            " is " + number_text(r) + "; expected it to start at " +
+                                            number_text(edge) + " and not be empty");
             }
             edge = r.end;
             tiles[i] = {i == 0 ? 0 : tiles[i - 1].x1, 0, i + 1 == n ? 1 : r.end, 1};
         }
         if (std::abs(edge - 1) > edge_tolerance) {
-            throw std::invalid_argument("load equalizer: current ranges end at " + text(edge) +
-                                        "; expected 1");
+            throw std::invalid_argument("load equalizer: current ranges end at " +
+                                        number_text(edge) + "; expected 1");
         }
         return tiles;
     }
@@ -389,8 +383,8 @@ std::vector<Box> current_tiles(const EqualizerSplit& current, const SplitLayout&
         if (relaid[i] != tiles[i]) {
             throw std::invalid_argument(
                 "load equalizer: current viewport " + std::to_string(i) + " " +
-                text(current.viewports[i]) + " is not where the layout of " + std::to_string(n) +
-                " children puts it; expected the tiling initial_split gives");
+                number_text(current.viewports[i]) + " is not where the layout of " +
+                std::to_string(n) + " children puts it; expected the tiling initial_split gives");
         }
     }
     return tiles;
@@ -398,14 +392,14 @@ std::vector<Box> current_tiles(const EqualizerSplit& current, const SplitLayout&
 
 void check_settings(const LoadEqualizerSettings& s, std::size_t children) {
     if (!(s.damping >= 0 && s.damping <= 1)) {
-        throw std::invalid_argument("load equalizer: damping " + text(s.damping) +
+        throw std::invalid_argument("load equalizer: damping " + number_text(s.damping) +
                                     "; expected a value in [0 1]");
     }
     if (is_db(s.mode)) {
         if (static_cast<double>(children) * minimum_range > 1) {
             throw std::invalid_argument("load equalizer: " + std::to_string(children) +
                                         " children do not fit [0 1] in ranges of at least " +
-                                        text(minimum_range));
+                                        number_text(minimum_range));
         }
         return;
     }

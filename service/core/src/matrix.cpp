@@ -1,10 +1,11 @@
 #include "tessera/core/matrix.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "number_text.hpp"
 
 namespace tessera::core {
 
@@ -17,16 +18,7 @@ Vec3 cross(const Vec3& a, const Vec3& b) {
 }
 Vec3 scaled(const Vec3& a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 
-// Shortest text that reads back as the same double, so a message shows the
-// value that failed, not a rounded neighbour.
-std::string text(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
-std::string text(const Vec3& v) {
-    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.z) + "]";
-}
+using detail::number_text;
 
 }  // namespace
 
@@ -61,7 +53,8 @@ Matrix4 translation(const Vec3& offset) {
 Matrix4 rotation(const Vec3& axis, double degrees) {
     const double length = std::sqrt(dot(axis, axis));
     if (!(length > 0) || !std::isfinite(length) || !std::isfinite(degrees)) {
-        throw std::invalid_argument("rotation: axis " + text(axis) + " by " + text(degrees) +
+        throw std::invalid_argument("rotation: axis " + number_text(axis) + " by " +
+                                    number_text(degrees) +
                                     " degrees; expected a finite non-zero axis and angle");
     }
     const Vec3 n = scaled(axis, 1 / length);
@@ -70,18 +63,31 @@ Matrix4 rotation(const Vec3& axis, double degrees) {
     const double s = std::sin(radians);
     const double t = 1 - c;
     // Rodrigues' formula, written column by column.
-    return {t * n.x * n.x + c,       t * n.x * n.y + s * n.z, t * n.x * n.z - s * n.y, 0,
-            t * n.x * n.y - s * n.z, t * n.y * n.y + c,       t * n.y * n.z + s * n.x, 0,
-            t * n.x * n.z + s * n.y, t * n.y * n.z - s * n.x, t * n.z * n.z + c,       0,
-            0,                       0,                       0,                       1};
+    return {t * n.x * n.x + c,
+            t * n.x * n.y + s * n.z,
+            t * n.x * n.z - s * n.y,
+            0,
+            t * n.x * n.y - s * n.z,
+            t * n.y * n.y + c,
+            t * n.y * n.z + s * n.x,
+            0,
+            t * n.x * n.z + s * n.y,
+            t * n.y * n.z - s * n.x,
+            t * n.z * n.z + c,
+            0,
+            0,
+            0,
+            0,
+            1};
 }
 
 Matrix4 look_at(const Vec3& position, const Vec3& focal_point, const Vec3& view_up) {
     const Vec3 forward = minus(focal_point, position);
     const double distance = std::sqrt(dot(forward, forward));
     if (!(distance > 0) || !std::isfinite(distance)) {
-        throw std::invalid_argument("look_at: position " + text(position) + " and focal point " +
-                                    text(focal_point) + "; expected two distinct finite points");
+        throw std::invalid_argument("look_at: position " + number_text(position) +
+                                    " and focal point " + number_text(focal_point) +
+                                    "; expected two distinct finite points");
     }
     const Vec3 f = scaled(forward, 1 / distance);
     const Vec3 side = cross(f, view_up);
@@ -90,26 +96,39 @@ Matrix4 look_at(const Vec3& position, const Vec3& focal_point, const Vec3& view_
     // direction leaves the camera's roll to rounding noise.
     const double up_length = std::sqrt(dot(view_up, view_up));
     if (!(side_length > 1e-12 * up_length) || !std::isfinite(side_length)) {
-        throw std::invalid_argument("look_at: view up " + text(view_up) +
-                                    " is parallel to the view direction " + text(f) +
+        throw std::invalid_argument("look_at: view up " + number_text(view_up) +
+                                    " is parallel to the view direction " + number_text(f) +
                                     "; expected a finite up vector not parallel to it");
     }
     const Vec3 s = scaled(side, 1 / side_length);
     const Vec3 u = cross(s, f);
-    return {s.x, u.x, -f.x, 0,  //
-            s.y, u.y, -f.y, 0,  //
-            s.z, u.z, -f.z, 0,  //
-            -dot(s, position), -dot(u, position), dot(f, position), 1};
+    return {s.x,
+            u.x,
+            -f.x,
+            0,  //
+            s.y,
+            u.y,
+            -f.y,
+            0,  //
+            s.z,
+            u.z,
+            -f.z,
+            0,  //
+            -dot(s, position),
+            -dot(u, position),
+            dot(f, position),
+            1};
 }
 
 Matrix4 projection_matrix(const PlanFrustum& f) {
     const bool finite = std::isfinite(f.left) && std::isfinite(f.right) &&
-                        std::isfinite(f.bottom) && std::isfinite(f.top) &&
-                        std::isfinite(f.near) && std::isfinite(f.far);
+                        std::isfinite(f.bottom) && std::isfinite(f.top) && std::isfinite(f.near) &&
+                        std::isfinite(f.far);
     if (!finite || !(f.near > 0) || !(f.far > f.near) || f.left == f.right || f.bottom == f.top) {
-        throw std::invalid_argument("projection_matrix: frustum [" + text(f.left) + " " +
-                                    text(f.right) + " " + text(f.bottom) + " " + text(f.top) +
-                                    " " + text(f.near) + " " + text(f.far) +
+        throw std::invalid_argument("projection_matrix: frustum [" + number_text(f.left) + " " +
+                                    number_text(f.right) + " " + number_text(f.bottom) + " " +
+                                    number_text(f.top) + " " + number_text(f.near) + " " +
+                                    number_text(f.far) +
                                     "]; expected finite values with 0 < near < far, "
                                     "left != right, bottom != top");
     }

@@ -1,11 +1,12 @@
 #include "tessera/core/tiling.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+
+#include "number_text.hpp"
 
 namespace tessera::core {
 
@@ -15,19 +16,11 @@ namespace {
 // is exact.
 constexpr std::int64_t grid_steps = 100'000'000;
 
-std::string text(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
+using detail::number_text;
 
-std::string text(const Viewport& v) {
-    return "[" + text(v.x) + " " + text(v.y) + " " + text(v.w) + " " + text(v.h) + "]";
-}
-
-std::string text(const PixelViewport& v) {
-    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) +
-           " " + std::to_string(v.h) + "]";
+std::string number_text(const PixelViewport& v) {
+    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) + " " +
+           std::to_string(v.h) + "]";
 }
 
 std::int64_t snapped(double edge) { return std::llround(edge * static_cast<double>(grid_steps)); }
@@ -45,11 +38,11 @@ PixelViewport apply_viewport(const PixelViewport& parent, const Viewport& fracti
     const bool finite = std::isfinite(fraction.x) && std::isfinite(fraction.y) &&
                         std::isfinite(fraction.w) && std::isfinite(fraction.h);
     if (!finite || fraction.w < 0 || fraction.h < 0) {
-        throw std::invalid_argument("apply_viewport: viewport " + text(fraction) +
+        throw std::invalid_argument("apply_viewport: viewport " + number_text(fraction) +
                                     "; expected finite values with w, h >= 0");
     }
     if (parent.w < 0 || parent.h < 0) {
-        throw std::invalid_argument("apply_viewport: parent pixel viewport " + text(parent) +
+        throw std::invalid_argument("apply_viewport: parent pixel viewport " + number_text(parent) +
                                     "; expected w, h >= 0");
     }
     const std::int64_t x0 = snapped(fraction.x);
@@ -57,7 +50,7 @@ PixelViewport apply_viewport(const PixelViewport& parent, const Viewport& fracti
     const std::int64_t y0 = snapped(fraction.y);
     const std::int64_t y1 = snapped(fraction.y + fraction.h);
     if (x0 < 0 || y0 < 0 || x1 > grid_steps || y1 > grid_steps) {
-        throw std::invalid_argument("apply_viewport: viewport " + text(fraction) +
+        throw std::invalid_argument("apply_viewport: viewport " + number_text(fraction) +
                                     " reaches outside its parent; expected edges in [0 1]");
     }
     const int left = pixel_edge(x0, parent.w);
@@ -68,8 +61,8 @@ PixelViewport apply_viewport(const PixelViewport& parent, const Viewport& fracti
 
 Viewport relative_viewport(const PixelViewport& outer, const PixelViewport& inner) {
     if (outer.empty()) {
-        throw std::invalid_argument("relative_viewport: outer pixel viewport " + text(outer) +
-                                    " is empty; expected w, h > 0");
+        throw std::invalid_argument("relative_viewport: outer pixel viewport " +
+                                    number_text(outer) + " is empty; expected w, h > 0");
     }
     const double w = outer.w;
     const double h = outer.h;
@@ -78,7 +71,7 @@ Viewport relative_viewport(const PixelViewport& outer, const PixelViewport& inne
 
 Viewport relative_viewport(const Viewport& outer, const Viewport& inner) {
     if (!(outer.w > 0) || !(outer.h > 0) || !std::isfinite(outer.w) || !std::isfinite(outer.h)) {
-        throw std::invalid_argument("relative_viewport: outer viewport " + text(outer) +
+        throw std::invalid_argument("relative_viewport: outer viewport " + number_text(outer) +
                                     "; expected finite w, h > 0");
     }
     return {(inner.x - outer.x) / outer.w, (inner.y - outer.y) / outer.h, inner.w / outer.w,
