@@ -6,7 +6,7 @@ add_library(tessera_cli STATIC ${tessera_cli_sources})
 target_include_directories(tessera_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_cli
   PUBLIC tessera_core
-  PRIVATE tessera_server nlohmann_json::nlohmann_json spdlog::spdlog tessera_warnings)
+  PRIVATE tessera_server tessera_api nlohmann_json::nlohmann_json spdlog::spdlog tessera_warnings)
 
 add_executable(tessera main.cpp)
 target_link_libraries(tessera PRIVATE tessera_cli CLI11::CLI11 spdlog::spdlog tessera_warnings)

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "plan_command.hpp"
+#include "session_command.hpp"
 #include "status_command.hpp"
 
 int main(int argc, char** argv) {
@@ -41,11 +42,62 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
 
+    tessera::cli::SubmitOptions submit;
+    auto* submit_command =
+        app.add_subcommand("submit", "open a session on a server; prints its id");
+    submit_command->add_option("CONFIG", submit.config, "the .eqc config file")->required();
+    submit_command->add_option("--scene", submit.scene, "the scene file (JSON)")->required();
+    submit_command->add_option("--server", submit.server, "the server's endpoint, tcp://HOST:PORT")
+        ->required();
+    submit_command->add_option("--camera", submit.camera, "a camera preset of the scene");
+    submit_command->add_option("--window", submit.window, "make every window WxH pixels");
+    submit_command->add_option("--codec", submit.color_codec,
+                               "codec of output frames' color: raw, rle, lz4, zstd:L, jpeg:Q");
+    submit_command->add_option("--depth-codec", submit.depth_codec,
+                               "codec of their depth: raw, depth24+lz4, depth16+zstd:3, ...");
+    submit_command->add_option("--latency", submit.latency,
+                               "frames under way at once beyond the current one (config latency)");
+    submit_command->add_flag("--continuous", submit.continuous,
+                             "render frame after frame instead of on demand");
+    submit_command->add_option("--orbit", submit.orbit_degrees,
+                               "continuous: degrees the camera orbits per frame");
+    submit_command->add_option("--timeout-ms", submit.timeout_ms, "how long to wait for the reply")
+        ->check(CLI::PositiveNumber);
+
+    tessera::cli::FrameOptions frame;
+    auto* frame_command = app.add_subcommand("frame", "write a session's latest frame as PNG");
+    frame_command->add_option("SESSION", frame.session, "the session id")->required();
+    frame_command->add_option("--server", frame.server, "the server's endpoint, tcp://HOST:PORT")
+        ->required();
+    frame_command->add_option("-o,--out", frame.out, "the PNG file to write")->required();
+    frame_command->add_option("--after", frame.after, "wait for a frame newer than this one");
+    frame_command->add_option("--destination", frame.destination, "the destination's index");
+    frame_command->add_option("--timeout-ms", frame.timeout_ms, "how long to wait for the frame")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+
+    tessera::cli::SessionsOptions sessions;
+    auto* sessions_command = app.add_subcommand("sessions", "list a server's sessions");
+    sessions_command
+        ->add_option("--server", sessions.server, "the server's endpoint, tcp://HOST:PORT")
+        ->required();
+    sessions_command->add_flag("--json", sessions.json, "print them as JSON");
+
+    tessera::cli::SessionsOptions close;
+    auto* close_command = app.add_subcommand("close", "close a session and free its pipes");
+    close_command->add_option("SESSION", close.session, "the session id")->required();
+    close_command->add_option("--server", close.server, "the server's endpoint, tcp://HOST:PORT")
+        ->required();
+
     CLI11_PARSE(app, argc, argv);
 
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera"));
     spdlog::set_level(spdlog::level::from_str(log_level));
     if (*status_command) return tessera::cli::run_status(status, std::cout, std::cerr);
+    if (*submit_command) return tessera::cli::run_submit(submit, std::cout, std::cerr);
+    if (*frame_command) return tessera::cli::run_frame(frame, std::cout, std::cerr);
+    if (*sessions_command) return tessera::cli::run_sessions(sessions, std::cout, std::cerr);
+    if (*close_command) return tessera::cli::run_close(close, std::cout, std::cerr);
     if (!window.empty()) plan.window = tessera::cli::parse_window_size(window);
     return tessera::cli::run_plan(plan, std::cout, std::cerr);
 }

@@ -1,13 +1,15 @@
 # tessera_server: the resource inventory and placement (pure), the control
 # socket agents join and the CLI queries, the local agents it starts.
 pkg_check_modules(TESSERA_SERVER_ZMQ REQUIRED IMPORTED_TARGET libzmq)
+pkg_check_modules(TESSERA_SERVER_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
 target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
-  PUBLIC tessera_core tessera_api
-  PRIVATE PkgConfig::TESSERA_SERVER_ZMQ spdlog::spdlog tessera_warnings)
+  PUBLIC tessera_core tessera_api tessera_composite
+  PRIVATE tessera_scene tessera_transport PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
+          PkgConfig::tessera_codec_libs spdlog::spdlog tessera_warnings)
 
 add_executable(tessera-server main.cpp)
 target_link_libraries(tessera-server PRIVATE tessera_server CLI11::CLI11 spdlog::spdlog tessera_warnings)

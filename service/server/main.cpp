@@ -33,6 +33,16 @@ int main(int argc, char** argv) {
     int local_workers = 0;
     app.add_option("--local-workers", local_workers, "agents to start on this host")
         ->check(CLI::NonNegativeNumber);
+    int local_pipes = 1;
+    app.add_option("--local-pipes", local_pipes, "pipes of each local agent")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    std::string local_backend = "egl";
+    app.add_option("--local-backend", local_backend,
+                   "the local agents' render backend: egl, osmesa or synthetic")
+        ->capture_default_str();
+    app.add_option("--advertise", options.advertise_host,
+                   "the address render clients reach this server at (default: the --workers host)");
     int interval_ms = static_cast<int>(options.heartbeat_interval.count());
     int timeout_ms = static_cast<int>(options.heartbeat_timeout.count());
     app.add_option("--heartbeat-interval-ms", interval_ms, "how often agents heartbeat")
@@ -66,7 +76,7 @@ int main(int argc, char** argv) {
         if (local_workers > 0) {
             workers.emplace(tessera::server::worker_beside_this_executable(),
                             tessera::server::connectable(server.endpoint()), local_workers,
-                            log_level);
+                            local_pipes, local_backend, log_level);
         }
         server.run([&] {
             if (workers) workers->reap();

@@ -4,13 +4,15 @@ if(NOT (TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera))
   return()
 endif()
 pkg_check_modules(TESSERA_INTEGRATION_ZMQ REQUIRED IMPORTED_TARGET libzmq)
+pkg_check_modules(TESSERA_INTEGRATION_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 file(GLOB integration_tests CONFIGURE_DEPENDS *_test.cpp)
 add_executable(tessera_integration_tests ${integration_tests} process.cpp)
 target_link_libraries(tessera_integration_tests PRIVATE
-  tessera_server PkgConfig::TESSERA_INTEGRATION_ZMQ GTest::gtest_main GTest::gmock tessera_warnings)
+  tessera_server PkgConfig::TESSERA_INTEGRATION_ZMQ PkgConfig::TESSERA_INTEGRATION_OIIO GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_integration_tests PRIVATE
-  TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>")
+  TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>"
+  TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # The tests run the executables, so building the tests builds them.
 add_dependencies(tessera_integration_tests tessera-server tessera-worker tessera)
 set_target_properties(tessera_integration_tests PROPERTIES

@@ -216,7 +216,7 @@ TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
     peer.send(zmq::str_buffer("\xff\xfe garbage that is no protobuf"));
     peer.send(zmq::str_buffer("one"), zmq::send_flags::sndmore);
     peer.send(zmq::str_buffer("two"));
-    peer.send(zmq::buffer(std::string(1 << 20, 'x')));
+    peer.send(zmq::buffer(std::string(8 << 20, 'x')));
     v1::AgentMessage foreign;
     foreign.set_protocol_version(9);
     foreign.mutable_registration()->set_name("from-the-future");
@@ -237,7 +237,7 @@ TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
     EXPECT_THAT(log, HasSubstr("malformed message: 30 bytes that are no tessera.v1.AgentMessage, "
                                "starting fffe20"));
     EXPECT_THAT(log, HasSubstr("malformed message: 2 parts (6 bytes), expected 1"));
-    EXPECT_THAT(log, HasSubstr("oversized message: 1048576 bytes, expected at most 65536"));
+    EXPECT_THAT(log, HasSubstr("oversized message: 8388608 bytes, expected at most 4194304"));
     EXPECT_THAT(log, HasSubstr("protocol version 9 is not spoken here"));
     EXPECT_EQ(server.process->wait_for_exit(milliseconds(0)), std::nullopt) << "still running";
 }

@@ -10,4 +10,4 @@ target_include_directories(tessera_agent PUBLIC include PRIVATE src)
 # ZeroMQ and the messages are public so that the tests can play the server.
 target_link_libraries(tessera_agent
   PUBLIC tessera_api PkgConfig::TESSERA_AGENT_ZMQ
-  PRIVATE tessera_render OpenGL::EGL spdlog::spdlog tessera_warnings)
+  PRIVATE tessera_render tessera_transport OpenGL::EGL spdlog::spdlog tessera_warnings)

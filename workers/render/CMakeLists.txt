@@ -21,15 +21,25 @@ set(TESSERA_DATA_DIR "/var/cache/tessera/data" CACHE PATH
 add_library(tessera_render_gl_hooks OBJECT src/gl_hooks.cpp)
 target_link_libraries(tessera_render_gl_hooks PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS} tessera_warnings)
 
+# Scene files parsed without VTK: the server reads a session's scene (its
+# cameras, whether it is opaque) before any worker loads it.
+add_library(tessera_scene STATIC src/scene.cpp)
+target_include_directories(tessera_scene PUBLIC include)
+target_compile_definitions(tessera_scene PRIVATE TESSERA_DATA_DIR="${TESSERA_DATA_DIR}")
+target_link_libraries(tessera_scene
+  PUBLIC tessera_core
+  PRIVATE nlohmann_json::nlohmann_json tessera_warnings)
+
 file(GLOB tessera_render_sources CONFIGURE_DEPENDS src/*.cpp)
-list(REMOVE_ITEM tessera_render_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/gl_hooks.cpp)
+list(REMOVE_ITEM tessera_render_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/gl_hooks.cpp
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/src/scene.cpp)
 add_library(tessera_render STATIC ${tessera_render_sources})
 target_include_directories(tessera_render PUBLIC include PRIVATE src)
 target_compile_definitions(tessera_render PRIVATE TESSERA_DATA_DIR="${TESSERA_DATA_DIR}")
 # OSMesa ahead of VTK: its gl* entry points must be the process's, since VTK
 # calls the OpenGL 1.1 functions directly, not through GLEW's pointers.
 target_link_libraries(tessera_render
-  PUBLIC tessera_core tessera_composite Threads::Threads
+  PUBLIC tessera_core tessera_scene tessera_composite Threads::Threads
          PkgConfig::OSMESA ${VTK_LIBRARIES}
          $<TARGET_OBJECTS:tessera_render_gl_hooks> ${CMAKE_DL_LIBS}
   PRIVATE OpenGL::EGL PkgConfig::GLFW PkgConfig::OIIO ZLIB::ZLIB

@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
     join->add_option("--backend", join_backend, "the pipes' backend: egl, osmesa or glfw")
         ->check(CLI::IsMember({"egl", "osmesa", "glfw"}));
     join->add_option("--host", agent.host, "the host name to report (default: this host's)");
+    join->add_option("--advertise", agent.advertise_host,
+                     "the address the server and peers reach this agent's render clients at "
+                     "(default: --host)");
 
     CLI11_PARSE(app, argc, argv);
     spdlog::set_level(spdlog::level::from_str(log_level));

@@ -2,12 +2,23 @@
 
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+#include <map>
 #include <stdexcept>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "tessera/core/parse.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/core/validate.hpp"
+#include "tessera/render/scene.hpp"
+#include "tessera/server/frame_encoding.hpp"
 #include "tessera/server/inventory.hpp"
+#include "tessera/server/placement.hpp"
 #include "tessera/server/protocol.hpp"
+#include "tessera/server/session.hpp"
+#include "tessera/transport/frame_transfer.hpp"
+#include "tessera/transport/message.hpp"
 
 namespace tessera::server {
 namespace v1 = tessera::v1;
@@ -30,6 +41,61 @@ v1::RefusalCode refusal_code(Refusal refusal) {
     return v1::REFUSAL_CODE_UNSPECIFIED;
 }
 
+// Equalizer's default config latency: one frame may be under way while
+// the next is planned.
+constexpr std::uint32_t default_latency = 1;
+// A frame request waits at most this long for a newer frame.
+constexpr std::chrono::milliseconds max_frame_wait{60000};
+// Render clients that do not accept a task within this are gone.
+constexpr int task_send_timeout_ms = 5000;
+
+std::string host_of(const std::string& endpoint) {
+    const auto scheme = endpoint.find("://");
+    const auto colon = endpoint.rfind(':');
+    if (scheme == std::string::npos || colon == std::string::npos || colon <= scheme + 3) {
+        return {};
+    }
+    return endpoint.substr(scheme + 3, colon - scheme - 3);
+}
+
+// Everything a session needs checked before any pipe is held: the config
+// parses, validates and plans; the scene parses and has the camera asked
+// for. Throws with the place of the fault.
+SessionSetup make_setup(const v1::OpenSession& request) {
+    SessionSetup setup;
+    setup.request = request;
+    const std::string config_name =
+        request.config_name().empty() ? "config" : request.config_name();
+    setup.config = core::parse_config(request.config_text(), config_name);
+    core::validate(setup.config);
+    if (setup.config.configs.empty()) throw std::invalid_argument(config_name + ": no config");
+    const std::string scene_name = request.scene_name().empty() ? "scene" : request.scene_name();
+    const render::Scene scene =
+        render::parse_scene(request.scene_json(), scene_name, request.scene_directory());
+    setup.camera = request.camera_preset().empty() ? scene.cameras.front().camera
+                                                   : scene.camera(request.camera_preset());
+    for (const auto& codec : {request.color_codec(), request.depth_codec()}) {
+        if (!codec.empty()) (void)composite::parse_codec_spec(codec);
+    }
+    if ((request.width() == 0) != (request.height() == 0)) {
+        throw std::invalid_argument("width " + std::to_string(request.width()) + " and height " +
+                                    std::to_string(request.height()) +
+                                    ": expected both set or neither");
+    }
+    const auto& config = setup.config.configs.front();
+    setup.latency = request.has_latency()
+                        ? request.latency()
+                        : static_cast<std::uint32_t>(config.latency.value_or(default_latency));
+    // Planned once here so that a config the planner refuses is refused now.
+    core::PlanRequest plan;
+    plan.camera = setup.camera;
+    if (request.width() > 0) {
+        plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};
+    }
+    (void)core::plan_frame(setup.config, plan);
+    return setup;
+}
+
 }  // namespace
 
 struct ControlServer::Impl {
@@ -38,6 +104,22 @@ struct ControlServer::Impl {
     zmq::socket_t socket{context, zmq::socket_type::router};
     std::string endpoint;
     Inventory inventory;
+
+    // Output of the render clients: final images and frame reports.
+    zmq::socket_t reports{context, zmq::socket_type::pull};
+    std::string report_endpoint;
+
+    std::map<std::string, Session> sessions;
+    // Per session, per agent id: the socket to its render client's inbox.
+    std::map<std::string, std::map<std::string, zmq::socket_t>> task_sockets;
+    std::uint64_t next_session = 1;
+
+    struct WaitingRequest {
+        std::string peer;
+        v1::FrameRequest request;
+        TimePoint deadline;
+    };
+    std::vector<WaitingRequest> waiting;
 
     explicit Impl(ControlServerOptions o)
         : options(std::move(o)), inventory(options.heartbeat_timeout) {
@@ -56,6 +138,293 @@ struct ControlServer::Impl {
                                      "': " + e.what());
         }
         endpoint = socket.get(zmq::sockopt::last_endpoint);
+        reports.set(zmq::sockopt::linger, 0);
+        reports.set(zmq::sockopt::rcvhwm, 0);
+        const std::string host = host_of(endpoint);
+        try {
+            reports.bind("tcp://" + host + ":*");
+        } catch (const zmq::error_t& e) {
+            throw std::runtime_error("control server: cannot bind the report inbox on '" + host +
+                                     "': " + e.what());
+        }
+        const std::string bound = reports.get(zmq::sockopt::last_endpoint);
+        const std::string advertised =
+            !options.advertise_host.empty()
+                ? options.advertise_host
+                : (host == "0.0.0.0" || host == "*" ? std::string("127.0.0.1") : host);
+        report_endpoint = "tcp://" + advertised + bound.substr(bound.rfind(':'));
+    }
+
+    void send_to(const std::string& connection, const v1::AgentMessage& message) {
+        const std::string bytes = encode(message);
+        socket.send(zmq::buffer(connection), zmq::send_flags::sndmore);
+        socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    }
+
+    const Agent* agent_by_connection(const std::string& connection) const {
+        for (const auto& a : inventory.agents()) {
+            if (a.connection == connection) return &a;
+        }
+        return nullptr;
+    }
+    const Agent* agent_by_name(const std::string& name) const {
+        for (const auto& a : inventory.agents()) {
+            if (a.name == name) return &a;
+        }
+        return nullptr;
+    }
+
+    // ---- sessions ----------------------------------------------------------
+
+    void open_session(const zmq::message_t& peer, const v1::OpenSession& request, TimePoint now) {
+        const std::string id = "s" + std::to_string(next_session);
+        try {
+            SessionSetup setup = make_setup(request);
+            Placement placement = place(setup.config.configs.front(), inventory.agents());
+            for (const auto& p : placement.pipes) {
+                const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
+                if (!held.accepted()) throw std::runtime_error(held.message);
+            }
+            ++next_session;
+            auto [it, inserted] =
+                sessions.emplace(id, Session(id, std::move(setup), std::move(placement)));
+            for (const auto& agent_id : it->second.agents()) {
+                auto start = envelope();
+                *start.mutable_start_session() =
+                    it->second.start_message(agent_id, report_endpoint);
+                send_to(inventory.find(agent_id)->connection, start);
+            }
+            spdlog::info("session {} opened: {} on {} agent(s), latency {}", id,
+                         request.config_name(), it->second.agents().size(),
+                         request.has_latency() ? std::to_string(request.latency()) : "config's");
+            auto answer = envelope();
+            answer.mutable_session_opened()->set_session_id(id);
+            reply(peer, answer);
+        } catch (const std::exception& e) {
+            inventory.release(id);
+            spdlog::warn("session refused: {}", e.what());
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+        }
+        (void)now;
+    }
+
+    void stop_session(Session& session, const std::string& reason) {
+        for (const auto& agent_id : session.agents()) {
+            if (const Agent* agent = inventory.find(agent_id)) {
+                auto stop = envelope();
+                stop.mutable_stop_session()->set_session_id(session.id());
+                stop.mutable_stop_session()->set_reason(reason);
+                send_to(agent->connection, stop);
+            }
+        }
+        task_sockets.erase(session.id());
+        const int freed = inventory.release(session.id());
+        spdlog::info("session {}: {}; {} pipe(s) freed", session.id(), reason, freed);
+    }
+
+    void fail_session(Session& session, const std::string& reason) {
+        if (session.state() == v1::SESSION_STATE_FAILED) return;
+        session.fail(reason);
+        spdlog::error("session {} failed: {}", session.id(), reason);
+        stop_session(session, "failed: " + reason);
+        answer_waiting(Clock::now());
+    }
+
+    void session_started(const std::string& connection, const v1::SessionStarted& started) {
+        auto found = sessions.find(started.session_id());
+        const Agent* agent = agent_by_connection(connection);
+        if (found == sessions.end() || !agent) {
+            spdlog::warn("session_started for unknown session '{}'; dropped", started.session_id());
+            return;
+        }
+        Session& session = found->second;
+        try {
+            if (!session.started(agent->id, started.inbox_endpoint())) return;
+        } catch (const std::exception& e) {
+            spdlog::warn("{}", e.what());
+            return;
+        }
+        auto& sockets = task_sockets[session.id()];
+        const auto peers = session.peers();
+        for (const auto& [agent_id, inbox] : session.inboxes()) {
+            zmq::socket_t push{context, zmq::socket_type::push};
+            push.set(zmq::sockopt::linger, 0);
+            push.set(zmq::sockopt::sndtimeo, task_send_timeout_ms);
+            push.connect(inbox);
+            transport::send(push, transport::Message<v1::SessionPeers>{peers, {}});
+            sockets.emplace(agent_id, std::move(push));
+        }
+        spdlog::info("session {} running", session.id());
+        pump(session, Clock::now());
+    }
+
+    // Sends frames while the session's latency window allows.
+    void pump(Session& session, TimePoint now) {
+        try {
+            while (session.wants_frame()) {
+                auto tasks = session.issue(now);
+                auto& sockets = task_sockets.at(session.id());
+                for (auto& [agent_id, message] : tasks) {
+                    transport::send(sockets.at(agent_id),
+                                    transport::Message<v1::FrameTasks>{std::move(message), {}});
+                }
+            }
+        } catch (const std::exception& e) {
+            fail_session(session, std::string("cannot send the next frame: ") + e.what());
+        }
+    }
+
+    Session* session_of(const zmq::message_t& peer, const std::string& id) {
+        auto found = sessions.find(id);
+        if (found == sessions.end()) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, "no session '" + id + "'");
+            return nullptr;
+        }
+        return &found->second;
+    }
+
+    void reply_sessions(const zmq::message_t& peer, const Session* only) {
+        auto answer = envelope();
+        auto* list = answer.mutable_sessions_reply();
+        for (const auto& [id, session] : sessions) {
+            if (!only || &session == only) *list->add_sessions() = session.info();
+        }
+        reply(peer, answer);
+    }
+
+    // Answers the waiting frame requests that can be answered: a newer
+    // frame came, the session failed, or the wait is over.
+    void answer_waiting(TimePoint now) {
+        for (auto it = waiting.begin(); it != waiting.end();) {
+            zmq::message_t peer(it->peer.data(), it->peer.size());
+            if (answer_frame(peer, it->request, now >= it->deadline)) {
+                it = waiting.erase(it);
+            } else {
+                ++it;
+            }
+        }
+    }
+
+    // True when the request got its answer (a frame or a refusal).
+    bool answer_frame(const zmq::message_t& peer, const v1::FrameRequest& request,
+                      bool last_chance) {
+        auto found = sessions.find(request.session_id());
+        if (found == sessions.end()) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+                   "no session '" + request.session_id() + "'");
+            return true;
+        }
+        const Session& session = found->second;
+        const auto& published = session.published();
+        const auto latest = published.find(request.destination());
+        const bool fresh = latest != published.end() &&
+                           (!request.has_after() || latest->second.frame > request.after());
+        if (fresh) {
+            const auto& image = latest->second.image;
+            std::vector<std::uint8_t> png;
+            try {
+                png = encode_png(image);
+            } catch (const std::exception& e) {
+                refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+                return true;
+            }
+            auto answer = envelope();
+            auto* frame = answer.mutable_frame_reply();
+            frame->set_session_id(session.id());
+            frame->set_frame(latest->second.frame);
+            frame->set_width(std::uint32_t(image.viewport.w));
+            frame->set_height(std::uint32_t(image.viewport.h));
+            const std::string bytes = encode(answer);
+            socket.send(zmq::buffer(peer.data(), peer.size()), zmq::send_flags::sndmore);
+            socket.send(zmq::buffer(bytes), zmq::send_flags::sndmore);
+            socket.send(zmq::buffer(png), zmq::send_flags::dontwait);
+            return true;
+        }
+        if (session.state() == v1::SESSION_STATE_FAILED ||
+            session.state() == v1::SESSION_STATE_CLOSED) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+                   "session " + session.id() +
+                       (session.state() == v1::SESSION_STATE_FAILED ? " failed: " + session.error()
+                                                                    : std::string(" is closed")));
+            return true;
+        }
+        if (last_chance) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+                   "session " + session.id() + ": no frame" +
+                       (request.has_after() ? " newer than " + std::to_string(request.after())
+                                            : std::string()) +
+                       " within " + std::to_string(request.timeout_ms()) + " ms");
+            return true;
+        }
+        return false;
+    }
+
+    void receive_report() {
+        transport::ReceiveLimits limits;
+        limits.max_payloads = 2;
+        transport::AnyMessage message;
+        try {
+            message = transport::receive_any(reports, limits);
+        } catch (const std::exception& e) {
+            spdlog::warn("report inbox dropped a message: {}", e.what());
+            return;
+        }
+        try {
+            if (message.is<v1::FinalImage>()) {
+                auto final_image = transport::unpack<v1::FinalImage>(std::move(message));
+                const auto& header = final_image.header;
+                auto found = sessions.find(header.frame().session_id());
+                if (found == sessions.end()) return;  // a session closed meanwhile
+                transport::FrameMessage part;
+                part.header = header.frame();
+                part.payloads = std::move(final_image.payloads);
+                transport::FrameExpectations expected;
+                const auto& v = part.header.viewport();
+                expected.destination = {0, 0, std::max(0, v.x() + v.w()),
+                                        std::max(0, v.y() + v.h())};
+                expected.color_formats = {composite::ColorFormat::rgba8};
+                expected.depth = false;
+                found->second.final_image(header, transport::decode_frame(part, expected));
+                answer_waiting(Clock::now());
+            } else if (message.is<v1::FrameReport>()) {
+                const auto report = transport::unpack<v1::FrameReport>(std::move(message)).header;
+                auto found = sessions.find(report.session_id());
+                if (found == sessions.end()) return;
+                Session& session = found->second;
+                if (session.state() != v1::SESSION_STATE_RUNNING) return;
+                const Agent* agent = agent_by_name(report.client());
+                if (!agent)
+                    throw std::invalid_argument("report from unknown '" + report.client() + "'");
+                session.report(agent->id, report, Clock::now());
+                if (session.state() == v1::SESSION_STATE_FAILED) {
+                    fail_session(session, session.error());
+                    return;
+                }
+                answer_waiting(Clock::now());
+                pump(session, Clock::now());
+            } else {
+                spdlog::warn("report inbox dropped a {}", transport::type_name(message));
+            }
+        } catch (const std::exception& e) {
+            spdlog::warn("report inbox dropped a message: {}", e.what());
+        }
+    }
+
+    void agents_lost(const std::vector<Agent>& lost) {
+        for (const auto& agent : lost) {
+            for (auto& [id, session] : sessions) {
+                const auto ids = session.agents();
+                if (std::find(ids.begin(), ids.end(), agent.id) == ids.end()) continue;
+                if (session.state() != v1::SESSION_STATE_STARTING &&
+                    session.state() != v1::SESSION_STATE_RUNNING) {
+                    continue;
+                }
+                fail_session(session, "agent '" + agent.name + "' (" + agent.id +
+                                          ") lost: no message for more than " +
+                                          std::to_string(options.heartbeat_timeout.count()) +
+                                          " ms");
+            }
+        }
     }
 
     void reply(const zmq::message_t& peer, const v1::AgentMessage& message) {
@@ -120,6 +489,51 @@ struct ControlServer::Impl {
                 reply(peer, answer);
                 return;
             }
+            case v1::AgentMessage::kSessionStarted:
+                session_started(connection, message.session_started());
+                return;
+            case v1::AgentMessage::kSessionFailed: {
+                const auto& failed = message.session_failed();
+                if (auto found = sessions.find(failed.session_id()); found != sessions.end()) {
+                    fail_session(found->second, failed.reason());
+                }
+                return;
+            }
+            case v1::AgentMessage::kOpenSession:
+                open_session(peer, message.open_session(), now);
+                return;
+            case v1::AgentMessage::kCloseSession: {
+                Session* session = session_of(peer, message.close_session().session_id());
+                if (!session) return;
+                if (session->state() == v1::SESSION_STATE_STARTING ||
+                    session->state() == v1::SESSION_STATE_RUNNING) {
+                    session->close();
+                    stop_session(*session, "closed");
+                }
+                reply_sessions(peer, session);
+                answer_waiting(now);
+                return;
+            }
+            case v1::AgentMessage::kRenderFrames: {
+                Session* session = session_of(peer, message.render_frames().session_id());
+                if (!session) return;
+                session->request_frames(message.render_frames().count());
+                if (session->state() == v1::SESSION_STATE_RUNNING) pump(*session, now);
+                reply_sessions(peer, session);
+                return;
+            }
+            case v1::AgentMessage::kFrameRequest: {
+                const auto& request = message.frame_request();
+                const auto wait =
+                    std::min(std::chrono::milliseconds(request.timeout_ms()), max_frame_wait);
+                if (!answer_frame(peer, request, request.timeout_ms() == 0)) {
+                    waiting.push_back({connection, request, now + wait});
+                }
+                return;
+            }
+            case v1::AgentMessage::kSessionsRequest:
+                reply_sessions(peer, nullptr);
+                return;
             default:
                 spdlog::warn("from peer {}: a {} message, which only the server sends; dropped",
                              who,
@@ -165,22 +579,29 @@ ControlServer::~ControlServer() = default;
 const std::string& ControlServer::endpoint() const { return impl_->endpoint; }
 
 void ControlServer::run(const std::function<bool()>& keep_running) {
-    zmq::pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0}};
+    zmq::pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0},
+                               {impl_->reports.handle(), 0, ZMQ_POLLIN, 0}};
     while (keep_running()) {
         try {
-            zmq::poll(items, 1, poll_period);
+            zmq::poll(items, 2, poll_period);
             // Drain what is there before looking at the clock again, so a
             // burst of heartbeats does not make their senders look late.
             while (impl_->socket.get(zmq::sockopt::events) & ZMQ_POLLIN) {
                 impl_->receive_one(Clock::now());
             }
+            while (impl_->reports.get(zmq::sockopt::events) & ZMQ_POLLIN) {
+                impl_->receive_report();
+            }
         } catch (const zmq::error_t& e) {
             if (e.num() != EINTR) throw;
         }
-        for (const auto& agent : impl_->inventory.expire(Clock::now())) {
+        const auto lost = impl_->inventory.expire(Clock::now());
+        for (const auto& agent : lost) {
             spdlog::warn("'{}' ({}) on '{}' lost: no message for more than {} ms", agent.name,
                          agent.id, agent.host, impl_->options.heartbeat_timeout.count());
         }
+        impl_->agents_lost(lost);
+        impl_->answer_waiting(Clock::now());
     }
 }
 

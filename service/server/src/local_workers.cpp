@@ -25,7 +25,8 @@ std::string describe(int status) {
 }  // namespace
 
 LocalWorkers::LocalWorkers(const std::string& worker_executable, const std::string& endpoint,
-                           int count, const std::string& log_level) {
+                           int count, int pipes, const std::string& backend,
+                           const std::string& log_level) {
     if (access(worker_executable.c_str(), X_OK) != 0) {
         throw std::runtime_error(fmt::format("local workers: '{}' is not an executable: {}",
                                              worker_executable, std::strerror(errno)));
@@ -33,8 +34,20 @@ LocalWorkers::LocalWorkers(const std::string& worker_executable, const std::stri
     const pid_t parent = getpid();
     for (int i = 0; i < count; ++i) {
         const std::string name = fmt::format("local-{}", i);
-        std::vector<std::string> args{worker_executable, "--log-level", log_level, "join", endpoint,
-                                      "--name",          name,          "--pipes", "1"};
+        // On this host, loopback reaches every render client.
+        std::vector<std::string> args{worker_executable,
+                                      "--log-level",
+                                      log_level,
+                                      "join",
+                                      endpoint,
+                                      "--name",
+                                      name,
+                                      "--pipes",
+                                      std::to_string(pipes),
+                                      "--backend",
+                                      backend,
+                                      "--host",
+                                      "127.0.0.1"};
         std::vector<char*> argv;
         for (auto& arg : args) argv.push_back(arg.data());
         argv.push_back(nullptr);
@@ -51,8 +64,8 @@ LocalWorkers::LocalWorkers(const std::string& worker_executable, const std::stri
             execv(argv[0], argv.data());
             _exit(127);
         }
-        spdlog::info("started {} (pid {}): {} join {} --name {} --pipes 1", name, pid,
-                     worker_executable, endpoint, name);
+        spdlog::info("started {} (pid {}): {} join {} --name {} --pipes {} --backend {}", name, pid,
+                     worker_executable, endpoint, name, pipes, backend);
         children_.push_back(Child{pid, name});
     }
 }

@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <limits>
+#include <map>
+#include <memory>
 #include <optional>
 #include <zmq.hpp>
 
+#include "tessera/agent/render_client.hpp"
 #include "tessera/v1/agent.pb.h"
 
 namespace tessera::agent {
@@ -77,7 +80,9 @@ public:
             }
             zmq::message_t part;
             while (socket_.recv(part, zmq::recv_flags::dontwait)) handle(part);
+            watch_clients();
         }
+        clients_.clear();
         if (agent_id_) {
             auto leave = envelope();
             leave.mutable_leave()->set_agent_id(*agent_id_);
@@ -126,6 +131,18 @@ private:
             next_send_ = Clock::now() + interval_;
             return;
         }
+        if (message.has_start_session()) {
+            start(message.start_session());
+            return;
+        }
+        if (message.has_stop_session()) {
+            const auto& stop = message.stop_session();
+            if (clients_.erase(stop.session_id()) > 0) {
+                spdlog::info("agent '{}': session {} stopped: {}", options_.name, stop.session_id(),
+                             stop.reason());
+            }
+            return;
+        }
         if (message.has_refused()) {
             const auto& refused = message.refused();
             switch (refused.code()) {
@@ -151,7 +168,63 @@ private:
                      static_cast<int>(message.body_case()), options_.server);
     }
 
+    void start(const v1::StartSession& start) {
+        const std::string& id = start.session_id();
+        if (clients_.count(id)) {
+            spdlog::warn("agent '{}': session {} is already running here; start ignored",
+                         options_.name, id);
+            return;
+        }
+        RenderClientOptions client;
+        client.agent_name = options_.name;
+        client.backend = options_.pipes.empty() ? "egl" : options_.pipes.front().backend;
+        client.advertise_host =
+            options_.advertise_host.empty() ? options_.host : options_.advertise_host;
+        client.start = start;
+        try {
+            clients_.emplace(id, Client{std::make_unique<RenderClient>(std::move(client)), false});
+            spdlog::info("agent '{}': session {} starting ({} pipe(s))", options_.name, id,
+                         start.pipes_size());
+        } catch (const std::exception& e) {
+            auto failed = envelope();
+            failed.mutable_session_failed()->set_session_id(id);
+            failed.mutable_session_failed()->set_reason(e.what());
+            send(failed);
+        }
+    }
+
+    // Tells the server when a render client is ready or gave up.
+    void watch_clients() {
+        for (auto it = clients_.begin(); it != clients_.end();) {
+            auto& [id, client] = *it;
+            const auto state = client.render->state();
+            if (state == RenderClient::State::ready && !client.announced) {
+                auto started = envelope();
+                started.mutable_session_started()->set_session_id(id);
+                started.mutable_session_started()->set_inbox_endpoint(client.render->inbox());
+                send(started);
+                client.announced = true;
+            }
+            if (state == RenderClient::State::failed) {
+                auto failed = envelope();
+                failed.mutable_session_failed()->set_session_id(id);
+                failed.mutable_session_failed()->set_reason("agent '" + options_.name +
+                                                            "': " + client.render->failure());
+                send(failed);
+                it = clients_.erase(it);
+                continue;
+            }
+            ++it;
+        }
+    }
+
+    struct Client {
+        std::unique_ptr<RenderClient> render;
+        bool announced = false;
+    };
+
     const AgentOptions& options_;
+    std::map<std::string, Client> clients_;  // by session id
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
     v1::AgentMessage register_ = envelope();

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
 #include <map>
-#include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "pipe_thread.hpp"
@@ -27,63 +26,11 @@ using core::TaskKind;
 // reaching it means a producer failed or the routing is circular.
 constexpr auto input_timeout = std::chrono::seconds(120);
 
-std::string frame_key(const std::string& channel, const std::string& frame) {
-    return channel + "/" + frame;
-}
-
-// Output frames of the running frame, passed between pipe threads.
-class FrameExchange {
+// A pipe that stopped because the frame failed elsewhere: another pipe, or
+// the exchange given up from outside.
+class GaveUp : public std::runtime_error {
 public:
-    void put(std::string key, composite::Image image) {
-        {
-            std::lock_guard lock(mutex_);
-            frames_.insert_or_assign(std::move(key), std::move(image));
-        }
-        changed_.notify_all();
-    }
-
-    bool has_all(const std::vector<core::FrameInput>& inputs) {
-        std::lock_guard lock(mutex_);
-        return std::all_of(inputs.begin(), inputs.end(), [&](const core::FrameInput& in) {
-            return frames_.count(frame_key(in.from_channel, in.name)) > 0;
-        });
-    }
-
-    // The images stay in the exchange until the frame ends, so pointers to
-    // them are stable (std::map) and reading needs no copy.
-    const composite::Image& get(const core::FrameInput& in) {
-        std::lock_guard lock(mutex_);
-        return frames_.at(frame_key(in.from_channel, in.name));
-    }
-
-    // Waits until a frame arrives or a pipe fails; false on timeout.
-    bool wait(std::size_t seen) {
-        std::unique_lock lock(mutex_);
-        return changed_.wait_for(lock, input_timeout,
-                                 [&] { return failed_ || frames_.size() != seen; });
-    }
-    std::size_t size() {
-        std::lock_guard lock(mutex_);
-        return frames_.size();
-    }
-
-    void fail() {
-        {
-            std::lock_guard lock(mutex_);
-            failed_ = true;
-        }
-        changed_.notify_all();
-    }
-    bool failed() {
-        std::lock_guard lock(mutex_);
-        return failed_;
-    }
-
-private:
-    std::mutex mutex_;
-    std::condition_variable changed_;
-    std::map<std::string, composite::Image> frames_;
-    bool failed_ = false;
+    using std::runtime_error::runtime_error;
 };
 
 std::string place(const ChannelPlan& channel, std::size_t task) {
@@ -140,10 +87,10 @@ struct Pipeline::Impl {
         return *w;
     }
 
-    void assemble(Window& window, const PlanTask& task, FrameExchange& exchange);
+    void assemble(Window& window, const PlanTask& task, const FrameExchange& exchange);
     void run_pipe(const core::FramePlan& plan, const std::vector<const ChannelPlan*>& channels,
-                  FrameExchange& exchange, std::vector<TaskStatistics>& stats,
-                  std::vector<DestinationImage>& shown);
+                  FrameExchange& exchange, const OutputSink& sink,
+                  std::vector<TaskStatistics>& stats, std::vector<DestinationImage>& shown);
     DestinationImage show(const core::FramePlan& plan, int destination, const ChannelPlan& channel,
                           core::Eye eye);
 };
@@ -170,7 +117,7 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     return shown;
 }
 
-void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchange& exchange) {
+void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameExchange& exchange) {
     if (task.input_frames.empty()) return;
     const bool depth =
         std::any_of(task.input_frames.begin(), task.input_frames.end(),
@@ -188,7 +135,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchang
     std::vector<composite::CompositeInput> translucent;
     auto region_of_alpha = current.viewport;
     for (const auto& in : task.input_frames) {
-        const composite::Image& frame = exchange.get(in);
+        const composite::Image& frame = exchange.get(in, task.eye);
         const auto region = composite::intersect(frame.viewport, current.viewport);
         if (region.empty()) continue;
         switch (in.op) {
@@ -222,9 +169,13 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, FrameExchang
 
 void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                               const std::vector<const ChannelPlan*>& channels,
-                              FrameExchange& exchange, std::vector<TaskStatistics>& stats,
+                              FrameExchange& exchange, const OutputSink& sink,
+                              std::vector<TaskStatistics>& stats,
                               std::vector<DestinationImage>& shown) {
+    using Clock = std::chrono::steady_clock;
     std::vector<std::size_t> next(channels.size(), 0);
+    // When each channel's next task began to wait for its input frames.
+    std::vector<std::optional<Clock::time_point>> waiting(channels.size());
     std::vector<int> destination(channels.size(), -1);
     for (std::size_t c = 0; c < channels.size(); ++c) {
         for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
@@ -245,7 +196,11 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             Window& window = window_of(channel);
             while (next[c] < channel.tasks.size()) {
                 const PlanTask& task = channel.tasks[next[c]];
-                if (task.kind == TaskKind::assemble && !exchange.has_all(task.input_frames)) break;
+                if (task.kind == TaskKind::assemble &&
+                    !exchange.has_all(task.input_frames, task.eye)) {
+                    if (!waiting[c]) waiting[c] = Clock::now();
+                    break;
+                }
                 if (destination[c] >= 0 && next[c] > 0 &&
                     channel.tasks[next[c] - 1].eye != task.eye) {
                     shown.push_back(
@@ -255,18 +210,22 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                 s.channel = channel.channel;
                 try {
                     if (task.kind == TaskKind::assemble) {
-                        const auto start = std::chrono::steady_clock::now();
+                        const auto start = Clock::now();
+                        if (waiting[c]) {
+                            s.wait_seconds =
+                                std::chrono::duration<double>(start - *waiting[c]).count();
+                            waiting[c].reset();
+                        }
                         assemble(window, task, exchange);
                         s.kind = task.kind;
                         s.eye = task.eye;
                         s.range = task.range;
                         s.compound = task.compound;
                         s.pixel_viewport = task.pixel_viewport;
-                        s.seconds =
-                            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                                .count();
+                        s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
                     } else if (auto image = window.execute(task, s)) {
-                        exchange.put(frame_key(channel.channel, task.output_frame),
+                        if (sink) sink(channel, next[c], *image, s);
+                        exchange.put(channel.channel, task.output_frame, task.eye,
                                      std::move(*image));
                     }
                 } catch (const std::exception& e) {
@@ -281,8 +240,8 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             }
         }
         if (progress || done()) continue;
-        if (exchange.failed()) throw std::runtime_error("another pipe failed");
-        if (!exchange.wait(seen)) {
+        if (exchange.failed()) throw GaveUp(exchange.failure());
+        if (!exchange.wait(seen, input_timeout)) {
             for (std::size_t c = 0; c < channels.size(); ++c) {
                 if (next[c] < channels[c]->tasks.size()) {
                     std::string missing;
@@ -321,6 +280,22 @@ Pipeline::~Pipeline() {
 }
 
 FrameResult Pipeline::run(const core::FramePlan& plan) {
+    FrameExchange exchange;
+    FrameResult result = run(plan, exchange, {});
+    for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
+        const bool found =
+            std::any_of(result.destinations.begin(), result.destinations.end(),
+                        [&](const DestinationImage& i) { return i.destination == int(d); });
+        if (!found) {
+            throw std::runtime_error("frame " + std::to_string(plan.frame) + ": destination " +
+                                     plan.destinations[d].channel + " has no tasks in the plan");
+        }
+    }
+    return result;
+}
+
+FrameResult Pipeline::run(const core::FramePlan& plan, FrameExchange& exchange,
+                          const OutputSink& sink) {
     std::map<std::string, std::vector<const ChannelPlan*>> by_pipe;
     for (const ChannelPlan& c : plan.channels) by_pipe[Impl::pipe_key(c)].push_back(&c);
     // Window objects are created on the pipe threads; the map entries for
@@ -331,7 +306,6 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
         if (!pipe) pipe = std::make_unique<PipeThread>();
     }
 
-    FrameExchange exchange;
     std::map<std::string, std::vector<TaskStatistics>> stats;
     std::map<std::string, std::vector<DestinationImage>> shown;
     for (const auto& [key, channels] : by_pipe) {
@@ -342,24 +316,28 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
     for (const auto& [key, channels] : by_pipe) {
         running.emplace_back(key, impl_->pipes[key]->post([&, key = key, channels = channels] {
             try {
-                impl_->run_pipe(plan, channels, exchange, stats[key], shown[key]);
-            } catch (...) {
-                exchange.fail();
+                impl_->run_pipe(plan, channels, exchange, sink, stats[key], shown[key]);
+            } catch (const GaveUp&) {
+                throw;
+            } catch (const std::exception&) {
+                exchange.fail("pipe " + key + " failed");
                 throw;
             }
         }));
     }
     std::string failures;
+    std::string gave_up;  // why pipes stopped when none of this run failed itself
     for (auto& [key, done] : running) {
         try {
             done.get();
+        } catch (const GaveUp& e) {
+            gave_up = e.what();
         } catch (const std::exception& e) {
-            if (std::string(e.what()) != "another pipe failed") {
-                failures +=
-                    (failures.empty() ? "" : "; ") + std::string("pipe ") + key + ": " + e.what();
-            }
+            failures +=
+                (failures.empty() ? "" : "; ") + std::string("pipe ") + key + ": " + e.what();
         }
     }
+    if (failures.empty()) failures = gave_up;
     if (!failures.empty()) {
         throw std::runtime_error("frame " + std::to_string(plan.frame) + ": " + failures);
     }
@@ -375,15 +353,6 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
                      [](const DestinationImage& a, const DestinationImage& b) {
                          return a.destination < b.destination;
                      });
-    for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
-        const bool found =
-            std::any_of(result.destinations.begin(), result.destinations.end(),
-                        [&](const DestinationImage& i) { return i.destination == int(d); });
-        if (!found) {
-            throw std::runtime_error("frame " + std::to_string(plan.frame) + ": destination " +
-                                     plan.destinations[d].channel + " has no tasks in the plan");
-        }
-    }
     return result;
 }
 

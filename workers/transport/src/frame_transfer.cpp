@@ -182,6 +182,7 @@ FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
     header.set_frame_number(label.frame_number);
     header.set_output_frame(label.output_frame);
     header.set_channel(label.channel);
+    header.set_eye(label.eye);
     set_rect(*header.mutable_viewport(), image.viewport);
     header.set_color_format(to_proto(image.color_format));
     header.set_premultiplied(image.premultiplied);

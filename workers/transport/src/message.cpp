@@ -59,8 +59,9 @@ void send_parts(zmq::socket_t& socket, const google::protobuf::Message& header,
     payloads.clear();
 }
 
-void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
-                   std::vector<zmq::message_t>& payloads, const ReceiveLimits& limits) {
+void receive_envelope(zmq::socket_t& socket, v1::Envelope& envelope,
+                      std::vector<zmq::message_t>& payloads, const ReceiveLimits& limits,
+                      const std::string& expected) {
     zmq::message_t head;
     if (!socket.recv(head, zmq::recv_flags::none)) {
         throw TransportError("receive: no message within the socket's receive timeout");
@@ -102,22 +103,11 @@ void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
         throw TransportError("receive: header part of " + std::to_string(head.size()) +
                              " bytes, expected at most " + std::to_string(limits.max_header_bytes));
     }
-    const std::string expected = header.GetDescriptor()->full_name();
-    v1::Envelope envelope;
     if (!envelope.ParseFromArray(head.data(), static_cast<int>(head.size()))) {
         payloads.clear();
         throw TransportError("receive: header part of " + std::to_string(head.size()) +
                              " bytes does not parse as tessera.v1.Envelope (with a " + expected +
                              ")");
-    }
-    const std::string came = type_of(envelope.header());
-    if (came != expected) {
-        payloads.clear();
-        throw TransportError("receive: header holds a " + came + ", expected a " + expected);
-    }
-    if (!envelope.header().UnpackTo(&header)) {
-        payloads.clear();
-        throw TransportError("receive: header does not parse as " + expected);
     }
     if (static_cast<std::size_t>(envelope.payload_sizes_size()) != payloads.size()) {
         const std::size_t declared = static_cast<std::size_t>(envelope.payload_sizes_size());
@@ -137,6 +127,43 @@ void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
     }
 }
 
+void check_type(const v1::Envelope& envelope, google::protobuf::Message& header,
+                std::vector<zmq::message_t>& payloads) {
+    const std::string expected = header.GetDescriptor()->full_name();
+    const std::string came = type_of(envelope.header());
+    if (came != expected) {
+        payloads.clear();
+        throw TransportError("receive: header holds a " + came + ", expected a " + expected);
+    }
+    if (!envelope.header().UnpackTo(&header)) {
+        payloads.clear();
+        throw TransportError("receive: header does not parse as " + expected);
+    }
+}
+
+void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
+                   std::vector<zmq::message_t>& payloads, const ReceiveLimits& limits) {
+    v1::Envelope envelope;
+    receive_envelope(socket, envelope, payloads, limits, header.GetDescriptor()->full_name());
+    check_type(envelope, header, payloads);
+}
+
+void unpack_parts(AnyMessage& message, google::protobuf::Message& header) {
+    v1::Envelope envelope;
+    *envelope.mutable_header() = message.header;
+    check_type(envelope, header, message.payloads);
+}
+
 }  // namespace detail
+
+AnyMessage receive_any(zmq::socket_t& socket, const ReceiveLimits& limits) {
+    v1::Envelope envelope;
+    AnyMessage message;
+    detail::receive_envelope(socket, envelope, message.payloads, limits, "header");
+    message.header = std::move(*envelope.mutable_header());
+    return message;
+}
+
+std::string type_name(const AnyMessage& message) { return type_of(message.header); }
 
 }  // namespace tessera::transport

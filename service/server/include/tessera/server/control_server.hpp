@@ -1,7 +1,10 @@
 // The server's control socket: agents register, heartbeat and leave on it,
-// and the CLI asks it for the inventory's status. One receive loop around
-// the Inventory; malformed, oversized or foreign-version messages are logged
-// and dropped (or refused with the reason), and the loop keeps serving.
+// and the CLI asks it for the inventory's status and runs sessions through
+// it (open, frames, close). One receive loop around the Inventory and the
+// sessions, which also serves the report inbox where render clients send
+// final images and frame reports; malformed, oversized or foreign-version
+// messages are logged and dropped (or refused with the reason), and the loop
+// keeps serving.
 #pragma once
 
 #include <chrono>
@@ -18,7 +21,11 @@ struct ControlServerOptions {
     std::chrono::milliseconds heartbeat_timeout{3000};
     // Control messages are a few hundred bytes; anything far larger is an
     // error or an attack, logged and dropped.
-    std::size_t max_message_bytes = 64 * 1024;
+    // A session's config and scene text travel in one message too.
+    std::size_t max_message_bytes = 4 * 1024 * 1024;
+    // The address render clients reach the server's report inbox at; empty:
+    // the endpoint's host (loopback for a wildcard).
+    std::string advertise_host;
 };
 
 class ControlServer {

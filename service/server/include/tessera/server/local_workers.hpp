@@ -1,5 +1,6 @@
 // The agents `tessera-server --local-workers N` starts on its own host:
-// child processes `tessera-worker join ENDPOINT --name local-<i> --pipes 1`,
+// child processes `tessera-worker join ENDPOINT --name local-<i> --pipes P
+// --backend B --host 127.0.0.1`,
 // stopped when this object goes away (SIGTERM, then SIGKILL after a grace
 // period). Each child also gets SIGTERM when the server dies without
 // stopping them, so that no agent outlives its server.
@@ -17,7 +18,7 @@ class LocalWorkers {
 public:
     // Starts the agents; throws std::runtime_error when one cannot be started.
     LocalWorkers(const std::string& worker_executable, const std::string& endpoint, int count,
-                 const std::string& log_level);
+                 int pipes, const std::string& backend, const std::string& log_level);
     ~LocalWorkers();
     LocalWorkers(const LocalWorkers&) = delete;
     LocalWorkers& operator=(const LocalWorkers&) = delete;

@@ -29,7 +29,8 @@
 namespace tessera::server {
 
 struct PipePlacement {
-    std::string node;  // the config's node and pipe names, or "#i" when unnamed
+    std::string node;  // the config's node and pipe names; unnamed: "node<i>", "pipe<i>" as the
+                       // planner names them
     std::string pipe;
     std::string agent_id;
     std::string agent_name;

@@ -25,6 +25,9 @@ struct AgentOptions {
     std::string server;  // tcp://HOST:PORT
     std::string name;
     std::string host;  // this host's name, as the server lists it
+    // Where the server and peers reach this agent's render clients; empty:
+    // `host`.
+    std::string advertise_host;
     std::vector<PipeOffer> pipes;
     // How long to wait for an answer to a register before sending it again,
     // and before retrying a name that is taken.

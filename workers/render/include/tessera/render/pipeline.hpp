@@ -6,12 +6,15 @@
 // that repeats the last one's draw is not drawn again.
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "tessera/composite/image.hpp"
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/render/context.hpp"
+#include "tessera/render/frame_exchange.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -34,6 +37,13 @@ struct FrameResult {
     std::vector<TaskStatistics> statistics;
 };
 
+// Called on a pipe's thread with every output frame a readback produced
+// (the producer's channel, the readback's index among its tasks, the image
+// and the task's statistics), before the frame goes into the exchange: a
+// render client sends it from here to the consumers in other processes.
+using OutputSink = std::function<void(const core::ChannelPlan& producer, std::size_t task,
+                                      const composite::Image& image, TaskStatistics& stats)>;
+
 class Pipeline {
 public:
     Pipeline(std::shared_ptr<const SceneData> scene, Backend backend);
@@ -41,10 +51,18 @@ public:
     Pipeline(const Pipeline&) = delete;
     Pipeline& operator=(const Pipeline&) = delete;
 
-    // Runs one frame. Throws std::runtime_error naming the channel and task
-    // that failed (an input frame nobody produced, a GL failure); the
-    // pipeline stays usable for the next frame.
+    // Runs one whole frame. Throws std::runtime_error naming the channel
+    // and task that failed (an input frame nobody produced, a GL failure, a
+    // destination without tasks); the pipeline stays usable for the next
+    // frame.
     FrameResult run(const core::FramePlan& plan);
+
+    // Runs the channels `plan` has, which may be part of a frame: input
+    // frames from channels elsewhere arrive in `exchange` from another
+    // thread, and `sink` sees every output frame. The result holds the
+    // destinations whose channels the plan has. A failed exchange stops the
+    // frame with its reason.
+    FrameResult run(const core::FramePlan& plan, FrameExchange& exchange, const OutputSink& sink);
 
 private:
     struct Impl;

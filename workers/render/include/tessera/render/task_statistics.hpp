@@ -29,8 +29,13 @@ struct TaskStatistics {
 
     // readback
     bool color = false;
-    bool depth = false;  // float depth read: only when the plan asks for it
-    bool alpha = false;  // alpha kept: only for scenes that are not opaque
+    bool depth = false;           // float depth read: only when the plan asks for it
+    bool alpha = false;           // alpha kept: only for scenes that are not opaque
+    double compress_seconds = 0;  // encoding the output frame for peers elsewhere
+    std::size_t bytes_sent = 0;   // encoded bytes sent to them
+
+    // assemble
+    double wait_seconds = 0;  // waiting for input frames before it could start
 };
 
 }  // namespace tessera::render

@@ -24,6 +24,7 @@ struct FrameLabel {
     std::uint64_t frame_number = 0;
     std::string output_frame;
     std::string channel;
+    std::string eye;  // the eye pass, as frame_plan_json names eyes
 };
 
 // Encodes the region of interest of `image`'s color buffer with `color`

@@ -4,11 +4,13 @@
 // in place.
 #pragma once
 
+#include <google/protobuf/any.pb.h>
 #include <google/protobuf/message.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 #include <zmq.hpp>
 
@@ -34,11 +36,23 @@ zmq::message_t make_payload(std::vector<std::uint8_t> bytes);
 
 std::span<const std::uint8_t> payload_bytes(const zmq::message_t& part);
 
+// A message for an inbox that takes several kinds: the header still packed,
+// its type read off the Envelope, the parts checked as receive() checks them.
+struct AnyMessage {
+    google::protobuf::Any header;
+    std::vector<zmq::message_t> payloads;
+    template <class Header>
+    bool is() const {
+        return header.Is<Header>();
+    }
+};
+
 namespace detail {
 void send_parts(zmq::socket_t& socket, const google::protobuf::Message& header,
                 std::vector<zmq::message_t>& payloads);
 void receive_parts(zmq::socket_t& socket, google::protobuf::Message& header,
                    std::vector<zmq::message_t>& payloads, const ReceiveLimits& limits);
+void unpack_parts(AnyMessage& message, google::protobuf::Message& header);
 }  // namespace detail
 
 // Sends the header and the payloads; the payloads are consumed. Throws
@@ -60,5 +74,22 @@ Message<Header> receive(zmq::socket_t& socket, const ReceiveLimits& limits) {
     detail::receive_parts(socket, message.header, message.payloads, limits);
     return message;
 }
+
+// Receives one whole message of any header type, checked as receive()
+// checks it except for the type. Throws TransportError.
+AnyMessage receive_any(zmq::socket_t& socket, const ReceiveLimits& limits);
+
+// The message as one of header type Header; throws TransportError naming
+// the type that came.
+template <class Header>
+Message<Header> unpack(AnyMessage message) {
+    Message<Header> out;
+    detail::unpack_parts(message, out.header);
+    out.payloads = std::move(message.payloads);
+    return out;
+}
+
+// The header's full type name, for the log.
+std::string type_name(const AnyMessage& message);
 
 }  // namespace tessera::transport

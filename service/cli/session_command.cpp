@@ -1,0 +1,155 @@
+#include "session_command.hpp"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <regex>
+#include <sstream>
+
+#include "tessera/server/control_client.hpp"
+#include "tessera/server/protocol.hpp"
+
+namespace tessera::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_text(const std::string& file, const char* what) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw std::runtime_error(file + ": cannot open the " + std::string(what));
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+const char* state_name(v1::SessionState state) {
+    switch (state) {
+        case v1::SESSION_STATE_STARTING:
+            return "starting";
+        case v1::SESSION_STATE_RUNNING:
+            return "running";
+        case v1::SESSION_STATE_FAILED:
+            return "failed";
+        case v1::SESSION_STATE_CLOSED:
+            return "closed";
+        default:
+            return "unknown";
+    }
+}
+
+void print_sessions(const v1::SessionsReply& reply, bool json, std::ostream& out) {
+    if (json) {
+        std::string text;
+        google::protobuf::util::JsonPrintOptions options;
+        options.add_whitespace = true;
+        (void)google::protobuf::util::MessageToJsonString(reply, &text, options);
+        out << text;
+        return;
+    }
+    for (const auto& s : reply.sessions()) {
+        out << s.session_id() << "  " << state_name(s.state()) << "  frames " << s.frames_done()
+            << "  latency " << s.latency();
+        if (s.frames_per_second() > 0) out << "  " << s.frames_per_second() << " FPS";
+        if (!s.error().empty()) out << "  error: " << s.error();
+        out << "\n";
+    }
+}
+
+template <class F>
+int guarded(std::ostream& err, F&& run) {
+    try {
+        return run();
+    } catch (const std::exception& e) {
+        err << "tessera: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace
+
+int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& err) {
+    return guarded(err, [&] {
+        auto message = server::envelope();
+        auto* open = message.mutable_open_session();
+        open->set_config_name(fs::path(options.config).filename().string());
+        open->set_config_text(read_text(options.config, "config"));
+        open->set_scene_name(fs::path(options.scene).filename().string());
+        open->set_scene_json(read_text(options.scene, "scene"));
+        open->set_scene_directory(fs::absolute(options.scene).parent_path().string());
+        open->set_camera_preset(options.camera);
+        if (!options.window.empty()) {
+            static const std::regex size(R"((\d{1,5})x(\d{1,5}))");
+            std::smatch m;
+            if (!std::regex_match(options.window, m, size)) {
+                throw std::invalid_argument("--window: got \"" + options.window +
+                                            "\", expected WIDTHxHEIGHT such as 1280x1024");
+            }
+            open->set_width(std::uint32_t(std::stoul(m[1])));
+            open->set_height(std::uint32_t(std::stoul(m[2])));
+        }
+        open->set_color_codec(options.color_codec);
+        open->set_depth_codec(options.depth_codec);
+        if (options.latency) open->set_latency(*options.latency);
+        open->set_continuous(options.continuous);
+        open->set_orbit_degrees_per_frame(options.orbit_degrees);
+        const auto reply = server::request(options.server, message,
+                                           std::chrono::milliseconds(options.timeout_ms), "submit");
+        if (!reply.message.has_session_opened()) {
+            throw std::runtime_error("submit: the server answered with no session");
+        }
+        out << reply.message.session_opened().session_id() << "\n";
+        return 0;
+    });
+}
+
+int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err) {
+    return guarded(err, [&] {
+        auto message = server::envelope();
+        auto* request = message.mutable_frame_request();
+        request->set_session_id(options.session);
+        if (options.after) request->set_after(*options.after);
+        request->set_timeout_ms(std::uint32_t(options.timeout_ms));
+        request->set_destination(options.destination);
+        // The server answers within the request's timeout; the margin covers
+        // encoding and the transfer.
+        const auto reply =
+            server::request(options.server, message,
+                            std::chrono::milliseconds(options.timeout_ms + 10000), "frame");
+        if (!reply.message.has_frame_reply() || reply.parts.size() != 1) {
+            throw std::runtime_error("frame: the server answered with no image");
+        }
+        std::ofstream file(options.out, std::ios::binary);
+        file.write(reply.parts.front().data(), std::streamsize(reply.parts.front().size()));
+        if (!file) throw std::runtime_error(options.out + ": cannot write the frame");
+        const auto& frame = reply.message.frame_reply();
+        out << "frame " << frame.frame() << " " << frame.width() << "x" << frame.height() << " -> "
+            << options.out << "\n";
+        return 0;
+    });
+}
+
+int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
+    return guarded(err, [&] {
+        auto message = server::envelope();
+        message.mutable_sessions_request();
+        const auto reply = server::request(
+            options.server, message, std::chrono::milliseconds(options.timeout_ms), "sessions");
+        print_sessions(reply.message.sessions_reply(), options.json, out);
+        return 0;
+    });
+}
+
+int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
+    return guarded(err, [&] {
+        auto message = server::envelope();
+        message.mutable_close_session()->set_session_id(options.session);
+        const auto reply = server::request(options.server, message,
+                                           std::chrono::milliseconds(options.timeout_ms), "close");
+        print_sessions(reply.message.sessions_reply(), options.json, out);
+        return 0;
+    });
+}
+
+}  // namespace tessera::cli

@@ -1,0 +1,54 @@
+// The session commands, over the server's control endpoint:
+//   tessera submit CONFIG --scene SCENE --server tcp://HOST:PORT [...]
+//       opens a session; prints its id
+//   tessera frame ID --server ... -o FILE.png [--after N] [--timeout-ms T]
+//       writes the session's latest frame (or the first newer than N)
+//   tessera sessions --server ... [--json]
+//   tessera close ID --server ...
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+namespace tessera::cli {
+
+struct SubmitOptions {
+    std::string server;
+    std::string config;
+    std::string scene;
+    std::string camera;
+    std::string window;  // WxH; empty: the config's sizes
+    std::string color_codec;
+    std::string depth_codec;
+    std::optional<unsigned> latency;
+    bool continuous = false;
+    double orbit_degrees = 0;
+    int timeout_ms = 10000;
+};
+
+struct FrameOptions {
+    std::string server;
+    std::string session;
+    std::string out;
+    std::optional<std::uint64_t> after;
+    int destination = 0;
+    int timeout_ms = 30000;
+};
+
+struct SessionsOptions {
+    std::string server;
+    std::string session;  // close: the session
+    bool json = false;
+    int timeout_ms = 3000;
+};
+
+// Each prints its result to `out`, or why there is none to `err`, and
+// returns the process exit code.
+int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& err);
+int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err);
+int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream& err);
+int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace tessera::cli

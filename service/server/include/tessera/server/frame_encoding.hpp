@@ -1,0 +1,18 @@
+// Final images as files for viewers: PNG (lossless, through OpenImageIO) and
+// JPEG (through libjpeg-turbo, the hot path of streaming).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "tessera/composite/image.hpp"
+
+namespace tessera::server {
+
+// RGBA8 color, rows bottom-up as images travel, written top row first as
+// files expect. Throws std::invalid_argument for an image without RGBA8
+// color, std::runtime_error with the library's message.
+std::vector<std::uint8_t> encode_png(const composite::Image& image);
+std::vector<std::uint8_t> encode_jpeg(const composite::Image& image, int quality);
+
+}  // namespace tessera::server

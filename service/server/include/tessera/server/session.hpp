@@ -1,0 +1,126 @@
+// A session: one application's config running on placed pipes. Pure state
+// driven by the messages of its render clients and by time points the
+// caller passes in; the control server owns the sockets and sends what this
+// says to send.
+//
+// Life: starting (the render clients load the scene) → running → failed
+// or closed. Frames: frame n is planned and sent while at most `latency`
+// older frames are still under way (the paper's config latency; 0 is strict
+// frame synchronization). A frame is done when every render client reported
+// it; its draw times then drive the load equalizers for the frames planned
+// after. A destination's final image is published when it arrives, unless
+// its channel is in a swap barrier: then the barrier's images are published
+// together, once all of them arrived.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tessera/composite/image.hpp"
+#include "tessera/core/config.hpp"
+#include "tessera/core/frame_plan.hpp"
+#include "tessera/core/load_equalizer.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/server/inventory.hpp"
+#include "tessera/server/placement.hpp"
+#include "tessera/v1/session.pb.h"
+
+namespace tessera::server {
+
+// What a session was opened with, checked: the config parsed and planned
+// once, the scene parsed, the camera chosen.
+struct SessionSetup {
+    v1::OpenSession request;
+    core::ConfigFile config;
+    core::Camera camera;
+    core::DataLayout data;
+    std::uint32_t latency = 0;
+};
+
+// A destination's latest final image.
+struct Published {
+    std::uint64_t frame = 0;
+    composite::Image image;  // RGBA8, rows bottom-up
+};
+
+class Session {
+public:
+    Session(std::string id, SessionSetup setup, Placement placement);
+
+    const std::string& id() const { return id_; }
+    v1::SessionState state() const { return state_; }
+    const std::string& error() const { return error_; }
+    const Placement& placement() const { return placement_; }
+
+    // The agents it runs on, in placement order.
+    std::vector<std::string> agents() const;
+    v1::StartSession start_message(const std::string& agent_id,
+                                   const std::string& report_endpoint) const;
+    // Returns true when this made every render client ready: the session
+    // runs, and each client gets peers() before its first frame.
+    bool started(const std::string& agent_id, const std::string& inbox);
+    const std::map<std::string, std::string>& inboxes() const { return inboxes_; }
+    v1::SessionPeers peers() const;
+
+    // Frames on demand: `count` more.
+    void request_frames(std::uint32_t count);
+    // Whether the next frame may be sent now.
+    bool wants_frame() const;
+    // Plans the next frame; per agent id, its tasks.
+    std::map<std::string, v1::FrameTasks> issue(TimePoint now);
+
+    // A final image of a frame under way; throws std::invalid_argument for
+    // one that is not (an unknown frame or destination).
+    void final_image(const v1::FinalImage& header, composite::Image image);
+    // A render client's report. Returns the frame when this finished it.
+    // A report with an error fails the session.
+    std::optional<std::uint64_t> report(const std::string& agent_id, const v1::FrameReport& report,
+                                        TimePoint now);
+
+    void fail(const std::string& reason);
+    void close();
+
+    // Destination index → its latest published image.
+    const std::map<int, Published>& published() const { return published_; }
+    std::uint64_t frames_done() const { return frames_done_; }
+    v1::SessionInfo info() const;
+    const std::deque<v1::FrameReportSummary>& history() const { return history_; }
+
+private:
+    struct FrameUnderWay {
+        core::FramePlan plan;
+        TimePoint issued;
+        std::set<std::string> reported;  // agent ids
+        std::vector<v1::FrameReport> reports;
+        std::map<int, composite::Image> finals;  // by destination
+    };
+
+    void finish(FrameUnderWay& frame, TimePoint now);
+    void publish(FrameUnderWay& frame);
+
+    std::string id_;
+    SessionSetup setup_;
+    Placement placement_;
+    v1::SessionState state_ = v1::SESSION_STATE_STARTING;
+    std::string error_;
+    std::map<std::string, std::string> inboxes_;         // agent id → inbox
+    std::map<std::string, std::string> channel_agents_;  // channel → agent id
+
+    std::uint64_t next_frame_ = 0;
+    std::uint64_t frames_done_ = 0;
+    std::uint64_t requested_ = 0;
+    std::map<std::uint64_t, FrameUnderWay> under_way_;
+    std::map<std::string, core::EqualizerSplit> splits_;
+    core::LoadHistory load_history_;
+    std::map<int, Published> published_;
+    std::deque<v1::FrameReportSummary> history_;  // the last frames, newest last
+    std::deque<TimePoint> finished_at_;
+};
+
+}  // namespace tessera::server

@@ -1,0 +1,337 @@
+#include "tessera/server/session.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "tessera/core/frame_plan_proto.hpp"
+
+namespace tessera::server {
+namespace {
+
+// How many finished frames the statistics keep.
+constexpr std::size_t history_length = 64;
+
+std::string name_or(const std::string& name, const char* kind, std::size_t index) {
+    return name.empty() ? kind + std::to_string(index) : name;
+}
+
+double seconds_between(TimePoint from, TimePoint to) {
+    return std::chrono::duration<double>(to - from).count();
+}
+
+// The camera of frame `n` on a session's fixed path: the start camera
+// turned about its focal point and view up by n × degrees (Rodrigues).
+core::Camera orbit(const core::Camera& start, double degrees) {
+    if (degrees == 0) return start;
+    const double a = degrees * std::numbers::pi / 180;
+    const auto& f = start.focal_point;
+    const core::Vec3 v{start.position.x - f.x, start.position.y - f.y, start.position.z - f.z};
+    auto k = start.view_up;
+    const double len = std::sqrt(k.x * k.x + k.y * k.y + k.z * k.z);
+    if (len == 0) return start;
+    k = {k.x / len, k.y / len, k.z / len};
+    const double dot = k.x * v.x + k.y * v.y + k.z * v.z;
+    const core::Vec3 cross{k.y * v.z - k.z * v.y, k.z * v.x - k.x * v.z, k.x * v.y - k.y * v.x};
+    const double c = std::cos(a), s = std::sin(a);
+    core::Camera out = start;
+    out.position = {f.x + v.x * c + cross.x * s + k.x * dot * (1 - c),
+                    f.y + v.y * c + cross.y * s + k.y * dot * (1 - c),
+                    f.z + v.z * c + cross.z * s + k.z * dot * (1 - c)};
+    return out;
+}
+
+std::string split_text(const core::EqualizerSplit& split) {
+    std::string text;
+    for (const auto& v : split.viewports) {
+        text += fmt::format("{}[{} {} {} {}]", text.empty() ? "" : " ", v.x, v.y, v.w, v.h);
+    }
+    for (const auto& r : split.ranges) {
+        text += fmt::format("{}[{} {}]", text.empty() ? "" : " ", r.start, r.end);
+    }
+    return text;
+}
+
+}  // namespace
+
+Session::Session(std::string id, SessionSetup setup, Placement placement)
+    : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
+    // Channels are named as the planner names them, so that every plan's
+    // channels find the agent their pipe was placed on.
+    const core::Config& config = setup_.config.configs.front();
+    std::size_t channels = 0;
+    for (std::size_t n = 0; n < config.nodes.size(); ++n) {
+        const auto& node = config.nodes[n];
+        for (std::size_t p = 0; p < node.pipes.size(); ++p) {
+            const auto& pipe = node.pipes[p];
+            const std::string node_name = name_or(node.name, "node", n);
+            const std::string pipe_name = name_or(pipe.name, "pipe", p);
+            const auto placed = std::find_if(
+                placement_.pipes.begin(), placement_.pipes.end(), [&](const PipePlacement& pp) {
+                    return pp.node == node_name && pp.pipe == pipe_name;
+                });
+            if (placed == placement_.pipes.end()) {
+                throw std::invalid_argument("session " + id_ + ": pipe " + node_name + "/" +
+                                            pipe_name + " was not placed");
+            }
+            for (const auto& window : pipe.windows) {
+                for (const auto& channel : window.channels) {
+                    channel_agents_[name_or(channel.name, "channel", channels++)] =
+                        placed->agent_id;
+                }
+            }
+        }
+    }
+    if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
+}
+
+std::vector<std::string> Session::agents() const {
+    std::vector<std::string> ids;
+    for (const auto& p : placement_.pipes) {
+        if (std::find(ids.begin(), ids.end(), p.agent_id) == ids.end()) ids.push_back(p.agent_id);
+    }
+    return ids;
+}
+
+v1::StartSession Session::start_message(const std::string& agent_id,
+                                        const std::string& report_endpoint) const {
+    const auto& r = setup_.request;
+    v1::StartSession start;
+    start.set_session_id(id_);
+    start.set_config_name(r.config_name());
+    start.set_config_text(r.config_text());
+    start.set_scene_name(r.scene_name());
+    start.set_scene_json(r.scene_json());
+    start.set_scene_directory(r.scene_directory());
+    start.set_color_codec(r.color_codec().empty() ? "lz4" : r.color_codec());
+    start.set_depth_codec(r.depth_codec().empty() ? "raw" : r.depth_codec());
+    start.set_report_endpoint(report_endpoint);
+    for (const auto& p : placement_.pipes) {
+        if (p.agent_id != agent_id) continue;
+        auto* assignment = start.add_pipes();
+        assignment->set_node(p.node);
+        assignment->set_pipe(p.pipe);
+        assignment->set_pipe_index(static_cast<std::uint32_t>(p.pipe_index));
+    }
+    return start;
+}
+
+bool Session::started(const std::string& agent_id, const std::string& inbox) {
+    if (state_ != v1::SESSION_STATE_STARTING) return false;
+    const auto ids = agents();
+    if (std::find(ids.begin(), ids.end(), agent_id) == ids.end()) {
+        throw std::invalid_argument("agent " + agent_id + " runs no part of session " + id_);
+    }
+    inboxes_[agent_id] = inbox;
+    if (inboxes_.size() < ids.size()) return false;
+    state_ = v1::SESSION_STATE_RUNNING;
+    return true;
+}
+
+v1::SessionPeers Session::peers() const {
+    v1::SessionPeers peers;
+    peers.set_session_id(id_);
+    for (const auto& [channel, agent] : channel_agents_) {
+        (*peers.mutable_channel_inboxes())[channel] = inboxes_.at(agent);
+    }
+    return peers;
+}
+
+void Session::request_frames(std::uint32_t count) { requested_ += count; }
+
+bool Session::wants_frame() const {
+    if (state_ != v1::SESSION_STATE_RUNNING) return false;
+    if (under_way_.size() > setup_.latency) return false;
+    return setup_.request.continuous() || requested_ > 0;
+}
+
+std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
+    core::PlanRequest request;
+    request.frame = next_frame_;
+    request.camera =
+        orbit(setup_.camera, setup_.request.orbit_degrees_per_frame() * double(next_frame_));
+    if (setup_.request.width() > 0 && setup_.request.height() > 0) {
+        request.window =
+            core::PixelViewport{0, 0, int(setup_.request.width()), int(setup_.request.height())};
+    }
+    request.splits = splits_;
+    request.data = setup_.data;
+    FrameUnderWay frame;
+    frame.plan = core::plan_frame(setup_.config, request);
+    frame.issued = now;
+    const auto consumers = core::frame_consumers(frame.plan);
+    std::map<std::string, v1::FrameTasks> tasks;
+    for (const auto& agent : agents()) {
+        v1::FrameTasks& t = tasks[agent];
+        t.set_session_id(id_);
+        *t.mutable_plan() =
+            core::to_proto(frame.plan, consumers, [&](const core::ChannelPlan& channel) {
+                const auto found = channel_agents_.find(channel.channel);
+                return found != channel_agents_.end() && found->second == agent;
+            });
+    }
+    under_way_.emplace(next_frame_, std::move(frame));
+    ++next_frame_;
+    if (requested_ > 0) --requested_;
+    return tasks;
+}
+
+void Session::final_image(const v1::FinalImage& header, composite::Image image) {
+    const std::uint64_t number = header.frame().frame_number();
+    auto found = under_way_.find(number);
+    if (found == under_way_.end()) {
+        throw std::invalid_argument("session " + id_ + ": final image of frame " +
+                                    std::to_string(number) + ", which is not under way");
+    }
+    const int destination = header.destination();
+    if (destination < 0 || std::size_t(destination) >= found->second.plan.destinations.size()) {
+        throw std::invalid_argument("session " + id_ + ": final image of destination " +
+                                    std::to_string(destination) + ", the plan has " +
+                                    std::to_string(found->second.plan.destinations.size()));
+    }
+    // A stereo destination sends both eyes; the stream shows the left one.
+    if (header.eye() == v1::EYE_RIGHT && found->second.finals.count(destination)) return;
+    found->second.finals[destination] = std::move(image);
+    publish(found->second);
+}
+
+void Session::publish(FrameUnderWay& frame) {
+    const auto& plan = frame.plan;
+    auto in_barrier = [&](const std::string& channel) -> const std::vector<std::string>* {
+        for (const auto& barrier : plan.swap_barriers) {
+            if (std::find(barrier.begin(), barrier.end(), channel) != barrier.end()) {
+                return &barrier;
+            }
+        }
+        return nullptr;
+    };
+    auto arrived = [&](const std::string& channel) {
+        for (const auto& [d, image] : frame.finals) {
+            if (plan.destinations[std::size_t(d)].channel == channel) return true;
+        }
+        // A barrier member that is no destination of this frame holds
+        // nothing back.
+        return std::none_of(plan.destinations.begin(), plan.destinations.end(),
+                            [&](const core::Destination& dd) { return dd.channel == channel; });
+    };
+    for (auto& [d, image] : frame.finals) {
+        if (image.viewport.w == 0) continue;  // published already
+        const auto* barrier = in_barrier(plan.destinations[std::size_t(d)].channel);
+        if (barrier && !std::all_of(barrier->begin(), barrier->end(), arrived)) continue;
+        auto& latest = published_[d];
+        if (latest.frame > plan.frame && latest.image.viewport.w > 0) continue;
+        latest.frame = plan.frame;
+        latest.image = std::move(image);
+        image = composite::Image{};
+    }
+}
+
+std::optional<std::uint64_t> Session::report(const std::string& agent_id,
+                                             const v1::FrameReport& report, TimePoint now) {
+    auto found = under_way_.find(report.frame());
+    if (found == under_way_.end()) {
+        throw std::invalid_argument("session " + id_ + ": report of frame " +
+                                    std::to_string(report.frame()) + ", which is not under way");
+    }
+    if (!report.error().empty()) {
+        fail("frame " + std::to_string(report.frame()) + " failed on '" + report.client() +
+             "': " + report.error());
+        return std::nullopt;
+    }
+    FrameUnderWay& frame = found->second;
+    if (!frame.reported.insert(agent_id).second) {
+        throw std::invalid_argument("session " + id_ + ": agent " + agent_id + " reported frame " +
+                                    std::to_string(report.frame()) + " twice");
+    }
+    frame.reports.push_back(report);
+    if (frame.reported.size() < agents().size()) return std::nullopt;
+    const std::uint64_t number = report.frame();
+    finish(frame, now);
+    under_way_.erase(found);
+    return number;
+}
+
+void Session::finish(FrameUnderWay& frame, TimePoint now) {
+    const core::FramePlan& plan = frame.plan;
+    std::map<std::string, std::size_t> channel_index;
+    for (std::size_t c = 0; c < plan.channels.size(); ++c) {
+        channel_index[plan.channels[c].channel] = c;
+    }
+    v1::FrameReportSummary summary;
+    summary.set_frame(plan.frame);
+    summary.set_seconds(seconds_between(frame.issued, now));
+    // Per stage, the busiest channel's time: channels run in parallel.
+    std::map<std::string, std::map<std::string, double>> stages;
+    std::vector<core::TaskTime> times;
+    std::uint64_t bytes = 0;
+    for (const auto& r : frame.reports) {
+        std::map<std::string, std::size_t> next_task;
+        for (const auto& t : r.tasks()) {
+            auto& per = stages[t.kind()];
+            per[t.channel()] += t.seconds();
+            stages["compress"][t.channel()] += t.compress_seconds();
+            stages["wait"][t.channel()] += t.wait_seconds();
+            bytes += t.bytes_sent();
+            const auto c = channel_index.find(t.channel());
+            if (t.kind() == "draw" && c != channel_index.end() && !t.unchanged()) {
+                times.push_back({c->second, t.task(), t.seconds()});
+            }
+        }
+        stages["decompress"][r.client()] += r.decompress_seconds();
+    }
+    for (const auto& [stage, per] : stages) {
+        double busiest = 0;
+        for (const auto& [who, s] : per) busiest = std::max(busiest, s);
+        (*summary.mutable_stages())[stage] = busiest;
+    }
+    summary.set_bytes(bytes);
+    try {
+        auto equalized = core::equalize_splits(setup_.config.configs.front(), plan, times, splits_,
+                                               load_history_);
+        splits_ = std::move(equalized.splits);
+        load_history_ = std::move(equalized.history);
+    } catch (const std::invalid_argument&) {
+        // Times that do not fit the plan (a report of another build) leave
+        // the splits as they were; the frame itself is fine.
+    }
+    for (const auto& [path, split] : splits_) (*summary.mutable_splits())[path] = split_text(split);
+    publish(frame);
+    ++frames_done_;
+    history_.push_back(std::move(summary));
+    if (history_.size() > history_length) history_.pop_front();
+    finished_at_.push_back(now);
+    if (finished_at_.size() > history_length) finished_at_.pop_front();
+}
+
+void Session::fail(const std::string& reason) {
+    if (state_ == v1::SESSION_STATE_FAILED || state_ == v1::SESSION_STATE_CLOSED) return;
+    state_ = v1::SESSION_STATE_FAILED;
+    error_ = reason;
+    under_way_.clear();
+}
+
+void Session::close() {
+    state_ = v1::SESSION_STATE_CLOSED;
+    under_way_.clear();
+}
+
+v1::SessionInfo Session::info() const {
+    v1::SessionInfo info;
+    info.set_session_id(id_);
+    info.set_state(state_);
+    info.set_error(error_);
+    info.set_frames_done(frames_done_);
+    info.set_latency(setup_.latency);
+    for (const auto& agent : agents()) info.add_agents(agent);
+    if (finished_at_.size() >= 2) {
+        const double span = seconds_between(finished_at_.front(), finished_at_.back());
+        if (span > 0) info.set_frames_per_second(double(finished_at_.size() - 1) / span);
+    }
+    if (!history_.empty()) *info.mutable_last_frame() = history_.back();
+    return info;
+}
+
+}  // namespace tessera::server

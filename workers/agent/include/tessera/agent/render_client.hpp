@@ -1,0 +1,52 @@
+// A render client: one session's share of an agent, the paper's render
+// client process. It loads the session's scene once, runs its pipes (one
+// thread each, through tessera_render's Pipeline) on the frames the server
+// sends, sends each output frame straight to the render clients that
+// consume it, and reports every frame (statistics, and a destination's
+// final image) to the server.
+//
+// Threads: the inbox thread owns the inbox socket (tasks from the server,
+// frames from peers); the frame thread owns the scene, the pipeline and the
+// report socket and runs frames in order; pipe threads send output frames
+// through the outbox, whose mutex owns the sockets to peers.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "tessera/v1/session.pb.h"
+
+namespace tessera::agent {
+
+struct RenderClientOptions {
+    std::string agent_name;
+    std::string backend = "egl";  // render::parse_backend's names
+    // The address peers and the server reach this host at; the inbox binds
+    // every interface on a free port.
+    std::string advertise_host = "127.0.0.1";
+    tessera::v1::StartSession start;
+};
+
+class RenderClient {
+public:
+    // Binds the inbox and starts loading the scene on the frame thread;
+    // throws std::runtime_error when the inbox cannot be bound.
+    explicit RenderClient(RenderClientOptions options);
+    // Stops: frames under way are given up, the threads joined.
+    ~RenderClient();
+    RenderClient(const RenderClient&) = delete;
+    RenderClient& operator=(const RenderClient&) = delete;
+
+    enum class State { starting, ready, failed };
+    State state() const;
+    // Why it failed; empty otherwise.
+    std::string failure() const;
+    // Where the server and peers send to: tcp://ADVERTISE_HOST:PORT.
+    const std::string& inbox() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::agent

@@ -1,0 +1,477 @@
+#include "tessera/agent/render_client.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <variant>
+#include <zmq.hpp>
+
+#include "tessera/core/frame_plan_json.hpp"
+#include "tessera/core/frame_plan_proto.hpp"
+#include "tessera/render/frame_exchange.hpp"
+#include "tessera/render/pipeline.hpp"
+#include "tessera/render/scene.hpp"
+#include "tessera/render/scene_data.hpp"
+#include "tessera/transport/frame_transfer.hpp"
+#include "tessera/transport/message.hpp"
+
+namespace tessera::agent {
+namespace v1 = tessera::v1;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr std::chrono::milliseconds poll_period{100};
+// A peer or the server that takes longer than this to accept a frame is
+// gone; the frame fails instead of the pipe thread hanging on it.
+constexpr int send_timeout_ms = 10000;
+
+double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+v1::Eye eye_message(core::Eye eye) {
+    switch (eye) {
+        case core::Eye::left:
+            return v1::EYE_LEFT;
+        case core::Eye::right:
+            return v1::EYE_RIGHT;
+        case core::Eye::cyclop:
+            break;
+    }
+    return v1::EYE_CYCLOP;
+}
+
+// What the frame thread works on, in arrival order.
+struct Frame {
+    core::FramePlan plan;
+    core::Consumers consumers;
+};
+using Event = std::variant<v1::SessionPeers, std::shared_ptr<const Frame>>;
+
+// One frame's exchange and what receiving its input frames cost.
+struct FrameState {
+    render::FrameExchange exchange;
+    double decompress_seconds = 0;  // guarded by Frames::mutex
+    std::uint64_t bytes_received = 0;
+    // Frames from peers that came before this client had the frame's tasks.
+    std::vector<transport::FrameMessage> early;
+    std::shared_ptr<const Frame> work;  // set once the frame thread has it
+};
+
+}  // namespace
+
+struct RenderClient::Impl {
+    RenderClientOptions options;
+    std::string session;
+    zmq::context_t context{1};
+    zmq::socket_t inbox_socket{context, zmq::socket_type::pull};
+    std::string inbox;
+    composite::CodecSpec color_codec;
+    composite::CodecSpec depth_codec;
+
+    mutable std::mutex state_mutex;  // owns state_ and failure_
+    State state_ = State::starting;
+    std::string failure_;
+
+    std::atomic<bool> stopping{false};
+
+    // Events from the inbox thread to the frame thread.
+    std::mutex events_mutex;
+    std::condition_variable events_changed;
+    std::deque<Event> events;
+
+    // The frames under way, shared by the inbox and the frame thread.
+    std::mutex frames_mutex;
+    std::map<std::uint64_t, std::shared_ptr<FrameState>> frames;
+    std::uint64_t finished_below = 0;  // frames below this are done: late parts are dropped
+
+    // The sockets to peers, used from the pipe threads.
+    std::mutex outbox_mutex;
+    std::map<std::string, zmq::socket_t> outbox;  // endpoint → PUSH socket
+    std::map<std::string, std::string> channel_inboxes;
+
+    std::thread inbox_thread;
+    std::thread frame_thread;
+
+    explicit Impl(RenderClientOptions o) : options(std::move(o)) {
+        session = options.start.session_id();
+        color_codec = composite::parse_codec_spec(
+            options.start.color_codec().empty() ? "lz4" : options.start.color_codec());
+        depth_codec = composite::parse_codec_spec(
+            options.start.depth_codec().empty() ? "raw" : options.start.depth_codec());
+        inbox_socket.set(zmq::sockopt::linger, 0);
+        inbox_socket.set(zmq::sockopt::rcvhwm, 0);
+        try {
+            inbox_socket.bind("tcp://*:*");
+        } catch (const zmq::error_t& e) {
+            throw std::runtime_error("render client of session " + session +
+                                     ": cannot bind its inbox: " + e.what());
+        }
+        const std::string bound = inbox_socket.get(zmq::sockopt::last_endpoint);
+        inbox = "tcp://" + options.advertise_host + bound.substr(bound.rfind(':'));
+    }
+
+    void fail(const std::string& reason) {
+        {
+            std::lock_guard lock(state_mutex);
+            if (state_ == State::failed) return;
+            state_ = State::failed;
+            failure_ = reason;
+        }
+        spdlog::error("session {}: {}", session, reason);
+    }
+
+    std::shared_ptr<FrameState> frame_state(std::uint64_t frame) {
+        std::lock_guard lock(frames_mutex);
+        if (frame < finished_below) return nullptr;
+        auto& state = frames[frame];
+        if (!state) state = std::make_shared<FrameState>();
+        return state;
+    }
+
+    void post(Event event) {
+        {
+            std::lock_guard lock(events_mutex);
+            events.push_back(std::move(event));
+        }
+        events_changed.notify_all();
+    }
+
+    // ---- inbox thread ------------------------------------------------------
+
+    void receive_loop() {
+        zmq::pollitem_t items[] = {{inbox_socket.handle(), 0, ZMQ_POLLIN, 0}};
+        // Frames are at most a whole color and depth buffer of a window.
+        transport::ReceiveLimits limits;
+        limits.max_payloads = 2;
+        while (!stopping.load()) {
+            try {
+                zmq::poll(items, 1, poll_period);
+            } catch (const zmq::error_t& e) {
+                if (e.num() != EINTR) throw;
+                continue;
+            }
+            if (!(items[0].revents & ZMQ_POLLIN)) continue;
+            try {
+                dispatch(transport::receive_any(inbox_socket, limits));
+            } catch (const std::exception& e) {
+                spdlog::warn("session {}: inbox dropped a message: {}", session, e.what());
+            }
+        }
+    }
+
+    void dispatch(transport::AnyMessage message) {
+        if (message.is<v1::FrameTasks>()) {
+            auto tasks = transport::unpack<v1::FrameTasks>(std::move(message));
+            if (tasks.header.session_id() != session) {
+                throw std::runtime_error("tasks of session '" + tasks.header.session_id() + "'");
+            }
+            auto frame = std::make_shared<Frame>();
+            frame->plan = core::from_proto(tasks.header.plan(), &frame->consumers);
+            post(std::shared_ptr<const Frame>(std::move(frame)));
+        } else if (message.is<v1::FramePart>()) {
+            receive_frame(transport::unpack<v1::FramePart>(std::move(message)));
+        } else if (message.is<v1::SessionPeers>()) {
+            auto peers = transport::unpack<v1::SessionPeers>(std::move(message));
+            post(peers.header);
+        } else {
+            throw std::runtime_error("a " + transport::type_name(message) +
+                                     ", expected FrameTasks, FramePart or SessionPeers");
+        }
+    }
+
+    void receive_frame(transport::FrameMessage message) {
+        const auto& header = message.header;
+        if (header.session_id() != session) {
+            throw std::runtime_error("frame of session '" + header.session_id() + "'");
+        }
+        auto state = frame_state(header.frame_number());
+        if (!state) {
+            spdlog::debug("session {}: frame {} is done; dropped its late \"{}\" from {}", session,
+                          header.frame_number(), header.output_frame(), header.channel());
+            return;
+        }
+        std::shared_ptr<const Frame> work;
+        {
+            std::lock_guard lock(frames_mutex);
+            work = state->work;
+            if (!work) {
+                state->early.push_back(std::move(message));
+                return;
+            }
+        }
+        decode_into(*state, work->plan, message);
+    }
+
+    // Decodes a peer's output frame against what this client's tasks expect
+    // of it, and hands it to the frame's exchange.
+    void decode_into(FrameState& state, const core::FramePlan& plan,
+                     const transport::FrameMessage& message) {
+        const auto& header = message.header;
+        const core::PlanTask* consumer = nullptr;
+        const core::FrameInput* input = nullptr;
+        for (const auto& channel : plan.channels) {
+            for (const auto& task : channel.tasks) {
+                if (std::string(core::eye_name(task.eye)) != header.eye()) continue;
+                for (const auto& in : task.input_frames) {
+                    if (in.from_channel == header.channel() && in.name == header.output_frame()) {
+                        consumer = &task;
+                        input = &in;
+                    }
+                }
+            }
+        }
+        if (!input) {
+            throw std::runtime_error("frame " + std::to_string(plan.frame) + ": \"" +
+                                     header.output_frame() + "\" from " + header.channel() +
+                                     " (eye " + header.eye() + ") is no input of this client");
+        }
+        transport::FrameExpectations expected;
+        expected.destination = plan.destinations[std::size_t(consumer->destination)].size;
+        expected.color_formats = {composite::ColorFormat::rgba8, composite::ColorFormat::none};
+        expected.depth = input->op == core::CompositeOp::depth || header.depth();
+        expected.session_id = session;
+        expected.frame_number = plan.frame;
+        const auto start = Clock::now();
+        composite::Image image = transport::decode_frame(message, expected);
+        const double took = seconds_since(start);
+        std::uint64_t bytes = 0;
+        for (const auto& part : message.payloads) bytes += part.size();
+        {
+            std::lock_guard lock(frames_mutex);
+            state.decompress_seconds += took;
+            state.bytes_received += bytes;
+        }
+        state.exchange.put(header.channel(), header.output_frame(), consumer->eye,
+                           std::move(image));
+    }
+
+    // ---- frame thread ------------------------------------------------------
+
+    void frame_loop() {
+        std::shared_ptr<const render::SceneData> scene;
+        std::unique_ptr<render::Pipeline> pipeline;
+        try {
+            const auto& start = options.start;
+            render::Scene parsed = render::parse_scene(start.scene_json(), start.scene_name(),
+                                                       start.scene_directory());
+            scene = std::make_shared<const render::SceneData>(std::move(parsed));
+            pipeline =
+                std::make_unique<render::Pipeline>(scene, render::parse_backend(options.backend));
+        } catch (const std::exception& e) {
+            fail(std::string("cannot load the scene: ") + e.what());
+            return;
+        }
+        {
+            std::lock_guard lock(state_mutex);
+            if (state_ == State::starting) state_ = State::ready;
+        }
+        spdlog::info("session {}: scene {} loaded ({} triangles, {} voxels); inbox {}", session,
+                     scene->scene().name, scene->triangles(), scene->voxels(), inbox);
+
+        zmq::socket_t report{context, zmq::socket_type::push};
+        report.set(zmq::sockopt::linger, 0);
+        report.set(zmq::sockopt::sndtimeo, send_timeout_ms);
+        report.connect(options.start.report_endpoint());
+
+        while (true) {
+            Event event;
+            {
+                std::unique_lock lock(events_mutex);
+                events_changed.wait(lock, [&] { return stopping.load() || !events.empty(); });
+                if (stopping.load()) return;
+                event = std::move(events.front());
+                events.pop_front();
+            }
+            if (auto* peers = std::get_if<v1::SessionPeers>(&event)) {
+                connect_peers(*peers);
+                continue;
+            }
+            run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report);
+        }
+    }
+
+    void connect_peers(const v1::SessionPeers& peers) {
+        std::lock_guard lock(outbox_mutex);
+        channel_inboxes.clear();
+        for (const auto& [channel, endpoint] : peers.channel_inboxes()) {
+            channel_inboxes[channel] = endpoint;
+            if (endpoint == inbox || outbox.count(endpoint)) continue;
+            zmq::socket_t socket{context, zmq::socket_type::push};
+            socket.set(zmq::sockopt::linger, 0);
+            socket.set(zmq::sockopt::sndtimeo, send_timeout_ms);
+            socket.connect(endpoint);
+            outbox.emplace(endpoint, std::move(socket));
+        }
+    }
+
+    // Sends an output frame to the consumers that are not on this client.
+    void send_output(std::uint64_t frame, const Frame& work, const core::ChannelPlan& producer,
+                     std::size_t task, const composite::Image& image,
+                     render::TaskStatistics& stats) {
+        const auto found = work.consumers.find({producer.channel, task});
+        if (found == work.consumers.end()) return;
+        std::set<std::string> endpoints;
+        {
+            std::lock_guard lock(outbox_mutex);
+            for (const auto& consumer : found->second) {
+                const auto at = channel_inboxes.find(consumer);
+                if (at == channel_inboxes.end()) {
+                    throw std::runtime_error("no inbox known for channel " + consumer);
+                }
+                if (at->second != inbox) endpoints.insert(at->second);
+            }
+        }
+        if (endpoints.empty()) return;
+        const core::PlanTask& readback = producer.tasks[task];
+        const auto start = Clock::now();
+        transport::FrameLabel label{session, frame, readback.output_frame, producer.channel,
+                                    core::eye_name(readback.eye)};
+        auto message = transport::encode_frame(image, color_codec, depth_codec, label);
+        stats.compress_seconds = seconds_since(start);
+        std::size_t bytes = 0;
+        for (const auto& part : message.payloads) bytes += part.size();
+        std::lock_guard lock(outbox_mutex);
+        std::size_t sent = 0;
+        for (const auto& endpoint : endpoints) {
+            // The last peer takes the encoded parts; the others share their
+            // bytes through ZeroMQ's reference-counted copies.
+            const bool last = ++sent == endpoints.size();
+            transport::FrameMessage out;
+            out.header = message.header;
+            for (auto& part : message.payloads) {
+                if (last) {
+                    out.payloads.push_back(std::move(part));
+                } else {
+                    out.payloads.emplace_back().copy(part);
+                }
+            }
+            transport::send(outbox.at(endpoint), std::move(out));
+            stats.bytes_sent += bytes;
+        }
+    }
+
+    void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,
+                   zmq::socket_t& report) {
+        const Frame& work = *shared;
+        const std::uint64_t frame = work.plan.frame;
+        auto state = frame_state(frame);
+        v1::FrameReport summary;
+        summary.set_session_id(session);
+        summary.set_frame(frame);
+        summary.set_client(options.agent_name);
+        if (!state) {
+            summary.set_error("frame " + std::to_string(frame) + " came after a later one");
+            transport::send(report, transport::Message<v1::FrameReport>{summary, {}});
+            return;
+        }
+        std::vector<transport::FrameMessage> early;
+        {
+            std::lock_guard lock(frames_mutex);
+            state->work = shared;
+            early.swap(state->early);
+        }
+        for (const auto& message : early) {
+            try {
+                decode_into(*state, work.plan, message);
+            } catch (const std::exception& e) {
+                spdlog::warn("session {}: dropped an input frame: {}", session, e.what());
+            }
+        }
+        try {
+            auto result =
+                pipeline.run(work.plan, state->exchange,
+                             [&](const core::ChannelPlan& producer, std::size_t task,
+                                 const composite::Image& image, render::TaskStatistics& stats) {
+                                 send_output(frame, work, producer, task, image, stats);
+                             });
+            for (const auto& shown : result.destinations) {
+                v1::FinalImage header;
+                header.set_destination(shown.destination);
+                header.set_eye(eye_message(shown.eye));
+                const composite::CodecSpec lossless{composite::CodecKind::lz4};
+                const auto& color =
+                    color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
+                composite::Image final_color = shown.image;
+                final_color.depth.clear();
+                auto part = transport::encode_frame(
+                    final_color, color, depth_codec,
+                    {session, frame, "final",
+                     work.plan.destinations[std::size_t(shown.destination)].channel,
+                     core::eye_name(shown.eye)});
+                *header.mutable_frame() = std::move(part.header);
+                transport::send(report, transport::Message<v1::FinalImage>{
+                                            std::move(header), std::move(part.payloads)});
+            }
+            // Each channel's tasks run, and are counted, in plan order.
+            std::map<std::string, std::uint32_t> next_task;
+            for (const auto& s : result.statistics) {
+                auto* t = summary.add_tasks();
+                t->set_channel(s.channel);
+                t->set_task(next_task[s.channel]++);
+                t->set_compound(s.compound);
+                t->set_kind(core::task_name(s.kind));
+                t->set_seconds(s.seconds);
+                t->set_compress_seconds(s.compress_seconds);
+                t->set_bytes_sent(s.bytes_sent);
+                t->set_wait_seconds(s.wait_seconds);
+                t->set_unchanged(s.unchanged);
+            }
+        } catch (const std::exception& e) {
+            summary.set_error(e.what());
+        }
+        {
+            std::lock_guard lock(frames_mutex);
+            summary.set_decompress_seconds(state->decompress_seconds);
+            summary.set_bytes_received(state->bytes_received);
+            frames.erase(frames.begin(), frames.upper_bound(frame));
+            finished_below = std::max(finished_below, frame + 1);
+        }
+        try {
+            transport::send(report, transport::Message<v1::FrameReport>{summary, {}});
+        } catch (const std::exception& e) {
+            fail(std::string("cannot report to the server: ") + e.what());
+        }
+    }
+
+    void stop(const std::string& reason) {
+        stopping.store(true);
+        events_changed.notify_all();
+        std::lock_guard lock(frames_mutex);
+        for (auto& [frame, state] : frames) state->exchange.fail(reason);
+    }
+};
+
+RenderClient::RenderClient(RenderClientOptions options)
+    : impl_(std::make_unique<Impl>(std::move(options))) {
+    impl_->inbox_thread = std::thread([this] { impl_->receive_loop(); });
+    impl_->frame_thread = std::thread([this] { impl_->frame_loop(); });
+}
+
+RenderClient::~RenderClient() {
+    impl_->stop("session " + impl_->session + " stopped");
+    impl_->inbox_thread.join();
+    impl_->frame_thread.join();
+}
+
+RenderClient::State RenderClient::state() const {
+    std::lock_guard lock(impl_->state_mutex);
+    return impl_->state_;
+}
+
+std::string RenderClient::failure() const {
+    std::lock_guard lock(impl_->state_mutex);
+    return impl_->failure_;
+}
+
+const std::string& RenderClient::inbox() const { return impl_->inbox; }
+
+}  // namespace tessera::agent

@@ -1,0 +1,54 @@
+// The output frames of one frame on their way to the assemble tasks that
+// take them: filled by the pipe threads' readbacks and, on a render client,
+// by the thread that receives frames from peers; read by assemble tasks.
+// Its mutex is the one owner of the frames; an image, once in, does not move
+// or change until the exchange goes, so readers hold references without it.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "tessera/composite/image.hpp"
+#include "tessera/core/frame_plan.hpp"
+
+namespace tessera::render {
+
+class FrameExchange {
+public:
+    // An output frame of `channel` drawn in eye pass `eye`; a second one of
+    // the same name and eye replaces nothing and is refused
+    // (std::invalid_argument): a plan reads each back once per eye.
+    void put(const std::string& channel, const std::string& frame, core::Eye eye,
+             composite::Image image);
+
+    // The inputs of an assemble task of eye pass `eye`.
+    bool has_all(const std::vector<core::FrameInput>& inputs, core::Eye eye) const;
+    // Throws std::out_of_range when the frame is not in (yet).
+    const composite::Image& get(const core::FrameInput& input, core::Eye eye) const;
+
+    // How many frames are in: what wait() compares with.
+    std::size_t size() const;
+    // Waits until more than `seen` frames are in or the exchange failed;
+    // false when `timeout` passed first.
+    bool wait(std::size_t seen, std::chrono::milliseconds timeout) const;
+
+    // Wakes every waiter for good: a pipe failed, or the frame was given up
+    // (a peer lost). The reason is what waiters report.
+    void fail(const std::string& reason);
+    bool failed() const;
+    std::string failure() const;
+
+private:
+    mutable std::mutex mutex_;
+    mutable std::condition_variable changed_;
+    std::map<std::string, composite::Image> frames_;
+    std::string failure_;
+    bool failed_ = false;
+};
+
+}  // namespace tessera::render
