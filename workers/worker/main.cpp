@@ -48,8 +48,8 @@ int main(int argc, char** argv) {
     render->add_option("--frames", options.frames, "frames to render")->check(CLI::PositiveNumber);
     render->add_option("--window", window, "every window this size, WIDTHxHEIGHT");
     render->add_option("--camera", options.camera, "a camera preset of the scene");
-    render->add_option("--backend", backend, "egl, osmesa or glfw")
-        ->check(CLI::IsMember({"egl", "osmesa", "glfw"}));
+    render->add_option("--backend", backend, "egl, osmesa, glfw or synthetic (no GL)")
+        ->check(CLI::IsMember({"egl", "osmesa", "glfw", "synthetic"}));
     render->add_option("--out", options.out, "the destination's color (PNG)")->required();
     render->add_option("--depth-out", options.depth_out, "the destination's depth (EXR)");
     render->add_option("--stats", options.stats, "task statistics (JSON)");
@@ -62,8 +62,9 @@ int main(int argc, char** argv) {
         ->required();
     join->add_option("--name", agent.name, "this agent's name, unique on the server")->required();
     join->add_option("--pipes", pipes, "pipes to offer")->check(CLI::Range(1, 64));
-    join->add_option("--backend", join_backend, "the pipes' backend: egl, osmesa or glfw")
-        ->check(CLI::IsMember({"egl", "osmesa", "glfw"}));
+    join->add_option("--backend", join_backend,
+                     "the pipes' backend: egl, osmesa, glfw or synthetic (no GL)")
+        ->check(CLI::IsMember({"egl", "osmesa", "glfw", "synthetic"}));
     join->add_option("--host", agent.host, "the host name to report (default: this host's)");
 
     CLI11_PARSE(app, argc, argv);

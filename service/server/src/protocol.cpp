@@ -50,6 +50,8 @@ std::string backend_name(v1::PipeBackend backend) {
             return "osmesa";
         case v1::PIPE_BACKEND_GLFW:
             return "glfw";
+        case v1::PIPE_BACKEND_SYNTHETIC:
+            return "synthetic";
         default:
             return "unspecified";
     }
@@ -59,6 +61,7 @@ v1::PipeBackend backend_value(const std::string& name) {
     if (name == "egl") return v1::PIPE_BACKEND_EGL;
     if (name == "osmesa") return v1::PIPE_BACKEND_OSMESA;
     if (name == "glfw") return v1::PIPE_BACKEND_GLFW;
+    if (name == "synthetic") return v1::PIPE_BACKEND_SYNTHETIC;
     return v1::PIPE_BACKEND_UNSPECIFIED;
 }
 

@@ -36,6 +36,18 @@ TEST(PipeProbe, GlfwPipeIsNotProbedAndSaysWhy) {
     EXPECT_THAT(offer.gl_renderer, IsEmpty());
 }
 
+// A synthetic pipe draws on the CPU: no context is made, so there is no GL
+// version to report, and the renderer names the backend.
+TEST(PipeProbe, SyntheticPipeReportsNoGl) {
+    std::vector<PipeOffer> offers{{0, "synthetic", {}, {}, 0}, {1, "synthetic", {}, {}, 0}};
+    const auto why = probe(offers);
+    ASSERT_FALSE(why) << *why;
+    for (const auto& offer : offers) {
+        EXPECT_THAT(offer.gl_version, IsEmpty());
+        EXPECT_EQ(offer.gl_renderer, "synthetic");
+    }
+}
+
 TEST(PipeProbe, UnknownBackendIsNamedInTheReason) {
     PipeOffer offer{0, "vulkan", {}, {}, 0};
     const auto why = probe(offer);

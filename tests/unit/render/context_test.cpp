@@ -19,7 +19,8 @@ TEST(ContextTest, ParsesBackendNamesAndRejectsOthersByName) {
         parse_backend("vulkan");
         FAIL() << "vulkan accepted";
     } catch (const std::invalid_argument& e) {
-        EXPECT_EQ(std::string(e.what()), "backend: got \"vulkan\", expected egl, osmesa or glfw");
+        EXPECT_EQ(std::string(e.what()),
+                  "backend: got \"vulkan\", expected egl, osmesa, glfw or synthetic");
     }
 }
 

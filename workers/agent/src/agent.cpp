@@ -26,6 +26,7 @@ v1::PipeBackend backend_value(const std::string& name) {
     if (name == "egl") return v1::PIPE_BACKEND_EGL;
     if (name == "osmesa") return v1::PIPE_BACKEND_OSMESA;
     if (name == "glfw") return v1::PIPE_BACKEND_GLFW;
+    if (name == "synthetic") return v1::PIPE_BACKEND_SYNTHETIC;
     return v1::PIPE_BACKEND_UNSPECIFIED;
 }
 

@@ -36,6 +36,12 @@ std::optional<std::string> probe(PipeOffer& offer) {
         if (backend == render::Backend::glfw) {
             return "glfw pipes are not probed: probing would open a window";
         }
+        if (backend == render::Backend::synthetic) {
+            // Nothing to probe: the pipe draws on the CPU, without GL.
+            offer.gl_version.clear();
+            offer.gl_renderer = "synthetic";
+            return std::nullopt;
+        }
         auto context = render::create_context(backend, 16, 16, "tessera probe");
         context->make_current();
         const GetString get = get_string(backend);

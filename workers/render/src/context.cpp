@@ -11,8 +11,9 @@ Backend parse_backend(std::string_view name) {
     if (name == "egl") return Backend::egl;
     if (name == "osmesa") return Backend::osmesa;
     if (name == "glfw") return Backend::glfw;
+    if (name == "synthetic") return Backend::synthetic;
     throw std::invalid_argument("backend: got \"" + std::string(name) +
-                                "\", expected egl, osmesa or glfw");
+                                "\", expected egl, osmesa, glfw or synthetic");
 }
 
 std::string_view to_string(Backend backend) {
@@ -23,6 +24,8 @@ std::string_view to_string(Backend backend) {
             return "osmesa";
         case Backend::glfw:
             return "glfw";
+        case Backend::synthetic:
+            return "synthetic";
     }
     return "unknown";
 }
@@ -40,6 +43,10 @@ std::unique_ptr<Context> create_context(Backend backend, int width, int height,
             return create_osmesa_context(width, height);
         case Backend::glfw:
             return create_glfw_context(width, height, title);
+        case Backend::synthetic:
+            throw std::invalid_argument(
+                "create_context: the synthetic backend has no GL context; its windows draw on "
+                "the CPU");
     }
     throw std::invalid_argument("create_context: unknown backend");
 }

@@ -33,6 +33,7 @@
 #include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
 #include "tessera/render/mesh_partition.hpp"
+#include "window_impl.hpp"
 
 namespace tessera::render {
 namespace {
@@ -61,14 +62,27 @@ std::string describe(const PixelViewport& v) {
            std::to_string(v.h) + "]";
 }
 
-}  // namespace
+// VTK's generic render window on a context of a GL backend.
+class VtkWindow final : public Window::Impl {
+public:
+    VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
+              std::shared_ptr<const SceneData> data, const std::string& name);
+    ~VtkWindow() override;
 
-struct Window::Impl {
+    void clear(const PlanTask& task) override;
+    void draw(const PlanTask& task, TaskStatistics& stats) override;
+    composite::Image readback(const PlanTask& task, TaskStatistics& stats) override;
+    composite::Image capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
+                             bool depth) override;
+    void replace(PixelViewport pixel_viewport, const composite::Image& image) override;
+    void show(const composite::Image& image) override;
+    Backend backend() const override { return context->backend(); }
+
+private:
     std::unique_ptr<Context> context;
     std::shared_ptr<const SceneData> scene;
     vtkNew<vtkGenericOpenGLRenderWindow> window;
     vtkNew<vtkRenderer> renderer;
-    PixelViewport size;
     bool opaque = true;
     int samples = 0;
 
@@ -85,29 +99,29 @@ struct Window::Impl {
     std::optional<DrawKey> last_draw;
 
     static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
-        static_cast<Impl*>(self)->context->make_current();
+        static_cast<VtkWindow*>(self)->context->make_current();
     }
     static void on_is_current(vtkObject*, unsigned long, void* self, void* answer) {
-        *static_cast<bool*>(answer) = static_cast<Impl*>(self)->context->is_current();
+        *static_cast<bool*>(answer) = static_cast<VtkWindow*>(self)->context->is_current();
     }
     static void on_frame(vtkObject*, unsigned long, void* self, void*) {
-        static_cast<Impl*>(self)->context->present();
+        static_cast<VtkWindow*>(self)->context->present();
     }
 
+    void bind() {
+        if (!context->is_current()) context->make_current();
+    }
     void setup(const std::string& name);
     vtkActor* piece(std::size_t mesh, const TriangleRun& run);
     vtkVolume* slab(std::size_t volume, core::Range range);
     void place_camera(const PlanTask& task);
-    void draw(const PlanTask& task, TaskStatistics& stats);
-    composite::Image readback(const PlanTask& task, TaskStatistics& stats);
     composite::Image read(PixelViewport pv, PixelViewport destination, bool color, bool depth);
-    composite::ClearValue clear() const;
     void flush_clear();
 };
 
 // A clear that no draw followed, done before its pixels are read: a VTK
 // renderer clears only when it renders.
-void Window::Impl::flush_clear() {
+void VtkWindow::flush_clear() {
     if (!clear_pending) return;
     renderer->RemoveAllViewProps();
     const double w = size.w, h = size.h;
@@ -119,31 +133,22 @@ void Window::Impl::flush_clear() {
     last_draw.reset();
 }
 
-composite::ClearValue Window::Impl::clear() const {
-    composite::ClearValue value;
-    if (opaque) {
-        const auto& b = scene->scene().background;
-        value.color = {float(b[0]), float(b[1]), float(b[2]), 1.f};
-    }
-    return value;
-}
-
-void Window::Impl::setup(const std::string& name) {
+void VtkWindow::setup(const std::string& name) {
     const Scene& s = scene->scene();
     opaque = s.opaque();
     samples = s.effects.has(Effect::anti_aliasing) ? 4 : 0;
     context->make_current();
 
     vtkNew<vtkCallbackCommand> make_current;
-    make_current->SetCallback(&Impl::on_make_current);
+    make_current->SetCallback(&VtkWindow::on_make_current);
     make_current->SetClientData(this);
     window->AddObserver(vtkCommand::WindowMakeCurrentEvent, make_current);
     vtkNew<vtkCallbackCommand> is_current;
-    is_current->SetCallback(&Impl::on_is_current);
+    is_current->SetCallback(&VtkWindow::on_is_current);
     is_current->SetClientData(this);
     window->AddObserver(vtkCommand::WindowIsCurrentEvent, is_current);
     vtkNew<vtkCallbackCommand> frame;
-    frame->SetCallback(&Impl::on_frame);
+    frame->SetCallback(&VtkWindow::on_frame);
     frame->SetClientData(this);
     window->AddObserver(vtkCommand::WindowFrameEvent, frame);
 
@@ -196,7 +201,7 @@ void Window::Impl::setup(const std::string& name) {
     }
 }
 
-vtkActor* Window::Impl::piece(std::size_t mesh, const TriangleRun& run) {
+vtkActor* VtkWindow::piece(std::size_t mesh, const TriangleRun& run) {
     auto key = std::make_tuple(mesh, run.begin, run.end);
     if (auto it = pieces.find(key); it != pieces.end()) return it->second;
     const LoadedMesh& m = scene->impl().meshes[mesh];
@@ -235,7 +240,7 @@ vtkActor* Window::Impl::piece(std::size_t mesh, const TriangleRun& run) {
     return actor;
 }
 
-vtkVolume* Window::Impl::slab(std::size_t volume, core::Range range) {
+vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
     auto key = std::make_tuple(volume, range.start, range.end);
     if (auto it = slabs.find(key); it != slabs.end()) return it->second;
     const LoadedVolume& v = scene->impl().volumes[volume];
@@ -304,7 +309,7 @@ vtkVolume* Window::Impl::slab(std::size_t volume, core::Range range) {
     return prop;
 }
 
-void Window::Impl::place_camera(const PlanTask& task) {
+void VtkWindow::place_camera(const PlanTask& task) {
     const core::Matrix4 p = core::projection_matrix(task.frustum);
     vtkNew<vtkMatrix4x4> projection;
     for (int r = 0; r < 4; ++r) {
@@ -333,7 +338,15 @@ void Window::Impl::place_camera(const PlanTask& task) {
     camera->SetViewUp(y[0], y[1], y[2]);
 }
 
-void Window::Impl::draw(const PlanTask& task, TaskStatistics& stats) {
+void VtkWindow::clear(const PlanTask& task) {
+    clear_pending = true;
+    clear_viewport = task.pixel_viewport;
+    assembled.reset();
+}
+
+void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
+    bind();
+    assembled.reset();
     const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range};
     stats.samples = samples;
     stats.lighting = scene->scene().effects.has(Effect::lighting);
@@ -371,14 +384,15 @@ void Window::Impl::draw(const PlanTask& task, TaskStatistics& stats) {
     last_draw = key;
 }
 
-composite::Image Window::Impl::read(PixelViewport pv, PixelViewport destination, bool color,
-                                    bool depth) {
+composite::Image VtkWindow::read(PixelViewport pv, PixelViewport destination, bool color,
+                                 bool depth) {
     PixelViewport where = destination;
     where.w = pv.w;
     where.h = pv.h;
     composite::Image image = composite::make_image(
         where, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
-        clear());
+        clear_value);
+    bind();
     flush_clear();
     if (assembled) {
         const std::size_t W = std::size_t(size.w);
@@ -413,7 +427,7 @@ composite::Image Window::Impl::read(PixelViewport pv, PixelViewport destination,
     return image;
 }
 
-composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& stats) {
+composite::Image VtkWindow::readback(const PlanTask& task, TaskStatistics& stats) {
     const bool depth = task.buffers.has(core::Buffer::depth);
     const bool color = task.buffers.has(core::Buffer::color);
     stats.color = color;
@@ -422,25 +436,91 @@ composite::Image Window::Impl::readback(const PlanTask& task, TaskStatistics& st
     return read(task.pixel_viewport, task.destination_viewport, color, depth);
 }
 
-Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
-               const std::string& name)
-    : impl_(std::make_unique<Impl>()) {
-    if (!scene) throw std::invalid_argument("window " + name + ": no scene");
-    impl_->context = create_context(backend, size.w, size.h, name);
-    impl_->scene = std::move(scene);
-    impl_->size = {0, 0, size.w, size.h};
-    impl_->setup(name);
+composite::Image VtkWindow::capture(PixelViewport pixel_viewport,
+                                    PixelViewport destination_viewport, bool depth) {
+    return read(pixel_viewport, destination_viewport, true, depth);
 }
 
-Window::~Window() {
-    // VTK frees its GL objects on Finalize; the context must be current.
-    impl_->context->make_current();
-    impl_->renderer->RemoveAllViewProps();
-    impl_->pieces.clear();
-    impl_->slabs.clear();
-    impl_->window->Finalize();
-    impl_->context->release();
+void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& image) {
+    if (!assembled) {
+        assembled = read(size, size, true, image.has_depth());
+    } else if (image.has_depth() && !assembled->has_depth()) {
+        // The depth of what was drawn, from GL rather than the color-only
+        // assembled copy.
+        auto color_only = std::move(assembled);
+        assembled.reset();
+        auto with_depth = read(size, size, false, true);
+        assembled = std::move(color_only);
+        assembled->depth = std::move(with_depth.depth);
+    }
+    const std::size_t W = std::size_t(size.w);
+    for (int row = 0; row < pixel_viewport.h; ++row) {
+        const std::size_t to =
+            std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
+        const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
+        std::memcpy(&assembled->color[to * 4], &image.color[from * 4],
+                    std::size_t(pixel_viewport.w) * 4);
+        if (image.has_depth()) {
+            std::memcpy(&assembled->depth[to], &image.depth[from],
+                        std::size_t(pixel_viewport.w) * 4);
+        }
+    }
 }
+
+void VtkWindow::show(const composite::Image& image) {
+    bind();
+    std::vector<unsigned char> pixels(image.color.begin(), image.color.end());
+    vtkOpenGLRenderWindow* gl = window;
+    gl->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1, pixels.data(), 0, 0,
+                             0);
+    gl->Frame();
+    last_draw.reset();
+}
+
+VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
+                     std::shared_ptr<const SceneData> data, const std::string& name)
+    : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
+      context(std::move(gl)),
+      scene(std::move(data)) {
+    setup(name);
+}
+
+VtkWindow::~VtkWindow() {
+    // VTK frees its GL objects on Finalize; the context must be current.
+    context->make_current();
+    renderer->RemoveAllViewProps();
+    pieces.clear();
+    slabs.clear();
+    window->Finalize();
+    context->release();
+}
+
+}  // namespace
+
+composite::ClearValue scene_clear_value(const Scene& scene) {
+    composite::ClearValue value;
+    if (scene.opaque()) {
+        const auto& b = scene.background;
+        value.color = {float(b[0]), float(b[1]), float(b[2]), 1.f};
+    }
+    return value;
+}
+
+std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
+                                              std::shared_ptr<const SceneData> scene,
+                                              const std::string& name) {
+    auto context = create_context(backend, size.w, size.h, name);
+    return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name);
+}
+
+Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
+               const std::string& name) {
+    if (!scene) throw std::invalid_argument("window " + name + ": no scene");
+    impl_ = backend == Backend::synthetic ? make_synthetic_window(size, scene->scene())
+                                          : make_vtk_window(backend, size, std::move(scene), name);
+}
+
+Window::~Window() = default;
 
 std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatistics& stats) {
     const auto start = std::chrono::steady_clock::now();
@@ -456,16 +536,12 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
         throw std::invalid_argument("window: task pixel viewport " + describe(task.pixel_viewport) +
                                     " is not inside the window " + describe(impl_->size));
     }
-    if (!impl_->context->is_current()) impl_->context->make_current();
     std::optional<composite::Image> image;
     switch (task.kind) {
         case TaskKind::clear:
-            impl_->clear_pending = true;
-            impl_->clear_viewport = task.pixel_viewport;
-            impl_->assembled.reset();
+            impl_->clear(task);
             break;
         case TaskKind::draw:
-            impl_->assembled.reset();
             impl_->draw(task, stats);
             break;
         case TaskKind::readback:
@@ -484,8 +560,7 @@ composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport des
         throw std::invalid_argument("window capture: " + describe(pixel_viewport) +
                                     " is not inside the window " + describe(impl_->size));
     }
-    if (!impl_->context->is_current()) impl_->context->make_current();
-    return impl_->read(pixel_viewport, destination_viewport, true, depth);
+    return impl_->capture(pixel_viewport, destination_viewport, depth);
 }
 
 void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
@@ -496,30 +571,7 @@ void Window::replace(PixelViewport pixel_viewport, const composite::Image& image
                                     describe(pixel_viewport) + " inside the window " +
                                     describe(impl_->size) + ", got " + describe(image.viewport));
     }
-    Impl& d = *impl_;
-    if (!d.assembled) {
-        d.assembled = d.read(d.size, d.size, true, image.has_depth());
-    } else if (image.has_depth() && !d.assembled->has_depth()) {
-        // The depth of what was drawn, from GL rather than the color-only
-        // assembled copy.
-        auto color_only = std::move(d.assembled);
-        d.assembled.reset();
-        auto with_depth = d.read(d.size, d.size, false, true);
-        d.assembled = std::move(color_only);
-        d.assembled->depth = std::move(with_depth.depth);
-    }
-    const std::size_t W = std::size_t(d.size.w);
-    for (int row = 0; row < pixel_viewport.h; ++row) {
-        const std::size_t to =
-            std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
-        const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
-        std::memcpy(&d.assembled->color[to * 4], &image.color[from * 4],
-                    std::size_t(pixel_viewport.w) * 4);
-        if (image.has_depth()) {
-            std::memcpy(&d.assembled->depth[to], &image.depth[from],
-                        std::size_t(pixel_viewport.w) * 4);
-        }
-    }
+    impl_->replace(pixel_viewport, image);
 }
 
 void Window::show(const composite::Image& image) {
@@ -528,17 +580,11 @@ void Window::show(const composite::Image& image) {
         throw std::invalid_argument("window show: expected an rgba8 image of the window's size " +
                                     describe(impl_->size) + ", got " + describe(image.viewport));
     }
-    if (!impl_->context->is_current()) impl_->context->make_current();
-    std::vector<unsigned char> pixels(image.color.begin(), image.color.end());
-    vtkOpenGLRenderWindow* window = impl_->window;
-    window->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1, pixels.data(), 0,
-                                 0, 0);
-    window->Frame();
-    impl_->last_draw.reset();
+    impl_->show(image);
 }
 
-composite::ClearValue Window::clear_value() const { return impl_->clear(); }
+composite::ClearValue Window::clear_value() const { return impl_->clear_value; }
 
-Backend Window::backend() const { return impl_->context->backend(); }
+Backend Window::backend() const { return impl_->backend(); }
 
 }  // namespace tessera::render

@@ -1,7 +1,8 @@
 // The device interface of the render worker: a GL context with a drawable
 // of a window's size, made current on its pipe's thread. One implementation
-// per backend (egl_context.cpp, osmesa_context.cpp, glfw_context.cpp); the
-// renderer above sees only this.
+// per GL backend (egl_context.cpp, osmesa_context.cpp, glfw_context.cpp); the
+// renderer above sees only this. The synthetic backend has no context: its
+// windows fill their buffers on the CPU (window.hpp).
 #pragma once
 
 #include <cstdint>
@@ -15,9 +16,13 @@ enum class Backend : std::uint8_t {
     egl,     // Mesa's surfaceless EGL platform: headless, the default
     osmesa,  // off-screen Mesa, the fallback where EGL is missing
     glfw,    // an on-screen window, where a display exists
+    // No GL: a deterministic pattern drawn on the CPU, so that what is
+    // measured is the pipeline itself (readback, transfer, compositing).
+    synthetic,
 };
 
-// "egl", "osmesa" or "glfw"; throws std::invalid_argument naming the choices.
+// "egl", "osmesa", "glfw" or "synthetic"; throws std::invalid_argument
+// naming the choices.
 Backend parse_backend(std::string_view name);
 std::string_view to_string(Backend backend);
 
@@ -48,7 +53,8 @@ private:
 };
 
 // Creates a context of the given backend, not current on any thread.
-// Throws std::runtime_error saying which call of which backend failed.
+// Throws std::runtime_error saying which call of which backend failed, and
+// std::invalid_argument for the synthetic backend, which has none.
 std::unique_ptr<Context> create_context(Backend backend, int width, int height,
                                         const std::string& title);
 

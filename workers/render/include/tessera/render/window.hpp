@@ -1,5 +1,7 @@
 // A window of a plan on its pipe's thread: a context of the chosen backend,
-// VTK's generic render window on top, and the scene instantiated in it.
+// VTK's generic render window on top, and the scene instantiated in it; or,
+// for the synthetic backend, a CPU framebuffer that draws fill with a
+// pattern of the destination coordinates, view matrix and data range.
 // Executes a channel's clear, draw and readback tasks exactly as planned:
 // the plan's frustum as an explicit projection, the plan's view matrix, the
 // plan's data range, and only the buffers the plan names.
@@ -20,7 +22,8 @@ namespace tessera::render {
 class Window {
 public:
     // Creates the context and makes it current on the calling thread, which
-    // from then on is the only one that may use this window.
+    // from then on is the only one that may use this window. A synthetic
+    // window creates no context.
     Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
            const std::string& name);
     ~Window();
@@ -52,8 +55,11 @@ public:
 
     Backend backend() const;
 
-private:
+    // One per kind of backend, VTK on GL or the synthetic CPU framebuffer;
+    // see src/window_impl.hpp.
     struct Impl;
+
+private:
     std::unique_ptr<Impl> impl_;
 };
 

@@ -1,0 +1,405 @@
+// The synthetic backend: a window without GL whose draws are a pattern of
+// the destination coordinates, view matrix and data range, so that every
+// decomposition of a frame assembles into the single channel's image.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "tessera/core/matrix.hpp"
+#include "tessera/core/parse.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/render/pipeline.hpp"
+#include "tessera/render/scene.hpp"
+#include "tessera/render/window.hpp"
+
+namespace tessera::render {
+namespace {
+
+using core::Buffer;
+using core::PixelViewport;
+using core::PlanTask;
+using core::TaskKind;
+using ::testing::HasSubstr;
+
+std::shared_ptr<const SceneData> scene_from(const std::string& json) {
+    return std::make_shared<const SceneData>(parse_scene(json, "test.json", "."));
+}
+
+std::shared_ptr<const SceneData> scene_file(const std::string& name) {
+    return std::make_shared<const SceneData>(
+        load_scene(std::string(TESSERA_SOURCE_DIR) + "/configs/scenes/" + name));
+}
+
+const char* opaque_scene = R"({"background": [0, 0, 0.2], "meshes": [{"triangles": 200}]})";
+const char* translucent_scene = R"({"background": [0.1, 0.1, 0.1], "effects": ["transparency"],
+    "meshes": [{"triangles": 200, "opacity": 0.5}]})";
+
+PlanTask task(TaskKind kind, PixelViewport pixel_viewport,
+              core::BufferMask buffers = Buffer::color) {
+    PlanTask t;
+    t.kind = kind;
+    t.pixel_viewport = pixel_viewport;
+    t.destination_viewport = pixel_viewport;
+    t.view_matrix = core::look_at({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0});
+    t.buffers = buffers;
+    return t;
+}
+
+PlanTask drawing(PixelViewport pixel_viewport, core::Range range = {0, 1}) {
+    PlanTask t = task(TaskKind::draw, pixel_viewport);
+    t.range = range;
+    return t;
+}
+
+composite::Image clear_and_draw(Window& window, const PlanTask& draw,
+                                core::BufferMask buffers = Buffer::color) {
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, draw.pixel_viewport), stats);
+    window.execute(draw, stats);
+    PlanTask readback = draw;
+    readback.kind = TaskKind::readback;
+    readback.buffers = buffers;
+    return *window.execute(readback, stats);
+}
+
+std::uint32_t word(const composite::Image& image, std::size_t pixel) {
+    const std::uint8_t* p = &image.color[pixel * 4];
+    return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+           std::uint32_t(p[3]) << 24;
+}
+
+TEST(SyntheticWindowTest, BackendIsNamedSyntheticAndHasNoGlContext) {
+    EXPECT_EQ(parse_backend("synthetic"), Backend::synthetic);
+    EXPECT_EQ(to_string(Backend::synthetic), "synthetic");
+    try {
+        create_context(Backend::synthetic, 16, 16, "none");
+        FAIL() << "a synthetic GL context was made";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("the synthetic backend has no GL context"));
+    }
+    Window window(Backend::synthetic, {0, 0, 16, 16}, scene_from(opaque_scene), "synthetic");
+    EXPECT_EQ(window.backend(), Backend::synthetic);
+}
+
+TEST(SyntheticWindowTest, RefusesAnEmptyWindowAndNonFiniteViewsByName) {
+    const auto scene = scene_from(opaque_scene);
+    try {
+        Window window(Backend::synthetic, {0, 0, 0, 16}, scene, "empty");
+        FAIL() << "an empty window was made";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_STREQ(e.what(), "synthetic window: size 0x16 must be positive");
+    }
+    Window window(Backend::synthetic, {0, 0, 16, 16}, scene, "test");
+    PlanTask broken = drawing({0, 0, 16, 16});
+    broken.view_matrix[13] = std::numeric_limits<double>::quiet_NaN();
+    TaskStatistics stats;
+    try {
+        window.execute(broken, stats);
+        FAIL() << "a NaN view was drawn";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("view matrix entry 13"));
+    }
+    EXPECT_THROW(window.execute(drawing({0, 0, 16, 16}, {-0.5, 1}), stats), std::invalid_argument);
+}
+
+TEST(SyntheticWindowTest, AClearedWindowReadsBackTheSceneClearValue) {
+    const PixelViewport full{0, 0, 20, 10};
+    Window opaque(Backend::synthetic, full, scene_from(opaque_scene), "opaque");
+    TaskStatistics stats;
+    opaque.execute(task(TaskKind::clear, full), stats);
+    const auto image = *opaque.execute(
+        task(TaskKind::readback, full, core::BufferMask(Buffer::color) | Buffer::depth), stats);
+    EXPECT_EQ(opaque.clear_value().color, (std::array<float, 4>{0, 0, 0.2f, 1}));
+    for (std::size_t p = 0; p < std::size_t(full.area()); ++p) {
+        ASSERT_EQ(word(image, p), 0xFF330000u) << "pixel " << p;
+        ASSERT_EQ(image.depth[p], 1.f) << "pixel " << p;
+    }
+    EXPECT_TRUE(image.roi.empty());
+    Window translucent(Backend::synthetic, full, scene_from(translucent_scene), "translucent");
+    EXPECT_EQ(translucent.clear_value(), composite::ClearValue{});
+}
+
+TEST(SyntheticWindowTest, DrawFillsOnlyTheViewportOpaqueWithDepthInsideTheFrustum) {
+    const PixelViewport full{0, 0, 40, 30};
+    const PixelViewport tile{8, 5, 17, 11};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(tile), stats);
+    EXPECT_FALSE(stats.unchanged);
+    EXPECT_EQ(stats.samples, 0);
+    const auto image = *window.execute(
+        task(TaskKind::readback, full, core::BufferMask(Buffer::color) | Buffer::depth), stats);
+    std::size_t distinct_from_clear = 0;
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t p = std::size_t(y * full.w + x);
+            const bool in_tile =
+                x >= tile.x && x < tile.x + tile.w && y >= tile.y && y < tile.y + tile.h;
+            EXPECT_EQ(image.color[p * 4 + 3], 255) << x << "," << y;
+            if (in_tile) {
+                EXPECT_GE(image.depth[p], 0.25f) << x << "," << y;
+                EXPECT_LE(image.depth[p], 0.75f) << x << "," << y;
+                distinct_from_clear += word(image, p) != 0xFF330000u;
+            } else {
+                EXPECT_EQ(word(image, p), 0xFF330000u) << x << "," << y;
+                EXPECT_EQ(image.depth[p], 1.f) << x << "," << y;
+            }
+        }
+    }
+    EXPECT_EQ(distinct_from_clear, std::size_t(tile.area()));
+    EXPECT_EQ(image.roi, tile);
+}
+
+// The property the decompositions rely on: a pixel's value depends on where
+// it lands in the destination, not on the window or viewport drawing it.
+TEST(SyntheticWindowTest, ATileDrawnElsewhereEqualsTheSameRegionOfTheWholeDraw) {
+    const PixelViewport full{0, 0, 53, 41};
+    const auto scene = scene_from(opaque_scene);
+    Window whole(Backend::synthetic, full, scene, "whole");
+    const auto reference = clear_and_draw(whole, drawing(full));
+
+    const PixelViewport destination{21, 13, 19, 17};
+    Window part(Backend::synthetic, {0, 0, 30, 20}, scene, "part");
+    PlanTask tile = drawing({2, 1, destination.w, destination.h});
+    tile.destination_viewport = destination;
+    const auto image = clear_and_draw(part, tile);
+    ASSERT_EQ(image.viewport, destination);
+    for (int y = 0; y < destination.h; ++y) {
+        for (int x = 0; x < destination.w; ++x) {
+            const std::size_t from = std::size_t((destination.y + y) * full.w + destination.x + x);
+            ASSERT_EQ(word(image, std::size_t(y * destination.w + x)), word(reference, from))
+                << x << "," << y;
+        }
+    }
+}
+
+TEST(SyntheticWindowTest, RangesDrawDisjointPixelsThatTogetherAreTheWholeDraw) {
+    const PixelViewport full{0, 0, 64, 48};
+    const auto scene = scene_from(opaque_scene);
+    Window whole(Backend::synthetic, full, scene, "whole");
+    const auto reference = clear_and_draw(whole, drawing(full));
+    std::vector<int> drawn(std::size_t(full.area()), 0);
+    for (const core::Range range : {core::Range{0, .3}, {.3, .7}, {.7, 1}}) {
+        Window window(Backend::synthetic, full, scene, "range");
+        const auto image = clear_and_draw(window, drawing(full, range),
+                                          core::BufferMask(Buffer::color) | Buffer::depth);
+        std::size_t count = 0;
+        for (std::size_t p = 0; p < drawn.size(); ++p) {
+            if (image.depth[p] < 1.f) {
+                ++drawn[p];
+                ++count;
+                ASSERT_EQ(word(image, p), word(reference, p)) << "pixel " << p;
+            } else {
+                ASSERT_EQ(word(image, p), 0xFF330000u) << "pixel " << p;
+            }
+        }
+        // 8x8 cells hashed to data values: each range holds about its share
+        // of the 48 cells, and none is empty.
+        EXPECT_GT(count, 0u) << range.start;
+        EXPECT_LT(count, drawn.size()) << range.start;
+    }
+    EXPECT_TRUE(std::all_of(drawn.begin(), drawn.end(), [](int n) { return n == 1; }))
+        << "a pixel drawn by no range or by two";
+}
+
+TEST(SyntheticWindowTest, TranslucentScenesDrawPremultipliedColorBelowFullAlpha) {
+    const PixelViewport full{0, 0, 32, 24};
+    Window window(Backend::synthetic, full, scene_from(translucent_scene), "test");
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    const auto image = *window.execute(task(TaskKind::readback, full), stats);
+    EXPECT_TRUE(stats.alpha);
+    for (std::size_t p = 0; p < std::size_t(full.area()); ++p) {
+        const std::uint8_t* c = &image.color[p * 4];
+        ASSERT_GT(c[3], 0) << "pixel " << p;
+        ASSERT_LT(c[3], 255) << "pixel " << p;
+        for (int k = 0; k < 3; ++k) ASSERT_LE(c[k], c[3]) << "pixel " << p << " not premultiplied";
+    }
+}
+
+TEST(SyntheticWindowTest, ReadsBackOnlyTheBuffersTheTaskNames) {
+    const PixelViewport full{0, 0, 16, 12};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    TaskStatistics stats;
+    window.execute(drawing(full), stats);
+    const auto color = *window.execute(task(TaskKind::readback, full), stats);
+    EXPECT_TRUE(stats.color);
+    EXPECT_FALSE(stats.depth);
+    EXPECT_FALSE(stats.alpha) << "alpha kept for an opaque scene";
+    EXPECT_TRUE(color.has_color());
+    EXPECT_FALSE(color.has_depth());
+    const auto depth = *window.execute(task(TaskKind::readback, full, Buffer::depth), stats);
+    EXPECT_FALSE(stats.color);
+    EXPECT_TRUE(stats.depth);
+    EXPECT_FALSE(depth.has_color());
+    EXPECT_TRUE(depth.has_depth());
+}
+
+TEST(SyntheticWindowTest, AnUnchangedDrawKeepsItsPictureAndACameraChangeRedraws) {
+    const PixelViewport full{0, 0, 48, 32};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    TaskStatistics first, second, moved;
+    const auto a = clear_and_draw(window, drawing(full));
+    window.execute(task(TaskKind::clear, full), first);
+    window.execute(drawing(full), second);
+    EXPECT_TRUE(second.unchanged);
+    const auto b = *window.execute(task(TaskKind::readback, full), second);
+    EXPECT_EQ(a.color, b.color);
+
+    PlanTask orbit = drawing(full);
+    orbit.view_matrix = core::look_at({0.3, 0.1, 2.2}, {0, 0, 0}, {0, 1, 0});
+    window.execute(task(TaskKind::clear, full), moved);
+    window.execute(orbit, moved);
+    EXPECT_FALSE(moved.unchanged);
+    const auto c = *window.execute(task(TaskKind::readback, full), moved);
+    EXPECT_NE(a.color, c.color) << "the camera moved and the picture did not";
+}
+
+TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes) {
+    const PixelViewport full{0, 0, 24, 16};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    const auto drawn = clear_and_draw(window, drawing(full));
+    const PixelViewport region{4, 2, 8, 6};
+    composite::Image white = composite::make_image(region, composite::ColorFormat::rgba8, false,
+                                                   composite::ClearValue{{1, 1, 1, 1}, 1});
+    window.replace(region, white);
+    const auto assembled = window.capture(full, full, false);
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t p = std::size_t(y * full.w + x);
+            const bool in_region = x >= region.x && x < region.x + region.w && y >= region.y &&
+                                   y < region.y + region.h;
+            ASSERT_EQ(word(assembled, p), in_region ? 0xFFFFFFFFu : word(drawn, p))
+                << x << "," << y;
+        }
+    }
+    // A second frame over the first one's region, as binary swap does.
+    const PixelViewport overlap{8, 4, 10, 8};
+    window.replace(overlap, composite::make_image(overlap, composite::ColorFormat::rgba8, false,
+                                                  composite::ClearValue{{1, 0, 0, 1}, 1}));
+    EXPECT_EQ(word(window.capture(overlap, overlap, false), 0), 0xFF0000FFu);
+    // The same draw again keeps the picture drawn, not the assembled one.
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    EXPECT_TRUE(stats.unchanged);
+    const auto again = window.capture(full, full, false);
+    EXPECT_EQ(again.color, drawn.color);
+    EXPECT_THROW(window.replace({20, 10, 8, 6}, white), std::invalid_argument);
+}
+
+// Whole plans through the in-process pipeline, against one channel drawing
+// the whole view: an odd window size, so that splits do not fall on cells.
+constexpr PixelViewport odd{0, 0, 161, 97};
+
+std::string read(const std::string& path) {
+    std::ifstream in(std::string(TESSERA_SOURCE_DIR) + "/" + path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+core::FramePlan plan(const std::string& config, const Scene& scene,
+                     std::optional<core::Camera> camera = std::nullopt) {
+    core::PlanRequest request;
+    request.camera = camera ? *camera : scene.cameras.front().camera;
+    request.window = odd;
+    return core::plan_frame(core::parse_config(read("configs/" + config), config), request);
+}
+
+int largest_difference(const composite::Image& a, const composite::Image& b) {
+    EXPECT_EQ(a.viewport, b.viewport);
+    EXPECT_EQ(a.color.size(), b.color.size());
+    int largest = 0;
+    for (std::size_t i = 0; i < std::min(a.color.size(), b.color.size()); ++i) {
+        largest = std::max(largest, std::abs(int(a.color[i]) - int(b.color[i])));
+    }
+    return largest;
+}
+
+TEST(SyntheticPipelineTest, EveryDecompositionEqualsTheSingleChannelImageBitForBit) {
+    const auto scene = scene_file("sphere.json");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene()));
+    ASSERT_EQ(full.destinations.size(), 1u);
+    for (const char* config : {"2D-2.eqc", "2D-3.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc",
+                               "DB-4-ds.eqc", "DB-4-bs.eqc"}) {
+        const auto frame = pipeline.run(plan(config, scene->scene()));
+        ASSERT_EQ(frame.destinations.size(), 1u) << config;
+        const auto& image = frame.destinations.front().image;
+        EXPECT_EQ(largest_difference(image, full.destinations.front().image), 0) << config;
+    }
+}
+
+// Each eye's image, routed from its channel to the destination, equals the
+// single channel drawing with that eye's view.
+TEST(SyntheticPipelineTest, StereoEyesEqualTheSingleChannelWithEachEyesView) {
+    const auto scene = scene_file("sphere.json");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const auto stereo_plan = plan("eye.eqc", scene->scene());
+    const auto stereo = pipeline.run(stereo_plan);
+    ASSERT_EQ(stereo.destinations.size(), 2u);
+    for (const auto& eye_image : stereo.destinations) {
+        const PlanTask* eye_draw = nullptr;
+        for (const auto& channel : stereo_plan.channels) {
+            for (const auto& t : channel.tasks) {
+                if (t.kind == TaskKind::draw && t.eye == eye_image.eye) eye_draw = &t;
+            }
+        }
+        ASSERT_NE(eye_draw, nullptr);
+        auto mono = plan("1-window.eqc", scene->scene());
+        for (auto& channel : mono.channels) {
+            for (auto& t : channel.tasks) t.view_matrix = eye_draw->view_matrix;
+        }
+        const auto single = pipeline.run(mono);
+        EXPECT_EQ(largest_difference(eye_image.image, single.destinations.front().image), 0)
+            << "eye " << int(eye_image.eye);
+    }
+    EXPECT_GT(largest_difference(stereo.destinations[0].image, stereo.destinations[1].image), 0)
+        << "the eyes see the same picture";
+}
+
+TEST(SyntheticPipelineTest, VolumeSlabsAlphaCompositedAreWithinOneStepPerSlab) {
+    const auto scene = scene_file("blobs.json");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene()));
+    const auto slabs = pipeline.run(plan("volume-DB-alpha.eqc", scene->scene()));
+    // Each pixel is one slab's, blended over the others' transparent black
+    // in float and rounded to 8 bits: one step at most per compositing step
+    // (three slabs), not bit-exact in general; the flattening onto the
+    // background is the same in both.
+    EXPECT_LE(largest_difference(slabs.destinations.front().image, full.destinations.front().image),
+              3);
+    for (const auto& s : slabs.statistics) {
+        if (s.kind == TaskKind::readback) {
+            EXPECT_TRUE(s.alpha);
+        }
+    }
+}
+
+TEST(SyntheticPipelineTest, ACameraChangeChangesTheFrame) {
+    const auto scene = scene_file("sphere.json");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const auto before = pipeline.run(plan("2D-2.eqc", scene->scene()));
+    core::Camera moved = scene->scene().cameras.front().camera;
+    moved.position.x += 0.2;
+    const auto after = pipeline.run(plan("2D-2.eqc", scene->scene(), moved));
+    EXPECT_GT(
+        largest_difference(before.destinations.front().image, after.destinations.front().image), 0);
+    for (const auto& s : after.statistics) {
+        if (s.kind == TaskKind::draw) {
+            EXPECT_FALSE(s.unchanged);
+        }
+    }
+}
+
+}  // namespace
+}  // namespace tessera::render

@@ -1,0 +1,382 @@
+// The synthetic backend's window: a CPU framebuffer (premultiplied RGBA8 and
+// float depth, rows bottom-up as in GL) that a draw fills with a pattern, so
+// that the pipeline around it (readback, codecs, transfer, compositing) can
+// be measured and tested without GL, as the paper's trivial geometry meant.
+//
+// The pattern is a pure function of a pixel's destination coordinates, the
+// view matrix and the data range, never of the window or channel that draws
+// it: the destination is cut into 8x8 cells, each cell hashes to a color and
+// a "data" value in [0, 1), and a draw of range [a, b) fills only the cells
+// whose data lies in [a, b). Tiles of a 2D split therefore assemble into the
+// single channel's image bit for bit, and so do the ranges of a DB split
+// under the depth test, since every pixel belongs to exactly one range.
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tessera/composite/roi.hpp"
+#include "window_impl.hpp"
+
+namespace tessera::render {
+namespace {
+
+using core::PixelViewport;
+using core::PlanTask;
+
+// Pixels are packed as one 32-bit word, R in the lowest byte, so that a row
+// is filled with word stores and copied out as RGBA bytes.
+static_assert(std::endian::native == std::endian::little,
+              "the synthetic framebuffer packs RGBA8 little-endian");
+
+constexpr int cell_shift = 3;  // 8x8 pixel cells
+constexpr std::uint32_t cell_mask = (1u << cell_shift) - 1;
+constexpr double data_scale = 0x1p24;
+
+std::uint32_t pack(const std::array<float, 4>& color) {
+    std::uint32_t word = 0;
+    for (int c = 0; c < 4; ++c) {
+        const float v = std::clamp(color[std::size_t(c)], 0.f, 1.f) * 255.f + .5f;
+        word |= std::uint32_t(v) << (8 * c);
+    }
+    return word;
+}
+
+// What the pattern of a draw depends on; a draw with the same key is the
+// same picture.
+struct DrawKey {
+    PixelViewport pixel_viewport;
+    PixelViewport destination_viewport;
+    core::Matrix4 view_matrix;
+    core::Range range;
+    friend bool operator==(const DrawKey&, const DrawKey&) = default;
+};
+
+// Where the camera moves the pattern: a shift in pixels from the view
+// matrix's translation and from the rotation entries an orbit (8, 9) or a
+// roll (1, 4) changes, so that any camera motion of the presets moves the
+// picture and the two eyes of a stereo pair differ.
+struct Shift {
+    std::uint32_t x = 0, y = 0;
+};
+
+std::uint32_t wrap(double pixels) {
+    // Shifts repeat every 2^24 pixels; only absurd matrices get there.
+    return std::uint32_t(std::int64_t(std::llround(std::fmod(pixels, data_scale))));
+}
+
+Shift camera_shift(const core::Matrix4& v) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!std::isfinite(v[i])) {
+            throw std::invalid_argument("synthetic window: view matrix entry " + std::to_string(i) +
+                                        " is " + std::to_string(v[i]) +
+                                        ", expected a finite number");
+        }
+    }
+    return {wrap(256 * (v[12] + .5 * v[14]) + 128 * (v[8] + v[4])),
+            wrap(256 * (v[13] + .25 * v[14]) + 128 * (v[9] - v[1]))};
+}
+
+// A range bound as an integer data value: data d is in [a, b) exactly when
+// bound(a) <= d < bound(b), with the same rounding on both sides of a seam.
+std::uint32_t data_bound(double r, const core::Range& range) {
+    if (!(r >= 0 && r <= 1)) {
+        throw std::invalid_argument("synthetic window: range [" + std::to_string(range.start) +
+                                    " " + std::to_string(range.end) +
+                                    "], expected bounds within [0, 1]");
+    }
+    return std::uint32_t(std::ceil(r * data_scale));
+}
+
+struct Pattern {
+    Shift shift;
+    std::uint32_t first = 0;  // data bound of the range's start
+    std::uint32_t span = 0;   // data values in the range
+};
+
+// A cell's pixel and depth: integer hashing only, no transcendentals.
+struct Cell {
+    std::uint32_t pixel;
+    float depth;
+    bool drawn;
+};
+
+template <bool opaque>
+Cell cell(std::uint32_t column, std::uint32_t row_hash, std::uint32_t ramp, const Pattern& p) {
+    std::uint32_t h = column * 0x9E3779B1u ^ row_hash;
+    h ^= h >> 15;
+    h *= 0x2C1B3C6Du;
+    h ^= h >> 12;
+    const std::uint32_t data = h >> 8;
+    const std::uint32_t rgb = (h & 0xFFFFFFu) ^ ramp;
+    std::uint32_t pixel;
+    if constexpr (opaque) {
+        pixel = rgb | 0xFF000000u;
+    } else {
+        // Alpha in [96, 223], color premultiplied with exact rounding of
+        // c * a / 255: translucent enough that "over" matters.
+        const std::uint32_t a = 96 + (h >> 25);
+        const std::uint32_t r = (rgb & 0xFFu) * a + 128;
+        const std::uint32_t g = ((rgb >> 8) & 0xFFu) * a + 128;
+        const std::uint32_t b = ((rgb >> 16) & 0xFFu) * a + 128;
+        pixel = ((r + (r >> 8)) >> 8) | (((g + (g >> 8)) >> 8) << 8) |
+                (((b + (b >> 8)) >> 8) << 16) | (a << 24);
+    }
+    // data < 2^24 is exact in a float; depth lies in [0.25, 0.75], in front
+    // of the cleared far plane.
+    const float z = static_cast<float>(data) * 0x1p-25f + .25f;
+    return {pixel, z, data - p.first < p.span};
+}
+
+// One row of a draw: `u` is the first pixel's destination x, `v` the row's
+// destination y, both shifted by the camera. A cell's row is one value, so
+// the row is filled run by run, each cell hashed once.
+template <bool clearing, bool opaque>
+void fill_row(std::uint32_t* color, float* depth, int w, std::uint32_t u, std::uint32_t v,
+              const Pattern& p, std::uint32_t clear_color, float clear_depth) {
+    const std::uint32_t row_hash = (v >> cell_shift) * 0x85EBCA77u;
+    // A ramp down each cell's rows on every channel, so that a cell is not
+    // one flat color (codecs see runs of 8, not of 64).
+    const std::uint32_t ramp = ((v & cell_mask) << 4) * 0x010101u;
+    for (int i = 0; i < w;) {
+        const std::uint32_t x = u + std::uint32_t(i);
+        const int run = std::min(int(cell_mask + 1 - (x & cell_mask)), w - i);
+        const Cell c = cell<opaque>(x >> cell_shift, row_hash, ramp, p);
+        if constexpr (clearing) {
+            // Every run is written, the value chosen without a branch:
+            // ranges draw cells at random, which a branch predicts badly.
+            std::fill_n(color + i, run, c.drawn ? c.pixel : clear_color);
+            std::fill_n(depth + i, run, c.drawn ? c.depth : clear_depth);
+        } else if (c.drawn) {
+            std::fill_n(color + i, run, c.pixel);
+            std::fill_n(depth + i, run, c.depth);
+        }
+        i += run;
+    }
+}
+
+bool contains(const PixelViewport& outer, const PixelViewport& inner) {
+    return inner.x >= outer.x && inner.y >= outer.y && inner.x + inner.w <= outer.x + outer.w &&
+           inner.y + inner.h <= outer.y + outer.h;
+}
+
+class SyntheticWindow final : public Window::Impl {
+public:
+    SyntheticWindow(PixelViewport window_size, const Scene& scene)
+        : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(scene)),
+          opaque(scene.opaque()),
+          clear_color(pack(clear_value.color)),
+          color(std::size_t(window_size.w) * std::size_t(window_size.h), clear_color),
+          depth(color.size(), clear_value.depth) {}
+
+    void clear(const PlanTask& task) override {
+        clear_pending = true;
+        clear_viewport = task.pixel_viewport;
+        assembled_stale = true;
+    }
+
+    void draw(const PlanTask& task, TaskStatistics& stats) override {
+        assembled_stale = true;
+        const DrawKey key{task.pixel_viewport, task.destination_viewport, task.view_matrix,
+                          task.range};
+        if (last_draw && *last_draw == key) {
+            // The framebuffer holds this very picture once the assembled
+            // frames are taken out again.
+            stats.unchanged = true;
+            clear_pending = false;
+            settle();
+            return;
+        }
+        Pattern pattern;
+        pattern.shift = camera_shift(task.view_matrix);
+        pattern.first = data_bound(task.range.start, task.range);
+        const std::uint32_t end = data_bound(task.range.end, task.range);
+        pattern.span = end > pattern.first ? end - pattern.first : 0;
+
+        // A clear of exactly the drawn viewport (what plans have) is done
+        // in the same pass; any other is done first.
+        const PixelViewport& pv = task.pixel_viewport;
+        const bool fused = clear_pending && clear_viewport == pv;
+        if (fused) {
+            restore_drawn();
+        } else {
+            settle();
+        }
+        const auto fill = fused ? (opaque ? &fill_row<true, true> : &fill_row<true, false>)
+                                : (opaque ? &fill_row<false, true> : &fill_row<false, false>);
+        const std::uint32_t u = std::uint32_t(task.destination_viewport.x) + pattern.shift.x;
+        for (int row = 0; row < pv.h; ++row) {
+            const std::size_t at = index(pv.x, pv.y + row);
+            const std::uint32_t v =
+                std::uint32_t(task.destination_viewport.y + row) + pattern.shift.y;
+            fill(&color[at], &depth[at], pv.w, u, v, pattern, clear_color, clear_value.depth);
+        }
+        clear_pending = false;
+        last_draw = key;
+    }
+
+    composite::Image readback(const PlanTask& task, TaskStatistics& stats) override {
+        const bool with_color = task.buffers.has(core::Buffer::color);
+        const bool with_depth = task.buffers.has(core::Buffer::depth);
+        stats.color = with_color;
+        stats.alpha = with_color && !opaque;
+        stats.depth = with_depth;
+        return read(task.pixel_viewport, task.destination_viewport, with_color, with_depth);
+    }
+
+    composite::Image capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
+                             bool with_depth) override {
+        return read(pixel_viewport, destination_viewport, true, with_depth);
+    }
+
+    // Assembled frames are written into the framebuffer itself; the drawn
+    // pixels under them are kept aside, so that a next draw that is
+    // unchanged gets its picture back by copying only what was covered.
+    void replace(PixelViewport pv, const composite::Image& image) override {
+        settle();
+        if (saved_count == saved.size()) saved.emplace_back();
+        Saved& keep = saved[saved_count++];
+        keep.viewport = pv;
+        keep.depth_kept = image.has_depth();
+        const std::size_t w = std::size_t(pv.w);
+        keep.color.resize(w * std::size_t(pv.h));
+        if (keep.depth_kept) keep.depth.resize(w * std::size_t(pv.h));
+        for (int row = 0; row < pv.h; ++row) {
+            const std::size_t at = index(pv.x, pv.y + row);
+            const std::size_t from = std::size_t(row) * w;
+            std::memcpy(&keep.color[from], &color[at], w * 4);
+            std::memcpy(&color[at], &image.color[from * 4], w * 4);
+            if (keep.depth_kept) {
+                std::memcpy(&keep.depth[from], &depth[at], w * 4);
+                std::memcpy(&depth[at], &image.depth[from], w * 4);
+            }
+        }
+    }
+
+    void show(const composite::Image& image) override {
+        // There is no screen; what is shown is what the window holds.
+        settle();
+        saved_count = 0;
+        std::memcpy(color.data(), image.color.data(), image.color.size());
+        last_draw.reset();
+    }
+
+    Backend backend() const override { return Backend::synthetic; }
+
+private:
+    // The drawn pixels that a replace covered.
+    struct Saved {
+        PixelViewport viewport;
+        bool depth_kept = false;
+        std::vector<std::uint32_t> color;
+        std::vector<float> depth;
+    };
+
+    std::size_t index(int x, int y) const {
+        return std::size_t(y) * std::size_t(size.w) + std::size_t(x);
+    }
+
+    // Puts the drawn pixels back where assembled frames covered them, last
+    // covered first so that overlaps end up as drawn; a region that a
+    // pending clear will overwrite is skipped.
+    void restore_drawn() {
+        for (std::size_t n = saved_count; n-- > 0;) {
+            const Saved& keep = saved[n];
+            const PixelViewport& pv = keep.viewport;
+            if (clear_pending && contains(clear_viewport, pv)) continue;
+            const std::size_t w = std::size_t(pv.w);
+            for (int row = 0; row < pv.h; ++row) {
+                const std::size_t at = index(pv.x, pv.y + row);
+                const std::size_t from = std::size_t(row) * w;
+                std::memcpy(&color[at], &keep.color[from], w * 4);
+                if (keep.depth_kept) std::memcpy(&depth[at], &keep.depth[from], w * 4);
+            }
+        }
+        saved_count = 0;
+        assembled_stale = false;
+    }
+
+    // What a clear or draw left to do before the pixels are used: the
+    // assembled frames they discard go, and a clear no draw followed is
+    // done. Depth is cleared with color whatever the task names, as one
+    // glClear of a GL window does: a later readback of depth must not see
+    // the last frame's.
+    void settle() {
+        if (assembled_stale) restore_drawn();
+        if (!clear_pending) return;
+        const PixelViewport& pv = clear_viewport;
+        for (int row = 0; row < pv.h; ++row) {
+            const std::size_t at = index(pv.x, pv.y + row);
+            std::fill_n(&color[at], pv.w, clear_color);
+            std::fill_n(&depth[at], pv.w, clear_value.depth);
+        }
+        clear_pending = false;
+        last_draw.reset();
+    }
+
+    composite::Image read(PixelViewport pv, PixelViewport destination, bool with_color,
+                          bool with_depth) {
+        settle();
+        PixelViewport where = destination;
+        where.w = pv.w;
+        where.h = pv.h;
+        // The buffers are filled by appending rows, not made at the clear
+        // value and then overwritten: readback is what this backend measures.
+        composite::Image image =
+            composite::make_image(where, composite::ColorFormat::none, false, clear_value);
+        const std::size_t w = std::size_t(pv.w);
+        const std::size_t count = w * std::size_t(pv.h);
+        if (with_color) {
+            image.color_format = composite::ColorFormat::rgba8;
+            image.color.reserve(count * 4);
+            const auto* from = reinterpret_cast<const std::uint8_t*>(color.data());
+            for (int row = 0; row < pv.h; ++row) {
+                const std::uint8_t* begin = from + index(pv.x, pv.y + row) * 4;
+                image.color.insert(image.color.end(), begin, begin + w * 4);
+            }
+        }
+        if (with_depth) {
+            image.depth.reserve(count);
+            for (int row = 0; row < pv.h; ++row) {
+                const float* begin = depth.data() + index(pv.x, pv.y + row);
+                image.depth.insert(image.depth.end(), begin, begin + w);
+            }
+        }
+        composite::update_roi(image);
+        return image;
+    }
+
+    const bool opaque;
+    const std::uint32_t clear_color;
+    std::vector<std::uint32_t> color;
+    std::vector<float> depth;
+
+    bool clear_pending = false;
+    PixelViewport clear_viewport;
+    // Regions under assembled frames, kept allocated from frame to frame;
+    // the first saved_count are in use.
+    std::vector<Saved> saved;
+    std::size_t saved_count = 0;
+    // A clear or draw came after the last replace: the assembled frames go
+    // before the pixels are next used.
+    bool assembled_stale = false;
+    std::optional<DrawKey> last_draw;
+};
+
+}  // namespace
+
+std::unique_ptr<Window::Impl> make_synthetic_window(PixelViewport size, const Scene& scene) {
+    if (size.w <= 0 || size.h <= 0) {
+        throw std::invalid_argument("synthetic window: size " + std::to_string(size.w) + "x" +
+                                    std::to_string(size.h) + " must be positive");
+    }
+    return std::make_unique<SyntheticWindow>(size, scene);
+}
+
+}  // namespace tessera::render

@@ -1,0 +1,47 @@
+// What a Window is made of, one implementation per kind of backend: VTK on a
+// GL context (window.cpp) or a CPU framebuffer (synthetic_window.cpp).
+// Window checks a task against the window and times it; the implementation
+// only does it.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "tessera/render/window.hpp"
+
+namespace tessera::render {
+
+struct Window::Impl {
+    Impl(core::PixelViewport window_size, composite::ClearValue scene_clear)
+        : size(window_size), clear_value(scene_clear) {}
+    virtual ~Impl() = default;
+    Impl(const Impl&) = delete;
+    Impl& operator=(const Impl&) = delete;
+
+    // Remembers what to clear; the pixels change when they are next drawn
+    // or read, so that a draw equal to the last one may keep its picture.
+    virtual void clear(const core::PlanTask& task) = 0;
+    virtual void draw(const core::PlanTask& task, TaskStatistics& stats) = 0;
+    virtual composite::Image readback(const core::PlanTask& task, TaskStatistics& stats) = 0;
+    // Window::capture, replace and show, their arguments already checked.
+    virtual composite::Image capture(core::PixelViewport pixel_viewport,
+                                     core::PixelViewport destination_viewport, bool depth) = 0;
+    virtual void replace(core::PixelViewport pixel_viewport, const composite::Image& image) = 0;
+    virtual void show(const composite::Image& image) = 0;
+    virtual Backend backend() const = 0;
+
+    const core::PixelViewport size;  // x, y = 0
+    const composite::ClearValue clear_value;
+};
+
+std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
+                                              std::shared_ptr<const SceneData> scene,
+                                              const std::string& name);
+std::unique_ptr<Window::Impl> make_synthetic_window(core::PixelViewport size, const Scene& scene);
+
+// The clear value of a scene's frames, the same for every backend: the
+// background for opaque scenes, transparent black (the identity of "over")
+// otherwise.
+composite::ClearValue scene_clear_value(const Scene& scene);
+
+}  // namespace tessera::render
