@@ -293,6 +293,19 @@ TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes
     EXPECT_TRUE(stats.unchanged);
     const auto again = window.capture(full, full, false);
     EXPECT_EQ(again.color, drawn.color);
+    // The whole window, with depth, as an assemble task replaces it.
+    const auto depth_before = window.capture(full, full, true).depth;
+    window.replace(full, composite::make_image(full, composite::ColorFormat::rgba8, true,
+                                               composite::ClearValue{{1, 1, 1, 1}, 0.5f}));
+    const auto whole = window.capture(full, full, true);
+    EXPECT_EQ(word(whole, 0), 0xFFFFFFFFu);
+    EXPECT_EQ(whole.depth[0], 0.5f);
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    EXPECT_TRUE(stats.unchanged);
+    const auto restored = window.capture(full, full, true);
+    EXPECT_EQ(restored.color, drawn.color);
+    EXPECT_EQ(restored.depth, depth_before);
     EXPECT_THROW(window.replace({20, 10, 8, 6}, white), std::invalid_argument);
 }
 

@@ -244,6 +244,19 @@ public:
         Saved& keep = saved[saved_count++];
         keep.viewport = pv;
         keep.depth_kept = image.has_depth();
+        if (pv == size) {
+            // The whole window (an assemble task's usual region): the drawn
+            // buffers are set aside as they are and the image copied whole.
+            keep.color.swap(color);
+            color.resize(keep.color.size());
+            std::memcpy(color.data(), image.color.data(), image.color.size());
+            if (keep.depth_kept) {
+                keep.depth.swap(depth);
+                depth.resize(keep.depth.size());
+                std::memcpy(depth.data(), image.depth.data(), image.depth.size() * 4);
+            }
+            return;
+        }
         const std::size_t w = std::size_t(pv.w);
         keep.color.resize(w * std::size_t(pv.h));
         if (keep.depth_kept) keep.depth.resize(w * std::size_t(pv.h));
@@ -287,9 +300,14 @@ private:
     // pending clear will overwrite is skipped.
     void restore_drawn() {
         for (std::size_t n = saved_count; n-- > 0;) {
-            const Saved& keep = saved[n];
+            Saved& keep = saved[n];
             const PixelViewport& pv = keep.viewport;
             if (clear_pending && contains(clear_viewport, pv)) continue;
+            if (pv == size) {
+                color.swap(keep.color);
+                if (keep.depth_kept) depth.swap(keep.depth);
+                continue;
+            }
             const std::size_t w = std::size_t(pv.w);
             for (int row = 0; row < pv.h; ++row) {
                 const std::size_t at = index(pv.x, pv.y + row);
