@@ -283,11 +283,12 @@ struct ControlServer::Impl {
         return &found->second;
     }
 
-    void reply_sessions(const zmq::message_t& peer, const Session* only) {
+    void reply_sessions(const zmq::message_t& peer, const Session* only,
+                        bool with_history = false) {
         auto answer = envelope();
         auto* list = answer.mutable_sessions_reply();
         for (const auto& [id, session] : sessions) {
-            if (!only || &session == only) *list->add_sessions() = session.info();
+            if (!only || &session == only) *list->add_sessions() = session.info(with_history);
         }
         reply(peer, answer);
     }
@@ -532,7 +533,7 @@ struct ControlServer::Impl {
                 return;
             }
             case v1::AgentMessage::kSessionsRequest:
-                reply_sessions(peer, nullptr);
+                reply_sessions(peer, nullptr, message.sessions_request().history());
                 return;
             default:
                 spdlog::warn("from peer {}: a {} message, which only the server sends; dropped",

@@ -278,6 +278,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
             const auto c = channel_index.find(t.channel());
             if (t.kind() == "draw" && c != channel_index.end() && !t.unchanged()) {
                 times.push_back({c->second, t.task(), t.seconds()});
+                (*summary.mutable_channel_draw())[t.channel()] += t.seconds();
             }
         }
         stages["decompress"][r.client()] += r.decompress_seconds();
@@ -318,7 +319,7 @@ void Session::close() {
     under_way_.clear();
 }
 
-v1::SessionInfo Session::info() const {
+v1::SessionInfo Session::info(bool with_history) const {
     v1::SessionInfo info;
     info.set_session_id(id_);
     info.set_state(state_);
@@ -331,6 +332,9 @@ v1::SessionInfo Session::info() const {
         if (span > 0) info.set_frames_per_second(double(finished_at_.size() - 1) / span);
     }
     if (!history_.empty()) *info.mutable_last_frame() = history_.back();
+    if (with_history) {
+        for (const auto& frame : history_) *info.add_history() = frame;
+    }
     return info;
 }
 

@@ -89,7 +89,7 @@ public:
     // Destination index → its latest published image.
     const std::map<int, Published>& published() const { return published_; }
     std::uint64_t frames_done() const { return frames_done_; }
-    v1::SessionInfo info() const;
+    v1::SessionInfo info(bool with_history = false) const;
     const std::deque<v1::FrameReportSummary>& history() const { return history_; }
 
 private:
