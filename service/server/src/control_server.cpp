@@ -321,9 +321,15 @@ struct ControlServer::Impl {
         const bool fresh = latest != published.end() &&
                            (!request.has_after() || latest->second.frame > request.after());
         if (fresh) {
-            const auto& image = latest->second.image;
+            composite::Image image;
             std::vector<std::uint8_t> png;
             try {
+                const auto& encoded = *latest->second.image;
+                transport::FrameExpectations expected;
+                const auto& v = encoded.header.viewport();
+                expected.destination = {0, 0, v.w(), v.h()};
+                expected.color_formats = {composite::ColorFormat::rgba8};
+                image = transport::decode_frame(encoded, expected);
                 png = encode_png(image);
             } catch (const std::exception& e) {
                 refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
@@ -379,13 +385,10 @@ struct ControlServer::Impl {
                 transport::FrameMessage part;
                 part.header = header.frame();
                 part.payloads = std::move(final_image.payloads);
-                transport::FrameExpectations expected;
-                const auto& v = part.header.viewport();
-                expected.destination = {0, 0, std::max(0, v.x() + v.w()),
-                                        std::max(0, v.y() + v.h())};
-                expected.color_formats = {composite::ColorFormat::rgba8};
-                expected.depth = false;
-                found->second.final_image(header, transport::decode_frame(part, expected));
+                if (part.header.color_format() != v1::COLOR_FORMAT_RGBA8 || part.header.depth()) {
+                    throw std::invalid_argument("a final image must be RGBA8 color only");
+                }
+                found->second.final_image(header, std::move(part));
                 answer_waiting(Clock::now());
             } else if (message.is<v1::FrameReport>()) {
                 const auto report = transport::unpack<v1::FrameReport>(std::move(message)).header;

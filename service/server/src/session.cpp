@@ -179,7 +179,7 @@ std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
     return tasks;
 }
 
-void Session::final_image(const v1::FinalImage& header, composite::Image image) {
+void Session::final_image(const v1::FinalImage& header, transport::FrameMessage image) {
     const std::uint64_t number = header.frame().frame_number();
     auto found = under_way_.find(number);
     if (found == under_way_.end()) {
@@ -192,9 +192,20 @@ void Session::final_image(const v1::FinalImage& header, composite::Image image) 
                                     std::to_string(destination) + ", the plan has " +
                                     std::to_string(found->second.plan.destinations.size()));
     }
+    const auto& size = found->second.plan.destinations[std::size_t(destination)].size;
+    const auto& v = image.header.viewport();
+    if (v.x() != 0 || v.y() != 0 || v.w() != size.w || v.h() != size.h) {
+        throw std::invalid_argument("session " + id_ + ": final image of destination " +
+                                    std::to_string(destination) + " is " + std::to_string(v.w()) +
+                                    "x" + std::to_string(v.h()) + " at " + std::to_string(v.x()) +
+                                    "," + std::to_string(v.y()) + ", expected " +
+                                    std::to_string(size.w) + "x" + std::to_string(size.h) +
+                                    " at 0,0");
+    }
     // A stereo destination sends both eyes; the stream shows the left one.
     if (header.eye() == v1::EYE_RIGHT && found->second.finals.count(destination)) return;
-    found->second.finals[destination] = std::move(image);
+    found->second.finals[destination] =
+        std::make_shared<const transport::FrameMessage>(std::move(image));
     publish(found->second);
 }
 
@@ -218,14 +229,12 @@ void Session::publish(FrameUnderWay& frame) {
                             [&](const core::Destination& dd) { return dd.channel == channel; });
     };
     for (auto& [d, image] : frame.finals) {
-        if (image.viewport.w == 0) continue;  // published already
         const auto* barrier = in_barrier(plan.destinations[std::size_t(d)].channel);
         if (barrier && !std::all_of(barrier->begin(), barrier->end(), arrived)) continue;
         auto& latest = published_[d];
-        if (latest.frame > plan.frame && latest.image.viewport.w > 0) continue;
+        if (latest.image && latest.frame >= plan.frame) continue;
         latest.frame = plan.frame;
-        latest.image = std::move(image);
-        image = composite::Image{};
+        latest.image = image;
     }
 }
 

@@ -397,13 +397,23 @@ struct RenderClient::Impl {
                 v1::FinalImage header;
                 header.set_destination(shown.destination);
                 header.set_eye(eye_message(shown.eye));
-                const composite::CodecSpec lossless{composite::CodecKind::lz4};
+                // Raw unless the session chose lossy transfer: on the way to
+                // the server, copying costs less than compressing, and the
+                // server encodes once for viewers anyway.
+                const composite::CodecSpec lossless{composite::CodecKind::raw};
                 const auto& color =
                     color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
-                composite::Image final_color = shown.image;
-                final_color.depth.clear();
+                // The server shows color only: depth, when the destination
+                // composited with it, stays here.
+                composite::Image color_only;
+                const composite::Image* final_color = &shown.image;
+                if (shown.image.has_depth()) {
+                    color_only = shown.image;
+                    color_only.depth.clear();
+                    final_color = &color_only;
+                }
                 auto part = transport::encode_frame(
-                    final_color, color, depth_codec,
+                    *final_color, color, depth_codec,
                     {session, frame, "final",
                      work.plan.destinations[std::size_t(shown.destination)].channel,
                      core::eye_name(shown.eye)});

@@ -122,22 +122,67 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     const bool depth =
         std::any_of(task.input_frames.begin(), task.input_frames.end(),
                     [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
-    composite::Image current =
-        window.capture(task.pixel_viewport, task.destination_viewport, depth);
+    // Only the pixels an input frame covers are read, composited and put
+    // back: a direct-send tile is a fraction of the window.
+    std::vector<const composite::Image*> frames;
+    core::PixelViewport touched;
+    for (const auto& in : task.input_frames) {
+        frames.push_back(&exchange.get(in, task.eye));
+        const auto region = composite::intersect(frames.back()->viewport, task.destination_viewport);
+        if (region.empty()) continue;
+        touched = touched.empty() ? region : composite::unite(touched, region);
+    }
+    if (touched.empty()) return;
+    // Color tiles that lie whole inside the channel are what the window
+    // shows there: put each straight in, with no capture to composite into.
+    const bool whole_tiles = std::all_of(
+        task.input_frames.begin(), task.input_frames.end(), [&](const core::FrameInput& in) {
+            const auto& frame = exchange.get(in, task.eye);
+            return in.op == CompositeOp::tile && !frame.has_depth() &&
+                   composite::intersect(frame.viewport, task.destination_viewport) ==
+                       frame.viewport;
+        });
+    if (whole_tiles) {
+        for (const composite::Image* frame : frames) {
+            window.replace({frame->viewport.x + task.pixel_viewport.x - task.destination_viewport.x,
+                            frame->viewport.y + task.pixel_viewport.y - task.destination_viewport.y,
+                            frame->viewport.w, frame->viewport.h},
+                           *frame);
+        }
+        return;
+    }
+    const core::PixelViewport in_window{
+        touched.x + task.pixel_viewport.x - task.destination_viewport.x,
+        touched.y + task.pixel_viewport.y - task.destination_viewport.y, touched.w, touched.h};
+    composite::Image current = window.capture(in_window, touched, depth);
     int lowest = task.input_frames.front().order;
     for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
     // The channel's own pixels win ties and lie at the back: they were
     // there first, as in a framebuffer that frames are drawn into.
     const int own_order = lowest - 1;
 
-    // Tiles and depth frames in the order given; translucent frames after,
-    // all at once, back to front.
+    // Tiles and depth frames in the order given, a run of depth frames over
+    // one region in one pass; translucent frames after, all at once, back to
+    // front.
+    std::vector<composite::CompositeInput> depth_run;
+    core::PixelViewport depth_region;
+    auto composite_run = [&] {
+        if (depth_run.empty()) return;
+        const composite::Image base = current;
+        depth_run.push_back({&base, own_order});
+        composite::composite_depth(depth_run, current, depth_region);
+        depth_run.clear();
+    };
     std::vector<composite::CompositeInput> translucent;
     auto region_of_alpha = current.viewport;
-    for (const auto& in : task.input_frames) {
-        const composite::Image& frame = exchange.get(in, task.eye);
+    for (std::size_t i = 0; i < task.input_frames.size(); ++i) {
+        const auto& in = task.input_frames[i];
+        const composite::Image& frame = *frames[i];
         const auto region = composite::intersect(frame.viewport, current.viewport);
         if (region.empty()) continue;
+        if (in.op != CompositeOp::depth || (!depth_run.empty() && region != depth_region)) {
+            composite_run();
+        }
         switch (in.op) {
             case CompositeOp::tile:
                 if (frame.has_depth() == current.has_depth()) {
@@ -146,25 +191,24 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
                     place_color(frame, current);
                 }
                 break;
-            case CompositeOp::depth: {
-                const composite::Image base = current;
-                const composite::CompositeInput inputs[] = {{&base, own_order}, {&frame, in.order}};
-                composite::composite_depth(inputs, current, region);
+            case CompositeOp::depth:
+                depth_region = region;
+                depth_run.push_back({&frame, in.order});
                 break;
-            }
             case CompositeOp::alpha:
                 translucent.push_back({&frame, in.order});
                 region_of_alpha = composite::intersect(region_of_alpha, frame.viewport);
                 break;
         }
     }
+    composite_run();
     if (!translucent.empty()) {
         const composite::Image base = current;
         translucent.push_back({&base, own_order});
         composite::composite_alpha(translucent, current, region_of_alpha,
                                    composite::Accumulation::float32);
     }
-    window.replace(task.pixel_viewport, current);
+    window.replace(in_window, current);
 }
 
 void Pipeline::Impl::run_pipe(const core::FramePlan& plan,

@@ -406,8 +406,18 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
             normals->GetOutput()->GetPointData()->GetNormals());
         // Filled now, on this thread: bounds and ranges are cached on first
         // use, and pipes must only ever read them.
+        // Uploading vertex buffers asks for every component's range (VTK's
+        // shift and scale); a range not cached yet would be written into
+        // the array's information by two pipes at once.
         loaded.points->GetPoints()->GetBounds();
-        loaded.points->GetPointData()->GetNormals()->GetRange(-1);
+        for (vtkDataArray* array : {loaded.points->GetPoints()->GetData(),
+                                    loaded.points->GetPointData()->GetNormals()}) {
+            for (int c = -1; c < array->GetNumberOfComponents(); ++c) {
+                array->GetRange(c);
+                double range[2];
+                array->GetFiniteRange(range, c);
+            }
+        }
         const std::size_t count = loaded.triangles.size() / 3;
         loaded.chunk = std::max<std::size_t>(1, (count + pieces_per_mesh - 1) / pieces_per_mesh);
         impl_->meshes.push_back(std::move(loaded));

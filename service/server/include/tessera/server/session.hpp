@@ -17,12 +17,13 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "tessera/composite/image.hpp"
+#include "tessera/transport/frame_transfer.hpp"
 #include "tessera/core/config.hpp"
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/core/load_equalizer.hpp"
@@ -43,10 +44,11 @@ struct SessionSetup {
     std::uint32_t latency = 0;
 };
 
-// A destination's latest final image.
+// A destination's latest final image, as it came: decoded only when a
+// viewer asks, so that frames nobody looks at cost no decoding.
 struct Published {
     std::uint64_t frame = 0;
-    composite::Image image;  // RGBA8, rows bottom-up
+    std::shared_ptr<const transport::FrameMessage> image;
 };
 
 class Session {
@@ -75,9 +77,10 @@ public:
     // Plans the next frame; per agent id, its tasks.
     std::map<std::string, v1::FrameTasks> issue(TimePoint now);
 
-    // A final image of a frame under way; throws std::invalid_argument for
-    // one that is not (an unknown frame or destination).
-    void final_image(const v1::FinalImage& header, composite::Image image);
+    // A final image of a frame under way (its FramePart and payloads);
+    // throws std::invalid_argument for one that is not (an unknown frame or
+    // destination) or whose size is not the destination's.
+    void final_image(const v1::FinalImage& header, transport::FrameMessage image);
     // A render client's report. Returns the frame when this finished it.
     // A report with an error fails the session.
     std::optional<std::uint64_t> report(const std::string& agent_id, const v1::FrameReport& report,
@@ -98,7 +101,7 @@ private:
         TimePoint issued;
         std::set<std::string> reported;  // agent ids
         std::vector<v1::FrameReport> reports;
-        std::map<int, composite::Image> finals;  // by destination
+        std::map<int, std::shared_ptr<const transport::FrameMessage>> finals;  // by destination
     };
 
     void finish(FrameUnderWay& frame, TimePoint now);
