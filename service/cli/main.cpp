@@ -65,11 +65,13 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
 
     tessera::cli::FrameOptions frame;
-    auto* frame_command = app.add_subcommand("frame", "write a session's latest frame as PNG");
+    auto* frame_command =
+        app.add_subcommand("frame", "write a session's latest frame (PNG, or JPEG for .jpg)");
     frame_command->add_option("SESSION", frame.session, "the session id")->required();
     frame_command->add_option("--server", frame.server, "the server's endpoint, tcp://HOST:PORT")
         ->required();
-    frame_command->add_option("-o,--out", frame.out, "the PNG file to write")->required();
+    frame_command->add_option("-o,--out", frame.out, "the file to write: .png, or .jpg for JPEG")
+        ->required();
     frame_command->add_option("--after", frame.after, "wait for a frame newer than this one");
     frame_command->add_option("--destination", frame.destination, "the destination's index");
     frame_command->add_option("--timeout-ms", frame.timeout_ms, "how long to wait for the frame")

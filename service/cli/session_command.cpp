@@ -112,6 +112,8 @@ int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err)
         if (options.after) request->set_after(*options.after);
         request->set_timeout_ms(std::uint32_t(options.timeout_ms));
         request->set_destination(options.destination);
+        const auto extension = fs::path(options.out).extension().string();
+        if (extension == ".jpg" || extension == ".jpeg") request->set_format("jpeg");
         // The server answers within the request's timeout; the margin covers
         // encoding and the transfer.
         const auto reply =

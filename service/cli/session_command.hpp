@@ -1,7 +1,7 @@
 // The session commands, over the server's control endpoint:
 //   tessera submit CONFIG --scene SCENE --server tcp://HOST:PORT [...]
 //       opens a session; prints its id
-//   tessera frame ID --server ... -o FILE.png [--after N] [--timeout-ms T]
+//   tessera frame ID --server ... -o FILE.png|FILE.jpg [--after N] [--timeout-ms T]
 //       writes the session's latest frame (or the first newer than N)
 //   tessera sessions --server ... [--json]
 //   tessera close ID --server ...

@@ -7,8 +7,8 @@ file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
 target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
-  PUBLIC tessera_core tessera_api tessera_composite
-  PRIVATE tessera_scene tessera_transport PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
+  PUBLIC tessera_core tessera_api tessera_composite tessera_transport
+  PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
           PkgConfig::tessera_codec_libs spdlog::spdlog tessera_warnings)
 
 add_executable(tessera-server main.cpp)

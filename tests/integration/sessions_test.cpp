@@ -361,8 +361,14 @@ TEST(Sessions, ContinuousSessionWithLatencyRendersFrameAfterFrame) {
     EXPECT_GT(info.frames_per_second(), 0);
     EXPECT_GT(info.last_frame().stages().at("draw"), 0);
     EXPECT_GT(info.last_frame().bytes(), 0u) << "the tile of node2 travels to node1";
-    // The camera orbits, so a later frame differs from the first.
     const auto a = read_png(fetch(server, folder, id, "early"));
+    // JPEG on demand, for viewers that want it smaller.
+    EXPECT_EQ(run({bin + "/tessera", "frame", id, "--server", server.endpoint, "-o",
+                   (folder / "early.jpg").string()},
+                  folder, "jpeg"),
+              0)
+        << read_text(folder / "jpeg.err");
+    EXPECT_EQ(read_text(folder / "early.jpg").substr(0, 2), "\xff\xd8") << "a JPEG stream";
     std::this_thread::sleep_for(milliseconds(500));
     EXPECT_EQ(run({bin + "/tessera", "close", id, "--server", server.endpoint}, folder, "close"),
               0);

@@ -322,7 +322,7 @@ struct ControlServer::Impl {
                            (!request.has_after() || latest->second.frame > request.after());
         if (fresh) {
             composite::Image image;
-            std::vector<std::uint8_t> png;
+            std::vector<std::uint8_t> png;  // or JPEG, as asked
             try {
                 const auto& encoded = *latest->second.image;
                 transport::FrameExpectations expected;
@@ -330,7 +330,14 @@ struct ControlServer::Impl {
                 expected.destination = {0, 0, v.w(), v.h()};
                 expected.color_formats = {composite::ColorFormat::rgba8};
                 image = transport::decode_frame(encoded, expected);
-                png = encode_png(image);
+                if (request.format() == "jpeg") {
+                    png = encode_jpeg(image, request.quality() == 0 ? 90 : int(request.quality()));
+                } else if (request.format().empty() || request.format() == "png") {
+                    png = encode_png(image);
+                } else {
+                    throw std::invalid_argument("format \"" + request.format() +
+                                                "\", expected png or jpeg");
+                }
             } catch (const std::exception& e) {
                 refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
                 return true;

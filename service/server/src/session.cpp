@@ -120,11 +120,11 @@ v1::StartSession Session::start_message(const std::string& agent_id,
 }
 
 bool Session::started(const std::string& agent_id, const std::string& inbox) {
-    if (state_ != v1::SESSION_STATE_STARTING) return false;
     const auto ids = agents();
     if (std::find(ids.begin(), ids.end(), agent_id) == ids.end()) {
         throw std::invalid_argument("agent " + agent_id + " runs no part of session " + id_);
     }
+    if (state_ != v1::SESSION_STATE_STARTING) return false;
     inboxes_[agent_id] = inbox;
     if (inboxes_.size() < ids.size()) return false;
     state_ = v1::SESSION_STATE_RUNNING;
@@ -195,12 +195,11 @@ void Session::final_image(const v1::FinalImage& header, transport::FrameMessage 
     const auto& size = found->second.plan.destinations[std::size_t(destination)].size;
     const auto& v = image.header.viewport();
     if (v.x() != 0 || v.y() != 0 || v.w() != size.w || v.h() != size.h) {
-        throw std::invalid_argument("session " + id_ + ": final image of destination " +
-                                    std::to_string(destination) + " is " + std::to_string(v.w()) +
-                                    "x" + std::to_string(v.h()) + " at " + std::to_string(v.x()) +
-                                    "," + std::to_string(v.y()) + ", expected " +
-                                    std::to_string(size.w) + "x" + std::to_string(size.h) +
-                                    " at 0,0");
+        throw std::invalid_argument(
+            "session " + id_ + ": final image of destination " + std::to_string(destination) +
+            " is " + std::to_string(v.w()) + "x" + std::to_string(v.h()) + " at " +
+            std::to_string(v.x()) + "," + std::to_string(v.y()) + ", expected " +
+            std::to_string(size.w) + "x" + std::to_string(size.h) + " at 0,0");
     }
     // A stereo destination sends both eyes; the stream shows the left one.
     if (header.eye() == v1::EYE_RIGHT && found->second.finals.count(destination)) return;

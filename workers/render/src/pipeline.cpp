@@ -128,7 +128,8 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     core::PixelViewport touched;
     for (const auto& in : task.input_frames) {
         frames.push_back(&exchange.get(in, task.eye));
-        const auto region = composite::intersect(frames.back()->viewport, task.destination_viewport);
+        const auto region =
+            composite::intersect(frames.back()->viewport, task.destination_viewport);
         if (region.empty()) continue;
         touched = touched.empty() ? region : composite::unite(touched, region);
     }

@@ -410,8 +410,8 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
         // shift and scale); a range not cached yet would be written into
         // the array's information by two pipes at once.
         loaded.points->GetPoints()->GetBounds();
-        for (vtkDataArray* array : {loaded.points->GetPoints()->GetData(),
-                                    loaded.points->GetPointData()->GetNormals()}) {
+        for (vtkDataArray* array :
+             {loaded.points->GetPoints()->GetData(), loaded.points->GetPointData()->GetNormals()}) {
             for (int c = -1; c < array->GetNumberOfComponents(); ++c) {
                 array->GetRange(c);
                 double range[2];

@@ -1,0 +1,206 @@
+// The session's rules as a pure state machine: start, frames within the
+// latency window, reports, final images, swap barriers, failure.
+#include "tessera/server/session.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "tessera/core/frame_plan_proto.hpp"
+#include "tessera/core/parse.hpp"
+
+namespace tessera::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string text_of(const std::string& name) {
+    const std::string path = std::string(TESSERA_SOURCE_DIR) + "/configs/" + name;
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot open " + path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+Agent agent(const std::string& id, int pipes = 1) {
+    Agent a{id, "name-" + id, "host", "conn-" + id, {}, AgentState::alive, TimePoint{}};
+    for (int i = 0; i < pipes; ++i) a.pipes.push_back(PipeSlot{PipeCapability{i, "egl"}, {}});
+    return a;
+}
+
+Session make_session(const std::string& config, std::uint32_t latency, bool continuous,
+                     int agents) {
+    SessionSetup setup;
+    setup.request.set_config_name(config);
+    setup.request.set_config_text(text_of(config));
+    setup.request.set_continuous(continuous);
+    setup.config = core::parse_config(setup.request.config_text(), config);
+    setup.camera = core::Camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
+    setup.latency = latency;
+    std::vector<Agent> inventory;
+    for (int i = 0; i < agents; ++i) inventory.push_back(agent("a" + std::to_string(i)));
+    return Session("s1", setup, place(setup.config.configs.front(), inventory));
+}
+
+void start_all(Session& session) {
+    for (const auto& id : session.agents()) session.started(id, "tcp://inbox-" + id);
+}
+
+v1::FrameReport report_of(std::uint64_t frame, const std::string& agent) {
+    v1::FrameReport r;
+    r.set_session_id("s1");
+    r.set_frame(frame);
+    r.set_client("name-" + agent);
+    return r;
+}
+
+transport::FrameMessage final_of(std::uint64_t frame, int w, int h) {
+    transport::FrameMessage m;
+    m.header.set_session_id("s1");
+    m.header.set_frame_number(frame);
+    m.header.mutable_viewport()->set_w(w);
+    m.header.mutable_viewport()->set_h(h);
+    return m;
+}
+
+v1::FinalImage final_header(std::uint64_t frame, int destination) {
+    v1::FinalImage h;
+    h.set_destination(destination);
+    h.set_eye(v1::EYE_CYCLOP);
+    h.mutable_frame()->set_frame_number(frame);
+    return h;
+}
+
+TEST(Session, RunsOnceEveryRenderClientStartedAndTellsEachWhereEveryChannelIs) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    ASSERT_EQ(session.agents().size(), 2u);
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
+    EXPECT_FALSE(session.wants_frame()) << "no frame before the render clients are ready";
+    EXPECT_FALSE(session.started("a0", "tcp://inbox-a0"));
+    EXPECT_TRUE(session.started("a1", "tcp://inbox-a1"));
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_RUNNING);
+    const auto peers = session.peers();
+    EXPECT_EQ(peers.channel_inboxes().at("channel1"), "tcp://inbox-a0");
+    EXPECT_EQ(peers.channel_inboxes().at("channel2"), "tcp://inbox-a1");
+    EXPECT_THROW(session.started("stranger", "tcp://x"), std::invalid_argument);
+}
+
+TEST(Session, StartMessageCarriesTheStaticDataAndOnlyThatAgentsPipes) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    const auto start = session.start_message("a1", "tcp://server:1");
+    EXPECT_EQ(start.session_id(), "s1");
+    EXPECT_EQ(start.report_endpoint(), "tcp://server:1");
+    EXPECT_THAT(start.config_text(), HasSubstr("channel2"));
+    EXPECT_EQ(start.color_codec(), "lz4") << "the default: lossless and fast";
+    EXPECT_EQ(start.depth_codec(), "raw");
+    ASSERT_EQ(start.pipes_size(), 1);
+    EXPECT_EQ(start.pipes(0).node(), "node2");
+}
+
+TEST(Session, EachAgentGetsOnlyTheTasksOfItsChannelsWithTheirConsumers) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    start_all(session);
+    ASSERT_TRUE(session.wants_frame());
+    auto tasks = session.issue(TimePoint{});
+    ASSERT_EQ(tasks.size(), 2u);
+    core::Consumers consumers;
+    const auto remote = core::from_proto(tasks.at("a1").plan(), &consumers);
+    ASSERT_EQ(remote.channels.size(), 1u);
+    EXPECT_EQ(remote.channels[0].channel, "channel2");
+    ASSERT_EQ(consumers.size(), 1u) << "channel2 reads back one tile";
+    EXPECT_EQ(consumers.begin()->second, std::vector<std::string>{"channel1"});
+    EXPECT_EQ(core::from_proto(tasks.at("a0").plan()).channels[0].channel, "channel1");
+}
+
+TEST(Session, OnDemandSessionRendersOneFrameThenWaitsForARequest) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    session.issue(TimePoint{});
+    EXPECT_FALSE(session.wants_frame()) << "nothing changed, nothing asked for";
+    session.request_frames(2);
+    EXPECT_TRUE(session.wants_frame());
+}
+
+TEST(Session, LatencyBoundsTheFramesUnderWay) {
+    for (std::uint32_t latency : {0u, 1u, 2u}) {
+        Session session = make_session("1-window.eqc", latency, true, 1);
+        start_all(session);
+        std::uint32_t sent = 0;
+        while (session.wants_frame()) {
+            session.issue(TimePoint{});
+            ++sent;
+        }
+        EXPECT_EQ(sent, latency + 1) << "latency " << latency;
+        EXPECT_EQ(session.report("a0", report_of(0, "a0"), TimePoint{}), 0u);
+        EXPECT_TRUE(session.wants_frame()) << "a finished frame makes room for the next";
+    }
+}
+
+TEST(Session, AFrameIsDoneWhenEveryRenderClientReportedIt) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    start_all(session);
+    session.issue(TimePoint{});
+    EXPECT_EQ(session.report("a0", report_of(0, "a0"), TimePoint{}), std::nullopt);
+    EXPECT_THROW(session.report("a0", report_of(0, "a0"), TimePoint{}), std::invalid_argument)
+        << "a client reports a frame once";
+    EXPECT_EQ(session.report("a1", report_of(0, "a1"), TimePoint{}), 0u);
+    EXPECT_EQ(session.frames_done(), 1u);
+    EXPECT_THROW(session.report("a1", report_of(7, "a1"), TimePoint{}), std::invalid_argument);
+}
+
+TEST(Session, AReportedErrorFailsTheSessionWithTheClientAndTheReason) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    session.issue(TimePoint{});
+    auto failed = report_of(0, "a0");
+    failed.set_error("GL went away");
+    session.report("a0", failed, TimePoint{});
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_FAILED);
+    EXPECT_EQ(session.error(), "frame 0 failed on 'name-a0': GL went away");
+    EXPECT_FALSE(session.wants_frame());
+}
+
+TEST(Session, FinalImageIsPublishedWhenItArrivesAndMustHaveTheDestinationsSize) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    const auto plan = core::from_proto(session.issue(TimePoint{}).at("a0").plan());
+    const auto size = plan.destinations.at(0).size;
+    EXPECT_THROW(session.final_image(final_header(0, 0), final_of(0, size.w - 1, size.h)),
+                 std::invalid_argument);
+    EXPECT_THROW(session.final_image(final_header(0, 3), final_of(0, size.w, size.h)),
+                 std::invalid_argument);
+    session.final_image(final_header(0, 0), final_of(0, size.w, size.h));
+    ASSERT_EQ(session.published().count(0), 1u);
+    EXPECT_EQ(session.published().at(0).frame, 0u);
+}
+
+TEST(Session, SwapBarrierHoldsItsChannelsFinalImagesUntilAllArrived) {
+    // wall-2x2: four destination channels joined by one swap barrier.
+    Session session = make_session("wall-2x2.eqc", 1, false, 4);
+    start_all(session);
+    const auto tasks = session.issue(TimePoint{});
+    const auto plan = core::from_proto(tasks.begin()->second.plan());
+    ASSERT_EQ(plan.destinations.size(), 4u);
+    for (int d = 0; d < 3; ++d) {
+        const auto& size = plan.destinations[std::size_t(d)].size;
+        session.final_image(final_header(0, d), final_of(0, size.w, size.h));
+        EXPECT_TRUE(session.published().empty()) << "held at the barrier after " << d + 1;
+    }
+    const auto& size = plan.destinations[3].size;
+    session.final_image(final_header(0, 3), final_of(0, size.w, size.h));
+    EXPECT_EQ(session.published().size(), 4u) << "all four swap together";
+}
+
+TEST(Session, ClosedSessionRendersNoMore) {
+    Session session = make_session("1-window.eqc", 1, true, 1);
+    start_all(session);
+    session.close();
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_CLOSED);
+    EXPECT_FALSE(session.wants_frame());
+}
+
+}  // namespace
+}  // namespace tessera::server
