@@ -1,5 +1,6 @@
 // tessera-server: flags in, the control server and its local workers wired
 // together; the logic lives in tessera_server.
+#include <malloc.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -22,6 +23,11 @@ void request_stop(int) { stopping.store(true); }
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Frames allocate buffers of megabytes each time; from fresh mmap
+    // pages every one of them costs its page faults again, so they come
+    // from the heap and stay there.
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     CLI::App app{"Tessera server: the resource inventory of worker agents"};
     std::string log_level = "info";
     app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")

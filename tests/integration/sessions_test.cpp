@@ -19,6 +19,8 @@
 #include "tessera/server/protocol.hpp"
 #include "tessera/server/status_client.hpp"
 #include "tessera/v1/agent.pb.h"
+#include "tessera/v1/frame_transfer.pb.h"
+#include "tessera/v1/session.pb.h"
 // After the protobuf headers: OpenImageIO's byte-swap macros hide the
 // functions protobuf's port.h calls.
 #include <OpenImageIO/imageio.h>
@@ -301,7 +303,7 @@ TEST(Sessions, LostAgentFailsItsSessionWithTheReasonAndOtherSessionsGoOn) {
     EXPECT_THAT(read_text(folder / "never.err"), HasSubstr("lost"));
 }
 
-TEST(Sessions, MalformedFramesToARenderClientAreDroppedAndItKeepsRendering) {
+TEST(Sessions, MalformedMessagesToRenderClientsAndReportsAreDroppedAndRenderingGoesOn) {
     const auto folder = test_folder();
     auto server = start_server(folder, {"--local-workers", "2"});
     ASSERT_TRUE(wait_until([&] { return alive(server.endpoint) == 2; }, startup));
@@ -330,6 +332,35 @@ TEST(Sessions, MalformedFramesToARenderClientAreDroppedAndItKeepsRendering) {
             return text.find("inbox dropped a message: receive: header part") !=
                        std::string::npos &&
                    text.find("inbox dropped a message: receive: message of 4 parts") !=
+                       std::string::npos;
+        },
+        milliseconds(10000)))
+        << read_text(server.log);
+
+    // And to the server's report inbox: a final image of no session, and
+    // one of a frame the session never sent.
+    const std::regex report_line(R"(render clients report to (tcp://127\.0\.0\.1:\d+))");
+    ASSERT_TRUE(std::regex_search(log, m, report_line)) << log;
+    zmq::socket_t report{context, zmq::socket_type::push};
+    report.set(zmq::sockopt::linger, 1000);
+    report.connect(m[1].str());
+    report.send(zmq::str_buffer("\x01\x02 garbage"));
+    {
+        v1::FinalImage stray;
+        stray.mutable_frame()->set_session_id(id);
+        stray.mutable_frame()->set_frame_number(999);
+        stray.mutable_frame()->set_color_format(v1::COLOR_FORMAT_RGBA8);
+        v1::Envelope envelope;
+        envelope.mutable_header()->PackFrom(stray);
+        report.send(zmq::buffer(envelope.SerializeAsString()));
+    }
+    report.close();
+    ASSERT_TRUE(wait_until(
+        [&] {
+            const auto text = read_text(server.log);
+            return text.find("report inbox dropped a message: receive: header part") !=
+                       std::string::npos &&
+                   text.find("final image of frame 999, which is not under way") !=
                        std::string::npos;
         },
         milliseconds(10000)))

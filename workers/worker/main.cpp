@@ -1,4 +1,5 @@
 // tessera-worker: flags in, tessera_render out.
+#include <malloc.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -30,6 +31,11 @@ int run_join(const tessera::agent::AgentOptions& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Frames allocate buffers of megabytes each time; from fresh mmap
+    // pages every one of them costs its page faults again, so they come
+    // from the heap and stay there.
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     CLI::App app{"Tessera render worker"};
     app.require_subcommand(1);
     std::string log_level = "info";

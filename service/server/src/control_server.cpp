@@ -153,6 +153,7 @@ struct ControlServer::Impl {
                 ? options.advertise_host
                 : (host == "0.0.0.0" || host == "*" ? std::string("127.0.0.1") : host);
         report_endpoint = "tcp://" + advertised + bound.substr(bound.rfind(':'));
+        spdlog::info("render clients report to {}", report_endpoint);
     }
 
     void send_to(const std::string& connection, const v1::AgentMessage& message) {
