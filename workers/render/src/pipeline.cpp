@@ -122,39 +122,51 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     const bool depth =
         std::any_of(task.input_frames.begin(), task.input_frames.end(),
                     [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
-    // Only the pixels an input frame covers are read, composited and put
-    // back: a direct-send tile is a fraction of the window.
+    // Color tiles that lie whole inside the channel, apart from every other
+    // input, are what the window shows there: each goes straight in. Only
+    // the pixels the other inputs cover are read, composited and put back: a
+    // direct-send tile is a fraction of the window.
     std::vector<const composite::Image*> frames;
+    std::vector<bool> straight;
     core::PixelViewport touched;
     for (const auto& in : task.input_frames) {
-        frames.push_back(&exchange.get(in, task.eye));
-        const auto region =
-            composite::intersect(frames.back()->viewport, task.destination_viewport);
-        if (region.empty()) continue;
+        const composite::Image& frame = exchange.get(in, task.eye);
+        frames.push_back(&frame);
+        const auto region = composite::intersect(frame.viewport, task.destination_viewport);
+        straight.push_back(in.op == CompositeOp::tile && !frame.has_depth() &&
+                           region == frame.viewport);
+        if (straight.back() || region.empty()) continue;
         touched = touched.empty() ? region : composite::unite(touched, region);
     }
-    if (touched.empty()) return;
-    // Color tiles that lie whole inside the channel are what the window
-    // shows there: put each straight in, with no capture to composite into.
-    const bool whole_tiles = std::all_of(
-        task.input_frames.begin(), task.input_frames.end(), [&](const core::FrameInput& in) {
-            const auto& frame = exchange.get(in, task.eye);
-            return in.op == CompositeOp::tile && !frame.has_depth() &&
-                   composite::intersect(frame.viewport, task.destination_viewport) ==
-                       frame.viewport;
-        });
-    if (whole_tiles) {
-        for (const composite::Image* frame : frames) {
-            window.replace({frame->viewport.x + task.pixel_viewport.x - task.destination_viewport.x,
-                            frame->viewport.y + task.pixel_viewport.y - task.destination_viewport.y,
-                            frame->viewport.w, frame->viewport.h},
-                           *frame);
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        if (straight[i] && !composite::intersect(frames[i]->viewport, touched).empty()) {
+            // Overlapping inputs composite in the order given, all in one image.
+            std::fill(straight.begin(), straight.end(), false);
+            for (const auto* frame : frames) {
+                const auto region =
+                    composite::intersect(frame->viewport, task.destination_viewport);
+                if (!region.empty())
+                    touched = touched.empty() ? region : composite::unite(touched, region);
+            }
+            break;
         }
+    }
+    auto to_window = [&](const core::PixelViewport& v) {
+        return core::PixelViewport{v.x + task.pixel_viewport.x - task.destination_viewport.x,
+                                   v.y + task.pixel_viewport.y - task.destination_viewport.y, v.w,
+                                   v.h};
+    };
+    // After the composited region: apart from it, so the order is free.
+    auto place_straight = [&] {
+        for (std::size_t i = 0; i < frames.size(); ++i) {
+            if (straight[i]) window.replace(to_window(frames[i]->viewport), *frames[i]);
+        }
+    };
+    if (touched.empty()) {
+        place_straight();
         return;
     }
-    const core::PixelViewport in_window{
-        touched.x + task.pixel_viewport.x - task.destination_viewport.x,
-        touched.y + task.pixel_viewport.y - task.destination_viewport.y, touched.w, touched.h};
+    const core::PixelViewport in_window = to_window(touched);
     composite::Image current = window.capture(in_window, touched, depth);
     int lowest = task.input_frames.front().order;
     for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
@@ -177,6 +189,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     std::vector<composite::CompositeInput> translucent;
     auto region_of_alpha = current.viewport;
     for (std::size_t i = 0; i < task.input_frames.size(); ++i) {
+        if (straight[i]) continue;
         const auto& in = task.input_frames[i];
         const composite::Image& frame = *frames[i];
         const auto region = composite::intersect(frame.viewport, current.viewport);
@@ -210,6 +223,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
                                    composite::Accumulation::float32);
     }
     window.replace(in_window, current);
+    place_straight();
 }
 
 void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
