@@ -1,0 +1,30 @@
+// How evenly a frame's draw work is spread over its channels, and when a
+// load equalizer reached an even spread: the load equalizer benchmark's
+// figures, from the frames a session finished.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+
+#include "session_run.hpp"
+
+namespace tessera::bench {
+
+// The slowest channel's draw time over the fastest's, or nothing when not
+// all `channels` drew or one took no time (no ratio to speak of).
+std::optional<double> imbalance(const FrameRecord& frame, std::size_t channels);
+
+// Frames from the first one seen until the first frame from which every
+// later frame's imbalance is at most `bound`; nothing when the last frame's
+// is not.
+std::optional<std::uint64_t> frames_to_converge(const std::map<std::uint64_t, FrameRecord>& frames,
+                                                std::size_t channels, double bound);
+
+// The mean imbalance of the last `count` frames that have one; nothing when
+// none has.
+std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
+                                      std::size_t channels, std::size_t count);
+
+}  // namespace tessera::bench

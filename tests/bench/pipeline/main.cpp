@@ -1,0 +1,500 @@
+// tessera-bench-pipeline: the distributed frame loop measured on real
+// tessera-server and tessera-worker processes. Flags in, cases run one after
+// another on one server per render backend, a table (and JSON lines) out.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "imbalance.hpp"
+#include "server_process.hpp"
+#include "session_run.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tessera::bench::RunTiming;
+using tessera::bench::SessionResult;
+using tessera::bench::SessionSpec;
+using Json = nlohmann::ordered_json;
+using std::chrono::milliseconds;
+
+// The issue's convergence criterion for the load equalizer.
+constexpr double converged_imbalance = 1.15;
+// Frames the final imbalance is averaged over: long enough to smooth one
+// slow frame of a loaded machine, short enough to be "final".
+constexpr std::size_t final_frames = 10;
+
+struct Options {
+    fs::path server_bin;
+    fs::path configs;
+    fs::path scene;
+    fs::path lb_scene;
+    std::string lb_camera = "corner";
+    std::string window = "1280x1024";
+    int width = 1280, height = 1024;
+    std::vector<std::string> codecs{"raw", "rle", "lz4", "zstd:1", "jpeg:90"};
+    std::vector<std::string> db_codecs{"raw/raw", "lz4/raw", "lz4/depth24+lz4", "lz4/depth16+lz4"};
+    std::vector<std::string> backends{"synthetic", "vtk"};
+    std::vector<std::string> modes{"2D", "DB"};
+    std::vector<std::string> benches{"fig23", "load_equalizer", "latency"};
+    std::vector<int> clients{1, 2, 3, 4};
+    std::string vtk_backend = "egl";
+    double seconds = 3;
+    double warmup = 1;
+    double orbit = 1;
+    double lb_orbit = 0.05;
+    std::uint64_t lb_frames = 30;
+    bool json = false;
+    bool quick = false;
+    std::string log_level = "warn";
+};
+
+struct ConfigCase {
+    const char* file;
+    int clients;
+};
+
+const std::vector<ConfigCase> two_d_configs{
+    {"1-window.eqc", 1}, {"2D-2.eqc", 2}, {"2D-3.eqc", 3}, {"2D-4.eqc", 4}};
+const std::vector<ConfigCase> db_configs{
+    {"1-window.eqc", 1}, {"DB-2-ds.eqc", 2}, {"DB-3-ds.eqc", 3}, {"DB-4-ds.eqc", 4}};
+
+const std::vector<std::string> stage_order{"clear", "draw",       "readback", "compress",
+                                           "wait",  "decompress", "assemble"};
+
+double rounded(double v, int digits) {
+    const double scale = std::pow(10.0, digits);
+    return std::round(v * scale) / scale;
+}
+
+Json stages_json(const SessionResult& r) {
+    Json stages = Json::object();
+    for (const auto& stage : stage_order) {
+        if (const auto it = r.stages_ms.find(stage); it != r.stages_ms.end()) {
+            stages[stage] = rounded(it->second, 3);
+        }
+    }
+    for (const auto& [stage, ms] : r.stages_ms) {
+        if (!stages.contains(stage)) stages[stage] = rounded(ms, 3);
+    }
+    return stages;
+}
+
+// Splits "COLOR/DEPTH" (DB codecs); a lone "COLOR" has raw depth.
+std::pair<std::string, std::string> codec_pair(const std::string& text) {
+    const auto slash = text.find('/');
+    if (slash == std::string::npos) return {text, "raw"};
+    return {text.substr(0, slash), text.substr(slash + 1)};
+}
+
+fs::path self_folder() {
+    std::error_code error;
+    const auto self = fs::read_symlink("/proc/self/exe", error);
+    if (error) throw std::runtime_error("cannot read /proc/self/exe: " + error.message());
+    return self.parent_path();
+}
+
+std::string load_average() {
+    std::ifstream in("/proc/loadavg");
+    std::string one, five, fifteen;
+    in >> one >> five >> fifteen;
+    return one + " " + five + " " + fifteen;
+}
+
+class Bench {
+public:
+    Bench(const Options& options, std::ostream& table, std::ostream& lines)
+        : o_(options), table_(table), lines_(lines) {}
+
+    int failures() const { return failures_; }
+    int cases() const { return cases_; }
+
+    void run() {
+        table_ << "tessera-bench-pipeline: " << o_.width << "x" << o_.height << ", "
+               << std::thread::hardware_concurrency() << " CPUs, load average " << load_average()
+               << "\n";
+        for (const auto& backend : o_.backends) {
+            const bool fig23 = wanted("fig23");
+            const bool latency = wanted("latency") && backend == "synthetic";
+            const bool lb = wanted("load_equalizer") && backend == "vtk";
+            if (!fig23 && !latency && !lb) continue;
+            guarded("server for " + backend, [&] {
+                ServerScope server(o_, backend);
+                if (fig23) run_fig23(server, backend);
+                if (latency) run_latency(server, backend);
+                if (lb) run_load_equalizer(server, backend);
+            });
+        }
+        // The other benchmarks name their backend; the load equalizer needs
+        // VTK's geometry and latency the synthetic pipeline, whatever
+        // --backends says.
+        if (wanted("load_equalizer") && !has_backend("vtk")) {
+            guarded("server for vtk", [&] {
+                ServerScope server(o_, "vtk");
+                run_load_equalizer(server, "vtk");
+            });
+        }
+        if (wanted("latency") && !has_backend("synthetic")) {
+            guarded("server for synthetic", [&] {
+                ServerScope server(o_, "synthetic");
+                run_latency(server, "synthetic");
+            });
+        }
+    }
+
+private:
+    struct ServerScope {
+        fs::path logs;
+        std::unique_ptr<tessera::bench::ServerProcess> process;
+        ServerScope(const Options& o, const std::string& backend) {
+            logs = fs::temp_directory_path() /
+                   ("tessera-bench-pipeline-" + std::to_string(getpid()) + "-" + backend);
+            fs::remove_all(logs);
+            fs::create_directories(logs);
+            tessera::bench::ServerOptions s;
+            s.executable = o.server_bin;
+            s.workers = 4;
+            s.backend = backend == "vtk" ? o.vtk_backend : backend;
+            s.log_folder = logs;
+            s.log_level = o.log_level;
+            spdlog::info("starting {} with 4 {} agents", o.server_bin.string(), s.backend);
+            // Four workers each bringing up VTK and a GL context on a loaded
+            // 2-core machine take tens of seconds; two minutes is a failure.
+            process = std::make_unique<tessera::bench::ServerProcess>(s, milliseconds(120000));
+        }
+        ~ServerScope() {
+            process.reset();
+            std::error_code ignored;
+            fs::remove_all(logs, ignored);
+        }
+    };
+
+    bool wanted(const std::string& bench) const {
+        return std::find(o_.benches.begin(), o_.benches.end(), bench) != o_.benches.end();
+    }
+    bool has_backend(const std::string& backend) const {
+        return std::find(o_.backends.begin(), o_.backends.end(), backend) != o_.backends.end();
+    }
+
+    void guarded(const std::string& what, const std::function<void()>& run) {
+        try {
+            run();
+        } catch (const std::exception& e) {
+            ++failures_;
+            spdlog::error("{}: {}", what, e.what());
+        }
+    }
+
+    RunTiming timing() const {
+        RunTiming t;
+        t.warmup = std::chrono::duration<double>(o_.warmup);
+        t.measure = std::chrono::duration<double>(o_.seconds);
+        return t;
+    }
+
+    SessionSpec spec(const std::string& config) const {
+        SessionSpec s;
+        s.config = o_.configs / config;
+        s.scene = o_.scene;
+        s.width = o_.width;
+        s.height = o_.height;
+        s.orbit_degrees_per_frame = o_.orbit;
+        return s;
+    }
+
+    // One session; counted as failed when it rendered no frame in its window.
+    std::optional<SessionResult> measure(ServerScope& server, const SessionSpec& s,
+                                         const RunTiming& t, const std::string& what) {
+        ++cases_;
+        std::optional<SessionResult> result;
+        guarded(what, [&] {
+            server.process->check_alive();
+            result = tessera::bench::run_session(server.process->endpoint(), s, t);
+            tessera::bench::wait_for_free_pipes(server.process->endpoint(), milliseconds(10000));
+            if (result->window_frames == 0 || result->sampled == 0) {
+                throw std::runtime_error("no frame finished in the measurement window");
+            }
+        });
+        return result;
+    }
+
+    void row(const std::string& bench, const std::string& mode, const std::string& backend,
+             int clients, const std::string& codec, const std::string& extra,
+             const SessionResult& r) {
+        std::ostringstream line;
+        line << std::left << std::setw(8) << bench << " " << std::setw(3) << mode << " "
+             << std::setw(9) << backend << " " << clients << "  " << std::setw(16) << codec << " "
+             << std::setw(10) << extra << std::right << std::fixed << std::setprecision(1)
+             << std::setw(7) << r.fps << " FPS ";
+        for (const auto& stage : stage_order) {
+            const auto it = r.stages_ms.find(stage);
+            line << " " << std::setw(7) << std::setprecision(2)
+                 << (it == r.stages_ms.end() ? 0.0 : it->second);
+        }
+        line << " " << std::setw(7) << std::setprecision(2) << r.frame_ms;
+        line << "  " << std::setw(9) << std::setprecision(0) << r.bytes_per_frame / 1024 << " KiB"
+             << "  " << r.window_frames << " frames (" << r.sampled << " with statistics)\n";
+        table_ << line.str() << std::flush;
+    }
+
+    void stage_header() {
+        table_ << "bench    mode backend  n  codec            extra          fps     ";
+        for (const auto& stage : stage_order) table_ << " " << std::setw(7) << stage.substr(0, 7);
+        table_ << "   frame  bytes/frame  (ms per frame: per stage the busiest channel's; frame: "
+                  "issue to last report)\n";
+    }
+
+    void run_fig23(ServerScope& server, const std::string& backend) {
+        stage_header();
+        for (const auto& mode : o_.modes) {
+            const auto& configs = mode == "2D" ? two_d_configs : db_configs;
+            const auto& codecs = mode == "2D" ? o_.codecs : o_.db_codecs;
+            for (const auto& config : configs) {
+                if (std::find(o_.clients.begin(), o_.clients.end(), config.clients) ==
+                    o_.clients.end()) {
+                    continue;
+                }
+                for (const auto& codec : codecs) {
+                    auto s = spec(config.file);
+                    if (mode == "2D") {
+                        s.color_codec = codec;
+                    } else {
+                        std::tie(s.color_codec, s.depth_codec) = codec_pair(codec);
+                    }
+                    const auto r =
+                        measure(server, s, timing(),
+                                "fig23 " + mode + " " + backend + " " + config.file + " " + codec);
+                    if (!r) continue;
+                    row("fig23", mode, backend, config.clients, codec, "", *r);
+                    Json j;
+                    j["bench"] = "fig23";
+                    j["mode"] = mode;
+                    j["backend"] = backend;
+                    j["clients"] = config.clients;
+                    j["width"] = o_.width;
+                    j["height"] = o_.height;
+                    j["codec"] = codec;
+                    j["fps"] = rounded(r->fps, 2);
+                    j["stages_ms"] = stages_json(*r);
+                    j["bytes_per_frame"] = std::llround(r->bytes_per_frame);
+                    emit(j);
+                }
+            }
+        }
+    }
+
+    void run_latency(ServerScope& server, const std::string& backend) {
+        stage_header();
+        const std::vector<std::pair<std::string, ConfigCase>> cases{{"2D", {"2D-4.eqc", 4}},
+                                                                    {"DB", {"DB-4-ds.eqc", 4}}};
+        for (const auto& [mode, config] : cases) {
+            if (std::find(o_.modes.begin(), o_.modes.end(), mode) == o_.modes.end()) continue;
+            for (std::uint32_t latency = 0; latency <= 2; ++latency) {
+                auto s = spec(config.file);
+                s.latency = latency;
+                const auto r = measure(server, s, timing(),
+                                       fmt::format("latency {} {} {}", mode, config.file, latency));
+                if (!r) continue;
+                row("latency", mode, backend, config.clients, s.color_codec + "/" + s.depth_codec,
+                    "latency " + std::to_string(latency), *r);
+                Json j;
+                j["bench"] = "latency";
+                j["mode"] = mode;
+                j["backend"] = backend;
+                j["clients"] = config.clients;
+                j["width"] = o_.width;
+                j["height"] = o_.height;
+                j["config"] = config.file;
+                j["latency"] = latency;
+                j["fps"] = rounded(r->fps, 2);
+                j["stages_ms"] = stages_json(*r);
+                j["bytes_per_frame"] = std::llround(r->bytes_per_frame);
+                emit(j);
+            }
+        }
+    }
+
+    void run_load_equalizer(ServerScope& server, const std::string& backend) {
+        RunTiming t = timing();
+        // Convergence is counted from the first frame, so no warm-up; the
+        // window runs at least lb_frames frames for the final imbalance.
+        t.warmup = std::chrono::duration<double>(0);
+        t.min_frames = o_.lb_frames;
+        Json j;
+        j["bench"] = "load_equalizer";
+        j["mode"] = "2D";
+        j["backend"] = backend;
+        j["clients"] = 4;
+        j["width"] = o_.width;
+        j["height"] = o_.height;
+        j["scene"] = o_.lb_scene.filename().string();
+        j["bound"] = converged_imbalance;
+        bool complete = true;
+        for (const auto& [key, config] : std::vector<std::pair<std::string, std::string>>{
+                 {"equalized", "2D-4-lb.eqc"}, {"static", "2D-4.eqc"}}) {
+            auto s = spec(config);
+            s.scene = o_.lb_scene;
+            s.camera = o_.lb_camera;
+            // Nearly static: every frame is drawn again, the cost stays where it is.
+            s.orbit_degrees_per_frame = o_.lb_orbit;
+            const auto r = measure(server, s, t, "load_equalizer " + config);
+            if (!r) {
+                complete = false;
+                continue;
+            }
+            const auto converge =
+                tessera::bench::frames_to_converge(r->frames, 4, converged_imbalance);
+            const auto final_ratio = tessera::bench::final_imbalance(r->frames, 4, final_frames);
+            Json part;
+            part["config"] = config;
+            part["fps"] = rounded(r->fps, 2);
+            part["frames"] = r->frames.size();
+            part["frames_to_converge"] = converge ? Json(*converge) : Json(nullptr);
+            part["final_imbalance"] = final_ratio ? Json(rounded(*final_ratio, 3)) : Json(nullptr);
+            part["stages_ms"] = stages_json(*r);
+            if (!r->frames.empty() && !r->frames.rbegin()->second.splits.empty()) {
+                part["splits"] = r->frames.rbegin()->second.splits.begin()->second;
+            }
+            j[key] = part;
+            table_ << fmt::format(
+                "load_equalizer 2D {} 4 clients {}x{} {} on {}: {:.1f} FPS, {}, final "
+                "slowest/fastest draw {} over the last {} frames ({} frames seen){}\n",
+                backend, o_.width, o_.height, config, o_.lb_scene.filename().string(), r->fps,
+                converge ? fmt::format("converged to <= {} after {} frames", converged_imbalance,
+                                       *converge)
+                         : fmt::format("never stayed <= {}", converged_imbalance),
+                final_ratio ? fmt::format("{:.3f}", *final_ratio) : std::string("n/a"),
+                final_frames, r->frames.size(),
+                part.contains("splits") ? ", splits " + part["splits"].get<std::string>()
+                                        : std::string());
+        }
+        if (complete) emit(j);
+    }
+
+    void emit(const Json& j) {
+        if (o_.json) lines_ << j.dump() << "\n" << std::flush;
+    }
+
+    const Options& o_;
+    std::ostream& table_;
+    std::ostream& lines_;
+    int failures_ = 0;
+    int cases_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "Tessera pipeline benchmark: frame rate, stage times and bytes of the distributed "
+        "frame loop (Fig. 23), the load equalizer on an unbalanced scene, and config latency "
+        "(Fig. 28a), on a tessera-server with four local agents"};
+    Options o;
+    const fs::path source = TESSERA_SOURCE_DIR;
+    o.configs = source / "configs";
+    o.scene = source / "configs/scenes/sphere.json";
+    o.lb_scene = source / "configs/scenes/corner.json";
+    app.add_option("--server-bin", o.server_bin, "tessera-server (default: beside this program)");
+    app.add_option("--configs", o.configs, "the folder of the sample configs")
+        ->check(CLI::ExistingDirectory)
+        ->capture_default_str();
+    app.add_option("--scene", o.scene, "the scene of the vtk backend's fig23 cases")
+        ->check(CLI::ExistingFile)
+        ->capture_default_str();
+    app.add_option("--lb-scene", o.lb_scene, "the unbalanced scene of the load equalizer bench")
+        ->check(CLI::ExistingFile)
+        ->capture_default_str();
+    app.add_option("--lb-camera", o.lb_camera, "its camera preset")->capture_default_str();
+    app.add_option("--window", o.window, "every window this size, WIDTHxHEIGHT")
+        ->capture_default_str();
+    app.add_option("--codecs", o.codecs, "2D: color codecs of the output frames")
+        ->delimiter(',')
+        ->capture_default_str();
+    app.add_option("--db-codecs", o.db_codecs, "DB: COLOR/DEPTH codecs of the output frames")
+        ->delimiter(',')
+        ->capture_default_str();
+    app.add_option("--backends", o.backends, "synthetic (no GL) and/or vtk")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"synthetic", "vtk"}))
+        ->capture_default_str();
+    app.add_option("--vtk-backend", o.vtk_backend, "the agents' GL backend for vtk")
+        ->check(CLI::IsMember({"egl", "osmesa"}))
+        ->capture_default_str();
+    app.add_option("--modes", o.modes, "2D and/or DB")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"2D", "DB"}))
+        ->capture_default_str();
+    app.add_option("--benches", o.benches, "fig23, load_equalizer, latency")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"fig23", "load_equalizer", "latency"}))
+        ->capture_default_str();
+    app.add_option("--clients", o.clients, "fig23: the render client counts to run, 1 to 4")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 4))
+        ->capture_default_str();
+    app.add_option("--seconds", o.seconds, "measurement window of each case")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--warmup", o.warmup, "seconds skipped after a session's first frame")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--orbit", o.orbit, "degrees the camera turns per frame")->capture_default_str();
+    app.add_option("--lb-frames", o.lb_frames, "frames the load equalizer cases run at least")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_flag("--json", o.json, "one JSON object per case on stdout (the table to stderr)");
+    app.add_flag("--quick", o.quick,
+                 "one small case of each bench; exit status 0 only if every case rendered frames");
+    app.add_option("--log-level", o.log_level, "of this program and the server")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+        ->capture_default_str();
+    CLI11_PARSE(app, argc, argv);
+
+    spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-bench-pipeline"));
+    spdlog::set_level(spdlog::level::from_str(o.log_level));
+    try {
+        if (o.quick) {
+            // fig23 with two render clients on the synthetic backend; the
+            // load equalizer still runs on vtk.
+            o.window = "320x256";
+            o.backends = {"synthetic"};
+            o.clients = {2};
+            o.codecs = {"lz4"};
+            o.db_codecs = {"lz4/raw"};
+            o.seconds = 0.5;
+            o.warmup = 0.2;
+            o.lb_frames = 8;
+        }
+        static const std::regex size(R"((\d{1,5})x(\d{1,5}))");
+        std::smatch m;
+        if (!std::regex_match(o.window, m, size)) {
+            throw std::invalid_argument("--window: got \"" + o.window +
+                                        "\", expected WIDTHxHEIGHT such as 1280x1024");
+        }
+        o.width = std::stoi(m[1]);
+        o.height = std::stoi(m[2]);
+        if (o.server_bin.empty()) o.server_bin = self_folder() / "tessera-server";
+
+        Bench bench(o, o.json ? std::cerr : std::cout, std::cout);
+        bench.run();
+        if (bench.failures() > 0) {
+            spdlog::error("{} of {} cases failed", bench.failures(), bench.cases());
+            return 1;
+        }
+    } catch (const std::exception& e) {
+        spdlog::error("{}", e.what());
+        return 1;
+    }
+    return 0;
+}

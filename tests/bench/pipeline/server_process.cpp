@@ -1,0 +1,150 @@
+#include "server_process.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "tessera/server/status_client.hpp"
+
+namespace tessera::bench {
+namespace {
+
+using std::chrono::milliseconds;
+using Clock = std::chrono::steady_clock;
+
+std::string read_text(const std::filesystem::path& path) {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+}  // namespace
+
+ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
+    : out_(options.log_folder / "server.out"), err_(options.log_folder / "server.err") {
+    if (access(options.executable.c_str(), X_OK) != 0) {
+        throw std::runtime_error(fmt::format("server: '{}' is not an executable: {}",
+                                             options.executable.string(), std::strerror(errno)));
+    }
+    std::vector<std::string> args{options.executable.string(),
+                                  "--workers",
+                                  "tcp://127.0.0.1:0",
+                                  "--local-workers",
+                                  std::to_string(options.workers),
+                                  "--local-backend",
+                                  options.backend,
+                                  "--log-level",
+                                  options.log_level};
+    std::vector<char*> argv;
+    for (auto& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    const std::string out_path = out_.string(), err_path = err_.string();
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error(std::string("server: fork: ") + std::strerror(errno));
+    if (pid_ == 0) {
+        // Only async-signal-safe calls between fork and exec. SIGTERM when
+        // this process dies, so that the server still stops its agents.
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (getppid() != parent) _exit(1);
+        const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (out_fd < 0 || err_fd < 0) _exit(126);
+        dup2(out_fd, STDOUT_FILENO);
+        dup2(err_fd, STDERR_FILENO);
+        close(out_fd);
+        close(err_fd);
+        execv(argv[0], argv.data());
+        _exit(127);
+    }
+    try {
+        const auto deadline = Clock::now() + startup;
+        while (endpoint_.empty()) {
+            check_alive();
+            const std::string text = read_text(out_);
+            const auto line_end = text.find('\n');
+            const auto at = text.find("tcp://");
+            if (line_end != std::string::npos && at != std::string::npos && at < line_end) {
+                endpoint_ = text.substr(at, line_end - at);
+                break;
+            }
+            if (Clock::now() >= deadline) {
+                throw std::runtime_error(
+                    fmt::format("server: no endpoint on its output within {} ms; its log:\n{}",
+                                startup.count(), log_tail()));
+            }
+            std::this_thread::sleep_for(milliseconds(20));
+        }
+        while (true) {
+            check_alive();
+            int alive = 0;
+            try {
+                const auto status = server::query_status(endpoint_, milliseconds(2000));
+                for (const auto& agent : status.agents()) {
+                    alive += agent.state() == v1::AGENT_STATE_ALIVE;
+                }
+            } catch (const std::runtime_error&) {
+                // A busy server answers late; the deadline below bounds the wait.
+            }
+            if (alive >= options.workers) break;
+            if (Clock::now() >= deadline) {
+                throw std::runtime_error(fmt::format(
+                    "server: {} of {} agents ({} backend) alive after {} ms; its log:\n{}", alive,
+                    options.workers, options.backend, startup.count(), log_tail()));
+            }
+            std::this_thread::sleep_for(milliseconds(100));
+        }
+    } catch (...) {
+        stop(milliseconds(5000));
+        throw;
+    }
+}
+
+ServerProcess::~ServerProcess() { stop(milliseconds(5000)); }
+
+void ServerProcess::stop(milliseconds grace) {
+    if (exited_ || pid_ <= 0) return;
+    kill(pid_, SIGTERM);
+    const auto deadline = Clock::now() + grace;
+    while (Clock::now() < deadline) {
+        if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
+            exited_ = true;
+            return;
+        }
+        std::this_thread::sleep_for(milliseconds(20));
+    }
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    exited_ = true;
+}
+
+void ServerProcess::check_alive() {
+    if (exited_) throw std::runtime_error("server: it exited; its log:\n" + log_tail());
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        const std::string how = WIFEXITED(status)
+                                    ? fmt::format("exited with status {}", WEXITSTATUS(status))
+                                    : fmt::format("was killed by signal {}", WTERMSIG(status));
+        throw std::runtime_error(fmt::format("server: it {}; its log:\n{}", how, log_tail()));
+    }
+}
+
+std::string ServerProcess::log_tail(std::size_t bytes) const {
+    const std::string text = read_text(err_);
+    return text.size() <= bytes ? text : "..." + text.substr(text.size() - bytes);
+}
+
+}  // namespace tessera::bench

@@ -1,0 +1,48 @@
+// A tessera-server child process with its local agents, for the length of a
+// measurement: started with its output in files, asked to stop (SIGTERM, so
+// that it stops its agents) and killed after a grace period when the object
+// goes away, whatever happened meanwhile.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+
+namespace tessera::bench {
+
+struct ServerOptions {
+    std::filesystem::path executable;   // tessera-server
+    int workers = 4;                    // local agents, one pipe each
+    std::string backend = "synthetic";  // their render backend: synthetic, egl, osmesa
+    std::filesystem::path log_folder;   // server.out and server.err go there
+    std::string log_level = "warn";
+};
+
+class ServerProcess {
+public:
+    // Starts the server and waits until it names its endpoint and every
+    // agent is alive. Throws std::runtime_error with the server's log tail
+    // when it does not within `startup`.
+    ServerProcess(const ServerOptions& options, std::chrono::milliseconds startup);
+    ~ServerProcess();
+    ServerProcess(const ServerProcess&) = delete;
+    ServerProcess& operator=(const ServerProcess&) = delete;
+
+    const std::string& endpoint() const { return endpoint_; }
+    // The end of the server's log, for error messages.
+    std::string log_tail(std::size_t bytes = 2000) const;
+    // Throws std::runtime_error when the server exited.
+    void check_alive();
+
+private:
+    void stop(std::chrono::milliseconds grace);
+
+    pid_t pid_ = -1;
+    bool exited_ = false;
+    std::string endpoint_;
+    std::filesystem::path out_, err_;
+};
+
+}  // namespace tessera::bench

@@ -1,0 +1,233 @@
+#include "session_run.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "tessera/server/control_client.hpp"
+#include "tessera/server/protocol.hpp"
+#include "tessera/server/status_client.hpp"
+#include "tessera/v1/agent.pb.h"
+
+namespace tessera::bench {
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = tessera::v1;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+// A loaded 2-core machine answers a control request within a second; 10 s
+// means the server is gone or stuck.
+constexpr milliseconds request_timeout{10000};
+// The frames the server's history holds (session.cpp's history_length).
+constexpr std::size_t history_length = 64;
+// Polling faster than this loads the server more than it helps.
+constexpr milliseconds min_poll{40};
+
+std::string read_text(const fs::path& file, const char* what) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw std::runtime_error(file.string() + ": cannot open the " + what);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+struct Poll {
+    v1::SessionInfo info;
+    Clock::time_point at;  // half way through the request
+};
+
+Poll poll(const std::string& endpoint, const std::string& id) {
+    auto message = server::envelope();
+    message.mutable_sessions_request()->set_history(true);
+    const auto sent = Clock::now();
+    const auto reply = server::request(endpoint, message, request_timeout, "sessions");
+    const auto received = Clock::now();
+    for (const auto& s : reply.message.sessions_reply().sessions()) {
+        if (s.session_id() == id) return {s, sent + (received - sent) / 2};
+    }
+    throw std::runtime_error("sessions: the server does not list session " + id);
+}
+
+void collect(const v1::SessionInfo& info, std::map<std::uint64_t, FrameRecord>& frames) {
+    for (const auto& h : info.history()) {
+        if (frames.contains(h.frame())) continue;
+        FrameRecord r;
+        r.frame = h.frame();
+        r.seconds = h.seconds();
+        r.stages = {h.stages().begin(), h.stages().end()};
+        r.bytes = h.bytes();
+        r.channel_draw = {h.channel_draw().begin(), h.channel_draw().end()};
+        r.splits = {h.splits().begin(), h.splits().end()};
+        frames.emplace(r.frame, std::move(r));
+    }
+}
+
+// The newest frame the server finished, if any.
+std::optional<std::uint64_t> newest(const v1::SessionInfo& info) {
+    if (info.frames_done() == 0) return std::nullopt;
+    return info.last_frame().frame();
+}
+
+class OpenedSession {
+public:
+    OpenedSession(const std::string& endpoint, const SessionSpec& spec) : endpoint_(endpoint) {
+        auto message = server::envelope();
+        auto* open = message.mutable_open_session();
+        open->set_config_name(spec.config.filename().string());
+        open->set_config_text(read_text(spec.config, "config"));
+        open->set_scene_name(spec.scene.filename().string());
+        open->set_scene_json(read_text(spec.scene, "scene"));
+        open->set_scene_directory(fs::absolute(spec.scene).parent_path().string());
+        open->set_camera_preset(spec.camera);
+        open->set_width(std::uint32_t(spec.width));
+        open->set_height(std::uint32_t(spec.height));
+        open->set_color_codec(spec.color_codec);
+        open->set_depth_codec(spec.depth_codec);
+        if (spec.latency) open->set_latency(*spec.latency);
+        open->set_continuous(true);
+        open->set_orbit_degrees_per_frame(spec.orbit_degrees_per_frame);
+        const auto reply = server::request(endpoint, message, request_timeout,
+                                           "open " + spec.config.filename().string());
+        if (!reply.message.has_session_opened()) {
+            throw std::runtime_error("open " + spec.config.filename().string() +
+                                     ": the server answered with no session");
+        }
+        id_ = reply.message.session_opened().session_id();
+    }
+
+    ~OpenedSession() {
+        try {
+            auto message = server::envelope();
+            message.mutable_close_session()->set_session_id(id_);
+            server::request(endpoint_, message, request_timeout, "close " + id_);
+        } catch (const std::exception& e) {
+            spdlog::warn("{}", e.what());
+        }
+    }
+    OpenedSession(const OpenedSession&) = delete;
+    OpenedSession& operator=(const OpenedSession&) = delete;
+
+    const std::string& id() const { return id_; }
+
+private:
+    std::string endpoint_;
+    std::string id_;
+};
+
+void check_state(const v1::SessionInfo& info, const SessionSpec& spec) {
+    if (info.state() == v1::SESSION_STATE_FAILED || info.state() == v1::SESSION_STATE_CLOSED) {
+        throw std::runtime_error(fmt::format(
+            "session {} of {}: {}{}", info.session_id(), spec.config.filename().string(),
+            info.state() == v1::SESSION_STATE_FAILED ? "failed: " : "closed by the server",
+            info.error()));
+    }
+}
+
+}  // namespace
+
+SessionResult run_session(const std::string& endpoint, const SessionSpec& spec,
+                          const RunTiming& timing) {
+    const OpenedSession session(endpoint, spec);
+    const std::string what =
+        fmt::format("session {} of {}", session.id(), spec.config.filename().string());
+    SessionResult result;
+
+    // Started: the first frame finished.
+    const auto opened = Clock::now();
+    Poll p = poll(endpoint, session.id());
+    while (p.info.frames_done() == 0) {
+        check_state(p.info, spec);
+        if (Clock::now() - opened > timing.start_timeout) {
+            throw std::runtime_error(
+                fmt::format("{}: no frame within {} ms", what, timing.start_timeout.count()));
+        }
+        std::this_thread::sleep_for(timing.poll);
+        p = poll(endpoint, session.id());
+    }
+    collect(p.info, result.frames);
+
+    // Waits `length` from `from`, polling, and returns the last poll; throws
+    // when the session fails or finishes no frame for too long.
+    const auto watch = [&](Clock::time_point from, std::chrono::duration<double> length,
+                           std::uint64_t frames_from, std::uint64_t min_frames) {
+        Poll last = p;
+        auto progress = Clock::now();
+        std::uint64_t done = last.info.frames_done();
+        auto interval = timing.poll;
+        while (last.at - from < length || last.info.frames_done() - frames_from < min_frames) {
+            std::this_thread::sleep_for(interval);
+            const Poll before = last;
+            last = poll(endpoint, session.id());
+            // Polls come while the history still holds the frames since the
+            // last one: half its length at the rate just seen.
+            const double rate =
+                double(last.info.frames_done() - before.info.frames_done()) /
+                std::max(1e-3, std::chrono::duration<double>(last.at - before.at).count());
+            interval = std::clamp(milliseconds(std::int64_t(1000.0 * double(history_length) / 2 /
+                                                            std::max(rate, 1.0))),
+                                  min_poll, timing.poll);
+            check_state(last.info, spec);
+            collect(last.info, result.frames);
+            if (last.info.frames_done() != done) {
+                done = last.info.frames_done();
+                progress = Clock::now();
+            } else if (Clock::now() - progress > timing.stall_timeout) {
+                throw std::runtime_error(fmt::format("{}: no frame for {} ms after frame {}", what,
+                                                     timing.stall_timeout.count(), done));
+            }
+        }
+        return last;
+    };
+
+    p = watch(p.at, timing.warmup, 0, 0);
+    const Poll start = p;
+    const Poll end = watch(start.at, timing.measure, start.info.frames_done(), timing.min_frames);
+
+    result.window_frames = end.info.frames_done() - start.info.frames_done();
+    result.window_seconds = std::chrono::duration<double>(end.at - start.at).count();
+    result.fps =
+        result.window_seconds > 0 ? double(result.window_frames) / result.window_seconds : 0;
+    const auto first = newest(start.info);
+    const auto last = newest(end.info);
+    std::uint64_t bytes = 0;
+    for (const auto& [number, frame] : result.frames) {
+        if ((first && number <= *first) || !last || number > *last) continue;
+        ++result.sampled;
+        bytes += frame.bytes;
+        result.frame_ms += frame.seconds;
+        for (const auto& [stage, seconds] : frame.stages) result.stages_ms[stage] += seconds;
+    }
+    if (result.sampled > 0) {
+        for (auto& [stage, sum] : result.stages_ms) sum = sum * 1000 / double(result.sampled);
+        result.bytes_per_frame = double(bytes) / double(result.sampled);
+        result.frame_ms = result.frame_ms * 1000 / double(result.sampled);
+    }
+    return result;
+}
+
+void wait_for_free_pipes(const std::string& endpoint, milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (true) {
+        int held = 0;
+        const auto status = server::query_status(endpoint, request_timeout);
+        for (const auto& agent : status.agents()) {
+            for (const auto& pipe : agent.pipes()) held += !pipe.holder().empty();
+        }
+        if (held == 0) return;
+        if (Clock::now() >= deadline) {
+            throw std::runtime_error(
+                fmt::format("{}: {} pipe(s) still held {} ms after their session closed", endpoint,
+                            held, timeout.count()));
+        }
+        std::this_thread::sleep_for(milliseconds(50));
+    }
+}
+
+}  // namespace tessera::bench
