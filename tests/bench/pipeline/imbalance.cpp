@@ -1,6 +1,7 @@
 #include "imbalance.hpp"
 
 #include <algorithm>
+#include <vector>
 
 namespace tessera::bench {
 
@@ -33,18 +34,44 @@ std::optional<std::uint64_t> frames_to_converge(const std::map<std::uint64_t, Fr
     return *since - frames.begin()->first;
 }
 
+std::optional<std::uint64_t> first_within(const std::map<std::uint64_t, FrameRecord>& frames,
+                                          std::size_t channels, double bound) {
+    for (const auto& [number, frame] : frames) {
+        const auto ratio = imbalance(frame, channels);
+        if (ratio && *ratio <= bound) return number - frames.begin()->first;
+    }
+    return std::nullopt;
+}
+
+namespace {
+
+std::vector<double> last_ratios(const std::map<std::uint64_t, FrameRecord>& frames,
+                                std::size_t channels, std::size_t count) {
+    std::vector<double> ratios;
+    for (auto it = frames.rbegin(); it != frames.rend() && ratios.size() < count; ++it) {
+        if (const auto ratio = imbalance(it->second, channels)) ratios.push_back(*ratio);
+    }
+    return ratios;
+}
+
+}  // namespace
+
+std::optional<double> final_median_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
+                                             std::size_t channels, std::size_t count) {
+    auto ratios = last_ratios(frames, channels, count);
+    if (ratios.empty()) return std::nullopt;
+    std::sort(ratios.begin(), ratios.end());
+    const std::size_t n = ratios.size();
+    return n % 2 ? ratios[n / 2] : (ratios[n / 2 - 1] + ratios[n / 2]) / 2;
+}
+
 std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
                                       std::size_t channels, std::size_t count) {
+    const auto ratios = last_ratios(frames, channels, count);
+    if (ratios.empty()) return std::nullopt;
     double sum = 0;
-    std::size_t used = 0;
-    for (auto it = frames.rbegin(); it != frames.rend() && used < count; ++it) {
-        if (const auto ratio = imbalance(it->second, channels)) {
-            sum += *ratio;
-            ++used;
-        }
-    }
-    if (used == 0) return std::nullopt;
-    return sum / double(used);
+    for (const double r : ratios) sum += r;
+    return sum / double(ratios.size());
 }
 
 }  // namespace tessera::bench

@@ -22,9 +22,19 @@ std::optional<double> imbalance(const FrameRecord& frame, std::size_t channels);
 std::optional<std::uint64_t> frames_to_converge(const std::map<std::uint64_t, FrameRecord>& frames,
                                                 std::size_t channels, double bound);
 
+// The first frame whose imbalance is at most `bound`, counted from the
+// first frame seen; nothing when there is none.
+std::optional<std::uint64_t> first_within(const std::map<std::uint64_t, FrameRecord>& frames,
+                                          std::size_t channels, double bound);
+
 // The mean imbalance of the last `count` frames that have one; nothing when
 // none has.
 std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
                                       std::size_t channels, std::size_t count);
+
+// Their median: on a shared machine a draw preempted by another process
+// makes one frame's ratio jump, which moves the mean but not the median.
+std::optional<double> final_median_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
+                                             std::size_t channels, std::size_t count);
 
 }  // namespace tessera::bench

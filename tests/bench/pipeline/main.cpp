@@ -356,26 +356,39 @@ private:
             const auto converge =
                 tessera::bench::frames_to_converge(r->frames, 4, converged_imbalance);
             const auto final_ratio = tessera::bench::final_imbalance(r->frames, 4, final_frames);
+            const auto median = tessera::bench::final_median_imbalance(r->frames, 4, final_frames);
+            const auto within = tessera::bench::first_within(r->frames, 4, converged_imbalance);
             Json part;
             part["config"] = config;
             part["fps"] = rounded(r->fps, 2);
             part["frames"] = r->frames.size();
             part["frames_to_converge"] = converge ? Json(*converge) : Json(nullptr);
             part["final_imbalance"] = final_ratio ? Json(rounded(*final_ratio, 3)) : Json(nullptr);
+            part["final_median_imbalance"] = median ? Json(rounded(*median, 3)) : Json(nullptr);
+            part["first_frame_within"] = within ? Json(*within) : Json(nullptr);
             part["stages_ms"] = stages_json(*r);
+            Json ratios = Json::array();
+            for (const auto& [number, frame] : r->frames) {
+                const auto ratio = tessera::bench::imbalance(frame, 4);
+                ratios.push_back(ratio ? Json(rounded(*ratio, 3)) : Json(nullptr));
+            }
+            part["imbalance"] = ratios;
             if (!r->frames.empty() && !r->frames.rbegin()->second.splits.empty()) {
                 part["splits"] = r->frames.rbegin()->second.splits.begin()->second;
             }
             j[key] = part;
             table_ << fmt::format(
-                "load_equalizer 2D {} 4 clients {}x{} {} on {}: {:.1f} FPS, {}, final "
-                "slowest/fastest draw {} over the last {} frames ({} frames seen){}\n",
+                "load_equalizer 2D {} 4 clients {}x{} {} on {}: {:.1f} FPS, {} (first frame "
+                "within: {}), final slowest/fastest draw {} (median {}) over the last {} frames "
+                "({} frames seen){}\n",
                 backend, o_.width, o_.height, config, o_.lb_scene.filename().string(), r->fps,
                 converge ? fmt::format("converged to <= {} after {} frames", converged_imbalance,
                                        *converge)
                          : fmt::format("never stayed <= {}", converged_imbalance),
+                within ? std::to_string(*within) : std::string("none"),
                 final_ratio ? fmt::format("{:.3f}", *final_ratio) : std::string("n/a"),
-                final_frames, r->frames.size(),
+                median ? fmt::format("{:.3f}", *median) : std::string("n/a"), final_frames,
+                r->frames.size(),
                 part.contains("splits") ? ", splits " + part["splits"].get<std::string>()
                                         : std::string());
         }
