@@ -53,6 +53,7 @@ struct Options {
     double seconds = 3;
     double warmup = 1;
     double orbit = 1;
+    std::optional<std::uint32_t> latency;  // fig23; unset: each config's
     double lb_orbit = 0.05;
     std::uint64_t lb_frames = 30;
     bool json = false;
@@ -210,6 +211,7 @@ private:
         s.width = o_.width;
         s.height = o_.height;
         s.orbit_degrees_per_frame = o_.orbit;
+        s.latency = o_.latency;
         return s;
     }
 
@@ -220,7 +222,11 @@ private:
         std::optional<SessionResult> result;
         guarded(what, [&] {
             server.process->check_alive();
-            result = tessera::bench::run_session(server.process->endpoint(), s, t);
+            const auto* process = server.process.get();
+            result = tessera::bench::run_session(server.process->endpoint(), s, t, [process] {
+                return tessera::bench::CpuTimes{process->server_cpu_seconds(),
+                                                process->agents_cpu_seconds()};
+            });
             tessera::bench::wait_for_free_pipes(server.process->endpoint(), milliseconds(10000));
             if (result->window_frames == 0 || result->sampled == 0) {
                 throw std::runtime_error("no frame finished in the measurement window");
@@ -244,15 +250,17 @@ private:
         }
         line << " " << std::setw(7) << std::setprecision(2) << r.frame_ms;
         line << "  " << std::setw(9) << std::setprecision(0) << r.bytes_per_frame / 1024 << " KiB"
-             << "  " << r.window_frames << " frames (" << r.sampled << " with statistics)\n";
+             << "  " << std::setw(6) << std::setprecision(1) << r.server_cpu_ms << " "
+             << std::setw(6) << r.agents_cpu_ms << "  " << r.window_frames << " frames ("
+             << r.sampled << " with statistics)\n";
         table_ << line.str() << std::flush;
     }
 
     void stage_header() {
         table_ << "bench    mode backend  n  codec            extra          fps     ";
         for (const auto& stage : stage_order) table_ << " " << std::setw(7) << stage.substr(0, 7);
-        table_ << "   frame  bytes/frame  (ms per frame: per stage the busiest channel's; frame: "
-                  "issue to last report)\n";
+        table_ << "   frame  bytes/frame  cpu: server agents  (ms per frame: per stage the "
+                  "busiest channel's; frame: issue to last report; cpu: CPU time per frame)\n";
     }
 
     void run_fig23(ServerScope& server, const std::string& backend) {
@@ -462,6 +470,9 @@ int main(int argc, char** argv) {
     app.add_option("--warmup", o.warmup, "seconds skipped after a session's first frame")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--latency", o.latency,
+                   "fig23 and load_equalizer: config latency of every session (default: each "
+                   "config's)");
     app.add_option("--orbit", o.orbit, "degrees the camera turns per frame")->capture_default_str();
     app.add_option("--lb-frames", o.lb_frames, "frames the load equalizer cases run at least")
         ->check(CLI::PositiveNumber)

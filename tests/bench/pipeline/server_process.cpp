@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -28,6 +29,28 @@ std::string read_text(const std::filesystem::path& path) {
     std::stringstream text;
     text << in.rdbuf();
     return text.str();
+}
+
+struct ProcStat {
+    pid_t parent = 0;
+    double cpu_seconds = 0;
+};
+
+// /proc/PID/stat: after the command in parentheses, the state, the parent
+// (field 4) and user and system time in clock ticks (fields 14 and 15).
+std::optional<ProcStat> proc_stat(pid_t pid) {
+    const std::string text = read_text(fmt::format("/proc/{}/stat", pid));
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) return std::nullopt;
+    std::istringstream fields(text.substr(close + 1));
+    std::string state;
+    long long parent = 0, skip = 0, utime = 0, stime = 0;
+    fields >> state >> parent;
+    for (int field = 5; field <= 13; ++field) fields >> skip;
+    fields >> utime >> stime;
+    if (!fields) return std::nullopt;
+    static const double ticks = double(sysconf(_SC_CLK_TCK));
+    return ProcStat{pid_t(parent), double(utime + stime) / ticks};
 }
 
 }  // namespace
@@ -145,6 +168,27 @@ void ServerProcess::check_alive() {
 std::string ServerProcess::log_tail(std::size_t bytes) const {
     const std::string text = read_text(err_);
     return text.size() <= bytes ? text : "..." + text.substr(text.size() - bytes);
+}
+
+}  // namespace tessera::bench
+
+namespace tessera::bench {
+
+double ServerProcess::server_cpu_seconds() const {
+    const auto stat = proc_stat(pid_);
+    return stat ? stat->cpu_seconds : 0;
+}
+
+double ServerProcess::agents_cpu_seconds() const {
+    double seconds = 0;
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
+        const std::string name = entry.path().filename().string();
+        if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+        const auto stat = proc_stat(pid_t(std::stol(name)));
+        if (stat && stat->parent == pid_) seconds += stat->cpu_seconds;
+    }
+    return seconds;
 }
 
 }  // namespace tessera::bench

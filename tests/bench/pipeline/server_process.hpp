@@ -35,6 +35,10 @@ public:
     std::string log_tail(std::size_t bytes = 2000) const;
     // Throws std::runtime_error when the server exited.
     void check_alive();
+    // CPU seconds the server and its child processes (the agents) used so
+    // far, from /proc; an agent that exited meanwhile no longer counts.
+    double server_cpu_seconds() const;
+    double agents_cpu_seconds() const;
 
 private:
     void stop(std::chrono::milliseconds grace);

@@ -133,7 +133,7 @@ void check_state(const v1::SessionInfo& info, const SessionSpec& spec) {
 }  // namespace
 
 SessionResult run_session(const std::string& endpoint, const SessionSpec& spec,
-                          const RunTiming& timing) {
+                          const RunTiming& timing, const CpuProbe& cpu) {
     const OpenedSession session(endpoint, spec);
     const std::string what =
         fmt::format("session {} of {}", session.id(), spec.config.filename().string());
@@ -188,12 +188,20 @@ SessionResult run_session(const std::string& endpoint, const SessionSpec& spec,
 
     p = watch(p.at, timing.warmup, 0, 0);
     const Poll start = p;
+    const CpuTimes cpu_start = cpu ? cpu() : CpuTimes{};
     const Poll end = watch(start.at, timing.measure, start.info.frames_done(), timing.min_frames);
+    const CpuTimes cpu_end = cpu ? cpu() : CpuTimes{};
 
     result.window_frames = end.info.frames_done() - start.info.frames_done();
     result.window_seconds = std::chrono::duration<double>(end.at - start.at).count();
     result.fps =
         result.window_seconds > 0 ? double(result.window_frames) / result.window_seconds : 0;
+    if (result.window_frames > 0) {
+        result.server_cpu_ms =
+            (cpu_end.server - cpu_start.server) * 1000 / double(result.window_frames);
+        result.agents_cpu_ms =
+            (cpu_end.agents - cpu_start.agents) * 1000 / double(result.window_frames);
+    }
     const auto first = newest(start.info);
     const auto last = newest(end.info);
     std::uint64_t bytes = 0;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -54,16 +55,28 @@ struct SessionResult {
     std::size_t sampled = 0;
     std::map<std::string, double> stages_ms;
     double frame_ms = 0;  // issue to last report
+    // CPU milliseconds per frame of the window (0 without a probe).
+    double server_cpu_ms = 0;
+    double agents_cpu_ms = 0;
     double bytes_per_frame = 0;
     // Every frame seen, from the first, by frame number.
     std::map<std::uint64_t, FrameRecord> frames;
 };
 
+// CPU seconds used so far by the server process and by its agents (every
+// render client thread included).
+struct CpuTimes {
+    double server = 0;
+    double agents = 0;
+};
+using CpuProbe = std::function<CpuTimes()>;
+
 // Throws std::runtime_error naming the config when the server refuses the
 // session, when it fails, does not start or stalls within the timeouts.
 // The session is closed in every case.
+// With `cpu`, the CPU time of the window is measured too.
 SessionResult run_session(const std::string& endpoint, const SessionSpec& spec,
-                          const RunTiming& timing);
+                          const RunTiming& timing, const CpuProbe& cpu = {});
 
 // Waits until no pipe of the server is held by a session; throws
 // std::runtime_error when some still are after `timeout`.
