@@ -1,17 +1,22 @@
 // tessera-bench-pipeline: the distributed frame loop measured on real
 // tessera-server and tessera-worker processes. Flags in, cases run one after
 // another on one server per render backend, a table (and JSON lines) out.
+#include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
