@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <stdexcept>
@@ -209,6 +210,19 @@ struct ControlServer::Impl {
         (void)now;
     }
 
+    // Closed and failed sessions stay listed, with their statistics and
+    // error, until this many newer ones ended after them.
+    static constexpr std::size_t finished_kept = 32;
+    std::deque<std::string> finished;  // ids, oldest first
+
+    void forget_finished(const std::string& id) {
+        finished.push_back(id);
+        while (finished.size() > finished_kept) {
+            sessions.erase(finished.front());
+            finished.pop_front();
+        }
+    }
+
     void stop_session(Session& session, const std::string& reason) {
         for (const auto& agent_id : session.agents()) {
             if (const Agent* agent = inventory.find(agent_id)) {
@@ -223,11 +237,26 @@ struct ControlServer::Impl {
         spdlog::info("session {}: {}; {} pipe(s) freed", session.id(), reason, freed);
     }
 
+    void finish_session(Session& session, const std::string& reason) {
+        const std::string id = session.id();
+        stop_session(session, reason);
+        forget_finished(id);
+    }
+
     void fail_session(Session& session, const std::string& reason) {
-        if (session.state() == v1::SESSION_STATE_FAILED) return;
+        if (session.state() == v1::SESSION_STATE_FAILED ||
+            session.state() == v1::SESSION_STATE_CLOSED) {
+            return;
+        }
         session.fail(reason);
-        spdlog::error("session {} failed: {}", session.id(), reason);
-        stop_session(session, "failed: " + reason);
+        session_failed(session);
+    }
+
+    // A session that just failed: its render clients stop, its pipes are
+    // freed, and whoever waits for its frames hears why.
+    void session_failed(Session& session) {
+        spdlog::error("session {} failed: {}", session.id(), session.error());
+        finish_session(session, "failed: " + session.error());
         answer_waiting(Clock::now());
     }
 
@@ -409,7 +438,7 @@ struct ControlServer::Impl {
                     throw std::invalid_argument("report from unknown '" + report.client() + "'");
                 session.report(agent->id, report, Clock::now());
                 if (session.state() == v1::SESSION_STATE_FAILED) {
-                    fail_session(session, session.error());
+                    session_failed(session);
                     return;
                 }
                 answer_waiting(Clock::now());
@@ -520,9 +549,11 @@ struct ControlServer::Impl {
                 if (session->state() == v1::SESSION_STATE_STARTING ||
                     session->state() == v1::SESSION_STATE_RUNNING) {
                     session->close();
-                    stop_session(*session, "closed");
+                    reply_sessions(peer, session);
+                    finish_session(*session, "closed");
+                } else {
+                    reply_sessions(peer, session);
                 }
-                reply_sessions(peer, session);
                 answer_waiting(now);
                 return;
             }

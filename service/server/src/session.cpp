@@ -290,6 +290,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
             }
         }
         stages["decompress"][r.client()] += r.decompress_seconds();
+        stages["final"][r.client()] += r.final_seconds();
     }
     for (const auto& [stage, per] : stages) {
         double busiest = 0;

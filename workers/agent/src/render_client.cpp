@@ -393,7 +393,10 @@ struct RenderClient::Impl {
                                  const composite::Image& image, render::TaskStatistics& stats) {
                                  send_output(frame, work, producer, task, image, stats);
                              });
+            const auto final_start = Clock::now();
+            double captured = 0;
             for (const auto& shown : result.destinations) {
+                captured += shown.seconds;
                 v1::FinalImage header;
                 header.set_destination(shown.destination);
                 header.set_eye(eye_message(shown.eye));
@@ -421,6 +424,7 @@ struct RenderClient::Impl {
                 transport::send(report, transport::Message<v1::FinalImage>{
                                             std::move(header), std::move(part.payloads)});
             }
+            summary.set_final_seconds(captured + seconds_since(final_start));
             // Each channel's tasks run, and are counted, in plan order.
             std::map<std::string, std::uint32_t> next_task;
             for (const auto& s : result.statistics) {

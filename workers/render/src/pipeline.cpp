@@ -109,11 +109,13 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
         });
     const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
     Window& window = window_of(channel);
+    const auto start = std::chrono::steady_clock::now();
     DestinationImage shown{destination, eye, window.capture(pv, {0, 0, pv.w, pv.h}, depth)};
     const Scene& s = scene->scene();
     if (!s.opaque()) flatten(shown.image, s.background);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
     if (window.backend() == Backend::glfw && whole) window.show(shown.image);
+    shown.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return shown;
 }
 

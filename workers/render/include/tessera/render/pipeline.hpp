@@ -27,6 +27,7 @@ struct DestinationImage {
     int destination = 0;  // index into FramePlan::destinations
     core::Eye eye = core::Eye::cyclop;
     composite::Image image;
+    double seconds = 0;  // taking it from the window
 };
 
 struct FrameResult {
