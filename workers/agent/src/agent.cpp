@@ -84,6 +84,7 @@ public:
             watch_clients();
         }
         clients_.clear();
+        stopping_.clear();
         if (agent_id_) {
             auto leave = envelope();
             leave.mutable_leave()->set_agent_id(*agent_id_);
@@ -138,7 +139,11 @@ private:
         }
         if (message.has_stop_session()) {
             const auto& stop = message.stop_session();
-            if (clients_.erase(stop.session_id()) > 0) {
+            auto found = clients_.find(stop.session_id());
+            if (found != clients_.end()) {
+                found->second.render->stop(stop.reason());
+                stopping_.push_back(std::move(found->second.render));
+                clients_.erase(found);
                 spdlog::info("agent '{}': session {} stopped: {}", options_.name, stop.session_id(),
                              stop.reason());
             }
@@ -194,8 +199,10 @@ private:
         }
     }
 
-    // Tells the server when a render client is ready or gave up.
+    // Tells the server when a render client is ready or gave up, and lets
+    // go of the stopped ones once their threads ended.
     void watch_clients() {
+        std::erase_if(stopping_, [](const auto& client) { return client->stopped(); });
         for (auto it = clients_.begin(); it != clients_.end();) {
             auto& [id, client] = *it;
             const auto state = client.render->state();
@@ -226,6 +233,7 @@ private:
 
     const AgentOptions& options_;
     std::map<std::string, Client> clients_;  // by session id
+    std::vector<std::unique_ptr<RenderClient>> stopping_;
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
     v1::AgentMessage register_ = envelope();

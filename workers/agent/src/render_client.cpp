@@ -82,6 +82,7 @@ struct RenderClient::Impl {
     std::string failure_;
 
     std::atomic<bool> stopping{false};
+    std::atomic<int> threads_running{2};
 
     // Events from the inbox thread to the frame thread.
     std::mutex events_mutex;
@@ -466,8 +467,16 @@ struct RenderClient::Impl {
 
 RenderClient::RenderClient(RenderClientOptions options)
     : impl_(std::make_unique<Impl>(std::move(options))) {
-    impl_->inbox_thread = std::thread([this] { impl_->receive_loop(); });
-    impl_->frame_thread = std::thread([this] { impl_->frame_loop(); });
+    auto run = [this](void (Impl::*loop)()) {
+        try {
+            (impl_.get()->*loop)();
+        } catch (const std::exception& e) {
+            impl_->fail(e.what());
+        }
+        --impl_->threads_running;
+    };
+    impl_->inbox_thread = std::thread(run, &Impl::receive_loop);
+    impl_->frame_thread = std::thread(run, &Impl::frame_loop);
 }
 
 RenderClient::~RenderClient() {
@@ -475,6 +484,10 @@ RenderClient::~RenderClient() {
     impl_->inbox_thread.join();
     impl_->frame_thread.join();
 }
+
+void RenderClient::stop(const std::string& reason) { impl_->stop(reason); }
+
+bool RenderClient::stopped() const { return impl_->threads_running.load() == 0; }
 
 RenderClient::State RenderClient::state() const {
     std::lock_guard lock(impl_->state_mutex);

@@ -32,7 +32,8 @@ public:
     // Binds the inbox and starts loading the scene on the frame thread;
     // throws std::runtime_error when the inbox cannot be bound.
     explicit RenderClient(RenderClientOptions options);
-    // Stops: frames under way are given up, the threads joined.
+    // Stops: frames under way are given up, the threads joined (at once
+    // after stop() once stopped() is true).
     ~RenderClient();
     RenderClient(const RenderClient&) = delete;
     RenderClient& operator=(const RenderClient&) = delete;
@@ -43,6 +44,12 @@ public:
     std::string failure() const;
     // Where the server and peers send to: tcp://ADVERTISE_HOST:PORT.
     const std::string& inbox() const;
+
+    // Asks the threads to stop without waiting for them: frames under way
+    // are given up. The agent's control loop must not block on a frame.
+    void stop(const std::string& reason);
+    // True once both threads have ended.
+    bool stopped() const;
 
 private:
     struct Impl;
