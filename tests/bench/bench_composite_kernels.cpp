@@ -186,10 +186,13 @@ BENCHMARK(BM_AlphaCompositeFloat16)->Apply(kernel_args);
 BENCHMARK(BM_RoiDetection)->Apply(kernel_args);
 
 // Two participants, one thread each, from their images to the composite
-// on rank 0: extracting and handing over the bands, compositing, and
-// gathering. range(0) = 1: every pixel covered; 0: a sphere per
-// participant over a cleared background. Includes starting the
-// participant threads and allocating the parts and bands sent, each frame.
+// on rank 0: handing over the bands, compositing, and gathering. range(0)
+// = 1: every pixel covered; 0: a sphere per participant over a cleared
+// background. Includes starting the participant threads each frame; each
+// participant keeps its result across frames, as a channel does. In the
+// same run, back to back with each frame, a memcpy of one image's bytes
+// (its color and depth): `vs_memcpy` is that memcpy's time over the
+// frame's, and `memcpy_ms` its time, so a loaded machine shows in both.
 void direct_send_frame(benchmark::State& state, CompositeOp op) {
     const bool full = state.range(0) == 1;
     const bool depth = op == CompositeOp::depth;
@@ -200,18 +203,32 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
             full ? full_image(1280, 1024, ColorFormat::rgba8, depth, seed)
                  : sphere_image(1280, 1024, ColorFormat::rgba8, depth, r == 0 ? 0.4f : 0.6f, seed));
     }
-    // Rank 0 keeps its result across frames, as a destination channel does.
-    Image result;
+    const std::size_t bytes = images[0].color.size() + sizeof(float) * images[0].depth.size();
+    std::vector<std::uint8_t> from(bytes, 1), to(bytes, 0);
+    std::vector<Image> results(images.size());
+    double memcpy_seconds = 0, frame_seconds = 0;
     for (auto _ : state) {
+        const auto t0 = Clock::now();
+        std::memcpy(to.data(), from.data(), to.size());
+        benchmark::DoNotOptimize(to.data());
+        benchmark::ClobberMemory();
+        const auto t1 = Clock::now();
         run_participants(2, [&](Communicator& c) {
-            Image unused;
-            direct_send(c, images[static_cast<std::size_t>(c.rank())], op,
-                        c.rank() == 0 ? result : unused);
+            const auto rank = static_cast<std::size_t>(c.rank());
+            direct_send(c, images[rank], op, results[rank]);
         });
-        benchmark::DoNotOptimize(result.color.data());
+        benchmark::DoNotOptimize(results[0].color.data());
+        const auto t2 = Clock::now();
+        memcpy_seconds += std::chrono::duration<double>(t1 - t0).count();
+        const double frame = std::chrono::duration<double>(t2 - t1).count();
+        frame_seconds += frame;
+        state.SetIterationTime(frame);
     }
+    const auto iterations = static_cast<double>(state.iterations());
     state.counters["frames/s"] =
-        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+        benchmark::Counter(iterations / frame_seconds);
+    state.counters["memcpy_ms"] = 1e3 * memcpy_seconds / iterations;
+    state.counters["vs_memcpy"] = memcpy_seconds / frame_seconds;
 }
 
 void BM_DirectSendDepth2x1280x1024(benchmark::State& state) {
@@ -226,13 +243,13 @@ BENCHMARK(BM_DirectSendDepth2x1280x1024)
     ->Arg(1)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseManualTime();
 BENCHMARK(BM_DirectSendAlpha2x1280x1024)
     ->ArgName("full")
     ->Arg(1)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseManualTime();
 
 }  // namespace
 }  // namespace tessera::composite

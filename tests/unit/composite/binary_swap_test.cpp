@@ -77,6 +77,14 @@ TEST(BinarySwap, BlankTiles) {
     EXPECT_EQ(result.depth, images[0].depth);
 }
 
+TEST(BinarySwap, OtherRanksLeaveTheirResultUntouched) {
+    const auto images = testing::depth_images(5, {0, 0, 30, 20});
+    const auto results = testing::run_schedule_ranks(schedule, images, CompositeOp::depth);
+    for (std::size_t r = 1; r < results.size(); ++r) {
+        EXPECT_TRUE(results[r].color.empty() && results[r].depth.empty()) << "rank " << r;
+    }
+}
+
 TEST(BinarySwap, FailsOnEveryRankWhenOneImageIsBroken) {
     auto images = testing::depth_images(3, {0, 0, 10, 10});
     images[1].depth.clear();

@@ -4,6 +4,8 @@
 
 #include "schedule_harness.hpp"
 #include "tessera/composite/roi.hpp"
+#include "tessera/composite/row_parallel.hpp"
+#include "tessera/composite/tile_assembly.hpp"
 
 namespace tessera::composite {
 namespace {
@@ -53,6 +55,30 @@ TEST(DirectSend, BlankTiles) {
     EXPECT_TRUE(result.roi.empty());
     EXPECT_EQ(result.color, images[0].color);
     EXPECT_EQ(result.depth, images[0].depth);
+}
+
+TEST(DirectSend, OtherRanksHoldTheirBandOfTheComposite) {
+    const PixelViewport viewport{2, 3, 41, 29};
+    const auto images = testing::depth_images(5, viewport);
+    const Image expected = composite_images(images, CompositeOp::depth);
+    const auto results = testing::run_schedule_ranks(schedule, images, CompositeOp::depth);
+    for (int r = 1; r < 5; ++r) {
+        const int y0 = split_edge(r, 5, viewport.h);
+        const PixelViewport band{viewport.x, viewport.y + y0, viewport.w,
+                                 split_edge(r + 1, 5, viewport.h) - y0};
+        const Image want = extract_tile(expected, band);
+        const Image& got = results[static_cast<std::size_t>(r)];
+        EXPECT_EQ(got.viewport, band) << "rank " << r;
+        EXPECT_EQ(got.color, want.color) << "rank " << r;
+        EXPECT_TRUE(testing::same_depth_bits(got, want)) << "rank " << r;
+    }
+}
+
+TEST(DirectSend, RefusesItsOwnImageAsTheResult) {
+    Image image = make_image({0, 0, 4, 4}, ColorFormat::rgba8, true);
+    InMemoryNetwork network(1);
+    EXPECT_THROW(direct_send(network.communicator(0), image, CompositeOp::depth, image),
+                 std::invalid_argument);
 }
 
 TEST(DirectSend, FailsOnEveryRankWhenOneImageIsBroken) {

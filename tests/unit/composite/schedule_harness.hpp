@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <functional>
-#include <mutex>
 #include <random>
 #include <vector>
 
@@ -16,26 +15,22 @@ namespace tessera::composite::testing {
 
 using ScheduleFunction = std::function<void(Communicator&, const Image&, CompositeOp, Image&, int)>;
 
-// images[r] is rank r's; returns rank 0's result and checks that the other
-// ranks leave theirs untouched.
+// images[r] is rank r's; returns every rank's result, each starting empty.
+inline std::vector<Image> run_schedule_ranks(const ScheduleFunction& schedule,
+                                             const std::vector<Image>& images, CompositeOp op,
+                                             int threads = 1) {
+    std::vector<Image> results(images.size());
+    run_participants(static_cast<int>(images.size()), [&](Communicator& communicator) {
+        const auto rank = static_cast<std::size_t>(communicator.rank());
+        schedule(communicator, images[rank], op, results[rank], threads);
+    });
+    return results;
+}
+
+// Rank 0's result.
 inline Image run_schedule(const ScheduleFunction& schedule, const std::vector<Image>& images,
                           CompositeOp op, int threads = 1) {
-    Image result;
-    std::vector<int> others_with_pixels;
-    std::mutex mutex;
-    run_participants(static_cast<int>(images.size()), [&](Communicator& communicator) {
-        Image mine;
-        schedule(communicator, images[static_cast<std::size_t>(communicator.rank())], op, mine,
-                 threads);
-        const std::scoped_lock lock(mutex);
-        if (communicator.rank() == 0) {
-            result = std::move(mine);
-        } else if (!mine.color.empty() || !mine.depth.empty()) {
-            others_with_pixels.push_back(communicator.rank());
-        }
-    });
-    EXPECT_TRUE(others_with_pixels.empty()) << "ranks other than 0 wrote their result";
-    return result;
+    return std::move(run_schedule_ranks(schedule, images, op, threads)[0]);
 }
 
 // One rendered-looking image per participant; depth on 8 levels so that

@@ -65,8 +65,8 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
     Image current;
     const Image* held = &local;
     if (rank < 2 * folded) {
-        const Image partner = communicator.receive(rank + 1, detail::tag_fold);
-        current = composite_pair(local, partner, local.viewport, format, op, threads);
+        const auto partner = communicator.receive(rank + 1, detail::tag_fold);
+        current = composite_pair(local, *partner, local.viewport, format, op, threads);
         held = &current;
     }
 
@@ -79,10 +79,10 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
         const PixelViewport keep = kept_band(region, self, bit);
         communicator.send(rank_of(partner), detail::tag_round + round,
                           extract_tile(*held, lower ? high : low, threads));
-        const Image received = communicator.receive(rank_of(partner), detail::tag_round + round);
+        const auto received = communicator.receive(rank_of(partner), detail::tag_round + round);
         // The lower half of the pair holds the lower orders.
-        Image next = lower ? composite_pair(*held, received, keep, format, op, threads)
-                           : composite_pair(received, *held, keep, format, op, threads);
+        Image next = lower ? composite_pair(*held, *received, keep, format, op, threads)
+                           : composite_pair(*received, *held, keep, format, op, threads);
         current = std::move(next);
         held = &current;
         region = keep;
@@ -94,13 +94,13 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
         communicator.send(0, detail::tag_band, std::move(band));
         return;
     }
-    detail::reset_result(result, local, op);
+    detail::reset_result(result, local, local.viewport, op);
     assemble_tile(band, result, threads);
     for (int v = 1; v < active; ++v) {
-        const Image received = communicator.receive(rank_of(v), detail::tag_band);
-        detail::check_band(received, final_band(local.viewport, v, active), rank_of(v),
+        const auto received = communicator.receive(rank_of(v), detail::tag_band);
+        detail::check_band(*received, final_band(local.viewport, v, active), rank_of(v),
                            "binary_swap");
-        assemble_tile(received, result, threads);
+        assemble_tile(*received, result, threads);
     }
 }
 

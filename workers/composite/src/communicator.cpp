@@ -4,6 +4,7 @@
 #include <deque>
 #include <exception>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -15,10 +16,47 @@ namespace tessera::composite {
 struct InMemoryNetwork::State {
     std::mutex mutex;
     std::condition_variable arrived;
+    std::condition_variable returned;
     // (from, to, tag) -> images in sending order.
-    std::map<std::tuple<int, int, int>, std::deque<Image>> mailboxes;
+    std::map<std::tuple<int, int, int>, std::deque<std::shared_ptr<const Image>>> mailboxes;
+    // Per rank, how many of the images it lent are still out.
+    std::vector<int> out_on_loan;
     std::string aborted;
     std::vector<std::unique_ptr<Communicator>> endpoints;
+    // Lent images hold the state, so that a receiver may drop one after
+    // the network is gone.
+    std::weak_ptr<State> self;
+
+    // The deleter of a lent image: it tells the lender.
+    struct Return {
+        std::shared_ptr<State> state;
+        int lender;
+        void operator()(const Image* /*borrowed*/) const {
+            {
+                const std::scoped_lock lock(state->mutex);
+                --state->out_on_loan[static_cast<std::size_t>(lender)];
+            }
+            state->returned.notify_all();
+        }
+    };
+
+    // Takes the lent images out of the mailboxes, with the mutex held. The
+    // caller drops them after unlocking: returning a loan takes the mutex.
+    std::vector<std::shared_ptr<const Image>> take_loans() {
+        std::vector<std::shared_ptr<const Image>> loans;
+        for (auto& [key, box] : mailboxes) {
+            std::deque<std::shared_ptr<const Image>> sent;
+            for (auto& image : box) {
+                if (std::get_deleter<Return>(image) != nullptr) {
+                    loans.push_back(std::move(image));
+                } else {
+                    sent.push_back(std::move(image));
+                }
+            }
+            box = std::move(sent);
+        }
+        return loans;
+    }
 };
 
 namespace {
@@ -35,23 +73,47 @@ public:
         check_peer(to, "send");
         {
             const std::scoped_lock lock(state_.mutex);
-            state_.mailboxes[{rank_, to, tag}].push_back(std::move(image));
+            state_.mailboxes[{rank_, to, tag}].push_back(
+                std::make_shared<const Image>(std::move(image)));
         }
         state_.arrived.notify_all();
     }
 
-    Image receive(int from, int tag) override {
+    // The receiver reads the whole image, so `region` needs no cut.
+    void lend(int to, int tag, const Image& image, const PixelViewport& /*region*/) override {
+        check_peer(to, "lend");
+        {
+            const std::scoped_lock lock(state_.mutex);
+            if (!state_.aborted.empty()) {
+                throw std::runtime_error("lend on rank " + std::to_string(rank_) + ": " +
+                                         state_.aborted);
+            }
+            std::shared_ptr<const Image> loan(
+                &image, InMemoryNetwork::State::Return{state_.self.lock(), rank_});
+            ++state_.out_on_loan[static_cast<std::size_t>(rank_)];
+            state_.mailboxes[{rank_, to, tag}].push_back(std::move(loan));
+        }
+        state_.arrived.notify_all();
+    }
+
+    std::shared_ptr<const Image> receive(int from, int tag) override {
         check_peer(from, "receive");
         std::unique_lock lock(state_.mutex);
         auto& box = state_.mailboxes[{from, rank_, tag}];
         state_.arrived.wait(lock, [&] { return !box.empty() || !state_.aborted.empty(); });
-        if (box.empty()) {
+        if (!state_.aborted.empty()) {
             throw std::runtime_error("receive on rank " + std::to_string(rank_) + " from rank " +
                                      std::to_string(from) + ": " + state_.aborted);
         }
-        Image image = std::move(box.front());
+        std::shared_ptr<const Image> image = std::move(box.front());
         box.pop_front();
         return image;
+    }
+
+    void wait_returned() override {
+        std::unique_lock lock(state_.mutex);
+        state_.returned.wait(
+            lock, [&] { return state_.out_on_loan[static_cast<std::size_t>(rank_)] == 0; });
     }
 
 private:
@@ -70,17 +132,26 @@ private:
 
 }  // namespace
 
-InMemoryNetwork::InMemoryNetwork(int size) : state_(std::make_unique<State>()) {
+InMemoryNetwork::InMemoryNetwork(int size) : state_(std::make_shared<State>()) {
     if (size < 1) {
         throw std::invalid_argument("InMemoryNetwork: size " + std::to_string(size) +
                                     ", expected at least 1");
     }
+    state_->self = state_;
+    state_->out_on_loan.assign(static_cast<std::size_t>(size), 0);
     for (int rank = 0; rank < size; ++rank) {
         state_->endpoints.push_back(std::make_unique<Endpoint>(*state_, rank, size));
     }
 }
 
-InMemoryNetwork::~InMemoryNetwork() = default;
+// Loans still in the mailboxes hold the state; returning them lets it go.
+InMemoryNetwork::~InMemoryNetwork() {
+    std::vector<std::shared_ptr<const Image>> loans;
+    {
+        const std::scoped_lock lock(state_->mutex);
+        loans = state_->take_loans();
+    }
+}
 
 int InMemoryNetwork::size() const { return static_cast<int>(state_->endpoints.size()); }
 
@@ -93,9 +164,12 @@ Communicator& InMemoryNetwork::communicator(int rank) {
 }
 
 void InMemoryNetwork::abort(const std::string& reason) {
+    std::vector<std::shared_ptr<const Image>> loans;
     {
         const std::scoped_lock lock(state_->mutex);
         state_->aborted = reason.empty() ? "network aborted" : reason;
+        // No receive takes them any more: their senders may stop waiting.
+        loans = state_->take_loans();
     }
     state_->arrived.notify_all();
 }

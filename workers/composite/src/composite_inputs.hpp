@@ -15,9 +15,19 @@
 
 namespace tessera::composite::detail {
 
+// Appends rather than writing "[" + ...: GCC 12 warns falsely (-Wrestrict)
+// on a literal plus a temporary string once this is inlined.
 inline std::string describe(const PixelViewport& v) {
-    return "[" + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.w) + " " +
-           std::to_string(v.h) + "]";
+    std::string text = "[";
+    text += std::to_string(v.x);
+    text += ' ';
+    text += std::to_string(v.y);
+    text += ' ';
+    text += std::to_string(v.w);
+    text += ' ';
+    text += std::to_string(v.h);
+    text += ']';
+    return text;
 }
 
 inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput> inputs,

@@ -1,5 +1,7 @@
 #include "tessera/composite/direct_send.hpp"
 
+#include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "sort_last.hpp"
@@ -10,38 +12,46 @@ namespace tessera::composite {
 void direct_send(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
                  int threads) {
     detail::check_local(local, op, "direct_send");
+    // Peers read `local` while `result` is written.
+    if (&local == &result) {
+        throw std::invalid_argument("direct_send: the result is the participant's own image");
+    }
     const int n = communicator.size();
     const int rank = communicator.rank();
+    const PixelViewport own = detail::band(local.viewport, rank, n);
+    const detail::ReturnOfLoans loans(communicator);
     for (int peer = 0; peer < n; ++peer) {
         if (peer == rank) continue;
-        communicator.send(peer, detail::tag_part,
-                          extract_tile(local, detail::band(local.viewport, peer, n), threads));
+        communicator.lend(peer, detail::tag_part, local, detail::band(local.viewport, peer, n));
     }
-    std::vector<Image> parts(static_cast<std::size_t>(n));
-    std::vector<CompositeInput> inputs;
-    inputs.reserve(static_cast<std::size_t>(n));
-    for (int peer = 0; peer < n; ++peer) {
-        if (peer == rank) {
-            inputs.push_back({&local, rank});
-            continue;
+    // Rank 0 composites its band in place in the whole result, the others
+    // into theirs, which rank 0 then reads.
+    detail::reset_result(result, local, rank == 0 ? local.viewport : own, op);
+    {
+        std::vector<std::shared_ptr<const Image>> parts(static_cast<std::size_t>(n));
+        std::vector<CompositeInput> inputs;
+        inputs.reserve(static_cast<std::size_t>(n));
+        for (int peer = 0; peer < n; ++peer) {
+            if (peer == rank) {
+                inputs.push_back({&local, rank});
+                continue;
+            }
+            auto& part = parts[static_cast<std::size_t>(peer)];
+            part = communicator.receive(peer, detail::tag_part);
+            inputs.push_back({part.get(), peer});
         }
-        parts[static_cast<std::size_t>(peer)] = communicator.receive(peer, detail::tag_part);
-        inputs.push_back({&parts[static_cast<std::size_t>(peer)], peer});
+        detail::composite_into(op, inputs, result, own, threads);
+        // The parts go back to their senders here, before this rank waits
+        // for its own loans.
     }
-    const PixelViewport own = detail::band(local.viewport, rank, n);
     if (rank != 0) {
-        Image composite = detail::make_destination(local, own, local.color_format, op);
-        detail::composite_into(op, inputs, composite, own, threads);
-        communicator.send(0, detail::tag_band, std::move(composite));
+        communicator.lend(0, detail::tag_band, result, own);
         return;
     }
-    // Rank 0 composites its band in place in the result.
-    detail::reset_result(result, local, op);
-    detail::composite_into(op, inputs, result, own, threads);
     for (int peer = 1; peer < n; ++peer) {
-        const Image band = communicator.receive(peer, detail::tag_band);
-        detail::check_band(band, detail::band(local.viewport, peer, n), peer, "direct_send");
-        assemble_tile(band, result, threads);
+        const auto band = communicator.receive(peer, detail::tag_band);
+        detail::check_band(*band, detail::band(local.viewport, peer, n), peer, "direct_send");
+        assemble_tile(*band, result, threads);
     }
 }
 

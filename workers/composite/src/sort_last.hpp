@@ -38,13 +38,14 @@ inline Image make_destination(const Image& like, const PixelViewport& region, Co
     return make_image(region, format, op == CompositeOp::depth && like.has_depth(), like.clear);
 }
 
-// Makes `result` an image of `like`'s viewport and layout without filling
-// it: the bands the schedules write tile the viewport, so every pixel is
-// written. Buffers that are large enough are kept, which spares the page
-// faults of a fresh allocation per frame.
-inline void reset_result(Image& result, const Image& like, CompositeOp op) {
-    const auto pixels = static_cast<std::size_t>(like.viewport.area());
-    result.viewport = like.viewport;
+// Makes `result` an image of `like`'s layout over `viewport` without
+// filling it: the composites and bands the schedules write tile the
+// viewport, so every pixel is written. Buffers that are large enough are
+// kept, which spares the page faults of a fresh allocation per frame.
+inline void reset_result(Image& result, const Image& like, const PixelViewport& viewport,
+                         CompositeOp op) {
+    const auto pixels = static_cast<std::size_t>(viewport.area());
+    result.viewport = viewport;
     result.color_format = like.color_format;
     result.premultiplied = true;
     result.clear = like.clear;
@@ -52,6 +53,19 @@ inline void reset_result(Image& result, const Image& like, CompositeOp op) {
     result.color.resize(pixels * bytes_per_pixel(like.color_format));
     result.depth.resize(op == CompositeOp::depth && like.has_depth() ? pixels : 0);
 }
+
+// Waits for the images a participant lent to be returned, however the
+// schedule is left: the caller may change or free them once it returns.
+class ReturnOfLoans {
+public:
+    explicit ReturnOfLoans(Communicator& communicator) : communicator_(communicator) {}
+    ~ReturnOfLoans() { communicator_.wait_returned(); }
+    ReturnOfLoans(const ReturnOfLoans&) = delete;
+    ReturnOfLoans& operator=(const ReturnOfLoans&) = delete;
+
+private:
+    Communicator& communicator_;
+};
 
 // A band from a peer must be the one expected, or the result would keep
 // stale pixels.

@@ -20,13 +20,25 @@ public:
     // Hands the image to participant `to` without waiting for it to be
     // received.
     virtual void send(int to, int tag, Image image) = 0;
-    // Waits for the next image participant `from` sent with `tag`; images
-    // of one (sender, tag) arrive in the order they were sent.
-    virtual Image receive(int from, int tag) = 0;
+    // Sends the pixels of `image` inside `region` (channel coordinates)
+    // without copying them where the network allows: the receiver may read
+    // the caller's image, so the caller keeps it alive and unchanged until
+    // wait_returned() has returned. The receiver reads only `region`; its
+    // image covers it and may extend beyond it.
+    virtual void lend(int to, int tag, const Image& image, const PixelViewport& region) = 0;
+    // Waits for the next image participant `from` sent or lent with `tag`;
+    // images of one (sender, tag) arrive in the order they were sent. A
+    // lent image is returned to its sender when the last copy of the
+    // pointer is dropped.
+    virtual std::shared_ptr<const Image> receive(int from, int tag) = 0;
+    // Waits until every image this participant lent has been returned.
+    // Drop the images received first: two participants that each hold the
+    // other's loan while waiting would wait forever.
+    virtual void wait_returned() = 0;
 };
 
-// Mailboxes between `size` participants of one process. Images move, they
-// are not copied.
+// Mailboxes between `size` participants of one process. Sent images move
+// and lent images are shared, neither is copied.
 class InMemoryNetwork {
 public:
     explicit InMemoryNetwork(int size);
@@ -36,15 +48,16 @@ public:
 
     int size() const;
     Communicator& communicator(int rank);
-    // Makes every waiting and later receive throw std::runtime_error with
-    // `reason`: a participant failed and will not send.
+    // Makes every waiting and later receive, and every later lend, throw
+    // std::runtime_error with `reason`: a participant failed and will not
+    // send. Loans not yet received go back to their senders.
     void abort(const std::string& reason);
 
     // Opaque: the mailboxes and the endpoints that share them.
     struct State;
 
 private:
-    std::unique_ptr<State> state_;
+    std::shared_ptr<State> state_;
 };
 
 // Runs participant(communicator) for every rank of a new network, rank 0

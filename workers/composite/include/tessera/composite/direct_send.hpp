@@ -9,7 +9,10 @@
 namespace tessera::composite {
 
 // See composite_sort_last; the bands composite in one pass over all parts,
-// so alpha results equal composite_images bit for bit too.
+// so alpha results equal composite_images bit for bit too. No pixels are
+// copied to be sent: every part and band is lent. On rank r other than 0
+// `result` becomes band r of the composite, its buffers reused as rank
+// 0's are, so a participant that keeps it across frames allocates nothing.
 void direct_send(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
                  int threads = 1);
 
