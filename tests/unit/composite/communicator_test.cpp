@@ -68,7 +68,7 @@ TEST(InMemoryNetwork, ALentImageIsTheSendersOwnUntilTheLastPointerDrops) {
     std::atomic<bool> last_dropped = false;
     std::atomic<bool> returned_early = false;
     std::jthread lender([&] {
-        network.communicator(0).wait_returned();
+        network.communicator(0).wait_returned(image);
         returned_early = !last_dropped.load();
     });
     loan.reset();
@@ -78,11 +78,17 @@ TEST(InMemoryNetwork, ALentImageIsTheSendersOwnUntilTheLastPointerDrops) {
     EXPECT_FALSE(returned_early.load());
 }
 
-TEST(InMemoryNetwork, WaitingForReturnsWithNothingLentReturnsAtOnce) {
+TEST(InMemoryNetwork, WaitingForOneImageIgnoresTheLoansOfOthers) {
     InMemoryNetwork network(2);
-    network.communicator(0).send(1, 1, tagged(1));
-    network.communicator(0).wait_returned();
-    SUCCEED();
+    const Image kept = tagged(1);
+    const Image returned = tagged(2);
+    network.communicator(0).lend(1, 1, kept, kept.viewport);
+    network.communicator(0).lend(1, 2, returned, returned.viewport);
+    const auto held = network.communicator(1).receive(0, 1);
+    network.communicator(1).receive(0, 2).reset();
+    // Would wait forever if the loan still held counted.
+    network.communicator(0).wait_returned(returned);
+    EXPECT_EQ(held.get(), &kept);
 }
 
 TEST(InMemoryNetwork, AbortReturnsLoansNotYetReceivedAndRefusesNewOnes) {
@@ -91,7 +97,7 @@ TEST(InMemoryNetwork, AbortReturnsLoansNotYetReceivedAndRefusesNewOnes) {
     network.communicator(0).lend(1, 1, image, image.viewport);
     network.abort("rank 1 lost its GPU");
     // Would wait forever if the unreceived loan were still out.
-    network.communicator(0).wait_returned();
+    network.communicator(0).wait_returned(image);
     EXPECT_THROW(network.communicator(1).receive(0, 1), std::runtime_error);
     try {
         network.communicator(0).lend(1, 1, image, image.viewport);

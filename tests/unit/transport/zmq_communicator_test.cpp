@@ -13,6 +13,7 @@
 #include "tessera/composite/direct_send.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/composite/schedule.hpp"
+#include "tessera/composite/tile_assembly.hpp"
 #include "transport_images.hpp"
 
 namespace tessera::transport {
@@ -161,9 +162,23 @@ TEST(ZmqCommunicator, ImagesOfOneSenderAndTagArriveInOrderWhateverIsAskedFirst) 
     pair.one.send(0, 7, images[0]);
     pair.one.send(0, 7, images[1]);
     pair.one.send(0, 3, images[1]);
-    EXPECT_EQ(pair.zero.receive(1, 3).color, images[1].color);
-    EXPECT_EQ(pair.zero.receive(1, 7).color, images[0].color);
-    EXPECT_EQ(pair.zero.receive(1, 7).color, images[1].color);
+    EXPECT_EQ(pair.zero.receive(1, 3)->color, images[1].color);
+    EXPECT_EQ(pair.zero.receive(1, 7)->color, images[0].color);
+    EXPECT_EQ(pair.zero.receive(1, 7)->color, images[1].color);
+}
+
+TEST(ZmqCommunicator, ALentRegionIsEncodedAtOnceSoTheImageMayChangeAfterward) {
+    Pair pair(lossless_options(CompositeOp::depth));
+    auto image = depth_images(2)[1];
+    const PixelViewport region{0, 20, viewport.w, 17};
+    const Image expected = composite::extract_tile(image, region);
+    pair.one.lend(0, 4, image, region);
+    pair.one.wait_returned(image);
+    image = composite::make_image(viewport, ColorFormat::rgba8, true);
+    const auto received = pair.zero.receive(1, 4);
+    EXPECT_EQ(received->viewport, region);
+    EXPECT_EQ(received->color, expected.color);
+    EXPECT_TRUE(testing::same_depth_bits(*received, expected));
 }
 
 TEST(ZmqCommunicator, GarbageIsRefusedAndTheInboxKeepsWorking) {
@@ -187,12 +202,12 @@ TEST(ZmqCommunicator, GarbageIsRefusedAndTheInboxKeepsWorking) {
     *genuine.header.mutable_frame() = frame.header;
     genuine.payloads = std::move(frame.payloads);
     send(intruder, std::move(genuine));
-    const Image received = pair.zero.receive(1, 1);
-    EXPECT_EQ(received.color, images[0].color);
-    EXPECT_TRUE(testing::same_depth_bits(received, images[0]));
+    const auto received = pair.zero.receive(1, 1);
+    EXPECT_EQ(received->color, images[0].color);
+    EXPECT_TRUE(testing::same_depth_bits(*received, images[0]));
     EXPECT_EQ(pair.zero.refused(), 2u);
     pair.one.send(0, 2, images[1]);
-    EXPECT_EQ(pair.zero.receive(1, 2).color, images[1].color);
+    EXPECT_EQ(pair.zero.receive(1, 2)->color, images[1].color);
 }
 
 TEST(ZmqCommunicator, ReceiveGivesUpAfterTheTimeoutNamingTheLastRefusal) {

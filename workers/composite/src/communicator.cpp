@@ -19,8 +19,8 @@ struct InMemoryNetwork::State {
     std::condition_variable returned;
     // (from, to, tag) -> images in sending order.
     std::map<std::tuple<int, int, int>, std::deque<std::shared_ptr<const Image>>> mailboxes;
-    // Per rank, how many of the images it lent are still out.
-    std::vector<int> out_on_loan;
+    // (lender, image) -> how many of its loans are still out.
+    std::map<std::pair<int, const Image*>, int> out_on_loan;
     std::string aborted;
     std::vector<std::unique_ptr<Communicator>> endpoints;
     // Lent images hold the state, so that a receiver may drop one after
@@ -31,10 +31,11 @@ struct InMemoryNetwork::State {
     struct Return {
         std::shared_ptr<State> state;
         int lender;
-        void operator()(const Image* /*borrowed*/) const {
+        void operator()(const Image* image) const {
             {
                 const std::scoped_lock lock(state->mutex);
-                --state->out_on_loan[static_cast<std::size_t>(lender)];
+                const auto out = state->out_on_loan.find({lender, image});
+                if (--out->second == 0) state->out_on_loan.erase(out);
             }
             state->returned.notify_all();
         }
@@ -90,7 +91,7 @@ public:
             }
             std::shared_ptr<const Image> loan(
                 &image, InMemoryNetwork::State::Return{state_.self.lock(), rank_});
-            ++state_.out_on_loan[static_cast<std::size_t>(rank_)];
+            ++state_.out_on_loan[{rank_, &image}];
             state_.mailboxes[{rank_, to, tag}].push_back(std::move(loan));
         }
         state_.arrived.notify_all();
@@ -110,10 +111,9 @@ public:
         return image;
     }
 
-    void wait_returned() override {
+    void wait_returned(const Image& image) override {
         std::unique_lock lock(state_.mutex);
-        state_.returned.wait(
-            lock, [&] { return state_.out_on_loan[static_cast<std::size_t>(rank_)] == 0; });
+        state_.returned.wait(lock, [&] { return !state_.out_on_loan.contains({rank_, &image}); });
     }
 
 private:
@@ -138,7 +138,6 @@ InMemoryNetwork::InMemoryNetwork(int size) : state_(std::make_shared<State>()) {
                                     ", expected at least 1");
     }
     state_->self = state_;
-    state_->out_on_loan.assign(static_cast<std::size_t>(size), 0);
     for (int rank = 0; rank < size; ++rank) {
         state_->endpoints.push_back(std::make_unique<Endpoint>(*state_, rank, size));
     }

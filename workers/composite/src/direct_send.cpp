@@ -19,7 +19,8 @@ void direct_send(Communicator& communicator, const Image& local, CompositeOp op,
     const int n = communicator.size();
     const int rank = communicator.rank();
     const PixelViewport own = detail::band(local.viewport, rank, n);
-    const detail::ReturnOfLoans loans(communicator);
+    const detail::ReturnOfLoans parts_returned(communicator, local);
+    const detail::ReturnOfLoans band_returned(communicator, result);
     for (int peer = 0; peer < n; ++peer) {
         if (peer == rank) continue;
         communicator.lend(peer, detail::tag_part, local, detail::band(local.viewport, peer, n));
@@ -42,7 +43,7 @@ void direct_send(Communicator& communicator, const Image& local, CompositeOp op,
         }
         detail::composite_into(op, inputs, result, own, threads);
         // The parts go back to their senders here, before this rank waits
-        // for its own loans.
+        // for its own.
     }
     if (rank != 0) {
         communicator.lend(0, detail::tag_band, result, own);

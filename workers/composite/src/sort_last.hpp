@@ -54,17 +54,19 @@ inline void reset_result(Image& result, const Image& like, const PixelViewport& 
     result.depth.resize(op == CompositeOp::depth && like.has_depth() ? pixels : 0);
 }
 
-// Waits for the images a participant lent to be returned, however the
-// schedule is left: the caller may change or free them once it returns.
+// Waits for the loans of `image` to be returned, however the schedule is
+// left: the caller may change or free it once the schedule returns.
 class ReturnOfLoans {
 public:
-    explicit ReturnOfLoans(Communicator& communicator) : communicator_(communicator) {}
-    ~ReturnOfLoans() { communicator_.wait_returned(); }
+    ReturnOfLoans(Communicator& communicator, const Image& image)
+        : communicator_(communicator), image_(image) {}
+    ~ReturnOfLoans() { communicator_.wait_returned(image_); }
     ReturnOfLoans(const ReturnOfLoans&) = delete;
     ReturnOfLoans& operator=(const ReturnOfLoans&) = delete;
 
 private:
     Communicator& communicator_;
+    const Image& image_;
 };
 
 // A band from a peer must be the one expected, or the result would keep

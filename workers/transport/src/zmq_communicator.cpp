@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 
+#include "tessera/composite/tile_assembly.hpp"
 #include "tessera/v1/frame_transfer.pb.h"
 
 namespace tessera::transport {
@@ -82,6 +83,13 @@ void ZmqCommunicator::send(int to, int tag, composite::Image image) {
     transport::send(peers_[static_cast<std::size_t>(to)], std::move(message));
 }
 
+void ZmqCommunicator::lend(int to, int tag, const composite::Image& image,
+                           const composite::PixelViewport& region) {
+    send(to, tag, composite::extract_tile(image, region));
+}
+
+void ZmqCommunicator::wait_returned(const composite::Image& /*image*/) {}
+
 void ZmqCommunicator::take_one() {
     try {
         auto message = transport::receive<v1::CompositeTransfer>(inbox_, options_.limits);
@@ -101,13 +109,13 @@ void ZmqCommunicator::take_one() {
     }
 }
 
-composite::Image ZmqCommunicator::receive(int from, int tag) {
+std::shared_ptr<const composite::Image> ZmqCommunicator::receive(int from, int tag) {
     check_peer(from, "receive");
     const auto deadline = Clock::now() + options_.timeout;
     for (;;) {
         const auto box = arrived_.find({from, tag});
         if (box != arrived_.end() && !box->second.empty()) {
-            composite::Image image = std::move(box->second.front());
+            auto image = std::make_shared<const composite::Image>(std::move(box->second.front()));
             box->second.pop_front();
             return image;
         }

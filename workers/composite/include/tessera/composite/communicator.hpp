@@ -23,18 +23,19 @@ public:
     // Sends the pixels of `image` inside `region` (channel coordinates)
     // without copying them where the network allows: the receiver may read
     // the caller's image, so the caller keeps it alive and unchanged until
-    // wait_returned() has returned. The receiver reads only `region`; its
-    // image covers it and may extend beyond it.
+    // wait_returned(image) has returned. The receiver reads only `region`;
+    // its image covers it and may extend beyond it.
     virtual void lend(int to, int tag, const Image& image, const PixelViewport& region) = 0;
     // Waits for the next image participant `from` sent or lent with `tag`;
     // images of one (sender, tag) arrive in the order they were sent. A
     // lent image is returned to its sender when the last copy of the
     // pointer is dropped.
     virtual std::shared_ptr<const Image> receive(int from, int tag) = 0;
-    // Waits until every image this participant lent has been returned.
-    // Drop the images received first: two participants that each hold the
-    // other's loan while waiting would wait forever.
-    virtual void wait_returned() = 0;
+    // Waits until every loan of `image` by this participant has been
+    // returned. Drop the images received first where their senders may
+    // wait for them: two participants that each hold the other's loan
+    // while waiting would wait forever.
+    virtual void wait_returned(const Image& image) = 0;
 };
 
 // Mailboxes between `size` participants of one process. Sent images move

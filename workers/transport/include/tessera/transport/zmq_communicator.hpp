@@ -8,6 +8,7 @@
 #include <chrono>
 #include <deque>
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -52,10 +53,15 @@ public:
     int size() const override { return size_; }
     // Throws std::logic_error before connect().
     void send(int to, int tag, composite::Image image) override;
+    // Encodes the region at once, so the image is never out on loan.
+    void lend(int to, int tag, const composite::Image& image,
+              const composite::PixelViewport& region) override;
     // Messages that fail their checks are logged, counted and dropped
     // while waiting; throws TransportError when the image has not come
     // within the timeout, naming the last refused message.
-    composite::Image receive(int from, int tag) override;
+    std::shared_ptr<const composite::Image> receive(int from, int tag) override;
+    // Returns at once: see lend.
+    void wait_returned(const composite::Image& image) override;
 
     // Messages refused so far.
     std::size_t refused() const { return refused_; }
