@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "schedule_harness.hpp"
 #include "tessera/composite/roi.hpp"
-#include "tessera/composite/row_parallel.hpp"
-#include "tessera/composite/tile_assembly.hpp"
 
 namespace tessera::composite {
 namespace {
@@ -57,20 +57,42 @@ TEST(DirectSend, BlankTiles) {
     EXPECT_EQ(result.depth, images[0].depth);
 }
 
-TEST(DirectSend, OtherRanksHoldTheirBandOfTheComposite) {
-    const PixelViewport viewport{2, 3, 41, 29};
-    const auto images = testing::depth_images(5, viewport);
-    const Image expected = composite_images(images, CompositeOp::depth);
+TEST(DirectSend, OtherRanksLeaveTheirResultUntouched) {
+    const auto images = testing::depth_images(5, {0, 0, 30, 20});
     const auto results = testing::run_schedule_ranks(schedule, images, CompositeOp::depth);
-    for (int r = 1; r < 5; ++r) {
-        const int y0 = split_edge(r, 5, viewport.h);
-        const PixelViewport band{viewport.x, viewport.y + y0, viewport.w,
-                                 split_edge(r + 1, 5, viewport.h) - y0};
-        const Image want = extract_tile(expected, band);
-        const Image& got = results[static_cast<std::size_t>(r)];
-        EXPECT_EQ(got.viewport, band) << "rank " << r;
-        EXPECT_EQ(got.color, want.color) << "rank " << r;
-        EXPECT_TRUE(testing::same_depth_bits(got, want)) << "rank " << r;
+    for (std::size_t r = 1; r < results.size(); ++r) {
+        EXPECT_TRUE(results[r].color.empty() && results[r].depth.empty()) << "rank " << r;
+    }
+}
+
+// 700 rows of 1000 pixels make bands of several steps each, and steps
+// of uneven heights.
+TEST(DirectSend, BandsOfManyStepsEqualTheSequentialComposite) {
+    for (int participants : {2, 3}) {
+        const auto depth = testing::depth_images(participants, {5, 7, 1000, 700});
+        const Image expected = composite_images(depth, CompositeOp::depth);
+        const Image result = testing::run_schedule(schedule, depth, CompositeOp::depth);
+        EXPECT_EQ(result.color, expected.color) << participants;
+        EXPECT_TRUE(testing::same_depth_bits(result, expected)) << participants;
+        EXPECT_EQ(detect_roi(result), detect_roi(expected)) << participants;
+        const auto alpha = testing::alpha_images(participants, {5, 7, 1000, 700});
+        EXPECT_EQ(testing::run_schedule(schedule, alpha, CompositeOp::alpha).color,
+                  composite_images(alpha, CompositeOp::alpha).color)
+            << participants;
+    }
+}
+
+TEST(DirectSend, RefusesAPartThatDoesNotCoverTheBand) {
+    // Rank 1's image holds only the rows of rank 1's band.
+    auto images = testing::depth_images(2, {0, 0, 16, 16});
+    images[1] = testing::depth_images(2, {0, 8, 16, 8})[1];
+    try {
+        testing::run_schedule(schedule, images, CompositeOp::depth);
+        FAIL() << "a part too small was accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "direct_send: rank 1 sent part [0 8 16 8], which does not cover the band "
+                  "[0 0 16 8]");
     }
 }
 

@@ -10,8 +10,7 @@
 
 namespace tessera::composite {
 
-// See composite_sort_last; ranks other than 0 leave `result` untouched.
-// Alpha halves travel as rgba16f when the images
+// See composite_sort_last. Alpha halves travel as rgba16f when the images
 // are rgba8, so the rounds add under a quarter of an 8-bit step and only
 // the final conversion rounds to 8 bits.
 void binary_swap(Communicator& communicator, const Image& local, CompositeOp op, Image& result,

@@ -9,10 +9,9 @@
 namespace tessera::composite {
 
 // See composite_sort_last; the bands composite in one pass over all parts,
-// so alpha results equal composite_images bit for bit too. No pixels are
-// copied to be sent: every part and band is lent. On rank r other than 0
-// `result` becomes band r of the composite, its buffers reused as rank
-// 0's are, so a participant that keeps it across frames allocates nothing.
+// so alpha results equal composite_images bit for bit too. Parts and bands
+// are lent (Communicator::lend), not copied, and ranks other than 0 leave
+// `result` untouched.
 void direct_send(Communicator& communicator, const Image& local, CompositeOp op, Image& result,
                  int threads = 1);
 

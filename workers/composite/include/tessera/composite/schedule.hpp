@@ -27,8 +27,8 @@ Image composite_images(std::span<const Image> images, CompositeOp op, int thread
 // Called by every participant with its own image, whose region of
 // interest is current (update_roi after readback). On rank 0 `result`
 // becomes the composite, reusing its buffers when they are large enough
-// (a destination channel keeps one across frames); on other ranks it is
-// the schedule's to use (see direct_send and binary_swap). Depth results equal composite_images bit for bit; alpha
+// (a destination channel keeps one across frames); other ranks leave it
+// untouched. Depth results equal composite_images bit for bit; alpha
 // results of rgba8 images are within one unit of the last place (binary
 // swap re-associates "over").
 void composite_sort_last(Schedule schedule, Communicator& communicator, const Image& local,
