@@ -13,7 +13,9 @@
 
 namespace tessera::composite {
 
-struct InMemoryNetwork::State {
+// Lent images hold the state, so that a receiver may drop one after the
+// network is gone.
+struct InMemoryNetwork::State : std::enable_shared_from_this<State> {
     std::mutex mutex;
     std::condition_variable arrived;
     std::condition_variable returned;
@@ -23,9 +25,6 @@ struct InMemoryNetwork::State {
     std::map<std::pair<int, const Image*>, int> out_on_loan;
     std::string aborted;
     std::vector<std::unique_ptr<Communicator>> endpoints;
-    // Lent images hold the state, so that a receiver may drop one after
-    // the network is gone.
-    std::weak_ptr<State> self;
 
     // The deleter of a lent image: it tells the lender.
     struct Return {
@@ -90,7 +89,7 @@ public:
                                          state_.aborted);
             }
             std::shared_ptr<const Image> loan(
-                &image, InMemoryNetwork::State::Return{state_.self.lock(), rank_});
+                &image, InMemoryNetwork::State::Return{state_.shared_from_this(), rank_});
             ++state_.out_on_loan[{rank_, &image}];
             state_.mailboxes[{rank_, to, tag}].push_back(std::move(loan));
         }
@@ -137,7 +136,6 @@ InMemoryNetwork::InMemoryNetwork(int size) : state_(std::make_shared<State>()) {
         throw std::invalid_argument("InMemoryNetwork: size " + std::to_string(size) +
                                     ", expected at least 1");
     }
-    state_->self = state_;
     for (int rank = 0; rank < size; ++rank) {
         state_->endpoints.push_back(std::make_unique<Endpoint>(*state_, rank, size));
     }
