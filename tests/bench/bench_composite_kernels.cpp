@@ -225,8 +225,7 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
         state.SetIterationTime(frame);
     }
     const auto iterations = static_cast<double>(state.iterations());
-    state.counters["frames/s"] =
-        benchmark::Counter(iterations / frame_seconds);
+    state.counters["frames/s"] = benchmark::Counter(iterations / frame_seconds);
     state.counters["memcpy_ms"] = 1e3 * memcpy_seconds / iterations;
     state.counters["vs_memcpy"] = memcpy_seconds / frame_seconds;
 }

@@ -5,8 +5,10 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 namespace tessera::composite {
 namespace {
@@ -60,6 +62,45 @@ TEST(Half, TiesRoundToEvenAndOverflowGivesInfinity) {
     EXPECT_EQ(float_to_half(65520.f), 0x7c00);
     EXPECT_EQ(float_to_half(-std::numeric_limits<float>::infinity()), 0xfc00);
     EXPECT_EQ(float_to_half(-0.f), 0x8000);
+}
+
+// Odd counts leave a tail after the blocks of eight; NaNs and infinities
+// fall inside blocks.
+TEST(Half, RowsConvertBitForBitAsTheScalarFunctions) {
+    std::vector<std::uint16_t> every(0x10000 + 5);
+    for (std::size_t i = 0; i < every.size(); ++i) every[i] = static_cast<std::uint16_t>(i * 7);
+    std::vector<float> floats(every.size());
+    half_to_float_row(reinterpret_cast<const std::uint8_t*>(every.data()), floats.data(),
+                      every.size());
+    for (std::size_t i = 0; i < every.size(); ++i) {
+        ASSERT_EQ(std::bit_cast<std::uint32_t>(floats[i]),
+                  std::bit_cast<std::uint32_t>(half_to_float(every[i])))
+            << std::hex << every[i];
+    }
+    std::mt19937 rng(20261214);
+    std::uniform_int_distribution<std::uint32_t> any;
+    std::vector<float> values(1'000'003);
+    for (float& v : values) v = std::bit_cast<float>(any(rng));
+    values[9] = std::numeric_limits<float>::infinity();
+    values[10] = std::numeric_limits<float>::quiet_NaN();
+    values[11] = 65520.f;
+    values[12] = std::ldexp(1.f, -24);
+    // An unaligned destination: halves sit at any offset inside pixels.
+    std::vector<std::uint8_t> halves(2 * values.size() + 1);
+    float_to_half_row(values.data(), halves.data() + 1, values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        std::uint16_t h;
+        std::memcpy(&h, halves.data() + 1 + 2 * i, 2);
+        ASSERT_EQ(h, float_to_half(values[i])) << values[i];
+    }
+    std::vector<float> back(values.size());
+    half_to_float_row(halves.data() + 1, back.data(), values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        std::uint16_t h;
+        std::memcpy(&h, halves.data() + 1 + 2 * i, 2);
+        ASSERT_EQ(std::bit_cast<std::uint32_t>(back[i]),
+                  std::bit_cast<std::uint32_t>(half_to_float(h)));
+    }
 }
 
 }  // namespace

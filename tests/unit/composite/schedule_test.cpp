@@ -48,7 +48,9 @@ TEST_P(ScheduleDispatch, PicksTheNamedScheduleAndMatchesTheSequentialComposite) 
     const Schedule schedule = GetParam();
     const Image result = testing::run_schedule(
         [schedule](Communicator& c, const Image& local, CompositeOp op, Image& composite,
-                   int threads) { composite_sort_last(schedule, c, local, op, composite, threads); },
+                   int threads) {
+            composite_sort_last(schedule, c, local, op, composite, threads);
+        },
         images, CompositeOp::depth, 2);
     const Image expected = composite_images(images, CompositeOp::depth);
     EXPECT_EQ(result.color, expected.color);

@@ -124,12 +124,13 @@ void dispatch(ColorFormat format, Visit&& visit) {
 }
 
 // The rows of `region`, clearing those outside `box` and handing each
-// row's part inside it to segment(y, x, n).
+// row's part inside it to segment(y, x, n, scratch), with room for two
+// rows of box.w float pixels in scratch.
 template <typename Segment>
 void for_box_rows(Image& destination, const PixelViewport& region, const PixelViewport& box,
                   int threads, Segment&& segment) {
     for_row_bands(region.h, threads, [&](int band_begin, int band_end) {
-        std::vector<float> acc(4 * static_cast<std::size_t>(box.w));
+        std::vector<float> acc(8 * static_cast<std::size_t>(box.w));
         for (int y = region.y + band_begin; y < region.y + band_end; ++y) {
             const bool in_box = !box.empty() && y >= box.y && y < box.y + box.h;
             if (!in_box) {
@@ -159,20 +160,39 @@ void composite_rgba8(const std::vector<CompositeInput>& inputs, Image& destinati
     });
 }
 
+// rgba16f rows are converted a row at a time (half_to_float_row and
+// float_to_half_row use the CPU's conversions where it has them) and then
+// take the rgba32f path; a value at a time they cost several times the
+// blend itself.
 void composite_float(const std::vector<CompositeInput>& inputs, Image& destination,
                      const PixelViewport& region, const PixelViewport& box, int threads) {
     for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float* acc) {
-        dispatch(inputs[0].image->color_format, [&](auto format) {
-            load_row<decltype(format)>(detail::color_at(*inputs[0].image, x, y), acc, n);
+        float* converted = acc + 4 * static_cast<std::size_t>(box.w);
+        const auto values = 4 * static_cast<std::size_t>(n);
+        const auto blend = [&](const Image& image, auto&& row) {
+            const std::uint8_t* color = detail::color_at(image, x, y);
+            if (image.color_format == ColorFormat::rgba16f) {
+                half_to_float_row(color, converted, values);
+                row(Rgba32f{}, reinterpret_cast<const std::uint8_t*>(converted));
+                return;
+            }
+            dispatch(image.color_format, [&](auto format) { row(format, color); });
+        };
+        blend(*inputs[0].image, [&](auto format, const std::uint8_t* color) {
+            load_row<decltype(format)>(color, acc, n);
         });
         for (std::size_t i = 1; i < inputs.size(); ++i) {
-            dispatch(inputs[i].image->color_format, [&](auto format) {
-                over_row<decltype(format)>(detail::color_at(*inputs[i].image, x, y), acc, n);
+            blend(*inputs[i].image, [&](auto format, const std::uint8_t* color) {
+                over_row<decltype(format)>(color, acc, n);
             });
         }
-        dispatch(destination.color_format, [&](auto format) {
-            store_row<decltype(format)>(acc, detail::color_at(destination, x, y), n);
-        });
+        std::uint8_t* out = detail::color_at(destination, x, y);
+        if (destination.color_format == ColorFormat::rgba16f) {
+            float_to_half_row(acc, out, values);
+            return;
+        }
+        dispatch(destination.color_format,
+                 [&](auto format) { store_row<decltype(format)>(acc, out, n); });
     });
 }
 

@@ -33,8 +33,8 @@ int step_count(const Image& local, CompositeOp op, int participants) {
         (bytes_per_pixel(local.color_format) +
          (op == CompositeOp::depth && local.has_depth() ? sizeof(float) : 0));
     const int band_rows = (local.viewport.h + participants - 1) / participants;
-    const auto rows_per_step =
-        static_cast<int>(std::max<std::size_t>(1, step_bytes / std::max<std::size_t>(row_bytes, 1)));
+    const auto rows_per_step = static_cast<int>(
+        std::max<std::size_t>(1, step_bytes / std::max<std::size_t>(row_bytes, 1)));
     return std::max(1, (band_rows + rows_per_step - 1) / rows_per_step);
 }
 

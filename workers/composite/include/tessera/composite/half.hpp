@@ -5,6 +5,7 @@
 #pragma once
 
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 
 namespace tessera::composite {
@@ -49,5 +50,12 @@ inline std::uint16_t float_to_half(float value) {
     const std::uint32_t out = (special & is_special) | (finite & ~is_special);
     return static_cast<std::uint16_t>(out | sign);
 }
+
+// `count` values, bit for bit as the functions above on every machine
+// (NaN payloads included); the halves are stored in native byte order at
+// any alignment. Where the CPU has F16C they convert eight values per
+// instruction.
+void half_to_float_row(const std::uint8_t* halves, float* floats, std::size_t count);
+void float_to_half_row(const float* floats, std::uint8_t* halves, std::size_t count);
 
 }  // namespace tessera::composite
