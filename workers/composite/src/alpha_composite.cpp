@@ -1,7 +1,7 @@
 // Vectorization (GCC 12, -O3, baseline x86-64; check with
 // -fopt-info-vec-optimized): over8 and over8_in_place vectorize on 16-bit
-// lanes; load_row, over_row and store_row vectorize for rgba8, rgba16f
-// (through the branch-free half.hpp conversions) and rgba32f.
+// lanes; load_row, over_row and store_row vectorize for rgba8 and rgba32f,
+// and rgba16f rows reach them converted to rgba32f (half_to_float_row).
 #include "tessera/composite/alpha_composite.hpp"
 
 #include <algorithm>
