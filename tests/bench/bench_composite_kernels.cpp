@@ -8,9 +8,11 @@
 // kernel's alone (manual time).
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <thread>
 #include <vector>
@@ -85,6 +87,12 @@ Image sphere_image(int w, int h, ColorFormat format, bool depth, float cx, std::
     }
     update_roi(image);
     return image;
+}
+
+double thread_cpu_seconds() {
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -193,6 +201,9 @@ BENCHMARK(BM_RoiDetection)->Apply(kernel_args);
 // same run, back to back with each frame, a memcpy of one image's bytes
 // (its color and depth): `vs_memcpy` is that memcpy's time over the
 // frame's, and `memcpy_ms` its time, so a loaded machine shows in both.
+// `rank0_cpu_ms` and `rank1_cpu_ms` are each participant's CPU time per
+// frame: on a machine shared with other work the frame's wall time can
+// exceed them by far, while they stay what the composite itself costs.
 void direct_send_frame(benchmark::State& state, CompositeOp op) {
     const bool full = state.range(0) == 1;
     const bool depth = op == CompositeOp::depth;
@@ -207,6 +218,7 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
     std::vector<std::uint8_t> from(bytes, 1), to(bytes, 0);
     std::vector<Image> results(images.size());
     double memcpy_seconds = 0, frame_seconds = 0;
+    std::array<double, 2> cpu_seconds{0, 0};
     for (auto _ : state) {
         const auto t0 = Clock::now();
         std::memcpy(to.data(), from.data(), to.size());
@@ -215,7 +227,9 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
         const auto t1 = Clock::now();
         run_participants(2, [&](Communicator& c) {
             const auto rank = static_cast<std::size_t>(c.rank());
+            const double begin = thread_cpu_seconds();
             direct_send(c, images[rank], op, results[rank]);
+            cpu_seconds[rank] += thread_cpu_seconds() - begin;
         });
         benchmark::DoNotOptimize(results[0].color.data());
         const auto t2 = Clock::now();
@@ -228,6 +242,8 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
     state.counters["frames/s"] = benchmark::Counter(iterations / frame_seconds);
     state.counters["memcpy_ms"] = 1e3 * memcpy_seconds / iterations;
     state.counters["vs_memcpy"] = memcpy_seconds / frame_seconds;
+    state.counters["rank0_cpu_ms"] = 1e3 * cpu_seconds[0] / iterations;
+    state.counters["rank1_cpu_ms"] = 1e3 * cpu_seconds[1] / iterations;
 }
 
 void BM_DirectSendDepth2x1280x1024(benchmark::State& state) {

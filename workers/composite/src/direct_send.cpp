@@ -71,6 +71,8 @@ void direct_send(Communicator& communicator, const Image& local, CompositeOp op,
     const detail::ReturnOfLoans first_returned(communicator, buffers[0]);
     const detail::ReturnOfLoans second_returned(communicator, buffers[1]);
 
+    // Declared after the guards, so that on every way out the parts go back
+    // to their senders before this rank waits for its own loans.
     std::vector<std::shared_ptr<const Image>> parts(static_cast<std::size_t>(n));
     std::vector<CompositeInput> inputs;
     inputs.reserve(static_cast<std::size_t>(n));
