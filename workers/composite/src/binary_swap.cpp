@@ -51,10 +51,11 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
     const int folded = n - active;
     const ColorFormat format = carried_format(local, op);
 
-    // Fold: the first `folded` odd ranks hand their image to the rank
+    const detail::ReturnOfLoans local_returned(communicator, local);
+    // Fold: the first `folded` odd ranks lend their image to the rank
     // below and take no further part.
     if (rank < 2 * folded && rank % 2 == 1) {
-        communicator.send(rank - 1, detail::tag_fold, extract_tile(local, local.viewport, threads));
+        communicator.lend(rank - 1, detail::tag_fold, local, local.viewport);
         return;
     }
     const auto rank_of = [folded](int virtual_rank) {
@@ -63,6 +64,9 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
     const int self = rank < 2 * folded ? rank / 2 : rank - folded;
 
     Image current;
+    // Destroyed before `current`, so that no way out frees it while a
+    // partner reads it.
+    const detail::ReturnOfLoans current_returned(communicator, current);
     const Image* held = &local;
     if (rank < 2 * folded) {
         const auto partner = communicator.receive(rank + 1, detail::tag_fold);
@@ -77,12 +81,18 @@ void binary_swap(Communicator& communicator, const Image& local, CompositeOp op,
         const PixelViewport low = detail::band(region, 0, 2);
         const PixelViewport high = detail::band(region, 1, 2);
         const PixelViewport keep = kept_band(region, self, bit);
-        communicator.send(rank_of(partner), detail::tag_round + round,
-                          extract_tile(*held, lower ? high : low, threads));
-        const auto received = communicator.receive(rank_of(partner), detail::tag_round + round);
-        // The lower half of the pair holds the lower orders.
-        Image next = lower ? composite_pair(*held, *received, keep, format, op, threads)
-                           : composite_pair(*received, *held, keep, format, op, threads);
+        communicator.lend(rank_of(partner), detail::tag_round + round, *held, lower ? high : low);
+        Image next;
+        {
+            const auto received =
+                communicator.receive(rank_of(partner), detail::tag_round + round);
+            // The lower half of the pair holds the lower orders.
+            next = lower ? composite_pair(*held, *received, keep, format, op, threads)
+                         : composite_pair(*received, *held, keep, format, op, threads);
+        }
+        // The partner's half went back above; its reading of ours ends
+        // once it has composited, and then `held` may go.
+        communicator.wait_returned(*held);
         current = std::move(next);
         held = &current;
         region = keep;

@@ -1,7 +1,7 @@
-// Binary swap: in round k partners 2^k apart exchange half of their
-// current band and composite the half they keep, so each round halves the
-// band and the bytes sent. A participant count that is not a power of two
-// is folded first, as IceT's bswap does: rank 2i + 1 sends its image to
+// Binary swap: in round k partners 2^k apart exchange (lend) half of
+// their current band and composite the half they keep, so each round
+// halves the band and the bytes sent. A participant count that is not a power of two
+// is folded first, as IceT's bswap does: rank 2i + 1 lends its image to
 // rank 2i for the first n - 2^floor(log2 n) pairs, which keeps every group
 // a run of consecutive orders.
 #pragma once
