@@ -8,9 +8,11 @@
 // kernel's alone (manual time).
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <thread>
 #include <vector>
@@ -85,6 +87,12 @@ Image sphere_image(int w, int h, ColorFormat format, bool depth, float cx, std::
     }
     update_roi(image);
     return image;
+}
+
+double thread_cpu_seconds() {
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -186,10 +194,16 @@ BENCHMARK(BM_AlphaCompositeFloat16)->Apply(kernel_args);
 BENCHMARK(BM_RoiDetection)->Apply(kernel_args);
 
 // Two participants, one thread each, from their images to the composite
-// on rank 0: extracting and handing over the bands, compositing, and
-// gathering. range(0) = 1: every pixel covered; 0: a sphere per
-// participant over a cleared background. Includes starting the
-// participant threads and allocating the parts and bands sent, each frame.
+// on rank 0: handing over the bands, compositing, and gathering. range(0)
+// = 1: every pixel covered; 0: a sphere per participant over a cleared
+// background. Includes starting the participant threads each frame; each
+// participant keeps its result across frames, as a channel does. In the
+// same run, back to back with each frame, a memcpy of one image's bytes
+// (its color and depth): `vs_memcpy` is that memcpy's time over the
+// frame's, and `memcpy_ms` its time, so a loaded machine shows in both.
+// `rank0_cpu_ms` and `rank1_cpu_ms` are each participant's CPU time per
+// frame: on a machine shared with other work the frame's wall time can
+// exceed them by far, while they stay what the composite itself costs.
 void direct_send_frame(benchmark::State& state, CompositeOp op) {
     const bool full = state.range(0) == 1;
     const bool depth = op == CompositeOp::depth;
@@ -200,18 +214,36 @@ void direct_send_frame(benchmark::State& state, CompositeOp op) {
             full ? full_image(1280, 1024, ColorFormat::rgba8, depth, seed)
                  : sphere_image(1280, 1024, ColorFormat::rgba8, depth, r == 0 ? 0.4f : 0.6f, seed));
     }
-    // Rank 0 keeps its result across frames, as a destination channel does.
-    Image result;
+    const std::size_t bytes = images[0].color.size() + sizeof(float) * images[0].depth.size();
+    std::vector<std::uint8_t> from(bytes, 1), to(bytes, 0);
+    std::vector<Image> results(images.size());
+    double memcpy_seconds = 0, frame_seconds = 0;
+    std::array<double, 2> cpu_seconds{0, 0};
     for (auto _ : state) {
+        const auto t0 = Clock::now();
+        std::memcpy(to.data(), from.data(), to.size());
+        benchmark::DoNotOptimize(to.data());
+        benchmark::ClobberMemory();
+        const auto t1 = Clock::now();
         run_participants(2, [&](Communicator& c) {
-            Image unused;
-            direct_send(c, images[static_cast<std::size_t>(c.rank())], op,
-                        c.rank() == 0 ? result : unused);
+            const auto rank = static_cast<std::size_t>(c.rank());
+            const double begin = thread_cpu_seconds();
+            direct_send(c, images[rank], op, results[rank]);
+            cpu_seconds[rank] += thread_cpu_seconds() - begin;
         });
-        benchmark::DoNotOptimize(result.color.data());
+        benchmark::DoNotOptimize(results[0].color.data());
+        const auto t2 = Clock::now();
+        memcpy_seconds += std::chrono::duration<double>(t1 - t0).count();
+        const double frame = std::chrono::duration<double>(t2 - t1).count();
+        frame_seconds += frame;
+        state.SetIterationTime(frame);
     }
-    state.counters["frames/s"] =
-        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+    const auto iterations = static_cast<double>(state.iterations());
+    state.counters["frames/s"] = benchmark::Counter(iterations / frame_seconds);
+    state.counters["memcpy_ms"] = 1e3 * memcpy_seconds / iterations;
+    state.counters["vs_memcpy"] = memcpy_seconds / frame_seconds;
+    state.counters["rank0_cpu_ms"] = 1e3 * cpu_seconds[0] / iterations;
+    state.counters["rank1_cpu_ms"] = 1e3 * cpu_seconds[1] / iterations;
 }
 
 void BM_DirectSendDepth2x1280x1024(benchmark::State& state) {
@@ -226,13 +258,13 @@ BENCHMARK(BM_DirectSendDepth2x1280x1024)
     ->Arg(1)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseManualTime();
 BENCHMARK(BM_DirectSendAlpha2x1280x1024)
     ->ArgName("full")
     ->Arg(1)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseManualTime();
 
 }  // namespace
 }  // namespace tessera::composite

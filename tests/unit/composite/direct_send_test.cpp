@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "schedule_harness.hpp"
 #include "tessera/composite/roi.hpp"
 
@@ -53,6 +55,52 @@ TEST(DirectSend, BlankTiles) {
     EXPECT_TRUE(result.roi.empty());
     EXPECT_EQ(result.color, images[0].color);
     EXPECT_EQ(result.depth, images[0].depth);
+}
+
+TEST(DirectSend, OtherRanksLeaveTheirResultUntouched) {
+    const auto images = testing::depth_images(5, {0, 0, 30, 20});
+    const auto results = testing::run_schedule_ranks(schedule, images, CompositeOp::depth);
+    for (std::size_t r = 1; r < results.size(); ++r) {
+        EXPECT_TRUE(results[r].color.empty() && results[r].depth.empty()) << "rank " << r;
+    }
+}
+
+// 700 rows of 1000 pixels make bands of several steps each, and steps
+// of uneven heights.
+TEST(DirectSend, BandsOfManyStepsEqualTheSequentialComposite) {
+    for (int participants : {2, 3}) {
+        const auto depth = testing::depth_images(participants, {5, 7, 1000, 700});
+        const Image expected = composite_images(depth, CompositeOp::depth);
+        const Image result = testing::run_schedule(schedule, depth, CompositeOp::depth);
+        EXPECT_EQ(result.color, expected.color) << participants;
+        EXPECT_TRUE(testing::same_depth_bits(result, expected)) << participants;
+        EXPECT_EQ(detect_roi(result), detect_roi(expected)) << participants;
+        const auto alpha = testing::alpha_images(participants, {5, 7, 1000, 700});
+        EXPECT_EQ(testing::run_schedule(schedule, alpha, CompositeOp::alpha).color,
+                  composite_images(alpha, CompositeOp::alpha).color)
+            << participants;
+    }
+}
+
+TEST(DirectSend, RefusesAPartThatDoesNotCoverTheBand) {
+    // Rank 1's image holds only the rows of rank 1's band.
+    auto images = testing::depth_images(2, {0, 0, 16, 16});
+    images[1] = testing::depth_images(2, {0, 8, 16, 8})[1];
+    try {
+        testing::run_schedule(schedule, images, CompositeOp::depth);
+        FAIL() << "a part too small was accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "direct_send: rank 1 sent part [0 8 16 8], which does not cover the band "
+                  "[0 0 16 8]");
+    }
+}
+
+TEST(DirectSend, RefusesItsOwnImageAsTheResult) {
+    Image image = make_image({0, 0, 4, 4}, ColorFormat::rgba8, true);
+    InMemoryNetwork network(1);
+    EXPECT_THROW(direct_send(network.communicator(0), image, CompositeOp::depth, image),
+                 std::invalid_argument);
 }
 
 TEST(DirectSend, FailsOnEveryRankWhenOneImageIsBroken) {
