@@ -2,6 +2,8 @@
 # socket agents join and the CLI queries, the local agents it starts.
 pkg_check_modules(TESSERA_SERVER_ZMQ REQUIRED IMPORTED_TARGET libzmq)
 pkg_check_modules(TESSERA_SERVER_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# The HTTP API: Boost.Beast on Asio, header-only.
+find_package(Boost 1.74 REQUIRED)
 
 file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
@@ -9,7 +11,10 @@ target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
   PUBLIC tessera_core tessera_api tessera_composite tessera_transport
   PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
-          PkgConfig::tessera_codec_libs spdlog::spdlog tessera_warnings)
+          PkgConfig::tessera_codec_libs spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
+          Threads::Threads tessera_warnings)
 
 add_executable(tessera-server main.cpp)
 target_link_libraries(tessera-server PRIVATE tessera_server CLI11::CLI11 spdlog::spdlog tessera_warnings)
+# `--configs` defaults to the sample configs of the tree it was built from.
+target_compile_definitions(tessera-server PRIVATE TESSERA_CONFIGS_DIR="${CMAKE_SOURCE_DIR}/configs")

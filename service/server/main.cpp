@@ -10,8 +10,11 @@
 #include <exception>
 #include <iostream>
 #include <optional>
+#include <tuple>
 
 #include "tessera/server/control_server.hpp"
+#include "tessera/server/http_routes.hpp"
+#include "tessera/server/http_server.hpp"
 #include "tessera/server/local_workers.hpp"
 
 namespace {
@@ -57,6 +60,13 @@ int main(int argc, char** argv) {
     app.add_option("--heartbeat-timeout-ms", timeout_ms, "silence after which an agent is lost")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    std::string listen;
+    app.add_option("--listen", listen,
+                   "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
+    std::string configs = TESSERA_CONFIGS_DIR;
+    app.add_option("--configs", configs,
+                   "where the HTTP API finds sample configs (NAME.eqc) and scenes (scenes/NAME.json)")
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     if (timeout_ms <= interval_ms) {
         std::cerr << "--heartbeat-timeout-ms " << timeout_ms
@@ -78,6 +88,25 @@ int main(int argc, char** argv) {
     try {
         tessera::server::ControlServer server(options);
         std::cout << "workers: " << server.endpoint() << std::endl;
+        tessera::server::HttpCounters counters;
+        std::optional<tessera::server::Routes> routes;
+        std::optional<tessera::server::HttpServer> http;
+        if (!listen.empty()) {
+            tessera::server::HttpServerOptions http_options;
+            std::tie(http_options.host, http_options.port) = tessera::server::parse_listen(listen);
+            tessera::server::RoutesOptions routes_options;
+            routes_options.control_endpoint = tessera::server::connectable(server.endpoint());
+            routes_options.configs = configs;
+            routes.emplace(routes_options, counters);
+            http.emplace(
+                http_options,
+                [&](const tessera::server::HttpRequest& request,
+                    const tessera::server::RequestContext& context) {
+                    return routes->handle(request, context);
+                },
+                counters);
+            std::cout << "http: " << http->url() << std::endl;
+        }
         std::optional<tessera::server::LocalWorkers> workers;
         if (local_workers > 0) {
             workers.emplace(tessera::server::worker_beside_this_executable(),
@@ -89,6 +118,8 @@ int main(int argc, char** argv) {
             return !stopping.load();
         });
         spdlog::info("stopping");
+        if (routes) routes->shutdown();
+        http.reset();
         if (workers) workers->stop(std::chrono::milliseconds(3000));
     } catch (const std::exception& e) {
         spdlog::error("{}", e.what());

@@ -181,10 +181,18 @@ struct ControlServer::Impl {
         const std::string id = "s" + std::to_string(next_session);
         try {
             SessionSetup setup = make_setup(request);
-            Placement placement = place(setup.config.configs.front(), inventory.agents());
-            for (const auto& p : placement.pipes) {
-                const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
-                if (!held.accepted()) throw std::runtime_error(held.message);
+            Placement placement;
+            try {
+                placement = place(setup.config.configs.front(), inventory.agents());
+                for (const auto& p : placement.pipes) {
+                    const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
+                    if (!held.accepted()) throw PlacementError(held.message);
+                }
+            } catch (const PlacementError& e) {
+                inventory.release(id);
+                spdlog::warn("session refused: {}", e.what());
+                refuse(peer, v1::REFUSAL_CODE_PIPES_BUSY, e.what());
+                return;
             }
             ++next_session;
             auto [it, inserted] =
@@ -207,6 +215,40 @@ struct ControlServer::Impl {
             refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
         }
         (void)now;
+    }
+
+    void set_camera(const zmq::message_t& peer, const v1::SetCamera& request, TimePoint now) {
+        Session* session = session_of(peer, request.session_id());
+        if (!session) return;
+        if (session->state() == v1::SESSION_STATE_FAILED ||
+            session->state() == v1::SESSION_STATE_CLOSED) {
+            refuse(peer, v1::REFUSAL_CODE_SESSION_ENDED,
+                   "session " + session->id() + " is " +
+                       (session->state() == v1::SESSION_STATE_FAILED ? "failed" : "closed"));
+            return;
+        }
+        core::Camera camera;
+        try {
+            camera = moved_camera(session->camera(), request);
+        } catch (const std::invalid_argument& e) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+            return;
+        }
+        const std::uint64_t frame = session->set_camera(camera);
+        if (session->state() == v1::SESSION_STATE_RUNNING) pump(*session, now);
+        auto answer = envelope();
+        auto* set = answer.mutable_camera_set();
+        set->set_session_id(session->id());
+        set->set_frame(frame);
+        auto* spec = set->mutable_camera();
+        for (auto [to, from] : {std::pair{spec->mutable_position(), &camera.position},
+                                std::pair{spec->mutable_focal_point(), &camera.focal_point},
+                                std::pair{spec->mutable_view_up(), &camera.view_up}}) {
+            to->set_x(from->x);
+            to->set_y(from->y);
+            to->set_z(from->z);
+        }
+        reply(peer, answer);
     }
 
     void stop_session(Session& session, const std::string& reason) {
@@ -278,7 +320,7 @@ struct ControlServer::Impl {
     Session* session_of(const zmq::message_t& peer, const std::string& id) {
         auto found = sessions.find(id);
         if (found == sessions.end()) {
-            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, "no session '" + id + "'");
+            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no session '" + id + "'");
             return nullptr;
         }
         return &found->second;
@@ -312,8 +354,7 @@ struct ControlServer::Impl {
                       bool last_chance) {
         auto found = sessions.find(request.session_id());
         if (found == sessions.end()) {
-            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
-                   "no session '" + request.session_id() + "'");
+            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no session '" + request.session_id() + "'");
             return true;
         }
         const Session& session = found->second;
@@ -357,14 +398,14 @@ struct ControlServer::Impl {
         }
         if (session.state() == v1::SESSION_STATE_FAILED ||
             session.state() == v1::SESSION_STATE_CLOSED) {
-            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+            refuse(peer, v1::REFUSAL_CODE_SESSION_ENDED,
                    "session " + session.id() +
                        (session.state() == v1::SESSION_STATE_FAILED ? " failed: " + session.error()
                                                                     : std::string(" is closed")));
             return true;
         }
         if (last_chance) {
-            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+            refuse(peer, v1::REFUSAL_CODE_NO_FRAME_YET,
                    "session " + session.id() + ": no frame" +
                        (request.has_after() ? " newer than " + std::to_string(request.after())
                                             : std::string()) +
@@ -534,6 +575,9 @@ struct ControlServer::Impl {
                 reply_sessions(peer, session);
                 return;
             }
+            case v1::AgentMessage::kSetCamera:
+                set_camera(peer, message.set_camera(), now);
+                return;
             case v1::AgentMessage::kFrameRequest: {
                 const auto& request = message.frame_request();
                 const auto wait =

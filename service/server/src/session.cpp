@@ -23,26 +23,40 @@ double seconds_between(TimePoint from, TimePoint to) {
     return std::chrono::duration<double>(to - from).count();
 }
 
-// The camera of frame `n` on a session's fixed path: the start camera
-// turned about its focal point and view up by n × degrees (Rodrigues).
-core::Camera orbit(const core::Camera& start, double degrees) {
-    if (degrees == 0) return start;
+double length(const core::Vec3& v) { return std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z); }
+
+core::Vec3 cross(const core::Vec3& a, const core::Vec3& b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+// `v` turned about the unit vector `k` by `degrees` (Rodrigues).
+core::Vec3 rotated(const core::Vec3& v, const core::Vec3& k, double degrees) {
     const double a = degrees * std::numbers::pi / 180;
+    const double dot = k.x * v.x + k.y * v.y + k.z * v.z;
+    const core::Vec3 c = cross(k, v);
+    const double cs = std::cos(a), sn = std::sin(a);
+    return {v.x * cs + c.x * sn + k.x * dot * (1 - cs), v.y * cs + c.y * sn + k.y * dot * (1 - cs),
+            v.z * cs + c.z * sn + k.z * dot * (1 - cs)};
+}
+
+core::Vec3 unit(const core::Vec3& v) {
+    const double len = length(v);
+    return {v.x / len, v.y / len, v.z / len};
+}
+
+// The camera of frame `n` on a session's fixed path: the start camera
+// turned about its focal point and view up by n × degrees.
+core::Camera orbit(const core::Camera& start, double degrees) {
+    if (degrees == 0 || length(start.view_up) == 0) return start;
     const auto& f = start.focal_point;
     const core::Vec3 v{start.position.x - f.x, start.position.y - f.y, start.position.z - f.z};
-    auto k = start.view_up;
-    const double len = std::sqrt(k.x * k.x + k.y * k.y + k.z * k.z);
-    if (len == 0) return start;
-    k = {k.x / len, k.y / len, k.z / len};
-    const double dot = k.x * v.x + k.y * v.y + k.z * v.z;
-    const core::Vec3 cross{k.y * v.z - k.z * v.y, k.z * v.x - k.x * v.z, k.x * v.y - k.y * v.x};
-    const double c = std::cos(a), s = std::sin(a);
+    const core::Vec3 r = rotated(v, unit(start.view_up), degrees);
     core::Camera out = start;
-    out.position = {f.x + v.x * c + cross.x * s + k.x * dot * (1 - c),
-                    f.y + v.y * c + cross.y * s + k.y * dot * (1 - c),
-                    f.z + v.z * c + cross.z * s + k.z * dot * (1 - c)};
+    out.position = {f.x + r.x, f.y + r.y, f.z + r.z};
     return out;
 }
+
+core::Vec3 from_proto(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 std::string split_text(const core::EqualizerSplit& split) {
     std::string text;
@@ -56,6 +70,38 @@ std::string split_text(const core::EqualizerSplit& split) {
 }
 
 }  // namespace
+
+core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& request) {
+    core::Camera out = camera;
+    if (request.has_position()) out.position = from_proto(request.position());
+    if (request.has_focal_point()) out.focal_point = from_proto(request.focal_point());
+    if (request.has_view_up()) out.view_up = from_proto(request.view_up());
+    const double zoom = request.has_zoom() ? request.zoom() : 1.0;
+    if (!std::isfinite(zoom) || zoom <= 0) {
+        throw std::invalid_argument(fmt::format("zoom {}: expected a positive factor", zoom));
+    }
+    if (!std::isfinite(request.azimuth()) || !std::isfinite(request.elevation())) {
+        throw std::invalid_argument("azimuth and elevation: expected finite degrees");
+    }
+    const auto& f = out.focal_point;
+    core::Vec3 v{out.position.x - f.x, out.position.y - f.y, out.position.z - f.z};
+    if (!(length(v) > 0)) {
+        throw std::invalid_argument("position: on the focal point, expected a distance from it");
+    }
+    const core::Vec3 right = cross(core::Vec3{-v.x, -v.y, -v.z}, out.view_up);
+    if (!(length(right) > 0)) {
+        throw std::invalid_argument(
+            "view_up: zero or along the view direction, expected a direction across it");
+    }
+    v = rotated(v, unit(out.view_up), request.azimuth());
+    // The right axis after the azimuth turn: elevation tilts the view up
+    // with the position so that the two stay at right angles.
+    const core::Vec3 k = unit(cross(core::Vec3{-v.x, -v.y, -v.z}, out.view_up));
+    v = rotated(v, k, request.elevation());
+    out.view_up = rotated(out.view_up, k, request.elevation());
+    out.position = {f.x + v.x / zoom, f.y + v.y / zoom, f.z + v.z / zoom};
+    return out;
+}
 
 Session::Session(std::string id, SessionSetup setup, Placement placement)
     : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
@@ -141,6 +187,12 @@ v1::SessionPeers Session::peers() const {
 }
 
 void Session::request_frames(std::uint32_t count) { requested_ += count; }
+
+std::uint64_t Session::set_camera(const core::Camera& camera) {
+    setup_.camera = camera;
+    if (!setup_.request.continuous()) requested_ = std::max<std::uint64_t>(requested_, 1);
+    return next_frame_;
+}
 
 bool Session::wants_frame() const {
     if (state_ != v1::SESSION_STATE_RUNNING) return false;

@@ -51,6 +51,12 @@ struct Published {
     std::shared_ptr<const transport::FrameMessage> image;
 };
 
+// `camera` moved as `request` says (its set fields, then its orbit deltas).
+// Throws std::invalid_argument naming the field when the result is no
+// camera: a zero zoom, a view up along the view direction, a position on
+// the focal point.
+core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& request);
+
 class Session {
 public:
     Session(std::string id, SessionSetup setup, Placement placement);
@@ -72,6 +78,10 @@ public:
 
     // Frames on demand: `count` more.
     void request_frames(std::uint32_t count);
+    // The camera of the frames planned from now on; an on-demand session
+    // renders one frame with it. Returns the first frame that shows it.
+    std::uint64_t set_camera(const core::Camera& camera);
+    const core::Camera& camera() const { return setup_.camera; }
     // Whether the next frame may be sent now.
     bool wants_frame() const;
     // Plans the next frame; per agent id, its tasks.

@@ -1,0 +1,91 @@
+// The public API's route table: every method at its REST path and at
+// `POST /tessera.v1.<Service>/<Method>` (the Connect protocol's unary JSON
+// form), one handler for both. A request's JSON body, path parameters and
+// query parameters fill the method's request message (the protobuf JSON
+// mapping, unknown fields rejected with the field named); the handler sends
+// control messages to the control loop and its response message goes back
+// as JSON, or, for a frame's REST form, as the image itself.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tessera/server/http_control.hpp"
+
+namespace tessera::server {
+
+struct HttpRequest {
+    std::string method;  // GET, POST, PUT, DELETE, ...
+    std::string target;  // path and query: "/v1/sessions/s1/frame.png?after=3"
+    std::string body;
+};
+
+struct HttpResponse {
+    int status = 200;
+    std::string content_type = "application/json";
+    std::vector<std::pair<std::string, std::string>> headers;
+    std::string body;
+};
+
+// Who asks. Carries the caller's identity once the API has applications.
+struct RequestContext {
+    std::string peer;  // "127.0.0.1:51234"
+};
+
+// One row of the table: a REST method and path ("{id}" a parameter), the
+// rpc it serves ("tessera.v1.Sessions/GetSession"; empty for the plain
+// HTTP endpoints /healthz and /metrics), the status of success.
+struct Route {
+    std::string method;
+    std::string path;
+    std::string rpc;
+    int status = 200;
+};
+
+// Responses by HTTP status, for /metrics; the server counts, the routes read.
+class HttpCounters {
+public:
+    void count(int status);
+    std::map<int, std::uint64_t> by_status() const;
+
+private:
+    mutable std::mutex mutex_;
+    std::map<int, std::uint64_t> counts_;
+};
+
+struct RoutesOptions {
+    std::string control_endpoint;
+    // Where `config` names resolve (NAME.eqc) and `scene` names
+    // (scenes/NAME.json).
+    std::filesystem::path configs;
+    std::chrono::milliseconds control_timeout{10000};
+};
+
+class Routes {
+public:
+    Routes(RoutesOptions options, const HttpCounters& counters);
+    ~Routes();
+    Routes(const Routes&) = delete;
+    Routes& operator=(const Routes&) = delete;
+
+    // Never throws: every failure is an error response.
+    HttpResponse handle(const HttpRequest& request, const RequestContext& context) const;
+
+    const std::vector<Route>& table() const;
+
+    // Ends the calls waiting on the control loop and every later one
+    // (unavailable): the server is stopping.
+    void shutdown();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::server

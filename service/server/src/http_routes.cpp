@@ -1,0 +1,656 @@
+#include "tessera/server/http_routes.hpp"
+
+#include <fmt/format.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+
+#include "tessera/server/api_error.hpp"
+#include "tessera/server/protocol.hpp"
+#include "tessera/v1/service.pb.h"
+
+namespace tessera::server {
+namespace v1 = tessera::v1;
+namespace pb = google::protobuf;
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void HttpCounters::count(int status) {
+    std::lock_guard lock(mutex_);
+    ++counts_[status];
+}
+
+std::map<int, std::uint64_t> HttpCounters::by_status() const {
+    std::lock_guard lock(mutex_);
+    return counts_;
+}
+
+namespace {
+
+// A frame request waits this long for a frame unless it says otherwise.
+constexpr std::uint32_t default_frame_wait_ms = 10000;
+
+using Reply = std::unique_ptr<pb::Message>;
+
+struct Target {
+    std::string path;
+    std::vector<std::pair<std::string, std::string>> query;
+};
+
+int hex_value(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+std::string percent_decoded(std::string_view text, bool plus_is_space) {
+    std::string out;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        if (text[i] == '%' && i + 2 < text.size() && hex_value(text[i + 1]) >= 0 &&
+            hex_value(text[i + 2]) >= 0) {
+            out += char(hex_value(text[i + 1]) * 16 + hex_value(text[i + 2]));
+            i += 2;
+        } else if (text[i] == '%') {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("target: a '%' at {} not followed by two hex digits", i));
+        } else {
+            out += plus_is_space && text[i] == '+' ? ' ' : text[i];
+        }
+    }
+    return out;
+}
+
+Target parse_target(const std::string& target) {
+    Target out;
+    const auto question = target.find('?');
+    out.path = percent_decoded(std::string_view(target).substr(0, question), false);
+    if (question == std::string::npos) return out;
+    std::string_view rest = std::string_view(target).substr(question + 1);
+    while (!rest.empty()) {
+        const auto amp = rest.find('&');
+        const std::string_view pair = rest.substr(0, amp);
+        if (!pair.empty()) {
+            const auto eq = pair.find('=');
+            out.query.emplace_back(
+                percent_decoded(pair.substr(0, eq), true),
+                eq == std::string_view::npos ? std::string() : percent_decoded(pair.substr(eq + 1), true));
+        }
+        if (amp == std::string_view::npos) break;
+        rest.remove_prefix(amp + 1);
+    }
+    return out;
+}
+
+std::vector<std::string> segments(const std::string& path) {
+    std::vector<std::string> out;
+    std::size_t start = 1;
+    while (start <= path.size()) {
+        const auto slash = path.find('/', start);
+        out.push_back(path.substr(start, slash == std::string::npos ? std::string::npos
+                                                                    : slash - start));
+        if (slash == std::string::npos) break;
+        start = slash + 1;
+    }
+    return out;
+}
+
+// The path's parameters when it matches `pattern`.
+std::optional<std::map<std::string, std::string>> match(const std::string& pattern,
+                                                        const std::string& path) {
+    if (path.empty() || path[0] != '/') return std::nullopt;
+    const auto want = segments(pattern);
+    const auto got = segments(path);
+    if (want.size() != got.size()) return std::nullopt;
+    std::map<std::string, std::string> params;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+        if (want[i].size() > 2 && want[i].front() == '{' && want[i].back() == '}') {
+            if (got[i].empty()) return std::nullopt;
+            params[want[i].substr(1, want[i].size() - 2)] = got[i];
+        } else if (want[i] != got[i]) {
+            return std::nullopt;
+        }
+    }
+    return params;
+}
+
+const pb::FieldDescriptor* field_named(const pb::Descriptor* type, const std::string& name) {
+    if (const auto* f = type->FindFieldByName(name)) return f;
+    for (int i = 0; i < type->field_count(); ++i) {
+        if (type->field(i)->json_name() == name) return type->field(i);
+    }
+    return nullptr;
+}
+
+// Unknown fields named with their path ("position.w"), before protobuf's
+// parser, whose message does not name the path.
+void check_fields(const json& value, const pb::Descriptor* type, const std::string& path) {
+    if (!value.is_object()) return;  // protobuf's parser names the wrong type
+    for (const auto& [key, item] : value.items()) {
+        const std::string where = path.empty() ? key : path + "." + key;
+        const auto* field = field_named(type, key);
+        if (!field) {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("{}: unknown field of {}", where, type->name()), where);
+        }
+        if (field->type() != pb::FieldDescriptor::TYPE_MESSAGE || field->is_map()) continue;
+        if (field->is_repeated() && item.is_array()) {
+            for (std::size_t i = 0; i < item.size(); ++i) {
+                check_fields(item[i], field->message_type(), fmt::format("{}[{}]", where, i));
+            }
+        } else {
+            check_fields(item, field->message_type(), where);
+        }
+    }
+}
+
+// The leading field name of one of protobuf's parse errors, when it names
+// one of the request's fields.
+std::string field_of(const std::string& error, const pb::Descriptor* type) {
+    static const std::regex name(R"(([A-Za-z_][A-Za-z0-9_]*))");
+    std::smatch m;
+    for (auto it = std::sregex_iterator(error.begin(), error.end(), name);
+         it != std::sregex_iterator(); ++it) {
+        if (const auto* field = field_named(type, it->str())) return field->name();
+    }
+    return {};
+}
+
+// The request message of a call: the JSON body, then the path's and the
+// query's parameters, each a field of the message.
+void fill_request(pb::Message& request, const std::string& body,
+                  const std::map<std::string, std::string>& params,
+                  const std::vector<std::pair<std::string, std::string>>& query) {
+    const pb::Descriptor* type = request.GetDescriptor();
+    json fields = json::object();
+    if (body.find_first_not_of(" \t\r\n") != std::string::npos) {
+        try {
+            fields = json::parse(body);
+        } catch (const json::parse_error& e) {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("body: not JSON: {}", e.what()));
+        }
+        if (!fields.is_object()) {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("body: a JSON {}, expected an object", fields.type_name()));
+        }
+    }
+    check_fields(fields, type, "");
+    auto set = [&](const std::string& key, const std::string& text, const char* where) {
+        const auto* field = field_named(type, key);
+        if (!field || field->is_repeated() || field->type() == pb::FieldDescriptor::TYPE_MESSAGE) {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("{}: unknown {} parameter of {}", key, where, type->name()),
+                           key);
+        }
+        if (field->type() == pb::FieldDescriptor::TYPE_BOOL && (text == "true" || text == "false")) {
+            fields[field->name()] = text == "true";
+        } else {
+            // Protobuf's JSON mapping takes numbers as strings too.
+            fields[field->name()] = text;
+        }
+    };
+    for (const auto& [key, text] : query) set(key, text, "query");
+    for (const auto& [key, text] : params) set(key, text, "path");
+    pb::util::JsonParseOptions options;
+    options.ignore_unknown_fields = false;
+    const auto status = pb::util::JsonStringToMessage(fields.dump(), &request, options);
+    if (!status.ok()) {
+        const std::string message(status.message());
+        throw ApiError(ApiCode::invalid_argument, fmt::format("{}: {}", type->name(), message),
+                       field_of(message, type));
+    }
+}
+
+std::string to_json(const pb::Message& message) {
+    pb::util::JsonPrintOptions options;
+    options.always_print_primitive_fields = true;
+    options.preserve_proto_field_names = true;
+    std::string out;
+    const auto status = pb::util::MessageToJsonString(message, &out, options);
+    if (!status.ok()) {
+        throw ApiError(ApiCode::internal,
+                       fmt::format("{}: cannot print as JSON: {}", message.GetTypeName(),
+                                   std::string(status.message())));
+    }
+    return out;
+}
+
+std::string state_name(v1::SessionState state) {
+    switch (state) {
+        case v1::SESSION_STATE_STARTING:
+            return "starting";
+        case v1::SESSION_STATE_RUNNING:
+            return "running";
+        case v1::SESSION_STATE_FAILED:
+            return "failed";
+        case v1::SESSION_STATE_CLOSED:
+            return "closed";
+        default:
+            return "unspecified";
+    }
+}
+
+v1::Session to_api(const v1::SessionInfo& info) {
+    v1::Session out;
+    out.set_id(info.session_id());
+    out.set_state(state_name(info.state()));
+    out.set_error(info.error());
+    out.set_frames_done(info.frames_done());
+    out.set_latency(info.latency());
+    for (const auto& agent : info.agents()) out.add_nodes(agent);
+    out.set_frames_per_second(info.frames_per_second());
+    return out;
+}
+
+std::string backend_name(v1::PipeBackend backend) {
+    std::string name = v1::PipeBackend_Name(backend);
+    const std::string prefix = "PIPE_BACKEND_";
+    if (name.rfind(prefix, 0) == 0) name = name.substr(prefix.size());
+    for (auto& c : name) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return name;
+}
+
+std::string read_file(const fs::path& file, const std::string& field) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) {
+        throw ApiError(ApiCode::internal, fmt::format("{}: cannot read {}", field, file.string()));
+    }
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// A sample's file under `folder`: names are plain words, never paths.
+fs::path sample(const fs::path& folder, std::string name, const std::string& extension,
+                const std::string& field, const char* kind) {
+    if (name.size() > extension.size() &&
+        name.compare(name.size() - extension.size(), extension.size(), extension) == 0) {
+        name.resize(name.size() - extension.size());
+    }
+    static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]*)");
+    if (!std::regex_match(name, plain) || name.find("..") != std::string::npos) {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("{} \"{}\": expected the name of a sample {}", field, name, kind),
+                       field);
+    }
+    const fs::path file = folder / (name + extension);
+    if (!fs::is_regular_file(file)) {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("{} \"{}\": no sample {} {} in {}", field, name, kind,
+                                   name + extension, folder.string()),
+                       field);
+    }
+    return file;
+}
+
+}  // namespace
+
+struct Routes::Impl {
+    RoutesOptions options;
+    const HttpCounters& counters;
+    ControlChannel control;
+
+    struct Method {
+        const pb::Message* prototype;  // the request type
+        std::function<Reply(const RequestContext&, const pb::Message&)> call;
+    };
+    std::map<std::string, Method> methods;  // by rpc
+    // REST routes of the plain endpoints: their own responses.
+    std::map<std::string, std::function<HttpResponse(const RequestContext&)>> plain;  // by path
+    std::vector<Route> table;
+
+    Impl(RoutesOptions o, const HttpCounters& c)
+        : options(std::move(o)), counters(c), control(options.control_endpoint) {
+        plain["/healthz"] = [this](const RequestContext&) { return healthz(); };
+        plain["/metrics"] = [this](const RequestContext&) { return metrics(); };
+        table = {
+            {"GET", "/healthz", "", 200},
+            {"GET", "/metrics", "", 200},
+            {"GET", "/v1/nodes", "tessera.v1.Nodes/ListNodes", 200},
+            {"POST", "/v1/sessions", "tessera.v1.Sessions/CreateSession", 201},
+            {"GET", "/v1/sessions", "tessera.v1.Sessions/ListSessions", 200},
+            {"GET", "/v1/sessions/{id}", "tessera.v1.Sessions/GetSession", 200},
+            {"DELETE", "/v1/sessions/{id}", "tessera.v1.Sessions/DeleteSession", 200},
+            {"PUT", "/v1/sessions/{id}/camera", "tessera.v1.Sessions/SetCamera", 200},
+            {"GET", "/v1/sessions/{id}/frame.png", "tessera.v1.Sessions/GetFrame", 200},
+            {"GET", "/v1/sessions/{id}/frame.jpg", "tessera.v1.Sessions/GetFrame", 200},
+            {"GET", "/v1/sessions/{id}/stats", "tessera.v1.Sessions/GetStats", 200},
+        };
+        add<v1::ListNodesRequest>("tessera.v1.Nodes/ListNodes", &Impl::list_nodes);
+        add<v1::CreateSessionRequest>("tessera.v1.Sessions/CreateSession", &Impl::create_session);
+        add<v1::ListSessionsRequest>("tessera.v1.Sessions/ListSessions", &Impl::list_sessions);
+        add<v1::GetSessionRequest>("tessera.v1.Sessions/GetSession", &Impl::get_session);
+        add<v1::DeleteSessionRequest>("tessera.v1.Sessions/DeleteSession", &Impl::delete_session);
+        add<v1::SetCameraRequest>("tessera.v1.Sessions/SetCamera", &Impl::set_camera);
+        add<v1::GetFrameRequest>("tessera.v1.Sessions/GetFrame", &Impl::get_frame);
+        add<v1::GetStatsRequest>("tessera.v1.Sessions/GetStats", &Impl::get_stats);
+    }
+
+    template <typename Request, typename Response>
+    void add(const std::string& rpc, Response (Impl::*handler)(const RequestContext&,
+                                                               const Request&) const) {
+        methods[rpc] = {&Request::default_instance(),
+                        [this, handler](const RequestContext& context, const pb::Message& request) {
+                            return Reply(std::make_unique<Response>(
+                                (this->*handler)(context, static_cast<const Request&>(request))));
+                        }};
+    }
+
+    ControlReply call(const std::function<void(v1::AgentMessage&)>& fill,
+                      std::chrono::milliseconds timeout) const {
+        v1::AgentMessage message;
+        fill(message);
+        return control.call(std::move(message), timeout);
+    }
+
+    std::vector<v1::SessionInfo> sessions(bool history) const {
+        const auto reply = call(
+            [&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
+            options.control_timeout);
+        const auto& list = reply.message.sessions_reply().sessions();
+        return {list.begin(), list.end()};
+    }
+
+    v1::SessionInfo session(const std::string& id, bool history) const {
+        for (auto& info : sessions(history)) {
+            if (info.session_id() == id) return info;
+        }
+        throw ApiError(ApiCode::not_found, fmt::format("no session '{}'", id), "id");
+    }
+
+    // ---- the methods -------------------------------------------------------
+
+    v1::ListNodesResponse list_nodes(const RequestContext&, const v1::ListNodesRequest&) const {
+        const auto reply = call([](v1::AgentMessage& m) { m.mutable_status_request(); },
+                                options.control_timeout);
+        v1::ListNodesResponse out;
+        for (const auto& agent : reply.message.status_reply().agents()) {
+            auto* node = out.add_nodes();
+            node->set_id(agent.agent_id());
+            node->set_name(agent.name());
+            node->set_host(agent.host());
+            node->set_state(agent.state() == v1::AGENT_STATE_ALIVE ? "alive" : "lost");
+            node->set_last_seen_ms_ago(agent.last_seen_ms_ago());
+            for (const auto& pipe : agent.pipes()) {
+                auto* p = node->add_pipes();
+                p->set_index(pipe.capability().index());
+                p->set_backend(backend_name(pipe.capability().backend()));
+                p->set_gl_renderer(pipe.capability().gl_renderer());
+                p->set_state(pipe.holder().empty() ? "free" : "busy");
+                p->set_holder(pipe.holder());
+            }
+        }
+        return out;
+    }
+
+    v1::Session create_session(const RequestContext&, const v1::CreateSessionRequest& r) const {
+        v1::AgentMessage message;
+        auto* open = message.mutable_open_session();
+        if (r.config().empty() == r.config_text().empty()) {
+            throw ApiError(ApiCode::invalid_argument,
+                           "config, config_text: expected exactly one of the two", "config");
+        }
+        if (r.scene().empty() == r.scene_inline().empty()) {
+            throw ApiError(ApiCode::invalid_argument,
+                           "scene, scene_inline: expected exactly one of the two", "scene");
+        }
+        const fs::path scenes = options.configs / "scenes";
+        if (!r.config().empty()) {
+            const auto file = sample(options.configs, r.config(), ".eqc", "config", "config");
+            open->set_config_name(file.filename().string());
+            open->set_config_text(read_file(file, "config"));
+        } else {
+            open->set_config_name("config_text");
+            open->set_config_text(r.config_text());
+        }
+        if (!r.scene().empty()) {
+            const auto file = sample(scenes, r.scene(), ".json", "scene", "scene");
+            open->set_scene_name(file.filename().string());
+            open->set_scene_json(read_file(file, "scene"));
+        } else {
+            open->set_scene_name("scene_inline");
+            open->set_scene_json(r.scene_inline());
+        }
+        // Inline scenes' relative data paths resolve where the samples' do.
+        open->set_scene_directory(scenes.string());
+        open->set_camera_preset(r.camera());
+        open->set_width(r.width());
+        open->set_height(r.height());
+        open->set_color_codec(r.codec());
+        if (r.has_latency()) open->set_latency(r.latency());
+        open->set_continuous(r.continuous());
+        const auto reply = control.call(std::move(message), options.control_timeout);
+        return to_api(session(reply.message.session_opened().session_id(), false));
+    }
+
+    v1::ListSessionsResponse list_sessions(const RequestContext&,
+                                           const v1::ListSessionsRequest&) const {
+        v1::ListSessionsResponse out;
+        for (const auto& info : sessions(false)) *out.add_sessions() = to_api(info);
+        return out;
+    }
+
+    v1::Session get_session(const RequestContext&, const v1::GetSessionRequest& r) const {
+        return to_api(session(r.id(), false));
+    }
+
+    v1::Session delete_session(const RequestContext&, const v1::DeleteSessionRequest& r) const {
+        const auto reply = call(
+            [&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
+            options.control_timeout);
+        const auto& list = reply.message.sessions_reply().sessions();
+        if (list.empty()) throw ApiError(ApiCode::internal, "close: no session in the reply");
+        return to_api(list[0]);
+    }
+
+    v1::SetCameraResponse set_camera(const RequestContext&, const v1::SetCameraRequest& r) const {
+        const auto reply = call(
+            [&](v1::AgentMessage& m) {
+                auto* set = m.mutable_set_camera();
+                set->set_session_id(r.id());
+                if (r.has_position()) *set->mutable_position() = r.position();
+                if (r.has_focal_point()) *set->mutable_focal_point() = r.focal_point();
+                if (r.has_view_up()) *set->mutable_view_up() = r.view_up();
+                set->set_azimuth(r.azimuth());
+                set->set_elevation(r.elevation());
+                if (r.has_zoom()) set->set_zoom(r.zoom());
+            },
+            options.control_timeout);
+        const auto& set = reply.message.camera_set();
+        v1::SetCameraResponse out;
+        out.set_id(set.session_id());
+        *out.mutable_camera() = set.camera();
+        out.set_frame(set.frame());
+        return out;
+    }
+
+    v1::GetFrameResponse get_frame(const RequestContext&, const v1::GetFrameRequest& r) const {
+        const std::uint32_t wait = r.timeout_ms() == 0 ? default_frame_wait_ms : r.timeout_ms();
+        const auto reply = call(
+            [&](v1::AgentMessage& m) {
+                auto* request = m.mutable_frame_request();
+                request->set_session_id(r.id());
+                if (r.has_after()) request->set_after(r.after());
+                request->set_timeout_ms(wait);
+                request->set_format(r.format());
+                request->set_quality(r.quality());
+            },
+            options.control_timeout + std::chrono::milliseconds(wait));
+        if (reply.parts.size() != 1) {
+            throw ApiError(ApiCode::internal,
+                           fmt::format("frame: {} parts after the reply, expected 1",
+                                       reply.parts.size()));
+        }
+        const auto& frame = reply.message.frame_reply();
+        v1::GetFrameResponse out;
+        out.set_id(frame.session_id());
+        out.set_frame(frame.frame());
+        out.set_width(frame.width());
+        out.set_height(frame.height());
+        out.set_content_type(r.format() == "jpeg" ? "image/jpeg" : "image/png");
+        out.set_image(reply.parts.front());
+        return out;
+    }
+
+    v1::SessionStats get_stats(const RequestContext&, const v1::GetStatsRequest& r) const {
+        const auto info = session(r.id(), true);
+        v1::SessionStats out;
+        out.set_id(info.session_id());
+        out.set_frames_done(info.frames_done());
+        out.set_frames_per_second(info.frames_per_second());
+        for (const auto& frame : info.history()) *out.add_frames() = frame;
+        return out;
+    }
+
+    // ---- plain endpoints ---------------------------------------------------
+
+    HttpResponse healthz() const {
+        // Serving means the control loop answers, not only this thread.
+        call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+        return {200, "application/json", {}, R"({"status":"serving"})"};
+    }
+
+    HttpResponse metrics() const {
+        const auto status = call([](v1::AgentMessage& m) { m.mutable_status_request(); },
+                                 options.control_timeout);
+        const auto list = sessions(false);
+        std::map<std::string, int> by_state{
+            {"starting", 0}, {"running", 0}, {"failed", 0}, {"closed", 0}};
+        std::uint64_t frames = 0;
+        std::string text;
+        text += "# HELP tessera_sessions Sessions by state.\n# TYPE tessera_sessions gauge\n";
+        for (const auto& info : list) {
+            ++by_state[state_name(info.state())];
+            frames += info.frames_done();
+        }
+        for (const auto& [state, n] : by_state) {
+            text += fmt::format("tessera_sessions{{state=\"{}\"}} {}\n", state, n);
+        }
+        text +=
+            "# HELP tessera_frames_done_total Frames every render client reported done.\n"
+            "# TYPE tessera_frames_done_total counter\n";
+        text += fmt::format("tessera_frames_done_total {}\n", frames);
+        text +=
+            "# HELP tessera_frame_seconds Each session's last frame, from issue to its last "
+            "report.\n# TYPE tessera_frame_seconds gauge\n";
+        for (const auto& info : list) {
+            if (!info.has_last_frame()) continue;
+            text += fmt::format("tessera_frame_seconds{{session=\"{}\"}} {}\n", info.session_id(),
+                                info.last_frame().seconds());
+        }
+        int busy = 0, free = 0;
+        for (const auto& agent : status.message.status_reply().agents()) {
+            if (agent.state() != v1::AGENT_STATE_ALIVE) continue;
+            for (const auto& pipe : agent.pipes()) (pipe.holder().empty() ? free : busy) += 1;
+        }
+        text += "# HELP tessera_pipes Pipes of alive nodes.\n# TYPE tessera_pipes gauge\n";
+        text += fmt::format("tessera_pipes{{state=\"busy\"}} {}\ntessera_pipes{{state=\"free\"}} {}\n",
+                            busy, free);
+        text +=
+            "# HELP tessera_http_requests_total HTTP responses by status.\n"
+            "# TYPE tessera_http_requests_total counter\n";
+        for (const auto& [code, n] : counters.by_status()) {
+            text += fmt::format("tessera_http_requests_total{{code=\"{}\"}} {}\n", code, n);
+        }
+        return {200, "text/plain; version=0.0.4", {}, text};
+    }
+
+    // ---- dispatch ----------------------------------------------------------
+
+    HttpResponse respond(const Route& route, const std::string& rpc,
+                         const std::map<std::string, std::string>& params, const Target& target,
+                         const HttpRequest& request, const RequestContext& context,
+                         bool rest) const {
+        if (route.rpc.empty()) return plain.at(route.path)(context);
+        const Method& method = methods.at(rpc);
+        std::unique_ptr<pb::Message> message(method.prototype->New());
+        auto fixed = params;
+        // The REST form names a frame's format in the path.
+        if (rest && route.path.ends_with("/frame.png")) fixed["format"] = "png";
+        if (rest && route.path.ends_with("/frame.jpg")) fixed["format"] = "jpeg";
+        fill_request(*message, request.body, fixed, target.query);
+        const Reply reply = method.call(context, *message);
+        if (rest) {
+            if (const auto* frame = dynamic_cast<const v1::GetFrameResponse*>(reply.get())) {
+                return {route.status,
+                        frame->content_type(),
+                        {{"Tessera-Frame", std::to_string(frame->frame())},
+                         {"Cache-Control", "no-store"}},
+                        frame->image()};
+            }
+        }
+        // The Connect protocol answers success with 200 only.
+        return {rest ? route.status : 200, "application/json", {}, to_json(*reply)};
+    }
+
+    HttpResponse dispatch(const HttpRequest& request, const RequestContext& context) const {
+        const Target target = parse_target(request.target);
+        std::vector<std::string> allowed;
+        for (const auto& route : table) {
+            const auto params = match(route.path, target.path);
+            if (!params) continue;
+            if (route.method != request.method) {
+                allowed.push_back(route.method);
+                continue;
+            }
+            return respond(route, route.rpc, *params, target, request, context, true);
+        }
+        const std::string prefix = "/tessera.v1.";
+        if (target.path.rfind(prefix, 0) == 0) {
+            const std::string rpc = target.path.substr(1);
+            if (methods.count(rpc)) {
+                if (request.method != "POST") {
+                    throw ApiError(ApiCode::unimplemented, 405,
+                                   fmt::format("{} {}: expected POST", request.method, target.path));
+                }
+                if (!target.query.empty()) {
+                    throw ApiError(ApiCode::invalid_argument,
+                                   fmt::format("{}: the Connect form takes no query parameters",
+                                               target.path));
+                }
+                const Route connect{"POST", target.path, rpc, 200};
+                return respond(connect, rpc, {}, target, request, context, false);
+            }
+        }
+        if (!allowed.empty()) {
+            std::string list;
+            for (const auto& m : allowed) list += (list.empty() ? "" : ", ") + m;
+            HttpResponse response = error(ApiError(
+                ApiCode::unimplemented, 405,
+                fmt::format("{} {}: expected {}", request.method, target.path, list)));
+            response.headers.emplace_back("Allow", list);
+            return response;
+        }
+        throw ApiError(ApiCode::not_found, fmt::format("no route {} {}", request.method, target.path));
+    }
+
+    static HttpResponse error(const ApiError& e) {
+        const auto response = to_error_response(e);
+        return {response.status, "application/json", {}, response.body};
+    }
+};
+
+Routes::Routes(RoutesOptions options, const HttpCounters& counters)
+    : impl_(std::make_unique<Impl>(std::move(options), counters)) {}
+
+Routes::~Routes() = default;
+
+const std::vector<Route>& Routes::table() const { return impl_->table; }
+
+void Routes::shutdown() { impl_->control.shutdown(); }
+
+HttpResponse Routes::handle(const HttpRequest& request, const RequestContext& context) const {
+    try {
+        return impl_->dispatch(request, context);
+    } catch (...) {
+        const auto response = to_error_response(std::current_exception());
+        return {response.status, "application/json", {}, response.body};
+    }
+}
+
+}  // namespace tessera::server

@@ -1,0 +1,379 @@
+#include "tessera/server/http_routes.hpp"
+
+#include <gmock/gmock.h>
+#include <google/protobuf/descriptor.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <thread>
+#include <zmq.hpp>
+
+#include "tessera/server/control_server.hpp"
+#include "tessera/server/protocol.hpp"
+#include "tessera/v1/service.pb.h"
+
+namespace tessera::server {
+namespace {
+
+namespace v1 = tessera::v1;
+using json = nlohmann::json;
+using std::chrono::milliseconds;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+// A real control loop on its own thread, stopped and joined with the test.
+// Agents stay alive for the whole test without heartbeats.
+class Serving {
+public:
+    Serving() : server_(options()) {
+        thread_ = std::thread([this] { server_.run([this] { return !stop_.load(); }); });
+    }
+    ~Serving() {
+        stop_.store(true);
+        thread_.join();
+    }
+    const std::string& endpoint() const { return server_.endpoint(); }
+
+private:
+    static ControlServerOptions options() {
+        ControlServerOptions o;
+        o.heartbeat_timeout = milliseconds(600000);
+        return o;
+    }
+    ControlServer server_;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;
+};
+
+// An agent of one pipe, registered by hand; it never starts what it is sent,
+// so its sessions stay starting.
+class Agent {
+public:
+    explicit Agent(const std::string& endpoint) {
+        socket_.set(zmq::sockopt::linger, 0);
+        socket_.connect(endpoint);
+        auto message = envelope();
+        message.mutable_registration()->set_name("vm1");
+        message.mutable_registration()->set_host("vm");
+        message.mutable_registration()->add_pipes()->set_index(0);
+        socket_.send(zmq::buffer(encode(message)));
+        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+        // Far beyond a loopback round trip.
+        EXPECT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1);
+    }
+
+private:
+    zmq::context_t context_{1};
+    zmq::socket_t socket_{context_, zmq::socket_type::dealer};
+};
+
+class HttpRoutesTest : public ::testing::Test {
+protected:
+    HttpRoutesTest() : routes_(options(serving_.endpoint()), counters_) {}
+
+    static RoutesOptions options(const std::string& endpoint) {
+        RoutesOptions o;
+        o.control_endpoint = endpoint;
+        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+        o.control_timeout = milliseconds(5000);
+        return o;
+    }
+
+    HttpResponse call(const std::string& method, const std::string& target,
+                      const std::string& body = {}) {
+        return routes_.handle({method, target, body}, {"127.0.0.1:1"});
+    }
+
+    Serving serving_;
+    HttpCounters counters_;
+    Routes routes_;
+};
+
+const std::string sphere_on_one_window = R"({"config":"1-window","scene":"sphere"})";
+
+TEST_F(HttpRoutesTest, EveryRpcOfTheServicesHasARestPathAndEveryRouteAnRpcOfThem) {
+    const auto* pool = google::protobuf::DescriptorPool::generated_pool();
+    std::set<std::string> served;
+    for (const auto& route : routes_.table()) {
+        if (route.rpc.empty()) {
+            EXPECT_THAT(route.path, ::testing::AnyOf("/healthz", "/metrics"));
+            continue;
+        }
+        const auto slash = route.rpc.find('/');
+        ASSERT_NE(slash, std::string::npos) << route.rpc;
+        const auto* service = pool->FindServiceByName(route.rpc.substr(0, slash));
+        ASSERT_NE(service, nullptr) << route.rpc;
+        EXPECT_NE(service->FindMethodByName(route.rpc.substr(slash + 1)), nullptr) << route.rpc;
+        served.insert(route.rpc);
+    }
+    for (const char* name : {"tessera.v1.Nodes", "tessera.v1.Sessions"}) {
+        const auto* service = pool->FindServiceByName(name);
+        ASSERT_NE(service, nullptr);
+        for (int m = 0; m < service->method_count(); ++m) {
+            EXPECT_TRUE(served.count(std::string(name) + "/" + service->method(m)->name()))
+                << service->method(m)->name();
+        }
+    }
+}
+
+// The paths and methods of api/openapi.yaml: paths two spaces in under
+// `paths:`, their methods four.
+std::set<std::pair<std::string, std::string>> openapi_routes() {
+    std::ifstream in(std::filesystem::path(TESSERA_SOURCE_DIR) / "api/openapi.yaml");
+    EXPECT_TRUE(in) << "api/openapi.yaml";
+    std::set<std::pair<std::string, std::string>> routes;
+    static const std::regex path(R"(^  (/[^:]*):\s*$)");
+    static const std::regex method(R"(^    (get|put|post|delete|patch):\s*$)");
+    bool in_paths = false;
+    std::string current;
+    for (std::string line; std::getline(in, line);) {
+        if (!line.empty() && line[0] != ' ' && line[0] != '#') in_paths = line == "paths:";
+        if (!in_paths) continue;
+        std::smatch m;
+        if (std::regex_match(line, m, path)) {
+            current = m[1];
+        } else if (std::regex_match(line, m, method) && !current.empty()) {
+            std::string verb = m[1];
+            for (auto& c : verb) c = char(std::toupper(static_cast<unsigned char>(c)));
+            routes.emplace(verb, current);
+        }
+    }
+    return routes;
+}
+
+TEST_F(HttpRoutesTest, OpenApiDescribesEveryRestRouteAndNoOther) {
+    std::set<std::pair<std::string, std::string>> table;
+    for (const auto& route : routes_.table()) table.emplace(route.method, route.path);
+    EXPECT_EQ(openapi_routes(), table);
+}
+
+TEST_F(HttpRoutesTest, UnknownPathIsNotFound) {
+    const auto response = call("GET", "/v1/nope");
+    EXPECT_EQ(response.status, 404);
+    EXPECT_EQ(response.content_type, "application/json");
+    EXPECT_EQ(response.body, R"({"code":"not_found","message":"no route GET /v1/nope"})");
+}
+
+TEST_F(HttpRoutesTest, KnownPathUnderAnotherMethodIsMethodNotAllowedWithWhatIsAllowed) {
+    const auto nodes = call("PUT", "/v1/nodes");
+    EXPECT_EQ(nodes.status, 405);
+    EXPECT_EQ(nodes.body, R"({"code":"unimplemented","message":"PUT /v1/nodes: expected GET"})");
+    const auto session = call("PATCH", "/v1/sessions/s1");
+    EXPECT_EQ(session.status, 405);
+    EXPECT_EQ(session.headers,
+              (std::vector<std::pair<std::string, std::string>>{{"Allow", "GET, DELETE"}}));
+    const auto connect = call("GET", "/tessera.v1.Nodes/ListNodes");
+    EXPECT_EQ(connect.status, 405);
+    EXPECT_EQ(connect.body,
+              R"({"code":"unimplemented","message":"GET /tessera.v1.Nodes/ListNodes: expected POST"})");
+}
+
+TEST_F(HttpRoutesTest, ConnectPathOfNoMethodIsNotFound) {
+    const auto response = call("POST", "/tessera.v1.Sessions/Explode");
+    EXPECT_EQ(response.status, 404);
+    EXPECT_EQ(response.body,
+              R"({"code":"not_found","message":"no route POST /tessera.v1.Sessions/Explode"})");
+}
+
+TEST_F(HttpRoutesTest, BodyThatIsNoJsonObjectIsInvalid) {
+    const auto broken = call("POST", "/v1/sessions", "{\"config\":");
+    EXPECT_EQ(broken.status, 400);
+    EXPECT_THAT(json::parse(broken.body)["message"].get<std::string>(),
+                StartsWith("body: not JSON: "));
+    const auto array = call("POST", "/v1/sessions", "[1, 2]");
+    EXPECT_EQ(array.status, 400);
+    EXPECT_EQ(array.body,
+              R"({"code":"invalid_argument","message":"body: a JSON array, expected an object"})");
+}
+
+TEST_F(HttpRoutesTest, UnknownFieldIsRejectedByName) {
+    const auto response =
+        call("POST", "/v1/sessions", R"({"config":"1-window","scene":"sphere","colour":"red"})");
+    EXPECT_EQ(response.status, 400);
+    EXPECT_EQ(
+        response.body,
+        R"({"code":"invalid_argument","field":"colour","message":"colour: unknown field of CreateSessionRequest"})");
+}
+
+TEST_F(HttpRoutesTest, UnknownNestedFieldIsNamedByItsPath) {
+    const auto response = call("PUT", "/v1/sessions/s1/camera", R"({"position":{"x":1,"w":2}})");
+    EXPECT_EQ(response.status, 400);
+    EXPECT_EQ(
+        response.body,
+        R"({"code":"invalid_argument","field":"position.w","message":"position.w: unknown field of Vec3"})");
+}
+
+TEST_F(HttpRoutesTest, UnknownQueryParameterIsRejectedByName) {
+    const auto response = call("GET", "/v1/sessions/s1/frame.png?afterr=3");
+    EXPECT_EQ(response.status, 400);
+    EXPECT_EQ(
+        response.body,
+        R"({"code":"invalid_argument","field":"afterr","message":"afterr: unknown query parameter of GetFrameRequest"})");
+}
+
+TEST_F(HttpRoutesTest, ValueOfTheWrongTypeNamesItsField) {
+    const auto response = call("POST", "/v1/sessions", R"({"config":"1-window","width":"wide"})");
+    EXPECT_EQ(response.status, 400);
+    const auto body = json::parse(response.body);
+    EXPECT_EQ(body["code"], "invalid_argument");
+    EXPECT_EQ(body["field"], "width");
+}
+
+TEST_F(HttpRoutesTest, JsonNamesInCamelCaseAreTheSameFields) {
+    const auto response = call("POST", "/v1/sessions", R"({"configText":"x","config":"y"})");
+    EXPECT_EQ(response.status, 400);
+    EXPECT_EQ(json::parse(response.body)["message"],
+              "config, config_text: expected exactly one of the two");
+}
+
+TEST_F(HttpRoutesTest, UnknownSessionIsNotFoundOnBothPaths) {
+    const auto rest = call("GET", "/v1/sessions/s9");
+    EXPECT_EQ(rest.status, 404);
+    EXPECT_EQ(rest.body, R"({"code":"not_found","field":"id","message":"no session 's9'"})");
+    const auto connect = call("POST", "/tessera.v1.Sessions/GetSession", R"({"id":"s9"})");
+    EXPECT_EQ(connect.status, rest.status);
+    EXPECT_EQ(connect.body, rest.body);
+    const auto frame = call("GET", "/v1/sessions/s9/frame.png");
+    EXPECT_EQ(frame.status, 404);
+    EXPECT_EQ(frame.body, R"({"code":"not_found","message":"no session 's9'"})");
+    EXPECT_EQ(call("DELETE", "/v1/sessions/s9").status, 404);
+    EXPECT_EQ(call("PUT", "/v1/sessions/s9/camera", R"({"zoom":2})").status, 404);
+}
+
+TEST_F(HttpRoutesTest, SampleNamesAreWordsNotPaths) {
+    const auto path = call("POST", "/v1/sessions", R"({"config":"../CMakeLists","scene":"sphere"})");
+    EXPECT_EQ(path.status, 400);
+    EXPECT_EQ(
+        path.body,
+        R"({"code":"invalid_argument","field":"config","message":"config \"../CMakeLists\": expected the name of a sample config"})");
+    const auto missing = call("POST", "/v1/sessions", R"({"config":"1-window","scene":"teapot"})");
+    EXPECT_EQ(missing.status, 400);
+    EXPECT_EQ(json::parse(missing.body)["field"], "scene");
+    EXPECT_THAT(json::parse(missing.body)["message"].get<std::string>(),
+                StartsWith("scene \"teapot\": no sample scene teapot.json in "));
+}
+
+TEST_F(HttpRoutesTest, ConfigTextThatDoesNotParseIsInvalidWithItsPlace) {
+    const auto response = call("POST", "/v1/sessions",
+                               R"({"config_text":"server { config { bogus } }","scene":"sphere"})");
+    EXPECT_EQ(response.status, 400);
+    EXPECT_THAT(json::parse(response.body)["message"].get<std::string>(),
+                StartsWith("config_text:1:"));
+}
+
+TEST_F(HttpRoutesTest, SessionWithoutFreePipesIsAborted) {
+    const auto response = call("POST", "/v1/sessions", sphere_on_one_window);
+    EXPECT_EQ(response.status, 409);
+    const auto body = json::parse(response.body);
+    EXPECT_EQ(body["code"], "aborted");
+    EXPECT_THAT(body["message"].get<std::string>(), HasSubstr("needs 1 pipe(s) on one agent"));
+}
+
+TEST_F(HttpRoutesTest, SessionLifeOnAnAgent) {
+    Agent agent(serving_.endpoint());
+    const auto created = call("POST", "/v1/sessions", sphere_on_one_window);
+    ASSERT_EQ(created.status, 201) << created.body;
+    const auto session = json::parse(created.body);
+    EXPECT_EQ(session["id"], "s1");
+    EXPECT_EQ(session["state"], "starting");
+    EXPECT_EQ(session["latency"], 1);
+
+    // The agent's one pipe is taken now.
+    const auto second = call("POST", "/tessera.v1.Sessions/CreateSession", sphere_on_one_window);
+    EXPECT_EQ(second.status, 409);
+    const auto nodes = json::parse(call("GET", "/v1/nodes").body);
+    ASSERT_EQ(nodes["nodes"].size(), 1u);
+    EXPECT_EQ(nodes["nodes"][0]["name"], "vm1");
+    EXPECT_EQ(nodes["nodes"][0]["state"], "alive");
+    EXPECT_EQ(nodes["nodes"][0]["pipes"][0]["state"], "busy");
+    EXPECT_EQ(nodes["nodes"][0]["pipes"][0]["holder"], "s1");
+
+    const auto listed = json::parse(call("GET", "/v1/sessions").body);
+    ASSERT_EQ(listed["sessions"].size(), 1u);
+    EXPECT_EQ(listed["sessions"][0], session);
+
+    const auto camera = call("PUT", "/v1/sessions/s1/camera", R"({"zoom":2,"azimuth":90})");
+    ASSERT_EQ(camera.status, 200) << camera.body;
+    // Frame 0 has not been planned: it is the first with this camera.
+    EXPECT_EQ(json::parse(camera.body)["frame"], "0");
+    const auto zero = call("PUT", "/v1/sessions/s1/camera", R"({"zoom":0})");
+    EXPECT_EQ(zero.status, 400);
+    EXPECT_EQ(zero.body, R"({"code":"invalid_argument","message":"zoom 0: expected a positive factor"})");
+
+    const auto stats = call("GET", "/v1/sessions/s1/stats");
+    EXPECT_EQ(stats.status, 200);
+    EXPECT_EQ(json::parse(stats.body)["frames_done"], "0");
+
+    const auto closed = call("DELETE", "/v1/sessions/s1");
+    EXPECT_EQ(closed.status, 200);
+    EXPECT_EQ(json::parse(closed.body)["state"], "closed");
+    const auto late = call("PUT", "/v1/sessions/s1/camera", R"({"zoom":2})");
+    EXPECT_EQ(late.status, 400);
+    EXPECT_EQ(late.body, R"({"code":"failed_precondition","message":"session s1 is closed"})");
+}
+
+TEST_F(HttpRoutesTest, ConnectAndRestGiveTheSameAnswer) {
+    Agent agent(serving_.endpoint());
+    ASSERT_EQ(call("POST", "/v1/sessions", sphere_on_one_window).status, 201);
+    const auto rest = call("GET", "/v1/sessions/s1");
+    const auto connect = call("POST", "/tessera.v1.Sessions/GetSession", R"({"id":"s1"})");
+    EXPECT_EQ(rest.status, 200);
+    EXPECT_EQ(connect.status, 200);
+    EXPECT_EQ(connect.body, rest.body);
+    // The same but for the time since the agent's last message.
+    auto nodes = [](const HttpResponse& response) {
+        auto body = json::parse(response.body);
+        for (auto& node : body["nodes"]) node.erase("last_seen_ms_ago");
+        return body;
+    };
+    EXPECT_EQ(nodes(call("POST", "/tessera.v1.Nodes/ListNodes", "{}")),
+              nodes(call("GET", "/v1/nodes")));
+}
+
+TEST_F(HttpRoutesTest, HealthzAnswersWhenTheControlLoopDoes) {
+    const auto response = call("GET", "/healthz");
+    EXPECT_EQ(response.status, 200);
+    EXPECT_EQ(response.body, R"({"status":"serving"})");
+}
+
+TEST_F(HttpRoutesTest, MetricsCountSessionsPipesAndResponses) {
+    Agent agent(serving_.endpoint());
+    counters_.count(200);
+    counters_.count(404);
+    counters_.count(404);
+    ASSERT_EQ(call("POST", "/v1/sessions", sphere_on_one_window).status, 201);
+    const auto response = call("GET", "/metrics");
+    EXPECT_EQ(response.status, 200);
+    EXPECT_THAT(response.content_type, StartsWith("text/plain"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_sessions{state=\"starting\"} 1\n"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_sessions{state=\"running\"} 0\n"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_frames_done_total 0\n"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_pipes{state=\"busy\"} 1\n"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_pipes{state=\"free\"} 0\n"));
+    EXPECT_THAT(response.body, HasSubstr("\ntessera_http_requests_total{code=\"404\"} 2\n"));
+    EXPECT_THAT(response.body, HasSubstr("# TYPE tessera_frame_seconds gauge\n"));
+}
+
+TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
+    // Bound, never served: calls get no reply.
+    ControlServerOptions options;
+    ControlServer silent(options);
+    HttpCounters counters;
+    RoutesOptions o;
+    o.control_endpoint = silent.endpoint();
+    o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+    o.control_timeout = milliseconds(200);
+    Routes routes(o, counters);
+    const auto response = routes.handle({"GET", "/healthz", ""}, {});
+    EXPECT_EQ(response.status, 503);
+    EXPECT_EQ(json::parse(response.body)["code"], "unavailable");
+    routes.shutdown();
+    EXPECT_EQ(routes.handle({"GET", "/v1/nodes", ""}, {}).status, 503);
+}
+
+}  // namespace
+}  // namespace tessera::server
