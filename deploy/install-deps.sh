@@ -15,6 +15,8 @@ packages=(
   xvfb xauth mricron-data
   # service <-> worker and worker <-> worker transport
   libzmq3-dev cppzmq-dev
+  # the HTTP API (Boost.Beast on Asio)
+  libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
   # deploy/fetch-data.sh

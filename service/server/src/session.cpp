@@ -97,8 +97,9 @@ core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& reque
     // The right axis after the azimuth turn: elevation tilts the view up
     // with the position so that the two stay at right angles.
     const core::Vec3 k = unit(cross(core::Vec3{-v.x, -v.y, -v.z}, out.view_up));
-    v = rotated(v, k, request.elevation());
-    out.view_up = rotated(out.view_up, k, request.elevation());
+    // Positive elevation raises the position: a turn against the right axis.
+    v = rotated(v, k, -request.elevation());
+    out.view_up = rotated(out.view_up, k, -request.elevation());
     out.position = {f.x + v.x / zoom, f.y + v.y / zoom, f.z + v.z / zoom};
     return out;
 }

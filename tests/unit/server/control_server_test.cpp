@@ -132,6 +132,37 @@ TEST(ControlServer, HeartbeatOfAnUnknownAgentAsksForARegister) {
     EXPECT_THAT(answer.refused().reason(), HasSubstr("'agent-41'"));
 }
 
+TEST(ControlServer, RequestsNamingNoSessionAreRefusedAsNotFound) {
+    Serving serving(ControlServerOptions{});
+    Peer peer(serving.endpoint());
+    auto camera = envelope();
+    camera.mutable_set_camera()->set_session_id("s7");
+    camera.mutable_set_camera()->set_azimuth(10);
+    peer.send(camera);
+    auto answer = peer.receive();
+    EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_NOT_FOUND);
+    EXPECT_EQ(answer.refused().reason(), "no session 's7'");
+    auto frame = envelope();
+    frame.mutable_frame_request()->set_session_id("s7");
+    peer.send(frame);
+    EXPECT_EQ(peer.receive().refused().code(), v1::REFUSAL_CODE_NOT_FOUND);
+}
+
+TEST(ControlServer, SessionWithoutFreePipesIsRefusedAsPipesBusy) {
+    Serving serving(ControlServerOptions{});
+    Peer peer(serving.endpoint());
+    auto open = envelope();
+    open.mutable_open_session()->set_config_name("1-window.eqc");
+    open.mutable_open_session()->set_config_text(
+        "server { config { appNode { pipe { window { channel { name \"c\" } } } } "
+        "compound { channel \"c\" } } }");
+    open.mutable_open_session()->set_scene_json(R"({"meshes":[{"shape":"sphere"}]})");
+    peer.send(open);
+    const auto answer = peer.receive();
+    EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_PIPES_BUSY) << answer.refused().reason();
+    EXPECT_THAT(answer.refused().reason(), HasSubstr("needs 1 pipe(s)"));
+}
+
 TEST(ControlServer, AnotherVersionIsRefusedWithTheReason) {
     Serving serving(ControlServerOptions{});
     Peer peer(serving.endpoint());

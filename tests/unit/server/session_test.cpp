@@ -203,5 +203,97 @@ TEST(Session, ClosedSessionRendersNoMore) {
     EXPECT_FALSE(session.wants_frame());
 }
 
+TEST(Session, NewCameraRendersOneFrameWithItOnDemand) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    // Every task's view matrix, in order.
+    auto views = [](const std::map<std::string, v1::FrameTasks>& tasks) {
+        std::vector<double> all;
+        for (const auto& [agent, t] : tasks) {
+            for (const auto& channel : t.plan().channels()) {
+                for (const auto& task : channel.tasks()) {
+                    all.insert(all.end(), task.view_matrix().begin(), task.view_matrix().end());
+                }
+            }
+        }
+        return all;
+    };
+    const auto before = views(session.issue(TimePoint{}));
+    ASSERT_FALSE(session.wants_frame());
+    const core::Camera moved{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}};
+    EXPECT_EQ(session.set_camera(moved), 1u) << "frame 0 is under way with the old camera";
+    EXPECT_TRUE(session.wants_frame());
+    const auto after = views(session.issue(TimePoint{}));
+    ASSERT_FALSE(after.empty());
+    EXPECT_NE(after, before);
+    EXPECT_FALSE(session.wants_frame()) << "one camera, one frame";
+    EXPECT_EQ(session.camera().position.x, 2.0);
+}
+
+// Camera moves are exact in these cases up to rounding of the sines and
+// cosines of right angles (1e-12 is far above double's 1e-16 but far below
+// anything visible).
+constexpr double close = 1e-12;
+
+TEST(Session, CameraAzimuthTurnsAboutTheViewUpThroughTheFocalPoint) {
+    v1::SetCamera request;
+    request.set_azimuth(90);
+    const auto moved = moved_camera(core::Camera{{1, 0, 3}, {1, 0, 0}, {0, 1, 0}}, request);
+    EXPECT_NEAR(moved.position.x, 4, close);
+    EXPECT_NEAR(moved.position.y, 0, close);
+    EXPECT_NEAR(moved.position.z, 0, close);
+    EXPECT_EQ(moved.focal_point.x, 1);
+}
+
+TEST(Session, CameraElevationTiltsThePositionAndTheViewUpTogether) {
+    v1::SetCamera request;
+    request.set_elevation(90);
+    const auto moved = moved_camera(core::Camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}}, request);
+    EXPECT_NEAR(moved.position.y, 2, close);
+    EXPECT_NEAR(moved.position.z, 0, close);
+    EXPECT_NEAR(moved.view_up.y, 0, close);
+    EXPECT_NEAR(moved.view_up.z, -1, close);
+}
+
+TEST(Session, CameraZoomDividesTheDistanceAndSetFieldsReplaceFirst) {
+    v1::SetCamera request;
+    request.set_zoom(4);
+    request.mutable_position()->set_z(8);
+    const auto moved = moved_camera(core::Camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}}, request);
+    EXPECT_NEAR(moved.position.z, 2, close);
+}
+
+TEST(Session, CameraThatIsNoCameraIsRefusedNamingTheField) {
+    const core::Camera camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
+    v1::SetCamera zero;
+    zero.set_zoom(0);
+    EXPECT_THROW(
+        {
+            try {
+                moved_camera(camera, zero);
+            } catch (const std::invalid_argument& e) {
+                EXPECT_STREQ(e.what(), "zoom 0: expected a positive factor");
+                throw;
+            }
+        },
+        std::invalid_argument);
+    v1::SetCamera along;
+    along.mutable_view_up()->set_z(1);
+    try {
+        moved_camera(camera, along);
+        ADD_FAILURE() << "a view up along the view direction";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), ::testing::StartsWith("view_up: "));
+    }
+    v1::SetCamera on_focus;
+    on_focus.mutable_position();
+    try {
+        moved_camera(camera, on_focus);
+        ADD_FAILURE() << "a position on the focal point";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), ::testing::StartsWith("position: "));
+    }
+}
+
 }  // namespace
 }  // namespace tessera::server
