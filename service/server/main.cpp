@@ -64,8 +64,9 @@ int main(int argc, char** argv) {
     app.add_option("--listen", listen,
                    "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
     std::string configs = TESSERA_CONFIGS_DIR;
-    app.add_option("--configs", configs,
-                   "where the HTTP API finds sample configs (NAME.eqc) and scenes (scenes/NAME.json)")
+    app.add_option(
+           "--configs", configs,
+           "where the HTTP API finds sample configs (NAME.eqc) and scenes (scenes/NAME.json)")
         ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     if (timeout_ms <= interval_ms) {

@@ -21,11 +21,11 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using std::chrono::milliseconds;
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using tessera::server::header;
 using tessera::server::HttpClient;
 using tessera::server::HttpResponse;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 const std::string bin = TESSERA_BIN_DIR;
 
@@ -65,7 +65,8 @@ public:
         const auto text = read_text(out);
         EXPECT_THAT(text, StartsWith("workers: tcp://127.0.0.1:"));
         const auto at = text.find(prefix);
-        if (at != std::string::npos) port_ = static_cast<unsigned short>(std::stoi(text.substr(at + prefix.size())));
+        if (at != std::string::npos)
+            port_ = static_cast<unsigned short>(std::stoi(text.substr(at + prefix.size())));
     }
     ~Server() {
         process_->signal(SIGTERM);
@@ -261,7 +262,8 @@ TEST_F(HttpApi, EveryErrorCodeWithItsBody) {
     EXPECT_EQ(unknown_frame.body, R"({"code":"not_found","message":"no session 's99'"})");
     const auto unknown_route = send("GET", "/v2/everything");
     EXPECT_EQ(unknown_route.status, 404);
-    EXPECT_EQ(unknown_route.body, R"({"code":"not_found","message":"no route GET /v2/everything"})");
+    EXPECT_EQ(unknown_route.body,
+              R"({"code":"not_found","message":"no route GET /v2/everything"})");
 
     const auto wrong_method = send("POST", "/v1/nodes", "{}");
     EXPECT_EQ(wrong_method.status, 405);
@@ -271,7 +273,8 @@ TEST_F(HttpApi, EveryErrorCodeWithItsBody) {
 
     const auto bad_json = send("POST", "/v1/sessions", R"({"config": 1-window})");
     EXPECT_EQ(bad_json.status, 400);
-    EXPECT_THAT(bad_json.body, StartsWith(R"({"code":"invalid_argument","message":"body: not JSON: )"));
+    EXPECT_THAT(bad_json.body,
+                StartsWith(R"({"code":"invalid_argument","message":"body: not JSON: )"));
     const auto unknown_field =
         send("POST", "/v1/sessions", R"({"config":"1-window","scene":"sphere","size":3})");
     EXPECT_EQ(unknown_field.status, 400);
@@ -309,8 +312,8 @@ TEST_F(HttpApi, InlineConfigAndSceneTextOpenASession) {
     body["config_text"] = read_text(fs::path(TESSERA_SOURCE_DIR) / "configs/1-window.eqc");
     const auto created = send("POST", "/v1/sessions", body.dump());
     ASSERT_EQ(created.status, 201) << created.body;
-    const auto frame =
-        send("GET", "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>() + "/frame.png");
+    const auto frame = send(
+        "GET", "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>() + "/frame.png");
     ASSERT_EQ(frame.status, 200) << frame.body;
     EXPECT_EQ(png_size(frame.body), (std::pair<std::uint32_t, std::uint32_t>{64, 48}));
 }

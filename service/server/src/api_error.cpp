@@ -64,7 +64,10 @@ int http_status(ApiCode code) {
 }
 
 ApiError::ApiError(ApiCode code, const std::string& message, std::string field)
-    : std::runtime_error(message), code_(code), status_(http_status(code)), field_(std::move(field)) {}
+    : std::runtime_error(message),
+      code_(code),
+      status_(http_status(code)),
+      field_(std::move(field)) {}
 
 ApiError::ApiError(ApiCode code, int status, const std::string& message)
     : std::runtime_error(message), code_(code), status_(status) {}

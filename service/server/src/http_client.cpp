@@ -48,7 +48,8 @@ struct HttpClient::Impl {
             throw std::runtime_error(
                 fmt::format("{}: {}: nothing within {} ms", where(), what, timeout.count()));
         }
-        if (result) throw std::runtime_error(fmt::format("{}: {}: {}", where(), what, result.message()));
+        if (result)
+            throw std::runtime_error(fmt::format("{}: {}: {}", where(), what, result.message()));
     }
 };
 
@@ -113,12 +114,12 @@ std::string HttpClient::receive_until_closed() {
         std::size_t got = 0;
         beast::error_code end;
         impl_->run("raw response", [&](auto done) {
-            impl_->stream.async_read_some(asio::buffer(chunk),
-                                          [&, done](beast::error_code ec, std::size_t n) {
-                                              got = n;
-                                              end = ec;
-                                              done(ec == asio::error::eof ? beast::error_code{} : ec);
-                                          });
+            impl_->stream.async_read_some(
+                asio::buffer(chunk), [&, done](beast::error_code ec, std::size_t n) {
+                    got = n;
+                    end = ec;
+                    done(ec == asio::error::eof ? beast::error_code{} : ec);
+                });
         });
         out.append(chunk, got);
         if (end == asio::error::eof) return out;

@@ -50,8 +50,9 @@ ControlReply ControlChannel::exchange(tessera::v1::AgentMessage message,
     socket.send(zmq::buffer(encode(message)), zmq::send_flags::none);
     zmq::pollitem_t items[] = {{socket.handle(), 0, ZMQ_POLLIN, 0}};
     if (zmq::poll(items, 1, timeout) == 0) {
-        throw ApiError(ApiCode::unavailable, fmt::format("control server '{}': no reply within {} ms",
-                                                         endpoint_, timeout.count()));
+        throw ApiError(
+            ApiCode::unavailable,
+            fmt::format("control server '{}': no reply within {} ms", endpoint_, timeout.count()));
     }
     std::vector<zmq::message_t> parts;
     if (!zmq::recv_multipart(socket, std::back_inserter(parts), zmq::recv_flags::dontwait) ||

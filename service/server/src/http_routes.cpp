@@ -76,9 +76,10 @@ Target parse_target(const std::string& target) {
         const std::string_view pair = rest.substr(0, amp);
         if (!pair.empty()) {
             const auto eq = pair.find('=');
-            out.query.emplace_back(
-                percent_decoded(pair.substr(0, eq), true),
-                eq == std::string_view::npos ? std::string() : percent_decoded(pair.substr(eq + 1), true));
+            out.query.emplace_back(percent_decoded(pair.substr(0, eq), true),
+                                   eq == std::string_view::npos
+                                       ? std::string()
+                                       : percent_decoded(pair.substr(eq + 1), true));
         }
         if (amp == std::string_view::npos) break;
         rest.remove_prefix(amp + 1);
@@ -91,8 +92,8 @@ std::vector<std::string> segments(const std::string& path) {
     std::size_t start = 1;
     while (start <= path.size()) {
         const auto slash = path.find('/', start);
-        out.push_back(path.substr(start, slash == std::string::npos ? std::string::npos
-                                                                    : slash - start));
+        out.push_back(
+            path.substr(start, slash == std::string::npos ? std::string::npos : slash - start));
         if (slash == std::string::npos) break;
         start = slash + 1;
     }
@@ -171,8 +172,7 @@ void fill_request(pb::Message& request, const std::string& body,
         try {
             fields = json::parse(body);
         } catch (const json::parse_error& e) {
-            throw ApiError(ApiCode::invalid_argument,
-                           fmt::format("body: not JSON: {}", e.what()));
+            throw ApiError(ApiCode::invalid_argument, fmt::format("body: not JSON: {}", e.what()));
         }
         if (!fields.is_object()) {
             throw ApiError(ApiCode::invalid_argument,
@@ -187,7 +187,8 @@ void fill_request(pb::Message& request, const std::string& body,
                            fmt::format("{}: unknown {} parameter of {}", key, where, type->name()),
                            key);
         }
-        if (field->type() == pb::FieldDescriptor::TYPE_BOOL && (text == "true" || text == "false")) {
+        if (field->type() == pb::FieldDescriptor::TYPE_BOOL &&
+            (text == "true" || text == "false")) {
             fields[field->name()] = text == "true";
         } else {
             // Protobuf's JSON mapping takes numbers as strings too.
@@ -274,9 +275,9 @@ fs::path sample(const fs::path& folder, std::string name, const std::string& ext
     }
     static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]*)");
     if (!std::regex_match(name, plain) || name.find("..") != std::string::npos) {
-        throw ApiError(ApiCode::invalid_argument,
-                       fmt::format("{} \"{}\": expected the name of a sample {}", field, name, kind),
-                       field);
+        throw ApiError(
+            ApiCode::invalid_argument,
+            fmt::format("{} \"{}\": expected the name of a sample {}", field, name, kind), field);
     }
     const fs::path file = folder / (name + extension);
     if (!fs::is_regular_file(file)) {
@@ -332,8 +333,8 @@ struct Routes::Impl {
     }
 
     template <typename Request, typename Response>
-    void add(const std::string& rpc, Response (Impl::*handler)(const RequestContext&,
-                                                               const Request&) const) {
+    void add(const std::string& rpc,
+             Response (Impl::*handler)(const RequestContext&, const Request&) const) {
         methods[rpc] = {&Request::default_instance(),
                         [this, handler](const RequestContext& context, const pb::Message& request) {
                             return Reply(std::make_unique<Response>(
@@ -349,9 +350,9 @@ struct Routes::Impl {
     }
 
     std::vector<v1::SessionInfo> sessions(bool history) const {
-        const auto reply = call(
-            [&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
-            options.control_timeout);
+        const auto reply =
+            call([&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
+                 options.control_timeout);
         const auto& list = reply.message.sessions_reply().sessions();
         return {list.begin(), list.end()};
     }
@@ -366,8 +367,8 @@ struct Routes::Impl {
     // ---- the methods -------------------------------------------------------
 
     v1::ListNodesResponse list_nodes(const RequestContext&, const v1::ListNodesRequest&) const {
-        const auto reply = call([](v1::AgentMessage& m) { m.mutable_status_request(); },
-                                options.control_timeout);
+        const auto reply =
+            call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
         v1::ListNodesResponse out;
         for (const auto& agent : reply.message.status_reply().agents()) {
             auto* node = out.add_nodes();
@@ -440,9 +441,9 @@ struct Routes::Impl {
     }
 
     v1::Session delete_session(const RequestContext&, const v1::DeleteSessionRequest& r) const {
-        const auto reply = call(
-            [&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
-            options.control_timeout);
+        const auto reply =
+            call([&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
+                 options.control_timeout);
         const auto& list = reply.message.sessions_reply().sessions();
         if (list.empty()) throw ApiError(ApiCode::internal, "close: no session in the reply");
         return to_api(list[0]);
@@ -482,9 +483,9 @@ struct Routes::Impl {
             },
             options.control_timeout + std::chrono::milliseconds(wait));
         if (reply.parts.size() != 1) {
-            throw ApiError(ApiCode::internal,
-                           fmt::format("frame: {} parts after the reply, expected 1",
-                                       reply.parts.size()));
+            throw ApiError(
+                ApiCode::internal,
+                fmt::format("frame: {} parts after the reply, expected 1", reply.parts.size()));
         }
         const auto& frame = reply.message.frame_reply();
         v1::GetFrameResponse out;
@@ -516,8 +517,8 @@ struct Routes::Impl {
     }
 
     HttpResponse metrics() const {
-        const auto status = call([](v1::AgentMessage& m) { m.mutable_status_request(); },
-                                 options.control_timeout);
+        const auto status =
+            call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
         const auto list = sessions(false);
         std::map<std::string, int> by_state{
             {"starting", 0}, {"running", 0}, {"failed", 0}, {"closed", 0}};
@@ -549,8 +550,8 @@ struct Routes::Impl {
             for (const auto& pipe : agent.pipes()) (pipe.holder().empty() ? free : busy) += 1;
         }
         text += "# HELP tessera_pipes Pipes of alive nodes.\n# TYPE tessera_pipes gauge\n";
-        text += fmt::format("tessera_pipes{{state=\"busy\"}} {}\ntessera_pipes{{state=\"free\"}} {}\n",
-                            busy, free);
+        text += fmt::format(
+            "tessera_pipes{{state=\"busy\"}} {}\ntessera_pipes{{state=\"free\"}} {}\n", busy, free);
         text +=
             "# HELP tessera_http_requests_total HTTP responses by status.\n"
             "# TYPE tessera_http_requests_total counter\n";
@@ -605,13 +606,14 @@ struct Routes::Impl {
             const std::string rpc = target.path.substr(1);
             if (methods.count(rpc)) {
                 if (request.method != "POST") {
-                    throw ApiError(ApiCode::unimplemented, 405,
-                                   fmt::format("{} {}: expected POST", request.method, target.path));
+                    throw ApiError(
+                        ApiCode::unimplemented, 405,
+                        fmt::format("{} {}: expected POST", request.method, target.path));
                 }
                 if (!target.query.empty()) {
-                    throw ApiError(ApiCode::invalid_argument,
-                                   fmt::format("{}: the Connect form takes no query parameters",
-                                               target.path));
+                    throw ApiError(
+                        ApiCode::invalid_argument,
+                        fmt::format("{}: the Connect form takes no query parameters", target.path));
                 }
                 const Route connect{"POST", target.path, rpc, 200};
                 return respond(connect, rpc, {}, target, request, context, false);
@@ -620,13 +622,14 @@ struct Routes::Impl {
         if (!allowed.empty()) {
             std::string list;
             for (const auto& m : allowed) list += (list.empty() ? "" : ", ") + m;
-            HttpResponse response = error(ApiError(
-                ApiCode::unimplemented, 405,
-                fmt::format("{} {}: expected {}", request.method, target.path, list)));
+            HttpResponse response = error(
+                ApiError(ApiCode::unimplemented, 405,
+                         fmt::format("{} {}: expected {}", request.method, target.path, list)));
             response.headers.emplace_back("Allow", list);
             return response;
         }
-        throw ApiError(ApiCode::not_found, fmt::format("no route {} {}", request.method, target.path));
+        throw ApiError(ApiCode::not_found,
+                       fmt::format("no route {} {}", request.method, target.path));
     }
 
     static HttpResponse error(const ApiError& e) {

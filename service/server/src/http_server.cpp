@@ -56,9 +56,9 @@ private:
             return;
         }
         if (ec == http::error::body_limit) {
-            answer(error(ApiError(ApiCode::invalid_argument, 413,
-                                  fmt::format("body: over the limit of {} bytes",
-                                              options_.body_limit))),
+            answer(error(ApiError(
+                       ApiCode::invalid_argument, 413,
+                       fmt::format("body: over the limit of {} bytes", options_.body_limit))),
                    11, false);
             return;
         }
@@ -115,9 +115,9 @@ private:
         response_.keep_alive(keep_alive);
         response_.prepare_payload();
         stream_.expires_after(options_.write_timeout);
-        http::async_write(stream_, response_,
-                          beast::bind_front_handler(&Connection::on_write, shared_from_this(),
-                                                    keep_alive));
+        http::async_write(
+            stream_, response_,
+            beast::bind_front_handler(&Connection::on_write, shared_from_this(), keep_alive));
     }
 
     void on_write(bool keep_alive, beast::error_code ec, std::size_t) {

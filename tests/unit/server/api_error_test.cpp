@@ -30,11 +30,12 @@ TEST(ApiError, CodesAnswerWithTheConnectProtocolsStatuses) {
 }
 
 TEST(ApiError, BodyNamesTheFieldWhenThereIsOne) {
-    const auto with = to_error_response(
-        ApiError(ApiCode::invalid_argument, "width: expected a number", "width"));
+    const auto with =
+        to_error_response(ApiError(ApiCode::invalid_argument, "width: expected a number", "width"));
     EXPECT_EQ(with.status, 400);
-    EXPECT_EQ(with.body,
-              R"({"code":"invalid_argument","field":"width","message":"width: expected a number"})");
+    EXPECT_EQ(
+        with.body,
+        R"({"code":"invalid_argument","field":"width","message":"width: expected a number"})");
     const auto without = to_error_response(ApiError(ApiCode::not_found, "no session 's9'"));
     EXPECT_EQ(without.status, 404);
     EXPECT_EQ(without.body, R"({"code":"not_found","message":"no session 's9'"})");

@@ -36,15 +36,16 @@ TEST(HttpClient, NoServerIsAnErrorNamingTheAddress) {
     unsigned short port = 0;
     {
         HttpCounters counters;
-        HttpServer gone({}, [](const HttpRequest&, const RequestContext&) { return HttpResponse{}; },
-                        counters);
+        HttpServer gone(
+            {}, [](const HttpRequest&, const RequestContext&) { return HttpResponse{}; }, counters);
         port = gone.port();
     }
     try {
         HttpClient client("127.0.0.1", port);
         FAIL() << "connected to a closed port";
     } catch (const std::runtime_error& e) {
-        EXPECT_THAT(e.what(), StartsWith("http://127.0.0.1:" + std::to_string(port) + ": connect: "));
+        EXPECT_THAT(e.what(),
+                    StartsWith("http://127.0.0.1:" + std::to_string(port) + ": connect: "));
     }
 }
 

@@ -168,8 +168,9 @@ TEST_F(HttpRoutesTest, KnownPathUnderAnotherMethodIsMethodNotAllowedWithWhatIsAl
               (std::vector<std::pair<std::string, std::string>>{{"Allow", "GET, DELETE"}}));
     const auto connect = call("GET", "/tessera.v1.Nodes/ListNodes");
     EXPECT_EQ(connect.status, 405);
-    EXPECT_EQ(connect.body,
-              R"({"code":"unimplemented","message":"GET /tessera.v1.Nodes/ListNodes: expected POST"})");
+    EXPECT_EQ(
+        connect.body,
+        R"({"code":"unimplemented","message":"GET /tessera.v1.Nodes/ListNodes: expected POST"})");
 }
 
 TEST_F(HttpRoutesTest, ConnectPathOfNoMethodIsNotFound) {
@@ -245,7 +246,8 @@ TEST_F(HttpRoutesTest, UnknownSessionIsNotFoundOnBothPaths) {
 }
 
 TEST_F(HttpRoutesTest, SampleNamesAreWordsNotPaths) {
-    const auto path = call("POST", "/v1/sessions", R"({"config":"../CMakeLists","scene":"sphere"})");
+    const auto path =
+        call("POST", "/v1/sessions", R"({"config":"../CMakeLists","scene":"sphere"})");
     EXPECT_EQ(path.status, 400);
     EXPECT_EQ(
         path.body,
@@ -302,7 +304,8 @@ TEST_F(HttpRoutesTest, SessionLifeOnAnAgent) {
     EXPECT_EQ(json::parse(camera.body)["frame"], "0");
     const auto zero = call("PUT", "/v1/sessions/s1/camera", R"({"zoom":0})");
     EXPECT_EQ(zero.status, 400);
-    EXPECT_EQ(zero.body, R"({"code":"invalid_argument","message":"zoom 0: expected a positive factor"})");
+    EXPECT_EQ(zero.body,
+              R"({"code":"invalid_argument","message":"zoom 0: expected a positive factor"})");
 
     const auto stats = call("GET", "/v1/sessions/s1/stats");
     EXPECT_EQ(stats.status, 200);

@@ -17,7 +17,9 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
 HttpResponse echo(const HttpRequest& request, const RequestContext& context) {
-    return {200, "text/plain", {{"Peer-Seen", context.peer.empty() ? "no" : "yes"}},
+    return {200,
+            "text/plain",
+            {{"Peer-Seen", context.peer.empty() ? "no" : "yes"}},
             request.method + " " + request.target + " " + request.body};
 }
 
@@ -37,8 +39,9 @@ TEST(HttpServer, PortTakenIsAnErrorNamingTheAddress) {
         HttpServer second(options, echo, counters);
         FAIL() << "bound a taken port";
     } catch (const std::runtime_error& e) {
-        EXPECT_THAT(e.what(), StartsWith("http: cannot listen on 127.0.0.1:" +
-                                         std::to_string(first.port()) + ": "));
+        EXPECT_THAT(
+            e.what(),
+            StartsWith("http: cannot listen on 127.0.0.1:" + std::to_string(first.port()) + ": "));
     }
 }
 
@@ -106,7 +109,8 @@ TEST(HttpServer, BytesThatAreNoHttpAreAnsweredAndTheConnectionClosed) {
     client.send_raw("HELLO THERE\r\n\r\n");
     const std::string answer = client.receive_until_closed();
     EXPECT_THAT(answer, StartsWith("HTTP/1.1 400 Bad Request\r\n"));
-    EXPECT_THAT(answer, HasSubstr(R"({"code":"invalid_argument","message":"request: not HTTP/1.1: )"));
+    EXPECT_THAT(answer,
+                HasSubstr(R"({"code":"invalid_argument","message":"request: not HTTP/1.1: )"));
     // Still serving others.
     HttpClient other("127.0.0.1", server.port());
     EXPECT_EQ(other.send("GET", "/").status, 200);
@@ -139,7 +143,8 @@ TEST(HttpServer, IdleConnectionIsClosedAfterTheReadTimeout) {
 }
 
 TEST(HttpServer, ListenTextIsAHostAndAPort) {
-    EXPECT_EQ(parse_listen("127.0.0.1:8080"), (std::pair<std::string, unsigned short>{"127.0.0.1", 8080}));
+    EXPECT_EQ(parse_listen("127.0.0.1:8080"),
+              (std::pair<std::string, unsigned short>{"127.0.0.1", 8080}));
     EXPECT_EQ(parse_listen("0.0.0.0:0"), (std::pair<std::string, unsigned short>{"0.0.0.0", 0}));
     EXPECT_EQ(parse_listen("[::1]:80"), (std::pair<std::string, unsigned short>{"::1", 80}));
     for (const char* bad : {"8080", ":8080", "host:", "host:http", "host:65536", "host:-1"}) {
