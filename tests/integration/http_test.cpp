@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/wait.h>
 
 #include <functional>
 #include <memory>
@@ -68,9 +69,15 @@ public:
         if (at != std::string::npos)
             port_ = static_cast<unsigned short>(std::stoi(text.substr(at + prefix.size())));
     }
-    ~Server() {
-        process_->signal(SIGTERM);
-        process_->wait_for_exit(milliseconds(10000));
+    ~Server() { stop(); }
+
+    // The wait status once it exited after SIGTERM, or nothing after 10 s.
+    std::optional<int> stop() {
+        if (!status_) {
+            process_->signal(SIGTERM);
+            status_ = process_->wait_for_exit(milliseconds(10000));
+        }
+        return status_;
     }
 
     unsigned short port() const { return port_; }
@@ -80,6 +87,7 @@ private:
     fs::path log_;
     std::unique_ptr<Process> process_;
     unsigned short port_ = 0;
+    std::optional<int> status_;
 };
 
 int alive_nodes(HttpClient& client) {
@@ -316,6 +324,36 @@ TEST_F(HttpApi, InlineConfigAndSceneTextOpenASession) {
         "GET", "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>() + "/frame.png");
     ASSERT_EQ(frame.status, 200) << frame.body;
     EXPECT_EQ(png_size(frame.body), (std::pair<std::uint32_t, std::uint32_t>{64, 48}));
+}
+
+TEST_F(HttpApi, SigtermEndsRequestsWaitingForAFrameAndTheServerExits) {
+    const auto created = send("POST", "/v1/sessions", sphere);
+    ASSERT_EQ(created.status, 201) << created.body;
+    const std::string path = "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>();
+    ASSERT_EQ(send("GET", path + "/frame.png").status, 200);
+    // Waits far longer than the server may take to stop.
+    std::string outcome;
+    std::thread waiting([&] {
+        try {
+            HttpClient other("127.0.0.1", server_.port());
+            outcome = std::to_string(
+                other.send("GET", path + "/frame.png?after=0&timeout_ms=60000").status);
+        } catch (const std::runtime_error& e) {
+            outcome = e.what();
+        }
+    });
+    // Long enough for the request to be waiting in the control loop on an
+    // idle machine; on a busy one the request may come after SIGTERM, which
+    // ends it the same way.
+    std::this_thread::sleep_for(milliseconds(300));
+    const auto status = server_.stop();
+    waiting.join();
+    ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGTERM\n" << server_.log();
+    EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << server_.log();
+    // A 503 when the answer was written before the connection closed.
+    EXPECT_THAT(outcome, ::testing::AnyOf("503", HasSubstr("end of stream"),
+                                          HasSubstr("Connection reset"), HasSubstr("connect: ")))
+        << outcome;
 }
 
 }  // namespace
