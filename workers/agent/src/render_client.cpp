@@ -265,8 +265,9 @@ struct RenderClient::Impl {
             render::Scene parsed = render::parse_scene(start.scene_json(), start.scene_name(),
                                                        start.scene_directory());
             scene = std::make_shared<const render::SceneData>(std::move(parsed));
-            pipeline =
-                std::make_unique<render::Pipeline>(scene, render::parse_backend(options.backend));
+            // The server shows color only: destination depth is never read.
+            pipeline = std::make_unique<render::Pipeline>(
+                scene, render::parse_backend(options.backend), false);
         } catch (const std::exception& e) {
             fail(std::string("cannot load the scene: ") + e.what());
             return;
@@ -407,17 +408,8 @@ struct RenderClient::Impl {
                 const composite::CodecSpec lossless{composite::CodecKind::raw};
                 const auto& color =
                     color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
-                // The server shows color only: depth, when the destination
-                // composited with it, stays here.
-                composite::Image color_only;
-                const composite::Image* final_color = &shown.image;
-                if (shown.image.has_depth()) {
-                    color_only = shown.image;
-                    color_only.depth.clear();
-                    final_color = &color_only;
-                }
                 auto part = transport::encode_frame(
-                    *final_color, color, depth_codec,
+                    shown.image, color, depth_codec,
                     {session, frame, "final",
                      work.plan.destinations[std::size_t(shown.destination)].channel,
                      core::eye_name(shown.eye)});

@@ -73,6 +73,7 @@ void flatten(composite::Image& image, const Color& background) {
 struct Pipeline::Impl {
     std::shared_ptr<const SceneData> scene;
     Backend backend;
+    bool destination_depth = true;
     // The destructor resets every window on its own thread; the map itself
     // goes before the threads do.
     std::map<std::string, std::unique_ptr<PipeThread>> pipes;
@@ -101,6 +102,7 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
                                       const ChannelPlan& channel, core::Eye eye) {
     const core::Destination& d = plan.destinations[std::size_t(destination)];
     const bool depth =
+        destination_depth &&
         std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
             return t.buffers.has(core::Buffer::depth) ||
                    std::any_of(
@@ -317,11 +319,12 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
     }
 }
 
-Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend)
+Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend, bool destination_depth)
     : impl_(std::make_unique<Impl>()) {
     if (!scene) throw std::invalid_argument("pipeline: no scene");
     impl_->scene = std::move(scene);
     impl_->backend = backend;
+    impl_->destination_depth = destination_depth;
 }
 
 Pipeline::~Pipeline() {

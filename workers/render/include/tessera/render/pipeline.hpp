@@ -22,7 +22,7 @@ namespace tessera::render {
 
 // A destination channel's pixels once an eye's tasks are done, over the
 // scene's background, RGBA8 (rows bottom-up), with depth when the channel's
-// tasks read or composited depth.
+// tasks read or composited depth and the pipeline keeps destination depth.
 struct DestinationImage {
     int destination = 0;  // index into FramePlan::destinations
     core::Eye eye = core::Eye::cyclop;
@@ -47,7 +47,11 @@ using OutputSink = std::function<void(const core::ChannelPlan& producer, std::si
 
 class Pipeline {
 public:
-    Pipeline(std::shared_ptr<const SceneData> scene, Backend backend);
+    // `destination_depth`: destination images carry the depth their
+    // channel composited with (a file of it is asked for); without it they
+    // are color only, which is all a viewer is sent.
+    Pipeline(std::shared_ptr<const SceneData> scene, Backend backend,
+             bool destination_depth = true);
     ~Pipeline();
     Pipeline(const Pipeline&) = delete;
     Pipeline& operator=(const Pipeline&) = delete;
