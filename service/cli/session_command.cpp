@@ -24,21 +24,6 @@ std::string read_text(const std::string& file, const char* what) {
     return text.str();
 }
 
-const char* state_name(v1::SessionState state) {
-    switch (state) {
-        case v1::SESSION_STATE_STARTING:
-            return "starting";
-        case v1::SESSION_STATE_RUNNING:
-            return "running";
-        case v1::SESSION_STATE_FAILED:
-            return "failed";
-        case v1::SESSION_STATE_CLOSED:
-            return "closed";
-        default:
-            return "unknown";
-    }
-}
-
 void print_sessions(const v1::SessionsReply& reply, bool json, std::ostream& out) {
     if (json) {
         std::string text;
@@ -49,8 +34,8 @@ void print_sessions(const v1::SessionsReply& reply, bool json, std::ostream& out
         return;
     }
     for (const auto& s : reply.sessions()) {
-        out << s.session_id() << "  " << state_name(s.state()) << "  frames " << s.frames_done()
-            << "  latency " << s.latency();
+        out << s.session_id() << "  " << server::state_name(s.state()) << "  frames "
+            << s.frames_done() << "  latency " << s.latency();
         if (s.frames_per_second() > 0) out << "  " << s.frames_per_second() << " FPS";
         if (!s.error().empty()) out << "  error: " << s.error();
         out << "\n";

@@ -31,15 +31,6 @@ const std::string bin = TESSERA_BIN_DIR;
 // machine; 30 s bounds a wait that normally ends within 3.
 constexpr milliseconds startup{30000};
 
-bool wait_until(const std::function<bool()>& done, milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!done()) {
-        if (std::chrono::steady_clock::now() >= deadline) return false;
-        std::this_thread::sleep_for(milliseconds(50));
-    }
-    return true;
-}
-
 struct Server {
     std::unique_ptr<Process> process;
     std::string endpoint;

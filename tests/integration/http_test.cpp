@@ -34,15 +34,6 @@ const std::string bin = TESSERA_BIN_DIR;
 // waits that normally end within 5.
 constexpr milliseconds startup{60000};
 
-bool wait_until(const std::function<bool()>& done, milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!done()) {
-        if (std::chrono::steady_clock::now() >= deadline) return false;
-        std::this_thread::sleep_for(milliseconds(50));
-    }
-    return true;
-}
-
 // A server with its HTTP API on a free port; stopped with SIGTERM (so that
 // it stops its agents) and killed by Process if that takes too long.
 class Server {

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,5 +38,8 @@ std::string read_text(const std::filesystem::path& path);
 
 // A folder for one test's files, made empty.
 std::filesystem::path test_folder();
+
+// Polls `done` every 50 ms; false when `timeout` passed first.
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 
 }  // namespace tessera::integration

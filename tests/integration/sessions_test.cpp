@@ -40,15 +40,6 @@ const fs::path source = TESSERA_SOURCE_DIR;
 // 2-core machine; 60 s bounds waits that normally end within 5.
 constexpr milliseconds startup{60000};
 
-bool wait_until(const std::function<bool()>& done, milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!done()) {
-        if (std::chrono::steady_clock::now() >= deadline) return false;
-        std::this_thread::sleep_for(milliseconds(50));
-    }
-    return true;
-}
-
 struct Server {
     std::unique_ptr<Process> process;
     std::string endpoint;

@@ -221,21 +221,6 @@ std::string to_json(const pb::Message& message) {
     return out;
 }
 
-std::string state_name(v1::SessionState state) {
-    switch (state) {
-        case v1::SESSION_STATE_STARTING:
-            return "starting";
-        case v1::SESSION_STATE_RUNNING:
-            return "running";
-        case v1::SESSION_STATE_FAILED:
-            return "failed";
-        case v1::SESSION_STATE_CLOSED:
-            return "closed";
-        default:
-            return "unspecified";
-    }
-}
-
 v1::Session to_api(const v1::SessionInfo& info) {
     v1::Session out;
     out.set_id(info.session_id());

@@ -119,4 +119,19 @@ std::string preview(std::string_view bytes, std::size_t max_shown) {
     return text;
 }
 
+std::string state_name(v1::SessionState state) {
+    switch (state) {
+        case v1::SESSION_STATE_STARTING:
+            return "starting";
+        case v1::SESSION_STATE_RUNNING:
+            return "running";
+        case v1::SESSION_STATE_FAILED:
+            return "failed";
+        case v1::SESSION_STATE_CLOSED:
+            return "closed";
+        default:
+            return "unspecified";
+    }
+}
+
 }  // namespace tessera::server

@@ -36,6 +36,10 @@ Registration to_registration(const tessera::v1::Register& message);
 
 tessera::v1::StatusReply to_status(const std::vector<Agent>& agents, TimePoint now);
 
+// A session state's name as the CLI and the HTTP API show it: "starting",
+// "running", "failed", "closed" ("unspecified" otherwise).
+std::string state_name(tessera::v1::SessionState state);
+
 // A short printable view of bytes that came off the wire, for the log.
 std::string preview(std::string_view bytes, std::size_t max_shown = 32);
 
