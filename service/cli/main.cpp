@@ -47,7 +47,9 @@ int main(int argc, char** argv) {
         app.add_subcommand("submit", "open a session on a server; prints its id");
     submit_command->add_option("CONFIG", submit.config, "the .eqc config file")->required();
     submit_command->add_option("--scene", submit.scene, "the scene file (JSON)")->required();
-    submit_command->add_option("--server", submit.server, "the server's endpoint, tcp://HOST:PORT")
+    submit_command
+        ->add_option("--server", submit.server,
+                     "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
         ->required();
     submit_command->add_option("--camera", submit.camera, "a camera preset of the scene");
     submit_command->add_option("--window", submit.window, "make every window WxH pixels");
@@ -68,7 +70,9 @@ int main(int argc, char** argv) {
     auto* frame_command =
         app.add_subcommand("frame", "write a session's latest frame (PNG, or JPEG for .jpg)");
     frame_command->add_option("SESSION", frame.session, "the session id")->required();
-    frame_command->add_option("--server", frame.server, "the server's endpoint, tcp://HOST:PORT")
+    frame_command
+        ->add_option("--server", frame.server,
+                     "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
         ->required();
     frame_command->add_option("-o,--out", frame.out, "the file to write: .png, or .jpg for JPEG")
         ->required();
@@ -81,14 +85,17 @@ int main(int argc, char** argv) {
     tessera::cli::SessionsOptions sessions;
     auto* sessions_command = app.add_subcommand("sessions", "list a server's sessions");
     sessions_command
-        ->add_option("--server", sessions.server, "the server's endpoint, tcp://HOST:PORT")
+        ->add_option("--server", sessions.server,
+                     "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
         ->required();
     sessions_command->add_flag("--json", sessions.json, "print them as JSON");
 
     tessera::cli::SessionsOptions close;
     auto* close_command = app.add_subcommand("close", "close a session and free its pipes");
     close_command->add_option("SESSION", close.session, "the session id")->required();
-    close_command->add_option("--server", close.server, "the server's endpoint, tcp://HOST:PORT")
+    close_command
+        ->add_option("--server", close.server,
+                     "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
         ->required();
 
     CLI11_PARSE(app, argc, argv);

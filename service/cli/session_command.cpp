@@ -4,11 +4,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 #include <regex>
 #include <sstream>
 
 #include "tessera/server/control_client.hpp"
+#include "tessera/server/http_client.hpp"
 #include "tessera/server/protocol.hpp"
 
 namespace tessera::cli {
@@ -42,6 +45,45 @@ void print_sessions(const v1::SessionsReply& reply, bool json, std::ostream& out
     }
 }
 
+// An http:// server is asked through its HTTP API; anything else is a
+// control endpoint (tcp://).
+struct HttpServer {
+    std::string host;
+    unsigned short port = 0;
+};
+
+std::optional<HttpServer> http_server(const std::string& server) {
+    static const std::regex url(R"(http://([^:/]+):(\d{1,5})/?)");
+    std::smatch m;
+    if (server.rfind("http://", 0) != 0) return std::nullopt;
+    if (!std::regex_match(server, m, url) || std::stoi(m[2]) > 65535) {
+        throw std::invalid_argument("--server: got \"" + server +
+                                    "\", expected http://HOST:PORT or tcp://HOST:PORT");
+    }
+    return HttpServer{m[1], static_cast<unsigned short>(std::stoi(m[2]))};
+}
+
+// The response of a call, or the API's error as an exception.
+server::HttpResponse call(const HttpServer& at, const std::string& method,
+                          const std::string& target, const std::string& body,
+                          std::chrono::milliseconds timeout, const std::string& what) {
+    server::HttpClient client(at.host, at.port, timeout);
+    auto response = client.send(method, target, body);
+    if (response.status >= 300) {
+        std::string reason = response.body;
+        try {
+            const auto error = nlohmann::json::parse(response.body);
+            reason =
+                error.at("code").get<std::string>() + ": " + error.at("message").get<std::string>();
+        } catch (const std::exception&) {
+            // Not the API's error body: the raw text says what happened.
+        }
+        throw std::runtime_error(what + ": http://" + at.host + ":" + std::to_string(at.port) +
+                                 " answered " + std::to_string(response.status) + " " + reason);
+    }
+    return response;
+}
+
 template <class F>
 int guarded(std::ostream& err, F&& run) {
     try {
@@ -56,6 +98,31 @@ int guarded(std::ostream& err, F&& run) {
 
 int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
+        if (auto http = http_server(options.server)) {
+            nlohmann::json body = {{"config_text", read_text(options.config, "config")},
+                                   {"scene_inline", read_text(options.scene, "scene")},
+                                   {"continuous", options.continuous}};
+            if (!options.camera.empty()) body["camera"] = options.camera;
+            if (!options.color_codec.empty()) body["codec"] = options.color_codec;
+            if (options.latency) body["latency"] = *options.latency;
+            if (!options.window.empty()) {
+                const auto x = options.window.find('x');
+                if (x == std::string::npos) {
+                    throw std::invalid_argument("--window: got \"" + options.window +
+                                                "\", expected WIDTHxHEIGHT such as 1280x1024");
+                }
+                body["width"] = std::stoul(options.window.substr(0, x));
+                body["height"] = std::stoul(options.window.substr(x + 1));
+            }
+            if (!options.depth_codec.empty() || options.orbit_degrees != 0) {
+                throw std::invalid_argument(
+                    "--depth-codec and --orbit: only over a tcp:// control endpoint");
+            }
+            const auto response = call(*http, "POST", "/v1/sessions", body.dump(),
+                                       std::chrono::milliseconds(options.timeout_ms), "submit");
+            out << nlohmann::json::parse(response.body).at("id").get<std::string>() << "\n";
+            return 0;
+        }
         auto message = server::envelope();
         auto* open = message.mutable_open_session();
         open->set_config_name(fs::path(options.config).filename().string());
@@ -91,6 +158,23 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
 
 int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
+        if (auto http = http_server(options.server)) {
+            const auto extension = fs::path(options.out).extension().string();
+            const bool jpeg = extension == ".jpg" || extension == ".jpeg";
+            std::string target = "/v1/sessions/" + options.session + "/frame." +
+                                 (jpeg ? "jpg" : "png") +
+                                 "?timeout_ms=" + std::to_string(options.timeout_ms);
+            if (options.after) target += "&after=" + std::to_string(*options.after);
+            const auto response =
+                call(*http, "GET", target, {},
+                     std::chrono::milliseconds(options.timeout_ms + 10000), "frame");
+            std::ofstream file(options.out, std::ios::binary);
+            file.write(response.body.data(), std::streamsize(response.body.size()));
+            if (!file) throw std::runtime_error(options.out + ": cannot write the frame");
+            out << "frame " << server::header(response, "Tessera-Frame").value_or("?") << " -> "
+                << options.out << "\n";
+            return 0;
+        }
         auto message = server::envelope();
         auto* request = message.mutable_frame_request();
         request->set_session_id(options.session);
@@ -119,6 +203,20 @@ int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err)
 
 int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
+        if (auto http = http_server(options.server)) {
+            const auto response = call(*http, "GET", "/v1/sessions", {},
+                                       std::chrono::milliseconds(options.timeout_ms), "sessions");
+            if (options.json) {
+                out << response.body << "\n";
+                return 0;
+            }
+            for (const auto& s :
+                 nlohmann::json::parse(response.body).value("sessions", nlohmann::json::array())) {
+                out << s.value("id", "") << "  " << s.value("state", "") << "  frames "
+                    << s.value("frames_done", nlohmann::json("0")).dump() << "\n";
+            }
+            return 0;
+        }
         auto message = server::envelope();
         message.mutable_sessions_request();
         const auto reply = server::request(
@@ -130,6 +228,12 @@ int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream
 
 int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
+        if (auto http = http_server(options.server)) {
+            const auto response = call(*http, "DELETE", "/v1/sessions/" + options.session, {},
+                                       std::chrono::milliseconds(options.timeout_ms), "close");
+            out << response.body << "\n";
+            return 0;
+        }
         auto message = server::envelope();
         message.mutable_close_session()->set_session_id(options.session);
         const auto reply = server::request(options.server, message,

@@ -1,4 +1,5 @@
-// The session commands, over the server's control endpoint:
+// The session commands, over the server's control endpoint (tcp://) or its
+// HTTP API (http://HOST:PORT, `tessera-server --listen`):
 //   tessera submit CONFIG --scene SCENE --server tcp://HOST:PORT [...]
 //       opens a session; prints its id
 //   tessera frame ID --server ... -o FILE.png|FILE.jpg [--after N] [--timeout-ms T]

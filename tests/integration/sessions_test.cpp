@@ -404,3 +404,55 @@ TEST(Sessions, ContinuousSessionWithLatencyRendersFrameAfterFrame) {
 
 }  // namespace
 }  // namespace tessera::integration
+
+namespace tessera::integration {
+namespace {
+
+// The same commands through the HTTP API (`--server http://HOST:PORT`).
+TEST(Sessions, CommandsSpeakTheHttpApiToo) {
+    const auto folder = test_folder();
+    const auto out = folder / "server.out";
+    Process server({bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0", "--listen",
+                    "127.0.0.1:0", "--local-workers", "2", "--local-backend", "synthetic"},
+                   out, folder / "server.err");
+    std::smatch m;
+    const std::regex http_line(R"(http: (http://127\.0\.0\.1:\d+))");
+    ASSERT_TRUE(wait_until(
+        [&] {
+            const auto text = read_text(out);
+            return std::regex_search(text, m, http_line);
+        },
+        milliseconds(10000)))
+        << read_text(folder / "server.err");
+    const std::string text = read_text(out);
+    ASSERT_TRUE(std::regex_search(text, m, http_line));
+    const std::string url = m[1].str();
+    const std::string control = text.substr(9, text.find('\n') - 9);
+    ASSERT_TRUE(wait_until([&] { return alive(control) == 2; }, startup));
+
+    ASSERT_EQ(run({bin + "/tessera", "submit", (source / "configs/2D-2.eqc").string(), "--scene",
+                   (source / "configs/scenes/sphere.json").string(), "--server", url, "--window",
+                   "320x256"},
+                  folder, "submit"),
+              0)
+        << read_text(folder / "submit.err");
+    std::string id = read_text(folder / "submit.out");
+    id = id.substr(0, id.find('\n'));
+    EXPECT_EQ(id, "s1");
+    ASSERT_EQ(
+        run({bin + "/tessera", "frame", id, "--server", url, "-o", (folder / "f.png").string()},
+            folder, "frame"),
+        0)
+        << read_text(folder / "frame.err");
+    EXPECT_EQ(read_text(folder / "frame.out"), "frame 0 -> " + (folder / "f.png").string() + "\n");
+    EXPECT_EQ(read_png(folder / "f.png").width, 320);
+    ASSERT_EQ(run({bin + "/tessera", "sessions", "--server", url}, folder, "sessions"), 0);
+    EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("s1  running"));
+    // The API's errors come back with their code.
+    EXPECT_EQ(run({bin + "/tessera", "close", "s9", "--server", url}, folder, "close"), 1);
+    EXPECT_THAT(read_text(folder / "close.err"), HasSubstr("answered 404 not_found"));
+    EXPECT_EQ(run({bin + "/tessera", "close", id, "--server", url}, folder, "close"), 0);
+}
+
+}  // namespace
+}  // namespace tessera::integration
