@@ -97,6 +97,29 @@ SessionSetup make_setup(const v1::OpenSession& request) {
     return setup;
 }
 
+// A published final image as the file a request asks for: decoded and
+// encoded once per format, however many viewers ask.
+std::shared_ptr<const std::vector<std::uint8_t>> file_of(const Published& published,
+                                                         const v1::FrameRequest& request) {
+    const bool jpeg = request.format() == "jpeg";
+    if (!jpeg && !request.format().empty() && request.format() != "png") {
+        throw std::invalid_argument("format \"" + request.format() + "\", expected png or jpeg");
+    }
+    const int quality = request.quality() == 0 ? 90 : int(request.quality());
+    auto& file = published.files[jpeg ? "jpeg:" + std::to_string(quality) : "png"];
+    if (!file) {
+        const auto& encoded = *published.image;
+        transport::FrameExpectations expected;
+        const auto& v = encoded.header.viewport();
+        expected.destination = {0, 0, v.w(), v.h()};
+        expected.color_formats = {composite::ColorFormat::rgba8};
+        const composite::Image image = transport::decode_frame(encoded, expected);
+        file = std::make_shared<const std::vector<std::uint8_t>>(jpeg ? encode_jpeg(image, quality)
+                                                                      : encode_png(image));
+    }
+    return file;
+}
+
 }  // namespace
 
 struct ControlServer::Impl {
@@ -392,37 +415,24 @@ struct ControlServer::Impl {
         const bool fresh = latest != published.end() &&
                            (!request.has_after() || latest->second.frame > request.after());
         if (fresh) {
-            composite::Image image;
-            std::vector<std::uint8_t> png;  // or JPEG, as asked
+            std::shared_ptr<const std::vector<std::uint8_t>> file;
             try {
-                const auto& encoded = *latest->second.image;
-                transport::FrameExpectations expected;
-                const auto& v = encoded.header.viewport();
-                expected.destination = {0, 0, v.w(), v.h()};
-                expected.color_formats = {composite::ColorFormat::rgba8};
-                image = transport::decode_frame(encoded, expected);
-                if (request.format() == "jpeg") {
-                    png = encode_jpeg(image, request.quality() == 0 ? 90 : int(request.quality()));
-                } else if (request.format().empty() || request.format() == "png") {
-                    png = encode_png(image);
-                } else {
-                    throw std::invalid_argument("format \"" + request.format() +
-                                                "\", expected png or jpeg");
-                }
+                file = file_of(latest->second, request);
             } catch (const std::exception& e) {
                 refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
                 return true;
             }
+            const auto& v = latest->second.image->header.viewport();
             auto answer = envelope();
             auto* frame = answer.mutable_frame_reply();
             frame->set_session_id(session.id());
             frame->set_frame(latest->second.frame);
-            frame->set_width(std::uint32_t(image.viewport.w));
-            frame->set_height(std::uint32_t(image.viewport.h));
+            frame->set_width(std::uint32_t(v.w()));
+            frame->set_height(std::uint32_t(v.h()));
             const std::string bytes = encode(answer);
             socket.send(zmq::buffer(peer.data(), peer.size()), zmq::send_flags::sndmore);
             socket.send(zmq::buffer(bytes), zmq::send_flags::sndmore);
-            socket.send(zmq::buffer(png), zmq::send_flags::dontwait);
+            socket.send(zmq::buffer(*file), zmq::send_flags::dontwait);
             return true;
         }
         if (session.state() == v1::SESSION_STATE_FAILED ||

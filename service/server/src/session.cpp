@@ -285,8 +285,8 @@ void Session::publish(FrameUnderWay& frame) {
         if (barrier && !std::all_of(barrier->begin(), barrier->end(), arrived)) continue;
         auto& latest = published_[d];
         if (latest.image && latest.frame >= plan.frame) continue;
-        latest.frame = plan.frame;
-        latest.image = image;
+        // A new frame, and none of the old one's encoded files.
+        latest = Published{plan.frame, image, {}};
     }
 }
 

@@ -178,6 +178,20 @@ TEST(Session, FinalImageIsPublishedWhenItArrivesAndMustHaveTheDestinationsSize) 
     EXPECT_EQ(session.published().at(0).frame, 0u);
 }
 
+TEST(Session, ANewFrameComesWithoutTheOldFramesEncodedFiles) {
+    Session session = make_session("1-window.eqc", 1, true, 1);
+    start_all(session);
+    const auto plan = core::from_proto(session.issue(TimePoint{}).at("a0").plan());
+    const auto size = plan.destinations.at(0).size;
+    session.issue(TimePoint{});
+    session.final_image(final_header(0, 0), final_of(0, size.w, size.h));
+    session.published().at(0).files["png"] =
+        std::make_shared<const std::vector<std::uint8_t>>(std::vector<std::uint8_t>{1, 2, 3});
+    session.final_image(final_header(1, 0), final_of(1, size.w, size.h));
+    EXPECT_EQ(session.published().at(0).frame, 1u);
+    EXPECT_TRUE(session.published().at(0).files.empty()) << "frame 0's PNG is no file of frame 1";
+}
+
 TEST(Session, SwapBarrierHoldsItsChannelsFinalImagesUntilAllArrived) {
     // wall-2x2: four destination channels joined by one swap barrier.
     Session session = make_session("wall-2x2.eqc", 1, false, 4);

@@ -23,13 +23,13 @@
 #include <string>
 #include <vector>
 
-#include "tessera/transport/frame_transfer.hpp"
 #include "tessera/core/config.hpp"
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/core/load_equalizer.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
+#include "tessera/transport/frame_transfer.hpp"
 #include "tessera/v1/session.pb.h"
 
 namespace tessera::server {
@@ -49,6 +49,10 @@ struct SessionSetup {
 struct Published {
     std::uint64_t frame = 0;
     std::shared_ptr<const transport::FrameMessage> image;
+    // The image as files ("png", "jpeg:Q"), each encoded the first time a
+    // viewer asks for it and kept for the others; touched only on the
+    // control loop's thread, which owns the sessions.
+    mutable std::map<std::string, std::shared_ptr<const std::vector<std::uint8_t>>> files;
 };
 
 // `camera` moved as `request` says (its set fields, then its orbit deltas).
