@@ -9,11 +9,17 @@ info:
     `POST /tessera.v1.<Service>/<Method>` (the Connect protocol's unary JSON
     form; both frame paths are GetFrame there), with the path and query
     parameters as fields of the body; it answers 200 on success. 64-bit
-    integers are JSON strings, as the mapping says.
+    integers are JSON strings, as the mapping says. Every path under /v1
+    needs `Authorization: Bearer <token>`: an application's API key (it sees
+    and changes its own sessions and reservations; another's answer 404) or
+    the admin token (which sees all, and alone creates applications).
+security:
+  - bearer: []
 paths:
   /healthz:
     get:
       operationId: Health
+      security: []
       summary: Serving when the control loop answers.
       responses:
         "200":
@@ -28,6 +34,7 @@ paths:
   /metrics:
     get:
       operationId: Metrics
+      security: []
       summary: Prometheus text of sessions, frames, frame times, pipes and HTTP responses.
       responses:
         "200":
@@ -36,11 +43,88 @@ paths:
             text/plain:
               schema: {type: string}
         "503": {$ref: "#/components/responses/Error"}
+  /v1/applications:
+    post:
+      operationId: CreateApplication
+      summary: "Creates an application and its API key (admin only); the key is shown this once."
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/CreateApplicationRequest"}
+      responses:
+        "201":
+          description: the application, with its api_key
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Application"}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Error"}
+        "403": {$ref: "#/components/responses/Error"}
+        "409": {$ref: "#/components/responses/Error"}
+    get:
+      operationId: ListApplications
+      summary: Every application, without keys (admin only).
+      responses:
+        "200":
+          description: the applications
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ListApplicationsResponse"}
+        "401": {$ref: "#/components/responses/Error"}
+        "403": {$ref: "#/components/responses/Error"}
+  /v1/reservations:
+    post:
+      operationId: CreateReservation
+      summary: Reserves a number of pipes, or named pipes, from start to end.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/CreateReservationRequest"}
+      responses:
+        "201":
+          description: the reservation
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Reservation"}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Error"}
+        "409":
+          description: it conflicts; the message names the conflicting reservation
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+    get:
+      operationId: ListReservations
+      summary: "The caller's reservations not yet ended (the admin sees all)."
+      responses:
+        "200":
+          description: the reservations
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ListReservationsResponse"}
+        "401": {$ref: "#/components/responses/Error"}
+  /v1/reservations/{id}:
+    parameters:
+      - {$ref: "#/components/parameters/Id"}
+    delete:
+      operationId: DeleteReservation
+      summary: "Ends the reservation now; its sessions go on, on pipes no longer withheld."
+      responses:
+        "200":
+          description: the reservation as it was
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Reservation"}
+        "401": {$ref: "#/components/responses/Error"}
+        "404": {$ref: "#/components/responses/Error"}
   /v1/nodes:
     get:
       operationId: ListNodes
       summary: The nodes (worker agents), their pipes and who holds them.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: the nodes
           content:
@@ -50,13 +134,16 @@ paths:
   /v1/sessions:
     post:
       operationId: CreateSession
-      summary: Opens a session of a config and a scene on free pipes.
+      summary: >
+        Opens a session of a config and a scene on free pipes (or the
+        application's reserved ones); with `wait`, queues it while they are not.
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/CreateSessionRequest"}
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "201":
           description: the session, starting
           content:
@@ -68,6 +155,7 @@ paths:
       operationId: ListSessions
       summary: Every session, closed and failed ones too.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: the sessions
           content:
@@ -79,6 +167,7 @@ paths:
     get:
       operationId: GetSession
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: the session
           content:
@@ -89,6 +178,7 @@ paths:
       operationId: DeleteSession
       summary: Closes the session and frees its pipes.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: the session, closed
           content:
@@ -107,6 +197,7 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/SetCameraRequest"}
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: the camera now and the first frame that shows it
           content:
@@ -123,6 +214,7 @@ paths:
       operationId: GetFramePng
       summary: The latest final image as PNG; with `after`, the first newer than it.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200": {$ref: "#/components/responses/Frame"}
         "400": {$ref: "#/components/responses/Error"}
         "404": {$ref: "#/components/responses/Error"}
@@ -139,6 +231,7 @@ paths:
       operationId: GetFrameJpeg
       summary: The latest final image as JPEG; with `after`, the first newer than it.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200": {$ref: "#/components/responses/Frame"}
         "400": {$ref: "#/components/responses/Error"}
         "404": {$ref: "#/components/responses/Error"}
@@ -150,6 +243,7 @@ paths:
       operationId: GetStats
       summary: The statistics of the session's last frames.
       responses:
+        "401": {$ref: "#/components/responses/Error"}
         "200":
           description: statistics
           content:
@@ -173,6 +267,11 @@ components:
       in: query
       description: how long to wait for the frame; 0 or unset waits 10000 ms, at most 60000
       schema: {type: integer, minimum: 0}
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: an application's API key (tsk_...) or the admin token
   responses:
     Error:
       description: an error with its gRPC code name
@@ -202,6 +301,62 @@ components:
                  unimplemented, unavailable, internal]
         message: {type: string}
         field: {type: string, description: the request field at fault}
+    Timestamp:
+      type: string
+      format: date-time
+      description: RFC 3339, as 2026-12-13T17:00:00Z
+    CreateApplicationRequest:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"}
+    Application:
+      type: object
+      properties:
+        id: {type: string}
+        name: {type: string}
+        api_key: {type: string, description: only in the answer that creates it}
+        created: {$ref: "#/components/schemas/Timestamp"}
+    ListApplicationsResponse:
+      type: object
+      properties:
+        applications:
+          type: array
+          items: {$ref: "#/components/schemas/Application"}
+    CreateReservationRequest:
+      type: object
+      additionalProperties: false
+      description: exactly one of pipes and pipe_ids
+      required: [end]
+      properties:
+        pipes: {type: integer, minimum: 0, description: this many pipes, whichever are free}
+        pipe_ids:
+          type: array
+          items: {type: string, description: "NODE_NAME/INDEX"}
+        start: {$ref: "#/components/schemas/Timestamp"}
+        end: {$ref: "#/components/schemas/Timestamp"}
+    Reservation:
+      type: object
+      properties:
+        id: {type: string}
+        application: {type: string}
+        pipes: {type: integer}
+        pipe_ids:
+          type: array
+          items: {type: string}
+        start: {$ref: "#/components/schemas/Timestamp"}
+        end: {$ref: "#/components/schemas/Timestamp"}
+        state: {type: string, enum: [pending, active]}
+        sessions:
+          type: array
+          items: {type: string}
+    ListReservationsResponse:
+      type: object
+      properties:
+        reservations:
+          type: array
+          items: {$ref: "#/components/schemas/Reservation"}
     Vec3:
       type: object
       additionalProperties: false
@@ -255,11 +410,13 @@ components:
         latency: {type: integer, minimum: 0}
         continuous: {type: boolean}
         camera: {type: string, description: a camera preset of the scene}
+        reservation: {type: string, description: admit it on this reservation's pipes}
+        wait: {type: boolean, description: "pipes not free: queue it instead of answering 409"}
     Session:
       type: object
       properties:
         id: {type: string}
-        state: {type: string, enum: [starting, running, failed, closed]}
+        state: {type: string, enum: [queued, starting, running, failed, closed]}
         error: {type: string}
         frames_done: {type: string}
         latency: {type: integer}
@@ -267,6 +424,9 @@ components:
           type: array
           items: {type: string}
         frames_per_second: {type: number}
+        application: {type: string}
+        reservation: {type: string}
+        config: {type: string}
     ListSessionsResponse:
       type: object
       properties:

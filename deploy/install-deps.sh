@@ -17,6 +17,8 @@ packages=(
   libzmq3-dev cppzmq-dev
   # the HTTP API (Boost.Beast on Asio)
   libboost-dev
+  # the server's state store and API keys
+  libsqlitecpp-dev libsqlite3-dev libsodium-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
   # deploy/fetch-data.sh

@@ -98,6 +98,29 @@ int main(int argc, char** argv) {
                      "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
         ->required();
 
+    tessera::cli::ReserveOptions reserve;
+    auto* reserve_command =
+        app.add_subcommand("reserve", "reserve pipes for a time; prints the reservation's id");
+    reserve_command
+        ->add_option("--server", reserve.server,
+                     "the server: tcp://HOST:PORT (control) or http://HOST:PORT")
+        ->required();
+    auto* count = reserve_command->add_option("--pipes", reserve.pipes, "this many pipes, any");
+    reserve_command->add_option("--pipe", reserve.pipe_ids, "this pipe, NODE_NAME/INDEX (repeat)")
+        ->excludes(count);
+    reserve_command->add_option("--start", reserve.start, "from this time (RFC 3339); unset: now");
+    reserve_command->add_option("--minutes", reserve.minutes, "for this long")
+        ->capture_default_str();
+
+    // The bearer token of every command that speaks the HTTP API.
+    for (auto [command, key] :
+         {std::pair{submit_command, &submit.api_key}, std::pair{frame_command, &frame.api_key},
+          std::pair{sessions_command, &sessions.api_key}, std::pair{close_command, &close.api_key},
+          std::pair{reserve_command, &reserve.api_key}}) {
+        command->add_option("--api-key", *key, "http:// servers: the application's API key")
+            ->envname("TESSERA_API_KEY");
+    }
+
     CLI11_PARSE(app, argc, argv);
 
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera"));
@@ -107,6 +130,7 @@ int main(int argc, char** argv) {
     if (*frame_command) return tessera::cli::run_frame(frame, std::cout, std::cerr);
     if (*sessions_command) return tessera::cli::run_sessions(sessions, std::cout, std::cerr);
     if (*close_command) return tessera::cli::run_close(close, std::cout, std::cerr);
+    if (*reserve_command) return tessera::cli::run_reserve(reserve, std::cout, std::cerr);
     if (!window.empty()) plan.window = tessera::cli::parse_window_size(window);
     return tessera::cli::run_plan(plan, std::cout, std::cerr);
 }

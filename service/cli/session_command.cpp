@@ -1,6 +1,7 @@
 #include "session_command.hpp"
 
 #include <google/protobuf/util/json_util.h>
+#include <google/protobuf/util/time_util.h>
 
 #include <filesystem>
 #include <fstream>
@@ -50,9 +51,10 @@ void print_sessions(const v1::SessionsReply& reply, bool json, std::ostream& out
 struct HttpServer {
     std::string host;
     unsigned short port = 0;
+    std::string api_key;
 };
 
-std::optional<HttpServer> http_server(const std::string& server) {
+std::optional<HttpServer> http_server(const std::string& server, const std::string& api_key) {
     static const std::regex url(R"(http://([^:/]+):(\d{1,5})/?)");
     std::smatch m;
     if (server.rfind("http://", 0) != 0) return std::nullopt;
@@ -60,7 +62,10 @@ std::optional<HttpServer> http_server(const std::string& server) {
         throw std::invalid_argument("--server: got \"" + server +
                                     "\", expected http://HOST:PORT or tcp://HOST:PORT");
     }
-    return HttpServer{m[1], static_cast<unsigned short>(std::stoi(m[2]))};
+    if (api_key.empty()) {
+        throw std::invalid_argument("--api-key: an http:// server needs one (or $TESSERA_API_KEY)");
+    }
+    return HttpServer{m[1], static_cast<unsigned short>(std::stoi(m[2])), api_key};
 }
 
 // The response of a call, or the API's error as an exception.
@@ -68,6 +73,7 @@ server::HttpResponse call(const HttpServer& at, const std::string& method,
                           const std::string& target, const std::string& body,
                           std::chrono::milliseconds timeout, const std::string& what) {
     server::HttpClient client(at.host, at.port, timeout);
+    client.set_bearer(at.api_key);
     auto response = client.send(method, target, body);
     if (response.status >= 300) {
         std::string reason = response.body;
@@ -98,7 +104,7 @@ int guarded(std::ostream& err, F&& run) {
 
 int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
-        if (auto http = http_server(options.server)) {
+        if (auto http = http_server(options.server, options.api_key)) {
             nlohmann::json body = {{"config_text", read_text(options.config, "config")},
                                    {"scene_inline", read_text(options.scene, "scene")},
                                    {"continuous", options.continuous}};
@@ -158,7 +164,7 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
 
 int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
-        if (auto http = http_server(options.server)) {
+        if (auto http = http_server(options.server, options.api_key)) {
             const auto extension = fs::path(options.out).extension().string();
             const bool jpeg = extension == ".jpg" || extension == ".jpeg";
             std::string target = "/v1/sessions/" + options.session + "/frame." +
@@ -203,7 +209,7 @@ int run_frame(const FrameOptions& options, std::ostream& out, std::ostream& err)
 
 int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
-        if (auto http = http_server(options.server)) {
+        if (auto http = http_server(options.server, options.api_key)) {
             const auto response = call(*http, "GET", "/v1/sessions", {},
                                        std::chrono::milliseconds(options.timeout_ms), "sessions");
             if (options.json) {
@@ -228,7 +234,7 @@ int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream
 
 int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& err) {
     return guarded(err, [&] {
-        if (auto http = http_server(options.server)) {
+        if (auto http = http_server(options.server, options.api_key)) {
             const auto response = call(*http, "DELETE", "/v1/sessions/" + options.session, {},
                                        std::chrono::milliseconds(options.timeout_ms), "close");
             out << response.body << "\n";
@@ -239,6 +245,45 @@ int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& e
         const auto reply = server::request(options.server, message,
                                            std::chrono::milliseconds(options.timeout_ms), "close");
         print_sessions(reply.message.sessions_reply(), options.json, out);
+        return 0;
+    });
+}
+
+int run_reserve(const ReserveOptions& options, std::ostream& out, std::ostream& err) {
+    namespace pbu = google::protobuf::util;
+    return guarded(err, [&] {
+        v1::CreateReservationRequest request;
+        request.set_pipes(options.pipes);
+        for (const auto& pipe : options.pipe_ids) request.add_pipe_ids(pipe);
+        google::protobuf::Timestamp start = pbu::TimeUtil::GetCurrentTime();
+        if (!options.start.empty() && !pbu::TimeUtil::FromString(options.start, &start)) {
+            throw std::invalid_argument("--start: got \"" + options.start +
+                                        "\", expected RFC 3339 such as 2026-12-13T17:00:00Z");
+        }
+        if (!(options.minutes > 0)) throw std::invalid_argument("--minutes: expected above 0");
+        *request.mutable_start() = start;
+        *request.mutable_end() =
+            start + pbu::TimeUtil::MillisecondsToDuration(std::int64_t(options.minutes * 60000));
+        v1::Reservation made;
+        if (auto http = http_server(options.server, options.api_key)) {
+            std::string body;
+            (void)pbu::MessageToJsonString(request, &body);
+            const auto response = call(*http, "POST", "/v1/reservations", body,
+                                       std::chrono::milliseconds(options.timeout_ms), "reserve");
+            const auto status = pbu::JsonStringToMessage(response.body, &made);
+            if (!status.ok()) throw std::runtime_error("reserve: the answer is no Reservation");
+        } else {
+            auto message = server::envelope();
+            *message.mutable_create_reservation() = request;
+            const auto reply = server::request(
+                options.server, message, std::chrono::milliseconds(options.timeout_ms), "reserve");
+            if (!reply.message.has_reservation()) {
+                throw std::runtime_error("reserve: the server answered with no reservation");
+            }
+            made = reply.message.reservation();
+        }
+        out << made.id() << "  " << pbu::TimeUtil::ToString(made.start()) << " to "
+            << pbu::TimeUtil::ToString(made.end()) << "\n";
         return 0;
     });
 }

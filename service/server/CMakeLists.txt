@@ -4,6 +4,9 @@ pkg_check_modules(TESSERA_SERVER_ZMQ REQUIRED IMPORTED_TARGET libzmq)
 pkg_check_modules(TESSERA_SERVER_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 # The HTTP API: Boost.Beast on Asio, header-only.
 find_package(Boost 1.74 REQUIRED)
+# The state store (SQLite, WAL) and the API keys' hashes and randomness.
+find_package(SQLiteCpp REQUIRED)
+pkg_check_modules(TESSERA_SERVER_SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
 file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
@@ -11,6 +14,7 @@ target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
   PUBLIC tessera_core tessera_api tessera_composite tessera_transport
   PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
+          SQLiteCpp PkgConfig::TESSERA_SERVER_SODIUM
           PkgConfig::tessera_codec_libs spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
           Threads::Threads tessera_warnings)
 

@@ -8,11 +8,14 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <tuple>
 
 #include "tessera/server/control_server.hpp"
+#include "tessera/server/credentials.hpp"
 #include "tessera/server/http_routes.hpp"
 #include "tessera/server/http_server.hpp"
 #include "tessera/server/local_workers.hpp"
@@ -22,6 +25,34 @@ namespace {
 std::atomic<bool> stopping{false};
 
 void request_stop(int) { stopping.store(true); }
+
+// No token given: the one under `data` (made there the first time, readable
+// by this user alone), or, with no data folder, a new one on stdout.
+std::string admin_token_of(const std::string& data) {
+    if (data.empty()) {
+        const std::string token = tessera::server::make_api_key();
+        std::cout << "admin token: " << token << std::endl;
+        return token;
+    }
+    const auto file = std::filesystem::path(data) / "admin-token";
+    if (std::ifstream in(file); in) {
+        std::string token;
+        std::getline(in, token);
+        if (token.empty()) throw std::runtime_error(file.string() + ": empty, expected a token");
+        spdlog::info("admin token: in {}", file.string());
+        return token;
+    }
+    const std::string token = tessera::server::make_api_key();
+    std::ofstream out(file);
+    // Private before the token is in it.
+    std::filesystem::permissions(
+        file, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+    out << token << "\n";
+    out.close();
+    if (!out) throw std::runtime_error("cannot write " + file.string());
+    spdlog::info("admin token: made, in {}", file.string());
+    return token;
+}
 
 }  // namespace
 
@@ -68,6 +99,14 @@ int main(int argc, char** argv) {
            "--configs", configs,
            "where the HTTP API finds sample configs (NAME.eqc) and scenes (scenes/NAME.json)")
         ->capture_default_str();
+    std::string data;
+    app.add_option("--data", data,
+                   "where the state lives (DIR/tessera.db: applications, reservations, sessions); "
+                   "unset: in memory only");
+    std::string admin_token;
+    app.add_option("--admin-token", admin_token,
+                   "the admin's bearer token for the HTTP API; unset: DIR/admin-token, made once")
+        ->envname("TESSERA_ADMIN_TOKEN");
     CLI11_PARSE(app, argc, argv);
     if (timeout_ms <= interval_ms) {
         std::cerr << "--heartbeat-timeout-ms " << timeout_ms
@@ -87,6 +126,12 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &action, nullptr);
 
     try {
+        if (!data.empty()) {
+            std::filesystem::create_directories(data);
+            options.state_file = std::filesystem::path(data) / "tessera.db";
+        }
+        options.admin_token_hash =
+            tessera::server::key_hash(admin_token.empty() ? admin_token_of(data) : admin_token);
         tessera::server::ControlServer server(options);
         std::cout << "workers: " << server.endpoint() << std::endl;
         tessera::server::HttpCounters counters;

@@ -29,6 +29,8 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
 const std::string bin = TESSERA_BIN_DIR;
+// The admin's bearer token of every server these tests start.
+const std::string admin_token = "test-admin-token";
 
 // Starting agents takes seconds on a loaded 2-core machine; 60 s bounds
 // waits that normally end within 5.
@@ -43,7 +45,8 @@ public:
         process_ = std::make_unique<Process>(
             std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
                                      "--listen", "127.0.0.1:0", "--local-workers",
-                                     std::to_string(agents), "--local-backend", "synthetic"},
+                                     std::to_string(agents), "--local-backend", "synthetic",
+                                     "--admin-token", admin_token},
             out, log_);
         const std::string prefix = "\nhttp: http://127.0.0.1:";
         EXPECT_TRUE(wait_until(
@@ -133,6 +136,7 @@ protected:
     void SetUp() override {
         ASSERT_NE(server_.port(), 0) << server_.log();
         client_ = std::make_unique<HttpClient>("127.0.0.1", server_.port());
+        client_->set_bearer(admin_token);
         ASSERT_TRUE(wait_until([&] { return alive_nodes(*client_) == 1; }, startup))
             << client_->send("GET", "/v1/nodes").body << "\n"
             << server_.log();
@@ -258,7 +262,8 @@ TEST_F(HttpApi, EveryErrorCodeWithItsBody) {
               R"({"code":"not_found","field":"id","message":"no session 's99'"})");
     const auto unknown_frame = send("GET", "/v1/sessions/s99/frame.png");
     EXPECT_EQ(unknown_frame.status, 404);
-    EXPECT_EQ(unknown_frame.body, R"({"code":"not_found","message":"no session 's99'"})");
+    EXPECT_EQ(unknown_frame.body,
+              R"({"code":"not_found","field":"id","message":"no session 's99'"})");
     const auto unknown_route = send("GET", "/v2/everything");
     EXPECT_EQ(unknown_route.status, 404);
     EXPECT_EQ(unknown_route.body,
@@ -327,6 +332,7 @@ TEST_F(HttpApi, SigtermEndsRequestsWaitingForAFrameAndTheServerExits) {
     std::thread waiting([&] {
         try {
             HttpClient other("127.0.0.1", server_.port());
+            other.set_bearer(admin_token);
             outcome = std::to_string(
                 other.send("GET", path + "/frame.png?after=0&timeout_ms=60000").status);
         } catch (const std::runtime_error& e) {

@@ -412,9 +412,10 @@ namespace {
 TEST(Sessions, CommandsSpeakTheHttpApiToo) {
     const auto folder = test_folder();
     const auto out = folder / "server.out";
-    Process server({bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0", "--listen",
-                    "127.0.0.1:0", "--local-workers", "2", "--local-backend", "synthetic"},
-                   out, folder / "server.err");
+    Process server(
+        {bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0", "--listen", "127.0.0.1:0",
+         "--local-workers", "2", "--local-backend", "synthetic", "--admin-token", "cli-token"},
+        out, folder / "server.err");
     std::smatch m;
     const std::regex http_line(R"(http: (http://127\.0\.0\.1:\d+))");
     ASSERT_TRUE(wait_until(
@@ -431,27 +432,33 @@ TEST(Sessions, CommandsSpeakTheHttpApiToo) {
     ASSERT_TRUE(wait_until([&] { return alive(control) == 2; }, startup));
 
     ASSERT_EQ(run({bin + "/tessera", "submit", (source / "configs/2D-2.eqc").string(), "--scene",
-                   (source / "configs/scenes/sphere.json").string(), "--server", url, "--window",
-                   "320x256"},
+                   (source / "configs/scenes/sphere.json").string(), "--server", url, "--api-key",
+                   "cli-token", "--window", "320x256"},
                   folder, "submit"),
               0)
         << read_text(folder / "submit.err");
     std::string id = read_text(folder / "submit.out");
     id = id.substr(0, id.find('\n'));
     EXPECT_EQ(id, "s1");
-    ASSERT_EQ(
-        run({bin + "/tessera", "frame", id, "--server", url, "-o", (folder / "f.png").string()},
-            folder, "frame"),
-        0)
+    ASSERT_EQ(run({bin + "/tessera", "frame", id, "--server", url, "--api-key", "cli-token", "-o",
+                   (folder / "f.png").string()},
+                  folder, "frame"),
+              0)
         << read_text(folder / "frame.err");
     EXPECT_EQ(read_text(folder / "frame.out"), "frame 0 -> " + (folder / "f.png").string() + "\n");
     EXPECT_EQ(read_png(folder / "f.png").width, 320);
-    ASSERT_EQ(run({bin + "/tessera", "sessions", "--server", url}, folder, "sessions"), 0);
+    ASSERT_EQ(run({bin + "/tessera", "sessions", "--server", url, "--api-key", "cli-token"}, folder,
+                  "sessions"),
+              0);
     EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("s1  running"));
     // The API's errors come back with their code.
-    EXPECT_EQ(run({bin + "/tessera", "close", "s9", "--server", url}, folder, "close"), 1);
+    EXPECT_EQ(run({bin + "/tessera", "close", "s9", "--server", url, "--api-key", "cli-token"},
+                  folder, "close"),
+              1);
     EXPECT_THAT(read_text(folder / "close.err"), HasSubstr("answered 404 not_found"));
-    EXPECT_EQ(run({bin + "/tessera", "close", id, "--server", url}, folder, "close"), 0);
+    EXPECT_EQ(run({bin + "/tessera", "close", id, "--server", url, "--api-key", "cli-token"},
+                  folder, "close"),
+              0);
 }
 
 }  // namespace

@@ -74,17 +74,25 @@ ApiError::ApiError(ApiCode code, int status, const std::string& message)
 
 ApiError from_refusal(const tessera::v1::Refused& refused) {
     namespace v1 = tessera::v1;
+    const std::string& field = refused.field();
     switch (refused.code()) {
         case v1::REFUSAL_CODE_NOT_FOUND:
-            return {ApiCode::not_found, refused.reason()};
+            return {ApiCode::not_found, refused.reason(), field};
         case v1::REFUSAL_CODE_PIPES_BUSY:
-            return {ApiCode::aborted, refused.reason()};
+        case v1::REFUSAL_CODE_CONFLICT:
+            return {ApiCode::aborted, refused.reason(), field};
+        case v1::REFUSAL_CODE_ALREADY_EXISTS:
+            return {ApiCode::already_exists, refused.reason(), field};
         case v1::REFUSAL_CODE_SESSION_ENDED:
-            return {ApiCode::failed_precondition, refused.reason()};
+            return {ApiCode::failed_precondition, refused.reason(), field};
         case v1::REFUSAL_CODE_NO_FRAME_YET:
-            return {ApiCode::deadline_exceeded, refused.reason()};
+            return {ApiCode::deadline_exceeded, refused.reason(), field};
         case v1::REFUSAL_CODE_INVALID_REQUEST:
-            return {ApiCode::invalid_argument, refused.reason()};
+            return {ApiCode::invalid_argument, refused.reason(), field};
+        case v1::REFUSAL_CODE_UNAUTHENTICATED:
+            return {ApiCode::unauthenticated, refused.reason(), field};
+        case v1::REFUSAL_CODE_PERMISSION_DENIED:
+            return {ApiCode::permission_denied, refused.reason(), field};
         default:
             // Registration refusals answer agents, never an API call.
             return {ApiCode::internal, "control server refused: " + refused.reason()};

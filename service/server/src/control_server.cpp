@@ -1,11 +1,15 @@
 #include "tessera/server/control_server.hpp"
 
+#include <fmt/format.h>
+#include <google/protobuf/util/time_util.h>
 #include <spdlog/spdlog.h>
 
 #include <deque>
 #include <filesystem>
 #include <map>
+#include <regex>
 #include <stdexcept>
+#include <unordered_map>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
@@ -13,11 +17,14 @@
 #include "tessera/core/planner.hpp"
 #include "tessera/core/validate.hpp"
 #include "tessera/render/scene.hpp"
+#include "tessera/server/credentials.hpp"
 #include "tessera/server/frame_encoding.hpp"
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
 #include "tessera/server/protocol.hpp"
+#include "tessera/server/reservation_book.hpp"
 #include "tessera/server/session.hpp"
+#include "tessera/server/state_store.hpp"
 #include "tessera/transport/frame_transfer.hpp"
 #include "tessera/transport/message.hpp"
 
@@ -120,6 +127,56 @@ std::shared_ptr<const std::vector<std::uint8_t>> file_of(const Published& publis
     return file;
 }
 
+// Who sent a control message.
+struct Caller {
+    bool admin = false;
+    std::string application;  // empty for the admin and the operator
+
+    bool sees(const std::string& owner) const { return admin || owner == application; }
+};
+
+core::Camera to_camera(const v1::CameraSpec& spec) {
+    core::Camera camera;
+    for (auto [to, from] : {std::pair{&camera.position, &spec.position()},
+                            std::pair{&camera.focal_point, &spec.focal_point()},
+                            std::pair{&camera.view_up, &spec.view_up()}}) {
+        *to = {from->x(), from->y(), from->z()};
+    }
+    return camera;
+}
+
+v1::CameraSpec to_spec(const core::Camera& camera) {
+    v1::CameraSpec spec;
+    for (auto [to, from] : {std::pair{spec.mutable_position(), &camera.position},
+                            std::pair{spec.mutable_focal_point(), &camera.focal_point},
+                            std::pair{spec.mutable_view_up(), &camera.view_up}}) {
+        to->set_x(from->x);
+        to->set_y(from->y);
+        to->set_z(from->z);
+    }
+    return spec;
+}
+
+namespace pbu = google::protobuf::util;
+
+WallTime to_wall(const google::protobuf::Timestamp& time) {
+    return WallTime(std::chrono::milliseconds(pbu::TimeUtil::TimestampToMilliseconds(time)));
+}
+
+google::protobuf::Timestamp to_timestamp(WallTime time) {
+    return pbu::TimeUtil::MillisecondsToTimestamp(
+        std::chrono::duration_cast<std::chrono::milliseconds>(time.time_since_epoch()).count());
+}
+
+bool plain_name(const std::string& name) {
+    static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]{0,63})");
+    return std::regex_match(name, plain);
+}
+
+// Queued sessions are tried again at least this often, so that one waiting
+// for a reservation to begin starts when it does.
+constexpr std::chrono::milliseconds admission_period{1000};
+
 }  // namespace
 
 struct ControlServer::Impl {
@@ -136,7 +193,21 @@ struct ControlServer::Impl {
     std::map<std::string, Session> sessions;
     // Per session, per agent id: the socket to its render client's inbox.
     std::map<std::string, std::map<std::string, zmq::socket_t>> task_sockets;
-    std::uint64_t next_session = 1;
+
+    StateStore store;
+    std::map<std::string, StoredApplication> applications;  // by id
+    std::unordered_map<std::string, std::string> application_by_hash;
+    ReservationBook reservations;
+
+    // Sessions accepted but not started: waiting for their pipes, oldest
+    // first; and those of them that ended before they started.
+    struct Queued {
+        std::string id;
+        SessionSetup setup;
+    };
+    std::deque<Queued> queue;
+    std::map<std::string, v1::SessionInfo> never_started;
+    TimePoint next_admission{};
 
     struct WaitingRequest {
         std::string peer;
@@ -146,7 +217,7 @@ struct ControlServer::Impl {
     std::vector<WaitingRequest> waiting;
 
     explicit Impl(ControlServerOptions o)
-        : options(std::move(o)), inventory(options.heartbeat_timeout) {
+        : options(std::move(o)), inventory(options.heartbeat_timeout), store(options.state_file) {
         socket.set(zmq::sockopt::linger, 0);
         // Replies to a peer that went away are dropped, not an error.
         socket.set(zmq::sockopt::router_mandatory, false);
@@ -178,6 +249,248 @@ struct ControlServer::Impl {
                 : (host == "0.0.0.0" || host == "*" ? std::string("127.0.0.1") : host);
         report_endpoint = "tcp://" + advertised + bound.substr(bound.rfind(':'));
         spdlog::info("render clients report to {}", report_endpoint);
+        restore();
+    }
+
+    // ---- state -------------------------------------------------------------
+
+    // What the store kept: applications, reservations not yet ended, and
+    // every session that had not ended, queued again to resume as soon as
+    // its pipes are there (the agents that ran it before the restart
+    // register again and stop their old render clients).
+    void restore() {
+        for (auto& application : store.applications()) {
+            application_by_hash[application.key_hash] = application.id;
+            const std::string id = application.id;
+            applications.emplace(id, std::move(application));
+        }
+        for (auto& reservation : store.reservations()) reservations.restore(std::move(reservation));
+        expire_reservations(WallClock::now());
+        for (const auto& stored : store.sessions()) {
+            const auto state = stored.state();
+            if (state != v1::SESSION_STATE_QUEUED && state != v1::SESSION_STATE_STARTING &&
+                state != v1::SESSION_STATE_RUNNING) {
+                store.remove_session(stored.id());
+                continue;
+            }
+            try {
+                SessionSetup setup = make_setup(stored.request());
+                if (stored.has_camera()) setup.camera = to_camera(stored.camera());
+                queue.push_back({stored.id(), std::move(setup)});
+                persist(queue.back());
+            } catch (const std::exception& e) {
+                spdlog::error("session {} cannot resume: {}", stored.id(), e.what());
+                store.remove_session(stored.id());
+            }
+        }
+        spdlog::info("state {}: {} application(s), {} reservation(s), {} session(s) to resume",
+                     store.location(), applications.size(), reservations.entries().size(),
+                     queue.size());
+    }
+
+    void persist(const Queued& queued) {
+        v1::StoredSession record;
+        record.set_id(queued.id);
+        *record.mutable_request() = queued.setup.request;
+        *record.mutable_camera() = to_spec(queued.setup.camera);
+        record.set_state(v1::SESSION_STATE_QUEUED);
+        store.put_session(record);
+    }
+
+    void persist(const Session& session) {
+        v1::StoredSession record;
+        record.set_id(session.id());
+        *record.mutable_request() = session.request();
+        *record.mutable_camera() = to_spec(session.camera());
+        record.set_state(session.state());
+        record.set_error(session.error());
+        record.set_frames_done(session.frames_done());
+        store.put_session(record);
+    }
+
+    // The caller of a message from the HTTP side (which forwards the bearer
+    // token) or the control network (no credential: the operator). Refuses
+    // and returns nothing for a credential nobody has.
+    std::optional<Caller> caller_of(const zmq::message_t& peer, const v1::AgentMessage& message) {
+        if (message.credential().empty()) return Caller{true, {}};
+        if (!options.admin_token_hash.empty() &&
+            key_matches(message.credential(), options.admin_token_hash)) {
+            return Caller{true, {}};
+        }
+        const auto found = application_by_hash.find(key_hash(message.credential()));
+        if (found != application_by_hash.end()) return Caller{false, found->second};
+        refuse(peer, v1::REFUSAL_CODE_UNAUTHENTICATED,
+               "the bearer token is neither an application's API key nor the admin token");
+        return std::nullopt;
+    }
+
+    bool admin_only(const zmq::message_t& peer, const Caller& caller, const char* what) {
+        if (caller.admin) return true;
+        refuse(peer, v1::REFUSAL_CODE_PERMISSION_DENIED,
+               std::string(what) + ": only the admin may, not application '" + caller.application +
+                   "'");
+        return false;
+    }
+
+    // ---- applications ------------------------------------------------------
+
+    void create_application(const zmq::message_t& peer, const v1::CreateApplicationRequest& r) {
+        if (!plain_name(r.name())) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST,
+                   "name \"" + r.name() +
+                       "\": expected 1 to 64 of A-Z a-z 0-9 _ . -, "
+                       "starting with a letter or digit",
+                   "name");
+            return;
+        }
+        for (const auto& [id, application] : applications) {
+            if (application.name == r.name()) {
+                refuse(peer, v1::REFUSAL_CODE_ALREADY_EXISTS,
+                       "application '" + r.name() + "' exists: " + id, "name");
+                return;
+            }
+        }
+        const std::string key = make_api_key();
+        StoredApplication application{"a" + std::to_string(store.next("application")), r.name(),
+                                      key_hash(key), WallClock::now()};
+        store.put_application(application);
+        application_by_hash[application.key_hash] = application.id;
+        applications.emplace(application.id, application);
+        spdlog::info("application {} '{}' created", application.id, application.name);
+        auto answer = envelope();
+        auto* out = answer.mutable_application();
+        out->set_id(application.id);
+        out->set_name(application.name);
+        out->set_api_key(key);
+        *out->mutable_created() = to_timestamp(application.created);
+        reply(peer, answer);
+    }
+
+    void list_applications(const zmq::message_t& peer) {
+        auto answer = envelope();
+        auto* list = answer.mutable_applications();
+        for (const auto& [id, application] : applications) {
+            auto* out = list->add_applications();
+            out->set_id(application.id);
+            out->set_name(application.name);
+            *out->mutable_created() = to_timestamp(application.created);
+        }
+        reply(peer, answer);
+    }
+
+    // ---- reservations ------------------------------------------------------
+
+    std::size_t alive_pipes() const {
+        std::size_t n = 0;
+        for (const auto& agent : inventory.agents()) {
+            if (agent.state == AgentState::alive) n += agent.pipes.size();
+        }
+        return n;
+    }
+
+    // Per reservation, the pipes its started sessions hold.
+    std::map<std::string, std::size_t> pipes_in_use() const {
+        std::map<std::string, std::size_t> out;
+        for (const auto& [id, session] : sessions) {
+            if (session.request().reservation().empty()) continue;
+            if (session.state() != v1::SESSION_STATE_STARTING &&
+                session.state() != v1::SESSION_STATE_RUNNING) {
+                continue;
+            }
+            out[session.request().reservation()] += session.placement().pipes.size();
+        }
+        return out;
+    }
+
+    v1::Reservation to_api(const ReservationEntry& entry, WallTime now) const {
+        v1::Reservation out;
+        out.set_id(entry.id);
+        out.set_application(entry.application);
+        out.set_pipes(entry.pipes);
+        for (const auto& pipe : entry.named) out.add_pipe_ids(to_string(pipe));
+        *out.mutable_start() = to_timestamp(entry.start);
+        *out.mutable_end() = to_timestamp(entry.end);
+        out.set_state(entry.active(now) ? "active" : "pending");
+        for (const auto& [id, session] : sessions) {
+            if (session.request().reservation() == entry.id &&
+                (session.state() == v1::SESSION_STATE_STARTING ||
+                 session.state() == v1::SESSION_STATE_RUNNING)) {
+                out.add_sessions(id);
+            }
+        }
+        for (const auto& queued : queue) {
+            if (queued.setup.request.reservation() == entry.id) out.add_sessions(queued.id);
+        }
+        return out;
+    }
+
+    void create_reservation(const zmq::message_t& peer, const Caller& caller,
+                            const v1::CreateReservationRequest& r) {
+        const WallTime now = WallClock::now();
+        ReservationEntry entry;
+        entry.id = "r" + std::to_string(store.current("reservation") + 1);
+        entry.application = caller.application;
+        entry.pipes = r.pipes();
+        try {
+            for (const auto& name : r.pipe_ids()) entry.named.push_back(parse_pipe_name(name));
+        } catch (const std::invalid_argument& e) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, std::string("pipe_ids: ") + e.what(),
+                   "pipe_ids");
+            return;
+        }
+        if (!r.has_end()) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, "end: expected a time", "end");
+            return;
+        }
+        entry.start = r.has_start() ? to_wall(r.start()) : now;
+        entry.end = to_wall(r.end());
+        try {
+            const ReservationEntry& kept = reservations.add(std::move(entry), alive_pipes(), now);
+            (void)store.next("reservation");
+            store.put_reservation(kept);
+            spdlog::info("reservation {} of '{}': {} pipe(s)", kept.id,
+                         kept.application.empty() ? "the operator" : kept.application, kept.size());
+            auto answer = envelope();
+            *answer.mutable_reservation() = to_api(kept, now);
+            reply(peer, answer);
+        } catch (const ReservationInvalid& e) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
+        } catch (const ReservationConflict& e) {
+            refuse(peer, v1::REFUSAL_CODE_CONFLICT, e.what(), "start");
+        }
+    }
+
+    void list_reservations(const zmq::message_t& peer, const Caller& caller) {
+        const WallTime now = WallClock::now();
+        auto answer = envelope();
+        auto* list = answer.mutable_reservations();
+        for (const auto* entry : reservations.entries()) {
+            if (caller.sees(entry->application)) *list->add_reservations() = to_api(*entry, now);
+        }
+        reply(peer, answer);
+    }
+
+    void delete_reservation(const zmq::message_t& peer, const Caller& caller,
+                            const std::string& id) {
+        const ReservationEntry* entry = reservations.find(id);
+        if (!entry || !caller.sees(entry->application)) {
+            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no reservation '" + id + "'", "id");
+            return;
+        }
+        auto answer = envelope();
+        *answer.mutable_reservation() = to_api(*entry, WallClock::now());
+        reservations.remove(id);
+        store.remove_reservation(id);
+        spdlog::info("reservation {} deleted", id);
+        reply(peer, answer);
+        admit_queued();
+    }
+
+    void expire_reservations(WallTime now) {
+        for (const auto& ended : reservations.expire(now)) {
+            store.remove_reservation(ended.id);
+            spdlog::info("reservation {} ended", ended.id);
+        }
     }
 
     void send_to(const std::string& connection, const v1::AgentMessage& message) {
@@ -201,44 +514,166 @@ struct ControlServer::Impl {
 
     // ---- sessions ----------------------------------------------------------
 
-    void open_session(const zmq::message_t& peer, const v1::OpenSession& request, TimePoint now) {
-        const std::string id = "s" + std::to_string(next_session);
+    // Why a session cannot start now, and with which refusal.
+    struct NotAdmitted {
+        v1::RefusalCode code;
+        std::string reason;
+    };
+
+    // Places `setup` on pipes its application may use now and starts the
+    // session `id`; or says why not. Throws std::out_of_range when it names
+    // a reservation its application does not have.
+    std::optional<NotAdmitted> start(const std::string& id, SessionSetup& setup) {
+        Allowance allowance;
         try {
-            SessionSetup setup = make_setup(request);
-            Placement placement;
-            try {
-                placement = place(setup.config.configs.front(), inventory.agents());
-                for (const auto& p : placement.pipes) {
-                    const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
-                    if (!held.accepted()) throw PlacementError(held.message);
+            allowance =
+                reservations.allowance(setup.request.application(), setup.request.reservation(),
+                                       pipes_in_use(), WallClock::now());
+        } catch (const ReservationConflict& e) {
+            return NotAdmitted{v1::REFUSAL_CODE_CONFLICT, e.what()};
+        }
+        // Pipes withheld for other applications look held to the placement.
+        auto agents = inventory.agents();
+        std::size_t free = 0;
+        for (auto& agent : agents) {
+            if (agent.state != AgentState::alive) continue;
+            for (auto& pipe : agent.pipes) {
+                if (!pipe.holder.empty()) continue;
+                const PipeName name{agent.name, pipe.capability.index};
+                if (allowance.withheld.count(name) ||
+                    (allowance.only && !allowance.only->count(name))) {
+                    pipe.holder = "reserved";
+                } else {
+                    ++free;
                 }
-            } catch (const PlacementError& e) {
+            }
+        }
+        Placement placement;
+        try {
+            placement = place(setup.config.configs.front(), agents);
+        } catch (const PlacementError& e) {
+            return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, e.what()};
+        }
+        if (free - placement.pipes.size() < allowance.withheld_count) {
+            return NotAdmitted{
+                v1::REFUSAL_CODE_PIPES_BUSY,
+                fmt::format("{} pipe(s) needed and {} free, but {} of those are reserved for "
+                            "other applications",
+                            placement.pipes.size(), free, allowance.withheld_count)};
+        }
+        for (const auto& p : placement.pipes) {
+            const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
+            if (!held.accepted()) {
                 inventory.release(id);
-                spdlog::warn("session refused: {}", e.what());
-                refuse(peer, v1::REFUSAL_CODE_PIPES_BUSY, e.what());
-                return;
+                return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, held.message};
             }
-            ++next_session;
-            auto [it, inserted] =
-                sessions.emplace(id, Session(id, std::move(setup), std::move(placement)));
-            for (const auto& agent_id : it->second.agents()) {
-                auto start = envelope();
-                *start.mutable_start_session() =
-                    it->second.start_message(agent_id, report_endpoint);
-                send_to(inventory.find(agent_id)->connection, start);
+        }
+        if (setup.request.reservation().empty()) {
+            std::set<PipeName> used;
+            for (const auto& p : placement.pipes) {
+                used.insert({inventory.find(p.agent_id)->name, p.pipe_index});
             }
-            spdlog::info("session {} opened: {} on {} agent(s), latency {}", id,
-                         request.config_name(), it->second.agents().size(),
-                         request.has_latency() ? std::to_string(request.latency()) : "config's");
-            auto answer = envelope();
-            answer.mutable_session_opened()->set_session_id(id);
-            reply(peer, answer);
+            setup.request.set_reservation(
+                reservations.binding(setup.request.application(), used, WallClock::now()));
+        }
+        const std::string config = setup.request.config_name();
+        const std::string reservation = setup.request.reservation();
+        auto [it, inserted] =
+            sessions.emplace(id, Session(id, std::move(setup), std::move(placement)));
+        Session& session = it->second;
+        for (const auto& agent_id : session.agents()) {
+            auto start = envelope();
+            *start.mutable_start_session() = session.start_message(agent_id, report_endpoint);
+            send_to(inventory.find(agent_id)->connection, start);
+        }
+        persist(session);
+        spdlog::info("session {} opened: {} on {} agent(s), latency {}{}", id, config,
+                     session.agents().size(), session.info().latency(),
+                     reservation.empty() ? "" : ", reservation " + reservation);
+        return std::nullopt;
+    }
+
+    void open_session(const zmq::message_t& peer, const Caller& caller,
+                      const v1::OpenSession& request) {
+        const std::string id = "s" + std::to_string(store.current("session") + 1);
+        SessionSetup setup;
+        try {
+            setup = make_setup(request);
         } catch (const std::exception& e) {
-            inventory.release(id);
             spdlog::warn("session refused: {}", e.what());
             refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+            return;
         }
-        (void)now;
+        setup.request.set_application(caller.application);
+        std::optional<NotAdmitted> refused;
+        try {
+            refused = start(id, setup);
+        } catch (const std::out_of_range& e) {
+            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, e.what(), "reservation");
+            return;
+        }
+        if (refused && !request.wait()) {
+            spdlog::warn("session refused: {}", refused->reason);
+            refuse(peer, refused->code, refused->reason,
+                   refused->code == v1::REFUSAL_CODE_CONFLICT ? "reservation" : "");
+            return;
+        }
+        (void)store.next("session");
+        if (refused) {
+            queue.push_back({id, std::move(setup)});
+            persist(queue.back());
+            spdlog::info("session {} queued: {}", id, refused->reason);
+        }
+        auto answer = envelope();
+        answer.mutable_session_opened()->set_session_id(id);
+        reply(peer, answer);
+    }
+
+    // Starts the queued sessions whose pipes are there now, oldest first;
+    // a later one may start before an earlier one that needs more.
+    void admit_queued() {
+        for (auto it = queue.begin(); it != queue.end();) {
+            std::optional<NotAdmitted> refused;
+            try {
+                refused = start(it->id, it->setup);
+            } catch (const std::out_of_range& e) {
+                end_unstarted(*it, v1::SESSION_STATE_FAILED, e.what());
+                it = queue.erase(it);
+                continue;
+            }
+            if (refused) {
+                ++it;
+            } else {
+                it = queue.erase(it);
+            }
+        }
+    }
+
+    v1::SessionInfo queued_info(const Queued& queued) const {
+        v1::SessionInfo info;
+        info.set_session_id(queued.id);
+        info.set_state(v1::SESSION_STATE_QUEUED);
+        info.set_latency(queued.setup.latency);
+        info.set_application(queued.setup.request.application());
+        info.set_reservation(queued.setup.request.reservation());
+        info.set_config_name(queued.setup.request.config_name());
+        return info;
+    }
+
+    // A queued session closed or failed before it started.
+    void end_unstarted(const Queued& queued, v1::SessionState state, const std::string& error) {
+        v1::SessionInfo info = queued_info(queued);
+        info.set_state(state);
+        info.set_error(error);
+        never_started[queued.id] = info;
+        store.remove_session(queued.id);
+        if (state == v1::SESSION_STATE_FAILED) {
+            spdlog::error("session {} failed before it started: {}", queued.id, error);
+        } else {
+            spdlog::info("session {} closed before it started", queued.id);
+        }
+        forget_finished(queued.id);
+        answer_waiting(Clock::now());
     }
 
     // Closed and failed sessions stay listed, with their statistics and
@@ -250,12 +685,62 @@ struct ControlServer::Impl {
         finished.push_back(id);
         while (finished.size() > finished_kept) {
             sessions.erase(finished.front());
+            never_started.erase(finished.front());
             finished.pop_front();
         }
     }
 
-    void set_camera(const zmq::message_t& peer, const v1::SetCamera& request, TimePoint now) {
-        Session* session = session_of(peer, request.session_id());
+    void close_session(const zmq::message_t& peer, const Caller& caller, const std::string& id) {
+        for (auto it = queue.begin(); it != queue.end(); ++it) {
+            if (it->id != id || !caller.sees(it->setup.request.application())) continue;
+            const Queued queued = std::move(*it);
+            queue.erase(it);
+            end_unstarted(queued, v1::SESSION_STATE_CLOSED, {});
+            reply_sessions(peer, caller, id);
+            return;
+        }
+        if (const auto ended = never_started.find(id);
+            ended != never_started.end() && caller.sees(ended->second.application())) {
+            reply_sessions(peer, caller, id);
+            return;
+        }
+        Session* session = session_of(peer, caller, id);
+        if (!session) return;
+        if (session->state() == v1::SESSION_STATE_STARTING ||
+            session->state() == v1::SESSION_STATE_RUNNING) {
+            session->close();
+            reply_sessions(peer, caller, id);
+            finish_session(*session, "closed");
+        } else {
+            reply_sessions(peer, caller, id);
+        }
+    }
+
+    // Reservations that ended, queued sessions whose time came.
+    void tick(TimePoint now) {
+        if (now < next_admission) return;
+        next_admission = now + admission_period;
+        expire_reservations(WallClock::now());
+        if (!queue.empty()) admit_queued();
+    }
+
+    void set_camera(const zmq::message_t& peer, const Caller& caller, const v1::SetCamera& request,
+                    TimePoint now) {
+        if (Queued* queued = queued_of(caller, request.session_id())) {
+            try {
+                queued->setup.camera = moved_camera(queued->setup.camera, request);
+            } catch (const std::invalid_argument& e) {
+                refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+                return;
+            }
+            persist(*queued);
+            auto answer = envelope();
+            answer.mutable_camera_set()->set_session_id(queued->id);
+            *answer.mutable_camera_set()->mutable_camera() = to_spec(queued->setup.camera);
+            reply(peer, answer);
+            return;
+        }
+        Session* session = session_of(peer, caller, request.session_id());
         if (!session) return;
         if (session->state() == v1::SESSION_STATE_FAILED ||
             session->state() == v1::SESSION_STATE_CLOSED) {
@@ -272,19 +757,13 @@ struct ControlServer::Impl {
             return;
         }
         const std::uint64_t frame = session->set_camera(camera);
+        persist(*session);
         if (session->state() == v1::SESSION_STATE_RUNNING) pump(*session, now);
         auto answer = envelope();
         auto* set = answer.mutable_camera_set();
         set->set_session_id(session->id());
         set->set_frame(frame);
-        auto* spec = set->mutable_camera();
-        for (auto [to, from] : {std::pair{spec->mutable_position(), &camera.position},
-                                std::pair{spec->mutable_focal_point(), &camera.focal_point},
-                                std::pair{spec->mutable_view_up(), &camera.view_up}}) {
-            to->set_x(from->x);
-            to->set_y(from->y);
-            to->set_z(from->z);
-        }
+        *set->mutable_camera() = to_spec(camera);
         reply(peer, answer);
     }
 
@@ -305,7 +784,9 @@ struct ControlServer::Impl {
     void finish_session(Session& session, const std::string& reason) {
         const std::string id = session.id();
         stop_session(session, reason);
+        store.remove_session(id);
         forget_finished(id);
+        admit_queued();
     }
 
     void fail_session(Session& session, const std::string& reason) {
@@ -349,6 +830,7 @@ struct ControlServer::Impl {
             transport::send(push, transport::Message<v1::SessionPeers>{peers, {}});
             sockets.emplace(agent_id, std::move(push));
         }
+        persist(session);
         spdlog::info("session {} running", session.id());
         pump(session, Clock::now());
     }
@@ -369,22 +851,51 @@ struct ControlServer::Impl {
         }
     }
 
-    Session* session_of(const zmq::message_t& peer, const std::string& id) {
+    // The session `id` as `caller` may see it; another application's is
+    // not found, as one that does not exist.
+    Session* session_of(const zmq::message_t& peer, const Caller& caller, const std::string& id) {
         auto found = sessions.find(id);
-        if (found == sessions.end()) {
-            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no session '" + id + "'");
+        if (found == sessions.end() || !caller.sees(found->second.request().application())) {
+            const auto ended = never_started.find(id);
+            if (ended != never_started.end() && caller.sees(ended->second.application())) {
+                refuse(peer, v1::REFUSAL_CODE_SESSION_ENDED,
+                       "session " + id + " ended before it started" +
+                           (ended->second.error().empty() ? "" : ": " + ended->second.error()));
+            } else {
+                refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no session '" + id + "'", "id");
+            }
             return nullptr;
         }
         return &found->second;
     }
 
-    void reply_sessions(const zmq::message_t& peer, const Session* only,
+    Queued* queued_of(const Caller& caller, const std::string& id) {
+        for (auto& queued : queue) {
+            if (queued.id == id && caller.sees(queued.setup.request.application())) return &queued;
+        }
+        return nullptr;
+    }
+
+    // Every session `caller` sees, or only `only` (an id), in id order.
+    void reply_sessions(const zmq::message_t& peer, const Caller& caller, const std::string& only,
                         bool with_history = false) {
+        std::map<std::uint64_t, v1::SessionInfo> listed;
+        auto add = [&](const std::string& id, const std::string& application, auto&& info) {
+            if ((!only.empty() && id != only) || !caller.sees(application)) return;
+            listed[std::stoull(id.substr(1))] = info();
+        };
+        for (const auto& [id, session] : sessions) {
+            add(id, session.request().application(), [&] { return session.info(with_history); });
+        }
+        for (const auto& queued : queue) {
+            add(queued.id, queued.setup.request.application(), [&] { return queued_info(queued); });
+        }
+        for (const auto& [id, info] : never_started) {
+            add(id, info.application(), [&] { return info; });
+        }
         auto answer = envelope();
         auto* list = answer.mutable_sessions_reply();
-        for (const auto& [id, session] : sessions) {
-            if (!only || &session == only) *list->add_sessions() = session.info(with_history);
-        }
+        for (auto& [n, info] : listed) *list->add_sessions() = std::move(info);
         reply(peer, answer);
     }
 
@@ -406,7 +917,21 @@ struct ControlServer::Impl {
                       bool last_chance) {
         auto found = sessions.find(request.session_id());
         if (found == sessions.end()) {
-            refuse(peer, v1::REFUSAL_CODE_NOT_FOUND, "no session '" + request.session_id() + "'");
+            const bool queued = std::any_of(queue.begin(), queue.end(), [&](const Queued& q) {
+                return q.id == request.session_id();
+            });
+            if (queued && !last_chance) return false;
+            if (queued) {
+                refuse(peer, v1::REFUSAL_CODE_NO_FRAME_YET,
+                       "session " + request.session_id() + " is queued: no frame within " +
+                           std::to_string(request.timeout_ms()) + " ms");
+            } else if (never_started.count(request.session_id())) {
+                refuse(peer, v1::REFUSAL_CODE_SESSION_ENDED,
+                       "session " + request.session_id() + " ended before it started");
+            } else {
+                refuse(peer, v1::REFUSAL_CODE_NOT_FOUND,
+                       "no session '" + request.session_id() + "'", "id");
+            }
             return true;
         }
         const Session& session = found->second;
@@ -525,10 +1050,12 @@ struct ControlServer::Impl {
         socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
     }
 
-    void refuse(const zmq::message_t& peer, v1::RefusalCode code, const std::string& reason) {
+    void refuse(const zmq::message_t& peer, v1::RefusalCode code, const std::string& reason,
+                const std::string& field = {}) {
         auto message = envelope();
         message.mutable_refused()->set_code(code);
         message.mutable_refused()->set_reason(reason);
+        message.mutable_refused()->set_field(field);
         reply(peer, message);
     }
 
@@ -555,6 +1082,7 @@ struct ControlServer::Impl {
                 answer.mutable_registered()->set_heartbeat_interval_ms(
                     static_cast<std::uint32_t>(options.heartbeat_interval.count()));
                 reply(peer, answer);
+                admit_queued();
                 return;
             }
             case v1::AgentMessage::kHeartbeat: {
@@ -575,12 +1103,6 @@ struct ControlServer::Impl {
                 }
                 return;
             }
-            case v1::AgentMessage::kStatusRequest: {
-                auto answer = envelope();
-                *answer.mutable_status_reply() = to_status(inventory.agents(), now);
-                reply(peer, answer);
-                return;
-            }
             case v1::AgentMessage::kSessionStarted:
                 session_started(connection, message.session_started());
                 return;
@@ -591,36 +1113,41 @@ struct ControlServer::Impl {
                 }
                 return;
             }
+            default:
+                break;
+        }
+        const auto caller = caller_of(peer, message);
+        if (!caller) return;
+        switch (message.body_case()) {
             case v1::AgentMessage::kOpenSession:
-                open_session(peer, message.open_session(), now);
+                open_session(peer, *caller, message.open_session());
                 return;
-            case v1::AgentMessage::kCloseSession: {
-                Session* session = session_of(peer, message.close_session().session_id());
-                if (!session) return;
-                if (session->state() == v1::SESSION_STATE_STARTING ||
-                    session->state() == v1::SESSION_STATE_RUNNING) {
-                    session->close();
-                    reply_sessions(peer, session);
-                    finish_session(*session, "closed");
-                } else {
-                    reply_sessions(peer, session);
-                }
+            case v1::AgentMessage::kCloseSession:
+                close_session(peer, *caller, message.close_session().session_id());
                 answer_waiting(now);
                 return;
-            }
             case v1::AgentMessage::kRenderFrames: {
-                Session* session = session_of(peer, message.render_frames().session_id());
+                const auto& id = message.render_frames().session_id();
+                if (queued_of(*caller, id)) {
+                    reply_sessions(peer, *caller, id);
+                    return;
+                }
+                Session* session = session_of(peer, *caller, id);
                 if (!session) return;
                 session->request_frames(message.render_frames().count());
                 if (session->state() == v1::SESSION_STATE_RUNNING) pump(*session, now);
-                reply_sessions(peer, session);
+                reply_sessions(peer, *caller, id);
                 return;
             }
             case v1::AgentMessage::kSetCamera:
-                set_camera(peer, message.set_camera(), now);
+                set_camera(peer, *caller, message.set_camera(), now);
                 return;
             case v1::AgentMessage::kFrameRequest: {
                 const auto& request = message.frame_request();
+                if (!queued_of(*caller, request.session_id()) &&
+                    !session_of(peer, *caller, request.session_id())) {
+                    return;
+                }
                 const auto wait =
                     std::min(std::chrono::milliseconds(request.timeout_ms()), max_frame_wait);
                 if (!answer_frame(peer, request, request.timeout_ms() == 0)) {
@@ -629,15 +1156,38 @@ struct ControlServer::Impl {
                 return;
             }
             case v1::AgentMessage::kSessionsRequest:
-                reply_sessions(peer, nullptr, message.sessions_request().history());
+                reply_sessions(peer, *caller, {}, message.sessions_request().history());
                 return;
-            default:
+            case v1::AgentMessage::kCreateApplication:
+                if (admin_only(peer, *caller, "create an application")) {
+                    create_application(peer, message.create_application());
+                }
+                return;
+            case v1::AgentMessage::kListApplications:
+                if (admin_only(peer, *caller, "list the applications")) list_applications(peer);
+                return;
+            case v1::AgentMessage::kCreateReservation:
+                create_reservation(peer, *caller, message.create_reservation());
+                return;
+            case v1::AgentMessage::kListReservations:
+                list_reservations(peer, *caller);
+                return;
+            case v1::AgentMessage::kDeleteReservation:
+                delete_reservation(peer, *caller, message.delete_reservation().id());
+                return;
+            case v1::AgentMessage::kStatusRequest: {
+                auto answer = envelope();
+                *answer.mutable_status_reply() = to_status(inventory.agents(), now);
+                reply(peer, answer);
+                return;
+            }
+            default: {
+                const auto* field = v1::AgentMessage::descriptor()->FindFieldByNumber(
+                    static_cast<int>(message.body_case()));
                 spdlog::warn("from peer {}: a {} message, which only the server sends; dropped",
-                             who,
-                             v1::AgentMessage::descriptor()
-                                 ->FindFieldByNumber(static_cast<int>(message.body_case()))
-                                 ->name());
+                             who, field ? field->name() : std::string("bodiless"));
                 return;
+            }
         }
     }
 
@@ -698,6 +1248,7 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
                          agent.id, agent.host, impl_->options.heartbeat_timeout.count());
         }
         impl_->agents_lost(lost);
+        impl_->tick(Clock::now());
         impl_->answer_waiting(Clock::now());
     }
 }

@@ -25,6 +25,7 @@ struct HttpClient::Impl {
     std::string host;
     unsigned short port;
     std::chrono::milliseconds timeout;
+    std::string bearer;
     asio::io_context io;
     beast::tcp_stream stream{io};
     beast::flat_buffer buffer;
@@ -70,12 +71,15 @@ HttpClient::~HttpClient() {
     impl_->stream.socket().shutdown(tcp::socket::shutdown_both, ec);
 }
 
+void HttpClient::set_bearer(std::string token) { impl_->bearer = std::move(token); }
+
 HttpResponse HttpClient::send(const std::string& method, const std::string& target,
                               const std::string& body) {
     http::request<http::string_body> request{http::string_to_verb(method), target, 11};
     if (request.method() == http::verb::unknown) request.method_string(method);
     request.set(http::field::host, fmt::format("{}:{}", impl_->host, impl_->port));
     if (!body.empty()) request.set(http::field::content_type, "application/json");
+    if (!impl_->bearer.empty()) request.set(http::field::authorization, "Bearer " + impl_->bearer);
     request.body() = body;
     request.keep_alive(true);
     request.prepare_payload();

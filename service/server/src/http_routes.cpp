@@ -221,6 +221,28 @@ std::string to_json(const pb::Message& message) {
     return out;
 }
 
+// Who asks, as the control loop judges it: the bearer token as it came.
+struct Caller {
+    std::string credential;
+};
+
+// The bearer token of an Authorization header.
+std::string bearer_token(const std::string& authorization) {
+    if (authorization.empty()) {
+        throw ApiError(ApiCode::unauthenticated,
+                       "Authorization: expected \"Bearer <api_key>\"; none came");
+    }
+    const std::string scheme = "Bearer ";
+    if (authorization.size() <= scheme.size() ||
+        !std::equal(scheme.begin(), scheme.end(), authorization.begin(), [](char a, char b) {
+            return std::tolower(static_cast<unsigned char>(a)) ==
+                   std::tolower(static_cast<unsigned char>(b));
+        })) {
+        throw ApiError(ApiCode::unauthenticated, "Authorization: expected \"Bearer <api_key>\"");
+    }
+    return authorization.substr(scheme.size());
+}
+
 v1::Session to_api(const v1::SessionInfo& info) {
     v1::Session out;
     out.set_id(info.session_id());
@@ -230,6 +252,9 @@ v1::Session to_api(const v1::SessionInfo& info) {
     out.set_latency(info.latency());
     for (const auto& agent : info.agents()) out.add_nodes(agent);
     out.set_frames_per_second(info.frames_per_second());
+    out.set_application(info.application());
+    out.set_reservation(info.reservation());
+    out.set_config(info.config_name());
     return out;
 }
 
@@ -283,7 +308,7 @@ struct Routes::Impl {
 
     struct Method {
         const pb::Message* prototype;  // the request type
-        std::function<Reply(const RequestContext&, const pb::Message&)> call;
+        std::function<Reply(const Caller&, const pb::Message&)> call;
     };
     std::map<std::string, Method> methods;  // by rpc
     // REST routes of the plain endpoints: their own responses.
@@ -297,7 +322,12 @@ struct Routes::Impl {
         table = {
             {"GET", "/healthz", "", 200},
             {"GET", "/metrics", "", 200},
+            {"POST", "/v1/applications", "tessera.v1.Applications/CreateApplication", 201},
+            {"GET", "/v1/applications", "tessera.v1.Applications/ListApplications", 200},
             {"GET", "/v1/nodes", "tessera.v1.Nodes/ListNodes", 200},
+            {"POST", "/v1/reservations", "tessera.v1.Reservations/CreateReservation", 201},
+            {"GET", "/v1/reservations", "tessera.v1.Reservations/ListReservations", 200},
+            {"DELETE", "/v1/reservations/{id}", "tessera.v1.Reservations/DeleteReservation", 200},
             {"POST", "/v1/sessions", "tessera.v1.Sessions/CreateSession", 201},
             {"GET", "/v1/sessions", "tessera.v1.Sessions/ListSessions", 200},
             {"GET", "/v1/sessions/{id}", "tessera.v1.Sessions/GetSession", 200},
@@ -307,6 +337,16 @@ struct Routes::Impl {
             {"GET", "/v1/sessions/{id}/frame.jpg", "tessera.v1.Sessions/GetFrame", 200},
             {"GET", "/v1/sessions/{id}/stats", "tessera.v1.Sessions/GetStats", 200},
         };
+        add<v1::CreateApplicationRequest>("tessera.v1.Applications/CreateApplication",
+                                          &Impl::create_application);
+        add<v1::ListApplicationsRequest>("tessera.v1.Applications/ListApplications",
+                                         &Impl::list_applications);
+        add<v1::CreateReservationRequest>("tessera.v1.Reservations/CreateReservation",
+                                          &Impl::create_reservation);
+        add<v1::ListReservationsRequest>("tessera.v1.Reservations/ListReservations",
+                                         &Impl::list_reservations);
+        add<v1::DeleteReservationRequest>("tessera.v1.Reservations/DeleteReservation",
+                                          &Impl::delete_reservation);
         add<v1::ListNodesRequest>("tessera.v1.Nodes/ListNodes", &Impl::list_nodes);
         add<v1::CreateSessionRequest>("tessera.v1.Sessions/CreateSession", &Impl::create_session);
         add<v1::ListSessionsRequest>("tessera.v1.Sessions/ListSessions", &Impl::list_sessions);
@@ -319,41 +359,88 @@ struct Routes::Impl {
 
     template <typename Request, typename Response>
     void add(const std::string& rpc,
-             Response (Impl::*handler)(const RequestContext&, const Request&) const) {
+             Response (Impl::*handler)(const Caller&, const Request&) const) {
         methods[rpc] = {&Request::default_instance(),
-                        [this, handler](const RequestContext& context, const pb::Message& request) {
+                        [this, handler](const Caller& caller, const pb::Message& request) {
                             return Reply(std::make_unique<Response>(
-                                (this->*handler)(context, static_cast<const Request&>(request))));
+                                (this->*handler)(caller, static_cast<const Request&>(request))));
                         }};
     }
 
-    ControlReply call(const std::function<void(v1::AgentMessage&)>& fill,
+    // One control message on behalf of the caller (an empty credential:
+    // the server itself, for the open endpoints).
+    ControlReply call(const Caller& caller, const std::function<void(v1::AgentMessage&)>& fill,
                       std::chrono::milliseconds timeout) const {
         v1::AgentMessage message;
         fill(message);
+        message.set_credential(caller.credential);
         return control.call(std::move(message), timeout);
     }
 
-    std::vector<v1::SessionInfo> sessions(bool history) const {
-        const auto reply =
-            call([&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
-                 options.control_timeout);
+    std::vector<v1::SessionInfo> sessions(const Caller& caller, bool history) const {
+        const auto reply = call(
+            caller,
+            [&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
+            options.control_timeout);
         const auto& list = reply.message.sessions_reply().sessions();
         return {list.begin(), list.end()};
     }
 
-    v1::SessionInfo session(const std::string& id, bool history) const {
-        for (auto& info : sessions(history)) {
+    v1::SessionInfo session(const Caller& caller, const std::string& id, bool history) const {
+        for (auto& info : sessions(caller, history)) {
             if (info.session_id() == id) return info;
         }
         throw ApiError(ApiCode::not_found, fmt::format("no session '{}'", id), "id");
     }
 
+    // ---- applications and reservations -------------------------------------
+
+    v1::Application create_application(const Caller& caller,
+                                       const v1::CreateApplicationRequest& r) const {
+        return call(
+                   caller, [&](v1::AgentMessage& m) { *m.mutable_create_application() = r; },
+                   options.control_timeout)
+            .message.application();
+    }
+
+    v1::ListApplicationsResponse list_applications(const Caller& caller,
+                                                   const v1::ListApplicationsRequest&) const {
+        return call(
+                   caller, [](v1::AgentMessage& m) { m.mutable_list_applications(); },
+                   options.control_timeout)
+            .message.applications();
+    }
+
+    v1::Reservation create_reservation(const Caller& caller,
+                                       const v1::CreateReservationRequest& r) const {
+        return call(
+                   caller, [&](v1::AgentMessage& m) { *m.mutable_create_reservation() = r; },
+                   options.control_timeout)
+            .message.reservation();
+    }
+
+    v1::ListReservationsResponse list_reservations(const Caller& caller,
+                                                   const v1::ListReservationsRequest&) const {
+        return call(
+                   caller, [](v1::AgentMessage& m) { m.mutable_list_reservations(); },
+                   options.control_timeout)
+            .message.reservations();
+    }
+
+    v1::Reservation delete_reservation(const Caller& caller,
+                                       const v1::DeleteReservationRequest& r) const {
+        return call(
+                   caller, [&](v1::AgentMessage& m) { *m.mutable_delete_reservation() = r; },
+                   options.control_timeout)
+            .message.reservation();
+    }
+
     // ---- the methods -------------------------------------------------------
 
-    v1::ListNodesResponse list_nodes(const RequestContext&, const v1::ListNodesRequest&) const {
-        const auto reply =
-            call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+    v1::ListNodesResponse list_nodes(const Caller& caller, const v1::ListNodesRequest&) const {
+        const auto reply = call(
+            caller, [](v1::AgentMessage& m) { m.mutable_status_request(); },
+            options.control_timeout);
         v1::ListNodesResponse out;
         for (const auto& agent : reply.message.status_reply().agents()) {
             auto* node = out.add_nodes();
@@ -374,7 +461,7 @@ struct Routes::Impl {
         return out;
     }
 
-    v1::Session create_session(const RequestContext&, const v1::CreateSessionRequest& r) const {
+    v1::Session create_session(const Caller& caller, const v1::CreateSessionRequest& r) const {
         v1::AgentMessage message;
         auto* open = message.mutable_open_session();
         if (r.config().empty() == r.config_text().empty()) {
@@ -410,32 +497,36 @@ struct Routes::Impl {
         open->set_color_codec(r.codec());
         if (r.has_latency()) open->set_latency(r.latency());
         open->set_continuous(r.continuous());
+        open->set_reservation(r.reservation());
+        open->set_wait(r.wait());
+        message.set_credential(caller.credential);
         const auto reply = control.call(std::move(message), options.control_timeout);
-        return to_api(session(reply.message.session_opened().session_id(), false));
+        return to_api(session(caller, reply.message.session_opened().session_id(), false));
     }
 
-    v1::ListSessionsResponse list_sessions(const RequestContext&,
+    v1::ListSessionsResponse list_sessions(const Caller& caller,
                                            const v1::ListSessionsRequest&) const {
         v1::ListSessionsResponse out;
-        for (const auto& info : sessions(false)) *out.add_sessions() = to_api(info);
+        for (const auto& info : sessions(caller, false)) *out.add_sessions() = to_api(info);
         return out;
     }
 
-    v1::Session get_session(const RequestContext&, const v1::GetSessionRequest& r) const {
-        return to_api(session(r.id(), false));
+    v1::Session get_session(const Caller& caller, const v1::GetSessionRequest& r) const {
+        return to_api(session(caller, r.id(), false));
     }
 
-    v1::Session delete_session(const RequestContext&, const v1::DeleteSessionRequest& r) const {
-        const auto reply =
-            call([&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
-                 options.control_timeout);
+    v1::Session delete_session(const Caller& caller, const v1::DeleteSessionRequest& r) const {
+        const auto reply = call(
+            caller, [&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
+            options.control_timeout);
         const auto& list = reply.message.sessions_reply().sessions();
         if (list.empty()) throw ApiError(ApiCode::internal, "close: no session in the reply");
         return to_api(list[0]);
     }
 
-    v1::SetCameraResponse set_camera(const RequestContext&, const v1::SetCameraRequest& r) const {
+    v1::SetCameraResponse set_camera(const Caller& caller, const v1::SetCameraRequest& r) const {
         const auto reply = call(
+            caller,
             [&](v1::AgentMessage& m) {
                 auto* set = m.mutable_set_camera();
                 set->set_session_id(r.id());
@@ -455,9 +546,10 @@ struct Routes::Impl {
         return out;
     }
 
-    v1::GetFrameResponse get_frame(const RequestContext&, const v1::GetFrameRequest& r) const {
+    v1::GetFrameResponse get_frame(const Caller& caller, const v1::GetFrameRequest& r) const {
         const std::uint32_t wait = r.timeout_ms() == 0 ? default_frame_wait_ms : r.timeout_ms();
         const auto reply = call(
+            caller,
             [&](v1::AgentMessage& m) {
                 auto* request = m.mutable_frame_request();
                 request->set_session_id(r.id());
@@ -483,8 +575,8 @@ struct Routes::Impl {
         return out;
     }
 
-    v1::SessionStats get_stats(const RequestContext&, const v1::GetStatsRequest& r) const {
-        const auto info = session(r.id(), true);
+    v1::SessionStats get_stats(const Caller& caller, const v1::GetStatsRequest& r) const {
+        const auto info = session(caller, r.id(), true);
         v1::SessionStats out;
         out.set_id(info.session_id());
         out.set_frames_done(info.frames_done());
@@ -497,16 +589,19 @@ struct Routes::Impl {
 
     HttpResponse healthz() const {
         // Serving means the control loop answers, not only this thread.
-        call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+        call(
+            Caller{}, [](v1::AgentMessage& m) { m.mutable_status_request(); },
+            options.control_timeout);
         return {200, "application/json", {}, R"({"status":"serving"})"};
     }
 
     HttpResponse metrics() const {
-        const auto status =
-            call([](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
-        const auto list = sessions(false);
+        const auto status = call(
+            Caller{}, [](v1::AgentMessage& m) { m.mutable_status_request(); },
+            options.control_timeout);
+        const auto list = sessions(Caller{}, false);
         std::map<std::string, int> by_state{
-            {"starting", 0}, {"running", 0}, {"failed", 0}, {"closed", 0}};
+            {"queued", 0}, {"starting", 0}, {"running", 0}, {"failed", 0}, {"closed", 0}};
         std::uint64_t frames = 0;
         std::string text;
         text += "# HELP tessera_sessions Sessions by state.\n# TYPE tessera_sessions gauge\n";
@@ -559,8 +654,11 @@ struct Routes::Impl {
         // The REST form names a frame's format in the path.
         if (rest && route.path.ends_with("/frame.png")) fixed["format"] = "png";
         if (rest && route.path.ends_with("/frame.jpg")) fixed["format"] = "jpeg";
+        // Who asks before what: a request without a key learns nothing
+        // about its body's faults.
+        const Caller caller{bearer_token(request.authorization)};
         fill_request(*message, request.body, fixed, target.query);
-        const Reply reply = method.call(context, *message);
+        const Reply reply = method.call(caller, *message);
         if (rest) {
             if (const auto* frame = dynamic_cast<const v1::GetFrameResponse*>(reply.get())) {
                 return {route.status,

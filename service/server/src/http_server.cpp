@@ -80,7 +80,8 @@ private:
         const bool keep_alive = request.keep_alive();
         const unsigned version = request.version();
         HttpRequest incoming{std::string(request.method_string()), std::string(request.target()),
-                             std::move(request.body())};
+                             std::move(request.body()),
+                             std::string(request[http::field::authorization])};
         stream_.expires_never();
         // The handler may wait on the control loop: off the I/O threads.
         asio::post(pool_, [self = shared_from_this(), incoming = std::move(incoming), version,

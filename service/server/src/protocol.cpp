@@ -129,6 +129,8 @@ std::string state_name(v1::SessionState state) {
             return "failed";
         case v1::SESSION_STATE_CLOSED:
             return "closed";
+        case v1::SESSION_STATE_QUEUED:
+            return "queued";
         default:
             return "unspecified";
     }

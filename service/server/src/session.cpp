@@ -388,6 +388,9 @@ v1::SessionInfo Session::info(bool with_history) const {
     info.set_error(error_);
     info.set_frames_done(frames_done_);
     info.set_latency(setup_.latency);
+    info.set_application(setup_.request.application());
+    info.set_reservation(setup_.request.reservation());
+    info.set_config_name(setup_.request.config_name());
     for (const auto& agent : agents()) info.add_agents(agent);
     if (finished_at_.size() >= 2) {
         const double span = seconds_between(finished_at_.front(), finished_at_.back());

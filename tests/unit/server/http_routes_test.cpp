@@ -13,6 +13,7 @@
 #include <zmq.hpp>
 
 #include "tessera/server/control_server.hpp"
+#include "tessera/server/credentials.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/v1/service.pb.h"
 
@@ -27,6 +28,9 @@ using ::testing::StartsWith;
 
 // A real control loop on its own thread, stopped and joined with the test.
 // Agents stay alive for the whole test without heartbeats.
+// The admin's bearer token of the control server these tests run.
+const std::string admin_token = "routes-test-admin";
+
 class Serving {
 public:
     Serving() : server_(options()) {
@@ -42,6 +46,7 @@ private:
     static ControlServerOptions options() {
         ControlServerOptions o;
         o.heartbeat_timeout = milliseconds(600000);
+        o.admin_token_hash = key_hash(admin_token);
         return o;
     }
     ControlServer server_;
@@ -85,7 +90,7 @@ protected:
 
     HttpResponse call(const std::string& method, const std::string& target,
                       const std::string& body = {}) {
-        return routes_.handle({method, target, body}, {"127.0.0.1:1"});
+        return routes_.handle({method, target, body, "Bearer " + admin_token}, {"127.0.0.1:1"});
     }
 
     Serving serving_;
@@ -240,7 +245,7 @@ TEST_F(HttpRoutesTest, UnknownSessionIsNotFoundOnBothPaths) {
     EXPECT_EQ(connect.body, rest.body);
     const auto frame = call("GET", "/v1/sessions/s9/frame.png");
     EXPECT_EQ(frame.status, 404);
-    EXPECT_EQ(frame.body, R"({"code":"not_found","message":"no session 's9'"})");
+    EXPECT_EQ(frame.body, R"({"code":"not_found","field":"id","message":"no session 's9'"})");
     EXPECT_EQ(call("DELETE", "/v1/sessions/s9").status, 404);
     EXPECT_EQ(call("PUT", "/v1/sessions/s9/camera", R"({"zoom":2})").status, 404);
 }
@@ -371,11 +376,11 @@ TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
     o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
     o.control_timeout = milliseconds(200);
     Routes routes(o, counters);
-    const auto response = routes.handle({"GET", "/healthz", ""}, {});
+    const auto response = routes.handle({"GET", "/healthz", "", ""}, {});
     EXPECT_EQ(response.status, 503);
     EXPECT_EQ(json::parse(response.body)["code"], "unavailable");
     routes.shutdown();
-    EXPECT_EQ(routes.handle({"GET", "/v1/nodes", ""}, {}).status, 503);
+    EXPECT_EQ(routes.handle({"GET", "/v1/nodes", "", "Bearer " + admin_token}, {}).status, 503);
 }
 
 }  // namespace

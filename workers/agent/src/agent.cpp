@@ -159,6 +159,10 @@ private:
                 case v1::REFUSAL_CODE_UNKNOWN_AGENT:
                     spdlog::info("agent '{}': {}; registering again", options_.name,
                                  refused.reason());
+                    // A server that does not know this agent (it restarted)
+                    // knows none of its sessions either: it starts them
+                    // again where it resumes them.
+                    stop_all("the server no longer knows this agent");
                     agent_id_.reset();
                     next_send_ = Clock::now();
                     return;
@@ -172,6 +176,15 @@ private:
         }
         spdlog::warn("agent '{}': dropped an unexpected message (body {}) from {}", options_.name,
                      static_cast<int>(message.body_case()), options_.server);
+    }
+
+    void stop_all(const std::string& reason) {
+        for (auto& [id, client] : clients_) {
+            client.render->stop(reason);
+            stopping_.push_back(std::move(client.render));
+            spdlog::info("agent '{}': session {} stopped: {}", options_.name, id, reason);
+        }
+        clients_.clear();
     }
 
     void start(const v1::StartSession& start) {

@@ -1,6 +1,10 @@
 // The server's control socket: agents register, heartbeat and leave on it,
-// and the CLI asks it for the inventory's status and runs sessions through
-// it (open, frames, close). One receive loop around the Inventory and the
+// and the CLI and the HTTP API ask it for the inventory's status, run
+// sessions through it (open, frames, close) and keep applications and
+// reservations there. It admits sessions onto pipes (free ones, or ones
+// reserved for the session's application), queues those that asked to
+// wait, and writes what it accepted through to the state store, from which
+// a restarted server resumes. One receive loop around the Inventory and the
 // sessions, which also serves the report inbox where render clients send
 // final images and frame reports; malformed, oversized or foreign-version
 // messages are logged and dropped (or refused with the reason), and the loop
@@ -9,6 +13,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -26,6 +31,12 @@ struct ControlServerOptions {
     // The address render clients reach the server's report inbox at; empty:
     // the endpoint's host (loopback for a wildcard).
     std::string advertise_host;
+    // The state store (SQLite): applications, reservations, sessions.
+    // Empty: in memory, gone with the process.
+    std::filesystem::path state_file;
+    // The admin token's key_hash; empty: no caller is the admin but the
+    // operator on the control network itself.
+    std::string admin_token_hash;
 };
 
 class ControlServer {

@@ -20,6 +20,10 @@ public:
     HttpClient(const HttpClient&) = delete;
     HttpClient& operator=(const HttpClient&) = delete;
 
+    // Every later request carries `Authorization: Bearer <token>`; an
+    // empty token: none.
+    void set_bearer(std::string token);
+
     // Sends a request on the connection and returns the response; throws
     // std::runtime_error when none comes within the timeout or the server
     // closed the connection.

@@ -24,6 +24,7 @@ struct HttpRequest {
     std::string method;  // GET, POST, PUT, DELETE, ...
     std::string target;  // path and query: "/v1/sessions/s1/frame.png?after=3"
     std::string body;
+    std::string authorization;  // the Authorization header; empty: none
 };
 
 struct HttpResponse {
@@ -33,7 +34,7 @@ struct HttpResponse {
     std::string body;
 };
 
-// Who asks. Carries the caller's identity once the API has applications.
+// Who asks: the connection's peer; the bearer token is the request's.
 struct RequestContext {
     std::string peer;  // "127.0.0.1:51234"
 };

@@ -69,6 +69,8 @@ public:
     v1::SessionState state() const { return state_; }
     const std::string& error() const { return error_; }
     const Placement& placement() const { return placement_; }
+    // What it was opened with, as accepted (its application and reservation set).
+    const v1::OpenSession& request() const { return setup_.request; }
 
     // The agents it runs on, in placement order.
     std::vector<std::string> agents() const;

@@ -1,0 +1,130 @@
+// Reservations of pipes over time, per application, and what they leave a
+// new session. Pure: the caller passes the clock's time and the inventory's
+// size, the book keeps nothing else.
+//
+// A reservation holds either a count of pipes (whichever are free when a
+// session needs them) or named pipes ("NODE_NAME/INDEX", by node name so
+// that they survive a server restart, where node ids are reissued), over
+// [start, end). Two reservations conflict when they overlap in time and
+// name a pipe in common, or when, at some moment of their overlap, the
+// reservations active then would hold more pipes than the alive nodes have.
+//
+// While a reservation is active, its pipes are withheld from every other
+// application: its named pipes, and as many free pipes as its count minus
+// what its own sessions already hold. A session of its application may use
+// them. Past its end it is gone, and its pipes free.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace tessera::server {
+
+using WallClock = std::chrono::system_clock;
+using WallTime = WallClock::time_point;
+
+// A node's pipe by the node's name: "render-3/1".
+struct PipeName {
+    std::string node;
+    int index = 0;
+    friend auto operator<=>(const PipeName&, const PipeName&) = default;
+};
+
+// Throws std::invalid_argument naming `text` when it is not "NAME/INDEX".
+PipeName parse_pipe_name(const std::string& text);
+std::string to_string(const PipeName& pipe);
+
+struct ReservationEntry {
+    std::string id;
+    std::string application;
+    std::uint32_t pipes = 0;      // a count; 0 when `named` is set
+    std::vector<PipeName> named;  // sorted, unique
+    WallTime start;
+    WallTime end;
+
+    bool active(WallTime now) const { return start <= now && now < end; }
+    std::size_t size() const { return pipes > 0 ? pipes : named.size(); }
+};
+
+// The reservation `conflicting` names ("r3"); empty when the request
+// collides with the inventory's size alone.
+class ReservationConflict : public std::runtime_error {
+public:
+    ReservationConflict(const std::string& message, std::string conflicting)
+        : std::runtime_error(message), conflicting_(std::move(conflicting)) {}
+    const std::string& conflicting() const { return conflicting_; }
+
+private:
+    std::string conflicting_;
+};
+
+// A request that is wrong in itself: the field at fault and why.
+class ReservationInvalid : public std::invalid_argument {
+public:
+    ReservationInvalid(const std::string& message, std::string field)
+        : std::invalid_argument(message), field_(std::move(field)) {}
+    const std::string& field() const { return field_; }
+
+private:
+    std::string field_;
+};
+
+// What pipes a new session of an application may take now.
+struct Allowance {
+    std::set<PipeName> withheld;     // named pipes other applications hold
+    std::size_t withheld_count = 0;  // free pipes counted reservations keep for others
+    // Set for a session admitted on a reservation of named pipes: those
+    // pipes and no others.
+    std::optional<std::set<PipeName>> only;
+};
+
+class ReservationBook {
+public:
+    // Adds `entry` (its id and application set by the caller), starting it
+    // no earlier than `now`. Throws ReservationInvalid (an end not after the
+    // start or in the past, no pipes, both a count and names, a count above
+    // the limit) or ReservationConflict naming the reservation it collides
+    // with. Returns the entry as kept.
+    const ReservationEntry& add(ReservationEntry entry, std::size_t alive_pipes, WallTime now);
+
+    // Adds a reservation that was accepted before (a restart): no checks
+    // but the id's uniqueness.
+    void restore(ReservationEntry entry);
+
+    std::optional<ReservationEntry> remove(const std::string& id);
+    const ReservationEntry* find(const std::string& id) const;
+
+    // Removes and returns the reservations that ended by `now`.
+    std::vector<ReservationEntry> expire(WallTime now);
+
+    // By start, then id.
+    std::vector<const ReservationEntry*> entries() const;
+
+    // What a session of `application` may use now. `reservation` names the
+    // one to admit it on; empty: free pipes, the application's reserved
+    // ones among them. `in_use` is, per reservation id, how many pipes the
+    // sessions admitted on it hold. Throws std::out_of_range when
+    // `reservation` is no reservation of `application` (to the caller it
+    // does not exist), ReservationConflict when it is not active now.
+    Allowance allowance(const std::string& application, const std::string& reservation,
+                        const std::map<std::string, std::size_t>& in_use, WallTime now) const;
+
+    // The reservation a session of `application` placed on `pipes` is
+    // admitted on, when it named none: the active one of `application`
+    // whose named pipes it uses, else its active count reservation that
+    // ends first; empty: none.
+    std::string binding(const std::string& application, const std::set<PipeName>& pipes,
+                        WallTime now) const;
+
+private:
+    std::map<std::string, ReservationEntry> entries_;
+};
+
+}  // namespace tessera::server

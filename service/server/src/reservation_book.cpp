@@ -1,0 +1,202 @@
+#include "tessera/server/reservation_book.hpp"
+
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+
+namespace tessera::server {
+
+namespace {
+
+// More than any inventory has: a typo, not a request.
+constexpr std::uint32_t max_reserved_pipes = 4096;
+
+std::string when(WallTime time) {
+    return fmt::format("{:%FT%TZ}", std::chrono::time_point_cast<std::chrono::seconds>(time));
+}
+
+bool overlap(const ReservationEntry& a, const ReservationEntry& b) {
+    return a.start < b.end && b.start < a.end;
+}
+
+}  // namespace
+
+PipeName parse_pipe_name(const std::string& text) {
+    const auto slash = text.rfind('/');
+    PipeName out;
+    if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) {
+        throw std::invalid_argument("pipe \"" + text + "\": expected NODE_NAME/INDEX");
+    }
+    out.node = text.substr(0, slash);
+    const char* first = text.data() + slash + 1;
+    const char* last = text.data() + text.size();
+    const auto [end, error] = std::from_chars(first, last, out.index);
+    if (error != std::errc{} || end != last || out.index < 0) {
+        throw std::invalid_argument("pipe \"" + text +
+                                    "\": expected NODE_NAME/INDEX, INDEX a number from 0");
+    }
+    return out;
+}
+
+std::string to_string(const PipeName& pipe) { return pipe.node + "/" + std::to_string(pipe.index); }
+
+const ReservationEntry& ReservationBook::add(ReservationEntry entry, std::size_t alive_pipes,
+                                             WallTime now) {
+    if (entry.pipes > 0 && !entry.named.empty()) {
+        throw ReservationInvalid("pipes and pipe_ids: expected one of the two", "pipes");
+    }
+    if (entry.pipes == 0 && entry.named.empty()) {
+        throw ReservationInvalid("pipes: expected a count from 1, or pipe_ids", "pipes");
+    }
+    if (entry.pipes > max_reserved_pipes) {
+        throw ReservationInvalid(
+            fmt::format("pipes {}: expected at most {}", entry.pipes, max_reserved_pipes), "pipes");
+    }
+    std::sort(entry.named.begin(), entry.named.end());
+    if (std::adjacent_find(entry.named.begin(), entry.named.end()) != entry.named.end()) {
+        throw ReservationInvalid("pipe_ids: a pipe named twice", "pipe_ids");
+    }
+    entry.start = std::max(entry.start, now);
+    if (entry.end <= now) {
+        throw ReservationInvalid(fmt::format("end {}: in the past", when(entry.end)), "end");
+    }
+    if (entry.end <= entry.start) {
+        throw ReservationInvalid(
+            fmt::format("end {}: expected after the start {}", when(entry.end), when(entry.start)),
+            "end");
+    }
+    if (entries_.count(entry.id)) {
+        throw std::logic_error("reservation " + entry.id + ": the id is taken");
+    }
+    std::vector<const ReservationEntry*> overlapping;
+    for (const auto& [id, other] : entries_) {
+        if (!overlap(entry, other)) continue;
+        overlapping.push_back(&other);
+        for (const auto& pipe : entry.named) {
+            if (std::binary_search(other.named.begin(), other.named.end(), pipe)) {
+                throw ReservationConflict(
+                    fmt::format("pipe {} is reserved by {} from {} to {}", to_string(pipe), id,
+                                when(other.start), when(other.end)),
+                    id);
+            }
+        }
+    }
+    if (entry.size() > alive_pipes) {
+        throw ReservationConflict(
+            fmt::format("{} pipes asked; the alive nodes have {}", entry.size(), alive_pipes), "");
+    }
+    // The sum of active reservations only grows at a start: checking each
+    // start inside the window finds its peak.
+    std::vector<WallTime> moments{entry.start};
+    for (const auto* other : overlapping) {
+        if (other->start > entry.start) moments.push_back(other->start);
+    }
+    for (const WallTime moment : moments) {
+        std::size_t held = entry.size();
+        const ReservationEntry* last = nullptr;
+        for (const auto* other : overlapping) {
+            if (other->start <= moment && moment < other->end) {
+                held += other->size();
+                last = other;
+            }
+        }
+        if (held > alive_pipes) {
+            throw ReservationConflict(
+                fmt::format("with {} (and the reservations active at {}) {} pipes would be "
+                            "reserved; the alive nodes have {}",
+                            last->id, when(moment), held, alive_pipes),
+                last->id);
+        }
+    }
+    const std::string id = entry.id;
+    return entries_.emplace(id, std::move(entry)).first->second;
+}
+
+void ReservationBook::restore(ReservationEntry entry) {
+    std::sort(entry.named.begin(), entry.named.end());
+    const std::string id = entry.id;
+    if (!entries_.emplace(id, std::move(entry)).second) {
+        throw std::logic_error("reservation " + id + ": restored twice");
+    }
+}
+
+std::optional<ReservationEntry> ReservationBook::remove(const std::string& id) {
+    const auto found = entries_.find(id);
+    if (found == entries_.end()) return std::nullopt;
+    ReservationEntry out = std::move(found->second);
+    entries_.erase(found);
+    return out;
+}
+
+const ReservationEntry* ReservationBook::find(const std::string& id) const {
+    const auto found = entries_.find(id);
+    return found == entries_.end() ? nullptr : &found->second;
+}
+
+std::vector<ReservationEntry> ReservationBook::expire(WallTime now) {
+    std::vector<ReservationEntry> out;
+    for (auto it = entries_.begin(); it != entries_.end();) {
+        if (it->second.end <= now) {
+            out.push_back(std::move(it->second));
+            it = entries_.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    return out;
+}
+
+std::vector<const ReservationEntry*> ReservationBook::entries() const {
+    std::vector<const ReservationEntry*> out;
+    for (const auto& [id, entry] : entries_) out.push_back(&entry);
+    std::sort(out.begin(), out.end(), [](const auto* a, const auto* b) {
+        return std::tie(a->start, a->id) < std::tie(b->start, b->id);
+    });
+    return out;
+}
+
+Allowance ReservationBook::allowance(const std::string& application, const std::string& reservation,
+                                     const std::map<std::string, std::size_t>& in_use,
+                                     WallTime now) const {
+    Allowance out;
+    if (!reservation.empty()) {
+        const ReservationEntry* own = find(reservation);
+        if (!own || own->application != application) {
+            throw std::out_of_range("no reservation '" + reservation + "'");
+        }
+        if (!own->active(now)) {
+            throw ReservationConflict(fmt::format("reservation {} is not active: it runs from {} "
+                                                  "to {}",
+                                                  reservation, when(own->start), when(own->end)),
+                                      reservation);
+        }
+        if (!own->named.empty()) out.only.emplace(own->named.begin(), own->named.end());
+    }
+    for (const auto& [id, entry] : entries_) {
+        if (entry.application == application || !entry.active(now)) continue;
+        out.withheld.insert(entry.named.begin(), entry.named.end());
+        if (entry.pipes > 0) {
+            const auto used = in_use.find(id);
+            const std::size_t held = used == in_use.end() ? 0 : used->second;
+            out.withheld_count += entry.pipes > held ? entry.pipes - held : 0;
+        }
+    }
+    return out;
+}
+
+std::string ReservationBook::binding(const std::string& application,
+                                     const std::set<PipeName>& pipes, WallTime now) const {
+    const ReservationEntry* counted = nullptr;
+    for (const auto& [id, entry] : entries_) {
+        if (entry.application != application || !entry.active(now)) continue;
+        for (const auto& pipe : entry.named) {
+            if (pipes.count(pipe)) return id;
+        }
+        if (entry.pipes > 0 && (!counted || entry.end < counted->end)) counted = &entry;
+    }
+    return counted ? counted->id : std::string();
+}
+
+}  // namespace tessera::server

@@ -1,0 +1,224 @@
+#include "tessera/server/state_store.hpp"
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <fmt/format.h>
+
+#include <stdexcept>
+
+namespace tessera::server {
+
+namespace {
+
+std::int64_t to_ms(WallTime time) {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(time.time_since_epoch()).count();
+}
+
+WallTime from_ms(std::int64_t ms) { return WallTime(std::chrono::milliseconds(ms)); }
+
+std::string pipe_names(const std::vector<PipeName>& named) {
+    std::string out;
+    for (const auto& pipe : named) {
+        if (!out.empty()) out += ' ';
+        out += to_string(pipe);
+    }
+    return out;
+}
+
+std::vector<PipeName> parse_pipe_names(const std::string& text) {
+    std::vector<PipeName> out;
+    std::size_t start = 0;
+    while (start < text.size()) {
+        const auto space = text.find(' ', start);
+        out.push_back(parse_pipe_name(text.substr(start, space - start)));
+        if (space == std::string::npos) break;
+        start = space + 1;
+    }
+    return out;
+}
+
+constexpr const char* schema = R"sql(
+CREATE TABLE IF NOT EXISTS applications (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL UNIQUE, key_hash TEXT NOT NULL,
+    created_ms INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS reservations (
+    id TEXT PRIMARY KEY, application TEXT NOT NULL, pipes INTEGER NOT NULL,
+    named TEXT NOT NULL, start_ms INTEGER NOT NULL, end_ms INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS sessions (
+    id TEXT PRIMARY KEY, application TEXT NOT NULL, record BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS counters (name TEXT PRIMARY KEY, value INTEGER NOT NULL);
+)sql";
+
+}  // namespace
+
+struct StateStore::Impl {
+    std::string location;
+    SQLite::Database db;
+
+    explicit Impl(const std::filesystem::path& file)
+        : location(file.empty() ? ":memory:" : file.string()),
+          db(location, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE) {
+        // WAL: a commit is one append, and a reader never waits for it.
+        // synchronous=NORMAL keeps every commit across a killed process
+        // (the WAL is in the OS's hands once written); only a power loss
+        // may take the last ones.
+        db.exec("PRAGMA journal_mode=WAL");
+        db.exec("PRAGMA synchronous=NORMAL");
+        db.exec(schema);
+    }
+
+    template <typename F>
+    auto guarded(const std::string& what, F&& f) const {
+        try {
+            return f();
+        } catch (const SQLite::Exception& e) {
+            throw std::runtime_error(
+                fmt::format("state store {}: {}: {}", location, what, e.what()));
+        }
+    }
+};
+
+StateStore::StateStore(const std::filesystem::path& file) {
+    try {
+        impl_ = std::make_unique<Impl>(file);
+    } catch (const SQLite::Exception& e) {
+        throw std::runtime_error(fmt::format("state store {}: cannot open: {}",
+                                             file.empty() ? ":memory:" : file.string(), e.what()));
+    }
+}
+
+StateStore::~StateStore() = default;
+
+const std::string& StateStore::location() const { return impl_->location; }
+
+void StateStore::put_application(const StoredApplication& application) {
+    impl_->guarded("put application " + application.id, [&] {
+        SQLite::Statement insert(impl_->db,
+                                 "INSERT INTO applications (id, name, key_hash, created_ms) "
+                                 "VALUES (?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET "
+                                 "name = excluded.name, key_hash = excluded.key_hash");
+        insert.bind(1, application.id);
+        insert.bind(2, application.name);
+        insert.bind(3, application.key_hash);
+        insert.bind(4, static_cast<int64_t>(to_ms(application.created)));
+        insert.exec();
+    });
+}
+
+std::vector<StoredApplication> StateStore::applications() const {
+    return impl_->guarded("read applications", [&] {
+        std::vector<StoredApplication> out;
+        SQLite::Statement query(impl_->db,
+                                "SELECT id, name, key_hash, created_ms FROM applications "
+                                "ORDER BY rowid");
+        while (query.executeStep()) {
+            out.push_back({query.getColumn(0).getString(), query.getColumn(1).getString(),
+                           query.getColumn(2).getString(), from_ms(query.getColumn(3).getInt64())});
+        }
+        return out;
+    });
+}
+
+void StateStore::put_reservation(const ReservationEntry& reservation) {
+    impl_->guarded("put reservation " + reservation.id, [&] {
+        SQLite::Statement insert(
+            impl_->db,
+            "INSERT OR REPLACE INTO reservations (id, application, pipes, named, start_ms, end_ms) "
+            "VALUES (?, ?, ?, ?, ?, ?)");
+        insert.bind(1, reservation.id);
+        insert.bind(2, reservation.application);
+        insert.bind(3, static_cast<int64_t>(reservation.pipes));
+        insert.bind(4, pipe_names(reservation.named));
+        insert.bind(5, static_cast<int64_t>(to_ms(reservation.start)));
+        insert.bind(6, static_cast<int64_t>(to_ms(reservation.end)));
+        insert.exec();
+    });
+}
+
+void StateStore::remove_reservation(const std::string& id) {
+    impl_->guarded("remove reservation " + id, [&] {
+        SQLite::Statement remove(impl_->db, "DELETE FROM reservations WHERE id = ?");
+        remove.bind(1, id);
+        remove.exec();
+    });
+}
+
+std::vector<ReservationEntry> StateStore::reservations() const {
+    return impl_->guarded("read reservations", [&] {
+        std::vector<ReservationEntry> out;
+        SQLite::Statement query(impl_->db,
+                                "SELECT id, application, pipes, named, start_ms, end_ms "
+                                "FROM reservations ORDER BY rowid");
+        while (query.executeStep()) {
+            ReservationEntry entry;
+            entry.id = query.getColumn(0).getString();
+            entry.application = query.getColumn(1).getString();
+            entry.pipes = static_cast<std::uint32_t>(query.getColumn(2).getInt64());
+            entry.named = parse_pipe_names(query.getColumn(3).getString());
+            entry.start = from_ms(query.getColumn(4).getInt64());
+            entry.end = from_ms(query.getColumn(5).getInt64());
+            out.push_back(std::move(entry));
+        }
+        return out;
+    });
+}
+
+void StateStore::put_session(const v1::StoredSession& session) {
+    impl_->guarded("put session " + session.id(), [&] {
+        const std::string record = session.SerializeAsString();
+        SQLite::Statement insert(impl_->db,
+                                 "INSERT INTO sessions (id, application, record) VALUES (?, ?, ?) "
+                                 "ON CONFLICT(id) DO UPDATE SET record = excluded.record");
+        insert.bind(1, session.id());
+        insert.bind(2, session.request().application());
+        insert.bind(3, record.data(), static_cast<int>(record.size()));
+        insert.exec();
+    });
+}
+
+void StateStore::remove_session(const std::string& id) {
+    impl_->guarded("remove session " + id, [&] {
+        SQLite::Statement remove(impl_->db, "DELETE FROM sessions WHERE id = ?");
+        remove.bind(1, id);
+        remove.exec();
+    });
+}
+
+std::vector<v1::StoredSession> StateStore::sessions() const {
+    return impl_->guarded("read sessions", [&] {
+        std::vector<v1::StoredSession> out;
+        SQLite::Statement query(impl_->db, "SELECT id, record FROM sessions ORDER BY rowid");
+        while (query.executeStep()) {
+            const auto record = query.getColumn(1);
+            v1::StoredSession session;
+            if (!session.ParseFromArray(record.getBlob(), record.getBytes())) {
+                throw std::runtime_error("session " + query.getColumn(0).getString() +
+                                         ": the stored record does not parse");
+            }
+            out.push_back(std::move(session));
+        }
+        return out;
+    });
+}
+
+std::uint64_t StateStore::next(const std::string& counter) {
+    return impl_->guarded("next " + counter, [&] {
+        SQLite::Statement bump(impl_->db,
+                               "INSERT INTO counters (name, value) VALUES (?, 1) "
+                               "ON CONFLICT(name) DO UPDATE SET value = value + 1 "
+                               "RETURNING value");
+        bump.bind(1, counter);
+        if (!bump.executeStep()) throw std::runtime_error("the counter did not advance");
+        return static_cast<std::uint64_t>(bump.getColumn(0).getInt64());
+    });
+}
+
+std::uint64_t StateStore::current(const std::string& counter) const {
+    return impl_->guarded("read " + counter, [&] {
+        SQLite::Statement query(impl_->db, "SELECT value FROM counters WHERE name = ?");
+        query.bind(1, counter);
+        return query.executeStep() ? static_cast<std::uint64_t>(query.getColumn(0).getInt64())
+                                   : std::uint64_t{0};
+    });
+}
+
+}  // namespace tessera::server
