@@ -27,12 +27,12 @@ std::atomic<bool> stopping{false};
 void request_stop(int) { stopping.store(true); }
 
 // No token given: the one under `data` (made there the first time, readable
-// by this user alone), or, with no data folder, a new one on stdout.
-std::string admin_token_of(const std::string& data) {
+// by this user alone), or, with no data folder, a new one for this run,
+// which main prints once the HTTP API listens.
+std::string admin_token_of(const std::string& data, bool& print) {
     if (data.empty()) {
-        const std::string token = tessera::server::make_api_key();
-        std::cout << "admin token: " << token << std::endl;
-        return token;
+        print = true;
+        return tessera::server::make_api_key();
     }
     const auto file = std::filesystem::path(data) / "admin-token";
     if (std::ifstream in(file); in) {
@@ -107,6 +107,10 @@ int main(int argc, char** argv) {
     app.add_option("--admin-token", admin_token,
                    "the admin's bearer token for the HTTP API; unset: DIR/admin-token, made once")
         ->envname("TESSERA_ADMIN_TOKEN");
+    app.add_option("--max-queued", options.max_queued,
+                   "sessions that may wait for pipes at once; more are refused")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     if (timeout_ms <= interval_ms) {
         std::cerr << "--heartbeat-timeout-ms " << timeout_ms
@@ -130,8 +134,10 @@ int main(int argc, char** argv) {
             std::filesystem::create_directories(data);
             options.state_file = std::filesystem::path(data) / "tessera.db";
         }
-        options.admin_token_hash =
-            tessera::server::key_hash(admin_token.empty() ? admin_token_of(data) : admin_token);
+        bool print_token = false;
+        const std::string token =
+            admin_token.empty() ? admin_token_of(data, print_token) : admin_token;
+        options.admin_token_hash = tessera::server::key_hash(token);
         tessera::server::ControlServer server(options);
         std::cout << "workers: " << server.endpoint() << std::endl;
         tessera::server::HttpCounters counters;
@@ -152,6 +158,7 @@ int main(int argc, char** argv) {
                 },
                 counters);
             std::cout << "http: " << http->url() << std::endl;
+            if (print_token) std::cout << "admin token: " << token << std::endl;
         }
         std::optional<tessera::server::LocalWorkers> workers;
         if (local_workers > 0) {

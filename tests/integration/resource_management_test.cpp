@@ -75,7 +75,7 @@ public:
             std::vector<std::string>{bin + "/tessera-server", "--workers",
                                      "tcp://127.0.0.1:" + std::to_string(workers_), "--listen",
                                      "127.0.0.1:0", "--data", (folder_ / "data").string(),
-                                     "--admin-token", admin_token},
+                                     "--admin-token", admin_token, "--max-queued", "1"},
             out, log());
         const std::string prefix = "\nhttp: http://127.0.0.1:";
         port_ = 0;
@@ -269,12 +269,16 @@ TEST_F(ResourceManagement, ReservationsConflictWithholdPipesAndQueueWaitingSessi
     const std::string on_w1 = json::parse(narrow.body)["id"];
     // Nothing left for B: refused, or queued when it asks to wait.
     EXPECT_EQ(b_->send("POST", "/v1/sessions", one_window).status, 409);
-    const auto waiting =
-        b_->send("POST", "/v1/sessions",
-                 R"({"config":"1-window","scene":"sphere","width":96,"height":64,"wait":true})");
+    const std::string waiting_request =
+        R"({"config":"1-window","scene":"sphere","width":96,"height":64,"wait":true})";
+    const auto waiting = b_->send("POST", "/v1/sessions", waiting_request);
     ASSERT_EQ(waiting.status, 201) << waiting.body;
     const std::string queued = json::parse(waiting.body)["id"];
     EXPECT_EQ(json::parse(waiting.body)["state"], "queued");
+    // One waits already, the most this server queues.
+    const auto full = b_->send("POST", "/v1/sessions", waiting_request);
+    EXPECT_EQ(full.status, 429) << full.body;
+    EXPECT_EQ(json::parse(full.body)["code"], "resource_exhausted");
 
     // A runs on its reservation.
     auto on_reservation = json::parse(one_window);

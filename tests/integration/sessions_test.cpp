@@ -32,6 +32,7 @@ namespace fs = std::filesystem;
 namespace v1 = tessera::v1;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 const std::string bin = TESSERA_BIN_DIR;
 const fs::path source = TESSERA_SOURCE_DIR;
@@ -451,6 +452,24 @@ TEST(Sessions, CommandsSpeakTheHttpApiToo) {
                   "sessions"),
               0);
     EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("s1  running"));
+    // A reservation of both pipes, and one more refused naming it.
+    ASSERT_EQ(run({bin + "/tessera", "reserve", "--pipes", "2", "--minutes", "5", "--server", url,
+                   "--api-key", "cli-token"},
+                  folder, "reserve"),
+              0)
+        << read_text(folder / "reserve.err");
+    EXPECT_THAT(read_text(folder / "reserve.out"), StartsWith("r1  "));
+    EXPECT_EQ(run({bin + "/tessera", "reserve", "--pipes", "1", "--server", url, "--api-key",
+                   "cli-token"},
+                  folder, "reserve"),
+              1);
+    EXPECT_THAT(read_text(folder / "reserve.err"), HasSubstr("answered 409 aborted"));
+    EXPECT_THAT(read_text(folder / "reserve.err"), HasSubstr("r1"));
+    // Without a key the API refuses, and says so.
+    EXPECT_EQ(run({bin + "/tessera", "sessions", "--server", url, "--api-key", "wrong"}, folder,
+                  "sessions"),
+              1);
+    EXPECT_THAT(read_text(folder / "sessions.err"), HasSubstr("answered 401 unauthenticated"));
     // The API's errors come back with their code.
     EXPECT_EQ(run({bin + "/tessera", "close", "s9", "--server", url, "--api-key", "cli-token"},
                   folder, "close"),

@@ -618,6 +618,13 @@ struct ControlServer::Impl {
                    refused->code == v1::REFUSAL_CODE_CONFLICT ? "reservation" : "");
             return;
         }
+        if (refused && queue.size() >= options.max_queued) {
+            refuse(peer, v1::REFUSAL_CODE_RESOURCE_EXHAUSTED,
+                   fmt::format("{} session(s) wait for pipes already, the most this server "
+                               "queues; now: {}",
+                               queue.size(), refused->reason));
+            return;
+        }
         (void)store.next("session");
         if (refused) {
             queue.push_back({id, std::move(setup)});

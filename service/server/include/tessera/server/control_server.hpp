@@ -37,6 +37,9 @@ struct ControlServerOptions {
     // The admin token's key_hash; empty: no caller is the admin but the
     // operator on the control network itself.
     std::string admin_token_hash;
+    // Sessions waiting for pipes at most; one more is refused
+    // (resource_exhausted), so that waiting costs bounded memory.
+    std::size_t max_queued = 64;
 };
 
 class ControlServer {
