@@ -21,4 +21,5 @@ target_link_libraries(tessera_server
 add_executable(tessera-server main.cpp)
 target_link_libraries(tessera-server PRIVATE tessera_server CLI11::CLI11 spdlog::spdlog tessera_warnings)
 # `--configs` defaults to the sample configs of the tree it was built from.
-target_compile_definitions(tessera-server PRIVATE TESSERA_CONFIGS_DIR="${CMAKE_SOURCE_DIR}/configs")
+target_compile_definitions(tessera-server PRIVATE TESSERA_CONFIGS_DIR="${CMAKE_SOURCE_DIR}/configs"
+  TESSERA_WEB_DIR="${CMAKE_SOURCE_DIR}/web")

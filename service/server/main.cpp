@@ -111,6 +111,9 @@ int main(int argc, char** argv) {
                    "sessions that may wait for pipes at once; more are refused")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    std::string web = TESSERA_WEB_DIR;
+    app.add_option("--web", web, "the web page's files, served at / (empty: no page)")
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     if (timeout_ms <= interval_ms) {
         std::cerr << "--heartbeat-timeout-ms " << timeout_ms
@@ -149,6 +152,7 @@ int main(int argc, char** argv) {
             tessera::server::RoutesOptions routes_options;
             routes_options.control_endpoint = tessera::server::connectable(server.endpoint());
             routes_options.configs = configs;
+            routes_options.web = web;
             routes.emplace(routes_options, counters);
             http.emplace(
                 http_options,

@@ -711,8 +711,40 @@ struct Routes::Impl {
             response.headers.emplace_back("Allow", list);
             return response;
         }
+        if (request.method == "GET" && !options.web.empty()) {
+            if (auto page = web_file(target.path)) return *page;
+        }
         throw ApiError(ApiCode::not_found,
                        fmt::format("no route {} {}", request.method, target.path));
+    }
+
+    // A file of the web page: "/" is its index.html; other paths name files
+    // of the folder itself, plain names only, never a path out of it.
+    std::optional<HttpResponse> web_file(const std::string& path) const {
+        static const std::regex file_name(
+            R"(/([A-Za-z0-9][A-Za-z0-9_-]*\.(html|js|css|svg|png|ico)))");
+        std::smatch m;
+        std::string name;
+        if (path == "/") {
+            name = "index.html";
+        } else if (std::regex_match(path, m, file_name)) {
+            name = m[1].str();
+        } else {
+            return std::nullopt;
+        }
+        const fs::path file = options.web / name;
+        if (!fs::is_regular_file(file)) return std::nullopt;
+        static const std::map<std::string, std::string> types{
+            {".html", "text/html; charset=utf-8"},
+            {".js", "text/javascript; charset=utf-8"},
+            {".css", "text/css; charset=utf-8"},
+            {".svg", "image/svg+xml"},
+            {".png", "image/png"},
+            {".ico", "image/x-icon"}};
+        return HttpResponse{200,
+                            types.at(file.extension().string()),
+                            {{"Cache-Control", "no-cache"}},
+                            read_file(file, "web")};
     }
 
     static HttpResponse error(const ApiError& e) {

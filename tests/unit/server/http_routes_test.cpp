@@ -84,6 +84,7 @@ protected:
         RoutesOptions o;
         o.control_endpoint = endpoint;
         o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+        o.web = std::filesystem::path(TESSERA_SOURCE_DIR) / "web";
         o.control_timeout = milliseconds(5000);
         return o;
     }
@@ -154,6 +155,19 @@ TEST_F(HttpRoutesTest, OpenApiDescribesEveryRestRouteAndNoOther) {
     std::set<std::pair<std::string, std::string>> table;
     for (const auto& route : routes_.table()) table.emplace(route.method, route.path);
     EXPECT_EQ(openapi_routes(), table);
+}
+
+TEST_F(HttpRoutesTest, WebPageFilesAreServedWithoutAKeyAndNothingOutsideTheirFolder) {
+    const auto page = routes_.handle({"GET", "/", "", ""}, {});
+    EXPECT_EQ(page.status, 200);
+    EXPECT_EQ(page.content_type, "text/html; charset=utf-8");
+    EXPECT_NE(page.body.find("<html"), std::string::npos);
+    EXPECT_EQ(routes_.handle({"GET", "/index.html", "", ""}, {}).body, page.body);
+    for (const char* outside : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/.hidden.js",
+                                "/missing.js", "/index.html/x", "/CMakeLists.txt"}) {
+        EXPECT_EQ(routes_.handle({"GET", outside, "", ""}, {}).status, 404) << outside;
+    }
+    EXPECT_EQ(routes_.handle({"POST", "/", "", ""}, {}).status, 404);
 }
 
 TEST_F(HttpRoutesTest, UnknownPathIsNotFound) {

@@ -65,6 +65,9 @@ struct RoutesOptions {
     // Where `config` names resolve (NAME.eqc) and `scene` names
     // (scenes/NAME.json).
     std::filesystem::path configs;
+    // The web page's files, served at "/" (index.html) and "/NAME.EXT";
+    // empty: no page.
+    std::filesystem::path web;
     std::chrono::milliseconds control_timeout{10000};
 };
 
