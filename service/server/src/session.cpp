@@ -351,6 +351,24 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
         (*summary.mutable_stages())[stage] = busiest;
     }
     summary.set_bytes(bytes);
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            if (task.kind != core::TaskKind::draw) continue;
+            auto* share = summary.add_shares();
+            share->set_channel(channel.channel);
+            share->set_destination(static_cast<std::uint32_t>(task.destination));
+            const auto& v = task.destination_viewport;
+            share->mutable_viewport()->set_x(v.x);
+            share->mutable_viewport()->set_y(v.y);
+            share->mutable_viewport()->set_w(v.w);
+            share->mutable_viewport()->set_h(v.h);
+            share->mutable_range()->set_start(task.range.start);
+            share->mutable_range()->set_end(task.range.end);
+            share->set_eye(task.eye == core::Eye::left    ? v1::EYE_LEFT
+                           : task.eye == core::Eye::right ? v1::EYE_RIGHT
+                                                          : v1::EYE_CYCLOP);
+        }
+    }
     try {
         auto equalized = core::equalize_splits(setup_.config.configs.front(), plan, times, splits_,
                                                load_history_);

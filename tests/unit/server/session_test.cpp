@@ -152,6 +152,30 @@ TEST(Session, AFrameIsDoneWhenEveryRenderClientReportedIt) {
     EXPECT_THROW(session.report("a1", report_of(7, "a1"), TimePoint{}), std::invalid_argument);
 }
 
+TEST(Session, AFramesStatisticsSayWhereEachChannelsPixelsLand) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    start_all(session);
+    session.issue(TimePoint{});
+    session.report("a0", report_of(0, "a0"), TimePoint{});
+    session.report("a1", report_of(0, "a1"), TimePoint{});
+    ASSERT_EQ(session.history().size(), 1u);
+    const auto& shares = session.history().back().shares();
+    ASSERT_EQ(shares.size(), 2);
+    // Two halves side by side of the one destination, the whole range each.
+    long long area = 0;
+    for (const auto& share : shares) {
+        EXPECT_EQ(share.destination(), 0u);
+        EXPECT_EQ(share.range().start(), 0);
+        EXPECT_EQ(share.range().end(), 1);
+        EXPECT_EQ(share.eye(), v1::EYE_CYCLOP);
+        area += static_cast<long long>(share.viewport().w()) * share.viewport().h();
+    }
+    EXPECT_NE(shares[0].channel(), shares[1].channel());
+    EXPECT_EQ(shares[0].viewport().y(), shares[1].viewport().y());
+    EXPECT_NE(shares[0].viewport().x(), shares[1].viewport().x());
+    EXPECT_GT(area, 0);
+}
+
 TEST(Session, AReportedErrorFailsTheSessionWithTheClientAndTheReason) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     start_all(session);
