@@ -160,7 +160,11 @@ int main(int argc, char** argv) {
                     const tessera::server::RequestContext& context) {
                     return routes->handle(request, context);
                 },
-                counters);
+                counters,
+                [&](const tessera::server::HttpRequest& request,
+                    const tessera::server::RequestContext& context) {
+                    return routes->stream(request, context);
+                });
             std::cout << "http: " << http->url() << std::endl;
             if (print_token) std::cout << "admin token: " << token << std::endl;
         }

@@ -113,14 +113,17 @@ std::shared_ptr<const std::vector<std::uint8_t>> file_of(const Published& publis
         throw std::invalid_argument("format \"" + request.format() + "\", expected png or jpeg");
     }
     const int quality = request.quality() == 0 ? 90 : int(request.quality());
-    auto& file = published.files[jpeg ? "jpeg:" + std::to_string(quality) : "png"];
+    const std::string key = (jpeg ? "jpeg:" + std::to_string(quality) : std::string("png")) +
+                            (request.half() ? "/2" : "");
+    auto& file = published.files[key];
     if (!file) {
         const auto& encoded = *published.image;
         transport::FrameExpectations expected;
         const auto& v = encoded.header.viewport();
         expected.destination = {0, 0, v.w(), v.h()};
         expected.color_formats = {composite::ColorFormat::rgba8};
-        const composite::Image image = transport::decode_frame(encoded, expected);
+        composite::Image image = transport::decode_frame(encoded, expected);
+        if (request.half()) image = halved(image);
         file = std::make_shared<const std::vector<std::uint8_t>>(jpeg ? encode_jpeg(image, quality)
                                                                       : encode_png(image));
     }
@@ -959,8 +962,10 @@ struct ControlServer::Impl {
             auto* frame = answer.mutable_frame_reply();
             frame->set_session_id(session.id());
             frame->set_frame(latest->second.frame);
-            frame->set_width(std::uint32_t(v.w()));
-            frame->set_height(std::uint32_t(v.h()));
+            // The file's size: a half frame rounds up.
+            const int scale = request.half() ? 2 : 1;
+            frame->set_width(std::uint32_t((v.w() + scale - 1) / scale));
+            frame->set_height(std::uint32_t((v.h() + scale - 1) / scale));
             const std::string bytes = encode(answer);
             socket.send(zmq::buffer(peer.data(), peer.size()), zmq::send_flags::sndmore);
             socket.send(zmq::buffer(bytes), zmq::send_flags::sndmore);

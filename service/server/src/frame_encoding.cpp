@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 #include <turbojpeg.h>
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,35 @@ std::vector<std::uint8_t> encode_png(const composite::Image& image) {
         throw std::runtime_error("encode_png: " + out->geterror());
     }
     return {bytes.begin(), bytes.end()};
+}
+
+composite::Image halved(const composite::Image& image) {
+    check_color(image);
+    const int w = image.viewport.w, h = image.viewport.h;
+    const int hw = (w + 1) / 2, hh = (h + 1) / 2;
+    composite::Image out;
+    out.viewport = {0, 0, hw, hh};
+    out.color_format = composite::ColorFormat::rgba8;
+    out.premultiplied = image.premultiplied;
+    out.color.resize(std::size_t(hw) * std::size_t(hh) * 4);
+    const std::uint8_t* in = image.color.data();
+    const std::size_t stride = std::size_t(w) * 4;
+    for (int y = 0; y < hh; ++y) {
+        // An odd last row or column repeats itself.
+        const std::uint8_t* r0 = in + std::size_t(2 * y) * stride;
+        const std::uint8_t* r1 = in + std::size_t(std::min(2 * y + 1, h - 1)) * stride;
+        std::uint8_t* o = out.color.data() + std::size_t(y) * std::size_t(hw) * 4;
+        for (int x = 0; x < hw; ++x) {
+            const std::size_t a = std::size_t(2 * x) * 4;
+            const std::size_t b = std::size_t(std::min(2 * x + 1, w - 1)) * 4;
+            for (int c = 0; c < 4; ++c) {
+                // Rounded to nearest: + 2 before the division by 4.
+                o[std::size_t(x) * 4 + std::size_t(c)] = static_cast<std::uint8_t>(
+                    (unsigned(r0[a + c]) + r0[b + c] + r1[a + c] + r1[b + c] + 2) / 4);
+            }
+        }
+    }
+    return out;
 }
 
 std::vector<std::uint8_t> encode_jpeg(const composite::Image& image, int quality) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,8 @@
 #include <sstream>
 
 #include "tessera/server/api_error.hpp"
+#include "tessera/server/frame_hub.hpp"
+#include "tessera/server/frame_stream.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/v1/service.pb.h"
 
@@ -305,6 +308,9 @@ struct Routes::Impl {
     RoutesOptions options;
     const HttpCounters& counters;
     ControlChannel control;
+    // Subscribing changes the hub, which has its own lock; the routes'
+    // methods stay const for the table.
+    mutable FrameHub hub{control};
 
     struct Method {
         const pb::Message* prototype;  // the request type
@@ -319,6 +325,13 @@ struct Routes::Impl {
         : options(std::move(o)), counters(c), control(options.control_endpoint) {
         plain["/healthz"] = [this](const RequestContext&) { return healthz(); };
         plain["/metrics"] = [this](const RequestContext&) { return metrics(); };
+        // Served by stream(); a server without streams says so.
+        for (const char* path : {"/v1/sessions/{id}/ws", "/v1/sessions/{id}/stream.mjpeg"}) {
+            plain[path] = [path](const RequestContext&) -> HttpResponse {
+                throw ApiError(ApiCode::unimplemented, 501,
+                               fmt::format("{}: no streams on this server", path));
+            };
+        }
         table = {
             {"GET", "/healthz", "", 200},
             {"GET", "/metrics", "", 200},
@@ -336,6 +349,9 @@ struct Routes::Impl {
             {"GET", "/v1/sessions/{id}/frame.png", "tessera.v1.Sessions/GetFrame", 200},
             {"GET", "/v1/sessions/{id}/frame.jpg", "tessera.v1.Sessions/GetFrame", 200},
             {"GET", "/v1/sessions/{id}/stats", "tessera.v1.Sessions/GetStats", 200},
+            {"GET", "/v1/sessions/{id}/ws", "", 101},
+            {"GET", "/v1/sessions/{id}/stream.mjpeg", "", 200},
+            {"GET", "/v1/samples", "tessera.v1.Samples/ListSamples", 200},
         };
         add<v1::CreateApplicationRequest>("tessera.v1.Applications/CreateApplication",
                                           &Impl::create_application);
@@ -348,6 +364,7 @@ struct Routes::Impl {
         add<v1::DeleteReservationRequest>("tessera.v1.Reservations/DeleteReservation",
                                           &Impl::delete_reservation);
         add<v1::ListNodesRequest>("tessera.v1.Nodes/ListNodes", &Impl::list_nodes);
+        add<v1::ListSamplesRequest>("tessera.v1.Samples/ListSamples", &Impl::list_samples);
         add<v1::CreateSessionRequest>("tessera.v1.Sessions/CreateSession", &Impl::create_session);
         add<v1::ListSessionsRequest>("tessera.v1.Sessions/ListSessions", &Impl::list_sessions);
         add<v1::GetSessionRequest>("tessera.v1.Sessions/GetSession", &Impl::get_session);
@@ -391,6 +408,109 @@ struct Routes::Impl {
             if (info.session_id() == id) return info;
         }
         throw ApiError(ApiCode::not_found, fmt::format("no session '{}'", id), "id");
+    }
+
+    v1::ListSamplesResponse list_samples(const Caller&, const v1::ListSamplesRequest&) const {
+        v1::ListSamplesResponse out;
+        auto names = [](const fs::path& folder, const std::string& extension) {
+            std::vector<std::string> found;
+            std::error_code ec;
+            for (const auto& entry : fs::directory_iterator(folder, ec)) {
+                if (entry.is_regular_file() && entry.path().extension() == extension) {
+                    found.push_back(entry.path().stem().string());
+                }
+            }
+            std::sort(found.begin(), found.end());
+            return found;
+        };
+        for (const auto& name : names(options.configs, ".eqc")) out.add_configs(name);
+        for (const auto& name : names(options.configs / "scenes", ".json")) out.add_scenes(name);
+        return out;
+    }
+
+    // ---- streams -----------------------------------------------------------
+
+    std::optional<StreamAnswer> stream(const HttpRequest& request) const {
+        if (request.method != "GET") return std::nullopt;
+        Target target = parse_target(request.target);
+        auto ws = match("/v1/sessions/{id}/ws", target.path);
+        auto mjpeg = match("/v1/sessions/{id}/stream.mjpeg", target.path);
+        if (!ws && !mjpeg) return std::nullopt;
+        const Caller caller{credential_of(request, target)};
+        std::map<std::string, std::string> query(target.query.begin(), target.query.end());
+        const std::string id = (ws ? *ws : *mjpeg).at("id");
+        // Seen by this caller, or not found, before anything is held.
+        (void)session(caller, id, false);
+        StreamAnswer answer;
+        if (ws) {
+            if (!request.websocket) {
+                throw ApiError(ApiCode::invalid_argument,
+                               target.path + ": expected a WebSocket upgrade");
+            }
+            ViewerOptions viewer;
+            for (const auto& [key, value] : query) {
+                if (key == "interactive") {
+                    viewer.interactive = format_of(value, key);
+                } else if (key == "still") {
+                    viewer.still = format_of(value, key);
+                } else {
+                    throw ApiError(ApiCode::invalid_argument,
+                                   key + ": unknown query parameter of the WebSocket", key);
+                }
+            }
+            answer.websocket = true;
+            answer.source = websocket_viewer(
+                hub, id,
+                [this, caller](const v1::SetCameraRequest& camera) {
+                    (void)set_camera(caller, camera);
+                },
+                viewer);
+            return answer;
+        }
+        FrameFormat format{true, 80, false};
+        for (const auto& [key, value] : query) {
+            if (key == "quality") {
+                format = format_of("jpeg:" + value, key);
+            } else if (key == "half" && (value == "true" || value == "false")) {
+                format.half = value == "true";
+            } else {
+                throw ApiError(ApiCode::invalid_argument,
+                               key + "=" + value + ": expected quality=1..100 or half=true|false",
+                               key);
+            }
+        }
+        const std::string boundary = "tessera-frame";
+        answer.content_type = "multipart/x-mixed-replace; boundary=" + boundary;
+        answer.source = mjpeg_viewer(hub, id, format, boundary);
+        return answer;
+    }
+
+    static FrameFormat format_of(const std::string& text, const std::string& field) {
+        try {
+            return FrameFormat::parse(text);
+        } catch (const std::invalid_argument& e) {
+            throw ApiError(ApiCode::invalid_argument, field + ": " + e.what(), field);
+        }
+    }
+
+    // The bearer token of the Authorization header, or else of the
+    // `access_token` query parameter (RFC 6750), which a browser's
+    // WebSocket or <img> can send where it cannot set a header; taken out
+    // of the query.
+    static std::string credential_of(const HttpRequest& request, Target& target) {
+        std::string token;
+        for (auto it = target.query.begin(); it != target.query.end();) {
+            if (it->first == "access_token") {
+                token = it->second;
+                it = target.query.erase(it);
+            } else {
+                ++it;
+            }
+        }
+        if (!request.authorization.empty() || token.empty()) {
+            return bearer_token(request.authorization);
+        }
+        return token;
     }
 
     // ---- applications and reservations -------------------------------------
@@ -632,6 +752,10 @@ struct Routes::Impl {
         text += "# HELP tessera_pipes Pipes of alive nodes.\n# TYPE tessera_pipes gauge\n";
         text += fmt::format(
             "tessera_pipes{{state=\"busy\"}} {}\ntessera_pipes{{state=\"free\"}} {}\n", busy, free);
+        text += fmt::format(
+            "# HELP tessera_frame_feeds Frame feeds of viewers: one per session and format.\n"
+            "# TYPE tessera_frame_feeds gauge\ntessera_frame_feeds {}\n",
+            hub.feeds());
         text +=
             "# HELP tessera_http_requests_total HTTP responses by status.\n"
             "# TYPE tessera_http_requests_total counter\n";
@@ -644,7 +768,7 @@ struct Routes::Impl {
     // ---- dispatch ----------------------------------------------------------
 
     HttpResponse respond(const Route& route, const std::string& rpc,
-                         const std::map<std::string, std::string>& params, const Target& target,
+                         const std::map<std::string, std::string>& params, Target target,
                          const HttpRequest& request, const RequestContext& context,
                          bool rest) const {
         if (route.rpc.empty()) return plain.at(route.path)(context);
@@ -656,7 +780,7 @@ struct Routes::Impl {
         if (rest && route.path.ends_with("/frame.jpg")) fixed["format"] = "jpeg";
         // Who asks before what: a request without a key learns nothing
         // about its body's faults.
-        const Caller caller{bearer_token(request.authorization)};
+        const Caller caller{credential_of(request, target)};
         fill_request(*message, request.body, fixed, target.query);
         const Reply reply = method.call(caller, *message);
         if (rest) {
@@ -761,6 +885,11 @@ Routes::~Routes() = default;
 const std::vector<Route>& Routes::table() const { return impl_->table; }
 
 void Routes::shutdown() { impl_->control.shutdown(); }
+
+std::optional<StreamAnswer> Routes::stream(const HttpRequest& request,
+                                           const RequestContext&) const {
+    return impl_->stream(request);
+}
 
 HttpResponse Routes::handle(const HttpRequest& request, const RequestContext& context) const {
     try {

@@ -9,6 +9,8 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -21,17 +23,248 @@ namespace {
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
+namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 
 constexpr std::uint32_t header_limit = 16 * 1024;
+// Camera events and quality requests are small; anything far larger is
+// not one.
+constexpr std::size_t websocket_message_limit = 64 * 1024;
+
+// What a stream sink shares whichever its transport: the newest frame
+// waits while one is written, text messages queue.
+class Outbox {
+public:
+    void put(std::shared_ptr<const std::string> message, bool text) {
+        if (text) {
+            texts_.push_back(std::move(message));
+        } else {
+            frame_ = std::move(message);
+        }
+    }
+    // The next message and whether it is text; nothing when none waits.
+    std::optional<std::pair<std::shared_ptr<const std::string>, bool>> take() {
+        if (!texts_.empty()) {
+            auto text = std::move(texts_.front());
+            texts_.pop_front();
+            return std::pair{std::move(text), true};
+        }
+        if (frame_) return std::pair{std::exchange(frame_, nullptr), false};
+        return std::nullopt;
+    }
+
+private:
+    std::deque<std::shared_ptr<const std::string>> texts_;
+    std::shared_ptr<const std::string> frame_;
+};
+
+// A WebSocket: frames out as binary messages, the client's text messages
+// in to the source (on a handler thread, as they may call the control
+// loop). Everything on the stream happens on its strand.
+class WebSocketSink : public StreamSink, public std::enable_shared_from_this<WebSocketSink> {
+public:
+    WebSocketSink(beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
+                  asio::thread_pool& pool)
+        : ws_(std::move(stream)), source_(std::move(source)), pool_(pool) {}
+
+    void start(http::request<http::string_body> request) {
+        ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+        ws_.read_message_max(websocket_message_limit);
+        ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
+            if (ec) {
+                self->finish();
+                return;
+            }
+            self->source_->start(self);
+            self->read();
+        });
+    }
+
+    void offer(std::shared_ptr<const std::string> message, bool text) override {
+        asio::post(ws_.get_executor(), [self = shared_from_this(), message, text]() mutable {
+            if (self->finished_ || self->closing_) return;
+            self->outbox_.put(std::move(message), text);
+            if (!self->writing_) self->write_next();
+        });
+    }
+
+    void end(const std::string& reason) override {
+        asio::post(ws_.get_executor(), [self = shared_from_this(), reason] {
+            if (self->finished_ || self->closing_) return;
+            self->closing_ = true;
+            // A close frame's reason holds at most 123 bytes.
+            self->close_reason_ = reason.substr(0, 123);
+            if (!self->writing_) self->close();
+        });
+    }
+
+private:
+    void read() {
+        ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+            if (ec) {
+                self->finish();
+                return;
+            }
+            std::string text = beast::buffers_to_string(self->in_.data());
+            self->in_.consume(self->in_.size());
+            asio::post(self->pool_, [source = self->source_, text = std::move(text)] {
+                if (source) source->receive(text);
+            });
+            self->read();
+        });
+    }
+
+    void write_next() {
+        auto next = outbox_.take();
+        if (!next) {
+            writing_ = false;
+            if (closing_) close();
+            return;
+        }
+        writing_ = true;
+        current_ = std::move(next->first);
+        ws_.text(next->second);
+        ws_.async_write(asio::buffer(*current_),
+                        [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                            self->current_.reset();
+                            if (ec) {
+                                self->finish();
+                                return;
+                            }
+                            self->write_next();
+                        });
+    }
+
+    void close() {
+        ws_.async_close(websocket::close_reason(websocket::close_code::normal, close_reason_),
+                        [self = shared_from_this()](beast::error_code) { self->finish(); });
+    }
+
+    void finish() {
+        if (finished_) return;
+        finished_ = true;
+        if (source_) source_->stop();
+        source_.reset();
+    }
+
+    websocket::stream<beast::tcp_stream> ws_;
+    std::shared_ptr<StreamSource> source_;
+    asio::thread_pool& pool_;
+    beast::flat_buffer in_;
+    Outbox outbox_;
+    std::shared_ptr<const std::string> current_;
+    bool writing_ = false;
+    bool closing_ = false;
+    bool finished_ = false;
+    std::string close_reason_;
+};
+
+// A multipart/x-mixed-replace response: the header, then each part as it
+// comes, until either side ends it.
+class MultipartSink : public StreamSink, public std::enable_shared_from_this<MultipartSink> {
+public:
+    MultipartSink(beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
+                  std::chrono::milliseconds write_timeout)
+        : stream_(std::move(stream)), source_(std::move(source)), write_timeout_(write_timeout) {}
+
+    void start(unsigned version, const std::string& content_type) {
+        header_ = fmt::format(
+            "HTTP/{}.{} 200 OK\r\nServer: tessera\r\nContent-Type: {}\r\n"
+            "Cache-Control: no-store\r\nConnection: close\r\n\r\n",
+            version / 10, version % 10, content_type);
+        stream_.expires_after(write_timeout_);
+        asio::async_write(stream_, asio::buffer(header_),
+                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              if (ec) {
+                                  self->finish();
+                                  return;
+                              }
+                              self->source_->start(self);
+                              // Reading nothing but the client's leaving.
+                              self->watch_close();
+                          });
+    }
+
+    void offer(std::shared_ptr<const std::string> message, bool text) override {
+        asio::post(stream_.get_executor(), [self = shared_from_this(), message, text]() mutable {
+            if (self->finished_ || self->closing_) return;
+            self->outbox_.put(std::move(message), text);
+            if (!self->writing_) self->write_next();
+        });
+    }
+
+    void end(const std::string&) override {
+        asio::post(stream_.get_executor(), [self = shared_from_this()] {
+            self->closing_ = true;
+            if (!self->writing_) self->finish();
+        });
+    }
+
+private:
+    void watch_close() {
+        stream_.socket().async_read_some(
+            asio::buffer(sink_byte_),
+            [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                // A client of a multipart stream sends nothing more; EOF or
+                // an error means it left.
+                if (ec) {
+                    self->finish();
+                } else {
+                    self->watch_close();
+                }
+            });
+    }
+
+    void write_next() {
+        auto next = outbox_.take();
+        if (!next) {
+            writing_ = false;
+            if (closing_) finish();
+            return;
+        }
+        writing_ = true;
+        current_ = std::move(next->first);
+        stream_.expires_after(write_timeout_);
+        asio::async_write(stream_, asio::buffer(*current_),
+                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              self->current_.reset();
+                              if (ec) {
+                                  self->finish();
+                                  return;
+                              }
+                              self->write_next();
+                          });
+    }
+
+    void finish() {
+        if (finished_) return;
+        finished_ = true;
+        beast::error_code ec;
+        stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+        if (source_) source_->stop();
+        source_.reset();
+    }
+
+    beast::tcp_stream stream_;
+    std::shared_ptr<StreamSource> source_;
+    std::chrono::milliseconds write_timeout_;
+    std::string header_;
+    char sink_byte_[1]{};
+    Outbox outbox_;
+    std::shared_ptr<const std::string> current_;
+    bool writing_ = false;
+    bool closing_ = false;
+    bool finished_ = false;
+};
 
 class Connection : public std::enable_shared_from_this<Connection> {
 public:
     Connection(tcp::socket socket, const HttpServerOptions& options, const HttpHandler& handler,
-               HttpCounters& counters, asio::thread_pool& pool)
+               const StreamHandler& streams, HttpCounters& counters, asio::thread_pool& pool)
         : stream_(std::move(socket)),
           options_(options),
           handler_(handler),
+          streams_(streams),
           counters_(counters),
           pool_(pool) {
         beast::error_code ec;
@@ -80,23 +313,45 @@ private:
         const bool keep_alive = request.keep_alive();
         const unsigned version = request.version();
         HttpRequest incoming{std::string(request.method_string()), std::string(request.target()),
-                             std::move(request.body()),
-                             std::string(request[http::field::authorization])};
+                             request.body(), std::string(request[http::field::authorization]),
+                             websocket::is_upgrade(request)};
         stream_.expires_never();
         // The handler may wait on the control loop: off the I/O threads.
         asio::post(pool_, [self = shared_from_this(), incoming = std::move(incoming), version,
-                           keep_alive]() mutable {
+                           keep_alive, request = std::move(request)]() mutable {
             HttpResponse response;
+            std::optional<StreamAnswer> stream;
             try {
-                response = self->handler_(incoming, self->context_);
+                if (self->streams_) stream = self->streams_(incoming, self->context_);
+                if (!stream) response = self->handler_(incoming, self->context_);
             } catch (...) {
                 response = error(to_error_response(std::current_exception()));
             }
             asio::post(self->stream_.get_executor(),
-                       [self, response = std::move(response), version, keep_alive]() mutable {
-                           self->answer(std::move(response), version, keep_alive);
+                       [self, response = std::move(response), stream = std::move(stream), version,
+                        keep_alive, request = std::move(request)]() mutable {
+                           if (stream) {
+                               self->start_stream(std::move(*stream), std::move(request), version);
+                           } else {
+                               self->answer(std::move(response), version, keep_alive);
+                           }
                        });
         });
+    }
+
+    // The connection becomes the stream's: this object's part ends here.
+    void start_stream(StreamAnswer answer, http::request<http::string_body> request,
+                      unsigned version) {
+        if (answer.websocket) {
+            counters_.count(101);
+            std::make_shared<WebSocketSink>(std::move(stream_), std::move(answer.source), pool_)
+                ->start(std::move(request));
+        } else {
+            counters_.count(200);
+            std::make_shared<MultipartSink>(std::move(stream_), std::move(answer.source),
+                                            options_.write_timeout)
+                ->start(version, answer.content_type);
+        }
     }
 
     static HttpResponse error(const ErrorResponse& e) {
@@ -140,6 +395,7 @@ private:
     http::response<http::string_body> response_;
     const HttpServerOptions& options_;
     const HttpHandler& handler_;
+    const StreamHandler& streams_;
     HttpCounters& counters_;
     asio::thread_pool& pool_;
     RequestContext context_;
@@ -150,15 +406,17 @@ private:
 struct HttpServer::Impl {
     HttpServerOptions options;
     HttpHandler handler;
+    StreamHandler streams;
     HttpCounters& counters;
     asio::io_context io;
     tcp::acceptor acceptor{io};
     asio::thread_pool pool;
     std::vector<std::thread> threads;
 
-    Impl(HttpServerOptions o, HttpHandler h, HttpCounters& c)
+    Impl(HttpServerOptions o, HttpHandler h, HttpCounters& c, StreamHandler s)
         : options(std::move(o)),
           handler(std::move(h)),
+          streams(std::move(s)),
           counters(c),
           io(options.io_threads),
           pool(static_cast<std::size_t>(options.handler_threads)) {
@@ -178,17 +436,18 @@ struct HttpServer::Impl {
     }
 
     void accept() {
-        acceptor.async_accept(asio::make_strand(io), [this](beast::error_code ec,
-                                                            tcp::socket socket) {
-            if (ec == asio::error::operation_aborted) return;
-            if (ec) {
-                spdlog::warn("http: accept: {}", ec.message());
-            } else {
-                std::make_shared<Connection>(std::move(socket), options, handler, counters, pool)
-                    ->read();
-            }
-            accept();
-        });
+        acceptor.async_accept(asio::make_strand(io),
+                              [this](beast::error_code ec, tcp::socket socket) {
+                                  if (ec == asio::error::operation_aborted) return;
+                                  if (ec) {
+                                      spdlog::warn("http: accept: {}", ec.message());
+                                  } else {
+                                      std::make_shared<Connection>(std::move(socket), options,
+                                                                   handler, streams, counters, pool)
+                                          ->read();
+                                  }
+                                  accept();
+                              });
     }
 
     ~Impl() {
@@ -198,8 +457,10 @@ struct HttpServer::Impl {
     }
 };
 
-HttpServer::HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters)
-    : impl_(std::make_unique<Impl>(std::move(options), std::move(handler), counters)) {}
+HttpServer::HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters,
+                       StreamHandler streams)
+    : impl_(std::make_unique<Impl>(std::move(options), std::move(handler), counters,
+                                   std::move(streams))) {}
 
 HttpServer::~HttpServer() = default;
 

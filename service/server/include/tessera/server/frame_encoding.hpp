@@ -15,4 +15,9 @@ namespace tessera::server {
 std::vector<std::uint8_t> encode_png(const composite::Image& image);
 std::vector<std::uint8_t> encode_jpeg(const composite::Image& image, int quality);
 
+// Half the width and height (rounded up), each pixel the mean of the 2x2
+// it covers: what a viewer shows while the camera moves, at a quarter of
+// the bytes to encode and send.
+composite::Image halved(const composite::Image& image);
+
 }  // namespace tessera::server

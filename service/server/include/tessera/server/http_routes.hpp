@@ -12,11 +12,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "tessera/server/http_control.hpp"
+#include "tessera/server/stream.hpp"
 
 namespace tessera::server {
 
@@ -25,6 +27,7 @@ struct HttpRequest {
     std::string target;  // path and query: "/v1/sessions/s1/frame.png?after=3"
     std::string body;
     std::string authorization;  // the Authorization header; empty: none
+    bool websocket = false;     // a WebSocket upgrade
 };
 
 struct HttpResponse {
@@ -80,6 +83,13 @@ public:
 
     // Never throws: every failure is an error response.
     HttpResponse handle(const HttpRequest& request, const RequestContext& context) const;
+
+    // The long-lived answer of a stream path (the WebSocket at
+    // /v1/sessions/{id}/ws, the MJPEG stream at .../stream.mjpeg), or
+    // nothing for any other request. Throws ApiError for a stream refused
+    // (no key, no such session, no WebSocket upgrade).
+    std::optional<StreamAnswer> stream(const HttpRequest& request,
+                                       const RequestContext& context) const;
 
     const std::vector<Route>& table() const;
 

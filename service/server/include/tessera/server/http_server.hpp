@@ -8,9 +8,11 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tessera/server/http_routes.hpp"
+#include "tessera/server/stream.hpp"
 
 namespace tessera::server {
 
@@ -29,13 +31,18 @@ struct HttpServerOptions {
 };
 
 using HttpHandler = std::function<HttpResponse(const HttpRequest&, const RequestContext&)>;
+// A request's long-lived answer, or nothing when it is an ordinary request
+// for the HttpHandler; throws ApiError for a stream refused.
+using StreamHandler =
+    std::function<std::optional<StreamAnswer>(const HttpRequest&, const RequestContext&)>;
 
 class HttpServer {
 public:
     // Binds and starts serving; throws std::runtime_error naming the
     // address when it cannot bind. Every response's status is counted in
     // `counters`.
-    HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters);
+    HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters,
+               StreamHandler streams = {});
     // Stops accepting and serving, and waits for the handlers running.
     ~HttpServer();
     HttpServer(const HttpServer&) = delete;

@@ -1,0 +1,68 @@
+// Frames for the viewers of the HTTP side: one long poll of the control
+// loop per session and file format, however many viewers watch, and each
+// new frame handed to every viewer of that feed. The control loop encodes a
+// frame once per format; the hub fetches it once; viewers share the bytes.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "tessera/server/http_control.hpp"
+
+namespace tessera::server {
+
+// A frame as a file: "png", "jpeg:Q", and either with "/2" for half size.
+struct FrameFormat {
+    bool jpeg = false;
+    int quality = 90;
+    bool half = false;
+
+    // Throws std::invalid_argument naming `text` when it is none of these.
+    static FrameFormat parse(const std::string& text);
+    std::string text() const;
+    std::string content_type() const { return jpeg ? "image/jpeg" : "image/png"; }
+};
+
+struct HubFrame {
+    std::uint64_t frame = 0;
+    std::uint32_t width = 0;
+    std::uint32_t height = 0;
+    FrameFormat format;
+    std::shared_ptr<const std::string> bytes;
+};
+
+class FrameHub {
+public:
+    using OnFrame = std::function<void(const std::shared_ptr<const HubFrame>&)>;
+    using OnEnd = std::function<void(const std::string& reason)>;
+
+    explicit FrameHub(const ControlChannel& control);
+    // Ends every feed and waits for their threads.
+    ~FrameHub();
+    FrameHub(const FrameHub&) = delete;
+    FrameHub& operator=(const FrameHub&) = delete;
+
+    // Subscribes to the frames of `session` in `format` for as long as the
+    // handle lives: `on_frame` gets the latest frame at once when the feed
+    // has one, then each newer one; `on_end` once, when the session ended
+    // or the server stops. Both are called on the feed's thread (or, the
+    // first frame, on the caller's) and must not block.
+    std::shared_ptr<void> subscribe(const std::string& session, const FrameFormat& format,
+                                    OnFrame on_frame, OnEnd on_end);
+
+    // Calls `tick` about every `period` on the hub's timer thread for as
+    // long as the handle lives: the viewers' rest timers.
+    std::shared_ptr<void> every(std::chrono::milliseconds period, std::function<void()> tick);
+
+    // The feeds running now (for /metrics and tests).
+    std::size_t feeds() const;
+
+private:
+    struct Impl;
+    std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace tessera::server

@@ -1,0 +1,46 @@
+// The viewers of a session's frames, as stream sources: a WebSocket viewer
+// (binary frames out, camera events and quality requests in) and an MJPEG
+// viewer (multipart/x-mixed-replace). While its camera moves, a WebSocket
+// viewer gets interactive frames (JPEG 60 at half size by default); once
+// the camera rested for a moment, the latest frame again as a full-size
+// still (JPEG 95, or PNG when asked).
+//
+// A WebSocket frame message: a 4-byte big-endian length n, n bytes of JSON
+// {"frame","width","height","format":"jpeg"|"png","still"}, the file. Text
+// messages in: {"camera":{...SetCamera fields...}} and
+// {"quality":{"interactive":"jpeg:60/2","still":"png"}}.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "tessera/server/frame_hub.hpp"
+#include "tessera/server/stream.hpp"
+#include "tessera/v1/service.pb.h"
+
+namespace tessera::server {
+
+struct ViewerOptions {
+    FrameFormat interactive{true, 60, true};
+    FrameFormat still{true, 95, false};
+    // No camera event for this long: the camera rests.
+    std::chrono::milliseconds rest{300};
+};
+
+// Moves the session's camera on the viewer's behalf; throws ApiError.
+using CameraCall = std::function<void(const v1::SetCameraRequest&)>;
+
+std::shared_ptr<StreamSource> websocket_viewer(FrameHub& hub, std::string session,
+                                               CameraCall camera, ViewerOptions options);
+
+// "--BOUNDARY" parts of `format` frames, each with its Content-Type,
+// Content-Length and Tessera-Frame headers.
+std::shared_ptr<StreamSource> mjpeg_viewer(FrameHub& hub, std::string session, FrameFormat format,
+                                           std::string boundary);
+
+// The message a WebSocket viewer sends for `frame`.
+std::string websocket_message(const HubFrame& frame, bool still);
+
+}  // namespace tessera::server

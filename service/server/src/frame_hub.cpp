@@ -1,0 +1,280 @@
+#include "tessera/server/frame_hub.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <regex>
+#include <thread>
+#include <vector>
+
+#include "tessera/server/api_error.hpp"
+
+namespace tessera::server {
+namespace v1 = tessera::v1;
+
+namespace {
+
+// A feed's long poll returns at least this often, so that a feed nobody
+// watches any more ends soon.
+constexpr std::uint32_t poll_ms = 2000;
+constexpr std::chrono::milliseconds call_margin{5000};
+
+}  // namespace
+
+FrameFormat FrameFormat::parse(const std::string& text) {
+    static const std::regex form(R"((png|jpeg(?::(\d{1,3}))?)(/2)?)");
+    std::smatch m;
+    FrameFormat out;
+    if (!std::regex_match(text, m, form)) {
+        throw std::invalid_argument("format \"" + text +
+                                    "\": expected png or jpeg:QUALITY, either with /2 for half");
+    }
+    out.jpeg = m[1].str() != "png";
+    if (m[2].matched) out.quality = std::stoi(m[2].str());
+    if (out.quality < 1 || out.quality > 100) {
+        throw std::invalid_argument("format \"" + text + "\": quality from 1 to 100");
+    }
+    out.half = m[3].matched;
+    return out;
+}
+
+std::string FrameFormat::text() const {
+    return (jpeg ? "jpeg:" + std::to_string(quality) : std::string("png")) + (half ? "/2" : "");
+}
+
+struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
+    struct Subscriber {
+        OnFrame on_frame;
+        OnEnd on_end;
+    };
+
+    struct Feed {
+        std::string session;
+        FrameFormat format;
+        std::map<std::uint64_t, std::shared_ptr<Subscriber>> subscribers;
+        std::shared_ptr<const HubFrame> latest;
+        bool ended = false;
+        std::thread thread;
+    };
+
+    struct Timer {
+        std::chrono::milliseconds period;
+        std::chrono::steady_clock::time_point next;
+        std::function<void()> tick;
+    };
+
+    const ControlChannel& control;
+    mutable std::mutex mutex;
+    std::map<std::string, std::shared_ptr<Feed>> feeds;  // by session and format
+    std::vector<std::shared_ptr<Feed>> finished;         // their threads still to join
+    std::map<std::uint64_t, Timer> timers;
+    std::uint64_t next_id = 1;
+    bool stopping = false;
+    std::condition_variable wake;
+    std::thread ticker;
+
+    explicit Impl(const ControlChannel& c) : control(c) {}
+
+    void start() {
+        ticker = std::thread([self = shared_from_this()] { self->tick_loop(); });
+    }
+
+    void stop() {
+        {
+            std::lock_guard lock(mutex);
+            stopping = true;
+        }
+        wake.notify_all();
+        if (ticker.joinable()) ticker.join();
+        std::vector<std::shared_ptr<Feed>> all;
+        {
+            std::lock_guard lock(mutex);
+            for (auto& [key, feed] : feeds) all.push_back(feed);
+            all.insert(all.end(), finished.begin(), finished.end());
+            feeds.clear();
+            finished.clear();
+        }
+        for (auto& feed : all) {
+            if (feed->thread.joinable()) feed->thread.join();
+        }
+    }
+
+    void tick_loop() {
+        std::unique_lock lock(mutex);
+        while (!stopping) {
+            const auto now = std::chrono::steady_clock::now();
+            std::vector<std::function<void()>> due;
+            auto next = now + std::chrono::milliseconds(500);
+            for (auto& [id, timer] : timers) {
+                if (timer.next <= now) {
+                    due.push_back(timer.tick);
+                    timer.next = now + timer.period;
+                }
+                next = std::min(next, timer.next);
+            }
+            lock.unlock();
+            for (auto& tick : due) tick();
+            lock.lock();
+            wake.wait_until(lock, next, [&] { return stopping; });
+        }
+    }
+
+    // One feed's long poll, until nobody watches, the session ended or the
+    // server stops.
+    void run(const std::shared_ptr<Feed>& feed) {
+        std::optional<std::uint64_t> after;
+        while (true) {
+            {
+                // Checked and retired at once: a viewer who comes after
+                // this finds no feed and starts a new one.
+                std::lock_guard lock(mutex);
+                if (stopping || feed->subscribers.empty()) {
+                    retire(feed);
+                    return;
+                }
+            }
+            v1::AgentMessage message;
+            auto* request = message.mutable_frame_request();
+            request->set_session_id(feed->session);
+            if (after) request->set_after(*after);
+            request->set_timeout_ms(poll_ms);
+            request->set_format(feed->format.jpeg ? "jpeg" : "png");
+            request->set_quality(static_cast<std::uint32_t>(feed->format.quality));
+            request->set_half(feed->format.half);
+            try {
+                auto reply = control.call(std::move(message),
+                                          std::chrono::milliseconds(poll_ms) + call_margin);
+                if (reply.parts.size() != 1) throw ApiError(ApiCode::internal, "frame: no image");
+                auto frame = std::make_shared<HubFrame>();
+                frame->frame = reply.message.frame_reply().frame();
+                frame->width = reply.message.frame_reply().width();
+                frame->height = reply.message.frame_reply().height();
+                frame->format = feed->format;
+                frame->bytes = std::make_shared<const std::string>(std::move(reply.parts.front()));
+                after = frame->frame;
+                std::vector<std::shared_ptr<Subscriber>> to;
+                {
+                    std::lock_guard lock(mutex);
+                    feed->latest = frame;
+                    for (auto& [id, s] : feed->subscribers) to.push_back(s);
+                }
+                for (auto& s : to) s->on_frame(frame);
+            } catch (const ApiError& e) {
+                if (e.code() == ApiCode::deadline_exceeded) continue;
+                end(feed, e.what());
+                return;
+            } catch (const std::exception& e) {
+                end(feed, e.what());
+                return;
+            }
+        }
+    }
+
+    void end(const std::shared_ptr<Feed>& feed, const std::string& reason) {
+        std::vector<std::shared_ptr<Subscriber>> to;
+        {
+            std::lock_guard lock(mutex);
+            feed->ended = true;
+            for (auto& [id, s] : feed->subscribers) to.push_back(s);
+            feed->subscribers.clear();
+            retire(feed);
+        }
+        spdlog::debug("frames of {} as {}: {}", feed->session, feed->format.text(), reason);
+        for (auto& s : to) s->on_end(reason);
+    }
+
+    // Out of the map, its thread joined later (not by itself).
+    void retire(const std::shared_ptr<Feed>& feed) {
+        const auto key = feed->session + "|" + feed->format.text();
+        const auto found = feeds.find(key);
+        if (found != feeds.end() && found->second == feed) feeds.erase(found);
+        if (!stopping) finished.push_back(feed);
+    }
+
+    void join_finished() {
+        std::vector<std::shared_ptr<Feed>> done;
+        {
+            std::lock_guard lock(mutex);
+            done.swap(finished);
+        }
+        for (auto& feed : done) {
+            if (feed->thread.joinable() && feed->thread.get_id() != std::this_thread::get_id()) {
+                feed->thread.join();
+            }
+        }
+    }
+};
+
+FrameHub::FrameHub(const ControlChannel& control) : impl_(std::make_shared<Impl>(control)) {
+    impl_->start();
+}
+
+FrameHub::~FrameHub() { impl_->stop(); }
+
+std::shared_ptr<void> FrameHub::subscribe(const std::string& session, const FrameFormat& format,
+                                          OnFrame on_frame, OnEnd on_end) {
+    impl_->join_finished();
+    auto subscriber = std::make_shared<Impl::Subscriber>(
+        Impl::Subscriber{std::move(on_frame), std::move(on_end)});
+    std::shared_ptr<const HubFrame> latest;
+    std::shared_ptr<Impl::Feed> feed;
+    std::uint64_t id = 0;
+    {
+        std::lock_guard lock(impl_->mutex);
+        if (impl_->stopping) {
+            subscriber->on_end("the server is stopping");
+            return {};
+        }
+        const auto key = session + "|" + format.text();
+        auto& slot = impl_->feeds[key];
+        if (!slot) {
+            slot = std::make_shared<Impl::Feed>();
+            slot->session = session;
+            slot->format = format;
+        }
+        feed = slot;
+        id = impl_->next_id++;
+        feed->subscribers[id] = subscriber;
+        latest = feed->latest;
+        if (!feed->thread.joinable()) {
+            feed->thread = std::thread([self = impl_, feed] { self->run(feed); });
+        }
+    }
+    if (latest) subscriber->on_frame(latest);
+    std::weak_ptr<Impl> hub = impl_;
+    return std::shared_ptr<void>(nullptr, [hub, feed, id](void*) {
+        if (auto self = hub.lock()) {
+            std::lock_guard lock(self->mutex);
+            feed->subscribers.erase(id);
+        }
+    });
+}
+
+std::shared_ptr<void> FrameHub::every(std::chrono::milliseconds period,
+                                      std::function<void()> tick) {
+    std::uint64_t id = 0;
+    {
+        std::lock_guard lock(impl_->mutex);
+        id = impl_->next_id++;
+        impl_->timers[id] = {period, std::chrono::steady_clock::now() + period, std::move(tick)};
+    }
+    impl_->wake.notify_all();
+    std::weak_ptr<Impl> hub = impl_;
+    return std::shared_ptr<void>(nullptr, [hub, id](void*) {
+        if (auto self = hub.lock()) {
+            std::lock_guard lock(self->mutex);
+            self->timers.erase(id);
+        }
+    });
+}
+
+std::size_t FrameHub::feeds() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->feeds.size();
+}
+
+}  // namespace tessera::server

@@ -1,0 +1,262 @@
+// Frames streamed to viewers, end to end: a real server (synthetic local
+// agent) and Boost.Beast clients. The WebSocket sends a full-size still
+// frame at once, interactive half-size frames while the camera moves and a
+// still again once it rests; bad messages are answered and the stream goes
+// on; a viewer that reads nothing holds up no other; MJPEG parts carry
+// their frame numbers; many viewers of one format share one feed.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <thread>
+
+#include "process.hpp"
+#include "tessera/server/http_client.hpp"
+
+namespace tessera::integration {
+namespace {
+
+namespace fs = std::filesystem;
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+using json = nlohmann::json;
+using std::chrono::milliseconds;
+using tcp = asio::ip::tcp;
+using tessera::server::HttpClient;
+
+const std::string bin = TESSERA_BIN_DIR;
+const std::string token = "stream-test-admin";
+constexpr milliseconds startup{60000};
+
+struct Frame {
+    json header;
+    std::string image;
+    bool text = false;
+};
+
+// A WebSocket viewer with a deadline on every read.
+class Viewer {
+public:
+    Viewer(unsigned short port, const std::string& target) {
+        tcp::resolver resolver(io_);
+        auto& layer = beast::get_lowest_layer(ws_);
+        layer.expires_after(std::chrono::seconds(30));
+        layer.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+        // Blocking reads know no Beast deadline: the socket's own, so that a
+        // frame that never comes fails the test instead of hanging it.
+        const timeval limit{30, 0};
+        ::setsockopt(layer.socket().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit, sizeof limit);
+        ws_.handshake("127.0.0.1:" + std::to_string(port), target);
+    }
+
+    // The next message, binary frames split into their header and image.
+    Frame next() {
+        beast::get_lowest_layer(ws_).expires_after(std::chrono::seconds(30));
+        beast::flat_buffer buffer;
+        ws_.read(buffer);
+        Frame out;
+        std::string bytes = beast::buffers_to_string(buffer.data());
+        out.text = ws_.got_text();
+        if (out.text) {
+            out.header = json::parse(bytes);
+            return out;
+        }
+        const std::uint32_t n = std::uint32_t(std::uint8_t(bytes[0])) << 24 |
+                                std::uint32_t(std::uint8_t(bytes[1])) << 16 |
+                                std::uint32_t(std::uint8_t(bytes[2])) << 8 |
+                                std::uint32_t(std::uint8_t(bytes[3]));
+        out.header = json::parse(bytes.substr(4, n));
+        out.image = bytes.substr(4 + n);
+        return out;
+    }
+
+    // The next binary frame for which `want` holds, within `limit` messages.
+    Frame next_where(const std::function<bool(const json&)>& want, int limit = 200) {
+        for (int i = 0; i < limit; ++i) {
+            Frame frame = next();
+            if (!frame.text && want(frame.header)) return frame;
+        }
+        ADD_FAILURE() << "no such frame within " << limit << " messages";
+        return {};
+    }
+
+    void send(const std::string& text) {
+        ws_.text(true);
+        ws_.write(asio::buffer(text));
+    }
+
+private:
+    asio::io_context io_;
+    websocket::stream<beast::tcp_stream> ws_{io_};
+};
+
+class Streams : public ::testing::Test {
+protected:
+    void SetUp() override {
+        const auto out = folder_ / "server.out";
+        server_ = std::make_unique<Process>(
+            std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
+                                     "--listen", "127.0.0.1:0", "--local-workers", "2",
+                                     "--local-backend", "synthetic", "--admin-token", token},
+            out, folder_ / "server.err");
+        std::smatch m;
+        const std::regex http_line(R"(http: http://127\.0\.0\.1:(\d+))");
+        ASSERT_TRUE(wait_until(
+            [&] {
+                const auto text = read_text(out);
+                return std::regex_search(text, m, http_line);
+            },
+            milliseconds(10000)));
+        const auto text = read_text(out);
+        ASSERT_TRUE(std::regex_search(text, m, http_line));
+        port_ = static_cast<unsigned short>(std::stoi(m[1].str()));
+        client_ = std::make_unique<HttpClient>("127.0.0.1", port_);
+        client_->set_bearer(token);
+        ASSERT_TRUE(wait_until(
+            [&] {
+                const auto nodes = client_->send("GET", "/v1/nodes");
+                return nodes.status == 200 && json::parse(nodes.body)["nodes"].size() == 2;
+            },
+            startup));
+    }
+
+    void TearDown() override {
+        server_->signal(SIGTERM);
+        server_->wait_for_exit(milliseconds(10000));
+    }
+
+    std::string open(const std::string& body) {
+        const auto created = client_->send("POST", "/v1/sessions", body);
+        EXPECT_EQ(created.status, 201) << created.body;
+        return json::parse(created.body).value("id", "");
+    }
+
+    fs::path folder_ = test_folder();
+    std::unique_ptr<Process> server_;
+    std::unique_ptr<HttpClient> client_;
+    unsigned short port_ = 0;
+};
+
+TEST_F(Streams, WebSocketSendsStillsAtRestAndHalfSizeFramesWhileTheCameraMoves) {
+    const std::string id = open(R"({"config":"2D-2","scene":"sphere","width":320,"height":240})");
+    Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+    const Frame first = viewer.next();
+    ASSERT_FALSE(first.text) << first.header;
+    EXPECT_EQ(first.header["still"], true);
+    EXPECT_EQ(first.header["width"], 320);
+    EXPECT_EQ(first.header["height"], 240);
+    EXPECT_EQ(first.header["format"], "jpeg");
+    EXPECT_EQ(first.image.substr(0, 2), "\xff\xd8");
+
+    // A drag: camera events closer together than the rest time, for a
+    // second, so that the camera moves long enough for interactive frames
+    // to be rendered and sent however loaded the machine.
+    for (int i = 0; i < 20; ++i) {
+        viewer.send(R"({"camera":{"azimuth":2}})");
+        std::this_thread::sleep_for(milliseconds(50));
+    }
+    const Frame moving = viewer.next_where([](const json& h) { return h["still"] == false; });
+    EXPECT_EQ(moving.header["width"], 160);
+    EXPECT_EQ(moving.header["height"], 120);
+    EXPECT_GE(moving.header["frame"].get<int>(), 1);
+    // At rest again: the newest frame full size.
+    const Frame rested = viewer.next_where([](const json& h) { return h["still"] == true; });
+    EXPECT_EQ(rested.header["width"], 320);
+    EXPECT_GE(rested.header["frame"].get<int>(), moving.header["frame"].get<int>());
+
+    // A still as PNG when asked.
+    viewer.send(R"({"quality":{"still":"png"}})");
+    const Frame png = viewer.next_where([](const json& h) { return h["format"] == "png"; });
+    EXPECT_EQ(png.image.substr(1, 3), "PNG");
+}
+
+TEST_F(Streams, BadMessagesAreAnsweredAndTheStreamGoesOn) {
+    const std::string id = open(R"({"config":"1-window","scene":"sphere","width":96,"height":64})");
+    Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+    (void)viewer.next();
+    for (const char* bad : {"not json", "[1,2]", R"({"zoom":2})", R"({"camera":{"zoom":0}})",
+                            R"({"quality":{"still":"gif"}})"}) {
+        viewer.send(bad);
+        Frame answer = viewer.next();
+        while (!answer.text) answer = viewer.next();
+        EXPECT_TRUE(answer.header.contains("error")) << bad << ": " << answer.header;
+    }
+    viewer.send(R"({"camera":{"elevation":10}})");
+    const Frame moved = viewer.next_where([](const json& h) { return h["frame"] >= 1; });
+    EXPECT_GE(moved.header["frame"].get<int>(), 1);
+}
+
+TEST_F(Streams, StreamsAreRefusedWithoutAKeyForAnotherApplicationOrWithoutAnUpgrade) {
+    const std::string id = open(R"({"config":"1-window","scene":"sphere","width":96,"height":64})");
+    HttpClient plain("127.0.0.1", port_);
+    EXPECT_EQ(plain.send("GET", "/v1/sessions/" + id + "/ws").status, 401);
+    EXPECT_EQ(plain.send("GET", "/v1/sessions/" + id + "/ws?access_token=" + token).status, 400);
+    EXPECT_EQ(plain.send("GET", "/v1/sessions/s99/stream.mjpeg?access_token=" + token).status, 404);
+    const auto app = client_->send("POST", "/v1/applications", R"({"name":"other"})");
+    const std::string key = json::parse(app.body)["api_key"];
+    EXPECT_EQ(plain.send("GET", "/v1/sessions/" + id + "/stream.mjpeg?access_token=" + key).status,
+              404);
+}
+
+TEST_F(Streams, AViewerThatReadsNothingHoldsUpNoOther) {
+    const std::string id = open(
+        R"({"config":"1-window","scene":"sphere","width":640,"height":480,"continuous":true})");
+    const std::string target = "/v1/sessions/" + id + "/ws?access_token=" + token;
+    Viewer stalled(port_, target);
+    Viewer reader(port_, target);
+    const auto first = reader.next().header["frame"].get<std::uint64_t>();
+    std::uint64_t last = first;
+    for (int i = 0; i < 40; ++i) last = reader.next().header["frame"].get<std::uint64_t>();
+    // The reader saw 40 newer frames while the other read none.
+    EXPECT_GE(last, first + 40);
+    // Both viewers of the one format share one feed.
+    const auto metrics = client_->send("GET", "/metrics").body;
+    EXPECT_THAT(metrics, ::testing::HasSubstr("tessera_frame_feeds 1\n"));
+}
+
+TEST_F(Streams, MjpegPartsCarryTheirFrameNumbers) {
+    const std::string id =
+        open(R"({"config":"1-window","scene":"sphere","width":96,"height":64,"continuous":true})");
+    asio::io_context io;
+    beast::tcp_stream stream(io);
+    stream.expires_after(std::chrono::seconds(30));
+    stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
+    const std::string request = "GET /v1/sessions/" + id +
+                                "/stream.mjpeg?quality=70 HTTP/1.1\r\nHost: x\r\n"
+                                "Authorization: Bearer " +
+                                token + "\r\n\r\n";
+    asio::write(stream, asio::buffer(request));
+    std::string got;
+    const std::regex part(
+        R"(--tessera-frame\r\nContent-Type: image/jpeg\r\nContent-Length: (\d+)\r\nTessera-Frame: (\d+)\r\n\r\n)");
+    std::vector<std::uint64_t> frames;
+    char chunk[65536];
+    while (frames.size() < 3) {
+        const auto n = stream.read_some(asio::buffer(chunk));
+        got.append(chunk, n);
+        frames.clear();
+        for (auto it = std::sregex_iterator(got.begin(), got.end(), part);
+             it != std::sregex_iterator(); ++it) {
+            frames.push_back(std::stoull((*it)[2].str()));
+        }
+    }
+    EXPECT_THAT(got.substr(0, got.find("\r\n")), ::testing::StartsWith("HTTP/1.1 200"));
+    EXPECT_THAT(got, ::testing::HasSubstr(
+                         "Content-Type: multipart/x-mixed-replace; boundary=tessera-frame"));
+    EXPECT_LT(frames[0], frames[1]);
+    EXPECT_LT(frames[1], frames[2]);
+}
+
+}  // namespace
+}  // namespace tessera::integration

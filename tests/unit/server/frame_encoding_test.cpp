@@ -1,0 +1,64 @@
+// Final images as files: the half-size frame of interaction.
+#include "tessera/server/frame_encoding.hpp"
+
+#include <gtest/gtest.h>
+
+namespace tessera::server {
+namespace {
+
+composite::Image rgba(int w, int h) {
+    composite::Image image;
+    image.viewport = {0, 0, w, h};
+    image.color_format = composite::ColorFormat::rgba8;
+    image.color.resize(std::size_t(w) * std::size_t(h) * 4);
+    for (std::size_t i = 0; i < image.color.size(); ++i) {
+        image.color[i] = static_cast<std::uint8_t>(i * 37 % 256);
+    }
+    return image;
+}
+
+TEST(Halved, EachPixelIsTheRoundedMeanOfItsTwoByTwo) {
+    const auto image = rgba(4, 2);
+    const auto half = halved(image);
+    ASSERT_EQ(half.viewport.w, 2);
+    ASSERT_EQ(half.viewport.h, 1);
+    for (int x = 0; x < 2; ++x) {
+        for (int c = 0; c < 4; ++c) {
+            auto at = [&](int px, int py) {
+                return unsigned(image.color[std::size_t(py * 4 + px) * 4 + std::size_t(c)]);
+            };
+            const unsigned sum = at(2 * x, 0) + at(2 * x + 1, 0) + at(2 * x, 1) + at(2 * x + 1, 1);
+            EXPECT_EQ(half.color[std::size_t(x) * 4 + std::size_t(c)], (sum + 2) / 4);
+        }
+    }
+}
+
+TEST(Halved, OddSizesRoundUpAndRepeatTheLastRowAndColumn) {
+    auto image = rgba(3, 3);
+    const auto half = halved(image);
+    EXPECT_EQ(half.viewport.w, 2);
+    EXPECT_EQ(half.viewport.h, 2);
+    // The corner pixel averages with itself alone.
+    const std::size_t corner = (2 * 3 + 2) * 4;
+    for (int c = 0; c < 4; ++c) {
+        EXPECT_EQ(half.color[(1 * 2 + 1) * 4 + std::size_t(c)],
+                  image.color[corner + std::size_t(c)]);
+    }
+}
+
+TEST(Halved, AFlatImageStaysFlat) {
+    auto image = rgba(5, 4);
+    std::fill(image.color.begin(), image.color.end(), 200);
+    const auto half = halved(image);
+    for (const auto v : half.color) EXPECT_EQ(v, 200);
+}
+
+TEST(Encode, RefusesImagesWithoutColor) {
+    composite::Image empty;
+    EXPECT_THROW(encode_png(empty), std::invalid_argument);
+    EXPECT_THROW(encode_jpeg(rgba(2, 2), 0), std::invalid_argument);
+    EXPECT_THROW(halved(empty), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tessera::server
