@@ -1,0 +1,71 @@
+# A Tessera cluster on one Docker host: tessera-server and render workers
+# that join it. From the checkout:
+#
+#   export TESSERA_ADMIN_TOKEN=$(openssl rand -hex 16)
+#   docker compose -f deploy/docker-compose.yml up --build --scale worker=4
+#
+# The HTTP API and the page are on http://localhost:8080 (TESSERA_HTTP_PORT
+# to change it). Workers reach the server by its service name, each other by
+# container address; only the HTTP port is published.
+# tests/cluster/ runs the same topology in network namespaces and checks this
+# file against it (tests/cluster/topology.py).
+services:
+  server:
+    image: tessera-server:0.1.0
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+      target: server
+    # Render clients send final images to the address the server advertises:
+    # its service name, which every container on this network resolves.
+    command:
+      - --workers
+      - tcp://0.0.0.0:7000
+      - --advertise
+      - server
+      - --listen
+      - 0.0.0.0:8080
+      - --data
+      - /var/lib/tessera
+    environment:
+      TESSERA_ADMIN_TOKEN: ${TESSERA_ADMIN_TOKEN:?set TESSERA_ADMIN_TOKEN to the admin token}
+    ports:
+      - "${TESSERA_HTTP_PORT:-8080}:8080"
+    volumes:
+      - tessera-data:/var/lib/tessera
+    healthcheck:
+      test: ["CMD", "curl", "--fail", "--silent", "--show-error", "http://127.0.0.1:8080/healthz"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
+      start_period: 10s
+    restart: unless-stopped
+
+  worker:
+    image: tessera-worker:0.1.0
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+      target: worker
+    # Replicas run one command, so each takes its name and the address its
+    # peers reach it at from its own container ($$ is a literal $ here).
+    entrypoint: ["/bin/sh", "-c"]
+    command:
+      - >-
+        exec tessera-worker join tcp://server:7000
+        --name "$$(hostname)" --advertise "$$(hostname -i)"
+        --pipes 1 --backend osmesa
+    depends_on:
+      server:
+        condition: service_healthy
+    # Healthy while the server lists this agent alive.
+    healthcheck:
+      test: ["CMD-SHELL", "tessera status --server tcp://server:7000 | grep -Eq \"^$$(hostname) .* alive \""]
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
+    restart: unless-stopped
+
+volumes:
+  tessera-data:

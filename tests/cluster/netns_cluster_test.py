@@ -1,0 +1,409 @@
+#!/usr/bin/env python3
+"""Tessera on several hosts: the server, three render workers and a client,
+each in its own network namespace, linked through a bridge in a sixth one;
+every process binds and advertises only its namespace's address.
+
+A DB direct-send session and a 2D session render across the three workers
+and their final images equal, pixel for pixel, what one process renders in
+place. Then one worker's link is cut: the server reports that node lost, the
+session on it failed with an error naming it, its other pipes freed, and a
+session on another worker goes on rendering new frames.
+
+Needs root and `ip netns` (iproute2). Namespaces, links and processes are
+removed at the end whatever happened; a run killed before that leaves names
+with a dead process id in them, which the next run removes.
+
+    netns_cluster_test.py --bin BUILD/bin --source CHECKOUT --work DIR
+"""
+
+import argparse
+import json
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import topology
+
+PREFIX = "tessera-cluster-"
+SUBNET = "10.77.0"
+SERVER_ADDRESS = f"{SUBNET}.1"
+CLIENT_ADDRESS = f"{SUBNET}.100"
+WORKERS = {f"worker-{i}": f"{SUBNET}.{10 + i}" for i in (1, 2, 3)}
+WINDOW = "320x256"
+# Lossless transfer, so the distributed frame can equal the in-place one.
+CODECS = ["--codec", "lz4", "--depth-codec", "raw"]
+# A cut link shows after 10 s of silence (the default is 3): on a loaded 2-core
+# machine a process starved of CPU for seconds is slow, not lost.
+HEARTBEAT_ARGS = ["--heartbeat-interval-ms", "500", "--heartbeat-timeout-ms", "10000"]
+# Starting a worker (VTK, a GL context probe) and loading the dragon take
+# seconds each on a loaded 2-core machine; these bound waits that normally
+# end well within them.
+STARTUP_S = 60
+FRAME_TIMEOUT_MS = 60000
+LOST_S = 30
+
+
+class Failure(Exception):
+    pass
+
+
+def log(text):
+    # Wall-clock time, as in the server's and workers' logs beside it.
+    print(time.strftime("%H:%M:%S"), text, flush=True)
+
+
+def check(condition, what, detail=""):
+    if not condition:
+        raise Failure(what + (f"\n{detail}" if detail else ""))
+    log(f"ok: {what}")
+
+
+def wait_until(done, seconds, what, detail=lambda: ""):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if done():
+            log(f"ok: {what}")
+            return
+        time.sleep(0.1)
+    raise Failure(f"{what}: not within {seconds} s\n{detail()}")
+
+
+def run(argv, timeout=120, check_rc=True):
+    result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    if check_rc and result.returncode != 0:
+        raise Failure(f"`{shlex.join(argv)}` exited {result.returncode}:\n"
+                      f"{result.stdout}{result.stderr}")
+    return result
+
+
+def pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def namespaces():
+    listing = run(["ip", "netns", "list"]).stdout
+    return [line.split()[0] for line in listing.splitlines() if line.strip()]
+
+
+def remove_namespace(name):
+    # Deleting a namespace does not end the processes inside it.
+    pids = run(["ip", "netns", "pids", name], check_rc=False).stdout.split()
+    for pid in pids:
+        try:
+            os.kill(int(pid), signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    run(["ip", "netns", "delete", name], check_rc=False)
+
+
+def remove_stale_namespaces():
+    pattern = re.compile(re.escape(PREFIX) + r"(\d+)-")
+    for name in namespaces():
+        match = pattern.match(name)
+        if match and not pid_alive(int(match.group(1))):
+            log(f"removing stale namespace {name}")
+            remove_namespace(name)
+
+
+class Cluster:
+    """The namespaces, links and processes of one run; close() removes them."""
+
+    def __init__(self, bin_dir, work):
+        self.bin = Path(bin_dir)
+        self.work = work
+        self.run_id = f"{PREFIX}{os.getpid()}"
+        self.switch = f"{self.run_id}-switch"
+        self.created = []
+        self.processes = []
+
+    def namespace(self, host):
+        return f"{self.run_id}-{host}"
+
+    def add_switch(self):
+        run(["ip", "netns", "add", self.switch])
+        self.created.append(self.switch)
+        run(["ip", "-n", self.switch, "link", "set", "lo", "up"])
+        run(["ip", "-n", self.switch, "link", "add", "bridge", "type", "bridge"])
+        run(["ip", "-n", self.switch, "link", "set", "bridge", "up"])
+
+    def add_host(self, host, address):
+        """A namespace whose eth0 has `address`, its peer (named after the
+        host) a port of the switch's bridge."""
+        name = self.namespace(host)
+        run(["ip", "netns", "add", name])
+        self.created.append(name)
+        run(["ip", "-n", name, "link", "set", "lo", "up"])
+        run(["ip", "-n", self.switch, "link", "add", host, "type", "veth",
+             "peer", "name", "eth0", "netns", name])
+        run(["ip", "-n", self.switch, "link", "set", host, "master", "bridge", "up"])
+        run(["ip", "-n", name, "addr", "add", f"{address}/24", "dev", "eth0"])
+        run(["ip", "-n", name, "link", "set", "eth0", "up"])
+
+    def cut(self, host):
+        # Deleting the switch's end deletes the pair: the host keeps running
+        # with no link, as a machine whose cable was pulled.
+        run(["ip", "-n", self.switch, "link", "delete", host])
+
+    def start(self, host, tag, argv):
+        out = open(self.work / f"{tag}.out", "w")
+        err = open(self.work / f"{tag}.err", "w")
+        process = subprocess.Popen(["ip", "netns", "exec", self.namespace(host)] + argv,
+                                   stdout=out, stderr=err, stdin=subprocess.DEVNULL)
+        self.processes.append((process, out, err))
+        return process
+
+    def exec(self, host, argv, timeout=120, check_rc=True):
+        return run(["ip", "netns", "exec", self.namespace(host)] + argv, timeout, check_rc)
+
+    def close(self):
+        for process, _, _ in self.processes:
+            if process.poll() is None:
+                process.terminate()
+        deadline = time.monotonic() + 5
+        for process, out, err in self.processes:
+            try:
+                process.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+            out.close()
+            err.close()
+        for name in reversed(self.created):
+            remove_namespace(name)
+        left = [name for name in namespaces() if name.startswith(self.run_id + "-")]
+        if left:
+            log(f"namespaces left behind: {left}")
+
+
+class Scenario:
+    def __init__(self, args):
+        self.source = Path(args.source)
+        self.work = Path(args.work)
+        self.work.mkdir(parents=True, exist_ok=True)
+        self.cluster = Cluster(args.bin, self.work)
+        self.bin = Path(args.bin)
+        self.endpoint = f"tcp://{SERVER_ADDRESS}:{topology.WORKERS_PORT}"
+        self.url = f"http://{SERVER_ADDRESS}:{topology.HTTP_PORT}"
+
+    def text(self, tag):
+        path = self.work / tag
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def logs(self):
+        return "".join(f"--- {p.name}\n{p.read_text(errors='replace')[-4000:]}"
+                       for p in sorted(self.work.glob("*.err")))
+
+    # The client host's view of the server: the `tessera` CLI over the
+    # control endpoint, and the HTTP API.
+
+    def cli(self, *argv, timeout=120, check_rc=True):
+        return self.cluster.exec("client", [str(self.bin / "tessera"), *argv],
+                                 timeout, check_rc)
+
+    def agents(self):
+        reply = self.cli("status", "--server", self.endpoint, "--json", "--timeout-ms", "3000",
+                         check_rc=False)
+        if reply.returncode != 0:
+            return {}
+        return {a["name"]: a for a in json.loads(reply.stdout).get("agents", [])}
+
+    def alive(self):
+        return [n for n, a in self.agents().items() if a.get("state") == "AGENT_STATE_ALIVE"]
+
+    def session(self, session_id):
+        reply = self.cli("sessions", "--server", self.endpoint, "--json")
+        for info in json.loads(reply.stdout).get("sessions", []):
+            if info.get("sessionId") == session_id:
+                return info
+        raise Failure(f"session {session_id} is not listed: {reply.stdout}")
+
+    def http_get(self, path):
+        """The status and JSON body of GET path on the server's HTTP API."""
+        fetch = ("import json, sys, urllib.error, urllib.request\n"
+                 "try:\n"
+                 "    r = urllib.request.urlopen(sys.argv[1], timeout=5)\n"
+                 "    print(r.status); print(r.read().decode())\n"
+                 "except urllib.error.HTTPError as e:\n"
+                 "    print(e.code); print(e.read().decode())\n")
+        reply = self.cluster.exec("client", [sys.executable, "-c", fetch, self.url + path])
+        status, _, body = reply.stdout.partition("\n")
+        return int(status), json.loads(body)
+
+    def submit(self, config, scene, *flags):
+        reply = self.cli("submit", str(self.source / "configs" / config), "--scene",
+                         str(self.source / "configs/scenes" / scene), "--server",
+                         self.endpoint, "--window", WINDOW, *CODECS, *flags)
+        return reply.stdout.split("\n")[0].strip()
+
+    def frame(self, session_id, name, *flags):
+        path = self.work / f"{name}.png"
+        reply = self.cli("frame", session_id, "--server", self.endpoint, "-o", str(path),
+                         "--timeout-ms", str(FRAME_TIMEOUT_MS), *flags,
+                         timeout=FRAME_TIMEOUT_MS / 1000 + 30, check_rc=False)
+        if reply.returncode != 0:
+            raise Failure(f"frame of {session_id}: {reply.stderr}\n{self.logs()}")
+        return path, reply.stdout
+
+    def render_in_place(self, config, scene):
+        log(f"rendering {config} in place")
+        path = self.work / f"{Path(config).stem}-in-place.png"
+        run([str(self.bin / "tessera-worker"), "render", str(self.source / "configs" / config),
+             "--scene", str(self.source / "configs/scenes" / scene), "--window", WINDOW,
+             "--backend", topology.WORKER_BACKEND, "--out", str(path)])
+        return path
+
+    def same_pixels(self, a, b):
+        # idiff's default threshold (1e-6 of full scale) is below one step
+        # of an 8-bit channel, so PASS means every channel of every pixel equal.
+        result = run(["idiff", str(a), str(b)], check_rc=False)
+        return result.returncode == 0, result.stdout + result.stderr
+
+    # The scenario.
+
+    def build_network(self):
+        self.cluster.add_switch()
+        self.cluster.add_host("server", SERVER_ADDRESS)
+        for worker, address in WORKERS.items():
+            self.cluster.add_host(worker, address)
+        self.cluster.add_host("client", CLIENT_ADDRESS)
+        log(f"ok: namespaces {self.cluster.run_id}-{{switch,server,worker-1..3,client}} "
+            f"on {SUBNET}.0/24")
+
+    def start_cluster(self):
+        server = [str(self.bin / "tessera-server"),
+                  *topology.server_args(SERVER_ADDRESS, SERVER_ADDRESS), *HEARTBEAT_ARGS]
+        self.cluster.start("server", "server", server)
+        wait_until(lambda: "http: " in self.text("server.out"), 10,
+                   "the server listens on its namespace's address", self.logs)
+        check(self.text("server.out").startswith(f"workers: {self.endpoint}\n"),
+              f"the server says where agents join: {self.endpoint}", self.text("server.out"))
+        for worker, address in WORKERS.items():
+            argv = [str(self.bin / "tessera-worker"),
+                    *topology.worker_args(SERVER_ADDRESS, worker, address)]
+            self.cluster.start(worker, worker, argv)
+        wait_until(lambda: sorted(self.alive()) == sorted(WORKERS), STARTUP_S,
+                   "three workers joined from their own namespaces", self.logs)
+        for name, agent in self.agents().items():
+            backend = agent["pipes"][0]["capability"]["backend"]
+            check(backend == "PIPE_BACKEND_" + topology.WORKER_BACKEND.upper(),
+                  f"{name} renders with {topology.WORKER_BACKEND}", json.dumps(agent))
+        status, health = self.http_get("/healthz")
+        check(status == 200 and health.get("status") == "serving",
+              "GET /healthz from the client host", json.dumps(health))
+
+    def distributed_equals_in_place(self, config, scene):
+        session_id = self.submit(config, scene)
+        check(bool(session_id), f"{config} submitted from the client host")
+        holders = {n: a["pipes"][0]["holder"] for n, a in self.agents().items()}
+        check(all(h == session_id for h in holders.values()),
+              f"{session_id} ({config}) holds a pipe on every worker", json.dumps(holders))
+        distributed, _ = self.frame(session_id, Path(config).stem + "-distributed")
+        in_place = self.render_in_place(config, scene)
+        same, report = self.same_pixels(distributed, in_place)
+        check(same, f"{config} across three hosts equals the in-place render bit for bit",
+              report + self.logs())
+        info = self.session(session_id)
+        check(int(info.get("lastFrame", {}).get("bytes", 0)) > 0,
+              f"{config}'s output frames crossed the network", json.dumps(info))
+        self.cli("close", session_id, "--server", self.endpoint)
+
+    def lost_worker(self):
+        # Placement takes free agents in the order they registered: the
+        # one-window session gets one worker, 2D-2 the other two.
+        survivor = self.submit("1-window.eqc", "sphere.json", "--continuous", "--orbit", "5")
+        self.frame(survivor, "survivor-first")
+        doomed = self.submit("2D-2.eqc", "sphere.json")
+        self.frame(doomed, "doomed-first")
+        holders = {n: a["pipes"][0]["holder"] for n, a in self.agents().items()}
+        on_doomed = sorted(n for n, h in holders.items() if h == doomed)
+        on_survivor = [n for n, h in holders.items() if h == survivor]
+        check(len(on_doomed) == 2 and len(on_survivor) == 1,
+              f"{survivor} (1-window) and {doomed} (2D-2) on different workers",
+              json.dumps(holders))
+        victim, bystander = on_doomed[-1], on_doomed[0]
+
+        self.cluster.cut(victim)
+        log(f"cut {victim}'s link")
+        wait_until(lambda: self.agents().get(victim, {}).get("state") == "AGENT_STATE_LOST",
+                   LOST_S, f"`tessera status` reports {victim} lost", self.logs)
+        wait_until(lambda: self.session(doomed).get("state") == "SESSION_STATE_FAILED",
+                   LOST_S, f"{doomed}, which had a pipe on {victim}, failed", self.logs)
+        error = self.session(doomed).get("error", "")
+        check(f"agent '{victim}'" in error and "lost" in error,
+              f"{doomed}'s error names the lost node: {error}")
+        status, nodes = self.http_get("/v1/nodes")
+        states = {n["name"]: n["state"] for n in nodes.get("nodes", [])}
+        check(status == 200 and states.get(victim) == "lost" and
+              all(states.get(n) == "alive" for n in WORKERS if n != victim),
+              f"GET /v1/nodes: {states}", json.dumps(nodes))
+        wait_until(lambda: self.agents()[bystander]["pipes"][0]["holder"] == "", LOST_S,
+                   f"{bystander}'s pipe, {doomed}'s other one, is free again", self.logs)
+
+        # A frame numbered after one that came once the failure showed was
+        # rendered after the cut.
+        _, said = self.frame(survivor, "survivor-at-failure")
+        before = int(re.search(r"frame (\d+)", said).group(1))
+        _, said = self.frame(survivor, "survivor-after", "--after", str(before))
+        after = int(re.search(r"frame (\d+)", said).group(1))
+        check(after > before, f"{survivor} on {on_survivor[0]} goes on: frame {after} "
+              f"after frame {before}", said)
+        check(self.session(survivor).get("state") == "SESSION_STATE_RUNNING",
+              f"{survivor} is still running")
+
+    def run(self):
+        self.build_network()
+        self.start_cluster()
+        self.distributed_equals_in_place("DB-3-ds.eqc", "dragon.json")
+        self.distributed_equals_in_place("2D-3.eqc", "sphere.json")
+        self.lost_worker()
+
+
+def preflight():
+    if os.geteuid() != 0:
+        return "needs root to make network namespaces (CI runs as root)"
+    probe = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        return f"`ip netns` is not available: {probe.stderr.strip()}"
+    return None
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--bin", required=True, help="the folder of tessera-server, "
+                        "tessera-worker and tessera")
+    parser.add_argument("--source", required=True, help="the checkout (configs/)")
+    parser.add_argument("--work", required=True, help="a folder for logs and frames")
+    args = parser.parse_args()
+    why = preflight()
+    if why:
+        log(f"netns cluster test cannot run: {why}")
+        return 1
+    # An interrupted run (SIGTERM) cleans up as a failed one does.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit("netns cluster test: terminated"))
+    remove_stale_namespaces()
+    scenario = Scenario(args)
+    started = time.monotonic()
+    try:
+        scenario.run()
+    except Failure as failure:
+        log(f"FAILED: {failure}")
+        return 1
+    finally:
+        scenario.cluster.close()
+    log(f"netns cluster test passed in {time.monotonic() - started:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
