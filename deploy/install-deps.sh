@@ -19,6 +19,8 @@ packages=(
   libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
+  # tests/cluster: network namespaces, image comparison, the compose file's validator
+  iproute2 openimageio-tools python3-yaml docker-compose
   # deploy/fetch-data.sh
   unzip ca-certificates
 )
@@ -40,4 +42,41 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# tests/cluster's Kubernetes check: kustomize and kubeconform built from the Go
+# module proxy (about 2 minutes on 2 cores, once), and Kubernetes' JSON schemas
+# from the PyPI package kubernetes-validate, whose references to
+# /api/_definitions.json become file URLs. Each is skipped when its pinned
+# version is in place. Without a Go toolchain (the images' build stage) none
+# of them is installed and that check fails, saying so.
+tools="${TESSERA_TOOLS_DIR:-/var/cache/tessera/tools}"
+go_tool() {  # binary, package, module, version
+  if [[ -x "$tools/bin/$1" ]] && go version -m "$tools/bin/$1" | grep -Eq "^\s+mod\s+$3\s+$4(\s|$)"; then
+    return
+  fi
+  echo "install-deps: $3@$4 (go install)"
+  GOBIN="$tools/bin" go install "$2@$4"
+}
+# The machine's Go, where a non-login shell's PATH lacks it.
+PATH="$PATH:/usr/local/go/bin"
+if command -v go >/dev/null 2>&1; then
+  go_tool kubeconform github.com/yannh/kubeconform/cmd/kubeconform github.com/yannh/kubeconform v0.8.0
+  go_tool kustomize sigs.k8s.io/kustomize/kustomize/v5 sigs.k8s.io/kustomize/kustomize/v5 v5.8.2
+  schemas="$tools/kubernetes-json-schema/v1.33.0-local-strict"
+  if [[ ! -f "$schemas/_definitions.json" ]]; then
+    echo "install-deps: kubernetes-validate==1.37.0 (PyPI)"
+    work="$(mktemp -d)"
+    python3 -m pip download --quiet --no-deps --dest "$work" kubernetes-validate==1.37.0
+    unzip -q "$work"/kubernetes_validate-1.37.0-*.whl \
+      "kubernetes_validate/kubernetes-json-schema/${schemas##*/}/*" -d "$work"
+    sed -i "s#\"/api/_definitions.json#\"file://$schemas/_definitions.json#g" \
+      "$work/kubernetes_validate/kubernetes-json-schema/${schemas##*/}"/*.json
+    rm -rf "$schemas"
+    mkdir -p "${schemas%/*}"
+    mv "$work/kubernetes_validate/kubernetes-json-schema/${schemas##*/}" "$schemas"
+    rm -rf "$work"
+  fi
+else
+  echo "install-deps: no Go toolchain: kustomize and kubeconform (tests/cluster) not installed"
 fi

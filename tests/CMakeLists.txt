@@ -11,3 +11,5 @@ add_subdirectory(fuzz)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+# Multi-host test in network namespaces (cluster), deploy/ files checked offline (deploy).
+add_subdirectory(cluster)

@@ -1,0 +1,24 @@
+# The cluster topology: the multi-host test in network namespaces (label
+# cluster) and the offline checks of deploy/docker-compose.yml and
+# deploy/kubernetes/ against it (label deploy). Python drivers: Debian's
+# interpreter, which has the python3-yaml that deploy/install-deps.sh installs.
+find_program(TESSERA_CLUSTER_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+set(cluster_dir ${CMAKE_CURRENT_SOURCE_DIR})
+
+if(TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera)
+  add_test(NAME cluster_netns
+    COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/netns_cluster_test.py
+      --bin $<TARGET_FILE_DIR:tessera-server> --source ${CMAKE_SOURCE_DIR}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/netns)
+  # Five render processes on two cores: alone, so that heartbeats are not
+  # starved by other tests.
+  set_tests_properties(cluster_netns PROPERTIES LABELS cluster TIMEOUT 300 PROCESSORS 2)
+endif()
+
+add_test(NAME deploy_docker_compose
+  COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/docker_compose_test.py --source ${CMAKE_SOURCE_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/compose)
+add_test(NAME deploy_kubernetes
+  COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/kubernetes_test.py --source ${CMAKE_SOURCE_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/kubernetes)
+set_tests_properties(deploy_docker_compose deploy_kubernetes PROPERTIES LABELS deploy TIMEOUT 120)
