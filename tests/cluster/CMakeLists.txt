@@ -12,7 +12,8 @@ if(TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera)
       --work ${CMAKE_CURRENT_BINARY_DIR}/netns)
   # Five render processes on two cores: alone, so that heartbeats are not
   # starved by other tests.
-  set_tests_properties(cluster_netns PROPERTIES LABELS cluster TIMEOUT 300 PROCESSORS 2)
+  set_tests_properties(cluster_netns PROPERTIES LABELS cluster TIMEOUT 600 PROCESSORS 2
+    ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 endif()
 
 add_test(NAME deploy_docker_compose
@@ -21,4 +22,5 @@ add_test(NAME deploy_docker_compose
 add_test(NAME deploy_kubernetes
   COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/kubernetes_test.py --source ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/kubernetes)
-set_tests_properties(deploy_docker_compose deploy_kubernetes PROPERTIES LABELS deploy TIMEOUT 120)
+set_tests_properties(deploy_docker_compose deploy_kubernetes PROPERTIES LABELS deploy TIMEOUT 120
+  ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -21,6 +21,7 @@ import json
 import os
 import re
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -64,17 +65,26 @@ def check(condition, what, detail=""):
 
 
 def wait_until(done, seconds, what, detail=lambda: ""):
+    """Polls done() until it holds; a command of it that failed counts as
+    not yet (a reply slow under load), and is told if time runs out."""
     deadline = time.monotonic() + seconds
+    last = ""
     while time.monotonic() < deadline:
-        if done():
-            log(f"ok: {what}")
-            return
+        try:
+            if done():
+                log(f"ok: {what}")
+                return
+        except Failure as failure:
+            last = f"last try: {failure}\n"
         time.sleep(0.1)
-    raise Failure(f"{what}: not within {seconds} s\n{detail()}")
+    raise Failure(f"{what}: not within {seconds} s\n{last}{detail()}")
 
 
 def run(argv, timeout=120, check_rc=True):
-    result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    try:
+        result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as expired:
+        raise Failure(f"`{shlex.join(argv)}` did not end within {timeout} s") from expired
     if check_rc and result.returncode != 0:
         raise Failure(f"`{shlex.join(argv)}` exited {result.returncode}:\n"
                       f"{result.stdout}{result.stderr}")
@@ -190,7 +200,8 @@ class Scenario:
     def __init__(self, args):
         self.source = Path(args.source)
         self.work = Path(args.work)
-        self.work.mkdir(parents=True, exist_ok=True)
+        shutil.rmtree(self.work, ignore_errors=True)
+        self.work.mkdir(parents=True)
         self.cluster = Cluster(args.bin, self.work)
         self.bin = Path(args.bin)
         self.endpoint = f"tcp://{SERVER_ADDRESS}:{topology.WORKERS_PORT}"
@@ -212,10 +223,7 @@ class Scenario:
                                  timeout, check_rc)
 
     def agents(self):
-        reply = self.cli("status", "--server", self.endpoint, "--json", "--timeout-ms", "3000",
-                         check_rc=False)
-        if reply.returncode != 0:
-            return {}
+        reply = self.cli("status", "--server", self.endpoint, "--json", "--timeout-ms", "10000")
         return {a["name"]: a for a in json.loads(reply.stdout).get("agents", [])}
 
     def alive(self):
@@ -284,7 +292,7 @@ class Scenario:
         server = [str(self.bin / "tessera-server"),
                   *topology.server_args(SERVER_ADDRESS, SERVER_ADDRESS), *HEARTBEAT_ARGS]
         self.cluster.start("server", "server", server)
-        wait_until(lambda: "http: " in self.text("server.out"), 10,
+        wait_until(lambda: "http: " in self.text("server.out"), STARTUP_S,
                    "the server listens on its namespace's address", self.logs)
         check(self.text("server.out").startswith(f"workers: {self.endpoint}\n"),
               f"the server says where agents join: {self.endpoint}", self.text("server.out"))
