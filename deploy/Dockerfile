@@ -24,16 +24,18 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 FROM debian:12-slim AS runtime
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libfmt9 liblz4-1 libopenimageio2.4 libprotobuf32 libspdlog1.10 libsqlite3-0 \
-      libturbojpeg0 libzmq5 libzstd1 \
+      libfmt9 liblz4-1 libopenimageio2.4 libprotobuf32 libspdlog1.10 libturbojpeg0 \
+      libzmq5 libzstd1 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/tessera --shell /usr/sbin/nologin tessera
 COPY --from=build /src/configs /usr/share/tessera/configs
 COPY --from=build /src/build/bin/tessera /usr/local/bin/
 
+# The state store (SQLite), the API keys' hashes (libsodium), curl for the
+# health check.
 FROM runtime AS server
 RUN apt-get update \
- && apt-get install -y --no-install-recommends curl \
+ && apt-get install -y --no-install-recommends libsqlite3-0 libsodium23 curl \
  && rm -rf /var/lib/apt/lists/* \
  && install -d -o tessera -g tessera -m 0750 /var/lib/tessera
 COPY --from=build /src/build/bin/tessera-server /usr/local/bin/

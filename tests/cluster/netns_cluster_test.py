@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import re
+import secrets
 import shlex
 import shutil
 import signal
@@ -165,11 +166,12 @@ class Cluster:
         # with no link, as a machine whose cable was pulled.
         run(["ip", "-n", self.switch, "link", "delete", host])
 
-    def start(self, host, tag, argv):
+    def start(self, host, tag, argv, env=None):
         out = open(self.work / f"{tag}.out", "w")
         err = open(self.work / f"{tag}.err", "w")
         process = subprocess.Popen(["ip", "netns", "exec", self.namespace(host)] + argv,
-                                   stdout=out, stderr=err, stdin=subprocess.DEVNULL)
+                                   stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                                   env=dict(os.environ, **(env or {})))
         self.processes.append((process, out, err))
         return process
 
@@ -206,6 +208,9 @@ class Scenario:
         self.bin = Path(args.bin)
         self.endpoint = f"tcp://{SERVER_ADDRESS}:{topology.WORKERS_PORT}"
         self.url = f"http://{SERVER_ADDRESS}:{topology.HTTP_PORT}"
+        # The HTTP API's admin, as the deployments pass it (an environment
+        # variable); the control endpoint the CLI speaks needs no token.
+        self.admin_token = secrets.token_hex(16)
 
     def text(self, tag):
         path = self.work / tag
@@ -238,13 +243,16 @@ class Scenario:
 
     def http_get(self, path):
         """The status and JSON body of GET path on the server's HTTP API."""
-        fetch = ("import json, sys, urllib.error, urllib.request\n"
+        fetch = ("import sys, urllib.error, urllib.request\n"
+                 "request = urllib.request.Request(sys.argv[1], headers={\n"
+                 "    'Authorization': 'Bearer ' + sys.argv[2]})\n"
                  "try:\n"
-                 "    r = urllib.request.urlopen(sys.argv[1], timeout=5)\n"
+                 "    r = urllib.request.urlopen(request, timeout=10)\n"
                  "    print(r.status); print(r.read().decode())\n"
                  "except urllib.error.HTTPError as e:\n"
                  "    print(e.code); print(e.read().decode())\n")
-        reply = self.cluster.exec("client", [sys.executable, "-c", fetch, self.url + path])
+        reply = self.cluster.exec("client", [sys.executable, "-c", fetch, self.url + path,
+                                             self.admin_token])
         status, _, body = reply.stdout.partition("\n")
         return int(status), json.loads(body)
 
@@ -291,7 +299,7 @@ class Scenario:
     def start_cluster(self):
         server = [str(self.bin / "tessera-server"),
                   *topology.server_args(SERVER_ADDRESS, SERVER_ADDRESS), *HEARTBEAT_ARGS]
-        self.cluster.start("server", "server", server)
+        self.cluster.start("server", "server", server, {"TESSERA_ADMIN_TOKEN": self.admin_token})
         wait_until(lambda: "http: " in self.text("server.out"), STARTUP_S,
                    "the server listens on its namespace's address", self.logs)
         check(self.text("server.out").startswith(f"workers: {self.endpoint}\n"),
