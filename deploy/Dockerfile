@@ -27,7 +27,8 @@ RUN apt-get update \
       libfmt9 liblz4-1 libopenimageio2.4 libprotobuf32 libspdlog1.10 libturbojpeg0 \
       libzmq5 libzstd1 \
  && rm -rf /var/lib/apt/lists/* \
- && useradd --system --uid 10001 --user-group --home-dir /var/lib/tessera --shell /usr/sbin/nologin tessera
+ && useradd --uid 10001 --user-group --no-create-home --home-dir /var/lib/tessera \
+      --shell /usr/sbin/nologin tessera
 COPY --from=build /src/configs /usr/share/tessera/configs
 COPY --from=build /src/build/bin/tessera /usr/local/bin/
 
