@@ -335,8 +335,8 @@ class Scenario:
         self.cli("close", session_id, "--server", self.endpoint)
 
     def lost_worker(self):
-        # Placement takes free agents in the order they registered: the
-        # one-window session gets one worker, 2D-2 the other two.
+        # Whichever workers placement picks, the one-window session takes
+        # one and 2D-2 the other two.
         survivor = self.submit("1-window.eqc", "sphere.json", "--continuous", "--orbit", "5")
         self.frame(survivor, "survivor-first")
         doomed = self.submit("2D-2.eqc", "sphere.json")
@@ -359,7 +359,7 @@ class Scenario:
         check(f"agent '{victim}'" in error and "lost" in error,
               f"{doomed}'s error names the lost node: {error}")
         status, nodes = self.http_get("/v1/nodes")
-        states = {n["name"]: n["state"] for n in nodes.get("nodes", [])}
+        states = dict(sorted((n["name"], n["state"]) for n in nodes.get("nodes", [])))
         check(status == 200 and states.get(victim) == "lost" and
               all(states.get(n) == "alive" for n in WORKERS if n != victim),
               f"GET /v1/nodes: {states}", json.dumps(nodes))
@@ -388,6 +388,9 @@ class Scenario:
 def preflight():
     if os.geteuid() != 0:
         return "needs root to make network namespaces (CI runs as root)"
+    for tool, package in (("ip", "iproute2"), ("idiff", "openimageio-tools")):
+        if not shutil.which(tool):
+            return f"no `{tool}`: deploy/install-deps.sh installs {package}"
     probe = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True)
     if probe.returncode != 0:
         return f"`ip netns` is not available: {probe.stderr.strip()}"
