@@ -1,3 +1,5 @@
+# Where the NVIDIA runtime is not the nodes' default, the pods also need its
+# RuntimeClass (spec.template.spec.runtimeClassName: nvidia).
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
