@@ -163,16 +163,17 @@ components:
       in: path
       required: true
       schema: {type: string}
+      example: s1
     After:
       name: after
       in: query
       description: wait for a frame newer than this one
-      schema: {type: integer, minimum: 0}
+      schema: {type: integer, minimum: 0, maximum: 18446744073709551615}
     TimeoutMs:
       name: timeout_ms
       in: query
       description: how long to wait for the frame; 0 or unset waits 10000 ms, at most 60000
-      schema: {type: integer, minimum: 0}
+      schema: {type: integer, minimum: 0, maximum: 4294967295}
   responses:
     Error:
       description: an error with its gRPC code name
@@ -249,10 +250,10 @@ components:
         config_text: {type: string, description: the .eqc text}
         scene: {type: string, description: a sample scene's name, as sphere}
         scene_inline: {type: string, description: the scene's JSON text}
-        width: {type: integer, minimum: 0}
-        height: {type: integer, minimum: 0}
+        width: {type: integer, minimum: 0, maximum: 4294967295}
+        height: {type: integer, minimum: 0, maximum: 4294967295}
         codec: {type: string, description: output frames' color codec, as lz4 or jpeg:90}
-        latency: {type: integer, minimum: 0}
+        latency: {type: integer, minimum: 0, maximum: 4294967295}
         continuous: {type: boolean}
         camera: {type: string, description: a camera preset of the scene}
     Session:

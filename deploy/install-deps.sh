@@ -18,7 +18,7 @@ packages=(
   # the HTTP API (Boost.Beast on Asio)
   libboost-dev
   # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
+  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
   # deploy/fetch-data.sh
   unzip ca-certificates
 )
@@ -40,4 +40,14 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# schemathesis for the API tests (tests/api, label api), pinned, in its own
+# environment; nothing is fetched once that version is in place.
+venv=/opt/tessera-venv
+schemathesis_version=4.32.5
+if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_version" ]]; then
+  echo "install-deps: schemathesis $schemathesis_version into $venv"
+  /usr/bin/python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
 fi

@@ -11,3 +11,5 @@ add_subdirectory(fuzz)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+# The HTTP API from outside: schemathesis and the README's examples (label api).
+add_subdirectory(api)

@@ -1,0 +1,111 @@
+"""A tessera-server for the API tests: started on free ports, its HTTP URL read
+from what it prints, stopped with SIGTERM (so that it stops its agents) and
+killed when that takes too long, whatever the test did."""
+
+import json
+import os
+import selectors
+import signal
+import subprocess
+import time
+import urllib.error
+import urllib.request
+
+# The bearer token of every request the API tests make.
+TOKEN = "tessera-test-admin-token"
+
+# Starting agents takes seconds on a loaded two-core machine; these bound
+# waits that normally end within 5 s.
+STARTUP_SECONDS = 60
+STOP_SECONDS = 10
+
+
+class TesseraServer:
+    def __init__(self, argv, folder):
+        """argv: the server's command line, listening on 127.0.0.1:0;
+        folder: where its stderr goes."""
+        self.argv = argv
+        self.folder = folder
+        self.process = None
+        self.url = None
+
+    def __enter__(self):
+        os.makedirs(self.folder, exist_ok=True)
+        self.log_path = os.path.join(self.folder, "server.err")
+        with open(self.log_path, "wb") as log:
+            self.process = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=log)
+        try:
+            self.url = self._read_url()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
+    def _read_url(self):
+        # The server prints `workers: tcp://...`, then `http: http://HOST:PORT`.
+        selector = selectors.DefaultSelector()
+        selector.register(self.process.stdout, selectors.EVENT_READ)
+        deadline = time.monotonic() + STARTUP_SECONDS
+        text = b""
+        while b"\nhttp: " not in text or not text.endswith(b"\n"):
+            left = deadline - time.monotonic()
+            if left <= 0 or not selector.select(left):
+                raise RuntimeError(
+                    f"no 'http: URL' line within {STARTUP_SECONDS} s; printed {text!r}\n"
+                    + self.log())
+            chunk = os.read(self.process.stdout.fileno(), 4096)
+            if not chunk:
+                raise RuntimeError(
+                    f"server exited ({self.process.wait()}) before its 'http: URL' line; "
+                    f"printed {text!r}\n" + self.log())
+            text += chunk
+        line = text[text.index(b"\nhttp: ") + 1:].split(b"\n")[0].decode()
+        return line[len("http: "):]
+
+    def log(self):
+        with open(self.log_path, errors="replace") as log:
+            return log.read()
+
+    def alive(self):
+        return self.process.poll() is None
+
+    def stop(self):
+        """The exit status after SIGTERM; the server is killed when it has not
+        exited within STOP_SECONDS."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(STOP_SECONDS)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.process.stdout.close()
+        return self.process.returncode
+
+    def request(self, method, path, body=None, timeout=30):
+        """(status, body bytes) of one request with the bearer token."""
+        data = None if body is None else json.dumps(body).encode()
+        request = urllib.request.Request(self.url + path, data=data, method=method)
+        request.add_header("Authorization", f"Bearer {TOKEN}")
+        try:
+            with urllib.request.urlopen(request, timeout=timeout) as response:
+                return response.status, response.read()
+        except urllib.error.HTTPError as error:
+            return error.code, error.read()
+
+    def wait_for_alive_nodes(self, count):
+        deadline = time.monotonic() + STARTUP_SECONDS
+        while time.monotonic() < deadline:
+            status, body = self.request("GET", "/v1/nodes")
+            if status == 200:
+                nodes = json.loads(body)["nodes"]
+                if sum(node["state"] == "alive" for node in nodes) == count:
+                    return
+            time.sleep(0.05)
+        raise RuntimeError(
+            f"not {count} alive nodes within {STARTUP_SECONDS} s: "
+            f"{self.request('GET', '/v1/nodes')}\n" + self.log())
