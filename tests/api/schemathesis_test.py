@@ -37,7 +37,8 @@ def main():
     shutil.rmtree(report, ignore_errors=True)
     here = os.path.dirname(os.path.abspath(__file__))
     argv = [os.path.join(args.bin_dir, "tessera-server"), "--workers", "tcp://127.0.0.1:0",
-            "--listen", "127.0.0.1:0", "--local-workers", "1", "--local-backend", "synthetic"]
+            "--listen", "127.0.0.1:0", "--local-workers", "1", "--local-backend", "synthetic",
+            "--admin-token", TOKEN]
     with TesseraServer(argv, args.work) as server:
         server.wait_for_alive_nodes(1)
         # The spec's example id, so that requests reach a session, not only 404s.

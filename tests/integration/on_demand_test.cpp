@@ -36,6 +36,8 @@ using tessera::server::HttpClient;
 using tessera::server::HttpResponse;
 
 const std::string bin = TESSERA_BIN_DIR;
+// The admin's bearer token of the server this test starts.
+const std::string admin_token = "test-admin-token";
 
 // Starting agents takes seconds on a loaded 2-core machine; 60 s bounds
 // waits that normally end within 5.
@@ -52,9 +54,10 @@ constexpr milliseconds startup{60000};
 constexpr milliseconds window{3000};
 constexpr double idle_share_of_one_core = 0.02;
 // A continuous session keeps a render client drawing and the server
-// planning frame after frame; even sharing two cores with other tests it
-// gets far more than this.
-constexpr double busy_share_of_one_core = 0.2;
+// planning frame after frame: 75 to 130 % of one core measured here, 38 %
+// while two cores ran a dozen compilers besides; five times the idle bound
+// keeps the two apart.
+constexpr double busy_share_of_one_core = 5 * idle_share_of_one_core;
 
 // A process's user + system CPU seconds from /proc/PID/stat, all its threads
 // together (the render clients are threads of the agent).
@@ -118,7 +121,7 @@ public:
             std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
                                      "--listen", "127.0.0.1:0", "--local-workers", "1",
                                      "--local-pipes", std::to_string(pipes), "--local-backend",
-                                     "synthetic"},
+                                     "synthetic", "--admin-token", admin_token},
             out, log_);
         const std::string prefix = "\nhttp: http://127.0.0.1:";
         wait_until(
@@ -153,6 +156,7 @@ protected:
     void SetUp() override {
         ASSERT_NE(server_.port(), 0) << server_.log();
         client_ = std::make_unique<HttpClient>("127.0.0.1", server_.port());
+        client_->set_bearer(admin_token);
         ASSERT_TRUE(wait_until(
             [&] {
                 const auto nodes = send("GET", "/v1/nodes");
