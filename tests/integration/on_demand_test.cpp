@@ -54,10 +54,11 @@ constexpr milliseconds startup{60000};
 constexpr milliseconds window{3000};
 constexpr double idle_share_of_one_core = 0.02;
 // A continuous session keeps a render client drawing and the server
-// planning frame after frame: 75 to 130 % of one core measured here, 38 %
-// while two cores ran a dozen compilers besides; five times the idle bound
-// keeps the two apart.
-constexpr double busy_share_of_one_core = 5 * idle_share_of_one_core;
+// planning frame after frame: 50 to 130 % of one core measured here, 10 %
+// at the least while two cores had a load of 19 besides. That the same
+// bound the idle session stays under is crossed shows the bound tells work
+// from idleness.
+constexpr double busy_share_of_one_core = idle_share_of_one_core;
 
 // A process's user + system CPU seconds from /proc/PID/stat, all its threads
 // together (the render clients are threads of the agent).
@@ -121,7 +122,11 @@ public:
             std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
                                      "--listen", "127.0.0.1:0", "--local-workers", "1",
                                      "--local-pipes", std::to_string(pipes), "--local-backend",
-                                     "synthetic", "--admin-token", admin_token},
+                                     "synthetic", "--admin-token", admin_token,
+                                     // Far above the default 3 s: on a loaded machine an
+                                     // agent may go unheard that long, and this test is
+                                     // not about losing agents.
+                                     "--heartbeat-timeout-ms", "30000"},
             out, log_);
         const std::string prefix = "\nhttp: http://127.0.0.1:";
         wait_until(
