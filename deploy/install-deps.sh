@@ -20,7 +20,7 @@ packages=(
   # the server's state store and API keys
   libsqlitecpp-dev libsqlite3-dev libsodium-dev
   # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
+  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
   # tests/cluster: network namespaces, image comparison, the compose file's validator
   iproute2 openimageio-tools python3-yaml docker-compose
   # deploy/fetch-data.sh
@@ -81,4 +81,14 @@ if command -v go >/dev/null 2>&1; then
   fi
 else
   echo "install-deps: no Go toolchain: kustomize and kubeconform (tests/cluster) not installed"
+fi
+
+# schemathesis for the API tests (tests/api, label api), pinned, in its own
+# environment; nothing is fetched once that version is in place.
+venv=/opt/tessera-venv
+schemathesis_version=4.32.5
+if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_version" ]]; then
+  echo "install-deps: schemathesis $schemathesis_version into $venv"
+  /usr/bin/python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
 fi

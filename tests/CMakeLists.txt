@@ -13,3 +13,5 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
 endif()
 # Multi-host test in network namespaces (cluster), deploy/ files checked offline (deploy).
 add_subdirectory(cluster)
+# The HTTP API from outside: schemathesis and the README's examples (label api).
+add_subdirectory(api)
