@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "tessera/composite/codec_header.hpp"
@@ -161,10 +163,85 @@ TEST(FrameTransfer, PartialRegionOfInterestSendsOnlyIt) {
     EXPECT_EQ(message.header.color_plane().raw_size(), pixels * 4);
     EXPECT_EQ(message.header.depth_plane().raw_size(), pixels * 4);
     ASSERT_EQ(message.payloads.size(), 2u);
-    // Raw is the plane after the codec header, nothing more.
-    EXPECT_EQ(message.payloads[0].size(), composite::encoded_header_size + pixels * 4);
-    EXPECT_EQ(message.payloads[1].size(), composite::encoded_header_size + pixels * 4);
+    // Raw is the region's pixels alone, without a codec header.
+    EXPECT_EQ(message.payloads[0].size(), pixels * 4);
+    EXPECT_EQ(message.payloads[1].size(), pixels * 4);
+    EXPECT_EQ(message.header.color_plane().encoded_size(), pixels * 4);
     expect_same(decode_frame(message, expect(ColorFormat::rgba8, true)), image);
+}
+
+TEST(FrameTransfer, SharedImageIsSentFromItsOwnMemory) {
+    // Whole rows of the image: the raw planes are the image's buffers.
+    const PixelViewport rows{0, 10, 64, 20};
+    auto image = std::make_shared<const Image>(
+        testing::patch_image({0, 0, 64, 48}, ColorFormat::rgba8, true, rows, 12));
+    ASSERT_EQ(image->roi, rows);
+    const std::weak_ptr<const Image> watch = image;
+    const Image expected = *image;
+    FrameMessage message =
+        encode_frame(std::move(image), parse_codec_spec("raw"), parse_codec_spec("raw"));
+    ASSERT_EQ(message.payloads.size(), 2u);
+    const auto held = watch.lock();
+    ASSERT_TRUE(held);
+    EXPECT_EQ(message.payloads[0].data(),
+              static_cast<const void*>(held->color.data() + 10 * 64 * 4));
+    EXPECT_EQ(message.payloads[1].data(), static_cast<const void*>(held->depth.data() + 10 * 64));
+    expect_same(decode_frame(message, expect(ColorFormat::rgba8, true)), expected);
+    // Each payload holds the image; it goes with the last of them.
+    EXPECT_EQ(watch.use_count(), 3);
+    message.payloads.clear();
+    EXPECT_EQ(watch.use_count(), 1);  // `held` alone
+}
+
+TEST(FrameTransfer, SharedImageOfACroppedRegionOrAnotherCodecIsEncodedAsBefore) {
+    auto image = std::make_shared<const Image>(
+        testing::patch_image({0, 0, 64, 48}, ColorFormat::rgba8, true, {5, 6, 30, 20}, 13));
+    for (const char* codec : {"raw", "lz4"}) {
+        const FrameMessage shared =
+            encode_frame(image, parse_codec_spec(codec), parse_codec_spec("depth32+lz4"));
+        const FrameMessage plain =
+            encode_frame(*image, parse_codec_spec(codec), parse_codec_spec("depth32+lz4"));
+        ASSERT_EQ(shared.payloads.size(), plain.payloads.size());
+        for (std::size_t i = 0; i < shared.payloads.size(); ++i) {
+            EXPECT_NE(shared.payloads[i].data(), static_cast<const void*>(image->color.data()));
+            EXPECT_EQ(shared.payloads[i], plain.payloads[i]) << codec << " payload " << i;
+        }
+        expect_same(decode_frame(shared, expect(ColorFormat::rgba8, true)), *image);
+    }
+    EXPECT_EQ(image.use_count(), 1);
+}
+
+TEST(FrameTransfer, DecodeIntoAnImageReusesItsBuffersAndClearsOutsideTheRegion) {
+    const Image first =
+        testing::patch_image({0, 0, 50, 40}, ColorFormat::rgba8, true, {0, 0, 50, 40}, 14);
+    composite::ClearValue clear{{0.25f, 0.5f, 0.75f, 1.f}, 0.5f};
+    Image second = composite::make_image({0, 0, 50, 40}, ColorFormat::rgba8, true, clear);
+    const Image patch =
+        testing::patch_image({0, 0, 50, 40}, ColorFormat::rgba8, true, {7, 9, 20, 11}, 15);
+    for (int y = 9; y < 20; ++y) {
+        for (int x = 7; x < 27; ++x) {
+            const std::size_t i = std::size_t(y) * 50 + std::size_t(x);
+            std::copy_n(&patch.color[i * 4], 4, &second.color[i * 4]);
+            second.depth[i] = patch.depth[i];
+        }
+    }
+    composite::update_roi(second);
+    ASSERT_EQ(second.roi, (PixelViewport{7, 9, 20, 11}));
+    for (const char* codec : {"raw", "lz4"}) {
+        Image reused;
+        decode_frame(encode_frame(first, parse_codec_spec(codec), parse_codec_spec(codec)),
+                     expect(ColorFormat::rgba8, true), reused);
+        expect_same(reused, first);
+        const auto* color = reused.color.data();
+        const auto* depth = reused.depth.data();
+        // Every pixel of the first frame differs from the second's clear
+        // value, so a pixel left over outside the region would show.
+        decode_frame(encode_frame(second, parse_codec_spec(codec), parse_codec_spec(codec)),
+                     expect(ColorFormat::rgba8, true), reused);
+        expect_same(reused, second);
+        EXPECT_EQ(reused.color.data(), color) << codec;
+        EXPECT_EQ(reused.depth.data(), depth) << codec;
+    }
 }
 
 TEST(FrameTransfer, ImageWithoutDepthOrColor) {
@@ -306,6 +383,20 @@ TEST_F(FrameTransferRefuses, TruncatedPlane) {
                                         std::to_string(message.payloads[1].size()) +
                                         " encoded bytes, its payload holds " +
                                         std::to_string(message.payloads[1].size() - 10));
+}
+
+TEST_F(FrameTransferRefuses, RawPayloadThatIsNotThePixelsAlone) {
+    FrameMessage m = encode_frame(image, parse_codec_spec("raw"), parse_codec_spec("raw"));
+    // A raw plane with a codec header in front, as an older sender made it.
+    const auto bytes = payload_bytes(m.payloads[0]);
+    std::vector<std::uint8_t> longer(composite::encoded_header_size, 0);
+    longer.insert(longer.end(), bytes.begin(), bytes.end());
+    m.header.mutable_color_plane()->set_encoded_size(longer.size());
+    m.payloads[0] = make_payload(std::move(longer));
+    EXPECT_EQ(refusal(m, expected),
+              "decode_frame: color plane: raw payload of " +
+                  std::to_string(41 * 29 * 4 + composite::encoded_header_size) +
+                  " bytes, expected 4756, the pixels alone");
 }
 
 TEST_F(FrameTransferRefuses, UnknownCodec) {

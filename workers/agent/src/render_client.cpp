@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -16,6 +17,7 @@
 #include "tessera/core/frame_plan_json.hpp"
 #include "tessera/core/frame_plan_proto.hpp"
 #include "tessera/render/frame_exchange.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/pipeline.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/scene_data.hpp"
@@ -88,6 +90,10 @@ struct RenderClient::Impl {
     std::mutex events_mutex;
     std::condition_variable events_changed;
     std::deque<Event> events;
+
+    // Buffers of the frames received from peers: a frame's come back once
+    // it is done, for the next frame's.
+    render::ImagePool decoded;
 
     // The frames under way, shared by the inbox and the frame thread.
     std::mutex frames_mutex;
@@ -242,7 +248,11 @@ struct RenderClient::Impl {
         expected.session_id = session;
         expected.frame_number = plan.frame;
         const auto start = Clock::now();
-        composite::Image image = transport::decode_frame(message, expected);
+        const auto& v = header.viewport();
+        const std::size_t pixels =
+            std::size_t(std::max(0, v.w())) * std::size_t(std::max(0, v.h()));
+        composite::Image image = decoded.take(pixels * 4, expected.depth ? pixels : 0);
+        transport::decode_frame(message, expected, image);
         const double took = seconds_since(start);
         std::uint64_t bytes = 0;
         for (const auto& part : message.payloads) bytes += part.size();
@@ -252,7 +262,7 @@ struct RenderClient::Impl {
             state.bytes_received += bytes;
         }
         state.exchange.put(header.channel(), header.output_frame(), consumer->eye,
-                           std::move(image));
+                           decoded.share(std::move(image)));
     }
 
     // ---- frame thread ------------------------------------------------------
@@ -317,7 +327,7 @@ struct RenderClient::Impl {
 
     // Sends an output frame to the consumers that are not on this client.
     void send_output(std::uint64_t frame, const Frame& work, const core::ChannelPlan& producer,
-                     std::size_t task, const composite::Image& image,
+                     std::size_t task, const std::shared_ptr<const composite::Image>& image,
                      render::TaskStatistics& stats) {
         const auto found = work.consumers.find({producer.channel, task});
         if (found == work.consumers.end()) return;
@@ -389,15 +399,15 @@ struct RenderClient::Impl {
             }
         }
         try {
-            auto result =
-                pipeline.run(work.plan, state->exchange,
-                             [&](const core::ChannelPlan& producer, std::size_t task,
-                                 const composite::Image& image, render::TaskStatistics& stats) {
-                                 send_output(frame, work, producer, task, image, stats);
-                             });
+            auto result = pipeline.run(work.plan, state->exchange,
+                                       [&](const core::ChannelPlan& producer, std::size_t task,
+                                           const std::shared_ptr<const composite::Image>& image,
+                                           render::TaskStatistics& stats) {
+                                           send_output(frame, work, producer, task, image, stats);
+                                       });
             const auto final_start = Clock::now();
             double captured = 0;
-            for (const auto& shown : result.destinations) {
+            for (auto& shown : result.destinations) {
                 captured += shown.seconds;
                 v1::FinalImage header;
                 header.set_destination(shown.destination);
@@ -408,8 +418,10 @@ struct RenderClient::Impl {
                 const composite::CodecSpec lossless{composite::CodecKind::raw};
                 const auto& color =
                     color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
+                // A raw image travels from its own buffer, not a copy.
                 auto part = transport::encode_frame(
-                    shown.image, color, depth_codec,
+                    std::make_shared<const composite::Image>(std::move(shown.image)), color,
+                    depth_codec,
                     {session, frame, "final",
                      work.plan.destinations[std::size_t(shown.destination)].channel,
                      core::eye_name(shown.eye)});

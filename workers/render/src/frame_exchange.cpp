@@ -14,6 +14,15 @@ std::string key(const std::string& channel, const std::string& frame, core::Eye 
 
 void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
                         composite::Image image) {
+    put(channel, frame, eye, std::make_shared<const composite::Image>(std::move(image)));
+}
+
+void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
+                        std::shared_ptr<const composite::Image> image) {
+    if (!image) {
+        throw std::invalid_argument("output frame \"" + frame + "\" of channel " + channel +
+                                    " came without an image");
+    }
     {
         std::lock_guard lock(mutex_);
         if (!frames_.emplace(key(channel, frame, eye), std::move(image)).second) {
@@ -38,7 +47,7 @@ const composite::Image& FrameExchange::get(const core::FrameInput& input, core::
         throw std::out_of_range("input frame \"" + input.name + "\" from " + input.from_channel +
                                 " is not in");
     }
-    return found->second;
+    return *found->second;
 }
 
 std::size_t FrameExchange::size() const {

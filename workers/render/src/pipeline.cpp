@@ -11,6 +11,7 @@
 #include "tessera/composite/depth_composite.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/composite/tile_assembly.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/window.hpp"
 
 namespace tessera::render {
@@ -52,6 +53,18 @@ void place_color(const composite::Image& tile, composite::Image& into) {
         into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
 }
 
+// `to` gets the shape of `from` (viewport, format, clear value, region of
+// interest) and buffers of its size, their pixels left as they were.
+void shape_like(const composite::Image& from, composite::Image& to) {
+    to.viewport = from.viewport;
+    to.color_format = from.color_format;
+    to.premultiplied = from.premultiplied;
+    to.roi = from.roi;
+    to.clear = from.clear;
+    to.color.resize(from.color.size());
+    to.depth.resize(from.depth.size());
+}
+
 // "Over" of premultiplied color onto an opaque background.
 void flatten(composite::Image& image, const Color& background) {
     for (std::size_t i = 0; i < image.color.size(); i += 4) {
@@ -74,6 +87,9 @@ struct Pipeline::Impl {
     std::shared_ptr<const SceneData> scene;
     Backend backend;
     bool destination_depth = true;
+    // Buffers of assembled regions, kept from frame to frame; shared by
+    // the pipe threads.
+    ImagePool scratch;
     // The destructor resets every window on its own thread; the map itself
     // goes before the threads do.
     std::map<std::string, std::unique_ptr<PipeThread>> pipes;
@@ -185,10 +201,21 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     core::PixelViewport depth_region;
     auto composite_run = [&] {
         if (depth_run.empty()) return;
-        const composite::Image base = current;
+        composite::Image base;
+        if (depth_region == current.viewport) {
+            // The composite writes every pixel of its region: when that is
+            // all of `current`, the captured pixels are the base as they
+            // are and the result goes into reused buffers, with no copy.
+            base = std::move(current);
+            current = scratch.take(base.color.size(), base.depth.size());
+            shape_like(base, current);
+        } else {
+            base = current;
+        }
         depth_run.push_back({&base, own_order});
         composite::composite_depth(depth_run, current, depth_region);
         depth_run.clear();
+        scratch.give(std::move(base));
     };
     std::vector<composite::CompositeInput> translucent;
     auto region_of_alpha = current.viewport;
@@ -227,6 +254,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
                                    composite::Accumulation::float32);
     }
     window.replace(in_window, current);
+    scratch.give(std::move(current));
     place_straight();
 }
 
@@ -287,9 +315,10 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                         s.pixel_viewport = task.pixel_viewport;
                         s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
                     } else if (auto image = window.execute(task, s)) {
-                        if (sink) sink(channel, next[c], *image, s);
+                        auto shared = std::make_shared<const composite::Image>(std::move(*image));
+                        if (sink) sink(channel, next[c], shared, s);
                         exchange.put(channel.channel, task.output_frame, task.eye,
-                                     std::move(*image));
+                                     std::move(shared));
                     }
                 } catch (const std::exception& e) {
                     throw std::runtime_error(place(channel, next[c]) + ": " + e.what());

@@ -78,9 +78,26 @@ bool full_rows(const PixelViewport& roi, const PixelViewport& viewport) {
     return roi.x == 0 && roi.w == viewport.w;
 }
 
+void release_image(void* /*data*/, void* hint) {
+    delete static_cast<std::shared_ptr<const Image>*>(hint);
+}
+
+// A payload that is `bytes` of `owner`'s buffers, which it keeps alive.
+zmq::message_t borrowed_payload(const std::shared_ptr<const Image>& owner,
+                                const std::uint8_t* bytes, std::size_t size) {
+    auto held = std::make_unique<std::shared_ptr<const Image>>(owner);
+    // ZeroMQ only reads a part it sends; it takes a mutable pointer all the same.
+    zmq::message_t part(const_cast<std::uint8_t*>(bytes), size, release_image, held.get());
+    held.release();
+    return part;
+}
+
+// `owner`, when set, is the image `buffer` belongs to: a raw plane of whole
+// rows is then sent from it without a copy.
 void encode_plane(const composite::CodecSpec& spec, PlaneFormat format, const std::uint8_t* buffer,
                   const PixelViewport& roi, const PixelViewport& viewport,
-                  v1::PlaneTransfer& transfer, std::vector<zmq::message_t>& payloads) {
+                  const std::shared_ptr<const Image>* owner, v1::PlaneTransfer& transfer,
+                  std::vector<zmq::message_t>& payloads) {
     const auto codec = composite::make_codec(spec);
     const PlaneShape shape{format, static_cast<std::uint32_t>(roi.w),
                            static_cast<std::uint32_t>(roi.h)};
@@ -89,6 +106,14 @@ void encode_plane(const composite::CodecSpec& spec, PlaneFormat format, const st
     const std::size_t row_bytes = static_cast<std::size_t>(roi.w) * pixel_bytes;
     const std::size_t size = row_bytes * static_cast<std::size_t>(roi.h);
     const std::uint8_t* source = buffer + offset_of(roi, viewport, pixel_bytes);
+    const bool raw = spec.kind == composite::CodecKind::raw;
+    transfer.set_codec(codec->name());
+    transfer.set_raw_size(size);
+    if (raw && owner && full_rows(roi, viewport)) {
+        transfer.set_encoded_size(size);
+        payloads.push_back(borrowed_payload(*owner, source, size));
+        return;
+    }
     std::vector<std::uint8_t> cropped;
     std::span<const std::uint8_t> pixels;
     if (full_rows(roi, viewport)) {
@@ -100,11 +125,16 @@ void encode_plane(const composite::CodecSpec& spec, PlaneFormat format, const st
             std::memcpy(cropped.data() + static_cast<std::size_t>(y) * row_bytes,
                         source + static_cast<std::size_t>(y) * stride, row_bytes);
         }
+        if (raw) {
+            transfer.set_encoded_size(size);
+            payloads.push_back(make_payload(std::move(cropped)));
+            return;
+        }
         pixels = cropped;
     }
-    std::vector<std::uint8_t> encoded = codec->encode({shape, pixels});
-    transfer.set_codec(codec->name());
-    transfer.set_raw_size(size);
+    std::vector<std::uint8_t> encoded =
+        raw ? std::vector<std::uint8_t>(pixels.begin(), pixels.end())
+            : codec->encode({shape, pixels});
     transfer.set_encoded_size(encoded.size());
     payloads.push_back(make_payload(std::move(encoded)));
 }
@@ -125,16 +155,29 @@ void decode_plane(const char* plane, const v1::PlaneTransfer& transfer, PlaneFor
     }
     try {
         const auto codec = composite::make_codec(composite::parse_codec_spec(transfer.codec()));
+        const bool raw = codec->kind() == composite::CodecKind::raw;
+        if (raw && payload.size() != shape.size_bytes()) {
+            fail(std::string(plane) + " plane: raw payload of " + std::to_string(payload.size()) +
+                 " bytes, expected " + std::to_string(shape.size_bytes()) + ", the pixels alone");
+        }
         const std::size_t pixel_bytes = composite::bytes_per_pixel(format);
         const std::size_t stride = static_cast<std::size_t>(viewport.w) * pixel_bytes;
         const std::size_t row_bytes = static_cast<std::size_t>(roi.w) * pixel_bytes;
         std::uint8_t* target = buffer + offset_of(roi, viewport, pixel_bytes);
-        if (full_rows(roi, viewport)) {
-            // Whole rows lie one after another: decode straight into place.
-            codec->decode(payload_bytes(payload), shape, {target, shape.size_bytes()});
+        const auto bytes = payload_bytes(payload);
+        if (raw) {
+            for (int y = 0; y < roi.h; ++y) {
+                std::memcpy(target + static_cast<std::size_t>(y) * stride,
+                            bytes.data() + static_cast<std::size_t>(y) * row_bytes, row_bytes);
+            }
             return;
         }
-        const std::vector<std::uint8_t> decoded = codec->decode(payload_bytes(payload), shape);
+        if (full_rows(roi, viewport)) {
+            // Whole rows lie one after another: decode straight into place.
+            codec->decode(bytes, shape, {target, shape.size_bytes()});
+            return;
+        }
+        const std::vector<std::uint8_t> decoded = codec->decode(bytes, shape);
         for (int y = 0; y < roi.h; ++y) {
             std::memcpy(target + static_cast<std::size_t>(y) * stride,
                         decoded.data() + static_cast<std::size_t>(y) * row_bytes, row_bytes);
@@ -142,6 +185,39 @@ void decode_plane(const char* plane, const v1::PlaneTransfer& transfer, PlaneFor
     } catch (const CodecError& e) {
         fail(std::string(plane) + " plane: " + e.what());
     }
+}
+
+// Sets the pixels of a plane (`units` values per pixel) outside the region
+// of interest to `pattern`, row by row from one row of the pattern.
+template <typename T>
+void clear_outside(T* plane, const PixelViewport& v, const PixelViewport& roi, std::size_t units,
+                   const T* pattern) {
+    const auto width = static_cast<std::size_t>(v.w) * units;
+    std::vector<T> row(width);
+    for (std::size_t x = 0; x < width; x += units) std::copy_n(pattern, units, &row[x]);
+    const auto left = static_cast<std::size_t>(roi.x) * units;
+    const auto right = static_cast<std::size_t>(roi.x + roi.w) * units;
+    for (int y = 0; y < v.h; ++y) {
+        T* line = plane + static_cast<std::size_t>(y) * width;
+        if (roi.empty() || y < roi.y || y >= roi.y + roi.h) {
+            std::copy(row.begin(), row.end(), line);
+            continue;
+        }
+        std::copy_n(row.data(), left, line);
+        std::copy(row.begin() + static_cast<std::ptrdiff_t>(right), row.end(), line + right);
+    }
+}
+
+void clear_outside_roi(Image& image) {
+    const PixelViewport& v = image.viewport;
+    const PixelViewport& roi = image.roi;
+    if (!roi.empty() && roi.w == v.w && roi.h == v.h) return;
+    if (image.has_color()) {
+        const auto pattern = composite::clear_color_bytes(image.color_format, image.clear);
+        clear_outside(image.color.data(), v, roi, composite::bytes_per_pixel(image.color_format),
+                      pattern.data());
+    }
+    if (image.has_depth()) clear_outside(image.depth.data(), v, roi, 1, &image.clear.depth);
 }
 
 void check_label(const v1::FramePart& header, const FrameExpectations& expected) {
@@ -171,10 +247,9 @@ bool inside(const PixelViewport& v, const PixelViewport& outer) {
            top <= static_cast<long long>(outer.y) + outer.h;
 }
 
-}  // namespace
-
-FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
-                          const composite::CodecSpec& depth, const FrameLabel& label) {
+FrameMessage encode(const Image& image, const std::shared_ptr<const Image>* owner,
+                    const composite::CodecSpec& color, const composite::CodecSpec& depth,
+                    const FrameLabel& label) {
     composite::validate(image, "encode_frame");
     FrameMessage message;
     v1::FramePart& header = message.header;
@@ -197,17 +272,31 @@ FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
     if (image.roi.empty()) return message;
     if (image.has_color()) {
         encode_plane(color, composite::plane_format(image.color_format), image.color.data(),
-                     image.roi, image.viewport, *header.mutable_color_plane(), message.payloads);
+                     image.roi, image.viewport, owner, *header.mutable_color_plane(),
+                     message.payloads);
     }
     if (image.has_depth()) {
         encode_plane(depth, PlaneFormat::depth32f,
                      reinterpret_cast<const std::uint8_t*>(image.depth.data()), image.roi,
-                     image.viewport, *header.mutable_depth_plane(), message.payloads);
+                     image.viewport, owner, *header.mutable_depth_plane(), message.payloads);
     }
     return message;
 }
 
-Image decode_frame(const FrameMessage& message, const FrameExpectations& expected) {
+}  // namespace
+
+FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label) {
+    return encode(image, nullptr, color, depth, label);
+}
+
+FrameMessage encode_frame(std::shared_ptr<const Image> image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label) {
+    if (!image) throw std::invalid_argument("encode_frame: no image");
+    return encode(*image, &image, color, depth, label);
+}
+
+void decode_frame(const FrameMessage& message, const FrameExpectations& expected, Image& image) {
     const v1::FramePart& header = message.header;
     check_label(header, expected);
     const PixelViewport viewport = rect_of(header.viewport());
@@ -253,10 +342,19 @@ Image decode_frame(const FrameMessage& message, const FrameExpectations& expecte
              std::to_string(planes) + ", one per plane");
     }
     const v1::ClearValue& c = header.clear();
-    Image image = composite::make_image(viewport, *format, depth,
-                                        {{c.red(), c.green(), c.blue(), c.alpha()}, c.depth()});
+    const auto pixels = static_cast<std::size_t>(viewport.area());
+    image.viewport = viewport;
+    image.color_format = *format;
     image.premultiplied = header.premultiplied();
     image.roi = roi;
+    image.clear = {{c.red(), c.green(), c.blue(), c.alpha()}, c.depth()};
+    image.color.resize(pixels * composite::bytes_per_pixel(*format));
+    if (depth) {
+        image.depth.resize(pixels);
+    } else {
+        image.depth.clear();
+    }
+    clear_outside_roi(image);
     std::size_t part = 0;
     if (color_plane) {
         decode_plane("color", header.color_plane(), composite::plane_format(*format),
@@ -266,6 +364,11 @@ Image decode_frame(const FrameMessage& message, const FrameExpectations& expecte
         decode_plane("depth", header.depth_plane(), PlaneFormat::depth32f, message.payloads[part],
                      reinterpret_cast<std::uint8_t*>(image.depth.data()), roi, viewport);
     }
+}
+
+Image decode_frame(const FrameMessage& message, const FrameExpectations& expected) {
+    Image image;
+    decode_frame(message, expected, image);
     return image;
 }
 

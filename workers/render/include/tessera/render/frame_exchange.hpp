@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@ public:
     // (std::invalid_argument): a plan reads each back once per eye.
     void put(const std::string& channel, const std::string& frame, core::Eye eye,
              composite::Image image);
+    // The same for an image others hold too (a payload on its way to a
+    // peer, an image pool's): the exchange keeps a reference, not a copy.
+    void put(const std::string& channel, const std::string& frame, core::Eye eye,
+             std::shared_ptr<const composite::Image> image);
 
     // The inputs of an assemble task of eye pass `eye`.
     bool has_all(const std::vector<core::FrameInput>& inputs, core::Eye eye) const;
@@ -46,7 +51,7 @@ public:
 private:
     mutable std::mutex mutex_;
     mutable std::condition_variable changed_;
-    std::map<std::string, composite::Image> frames_;
+    std::map<std::string, std::shared_ptr<const composite::Image>> frames_;
     std::string failure_;
     bool failed_ = false;
 };

@@ -42,8 +42,11 @@ struct FrameResult {
 // (the producer's channel, the readback's index among its tasks, the image
 // and the task's statistics), before the frame goes into the exchange: a
 // render client sends it from here to the consumers in other processes.
+// The image is shared, not copied: a sink may keep a reference (a payload
+// sent from the image's own memory) past the frame.
 using OutputSink = std::function<void(const core::ChannelPlan& producer, std::size_t task,
-                                      const composite::Image& image, TaskStatistics& stats)>;
+                                      const std::shared_ptr<const composite::Image>& image,
+                                      TaskStatistics& stats)>;
 
 class Pipeline {
 public:

@@ -2,9 +2,14 @@
 // encoded payload per buffer, cropped to the region of interest so empty
 // space is not sent. The receiver trusts nothing the sender states: every
 // field is checked against what it expects before a pixel is decoded.
+//
+// A raw plane's payload is its pixels alone, without the codec header: the
+// plane's PlaneTransfer already names the codec and the size, so the sender
+// can send the image's own memory and the receiver read the bytes in place.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,6 +39,13 @@ struct FrameLabel {
 FrameMessage encode_frame(const composite::Image& image, const composite::CodecSpec& color,
                           const composite::CodecSpec& depth, const FrameLabel& label = {});
 
+// The same message, but a raw plane whose region of interest is whole rows
+// is not copied: its payload is `image`'s own buffer, and the message keeps
+// `image` alive until ZeroMQ has sent the last copy of that payload.
+FrameMessage encode_frame(std::shared_ptr<const composite::Image> image,
+                          const composite::CodecSpec& color, const composite::CodecSpec& depth,
+                          const FrameLabel& label = {});
+
 struct FrameExpectations {
     // The frame's viewport lies inside it.
     composite::PixelViewport destination;
@@ -53,5 +65,14 @@ struct FrameExpectations {
 // and what was expected, for anything but a frame that meets `expected`
 // with well-formed encodings of exactly its region of interest.
 composite::Image decode_frame(const FrameMessage& message, const FrameExpectations& expected);
+
+// The same image written into `image`, whose buffers are kept when they
+// have the right size already: an image reused from frame to frame is
+// neither allocated nor cleared again, and only the pixels outside the
+// region of interest are set to the clear value. Checks as above before a
+// pixel is written; after a TransportError from a bad plane, `image` holds
+// the right shape but unspecified pixels.
+void decode_frame(const FrameMessage& message, const FrameExpectations& expected,
+                  composite::Image& image);
 
 }  // namespace tessera::transport

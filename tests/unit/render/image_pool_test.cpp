@@ -1,0 +1,89 @@
+#include "tessera/render/image_pool.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <thread>
+#include <vector>
+
+namespace tessera::render {
+namespace {
+
+composite::Image image_of(int w, int h) {
+    return composite::make_image({0, 0, w, h}, composite::ColorFormat::rgba8, true);
+}
+
+TEST(ImagePool, AnEmptyPoolGivesAnEmptyImage) {
+    ImagePool pool;
+    const composite::Image image = pool.take(64, 16);
+    EXPECT_TRUE(image.color.empty());
+    EXPECT_TRUE(image.depth.empty());
+}
+
+TEST(ImagePool, ASharedImageComesBackWithItsBuffersOnceTheLastReferenceGoes) {
+    ImagePool pool;
+    auto shared = pool.share(image_of(8, 4));
+    const auto* color = shared->color.data();
+    const auto* depth = shared->depth.data();
+    auto second = shared;
+    shared.reset();
+    EXPECT_EQ(pool.size(), 0u);
+    second.reset();
+    ASSERT_EQ(pool.size(), 1u);
+    const composite::Image again = pool.take(8 * 4 * 4, 8 * 4);
+    EXPECT_EQ(again.color.data(), color);
+    EXPECT_EQ(again.depth.data(), depth);
+    EXPECT_EQ(pool.size(), 0u);
+}
+
+TEST(ImagePool, TakePrefersBuffersOfTheAskedSize) {
+    ImagePool pool;
+    pool.give(image_of(8, 4));
+    pool.give(image_of(16, 4));
+    pool.give(image_of(2, 2));
+    const composite::Image image = pool.take(16 * 4 * 4, 16 * 4);
+    EXPECT_EQ(image.color.size(), 16u * 4 * 4);
+    EXPECT_EQ(image.depth.size(), 16u * 4);
+    // None of that size: another one, to be resized by the caller.
+    const composite::Image other = pool.take(1, 1);
+    EXPECT_FALSE(other.color.empty());
+    EXPECT_EQ(pool.size(), 1u);
+}
+
+TEST(ImagePool, KeepsNoMoreThanItsCapacity) {
+    ImagePool pool(2);
+    for (int i = 0; i < 5; ++i) pool.give(image_of(4, 4));
+    EXPECT_EQ(pool.size(), 2u);
+}
+
+TEST(ImagePool, AnImageThatOutlivesThePoolIsFreed) {
+    std::shared_ptr<const composite::Image> kept;
+    {
+        ImagePool pool;
+        kept = pool.share(image_of(4, 4));
+    }
+    // Nothing to return to: the deleter frees it (the sanitizer builds
+    // check that this neither leaks nor touches the gone pool).
+    EXPECT_EQ(kept->color.size(), 4u * 4 * 4);
+    EXPECT_EQ(kept.use_count(), 1);
+    kept.reset();
+}
+
+TEST(ImagePool, ImagesGoBackFromManyThreads) {
+    ImagePool pool(64);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t) {
+        threads.emplace_back([&pool] {
+            for (int i = 0; i < 100; ++i) {
+                auto shared = pool.share(pool.take(16 * 4, 16));
+                shared.reset();
+            }
+        });
+    }
+    for (auto& t : threads) t.join();
+    EXPECT_GE(pool.size(), 1u);
+    EXPECT_LE(pool.size(), 4u);
+}
+
+}  // namespace
+}  // namespace tessera::render
