@@ -309,6 +309,48 @@ TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes
     EXPECT_THROW(window.replace({20, 10, 8, 6}, white), std::invalid_argument);
 }
 
+TEST(SyntheticWindowTest, ASharedReplaceIsKeptNotCopiedUntilTheNextDraw) {
+    const PixelViewport full{0, 0, 24, 16};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    const auto drawn =
+        clear_and_draw(window, drawing(full), core::BufferMask(Buffer::color) | Buffer::depth);
+    auto whole = std::make_shared<const composite::Image>(composite::make_image(
+        full, composite::ColorFormat::rgba8, true, composite::ClearValue{{1, 1, 1, 1}, 0.5f}));
+    window.replace(full, whole);
+    EXPECT_EQ(whole.use_count(), 2);
+    // A color-only frame over part of it: its color wins there, the depth
+    // stays the whole frame's.
+    const PixelViewport part{3, 5, 7, 4};
+    window.replace(part, std::make_shared<const composite::Image>(
+                             composite::make_image(part, composite::ColorFormat::rgba8, false,
+                                                   composite::ClearValue{{1, 0, 0, 1}, 1})));
+    const auto seen = window.capture(full, full, true);
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t p = std::size_t(y * full.w + x);
+            const bool in_part =
+                x >= part.x && x < part.x + part.w && y >= part.y && y < part.y + part.h;
+            ASSERT_EQ(word(seen, p), in_part ? 0xFF0000FFu : 0xFFFFFFFFu) << x << "," << y;
+            ASSERT_EQ(seen.depth[p], 0.5f) << x << "," << y;
+        }
+    }
+    // A part of the window read back takes the same pixels.
+    const auto band = window.capture({0, 6, 24, 2}, {0, 6, 24, 2}, true);
+    EXPECT_EQ(word(band, 2), 0xFFFFFFFFu);
+    EXPECT_EQ(word(band, 3), 0xFF0000FFu);
+    EXPECT_EQ(word(band, 10), 0xFFFFFFFFu);
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    EXPECT_TRUE(stats.unchanged);
+    EXPECT_EQ(whole.use_count(), 1);
+    const auto restored = window.capture(full, full, true);
+    EXPECT_EQ(restored.color, drawn.color);
+    EXPECT_EQ(restored.depth, drawn.depth);
+    EXPECT_THROW(window.replace(full, std::shared_ptr<const composite::Image>()),
+                 std::invalid_argument);
+}
+
 // Whole plans through the in-process pipeline, against one channel drawing
 // the whole view: an odd window size, so that splits do not fall on cells.
 constexpr PixelViewport odd{0, 0, 161, 97};

@@ -41,13 +41,18 @@ bool FrameExchange::has_all(const std::vector<core::FrameInput>& inputs, core::E
 }
 
 const composite::Image& FrameExchange::get(const core::FrameInput& input, core::Eye eye) const {
+    return *share(input, eye);
+}
+
+std::shared_ptr<const composite::Image> FrameExchange::share(const core::FrameInput& input,
+                                                             core::Eye eye) const {
     std::lock_guard lock(mutex_);
     const auto found = frames_.find(key(input.from_channel, input.name, eye));
     if (found == frames_.end()) {
         throw std::out_of_range("input frame \"" + input.name + "\" from " + input.from_channel +
                                 " is not in");
     }
-    return *found->second;
+    return found->second;
 }
 
 std::size_t FrameExchange::size() const {

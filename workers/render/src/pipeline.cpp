@@ -146,12 +146,12 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     // input, are what the window shows there: each goes straight in. Only
     // the pixels the other inputs cover are read, composited and put back: a
     // direct-send tile is a fraction of the window.
-    std::vector<const composite::Image*> frames;
+    std::vector<std::shared_ptr<const composite::Image>> frames;
     std::vector<bool> straight;
     core::PixelViewport touched;
     for (const auto& in : task.input_frames) {
-        const composite::Image& frame = exchange.get(in, task.eye);
-        frames.push_back(&frame);
+        frames.push_back(exchange.share(in, task.eye));
+        const composite::Image& frame = *frames.back();
         const auto region = composite::intersect(frame.viewport, task.destination_viewport);
         straight.push_back(in.op == CompositeOp::tile && !frame.has_depth() &&
                            region == frame.viewport);
@@ -162,7 +162,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         if (straight[i] && !composite::intersect(frames[i]->viewport, touched).empty()) {
             // Overlapping inputs composite in the order given, all in one image.
             std::fill(straight.begin(), straight.end(), false);
-            for (const auto* frame : frames) {
+            for (const auto& frame : frames) {
                 const auto region =
                     composite::intersect(frame->viewport, task.destination_viewport);
                 if (!region.empty())
@@ -179,7 +179,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     // After the composited region: apart from it, so the order is free.
     auto place_straight = [&] {
         for (std::size_t i = 0; i < frames.size(); ++i) {
-            if (straight[i]) window.replace(to_window(frames[i]->viewport), *frames[i]);
+            if (straight[i]) window.replace(to_window(frames[i]->viewport), frames[i]);
         }
     };
     if (touched.empty()) {
@@ -253,8 +253,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         composite::composite_alpha(translucent, current, region_of_alpha,
                                    composite::Accumulation::float32);
     }
-    window.replace(in_window, current);
-    scratch.give(std::move(current));
+    window.replace(in_window, scratch.share(std::move(current)));
     place_straight();
 }
 

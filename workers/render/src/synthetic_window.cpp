@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -161,11 +162,6 @@ void fill_row(std::uint32_t* color, float* depth, int w, std::uint32_t u, std::u
     }
 }
 
-bool contains(const PixelViewport& outer, const PixelViewport& inner) {
-    return inner.x >= outer.x && inner.y >= outer.y && inner.x + inner.w <= outer.x + outer.w &&
-           inner.y + inner.h <= outer.y + outer.h;
-}
-
 class SyntheticWindow final : public Window::Impl {
 public:
     SyntheticWindow(PixelViewport window_size, const Scene& scene)
@@ -235,47 +231,23 @@ public:
         return read(pixel_viewport, destination_viewport, true, with_depth);
     }
 
-    // Assembled frames are written into the framebuffer itself; the drawn
-    // pixels under them are kept aside, so that a next draw that is
-    // unchanged gets its picture back by copying only what was covered.
+    // Assembled frames lie over the drawn pixels instead of overwriting
+    // them: reads take each pixel from the last one that covers it, and a
+    // next draw that is unchanged has its picture back by dropping them.
     void replace(PixelViewport pv, const composite::Image& image) override {
+        replace_shared(pv, std::make_shared<const composite::Image>(image));
+    }
+
+    // The image itself is kept, not copied.
+    void replace_shared(PixelViewport pv, std::shared_ptr<const composite::Image> image) override {
         settle();
-        if (saved_count == saved.size()) saved.emplace_back();
-        Saved& keep = saved[saved_count++];
-        keep.viewport = pv;
-        keep.depth_kept = image.has_depth();
-        if (pv == size) {
-            // The whole window (an assemble task's usual region): the drawn
-            // buffers are set aside as they are and the image copied whole.
-            keep.color.swap(color);
-            color.resize(keep.color.size());
-            std::memcpy(color.data(), image.color.data(), image.color.size());
-            if (keep.depth_kept) {
-                keep.depth.swap(depth);
-                depth.resize(keep.depth.size());
-                std::memcpy(depth.data(), image.depth.data(), image.depth.size() * 4);
-            }
-            return;
-        }
-        const std::size_t w = std::size_t(pv.w);
-        keep.color.resize(w * std::size_t(pv.h));
-        if (keep.depth_kept) keep.depth.resize(w * std::size_t(pv.h));
-        for (int row = 0; row < pv.h; ++row) {
-            const std::size_t at = index(pv.x, pv.y + row);
-            const std::size_t from = std::size_t(row) * w;
-            std::memcpy(&keep.color[from], &color[at], w * 4);
-            std::memcpy(&color[at], &image.color[from * 4], w * 4);
-            if (keep.depth_kept) {
-                std::memcpy(&keep.depth[from], &depth[at], w * 4);
-                std::memcpy(&depth[at], &image.depth[from], w * 4);
-            }
-        }
+        overlays.push_back({pv, std::move(image)});
     }
 
     void show(const composite::Image& image) override {
         // There is no screen; what is shown is what the window holds.
         settle();
-        saved_count = 0;
+        overlays.clear();
         std::memcpy(color.data(), image.color.data(), image.color.size());
         last_draw.reset();
     }
@@ -283,40 +255,65 @@ public:
     Backend backend() const override { return Backend::synthetic; }
 
 private:
-    // The drawn pixels that a replace covered.
-    struct Saved {
+    // An assembled frame over the drawn pixels of `viewport`.
+    struct Overlay {
         PixelViewport viewport;
-        bool depth_kept = false;
-        std::vector<std::uint32_t> color;
-        std::vector<float> depth;
+        std::shared_ptr<const composite::Image> image;  // rows of viewport.w pixels
+    };
+
+    // One plane of an overlay: its place in the window and its pixels.
+    template <typename T>
+    struct Layer {
+        PixelViewport viewport;
+        const T* pixels;
     };
 
     std::size_t index(int x, int y) const {
         return std::size_t(y) * std::size_t(size.w) + std::size_t(x);
     }
 
-    // Puts the drawn pixels back where assembled frames covered them, last
-    // covered first so that overlaps end up as drawn; a region that a
-    // pending clear will overwrite is skipped.
-    void restore_drawn() {
-        for (std::size_t n = saved_count; n-- > 0;) {
-            Saved& keep = saved[n];
-            const PixelViewport& pv = keep.viewport;
-            if (clear_pending && contains(clear_viewport, pv)) continue;
-            if (pv == size) {
-                color.swap(keep.color);
-                if (keep.depth_kept) depth.swap(keep.depth);
-                continue;
+    // Appends the rows of `pv` of one plane as reads see it: from the last
+    // layer that covers a row's whole span, else the drawn pixels, with the
+    // layers that cover part of it after that one on top, in order.
+    template <typename T>
+    void append_rows(std::vector<T>& out, const T* drawn, std::size_t units, PixelViewport pv,
+                     const std::vector<Layer<T>>& layers) const {
+        const std::size_t w = std::size_t(pv.w) * units;
+        for (int y = pv.y; y < pv.y + pv.h; ++y) {
+            auto on_row = [&](const Layer<T>& l) {
+                return y >= l.viewport.y && y < l.viewport.y + l.viewport.h;
+            };
+            auto at = [&](const Layer<T>& l, int x) {
+                return l.pixels + (std::size_t(y - l.viewport.y) * std::size_t(l.viewport.w) +
+                                   std::size_t(x - l.viewport.x)) *
+                                      units;
+            };
+            std::size_t base = layers.size();
+            for (std::size_t k = layers.size(); k-- > 0;) {
+                const auto& v = layers[k].viewport;
+                if (on_row(layers[k]) && v.x <= pv.x && v.x + v.w >= pv.x + pv.w) {
+                    base = k;
+                    break;
+                }
             }
-            const std::size_t w = std::size_t(pv.w);
-            for (int row = 0; row < pv.h; ++row) {
-                const std::size_t at = index(pv.x, pv.y + row);
-                const std::size_t from = std::size_t(row) * w;
-                std::memcpy(&color[at], &keep.color[from], w * 4);
-                if (keep.depth_kept) std::memcpy(&depth[at], &keep.depth[from], w * 4);
+            const T* from =
+                base < layers.size() ? at(layers[base], pv.x) : drawn + index(pv.x, y) * units;
+            const std::size_t row = out.size();
+            out.insert(out.end(), from, from + w);
+            for (std::size_t k = base < layers.size() ? base + 1 : 0; k < layers.size(); ++k) {
+                if (!on_row(layers[k])) continue;
+                const int x0 = std::max(pv.x, layers[k].viewport.x);
+                const int x1 = std::min(pv.x + pv.w, layers[k].viewport.x + layers[k].viewport.w);
+                if (x1 <= x0) continue;
+                std::memcpy(&out[row + std::size_t(x0 - pv.x) * units], at(layers[k], x0),
+                            std::size_t(x1 - x0) * units * sizeof(T));
             }
         }
-        saved_count = 0;
+    }
+
+    // The drawn pixels come back: the assembled frames over them go.
+    void restore_drawn() {
+        overlays.clear();
         assembled_stale = false;
     }
 
@@ -348,23 +345,22 @@ private:
         // value and then overwritten: readback is what this backend measures.
         composite::Image image =
             composite::make_image(where, composite::ColorFormat::none, false, clear_value);
-        const std::size_t w = std::size_t(pv.w);
-        const std::size_t count = w * std::size_t(pv.h);
+        const std::size_t count = std::size_t(pv.w) * std::size_t(pv.h);
         if (with_color) {
             image.color_format = composite::ColorFormat::rgba8;
             image.color.reserve(count * 4);
-            const auto* from = reinterpret_cast<const std::uint8_t*>(color.data());
-            for (int row = 0; row < pv.h; ++row) {
-                const std::uint8_t* begin = from + index(pv.x, pv.y + row) * 4;
-                image.color.insert(image.color.end(), begin, begin + w * 4);
-            }
+            std::vector<Layer<std::uint8_t>> layers;
+            for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
+            append_rows(image.color, reinterpret_cast<const std::uint8_t*>(color.data()), 4, pv,
+                        layers);
         }
         if (with_depth) {
             image.depth.reserve(count);
-            for (int row = 0; row < pv.h; ++row) {
-                const float* begin = depth.data() + index(pv.x, pv.y + row);
-                image.depth.insert(image.depth.end(), begin, begin + w);
+            std::vector<Layer<float>> layers;
+            for (const auto& o : overlays) {
+                if (o.image->has_depth()) layers.push_back({o.viewport, o.image->depth.data()});
             }
+            append_rows(image.depth, depth.data(), 1, pv, layers);
         }
         composite::update_roi(image);
         return image;
@@ -377,10 +373,8 @@ private:
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
-    // Regions under assembled frames, kept allocated from frame to frame;
-    // the first saved_count are in use.
-    std::vector<Saved> saved;
-    std::size_t saved_count = 0;
+    // Assembled frames over the drawn pixels, in the order they came.
+    std::vector<Overlay> overlays;
     // A clear or draw came after the last replace: the assembled frames go
     // before the pixels are next used.
     bool assembled_stale = false;

@@ -563,15 +563,30 @@ composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport des
     return impl_->capture(pixel_viewport, destination_viewport, depth);
 }
 
-void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
-    if (!inside(pixel_viewport, impl_->size) || image.viewport.w != pixel_viewport.w ||
+namespace {
+
+void check_replace(PixelViewport pixel_viewport, const composite::Image& image,
+                   const PixelViewport& window) {
+    if (!inside(pixel_viewport, window) || image.viewport.w != pixel_viewport.w ||
         image.viewport.h != pixel_viewport.h ||
         image.color_format != composite::ColorFormat::rgba8) {
         throw std::invalid_argument("window replace: expected an rgba8 image of " +
                                     describe(pixel_viewport) + " inside the window " +
-                                    describe(impl_->size) + ", got " + describe(image.viewport));
+                                    describe(window) + ", got " + describe(image.viewport));
     }
+}
+
+}  // namespace
+
+void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
+    check_replace(pixel_viewport, image, impl_->size);
     impl_->replace(pixel_viewport, image);
+}
+
+void Window::replace(PixelViewport pixel_viewport, std::shared_ptr<const composite::Image> image) {
+    if (!image) throw std::invalid_argument("window replace: no image");
+    check_replace(pixel_viewport, *image, impl_->size);
+    impl_->replace_shared(pixel_viewport, std::move(image));
 }
 
 void Window::show(const composite::Image& image) {

@@ -27,6 +27,12 @@ struct Window::Impl {
     virtual composite::Image capture(core::PixelViewport pixel_viewport,
                                      core::PixelViewport destination_viewport, bool depth) = 0;
     virtual void replace(core::PixelViewport pixel_viewport, const composite::Image& image) = 0;
+    // Window::replace of an image the implementation may keep; copied in
+    // unless it says otherwise.
+    virtual void replace_shared(core::PixelViewport pixel_viewport,
+                                std::shared_ptr<const composite::Image> image) {
+        replace(pixel_viewport, *image);
+    }
     virtual void show(const composite::Image& image) = 0;
     virtual Backend backend() const = 0;
 

@@ -35,6 +35,9 @@ public:
     bool has_all(const std::vector<core::FrameInput>& inputs, core::Eye eye) const;
     // Throws std::out_of_range when the frame is not in (yet).
     const composite::Image& get(const core::FrameInput& input, core::Eye eye) const;
+    // The same image as a reference to keep beyond the exchange.
+    std::shared_ptr<const composite::Image> share(const core::FrameInput& input,
+                                                  core::Eye eye) const;
 
     // How many frames are in: what wait() compares with.
     std::size_t size() const;

@@ -45,6 +45,10 @@ public:
     // into the window at `pixel_viewport`, for the readbacks that follow.
     // The next clear or draw discards it.
     void replace(core::PixelViewport pixel_viewport, const composite::Image& image);
+    // The same for an image the window may keep rather than copy: the
+    // synthetic window holds the reference until its next clear or draw and
+    // reads those pixels from it meanwhile, GL windows copy it in.
+    void replace(core::PixelViewport pixel_viewport, std::shared_ptr<const composite::Image> image);
 
     // Shows an assembled image in the window (on-screen destinations).
     void show(const composite::Image& image);
