@@ -74,4 +74,23 @@ std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>
     return sum / double(ratios.size());
 }
 
+std::map<std::string, double> draw_spread(const std::map<std::uint64_t, FrameRecord>& frames,
+                                          std::size_t count) {
+    std::map<std::string, std::pair<double, double>> extremes;  // fastest, slowest
+    std::size_t seen = 0;
+    for (auto it = frames.rbegin(); it != frames.rend() && seen < count; ++it, ++seen) {
+        for (const auto& [channel, seconds] : it->second.channel_draw) {
+            const auto [at, fresh] = extremes.try_emplace(channel, seconds, seconds);
+            if (fresh) continue;
+            at->second.first = std::min(at->second.first, seconds);
+            at->second.second = std::max(at->second.second, seconds);
+        }
+    }
+    std::map<std::string, double> spread;
+    for (const auto& [channel, range] : extremes) {
+        if (range.first > 0) spread[channel] = range.second / range.first;
+    }
+    return spread;
+}
+
 }  // namespace tessera::bench

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <string>
 
 #include "session_run.hpp"
 
@@ -36,5 +37,13 @@ std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>
 // makes one frame's ratio jump, which moves the mean but not the median.
 std::optional<double> final_median_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
                                              std::size_t channels, std::size_t count);
+
+// Per channel, its slowest draw over its fastest in the last `count`
+// frames. With splits that stay where they are (static ones, a nearly
+// static camera) every frame repeats the same draws, so this is how much
+// the machine alone moves a draw's time: a floor under the imbalance that
+// any equalizer can hold there.
+std::map<std::string, double> draw_spread(const std::map<std::uint64_t, FrameRecord>& frames,
+                                          std::size_t count);
 
 }  // namespace tessera::bench

@@ -56,5 +56,16 @@ TEST(FinalImbalance, AveragesTheLastFramesAndTheMedianIgnoresOneSpike) {
     EXPECT_FALSE(final_imbalance({}, 2, 3));
 }
 
+TEST(DrawSpread, IsEachChannelsSlowestDrawOverItsFastestInTheLastFrames) {
+    const auto f = frames(0, {{9, 1}, {2, 1}, {1, 1.5}, {1.6, 1.2}});
+    const auto spread = draw_spread(f, 3);
+    ASSERT_EQ(spread.size(), 2u);
+    EXPECT_DOUBLE_EQ(spread.at("a"), 2.0);
+    EXPECT_DOUBLE_EQ(spread.at("b"), 1.5);
+    // A channel that took no time has no ratio.
+    EXPECT_EQ(draw_spread(frames(0, {{0, 1}, {1, 1}}), 2).count("a"), 0u);
+    EXPECT_TRUE(draw_spread({}, 3).empty());
+}
+
 }  // namespace
 }  // namespace tessera::bench

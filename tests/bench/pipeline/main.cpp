@@ -379,6 +379,25 @@ private:
             part["final_imbalance"] = final_ratio ? Json(rounded(*final_ratio, 3)) : Json(nullptr);
             part["final_median_imbalance"] = median ? Json(rounded(*median, 3)) : Json(nullptr);
             part["first_frame_within"] = within ? Json(*within) : Json(nullptr);
+            const auto spread = tessera::bench::draw_spread(r->frames, final_frames);
+            Json spread_json = Json::object();
+            double widest = 0;
+            for (const auto& [channel, ratio] : spread) {
+                spread_json[channel] = rounded(ratio, 3);
+                widest = std::max(widest, ratio);
+            }
+            part["draw_spread"] = spread_json;
+            Json draws = Json::array();
+            std::size_t listed = 0;
+            for (auto it = r->frames.rbegin(); it != r->frames.rend() && listed < final_frames;
+                 ++it, ++listed) {
+                Json ms = Json::object();
+                for (const auto& [channel, seconds] : it->second.channel_draw) {
+                    ms[channel] = rounded(seconds * 1000, 2);
+                }
+                draws.insert(draws.begin(), ms);
+            }
+            part["last_draws_ms"] = draws;
             part["stages_ms"] = stages_json(*r);
             Json ratios = Json::array();
             for (const auto& [number, frame] : r->frames) {
@@ -393,7 +412,8 @@ private:
             table_ << fmt::format(
                 "load_equalizer 2D {} 4 clients {}x{} {} on {}: {:.1f} FPS, {} (first frame "
                 "within: {}), final slowest/fastest draw {} (median {}) over the last {} frames "
-                "({} frames seen){}\n",
+                "({} frames seen); one channel's own slowest/fastest draw over them up to {:.3f}"
+                "{}\n",
                 backend, o_.width, o_.height, config, o_.lb_scene.filename().string(), r->fps,
                 converge ? fmt::format("converged to <= {} after {} frames", converged_imbalance,
                                        *converge)
@@ -401,7 +421,7 @@ private:
                 within ? std::to_string(*within) : std::string("none"),
                 final_ratio ? fmt::format("{:.3f}", *final_ratio) : std::string("n/a"),
                 median ? fmt::format("{:.3f}", *median) : std::string("n/a"), final_frames,
-                r->frames.size(),
+                r->frames.size(), widest,
                 part.contains("splits") ? ", splits " + part["splits"].get<std::string>()
                                         : std::string());
         }
