@@ -2,7 +2,7 @@
 # partitioning, the execution of a plan's tasks, and the whole plan in one
 # process.
 find_package(VTK 9.1 REQUIRED COMPONENTS
-  CommonCore CommonDataModel CommonTransforms FiltersCore FiltersGeneral FiltersSources
+  CommonCore CommonDataModel CommonSystem CommonTransforms FiltersCore FiltersGeneral FiltersSources
   FiltersModeling ImagingCore ImagingSources IOGeometry IOImage IOLegacy IOPLY IOXML
   RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2)
 find_package(OpenGL REQUIRED COMPONENTS EGL)

@@ -17,6 +17,7 @@
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
+#include <vtkTimerLog.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
@@ -26,6 +27,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 #include <tuple>
 
@@ -509,6 +511,12 @@ composite::ClearValue scene_clear_value(const Scene& scene) {
 std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
                                               std::shared_ptr<const SceneData> scene,
                                               const std::string& name) {
+    // VTK's timer log is one process-wide table that renders append to
+    // without a lock, and the first entry allocates it: pipes rendering on
+    // their own threads at once crashed in vtkTimerLog::MarkEventInternal.
+    // Nothing here reads the log.
+    static std::once_flag timer_log_off;
+    std::call_once(timer_log_off, [] { vtkTimerLog::LoggingOff(); });
     auto context = create_context(backend, size.w, size.h, name);
     return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name);
 }
