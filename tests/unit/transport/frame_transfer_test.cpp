@@ -269,8 +269,10 @@ TEST(FrameTransfer, LabelTravelsAndIsChecked) {
                      {.session_id = "s1",
                       .frame_number = 42,
                       .output_frame = "frame.tile1",
-                      .channel = "channel2"});
+                      .channel = "channel2",
+                      .eye = "cyclop"});
     EXPECT_EQ(message.header.channel(), "channel2");
+    EXPECT_EQ(message.header.eye(), "cyclop");
     FrameExpectations expected = expect(ColorFormat::rgba8, false);
     expected.session_id = "s1";
     expected.frame_number = 42;
