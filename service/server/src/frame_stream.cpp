@@ -83,15 +83,29 @@ private:
         camera_(request);
     }
 
+    // New formats apply at once: the latest frame comes again in the
+    // format of the mode watched.
     void set_quality(const json& quality) {
-        std::lock_guard lock(mutex_);
-        if (quality.contains("interactive")) {
-            options_.interactive = FrameFormat::parse(quality.at("interactive").get<std::string>());
+        auto format = [&](const char* key) {
+            const auto& value = quality.at(key);
+            if (!value.is_string()) {
+                throw ApiError(ApiCode::invalid_argument,
+                               std::string("quality.") + key +
+                                   ": expected a format such as \"jpeg:60/2\" or \"png\"",
+                               key);
+            }
+            return FrameFormat::parse(value.get<std::string>());
+        };
+        bool interactive = false;
+        {
+            std::lock_guard lock(mutex_);
+            if (quality.contains("interactive")) options_.interactive = format("interactive");
+            if (quality.contains("still")) options_.still = format("still");
+            subscribed_.reset();
+            sent_ = false;
+            interactive = interactive_;
         }
-        if (quality.contains("still")) {
-            options_.still = FrameFormat::parse(quality.at("still").get<std::string>());
-        }
-        subscribed_.reset();  // the next watch subscribes anew
+        watch(interactive);
     }
 
     void check_rest() {
