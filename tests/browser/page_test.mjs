@@ -1,0 +1,338 @@
+// The web page in headless Chromium against a real tessera-server with
+// synthetic local workers: a key entered, a session started, a frame on the
+// canvas, an orbit that changes it, the tile overlay drawn. Screenshots go
+// to --out. Every process it starts is stopped at the end, also on failure.
+//
+//   node page_test.mjs --bin BUILD/bin --source SOURCE_DIR --out BUILD/browser
+import {spawn} from 'node:child_process';
+import {mkdirSync} from 'node:fs';
+import path from 'node:path';
+import {parseArgs} from 'node:util';
+
+const {values: args} = parseArgs({
+    options: {
+        bin: {type: 'string'},
+        source: {type: 'string'},
+        out: {type: 'string'},
+        chromium: {type: 'string', default: '/usr/bin/chromium'},
+        config: {type: 'string', default: '2D-2'},
+        scene: {type: 'string', default: 'sphere'},
+    },
+});
+for (const name of ['bin', 'source', 'out']) {
+    if (!args[name]) {
+        console.error(`page_test: --${name} missing; usage: node page_test.mjs --bin DIR ` +
+                      '--source DIR --out DIR');
+        process.exit(2);
+    }
+}
+
+let chromium;
+try {
+    ({chromium} = await import('playwright-core'));
+} catch (e) {
+    console.error('page_test: cannot load playwright-core (' + e.message + '); run ' +
+                  'deploy/install-deps.sh, which runs npm ci --prefix tests/browser');
+    process.exit(1);
+}
+
+// The whole test stays well inside ctest's 150 s; each wait below is
+// shorter still and names what it waited for.
+const totalMs = 110_000;
+const startMs = 30_000;
+const frameMs = 20_000;
+const adminToken = 'browser-test-admin-token';
+
+const started = [];  // child processes, stopped in `stop`
+let browser = null;
+let page = null;  // kept for a screenshot of a failure
+
+function log(...parts) {
+    console.log(`[${(performance.now() / 1000).toFixed(1)} s]`, ...parts);
+}
+
+async function waitFor(what, timeoutMs, probe, everyMs = 100) {
+    const deadline = performance.now() + timeoutMs;
+    let last;
+    for (;;) {
+        try {
+            const value = await probe();
+            if (value) return value;
+        } catch (e) {
+            last = e;
+        }
+        if (performance.now() > deadline) {
+            throw new Error(`timed out after ${timeoutMs} ms waiting for ${what}` +
+                            (last ? ` (last error: ${last.message})` : ''));
+        }
+        await new Promise((resolve) => setTimeout(resolve, everyMs));
+    }
+}
+
+// Starts the server in a process group of its own, so that stopping the
+// group also stops the workers it started.
+function startServer() {
+    const child = spawn(path.join(args.bin, 'tessera-server'), [
+        '--workers', 'tcp://127.0.0.1:0', '--listen', '127.0.0.1:0',
+        '--local-workers', '2', '--local-backend', 'synthetic',
+        '--admin-token', adminToken,
+        '--configs', path.join(args.source, 'configs'),
+        '--web', path.join(args.source, 'web'),
+        '--log-level', 'warn',
+    ], {detached: true, stdio: ['ignore', 'pipe', 'pipe']});
+    started.push(child);
+    child.stderr.on('data', (d) => process.stderr.write(`server: ${d}`));
+    return new Promise((resolve, reject) => {
+        let out = '';
+        const timer = setTimeout(
+            () => reject(new Error(`the server printed no http line in ${startMs} ms: ${out}`)),
+            startMs);
+        child.on('error', (e) => reject(new Error(`cannot start tessera-server: ${e.message}`)));
+        child.on('exit', (code, signal) => reject(
+            new Error(`tessera-server exited (${code ?? signal}) before it listened: ${out}`)));
+        child.stdout.on('data', (d) => {
+            out += d;
+            const m = out.match(/^http: (http:\/\/\S+)$/m);
+            if (m) {
+                clearTimeout(timer);
+                resolve(m[1]);
+            }
+        });
+    });
+}
+
+async function stopGroup(child) {
+    if (child.exitCode !== null || child.signalCode !== null) return;
+    const exited = new Promise((resolve) => child.once('exit', resolve));
+    try {
+        process.kill(-child.pid, 'SIGTERM');
+    } catch (e) {
+        return;
+    }
+    const timer = new Promise((resolve) => setTimeout(() => resolve('late'), 5000));
+    if ((await Promise.race([exited, timer])) === 'late') {
+        try {
+            process.kill(-child.pid, 'SIGKILL');
+        } catch (e) {
+            // Gone between the wait and the kill.
+        }
+        await exited;
+    }
+}
+
+async function stop() {
+    if (browser) {
+        await browser.close().catch((e) => log('closing the browser:', e.message));
+        browser = null;
+    }
+    for (const child of started.splice(0)) await stopGroup(child);
+}
+
+async function call(base, token, method, route, body) {
+    const response = await fetch(base + route, {
+        method,
+        headers: {
+            'Authorization': `Bearer ${token}`,
+            ...(body ? {'Content-Type': 'application/json'} : {}),
+        },
+        body: body ? JSON.stringify(body) : undefined,
+    });
+    const text = await response.text();
+    if (!response.ok) throw new Error(`${method} ${route}: HTTP ${response.status} ${text}`);
+    return JSON.parse(text);
+}
+
+function check(condition, message) {
+    if (!condition) throw new Error(message);
+}
+
+// The canvas's pixels as the page holds them, summarized in the page:
+// how many are opaque, how many colors, and a fingerprint per 8x8 block so
+// that two snapshots compare without shipping every pixel.
+async function canvasPixels(page, selector) {
+    return page.$eval(selector, (canvas) => {
+        const {width, height} = canvas;
+        const data = canvas.getContext('2d').getImageData(0, 0, width, height).data;
+        let opaque = 0;
+        const colors = new Set();
+        const blocks = [];
+        for (let by = 0; by < height; by += 8) {
+            for (let bx = 0; bx < width; bx += 8) {
+                let sum = 0;
+                for (let y = by; y < Math.min(by + 8, height); ++y) {
+                    for (let x = bx; x < Math.min(bx + 8, width); ++x) {
+                        const i = 4 * (y * width + x);
+                        sum += data[i] + 3 * data[i + 1] + 7 * data[i + 2];
+                    }
+                }
+                blocks.push(sum);
+            }
+        }
+        for (let i = 0; i < data.length; i += 4) {
+            if (data[i + 3] === 255) ++opaque;
+            if (colors.size < 1024) colors.add((data[i] << 16) | (data[i + 1] << 8) | data[i + 2]);
+        }
+        return {width, height, opaque, colors: colors.size, blocks};
+    });
+}
+
+// The fraction of blocks whose sum moved by more than JPEG noise: each
+// block sums 64 pixels of weight 11, and a re-encoded still block moves by
+// far less than one level per pixel.
+function changedFraction(a, b) {
+    check(a.blocks.length === b.blocks.length,
+          `canvas changed size: ${a.width}x${a.height} -> ${b.width}x${b.height}`);
+    let changed = 0;
+    for (let i = 0; i < a.blocks.length; ++i) {
+        if (Math.abs(a.blocks[i] - b.blocks[i]) > 64 * 11) ++changed;
+    }
+    return changed / a.blocks.length;
+}
+
+const frameNumber = async (page) => Number(await page.textContent('#frame-number'));
+
+async function run() {
+    const base = await startServer();
+    log('server at', base);
+    // Sessions need the workers' pipes: wait until both agents joined.
+    await waitFor('two nodes with pipes', startMs, async () => {
+        const answer = await call(base, adminToken, 'GET', '/v1/nodes');
+        return (answer.nodes ?? []).filter((n) => (n.pipes ?? []).length > 0).length >= 2;
+    });
+    const application =
+        await call(base, adminToken, 'POST', '/v1/applications', {name: 'browser-test'});
+    check(application.api_key, `no api_key in ${JSON.stringify(application)}`);
+
+    const out = path.resolve(args.out);
+    mkdirSync(out, {recursive: true});
+    const flags = [
+        // Nothing here may reach beyond loopback.
+        '--disable-background-networking', '--disable-component-update', '--no-first-run',
+        '--no-default-browser-check', '--disable-default-apps', '--disable-sync',
+        '--disable-extensions', '--disable-domain-reliability', '--disable-breakpad',
+        '--disable-client-side-phishing-detection', '--metrics-recording-only',
+        '--disable-features=Translate,OptimizationHints,MediaRouter,AutofillServerCommunication',
+        '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1',
+    ];
+    // Chromium refuses to run as root with its sandbox.
+    if (process.getuid && process.getuid() === 0) flags.push('--no-sandbox');
+    browser = await chromium.launch({executablePath: args.chromium, headless: true, args: flags});
+    page = await browser.newPage({viewport: {width: 1500, height: 940}});
+    const pageErrors = [];
+    page.on('pageerror', (e) => pageErrors.push(e.message));
+    page.on('console', (m) => {
+        if (m.type() === 'error') log('page console:', m.text());
+    });
+
+    await page.goto(base + '/');
+    await page.fill('#key', application.api_key);
+    await page.click('#key-form button[type=submit]');
+    check(await page.evaluate(() => localStorage.getItem('tessera.apiKey')) ===
+              application.api_key,
+          'the key is not remembered in localStorage');
+    await waitFor(`config ${args.config} in the form`, frameMs, async () =>
+        (await page.$$eval('#config option', (o) => o.map((x) => x.value))).includes(args.config));
+    await page.selectOption('#config', args.config);
+    await page.selectOption('#scene', args.scene);
+    await page.click('#start');
+    await page.waitForSelector('#view:not([hidden])', {timeout: frameMs});
+    const id = await page.textContent('#view-id');
+    log('session', id);
+    await waitFor(`session ${id} listed`, frameMs, async () =>
+        (await page.$$eval('#sessions tbody tr', (rows) => rows.map((r) => r.dataset.id)))
+            .includes(id));
+
+    // A frame: the canvas opaque, and more than a handful of colors, which
+    // a blank or single-color canvas does not have.
+    const first = await waitFor('a frame on the canvas', frameMs, async () => {
+        const p = await canvasPixels(page, '#frame');
+        return p.opaque === p.width * p.height && p.colors > 16 ? p : null;
+    });
+    log(`frame ${await frameNumber(page)}: ${first.width}x${first.height}, ${first.colors} colors`);
+    // The camera at rest shows the same picture frame after frame, so the
+    // drag below is what changes it.
+    const before = await frameNumber(page);
+    await waitFor('a later frame', frameMs, async () => (await frameNumber(page)) > before);
+    const rest = await canvasPixels(page, '#frame');
+    check(changedFraction(first, rest) === 0,
+          `frames at rest differ in ${(100 * changedFraction(first, rest)).toFixed(1)} % of blocks`);
+    await page.screenshot({path: path.join(out, 'page.png')});
+
+    const box = await page.locator('#frame').boundingBox();
+    const cx = box.x + box.width / 2;
+    const cy = box.y + box.height / 2;
+    await page.mouse.move(cx, cy);
+    await page.mouse.down();
+    await page.mouse.move(cx + box.width / 4, cy + box.height / 10, {steps: 8});
+    await page.mouse.up();
+    const dragged = await frameNumber(page);
+    const moved = await waitFor('a different frame after the drag', frameMs, async () => {
+        const p = await canvasPixels(page, '#frame');
+        return changedFraction(rest, p) > 0.2 ? p : null;
+    });
+    log(`after the drag, frame ${await frameNumber(page)} (was ${dragged}): ` +
+        `${(100 * changedFraction(rest, moved)).toFixed(1)} % of blocks changed`);
+    await page.screenshot({path: path.join(out, 'orbit.png')});
+
+    await page.check('#overlay-toggle');
+    const overlay = await waitFor('the tile overlay drawn', frameMs, async () => {
+        const p = await canvasPixels(page, '#overlay');
+        return p.opaque > 0 || p.colors > 1 ? p : null;
+    });
+    // 2D-2 splits the destination into a left and a right half, each
+    // channel's tile in its own color.
+    const halves = await page.$eval('#overlay', (canvas) => {
+        const c = canvas.getContext('2d');
+        const at = (x, y) => [...c.getImageData(x, y, 1, 1).data];
+        const y = Math.round(canvas.height / 2);
+        return {left: at(Math.round(canvas.width / 4), y),
+                right: at(Math.round((3 * canvas.width) / 4), y)};
+    });
+    log('overlay', overlay.width, 'x', overlay.height, 'left', halves.left, 'right', halves.right);
+    if (args.config.startsWith('2D-2')) {
+        check(halves.left[3] > 0 && halves.right[3] > 0,
+              `a half without a tile: ${JSON.stringify(halves)}`);
+        check(halves.left.slice(0, 3).join() !== halves.right.slice(0, 3).join(),
+              `both tiles in one color: ${JSON.stringify(halves)}`);
+    }
+    const rows = await page.$$eval('#channel-stats tbody tr', (r) => r.length);
+    check(rows >= 2, `the channel table has ${rows} rows, expected a channel and the frame`);
+    await page.screenshot({path: path.join(out, 'overlay.png')});
+
+    check(await page.isHidden('#error'),
+          `the page shows an error: ${await page.textContent('#error-text')}`);
+    check(pageErrors.length === 0, `errors in the page: ${pageErrors.join('; ')}`);
+    log('transport', await page.textContent('#transport'));
+
+    // Deleting from the list closes the view and the session.
+    await page.click(`#sessions tbody tr[data-id="${id}"] button:has-text("Delete")`);
+    await page.waitForSelector('#view', {state: 'hidden', timeout: frameMs});
+    const sessions = await call(base, application.api_key, 'GET', '/v1/sessions');
+    const state = (sessions.sessions ?? []).find((s) => s.id === id)?.state;
+    check(state === 'closed', `session ${id} is ${state} after Delete, expected closed`);
+}
+
+let failed = false;
+const overall = setTimeout(() => {
+    console.error(`page_test: over ${totalMs} ms, stopping`);
+    stop().finally(() => process.exit(1));
+}, totalMs);
+for (const signal of ['SIGINT', 'SIGTERM']) {
+    process.on(signal, () => stop().finally(() => process.exit(1)));
+}
+try {
+    await run();
+    log('passed');
+} catch (e) {
+    failed = true;
+    console.error('page_test failed:', e.stack ?? e.message);
+    if (page) {
+        const file = path.join(path.resolve(args.out), 'failure.png');
+        await page.screenshot({path: file}).then(() => console.error('page at the failure:', file),
+                                                 (s) => log('no screenshot:', s.message));
+    }
+} finally {
+    await stop();
+    clearTimeout(overall);
+}
+process.exit(failed ? 1 : 0);

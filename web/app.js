@@ -1,0 +1,334 @@
+// The page: a key, its sessions, a form to start one, and the live view of
+// one session with its channels' statistics.
+import {Api} from './api.js';
+import {CameraLink} from './camera.js';
+import {attachControls} from './controls.js';
+import {channelColor, channelOrder, drawOverlay, sharesShown} from './overlay.js';
+import {drawPlot} from './plot.js';
+import {openStream} from './stream.js';
+
+const keyStorage = 'tessera.apiKey';
+// How often the page asks for the session list and, while a session is in
+// view, its statistics: often enough to follow, rarely enough to cost the
+// server nothing it notices.
+const sessionsEveryMs = 2000;
+const statsEveryMs = 1000;
+// The frame rate shown counts the frames of the last two seconds.
+const fpsWindowMs = 2000;
+// The view asks for a still this much better than the interactive frames.
+const interactiveQuality = 60;
+
+const $ = (id) => document.getElementById(id);
+
+let api = null;
+let sessionsTimer = null;
+let view = null;
+
+function showError(error) {
+    $('error-text').textContent = error.message ?? String(error);
+    $('error').hidden = false;
+}
+
+function clearError() {
+    $('error').hidden = true;
+    $('error-text').textContent = '';
+}
+
+const milliseconds = (seconds) =>
+    seconds === undefined || seconds === null ? '–' : (seconds * 1000).toFixed(2);
+
+function cell(row, text, className) {
+    const td = row.insertCell();
+    td.textContent = text;
+    if (className) td.className = className;
+    return td;
+}
+
+function button(label, onClick) {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = label;
+    b.addEventListener('click', onClick);
+    return b;
+}
+
+// ---- sessions -------------------------------------------------------------
+
+function renderSessions(sessions) {
+    const body = $('sessions').tBodies[0];
+    body.replaceChildren();
+    for (const s of sessions) {
+        const row = body.insertRow();
+        row.dataset.id = s.id;
+        if (view && view.id === s.id) row.className = 'selected';
+        cell(row, s.id);
+        cell(row, s.config);
+        cell(row, s.state + (s.error ? `: ${s.error}` : ''));
+        cell(row, s.frames_done, 'number');
+        cell(row, (s.frames_per_second ?? 0).toFixed(1), 'number');
+        const actions = row.insertCell();
+        const live = s.state !== 'closed' && s.state !== 'failed';
+        if (live) actions.append(button('View', () => openView(s.id)));
+        if (live) actions.append(button('Delete', () => deleteSession(s.id)));
+    }
+    $('no-sessions').hidden = sessions.length > 0;
+}
+
+async function refreshSessions() {
+    if (!api) return;
+    try {
+        const answer = await api.sessions();
+        renderSessions(answer.sessions ?? []);
+    } catch (e) {
+        showError(e);
+    }
+}
+
+async function deleteSession(id) {
+    try {
+        await api.deleteSession(id);
+        if (view && view.id === id) closeView();
+        clearError();
+    } catch (e) {
+        showError(e);
+    }
+    refreshSessions();
+}
+
+function fillSelect(select, names, preferred) {
+    select.replaceChildren(...names.map((n) => new Option(n, n)));
+    if (names.includes(preferred)) select.value = preferred;
+}
+
+async function loadSamples() {
+    try {
+        const samples = await api.samples();
+        fillSelect($('config'), samples.configs ?? [], '2D-2');
+        fillSelect($('scene'), samples.scenes ?? [], 'sphere');
+    } catch (e) {
+        showError(e);
+    }
+}
+
+async function startSession(event) {
+    event.preventDefault();
+    const request = {
+        config: $('config').value,
+        scene: $('scene').value,
+        width: Number($('width').value),
+        height: Number($('height').value),
+        continuous: $('continuous').checked,
+    };
+    $('start').disabled = true;
+    try {
+        const session = await api.createSession(request);
+        clearError();
+        await refreshSessions();
+        openView(session.id);
+    } catch (e) {
+        showError(e);
+    } finally {
+        $('start').disabled = false;
+    }
+}
+
+// ---- the live view --------------------------------------------------------
+
+function drawFrame(frame) {
+    const canvas = $('frame');
+    // A still (and a pulled frame) has the destination's size; interactive
+    // frames come smaller and are drawn scaled to it.
+    if (frame.still || !view.sized) {
+        if (canvas.width !== frame.bitmap.width || canvas.height !== frame.bitmap.height) {
+            canvas.width = frame.bitmap.width;
+            canvas.height = frame.bitmap.height;
+            $('overlay').width = canvas.width;
+            $('overlay').height = canvas.height;
+            drawShares();
+        }
+        view.sized = true;
+    }
+    canvas.getContext('2d').drawImage(frame.bitmap, 0, 0, canvas.width, canvas.height);
+    frame.bitmap.close();
+    $('frame-number').textContent = String(frame.frame);
+    const now = performance.now();
+    view.shown.push(now);
+    while (view.shown.length && view.shown[0] < now - fpsWindowMs) view.shown.shift();
+    const span = (view.shown[view.shown.length - 1] - view.shown[0]) / 1000;
+    $('fps').textContent = view.shown.length > 1 ? ((view.shown.length - 1) / span).toFixed(1)
+                                                 : '–';
+}
+
+function drawShares() {
+    const overlay = $('overlay');
+    if (!view || overlay.hidden) return;
+    const frames = view.stats?.frames ?? [];
+    const last = frames[frames.length - 1];
+    const shares = sharesShown(last?.shares ?? []);
+    drawOverlay(overlay.getContext('2d'), shares, channelOrder(shares));
+}
+
+function shareText(shares, destinationArea) {
+    return shares.map((s) => {
+        const r = s.range ?? {};
+        if ((r.start ?? 0) !== 0 || (r.end ?? 1) !== 1) {
+            return `[${(r.start ?? 0).toFixed(3)} ${(r.end ?? 1).toFixed(3)}]`;
+        }
+        const v = s.viewport ?? {};
+        return `${((100 * (v.w ?? 0) * (v.h ?? 0)) / destinationArea).toFixed(1)} %`;
+    }).join(', ');
+}
+
+function renderChannelStats(frame) {
+    const body = $('channel-stats').tBodies[0];
+    body.replaceChildren();
+    if (!frame) return;
+    const shares = sharesShown(frame.shares ?? []);
+    const channels = [...new Set([...channelOrder(frame.shares ?? []),
+                                  ...Object.keys(frame.channel_draw ?? {})])].sort();
+    const canvas = $('frame');
+    const area = canvas.width * canvas.height || 1;
+    for (const channel of channels) {
+        const row = body.insertRow();
+        const name = cell(row, channel);
+        const swatch = document.createElement('span');
+        swatch.className = 'swatch';
+        swatch.style.background = channelColor(channelOrder(shares).indexOf(channel));
+        name.prepend(swatch);
+        cell(row, shareText(shares.filter((s) => s.channel === channel), area));
+        cell(row, milliseconds(frame.channel_draw?.[channel]), 'number');
+        cell(row, '–', 'number');
+        cell(row, '–', 'number');
+        cell(row, '–', 'number');
+    }
+    const stages = frame.stages ?? {};
+    const row = body.insertRow();
+    row.className = 'total';
+    cell(row, `frame ${frame.frame}: ${milliseconds(frame.seconds)}`);
+    cell(row, '');
+    cell(row, milliseconds(stages.draw), 'number');
+    cell(row, milliseconds(stages.readback), 'number');
+    const transfer = ['compress', 'wait', 'decompress'].some((k) => k in stages)
+                         ? (stages.compress ?? 0) + (stages.wait ?? 0) + (stages.decompress ?? 0)
+                         : undefined;
+    cell(row, milliseconds(transfer), 'number');
+    cell(row, milliseconds(stages.assemble), 'number');
+}
+
+async function refreshStats() {
+    const current = view;
+    if (!current) return;
+    try {
+        const stats = await api.stats(current.id);
+        if (view !== current) return;
+        current.stats = stats;
+        const frames = stats.frames ?? [];
+        $('session-fps').textContent = (stats.frames_per_second ?? 0).toFixed(1);
+        renderChannelStats(frames[frames.length - 1]);
+        drawPlot($('plot'), frames);
+        drawShares();
+    } catch (e) {
+        if (view === current) showError(e);
+    }
+}
+
+function stillQuality() {
+    return {interactive: interactiveQuality, still: $('still').value};
+}
+
+function openView(id) {
+    closeView();
+    $('view').hidden = false;
+    $('view-id').textContent = id;
+    $('frame-number').textContent = '–';
+    $('fps').textContent = '–';
+    $('session-fps').textContent = '–';
+    const current = {id, shown: [], stats: null, sized: false};
+    view = current;
+    current.stream = openStream(api, id, {
+        onFrame: (frame) => {
+            if (view === current) drawFrame(frame);
+            else frame.bitmap.close();
+        },
+        onError: (e) => {
+            if (view === current) showError(e);
+        },
+        onTransport: (name) => {
+            if (view === current) $('transport').textContent = name;
+        },
+        quality: stillQuality(),
+    });
+    current.camera = new CameraLink(api, id, current.stream, {
+        onError: (e) => {
+            if (view === current) showError(e);
+        },
+        onCamera: () => {},
+    });
+    current.detach = attachControls($('frame'), {
+        orbit: (azimuth, elevation) => current.camera.orbit(azimuth, elevation),
+        pan: (dx, dy, height) => current.camera.move(dx, dy, height),
+        zoom: (factor) => current.camera.zoom(factor),
+    });
+    current.statsTimer = setInterval(refreshStats, statsEveryMs);
+    refreshStats();
+    for (const row of $('sessions').tBodies[0].rows) {
+        row.className = row.dataset.id === id ? 'selected' : '';
+    }
+}
+
+function closeView() {
+    if (!view) return;
+    clearInterval(view.statsTimer);
+    view.detach();
+    view.stream.close();
+    view = null;
+    $('view').hidden = true;
+    for (const row of $('sessions').tBodies[0].rows) row.className = '';
+}
+
+// ---- the key --------------------------------------------------------------
+
+function useKey(key) {
+    closeView();
+    clearInterval(sessionsTimer);
+    sessionsTimer = null;
+    api = key ? new Api(key) : null;
+    $('sessions').tBodies[0].replaceChildren();
+    if (!api) return;
+    clearError();
+    loadSamples();
+    refreshSessions();
+    sessionsTimer = setInterval(refreshSessions, sessionsEveryMs);
+}
+
+function start() {
+    $('key-form').addEventListener('submit', (event) => {
+        event.preventDefault();
+        const key = $('key').value.trim();
+        localStorage.setItem(keyStorage, key);
+        useKey(key);
+    });
+    $('forget-key').addEventListener('click', () => {
+        localStorage.removeItem(keyStorage);
+        $('key').value = '';
+        useKey(null);
+    });
+    $('error-dismiss').addEventListener('click', clearError);
+    $('start-form').addEventListener('submit', startSession);
+    $('close-view').addEventListener('click', closeView);
+    $('overlay-toggle').addEventListener('change', (event) => {
+        $('overlay').hidden = !event.target.checked;
+        drawShares();
+    });
+    $('still').addEventListener('change', () => {
+        // Pulled frames have no quality to ask for: only the WebSocket does.
+        if (view) view.stream.send({quality: stillQuality()});
+    });
+    const stored = localStorage.getItem(keyStorage);
+    if (stored) {
+        $('key').value = stored;
+        useKey(stored);
+    }
+}
+
+start();
