@@ -21,6 +21,8 @@ packages=(
   libsqlitecpp-dev libsqlite3-dev libsodium-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib
+  # the web page's browser test (tests/browser)
+  chromium
   # deploy/fetch-data.sh
   unzip ca-certificates
 )
@@ -42,4 +44,18 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# The browser test's playwright-core, the version tests/browser/package-lock.json pins.
+browser="$(cd "$(dirname "${BASH_SOURCE[0]}")/../tests/browser" && pwd)"
+playwright_pinned() {
+  node -e 'const [lock, installed] = process.argv.slice(1).map((f) => {
+      try { return require(f); } catch { return null; } });
+    const want = lock.packages["node_modules/playwright-core"].version;
+    process.exit(installed && installed.version === want ? 0 : 1);' \
+    "$browser/package-lock.json" "$browser/node_modules/playwright-core/package.json"
+}
+if ! playwright_pinned; then
+  echo "install-deps: npm ci --prefix tests/browser"
+  npm ci --prefix "$browser" --no-audit --no-fund >/dev/null
 fi

@@ -15,8 +15,6 @@ const sessionsEveryMs = 2000;
 const statsEveryMs = 1000;
 // The frame rate shown counts the frames of the last two seconds.
 const fpsWindowMs = 2000;
-// The view asks for a still this much better than the interactive frames.
-const interactiveQuality = 60;
 
 const $ = (id) => document.getElementById(id);
 
@@ -202,9 +200,11 @@ function renderChannelStats(frame) {
         cell(row, '–', 'number');
     }
     const stages = frame.stages ?? {};
+    $('stats-frame').textContent =
+        `frame ${frame.frame}: ${milliseconds(frame.seconds)} ms, ${frame.bytes ?? 0} bytes sent`;
     const row = body.insertRow();
     row.className = 'total';
-    cell(row, `frame ${frame.frame}: ${milliseconds(frame.seconds)}`);
+    cell(row, 'busiest');
     cell(row, '');
     cell(row, milliseconds(stages.draw), 'number');
     cell(row, milliseconds(stages.readback), 'number');
@@ -232,8 +232,10 @@ async function refreshStats() {
     }
 }
 
+// The interactive frames stay the server's (JPEG 60 at half size); the
+// still, once the camera rests, is the user's choice.
 function stillQuality() {
-    return {interactive: interactiveQuality, still: $('still').value};
+    return {still: $('still').value};
 }
 
 function openView(id) {

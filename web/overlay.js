@@ -26,6 +26,15 @@ const isWhole = (range) => (range?.start ?? 0) === 0 && (range?.end ?? 1) === 1;
 
 const formatFraction = (x) => Number(x.toFixed(3)).toString();
 
+// Text on a dark box, legible over any image.
+function label(context, text, x, y, font, color) {
+    const pad = Math.round(font / 5);
+    context.fillStyle = 'rgba(0, 0, 0, 0.65)';
+    context.fillRect(x - pad, y - pad, context.measureText(text).width + 2 * pad, font + 2 * pad);
+    context.fillStyle = color;
+    context.fillText(text, x, y);
+}
+
 // Draws the shares onto `context`, whose canvas has the destination's size
 // in pixels. Viewports count rows from the bottom, the canvas from the top.
 export function drawOverlay(context, shares, channels) {
@@ -47,8 +56,7 @@ export function drawOverlay(context, shares, channels) {
         context.strokeStyle = channelColor(index, 0.95);
         context.lineWidth = line;
         context.strokeRect(x + line / 2, top + line / 2, w - line, h - line);
-        context.fillStyle = channelColor(index, 1);
-        context.fillText(share.channel, x + 2 * line, top + 2 * line);
+        label(context, share.channel, x + 2 * line, top + 2 * line, font, channelColor(index, 1));
     }
     const ranged = shares.filter((s) => !isWhole(s.range));
     if (ranged.length) drawRanges(context, ranged, channels, font, line);
@@ -72,10 +80,8 @@ function drawRanges(context, shares, channels, font, line) {
         const start = share.range?.start ?? 0;
         const end = share.range?.end ?? 1;
         const top = boxTop + margin + i * row;
-        context.fillStyle = channelColor(index, 1);
-        context.fillText(
-            `${share.channel} [${formatFraction(start)} ${formatFraction(end)}]`,
-            2 * margin, top);
+        label(context, `${share.channel} [${formatFraction(start)} ${formatFraction(end)}]`,
+              2 * margin, top, font, channelColor(index, 1));
         context.fillStyle = 'rgba(255, 255, 255, 0.2)';
         context.fillRect(barLeft, top, barWidth, font);
         context.fillStyle = channelColor(index, 0.9);

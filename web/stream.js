@@ -20,7 +20,7 @@ export function parseMessage(buffer) {
     }
     const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buffer, 4, n)));
     const type = header.format === 'png' ? 'image/png' : 'image/jpeg';
-    return {header, image: new Blob([new Uint8Array(buffer, 4 + n)], {type})};
+    return {header, blob: new Blob([new Uint8Array(buffer, 4 + n)], {type})};
 }
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
@@ -41,18 +41,20 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
     };
 
     // Decodes one frame at a time; a frame that arrives meanwhile replaces
-    // the one waiting, so a slow page shows the newest.
+    // the one waiting, unparsed, so a slow page spends nothing on frames it
+    // never shows and shows the newest.
     let decoding = false;
-    let waiting = null;
-    const deliver = async (header, blob) => {
-        waiting = {header, blob};
+    let waiting = null;  // () => {header, blob}
+    const deliver = async (unpack) => {
+        waiting = unpack;
         if (decoding) return;
         decoding = true;
-        let next = null;
+        let header = null;
         try {
             while (waiting && !closed) {
-                next = waiting;
+                const next = waiting();
                 waiting = null;
+                header = next.header;
                 const bitmap = await createImageBitmap(next.blob);
                 if (closed) {
                     bitmap.close();
@@ -61,7 +63,8 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
                 onFrame({...next.header, bitmap});
             }
         } catch (e) {
-            onError(new Error(`frame ${next.header.frame}: cannot decode: ${e.message}`));
+            waiting = null;
+            onError(new Error(`frame ${header?.frame ?? '(unreadable)'}: ${e.message}`));
         } finally {
             decoding = false;
         }
@@ -75,7 +78,7 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
                 const got = await api.frame(id, after, pollWaitMs, abort.signal);
                 if (!got || closed) continue;
                 after = got.frame;
-                await deliver({frame: got.frame, still: true, seconds: null}, got.blob);
+                await deliver(() => ({header: {frame: got.frame, still: true}, blob: got.blob}));
             } catch (e) {
                 if (closed) return;
                 onError(e);
@@ -113,17 +116,12 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
                     onError(new Error(`WebSocket: ${event.data.slice(0, 200)}`));
                     return;
                 }
-                onError(new Error(`WebSocket: ${body.message ?? event.data.slice(0, 200)}`));
+                onError(new Error(
+                    `WebSocket: ${body.message ?? body.error ?? event.data.slice(0, 200)}`));
                 return;
             }
-            let message;
-            try {
-                message = parseMessage(event.data);
-            } catch (e) {
-                onError(e);
-                return;
-            }
-            deliver(message.header, message.image);
+            const data = event.data;
+            deliver(() => parseMessage(data));
         };
         socket.onclose = (event) => {
             socket = null;

@@ -4,6 +4,9 @@
 // to --out. Every process it starts is stopped at the end, also on failure.
 //
 //   node page_test.mjs --bin BUILD/bin --source SOURCE_DIR --out BUILD/browser
+//
+// With --backend egl --scene dragon it renders with VTK instead, as for the
+// README's screenshot (docs/page.png is its overlay.png).
 import {spawn} from 'node:child_process';
 import {mkdirSync} from 'node:fs';
 import path from 'node:path';
@@ -17,6 +20,7 @@ const {values: args} = parseArgs({
         chromium: {type: 'string', default: '/usr/bin/chromium'},
         config: {type: 'string', default: '2D-2'},
         scene: {type: 'string', default: 'sphere'},
+        backend: {type: 'string', default: 'synthetic'},
     },
 });
 for (const name of ['bin', 'source', 'out']) {
@@ -74,7 +78,7 @@ async function waitFor(what, timeoutMs, probe, everyMs = 100) {
 function startServer() {
     const child = spawn(path.join(args.bin, 'tessera-server'), [
         '--workers', 'tcp://127.0.0.1:0', '--listen', '127.0.0.1:0',
-        '--local-workers', '2', '--local-backend', 'synthetic',
+        '--local-workers', '2', '--local-backend', args.backend,
         '--admin-token', adminToken,
         '--configs', path.join(args.source, 'configs'),
         '--web', path.join(args.source, 'web'),
@@ -213,6 +217,9 @@ async function run() {
         '--disable-client-side-phishing-detection', '--metrics-recording-only',
         '--disable-features=Translate,OptimizationHints,MediaRouter,AutofillServerCommunication',
         '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1',
+        // No GPU here: canvases drawn and read in software, rather than
+        // through an emulated GPU that costs more than the page itself.
+        '--disable-gpu',
     ];
     // Chromium refuses to run as root with its sandbox.
     if (process.getuid && process.getuid() === 0) flags.push('--no-sandbox');
@@ -234,6 +241,7 @@ async function run() {
         (await page.$$eval('#config option', (o) => o.map((x) => x.value))).includes(args.config));
     await page.selectOption('#config', args.config);
     await page.selectOption('#scene', args.scene);
+    check(!(await page.isChecked('#continuous')), 'a new session is continuous by default');
     await page.click('#start');
     await page.waitForSelector('#view:not([hidden])', {timeout: frameMs});
     const id = await page.textContent('#view-id');
@@ -249,13 +257,12 @@ async function run() {
         return p.opaque === p.width * p.height && p.colors > 16 ? p : null;
     });
     log(`frame ${await frameNumber(page)}: ${first.width}x${first.height}, ${first.colors} colors`);
-    // The camera at rest shows the same picture frame after frame, so the
-    // drag below is what changes it.
-    const before = await frameNumber(page);
-    await waitFor('a later frame', frameMs, async () => (await frameNumber(page)) > before);
-    const rest = await canvasPixels(page, '#frame');
-    check(changedFraction(first, rest) === 0,
-          `frames at rest differ in ${(100 * changedFraction(first, rest)).toFixed(1)} % of blocks`);
+    // The session renders when the camera moves only, so a frame after
+    // the drag below is the drag's. A continuous session would push frames
+    // as fast as its workers render them, more than a page on a busy
+    // machine takes in while it answers the test.
+    const rest = first;
+    const restFrame = await frameNumber(page);
     await page.screenshot({path: path.join(out, 'page.png')});
 
     const box = await page.locator('#frame').boundingBox();
@@ -265,12 +272,15 @@ async function run() {
     await page.mouse.down();
     await page.mouse.move(cx + box.width / 4, cy + box.height / 10, {steps: 8});
     await page.mouse.up();
-    const dragged = await frameNumber(page);
     const moved = await waitFor('a different frame after the drag', frameMs, async () => {
+        if ((await frameNumber(page)) <= restFrame) return null;
         const p = await canvasPixels(page, '#frame');
-        return changedFraction(rest, p) > 0.2 ? p : null;
+        // The synthetic pattern moves everywhere; a rendered model over a
+        // plain background changes in its own blocks only, a few percent
+        // of the view at the least.
+        return changedFraction(rest, p) > 0.02 ? p : null;
     });
-    log(`after the drag, frame ${await frameNumber(page)} (was ${dragged}): ` +
+    log(`after the drag, frame ${await frameNumber(page)} (was ${restFrame}): ` +
         `${(100 * changedFraction(rest, moved)).toFixed(1)} % of blocks changed`);
     await page.screenshot({path: path.join(out, 'orbit.png')});
 

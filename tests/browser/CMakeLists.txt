@@ -1,0 +1,19 @@
+# The web page in headless Chromium (label browser): a real tessera-server
+# with synthetic local workers, driven through playwright-core (installed by
+# deploy/install-deps.sh into tests/browser/node_modules) and Debian's
+# /usr/bin/chromium. Screenshots land in build/browser.
+if(NOT (TARGET tessera-server AND TARGET tessera-worker))
+  return()
+endif()
+find_program(TESSERA_NODE node)
+if(NOT TESSERA_NODE)
+  message(WARNING "node not found: the browser test is not registered (deploy/install-deps.sh installs it)")
+  return()
+endif()
+
+add_test(NAME browser_page
+  COMMAND ${TESSERA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/page_test.mjs
+    --bin $<TARGET_FILE_DIR:tessera-server>
+    --source ${CMAKE_SOURCE_DIR}
+    --out ${CMAKE_BINARY_DIR}/browser)
+set_tests_properties(browser_page PROPERTIES LABELS browser TIMEOUT 150)
