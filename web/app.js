@@ -149,12 +149,16 @@ function drawFrame(frame) {
     canvas.getContext('2d').drawImage(frame.bitmap, 0, 0, canvas.width, canvas.height);
     frame.bitmap.close();
     $('frame-number').textContent = String(frame.frame);
+    view.shown.push(performance.now());
+    showRate();
+}
+
+// Frames shown over the last seconds; the statistics timer calls it too, so
+// that the rate falls to nothing when frames stop.
+function showRate() {
     const now = performance.now();
-    view.shown.push(now);
     while (view.shown.length && view.shown[0] < now - fpsWindowMs) view.shown.shift();
-    const span = (view.shown[view.shown.length - 1] - view.shown[0]) / 1000;
-    $('fps').textContent = view.shown.length > 1 ? ((view.shown.length - 1) / span).toFixed(1)
-                                                 : '–';
+    $('fps').textContent = (view.shown.length / (fpsWindowMs / 1000)).toFixed(1);
 }
 
 function drawShares() {
@@ -218,6 +222,7 @@ function renderChannelStats(frame) {
 async function refreshStats() {
     const current = view;
     if (!current) return;
+    showRate();
     try {
         const stats = await api.stats(current.id);
         if (view !== current) return;

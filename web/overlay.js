@@ -51,12 +51,23 @@ export function drawOverlay(context, shares, channels) {
         const w = v.w ?? 0;
         const h = v.h ?? 0;
         const top = height - (v.y ?? 0) - h;
-        context.fillStyle = channelColor(index, isWhole(share.range) ? 0.25 : 0.12);
-        context.fillRect(x, top, w, h);
         context.strokeStyle = channelColor(index, 0.95);
         context.lineWidth = line;
-        context.strokeRect(x + line / 2, top + line / 2, w - line, h - line);
-        label(context, share.channel, x + 2 * line, top + 2 * line, font, channelColor(index, 1));
+        if (isWhole(share.range)) {
+            context.fillStyle = channelColor(index, 0.25);
+            context.fillRect(x, top, w, h);
+            context.strokeRect(x + line / 2, top + line / 2, w - line, h - line);
+            label(context, share.channel, x + 2 * line, top + 2 * line, font,
+                  channelColor(index, 1));
+        } else {
+            // Channels of a data split often draw the same viewport: each
+            // outline inset by its index stays visible, and the bars below
+            // name them.
+            const inset = line / 2 + index * 2 * line;
+            context.setLineDash([4 * line, 2 * line]);
+            context.strokeRect(x + inset, top + inset, w - 2 * inset, h - 2 * inset);
+            context.setLineDash([]);
+        }
     }
     const ranged = shares.filter((s) => !isWhole(s.range));
     if (ranged.length) drawRanges(context, ranged, channels, font, line);
@@ -67,13 +78,13 @@ export function drawOverlay(context, shares, channels) {
 function drawRanges(context, shares, channels, font, line) {
     const {width, height} = context.canvas;
     const row = Math.round(font * 1.6);
-    const label = Math.round(font * 9);
+    const labelWidth = Math.round(font * 9);
     const margin = 2 * line;
     const boxHeight = row * shares.length + margin;
     const boxTop = height - boxHeight - margin;
     context.fillStyle = 'rgba(0, 0, 0, 0.6)';
     context.fillRect(margin, boxTop, width - 2 * margin, boxHeight);
-    const barLeft = margin + label;
+    const barLeft = margin + labelWidth;
     const barWidth = width - barLeft - 3 * margin;
     shares.forEach((share, i) => {
         const index = channels.indexOf(share.channel);

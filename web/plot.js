@@ -33,11 +33,18 @@ function drawAxes(context, box, label, top) {
 }
 
 function drawLine(context, box, values, max, color) {
+    if (values.length === 1) {
+        // One frame has no line yet: a dot where it would start.
+        const y = box.y + box.h - (Math.min(values[0], max) / max) * box.h;
+        context.fillStyle = color;
+        context.fillRect(box.x + box.w - 4, y - 2, 4, 4);
+        return;
+    }
     context.strokeStyle = color;
     context.lineWidth = 1.5;
     context.beginPath();
     values.forEach((value, i) => {
-        const x = box.x + (values.length === 1 ? box.w : (i * box.w) / (values.length - 1));
+        const x = box.x + (i * box.w) / (values.length - 1);
         const y = box.y + box.h - (Math.min(value, max) / max) * box.h;
         if (i === 0) context.moveTo(x, y);
         else context.lineTo(x, y);

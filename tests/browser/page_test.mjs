@@ -224,7 +224,7 @@ async function run() {
     // Chromium refuses to run as root with its sandbox.
     if (process.getuid && process.getuid() === 0) flags.push('--no-sandbox');
     browser = await chromium.launch({executablePath: args.chromium, headless: true, args: flags});
-    page = await browser.newPage({viewport: {width: 1500, height: 940}});
+    page = await browser.newPage({viewport: {width: 1500, height: 680}});
     const pageErrors = [];
     page.on('pageerror', (e) => pageErrors.push(e.message));
     page.on('console', (m) => {
