@@ -284,6 +284,31 @@ async function run() {
         `${(100 * changedFraction(rest, moved)).toFixed(1)} % of blocks changed`);
     await page.screenshot({path: path.join(out, 'orbit.png')});
 
+    // The wheel zooms, a shift-drag pans: each a new frame, another picture.
+    const changedBy = async (what, act) => {
+        const frame = await frameNumber(page);
+        const was = await canvasPixels(page, '#frame');
+        await act();
+        return waitFor(`a different frame after ${what}`, frameMs, async () => {
+            if ((await frameNumber(page)) <= frame) return null;
+            const p = await canvasPixels(page, '#frame');
+            return changedFraction(was, p) > 0.02 ? p : null;
+        });
+    };
+    await changedBy('the wheel', async () => {
+        await page.mouse.move(cx, cy);
+        await page.mouse.wheel(0, -300);
+    });
+    await changedBy('a shift-drag', async () => {
+        await page.keyboard.down('Shift');
+        await page.mouse.move(cx, cy);
+        await page.mouse.down();
+        await page.mouse.move(cx + box.width / 8, cy - box.height / 8, {steps: 4});
+        await page.mouse.up();
+        await page.keyboard.up('Shift');
+    });
+    log(`zoomed and panned: frame ${await frameNumber(page)}`);
+
     await page.check('#overlay-toggle');
     const overlay = await waitFor('the tile overlay drawn', frameMs, async () => {
         const p = await canvasPixels(page, '#overlay');
@@ -313,6 +338,22 @@ async function run() {
           `the page shows an error: ${await page.textContent('#error-text')}`);
     check(pageErrors.length === 0, `errors in the page: ${pageErrors.join('; ')}`);
     log('transport', await page.textContent('#transport'));
+
+    // Where the WebSocket fails, the page pulls frames instead; the key is
+    // still there after a reload.
+    await page.routeWebSocket(/\/ws\?/, (ws) => ws.close({code: 1011, reason: 'refused'}));
+    await page.reload();
+    await waitFor(`session ${id} listed after the reload`, frameMs, async () =>
+        (await page.$$eval('#sessions tbody tr', (rows) => rows.map((r) => r.dataset.id)))
+            .includes(id));
+    await page.click(`#sessions tbody tr[data-id="${id}"] button:has-text("View")`);
+    await waitFor('frames pulled', frameMs, async () =>
+        (await page.textContent('#transport')) === 'polling');
+    await waitFor('a pulled frame on the canvas', frameMs, async () => {
+        const p = await canvasPixels(page, '#frame');
+        return p.opaque === p.width * p.height && p.colors > 16;
+    });
+    log('pulled frame', await frameNumber(page), await page.textContent('#error-text'));
 
     // Deleting from the list closes the view and the session.
     await page.click(`#sessions tbody tr[data-id="${id}"] button:has-text("Delete")`);
