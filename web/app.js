@@ -52,23 +52,38 @@ function button(label, onClick) {
 
 // ---- sessions -------------------------------------------------------------
 
+// Rows are kept and updated in place, so that a button under the pointer
+// stays the same element from one refresh to the next.
 function renderSessions(sessions) {
     const body = $('sessions').tBodies[0];
-    body.replaceChildren();
+    const old = new Map([...body.rows].map((row) => [row.dataset.id, row]));
     for (const s of sessions) {
-        const row = body.insertRow();
-        row.dataset.id = s.id;
-        if (view && view.id === s.id) row.className = 'selected';
-        cell(row, s.id);
-        cell(row, s.config);
-        cell(row, s.state + (s.error ? `: ${s.error}` : ''));
-        cell(row, s.frames_done, 'number');
-        cell(row, (s.frames_per_second ?? 0).toFixed(1), 'number');
-        const actions = row.insertCell();
+        let row = old.get(s.id);
+        old.delete(s.id);
+        if (!row) {
+            row = document.createElement('tr');
+            row.dataset.id = s.id;
+            for (const className of ['', '', '', 'number', 'number', '']) {
+                row.insertCell().className = className;
+            }
+        }
+        row.className = view && view.id === s.id ? 'selected' : '';
+        const cells = row.cells;
+        cells[0].textContent = s.id;
+        cells[1].textContent = s.config;
+        cells[2].textContent = s.state + (s.error ? `: ${s.error}` : '');
+        cells[3].textContent = s.frames_done;
+        cells[4].textContent = (s.frames_per_second ?? 0).toFixed(1);
         const live = s.state !== 'closed' && s.state !== 'failed';
-        if (live) actions.append(button('View', () => openView(s.id)));
-        if (live) actions.append(button('Delete', () => deleteSession(s.id)));
+        if (row.dataset.live !== String(live)) {
+            row.dataset.live = String(live);
+            cells[5].replaceChildren(...(live ? [button('View', () => openView(s.id)),
+                                                 button('Delete', () => deleteSession(s.id))]
+                                              : []));
+        }
+        body.append(row);
     }
+    for (const row of old.values()) row.remove();
     $('no-sessions').hidden = sessions.length > 0;
 }
 
