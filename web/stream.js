@@ -97,6 +97,7 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
         try {
             socket = new WebSocket(api.socketUrl(id));
         } catch (e) {
+            onError(new Error(`WebSocket: ${e.message}; pulling frames instead`));
             poll();
             return;
         }

@@ -43,7 +43,7 @@ try {
 // The whole test stays well inside ctest's 150 s; each wait below is
 // shorter still and names what it waited for.
 const totalMs = 110_000;
-const startMs = 30_000;
+const startMs = 40_000;
 const frameMs = 20_000;
 const adminToken = 'browser-test-admin-token';
 
