@@ -11,4 +11,8 @@ add_subdirectory(fuzz)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+# Multi-host test in network namespaces (cluster), deploy/ files checked offline (deploy).
+add_subdirectory(cluster)
+# The HTTP API from outside: schemathesis and the README's examples (label api).
+add_subdirectory(api)
 add_subdirectory(browser)

@@ -14,6 +14,15 @@ std::string key(const std::string& channel, const std::string& frame, core::Eye 
 
 void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
                         composite::Image image) {
+    put(channel, frame, eye, std::make_shared<const composite::Image>(std::move(image)));
+}
+
+void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
+                        std::shared_ptr<const composite::Image> image) {
+    if (!image) {
+        throw std::invalid_argument("output frame \"" + frame + "\" of channel " + channel +
+                                    " came without an image");
+    }
     {
         std::lock_guard lock(mutex_);
         if (!frames_.emplace(key(channel, frame, eye), std::move(image)).second) {
@@ -32,6 +41,11 @@ bool FrameExchange::has_all(const std::vector<core::FrameInput>& inputs, core::E
 }
 
 const composite::Image& FrameExchange::get(const core::FrameInput& input, core::Eye eye) const {
+    return *share(input, eye);
+}
+
+std::shared_ptr<const composite::Image> FrameExchange::share(const core::FrameInput& input,
+                                                             core::Eye eye) const {
     std::lock_guard lock(mutex_);
     const auto found = frames_.find(key(input.from_channel, input.name, eye));
     if (found == frames_.end()) {

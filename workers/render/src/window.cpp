@@ -17,6 +17,7 @@
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
+#include <vtkTimerLog.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
@@ -26,6 +27,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 #include <tuple>
 
@@ -509,6 +511,12 @@ composite::ClearValue scene_clear_value(const Scene& scene) {
 std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
                                               std::shared_ptr<const SceneData> scene,
                                               const std::string& name) {
+    // VTK's timer log is one process-wide table that renders append to
+    // without a lock, and the first entry allocates it: pipes rendering on
+    // their own threads at once crashed in vtkTimerLog::MarkEventInternal.
+    // Nothing here reads the log.
+    static std::once_flag timer_log_off;
+    std::call_once(timer_log_off, [] { vtkTimerLog::LoggingOff(); });
     auto context = create_context(backend, size.w, size.h, name);
     return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name);
 }
@@ -563,15 +571,30 @@ composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport des
     return impl_->capture(pixel_viewport, destination_viewport, depth);
 }
 
-void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
-    if (!inside(pixel_viewport, impl_->size) || image.viewport.w != pixel_viewport.w ||
+namespace {
+
+void check_replace(PixelViewport pixel_viewport, const composite::Image& image,
+                   const PixelViewport& window) {
+    if (!inside(pixel_viewport, window) || image.viewport.w != pixel_viewport.w ||
         image.viewport.h != pixel_viewport.h ||
         image.color_format != composite::ColorFormat::rgba8) {
         throw std::invalid_argument("window replace: expected an rgba8 image of " +
                                     describe(pixel_viewport) + " inside the window " +
-                                    describe(impl_->size) + ", got " + describe(image.viewport));
+                                    describe(window) + ", got " + describe(image.viewport));
     }
+}
+
+}  // namespace
+
+void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
+    check_replace(pixel_viewport, image, impl_->size);
     impl_->replace(pixel_viewport, image);
+}
+
+void Window::replace(PixelViewport pixel_viewport, std::shared_ptr<const composite::Image> image) {
+    if (!image) throw std::invalid_argument("window replace: no image");
+    check_replace(pixel_viewport, *image, impl_->size);
+    impl_->replace_shared(pixel_viewport, std::move(image));
 }
 
 void Window::show(const composite::Image& image) {
