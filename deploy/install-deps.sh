@@ -95,8 +95,10 @@ if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_ve
   "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
 fi
 
-# The browser test's playwright-core, the version tests/browser/package-lock.json pins.
-browser="$(cd "$(dirname "${BASH_SOURCE[0]}")/../tests/browser" && pwd)"
+# The browser test's playwright-core, the version tests/browser/package-lock.json
+# pins. A copy of this script without the source tree (the images' build
+# stage) has no browser test to install it for.
+browser="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/browser"
 playwright_pinned() {
   node -e 'const [lock, installed] = process.argv.slice(1).map((f) => {
       try { return require(f); } catch { return null; } });
@@ -104,7 +106,9 @@ playwright_pinned() {
     process.exit(installed && installed.version === want ? 0 : 1);' \
     "$browser/package-lock.json" "$browser/node_modules/playwright-core/package.json"
 }
-if ! playwright_pinned; then
+if [[ ! -f "$browser/package-lock.json" ]]; then
+  echo "install-deps: no tests/browser beside this script: playwright-core not installed"
+elif ! playwright_pinned; then
   echo "install-deps: npm ci --prefix tests/browser"
   npm ci --prefix "$browser" --no-audit --no-fund >/dev/null
 fi
