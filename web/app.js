@@ -280,11 +280,8 @@ function openView(id) {
         },
         quality: stillQuality(),
     });
-    current.camera = new CameraLink(api, id, current.stream, {
-        onError: (e) => {
-            if (view === current) showError(e);
-        },
-        onCamera: () => {},
+    current.camera = new CameraLink(api, id, current.stream, (e) => {
+        if (view === current) showError(e);
     });
     current.detach = attachControls($('frame'), {
         orbit: (azimuth, elevation) => current.camera.orbit(azimuth, elevation),

@@ -36,14 +36,12 @@ export function panned(camera, dx, dy, height) {
 }
 
 export class CameraLink {
-    // `stream` sends camera deltas over the WebSocket when it has one;
-    // `onCamera(camera)` gets each camera the server answers with.
-    constructor(api, id, stream, {onError, onCamera}) {
+    // `stream` sends camera deltas over the WebSocket when it has one.
+    constructor(api, id, stream, onError) {
         this.api = api;
         this.id = id;
         this.stream = stream;
         this.onError = onError;
-        this.onCamera = onCamera;
         this.camera = null;  // as the server last answered; null: not known
         this.delta = {azimuth: 0, elevation: 0, zoom: 1};
         this.pan = null;     // {dx, dy, height} pixels not yet sent
@@ -82,9 +80,7 @@ export class CameraLink {
     }
 
     async put(request) {
-        const answer = await this.api.setCamera(this.id, request);
-        this.camera = answer.camera;
-        this.onCamera(answer.camera);
+        this.camera = (await this.api.setCamera(this.id, request)).camera;
     }
 
     async pump() {
