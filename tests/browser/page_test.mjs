@@ -8,7 +8,7 @@
 // With --backend egl --scene dragon it renders with VTK instead, as for the
 // README's screenshot (docs/page.png is its overlay.png).
 import {spawn} from 'node:child_process';
-import {mkdirSync} from 'node:fs';
+import {mkdirSync, rmSync} from 'node:fs';
 import path from 'node:path';
 import {parseArgs} from 'node:util';
 
@@ -209,6 +209,7 @@ async function run() {
 
     const out = path.resolve(args.out);
     mkdirSync(out, {recursive: true});
+    rmSync(path.join(out, 'failure.png'), {force: true});
     const flags = [
         // Nothing here may reach beyond loopback.
         '--disable-background-networking', '--disable-component-update', '--no-first-run',
