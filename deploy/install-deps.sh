@@ -23,6 +23,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
   # tests/cluster: network namespaces, image comparison, the compose file's validator
   iproute2 openimageio-tools python3-yaml docker-compose
+  # the web page's browser test (tests/browser)
+  chromium
   # deploy/fetch-data.sh
   unzip ca-certificates
 )
@@ -91,4 +93,22 @@ if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_ve
   echo "install-deps: schemathesis $schemathesis_version into $venv"
   /usr/bin/python3 -m venv "$venv"
   "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
+fi
+
+# The browser test's playwright-core, the version tests/browser/package-lock.json
+# pins. A copy of this script without the source tree (the images' build
+# stage) has no browser test to install it for.
+browser="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/browser"
+playwright_pinned() {
+  node -e 'const [lock, installed] = process.argv.slice(1).map((f) => {
+      try { return require(f); } catch { return null; } });
+    const want = lock.packages["node_modules/playwright-core"].version;
+    process.exit(installed && installed.version === want ? 0 : 1);' \
+    "$browser/package-lock.json" "$browser/node_modules/playwright-core/package.json"
+}
+if [[ ! -f "$browser/package-lock.json" ]]; then
+  echo "install-deps: no tests/browser beside this script: playwright-core not installed"
+elif ! playwright_pinned; then
+  echo "install-deps: npm ci --prefix tests/browser"
+  npm ci --prefix "$browser" --no-audit --no-fund >/dev/null
 fi

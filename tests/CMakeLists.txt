@@ -15,3 +15,4 @@ endif()
 add_subdirectory(cluster)
 # The HTTP API from outside: schemathesis and the README's examples (label api).
 add_subdirectory(api)
+add_subdirectory(browser)
