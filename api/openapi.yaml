@@ -250,6 +250,59 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/SessionStats"}
         "404": {$ref: "#/components/responses/Error"}
+  /v1/sessions/{id}/ws:
+    parameters:
+      - {$ref: "#/components/parameters/Id"}
+    get:
+      operationId: WatchSession
+      summary: >
+        WebSocket of the session's frames: binary messages of a 4-byte
+        big-endian length, that many bytes of JSON {frame, width, height,
+        format, still} and the image; text messages in
+        {"camera":{...SetCameraRequest fields...}} and
+        {"quality":{"interactive":"jpeg:60/2","still":"png"}}. The key may
+        come as the access_token query parameter.
+      responses:
+        "101": {description: switching to the WebSocket protocol}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Error"}
+        "404": {$ref: "#/components/responses/Error"}
+  /v1/sessions/{id}/stream.mjpeg:
+    parameters:
+      - {$ref: "#/components/parameters/Id"}
+      - name: quality
+        in: query
+        schema: {type: integer, minimum: 1, maximum: 100}
+      - name: half
+        in: query
+        schema: {type: boolean}
+    get:
+      operationId: StreamMjpeg
+      summary: The session's frames as multipart/x-mixed-replace JPEG parts, newest first for a slow client.
+      responses:
+        "200":
+          description: parts, each with Content-Type, Content-Length and Tessera-Frame
+          content:
+            multipart/x-mixed-replace:
+              schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Error"}
+        "404": {$ref: "#/components/responses/Error"}
+  /v1/samples:
+    get:
+      operationId: ListSamples
+      summary: The sample configs and scenes a session may name.
+      responses:
+        "200":
+          description: their names
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  configs: {type: array, items: {type: string}}
+                  scenes: {type: array, items: {type: string}}
+        "401": {$ref: "#/components/responses/Error"}
 components:
   parameters:
     Id:
@@ -331,7 +384,7 @@ components:
       description: exactly one of pipes and pipe_ids
       required: [end]
       properties:
-        pipes: {type: integer, minimum: 0, description: this many pipes, whichever are free}
+        pipes: {type: integer, minimum: 1, description: this many pipes, whichever are free}
         pipe_ids:
           type: array
           items: {type: string, description: "NODE_NAME/INDEX"}
@@ -405,8 +458,8 @@ components:
         config_text: {type: string, description: the .eqc text}
         scene: {type: string, description: a sample scene's name, as sphere}
         scene_inline: {type: string, description: the scene's JSON text}
-        width: {type: integer, minimum: 0, maximum: 4294967295}
-        height: {type: integer, minimum: 0, maximum: 4294967295}
+        width: {type: integer, minimum: 0, maximum: 16384}
+        height: {type: integer, minimum: 0, maximum: 16384}
         codec: {type: string, description: output frames' color codec, as lz4 or jpeg:90}
         latency: {type: integer, minimum: 0, maximum: 4294967295}
         continuous: {type: boolean}

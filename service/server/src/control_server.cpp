@@ -85,6 +85,16 @@ SessionSetup make_setup(const v1::OpenSession& request) {
     for (const auto& codec : {request.color_codec(), request.depth_codec()}) {
         if (!codec.empty()) (void)composite::parse_codec_spec(codec);
     }
+    // Beyond any display and any GL implementation's limit; far larger
+    // sizes would only exhaust the agents' memory.
+    constexpr std::uint32_t max_window_side = 16384;
+    for (const auto& [name, value] :
+         {std::pair{"width", request.width()}, std::pair{"height", request.height()}}) {
+        if (value > max_window_side) {
+            throw std::invalid_argument(std::string(name) + " " + std::to_string(value) +
+                                        ": expected at most " + std::to_string(max_window_side));
+        }
+    }
     if ((request.width() == 0) != (request.height() == 0)) {
         throw std::invalid_argument("width " + std::to_string(request.width()) + " and height " +
                                     std::to_string(request.height()) +
@@ -174,6 +184,38 @@ google::protobuf::Timestamp to_timestamp(WallTime time) {
 bool plain_name(const std::string& name) {
     static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]{0,63})");
     return std::regex_match(name, plain);
+}
+
+// `text` with every byte that is not part of valid UTF-8 replaced by '?':
+// a reason quotes what came, and a protobuf string must be UTF-8.
+std::string utf8(const std::string& text) {
+    std::string out;
+    out.reserve(text.size());
+    for (std::size_t i = 0; i < text.size();) {
+        const auto c = static_cast<unsigned char>(text[i]);
+        const std::size_t n = c < 0x80           ? 1
+                              : (c >> 5) == 0x6  ? 2
+                              : (c >> 4) == 0xe  ? 3
+                              : (c >> 3) == 0x1e ? 4
+                                                 : 0;
+        bool valid = n > 0 && i + n <= text.size();
+        for (std::size_t k = 1; valid && k < n; ++k) {
+            valid = (static_cast<unsigned char>(text[i + k]) >> 6) == 0x2;
+        }
+        if (valid && n == 3) {
+            // No UTF-16 surrogates in UTF-8.
+            const auto c1 = static_cast<unsigned char>(text[i + 1]);
+            valid = !(c == 0xed && c1 >= 0xa0);
+        }
+        if (valid) {
+            out.append(text, i, n);
+            i += n;
+        } else {
+            out += '?';
+            ++i;
+        }
+    }
+    return out;
 }
 
 // Queued sessions are tried again at least this often, so that one waiting
@@ -1066,7 +1108,7 @@ struct ControlServer::Impl {
                 const std::string& field = {}) {
         auto message = envelope();
         message.mutable_refused()->set_code(code);
-        message.mutable_refused()->set_reason(reason);
+        message.mutable_refused()->set_reason(utf8(reason));
         message.mutable_refused()->set_field(field);
         reply(peer, message);
     }

@@ -410,7 +410,12 @@ struct Routes::Impl {
         throw ApiError(ApiCode::not_found, fmt::format("no session '{}'", id), "id");
     }
 
-    v1::ListSamplesResponse list_samples(const Caller&, const v1::ListSamplesRequest&) const {
+    v1::ListSamplesResponse list_samples(const Caller& caller,
+                                         const v1::ListSamplesRequest&) const {
+        // The control loop judges the key, as for every other method.
+        (void)call(
+            caller, [](v1::AgentMessage& m) { m.mutable_status_request(); },
+            options.control_timeout);
         v1::ListSamplesResponse out;
         auto names = [](const fs::path& folder, const std::string& extension) {
             std::vector<std::string> found;
