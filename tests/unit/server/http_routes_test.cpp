@@ -106,7 +106,9 @@ TEST_F(HttpRoutesTest, EveryRpcOfTheServicesHasARestPathAndEveryRouteAnRpcOfThem
     std::set<std::string> served;
     for (const auto& route : routes_.table()) {
         if (route.rpc.empty()) {
-            EXPECT_THAT(route.path, ::testing::AnyOf("/healthz", "/metrics"));
+            // The plain endpoints and the streams, which are no rpc.
+            EXPECT_THAT(route.path, ::testing::AnyOf("/healthz", "/metrics", "/v1/sessions/{id}/ws",
+                                                     "/v1/sessions/{id}/stream.mjpeg"));
             continue;
         }
         const auto slash = route.rpc.find('/');
@@ -116,7 +118,8 @@ TEST_F(HttpRoutesTest, EveryRpcOfTheServicesHasARestPathAndEveryRouteAnRpcOfThem
         EXPECT_NE(service->FindMethodByName(route.rpc.substr(slash + 1)), nullptr) << route.rpc;
         served.insert(route.rpc);
     }
-    for (const char* name : {"tessera.v1.Nodes", "tessera.v1.Sessions"}) {
+    for (const char* name : {"tessera.v1.Applications", "tessera.v1.Reservations",
+                             "tessera.v1.Samples", "tessera.v1.Nodes", "tessera.v1.Sessions"}) {
         const auto* service = pool->FindServiceByName(name);
         ASSERT_NE(service, nullptr);
         for (int m = 0; m < service->method_count(); ++m) {
