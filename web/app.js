@@ -196,6 +196,14 @@ function shareText(shares, destinationArea) {
     }).join(', ');
 }
 
+// Transfer: encoding the output frames, waiting for the input frames and
+// decoding them (a render client's, so only in the busiest row); none when
+// the frame moved no pixels between channels.
+function transferTime(stages) {
+    const parts = ['compress', 'wait', 'decompress'].filter((k) => k in stages);
+    return parts.length ? parts.reduce((sum, k) => sum + stages[k], 0) : undefined;
+}
+
 function renderChannelStats(frame) {
     const body = $('channel-stats').tBodies[0];
     body.replaceChildren();
@@ -213,10 +221,11 @@ function renderChannelStats(frame) {
         swatch.style.background = channelColor(channelOrder(shares).indexOf(channel));
         name.prepend(swatch);
         cell(row, shareText(shares.filter((s) => s.channel === channel), area));
-        cell(row, milliseconds(frame.channel_draw?.[channel]), 'number');
-        cell(row, '–', 'number');
-        cell(row, '–', 'number');
-        cell(row, '–', 'number');
+        const own = frame.channels?.[channel]?.stages ?? {};
+        cell(row, milliseconds(own.draw), 'number');
+        cell(row, milliseconds(own.readback), 'number');
+        cell(row, milliseconds(transferTime(own)), 'number');
+        cell(row, milliseconds(own.assemble), 'number');
     }
     const stages = frame.stages ?? {};
     $('stats-frame').textContent =
@@ -227,10 +236,7 @@ function renderChannelStats(frame) {
     cell(row, '');
     cell(row, milliseconds(stages.draw), 'number');
     cell(row, milliseconds(stages.readback), 'number');
-    const transfer = ['compress', 'wait', 'decompress'].some((k) => k in stages)
-                         ? (stages.compress ?? 0) + (stages.wait ?? 0) + (stages.decompress ?? 0)
-                         : undefined;
-    cell(row, milliseconds(transfer), 'number');
+    cell(row, milliseconds(transferTime(stages)), 'number');
     cell(row, milliseconds(stages.assemble), 'number');
 }
 
@@ -343,10 +349,19 @@ function start() {
         // Pulled frames have no quality to ask for: only the WebSocket does.
         if (view) view.stream.send({quality: stillQuality()});
     });
+    // A link may carry a key and a session to open (`#key=K&session=ID`, as
+    // the demo prints): the fragment never reaches a server, and it is
+    // taken off the address bar at once so the key is not left in sight.
+    const link = new URLSearchParams(location.hash.slice(1));
+    if (link.has('key')) {
+        localStorage.setItem(keyStorage, link.get('key'));
+        history.replaceState(null, '', location.pathname + location.search);
+    }
     const stored = localStorage.getItem(keyStorage);
     if (stored) {
         $('key').value = stored;
         useKey(stored);
+        if (link.has('session')) openView(link.get('session'));
     }
 }
 

@@ -218,8 +218,10 @@ int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream
             }
             for (const auto& s :
                  nlohmann::json::parse(response.body).value("sessions", nlohmann::json::array())) {
+                // The JSON mapping writes 64-bit counts as strings.
+                const auto frames = s.value("frames_done", nlohmann::json("0"));
                 out << s.value("id", "") << "  " << s.value("state", "") << "  frames "
-                    << s.value("frames_done", nlohmann::json("0")).dump() << "\n";
+                    << (frames.is_string() ? frames.get<std::string>() : frames.dump()) << "\n";
             }
             return 0;
         }

@@ -333,6 +333,10 @@ async function run() {
     }
     const rows = await page.$$eval('#channel-stats tbody tr', (r) => r.length);
     check(rows >= 2, `the channel table has ${rows} rows, expected a channel and the frame`);
+    // Each channel's own stages: one that sends its pixels has a readback.
+    const readbacks = await page.$$eval('#channel-stats tbody tr:not(.total)',
+                                        (r) => r.map((row) => row.cells[3].textContent));
+    check(readbacks.some((t) => /^\d/.test(t)), `no channel's readback: ${readbacks.join(', ')}`);
     await page.screenshot({path: path.join(out, 'overlay.png')});
 
     check(await page.isHidden('#error'),
@@ -355,6 +359,22 @@ async function run() {
         return p.opaque === p.width * p.height && p.colors > 16;
     });
     log('pulled frame', await frameNumber(page), await page.textContent('#error-text'));
+
+    // A link with the key and the session (what the demo prints) opens
+    // its view in a browser that has no key yet, and leaves no key in sight.
+    const linked = await browser.newPage({viewport: {width: 1500, height: 680}});
+    await linked.goto(`${base}/#key=${application.api_key}&session=${id}`);
+    await linked.waitForSelector('#view:not([hidden])', {timeout: frameMs});
+    check((await linked.textContent('#view-id')) === id, 'the linked session is not in view');
+    check(!linked.url().includes(application.api_key), `the key stays in the URL ${linked.url()}`);
+    check(await linked.evaluate(() => localStorage.getItem('tessera.apiKey')) ===
+              application.api_key,
+          'the linked key is not remembered');
+    await waitFor('a frame on the linked page', frameMs, async () => {
+        const p = await canvasPixels(linked, '#frame');
+        return p.opaque === p.width * p.height && p.colors > 16;
+    });
+    await linked.close();
 
     // Deleting from the list closes the view and the session.
     await page.click(`#sessions tbody tr[data-id="${id}"] button:has-text("Delete")`);

@@ -114,14 +114,23 @@ SessionSetup make_setup(const v1::OpenSession& request) {
     return setup;
 }
 
+// Before a request waits for its frame: a file that can be made.
+void check_frame_request(const v1::FrameRequest& request) {
+    if (!request.format().empty() && request.format() != "png" && request.format() != "jpeg") {
+        throw FieldError("format \"" + request.format() + "\": expected png or jpeg", "format");
+    }
+    if (request.quality() > 100) {
+        throw FieldError(
+            fmt::format("quality {}: expected 1 to 100 (0: the default, 90)", request.quality()),
+            "quality");
+    }
+}
+
 // A published final image as the file a request asks for: decoded and
 // encoded once per format, however many viewers ask.
 std::shared_ptr<const std::vector<std::uint8_t>> file_of(const Published& published,
                                                          const v1::FrameRequest& request) {
     const bool jpeg = request.format() == "jpeg";
-    if (!jpeg && !request.format().empty() && request.format() != "png") {
-        throw std::invalid_argument("format \"" + request.format() + "\", expected png or jpeg");
-    }
     const int quality = request.quality() == 0 ? 90 : int(request.quality());
     const std::string key = (jpeg ? "jpeg:" + std::to_string(quality) : std::string("png")) +
                             (request.half() ? "/2" : "");
@@ -781,8 +790,8 @@ struct ControlServer::Impl {
         if (Queued* queued = queued_of(caller, request.session_id())) {
             try {
                 queued->setup.camera = moved_camera(queued->setup.camera, request);
-            } catch (const std::invalid_argument& e) {
-                refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+            } catch (const CameraInvalid& e) {
+                refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
                 return;
             }
             persist(*queued);
@@ -804,8 +813,8 @@ struct ControlServer::Impl {
         core::Camera camera;
         try {
             camera = moved_camera(session->camera(), request);
-        } catch (const std::invalid_argument& e) {
-            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what());
+        } catch (const CameraInvalid& e) {
+            refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
             return;
         }
         const std::uint64_t frame = session->set_camera(camera);
@@ -1200,6 +1209,12 @@ struct ControlServer::Impl {
                 const auto& request = message.frame_request();
                 if (!queued_of(*caller, request.session_id()) &&
                     !session_of(peer, *caller, request.session_id())) {
+                    return;
+                }
+                try {
+                    check_frame_request(request);
+                } catch (const FieldError& e) {
+                    refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
                     return;
                 }
                 const auto wait =

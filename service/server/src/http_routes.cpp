@@ -183,12 +183,26 @@ void fill_request(pb::Message& request, const std::string& body,
         }
     }
     check_fields(fields, type, "");
+    // Where each field came from: a field given twice (the path's id again
+    // in the query or the body, a query parameter repeated) is refused, not
+    // silently overridden by one of them.
+    std::map<std::string, std::string> given;
+    for (const auto& [key, value] : fields.items()) {
+        if (const auto* field = field_named(type, key)) given[field->name()] = "the body";
+    }
     auto set = [&](const std::string& key, const std::string& text, const char* where) {
         const auto* field = field_named(type, key);
         if (!field || field->is_repeated() || field->type() == pb::FieldDescriptor::TYPE_MESSAGE) {
             throw ApiError(ApiCode::invalid_argument,
                            fmt::format("{}: unknown {} parameter of {}", key, where, type->name()),
                            key);
+        }
+        const auto [before, first] = given.emplace(field->name(), fmt::format("the {}", where));
+        if (!first) {
+            throw ApiError(
+                ApiCode::invalid_argument,
+                fmt::format("{}: given in {} and again in the {}", key, before->second, where),
+                key);
         }
         if (field->type() == pb::FieldDescriptor::TYPE_BOOL &&
             (text == "true" || text == "false")) {

@@ -71,27 +71,63 @@ std::string split_text(const core::EqualizerSplit& split) {
 
 }  // namespace
 
+namespace {
+
+bool finite(const core::Vec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+void check_finite(const core::Vec3& v, const char* field) {
+    if (!finite(v)) {
+        throw CameraInvalid(
+            fmt::format("{}: ({}, {}, {}), expected finite coordinates", field, v.x, v.y, v.z),
+            field);
+    }
+}
+
+// `field`: the request's field that made the distance `d` (before any
+// zoom, the position; after it, the zoom).
+void check_distance(const core::Vec3& v, const char* field, const char* when) {
+    const double d = length(v);
+    if (!(d >= min_camera_distance && d <= max_camera_distance)) {
+        throw CameraInvalid(fmt::format("{}: the position {} from the focal point {}, "
+                                        "expected from {} to {}",
+                                        field, d, when, min_camera_distance, max_camera_distance),
+                            field);
+    }
+}
+
+}  // namespace
+
 core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& request) {
     core::Camera out = camera;
     if (request.has_position()) out.position = from_proto(request.position());
     if (request.has_focal_point()) out.focal_point = from_proto(request.focal_point());
     if (request.has_view_up()) out.view_up = from_proto(request.view_up());
+    check_finite(out.position, "position");
+    check_finite(out.focal_point, "focal_point");
+    check_finite(out.view_up, "view_up");
     const double zoom = request.has_zoom() ? request.zoom() : 1.0;
-    if (!std::isfinite(zoom) || zoom <= 0) {
-        throw std::invalid_argument(fmt::format("zoom {}: expected a positive factor", zoom));
+    if (!(zoom >= 1 / max_zoom_factor && zoom <= max_zoom_factor)) {
+        throw CameraInvalid(fmt::format("zoom {}: expected a factor from {} to {}", zoom,
+                                        1 / max_zoom_factor, max_zoom_factor),
+                            "zoom");
     }
-    if (!std::isfinite(request.azimuth()) || !std::isfinite(request.elevation())) {
-        throw std::invalid_argument("azimuth and elevation: expected finite degrees");
+    if (!std::isfinite(request.azimuth())) {
+        throw CameraInvalid(fmt::format("azimuth {}: expected finite degrees", request.azimuth()),
+                            "azimuth");
+    }
+    if (!std::isfinite(request.elevation())) {
+        throw CameraInvalid(
+            fmt::format("elevation {}: expected finite degrees", request.elevation()), "elevation");
     }
     const auto& f = out.focal_point;
     core::Vec3 v{out.position.x - f.x, out.position.y - f.y, out.position.z - f.z};
-    if (!(length(v) > 0)) {
-        throw std::invalid_argument("position: on the focal point, expected a distance from it");
-    }
+    check_distance(v, "position", "before the move");
     const core::Vec3 right = cross(core::Vec3{-v.x, -v.y, -v.z}, out.view_up);
     if (!(length(right) > 0)) {
-        throw std::invalid_argument(
-            "view_up: zero or along the view direction, expected a direction across it");
+        throw CameraInvalid(
+            "view_up: zero or along the view direction, expected a direction across it", "view_up");
     }
     v = rotated(v, unit(out.view_up), request.azimuth());
     // The right axis after the azimuth turn: elevation tilts the view up
@@ -100,7 +136,10 @@ core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& reque
     // Positive elevation raises the position: a turn against the right axis.
     v = rotated(v, k, -request.elevation());
     out.view_up = rotated(out.view_up, k, -request.elevation());
-    out.position = {f.x + v.x / zoom, f.y + v.y / zoom, f.z + v.z / zoom};
+    const core::Vec3 zoomed{v.x / zoom, v.y / zoom, v.z / zoom};
+    check_distance(zoomed, "zoom", "after the zoom");
+    out.position = {f.x + zoomed.x, f.y + zoomed.y, f.z + zoomed.z};
+    check_finite(out.position, "position");
     return out;
 }
 
@@ -336,6 +375,12 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
             stages["compress"][t.channel()] += t.compress_seconds();
             stages["wait"][t.channel()] += t.wait_seconds();
             bytes += t.bytes_sent();
+            auto& channel = (*summary.mutable_channels())[t.channel()];
+            auto& own = *channel.mutable_stages();
+            own[t.kind()] += t.seconds();
+            if (t.kind() == "readback") own["compress"] += t.compress_seconds();
+            if (t.kind() == "assemble") own["wait"] += t.wait_seconds();
+            channel.set_bytes(channel.bytes() + t.bytes_sent());
             const auto c = channel_index.find(t.channel());
             if (t.kind() == "draw" && c != channel_index.end() && !t.unchanged()) {
                 times.push_back({c->second, t.task(), t.seconds()});

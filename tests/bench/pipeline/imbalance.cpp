@@ -56,13 +56,43 @@ std::vector<double> last_ratios(const std::map<std::uint64_t, FrameRecord>& fram
 
 }  // namespace
 
+namespace {
+
+double median_of(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    const std::size_t n = values.size();
+    return n % 2 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
+}
+
+}  // namespace
+
+std::optional<double> split_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
+                                      std::size_t channels, std::size_t count) {
+    std::map<std::string, std::vector<double>> draws;
+    std::size_t seen = 0;
+    for (auto it = frames.rbegin(); it != frames.rend() && seen < count; ++it, ++seen) {
+        for (const auto& [channel, seconds] : it->second.channel_draw) {
+            draws[channel].push_back(seconds);
+        }
+    }
+    if (draws.size() != channels || channels == 0) return std::nullopt;
+    double slowest = 0, fastest = 0;
+    bool first = true;
+    for (const auto& [channel, times] : draws) {
+        const double m = median_of(times);
+        slowest = first ? m : std::max(slowest, m);
+        fastest = first ? m : std::min(fastest, m);
+        first = false;
+    }
+    if (!(fastest > 0)) return std::nullopt;
+    return slowest / fastest;
+}
+
 std::optional<double> final_median_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
                                              std::size_t channels, std::size_t count) {
     auto ratios = last_ratios(frames, channels, count);
     if (ratios.empty()) return std::nullopt;
-    std::sort(ratios.begin(), ratios.end());
-    const std::size_t n = ratios.size();
-    return n % 2 ? ratios[n / 2] : (ratios[n / 2 - 1] + ratios[n / 2]) / 2;
+    return median_of(std::move(ratios));
 }
 
 std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,

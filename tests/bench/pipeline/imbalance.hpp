@@ -38,6 +38,15 @@ std::optional<double> final_imbalance(const std::map<std::uint64_t, FrameRecord>
 std::optional<double> final_median_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
                                              std::size_t channels, std::size_t count);
 
+// How even the splits themselves are: each channel's median draw over the
+// last `count` frames, the slowest channel's over the fastest's. A frame's
+// own ratio also carries every preemption of one draw by the machine (see
+// draw_spread); a channel's median over frames does not, while a split
+// that gives one channel more work moves its median. Nothing when not all
+// `channels` drew in those frames or a median is no time.
+std::optional<double> split_imbalance(const std::map<std::uint64_t, FrameRecord>& frames,
+                                      std::size_t channels, std::size_t count);
+
 // Per channel, its slowest draw over its fastest in the last `count`
 // frames. With splits that stay where they are (static ones, a nearly
 // static camera) every frame repeats the same draws, so this is how much

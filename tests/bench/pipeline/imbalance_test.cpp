@@ -56,6 +56,19 @@ TEST(FinalImbalance, AveragesTheLastFramesAndTheMedianIgnoresOneSpike) {
     EXPECT_FALSE(final_imbalance({}, 2, 3));
 }
 
+TEST(SplitImbalance, IsTheSlowestChannelsMedianDrawOverTheFastestsAndIgnoresPreemptions) {
+    // Over the last three frames a draws {1, 3, 1}, median 1, and b
+    // {2, 1, 2}, median 2: the splits' ratio is 2, the frames' 2, 3, 2.
+    const auto f = frames(0, {{9, 1}, {1, 2}, {3, 1}, {1, 2}});
+    EXPECT_DOUBLE_EQ(*split_imbalance(f, 2, 3), 2.0);
+    // Even splits, each channel preempted once: two frames' ratios are 3,
+    // the splits' is 1.
+    const auto even = frames(0, {{3, 1}, {1, 3}, {1, 1}});
+    EXPECT_DOUBLE_EQ(*split_imbalance(even, 2, 3), 1.0);
+    EXPECT_FALSE(split_imbalance(f, 3, 3)) << "a channel that never drew";
+    EXPECT_FALSE(split_imbalance(frames(0, {{0, 1}}), 2, 1));
+}
+
 TEST(DrawSpread, IsEachChannelsSlowestDrawOverItsFastestInTheLastFrames) {
     const auto f = frames(0, {{9, 1}, {2, 1}, {1, 1.5}, {1.6, 1.2}});
     const auto spread = draw_spread(f, 3);

@@ -371,6 +371,7 @@ private:
             const auto final_ratio = tessera::bench::final_imbalance(r->frames, 4, final_frames);
             const auto median = tessera::bench::final_median_imbalance(r->frames, 4, final_frames);
             const auto within = tessera::bench::first_within(r->frames, 4, converged_imbalance);
+            const auto splits_ratio = tessera::bench::split_imbalance(r->frames, 4, final_frames);
             Json part;
             part["config"] = config;
             part["fps"] = rounded(r->fps, 2);
@@ -379,6 +380,8 @@ private:
             part["final_imbalance"] = final_ratio ? Json(rounded(*final_ratio, 3)) : Json(nullptr);
             part["final_median_imbalance"] = median ? Json(rounded(*median, 3)) : Json(nullptr);
             part["first_frame_within"] = within ? Json(*within) : Json(nullptr);
+            part["split_imbalance"] =
+                splits_ratio ? Json(rounded(*splits_ratio, 3)) : Json(nullptr);
             const auto spread = tessera::bench::draw_spread(r->frames, final_frames);
             Json spread_json = Json::object();
             double widest = 0;
@@ -412,8 +415,8 @@ private:
             table_ << fmt::format(
                 "load_equalizer 2D {} 4 clients {}x{} {} on {}: {:.1f} FPS, {} (first frame "
                 "within: {}), final slowest/fastest draw {} (median {}) over the last {} frames "
-                "({} frames seen); one channel's own slowest/fastest draw over them up to {:.3f}"
-                "{}\n",
+                "({} frames seen); one channel's own slowest/fastest draw over them up to {:.3f}; "
+                "the splits' (each channel's median draw) slowest/fastest {}{}\n",
                 backend, o_.width, o_.height, config, o_.lb_scene.filename().string(), r->fps,
                 converge ? fmt::format("converged to <= {} after {} frames", converged_imbalance,
                                        *converge)
@@ -422,6 +425,7 @@ private:
                 final_ratio ? fmt::format("{:.3f}", *final_ratio) : std::string("n/a"),
                 median ? fmt::format("{:.3f}", *median) : std::string("n/a"), final_frames,
                 r->frames.size(), widest,
+                splits_ratio ? fmt::format("{:.3f}", *splits_ratio) : std::string("n/a"),
                 part.contains("splits") ? ", splits " + part["splits"].get<std::string>()
                                         : std::string());
         }

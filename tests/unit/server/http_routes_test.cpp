@@ -238,6 +238,24 @@ TEST_F(HttpRoutesTest, UnknownQueryParameterIsRejectedByName) {
         R"({"code":"invalid_argument","field":"afterr","message":"afterr: unknown query parameter of GetFrameRequest"})");
 }
 
+TEST_F(HttpRoutesTest, FieldGivenTwiceIsRefusedNotOverridden) {
+    const auto again = call("GET", "/v1/sessions/s1/frame.png?id=s2");
+    EXPECT_EQ(again.status, 400);
+    EXPECT_EQ(
+        again.body,
+        R"({"code":"invalid_argument","field":"id","message":"id: given in the query and again in the path"})");
+    const auto format = call("GET", "/v1/sessions/s1/frame.png?format=jpeg");
+    EXPECT_EQ(format.status, 400);
+    EXPECT_EQ(json::parse(format.body)["field"], "format");
+    const auto repeated = call("GET", "/v1/sessions/s1/frame.png?after=1&after=2");
+    EXPECT_EQ(repeated.status, 400);
+    EXPECT_EQ(json::parse(repeated.body)["message"],
+              "after: given in the query and again in the query");
+    const auto body = call("PUT", "/v1/sessions/s1/camera", R"({"id":"s2","zoom":2})");
+    EXPECT_EQ(body.status, 400);
+    EXPECT_EQ(json::parse(body.body)["message"], "id: given in the body and again in the path");
+}
+
 TEST_F(HttpRoutesTest, ValueOfTheWrongTypeNamesItsField) {
     const auto response = call("POST", "/v1/sessions", R"({"config":"1-window","width":"wide"})");
     EXPECT_EQ(response.status, 400);
@@ -326,8 +344,9 @@ TEST_F(HttpRoutesTest, SessionLifeOnAnAgent) {
     EXPECT_EQ(json::parse(camera.body)["frame"], "0");
     const auto zero = call("PUT", "/v1/sessions/s1/camera", R"({"zoom":0})");
     EXPECT_EQ(zero.status, 400);
-    EXPECT_EQ(zero.body,
-              R"({"code":"invalid_argument","message":"zoom 0: expected a positive factor"})");
+    EXPECT_EQ(
+        zero.body,
+        R"({"code":"invalid_argument","field":"zoom","message":"zoom 0: expected a factor from 1e-06 to 1000000"})");
 
     const auto stats = call("GET", "/v1/sessions/s1/stats");
     EXPECT_EQ(stats.status, 200);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "tessera/core/frame_plan_proto.hpp"
@@ -176,6 +177,49 @@ TEST(Session, AFramesStatisticsSayWhereEachChannelsPixelsLand) {
     EXPECT_GT(area, 0);
 }
 
+v1::TaskReport* add_task(v1::FrameReport& report, const std::string& channel,
+                         const std::string& kind, double seconds) {
+    auto* t = report.add_tasks();
+    t->set_channel(channel);
+    t->set_kind(kind);
+    t->set_seconds(seconds);
+    return t;
+}
+
+TEST(Session, AFramesStatisticsKeepEachChannelsStagesAndTheBusiestOfEach) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    start_all(session);
+    session.issue(TimePoint{});
+    // Binary fractions: the sums below are exact.
+    v1::FrameReport a0 = report_of(0, "a0");
+    add_task(a0, "channel1", "draw", 0.5);
+    add_task(a0, "channel1", "readback", 0.25)->set_compress_seconds(0.125);
+    add_task(a0, "channel1", "assemble", 0.0625)->set_wait_seconds(0.375);
+    v1::FrameReport a1 = report_of(0, "a1");
+    add_task(a1, "channel2", "draw", 0.75);
+    auto* readback = add_task(a1, "channel2", "readback", 0.125);
+    readback->set_compress_seconds(0.25);
+    readback->set_bytes_sent(1000);
+    session.report("a0", a0, TimePoint{});
+    session.report("a1", a1, TimePoint{});
+    const auto& frame = session.history().back();
+    const auto& one = frame.channels().at("channel1");
+    EXPECT_EQ(one.stages().at("draw"), 0.5);
+    EXPECT_EQ(one.stages().at("readback"), 0.25);
+    EXPECT_EQ(one.stages().at("compress"), 0.125);
+    EXPECT_EQ(one.stages().at("assemble"), 0.0625);
+    EXPECT_EQ(one.stages().at("wait"), 0.375);
+    EXPECT_EQ(one.bytes(), 0u);
+    const auto& two = frame.channels().at("channel2");
+    EXPECT_EQ(two.stages().at("draw"), 0.75);
+    EXPECT_EQ(two.stages().count("assemble"), 0u) << "channel2 assembled nothing";
+    EXPECT_EQ(two.bytes(), 1000u);
+    EXPECT_EQ(frame.stages().at("draw"), 0.75);
+    EXPECT_EQ(frame.stages().at("compress"), 0.25);
+    EXPECT_EQ(frame.stages().at("wait"), 0.375);
+    EXPECT_EQ(frame.bytes(), 1000u);
+}
+
 TEST(Session, AReportedErrorFailsTheSessionWithTheClientAndTheReason) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     start_all(session);
@@ -301,36 +345,56 @@ TEST(Session, CameraZoomDividesTheDistanceAndSetFieldsReplaceFirst) {
     EXPECT_NEAR(moved.position.z, 2, close);
 }
 
+// The field a refusal names, or a failure when the move was accepted.
+std::string refused_field(const core::Camera& camera, const v1::SetCamera& request) {
+    try {
+        moved_camera(camera, request);
+    } catch (const CameraInvalid& e) {
+        EXPECT_THAT(e.what(), ::testing::StartsWith(e.field()));
+        return e.field();
+    }
+    ADD_FAILURE() << "accepted: " << request.ShortDebugString();
+    return {};
+}
+
 TEST(Session, CameraThatIsNoCameraIsRefusedNamingTheField) {
     const core::Camera camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
     v1::SetCamera zero;
     zero.set_zoom(0);
-    EXPECT_THROW(
-        {
-            try {
-                moved_camera(camera, zero);
-            } catch (const std::invalid_argument& e) {
-                EXPECT_STREQ(e.what(), "zoom 0: expected a positive factor");
-                throw;
-            }
-        },
-        std::invalid_argument);
+    EXPECT_EQ(refused_field(camera, zero), "zoom");
     v1::SetCamera along;
     along.mutable_view_up()->set_z(1);
-    try {
-        moved_camera(camera, along);
-        ADD_FAILURE() << "a view up along the view direction";
-    } catch (const std::invalid_argument& e) {
-        EXPECT_THAT(e.what(), ::testing::StartsWith("view_up: "));
-    }
+    EXPECT_EQ(refused_field(camera, along), "view_up");
     v1::SetCamera on_focus;
     on_focus.mutable_position();
-    try {
-        moved_camera(camera, on_focus);
-        ADD_FAILURE() << "a position on the focal point";
-    } catch (const std::invalid_argument& e) {
-        EXPECT_THAT(e.what(), ::testing::StartsWith("position: "));
-    }
+    EXPECT_EQ(refused_field(camera, on_focus), "position");
+    v1::SetCamera not_finite;
+    not_finite.mutable_focal_point()->set_x(std::numeric_limits<double>::quiet_NaN());
+    EXPECT_EQ(refused_field(camera, not_finite), "focal_point");
+    v1::SetCamera turn;
+    turn.set_azimuth(std::numeric_limits<double>::infinity());
+    EXPECT_EQ(refused_field(camera, turn), "azimuth");
+}
+
+// A zoom of 1e-300 once put the camera 1e300 away, which overflowed the
+// renderer's matrices at the next frame and failed the session.
+TEST(Session, CameraZoomIsBoundedPerMoveAndInDistance) {
+    const core::Camera camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
+    v1::SetCamera far;
+    far.set_zoom(1e-300);
+    EXPECT_EQ(refused_field(camera, far), "zoom");
+    v1::SetCamera near;
+    near.set_zoom(1e300);
+    EXPECT_EQ(refused_field(camera, near), "zoom");
+    // Each within a move's bound, but the sum beyond the farthest distance.
+    v1::SetCamera out;
+    out.set_zoom(1 / max_zoom_factor);
+    core::Camera moved = moved_camera(camera, out);
+    EXPECT_NEAR(moved.position.z, 2 * max_zoom_factor, 1e-3);
+    EXPECT_EQ(refused_field(moved, out), "zoom");
+    v1::SetCamera placed;
+    placed.mutable_position()->set_z(2 * max_camera_distance);
+    EXPECT_EQ(refused_field(camera, placed), "position");
 }
 
 }  // namespace

@@ -25,6 +25,8 @@
 #include <utility>
 #include <vector>
 
+#include "tessera/server/field_error.hpp"
+
 namespace tessera::server {
 
 using WallClock = std::chrono::system_clock;
@@ -66,14 +68,9 @@ private:
 };
 
 // A request that is wrong in itself: the field at fault and why.
-class ReservationInvalid : public std::invalid_argument {
+class ReservationInvalid : public FieldError {
 public:
-    ReservationInvalid(const std::string& message, std::string field)
-        : std::invalid_argument(message), field_(std::move(field)) {}
-    const std::string& field() const { return field_; }
-
-private:
-    std::string field_;
+    using FieldError::FieldError;
 };
 
 // What pipes a new session of an application may take now.

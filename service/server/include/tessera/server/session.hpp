@@ -27,6 +27,7 @@
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/core/load_equalizer.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/server/field_error.hpp"
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
 #include "tessera/transport/frame_transfer.hpp"
@@ -56,9 +57,24 @@ struct Published {
 };
 
 // `camera` moved as `request` says (its set fields, then its orbit deltas).
-// Throws std::invalid_argument naming the field when the result is no
-// camera: a zero zoom, a view up along the view direction, a position on
-// the focal point.
+// A camera move that gives no camera; `field` names the request's field.
+class CameraInvalid : public FieldError {
+public:
+    using FieldError::FieldError;
+};
+
+// The nearest and farthest a moved camera may be from its focal point:
+// nearer, the near plane cuts through everything; farther, the scene is
+// below a pixel and the renderer's squared distances approach overflow.
+inline constexpr double min_camera_distance = 1e-12;
+inline constexpr double max_camera_distance = 1e12;
+// The most one request may zoom in or out.
+inline constexpr double max_zoom_factor = 1e6;
+
+// Throws CameraInvalid when the request or its result is no camera: a
+// value not finite, a zoom factor beyond max_zoom_factor either way, a
+// view up along the view direction, a position on the focal point or
+// farther from it than max_camera_distance.
 core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& request);
 
 class Session {
