@@ -432,6 +432,10 @@ components:
         gl_renderer: {type: string}
         state: {type: string, enum: [free, busy]}
         holder: {type: string}
+        sharers:
+          type: array
+          description: the other sessions on it, taking turns, when its holder shares it
+          items: {type: string}
     NodeInfo:
       type: object
       properties:
@@ -466,6 +470,7 @@ components:
         camera: {type: string, description: a camera preset of the scene}
         reservation: {type: string, description: admit it on this reservation's pipes}
         wait: {type: boolean, description: "pipes not free: queue it instead of answering 409"}
+        share_pipes: {type: boolean, description: "its pipes may serve other sessions that share theirs, and it may be placed on theirs (free pipes first); frames on a shared pipe take turns"}
     Session:
       type: object
       properties:
@@ -481,6 +486,7 @@ components:
         application: {type: string}
         reservation: {type: string}
         config: {type: string}
+        share_pipes: {type: boolean}
     ListSessionsResponse:
       type: object
       properties:
@@ -496,7 +502,7 @@ components:
         view_up: {$ref: "#/components/schemas/Vec3"}
         azimuth: {type: number, description: degrees about the view up}
         elevation: {type: number, description: degrees about the axis to the right}
-        zoom: {type: number, exclusiveMinimum: true, minimum: 0, description: divides the distance to the focal point}
+        zoom: {type: number, minimum: 0.000001, maximum: 1000000, description: "divides the distance to the focal point; the result stays from 1e-12 to 1e12 from it"}
     SetCameraResponse:
       type: object
       properties:

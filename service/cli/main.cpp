@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
                                "frames under way at once beyond the current one (config latency)");
     submit_command->add_flag("--continuous", submit.continuous,
                              "render frame after frame instead of on demand");
+    submit_command->add_flag("--share-pipes", submit.share_pipes,
+                             "let sessions that share theirs take turns on its pipes, and take "
+                             "turns on theirs where free pipes are too few");
     submit_command->add_option("--orbit", submit.orbit_degrees,
                                "continuous: degrees the camera orbits per frame");
     submit_command->add_option("--timeout-ms", submit.timeout_ms, "how long to wait for the reply")

@@ -107,7 +107,8 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
         if (auto http = http_server(options.server, options.api_key)) {
             nlohmann::json body = {{"config_text", read_text(options.config, "config")},
                                    {"scene_inline", read_text(options.scene, "scene")},
-                                   {"continuous", options.continuous}};
+                                   {"continuous", options.continuous},
+                                   {"share_pipes", options.share_pipes}};
             if (!options.camera.empty()) body["camera"] = options.camera;
             if (!options.color_codec.empty()) body["codec"] = options.color_codec;
             if (options.latency) body["latency"] = *options.latency;
@@ -151,6 +152,7 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
         open->set_depth_codec(options.depth_codec);
         if (options.latency) open->set_latency(*options.latency);
         open->set_continuous(options.continuous);
+        open->set_share_pipes(options.share_pipes);
         open->set_orbit_degrees_per_frame(options.orbit_degrees);
         const auto reply = server::request(options.server, message,
                                            std::chrono::milliseconds(options.timeout_ms), "submit");

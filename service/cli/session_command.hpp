@@ -30,6 +30,7 @@ struct SubmitOptions {
     std::string depth_codec;
     std::optional<unsigned> latency;
     bool continuous = false;
+    bool share_pipes = false;
     double orbit_degrees = 0;
     int timeout_ms = 10000;
 };

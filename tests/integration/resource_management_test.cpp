@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <memory>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "process.hpp"
@@ -301,6 +302,68 @@ TEST_F(ResourceManagement, ReservationsConflictWithholdPipesAndQueueWaitingSessi
     EXPECT_EQ(b_->send("GET", "/v1/sessions/" + queued + "/frame.png?timeout_ms=20000").status,
               200);
     EXPECT_EQ(state_of(*b_, on_w1), "running");
+}
+
+std::uint64_t frames_of(HttpClient& client, const std::string& id) {
+    const auto response = client.send("GET", "/v1/sessions/" + id);
+    if (response.status != 200) return 0;
+    // The JSON mapping writes 64-bit counts as strings, and leaves out 0.
+    const auto body = json::parse(response.body);
+    return body.contains("frames_done") ? std::stoull(body["frames_done"].get<std::string>()) : 0;
+}
+
+TEST_F(ResourceManagement, SessionsThatShareTheirPipesTakeTurnsOnThem) {
+    // One pipe held by a session that does not share, the other by one
+    // that does: a third session gets a pipe only if it shares too.
+    const auto alone = b_->send("POST", "/v1/sessions", one_window);
+    ASSERT_EQ(alone.status, 201) << alone.body;
+    auto shared = json::parse(one_window);
+    shared["share_pipes"] = true;
+    shared["continuous"] = true;
+    const auto first = a_->send("POST", "/v1/sessions", shared.dump());
+    ASSERT_EQ(first.status, 201) << first.body;
+    const std::string s1 = json::parse(first.body)["id"];
+    EXPECT_EQ(json::parse(first.body)["share_pipes"], true);
+    EXPECT_EQ(b_->send("POST", "/v1/sessions", one_window).status, 409);
+    const auto second = b_->send("POST", "/v1/sessions", shared.dump());
+    ASSERT_EQ(second.status, 201) << second.body;
+    const std::string s2 = json::parse(second.body)["id"];
+
+    const auto nodes = json::parse(admin_->send("GET", "/v1/nodes").body);
+    std::vector<json> pipes;
+    for (const auto& node : nodes["nodes"]) {
+        for (const auto& pipe : node["pipes"]) {
+            if (pipe.value("holder", "") == s1) pipes.push_back(pipe);
+        }
+    }
+    ASSERT_EQ(pipes.size(), 1u) << nodes.dump();
+    EXPECT_EQ(pipes[0]["sharers"], json::array({s2}));
+
+    ASSERT_TRUE(wait_until([&] { return frames_of(*b_, s2) > 10; }, startup))
+        << state_of(*b_, s2) << "\n"
+        << read_text(cluster_.log());
+    // Both continuous on one pipe, frame by frame in turn: over the same
+    // window both finish as many frames, up to those that finished between
+    // reading one count and the other (a few at these sizes; 10 % of the
+    // window's frames bounds it with room).
+    const auto a1 = frames_of(*a_, s1), b1 = frames_of(*b_, s2);
+    std::this_thread::sleep_for(milliseconds(1500));
+    const auto a2 = frames_of(*a_, s1), b2 = frames_of(*b_, s2);
+    const double d1 = double(a2 - a1), d2 = double(b2 - b1);
+    EXPECT_GT(d1, 5);
+    EXPECT_GT(d2, 5);
+    EXPECT_LE(std::abs(d1 - d2), 0.1 * (d1 + d2) + 4) << d1 << " and " << d2 << " frames";
+
+    // The holder leaves: the sharer holds the pipe and renders on alone.
+    EXPECT_EQ(a_->send("DELETE", "/v1/sessions/" + s1).status, 200);
+    const auto after = frames_of(*b_, s2);
+    EXPECT_TRUE(wait_until([&] { return frames_of(*b_, s2) > after + 10; }, startup));
+    const auto later = json::parse(admin_->send("GET", "/v1/nodes").body);
+    bool held = false;
+    for (const auto& node : later["nodes"]) {
+        for (const auto& pipe : node["pipes"]) held = held || pipe.value("holder", "") == s2;
+    }
+    EXPECT_TRUE(held) << later.dump();
 }
 
 TEST_F(ResourceManagement, RestartAfterKill9KeepsKeysReservationsAndSessions) {

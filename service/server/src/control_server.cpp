@@ -20,6 +20,7 @@
 #include "tessera/server/credentials.hpp"
 #include "tessera/server/frame_encoding.hpp"
 #include "tessera/server/inventory.hpp"
+#include "tessera/server/pipe_turns.hpp"
 #include "tessera/server/placement.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/server/reservation_book.hpp"
@@ -245,6 +246,9 @@ struct ControlServer::Impl {
     std::string report_endpoint;
 
     std::map<std::string, Session> sessions;
+    // The sessions that share their pipes, and whose frames go next.
+    PipeTurns turns;
+    bool taking_turns = false;
     // Per session, per agent id: the socket to its render client's inbox.
     std::map<std::string, std::map<std::string, zmq::socket_t>> task_sockets;
 
@@ -587,15 +591,21 @@ struct ControlServer::Impl {
             return NotAdmitted{v1::REFUSAL_CODE_CONFLICT, e.what()};
         }
         // Pipes withheld for other applications look held to the placement.
+        const bool share = setup.request.share_pipes();
         auto agents = inventory.agents();
         std::size_t free = 0;
+        std::set<std::pair<std::string, int>> shared;  // agent id, pipe index: held, sharable
         for (auto& agent : agents) {
             if (agent.state != AgentState::alive) continue;
             for (auto& pipe : agent.pipes) {
-                if (!pipe.holder.empty()) continue;
                 const PipeName name{agent.name, pipe.capability.index};
-                if (allowance.withheld.count(name) ||
-                    (allowance.only && !allowance.only->count(name))) {
+                const bool barred = allowance.withheld.count(name) ||
+                                    (allowance.only && !allowance.only->count(name));
+                if (!pipe.holder.empty()) {
+                    if (share && pipe.shared && !barred) {
+                        shared.emplace(agent.id, pipe.capability.index);
+                    }
+                } else if (barred) {
                     pipe.holder = "reserved";
                 } else {
                     ++free;
@@ -606,35 +616,52 @@ struct ControlServer::Impl {
         try {
             placement = place(setup.config.configs.front(), agents);
         } catch (const PlacementError& e) {
-            return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, e.what()};
+            if (shared.empty()) return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, e.what()};
+            // Free pipes first; where they are too few, also the pipes of
+            // sessions that share theirs.
+            for (auto& agent : agents) {
+                for (auto& pipe : agent.pipes) {
+                    if (shared.count({agent.id, pipe.capability.index})) pipe.holder.clear();
+                }
+            }
+            try {
+                placement = place(setup.config.configs.front(), agents);
+            } catch (const PlacementError& again) {
+                return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, again.what()};
+            }
         }
-        if (free - placement.pipes.size() < allowance.withheld_count) {
+        const auto taken_free = static_cast<std::size_t>(
+            std::count_if(placement.pipes.begin(), placement.pipes.end(), [&](const auto& p) {
+                return !shared.count({p.agent_id, p.pipe_index});
+            }));
+        if (free - taken_free < allowance.withheld_count) {
             return NotAdmitted{
                 v1::REFUSAL_CODE_PIPES_BUSY,
-                fmt::format("{} pipe(s) needed and {} free, but {} of those are reserved for "
+                fmt::format("{} free pipe(s) needed and {} free, but {} of those are reserved for "
                             "other applications",
-                            placement.pipes.size(), free, allowance.withheld_count)};
+                            taken_free, free, allowance.withheld_count)};
         }
         for (const auto& p : placement.pipes) {
-            const auto held = inventory.hold(p.agent_id, p.pipe_index, id);
+            const auto held = inventory.hold(p.agent_id, p.pipe_index, id, share);
             if (!held.accepted()) {
                 inventory.release(id);
                 return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, held.message};
             }
         }
+        std::set<PipeName> pipe_names;
+        for (const auto& p : placement.pipes) {
+            pipe_names.insert({inventory.find(p.agent_id)->name, p.pipe_index});
+        }
         if (setup.request.reservation().empty()) {
-            std::set<PipeName> used;
-            for (const auto& p : placement.pipes) {
-                used.insert({inventory.find(p.agent_id)->name, p.pipe_index});
-            }
             setup.request.set_reservation(
-                reservations.binding(setup.request.application(), used, WallClock::now()));
+                reservations.binding(setup.request.application(), pipe_names, WallClock::now()));
         }
         const std::string config = setup.request.config_name();
         const std::string reservation = setup.request.reservation();
         auto [it, inserted] =
             sessions.emplace(id, Session(id, std::move(setup), std::move(placement)));
         Session& session = it->second;
+        if (share) turns.join(id, std::move(pipe_names));
         for (const auto& agent_id : session.agents()) {
             auto start = envelope();
             *start.mutable_start_session() = session.start_message(agent_id, report_endpoint);
@@ -718,6 +745,7 @@ struct ControlServer::Impl {
         info.set_application(queued.setup.request.application());
         info.set_reservation(queued.setup.request.reservation());
         info.set_config_name(queued.setup.request.config_name());
+        info.set_share_pipes(queued.setup.request.share_pipes());
         return info;
     }
 
@@ -840,6 +868,10 @@ struct ControlServer::Impl {
         task_sockets.erase(session.id());
         const int freed = inventory.release(session.id());
         spdlog::info("session {}: {}; {} pipe(s) freed", session.id(), reason, freed);
+        if (turns.has(session.id())) {
+            turns.leave(session.id());
+            take_turns(Clock::now());
+        }
     }
 
     void finish_session(Session& session, const std::string& reason) {
@@ -896,20 +928,57 @@ struct ControlServer::Impl {
         pump(session, Clock::now());
     }
 
-    // Sends frames while the session's latency window allows.
+    // Sends frames while the session's latency window allows, or, when it
+    // shares its pipes, while it is its turn.
     void pump(Session& session, TimePoint now) {
+        if (turns.has(session.id())) {
+            take_turns(now);
+            return;
+        }
+        while (session.wants_frame() && issue_frame(session, now)) {
+        }
+    }
+
+    // False when the session failed at it.
+    bool issue_frame(Session& session, TimePoint now) {
         try {
-            while (session.wants_frame()) {
-                auto tasks = session.issue(now);
-                auto& sockets = task_sockets.at(session.id());
-                for (auto& [agent_id, message] : tasks) {
-                    transport::send(sockets.at(agent_id),
-                                    transport::Message<v1::FrameTasks>{std::move(message), {}});
-                }
+            auto tasks = session.issue(now);
+            auto& sockets = task_sockets.at(session.id());
+            for (auto& [agent_id, message] : tasks) {
+                transport::send(sockets.at(agent_id),
+                                transport::Message<v1::FrameTasks>{std::move(message), {}});
             }
+            return true;
         } catch (const std::exception& e) {
             fail_session(session, std::string("cannot send the next frame: ") + e.what());
+            return false;
         }
+    }
+
+    // Issues the frames of the sessions that share pipes, a turn at a time,
+    // until none may go. A session failing meanwhile leaves the turns and
+    // asks again; the loop here answers that.
+    void take_turns(TimePoint now) {
+        if (taking_turns) return;
+        taking_turns = true;
+        for (;;) {
+            std::map<std::string, TurnState> states;
+            for (const auto& id : turns.sessions()) {
+                const Session& s = sessions.at(id);
+                states[id] = {s.state() == v1::SESSION_STATE_RUNNING && s.wants_frame(),
+                              s.frames_under_way() > 0};
+            }
+            const auto picked = turns.next(states);
+            if (picked.empty()) break;
+            for (const auto& id : picked) {
+                turns.served(id);
+                auto found = sessions.find(id);
+                if (found != sessions.end() && found->second.state() == v1::SESSION_STATE_RUNNING) {
+                    (void)issue_frame(found->second, now);
+                }
+            }
+        }
+        taking_turns = false;
     }
 
     // The session `id` as `caller` may see it; another application's is

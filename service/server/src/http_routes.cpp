@@ -272,6 +272,7 @@ v1::Session to_api(const v1::SessionInfo& info) {
     out.set_application(info.application());
     out.set_reservation(info.reservation());
     out.set_config(info.config_name());
+    out.set_share_pipes(info.share_pipes());
     return out;
 }
 
@@ -595,6 +596,7 @@ struct Routes::Impl {
                 p->set_gl_renderer(pipe.capability().gl_renderer());
                 p->set_state(pipe.holder().empty() ? "free" : "busy");
                 p->set_holder(pipe.holder());
+                *p->mutable_sharers() = pipe.sharers();
             }
         }
         return out;
@@ -636,6 +638,7 @@ struct Routes::Impl {
         open->set_color_codec(r.codec());
         if (r.has_latency()) open->set_latency(r.latency());
         open->set_continuous(r.continuous());
+        open->set_share_pipes(r.share_pipes());
         open->set_reservation(r.reservation());
         open->set_wait(r.wait());
         message.set_credential(caller.credential);

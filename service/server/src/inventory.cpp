@@ -19,7 +19,11 @@ Outcome refused(Refusal why, std::string message) { return Outcome{why, {}, std:
 std::vector<PipeSlot> free_slots(const std::vector<PipeCapability>& pipes) {
     std::vector<PipeSlot> slots;
     slots.reserve(pipes.size());
-    for (const auto& pipe : pipes) slots.push_back(PipeSlot{pipe, {}});
+    for (const auto& pipe : pipes) {
+        PipeSlot slot;
+        slot.capability = pipe;
+        slots.push_back(std::move(slot));
+    }
     return slots;
 }
 
@@ -160,7 +164,8 @@ std::vector<Agent> Inventory::expire(TimePoint now) {
     return lost;
 }
 
-Outcome Inventory::hold(std::string_view agent_id, int pipe_index, std::string_view holder) {
+Outcome Inventory::hold(std::string_view agent_id, int pipe_index, std::string_view holder,
+                        bool share) {
     if (holder.empty()) {
         return refused(Refusal::pipe_taken, "hold: the holder is empty, expected a session name");
     }
@@ -178,11 +183,26 @@ Outcome Inventory::hold(std::string_view agent_id, int pipe_index, std::string_v
         return refused(Refusal::pipe_taken,
                        fmt::format("hold: agent '{}' has no pipe {}", agent->name, pipe_index));
     }
-    if (!slot->holder.empty()) {
-        return refused(Refusal::pipe_taken, fmt::format("hold: pipe {} of '{}' is held by '{}'",
-                                                        pipe_index, agent->name, slot->holder));
+    if (!slot->holder.empty() && !(share && slot->shared)) {
+        return refused(Refusal::pipe_taken,
+                       fmt::format("hold: pipe {} of '{}' is held by '{}'{}", pipe_index,
+                                   agent->name, slot->holder,
+                                   slot->shared ? ", which shares it only with sessions that "
+                                                  "share their pipes"
+                                                : ""));
     }
-    slot->holder = std::string(holder);
+    if (slot->holder == holder ||
+        std::find(slot->sharers.begin(), slot->sharers.end(), holder) != slot->sharers.end()) {
+        return refused(Refusal::pipe_taken,
+                       fmt::format("hold: pipe {} of '{}' is held by '{}' already", pipe_index,
+                                   agent->name, holder));
+    }
+    if (slot->holder.empty()) {
+        slot->holder = std::string(holder);
+        slot->shared = share;
+    } else {
+        slot->sharers.emplace_back(holder);
+    }
     return Outcome{std::nullopt, agent->id, {}};
 }
 
@@ -190,8 +210,18 @@ int Inventory::release(std::string_view holder) {
     int released = 0;
     for (auto& agent : agents_) {
         for (auto& slot : agent.pipes) {
-            if (slot.holder == holder) {
-                slot.holder.clear();
+            const auto sharer = std::find(slot.sharers.begin(), slot.sharers.end(), holder);
+            if (sharer != slot.sharers.end()) {
+                slot.sharers.erase(sharer);
+                ++released;
+            } else if (slot.holder == holder) {
+                if (slot.sharers.empty()) {
+                    slot.holder.clear();
+                    slot.shared = false;
+                } else {
+                    slot.holder = std::move(slot.sharers.front());
+                    slot.sharers.erase(slot.sharers.begin());
+                }
                 ++released;
             }
         }

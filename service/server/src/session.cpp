@@ -454,6 +454,7 @@ v1::SessionInfo Session::info(bool with_history) const {
     info.set_application(setup_.request.application());
     info.set_reservation(setup_.request.reservation());
     info.set_config_name(setup_.request.config_name());
+    info.set_share_pipes(setup_.request.share_pipes());
     for (const auto& agent : agents()) info.add_agents(agent);
     if (finished_at_.size() >= 2) {
         const double span = seconds_between(finished_at_.front(), finished_at_.back());

@@ -182,6 +182,30 @@ TEST(Inventory, HoldAndReleasePipesForAHolder) {
     EXPECT_EQ(inventory.agents()[0].pipes[0].holder, "s2");
 }
 
+TEST(Inventory, APipeIsSharedOnlyBetweenSessionsThatShareTheirPipes) {
+    Inventory inventory(timeout);
+    const auto a = inventory.register_agent(agent_with_pipes("a", 2), "c1", at(0)).agent_id;
+    ASSERT_TRUE(inventory.hold(a, 0, "s1", true).accepted());
+    ASSERT_TRUE(inventory.hold(a, 1, "s9").accepted());
+    EXPECT_THAT(inventory.hold(a, 0, "s2").message, HasSubstr("only with sessions that share"));
+    EXPECT_THAT(inventory.hold(a, 1, "s2", true).message, HasSubstr("held by 's9'"))
+        << "a session that does not share keeps its pipe";
+    ASSERT_TRUE(inventory.hold(a, 0, "s2", true).accepted());
+    ASSERT_TRUE(inventory.hold(a, 0, "s3", true).accepted());
+    EXPECT_THAT(inventory.hold(a, 0, "s3", true).message, HasSubstr("already"));
+    const PipeSlot& slot = inventory.agents()[0].pipes[0];
+    EXPECT_EQ(slot.holder, "s1");
+    EXPECT_EQ(slot.sharers, (std::vector<std::string>{"s2", "s3"}));
+    // The holder leaves: the first sharer holds it; the last one frees it.
+    EXPECT_EQ(inventory.release("s1"), 1);
+    EXPECT_EQ(inventory.agents()[0].pipes[0].holder, "s2");
+    EXPECT_EQ(inventory.release("s3"), 1);
+    EXPECT_EQ(inventory.release("s2"), 1);
+    EXPECT_TRUE(inventory.agents()[0].pipes[0].holder.empty());
+    EXPECT_FALSE(inventory.agents()[0].pipes[0].shared);
+    EXPECT_TRUE(inventory.hold(a, 0, "s4").accepted()) << "free again, for anyone";
+}
+
 TEST(Inventory, HoldRefusesMissingPipesLostAgentsAndEmptyHolders) {
     Inventory inventory(timeout);
     const auto id = inventory.register_agent(agent_with_pipes("a", 1), "c", at(0)).agent_id;

@@ -27,7 +27,7 @@ core::Config sample(const std::string& name) {
 Agent agent(const std::string& id, const std::string& name, const std::string& host, int pipes) {
     Agent a{id, name, host, "conn-" + id, {}, AgentState::alive, TimePoint{}};
     for (int i = 0; i < pipes; ++i)
-        a.pipes.push_back(PipeSlot{PipeCapability{i, "egl", {}, {}, 0}, {}});
+        a.pipes.emplace_back().capability = PipeCapability{i, "egl", {}, {}, 0};
     return a;
 }
 

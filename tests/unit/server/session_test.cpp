@@ -29,7 +29,7 @@ std::string text_of(const std::string& name) {
 Agent agent(const std::string& id, int pipes = 1) {
     Agent a{id, "name-" + id, "host", "conn-" + id, {}, AgentState::alive, TimePoint{}};
     for (int i = 0; i < pipes; ++i)
-        a.pipes.push_back(PipeSlot{PipeCapability{i, "egl", {}, {}, 0}, {}});
+        a.pipes.emplace_back().capability = PipeCapability{i, "egl", {}, {}, 0};
     return a;
 }
 

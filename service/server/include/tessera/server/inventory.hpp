@@ -40,6 +40,10 @@ struct PipeCapability {
 struct PipeSlot {
     PipeCapability capability;
     std::string holder;  // empty: free
+    // Held by sessions that share their pipes: `holder` and these take
+    // turns (see pipe_turns.hpp).
+    bool shared = false;
+    std::vector<std::string> sharers;
 };
 
 enum class AgentState : std::uint8_t { alive, lost };
@@ -90,9 +94,12 @@ public:
     // returns the agents it marked, for the log.
     std::vector<Agent> expire(TimePoint now);
 
-    // Holds a free pipe of an alive agent for `holder` (a session).
-    Outcome hold(std::string_view agent_id, int pipe_index, std::string_view holder);
-    // Frees every pipe `holder` held; returns how many.
+    // Holds a free pipe of an alive agent for `holder` (a session); with
+    // `share`, also a pipe held by sessions that share it.
+    Outcome hold(std::string_view agent_id, int pipe_index, std::string_view holder,
+                 bool share = false);
+    // Frees every pipe `holder` held; returns how many. A shared pipe's
+    // first sharer becomes its holder.
     int release(std::string_view holder);
 
     const std::vector<Agent>& agents() const { return agents_; }

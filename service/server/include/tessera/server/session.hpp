@@ -106,6 +106,7 @@ public:
     const core::Camera& camera() const { return setup_.camera; }
     // Whether the next frame may be sent now.
     bool wants_frame() const;
+    std::size_t frames_under_way() const { return under_way_.size(); }
     // Plans the next frame; per agent id, its tasks.
     std::map<std::string, v1::FrameTasks> issue(TimePoint now);
 
