@@ -23,6 +23,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
   # tests/cluster: network namespaces, image comparison, the compose file's validator
   iproute2 openimageio-tools python3-yaml docker-compose
+  # tests/integration/viewer_test: the mouse in the viewer's window, the screen read back
+  xdotool libx11-dev
   # the web page's browser test (tests/browser)
   chromium
   # deploy/fetch-data.sh

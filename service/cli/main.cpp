@@ -9,6 +9,7 @@
 #include "plan_command.hpp"
 #include "session_command.hpp"
 #include "status_command.hpp"
+#include "view_command.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"Tessera: distributed parallel rendering"};
@@ -112,11 +113,27 @@ int main(int argc, char** argv) {
     reserve_command->add_option("--minutes", reserve.minutes, "for this long")
         ->capture_default_str();
 
+    tessera::cli::ViewOptions view;
+    auto* view_command = app.add_subcommand("view", "show a session's frames in a window");
+    view_command->add_option("SESSION_URL", view.url, "http://HOST:PORT/v1/sessions/ID")
+        ->required();
+    view_command->add_option("--frames", view.frames, "end once this many frames were shown")
+        ->check(CLI::PositiveNumber);
+    view_command->add_option("--screenshot", view.screenshot,
+                             "at the end, write the window's last frame to this PNG file");
+    view_command->add_option("--still", view.still,
+                             "the format of frames at rest: png or jpeg:Q (the server's default)");
+    view_command->add_option("--interactive", view.interactive,
+                             "the format while the camera moves, e.g. jpeg:60/2 (Q/scale)");
+    view_command->add_option("--timeout-ms", view.timeout_ms, "how long connecting may take")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+
     // The bearer token of every command that speaks the HTTP API.
     for (auto [command, key] :
          {std::pair{submit_command, &submit.api_key}, std::pair{frame_command, &frame.api_key},
           std::pair{sessions_command, &sessions.api_key}, std::pair{close_command, &close.api_key},
-          std::pair{reserve_command, &reserve.api_key}}) {
+          std::pair{reserve_command, &reserve.api_key}, std::pair{view_command, &view.api_key}}) {
         command->add_option("--api-key", *key, "http:// servers: the application's API key")
             ->envname("TESSERA_API_KEY");
     }
@@ -131,6 +148,7 @@ int main(int argc, char** argv) {
     if (*sessions_command) return tessera::cli::run_sessions(sessions, std::cout, std::cerr);
     if (*close_command) return tessera::cli::run_close(close, std::cout, std::cerr);
     if (*reserve_command) return tessera::cli::run_reserve(reserve, std::cout, std::cerr);
+    if (*view_command) return tessera::cli::run_view(view, std::cout, std::cerr);
     if (!window.empty()) plan.window = tessera::cli::parse_window_size(window);
     return tessera::cli::run_plan(plan, std::cout, std::cerr);
 }
