@@ -15,6 +15,8 @@ target_link_libraries(tessera_cli
 file(GLOB tessera_view_sources CONFIGURE_DEPENDS view_*.cpp)
 list(REMOVE_ITEM tessera_view_sources ${CMAKE_CURRENT_SOURCE_DIR}/view_command.cpp)
 target_sources(tessera_cli PRIVATE ${tessera_view_sources})
+# libGL itself, which libglfw3 brings along, rather than GLVND's libOpenGL.
+set(OpenGL_GL_PREFERENCE LEGACY)
 find_package(OpenGL REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 pkg_check_modules(TESSERA_VIEW_GLFW REQUIRED IMPORTED_TARGET glfw3)

@@ -199,7 +199,7 @@ ViewStream::ViewStream(const SessionUrl& url, const std::string& api_key,
         const std::string body = api_error(response.body());
         if (!body.empty()) what += " " + body;
         if (status == 401) what += " (the API key was refused: --api-key or $TESSERA_API_KEY)";
-        if (status == 404) what += " (no session " + url.session + " for this key)";
+        if (status == 404) what += " (no such session, or not this key's)";
         throw std::runtime_error(what);
     }
     // From here the WebSocket's own timeouts: none while idle, as a session

@@ -116,6 +116,12 @@ double fraction_different(const Picture& a, const Picture& b) {
 // filtering exactly at texel centres may still round a channel by one.
 constexpr int still_tolerance = 1;
 
+// The bars beside a letterboxed image: the viewer clears to 0.12 gray,
+// 31 of 255 (or 30, as the driver rounds).
+bool bar(const std::uint8_t* p) {
+    return std::abs(p[0] - 31) <= 1 && std::abs(p[1] - 31) <= 1 && std::abs(p[2] - 31) <= 1;
+}
+
 // An X server of the test's own: Xvfb picks a free display and says which.
 class XServer {
 public:
@@ -394,8 +400,27 @@ TEST_F(ViewerTest, ShowsTheSessionsFrameAndADragOrbitsTheCamera) {
         << "the window does not show frame " << moved << "; see " << folder_;
     EXPECT_GT(fraction_different(after, before), 0.5);
 
+    // A wider window: the image as high as the window, so at its own size
+    // again, centred between bars of 160 pixels.
+    xdotool({"windowsize", window.window, "640", "240"});
+    Picture wide;
+    const bool letterboxed = wait_until(
+        [&] {
+            wide = x_->screenshot();
+            for (int y = 0; y < 240; ++y) {
+                for (int x : {0, 159, 480, 639}) {
+                    if (!bar(wide.at(x, y))) return false;
+                }
+            }
+            return worst_difference(crop(wide, 160, 0, 320, 240), after_frame) <= still_tolerance;
+        },
+        milliseconds(5000));
+    write_png(folder_ / "screen-wide.png", wide);
+    EXPECT_TRUE(letterboxed) << "not the frame between bars; see " << folder_;
+
     // Escape ends it, with the back buffer of the last frame as its screenshot.
-    xdotool({"key", "--window", window.window, "Escape"});
+    // The press alone: the window is gone before a release could reach it.
+    xdotool({"keydown", "--window", window.window, "Escape"});
     const auto status = viewer_->wait_for_exit(milliseconds(10000));
     ASSERT_TRUE(status.has_value()) << "Escape did not end the viewer";
     EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0)
@@ -446,7 +471,7 @@ TEST_F(ViewerTest, AnUnknownSessionIsToldAs404) {
     EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 1);
     const std::string err = read_text(folder_ / "viewer.err");
     EXPECT_THAT(err, HasSubstr(url("s99") + " answered 404"));
-    EXPECT_THAT(err, HasSubstr("(no session s99 for this key)"));
+    EXPECT_THAT(err, HasSubstr("(no such session, or not this key's)"));
 }
 
 TEST_F(ViewerTest, AWrongKeyIsToldAs401) {
