@@ -115,9 +115,9 @@ public:
                 present(false);
             }
             if (const auto end = stream_->end()) {
-                err << "tessera: view: session " << session_ << " ended: " << *end << "\n";
-                finish(1);
-                return 1;
+                err << "tessera: view: session " << session_ << (end->closed ? " ended: " : ": ")
+                    << end->reason << "\n";
+                return finish(1);
             }
             send_camera();
         }

@@ -59,7 +59,7 @@ struct ViewStream::Impl {
     // Handed over to the window's thread.
     mutable std::mutex mutex;
     std::optional<ViewFrame> frame;
-    std::optional<std::string> end;
+    std::optional<StreamEnd> end;
     std::function<void()> wake;
 
     void read() {
@@ -130,18 +130,19 @@ struct ViewStream::Impl {
 
     void finish(beast::error_code ec) {
         finished = true;
-        std::string why;
+        StreamEnd why;
         if (ec == websocket::error::closed) {
             const auto& reason = ws.reason();
-            why = reason.reason.empty()
-                      ? "the server closed the stream (code " + std::to_string(reason.code) + ")"
-                      : std::string(reason.reason.c_str());
+            why.closed = true;
+            why.reason = reason.reason.empty() ? "the server closed the stream (code " +
+                                                     std::to_string(reason.code) + ")"
+                                               : std::string(reason.reason.c_str());
         } else {
-            why = "the stream broke: " + ec.message();
+            why.reason = "the stream broke: " + ec.message();
         }
         {
             std::lock_guard lock(mutex);
-            end = why;
+            end = std::move(why);
         }
         wake();
     }
@@ -244,7 +245,7 @@ std::optional<ViewFrame> ViewStream::take_frame() {
     return out;
 }
 
-std::optional<std::string> ViewStream::end() const {
+std::optional<StreamEnd> ViewStream::end() const {
     std::lock_guard lock(impl_->mutex);
     return impl_->end;
 }

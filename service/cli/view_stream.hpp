@@ -21,6 +21,13 @@ struct ViewFrame {
     RgbaImage image;
 };
 
+// How a stream ended: the server closed it, saying why (the session's
+// end), or the connection broke.
+struct StreamEnd {
+    bool closed = false;
+    std::string reason;
+};
+
 class ViewStream {
 public:
     // Connects and upgrades to the session's WebSocket within `timeout`.
@@ -40,9 +47,8 @@ public:
     void send(std::string text);
     // The newest frame not taken yet (older ones are dropped for it).
     std::optional<ViewFrame> take_frame();
-    // Why the stream ended: the server's close reason or the error; nothing
-    // while it goes on.
-    std::optional<std::string> end() const;
+    // Nothing while the stream goes on.
+    std::optional<StreamEnd> end() const;
 
 private:
     struct Impl;

@@ -462,6 +462,21 @@ TEST_F(ViewerTest, TheSessionsEndEndsTheViewerWithTheReason) {
                 HasSubstr("tessera: view: session " + id + " ended: "));
 }
 
+TEST_F(ViewerTest, ALostServerEndsTheViewerSayingSo) {
+    const std::string id = open();
+    ASSERT_NO_FATAL_FAILURE(start_x());
+    start_viewer({url(id), "--api-key", token});
+    ASSERT_TRUE(wait_until([&] { return !shown().empty(); }, shown_within))
+        << read_text(folder_ / "viewer.err");
+    // No close handshake, no reason: the connection just goes.
+    server_->signal(SIGKILL);
+    const auto status = viewer_->wait_for_exit(milliseconds(15000));
+    ASSERT_TRUE(status.has_value()) << "the viewer outlived its server";
+    EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 1);
+    EXPECT_THAT(read_text(folder_ / "viewer.err"),
+                HasSubstr("tessera: view: session " + id + ": the stream broke: "));
+}
+
 // Told before any window is asked for, so these need no display.
 TEST_F(ViewerTest, AnUnknownSessionIsToldAs404) {
     Process viewer({bin + "/tessera", "view", url("s99"), "--api-key", token},
