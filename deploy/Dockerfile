@@ -25,7 +25,7 @@ FROM debian:12-slim AS runtime
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libfmt9 liblz4-1 libopenimageio2.4 libprotobuf32 libspdlog1.10 libturbojpeg0 \
-      libzmq5 libzstd1 \
+      libzmq5 libzstd1 libglfw3 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --uid 10001 --user-group --no-create-home --home-dir /var/lib/tessera \
       --shell /usr/sbin/nologin tessera
