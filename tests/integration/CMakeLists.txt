@@ -8,7 +8,7 @@ pkg_check_modules(TESSERA_INTEGRATION_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 file(GLOB integration_tests CONFIGURE_DEPENDS *_test.cpp)
 list(FILTER integration_tests EXCLUDE REGEX "/viewer_test\\.cpp$")
-add_executable(tessera_integration_tests ${integration_tests} process.cpp)
+add_executable(tessera_integration_tests ${integration_tests} process.cpp test_server.cpp)
 target_link_libraries(tessera_integration_tests PRIVATE
   tessera_server PkgConfig::TESSERA_INTEGRATION_ZMQ PkgConfig::TESSERA_INTEGRATION_OIIO GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_integration_tests PRIVATE
@@ -26,7 +26,7 @@ gtest_discover_tests(tessera_integration_tests
 # `tessera view` in an Xvfb of its own, read back through Xlib and driven by
 # xdotool (labels integration and viewer).
 pkg_check_modules(TESSERA_VIEWER_X11 REQUIRED IMPORTED_TARGET x11)
-add_executable(tessera_viewer_tests viewer_test.cpp process.cpp)
+add_executable(tessera_viewer_tests viewer_test.cpp process.cpp test_server.cpp)
 target_link_libraries(tessera_viewer_tests PRIVATE
   tessera_server PkgConfig::TESSERA_INTEGRATION_OIIO PkgConfig::TESSERA_VIEWER_X11 GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_viewer_tests PRIVATE TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>")

@@ -15,6 +15,7 @@
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
+#include "test_server.hpp"
 
 namespace tessera::integration {
 namespace {
@@ -35,63 +36,6 @@ const std::string admin_token = "test-admin-token";
 // Starting agents takes seconds on a loaded 2-core machine; 60 s bounds
 // waits that normally end within 5.
 constexpr milliseconds startup{60000};
-
-// A server with its HTTP API on a free port; stopped with SIGTERM (so that
-// it stops its agents) and killed by Process if that takes too long.
-class Server {
-public:
-    Server(const fs::path& folder, int agents) : log_(folder / "server.err") {
-        const auto out = folder / "server.out";
-        process_ = std::make_unique<Process>(
-            std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
-                                     "--listen", "127.0.0.1:0", "--local-workers",
-                                     std::to_string(agents), "--local-backend", "synthetic",
-                                     "--admin-token", admin_token},
-            out, log_);
-        const std::string prefix = "\nhttp: http://127.0.0.1:";
-        EXPECT_TRUE(wait_until(
-            [&] {
-                const auto text = read_text(out);
-                const auto at = text.find(prefix);
-                return at != std::string::npos && text.find('\n', at + 1) != std::string::npos;
-            },
-            milliseconds(10000)))
-            << read_text(log_);
-        const auto text = read_text(out);
-        EXPECT_THAT(text, StartsWith("workers: tcp://127.0.0.1:"));
-        const auto at = text.find(prefix);
-        if (at != std::string::npos)
-            port_ = static_cast<unsigned short>(std::stoi(text.substr(at + prefix.size())));
-    }
-    ~Server() { stop(); }
-
-    // The wait status once it exited after SIGTERM, or nothing after 10 s.
-    std::optional<int> stop() {
-        if (!status_) {
-            process_->signal(SIGTERM);
-            status_ = process_->wait_for_exit(milliseconds(10000));
-        }
-        return status_;
-    }
-
-    unsigned short port() const { return port_; }
-    std::string log() const { return read_text(log_); }
-
-private:
-    fs::path log_;
-    std::unique_ptr<Process> process_;
-    unsigned short port_ = 0;
-    std::optional<int> status_;
-};
-
-int alive_nodes(HttpClient& client) {
-    const auto response = client.send("GET", "/v1/nodes");
-    if (response.status != 200) return -1;
-    int alive = 0;
-    const auto nodes = json::parse(response.body);
-    for (const auto& node : nodes["nodes"]) alive += node["state"] == "alive";
-    return alive;
-}
 
 // A PNG's width and height from its IHDR chunk, or 0, 0 for no PNG.
 std::pair<std::uint32_t, std::uint32_t> png_size(const std::string& bytes) {
@@ -135,9 +79,8 @@ class HttpApi : public ::testing::Test {
 protected:
     void SetUp() override {
         ASSERT_NE(server_.port(), 0) << server_.log();
-        client_ = std::make_unique<HttpClient>("127.0.0.1", server_.port());
-        client_->set_bearer(admin_token);
-        ASSERT_TRUE(wait_until([&] { return alive_nodes(*client_) == 1; }, startup))
+        client_ = server_.client(admin_token);
+        ASSERT_TRUE(server_.wait_for_nodes(*client_, 1, startup))
             << client_->send("GET", "/v1/nodes").body << "\n"
             << server_.log();
     }
@@ -148,7 +91,9 @@ protected:
     }
 
     fs::path folder_ = test_folder();
-    Server server_{folder_, 1};
+    TestServer server_{
+        folder_,
+        {"--local-workers", "1", "--local-backend", "synthetic", "--admin-token", admin_token}};
     std::unique_ptr<HttpClient> client_;
 };
 

@@ -24,6 +24,7 @@
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
+#include "test_server.hpp"
 
 namespace tessera::integration {
 namespace {
@@ -111,65 +112,12 @@ TreeCpu tree_cpu(pid_t root) {
     return out;
 }
 
-// A server with its HTTP API on a free port and `pipes` pipes on one local
-// agent; stopped with SIGTERM (so that it stops its agent) and killed by
-// Process if that takes too long.
-class Server {
-public:
-    Server(const fs::path& folder, int pipes) : log_(folder / "server.err") {
-        const auto out = folder / "server.out";
-        process_ = std::make_unique<Process>(
-            std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
-                                     "--listen", "127.0.0.1:0", "--local-workers", "1",
-                                     "--local-pipes", std::to_string(pipes), "--local-backend",
-                                     "synthetic", "--admin-token", admin_token,
-                                     // Far above the default 3 s: on a loaded machine an
-                                     // agent may go unheard that long, and this test is
-                                     // not about losing agents.
-                                     "--heartbeat-timeout-ms", "30000"},
-            out, log_);
-        const std::string prefix = "\nhttp: http://127.0.0.1:";
-        wait_until(
-            [&] {
-                const auto text = read_text(out);
-                const auto at = text.find(prefix);
-                return at != std::string::npos && text.find('\n', at + 1) != std::string::npos;
-            },
-            milliseconds(10000));
-        const auto text = read_text(out);
-        const auto at = text.find(prefix);
-        if (at != std::string::npos)
-            port_ = static_cast<unsigned short>(std::stoi(text.substr(at + prefix.size())));
-    }
-    ~Server() {
-        process_->signal(SIGTERM);
-        process_->wait_for_exit(milliseconds(10000));
-    }
-
-    pid_t pid() const { return process_->pid(); }
-    unsigned short port() const { return port_; }
-    std::string log() const { return read_text(log_); }
-
-private:
-    fs::path log_;
-    std::unique_ptr<Process> process_;
-    unsigned short port_ = 0;
-};
-
 class OnDemand : public ::testing::Test {
 protected:
     void SetUp() override {
         ASSERT_NE(server_.port(), 0) << server_.log();
-        client_ = std::make_unique<HttpClient>("127.0.0.1", server_.port());
-        client_->set_bearer(admin_token);
-        ASSERT_TRUE(wait_until(
-            [&] {
-                const auto nodes = send("GET", "/v1/nodes");
-                if (nodes.status != 200) return false;
-                const auto list = json::parse(nodes.body)["nodes"];
-                return list.size() == 1 && list[0]["state"] == "alive";
-            },
-            startup))
+        client_ = server_.client(admin_token);
+        ASSERT_TRUE(server_.wait_for_nodes(*client_, 1, startup))
             << send("GET", "/v1/nodes").body << "\n"
             << server_.log();
     }
@@ -215,7 +163,10 @@ protected:
     }
 
     fs::path folder_ = test_folder();
-    Server server_{folder_, 2};
+    // Two pipes on one local agent.
+    TestServer server_{folder_,
+                       {"--local-workers", "1", "--local-pipes", "2", "--local-backend",
+                        "synthetic", "--admin-token", admin_token}};
     std::unique_ptr<HttpClient> client_;
 };
 

@@ -14,8 +14,8 @@
 #include <unistd.h>
 
 #include <memory>
-#include <thread>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
@@ -76,7 +76,10 @@ public:
             std::vector<std::string>{bin + "/tessera-server", "--workers",
                                      "tcp://127.0.0.1:" + std::to_string(workers_), "--listen",
                                      "127.0.0.1:0", "--data", (folder_ / "data").string(),
-                                     "--admin-token", admin_token, "--max-queued", "1"},
+                                     "--admin-token", admin_token, "--max-queued", "1",
+                                     // Far above the default 3 s, which a loaded machine's
+                                     // agents may exceed: this test loses no agent.
+                                     "--heartbeat-timeout-ms", "30000"},
             out, log());
         const std::string prefix = "\nhttp: http://127.0.0.1:";
         port_ = 0;

@@ -17,6 +17,7 @@
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
+#include "test_server.hpp"
 // After the protobuf headers: OpenImageIO's byte-swap macros hide the
 // functions protobuf's port.h calls.
 #include <OpenImageIO/filesystem.h>
@@ -189,37 +190,18 @@ struct Geometry {
 class ViewerTest : public ::testing::Test {
 protected:
     void SetUp() override {
-        const auto out = folder_ / "server.out";
-        server_ = std::make_unique<Process>(
-            std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
-                                     "--listen", "127.0.0.1:0", "--local-workers", "2",
-                                     "--local-backend", "synthetic", "--admin-token", token},
-            out, folder_ / "server.err");
-        const std::regex http_line(R"(http: http://127\.0\.0\.1:(\d+))");
-        std::smatch m;
-        ASSERT_TRUE(wait_until(
-            [&] {
-                const auto text = read_text(out);
-                return std::regex_search(text, m, http_line);
-            },
-            milliseconds(10000)));
-        const auto text = read_text(out);
-        ASSERT_TRUE(std::regex_search(text, m, http_line));
-        port_ = static_cast<unsigned short>(std::stoi(m[1].str()));
-        client_ = std::make_unique<HttpClient>("127.0.0.1", port_);
-        client_->set_bearer(token);
-        ASSERT_TRUE(wait_until(
-            [&] {
-                const auto nodes = client_->send("GET", "/v1/nodes");
-                return nodes.status == 200 && json::parse(nodes.body)["nodes"].size() == 2;
-            },
-            startup));
+        server_ = std::make_unique<TestServer>(
+            folder_, std::vector<std::string>{"--local-workers", "2", "--local-backend",
+                                              "synthetic", "--admin-token", token});
+        port_ = server_->port();
+        ASSERT_NE(port_, 0) << server_->log();
+        client_ = server_->client(token);
+        ASSERT_TRUE(server_->wait_for_nodes(*client_, 2, startup)) << server_->log();
     }
 
     void TearDown() override {
         viewer_.reset();
-        server_->signal(SIGTERM);
-        server_->wait_for_exit(milliseconds(10000));
+        server_.reset();
     }
 
     // A session at rest with its first frame done, so that a viewer's
@@ -328,7 +310,7 @@ protected:
     }
 
     fs::path folder_ = test_folder();
-    std::unique_ptr<Process> server_;
+    std::unique_ptr<TestServer> server_;
     std::unique_ptr<HttpClient> client_;
     unsigned short port_ = 0;
     std::unique_ptr<XServer> x_;
@@ -469,7 +451,7 @@ TEST_F(ViewerTest, ALostServerEndsTheViewerSayingSo) {
     ASSERT_TRUE(wait_until([&] { return !shown().empty(); }, shown_within))
         << read_text(folder_ / "viewer.err");
     // No close handshake, no reason: the connection just goes.
-    server_->signal(SIGKILL);
+    server_->kill(SIGKILL);
     const auto status = viewer_->wait_for_exit(milliseconds(15000));
     ASSERT_TRUE(status.has_value()) << "the viewer outlived its server";
     EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 1);
