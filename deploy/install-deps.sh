@@ -25,8 +25,8 @@ packages=(
   iproute2 openimageio-tools python3-yaml docker-compose
   # tests/integration/viewer_test: the mouse in the viewer's window, the screen read back
   xdotool libx11-dev
-  # the web page's browser test (tests/browser)
-  chromium
+  # the web page's browser tests (tests/browser)
+  chromium firefox-esr
   # deploy/fetch-data.sh
   unzip ca-certificates
 )
@@ -97,20 +97,26 @@ if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_ve
   "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
 fi
 
-# The browser test's playwright-core, the version tests/browser/package-lock.json
-# pins. A copy of this script without the source tree (the images' build
-# stage) has no browser test to install it for.
+# The browser tests' drivers (playwright-core, puppeteer-core), the versions
+# tests/browser/package-lock.json pins. A copy of this script without the
+# source tree (the images' build stage) has no browser test to install for.
 browser="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/browser"
-playwright_pinned() {
-  node -e 'const [lock, installed] = process.argv.slice(1).map((f) => {
-      try { return require(f); } catch { return null; } });
-    const want = lock.packages["node_modules/playwright-core"].version;
-    process.exit(installed && installed.version === want ? 0 : 1);' \
-    "$browser/package-lock.json" "$browser/node_modules/playwright-core/package.json"
+browser_drivers_pinned() {
+  node -e 'const fs = require("fs");
+    const [folder] = process.argv.slice(1);
+    const lock = JSON.parse(fs.readFileSync(folder + "/package-lock.json"));
+    const pinned = Object.keys(lock.packages[""].dependencies ?? {}).every((name) => {
+      try {
+        const installed = JSON.parse(
+          fs.readFileSync(folder + "/node_modules/" + name + "/package.json"));
+        return installed.version === lock.packages["node_modules/" + name].version;
+      } catch { return false; }
+    });
+    process.exit(pinned ? 0 : 1);' "$browser"
 }
 if [[ ! -f "$browser/package-lock.json" ]]; then
-  echo "install-deps: no tests/browser beside this script: playwright-core not installed"
-elif ! playwright_pinned; then
+  echo "install-deps: no tests/browser beside this script: no browser drivers installed"
+elif ! browser_drivers_pinned; then
   echo "install-deps: npm ci --prefix tests/browser"
   npm ci --prefix "$browser" --no-audit --no-fund >/dev/null
 fi

@@ -1,7 +1,8 @@
-# The web page in headless Chromium (label browser): a real tessera-server
-# with synthetic local workers, driven through playwright-core (installed by
-# deploy/install-deps.sh into tests/browser/node_modules) and Debian's
-# /usr/bin/chromium. Screenshots land in build/browser.
+# The web page in headless Chromium and Firefox (label browser): a real
+# tessera-server with synthetic local workers, driven through playwright-core
+# and puppeteer-core (installed by deploy/install-deps.sh into
+# tests/browser/node_modules) in Debian's /usr/bin/chromium and
+# /usr/bin/firefox-esr. Screenshots land in build/browser.
 if(NOT (TARGET tessera-server AND TARGET tessera-worker))
   return()
 endif()
@@ -17,3 +18,9 @@ add_test(NAME browser_page
     --source ${CMAKE_SOURCE_DIR}
     --out ${CMAKE_BINARY_DIR}/browser)
 set_tests_properties(browser_page PROPERTIES LABELS browser TIMEOUT 150)
+add_test(NAME browser_firefox
+  COMMAND ${TESSERA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/firefox_test.mjs
+    --bin $<TARGET_FILE_DIR:tessera-server>
+    --source ${CMAKE_SOURCE_DIR}
+    --out ${CMAKE_BINARY_DIR}/browser)
+set_tests_properties(browser_firefox PROPERTIES LABELS browser TIMEOUT 150)

@@ -7,10 +7,12 @@
 //
 // With --backend egl --scene dragon it renders with VTK instead, as for the
 // README's screenshot (docs/page.png is its overlay.png).
-import {spawn} from 'node:child_process';
 import {mkdirSync, rmSync} from 'node:fs';
 import path from 'node:path';
 import {parseArgs} from 'node:util';
+
+import {call, canvasPixels, changedFraction, check, log, startServer, stopGroup, waitFor}
+    from './harness.mjs';
 
 const {values: args} = parseArgs({
     options: {
@@ -51,79 +53,6 @@ const started = [];  // child processes, stopped in `stop`
 let browser = null;
 let page = null;  // kept for a screenshot of a failure
 
-function log(...parts) {
-    console.log(`[${(performance.now() / 1000).toFixed(1)} s]`, ...parts);
-}
-
-async function waitFor(what, timeoutMs, probe, everyMs = 100) {
-    const deadline = performance.now() + timeoutMs;
-    let last;
-    for (;;) {
-        try {
-            const value = await probe();
-            if (value) return value;
-        } catch (e) {
-            last = e;
-        }
-        if (performance.now() > deadline) {
-            throw new Error(`timed out after ${timeoutMs} ms waiting for ${what}` +
-                            (last ? ` (last error: ${last.message})` : ''));
-        }
-        await new Promise((resolve) => setTimeout(resolve, everyMs));
-    }
-}
-
-// Starts the server in a process group of its own, so that stopping the
-// group also stops the workers it started.
-function startServer() {
-    const child = spawn(path.join(args.bin, 'tessera-server'), [
-        '--workers', 'tcp://127.0.0.1:0', '--listen', '127.0.0.1:0',
-        '--local-workers', '2', '--local-backend', args.backend,
-        '--admin-token', adminToken,
-        '--configs', path.join(args.source, 'configs'),
-        '--web', path.join(args.source, 'web'),
-        '--log-level', 'warn',
-    ], {detached: true, stdio: ['ignore', 'pipe', 'pipe']});
-    started.push(child);
-    child.stderr.on('data', (d) => process.stderr.write(`server: ${d}`));
-    return new Promise((resolve, reject) => {
-        let out = '';
-        const timer = setTimeout(
-            () => reject(new Error(`the server printed no http line in ${startMs} ms: ${out}`)),
-            startMs);
-        child.on('error', (e) => reject(new Error(`cannot start tessera-server: ${e.message}`)));
-        child.on('exit', (code, signal) => reject(
-            new Error(`tessera-server exited (${code ?? signal}) before it listened: ${out}`)));
-        child.stdout.on('data', (d) => {
-            out += d;
-            const m = out.match(/^http: (http:\/\/\S+)$/m);
-            if (m) {
-                clearTimeout(timer);
-                resolve(m[1]);
-            }
-        });
-    });
-}
-
-async function stopGroup(child) {
-    if (child.exitCode !== null || child.signalCode !== null) return;
-    const exited = new Promise((resolve) => child.once('exit', resolve));
-    try {
-        process.kill(-child.pid, 'SIGTERM');
-    } catch (e) {
-        return;
-    }
-    const timer = new Promise((resolve) => setTimeout(() => resolve('late'), 5000));
-    if ((await Promise.race([exited, timer])) === 'late') {
-        try {
-            process.kill(-child.pid, 'SIGKILL');
-        } catch (e) {
-            // Gone between the wait and the kill.
-        }
-        await exited;
-    }
-}
-
 async function stop() {
     if (browser) {
         await browser.close().catch((e) => log('closing the browser:', e.message));
@@ -132,71 +61,10 @@ async function stop() {
     for (const child of started.splice(0)) await stopGroup(child);
 }
 
-async function call(base, token, method, route, body) {
-    const response = await fetch(base + route, {
-        method,
-        headers: {
-            'Authorization': `Bearer ${token}`,
-            ...(body ? {'Content-Type': 'application/json'} : {}),
-        },
-        body: body ? JSON.stringify(body) : undefined,
-    });
-    const text = await response.text();
-    if (!response.ok) throw new Error(`${method} ${route}: HTTP ${response.status} ${text}`);
-    return JSON.parse(text);
-}
-
-function check(condition, message) {
-    if (!condition) throw new Error(message);
-}
-
-// The canvas's pixels as the page holds them, summarized in the page:
-// how many are opaque, how many colors, and a fingerprint per 8x8 block so
-// that two snapshots compare without shipping every pixel.
-async function canvasPixels(page, selector) {
-    return page.$eval(selector, (canvas) => {
-        const {width, height} = canvas;
-        const data = canvas.getContext('2d').getImageData(0, 0, width, height).data;
-        let opaque = 0;
-        const colors = new Set();
-        const blocks = [];
-        for (let by = 0; by < height; by += 8) {
-            for (let bx = 0; bx < width; bx += 8) {
-                let sum = 0;
-                for (let y = by; y < Math.min(by + 8, height); ++y) {
-                    for (let x = bx; x < Math.min(bx + 8, width); ++x) {
-                        const i = 4 * (y * width + x);
-                        sum += data[i] + 3 * data[i + 1] + 7 * data[i + 2];
-                    }
-                }
-                blocks.push(sum);
-            }
-        }
-        for (let i = 0; i < data.length; i += 4) {
-            if (data[i + 3] === 255) ++opaque;
-            if (colors.size < 1024) colors.add((data[i] << 16) | (data[i + 1] << 8) | data[i + 2]);
-        }
-        return {width, height, opaque, colors: colors.size, blocks};
-    });
-}
-
-// The fraction of blocks whose sum moved by more than JPEG noise: each
-// block sums 64 pixels of weight 11, and a re-encoded still block moves by
-// far less than one level per pixel.
-function changedFraction(a, b) {
-    check(a.blocks.length === b.blocks.length,
-          `canvas changed size: ${a.width}x${a.height} -> ${b.width}x${b.height}`);
-    let changed = 0;
-    for (let i = 0; i < a.blocks.length; ++i) {
-        if (Math.abs(a.blocks[i] - b.blocks[i]) > 64 * 11) ++changed;
-    }
-    return changed / a.blocks.length;
-}
-
 const frameNumber = async (page) => Number(await page.textContent('#frame-number'));
 
 async function run() {
-    const base = await startServer();
+    const base = await startServer({...args, adminToken, startMs, started});
     log('server at', base);
     // Sessions need the workers' pipes: wait until both agents joined.
     await waitFor('two nodes with pipes', startMs, async () => {
