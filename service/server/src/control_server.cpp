@@ -738,14 +738,8 @@ struct ControlServer::Impl {
     }
 
     v1::SessionInfo queued_info(const Queued& queued) const {
-        v1::SessionInfo info;
-        info.set_session_id(queued.id);
+        v1::SessionInfo info = setup_info(queued.id, queued.setup);
         info.set_state(v1::SESSION_STATE_QUEUED);
-        info.set_latency(queued.setup.latency);
-        info.set_application(queued.setup.request.application());
-        info.set_reservation(queued.setup.request.reservation());
-        info.set_config_name(queued.setup.request.config_name());
-        info.set_share_pipes(queued.setup.request.share_pipes());
         return info;
     }
 

@@ -444,17 +444,22 @@ void Session::close() {
     under_way_.clear();
 }
 
-v1::SessionInfo Session::info(bool with_history) const {
+v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     v1::SessionInfo info;
-    info.set_session_id(id_);
+    info.set_session_id(id);
+    info.set_latency(setup.latency);
+    info.set_application(setup.request.application());
+    info.set_reservation(setup.request.reservation());
+    info.set_config_name(setup.request.config_name());
+    info.set_share_pipes(setup.request.share_pipes());
+    return info;
+}
+
+v1::SessionInfo Session::info(bool with_history) const {
+    v1::SessionInfo info = setup_info(id_, setup_);
     info.set_state(state_);
     info.set_error(error_);
     info.set_frames_done(frames_done_);
-    info.set_latency(setup_.latency);
-    info.set_application(setup_.request.application());
-    info.set_reservation(setup_.request.reservation());
-    info.set_config_name(setup_.request.config_name());
-    info.set_share_pipes(setup_.request.share_pipes());
     for (const auto& agent : agents()) info.add_agents(agent);
     if (finished_at_.size() >= 2) {
         const double span = seconds_between(finished_at_.front(), finished_at_.back());

@@ -45,6 +45,9 @@ struct SessionSetup {
     std::uint32_t latency = 0;
 };
 
+// What a session's listing says of how it was opened, started or not.
+v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup);
+
 // A destination's latest final image, as it came: decoded only when a
 // viewer asks, so that frames nobody looks at cost no decoding.
 struct Published {
