@@ -153,6 +153,9 @@ int main(int argc, char** argv) {
             routes_options.control_endpoint = tessera::server::connectable(server.endpoint());
             routes_options.configs = configs;
             routes_options.web = web;
+            // Half the handler threads at most wait for frames; the other
+            // half answer the rest of the API meanwhile.
+            routes_options.max_waiting_frames = http_options.handler_threads / 2;
             routes.emplace(routes_options, counters);
             http.emplace(
                 http_options,

@@ -267,6 +267,47 @@ TEST_F(HttpApi, InlineConfigAndSceneTextOpenASession) {
     EXPECT_EQ(png_size(frame.body), (std::pair<std::uint32_t, std::uint32_t>{64, 48}));
 }
 
+// The gauge of frame requests waiting, from /metrics.
+int frames_waiting(HttpClient& client) {
+    const auto metrics = client.send("GET", "/metrics").body;
+    const std::string name = "\ntessera_frame_requests_waiting ";
+    const auto at = metrics.find(name);
+    return at == std::string::npos ? -1 : std::stoi(metrics.substr(at + name.size()));
+}
+
+TEST_F(HttpApi, RequestsWaitingForFramesLeaveThreadsForTheRestOfTheApi) {
+    const auto created = send("POST", "/v1/sessions", sphere);
+    ASSERT_EQ(created.status, 201) << created.body;
+    const std::string path = "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>();
+    ASSERT_EQ(send("GET", path + "/frame.png").status, 200);
+    // The session rests: no newer frame comes, so each of these waits its
+    // whole timeout, holding a handler thread. The server lets half of its
+    // 16 wait.
+    constexpr int most = 8;
+    std::vector<int> statuses(most, 0);
+    std::vector<std::thread> waiting;
+    for (int i = 0; i < most; ++i) {
+        waiting.emplace_back([&, i] {
+            HttpClient other("127.0.0.1", server_.port());
+            other.set_bearer(admin_token);
+            statuses[i] = other.send("GET", path + "/frame.png?after=0&timeout_ms=8000").status;
+        });
+    }
+    EXPECT_TRUE(wait_until([&] { return frames_waiting(*client_) == most; }, milliseconds(10000)))
+        << frames_waiting(*client_);
+    const auto refused = send("GET", path + "/frame.png?after=0&timeout_ms=8000");
+    EXPECT_EQ(refused.status, 503) << refused.body;
+    EXPECT_THAT(json::parse(refused.body)["message"].get<std::string>(),
+                HasSubstr("wait for newer frames already"));
+    // Everything else still answers, frames without `after` too.
+    EXPECT_EQ(send("GET", "/v1/sessions").status, 200);
+    EXPECT_EQ(send("GET", path + "/frame.png").status, 200);
+    for (auto& t : waiting) t.join();
+    // Each waited its timeout and heard so: no frame newer than 0.
+    for (const int status : statuses) EXPECT_EQ(status, 504);
+    EXPECT_EQ(frames_waiting(*client_), 0);
+}
+
 TEST_F(HttpApi, SigtermEndsRequestsWaitingForAFrameAndTheServerExits) {
     const auto created = send("POST", "/v1/sessions", sphere);
     ASSERT_EQ(created.status, 201) << created.body;

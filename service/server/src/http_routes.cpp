@@ -4,6 +4,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -317,6 +318,28 @@ fs::path sample(const fs::path& folder, std::string name, const std::string& ext
     return file;
 }
 
+// One frame request waiting for a newer frame, counted in `waiting` for as
+// long as it lives; throws unavailable when `most` wait already.
+class WaitingFrame {
+public:
+    WaitingFrame(std::atomic<int>& waiting, int most) : waiting_(waiting) {
+        if (waiting_.fetch_add(1) >= most) {
+            waiting_.fetch_sub(1);
+            throw ApiError(ApiCode::unavailable,
+                           fmt::format("{} frame requests wait for newer frames already, the most "
+                                       "this server lets wait at once; ask again, or watch the "
+                                       "session's stream (ws or stream.mjpeg)",
+                                       most));
+        }
+    }
+    ~WaitingFrame() { waiting_.fetch_sub(1); }
+    WaitingFrame(const WaitingFrame&) = delete;
+    WaitingFrame& operator=(const WaitingFrame&) = delete;
+
+private:
+    std::atomic<int>& waiting_;
+};
+
 }  // namespace
 
 struct Routes::Impl {
@@ -326,6 +349,8 @@ struct Routes::Impl {
     // Subscribing changes the hub, which has its own lock; the routes'
     // methods stay const for the table.
     mutable FrameHub hub{control};
+    // Frame requests waiting for a newer frame now (see WaitingFrame).
+    mutable std::atomic<int> waiting_frames{0};
 
     struct Method {
         const pb::Message* prototype;  // the request type
@@ -690,6 +715,8 @@ struct Routes::Impl {
 
     v1::GetFrameResponse get_frame(const Caller& caller, const v1::GetFrameRequest& r) const {
         const std::uint32_t wait = r.timeout_ms() == 0 ? default_frame_wait_ms : r.timeout_ms();
+        std::optional<WaitingFrame> waiting;
+        if (r.has_after()) waiting.emplace(waiting_frames, options.max_waiting_frames);
         const auto reply = call(
             caller,
             [&](v1::AgentMessage& m) {
@@ -778,6 +805,10 @@ struct Routes::Impl {
             "# HELP tessera_frame_feeds Frame feeds of viewers: one per session and format.\n"
             "# TYPE tessera_frame_feeds gauge\ntessera_frame_feeds {}\n",
             hub.feeds());
+        text += fmt::format(
+            "# HELP tessera_frame_requests_waiting Frame requests waiting for a newer frame.\n"
+            "# TYPE tessera_frame_requests_waiting gauge\ntessera_frame_requests_waiting {}\n",
+            waiting_frames.load());
         text +=
             "# HELP tessera_http_requests_total HTTP responses by status.\n"
             "# TYPE tessera_http_requests_total counter\n";

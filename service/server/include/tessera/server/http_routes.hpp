@@ -72,6 +72,10 @@ struct RoutesOptions {
     // empty: no page.
     std::filesystem::path web;
     std::chrono::milliseconds control_timeout{10000};
+    // Frame requests that wait for a newer frame (`after`) hold a handler
+    // thread each for as long: at most this many wait at once, so that the
+    // rest of the API keeps threads; beyond, unavailable (503) at once.
+    int max_waiting_frames = 8;
 };
 
 class Routes {
