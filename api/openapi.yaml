@@ -258,10 +258,15 @@ paths:
       summary: >
         WebSocket of the session's frames: binary messages of a 4-byte
         big-endian length, that many bytes of JSON {frame, width, height,
-        format, still} and the image; text messages in
-        {"camera":{...SetCameraRequest fields...}} and
-        {"quality":{"interactive":"jpeg:60/2","still":"png"}}. The key may
-        come as the access_token query parameter.
+        format, still} and the image; text messages in {"ack":N} once frame
+        N is drawn, {"camera":{...SetCameraRequest fields...}} and
+        {"quality":{"interactive":"jpeg:60/2","still":"png"}}. Acks pace
+        every viewer: at most one frame is unacknowledged, the newest frame
+        waits for the ack (replacing older ones), and a frame not
+        acknowledged within a second counts as acknowledged, so a client
+        that never acks gets about a frame a second. A continuous session
+        renders no faster than its fastest viewer acknowledges. The key
+        may come as the access_token query parameter.
       responses:
         "101": {description: switching to the WebSocket protocol}
         "400": {$ref: "#/components/responses/Error"}

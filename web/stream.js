@@ -1,5 +1,8 @@
 // The frames of one session as decoded bitmaps: pushed over the session's
 // WebSocket, or, where that cannot be had, pulled with frame.jpg?after=N.
+// Over the WebSocket the page acknowledges each frame once it is drawn
+// ({"ack":N}): the server sends the next only then (or after a second
+// without an ack), since a page cannot otherwise push back on a socket.
 
 // A pull waits this long on the server for a newer frame; a session at rest
 // answers 504 after it and the page asks again.
@@ -42,9 +45,10 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
 
     // Decodes one frame at a time; a frame that arrives meanwhile replaces
     // the one waiting, unparsed, so a slow page spends nothing on frames it
-    // never shows and shows the newest.
+    // never shows and shows the newest. `done`, where there is one, is
+    // called once the frame is drawn or failed to be.
     let decoding = false;
-    let waiting = null;  // () => {header, blob}
+    let waiting = null;  // () => {header, blob, done}
     const deliver = async (unpack) => {
         waiting = unpack;
         if (decoding) return;
@@ -55,12 +59,16 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
                 const next = waiting();
                 waiting = null;
                 header = next.header;
-                const bitmap = await createImageBitmap(next.blob);
-                if (closed) {
-                    bitmap.close();
-                    break;
+                try {
+                    const bitmap = await createImageBitmap(next.blob);
+                    if (closed) {
+                        bitmap.close();
+                        break;
+                    }
+                    onFrame({...next.header, bitmap});
+                } finally {
+                    next.done?.();
                 }
-                onFrame({...next.header, bitmap});
             }
         } catch (e) {
             waiting = null;
@@ -122,7 +130,16 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
                 return;
             }
             const data = event.data;
-            deliver(() => parseMessage(data));
+            const sent = socket;
+            deliver(() => {
+                const message = parseMessage(data);
+                const ack = () => {
+                    if (sent.readyState === WebSocket.OPEN) {
+                        sent.send(JSON.stringify({ack: message.header.frame}));
+                    }
+                };
+                return {...message, done: ack};
+            });
         };
         socket.onclose = (event) => {
             socket = null;

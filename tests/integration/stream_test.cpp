@@ -3,21 +3,28 @@
 // frame at once, interactive half-size frames while the camera moves and a
 // still again once it rests; bad messages are answered and the stream goes
 // on; a viewer that reads nothing holds up no other; MJPEG parts carry
-// their frame numbers; many viewers of one format share one feed.
+// their frame numbers; many viewers of one format share one feed. Acks
+// pace a viewer (the next frame once the last is acknowledged, or after
+// the ack timeout) and a continuous session (no faster than its viewer
+// acknowledges, back to back again once nobody watches); many viewers of
+// one session all get frames while the server's memory stays bounded.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/time.h>
 
+#include <atomic>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "process.hpp"
@@ -33,6 +40,7 @@ namespace websocket = beast::websocket;
 using json = nlohmann::json;
 using std::chrono::milliseconds;
 using tcp = asio::ip::tcp;
+using Clock = std::chrono::steady_clock;
 using tessera::server::HttpClient;
 
 const std::string bin = TESSERA_BIN_DIR;
@@ -60,8 +68,10 @@ public:
         ws_.handshake("127.0.0.1:" + std::to_string(port), target);
     }
 
-    // The next message, binary frames split into their header and image.
-    Frame next() {
+    // The next message, binary frames split into their header and image;
+    // a frame is acknowledged at once, as a client that draws it does,
+    // unless `ack` is false.
+    Frame next(bool ack = true) {
         beast::get_lowest_layer(ws_).expires_after(std::chrono::seconds(30));
         beast::flat_buffer buffer;
         ws_.read(buffer);
@@ -78,8 +88,11 @@ public:
                                 std::uint32_t(std::uint8_t(bytes[3]));
         out.header = json::parse(bytes.substr(4, n));
         out.image = bytes.substr(4 + n);
+        if (ack) this->ack(out);
         return out;
     }
+
+    void ack(const Frame& frame) { send(json{{"ack", frame.header["frame"]}}.dump()); }
 
     // The next binary frame for which `want` holds, within `limit` messages.
     Frame next_where(const std::function<bool(const json&)>& want, int limit = 200) {
@@ -142,6 +155,31 @@ protected:
         return json::parse(created.body).value("id", "");
     }
 
+    std::uint64_t frames_done(const std::string& id) {
+        const auto got = client_->send("GET", "/v1/sessions/" + id);
+        EXPECT_EQ(got.status, 200) << got.body;
+        // A uint64 in protobuf's JSON: a string, left out while 0.
+        return std::stoull(json::parse(got.body).value("frames_done", "0"));
+    }
+
+    std::string metrics() { return client_->send("GET", "/metrics").body; }
+
+    // The server's resident memory, from /proc.
+    std::size_t server_rss_bytes() const {
+        std::ifstream in("/proc/" + std::to_string(server_->pid()) + "/status");
+        std::string line;
+        while (std::getline(in, line)) {
+            if (line.rfind("VmRSS:", 0) == 0) {
+                std::istringstream fields(line.substr(6));
+                std::size_t kib = 0;
+                fields >> kib;
+                return kib * 1024;
+            }
+        }
+        ADD_FAILURE() << "no VmRSS in /proc/" << server_->pid() << "/status";
+        return 0;
+    }
+
     fs::path folder_ = test_folder();
     std::unique_ptr<Process> server_;
     std::unique_ptr<HttpClient> client_;
@@ -185,8 +223,9 @@ TEST_F(Streams, BadMessagesAreAnsweredAndTheStreamGoesOn) {
     const std::string id = open(R"({"config":"1-window","scene":"sphere","width":96,"height":64})");
     Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
     (void)viewer.next();
-    for (const char* bad : {"not json", "[1,2]", R"({"zoom":2})", R"({"camera":{"zoom":0}})",
-                            R"({"quality":{"still":"gif"}})"}) {
+    for (const char* bad :
+         {"not json", "[1,2]", R"({"zoom":2})", R"({"camera":{"zoom":0}})",
+          R"({"quality":{"still":"gif"}})", R"({"ack":"1"})", R"({"ack":123456789})"}) {
         viewer.send(bad);
         Frame answer = viewer.next();
         while (!answer.text) answer = viewer.next();
@@ -221,8 +260,136 @@ TEST_F(Streams, AViewerThatReadsNothingHoldsUpNoOther) {
     // The reader saw 40 newer frames while the other read none.
     EXPECT_GE(last, first + 40);
     // Both viewers of the one format share one feed.
-    const auto metrics = client_->send("GET", "/metrics").body;
-    EXPECT_THAT(metrics, ::testing::HasSubstr("tessera_frame_feeds 1\n"));
+    EXPECT_THAT(metrics(), ::testing::HasSubstr("tessera_frame_feeds 1\n"));
+}
+
+TEST_F(Streams, AViewerGetsTheNextFrameOnceItAckedTheLastOrAfterTheAckTimeout) {
+    const std::string id =
+        open(R"({"config":"1-window","scene":"sphere","width":96,"height":64,"continuous":true})");
+    Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+    const Frame first = viewer.next(false);
+    const auto got_first = Clock::now();
+    const Frame unacked = viewer.next(false);
+    // The server holds the next frame for a second (the ack timeout) from
+    // sending the first; this client read the first a little after that,
+    // by at most the scheduling delay of a loaded machine, for which half
+    // of the second is left.
+    EXPECT_GE(Clock::now() - got_first, milliseconds(500));
+    EXPECT_GT(unacked.header["frame"], first.header["frame"]);
+    // Acknowledged, ten frames come much faster than the timeout's ten
+    // seconds would bring them.
+    viewer.ack(unacked);
+    const auto acking = Clock::now();
+    std::uint64_t last = unacked.header["frame"];
+    for (int i = 0; i < 10; ++i) {
+        const Frame frame = viewer.next();
+        EXPECT_GT(frame.header["frame"].get<std::uint64_t>(), last);
+        last = frame.header["frame"];
+    }
+    EXPECT_LT(Clock::now() - acking, milliseconds(5000));
+    // A late ack, of a frame older than the one in flight, is no error.
+    viewer.send(json{{"ack", first.header["frame"]}}.dump());
+    EXPECT_FALSE(viewer.next().text);
+}
+
+TEST_F(Streams, AContinuousSessionRendersNoFasterThanItsViewerAcksAndBackToBackUnwatched) {
+    const std::string id =
+        open(R"({"config":"2D-2","scene":"sphere","width":320,"height":240,"continuous":true})");
+    ASSERT_TRUE(wait_until([&] { return frames_done(id) >= 5; }, startup));
+    const auto rate = [&](milliseconds window) {
+        const auto from = frames_done(id);
+        std::this_thread::sleep_for(window);
+        return double(frames_done(id) - from) / (double(window.count()) / 1000);
+    };
+    const double unwatched = rate(milliseconds(1000));
+
+    // A viewer that draws each frame for 200 ms before it acknowledges it.
+    constexpr milliseconds drawing{200};
+    std::uint64_t rendered = 0;
+    int received = 0;
+    {
+        Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+        const auto slow_frame = [&] {
+            const Frame frame = viewer.next(false);
+            std::this_thread::sleep_for(drawing);
+            viewer.ack(frame);
+        };
+        // Until the frames rendered before it came are drawn.
+        for (int i = 0; i < 3; ++i) slow_frame();
+        const auto from = frames_done(id);
+        const auto start = Clock::now();
+        while (Clock::now() - start < milliseconds(3000)) {
+            slow_frame();
+            ++received;
+        }
+        rendered = frames_done(id) - from;
+    }
+    RecordProperty("frames_drawn", received);
+    RecordProperty("frames_rendered", int(rendered));
+    // One frame rendered per frame drawn, give or take those on the way at
+    // the window's two ends: at each, up to two past the one drawn.
+    EXPECT_LE(rendered, std::uint64_t(received) + 4) << received << " frames drawn";
+    EXPECT_GE(received, 3) << "a frame per 200 ms at most; far fewer is a stalled stream";
+
+    // Nobody watches any more: back to back again.
+    ASSERT_TRUE(
+        wait_until([&] { return metrics().find("tessera_frame_feeds 0\n") != std::string::npos; },
+                   milliseconds(10000)));
+    const double after = rate(milliseconds(1000));
+    const double paced = double(received) / 3;
+    RecordProperty("unwatched_fps", std::to_string(unwatched));
+    RecordProperty("after_leaving_fps", std::to_string(after));
+    // Back to back a session renders many times the viewer's 5 frames a
+    // second; twice is a margin for a loaded machine.
+    EXPECT_GT(unwatched, 2 * paced) << unwatched << " frames/s unwatched";
+    EXPECT_GT(after, 2 * paced) << after << " frames/s after the viewer left";
+}
+
+TEST_F(Streams, TwentyViewersOfOneSessionAllGetFramesInBoundedMemory) {
+    const std::string id =
+        open(R"({"config":"2D-2","scene":"sphere","width":640,"height":480,"continuous":true})");
+    ASSERT_TRUE(wait_until([&] { return frames_done(id) >= 5; }, startup));
+    const std::size_t before = server_rss_bytes();
+
+    constexpr int viewers = 20;
+    constexpr int wanted = 20;
+    std::vector<int> frames(viewers, 0);
+    std::vector<std::string> errors(viewers);
+    std::atomic<int> done{0};
+    std::vector<std::thread> threads;
+    for (int i = 0; i < viewers; ++i) {
+        threads.emplace_back([&, i] {
+            try {
+                Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+                while (frames[i] < wanted) {
+                    if (!viewer.next().text) ++frames[i];
+                }
+            } catch (const std::exception& e) {
+                errors[i] = e.what();
+            }
+            ++done;
+        });
+    }
+    // Sampled while the viewers watch; each read of a viewer is bounded
+    // (30 s), so the threads end.
+    std::size_t peak = before;
+    while (done < viewers) {
+        peak = std::max(peak, server_rss_bytes());
+        std::this_thread::sleep_for(milliseconds(100));
+    }
+    for (auto& thread : threads) thread.join();
+    for (int i = 0; i < viewers; ++i) {
+        EXPECT_EQ(frames[i], wanted) << "viewer " << i << ": " << errors[i];
+    }
+    RecordProperty("rss_before_kib", int(before >> 10));
+    RecordProperty("rss_peak_kib", int(peak >> 10));
+    // Each viewer holds at most two frames (one in flight, one waiting) of
+    // some 100 KB and its connection's buffers (a 64 KiB read limit): some
+    // 10 MiB for twenty. A queue of frames would grow by megabytes a
+    // second per viewer; 64 MiB leaves room for the allocator's arenas of
+    // the handler threads.
+    EXPECT_LT(peak - before, std::size_t(64) << 20)
+        << "RSS " << (before >> 20) << " MiB before, " << (peak >> 20) << " MiB at its peak";
 }
 
 TEST_F(Streams, MjpegPartsCarryTheirFrameNumbers) {

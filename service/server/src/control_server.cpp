@@ -1202,6 +1202,12 @@ struct ControlServer::Impl {
                     !session_of(peer, *caller, request.session_id())) {
                     return;
                 }
+                // A stream's viewers pace a continuous session.
+                if (const auto s = sessions.find(request.session_id());
+                    request.has_viewers() && s != sessions.end()) {
+                    s->second.watched(request);
+                    pump(s->second, now);
+                }
                 const auto wait =
                     std::min(std::chrono::milliseconds(request.timeout_ms()), max_frame_wait);
                 if (!answer_frame(peer, request, request.timeout_ms() == 0)) {

@@ -50,6 +50,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
     struct Subscriber {
         OnFrame on_frame;
         OnEnd on_end;
+        bool ready = true;
     };
 
     struct Feed {
@@ -57,7 +58,8 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         FrameFormat format;
         std::map<std::uint64_t, std::shared_ptr<Subscriber>> subscribers;
         std::shared_ptr<const HubFrame> latest;
-        bool ended = false;
+        // A subscriber came, left or became ready.
+        std::condition_variable changed;
         std::thread thread;
     };
 
@@ -65,6 +67,27 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         std::chrono::milliseconds period;
         std::chrono::steady_clock::time_point next;
         std::function<void()> tick;
+    };
+
+    class Hold : public Subscription {
+    public:
+        Hold(std::weak_ptr<Impl> hub, std::shared_ptr<Feed> feed, std::uint64_t id)
+            : hub_(std::move(hub)), feed_(std::move(feed)), id_(id) {}
+        ~Hold() override {
+            if (auto self = hub_.lock()) {
+                std::lock_guard lock(self->mutex);
+                feed_->subscribers.erase(id_);
+                feed_->changed.notify_all();
+            }
+        }
+        void ready() override {
+            if (auto self = hub_.lock()) self->ready(*feed_, id_);
+        }
+
+    private:
+        std::weak_ptr<Impl> hub_;
+        std::shared_ptr<Feed> feed_;
+        std::uint64_t id_;
     };
 
     const ControlChannel& control;
@@ -84,16 +107,19 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
     }
 
     void stop() {
-        {
-            std::lock_guard lock(mutex);
-            stopping = true;
-        }
-        wake.notify_all();
-        if (ticker.joinable()) ticker.join();
         std::vector<std::shared_ptr<Feed>> all;
         {
             std::lock_guard lock(mutex);
-            for (auto& [key, feed] : feeds) all.push_back(feed);
+            stopping = true;
+            for (auto& [key, feed] : feeds) {
+                feed->changed.notify_all();
+                all.push_back(feed);
+            }
+        }
+        wake.notify_all();
+        if (ticker.joinable()) ticker.join();
+        {
+            std::lock_guard lock(mutex);
             all.insert(all.end(), finished.begin(), finished.end());
             feeds.clear();
             finished.clear();
@@ -123,28 +149,50 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         }
     }
 
+    void ready(Feed& feed, std::uint64_t id) {
+        std::lock_guard lock(mutex);
+        const auto found = feed.subscribers.find(id);
+        if (found == feed.subscribers.end()) return;
+        found->second->ready = true;
+        feed.changed.notify_all();
+    }
+
+    // Hands `frame` to `subscriber`. Busy from just before: a ready() that
+    // races with the hand-over leaves it ready, which costs at most one
+    // frame fetched early, where the other order could leave a viewer
+    // waiting for a frame its feed never fetches.
+    void hand(Feed& feed, std::uint64_t id, Subscriber& subscriber,
+              const std::shared_ptr<const HubFrame>& frame) {
+        if (subscriber.on_frame(frame)) ready(feed, id);
+    }
+
     // One feed's long poll, until nobody watches, the session ended or the
-    // server stops.
+    // server stops: a newer frame asked for whenever a viewer is ready.
     void run(const std::shared_ptr<Feed>& feed) {
         std::optional<std::uint64_t> after;
         while (true) {
+            std::uint32_t viewers = 0;
             {
                 // Checked and retired at once: a viewer who comes after
                 // this finds no feed and starts a new one.
-                std::lock_guard lock(mutex);
+                std::unique_lock lock(mutex);
+                feed->changed.wait(lock, [&] {
+                    return stopping || feed->subscribers.empty() ||
+                           std::any_of(feed->subscribers.begin(), feed->subscribers.end(),
+                                       [](const auto& s) { return s.second->ready; });
+                });
                 if (stopping || feed->subscribers.empty()) {
                     retire(feed);
+                    const bool left = !stopping;
+                    lock.unlock();
+                    if (left) leave(*feed, after);
                     return;
                 }
+                viewers = static_cast<std::uint32_t>(feed->subscribers.size());
             }
             v1::AgentMessage message;
-            auto* request = message.mutable_frame_request();
-            request->set_session_id(feed->session);
-            if (after) request->set_after(*after);
-            request->set_timeout_ms(poll_ms);
-            request->set_format(feed->format.jpeg ? "jpeg" : "png");
-            request->set_quality(static_cast<std::uint32_t>(feed->format.quality));
-            request->set_half(feed->format.half);
+            *message.mutable_frame_request() = request_of(*feed, after, poll_ms);
+            message.mutable_frame_request()->set_viewers(viewers);
             try {
                 auto reply = control.call(std::move(message),
                                           std::chrono::milliseconds(poll_ms) + call_margin);
@@ -156,35 +204,68 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                 frame->format = feed->format;
                 frame->bytes = std::make_shared<const std::string>(std::move(reply.parts.front()));
                 after = frame->frame;
-                std::vector<std::shared_ptr<Subscriber>> to;
+                std::vector<std::pair<std::uint64_t, std::shared_ptr<Subscriber>>> to;
                 {
                     std::lock_guard lock(mutex);
                     feed->latest = frame;
-                    for (auto& [id, s] : feed->subscribers) to.push_back(s);
+                    for (auto& [id, s] : feed->subscribers) {
+                        s->ready = false;
+                        to.emplace_back(id, s);
+                    }
                 }
-                for (auto& s : to) s->on_frame(frame);
+                for (auto& [id, s] : to) hand(*feed, id, *s, frame);
             } catch (const ApiError& e) {
                 if (e.code() == ApiCode::deadline_exceeded) continue;
-                end(feed, e.what());
+                end(feed, after, e.what());
                 return;
             } catch (const std::exception& e) {
-                end(feed, e.what());
+                end(feed, after, e.what());
                 return;
             }
         }
     }
 
-    void end(const std::shared_ptr<Feed>& feed, const std::string& reason) {
+    static v1::FrameRequest request_of(const Feed& feed, std::optional<std::uint64_t> after,
+                                       std::uint32_t timeout_ms) {
+        v1::FrameRequest request;
+        request.set_session_id(feed.session);
+        if (after) request.set_after(*after);
+        request.set_timeout_ms(timeout_ms);
+        request.set_format(feed.format.jpeg ? "jpeg" : "png");
+        request.set_quality(static_cast<std::uint32_t>(feed.format.quality));
+        request.set_half(feed.format.half);
+        return request;
+    }
+
+    // Tells the control loop that the feed's viewers are gone, so that
+    // they hold back the session no more. Whatever it answers (a frame
+    // newer than `after`, or none) is of no use any more.
+    void leave(const Feed& feed, std::optional<std::uint64_t> after) {
+        v1::AgentMessage message;
+        *message.mutable_frame_request() = request_of(feed, after, 0);
+        message.mutable_frame_request()->set_viewers(0);
+        try {
+            (void)control.call(std::move(message), call_margin);
+        } catch (const std::exception& e) {
+            spdlog::debug("frames of {} as {}: leaving: {}", feed.session, feed.format.text(),
+                          e.what());
+        }
+    }
+
+    void end(const std::shared_ptr<Feed>& feed, std::optional<std::uint64_t> after,
+             const std::string& reason) {
         std::vector<std::shared_ptr<Subscriber>> to;
+        bool left = false;
         {
             std::lock_guard lock(mutex);
-            feed->ended = true;
             for (auto& [id, s] : feed->subscribers) to.push_back(s);
             feed->subscribers.clear();
+            left = !stopping;
             retire(feed);
         }
         spdlog::debug("frames of {} as {}: {}", feed->session, feed->format.text(), reason);
         for (auto& s : to) s->on_end(reason);
+        if (left) leave(*feed, after);
     }
 
     // Out of the map, its thread joined later (not by itself).
@@ -215,8 +296,9 @@ FrameHub::FrameHub(const ControlChannel& control) : impl_(std::make_shared<Impl>
 
 FrameHub::~FrameHub() { impl_->stop(); }
 
-std::shared_ptr<void> FrameHub::subscribe(const std::string& session, const FrameFormat& format,
-                                          OnFrame on_frame, OnEnd on_end) {
+std::shared_ptr<FrameHub::Subscription> FrameHub::subscribe(const std::string& session,
+                                                            const FrameFormat& format,
+                                                            OnFrame on_frame, OnEnd on_end) {
     impl_->join_finished();
     auto subscriber = std::make_shared<Impl::Subscriber>(
         Impl::Subscriber{std::move(on_frame), std::move(on_end)});
@@ -224,8 +306,9 @@ std::shared_ptr<void> FrameHub::subscribe(const std::string& session, const Fram
     std::shared_ptr<Impl::Feed> feed;
     std::uint64_t id = 0;
     {
-        std::lock_guard lock(impl_->mutex);
+        std::unique_lock lock(impl_->mutex);
         if (impl_->stopping) {
+            lock.unlock();
             subscriber->on_end("the server is stopping");
             return {};
         }
@@ -238,20 +321,16 @@ std::shared_ptr<void> FrameHub::subscribe(const std::string& session, const Fram
         }
         feed = slot;
         id = impl_->next_id++;
-        feed->subscribers[id] = subscriber;
         latest = feed->latest;
+        subscriber->ready = !latest;
+        feed->subscribers[id] = subscriber;
+        feed->changed.notify_all();
         if (!feed->thread.joinable()) {
             feed->thread = std::thread([self = impl_, feed] { self->run(feed); });
         }
     }
-    if (latest) subscriber->on_frame(latest);
-    std::weak_ptr<Impl> hub = impl_;
-    return std::shared_ptr<void>(nullptr, [hub, feed, id](void*) {
-        if (auto self = hub.lock()) {
-            std::lock_guard lock(self->mutex);
-            feed->subscribers.erase(id);
-        }
-    });
+    if (latest) impl_->hand(*feed, id, *subscriber, latest);
+    return std::make_shared<Impl::Hold>(impl_, feed, id);
 }
 
 std::shared_ptr<void> FrameHub::every(std::chrono::milliseconds period,

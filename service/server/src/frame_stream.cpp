@@ -14,7 +14,8 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-// How often a viewer looks whether its camera came to rest.
+// How often a viewer looks whether its camera came to rest or its
+// client's ack is overdue.
 constexpr std::chrono::milliseconds rest_check{50};
 
 class WebSocketViewer : public StreamSource, public std::enable_shared_from_this<WebSocketViewer> {
@@ -29,7 +30,10 @@ public:
             sink_ = std::move(sink);
         }
         timer_ = hub_.every(rest_check, [self] {
-            if (auto viewer = self.lock()) viewer->check_rest();
+            if (auto viewer = self.lock()) {
+                viewer->check_ack();
+                viewer->check_rest();
+            }
         });
         watch(false);
     }
@@ -44,27 +48,91 @@ public:
             return;
         }
         try {
-            if (message.contains("quality")) set_quality(message.at("quality"));
-            if (message.contains("camera")) move(message.at("camera"));
             for (const auto& [key, value] : message.items()) {
-                if (key != "camera" && key != "quality") {
+                if (key != "ack" && key != "camera" && key != "quality") {
                     throw ApiError(ApiCode::invalid_argument,
-                                   "\"" + key + "\": expected camera or quality", key);
+                                   "\"" + key + "\": expected ack, camera or quality", key);
                 }
             }
+            if (message.contains("ack")) ack(message.at("ack"));
+            if (message.contains("quality")) set_quality(message.at("quality"));
+            if (message.contains("camera")) move(message.at("camera"));
         } catch (const std::exception& e) {
             refuse(e.what());
         }
     }
 
     void stop() override {
-        std::lock_guard lock(mutex_);
-        sink_.reset();
-        subscription_.reset();
-        timer_.reset();
+        std::shared_ptr<StreamSink> sink;
+        std::shared_ptr<FrameHub::Subscription> subscription;
+        std::shared_ptr<void> timer;
+        {
+            // Let go of outside the lock: the hub takes its own.
+            std::lock_guard lock(mutex_);
+            sink = std::move(sink_);
+            subscription = std::move(subscription_);
+            timer = std::move(timer_);
+        }
     }
 
 private:
+    // The client drew frame `frame`: the frame waiting goes, or the feed
+    // may fetch a newer one.
+    void ack(const json& frame) {
+        if (!frame.is_number_unsigned()) {
+            throw ApiError(ApiCode::invalid_argument,
+                           "ack: expected the number of the frame drawn, got " + frame.dump(),
+                           "ack");
+        }
+        const auto number = frame.get<std::uint64_t>();
+        std::unique_lock lock(mutex_);
+        if (!sent_ || number > last_sent_) {
+            const std::string sent =
+                sent_ ? "the last sent is " + std::to_string(last_sent_) : "none was sent yet";
+            lock.unlock();
+            throw ApiError(ApiCode::invalid_argument,
+                           "ack: frame " + std::to_string(number) + " was not sent; " + sent,
+                           "ack");
+        }
+        // An older one came after its ack was overdue: the one in flight now
+        // is newer.
+        if (!in_flight_ || number != *in_flight_) return;
+        in_flight_.reset();
+        send_next(lock);
+    }
+
+    // A client that has not acknowledged its frame for options_.ack is sent
+    // the newest anyway, so that a lost or missing ack never stalls it.
+    void check_ack() {
+        std::unique_lock lock(mutex_);
+        if (!in_flight_ || Clock::now() - sent_at_ < options_.ack) return;
+        in_flight_.reset();
+        send_next(lock);
+    }
+
+    // Nothing in flight: sends the frame waiting, or tells the feed that
+    // this viewer is ready for a newer one. Unlocks.
+    void send_next(std::unique_lock<std::mutex>& lock) {
+        std::shared_ptr<const std::string> message = std::exchange(waiting_, nullptr);
+        std::shared_ptr<StreamSink> sink = sink_;
+        std::shared_ptr<FrameHub::Subscription> subscription = subscription_;
+        if (message) sent(waiting_frame_);
+        lock.unlock();
+        if (message) {
+            if (sink) sink->offer(std::move(message));
+        } else if (subscription) {
+            subscription->ready();
+        }
+    }
+
+    // Frame `frame` goes out now; under the lock.
+    void sent(std::uint64_t frame) {
+        in_flight_ = frame;
+        sent_at_ = Clock::now();
+        sent_ = true;
+        last_sent_ = std::max(last_sent_, frame);
+    }
+
     void move(const json& camera) {
         v1::SetCameraRequest request;
         google::protobuf::util::JsonParseOptions parse;
@@ -102,7 +170,9 @@ private:
             if (quality.contains("interactive")) options_.interactive = format("interactive");
             if (quality.contains("still")) options_.still = format("still");
             subscribed_.reset();
-            sent_ = false;
+            accepted_ = false;
+            // A frame of the old formats goes unsent.
+            waiting_.reset();
             interactive = interactive_;
         }
         watch(interactive);
@@ -129,42 +199,63 @@ private:
         interactive_ = interactive;
         subscribed_ = format;
         const std::uint64_t generation = ++generation_;
+        waiting_.reset();
         std::weak_ptr<WebSocketViewer> self = shared_from_this();
-        // Frames of the old mode are dropped from now on (the generation),
-        // and the subscription goes; the new one may hand over its first
-        // frame at once, which takes the lock: subscribed without it.
+        // Frames of the old mode are dropped from now on (the generation,
+        // and the one waiting), and the subscription goes; the new one may
+        // hand over its first frame at once, which takes the lock:
+        // subscribed without it.
         auto old = std::move(subscription_);
         lock.unlock();
         old.reset();
         auto subscription = hub_.subscribe(
             session_, format,
             [self, generation, still = !interactive](const std::shared_ptr<const HubFrame>& frame) {
-                if (auto viewer = self.lock()) viewer->offer(*frame, generation, still);
+                const auto viewer = self.lock();
+                return !viewer || viewer->offer(*frame, generation, still);
             },
             [self](const std::string& reason) {
                 if (auto viewer = self.lock()) viewer->end(reason);
             });
         lock.lock();
-        if (generation == generation_) subscription_ = std::move(subscription);
+        if (generation != generation_ || !subscription) return;
+        subscription_ = subscription;
+        // An ack that came before the subscription was kept found none to
+        // tell: told now.
+        const bool idle = !in_flight_ && !waiting_;
+        lock.unlock();
+        if (idle) subscription->ready();
     }
 
-    void offer(const HubFrame& frame, std::uint64_t generation, bool still) {
+    // Returns whether this viewer is ready for a newer frame at once: it
+    // did not take this one. A frame taken goes out when none is in flight,
+    // or else waits for the ack, replacing the one waiting.
+    bool offer(const HubFrame& frame, std::uint64_t generation, bool still) {
         std::shared_ptr<StreamSink> sink;
+        std::shared_ptr<const std::string> message;
         {
             std::lock_guard lock(mutex_);
-            if (generation != generation_) return;
+            if (generation != generation_) return true;
             // Never an older frame, nor the same one again, but for the
             // still of the frame last seen while moving.
-            if (sent_ && (frame.frame < last_frame_ ||
-                          (frame.frame == last_frame_ && (!still || last_still_)))) {
-                return;
+            if (accepted_ && (frame.frame < last_frame_ ||
+                              (frame.frame == last_frame_ && (!still || last_still_)))) {
+                return true;
             }
-            sent_ = true;
+            accepted_ = true;
             last_frame_ = frame.frame;
             last_still_ = still;
+            message = std::make_shared<const std::string>(websocket_message(frame, still));
+            if (in_flight_) {
+                waiting_ = std::move(message);
+                waiting_frame_ = frame.frame;
+                return false;
+            }
+            sent(frame.frame);
             sink = sink_;
         }
-        if (sink) sink->offer(std::make_shared<const std::string>(websocket_message(frame, still)));
+        if (sink) sink->offer(std::move(message));
+        return false;
     }
 
     void end(const std::string& reason) {
@@ -196,14 +287,23 @@ private:
     std::mutex mutex_;
     ViewerOptions options_;
     std::shared_ptr<StreamSink> sink_;
-    std::shared_ptr<void> subscription_;
+    std::shared_ptr<FrameHub::Subscription> subscription_;
     std::shared_ptr<void> timer_;
     std::optional<FrameFormat> subscribed_;
     bool interactive_ = false;
     std::uint64_t generation_ = 0;
-    bool sent_ = false;
+    // The newest frame taken (sent or waiting) of the formats watched.
+    bool accepted_ = false;
     std::uint64_t last_frame_ = 0;
     bool last_still_ = false;
+    // The newest frame ever sent, the one sent and not acknowledged, and
+    // the newest taken meanwhile, waiting for the ack.
+    bool sent_ = false;
+    std::uint64_t last_sent_ = 0;
+    std::optional<std::uint64_t> in_flight_;
+    Clock::time_point sent_at_{};
+    std::shared_ptr<const std::string> waiting_;
+    std::uint64_t waiting_frame_ = 0;
     Clock::time_point last_move_{};
 };
 
@@ -217,24 +317,37 @@ public:
 
     void start(std::shared_ptr<StreamSink> sink) override {
         std::weak_ptr<MjpegViewer> self = shared_from_this();
-        std::lock_guard lock(mutex_);
-        sink_ = std::move(sink);
-        subscription_ = hub_.subscribe(
+        {
+            std::lock_guard lock(mutex_);
+            sink_ = std::move(sink);
+        }
+        // Subscribed without the lock: the first frame may come at once.
+        auto subscription = hub_.subscribe(
             session_, format_,
+            // Its connection takes frames as fast as it can; a frame that
+            // waits for it is replaced by a newer one.
             [self](const std::shared_ptr<const HubFrame>& frame) {
                 if (auto viewer = self.lock()) viewer->offer(*frame);
+                return true;
             },
             [self](const std::string& reason) {
                 if (auto viewer = self.lock()) viewer->end(reason);
             });
+        std::lock_guard lock(mutex_);
+        if (sink_) subscription_ = std::move(subscription);
     }
 
     void receive(const std::string&) override {}
 
     void stop() override {
-        std::lock_guard lock(mutex_);
-        sink_.reset();
-        subscription_.reset();
+        std::shared_ptr<StreamSink> sink;
+        std::shared_ptr<FrameHub::Subscription> subscription;
+        {
+            // Let go of outside the lock: the hub takes its own.
+            std::lock_guard lock(mutex_);
+            sink = std::move(sink_);
+            subscription = std::move(subscription_);
+        }
     }
 
 private:
@@ -267,7 +380,7 @@ private:
     const std::string boundary_;
     std::mutex mutex_;
     std::shared_ptr<StreamSink> sink_;
-    std::shared_ptr<void> subscription_;
+    std::shared_ptr<FrameHub::Subscription> subscription_;
 };
 
 }  // namespace

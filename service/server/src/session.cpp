@@ -195,10 +195,38 @@ std::uint64_t Session::set_camera(const core::Camera& camera) {
     return next_frame_;
 }
 
+void Session::watched(const v1::FrameRequest& request) {
+    const std::string format =
+        request.format() + ":" + std::to_string(request.quality()) + (request.half() ? "/2" : "");
+    if (request.viewers() == 0) {
+        watched_.erase(format);
+        return;
+    }
+    // Viewers new to the format take the latest frame: it is answered at once.
+    const auto latest = published_.find(request.destination());
+    auto& taken = watched_[format];
+    if (request.has_after()) {
+        taken = request.after();
+    } else if (latest != published_.end()) {
+        taken = latest->second.frame;
+    } else {
+        taken.reset();
+    }
+}
+
 bool Session::wants_frame() const {
     if (state_ != v1::SESSION_STATE_RUNNING) return false;
     if (under_way_.size() > setup_.latency) return false;
-    return setup_.request.continuous() || requested_ > 0;
+    if (requested_ > 0) return true;
+    if (!setup_.request.continuous()) return false;
+    // The viewers' pace: two frames past the newest one the fastest took,
+    // the frame it draws now and the next, ready when it asks again.
+    std::optional<std::uint64_t> taken;
+    for (const auto& [format, frame] : watched_) {
+        if (!frame) return true;
+        taken = std::max(taken.value_or(0), *frame);
+    }
+    return !taken || next_frame_ <= *taken + 2;
 }
 
 std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {

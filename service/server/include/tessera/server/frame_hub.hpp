@@ -2,6 +2,12 @@
 // loop per session and file format, however many viewers watch, and each
 // new frame handed to every viewer of that feed. The control loop encodes a
 // frame once per format; the hub fetches it once; viewers share the bytes.
+//
+// Pacing: a viewer handed a frame may be busy with it (a WebSocket viewer
+// until its client acknowledges it). A feed asks for a newer frame only
+// while one of its viewers is ready for one, and its requests tell the
+// control loop how many watch and which frame they took, from which it
+// paces a continuous session to its fastest viewer (Session::watched).
 #pragma once
 
 #include <chrono>
@@ -36,8 +42,19 @@ struct HubFrame {
 
 class FrameHub {
 public:
-    using OnFrame = std::function<void(const std::shared_ptr<const HubFrame>&)>;
+    // Returns whether the subscriber is ready for a newer frame at once
+    // (it did not take this one, or took it whole); false: it is busy
+    // until it calls Subscription::ready.
+    using OnFrame = std::function<bool(const std::shared_ptr<const HubFrame>&)>;
     using OnEnd = std::function<void(const std::string& reason)>;
+
+    // A subscriber's hold on a feed; letting go of it unsubscribes.
+    class Subscription {
+    public:
+        virtual ~Subscription() = default;
+        // Done with the frames handed over: the feed may fetch a newer one.
+        virtual void ready() = 0;
+    };
 
     explicit FrameHub(const ControlChannel& control);
     // Ends every feed and waits for their threads.
@@ -46,12 +63,14 @@ public:
     FrameHub& operator=(const FrameHub&) = delete;
 
     // Subscribes to the frames of `session` in `format` for as long as the
-    // handle lives: `on_frame` gets the latest frame at once when the feed
-    // has one, then each newer one; `on_end` once, when the session ended
-    // or the server stops. Both are called on the feed's thread (or, the
-    // first frame, on the caller's) and must not block.
-    std::shared_ptr<void> subscribe(const std::string& session, const FrameFormat& format,
-                                    OnFrame on_frame, OnEnd on_end);
+    // subscription lives: `on_frame` gets the latest frame at once when the
+    // feed has one, then each newer one the feed fetches; `on_end` once,
+    // when the session ended or the server stops. Both are called on the
+    // feed's thread (or, the first frame, on the caller's) and must not
+    // block. A new subscriber is ready. Nothing when the hub stops (after
+    // `on_end`).
+    std::shared_ptr<Subscription> subscribe(const std::string& session, const FrameFormat& format,
+                                            OnFrame on_frame, OnEnd on_end);
 
     // Calls `tick` about every `period` on the hub's timer thread for as
     // long as the handle lives: the viewers' rest timers.

@@ -88,6 +88,13 @@ public:
     // renders one frame with it. Returns the first frame that shows it.
     std::uint64_t set_camera(const core::Camera& camera);
     const core::Camera& camera() const { return setup_.camera; }
+    // A stream's viewers asked for a frame (request.viewers set): those of
+    // one format took frame `after` and wait for a newer one, or the last
+    // of them left. A continuous session that viewers watch renders no
+    // frame more than two past the newest frame they took, so that it
+    // renders no faster than its fastest viewer takes frames; unwatched, as
+    // fast as its latency window allows.
+    void watched(const v1::FrameRequest& request);
     // Whether the next frame may be sent now.
     bool wants_frame() const;
     // Plans the next frame; per agent id, its tasks.
@@ -135,6 +142,9 @@ private:
     std::uint64_t frames_done_ = 0;
     std::uint64_t requested_ = 0;
     std::map<std::uint64_t, FrameUnderWay> under_way_;
+    // Per stream format watched, the newest frame its viewers took (none
+    // yet: they hold back nothing).
+    std::map<std::string, std::optional<std::uint64_t>> watched_;
     std::map<std::string, core::EqualizerSplit> splits_;
     core::LoadHistory load_history_;
     std::map<int, Published> published_;

@@ -1,0 +1,296 @@
+// tessera-bench-stream: one continuous session on a real server (synthetic
+// local agents, loopback), its render rate with one WebSocket viewer and
+// then with many, each acknowledging every frame, while an API client
+// calls the server a few times a second and the server's memory is
+// sampled every second. The bound: many viewers cost the render
+// rate no more than 5 % against one, in the same run.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "api_calls.hpp"
+#include "http_server_process.hpp"
+#include "tessera/server/http_client.hpp"
+#include "viewer_crowd.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+using std::chrono::milliseconds;
+using Clock = std::chrono::steady_clock;
+
+// The bound on the render rate with many viewers against one.
+constexpr double rate_bound = 0.95;
+const std::string token = "bench-stream-admin";
+
+struct Options {
+    fs::path server_bin;
+    std::string config = "2D-2";
+    std::string scene = "sphere";
+    int width = 640, height = 480;
+    int workers = 2;
+    int viewers = 50;
+    double seconds = 30;
+    double warmup = 2;
+    int api_period_ms = 250;
+    bool json = false;
+    bool quick = false;
+    std::string log_level = "warn";
+};
+
+fs::path self_folder() {
+    std::error_code error;
+    const auto self = fs::read_symlink("/proc/self/exe", error);
+    if (error) throw std::runtime_error("cannot read /proc/self/exe: " + error.message());
+    return self.parent_path();
+}
+
+// The server's RSS sampled every second on a thread of its own.
+class RssSampler {
+public:
+    explicit RssSampler(const tessera::bench::HttpServerProcess& server)
+        : server_(server), thread_([this] { run(); }) {}
+    ~RssSampler() {
+        stopping_ = true;
+        thread_.join();
+    }
+    std::size_t peak() const { return peak_; }
+
+private:
+    void run() {
+        while (!stopping_) {
+            peak_ = std::max(peak_.load(), server_.rss_bytes());
+            for (int i = 0; i < 50 && !stopping_; ++i) {
+                std::this_thread::sleep_for(milliseconds(20));
+            }
+        }
+    }
+    const tessera::bench::HttpServerProcess& server_;
+    std::atomic<bool> stopping_{false};
+    std::atomic<std::size_t> peak_{0};
+    std::thread thread_;
+};
+
+struct Phase {
+    int viewers = 0;
+    double seconds = 0;
+    double render_fps = 0;
+    std::vector<std::uint64_t> viewer_frames;  // in the window
+    std::vector<double> api_ms;
+    std::vector<std::string> failures;  // of viewers and API calls
+};
+
+std::uint64_t frames_done(tessera::server::HttpClient& client, const std::string& id) {
+    const auto got = client.send("GET", "/v1/sessions/" + id);
+    if (got.status != 200) {
+        throw std::runtime_error(
+            fmt::format("GET /v1/sessions/{}: {} {}", id, got.status, got.body.substr(0, 200)));
+    }
+    const auto info = nlohmann::json::parse(got.body);
+    const std::string state = info.value("state", "");
+    if (state == "failed" || state == "closed") {
+        throw std::runtime_error("session " + id + " " + state + ": " + info.value("error", ""));
+    }
+    // A uint64 in protobuf's JSON: a string, left out while 0.
+    return std::stoull(info.value("frames_done", "0"));
+}
+
+Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
+              tessera::server::HttpClient& client, tessera::bench::ApiCalls& calls,
+              const std::string& id, int viewers) {
+    Phase phase;
+    phase.viewers = viewers;
+    tessera::bench::ViewerCrowd crowd(server.port(),
+                                      "/v1/sessions/" + id + "/ws?access_token=" + token, viewers);
+    crowd.wait_for_frames(milliseconds(30000));
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
+    server.check_alive();
+    (void)calls.take();
+    const auto from_frames = crowd.frames();
+    const auto from_done = frames_done(client, id);
+    const auto start = Clock::now();
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.seconds));
+    const auto to_done = frames_done(client, id);
+    const auto end = Clock::now();
+    const auto to_frames = crowd.frames();
+    auto taken = calls.take();
+    server.check_alive();
+    phase.seconds = std::chrono::duration<double>(end - start).count();
+    phase.render_fps = double(to_done - from_done) / phase.seconds;
+    for (std::size_t i = 0; i < to_frames.size(); ++i) {
+        phase.viewer_frames.push_back(to_frames[i] - from_frames[i]);
+    }
+    phase.api_ms = std::move(taken.milliseconds);
+    phase.failures = crowd.errors();
+    phase.failures.insert(phase.failures.end(), taken.failures.begin(), taken.failures.end());
+    return phase;
+}
+
+double mib(std::size_t bytes) { return double(bytes) / (1024.0 * 1024.0); }
+
+int run(const Options& o) {
+    const fs::path logs =
+        fs::temp_directory_path() / ("tessera-bench-stream-" + std::to_string(getpid()));
+    fs::remove_all(logs);
+    fs::create_directories(logs);
+    tessera::bench::HttpServerSpec spec;
+    spec.executable = o.server_bin;
+    spec.workers = o.workers;
+    spec.admin_token = token;
+    spec.log_folder = logs;
+    spec.log_level = o.log_level;
+    tessera::bench::HttpServerProcess server(spec, milliseconds(120000));
+
+    tessera::server::HttpClient client("127.0.0.1", server.port());
+    client.set_bearer(token);
+    const auto created = client.send("POST", "/v1/sessions",
+                                     Json{{"config", o.config},
+                                          {"scene", o.scene},
+                                          {"width", o.width},
+                                          {"height", o.height},
+                                          {"continuous", true}}
+                                         .dump());
+    if (created.status != 201) {
+        throw std::runtime_error(
+            fmt::format("POST /v1/sessions: {} {}", created.status, created.body.substr(0, 400)));
+    }
+    const std::string id = nlohmann::json::parse(created.body).at("id");
+    const auto deadline = Clock::now() + milliseconds(120000);
+    while (frames_done(client, id) < 5) {
+        server.check_alive();
+        if (Clock::now() >= deadline) throw std::runtime_error("session " + id + ": no frames");
+        std::this_thread::sleep_for(milliseconds(100));
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
+    const std::size_t rss_start = server.rss_bytes();
+    RssSampler rss(server);
+    tessera::bench::ApiCalls calls(server.port(), token, id, milliseconds(o.api_period_ms));
+    const Phase one = measure(o, server, client, calls, id, 1);
+    const Phase many = measure(o, server, client, calls, id, o.viewers);
+    // Once the viewers left: what they held should be given back.
+    std::this_thread::sleep_for(milliseconds(1000));
+    const std::size_t rss_end = server.rss_bytes();
+    const std::size_t rss_peak = std::max({rss.peak(), rss_start, rss_end});
+    (void)client.send("DELETE", "/v1/sessions/" + id);
+
+    const double ratio = one.render_fps > 0 ? many.render_fps / one.render_fps : 0;
+    auto frames = many.viewer_frames;
+    std::sort(frames.begin(), frames.end());
+    const auto min_frames = frames.empty() ? 0 : frames.front();
+    const auto median_frames = frames.empty() ? 0 : frames[frames.size() / 2];
+    const auto max_frames = frames.empty() ? 0 : frames.back();
+    using tessera::bench::percentile;
+    fmt::print("session {} {} {}x{}, {} synthetic workers, {:.1f} s per phase\n", o.config, o.scene,
+               o.width, o.height, o.workers, o.seconds);
+    fmt::print("render rate, 1 viewer:   {:8.2f} frames/s\n", one.render_fps);
+    fmt::print("render rate, {} viewers: {:8.2f} frames/s\n", o.viewers, many.render_fps);
+    fmt::print("ratio {} viewers / 1:    {:8.3f} (bound >= {:.2f}: {})\n", o.viewers, ratio,
+               rate_bound, ratio >= rate_bound ? "within" : "BELOW");
+    fmt::print("frames per viewer ({} viewers, {:.1f} s): min {} median {} max {}\n", o.viewers,
+               many.seconds, min_frames, median_frames, max_frames);
+    for (const Phase* phase : {&one, &many}) {
+        fmt::print(
+            "API latency with {} viewer(s), {} calls: p50 {:.2f} ms p99 {:.2f} ms max {:.2f} ms\n",
+            phase->viewers, phase->api_ms.size(), percentile(phase->api_ms, 0.5),
+            percentile(phase->api_ms, 0.99), percentile(phase->api_ms, 1.0));
+    }
+    fmt::print("server RSS: start {:.1f} MiB, peak {:.1f} MiB, end {:.1f} MiB\n", mib(rss_start),
+               mib(rss_peak), mib(rss_end));
+    std::vector<std::string> failures = one.failures;
+    failures.insert(failures.end(), many.failures.begin(), many.failures.end());
+    for (const auto& failure : failures) fmt::print("failed: {}\n", failure);
+    if (o.json) {
+        for (const Phase* phase : {&one, &many}) {
+            auto sorted = phase->viewer_frames;
+            std::sort(sorted.begin(), sorted.end());
+            std::cout << Json{{"bench", "stream"},
+                              {"config", o.config},
+                              {"scene", o.scene},
+                              {"width", o.width},
+                              {"height", o.height},
+                              {"viewers", phase->viewers},
+                              {"seconds", phase->seconds},
+                              {"render_fps", phase->render_fps},
+                              {"viewer_frames_min", sorted.front()},
+                              {"viewer_frames_median", sorted[sorted.size() / 2]},
+                              {"viewer_frames_max", sorted.back()},
+                              {"api_calls", phase->api_ms.size()},
+                              {"api_p50_ms", percentile(phase->api_ms, 0.5)},
+                              {"api_p99_ms", percentile(phase->api_ms, 0.99)},
+                              {"api_max_ms", percentile(phase->api_ms, 1.0)}}
+                             .dump()
+                      << "\n";
+        }
+        std::cout << Json{{"bench", "stream"},
+                          {"ratio", ratio},
+                          {"bound", rate_bound},
+                          {"rss_start_mib", mib(rss_start)},
+                          {"rss_peak_mib", mib(rss_peak)},
+                          {"rss_end_mib", mib(rss_end)},
+                          {"failures", failures.size()}}
+                         .dump()
+                  << "\n";
+    }
+    // A viewer without frames in the window or a failed call is a broken
+    // stream or API, not a slow one.
+    const bool starved = std::any_of(many.viewer_frames.begin(), many.viewer_frames.end(),
+                                     [](std::uint64_t n) { return n == 0; }) ||
+                         one.viewer_frames.front() == 0;
+    return failures.empty() && !starved ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    CLI::App app{"tessera-bench-stream: a session's render rate with one and with many viewers"};
+    app.add_option("--server-bin", o.server_bin, "tessera-server (default: beside this program)");
+    app.add_option("--config", o.config, "the session's sample config")->capture_default_str();
+    app.add_option("--scene", o.scene, "the session's sample scene")->capture_default_str();
+    app.add_option("--width", o.width, "window width")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--height", o.height, "window height")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--workers", o.workers, "local synthetic agents")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--viewers", o.viewers, "viewers of the second phase")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--seconds", o.seconds, "each phase's measurement window")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--warmup", o.warmup, "seconds before each window")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--api-period-ms", o.api_period_ms, "one API call every this often")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_flag("--json", o.json, "JSON lines after the table");
+    app.add_flag("--quick", o.quick, "a few seconds and 5 viewers: proves it runs");
+    app.add_option("--log-level", o.log_level, "the server's log level")->capture_default_str();
+    CLI11_PARSE(app, argc, argv);
+    if (o.quick) {
+        o.seconds = 3;
+        o.warmup = 1;
+        o.viewers = 5;
+    }
+    try {
+        if (o.server_bin.empty()) o.server_bin = self_folder() / "tessera-server";
+        return run(o);
+    } catch (const std::exception& e) {
+        std::cerr << "tessera-bench-stream: " << e.what() << "\n";
+        return 1;
+    }
+}
