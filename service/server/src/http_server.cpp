@@ -68,6 +68,10 @@ public:
         : ws_(std::move(stream)), source_(std::move(source)), pool_(pool) {}
 
     void start(http::request<http::string_body> request) {
+        // A frame goes out as soon as it is written, and a client's ack is
+        // answered by the next at once: no wait for the segments before it.
+        beast::error_code ignored;
+        beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true), ignored);
         ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
         ws_.read_message_max(websocket_message_limit);
         ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {

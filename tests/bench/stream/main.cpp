@@ -1,9 +1,10 @@
 // tessera-bench-stream: one continuous session on a real server (synthetic
-// local agents, loopback), its render rate with one WebSocket viewer and
-// then with many, each acknowledging every frame, while an API client
-// calls the server a few times a second and the server's memory is
-// sampled every second. The bound: many viewers cost the render
-// rate no more than 5 % against one, in the same run.
+// local agents, loopback), its render rate unwatched (as fast as its
+// workers go), with one WebSocket viewer and then with many, each
+// acknowledging every frame, while an API client calls the server a few
+// times a second and the server's memory is sampled every second. The
+// issue's bound: many viewers cost the render rate no more than 5 %
+// against one, in the same run.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -38,6 +39,7 @@ struct Options {
     std::string scene = "sphere";
     int width = 640, height = 480;
     int workers = 2;
+    std::string backend = "synthetic";
     int viewers = 50;
     double seconds = 30;
     double warmup = 2;
@@ -85,6 +87,7 @@ struct Phase {
     double seconds = 0;
     double render_fps = 0;
     std::vector<std::uint64_t> viewer_frames;  // in the window
+    double megabytes_per_second = 0;           // to all viewers together
     std::vector<double> api_ms;
     std::vector<std::string> failures;  // of viewers and API calls
 };
@@ -111,21 +114,24 @@ Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
     phase.viewers = viewers;
     tessera::bench::ViewerCrowd crowd(server.port(),
                                       "/v1/sessions/" + id + "/ws?access_token=" + token, viewers);
-    crowd.wait_for_frames(milliseconds(30000));
+    if (viewers > 0) crowd.wait_for_frames(milliseconds(30000));
     std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
     server.check_alive();
     (void)calls.take();
     const auto from_frames = crowd.frames();
+    const auto from_bytes = crowd.bytes();
     const auto from_done = frames_done(client, id);
     const auto start = Clock::now();
     std::this_thread::sleep_for(std::chrono::duration<double>(o.seconds));
     const auto to_done = frames_done(client, id);
     const auto end = Clock::now();
     const auto to_frames = crowd.frames();
+    const auto to_bytes = crowd.bytes();
     auto taken = calls.take();
     server.check_alive();
     phase.seconds = std::chrono::duration<double>(end - start).count();
     phase.render_fps = double(to_done - from_done) / phase.seconds;
+    phase.megabytes_per_second = double(to_bytes - from_bytes) / 1e6 / phase.seconds;
     for (std::size_t i = 0; i < to_frames.size(); ++i) {
         phase.viewer_frames.push_back(to_frames[i] - from_frames[i]);
     }
@@ -145,6 +151,7 @@ int run(const Options& o) {
     tessera::bench::HttpServerSpec spec;
     spec.executable = o.server_bin;
     spec.workers = o.workers;
+    spec.backend = o.backend;
     spec.admin_token = token;
     spec.log_folder = logs;
     spec.log_level = o.log_level;
@@ -174,6 +181,7 @@ int run(const Options& o) {
     const std::size_t rss_start = server.rss_bytes();
     RssSampler rss(server);
     tessera::bench::ApiCalls calls(server.port(), token, id, milliseconds(o.api_period_ms));
+    const Phase none = measure(o, server, client, calls, id, 0);
     const Phase one = measure(o, server, client, calls, id, 1);
     const Phase many = measure(o, server, client, calls, id, o.viewers);
     // Once the viewers left: what they held should be given back.
@@ -189,46 +197,52 @@ int run(const Options& o) {
     const auto median_frames = frames.empty() ? 0 : frames[frames.size() / 2];
     const auto max_frames = frames.empty() ? 0 : frames.back();
     using tessera::bench::percentile;
-    fmt::print("session {} {} {}x{}, {} synthetic workers, {:.1f} s per phase\n", o.config, o.scene,
-               o.width, o.height, o.workers, o.seconds);
+    fmt::print("session {} {} {}x{}, {} {} workers, {:.1f} s per phase\n", o.config, o.scene,
+               o.width, o.height, o.workers, o.backend, o.seconds);
+    fmt::print("render rate, no viewer:  {:8.2f} frames/s\n", none.render_fps);
     fmt::print("render rate, 1 viewer:   {:8.2f} frames/s\n", one.render_fps);
     fmt::print("render rate, {} viewers: {:8.2f} frames/s\n", o.viewers, many.render_fps);
+    fmt::print("sent to the viewers: 1 viewer {:.1f} MB/s, {} viewers {:.1f} MB/s\n",
+               one.megabytes_per_second, o.viewers, many.megabytes_per_second);
     fmt::print("ratio {} viewers / 1:    {:8.3f} (bound >= {:.2f}: {})\n", o.viewers, ratio,
                rate_bound, ratio >= rate_bound ? "within" : "BELOW");
     fmt::print("frames per viewer ({} viewers, {:.1f} s): min {} median {} max {}\n", o.viewers,
                many.seconds, min_frames, median_frames, max_frames);
-    for (const Phase* phase : {&one, &many}) {
+    for (const Phase* phase : {&none, &one, &many}) {
         fmt::print(
-            "API latency with {} viewer(s), {} calls: p50 {:.2f} ms p99 {:.2f} ms max {:.2f} ms\n",
+            "API latency, {} viewer(s), {} calls: p50 {:.2f} ms p99 {:.2f} ms max {:.2f} ms\n",
             phase->viewers, phase->api_ms.size(), percentile(phase->api_ms, 0.5),
             percentile(phase->api_ms, 0.99), percentile(phase->api_ms, 1.0));
     }
     fmt::print("server RSS: start {:.1f} MiB, peak {:.1f} MiB, end {:.1f} MiB\n", mib(rss_start),
                mib(rss_peak), mib(rss_end));
-    std::vector<std::string> failures = one.failures;
+    std::vector<std::string> failures = none.failures;
+    failures.insert(failures.end(), one.failures.begin(), one.failures.end());
     failures.insert(failures.end(), many.failures.begin(), many.failures.end());
     for (const auto& failure : failures) fmt::print("failed: {}\n", failure);
     if (o.json) {
-        for (const Phase* phase : {&one, &many}) {
+        for (const Phase* phase : {&none, &one, &many}) {
             auto sorted = phase->viewer_frames;
             std::sort(sorted.begin(), sorted.end());
-            std::cout << Json{{"bench", "stream"},
-                              {"config", o.config},
-                              {"scene", o.scene},
-                              {"width", o.width},
-                              {"height", o.height},
-                              {"viewers", phase->viewers},
-                              {"seconds", phase->seconds},
-                              {"render_fps", phase->render_fps},
-                              {"viewer_frames_min", sorted.front()},
-                              {"viewer_frames_median", sorted[sorted.size() / 2]},
-                              {"viewer_frames_max", sorted.back()},
-                              {"api_calls", phase->api_ms.size()},
-                              {"api_p50_ms", percentile(phase->api_ms, 0.5)},
-                              {"api_p99_ms", percentile(phase->api_ms, 0.99)},
-                              {"api_max_ms", percentile(phase->api_ms, 1.0)}}
-                             .dump()
-                      << "\n";
+            Json line{{"bench", "stream"},
+                      {"config", o.config},
+                      {"scene", o.scene},
+                      {"width", o.width},
+                      {"height", o.height},
+                      {"viewers", phase->viewers},
+                      {"seconds", phase->seconds},
+                      {"render_fps", phase->render_fps},
+                      {"viewers_mb_per_s", phase->megabytes_per_second},
+                      {"api_calls", phase->api_ms.size()},
+                      {"api_p50_ms", percentile(phase->api_ms, 0.5)},
+                      {"api_p99_ms", percentile(phase->api_ms, 0.99)},
+                      {"api_max_ms", percentile(phase->api_ms, 1.0)}};
+            if (!sorted.empty()) {
+                line["viewer_frames_min"] = sorted.front();
+                line["viewer_frames_median"] = sorted[sorted.size() / 2];
+                line["viewer_frames_max"] = sorted.back();
+            }
+            std::cout << line.dump() << "\n";
         }
         std::cout << Json{{"bench", "stream"},
                           {"ratio", ratio},
@@ -262,8 +276,10 @@ int main(int argc, char** argv) {
     app.add_option("--height", o.height, "window height")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    app.add_option("--workers", o.workers, "local synthetic agents")
+    app.add_option("--workers", o.workers, "local agents, one pipe each")
         ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--backend", o.backend, "the agents' render backend: synthetic, egl, osmesa")
         ->capture_default_str();
     app.add_option("--viewers", o.viewers, "viewers of the second phase")
         ->check(CLI::PositiveNumber)

@@ -45,6 +45,8 @@ void ViewerCrowd::watch(Viewer& viewer) {
         websocket::stream<beast::tcp_stream> ws(io);
         auto& layer = beast::get_lowest_layer(ws);
         layer.socket().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
+        // An ack goes out at once, as a browser sends its messages.
+        layer.socket().set_option(tcp::no_delay(true));
         // Blocking reads know no Beast deadline: the socket's own.
         const timeval limit{read_timeout_s, 0};
         ::setsockopt(layer.socket().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit, sizeof limit);
@@ -66,6 +68,7 @@ void ViewerCrowd::watch(Viewer& viewer) {
             const auto header = nlohmann::json::parse(bytes + 4, bytes + 4 + n);
             ws.text(true);
             ws.write(asio::buffer(nlohmann::json{{"ack", header.at("frame")}}.dump()));
+            viewer.bytes += size;
             ++viewer.frames;
         }
         beast::error_code ignored;
@@ -80,6 +83,12 @@ std::vector<std::uint64_t> ViewerCrowd::frames() const {
     std::vector<std::uint64_t> out;
     for (const auto& viewer : viewers_) out.push_back(viewer->frames);
     return out;
+}
+
+std::uint64_t ViewerCrowd::bytes() const {
+    std::uint64_t total = 0;
+    for (const auto& viewer : viewers_) total += viewer->bytes;
+    return total;
 }
 
 std::vector<std::string> ViewerCrowd::errors() const {

@@ -26,6 +26,8 @@ public:
 
     // Frames each viewer got so far.
     std::vector<std::uint64_t> frames() const;
+    // Bytes of frame messages all viewers got so far.
+    std::uint64_t bytes() const;
     // "viewer N: why" for each viewer that failed.
     std::vector<std::string> errors() const;
     // Waits until every viewer got a frame; throws std::runtime_error
@@ -35,6 +37,7 @@ public:
 private:
     struct Viewer {
         std::atomic<std::uint64_t> frames{0};
+        std::atomic<std::uint64_t> bytes{0};
         std::atomic<bool> failed{false};
         std::string error;  // set before failed
         std::thread thread;
