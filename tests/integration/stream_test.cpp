@@ -345,6 +345,53 @@ TEST_F(Streams, AContinuousSessionRendersNoFasterThanItsViewerAcksAndBackToBackU
     EXPECT_GT(after, 2 * paced) << after << " frames/s after the viewer left";
 }
 
+TEST_F(Streams, ViewersOutOfStepPaceTheSessionToTheFastestOfThemNotToTheirSum) {
+    const std::string id =
+        open(R"({"config":"2D-2","scene":"sphere","width":320,"height":240,"continuous":true})");
+    ASSERT_TRUE(wait_until([&] { return frames_done(id) >= 5; }, startup));
+    // Ten viewers that each draw a frame for 200 ms, started 20 ms apart
+    // so that their acks come at ten different moments of each 200 ms.
+    constexpr int viewers = 10;
+    constexpr milliseconds drawing{200};
+    std::atomic<bool> stop{false};
+    std::vector<int> frames(viewers, 0);
+    std::vector<std::string> errors(viewers);
+    std::vector<std::thread> threads;
+    for (int i = 0; i < viewers; ++i) {
+        threads.emplace_back([&, i] {
+            try {
+                Viewer viewer(port_, "/v1/sessions/" + id + "/ws?access_token=" + token);
+                while (!stop) {
+                    const Frame frame = viewer.next(false);
+                    if (frame.text) continue;
+                    std::this_thread::sleep_for(drawing);
+                    viewer.ack(frame);
+                    ++frames[i];
+                }
+            } catch (const std::exception& e) {
+                errors[i] = e.what();
+            }
+        });
+        std::this_thread::sleep_for(drawing / viewers);
+    }
+    // Until the frames rendered before they came are drawn.
+    std::this_thread::sleep_for(3 * drawing);
+    const auto from = frames_done(id);
+    constexpr milliseconds window{3000};
+    std::this_thread::sleep_for(window);
+    const auto rendered = frames_done(id) - from;
+    stop = true;
+    // Each read of a viewer is bounded (30 s); frames keep coming.
+    for (auto& thread : threads) thread.join();
+    for (int i = 0; i < viewers; ++i)
+        EXPECT_GT(frames[i], 0) << "viewer " << i << ": " << errors[i];
+    RecordProperty("frames_rendered", int(rendered));
+    // At the pace of one viewer: 15 frames in the window. Twice that is a
+    // margin for the ends of the window and a loaded machine's jitter; a
+    // frame for each viewer's ack would be ten times as many.
+    EXPECT_LE(rendered, 2 * std::uint64_t(window / drawing)) << rendered << " frames rendered";
+}
+
 TEST_F(Streams, TwentyViewersOfOneSessionAllGetFramesInBoundedMemory) {
     const std::string id =
         open(R"({"config":"2D-2","scene":"sphere","width":640,"height":480,"continuous":true})");

@@ -22,6 +22,7 @@ namespace {
 // watches any more ends soon.
 constexpr std::uint32_t poll_ms = 2000;
 constexpr std::chrono::milliseconds call_margin{5000};
+using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
@@ -51,6 +52,9 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         OnFrame on_frame;
         OnEnd on_end;
         bool ready = true;
+        // How long it takes with a frame (zero until it said): the pace it
+        // can take frames at.
+        Clock::duration pace{};
     };
 
     struct Feed {
@@ -60,6 +64,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         std::shared_ptr<const HubFrame> latest;
         // A subscriber came, left or became ready.
         std::condition_variable changed;
+        Clock::time_point fetched{};  // when the last fetch began
         std::thread thread;
     };
 
@@ -80,8 +85,8 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                 feed_->changed.notify_all();
             }
         }
-        void ready() override {
-            if (auto self = hub_.lock()) self->ready(*feed_, id_);
+        void ready(Clock::duration took) override {
+            if (auto self = hub_.lock()) self->ready(*feed_, id_, took);
         }
 
     private:
@@ -149,11 +154,21 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         }
     }
 
-    void ready(Feed& feed, std::uint64_t id) {
+    // `took`: how long the subscriber took with the frame it is done with
+    // (zero: it took none, and says nothing of its pace).
+    void ready(Feed& feed, std::uint64_t id, Clock::duration took) {
         std::lock_guard lock(mutex);
         const auto found = feed.subscribers.find(id);
         if (found == feed.subscribers.end()) return;
-        found->second->ready = true;
+        Subscriber& subscriber = *found->second;
+        subscriber.ready = true;
+        // Faster at once, slower gradually: one slow frame (a page busy
+        // for a moment) does not slow the feed down.
+        if (took > Clock::duration{}) {
+            subscriber.pace = subscriber.pace == Clock::duration{} || took < subscriber.pace
+                                  ? took
+                                  : (3 * subscriber.pace + took) / 4;
+        }
         feed.changed.notify_all();
     }
 
@@ -163,11 +178,29 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
     // waiting for a frame its feed never fetches.
     void hand(Feed& feed, std::uint64_t id, Subscriber& subscriber,
               const std::shared_ptr<const HubFrame>& frame) {
-        if (subscriber.on_frame(frame)) ready(feed, id);
+        if (subscriber.on_frame(frame)) ready(feed, id, {});
+    }
+
+    // When the feed may fetch a newer frame: once a subscriber is ready,
+    // and no sooner after the last fetch than the fastest subscriber takes
+    // frames. Without the second, viewers out of step with one another
+    // would each make it fetch (and the session render) a frame of its
+    // own, many times as many as any of them takes. Nothing: none is ready.
+    static std::optional<Clock::time_point> fetch_time(const Feed& feed) {
+        bool ready = false;
+        std::optional<Clock::duration> fastest;
+        for (const auto& [id, s] : feed.subscribers) {
+            ready = ready || s->ready;
+            if (s->pace != Clock::duration{})
+                fastest = std::min(fastest.value_or(s->pace), s->pace);
+        }
+        if (!ready) return std::nullopt;
+        return fastest ? feed.fetched + *fastest : feed.fetched;
     }
 
     // One feed's long poll, until nobody watches, the session ended or the
-    // server stops: a newer frame asked for whenever a viewer is ready.
+    // server stops: a newer frame asked for whenever a viewer is ready, at
+    // the pace of the fastest.
     void run(const std::shared_ptr<Feed>& feed) {
         std::optional<std::uint64_t> after;
         while (true) {
@@ -176,11 +209,16 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                 // Checked and retired at once: a viewer who comes after
                 // this finds no feed and starts a new one.
                 std::unique_lock lock(mutex);
-                feed->changed.wait(lock, [&] {
-                    return stopping || feed->subscribers.empty() ||
-                           std::any_of(feed->subscribers.begin(), feed->subscribers.end(),
-                                       [](const auto& s) { return s.second->ready; });
-                });
+                while (!stopping && !feed->subscribers.empty()) {
+                    const auto when = fetch_time(*feed);
+                    if (!when) {
+                        feed->changed.wait(lock);
+                    } else if (Clock::now() < *when) {
+                        feed->changed.wait_until(lock, *when);
+                    } else {
+                        break;
+                    }
+                }
                 if (stopping || feed->subscribers.empty()) {
                     retire(feed);
                     const bool left = !stopping;
@@ -189,6 +227,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                     return;
                 }
                 viewers = static_cast<std::uint32_t>(feed->subscribers.size());
+                feed->fetched = Clock::now();
             }
             v1::AgentMessage message;
             *message.mutable_frame_request() = request_of(*feed, after, poll_ms);

@@ -98,7 +98,7 @@ private:
         // is newer.
         if (!in_flight_ || number != *in_flight_) return;
         in_flight_.reset();
-        send_next(lock);
+        send_next(lock, Clock::now() - sent_at_);
     }
 
     // A client that has not acknowledged its frame for options_.ack is sent
@@ -107,22 +107,21 @@ private:
         std::unique_lock lock(mutex_);
         if (!in_flight_ || Clock::now() - sent_at_ < options_.ack) return;
         in_flight_.reset();
-        send_next(lock);
+        // Its pace is not known: it did not say.
+        send_next(lock, {});
     }
 
-    // Nothing in flight: sends the frame waiting, or tells the feed that
-    // this viewer is ready for a newer one. Unlocks.
-    void send_next(std::unique_lock<std::mutex>& lock) {
+    // Nothing in flight: sends the frame waiting, if one does, and tells
+    // the feed that this viewer has room for the next, and how long the
+    // client `took` with the last. Unlocks.
+    void send_next(std::unique_lock<std::mutex>& lock, Clock::duration took) {
         std::shared_ptr<const std::string> message = std::exchange(waiting_, nullptr);
         std::shared_ptr<StreamSink> sink = sink_;
         std::shared_ptr<FrameHub::Subscription> subscription = subscription_;
         if (message) sent(waiting_frame_);
         lock.unlock();
-        if (message) {
-            if (sink) sink->offer(std::move(message));
-        } else if (subscription) {
-            subscription->ready();
-        }
+        if (message && sink) sink->offer(std::move(message));
+        if (subscription) subscription->ready(took);
     }
 
     // Frame `frame` goes out now; under the lock.
@@ -222,14 +221,15 @@ private:
         subscription_ = subscription;
         // An ack that came before the subscription was kept found none to
         // tell: told now.
-        const bool idle = !in_flight_ && !waiting_;
+        const bool room = !waiting_;
         lock.unlock();
-        if (idle) subscription->ready();
+        if (room) subscription->ready({});
     }
 
-    // Returns whether this viewer is ready for a newer frame at once: it
-    // did not take this one. A frame taken goes out when none is in flight,
-    // or else waits for the ack, replacing the one waiting.
+    // Returns whether this viewer has room for a newer frame at once. A
+    // frame taken goes out when none is in flight (leaving room for the
+    // next, fetched while the client draws this one), or else waits for
+    // the ack, replacing the one waiting (no room until the ack).
     bool offer(const HubFrame& frame, std::uint64_t generation, bool still) {
         std::shared_ptr<StreamSink> sink;
         std::shared_ptr<const std::string> message;
@@ -255,7 +255,7 @@ private:
             sink = sink_;
         }
         if (sink) sink->offer(std::move(message));
-        return false;
+        return true;
     }
 
     void end(const std::string& reason) {

@@ -219,14 +219,15 @@ bool Session::wants_frame() const {
     if (under_way_.size() > setup_.latency) return false;
     if (requested_ > 0) return true;
     if (!setup_.request.continuous()) return false;
-    // The viewers' pace: two frames past the newest one the fastest took,
-    // the frame it draws now and the next, ready when it asks again.
+    // The viewers' pace: one frame past the newest one the fastest took
+    // (which it holds for its client while the client draws the one
+    // before), ready when it asks again.
     std::optional<std::uint64_t> taken;
     for (const auto& [format, frame] : watched_) {
         if (!frame) return true;
         taken = std::max(taken.value_or(0), *frame);
     }
-    return !taken || next_frame_ <= *taken + 2;
+    return !taken || next_frame_ <= *taken + 1;
 }
 
 std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {

@@ -41,6 +41,8 @@ struct Options {
     int workers = 2;
     std::string backend = "synthetic";
     int viewers = 50;
+    // How long a viewer draws a frame before it acknowledges it.
+    int draw_ms = 0;
     double seconds = 30;
     double warmup = 2;
     int api_period_ms = 250;
@@ -113,7 +115,8 @@ Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
     Phase phase;
     phase.viewers = viewers;
     tessera::bench::ViewerCrowd crowd(server.port(),
-                                      "/v1/sessions/" + id + "/ws?access_token=" + token, viewers);
+                                      "/v1/sessions/" + id + "/ws?access_token=" + token, viewers,
+                                      milliseconds(o.draw_ms));
     if (viewers > 0) crowd.wait_for_frames(milliseconds(30000));
     std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
     server.check_alive();
@@ -197,8 +200,8 @@ int run(const Options& o) {
     const auto median_frames = frames.empty() ? 0 : frames[frames.size() / 2];
     const auto max_frames = frames.empty() ? 0 : frames.back();
     using tessera::bench::percentile;
-    fmt::print("session {} {} {}x{}, {} {} workers, {:.1f} s per phase\n", o.config, o.scene,
-               o.width, o.height, o.workers, o.backend, o.seconds);
+    fmt::print("session {} {} {}x{}, {} {} workers, {:.1f} s per phase, viewers draw {} ms\n",
+               o.config, o.scene, o.width, o.height, o.workers, o.backend, o.seconds, o.draw_ms);
     fmt::print("render rate, no viewer:  {:8.2f} frames/s\n", none.render_fps);
     fmt::print("render rate, 1 viewer:   {:8.2f} frames/s\n", one.render_fps);
     fmt::print("render rate, {} viewers: {:8.2f} frames/s\n", o.viewers, many.render_fps);
@@ -230,6 +233,7 @@ int run(const Options& o) {
                       {"width", o.width},
                       {"height", o.height},
                       {"viewers", phase->viewers},
+                      {"draw_ms", o.draw_ms},
                       {"seconds", phase->seconds},
                       {"render_fps", phase->render_fps},
                       {"viewers_mb_per_s", phase->megabytes_per_second},
@@ -283,6 +287,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--viewers", o.viewers, "viewers of the second phase")
         ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--draw-ms", o.draw_ms,
+                   "milliseconds a viewer draws a frame before it acknowledges it (16: a "
+                   "60 Hz display); 0: at once")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--seconds", o.seconds, "each phase's measurement window")
         ->check(CLI::PositiveNumber)

@@ -25,8 +25,9 @@ constexpr int read_timeout_s = 10;
 
 }  // namespace
 
-ViewerCrowd::ViewerCrowd(unsigned short port, std::string target, int viewers)
-    : port_(port), target_(std::move(target)) {
+ViewerCrowd::ViewerCrowd(unsigned short port, std::string target, int viewers,
+                         std::chrono::milliseconds drawing)
+    : port_(port), target_(std::move(target)), drawing_(drawing) {
     for (int i = 0; i < viewers; ++i) {
         auto viewer = std::make_unique<Viewer>();
         viewer->thread = std::thread([this, v = viewer.get()] { watch(*v); });
@@ -66,6 +67,7 @@ void ViewerCrowd::watch(Viewer& viewer) {
                     fmt::format("a frame header of {} bytes in {} bytes", n, size));
             }
             const auto header = nlohmann::json::parse(bytes + 4, bytes + 4 + n);
+            if (drawing_.count() > 0) std::this_thread::sleep_for(drawing_);
             ws.text(true);
             ws.write(asio::buffer(nlohmann::json{{"ack", header.at("frame")}}.dump()));
             viewer.bytes += size;

@@ -1,5 +1,5 @@
 // WebSocket viewers of one session, each on a thread of its own: it reads
-// the frames, acknowledges each at once (a client that draws in no time,
+// the frames, acknowledges each once it "drew" it (after a set time; none:
 // the fastest a viewer can take frames) and counts them.
 #pragma once
 
@@ -17,7 +17,8 @@ class ViewerCrowd {
 public:
     // Connects `viewers` viewers to `target` (a /v1/sessions/{id}/ws path
     // with its access_token) on the loopback port.
-    ViewerCrowd(unsigned short port, std::string target, int viewers);
+    ViewerCrowd(unsigned short port, std::string target, int viewers,
+                std::chrono::milliseconds drawing);
     // Stops every viewer and waits for its thread: at the next frame, or
     // at the read timeout when none comes.
     ~ViewerCrowd();
@@ -47,6 +48,7 @@ private:
 
     const unsigned short port_;
     const std::string target_;
+    const std::chrono::milliseconds drawing_;
     std::atomic<bool> stopping_{false};
     std::vector<std::unique_ptr<Viewer>> viewers_;
 };

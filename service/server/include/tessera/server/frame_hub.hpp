@@ -3,11 +3,12 @@
 // new frame handed to every viewer of that feed. The control loop encodes a
 // frame once per format; the hub fetches it once; viewers share the bytes.
 //
-// Pacing: a viewer handed a frame may be busy with it (a WebSocket viewer
-// until its client acknowledges it). A feed asks for a newer frame only
-// while one of its viewers is ready for one, and its requests tell the
-// control loop how many watch and which frame they took, from which it
-// paces a continuous session to its fastest viewer (Session::watched).
+// Pacing: a viewer handed a frame may have no room for another (a
+// WebSocket viewer holds one waiting until its client acknowledges the one
+// before). A feed asks for a newer frame only while one of its viewers is
+// ready for one, and its requests tell the control loop how many watch and
+// which frame they took, from which it paces a continuous session to its
+// fastest viewer (Session::watched).
 #pragma once
 
 #include <chrono>
@@ -52,8 +53,10 @@ public:
     class Subscription {
     public:
         virtual ~Subscription() = default;
-        // Done with the frames handed over: the feed may fetch a newer one.
-        virtual void ready() = 0;
+        // Done with the frames handed over, after `took` with the last of
+        // them (zero: unknown): the feed may fetch a newer one, no sooner
+        // after the last fetch than its fastest subscriber takes.
+        virtual void ready(std::chrono::steady_clock::duration took) = 0;
     };
 
     explicit FrameHub(const ControlChannel& control);

@@ -19,8 +19,9 @@
 // that never acks gets a frame about every second, and a lost ack stalls
 // nobody. An ack of an older frame than the one in flight (late, after
 // that) is ignored; of a frame never sent, answered as an error. The
-// viewer is ready for a newer frame when nothing is in flight, which paces
-// a continuous session to its fastest viewer (frame_hub.hpp). An MJPEG
+// viewer is ready for a newer frame while none waits, so that the next is
+// fetched while the client draws and goes out with the ack; that paces a
+// continuous session to its fastest viewer (frame_hub.hpp). An MJPEG
 // viewer is paced by its connection: a frame waiting for it is replaced.
 #pragma once
 

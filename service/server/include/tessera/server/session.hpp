@@ -89,9 +89,9 @@ public:
     std::uint64_t set_camera(const core::Camera& camera);
     const core::Camera& camera() const { return setup_.camera; }
     // A stream's viewers asked for a frame (request.viewers set): those of
-    // one format took frame `after` and wait for a newer one, or the last
-    // of them left. A continuous session that viewers watch renders no
-    // frame more than two past the newest frame they took, so that it
+    // one format took frame `after` and have room for a newer one, or the
+    // last of them left. A continuous session that viewers watch renders no
+    // frame more than one past the newest frame they took, so that it
     // renders no faster than its fastest viewer takes frames; unwatched, as
     // fast as its latency window allows.
     void watched(const v1::FrameRequest& request);
