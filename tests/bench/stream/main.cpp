@@ -13,6 +13,7 @@
 #include <atomic>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -94,8 +95,16 @@ struct Phase {
     std::vector<std::string> failures;  // of viewers and API calls
 };
 
-std::uint64_t frames_done(tessera::server::HttpClient& client, const std::string& id) {
-    const auto got = client.send("GET", "/v1/sessions/" + id);
+// An API client of its own connection: one kept idle for longer than the
+// server's read timeout (30 s) is closed by the server.
+std::unique_ptr<tessera::server::HttpClient> connect(unsigned short port) {
+    auto client = std::make_unique<tessera::server::HttpClient>("127.0.0.1", port);
+    client->set_bearer(token);
+    return client;
+}
+
+std::uint64_t frames_done(unsigned short port, const std::string& id) {
+    const auto got = connect(port)->send("GET", "/v1/sessions/" + id);
     if (got.status != 200) {
         throw std::runtime_error(
             fmt::format("GET /v1/sessions/{}: {} {}", id, got.status, got.body.substr(0, 200)));
@@ -110,8 +119,7 @@ std::uint64_t frames_done(tessera::server::HttpClient& client, const std::string
 }
 
 Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
-              tessera::server::HttpClient& client, tessera::bench::ApiCalls& calls,
-              const std::string& id, int viewers) {
+              tessera::bench::ApiCalls& calls, const std::string& id, int viewers) {
     Phase phase;
     phase.viewers = viewers;
     tessera::bench::ViewerCrowd crowd(server.port(),
@@ -123,10 +131,10 @@ Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
     (void)calls.take();
     const auto from_frames = crowd.frames();
     const auto from_bytes = crowd.bytes();
-    const auto from_done = frames_done(client, id);
+    const auto from_done = frames_done(server.port(), id);
     const auto start = Clock::now();
     std::this_thread::sleep_for(std::chrono::duration<double>(o.seconds));
-    const auto to_done = frames_done(client, id);
+    const auto to_done = frames_done(server.port(), id);
     const auto end = Clock::now();
     const auto to_frames = crowd.frames();
     const auto to_bytes = crowd.bytes();
@@ -160,22 +168,21 @@ int run(const Options& o) {
     spec.log_level = o.log_level;
     tessera::bench::HttpServerProcess server(spec, milliseconds(120000));
 
-    tessera::server::HttpClient client("127.0.0.1", server.port());
-    client.set_bearer(token);
-    const auto created = client.send("POST", "/v1/sessions",
-                                     Json{{"config", o.config},
-                                          {"scene", o.scene},
-                                          {"width", o.width},
-                                          {"height", o.height},
-                                          {"continuous", true}}
-                                         .dump());
+    const auto created = connect(server.port())
+                             ->send("POST", "/v1/sessions",
+                                    Json{{"config", o.config},
+                                         {"scene", o.scene},
+                                         {"width", o.width},
+                                         {"height", o.height},
+                                         {"continuous", true}}
+                                        .dump());
     if (created.status != 201) {
         throw std::runtime_error(
             fmt::format("POST /v1/sessions: {} {}", created.status, created.body.substr(0, 400)));
     }
     const std::string id = nlohmann::json::parse(created.body).at("id");
     const auto deadline = Clock::now() + milliseconds(120000);
-    while (frames_done(client, id) < 5) {
+    while (frames_done(server.port(), id) < 5) {
         server.check_alive();
         if (Clock::now() >= deadline) throw std::runtime_error("session " + id + ": no frames");
         std::this_thread::sleep_for(milliseconds(100));
@@ -184,14 +191,14 @@ int run(const Options& o) {
     const std::size_t rss_start = server.rss_bytes();
     RssSampler rss(server);
     tessera::bench::ApiCalls calls(server.port(), token, id, milliseconds(o.api_period_ms));
-    const Phase none = measure(o, server, client, calls, id, 0);
-    const Phase one = measure(o, server, client, calls, id, 1);
-    const Phase many = measure(o, server, client, calls, id, o.viewers);
+    const Phase none = measure(o, server, calls, id, 0);
+    const Phase one = measure(o, server, calls, id, 1);
+    const Phase many = measure(o, server, calls, id, o.viewers);
     // Once the viewers left: what they held should be given back.
     std::this_thread::sleep_for(milliseconds(1000));
     const std::size_t rss_end = server.rss_bytes();
     const std::size_t rss_peak = std::max({rss.peak(), rss_start, rss_end});
-    (void)client.send("DELETE", "/v1/sessions/" + id);
+    (void)connect(server.port())->send("DELETE", "/v1/sessions/" + id);
 
     const double ratio = one.render_fps > 0 ? many.render_fps / one.render_fps : 0;
     auto frames = many.viewer_frames;
