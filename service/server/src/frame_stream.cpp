@@ -94,8 +94,8 @@ private:
                            "ack: frame " + std::to_string(number) + " was not sent; " + sent,
                            "ack");
         }
-        // An older one came after its ack was overdue: the one in flight now
-        // is newer.
+        // The ack of a frame older than the one in flight came late, after
+        // its frame's ack was overdue: nothing to do.
         if (!in_flight_ || number != *in_flight_) return;
         in_flight_.reset();
         send_next(lock, Clock::now() - sent_at_);
