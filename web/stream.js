@@ -133,11 +133,15 @@ export function openStream(api, id, {onFrame, onError, onTransport, quality}) {
             const sent = socket;
             deliver(() => {
                 const message = parseMessage(data);
-                const ack = () => {
+                // At the display refresh after the drawing: a frame is shown
+                // then, and a page cannot show more frames than its display
+                // refreshes (nor any while hidden, when the server's ack
+                // timeout sends one a second).
+                const ack = () => requestAnimationFrame(() => {
                     if (sent.readyState === WebSocket.OPEN) {
                         sent.send(JSON.stringify({ack: message.header.frame}));
                     }
-                };
+                });
                 return {...message, done: ack};
             });
         };

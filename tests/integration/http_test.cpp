@@ -245,10 +245,23 @@ TEST_F(HttpApi, EveryErrorCodeWithItsBody) {
                   node["name"].get<std::string>() + "' on '" + node["host"].get<std::string>() +
                   R"(' with 0 free"})");
     // The refusal took nothing: the first session goes on.
-    EXPECT_EQ(send("GET", "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>() +
-                              "/frame.png")
-                  .status,
-              200);
+    const std::string path = "/v1/sessions/" + json::parse(created.body)["id"].get<std::string>();
+    EXPECT_EQ(send("GET", path + "/frame.png").status, 200);
+
+    // A request the server cannot serve names its field, and changes nothing.
+    const auto quality = send("GET", path + "/frame.jpg?quality=101");
+    EXPECT_EQ(quality.status, 400);
+    EXPECT_EQ(json::parse(quality.body)["field"], "quality") << quality.body;
+    const auto far = send("PUT", path + "/camera", R"({"zoom":1e-300})");
+    EXPECT_EQ(far.status, 400);
+    EXPECT_EQ(json::parse(far.body)["field"], "zoom") << far.body;
+    const auto turned = send("PUT", path + "/camera", R"({"azimuth":30})");
+    ASSERT_EQ(turned.status, 200) << turned.body;
+    const auto frame = json::parse(turned.body)["frame"].get<std::string>();
+    const auto after =
+        send("GET", path + "/frame.png?after=" + std::to_string(std::stoull(frame) - 1) +
+                        "&timeout_ms=20000");
+    EXPECT_EQ(after.status, 200) << "the refused camera failed the session: " << after.body;
 }
 
 TEST_F(HttpApi, InlineConfigAndSceneTextOpenASession) {

@@ -1,10 +1,10 @@
-// tessera-bench-stream: one continuous session on a real server (synthetic
-// local agents, loopback), its render rate unwatched (as fast as its
-// workers go), with one WebSocket viewer and then with many, each
-// acknowledging every frame, while an API client calls the server a few
-// times a second and the server's memory is sampled every second. The
-// issue's bound: many viewers cost the render rate no more than 5 %
-// against one, in the same run.
+// tessera-bench-stream: one continuous session on a real server (local
+// agents, VTK on EGL by default, loopback), its render rate unwatched (as
+// fast as its workers go), with one WebSocket viewer and then with many,
+// each acknowledging every frame as the page does, while an API client
+// calls the server a few times a second and the server's memory is sampled
+// every second. The bound: many viewers cost the render rate no more than
+// 5 % against one, in the same run.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -30,7 +30,7 @@ using Json = nlohmann::ordered_json;
 using std::chrono::milliseconds;
 using Clock = std::chrono::steady_clock;
 
-// The bound on the render rate with many viewers against one.
+// The bound on the render rate with many viewers against one.
 constexpr double rate_bound = 0.95;
 const std::string token = "bench-stream-admin";
 
@@ -40,10 +40,13 @@ struct Options {
     std::string scene = "sphere";
     int width = 640, height = 480;
     int workers = 2;
-    std::string backend = "synthetic";
+    // A real scene's frames: the synthetic backend's noise compresses to
+    // ten times the bytes of a rendered image.
+    std::string backend = "egl";
     int viewers = 50;
-    // How long a viewer draws a frame before it acknowledges it.
-    int draw_ms = 0;
+    // From a frame's arrival to its ack: the page acknowledges at the
+    // display refresh after drawing it, one 60 Hz refresh.
+    int draw_ms = 16;
     double seconds = 30;
     double warmup = 2;
     int api_period_ms = 250;
@@ -296,8 +299,8 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     app.add_option("--draw-ms", o.draw_ms,
-                   "milliseconds a viewer draws a frame before it acknowledges it (16: a "
-                   "60 Hz display); 0: at once")
+                   "milliseconds from a frame's arrival to its ack (16: the page on a 60 Hz "
+                   "display, which acks at the refresh after drawing); 0: at once")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--seconds", o.seconds, "each phase's measurement window")

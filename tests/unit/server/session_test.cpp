@@ -141,6 +141,48 @@ TEST(Session, LatencyBoundsTheFramesUnderWay) {
     }
 }
 
+// Frames a session issues now, as the control loop's pump does.
+std::uint32_t issue_all(Session& session) {
+    std::uint32_t sent = 0;
+    for (; session.wants_frame(); ++sent) session.issue(TimePoint{});
+    return sent;
+}
+
+TEST(Session, AWatchedContinuousSessionRendersOneFramePastWhatItsViewersTook) {
+    Session session = make_session("1-window.eqc", 2, true, 1);
+    start_all(session);
+    v1::FrameRequest taken;
+    taken.set_session_id("s1");
+    taken.set_format("jpeg");
+    taken.set_viewers(1);
+    taken.set_after(0);
+    session.watched(taken);
+    // Frame 1 for the viewer's next request, frame 2 not before it asks.
+    EXPECT_EQ(issue_all(session), 2u) << "frames 0 and 1; latency 2 would allow 3";
+    taken.set_after(1);
+    session.watched(taken);
+    EXPECT_EQ(issue_all(session), 1u) << "frame 2, one past the frame taken";
+    EXPECT_EQ(session.report("a0", report_of(0, "a0"), TimePoint{}), 0u);
+    EXPECT_EQ(issue_all(session), 0u) << "room under the latency, but no viewer took frame 2";
+    // The last viewer gone, it renders back to back again.
+    taken.set_viewers(0);
+    session.watched(taken);
+    EXPECT_EQ(session.report("a0", report_of(1, "a0"), TimePoint{}), 1u);
+    EXPECT_EQ(issue_all(session), 2u) << "frame 2 under way, two more as the latency allows";
+}
+
+TEST(Session, AnOnDemandSessionIsNotPacedByItsViewers) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    v1::FrameRequest taken;
+    taken.set_session_id("s1");
+    taken.set_viewers(3);
+    taken.set_after(0);
+    session.watched(taken);
+    EXPECT_EQ(issue_all(session), 1u) << "its first frame";
+    EXPECT_EQ(issue_all(session), 0u) << "nothing asked for, nothing rendered";
+}
+
 TEST(Session, AFrameIsDoneWhenEveryRenderClientReportedIt) {
     Session session = make_session("2D-2.eqc", 1, false, 2);
     start_all(session);
