@@ -175,6 +175,9 @@ ViewStream::ViewStream(const SessionUrl& url, const std::string& api_key,
             layer.async_connect(results, [&](beast::error_code ec2, const tcp::endpoint&) {
                 connect_error = ec2;
                 if (ec2) return;
+                // Acks are a few bytes each: sent at once, not held back
+                // until the frame before them is acknowledged by TCP.
+                layer.socket().set_option(tcp::no_delay(true));
                 ws.async_handshake(
                     response, url.origin().substr(std::string_view("http://").size()),
                     url.websocket_target(), [&](beast::error_code ec3) { handshake_error = ec3; });
