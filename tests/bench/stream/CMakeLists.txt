@@ -8,7 +8,7 @@ endif()
 file(GLOB bench_stream_sources CONFIGURE_DEPENDS *.cpp)
 add_executable(tessera-bench-stream ${bench_stream_sources})
 target_link_libraries(tessera-bench-stream PRIVATE
-  tessera_server CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads tessera_warnings)
+  tessera_bench_server tessera_server CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads tessera_warnings)
 # The benchmark runs the executables, so building it builds them.
 add_dependencies(tessera-bench-stream tessera-server tessera-worker)
 

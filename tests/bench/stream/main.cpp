@@ -19,7 +19,7 @@
 #include <thread>
 
 #include "api_calls.hpp"
-#include "http_server_process.hpp"
+#include "server_process.hpp"
 #include "tessera/server/http_client.hpp"
 #include "viewer_crowd.hpp"
 
@@ -65,7 +65,7 @@ fs::path self_folder() {
 // The server's RSS sampled every second on a thread of its own.
 class RssSampler {
 public:
-    explicit RssSampler(const tessera::bench::HttpServerProcess& server)
+    explicit RssSampler(const tessera::bench::ServerProcess& server)
         : server_(server), thread_([this] { run(); }) {}
     ~RssSampler() {
         stopping_ = true;
@@ -82,7 +82,7 @@ private:
             }
         }
     }
-    const tessera::bench::HttpServerProcess& server_;
+    const tessera::bench::ServerProcess& server_;
     std::atomic<bool> stopping_{false};
     std::atomic<std::size_t> peak_{0};
     std::thread thread_;
@@ -121,7 +121,7 @@ std::uint64_t frames_done(unsigned short port, const std::string& id) {
     return std::stoull(info.value("frames_done", "0"));
 }
 
-Phase measure(const Options& o, tessera::bench::HttpServerProcess& server,
+Phase measure(const Options& o, tessera::bench::ServerProcess& server,
               tessera::bench::ApiCalls& calls, const std::string& id, int viewers) {
     Phase phase;
     phase.viewers = viewers;
@@ -162,14 +162,14 @@ int run(const Options& o) {
         fs::temp_directory_path() / ("tessera-bench-stream-" + std::to_string(getpid()));
     fs::remove_all(logs);
     fs::create_directories(logs);
-    tessera::bench::HttpServerSpec spec;
+    tessera::bench::ServerOptions spec;
     spec.executable = o.server_bin;
     spec.workers = o.workers;
     spec.backend = o.backend;
     spec.admin_token = token;
     spec.log_folder = logs;
     spec.log_level = o.log_level;
-    tessera::bench::HttpServerProcess server(spec, milliseconds(120000));
+    tessera::bench::ServerProcess server(spec, milliseconds(120000));
 
     const auto created = connect(server.port())
                              ->send("POST", "/v1/sessions",

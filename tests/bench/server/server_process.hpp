@@ -1,7 +1,8 @@
 // A tessera-server child process with its local agents, for the length of a
-// measurement: started with its output in files, asked to stop (SIGTERM, so
-// that it stops its agents) and killed after a grace period when the object
-// goes away, whatever happened meanwhile.
+// benchmark's measurement: started with its output in files, asked to stop
+// (SIGTERM, so that it stops its agents) and killed after a grace period
+// when the object goes away, whatever happened meanwhile. The benches of
+// the frame pipeline and of the streams share it.
 #pragma once
 
 #include <sys/types.h>
@@ -18,6 +19,9 @@ struct ServerOptions {
     std::string backend = "synthetic";  // their render backend: synthetic, egl, osmesa
     std::filesystem::path log_folder;   // server.out and server.err go there
     std::string log_level = "warn";
+    // Non-empty: the HTTP API too, on a free loopback port, with this
+    // admin token.
+    std::string admin_token;
 };
 
 class ServerProcess {
@@ -31,6 +35,9 @@ public:
     ServerProcess& operator=(const ServerProcess&) = delete;
 
     const std::string& endpoint() const { return endpoint_; }
+    // The HTTP API's port; 0 without an admin token.
+    unsigned short port() const { return port_; }
+    pid_t pid() const { return pid_; }
     // The end of the server's log, for error messages.
     std::string log_tail(std::size_t bytes = 2000) const;
     // Throws std::runtime_error when the server exited.
@@ -39,6 +46,8 @@ public:
     // far, from /proc; an agent that exited meanwhile no longer counts.
     double server_cpu_seconds() const;
     double agents_cpu_seconds() const;
+    // The server's resident memory now (VmRSS), 0 once it is gone.
+    std::size_t rss_bytes() const;
 
 private:
     void stop(std::chrono::milliseconds grace);
@@ -46,6 +55,7 @@ private:
     pid_t pid_ = -1;
     bool exited_ = false;
     std::string endpoint_;
+    unsigned short port_ = 0;
     std::filesystem::path out_, err_;
 };
 

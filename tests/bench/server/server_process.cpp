@@ -1,4 +1,4 @@
-#include "http_server_process.hpp"
+#include "server_process.hpp"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -10,14 +10,14 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
-#include "tessera/server/http_client.hpp"
+#include "tessera/server/status_client.hpp"
 
 namespace tessera::bench {
 namespace {
@@ -32,27 +32,48 @@ std::string read_text(const std::filesystem::path& path) {
     return text.str();
 }
 
+struct ProcStat {
+    pid_t parent = 0;
+    double cpu_seconds = 0;
+};
+
+// /proc/PID/stat: after the command in parentheses, the state, the parent
+// (field 4) and user and system time in clock ticks (fields 14 and 15).
+std::optional<ProcStat> proc_stat(pid_t pid) {
+    const std::string text = read_text(fmt::format("/proc/{}/stat", pid));
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) return std::nullopt;
+    std::istringstream fields(text.substr(close + 1));
+    std::string state;
+    long long parent = 0, skip = 0, utime = 0, stime = 0;
+    fields >> state >> parent;
+    for (int field = 5; field <= 13; ++field) fields >> skip;
+    fields >> utime >> stime;
+    if (!fields) return std::nullopt;
+    static const double ticks = double(sysconf(_SC_CLK_TCK));
+    return ProcStat{pid_t(parent), double(utime + stime) / ticks};
+}
+
 }  // namespace
 
-HttpServerProcess::HttpServerProcess(const HttpServerSpec& spec, milliseconds startup)
-    : out_(spec.log_folder / "server.out"), err_(spec.log_folder / "server.err") {
-    if (access(spec.executable.c_str(), X_OK) != 0) {
+ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
+    : out_(options.log_folder / "server.out"), err_(options.log_folder / "server.err") {
+    if (access(options.executable.c_str(), X_OK) != 0) {
         throw std::runtime_error(fmt::format("server: '{}' is not an executable: {}",
-                                             spec.executable.string(), std::strerror(errno)));
+                                             options.executable.string(), std::strerror(errno)));
     }
-    std::vector<std::string> args{spec.executable.string(),
+    std::vector<std::string> args{options.executable.string(),
                                   "--workers",
                                   "tcp://127.0.0.1:0",
-                                  "--listen",
-                                  "127.0.0.1:0",
                                   "--local-workers",
-                                  std::to_string(spec.workers),
+                                  std::to_string(options.workers),
                                   "--local-backend",
-                                  spec.backend,
-                                  "--admin-token",
-                                  spec.admin_token,
+                                  options.backend,
                                   "--log-level",
-                                  spec.log_level};
+                                  options.log_level};
+    if (!options.admin_token.empty()) {
+        args.insert(args.end(), {"--listen", "127.0.0.1:0", "--admin-token", options.admin_token});
+    }
     std::vector<char*> argv;
     for (auto& arg : args) argv.push_back(arg.data());
     argv.push_back(nullptr);
@@ -77,38 +98,43 @@ HttpServerProcess::HttpServerProcess(const HttpServerSpec& spec, milliseconds st
     }
     try {
         const auto deadline = Clock::now() + startup;
-        const std::regex http_line(R"(http: http://127\.0\.0\.1:(\d+))");
-        while (port_ == 0) {
+        // Its first line names the control endpoint; with the HTTP API the
+        // second names its address.
+        const std::regex lines(options.admin_token.empty()
+                                   ? R"(^workers: (tcp://\S+)\n)"
+                                   : R"(^workers: (tcp://\S+)\nhttp: http://127\.0\.0\.1:(\d+)\n)");
+        while (endpoint_.empty()) {
             check_alive();
             const std::string text = read_text(out_);
             std::smatch m;
-            if (std::regex_search(text, m, http_line)) {
-                port_ = static_cast<unsigned short>(std::stoi(m[1].str()));
+            if (std::regex_search(text, m, lines)) {
+                endpoint_ = m[1].str();
+                if (m.size() > 2) port_ = static_cast<unsigned short>(std::stoi(m[2].str()));
                 break;
             }
             if (Clock::now() >= deadline) {
                 throw std::runtime_error(
-                    fmt::format("server: no http line on its output within {} ms; its log:\n{}",
+                    fmt::format("server: no endpoint on its output within {} ms; its log:\n{}",
                                 startup.count(), log_tail()));
             }
             std::this_thread::sleep_for(milliseconds(20));
         }
-        server::HttpClient client("127.0.0.1", port_);
-        client.set_bearer(spec.admin_token);
         while (true) {
             check_alive();
-            std::size_t nodes = 0;
+            int alive = 0;
             try {
-                const auto got = client.send("GET", "/v1/nodes");
-                if (got.status == 200) nodes = nlohmann::json::parse(got.body)["nodes"].size();
+                const auto status = server::query_status(endpoint_, milliseconds(2000));
+                for (const auto& agent : status.agents()) {
+                    alive += agent.state() == v1::AGENT_STATE_ALIVE;
+                }
             } catch (const std::runtime_error&) {
                 // A busy server answers late; the deadline below bounds the wait.
             }
-            if (nodes >= std::size_t(spec.workers)) break;
+            if (alive >= options.workers) break;
             if (Clock::now() >= deadline) {
-                throw std::runtime_error(
-                    fmt::format("server: {} of {} agents up after {} ms; its log:\n{}", nodes,
-                                spec.workers, startup.count(), log_tail()));
+                throw std::runtime_error(fmt::format(
+                    "server: {} of {} agents ({} backend) alive after {} ms; its log:\n{}", alive,
+                    options.workers, options.backend, startup.count(), log_tail()));
             }
             std::this_thread::sleep_for(milliseconds(100));
         }
@@ -118,9 +144,9 @@ HttpServerProcess::HttpServerProcess(const HttpServerSpec& spec, milliseconds st
     }
 }
 
-HttpServerProcess::~HttpServerProcess() { stop(milliseconds(5000)); }
+ServerProcess::~ServerProcess() { stop(milliseconds(5000)); }
 
-void HttpServerProcess::stop(milliseconds grace) {
+void ServerProcess::stop(milliseconds grace) {
     if (exited_ || pid_ <= 0) return;
     kill(pid_, SIGTERM);
     const auto deadline = Clock::now() + grace;
@@ -136,7 +162,7 @@ void HttpServerProcess::stop(milliseconds grace) {
     exited_ = true;
 }
 
-void HttpServerProcess::check_alive() {
+void ServerProcess::check_alive() {
     if (exited_) throw std::runtime_error("server: it exited; its log:\n" + log_tail());
     int status = 0;
     if (waitpid(pid_, &status, WNOHANG) == pid_) {
@@ -148,7 +174,21 @@ void HttpServerProcess::check_alive() {
     }
 }
 
-std::size_t HttpServerProcess::rss_bytes() const {
+std::string ServerProcess::log_tail(std::size_t bytes) const {
+    const std::string text = read_text(err_);
+    return text.size() <= bytes ? text : "..." + text.substr(text.size() - bytes);
+}
+
+}  // namespace tessera::bench
+
+namespace tessera::bench {
+
+double ServerProcess::server_cpu_seconds() const {
+    const auto stat = proc_stat(pid_);
+    return stat ? stat->cpu_seconds : 0;
+}
+
+std::size_t ServerProcess::rss_bytes() const {
     std::ifstream in(fmt::format("/proc/{}/status", pid_));
     std::string line;
     while (std::getline(in, line)) {
@@ -162,9 +202,16 @@ std::size_t HttpServerProcess::rss_bytes() const {
     return 0;
 }
 
-std::string HttpServerProcess::log_tail(std::size_t bytes) const {
-    const std::string text = read_text(err_);
-    return text.size() <= bytes ? text : "..." + text.substr(text.size() - bytes);
+double ServerProcess::agents_cpu_seconds() const {
+    double seconds = 0;
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
+        const std::string name = entry.path().filename().string();
+        if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+        const auto stat = proc_stat(pid_t(std::stol(name)));
+        if (stat && stat->parent == pid_) seconds += stat->cpu_seconds;
+    }
+    return seconds;
 }
 
 }  // namespace tessera::bench

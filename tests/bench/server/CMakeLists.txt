@@ -1,0 +1,8 @@
+# A tessera-server child process for the benches that measure a real server
+# (tessera-bench-pipeline, tessera-bench-stream).
+if(NOT TARGET tessera-server)
+  return()
+endif()
+add_library(tessera_bench_server STATIC server_process.cpp)
+target_include_directories(tessera_bench_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_bench_server PUBLIC tessera_server PRIVATE tessera_warnings)
