@@ -11,8 +11,8 @@ import {mkdirSync} from 'node:fs';
 import path from 'node:path';
 import {parseArgs} from 'node:util';
 
-import {call, canvasPixels, changedFraction, check, log, startServer, stopGroup, waitFor}
-    from './harness.mjs';
+import {call, canvasPixels, changedFraction, check, log, runTest, startServer, stopGroup,
+        waitFor} from './harness.mjs';
 
 const {values: args} = parseArgs({
     options: {
@@ -141,27 +141,10 @@ async function run() {
     check(pageErrors.length === 0, `errors in the page: ${pageErrors.join('; ')}`);
 }
 
-let failed = false;
-const overall = setTimeout(() => {
-    console.error(`firefox_test: over ${totalMs} ms, stopping`);
-    stop().finally(() => process.exit(1));
-}, totalMs);
-for (const signal of ['SIGINT', 'SIGTERM']) {
-    process.on(signal, () => stop().finally(() => process.exit(1)));
-}
-try {
-    await run();
-    log('passed');
-} catch (e) {
-    failed = true;
-    console.error('firefox_test failed:', e.stack ?? e.message);
-    if (page) {
-        const file = path.join(path.resolve(args.out), 'firefox-failure.png');
-        await page.screenshot({path: file}).then(() => console.error('page at the failure:', file),
-                                                 (s) => log('no screenshot:', s.message));
-    }
-} finally {
-    await stop();
-    clearTimeout(overall);
-}
-process.exit(failed ? 1 : 0);
+await runTest('firefox_test', {
+    totalMs,
+    run,
+    stop,
+    page: () => page,
+    failureFile: path.join(path.resolve(args.out), 'firefox-failure.png'),
+});

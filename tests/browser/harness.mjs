@@ -138,3 +138,34 @@ export function changedFraction(a, b) {
     }
     return changed / a.blocks.length;
 }
+
+// Runs a test's `run` within `totalMs`, `stop` after it whatever happened
+// (also on a timeout or a signal), a screenshot of `page()` to `failureFile`
+// when it failed; exits the process with the outcome.
+export async function runTest(name, {totalMs, run, stop, page, failureFile}) {
+    let failed = false;
+    const overall = setTimeout(() => {
+        console.error(`${name}: over ${totalMs} ms, stopping`);
+        stop().finally(() => process.exit(1));
+    }, totalMs);
+    for (const signal of ['SIGINT', 'SIGTERM']) {
+        process.on(signal, () => stop().finally(() => process.exit(1)));
+    }
+    try {
+        await run();
+        log('passed');
+    } catch (e) {
+        failed = true;
+        console.error(`${name} failed:`, e.stack ?? e.message);
+        const shown = page();
+        if (shown) {
+            await shown.screenshot({path: failureFile})
+                .then(() => console.error('page at the failure:', failureFile),
+                      (s) => log('no screenshot:', s.message));
+        }
+    } finally {
+        await stop();
+        clearTimeout(overall);
+    }
+    process.exit(failed ? 1 : 0);
+}

@@ -11,8 +11,8 @@ import {mkdirSync, rmSync} from 'node:fs';
 import path from 'node:path';
 import {parseArgs} from 'node:util';
 
-import {call, canvasPixels, changedFraction, check, log, startServer, stopGroup, waitFor}
-    from './harness.mjs';
+import {call, canvasPixels, changedFraction, check, log, runTest, startServer, stopGroup,
+        waitFor} from './harness.mjs';
 
 const {values: args} = parseArgs({
     options: {
@@ -252,27 +252,10 @@ async function run() {
     check(state === 'closed', `session ${id} is ${state} after Delete, expected closed`);
 }
 
-let failed = false;
-const overall = setTimeout(() => {
-    console.error(`page_test: over ${totalMs} ms, stopping`);
-    stop().finally(() => process.exit(1));
-}, totalMs);
-for (const signal of ['SIGINT', 'SIGTERM']) {
-    process.on(signal, () => stop().finally(() => process.exit(1)));
-}
-try {
-    await run();
-    log('passed');
-} catch (e) {
-    failed = true;
-    console.error('page_test failed:', e.stack ?? e.message);
-    if (page) {
-        const file = path.join(path.resolve(args.out), 'failure.png');
-        await page.screenshot({path: file}).then(() => console.error('page at the failure:', file),
-                                                 (s) => log('no screenshot:', s.message));
-    }
-} finally {
-    await stop();
-    clearTimeout(overall);
-}
-process.exit(failed ? 1 : 0);
+await runTest('page_test', {
+    totalMs,
+    run,
+    stop,
+    page: () => page,
+    failureFile: path.join(path.resolve(args.out), 'failure.png'),
+});
