@@ -58,10 +58,58 @@ private:
     std::shared_ptr<const std::string> frame_;
 };
 
+// A sink that writes its outbox one message at a time on its stream's
+// strand. `Sink` gives the transport: executor(), write(message, text,
+// handler), drained() (the outbox is empty and the stream is closing) and
+// finish() (it ends, setting finished_).
+template <class Sink>
+class OutboxSink : public StreamSink, public std::enable_shared_from_this<Sink> {
+public:
+    void offer(std::shared_ptr<const std::string> message, bool text) override {
+        asio::post(sink().executor(), [self = self(), message, text]() mutable {
+            if (self->finished_ || self->closing_) return;
+            self->outbox_.put(std::move(message), text);
+            if (!self->writing_) self->write_next();
+        });
+    }
+
+protected:
+    std::shared_ptr<Sink> self() { return this->shared_from_this(); }
+    Sink& sink() { return static_cast<Sink&>(*this); }
+
+    void write_next() {
+        auto next = outbox_.take();
+        if (!next) {
+            writing_ = false;
+            if (closing_) sink().drained();
+            return;
+        }
+        writing_ = true;
+        current_ = std::move(next->first);
+        sink().write(*current_, next->second, [self = self()](beast::error_code ec, std::size_t) {
+            self->current_.reset();
+            if (ec) {
+                self->finish();
+                return;
+            }
+            self->write_next();
+        });
+    }
+
+    Outbox outbox_;
+    // The message being written, alive until its write completes.
+    std::shared_ptr<const std::string> current_;
+    bool writing_ = false;
+    bool closing_ = false;
+    bool finished_ = false;
+};
+
 // A WebSocket: frames out as binary messages, the client's text messages
 // in to the source (on a handler thread, as they may call the control
 // loop). Everything on the stream happens on its strand.
-class WebSocketSink : public StreamSink, public std::enable_shared_from_this<WebSocketSink> {
+class WebSocketSink : public OutboxSink<WebSocketSink> {
+    friend class OutboxSink<WebSocketSink>;
+
 public:
     WebSocketSink(beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
                   asio::thread_pool& pool)
@@ -81,14 +129,6 @@ public:
             }
             self->source_->start(self);
             self->read();
-        });
-    }
-
-    void offer(std::shared_ptr<const std::string> message, bool text) override {
-        asio::post(ws_.get_executor(), [self = shared_from_this(), message, text]() mutable {
-            if (self->finished_ || self->closing_) return;
-            self->outbox_.put(std::move(message), text);
-            if (!self->writing_) self->write_next();
         });
     }
 
@@ -118,26 +158,15 @@ private:
         });
     }
 
-    void write_next() {
-        auto next = outbox_.take();
-        if (!next) {
-            writing_ = false;
-            if (closing_) close();
-            return;
-        }
-        writing_ = true;
-        current_ = std::move(next->first);
-        ws_.text(next->second);
-        ws_.async_write(asio::buffer(*current_),
-                        [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                            self->current_.reset();
-                            if (ec) {
-                                self->finish();
-                                return;
-                            }
-                            self->write_next();
-                        });
+    auto executor() { return ws_.get_executor(); }
+
+    template <class Handler>
+    void write(const std::string& message, bool text, Handler handler) {
+        ws_.text(text);
+        ws_.async_write(asio::buffer(message), std::move(handler));
     }
+
+    void drained() { close(); }
 
     void close() {
         ws_.async_close(websocket::close_reason(websocket::close_code::normal, close_reason_),
@@ -155,17 +184,14 @@ private:
     std::shared_ptr<StreamSource> source_;
     asio::thread_pool& pool_;
     beast::flat_buffer in_;
-    Outbox outbox_;
-    std::shared_ptr<const std::string> current_;
-    bool writing_ = false;
-    bool closing_ = false;
-    bool finished_ = false;
     std::string close_reason_;
 };
 
 // A multipart/x-mixed-replace response: the header, then each part as it
 // comes, until either side ends it.
-class MultipartSink : public StreamSink, public std::enable_shared_from_this<MultipartSink> {
+class MultipartSink : public OutboxSink<MultipartSink> {
+    friend class OutboxSink<MultipartSink>;
+
 public:
     MultipartSink(beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
                   std::chrono::milliseconds write_timeout)
@@ -187,14 +213,6 @@ public:
                               // Reading nothing but the client's leaving.
                               self->watch_close();
                           });
-    }
-
-    void offer(std::shared_ptr<const std::string> message, bool text) override {
-        asio::post(stream_.get_executor(), [self = shared_from_this(), message, text]() mutable {
-            if (self->finished_ || self->closing_) return;
-            self->outbox_.put(std::move(message), text);
-            if (!self->writing_) self->write_next();
-        });
     }
 
     void end(const std::string&) override {
@@ -219,26 +237,15 @@ private:
             });
     }
 
-    void write_next() {
-        auto next = outbox_.take();
-        if (!next) {
-            writing_ = false;
-            if (closing_) finish();
-            return;
-        }
-        writing_ = true;
-        current_ = std::move(next->first);
+    auto executor() { return stream_.get_executor(); }
+
+    template <class Handler>
+    void write(const std::string& message, bool, Handler handler) {
         stream_.expires_after(write_timeout_);
-        asio::async_write(stream_, asio::buffer(*current_),
-                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                              self->current_.reset();
-                              if (ec) {
-                                  self->finish();
-                                  return;
-                              }
-                              self->write_next();
-                          });
+        asio::async_write(stream_, asio::buffer(message), std::move(handler));
     }
+
+    void drained() { finish(); }
 
     void finish() {
         if (finished_) return;
@@ -254,11 +261,6 @@ private:
     std::chrono::milliseconds write_timeout_;
     std::string header_;
     char sink_byte_[1]{};
-    Outbox outbox_;
-    std::shared_ptr<const std::string> current_;
-    bool writing_ = false;
-    bool closing_ = false;
-    bool finished_ = false;
 };
 
 class Connection : public std::enable_shared_from_this<Connection> {
