@@ -6,9 +6,10 @@
 if(NOT (TARGET tessera-server AND TARGET tessera-worker))
   return()
 endif()
-add_executable(tessera_hostile_tests hostile_test.cpp
-  ${CMAKE_SOURCE_DIR}/tests/integration/process.cpp
-  ${CMAKE_SOURCE_DIR}/tests/integration/test_server.cpp)
+add_executable(tessera_hostile_tests hostile.cpp input_test.cpp load_test.cpp trust_test.cpp
+  faults_test.cpp ${CMAKE_SOURCE_DIR}/tests/integration/process.cpp
+  ${CMAKE_SOURCE_DIR}/tests/integration/test_server.cpp
+  ${CMAKE_SOURCE_DIR}/tests/integration/ws_viewer.cpp)
 target_include_directories(tessera_hostile_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/integration)
 target_link_libraries(tessera_hostile_tests PRIVATE
   tessera_server GTest::gtest_main GTest::gmock tessera_warnings)

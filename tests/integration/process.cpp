@@ -86,4 +86,19 @@ bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds tim
     return true;
 }
 
+std::size_t rss_bytes(pid_t pid) {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.rfind("VmRSS:", 0) == 0) {
+            std::istringstream fields(line.substr(6));
+            std::size_t kib = 0;
+            fields >> kib;
+            return kib * 1024;
+        }
+    }
+    ADD_FAILURE() << "no VmRSS in /proc/" << pid << "/status";
+    return 0;
+}
+
 }  // namespace tessera::integration

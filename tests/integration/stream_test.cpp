@@ -29,6 +29,8 @@
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
+#include "test_server.hpp"
+#include "ws_viewer.hpp"
 
 namespace tessera::integration {
 namespace {
@@ -43,110 +45,21 @@ using tcp = asio::ip::tcp;
 using Clock = std::chrono::steady_clock;
 using tessera::server::HttpClient;
 
-const std::string bin = TESSERA_BIN_DIR;
 const std::string token = "stream-test-admin";
 constexpr milliseconds startup{60000};
 
-struct Frame {
-    json header;
-    std::string image;
-    bool text = false;
-};
-
-// A WebSocket viewer with a deadline on every read.
-class Viewer {
-public:
-    Viewer(unsigned short port, const std::string& target) {
-        tcp::resolver resolver(io_);
-        auto& layer = beast::get_lowest_layer(ws_);
-        layer.expires_after(std::chrono::seconds(30));
-        layer.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-        // Blocking reads know no Beast deadline: the socket's own, so that a
-        // frame that never comes fails the test instead of hanging it.
-        const timeval limit{30, 0};
-        ::setsockopt(layer.socket().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit, sizeof limit);
-        ws_.handshake("127.0.0.1:" + std::to_string(port), target);
-    }
-
-    // The next message, binary frames split into their header and image;
-    // a frame is acknowledged at once, as a client that draws it does,
-    // unless `ack` is false.
-    Frame next(bool ack = true) {
-        beast::get_lowest_layer(ws_).expires_after(std::chrono::seconds(30));
-        beast::flat_buffer buffer;
-        ws_.read(buffer);
-        Frame out;
-        std::string bytes = beast::buffers_to_string(buffer.data());
-        out.text = ws_.got_text();
-        if (out.text) {
-            out.header = json::parse(bytes);
-            return out;
-        }
-        const std::uint32_t n = std::uint32_t(std::uint8_t(bytes[0])) << 24 |
-                                std::uint32_t(std::uint8_t(bytes[1])) << 16 |
-                                std::uint32_t(std::uint8_t(bytes[2])) << 8 |
-                                std::uint32_t(std::uint8_t(bytes[3]));
-        out.header = json::parse(bytes.substr(4, n));
-        out.image = bytes.substr(4 + n);
-        if (ack) this->ack(out);
-        return out;
-    }
-
-    void ack(const Frame& frame) { send(json{{"ack", frame.header["frame"]}}.dump()); }
-
-    // The next binary frame for which `want` holds, within `limit` messages.
-    Frame next_where(const std::function<bool(const json&)>& want, int limit = 200) {
-        for (int i = 0; i < limit; ++i) {
-            Frame frame = next();
-            if (!frame.text && want(frame.header)) return frame;
-        }
-        ADD_FAILURE() << "no such frame within " << limit << " messages";
-        return {};
-    }
-
-    void send(const std::string& text) {
-        ws_.text(true);
-        ws_.write(asio::buffer(text));
-    }
-
-private:
-    asio::io_context io_;
-    websocket::stream<beast::tcp_stream> ws_{io_};
-};
+using Frame = WsFrame;
+using Viewer = WsViewer;
 
 class Streams : public ::testing::Test {
 protected:
     void SetUp() override {
-        const auto out = folder_ / "server.out";
-        server_ = std::make_unique<Process>(
-            std::vector<std::string>{bin + "/tessera-server", "--workers", "tcp://127.0.0.1:0",
-                                     "--listen", "127.0.0.1:0", "--local-workers", "2",
-                                     "--local-backend", "synthetic", "--admin-token", token},
-            out, folder_ / "server.err");
-        std::smatch m;
-        const std::regex http_line(R"(http: http://127\.0\.0\.1:(\d+))");
-        ASSERT_TRUE(wait_until(
-            [&] {
-                const auto text = read_text(out);
-                return std::regex_search(text, m, http_line);
-            },
-            milliseconds(10000)));
-        const auto text = read_text(out);
-        ASSERT_TRUE(std::regex_search(text, m, http_line));
-        port_ = static_cast<unsigned short>(std::stoi(m[1].str()));
-        client_ = std::make_unique<HttpClient>("127.0.0.1", port_);
-        client_->set_bearer(token);
-        ASSERT_TRUE(wait_until(
-            [&] {
-                const auto nodes = client_->send("GET", "/v1/nodes");
-                return nodes.status == 200 && json::parse(nodes.body)["nodes"].size() == 2;
-            },
-            startup));
-    }
-
-    void TearDown() override {
-        server_->signal(SIGTERM);
-        server_->wait_for_exit(milliseconds(10000));
+        server_ = std::make_unique<TestServer>(
+            folder_, std::vector<std::string>{"--local-workers", "2", "--local-backend",
+                                              "synthetic", "--admin-token", token});
+        port_ = server_->port();
+        client_ = server_->client(token);
+        ASSERT_TRUE(server_->wait_for_nodes(*client_, 2, startup)) << server_->log();
     }
 
     std::string open(const std::string& body) {
@@ -164,24 +77,10 @@ protected:
 
     std::string metrics() { return client_->send("GET", "/metrics").body; }
 
-    // The server's resident memory, from /proc.
-    std::size_t server_rss_bytes() const {
-        std::ifstream in("/proc/" + std::to_string(server_->pid()) + "/status");
-        std::string line;
-        while (std::getline(in, line)) {
-            if (line.rfind("VmRSS:", 0) == 0) {
-                std::istringstream fields(line.substr(6));
-                std::size_t kib = 0;
-                fields >> kib;
-                return kib * 1024;
-            }
-        }
-        ADD_FAILURE() << "no VmRSS in /proc/" << server_->pid() << "/status";
-        return 0;
-    }
+    std::size_t server_rss_bytes() const { return rss_bytes(server_->pid()); }
 
     fs::path folder_ = test_folder();
-    std::unique_ptr<Process> server_;
+    std::unique_ptr<TestServer> server_;
     std::unique_ptr<HttpClient> client_;
     unsigned short port_ = 0;
 };

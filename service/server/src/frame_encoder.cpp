@@ -1,23 +1,13 @@
 #include "tessera/server/frame_encoder.hpp"
 
-#include <spdlog/spdlog.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <exception>
-#include <system_error>
 
 #include "tessera/server/frame_encoding.hpp"
 #include "tessera/transport/frame_transfer.hpp"
 
 namespace tessera::server {
 
-std::string FileFormat::key() const {
-    return (jpeg ? "jpeg:" + std::to_string(quality) : std::string("png")) + (half ? "/2" : "");
-}
-
-File encode_file(const transport::FrameMessage& image, const FileFormat& format) {
+File encode_file(const transport::FrameMessage& image, const FrameFormat& format) {
     transport::FrameExpectations expected;
     const auto& v = image.header.viewport();
     expected.destination = {0, 0, v.w(), v.h()};
@@ -29,9 +19,6 @@ File encode_file(const transport::FrameMessage& image, const FileFormat& format)
 }
 
 FrameEncoder::FrameEncoder(int threads, std::size_t max_jobs) : max_jobs_(max_jobs) {
-    ready_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-    if (ready_fd_ < 0)
-        throw std::system_error(errno, std::generic_category(), "frame encoder: eventfd");
     for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { work(); });
 }
 
@@ -43,26 +30,17 @@ FrameEncoder::~FrameEncoder() {
     }
     wake_.notify_all();
     for (auto& t : threads_) t.join();
-    close(ready_fd_);
 }
 
-bool FrameEncoder::submit(Job job) {
+bool FrameEncoder::submit(std::shared_ptr<const transport::FrameMessage> image, FrameFormat format,
+                          Done done) {
     {
         std::lock_guard lock(mutex_);
         if (jobs_.size() >= max_jobs_) return false;
-        jobs_.push_back(std::move(job));
+        jobs_.push_back({std::move(image), format, std::move(done)});
     }
     wake_.notify_one();
     return true;
-}
-
-std::vector<FrameEncoder::Result> FrameEncoder::take() {
-    std::uint64_t count = 0;
-    // Reset before taking, so that a result added after the swap wakes the
-    // loop again.
-    (void)!read(ready_fd_, &count, sizeof count);
-    std::lock_guard lock(mutex_);
-    return std::exchange(results_, {});
 }
 
 void FrameEncoder::work() {
@@ -75,18 +53,14 @@ void FrameEncoder::work() {
             job = std::move(jobs_.front());
             jobs_.pop_front();
         }
-        Result result{std::move(job), nullptr, {}};
+        File file;
+        std::string error;
         try {
-            result.file = encode_file(*result.job.image, result.job.format);
+            file = encode_file(*job.image, job.format);
         } catch (const std::exception& e) {
-            result.error = e.what();
+            error = e.what();
         }
-        {
-            std::lock_guard lock(mutex_);
-            results_.push_back(std::move(result));
-        }
-        const std::uint64_t one = 1;
-        (void)!write(ready_fd_, &one, sizeof one);
+        job.done(std::move(file), error);
     }
 }
 

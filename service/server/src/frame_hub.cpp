@@ -7,44 +7,30 @@
 #include <map>
 #include <mutex>
 #include <optional>
-#include <regex>
 #include <thread>
 #include <vector>
 
 #include "tessera/server/api_error.hpp"
 
 namespace tessera::server {
-namespace v1 = tessera::v1;
 
 namespace {
 
-// A feed's long poll returns at least this often, so that a feed nobody
+// A feed's wait returns at least this often, so that a feed nobody
 // watches any more ends soon.
-constexpr std::uint32_t poll_ms = 2000;
-constexpr std::chrono::milliseconds call_margin{5000};
+constexpr std::chrono::milliseconds poll{2000};
+// Feeds serve viewers whose session the routes judged already.
+const Caller feed_caller{true, {}};
 using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
-FrameFormat FrameFormat::parse(const std::string& text) {
-    static const std::regex form(R"((png|jpeg(?::(\d{1,3}))?)(/2)?)");
-    std::smatch m;
-    FrameFormat out;
-    if (!std::regex_match(text, m, form)) {
-        throw std::invalid_argument("format \"" + text +
-                                    "\": expected png or jpeg:QUALITY, either with /2 for half");
-    }
-    out.jpeg = m[1].str() != "png";
-    if (m[2].matched) out.quality = std::stoi(m[2].str());
-    if (out.quality < 1 || out.quality > 100) {
-        throw std::invalid_argument("format \"" + text + "\": quality from 1 to 100");
-    }
-    out.half = m[3].matched;
-    return out;
-}
-
-std::string FrameFormat::text() const {
-    return (jpeg ? "jpeg:" + std::to_string(quality) : std::string("png")) + (half ? "/2" : "");
+std::shared_ptr<const std::string> HubFrame::wire(const std::string& kind,
+                                                  const std::function<std::string()>& make) const {
+    std::lock_guard lock(mutex_);
+    auto& slot = wire_[kind];
+    if (!slot) slot = std::make_shared<const std::string>(make());
+    return slot;
 }
 
 struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
@@ -95,7 +81,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         std::uint64_t id_;
     };
 
-    const ControlChannel& control;
+    FrameBroker& broker;
     mutable std::mutex mutex;
     std::map<std::string, std::shared_ptr<Feed>> feeds;  // by session and format
     std::vector<std::shared_ptr<Feed>> finished;         // their threads still to join
@@ -105,7 +91,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
     std::condition_variable wake;
     std::thread ticker;
 
-    explicit Impl(const ControlChannel& c) : control(c) {}
+    explicit Impl(FrameBroker& b) : broker(b) {}
 
     void start() {
         ticker = std::thread([self = shared_from_this()] { self->tick_loop(); });
@@ -229,19 +215,15 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                 viewers = static_cast<std::uint32_t>(feed->subscribers.size());
                 feed->fetched = Clock::now();
             }
-            v1::AgentMessage message;
-            *message.mutable_frame_request() = request_of(*feed, after, poll_ms);
-            message.mutable_frame_request()->set_viewers(viewers);
+            broker.watch({feed->session, 0, feed->format, viewers, after});
             try {
-                auto reply = control.call(std::move(message),
-                                          std::chrono::milliseconds(poll_ms) + call_margin);
-                if (reply.parts.size() != 1) throw ApiError(ApiCode::internal, "frame: no image");
+                auto got = broker.wait({feed->session, 0, after, feed->format}, feed_caller, poll);
                 auto frame = std::make_shared<HubFrame>();
-                frame->frame = reply.message.frame_reply().frame();
-                frame->width = reply.message.frame_reply().width();
-                frame->height = reply.message.frame_reply().height();
+                frame->frame = got.frame;
+                frame->width = got.width;
+                frame->height = got.height;
                 frame->format = feed->format;
-                frame->bytes = std::make_shared<const std::string>(std::move(reply.parts.front()));
+                frame->file = std::move(got.file);
                 after = frame->frame;
                 std::vector<std::pair<std::uint64_t, std::shared_ptr<Subscriber>>> to;
                 {
@@ -264,31 +246,10 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
         }
     }
 
-    static v1::FrameRequest request_of(const Feed& feed, std::optional<std::uint64_t> after,
-                                       std::uint32_t timeout_ms) {
-        v1::FrameRequest request;
-        request.set_session_id(feed.session);
-        if (after) request.set_after(*after);
-        request.set_timeout_ms(timeout_ms);
-        request.set_format(feed.format.jpeg ? "jpeg" : "png");
-        request.set_quality(static_cast<std::uint32_t>(feed.format.quality));
-        request.set_half(feed.format.half);
-        return request;
-    }
-
     // Tells the control loop that the feed's viewers are gone, so that
-    // they hold back the session no more. Whatever it answers (a frame
-    // newer than `after`, or none) is of no use any more.
+    // they hold back the session no more.
     void leave(const Feed& feed, std::optional<std::uint64_t> after) {
-        v1::AgentMessage message;
-        *message.mutable_frame_request() = request_of(feed, after, 0);
-        message.mutable_frame_request()->set_viewers(0);
-        try {
-            (void)control.call(std::move(message), call_margin);
-        } catch (const std::exception& e) {
-            spdlog::debug("frames of {} as {}: leaving: {}", feed.session, feed.format.text(),
-                          e.what());
-        }
+        broker.watch({feed.session, 0, feed.format, 0, after});
     }
 
     void end(const std::shared_ptr<Feed>& feed, std::optional<std::uint64_t> after,
@@ -329,9 +290,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
     }
 };
 
-FrameHub::FrameHub(const ControlChannel& control) : impl_(std::make_shared<Impl>(control)) {
-    impl_->start();
-}
+FrameHub::FrameHub(FrameBroker& broker) : impl_(std::make_shared<Impl>(broker)) { impl_->start(); }
 
 FrameHub::~FrameHub() { impl_->stop(); }
 

@@ -247,7 +247,8 @@ private:
             accepted_ = true;
             last_frame_ = frame.frame;
             last_still_ = still;
-            message = std::make_shared<const std::string>(websocket_message(frame, still));
+            message = frame.wire(still ? "websocket still" : "websocket",
+                                 [&] { return websocket_message(frame, still); });
             if (in_flight_) {
                 waiting_ = std::move(message);
                 waiting_frame_ = frame.frame;
@@ -354,17 +355,21 @@ public:
 
 private:
     void offer(const HubFrame& frame) {
-        std::string part = "--" + boundary_ + "\r\nContent-Type: " + frame.format.content_type() +
-                           "\r\nContent-Length: " + std::to_string(frame.bytes->size()) +
-                           "\r\nTessera-Frame: " + std::to_string(frame.frame) + "\r\n\r\n";
-        part += *frame.bytes;
-        part += "\r\n";
+        auto part = frame.wire("mjpeg " + boundary_, [&] {
+            std::string out = "--" + boundary_ +
+                              "\r\nContent-Type: " + frame.format.content_type() +
+                              "\r\nContent-Length: " + std::to_string(frame.file->size()) +
+                              "\r\nTessera-Frame: " + std::to_string(frame.frame) + "\r\n\r\n";
+            out.append(reinterpret_cast<const char*>(frame.file->data()), frame.file->size());
+            out += "\r\n";
+            return out;
+        });
         std::shared_ptr<StreamSink> sink;
         {
             std::lock_guard lock(mutex_);
             sink = sink_;
         }
-        if (sink) sink->offer(std::make_shared<const std::string>(std::move(part)));
+        if (sink) sink->offer(std::move(part));
     }
 
     void end(const std::string& reason) {
@@ -395,11 +400,11 @@ std::string websocket_message(const HubFrame& frame, bool still) {
         {"format", frame.format.jpeg ? "jpeg" : "png"},
         {"still", still}}.dump();
     std::string out;
-    out.reserve(4 + header.size() + frame.bytes->size());
+    out.reserve(4 + header.size() + frame.file->size());
     const auto n = static_cast<std::uint32_t>(header.size());
     for (int shift = 24; shift >= 0; shift -= 8) out += static_cast<char>((n >> shift) & 0xff);
     out += header;
-    out += *frame.bytes;
+    out.append(reinterpret_cast<const char*>(frame.file->data()), frame.file->size());
     return out;
 }
 

@@ -12,8 +12,8 @@
 
 namespace tessera::server {
 
-// Frame replies carry a whole encoded image.
-constexpr std::size_t max_reply_bytes = 256u << 20;
+// The largest reply: a listing of every session with its frames' history.
+constexpr std::size_t max_reply_bytes = 64u << 20;
 
 // How often a waiting call looks up to see whether the server stops.
 constexpr std::chrono::milliseconds stop_check{100};
@@ -27,7 +27,7 @@ ControlChannel::~ControlChannel() = default;
 
 void ControlChannel::shutdown() { stopping_.store(true); }
 
-ControlReply ControlChannel::call(tessera::v1::AgentMessage message,
+tessera::v1::AgentMessage ControlChannel::call(tessera::v1::AgentMessage message,
                                   std::chrono::milliseconds timeout) const {
     try {
         return exchange(std::move(message), timeout);
@@ -37,7 +37,7 @@ ControlReply ControlChannel::call(tessera::v1::AgentMessage message,
     }
 }
 
-ControlReply ControlChannel::exchange(tessera::v1::AgentMessage message,
+tessera::v1::AgentMessage ControlChannel::exchange(tessera::v1::AgentMessage message,
                                       std::chrono::milliseconds timeout) const {
     message.set_protocol_version(envelope().protocol_version());
     if (stopping_.load()) {
@@ -59,18 +59,18 @@ ControlReply ControlChannel::exchange(tessera::v1::AgentMessage message,
     }
     std::vector<zmq::message_t> parts;
     if (!zmq::recv_multipart(socket, std::back_inserter(parts), zmq::recv_flags::dontwait) ||
-        parts.empty()) {
+        parts.size() != 1) {
         throw ApiError(ApiCode::internal,
-                       fmt::format("control server '{}': an empty reply", link_.endpoint));
+                       fmt::format("control server '{}': a reply of {} parts, expected 1",
+                                   link_.endpoint, parts.size()));
     }
     auto decoded = decode(parts.front().to_string_view(), max_reply_bytes);
     if (const auto* error = std::get_if<std::string>(&decoded)) {
         throw ApiError(ApiCode::internal,
                        fmt::format("control server '{}': {}", link_.endpoint, *error));
     }
-    ControlReply reply{std::move(std::get<tessera::v1::AgentMessage>(decoded)), {}};
-    if (reply.message.has_refused()) throw from_refusal(reply.message.refused());
-    for (std::size_t i = 1; i < parts.size(); ++i) reply.parts.push_back(parts[i].to_string());
+    auto reply = std::move(std::get<tessera::v1::AgentMessage>(decoded));
+    if (reply.has_refused()) throw from_refusal(reply.refused());
     return reply;
 }
 

@@ -182,14 +182,6 @@ std::vector<std::string> Session::agents() const {
     return ids;
 }
 
-void Session::keep_file(int destination, std::uint64_t frame, const std::string& format,
-                        std::shared_ptr<const std::vector<std::uint8_t>> file) {
-    const auto found = published_.find(destination);
-    if (found != published_.end() && found->second.frame == frame) {
-        found->second.files[format] = std::move(file);
-    }
-}
-
 v1::StartSession Session::start_message(const std::string& agent_id,
                                         const std::string& report_endpoint) const {
     const auto& r = setup_.request;
@@ -243,22 +235,21 @@ std::uint64_t Session::set_camera(const core::Camera& camera) {
     return next_frame_;
 }
 
-void Session::watched(const v1::FrameRequest& request) {
-    const std::string format =
-        request.format() + ":" + std::to_string(request.quality()) + (request.half() ? "/2" : "");
-    if (request.viewers() == 0) {
+void Session::watched(const std::string& format, std::uint32_t viewers,
+                      std::optional<std::uint64_t> taken, int destination) {
+    if (viewers == 0) {
         watched_.erase(format);
         return;
     }
     // Viewers new to the format take the latest frame: it is answered at once.
-    const auto latest = published_.find(request.destination());
-    auto& taken = watched_[format];
-    if (request.has_after()) {
-        taken = request.after();
+    const auto latest = published_.find(destination);
+    auto& newest = watched_[format];
+    if (taken) {
+        newest = taken;
     } else if (latest != published_.end()) {
-        taken = latest->second.frame;
+        newest = latest->second.frame;
     } else {
-        taken.reset();
+        newest.reset();
     }
 }
 
@@ -362,8 +353,7 @@ void Session::publish(FrameUnderWay& frame) {
         if (barrier && !std::all_of(barrier->begin(), barrier->end(), arrived)) continue;
         auto& latest = published_[d];
         if (latest.image && latest.frame >= plan.frame) continue;
-        // A new frame, and none of the old one's encoded files.
-        latest = Published{plan.frame, image, {}};
+        latest = Published{plan.frame, image};
     }
 }
 

@@ -8,6 +8,8 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "tessera/server/api_error.hpp"
+#include "tessera/server/frame_broker.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/transport/curve.hpp"
 
@@ -175,10 +177,17 @@ TEST(ControlServer, RequestsNamingNoSessionAreRefusedAsNotFound) {
     auto answer = peer.receive();
     EXPECT_EQ(answer.refused().code(), v1::REFUSAL_CODE_NOT_FOUND);
     EXPECT_EQ(answer.refused().reason(), "no session 's7'");
-    auto frame = envelope();
-    frame.mutable_frame_request()->set_session_id("s7");
-    peer.send(frame);
-    EXPECT_EQ(peer.receive().refused().code(), v1::REFUSAL_CODE_NOT_FOUND);
+    // Frames come from the broker the loop hands them to.
+    try {
+        FrameQuery query;
+        query.session = "s7";
+        (void)serving.operator_link().frames->wait(query, Caller{true, {}},
+                                                   std::chrono::milliseconds(0));
+        ADD_FAILURE() << "a frame of no session";
+    } catch (const ApiError& e) {
+        EXPECT_EQ(e.code(), ApiCode::not_found);
+        EXPECT_STREQ(e.what(), "no session 's7'");
+    }
 }
 
 TEST(ControlServer, SessionWithoutFreePipesIsRefusedAsPipesBusy) {

@@ -1,10 +1,10 @@
 #include "tessera/server/frame_encoder.hpp"
 
 #include <gtest/gtest.h>
-#include <poll.h>
 
 #include <chrono>
-#include <thread>
+#include <condition_variable>
+#include <mutex>
 
 #include "tessera/composite/codec.hpp"
 #include "tessera/server/frame_encoding.hpp"
@@ -21,29 +21,40 @@ std::shared_ptr<transport::FrameMessage> frame_of(int w, int h, std::uint8_t sha
         image, composite::parse_codec_spec("lz4"), composite::parse_codec_spec("raw")));
 }
 
-// Waits for the encoder's fd as the control loop's poll does; false after
-// 10 s, far beyond encoding a small image on a loaded machine.
-bool ready(const FrameEncoder& encoder) {
-    pollfd fd{encoder.ready_fd(), POLLIN, 0};
-    return ::poll(&fd, 1, 10000) == 1;
-}
+// What one job's `done` said, waited for as its caller would; nothing
+// after 10 s, far beyond encoding a small image on a loaded machine.
+struct Outcome {
+    std::mutex mutex;
+    std::condition_variable done;
+    bool called = false;
+    File file;
+    std::string error;
 
-TEST(FrameEncoder, MakesTheFileTheControlLoopWouldHaveMade) {
+    FrameEncoder::Done sink() {
+        return [this](File f, const std::string& e) {
+            std::lock_guard lock(mutex);
+            file = std::move(f);
+            error = e;
+            called = true;
+            done.notify_all();
+        };
+    }
+    bool wait() {
+        std::unique_lock lock(mutex);
+        return done.wait_for(lock, std::chrono::seconds(10), [&] { return called; });
+    }
+};
+
+TEST(FrameEncoder, MakesTheFileEncodeFileMakes) {
     FrameEncoder encoder(2, 8);
     const auto image = frame_of(32, 16, 10);
-    ASSERT_TRUE(encoder.submit({"s1", 0, 3, FileFormat{}, image}));
-    std::vector<FrameEncoder::Result> results;
-    while (results.empty()) {
-        ASSERT_TRUE(ready(encoder));
-        results = encoder.take();
-    }
-    ASSERT_EQ(results.size(), 1u);
-    EXPECT_EQ(results[0].job.session, "s1");
-    EXPECT_EQ(results[0].job.frame, 3u);
-    ASSERT_TRUE(results[0].file) << results[0].error;
-    EXPECT_EQ(*results[0].file, *encode_file(*image, FileFormat{}));
+    Outcome outcome;
+    ASSERT_TRUE(encoder.submit(image, FrameFormat{}, outcome.sink()));
+    ASSERT_TRUE(outcome.wait());
+    ASSERT_TRUE(outcome.file) << outcome.error;
+    EXPECT_EQ(*outcome.file, *encode_file(*image, FrameFormat{}));
     // The PNG signature.
-    EXPECT_EQ(results[0].file->at(1), 'P');
+    EXPECT_EQ(outcome.file->at(1), 'P');
 }
 
 TEST(FrameEncoder, AnImageThatMakesNoFileIsAnErrorNotACrash) {
@@ -52,30 +63,31 @@ TEST(FrameEncoder, AnImageThatMakesNoFileIsAnErrorNotACrash) {
     const auto image = composite::make_image({0, 0, 8, 8}, composite::ColorFormat::rgba32f, false);
     const auto broken = std::make_shared<const transport::FrameMessage>(transport::encode_frame(
         image, composite::parse_codec_spec("raw"), composite::parse_codec_spec("raw")));
-    ASSERT_TRUE(encoder.submit({"s1", 0, 1, FileFormat{}, broken}));
-    std::vector<FrameEncoder::Result> results;
-    while (results.empty()) {
-        ASSERT_TRUE(ready(encoder));
-        results = encoder.take();
-    }
-    EXPECT_FALSE(results[0].file);
-    EXPECT_FALSE(results[0].error.empty());
+    Outcome outcome;
+    ASSERT_TRUE(encoder.submit(broken, FrameFormat{}, outcome.sink()));
+    ASSERT_TRUE(outcome.wait());
+    EXPECT_FALSE(outcome.file);
+    EXPECT_FALSE(outcome.error.empty());
 }
 
 TEST(FrameEncoder, RefusesJobsBeyondItsBound) {
     // No thread: nothing is taken, so the bound is all that decides.
     FrameEncoder encoder(0, 2);
     const auto image = frame_of(4, 4, 0);
-    EXPECT_TRUE(encoder.submit({"s1", 0, 1, FileFormat{}, image}));
-    EXPECT_TRUE(encoder.submit({"s1", 0, 2, FileFormat{}, image}));
-    EXPECT_FALSE(encoder.submit({"s1", 0, 3, FileFormat{}, image}));
+    const auto ignore = [](File, const std::string&) {};
+    EXPECT_TRUE(encoder.submit(image, FrameFormat{}, ignore));
+    EXPECT_TRUE(encoder.submit(image, FrameFormat{}, ignore));
+    EXPECT_FALSE(encoder.submit(image, FrameFormat{}, ignore));
 }
 
-TEST(FileFormat, KeysNameTheFormatTheQualityAndTheHalf) {
-    EXPECT_EQ(FileFormat{}.key(), "png");
-    EXPECT_EQ((FileFormat{true, 60, false}).key(), "jpeg:60");
-    EXPECT_EQ((FileFormat{true, 60, true}).key(), "jpeg:60/2");
-    EXPECT_EQ((FileFormat{false, 90, true}).key(), "png/2");
+TEST(FrameFormat, TextNamesTheFormatTheQualityAndTheHalf) {
+    EXPECT_EQ(FrameFormat{}.text(), "png");
+    EXPECT_EQ((FrameFormat{true, 60, false}).text(), "jpeg:60");
+    EXPECT_EQ((FrameFormat{true, 60, true}).text(), "jpeg:60/2");
+    EXPECT_EQ((FrameFormat{false, 90, true}).text(), "png/2");
+    EXPECT_EQ(FrameFormat::parse("jpeg:60/2"), (FrameFormat{true, 60, true}));
+    EXPECT_THROW(FrameFormat::parse("jpeg:0"), std::invalid_argument);
+    EXPECT_THROW(FrameFormat::parse("gif"), std::invalid_argument);
 }
 
 }  // namespace

@@ -151,22 +151,15 @@ std::uint32_t issue_all(Session& session) {
 TEST(Session, AWatchedContinuousSessionRendersOneFramePastWhatItsViewersTook) {
     Session session = make_session("1-window.eqc", 2, true, 1);
     start_all(session);
-    v1::FrameRequest taken;
-    taken.set_session_id("s1");
-    taken.set_format("jpeg");
-    taken.set_viewers(1);
-    taken.set_after(0);
-    session.watched(taken);
+    session.watched("jpeg:90", 1, 0);
     // Frame 1 for the viewer's next request, frame 2 not before it asks.
     EXPECT_EQ(issue_all(session), 2u) << "frames 0 and 1; latency 2 would allow 3";
-    taken.set_after(1);
-    session.watched(taken);
+    session.watched("jpeg:90", 1, 1);
     EXPECT_EQ(issue_all(session), 1u) << "frame 2, one past the frame taken";
     EXPECT_EQ(session.report("a0", report_of(0, "a0"), TimePoint{}), 0u);
     EXPECT_EQ(issue_all(session), 0u) << "room under the latency, but no viewer took frame 2";
     // The last viewer gone, it renders back to back again.
-    taken.set_viewers(0);
-    session.watched(taken);
+    session.watched("jpeg:90", 0, 1);
     EXPECT_EQ(session.report("a0", report_of(1, "a0"), TimePoint{}), 1u);
     EXPECT_EQ(issue_all(session), 2u) << "frame 2 under way, two more as the latency allows";
 }
@@ -174,11 +167,7 @@ TEST(Session, AWatchedContinuousSessionRendersOneFramePastWhatItsViewersTook) {
 TEST(Session, AnOnDemandSessionIsNotPacedByItsViewers) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     start_all(session);
-    v1::FrameRequest taken;
-    taken.set_session_id("s1");
-    taken.set_viewers(3);
-    taken.set_after(0);
-    session.watched(taken);
+    session.watched("png", 3, 0);
     EXPECT_EQ(issue_all(session), 1u) << "its first frame";
     EXPECT_EQ(issue_all(session), 0u) << "nothing asked for, nothing rendered";
 }
@@ -288,23 +277,17 @@ TEST(Session, FinalImageIsPublishedWhenItArrivesAndMustHaveTheDestinationsSize) 
     EXPECT_EQ(session.published().at(0).frame, 0u);
 }
 
-TEST(Session, ANewFrameComesWithoutTheOldFramesEncodedFiles) {
+TEST(Session, ANewerFinalImageReplacesThePublishedOne) {
     Session session = make_session("1-window.eqc", 1, true, 1);
     start_all(session);
     const auto plan = core::from_proto(session.issue(TimePoint{}).at("a0").plan());
     const auto size = plan.destinations.at(0).size;
     session.issue(TimePoint{});
     session.final_image(final_header(0, 0), final_of(0, size.w, size.h));
-    const auto png =
-        std::make_shared<const std::vector<std::uint8_t>>(std::vector<std::uint8_t>{1, 2, 3});
-    // A file of a frame that is no longer the latest is not kept.
-    session.keep_file(0, 7, "png", png);
-    EXPECT_TRUE(session.published().at(0).files.empty());
-    session.keep_file(0, 0, "png", png);
-    EXPECT_EQ(session.published().at(0).files.at("png"), png);
+    const auto first = session.published().at(0).image;
     session.final_image(final_header(1, 0), final_of(1, size.w, size.h));
     EXPECT_EQ(session.published().at(0).frame, 1u);
-    EXPECT_TRUE(session.published().at(0).files.empty()) << "frame 0's PNG is no file of frame 1";
+    EXPECT_NE(session.published().at(0).image, first) << "frame 1's image, not frame 0's";
 }
 
 TEST(Session, SwapBarrierHoldsItsChannelsFinalImagesUntilAllArrived) {

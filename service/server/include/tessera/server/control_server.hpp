@@ -1,14 +1,16 @@
 // The server's control socket: agents register, heartbeat and leave on it,
-// and the CLI and the HTTP API ask it for the inventory's status, run
-// sessions through it (open, frames, close) and keep applications and
-// reservations there. It admits sessions onto pipes (free ones, or ones
-// reserved for the session's application), queues those that asked to
-// wait, and writes what it accepted through to the state store, from which
-// a restarted server resumes. One receive loop around the Inventory and the
-// sessions, which also serves the report inbox where render clients send
-// final images and frame reports; malformed, oversized or foreign-version
-// messages are logged and dropped (or refused with the reason), and the loop
-// keeps serving.
+// and the HTTP side (over inproc, ControlLink) asks it for the inventory's
+// status, runs sessions through it (open, frames, cameras, close) and keeps
+// applications and reservations there. It admits sessions onto pipes (free
+// ones, or ones reserved for the session's application), queues those that
+// asked to wait, and writes what it accepted through to the state store,
+// from which a restarted server resumes. One receive loop around the
+// Inventory and the sessions, which also serves the report inbox where
+// render clients send final images and frame reports, and hands each frame
+// a session publishes to the frame broker (frame_broker.hpp), which the
+// HTTP side takes frames from; malformed, oversized or foreign-version
+// messages are logged and dropped (or refused with the reason), and the
+// loop keeps serving. Its jobs live in files of their own (src/control_*.cpp).
 #pragma once
 
 #include <chrono>
@@ -22,13 +24,16 @@
 namespace tessera::server {
 
 class KeyTable;
+class FrameBroker;
 
 // How the HTTP side of this process speaks to the control server: over
 // inproc, in the server's own ZeroMQ context, where no one outside the
-// process can reach; what comes that way is the operator's.
+// process can reach; what comes that way is the operator's. Frames it takes
+// from the broker the control loop hands them to, never through the loop.
 struct ControlLink {
     zmq::context_t* context = nullptr;
     std::string endpoint;  // inproc://...
+    std::shared_ptr<FrameBroker> frames;
 };
 
 struct ControlServerOptions {

@@ -1,44 +1,47 @@
-// Frames for the viewers of the HTTP side: one long poll of the control
-// loop per session and file format, however many viewers watch, and each
-// new frame handed to every viewer of that feed. The control loop encodes a
-// frame once per format; the hub fetches it once; viewers share the bytes.
+// Frames for the viewers of the HTTP side: one feed per session and file
+// format, however many viewers watch, waiting on the frame broker on a
+// thread of its own, and each new frame handed to every viewer of that
+// feed. The broker encodes a frame once per format; the feed takes it
+// once; viewers share the bytes, and what each stream sends of them.
 //
 // Pacing: a viewer handed a frame may have no room for another (a
 // WebSocket viewer holds one waiting until its client acknowledges the one
 // before). A feed asks for a newer frame only while one of its viewers is
-// ready for one, and its requests tell the control loop how many watch and
-// which frame they took, from which it paces a continuous session to its
+// ready for one, and tells the broker how many watch and which frame they
+// took, from which the control loop paces a continuous session to its
 // fastest viewer (Session::watched).
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 
-#include "tessera/server/http_control.hpp"
+#include "tessera/server/frame_broker.hpp"
+#include "tessera/server/frame_format.hpp"
 
 namespace tessera::server {
-
-// A frame as a file: "png", "jpeg:Q", and either with "/2" for half size.
-struct FrameFormat {
-    bool jpeg = false;
-    int quality = 90;
-    bool half = false;
-
-    // Throws std::invalid_argument naming `text` when it is none of these.
-    static FrameFormat parse(const std::string& text);
-    std::string text() const;
-    std::string content_type() const { return jpeg ? "image/jpeg" : "image/png"; }
-};
 
 struct HubFrame {
     std::uint64_t frame = 0;
     std::uint32_t width = 0;
     std::uint32_t height = 0;
     FrameFormat format;
-    std::shared_ptr<const std::string> bytes;
+    File file;  // the broker's, shared
+
+    // What a stream sends of this frame as `kind` (a WebSocket message, an
+    // MJPEG part): made by the first viewer that sends it, by `make`, and
+    // shared by every other, so that a frame costs one copy however many
+    // watch.
+    std::shared_ptr<const std::string> wire(const std::string& kind,
+                                            const std::function<std::string()>& make) const;
+
+private:
+    mutable std::mutex mutex_;
+    mutable std::map<std::string, std::shared_ptr<const std::string>> wire_;
 };
 
 class FrameHub {
@@ -59,7 +62,8 @@ public:
         virtual void ready(std::chrono::steady_clock::duration took) = 0;
     };
 
-    explicit FrameHub(const ControlChannel& control);
+    // `broker`: the control server's, which outlives this.
+    explicit FrameHub(FrameBroker& broker);
     // Ends every feed and waits for their threads.
     ~FrameHub();
     FrameHub(const FrameHub&) = delete;

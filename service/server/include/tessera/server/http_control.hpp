@@ -1,7 +1,7 @@
 // How the HTTP side reaches the control loop: each call is one control
 // message over the server's inproc link, on a DEALER socket of its own, so
-// that the sessions and the inventory stay the control loop's alone; a
-// frame's bytes pass as a message, not through the network stack.
+// that the sessions and the inventory stay the control loop's alone. No
+// pixels pass this way: frames come from the frame broker (ControlLink).
 // Refusals and silence come back as ApiErrors.
 #pragma once
 
@@ -16,11 +16,6 @@
 
 namespace tessera::server {
 
-struct ControlReply {
-    tessera::v1::AgentMessage message;
-    std::vector<std::string> parts;  // what follows the message (a frame's file)
-};
-
 class ControlChannel {
 public:
     // `link`: ControlServer::operator_link(), of a server that outlives this.
@@ -33,7 +28,8 @@ public:
     // `timeout` for the reply. Safe to call from many threads at once.
     // Throws ApiError: the refusal's code, or unavailable when no reply
     // comes in time.
-    ControlReply call(tessera::v1::AgentMessage message, std::chrono::milliseconds timeout) const;
+    tessera::v1::AgentMessage call(tessera::v1::AgentMessage message,
+                                   std::chrono::milliseconds timeout) const;
 
     // Ends the calls waiting and every later one with unavailable: the
     // server is stopping.
@@ -42,8 +38,8 @@ public:
     const std::string& endpoint() const { return link_.endpoint; }
 
 private:
-    ControlReply exchange(tessera::v1::AgentMessage message,
-                          std::chrono::milliseconds timeout) const;
+    tessera::v1::AgentMessage exchange(tessera::v1::AgentMessage message,
+                                       std::chrono::milliseconds timeout) const;
 
     ControlLink link_;
     std::atomic<bool> stopping_{false};

@@ -4,7 +4,8 @@
 // query parameters fill the method's request message (the protobuf JSON
 // mapping, unknown fields rejected with the field named); the handler sends
 // control messages to the control loop and its response message goes back
-// as JSON, or, for a frame's REST form, as the image itself.
+// as JSON, or, for a frame's REST form, as the image itself, which the
+// server's frame broker gives, never the control loop.
 #pragma once
 
 #include <atomic>
@@ -107,8 +108,8 @@ public:
 
     const std::vector<Route>& table() const;
 
-    // Ends the calls waiting on the control loop and every later one
-    // (unavailable): the server is stopping.
+    // Ends the calls waiting on the control loop or for frames, and every
+    // later one (unavailable): the server is stopping.
     void shutdown();
 
 private:

@@ -48,18 +48,22 @@ struct SessionSetup {
     std::uint64_t max_part_bytes = 0;
 };
 
+// Everything a session needs checked before any pipe is held: the config
+// parses, validates and plans; the scene parses and has the camera asked
+// for; its windows and latency are within the bounds. Throws with the
+// place of the fault (a FieldError where a field is at fault).
+SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window_side,
+                        std::uint32_t max_latency);
+
 // What a session's listing says of how it was opened, started or not.
 v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup);
 
 // A destination's latest final image, as it came: decoded only when a
-// viewer asks, so that frames nobody looks at cost no decoding.
+// viewer asks (FrameBroker), so that frames nobody looks at cost no
+// decoding.
 struct Published {
     std::uint64_t frame = 0;
     std::shared_ptr<const transport::FrameMessage> image;
-    // The image as files (FileFormat::key(): "png", "jpeg:Q", ".../2"),
-    // each encoded the first time a viewer asks for it, off the control
-    // loop, and kept for the others.
-    std::map<std::string, std::shared_ptr<const std::vector<std::uint8_t>>> files;
 };
 
 // `camera` moved as `request` says (its set fields, then its orbit deltas).
@@ -110,13 +114,14 @@ public:
     // renders one frame with it. Returns the first frame that shows it.
     std::uint64_t set_camera(const core::Camera& camera);
     const core::Camera& camera() const { return setup_.camera; }
-    // A stream's viewers asked for a frame (request.viewers set): those of
-    // one format took frame `after` and have room for a newer one, or the
-    // last of them left. A continuous session that viewers watch renders no
-    // frame more than one past the newest frame they took, so that it
-    // renders no faster than its fastest viewer takes frames; unwatched, as
-    // fast as its latency window allows.
-    void watched(const v1::FrameRequest& request);
+    // The `viewers` of a stream of `format` (FrameFormat::text()) took
+    // frame `taken` of `destination` (none: the latest published) and have
+    // room for a newer one; 0 viewers: the last of them left. A continuous
+    // session that viewers watch renders no frame more than one past the
+    // newest frame they took, so that it renders no faster than its fastest
+    // viewer takes frames; unwatched, as fast as its latency window allows.
+    void watched(const std::string& format, std::uint32_t viewers,
+                 std::optional<std::uint64_t> taken, int destination = 0);
     // Whether the next frame may be sent now.
     bool wants_frame() const;
     std::size_t frames_under_way() const { return under_way_.size(); }
@@ -139,10 +144,6 @@ public:
     const std::map<std::string, std::string>& channel_agents() const { return channel_agents_; }
     // Destination index → its latest published image.
     const std::map<int, Published>& published() const { return published_; }
-    // Keeps `file`, the image of `frame` at `destination` in `format`, for
-    // the next viewer who asks, while that frame is the latest there.
-    void keep_file(int destination, std::uint64_t frame, const std::string& format,
-                   std::shared_ptr<const std::vector<std::uint8_t>> file);
     std::uint64_t frames_done() const { return frames_done_; }
     v1::SessionInfo info(bool with_history = false) const;
     const std::deque<v1::FrameReportSummary>& history() const { return history_; }

@@ -1,0 +1,158 @@
+// The routes' insides, shared by the files that hold each service's
+// methods: the table, the control channel, the frame broker and hub, and
+// the helpers more than one service uses. Private to the server library.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "request_binding.hpp"
+#include "tessera/server/api_error.hpp"
+#include "tessera/server/frame_broker.hpp"
+#include "tessera/server/frame_hub.hpp"
+#include "tessera/server/http_control.hpp"
+#include "tessera/server/http_routes.hpp"
+#include "tessera/v1/service.pb.h"
+
+namespace tessera::server {
+namespace v1 = tessera::v1;
+namespace pb = google::protobuf;
+
+using Reply = std::unique_ptr<pb::Message>;
+
+// A frame request waits this long for a frame unless it says otherwise.
+inline constexpr std::uint32_t default_frame_wait_ms = 10000;
+
+v1::Session to_api(const v1::SessionInfo& info);
+
+std::string backend_name(v1::PipeBackend backend);
+
+std::string read_file(const std::filesystem::path& file, const std::string& field);
+
+// A sample's file under `folder`: names are plain words, never paths.
+std::filesystem::path sample(const std::filesystem::path& folder, std::string name,
+                             const std::string& extension, const std::string& field,
+                             const char* kind);
+
+// The broker of a link, which a control link must have.
+FrameBroker& broker_of(const ControlLink& link);
+
+struct Routes::Impl {
+    RoutesOptions options;
+    const HttpCounters& counters;
+    ControlChannel control;
+    // Where frames are taken: the control server's broker.
+    FrameBroker& frames;
+    // Subscribing changes the hub, which has its own lock; the routes'
+    // methods stay const for the table.
+    mutable FrameHub hub{frames};
+    // Frame requests waiting for a newer frame now (see WaitingFrame).
+    mutable std::atomic<int> waiting_frames{0};
+
+    struct Method {
+        const pb::Message* prototype;  // the request type
+        std::function<Reply(const Bearer&, const pb::Message&)> call;
+    };
+    std::map<std::string, Method> methods;  // by rpc
+    // REST routes of the plain endpoints: their own responses.
+    std::map<std::string, std::function<HttpResponse(const RequestContext&)>> plain;  // by path
+    std::vector<Route> table;
+
+    template <typename Request, typename Response>
+    void add(const std::string& rpc,
+             Response (Impl::*handler)(const Bearer&, const Request&) const) {
+        methods[rpc] = {&Request::default_instance(),
+                        [this, handler](const Bearer& caller, const pb::Message& request) {
+                            return Reply(std::make_unique<Response>(
+                                (this->*handler)(caller, static_cast<const Request&>(request))));
+                        }};
+    }
+
+    // ---- the table, the binding of a request to its method, the plain endpoints (http_routes.cpp)
+    Impl(RoutesOptions o, const HttpCounters& c);
+
+    // One control message on behalf of the caller (an empty credential:
+    // the server itself, for the open endpoints).
+    v1::AgentMessage call(const Bearer& caller, const std::function<void(v1::AgentMessage&)>& fill,
+                          std::chrono::milliseconds timeout) const;
+
+    // The caller a bearer token names, judged before any part of the
+    // request is parsed: an unknown token learns nothing of its request's
+    // faults, and costs a hash and a lookup.
+    Bearer judged(std::string credential) const;
+
+    // The bearer token of the Authorization header. `access_token` in the
+    // query is refused here: it ends up in logs and proxies' histories, so
+    // only the stream routes, which a browser opens without headers, take it.
+    static std::string credential_of(const HttpRequest& request, const Target& target);
+
+    // The bearer token of the Authorization header, or else of the
+    // `access_token` query parameter (RFC 6750), which a browser's
+    // WebSocket or <img> can send where it cannot set a header; taken out
+    // of the query.
+    static std::string stream_credential(const HttpRequest& request, Target& target);
+    HttpResponse healthz() const;
+
+    // The metrics count every application's sessions and requests: the
+    // admin token or the metrics token reads them, no application key.
+    void authorize_metrics(const HttpRequest& request, const Target& target) const;
+    HttpResponse metrics() const;
+
+    HttpResponse respond(const Route& route, const std::string& rpc,
+                         const std::map<std::string, std::string>& params, Target target,
+                         const HttpRequest& request, const RequestContext& context,
+                         bool rest) const;
+    HttpResponse dispatch(const HttpRequest& request, const RequestContext& context) const;
+
+    // A file of the web page: "/" is its index.html; other paths name files
+    // of the folder itself, plain names only, never a path out of it.
+    std::optional<HttpResponse> web_file(const std::string& path) const;
+    static HttpResponse error(const ApiError& e);
+
+    // ---- the Sessions service and the samples (session_routes.cpp) -----------------------------
+    std::vector<v1::SessionInfo> sessions(const Bearer& caller, bool history) const;
+    v1::SessionInfo session(const Bearer& caller, const std::string& id, bool history) const;
+
+    v1::ListSamplesResponse list_samples(const Bearer& caller, const v1::ListSamplesRequest&) const;
+    v1::Session create_session(const Bearer& caller, const v1::CreateSessionRequest& r) const;
+
+    v1::ListSessionsResponse list_sessions(const Bearer& caller,
+                                           const v1::ListSessionsRequest&) const;
+    v1::Session get_session(const Bearer& caller, const v1::GetSessionRequest& r) const;
+    v1::Session delete_session(const Bearer& caller, const v1::DeleteSessionRequest& r) const;
+    v1::Session render_frames(const Bearer& caller, const v1::RenderFramesRequest& r) const;
+    v1::SetCameraResponse set_camera(const Bearer& caller, const v1::SetCameraRequest& r) const;
+    v1::SessionStats get_stats(const Bearer& caller, const v1::GetStatsRequest& r) const;
+
+    // ---- frames: a frame request, the streams (frame_routes.cpp) -------------------------------
+    std::optional<StreamAnswer> stream(const HttpRequest& request) const;
+    static FrameFormat format_of(const std::string& text, const std::string& field);
+    v1::GetFrameResponse get_frame(const Bearer& caller, const v1::GetFrameRequest& r) const;
+
+    // ---- applications, reservations and nodes (account_routes.cpp) -----------------------------
+
+    v1::Application create_application(const Bearer& caller,
+                                       const v1::CreateApplicationRequest& r) const;
+
+    v1::ListApplicationsResponse list_applications(const Bearer& caller,
+                                                   const v1::ListApplicationsRequest&) const;
+
+    v1::Reservation create_reservation(const Bearer& caller,
+                                       const v1::CreateReservationRequest& r) const;
+
+    v1::ListReservationsResponse list_reservations(const Bearer& caller,
+                                                   const v1::ListReservationsRequest&) const;
+
+    v1::Reservation delete_reservation(const Bearer& caller,
+                                       const v1::DeleteReservationRequest& r) const;
+    v1::ListNodesResponse list_nodes(const Bearer& caller, const v1::ListNodesRequest&) const;
+};
+
+}  // namespace tessera::server

@@ -1,0 +1,88 @@
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "tessera/composite/codec.hpp"
+#include "tessera/core/parse.hpp"
+#include "tessera/core/planner.hpp"
+#include "tessera/core/validate.hpp"
+#include "tessera/render/scene.hpp"
+#include "tessera/server/field_error.hpp"
+#include "tessera/server/session.hpp"
+
+namespace tessera::server {
+namespace {
+
+// Equalizer's default config latency: one frame may be under way while
+// the next is planned.
+constexpr std::uint32_t default_latency = 1;
+
+}  // namespace
+
+SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window_side,
+                        std::uint32_t max_latency) {
+    SessionSetup setup;
+    setup.request = request;
+    const std::string config_name =
+        request.config_name().empty() ? "config" : request.config_name();
+    setup.config = core::parse_config(request.config_text(), config_name);
+    core::validate(setup.config);
+    if (setup.config.configs.empty()) throw std::invalid_argument(config_name + ": no config");
+    const std::string scene_name = request.scene_name().empty() ? "scene" : request.scene_name();
+    const render::Scene scene =
+        render::parse_scene(request.scene_json(), scene_name, request.scene_directory());
+    setup.camera = request.camera_preset().empty() ? scene.cameras.front().camera
+                                                   : scene.camera(request.camera_preset());
+    for (const auto& codec : {request.color_codec(), request.depth_codec()}) {
+        if (!codec.empty()) (void)composite::parse_codec_spec(codec);
+    }
+    for (const auto& [name, value] :
+         {std::pair{"width", request.width()}, std::pair{"height", request.height()}}) {
+        if (value > max_window_side) {
+            throw std::invalid_argument(std::string(name) + " " + std::to_string(value) +
+                                        ": expected at most " + std::to_string(max_window_side));
+        }
+    }
+    if ((request.width() == 0) != (request.height() == 0)) {
+        throw std::invalid_argument("width " + std::to_string(request.width()) + " and height " +
+                                    std::to_string(request.height()) +
+                                    ": expected both set or neither");
+    }
+    const auto& config = setup.config.configs.front();
+    setup.latency = request.has_latency()
+                        ? request.latency()
+                        : static_cast<std::uint32_t>(config.latency.value_or(default_latency));
+    // Each frame in flight holds its buffers on every render client.
+    if (setup.latency > max_latency) {
+        throw FieldError(fmt::format("latency {}: expected at most {}", setup.latency, max_latency),
+                         "latency");
+    }
+    // Planned once here so that a config the planner refuses is refused now.
+    core::PlanRequest plan;
+    plan.camera = setup.camera;
+    if (request.width() > 0) {
+        plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};
+    }
+    const core::FramePlan planned = core::plan_frame(setup.config, plan);
+    // The config's own window sizes bound the agents' memory as the
+    // request's do; the largest is what one message of the session's
+    // frame parts may hold.
+    std::uint64_t largest = 0;
+    for (const auto& channel : planned.channels) {
+        const auto& size = channel.window_size;
+        if (std::uint32_t(size.w) > max_window_side || std::uint32_t(size.h) > max_window_side) {
+            throw FieldError(fmt::format("channel '{}': window {}x{} pixels, expected at most {} "
+                                         "per side",
+                                         channel.channel, size.w, size.h, max_window_side),
+                             "config");
+        }
+        largest = std::max(largest, std::uint64_t(size.w) * std::uint64_t(size.h));
+    }
+    // Float RGBA color and 32-bit depth at worst, uncompressed, and the
+    // header: 20 bytes a pixel.
+    setup.max_part_bytes = largest * 20 + (64 << 10);
+    return setup;
+}
+
+}  // namespace tessera::server
