@@ -19,6 +19,7 @@
 #include "tessera/transport/curve.hpp"
 #include "tessera/v1/agent.pb.h"
 #include "tessera/v1/service.pb.h"
+#include "test_server.hpp"
 
 namespace tessera::integration {
 namespace {
@@ -37,40 +38,10 @@ constexpr milliseconds startup{30000};
 const std::string admin_token = "agents-test-admin";
 const std::string join_token = "agents-test-join-token";
 
-struct Server {
-    std::unique_ptr<Process> process;
-    std::string endpoint;
-    unsigned short port = 0;  // the HTTP API
-    fs::path log;
-};
-
-// A server agents join with the test's token, its HTTP API on a free port.
-Server start_server(const fs::path& folder, std::vector<std::string> flags,
-                    const std::string& tag = "server") {
-    Server server;
-    server.log = folder / (tag + ".err");
-    const auto out = folder / (tag + ".out");
-    std::vector<std::string> argv{
-        bin + "/tessera-server", "--listen", "127.0.0.1:0", "--admin-token", admin_token,
-        "--join-token",          join_token};
-    argv.insert(argv.end(), flags.begin(), flags.end());
-    server.process = std::make_unique<Process>(argv, out, server.log);
-    const std::regex lines(R"(^workers: (tcp://\S+)\nhttp: http://127\.0\.0\.1:(\d+)\n)");
-    std::smatch m;
-    std::string text;
-    const bool bound = wait_until(
-        [&] {
-            text = read_text(out);
-            return std::regex_search(text, m, lines);
-        },
-        milliseconds(10000));
-    EXPECT_TRUE(bound) << "tessera-server printed no endpoints; its log:\n"
-                       << read_text(server.log);
-    if (bound) {
-        server.endpoint = m[1].str();
-        server.port = static_cast<unsigned short>(std::stoi(m[2].str()));
-    }
-    return server;
+// The flags of a server agents join with the test's token.
+std::vector<std::string> with_tokens(std::vector<std::string> flags) {
+    flags.insert(flags.begin(), {"--admin-token", admin_token, "--join-token", join_token});
+    return flags;
 }
 
 std::unique_ptr<Process> join(const fs::path& folder, const std::string& endpoint,
@@ -83,8 +54,8 @@ std::unique_ptr<Process> join(const fs::path& folder, const std::string& endpoin
 }
 
 // The server's agents as /v1/nodes lists them, in the agent plane's terms.
-v1::StatusReply status(const Server& server) {
-    tessera::server::HttpClient client("127.0.0.1", server.port, milliseconds(3000));
+v1::StatusReply status(const TestServer& server) {
+    tessera::server::HttpClient client("127.0.0.1", server.port(), milliseconds(3000));
     client.set_bearer(admin_token);
     const auto response = client.send("GET", "/v1/nodes");
     v1::ListNodesResponse nodes;
@@ -118,13 +89,13 @@ const v1::AgentStatus* find(const v1::StatusReply& reply, const std::string& nam
     return nullptr;
 }
 
-bool in_state(const Server& server, const std::string& name, v1::AgentState state) {
+bool in_state(const TestServer& server, const std::string& name, v1::AgentState state) {
     const auto reply = status(server);
     const auto* agent = find(reply, name);
     return agent && agent->state() == state;
 }
 
-int alive(const Server& server) {
+int alive(const TestServer& server) {
     int count = 0;
     const auto reply = status(server);
     for (const auto& agent : reply.agents()) {
@@ -145,9 +116,9 @@ std::vector<pid_t> children_of(pid_t pid) {
 
 TEST(Agents, ServerWithLocalWorkersRegistersThemAll) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
-    ASSERT_FALSE(server.endpoint.empty());
-    EXPECT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << read_text(server.log);
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_FALSE(server.endpoint().empty());
+    EXPECT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
     const auto reply = status(server);
     for (const char* name : {"local-0", "local-1"}) {
         const auto* agent = find(reply, name);
@@ -160,12 +131,12 @@ TEST(Agents, ServerWithLocalWorkersRegistersThemAll) {
 
 TEST(Agents, WorkerJoinedByHandRegistersAndLeavesOnSigterm) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0"});
-    ASSERT_FALSE(server.endpoint.empty());
-    auto worker = join(folder, server.endpoint, "by-hand", 2);
+    TestServer server(folder, with_tokens({}));
+    ASSERT_FALSE(server.endpoint().empty());
+    auto worker = join(folder, server.endpoint(), "by-hand", 2);
     ASSERT_TRUE(
         wait_until([&] { return in_state(server, "by-hand", v1::AGENT_STATE_ALIVE); }, startup))
-        << read_text(server.log) << read_text(folder / "by-hand.err");
+        << server.log() << read_text(folder / "by-hand.err");
     EXPECT_EQ(find(status(server), "by-hand")->pipes_size(), 2);
 
     worker->signal(SIGTERM);
@@ -174,19 +145,18 @@ TEST(Agents, WorkerJoinedByHandRegistersAndLeavesOnSigterm) {
     EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0) << read_text(folder / "by-hand.err");
     // Its leave removes it: sooner than any heartbeat timeout.
     EXPECT_TRUE(wait_until([&] { return status(server).agents_size() == 0; }, milliseconds(2000)));
-    EXPECT_THAT(read_text(server.log), HasSubstr("'by-hand' (agent-1) left"));
+    EXPECT_THAT(server.log(), HasSubstr("'by-hand' (agent-1) left"));
 }
 
 TEST(Agents, KilledAgentIsLostWithinTheTimeoutWhileTheOtherStaysAlive) {
     const auto folder = test_folder();
     constexpr int timeout_ms = 1500;
-    auto server =
-        start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--heartbeat-interval-ms", "250",
-                              "--heartbeat-timeout-ms", std::to_string(timeout_ms)});
-    ASSERT_FALSE(server.endpoint.empty());
-    auto victim = join(folder, server.endpoint, "victim", 1);
-    auto survivor = join(folder, server.endpoint, "survivor", 1);
-    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << read_text(server.log);
+    TestServer server(folder, with_tokens({"--heartbeat-interval-ms", "250",
+                                           "--heartbeat-timeout-ms", std::to_string(timeout_ms)}));
+    ASSERT_FALSE(server.endpoint().empty());
+    auto victim = join(folder, server.endpoint(), "victim", 1);
+    auto survivor = join(folder, server.endpoint(), "survivor", 1);
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
 
     victim->signal(SIGKILL);
     victim->wait_for_exit(milliseconds(5000));
@@ -194,31 +164,30 @@ TEST(Agents, KilledAgentIsLostWithinTheTimeoutWhileTheOtherStaysAlive) {
     // 3 s more leave room for the status queries on a loaded 2-core machine.
     EXPECT_TRUE(wait_until([&] { return in_state(server, "victim", v1::AGENT_STATE_LOST); },
                            milliseconds(timeout_ms + 3000)))
-        << read_text(server.log);
+        << server.log();
     EXPECT_TRUE(in_state(server, "survivor", v1::AGENT_STATE_ALIVE));
-    EXPECT_THAT(read_text(server.log), HasSubstr("'victim' (agent-"));
-    EXPECT_THAT(read_text(server.log), HasSubstr("lost: no message for more than 1500 ms"));
+    EXPECT_THAT(server.log(), HasSubstr("'victim' (agent-"));
+    EXPECT_THAT(server.log(), HasSubstr("lost: no message for more than 1500 ms"));
 }
 
 TEST(Agents, DuplicateNameIsRefusedWhileAliveAndRebindsOnceLost) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--heartbeat-interval-ms",
-                                        "250", "--heartbeat-timeout-ms", "1500"});
-    ASSERT_FALSE(server.endpoint.empty());
-    auto first = join(folder, server.endpoint, "twin", 1);
+    TestServer server(
+        folder, with_tokens({"--heartbeat-interval-ms", "250", "--heartbeat-timeout-ms", "1500"}));
+    ASSERT_FALSE(server.endpoint().empty());
+    auto first = join(folder, server.endpoint(), "twin", 1);
     ASSERT_TRUE(
         wait_until([&] { return in_state(server, "twin", v1::AGENT_STATE_ALIVE); }, startup))
-        << read_text(server.log);
+        << server.log();
     const std::string first_id = find(status(server), "twin")->agent_id();
 
     auto second = std::make_unique<Process>(
-        std::vector<std::string>{bin + "/tessera-worker", "join", server.endpoint, "--join-token",
+        std::vector<std::string>{bin + "/tessera-worker", "join", server.endpoint(), "--join-token",
                                  join_token, "--name", "twin", "--pipes", "3"},
         folder / "second.out", folder / "second.err");
     ASSERT_TRUE(wait_until(
-        [&] { return read_text(server.log).find("register refused") != std::string::npos; },
-        startup));
-    EXPECT_THAT(read_text(server.log), HasSubstr("agent name 'twin' is taken by " + first_id));
+        [&] { return server.log().find("register refused") != std::string::npos; }, startup));
+    EXPECT_THAT(server.log(), HasSubstr("agent name 'twin' is taken by " + first_id));
     EXPECT_EQ(find(status(server), "twin")->pipes_size(), 1) << "the first one keeps it";
 
     // Once the first is lost, the second's retries take the name over.
@@ -230,15 +199,15 @@ TEST(Agents, DuplicateNameIsRefusedWhileAliveAndRebindsOnceLost) {
             return twin && twin->state() == v1::AGENT_STATE_ALIVE && twin->pipes_size() == 3;
         },
         milliseconds(10000)))
-        << read_text(server.log) << read_text(folder / "second.err");
+        << server.log() << read_text(folder / "second.err");
     EXPECT_EQ(status(server).agents_size(), 1);
-    EXPECT_THAT(read_text(server.log), HasSubstr("'twin' was lost as " + first_id));
+    EXPECT_THAT(server.log(), HasSubstr("'twin' was lost as " + first_id));
 }
 
 TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0"});
-    ASSERT_FALSE(server.endpoint.empty());
+    TestServer server(folder, with_tokens({}));
+    ASSERT_FALSE(server.endpoint().empty());
 
     // A broken agent: it holds the join token, and sends what no agent should.
     zmq::context_t context{1};
@@ -246,7 +215,7 @@ TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
     peer.set(zmq::sockopt::linger, 0);
     const auto keys = transport::join_keys(join_token);
     transport::make_curve_client(peer, keys.agent, keys.server.public_key);
-    peer.connect(server.endpoint);
+    peer.connect(server.endpoint());
     peer.send(zmq::str_buffer("\xff\xfe garbage that is no protobuf"));
     peer.send(zmq::str_buffer("one"), zmq::send_flags::sndmore);
     peer.send(zmq::str_buffer("two"));
@@ -258,7 +227,7 @@ TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
 
     // The foreign version is answered with the reason.
     zmq::pollitem_t items[] = {{peer.handle(), 0, ZMQ_POLLIN, 0}};
-    ASSERT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1) << read_text(server.log);
+    ASSERT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1) << server.log();
     zmq::message_t answer;
     ASSERT_TRUE(peer.recv(answer));
     v1::AgentMessage refused;
@@ -267,61 +236,61 @@ TEST(Agents, MalformedAndOversizedMessagesAreLoggedAndTheServerKeepsServing) {
     EXPECT_THAT(refused.refused().reason(), HasSubstr("protocol version 9"));
 
     EXPECT_EQ(status(server).agents_size(), 0) << "the server still answers";
-    const auto log = read_text(server.log);
+    const auto log = server.log();
     EXPECT_THAT(log, HasSubstr("malformed message: 30 bytes that are no tessera.v1.AgentMessage, "
                                "starting fffe20"));
     EXPECT_THAT(log, HasSubstr("malformed message: 2 parts (6 bytes), expected 1"));
     EXPECT_THAT(log, HasSubstr("oversized message: 8388608 bytes, expected at most 4194304"));
     EXPECT_THAT(log, HasSubstr("protocol version 9 is not spoken here"));
-    EXPECT_EQ(server.process->wait_for_exit(milliseconds(0)), std::nullopt) << "still running";
+    EXPECT_EQ(server.wait_for_exit(milliseconds(0)), std::nullopt) << "still running";
 }
 
 TEST(Agents, ServerSigtermStopsItsLocalWorkers) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
-    ASSERT_FALSE(server.endpoint.empty());
-    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << read_text(server.log);
-    const auto workers = children_of(server.process->pid());
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_FALSE(server.endpoint().empty());
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
+    const auto workers = children_of(server.pid());
     ASSERT_EQ(workers.size(), 2u);
 
-    server.process->signal(SIGTERM);
-    const auto exit = server.process->wait_for_exit(milliseconds(10000));
+    server.kill(SIGTERM);
+    const auto exit = server.wait_for_exit(milliseconds(10000));
     ASSERT_TRUE(exit) << "tessera-server did not stop on SIGTERM";
-    EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0) << read_text(server.log);
+    EXPECT_TRUE(WIFEXITED(*exit) && WEXITSTATUS(*exit) == 0) << server.log();
     for (pid_t worker : workers) {
         // The server reaped them before it exited: no such process is left.
         EXPECT_NE(kill(worker, 0), 0) << "local worker " << worker << " outlived its server";
     }
-    EXPECT_THAT(read_text(server.log), HasSubstr("local worker local-0"));
-    EXPECT_THAT(read_text(server.log), HasSubstr("exited with status 0"));
+    EXPECT_THAT(server.log(), HasSubstr("local worker local-0"));
+    EXPECT_THAT(server.log(), HasSubstr("exited with status 0"));
 }
 
 TEST(Agents, AgentRegistersAgainWithARestartedServer) {
     const auto folder = test_folder();
-    auto first = start_server(folder, {"--workers", "tcp://127.0.0.1:0"}, "first");
-    ASSERT_FALSE(first.endpoint.empty());
-    auto worker = join(folder, first.endpoint, "faithful", 1);
+    TestServer first(folder, with_tokens({}), "first");
+    ASSERT_FALSE(first.endpoint().empty());
+    auto worker = join(folder, first.endpoint(), "faithful", 1);
     ASSERT_TRUE(
         wait_until([&] { return in_state(first, "faithful", v1::AGENT_STATE_ALIVE); }, startup))
-        << read_text(first.log);
+        << first.log();
 
-    first.process->signal(SIGKILL);
-    first.process->wait_for_exit(milliseconds(5000));
-    auto second = start_server(folder, {"--workers", first.endpoint}, "second");
-    ASSERT_EQ(second.endpoint, first.endpoint) << read_text(second.log);
+    first.kill(SIGKILL);
+    first.wait_for_exit(milliseconds(5000));
+    TestServer second(folder, with_tokens({"--workers", first.endpoint()}), "second");
+    ASSERT_EQ(second.endpoint(), first.endpoint()) << second.log();
     EXPECT_TRUE(wait_until([&] { return in_state(second, "faithful", v1::AGENT_STATE_ALIVE); },
                            milliseconds(10000)))
-        << read_text(second.log) << read_text(folder / "faithful.err");
+        << second.log() << read_text(folder / "faithful.err");
 }
 
 // `tessera status` as a user runs it: the table and the JSON.
 TEST(Status, CommandPrintsAgentsAndPipes) {
     const auto folder = test_folder();
-    auto server = start_server(folder, {"--workers", "tcp://127.0.0.1:0", "--local-workers", "2"});
-    ASSERT_FALSE(server.endpoint.empty());
-    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << read_text(server.log);
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_FALSE(server.endpoint().empty());
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
 
-    const std::string url = "http://127.0.0.1:" + std::to_string(server.port);
+    const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
     Process table({bin + "/tessera", "status", "--url", url, "--api-key", admin_token},
                   folder / "table.out", folder / "table.err");
     auto exit = table.wait_for_exit(milliseconds(10000));

@@ -11,11 +11,14 @@ namespace tessera::integration {
 
 using std::chrono::milliseconds;
 
-TestServer::TestServer(const std::filesystem::path& folder, std::vector<std::string> flags)
-    : log_(folder / "server.err") {
-    const auto out = folder / "server.out";
-    std::vector<std::string> argv{TESSERA_BIN_DIR "/tessera-server", "--workers",
-                                  "tcp://127.0.0.1:0", "--listen", "127.0.0.1:0"};
+TestServer::TestServer(const std::filesystem::path& folder, std::vector<std::string> flags,
+                       const std::string& tag)
+    : log_(folder / (tag + ".err")) {
+    const auto out = folder / (tag + ".out");
+    std::vector<std::string> argv{TESSERA_BIN_DIR "/tessera-server", "--listen", "127.0.0.1:0"};
+    if (std::find(flags.begin(), flags.end(), "--workers") == flags.end()) {
+        argv.insert(argv.end(), {"--workers", "tcp://127.0.0.1:0"});
+    }
     if (std::find(flags.begin(), flags.end(), "--heartbeat-timeout-ms") == flags.end()) {
         argv.insert(argv.end(), {"--heartbeat-timeout-ms", "30000"});
     }
@@ -44,6 +47,11 @@ std::optional<int> TestServer::stop() {
         process_->signal(SIGTERM);
         status_ = process_->wait_for_exit(milliseconds(10000));
     }
+    return status_;
+}
+
+std::optional<int> TestServer::wait_for_exit(milliseconds timeout) {
+    if (!status_) status_ = process_->wait_for_exit(timeout);
     return status_;
 }
 

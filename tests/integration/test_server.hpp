@@ -20,18 +20,23 @@ namespace tessera::integration {
 
 class TestServer {
 public:
-    // `flags` beyond --workers, --listen and the heartbeat timeout, which
-    // is far above the default 3 s unless `flags` name their own: on a
-    // loaded machine an agent may go unheard that long, and only tests
-    // about losing agents want that. Fails the test (EXPECT) when the
-    // server prints no HTTP line within 10 s.
-    TestServer(const std::filesystem::path& folder, std::vector<std::string> flags);
+    // `flags` beyond --listen, --workers (a free port unless `flags` name
+    // their own) and the heartbeat timeout, which is far above the default
+    // 3 s unless `flags` name their own: on a loaded machine an agent may
+    // go unheard that long, and only tests about losing agents want that.
+    // Its output goes to `folder`/TAG.out and TAG.err. Fails the test
+    // (EXPECT) when the server prints no HTTP line within 10 s.
+    TestServer(const std::filesystem::path& folder, std::vector<std::string> flags,
+               const std::string& tag = "server");
     ~TestServer();
     TestServer(const TestServer&) = delete;
     TestServer& operator=(const TestServer&) = delete;
 
     // The wait status once it exited after SIGTERM, or nothing after 10 s.
     std::optional<int> stop();
+    // The wait status once it exited (of a signal sent by kill()), or
+    // nothing after `timeout`.
+    std::optional<int> wait_for_exit(std::chrono::milliseconds timeout);
     void kill(int signal) const { process_->signal(signal); }
 
     pid_t pid() const { return process_->pid(); }

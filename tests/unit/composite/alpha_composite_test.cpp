@@ -102,6 +102,32 @@ TEST(AlphaComposite, EightBitOverRoundsExactlyForEveryPixelPair) {
     EXPECT_EQ(convert_color(wide, ColorFormat::rgba8).color, out.color);
 }
 
+// The 8-bit kernel takes rows eight pixels at a time, then four, then one
+// (as the CPU allows): every row width up to 40 and every row start lands
+// pixels in each part, and each part rounds as the scalar formula does.
+TEST(AlphaComposite, EightBitOverIsExactWhateverTheRowWidth) {
+    std::mt19937 rng(11);
+    for (int w = 1; w <= 40; ++w) {
+        std::vector<Image> pair{random_slab({0, 0, w, 3}, rng, 0),
+                                random_slab({0, 0, w, 3}, rng, 0)};
+        Image out = make_image(pair[0].viewport, ColorFormat::rgba8, false);
+        // A region that starts one pixel in: rows no longer start aligned.
+        composite_alpha(in_order(pair), out, {1, 0, w - 1, 3}, Accumulation::rgba8);
+        for (int y = 0; y < 3; ++y) {
+            for (int x = 1; x < w; ++x) {
+                const auto p = static_cast<std::size_t>(4 * (y * w + x));
+                const int a = pair[1].color[p + 3];
+                for (int c = 0; c < 4; ++c) {
+                    const int expected =
+                        pair[1].color[p + c] + (pair[0].color[p + c] * (255 - a) + 127) / 255;
+                    ASSERT_EQ(out.color[p + c], expected)
+                        << "width " << w << ", pixel " << x << "," << y << ", channel " << c;
+                }
+            }
+        }
+    }
+}
+
 TEST(AlphaComposite, BackToFrontInTheOrderGiven) {
     const Image back = rgba8_pixels({{255, 0, 0, 255}, {128, 0, 0, 128}});
     const Image front = rgba8_pixels({{0, 255, 0, 255}, {0, 0, 0, 0}});

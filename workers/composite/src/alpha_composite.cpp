@@ -1,7 +1,11 @@
-// Vectorization (GCC 12, -O3, baseline x86-64; check with
-// -fopt-info-vec-optimized): over8 and over8_in_place vectorize on 16-bit
-// lanes; load_row, over_row and store_row vectorize for rgba8 and rgba32f,
-// and rgba16f rows reach them converted to rgba32f (half_to_float_row).
+// Vectorization: the 8-bit "over" (over8, over8_in_place) is written in
+// SSE2, the x86-64 baseline, four pixels at a time on 16-bit lanes, as the
+// compiler's own vectorization of the per-pixel loop spent most of its time
+// moving each pixel's alpha across lanes; elsewhere, and for the last
+// pixels of a row, the scalar loop gives the same bits. load_row, over_row
+// and store_row vectorize for rgba8 and rgba32f (GCC 12, -O3; check with
+// -fopt-info-vec-optimized), and rgba16f rows reach them converted to
+// rgba32f (half_to_float_row).
 #include "tessera/composite/alpha_composite.hpp"
 
 #include <algorithm>
@@ -9,6 +13,10 @@
 #include <cstring>
 #include <stdexcept>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "composite_inputs.hpp"
 #include "tessera/composite/half.hpp"
@@ -36,9 +44,10 @@ inline std::uint8_t over_channel(std::uint8_t front, std::uint8_t back, std::uin
     return static_cast<std::uint8_t>(sum > 255 ? 255 : sum);
 }
 
-void over8(const std::uint8_t* __restrict front, const std::uint8_t* __restrict back,
-           std::uint8_t* __restrict out, int n) {
-    for (int i = 0; i < n; ++i) {
+// Pixels [from, n) of front over back, one at a time.
+void over8_scalar(const std::uint8_t* front, const std::uint8_t* back, std::uint8_t* out, int from,
+                  int n) {
+    for (int i = from; i < n; ++i) {
         const auto inverse = static_cast<std::uint16_t>(255 - front[4 * i + 3]);
         for (int c = 0; c < 4; ++c) {
             out[4 * i + c] = over_channel(front[4 * i + c], back[4 * i + c], inverse);
@@ -46,13 +55,78 @@ void over8(const std::uint8_t* __restrict front, const std::uint8_t* __restrict 
     }
 }
 
-void over8_in_place(const std::uint8_t* __restrict front, std::uint8_t* __restrict inout, int n) {
-    for (int i = 0; i < n; ++i) {
-        const auto inverse = static_cast<std::uint16_t>(255 - front[4 * i + 3]);
-        for (int c = 0; c < 4; ++c) {
-            inout[4 * i + c] = over_channel(front[4 * i + c], inout[4 * i + c], inverse);
-        }
+#if defined(__SSE2__)
+// over_channel on two pixels widened to 16-bit lanes: each pixel's inverse
+// alpha copied into its four lanes, then f + div255(b * inverse) exactly
+// as the scalar code computes it (every intermediate below 2^16). The
+// saturating pack that follows is the scalar clamp to 255.
+inline __m128i over_wide(__m128i front, __m128i back) {
+    const __m128i alpha = _mm_shufflehi_epi16(_mm_shufflelo_epi16(front, _MM_SHUFFLE(3, 3, 3, 3)),
+                                              _MM_SHUFFLE(3, 3, 3, 3));
+    const __m128i inverse = _mm_sub_epi16(_mm_set1_epi16(255), alpha);
+    const __m128i t = _mm_add_epi16(_mm_mullo_epi16(back, inverse), _mm_set1_epi16(128));
+    return _mm_add_epi16(front, _mm_srli_epi16(_mm_add_epi16(t, _mm_srli_epi16(t, 8)), 8));
+}
+
+// Four pixels of front over back; `out` may be `back`.
+inline void over8_four(const std::uint8_t* front, const std::uint8_t* back, std::uint8_t* out) {
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i f = _mm_loadu_si128(reinterpret_cast<const __m128i*>(front));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(back));
+    const __m128i low = over_wide(_mm_unpacklo_epi8(f, zero), _mm_unpacklo_epi8(b, zero));
+    const __m128i high = over_wide(_mm_unpackhi_epi8(f, zero), _mm_unpackhi_epi8(b, zero));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(low, high));
+}
+#endif
+
+#if defined(__x86_64__)
+// over_wide on four pixels, where the CPU has AVX2.
+__attribute__((target("avx2"))) inline __m256i over_wide8(__m256i front, __m256i back) {
+    const __m256i alpha = _mm256_shufflehi_epi16(
+        _mm256_shufflelo_epi16(front, _MM_SHUFFLE(3, 3, 3, 3)), _MM_SHUFFLE(3, 3, 3, 3));
+    const __m256i inverse = _mm256_sub_epi16(_mm256_set1_epi16(255), alpha);
+    const __m256i t = _mm256_add_epi16(_mm256_mullo_epi16(back, inverse), _mm256_set1_epi16(128));
+    return _mm256_add_epi16(front,
+                            _mm256_srli_epi16(_mm256_add_epi16(t, _mm256_srli_epi16(t, 8)), 8));
+}
+
+// front over back eight pixels at a time, as far as whole eights go;
+// returns how many pixels it did. Unpacking and packing both work within
+// each 128-bit half, so the pixels come out in order.
+__attribute__((target("avx2"))) int over8_avx2(const std::uint8_t* front, const std::uint8_t* back,
+                                               std::uint8_t* out, int n) {
+    const __m256i zero = _mm256_setzero_si256();
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256i f = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(front + 4 * i));
+        const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(back + 4 * i));
+        const __m256i low =
+            over_wide8(_mm256_unpacklo_epi8(f, zero), _mm256_unpacklo_epi8(b, zero));
+        const __m256i high =
+            over_wide8(_mm256_unpackhi_epi8(f, zero), _mm256_unpackhi_epi8(b, zero));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 4 * i),
+                            _mm256_packus_epi16(low, high));
     }
+    return i;
+}
+
+const bool has_avx2 = __builtin_cpu_supports("avx2");
+#endif
+
+// front over back into out; `out` may be `back` (over8_in_place).
+void over8(const std::uint8_t* front, const std::uint8_t* back, std::uint8_t* out, int n) {
+    int i = 0;
+#if defined(__x86_64__)
+    if (has_avx2) i = over8_avx2(front, back, out, n);
+#endif
+#if defined(__SSE2__)
+    for (; i + 4 <= n; i += 4) over8_four(front + 4 * i, back + 4 * i, out + 4 * i);
+#endif
+    over8_scalar(front, back, out, i, n);
+}
+
+void over8_in_place(const std::uint8_t* front, std::uint8_t* inout, int n) {
+    over8(front, inout, inout, n);
 }
 
 struct Rgba8 {
