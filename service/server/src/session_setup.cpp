@@ -65,6 +65,27 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
         plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};
     }
     const core::FramePlan planned = core::plan_frame(setup.config, plan);
+    // A depth test keeps the nearest slab's pixel and drops the others:
+    // right for opaque data, whole slabs missing where light passes
+    // through (volumes, translucent meshes).
+    if (!scene.opaque()) {
+        for (const auto& channel : planned.channels) {
+            for (const auto& task : channel.tasks) {
+                for (const auto& input : task.input_frames) {
+                    if (input.op != core::CompositeOp::depth) continue;
+                    throw FieldError(
+                        fmt::format("compound {}: it composites the sort-last (DB) frame '{}' by "
+                                    "depth, which keeps the nearest slab's pixels and drops the "
+                                    "rest of a scene with {}; give its output frames buffer "
+                                    "[ COLOR ] to blend the slabs back to front, as "
+                                    "volume-DB-alpha.eqc does",
+                                    task.compound, input.name,
+                                    scene.volumes.empty() ? "translucent meshes" : "volumes"),
+                        "config");
+                }
+            }
+        }
+    }
     // The config's own window sizes bound the agents' memory as the
     // request's do; the largest is what one message of the session's
     // frame parts may hold.

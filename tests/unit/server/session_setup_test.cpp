@@ -1,0 +1,68 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "tessera/server/field_error.hpp"
+#include "tessera/server/session.hpp"
+
+namespace tessera::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string text_of(const std::string& relative) {
+    std::ifstream in(std::string(TESSERA_SOURCE_DIR) + "/configs/" + relative);
+    std::stringstream text;
+    text << in.rdbuf();
+    EXPECT_FALSE(text.str().empty()) << relative;
+    return text.str();
+}
+
+v1::OpenSession request_of(const std::string& config, const std::string& scene) {
+    v1::OpenSession request;
+    request.set_config_name(config);
+    request.set_config_text(text_of(config));
+    request.set_scene_json(scene);
+    request.set_width(64);
+    request.set_height(48);
+    return request;
+}
+
+// A small volume of its own, so that the test reads no data file.
+const std::string volume = R"({"volumes":[{"dimensions":[4,4,4],
+    "transfer_function":{"color":[[0,1,1,1]],"opacity":[[0,0.5]]}}]})";
+const std::string translucent_mesh =
+    R"({"effects":["transparency"],"meshes":[{"shape":"sphere","opacity":0.5}]})";
+const std::string opaque_mesh = R"({"meshes":[{"shape":"sphere"}]})";
+
+TEST(SessionSetup, DepthCompositedSlabsOfAVolumeAreRefusedNamingWhy) {
+    try {
+        (void)make_setup(request_of("DB-3-ds.eqc", volume), 16384, 8);
+        ADD_FAILURE() << "a depth-composited DB config of a volume scene was accepted";
+    } catch (const FieldError& e) {
+        EXPECT_EQ(e.field(), "config");
+        EXPECT_THAT(e.what(), HasSubstr("by depth, which keeps the nearest slab's pixels"));
+        EXPECT_THAT(e.what(), HasSubstr("a scene with volumes"));
+        EXPECT_THAT(e.what(), HasSubstr("buffer [ COLOR ]"));
+    }
+    try {
+        (void)make_setup(request_of("DB-2-ds.eqc", translucent_mesh), 16384, 8);
+        ADD_FAILURE() << "a depth-composited DB config of translucent meshes was accepted";
+    } catch (const FieldError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("a scene with translucent meshes"));
+    }
+}
+
+TEST(SessionSetup, AlphaCompositedSlabsAndOpaqueScenesAreAccepted) {
+    EXPECT_NO_THROW((void)make_setup(request_of("volume-DB-alpha.eqc", volume), 16384, 8));
+    EXPECT_NO_THROW((void)make_setup(request_of("DB-3-ds.eqc", opaque_mesh), 16384, 8));
+    // No sort-last compound, nothing to drop.
+    EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", volume), 16384, 8));
+    EXPECT_NO_THROW((void)make_setup(request_of("1-window.eqc", translucent_mesh), 16384, 8));
+}
+
+}  // namespace
+}  // namespace tessera::server
