@@ -4,6 +4,8 @@ include(GoogleTest)
 # Where tests find the sample configs and the shared compatibility corpus.
 set(TESSERA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared CACHE PATH "the shared/ folder beside the checkout")
 
+# Helpers of the test processes, for the suites below.
+add_subdirectory(support)
 add_subdirectory(unit)
 add_subdirectory(bench)
 add_subdirectory(fuzz)

@@ -12,7 +12,7 @@ add_executable(tessera_hostile_tests hostile.cpp input_test.cpp load_test.cpp tr
   ${CMAKE_SOURCE_DIR}/tests/integration/ws_viewer.cpp)
 target_include_directories(tessera_hostile_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/integration)
 target_link_libraries(tessera_hostile_tests PRIVATE
-  tessera_server GTest::gtest_main GTest::gmock tessera_warnings)
+  tessera_server tessera_test_support GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_hostile_tests PRIVATE
   TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>"
   TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -11,7 +11,7 @@ list(FILTER integration_tests EXCLUDE REGEX "/viewer_test\\.cpp$")
 add_executable(tessera_integration_tests ${integration_tests} process.cpp test_server.cpp
   ws_viewer.cpp)
 target_link_libraries(tessera_integration_tests PRIVATE
-  tessera_server PkgConfig::TESSERA_INTEGRATION_ZMQ PkgConfig::TESSERA_INTEGRATION_OIIO GTest::gtest_main GTest::gmock tessera_warnings)
+  tessera_server tessera_test_support PkgConfig::TESSERA_INTEGRATION_ZMQ PkgConfig::TESSERA_INTEGRATION_OIIO GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_integration_tests PRIVATE
   TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>"
   TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -29,7 +29,7 @@ gtest_discover_tests(tessera_integration_tests
 pkg_check_modules(TESSERA_VIEWER_X11 REQUIRED IMPORTED_TARGET x11)
 add_executable(tessera_viewer_tests viewer_test.cpp process.cpp test_server.cpp)
 target_link_libraries(tessera_viewer_tests PRIVATE
-  tessera_server PkgConfig::TESSERA_INTEGRATION_OIIO PkgConfig::TESSERA_VIEWER_X11 GTest::gtest_main GTest::gmock tessera_warnings)
+  tessera_server tessera_test_support PkgConfig::TESSERA_INTEGRATION_OIIO PkgConfig::TESSERA_VIEWER_X11 GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_viewer_tests PRIVATE TESSERA_BIN_DIR="$<TARGET_FILE_DIR:tessera-server>")
 add_dependencies(tessera_viewer_tests tessera-server tessera-worker tessera)
 set_target_properties(tessera_viewer_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

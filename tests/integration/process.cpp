@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "resident_memory.hpp"
+
 namespace tessera::integration {
 
 Process::Process(std::vector<std::string> argv, const std::filesystem::path& out,
@@ -87,18 +89,9 @@ bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds tim
 }
 
 std::size_t rss_bytes(pid_t pid) {
-    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-    std::string line;
-    while (std::getline(in, line)) {
-        if (line.rfind("VmRSS:", 0) == 0) {
-            std::istringstream fields(line.substr(6));
-            std::size_t kib = 0;
-            fields >> kib;
-            return kib * 1024;
-        }
-    }
-    ADD_FAILURE() << "no VmRSS in /proc/" << pid << "/status";
-    return 0;
+    const auto bytes = support::resident_bytes(pid);
+    if (!bytes) ADD_FAILURE() << "no VmRSS in /proc/" << pid << "/status";
+    return bytes.value_or(0);
 }
 
 }  // namespace tessera::integration

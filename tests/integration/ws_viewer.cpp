@@ -18,6 +18,28 @@ using tcp = asio::ip::tcp;
 // Every read and write of a test's viewer ends within this.
 constexpr int io_limit_s = 30;
 
+namespace {
+
+// A message as it came: a text's JSON, or a frame's header and file.
+WsFrame split(const std::string& bytes, bool text) {
+    WsFrame out;
+    out.text = text;
+    if (text) {
+        out.header = json::parse(bytes);
+        return out;
+    }
+    if (bytes.size() < 4)
+        throw std::runtime_error("a frame message of " + std::to_string(bytes.size()) + " bytes");
+    const std::uint32_t n =
+        std::uint32_t(std::uint8_t(bytes[0])) << 24 | std::uint32_t(std::uint8_t(bytes[1])) << 16 |
+        std::uint32_t(std::uint8_t(bytes[2])) << 8 | std::uint32_t(std::uint8_t(bytes[3]));
+    out.header = json::parse(bytes.substr(4, n));
+    out.image = bytes.substr(4 + n);
+    return out;
+}
+
+}  // namespace
+
 WsViewer::WsViewer(unsigned short port, const std::string& target, int receive_buffer) {
     tcp::resolver resolver(io_);
     auto& layer = beast::get_lowest_layer(ws_);
@@ -33,23 +55,6 @@ WsViewer::WsViewer(unsigned short port, const std::string& target, int receive_b
     const timeval limit{io_limit_s, 0};
     ::setsockopt(layer.socket().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit, sizeof limit);
     ws_.handshake("127.0.0.1:" + std::to_string(port), target);
-}
-
-WsFrame WsViewer::split(const std::string& bytes, bool text) {
-    WsFrame out;
-    out.text = text;
-    if (text) {
-        out.header = json::parse(bytes);
-        return out;
-    }
-    if (bytes.size() < 4)
-        throw std::runtime_error("a frame message of " + std::to_string(bytes.size()) + " bytes");
-    const std::uint32_t n =
-        std::uint32_t(std::uint8_t(bytes[0])) << 24 | std::uint32_t(std::uint8_t(bytes[1])) << 16 |
-        std::uint32_t(std::uint8_t(bytes[2])) << 8 | std::uint32_t(std::uint8_t(bytes[3]));
-    out.header = json::parse(bytes.substr(4, n));
-    out.image = bytes.substr(4 + n);
-    return out;
 }
 
 WsFrame WsViewer::next(bool ack) {

@@ -37,8 +37,6 @@ public:
     void send(const std::string& text);
 
 private:
-    WsFrame split(const std::string& bytes, bool text);
-
     boost::asio::io_context io_;
     boost::beast::websocket::stream<boost::beast::tcp_stream> ws_{io_};
 };

@@ -37,10 +37,15 @@ std::map<int, std::uint64_t> HttpCounters::by_status() const {
     return counts_;
 }
 
+namespace {
+
+// The broker of a link, which a control link must have.
 FrameBroker& broker_of(const ControlLink& link) {
     if (!link.frames) throw std::invalid_argument("routes: a control link without a frame broker");
     return *link.frames;
 }
+
+}  // namespace
 
 Routes::Impl::Impl(RoutesOptions o, const HttpCounters& c)
     : options(std::move(o)),

@@ -41,9 +41,6 @@ std::filesystem::path sample(const std::filesystem::path& folder, std::string na
                              const std::string& extension, const std::string& field,
                              const char* kind);
 
-// The broker of a link, which a control link must have.
-FrameBroker& broker_of(const ControlLink& link);
-
 struct Routes::Impl {
     RoutesOptions options;
     const HttpCounters& counters;

@@ -1,7 +1,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "tessera/composite/codec.hpp"
 #include "tessera/core/parse.hpp"
@@ -17,6 +20,20 @@ namespace {
 // Equalizer's default config latency: one frame may be under way while
 // the next is planned.
 constexpr std::uint32_t default_latency = 1;
+
+// The first frame a compound of `plan` composites by depth: the compound's
+// path and the frame's name.
+std::optional<std::pair<std::string, std::string>> depth_composited(const core::FramePlan& plan) {
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            for (const auto& input : task.input_frames) {
+                if (input.op == core::CompositeOp::depth)
+                    return std::pair{task.compound, input.name};
+            }
+        }
+    }
+    return std::nullopt;
+}
 
 }  // namespace
 
@@ -68,23 +85,16 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
     // A depth test keeps the nearest slab's pixel and drops the others:
     // right for opaque data, whole slabs missing where light passes
     // through (volumes, translucent meshes).
-    if (!scene.opaque()) {
-        for (const auto& channel : planned.channels) {
-            for (const auto& task : channel.tasks) {
-                for (const auto& input : task.input_frames) {
-                    if (input.op != core::CompositeOp::depth) continue;
-                    throw FieldError(
-                        fmt::format("compound {}: it composites the sort-last (DB) frame '{}' by "
-                                    "depth, which keeps the nearest slab's pixels and drops the "
-                                    "rest of a scene with {}; give its output frames buffer "
-                                    "[ COLOR ] to blend the slabs back to front, as "
-                                    "volume-DB-alpha.eqc does",
-                                    task.compound, input.name,
-                                    scene.volumes.empty() ? "translucent meshes" : "volumes"),
-                        "config");
-                }
-            }
-        }
+    const auto depth = scene.opaque() ? std::nullopt : depth_composited(planned);
+    if (depth) {
+        throw FieldError(fmt::format("compound {}: it composites the sort-last (DB) frame '{}' by "
+                                     "depth, which keeps the nearest slab's pixels and drops the "
+                                     "rest of a scene with {}; give its output frames buffer "
+                                     "[ COLOR ] to blend the slabs back to front, as "
+                                     "volume-DB-alpha.eqc does",
+                                     depth->first, depth->second,
+                                     scene.volumes.empty() ? "translucent meshes" : "volumes"),
+                         "config");
     }
     // The config's own window sizes bound the agents' memory as the
     // request's do; the largest is what one message of the session's

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "resident_memory.hpp"
 #include "tessera/server/http_client.hpp"
 
 namespace tessera::bench {
@@ -191,19 +192,7 @@ double ServerProcess::server_cpu_seconds() const {
     return stat ? stat->cpu_seconds : 0;
 }
 
-std::size_t ServerProcess::rss_bytes() const {
-    std::ifstream in(fmt::format("/proc/{}/status", pid_));
-    std::string line;
-    while (std::getline(in, line)) {
-        if (line.rfind("VmRSS:", 0) == 0) {
-            std::istringstream fields(line.substr(6));
-            std::size_t kib = 0;
-            fields >> kib;
-            return kib * 1024;
-        }
-    }
-    return 0;
-}
+std::size_t ServerProcess::rss_bytes() const { return support::resident_bytes(pid_).value_or(0); }
 
 double ServerProcess::agents_cpu_seconds() const {
     double seconds = 0;
