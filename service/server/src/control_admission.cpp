@@ -156,9 +156,15 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
     // session's peers and this server's task sender alone, and this
     // server's report inbox knows which session each report is of.
     auto& clients = render_keys[id];
+    std::map<std::string, std::string> local_passwords;
     for (const auto& agent_id : session.agents()) {
-        clients[agent_id] = transport::make_curve_keys();
-        zap.allow(reports_domain, clients[agent_id].public_key, id + "/" + agent_id);
+        const auto& pair = clients[agent_id] = transport::make_curve_keys();
+        zap.allow(reports_domain, pair.public_key, id + "/" + agent_id);
+        local_passwords[agent_id] = transport::local_password(pair.secret_key);
+        if (!local_report_endpoint.empty()) {
+            zap.allow_plain(local_reports_domain, pair.public_key, local_passwords[agent_id],
+                            id + "/" + agent_id);
+        }
     }
     for (const auto& agent_id : session.agents()) {
         auto start = envelope();
@@ -169,8 +175,12 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
         out->set_server_public_key(join.server.public_key);
         out->set_task_public_key(task_keys.public_key);
         for (const auto& [peer, peer_keys] : clients) {
-            if (peer != agent_id) (*out->mutable_peer_keys())[peer] = peer_keys.public_key;
+            if (peer == agent_id) continue;
+            (*out->mutable_peer_keys())[peer] = peer_keys.public_key;
+            (*out->mutable_peer_local_passwords())[peer] = local_passwords[peer];
         }
+        out->set_local_report_endpoint(local_report_endpoint);
+        out->set_server_host(local_host);
         send_to(inventory.find(agent_id)->connection, start);
     }
     persist(session);
@@ -356,6 +366,7 @@ void ControlServer::Impl::stop_session(Session& session, const std::string& reas
     if (const auto clients = render_keys.find(session.id()); clients != render_keys.end()) {
         for (const auto& [agent_id, pair] : clients->second) {
             zap.forget(reports_domain, pair.public_key);
+            zap.forget(local_reports_domain, pair.public_key);
         }
         render_keys.erase(clients);
     }
@@ -405,7 +416,7 @@ void ControlServer::Impl::session_started(const std::string& connection,
     }
     Session& session = found->second;
     try {
-        if (!session.started(agent->id, started.inbox_endpoint())) return;
+        if (!session.started(agent->id, started)) return;
     } catch (const std::exception& e) {
         spdlog::warn("{}", e.what());
         return;
@@ -416,12 +427,12 @@ void ControlServer::Impl::session_started(const std::string& connection,
     for (const auto& [channel, agent_id] : session.channel_agents()) {
         (*peers.mutable_channel_keys())[channel] = clients.at(agent_id).public_key;
     }
-    for (const auto& [agent_id, inbox] : session.inboxes()) {
+    for (const auto& [agent_id, client] : session.render_clients()) {
         zmq::socket_t push{context, zmq::socket_type::push};
         push.set(zmq::sockopt::linger, 0);
         push.set(zmq::sockopt::sndtimeo, task_send_timeout_ms);
         transport::make_curve_client(push, task_keys, clients.at(agent_id).public_key);
-        push.connect(inbox);
+        push.connect(client.inbox_endpoint());
         transport::send(push, transport::Message<v1::SessionPeers>{peers, {}, {}});
         sockets.emplace(agent_id, std::move(push));
     }

@@ -144,18 +144,19 @@ void ControlServer::Impl::watches_told(TimePoint now) {
     }
 }
 
-void ControlServer::Impl::receive_report() {
+void ControlServer::Impl::receive_report(zmq::socket_t& inbox) {
     transport::ReceiveLimits limits;
     limits.max_payloads = 2;
     transport::AnyMessage message;
     try {
-        message = transport::receive_any(reports, limits);
+        message = transport::receive_any(inbox, limits);
     } catch (const std::exception& e) {
         spdlog::warn("report inbox dropped a message: {}", e.what());
         return;
     }
-    // The report inbox let in render clients of live sessions alone, each
-    // known as "SESSION/AGENT": what one says is only of its own session.
+    // The report inboxes let in render clients of live sessions alone, each
+    // known as "SESSION/AGENT" (by its CURVE key, or on the local inbox by
+    // its PLAIN password): what one says is only of its own session.
     const std::string sender = message.sender;
     const auto slash = sender.find('/');
     const std::string from_session = sender.substr(0, slash);

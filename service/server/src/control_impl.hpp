@@ -30,6 +30,7 @@
 #include "tessera/server/session.hpp"
 #include "tessera/server/state_store.hpp"
 #include "tessera/transport/curve.hpp"
+#include "tessera/transport/local_link.hpp"
 #include "tessera/transport/zap_handler.hpp"
 #include "tessera/v1/agent.pb.h"
 
@@ -46,6 +47,8 @@ inline constexpr std::chrono::milliseconds admission_period{1000};
 // The ZAP domains of this server's CURVE sockets and the users it names.
 inline constexpr const char* agents_domain = "agents";
 inline constexpr const char* reports_domain = "reports";
+// The PLAIN report inbox for render clients on this host and user.
+inline constexpr const char* local_reports_domain = "reports-local";
 inline constexpr const char* agent_user = "agent";
 inline constexpr const char* operator_user = "operator";
 
@@ -90,9 +93,15 @@ struct ControlServer::Impl {
     // The one judge of bearer tokens; this loop is its only writer.
     std::shared_ptr<KeyTable> keys;
 
-    // Output of the render clients: final images and frame reports.
+    // Output of the render clients: final images and frame reports; the
+    // same from render clients on this host and user, without CURVE, when
+    // this server could make its private folder.
     zmq::socket_t reports{context, zmq::socket_type::pull};
     std::string report_endpoint;
+    std::optional<transport::LocalFolder> local_folder;
+    zmq::socket_t local_reports{context, zmq::socket_type::pull};
+    std::string local_report_endpoint;
+    std::string local_host = transport::host_identity();
 
     std::map<std::string, Session> sessions;
     // The sessions that share their pipes, and whose frames go next.
@@ -255,7 +264,8 @@ struct ControlServer::Impl {
 
     // The viewers' word on their pace, from the broker's feeds.
     void watches_told(TimePoint now);
-    void receive_report();
+    void bind_local_reports();
+    void receive_report(zmq::socket_t& inbox);
 
     // ---- what a caller may see of sessions and pipes (control_listing.cpp) ---------------------
 

@@ -76,7 +76,31 @@ ControlServer::Impl::Impl(ControlServerOptions o)
             : (host == "0.0.0.0" || host == "*" ? std::string("127.0.0.1") : host);
     report_endpoint = "tcp://" + advertised + bound.substr(bound.rfind(':'));
     spdlog::info("render clients report to {}", report_endpoint);
+    bind_local_reports();
     restore();
+}
+
+// Render clients of this host and user report through a private folder,
+// without CURVE: final images are most of what comes in. Without the
+// folder (no writable runtime folder) they report over TCP like the rest.
+void ControlServer::Impl::bind_local_reports() {
+    if (local_host.empty()) {
+        spdlog::info("render clients report over TCP only: this host has no identity to share");
+        return;
+    }
+    try {
+        local_folder.emplace("server");
+        local_reports.set(zmq::sockopt::linger, 0);
+        local_reports.set(zmq::sockopt::maxmsgsize, reports.get(zmq::sockopt::maxmsgsize));
+        local_reports.set(zmq::sockopt::rcvhwm, reports.get(zmq::sockopt::rcvhwm));
+        transport::make_plain_server(local_reports, local_reports_domain);
+        local_report_endpoint = local_folder->endpoint("reports");
+        local_reports.bind(local_report_endpoint);
+        spdlog::info("render clients on this host report to {}", local_report_endpoint);
+    } catch (const std::exception& e) {
+        local_report_endpoint.clear();
+        spdlog::warn("render clients report over TCP only: no local report inbox: {}", e.what());
+    }
 }
 
 // The caller of a message from the HTTP side (which forwards the bearer
@@ -336,7 +360,8 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
     zmq::pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0},
                                {impl_->reports.handle(), 0, ZMQ_POLLIN, 0},
                                {nullptr, impl_->frames->watch_fd(), ZMQ_POLLIN, 0},
-                               {impl_->operator_socket.handle(), 0, ZMQ_POLLIN, 0}};
+                               {impl_->operator_socket.handle(), 0, ZMQ_POLLIN, 0},
+                               {impl_->local_reports.handle(), 0, ZMQ_POLLIN, 0}};
     const auto drain_control = [&] {
         while (impl_->socket.get(zmq::sockopt::events) & ZMQ_POLLIN) {
             impl_->receive_one(impl_->socket, Clock::now());
@@ -349,12 +374,14 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
     };
     while (keep_running()) {
         try {
-            zmq::poll(items, 4, poll_period);
+            zmq::poll(items, 5, poll_period);
             // Drain what is there before looking at the clock again, so a
             // burst of heartbeats does not make their senders look late.
             drain_control();
-            while (impl_->reports.get(zmq::sockopt::events) & ZMQ_POLLIN) {
-                impl_->receive_report();
+            for (zmq::socket_t* inbox : {&impl_->reports, &impl_->local_reports}) {
+                while (inbox->get(zmq::sockopt::events) & ZMQ_POLLIN) {
+                    impl_->receive_report(*inbox);
+                }
             }
             if (items[2].revents & ZMQ_POLLIN) impl_->watches_told(Clock::now());
             drain_operator();

@@ -206,14 +206,18 @@ v1::StartSession Session::start_message(const std::string& agent_id,
     return start;
 }
 
-bool Session::started(const std::string& agent_id, const std::string& inbox) {
+bool Session::started(const std::string& agent_id, const v1::SessionStarted& started) {
     const auto ids = agents();
     if (std::find(ids.begin(), ids.end(), agent_id) == ids.end()) {
         throw std::invalid_argument("agent " + agent_id + " runs no part of session " + id_);
     }
     if (state_ != v1::SESSION_STATE_STARTING) return false;
-    inboxes_[agent_id] = inbox;
-    if (inboxes_.size() < ids.size()) return false;
+    if (started.inbox_endpoint().empty()) {
+        throw std::invalid_argument("agent " + agent_id + " started session " + id_ +
+                                    " without an inbox");
+    }
+    clients_[agent_id] = started;
+    if (clients_.size() < ids.size()) return false;
     state_ = v1::SESSION_STATE_RUNNING;
     return true;
 }
@@ -222,7 +226,12 @@ v1::SessionPeers Session::peers() const {
     v1::SessionPeers peers;
     peers.set_session_id(id_);
     for (const auto& [channel, agent] : channel_agents_) {
-        (*peers.mutable_channel_inboxes())[channel] = inboxes_.at(agent);
+        const v1::SessionStarted& client = clients_.at(agent);
+        (*peers.mutable_channel_inboxes())[channel] = client.inbox_endpoint();
+        if (!client.local_inbox_endpoint().empty() && !client.host().empty()) {
+            (*peers.mutable_channel_local_inboxes())[channel] = client.local_inbox_endpoint();
+            (*peers.mutable_channel_hosts())[channel] = client.host();
+        }
     }
     return peers;
 }

@@ -47,8 +47,18 @@ Session make_session(const std::string& config, std::uint32_t latency, bool cont
     return Session("s1", setup, place(setup.config.configs.front(), inventory));
 }
 
+v1::SessionStarted started_at(const std::string& inbox, const std::string& local_inbox = {},
+                              const std::string& host = {}) {
+    v1::SessionStarted started;
+    started.set_session_id("s1");
+    started.set_inbox_endpoint(inbox);
+    started.set_local_inbox_endpoint(local_inbox);
+    started.set_host(host);
+    return started;
+}
+
 void start_all(Session& session) {
-    for (const auto& id : session.agents()) session.started(id, "tcp://inbox-" + id);
+    for (const auto& id : session.agents()) session.started(id, started_at("tcp://inbox-" + id));
 }
 
 v1::FrameReport report_of(std::uint64_t frame, const std::string& agent) {
@@ -81,13 +91,24 @@ TEST(Session, RunsOnceEveryRenderClientStartedAndTellsEachWhereEveryChannelIs) {
     ASSERT_EQ(session.agents().size(), 2u);
     EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
     EXPECT_FALSE(session.wants_frame()) << "no frame before the render clients are ready";
-    EXPECT_FALSE(session.started("a0", "tcp://inbox-a0"));
-    EXPECT_TRUE(session.started("a1", "tcp://inbox-a1"));
+    EXPECT_FALSE(session.started("a0", started_at("tcp://inbox-a0", "ipc:///run/a0", "host-a")));
+    EXPECT_TRUE(session.started("a1", started_at("tcp://inbox-a1")));
     EXPECT_EQ(session.state(), v1::SESSION_STATE_RUNNING);
     const auto peers = session.peers();
     EXPECT_EQ(peers.channel_inboxes().at("channel1"), "tcp://inbox-a0");
     EXPECT_EQ(peers.channel_inboxes().at("channel2"), "tcp://inbox-a1");
-    EXPECT_THROW(session.started("stranger", "tcp://x"), std::invalid_argument);
+    // Only a client that has a local inbox is offered one, with its host.
+    EXPECT_EQ(peers.channel_local_inboxes().at("channel1"), "ipc:///run/a0");
+    EXPECT_EQ(peers.channel_hosts().at("channel1"), "host-a");
+    EXPECT_FALSE(peers.channel_local_inboxes().contains("channel2"));
+    EXPECT_FALSE(peers.channel_hosts().contains("channel2"));
+    EXPECT_THROW(session.started("stranger", started_at("tcp://x")), std::invalid_argument);
+}
+
+TEST(Session, RefusesARenderClientThatStartedWithoutAnInbox) {
+    Session session = make_session("2D-2.eqc", 1, false, 2);
+    EXPECT_THROW(session.started("a0", started_at("")), std::invalid_argument);
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
 }
 
 TEST(Session, StartMessageCarriesTheStaticDataAndOnlyThatAgentsPipes) {

@@ -228,8 +228,11 @@ private:
             const auto state = client.render->state();
             if (state == RenderClient::State::ready && !client.announced) {
                 auto started = envelope();
-                started.mutable_session_started()->set_session_id(id);
-                started.mutable_session_started()->set_inbox_endpoint(client.render->inbox());
+                auto* said = started.mutable_session_started();
+                said->set_session_id(id);
+                said->set_inbox_endpoint(client.render->inbox());
+                said->set_local_inbox_endpoint(client.render->local_inbox());
+                said->set_host(client.render->host());
                 send(started);
                 client.announced = true;
             }

@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <variant>
@@ -24,6 +26,7 @@
 #include "tessera/render/scene_data.hpp"
 #include "tessera/transport/curve.hpp"
 #include "tessera/transport/frame_transfer.hpp"
+#include "tessera/transport/local_link.hpp"
 #include "tessera/transport/message.hpp"
 #include "tessera/transport/zap_handler.hpp"
 
@@ -88,10 +91,23 @@ std::string inbox_interface(const std::string& advertise_host) {
     return "*";
 }
 
-// The inbox's ZAP domain and the users it names its senders.
+// The inboxes' ZAP domains and the users they name their senders.
 constexpr const char* inbox_domain = "inbox";
+constexpr const char* local_inbox_domain = "inbox-local";
 constexpr const char* server_user = "server";
 const std::string peer_user_prefix = "peer ";
+
+// A session id as a folder name: the characters LocalFolder takes, at most
+// 32 of them, so that the ipc path stays within a socket address's 108
+// bytes.
+std::string folder_prefix(const std::string& session) {
+    std::string prefix;
+    for (const char c : session) {
+        if (prefix.size() == 32) break;
+        if (std::isalnum(static_cast<unsigned char>(c)) || c == '-') prefix += c;
+    }
+    return prefix.empty() ? std::string("session") : prefix;
+}
 
 }  // namespace
 
@@ -105,6 +121,12 @@ struct RenderClient::Impl {
     transport::CurveKeys keys;
     zmq::socket_t inbox_socket{context, zmq::socket_type::pull};
     std::string inbox;
+    // Frame parts from peers of this host and user, without CURVE; unbound
+    // where no private folder could be made.
+    std::string host = transport::host_identity();
+    std::optional<transport::LocalFolder> local_folder;
+    zmq::socket_t local_inbox_socket{context, zmq::socket_type::pull};
+    std::string local_inbox;
     composite::CodecSpec color_codec;
     composite::CodecSpec depth_codec;
 
@@ -169,6 +191,31 @@ struct RenderClient::Impl {
         }
         const std::string bound = inbox_socket.get(zmq::sockopt::last_endpoint);
         inbox = "tcp://" + options.advertise_host + bound.substr(bound.rfind(':'));
+        bind_local_inbox();
+    }
+
+    void bind_local_inbox() {
+        if (host.empty()) return;
+        try {
+            for (const auto& [agent_id, key] : options.start.peer_keys()) {
+                const auto password = options.start.peer_local_passwords().find(agent_id);
+                if (password == options.start.peer_local_passwords().end()) continue;
+                zap.allow_plain(local_inbox_domain, key, password->second,
+                                peer_user_prefix + agent_id);
+            }
+            local_folder.emplace(folder_prefix(session));
+            local_inbox_socket.set(zmq::sockopt::linger, 0);
+            local_inbox_socket.set(zmq::sockopt::maxmsgsize,
+                                   static_cast<int64_t>(options.start.max_message_bytes()));
+            local_inbox_socket.set(zmq::sockopt::rcvhwm, 1024);
+            transport::make_plain_server(local_inbox_socket, local_inbox_domain);
+            local_inbox = local_folder->endpoint("inbox");
+            local_inbox_socket.bind(local_inbox);
+        } catch (const std::exception& e) {
+            local_inbox.clear();
+            spdlog::warn("session {}: peers on this host send over TCP: no local inbox: {}",
+                         session, e.what());
+        }
     }
 
     void fail(const std::string& reason) {
@@ -200,29 +247,34 @@ struct RenderClient::Impl {
     // ---- inbox thread ------------------------------------------------------
 
     void receive_loop() {
-        zmq::pollitem_t items[] = {{inbox_socket.handle(), 0, ZMQ_POLLIN, 0}};
+        zmq::pollitem_t items[] = {{inbox_socket.handle(), 0, ZMQ_POLLIN, 0},
+                                   {local_inbox_socket.handle(), 0, ZMQ_POLLIN, 0}};
         // Frames are at most a whole color and depth buffer of a window.
         transport::ReceiveLimits limits;
         limits.max_payloads = 2;
         while (!stopping.load()) {
             try {
-                zmq::poll(items, 1, poll_period);
+                zmq::poll(items, 2, poll_period);
             } catch (const zmq::error_t& e) {
                 if (e.num() != EINTR) throw;
                 continue;
             }
-            if (!(items[0].revents & ZMQ_POLLIN)) continue;
-            try {
-                dispatch(transport::receive_any(inbox_socket, limits));
-            } catch (const std::exception& e) {
-                spdlog::warn("session {}: inbox dropped a message: {}", session, e.what());
+            for (int i = 0; i < 2; ++i) {
+                if (!(items[i].revents & ZMQ_POLLIN)) continue;
+                zmq::socket_t& socket = i == 0 ? inbox_socket : local_inbox_socket;
+                try {
+                    dispatch(transport::receive_any(socket, limits), i == 1);
+                } catch (const std::exception& e) {
+                    spdlog::warn("session {}: inbox dropped a message: {}", session, e.what());
+                }
             }
         }
     }
 
-    void dispatch(transport::AnyMessage message) {
+    // `local`: it came on the local inbox, which only peers may use.
+    void dispatch(transport::AnyMessage message, bool local) {
         // Tasks and peers come from the server, frame parts from peers.
-        const bool from_server = message.sender == server_user;
+        const bool from_server = message.sender == server_user && !local;
         if (message.is<v1::FramePart>() ? from_server : !from_server) {
             throw std::runtime_error("a " + transport::type_name(message) + " from " +
                                      (message.sender.empty() ? "no one known" : message.sender));
@@ -343,8 +395,17 @@ struct RenderClient::Impl {
         zmq::socket_t report{context, zmq::socket_type::push};
         report.set(zmq::sockopt::linger, 0);
         report.set(zmq::sockopt::sndtimeo, send_timeout_ms);
-        transport::make_curve_client(report, keys, options.start.server_public_key());
-        report.connect(options.start.report_endpoint());
+        const std::string& local_report = options.start.local_report_endpoint();
+        if (transport::locally_reachable(local_report, options.start.server_host())) {
+            transport::make_plain_client(report, keys.public_key,
+                                         transport::local_password(keys.secret_key));
+            report.connect(local_report);
+        } else {
+            transport::make_curve_client(report, keys, options.start.server_public_key());
+            report.connect(options.start.report_endpoint());
+        }
+        spdlog::debug("session {}: reports to {}", session,
+                      report.get(zmq::sockopt::last_endpoint));
 
         while (true) {
             Event event;
@@ -363,21 +424,35 @@ struct RenderClient::Impl {
         }
     }
 
+    // A channel on a peer of this host and user gets that peer's local
+    // inbox; any other, its TCP inbox with CURVE.
     void connect_peers(const v1::SessionPeers& peers) {
         std::lock_guard lock(outbox_mutex);
         channel_inboxes.clear();
-        for (const auto& [channel, endpoint] : peers.channel_inboxes()) {
+        for (const auto& [channel, remote] : peers.channel_inboxes()) {
+            const auto local = peers.channel_local_inboxes().find(channel);
+            const auto at = peers.channel_hosts().find(channel);
+            const bool near = local != peers.channel_local_inboxes().end() &&
+                              at != peers.channel_hosts().end() &&
+                              (local->second == local_inbox ||
+                               transport::locally_reachable(local->second, at->second));
+            const std::string& endpoint = near ? local->second : remote;
             channel_inboxes[channel] = endpoint;
-            if (endpoint == inbox || outbox.count(endpoint)) continue;
-            const auto key = peers.channel_keys().find(channel);
-            if (key == peers.channel_keys().end()) {
-                fail("peers: no key for the inbox of channel '" + channel + "'");
-                continue;
-            }
+            if (endpoint == inbox || endpoint == local_inbox || outbox.count(endpoint)) continue;
             zmq::socket_t socket{context, zmq::socket_type::push};
             socket.set(zmq::sockopt::linger, 0);
             socket.set(zmq::sockopt::sndtimeo, send_timeout_ms);
-            transport::make_curve_client(socket, keys, key->second);
+            if (near) {
+                transport::make_plain_client(socket, keys.public_key,
+                                             transport::local_password(keys.secret_key));
+            } else {
+                const auto key = peers.channel_keys().find(channel);
+                if (key == peers.channel_keys().end()) {
+                    fail("peers: no key for the inbox of channel '" + channel + "'");
+                    continue;
+                }
+                transport::make_curve_client(socket, keys, key->second);
+            }
             socket.connect(endpoint);
             outbox.emplace(endpoint, std::move(socket));
         }
@@ -397,7 +472,8 @@ struct RenderClient::Impl {
                 if (at == channel_inboxes.end()) {
                     throw std::runtime_error("no inbox known for channel " + consumer);
                 }
-                if (at->second != inbox) endpoints.insert(at->second);
+                if (at->second != inbox && at->second != local_inbox)
+                    endpoints.insert(at->second);
             }
         }
         if (endpoints.empty()) return;
@@ -562,5 +638,9 @@ std::string RenderClient::failure() const {
 }
 
 const std::string& RenderClient::inbox() const { return impl_->inbox; }
+
+const std::string& RenderClient::local_inbox() const { return impl_->local_inbox; }
+
+const std::string& RenderClient::host() const { return impl_->host; }
 
 }  // namespace tessera::agent

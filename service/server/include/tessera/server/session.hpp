@@ -104,8 +104,12 @@ public:
                                    const std::string& report_endpoint) const;
     // Returns true when this made every render client ready: the session
     // runs, and each client gets peers() before its first frame.
-    bool started(const std::string& agent_id, const std::string& inbox);
-    const std::map<std::string, std::string>& inboxes() const { return inboxes_; }
+    bool started(const std::string& agent_id, const v1::SessionStarted& started);
+    // Where each agent's render client receives, as it said: agent id →
+    // its SessionStarted.
+    const std::map<std::string, v1::SessionStarted>& render_clients() const { return clients_; }
+    // Every channel's inboxes and host, for all the session's render
+    // clients alike: each picks the local inbox of a peer on its own host.
     v1::SessionPeers peers() const;
 
     // Frames on demand: `count` more.
@@ -165,7 +169,7 @@ private:
     Placement placement_;
     v1::SessionState state_ = v1::SESSION_STATE_STARTING;
     std::string error_;
-    std::map<std::string, std::string> inboxes_;         // agent id → inbox
+    std::map<std::string, v1::SessionStarted> clients_;  // agent id → where it receives
     std::map<std::string, std::string> channel_agents_;  // channel → agent id
 
     std::uint64_t next_frame_ = 0;

@@ -9,6 +9,10 @@
 // frames from peers); the frame thread owns the scene, the pipeline and the
 // report socket and runs frames in order; pipe threads send output frames
 // through the outbox, whose mutex owns the sockets to peers.
+//
+// Peers and the server on the same host and user are reached through
+// ipc:// sockets in private folders (transport/local_link.hpp), all others
+// over TCP with CurveZMQ.
 #pragma once
 
 #include <memory>
@@ -44,6 +48,11 @@ public:
     std::string failure() const;
     // Where the server and peers send to: tcp://ADVERTISE_HOST:PORT.
     const std::string& inbox() const;
+    // Where peers of this host and user send frame parts to, without
+    // CURVE (ipc://, transport/local_link.hpp); empty when there is none.
+    const std::string& local_inbox() const;
+    // This process's transport::host_identity().
+    const std::string& host() const;
 
     // Asks the threads to stop without waiting for them: frames under way
     // are given up. The agent's control loop must not block on a frame.

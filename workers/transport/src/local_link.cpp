@@ -1,0 +1,118 @@
+#include "tessera/transport/local_link.hpp"
+
+#include <sodium.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <vector>
+
+namespace tessera::transport {
+
+namespace {
+
+constexpr std::string_view ipc_scheme = "ipc://";
+// The purpose BLAKE2b keys the local password with (16 to 64 bytes).
+constexpr std::string_view password_purpose = "tessera local link password";
+// As make_curve_server's: a client that does not finish its handshake in
+// this time is dropped.
+constexpr int handshake_ms = 10000;
+
+std::string runtime_root() {
+    const char* runtime = std::getenv("XDG_RUNTIME_DIR");
+    if (runtime && *runtime) return runtime;
+    return "/tmp";
+}
+
+}  // namespace
+
+std::string host_identity() {
+    std::ifstream boot("/proc/sys/kernel/random/boot_id");
+    std::string boot_id;
+    std::getline(boot, boot_id);
+    struct stat mounts {};
+    if (boot_id.empty() || ::stat("/proc/self/ns/mnt", &mounts) != 0) {
+        // Without either, no two processes can be shown to share files:
+        // every link goes over TCP.
+        return {};
+    }
+    return boot_id + "/mnt:" + std::to_string(mounts.st_ino);
+}
+
+LocalFolder::LocalFolder(std::string_view prefix) {
+    if (prefix.empty() || !std::all_of(prefix.begin(), prefix.end(), [](char c) {
+            return std::isalnum(static_cast<unsigned char>(c)) || c == '-';
+        })) {
+        throw std::invalid_argument("local folder: prefix '" + std::string(prefix) +
+                                    "' is not letters, digits and '-'");
+    }
+    std::string pattern = runtime_root() + "/tessera-" + std::string(prefix) + "-XXXXXX";
+    std::vector<char> name(pattern.begin(), pattern.end());
+    name.push_back('\0');
+    if (!::mkdtemp(name.data())) {
+        throw std::runtime_error("local folder: cannot make " + pattern + ": " +
+                                 std::strerror(errno));
+    }
+    path_ = name.data();
+}
+
+LocalFolder::~LocalFolder() {
+    std::error_code error;
+    std::filesystem::remove_all(path_, error);
+    if (error) spdlog::warn("local folder {}: cannot remove it: {}", path_, error.message());
+}
+
+std::string LocalFolder::endpoint(std::string_view name) const {
+    return std::string(ipc_scheme) + path_ + "/" + std::string(name);
+}
+
+std::string local_password(std::string_view secret_key) {
+    if (secret_key.empty()) throw std::invalid_argument("local_password: an empty secret key");
+    if (sodium_init() < 0) throw std::runtime_error("libsodium cannot initialize");
+    std::array<unsigned char, 32> digest{};
+    crypto_generichash(digest.data(), digest.size(),
+                       reinterpret_cast<const unsigned char*>(secret_key.data()), secret_key.size(),
+                       reinterpret_cast<const unsigned char*>(password_purpose.data()),
+                       password_purpose.size());
+    std::array<char, 41> text{};
+    zmq_z85_encode(text.data(), digest.data(), digest.size());
+    sodium_memzero(digest.data(), digest.size());
+    return std::string(text.data(), 40);
+}
+
+void make_plain_server(zmq::socket_t& socket, std::string_view zap_domain) {
+    // libzmq lets no PLAIN client in without a ZAP handler's answer, so
+    // the context's handler is the one judge, as for CURVE.
+    if (zap_domain.empty()) throw std::invalid_argument("make_plain_server: an empty ZAP domain");
+    socket.set(zmq::sockopt::plain_server, true);
+    socket.set(zmq::sockopt::zap_domain, std::string(zap_domain));
+    socket.set(zmq::sockopt::handshake_ivl, handshake_ms);
+}
+
+void make_plain_client(zmq::socket_t& socket, std::string_view user, std::string_view password) {
+    if (user.empty() || password.empty()) {
+        throw std::invalid_argument("make_plain_client: an empty user name or password");
+    }
+    socket.set(zmq::sockopt::plain_username, std::string(user));
+    socket.set(zmq::sockopt::plain_password, std::string(password));
+    socket.set(zmq::sockopt::handshake_ivl, handshake_ms);
+}
+
+bool locally_reachable(std::string_view endpoint, std::string_view host) {
+    if (!endpoint.starts_with(ipc_scheme) || host.empty() || host != host_identity()) return false;
+    const std::string path(endpoint.substr(ipc_scheme.size()));
+    struct stat file {};
+    return ::stat(path.c_str(), &file) == 0 && S_ISSOCK(file.st_mode) &&
+           ::access(path.c_str(), W_OK) == 0;
+}
+
+}  // namespace tessera::transport
