@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <memory>
 #include <regex>
@@ -226,6 +227,73 @@ INSTANTIATE_TEST_SUITE_P(
         }
         return name;
     });
+
+// The folders of local links under `runtime`: the server's and each
+// session's render clients'.
+std::vector<fs::path> local_folders(const fs::path& runtime) {
+    std::vector<fs::path> found;
+    for (const auto& entry : fs::directory_iterator(runtime)) {
+        if (entry.path().filename().string().starts_with("tessera-")) found.push_back(entry);
+    }
+    return found;
+}
+
+// Render clients on one host and user send frame parts and final images
+// through ipc:// sockets in private folders, not CURVE over TCP; the frame
+// is the same, and the folders go with the session and the server.
+TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession) {
+    const auto folder = test_folder();
+    // Short: a socket's path has at most 107 bytes, and the test folder's
+    // name is long (where it is longer, the links fall back to TCP).
+    std::string pattern = "/tmp/tessera-runtime-XXXXXX";
+    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+    const fs::path runtime = pattern;
+    ASSERT_EQ(::setenv("XDG_RUNTIME_DIR", runtime.c_str(), 1), 0);
+    std::vector<fs::path> during;
+    {
+        TestServer server(folder, with_tokens({"--local-workers", "2"}));
+        ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
+        const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
+        ASSERT_FALSE(id.empty());
+        const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
+        const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
+        EXPECT_TRUE(distributed.rgba == in_place.rgba) << "PSNR " << psnr(distributed, in_place);
+        const std::string log = server.log();
+        EXPECT_THAT(log, HasSubstr("1 peer inbox(es) through ipc:// on this host, 0 over TCP"));
+        EXPECT_THAT(log, HasSubstr("reports to ipc://" + runtime.string() + "/tessera-server-"));
+        during = local_folders(runtime);
+        // The server's and the session's two render clients'.
+        EXPECT_EQ(during.size(), 3u);
+        for (const auto& made : during) {
+            EXPECT_EQ(fs::status(made).permissions(), fs::perms::owner_all) << made;
+        }
+        EXPECT_EQ(run(tessera_command(server, {"close", id}), folder, "close"), 0)
+            << read_text(folder / "close.err");
+        EXPECT_TRUE(wait_until([&] { return local_folders(runtime).size() == 1; }, startup))
+            << "the session's folders outlived it";
+        EXPECT_TRUE(server.stop());
+    }
+    EXPECT_TRUE(local_folders(runtime).empty()) << "the server's folder outlived it";
+    fs::remove_all(runtime);
+}
+
+// Where no private folder can be made, every link is CurveZMQ over TCP
+// and the frame is the same.
+TEST(Sessions, WithoutAFolderForLocalSocketsPeersLinkOverTcp) {
+    const auto folder = test_folder();
+    ASSERT_EQ(::setenv("XDG_RUNTIME_DIR", (folder / "no-such-folder").c_str(), 1), 0);
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
+    const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
+    ASSERT_FALSE(id.empty());
+    const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
+    const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
+    EXPECT_TRUE(distributed.rgba == in_place.rgba) << "PSNR " << psnr(distributed, in_place);
+    const std::string log = server.log();
+    EXPECT_THAT(log, HasSubstr("render clients report over TCP only: no local report inbox"));
+    EXPECT_THAT(log, HasSubstr("0 peer inbox(es) through ipc:// on this host, 1 over TCP"));
+    EXPECT_THAT(log, HasSubstr("reports to tcp://"));
+}
 
 TEST(Sessions, JpegTransferStaysCloseToTheLosslessFrame) {
     const auto folder = test_folder();

@@ -404,8 +404,7 @@ struct RenderClient::Impl {
             transport::make_curve_client(report, keys, options.start.server_public_key());
             report.connect(options.start.report_endpoint());
         }
-        spdlog::debug("session {}: reports to {}", session,
-                      report.get(zmq::sockopt::last_endpoint));
+        spdlog::info("session {}: reports to {}", session, report.get(zmq::sockopt::last_endpoint));
 
         while (true) {
             Event event;
@@ -429,6 +428,8 @@ struct RenderClient::Impl {
     void connect_peers(const v1::SessionPeers& peers) {
         std::lock_guard lock(outbox_mutex);
         channel_inboxes.clear();
+        std::size_t local_links = 0;
+        std::size_t tcp_links = 0;
         for (const auto& [channel, remote] : peers.channel_inboxes()) {
             const auto local = peers.channel_local_inboxes().find(channel);
             const auto at = peers.channel_hosts().find(channel);
@@ -455,7 +456,10 @@ struct RenderClient::Impl {
             }
             socket.connect(endpoint);
             outbox.emplace(endpoint, std::move(socket));
+            ++(near ? local_links : tcp_links);
         }
+        spdlog::info("session {}: {} peer inbox(es) through ipc:// on this host, {} over TCP",
+                     session, local_links, tcp_links);
     }
 
     // Sends an output frame to the consumers that are not on this client.
