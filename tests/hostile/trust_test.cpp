@@ -57,9 +57,9 @@ TEST_F(Hostile, AnAgentWithoutTheJoinTokenIsNeverListed) {
 }
 
 // A peer without a session's keys reaches neither a render client's inbox
-// nor the server's report inbox: garbage and a forged final image (also a
-// frame part of another session would be one) are never received, and the
-// session renders on.
+// nor the server's report inbox, over TCP or through their local sockets:
+// garbage and a forged final image (also a frame part of another session
+// would be one) are never received, and the session renders on.
 TEST_F(Hostile, MessagesFromStrangersToRenderClientsAndReportsAreNeverReceived) {
     auto alpha = client(alpha_key_);
     const auto made = alpha->send("POST", "/v1/sessions",
@@ -78,6 +78,15 @@ TEST_F(Hostile, MessagesFromStrangersToRenderClientsAndReportsAreNeverReceived) 
     const std::regex report_line(R"(render clients report to (tcp://127\.0\.0\.1:\d+))");
     ASSERT_TRUE(std::regex_search(log, m, report_line)) << log;
     ASSERT_GE(inboxes.size(), 2u) << log;
+    // The same host's local sockets: a stranger of the same user reaches
+    // them (the folder is its user's) but has no password.
+    std::vector<std::string> local;
+    const std::regex local_line(R"((?:local inbox|on this host report to) (ipc://\S+))");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), local_line);
+         it != std::sregex_iterator(); ++it) {
+        local.push_back((*it)[1].str());
+    }
+    ASSERT_GE(local.size(), 3u) << "the server's and two render clients' local sockets\n" << log;
 
     // What the log says from here on is of this test's messages alone.
     const std::size_t before = log.size();
@@ -103,6 +112,21 @@ TEST_F(Hostile, MessagesFromStrangersToRenderClientsAndReportsAreNeverReceived) 
         plain.set(zmq::sockopt::linger, 1000);
         plain.connect(endpoint);
         plain.send(zmq::buffer(envelope.SerializeAsString()));
+    }
+    for (const auto& endpoint : local) {
+        // A render client's user name (its public key is no secret) with a
+        // password of its own, and no credentials at all.
+        zmq::socket_t guess{context, zmq::socket_type::push};
+        guess.set(zmq::sockopt::linger, 1000);
+        guess.set(zmq::sockopt::plain_username, transport::make_curve_keys().public_key);
+        guess.set(zmq::sockopt::plain_password, std::string("guessed"));
+        guess.connect(endpoint);
+        guess.send(zmq::str_buffer("\xff\xfe not an envelope"));
+        guess.send(zmq::buffer(envelope.SerializeAsString()));
+        zmq::socket_t null{context, zmq::socket_type::push};
+        null.set(zmq::sockopt::linger, 1000);
+        null.connect(endpoint);
+        null.send(zmq::buffer(envelope.SerializeAsString()));
     }
     // The session renders on, on demand: its next frame is its own.
     const auto more = alpha->send("POST", "/v1/sessions/" + id + "/frames", R"({"count":1})");

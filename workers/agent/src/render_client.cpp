@@ -389,8 +389,9 @@ struct RenderClient::Impl {
             std::lock_guard lock(state_mutex);
             if (state_ == State::starting) state_ = State::ready;
         }
-        spdlog::info("session {}: scene {} loaded ({} triangles, {} voxels); inbox {}", session,
-                     scene->scene().name, scene->triangles(), scene->voxels(), inbox);
+        spdlog::info("session {}: scene {} loaded ({} triangles, {} voxels); inbox {}{}", session,
+                     scene->scene().name, scene->triangles(), scene->voxels(), inbox,
+                     local_inbox.empty() ? std::string() : ", local inbox " + local_inbox);
 
         zmq::socket_t report{context, zmq::socket_type::push};
         report.set(zmq::sockopt::linger, 0);
