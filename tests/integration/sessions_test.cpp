@@ -238,6 +238,21 @@ std::vector<fs::path> local_folders(const fs::path& runtime) {
     return found;
 }
 
+// A DB-2-ds session of the sphere on `server`'s two local agents, whose
+// frame must equal the in-place one; its id, empty when it did not open.
+std::string two_agents_render_db_2(const TestServer& server, const fs::path& folder) {
+    if (!wait_until([&] { return alive(server) == 2; }, startup)) {
+        ADD_FAILURE() << "the two local agents never joined\n" << server.log();
+        return {};
+    }
+    const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
+    if (id.empty()) return id;
+    const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
+    const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
+    EXPECT_TRUE(distributed.rgba == in_place.rgba) << "PSNR " << psnr(distributed, in_place);
+    return id;
+}
+
 // Render clients on one host and user send frame parts and final images
 // through ipc:// sockets in private folders, not CURVE over TCP; the frame
 // is the same, and the folders go with the session and the server.
@@ -252,12 +267,8 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
     std::vector<fs::path> during;
     {
         TestServer server(folder, with_tokens({"--local-workers", "2"}));
-        ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
-        const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
+        const std::string id = two_agents_render_db_2(server, folder);
         ASSERT_FALSE(id.empty());
-        const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
-        const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
-        EXPECT_TRUE(distributed.rgba == in_place.rgba) << "PSNR " << psnr(distributed, in_place);
         const std::string log = server.log();
         EXPECT_THAT(log, HasSubstr("1 peer inbox(es) through ipc:// on this host, 0 over TCP"));
         EXPECT_THAT(log, HasSubstr("reports to ipc://" + runtime.string() + "/tessera-server-"));
@@ -283,12 +294,7 @@ TEST(Sessions, WithoutAFolderForLocalSocketsPeersLinkOverTcp) {
     const auto folder = test_folder();
     ASSERT_EQ(::setenv("XDG_RUNTIME_DIR", (folder / "no-such-folder").c_str(), 1), 0);
     TestServer server(folder, with_tokens({"--local-workers", "2"}));
-    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
-    const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
-    ASSERT_FALSE(id.empty());
-    const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
-    const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
-    EXPECT_TRUE(distributed.rgba == in_place.rgba) << "PSNR " << psnr(distributed, in_place);
+    ASSERT_FALSE(two_agents_render_db_2(server, folder).empty());
     const std::string log = server.log();
     EXPECT_THAT(log, HasSubstr("render clients report over TCP only: no local report inbox"));
     EXPECT_THAT(log, HasSubstr("0 peer inbox(es) through ipc:// on this host, 1 over TCP"));
