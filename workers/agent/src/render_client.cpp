@@ -17,6 +17,7 @@
 #include <variant>
 #include <zmq.hpp>
 
+#include "peer_outbox.hpp"
 #include "tessera/core/frame_plan_json.hpp"
 #include "tessera/core/frame_plan_proto.hpp"
 #include "tessera/render/frame_exchange.hpp"
@@ -37,9 +38,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds poll_period{100};
-// A peer or the server that takes longer than this to accept a frame is
-// gone; the frame fails instead of the pipe thread hanging on it.
-constexpr int send_timeout_ms = 10000;
 
 double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
@@ -151,10 +149,9 @@ struct RenderClient::Impl {
     std::map<std::uint64_t, std::shared_ptr<FrameState>> frames;
     std::uint64_t finished_below = 0;  // frames below this are done: late parts are dropped
 
-    // The sockets to peers, used from the pipe threads.
-    std::mutex outbox_mutex;
-    std::map<std::string, zmq::socket_t> outbox;  // endpoint → PUSH socket
-    std::map<std::string, std::string> channel_inboxes;
+    // The sockets to peers, used from the pipe threads; made once the
+    // inboxes are bound, whose endpoints it needs.
+    std::unique_ptr<PeerOutbox> outbox;
 
     std::thread inbox_thread;
     std::thread frame_thread;
@@ -192,6 +189,9 @@ struct RenderClient::Impl {
         const std::string bound = inbox_socket.get(zmq::sockopt::last_endpoint);
         inbox = "tcp://" + options.advertise_host + bound.substr(bound.rfind(':'));
         bind_local_inbox();
+        std::set<std::string> own{inbox};
+        if (!local_inbox.empty()) own.insert(local_inbox);
+        outbox = std::make_unique<PeerOutbox>(context, keys, session, std::move(own));
     }
 
     void bind_local_inbox() {
@@ -417,50 +417,11 @@ struct RenderClient::Impl {
                 events.pop_front();
             }
             if (auto* peers = std::get_if<v1::SessionPeers>(&event)) {
-                connect_peers(*peers);
+                for (const auto& problem : outbox->connect(*peers)) fail(problem);
                 continue;
             }
             run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report);
         }
-    }
-
-    // A channel on a peer of this host and user gets that peer's local
-    // inbox; any other, its TCP inbox with CURVE.
-    void connect_peers(const v1::SessionPeers& peers) {
-        std::lock_guard lock(outbox_mutex);
-        channel_inboxes.clear();
-        std::size_t local_links = 0;
-        std::size_t tcp_links = 0;
-        for (const auto& [channel, remote] : peers.channel_inboxes()) {
-            const auto local = peers.channel_local_inboxes().find(channel);
-            const auto at = peers.channel_hosts().find(channel);
-            const bool near = local != peers.channel_local_inboxes().end() &&
-                              at != peers.channel_hosts().end() &&
-                              (local->second == local_inbox ||
-                               transport::locally_reachable(local->second, at->second));
-            const std::string& endpoint = near ? local->second : remote;
-            channel_inboxes[channel] = endpoint;
-            if (endpoint == inbox || endpoint == local_inbox || outbox.count(endpoint)) continue;
-            zmq::socket_t socket{context, zmq::socket_type::push};
-            socket.set(zmq::sockopt::linger, 0);
-            socket.set(zmq::sockopt::sndtimeo, send_timeout_ms);
-            if (near) {
-                transport::make_plain_client(socket, keys.public_key,
-                                             transport::local_password(keys.secret_key));
-            } else {
-                const auto key = peers.channel_keys().find(channel);
-                if (key == peers.channel_keys().end()) {
-                    fail("peers: no key for the inbox of channel '" + channel + "'");
-                    continue;
-                }
-                transport::make_curve_client(socket, keys, key->second);
-            }
-            socket.connect(endpoint);
-            outbox.emplace(endpoint, std::move(socket));
-            ++(near ? local_links : tcp_links);
-        }
-        spdlog::info("session {}: {} peer inbox(es) through ipc:// on this host, {} over TCP",
-                     session, local_links, tcp_links);
     }
 
     // Sends an output frame to the consumers that are not on this client.
@@ -469,18 +430,7 @@ struct RenderClient::Impl {
                      render::TaskStatistics& stats) {
         const auto found = work.consumers.find({producer.channel, task});
         if (found == work.consumers.end()) return;
-        std::set<std::string> endpoints;
-        {
-            std::lock_guard lock(outbox_mutex);
-            for (const auto& consumer : found->second) {
-                const auto at = channel_inboxes.find(consumer);
-                if (at == channel_inboxes.end()) {
-                    throw std::runtime_error("no inbox known for channel " + consumer);
-                }
-                if (at->second != inbox && at->second != local_inbox)
-                    endpoints.insert(at->second);
-            }
-        }
+        const std::set<std::string> endpoints = outbox->endpoints(found->second);
         if (endpoints.empty()) return;
         const core::PlanTask& readback = producer.tasks[task];
         const auto start = Clock::now();
@@ -488,26 +438,7 @@ struct RenderClient::Impl {
                                     core::eye_name(readback.eye)};
         auto message = transport::encode_frame(image, color_codec, depth_codec, label);
         stats.compress_seconds = seconds_since(start);
-        std::size_t bytes = 0;
-        for (const auto& part : message.payloads) bytes += part.size();
-        std::lock_guard lock(outbox_mutex);
-        std::size_t sent = 0;
-        for (const auto& endpoint : endpoints) {
-            // The last peer takes the encoded parts; the others share their
-            // bytes through ZeroMQ's reference-counted copies.
-            const bool last = ++sent == endpoints.size();
-            transport::FrameMessage out;
-            out.header = message.header;
-            for (auto& part : message.payloads) {
-                if (last) {
-                    out.payloads.push_back(std::move(part));
-                } else {
-                    out.payloads.emplace_back().copy(part);
-                }
-            }
-            transport::send(outbox.at(endpoint), std::move(out));
-            stats.bytes_sent += bytes;
-        }
+        stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }
 
     void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,

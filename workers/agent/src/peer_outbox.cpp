@@ -1,0 +1,97 @@
+#include "peer_outbox.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+#include <utility>
+
+#include "tessera/transport/local_link.hpp"
+#include "tessera/transport/message.hpp"
+
+namespace tessera::agent {
+
+PeerOutbox::PeerOutbox(zmq::context_t& context, transport::CurveKeys keys, std::string session,
+                       std::set<std::string> own)
+    : context_(context), keys_(std::move(keys)), session_(std::move(session)), own_(std::move(own)) {}
+
+std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
+    std::lock_guard lock(mutex_);
+    channel_inboxes_.clear();
+    std::vector<std::string> problems;
+    std::size_t local_links = 0;
+    std::size_t tcp_links = 0;
+    for (const auto& [channel, remote] : peers.channel_inboxes()) {
+        // A channel on a peer of this host and user gets that peer's local
+        // inbox; any other, its TCP inbox with CURVE.
+        const auto local = peers.channel_local_inboxes().find(channel);
+        const auto at = peers.channel_hosts().find(channel);
+        const bool near = local != peers.channel_local_inboxes().end() &&
+                          at != peers.channel_hosts().end() &&
+                          (own_.contains(local->second) ||
+                           transport::locally_reachable(local->second, at->second));
+        const std::string& endpoint = near ? local->second : remote;
+        channel_inboxes_[channel] = endpoint;
+        if (own_.contains(endpoint) || sockets_.contains(endpoint)) continue;
+        zmq::socket_t socket{context_, zmq::socket_type::push};
+        socket.set(zmq::sockopt::linger, 0);
+        socket.set(zmq::sockopt::sndtimeo, send_timeout_ms);
+        if (near) {
+            transport::make_plain_client(socket, keys_.public_key,
+                                         transport::local_password(keys_.secret_key));
+        } else {
+            const auto key = peers.channel_keys().find(channel);
+            if (key == peers.channel_keys().end()) {
+                problems.push_back("peers: no key for the inbox of channel '" + channel + "'");
+                continue;
+            }
+            transport::make_curve_client(socket, keys_, key->second);
+        }
+        socket.connect(endpoint);
+        sockets_.emplace(endpoint, std::move(socket));
+        ++(near ? local_links : tcp_links);
+    }
+    spdlog::info("session {}: {} peer inbox(es) through ipc:// on this host, {} over TCP",
+                 session_, local_links, tcp_links);
+    return problems;
+}
+
+std::set<std::string> PeerOutbox::endpoints(const std::vector<std::string>& channels) const {
+    std::lock_guard lock(mutex_);
+    std::set<std::string> out;
+    for (const auto& channel : channels) {
+        const auto at = channel_inboxes_.find(channel);
+        if (at == channel_inboxes_.end()) {
+            throw std::runtime_error("no inbox known for channel " + channel);
+        }
+        if (!own_.contains(at->second)) out.insert(at->second);
+    }
+    return out;
+}
+
+std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,
+                               transport::FrameMessage message) {
+    std::uint64_t bytes = 0;
+    for (const auto& part : message.payloads) bytes += part.size();
+    std::lock_guard lock(mutex_);
+    std::uint64_t sent_bytes = 0;
+    std::size_t sent = 0;
+    for (const auto& endpoint : endpoints) {
+        // The last peer takes the encoded parts; the others share their
+        // bytes through ZeroMQ's reference-counted copies.
+        const bool last = ++sent == endpoints.size();
+        transport::FrameMessage out;
+        out.header = message.header;
+        for (auto& part : message.payloads) {
+            if (last) {
+                out.payloads.push_back(std::move(part));
+            } else {
+                out.payloads.emplace_back().copy(part);
+            }
+        }
+        transport::send(sockets_.at(endpoint), std::move(out));
+        sent_bytes += bytes;
+    }
+    return sent_bytes;
+}
+
+}  // namespace tessera::agent

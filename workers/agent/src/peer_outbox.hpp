@@ -1,0 +1,55 @@
+// A render client's sockets to the inboxes of its session's other render
+// clients: which endpoint each channel receives on (the peer's local inbox
+// where it is on this host and user, its TCP inbox with CURVE otherwise),
+// and one PUSH socket per endpoint. Used from the frame thread (connect)
+// and the pipe threads (send); its mutex owns the sockets and the table.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+
+#include "tessera/transport/curve.hpp"
+#include "tessera/transport/frame_transfer.hpp"
+#include "tessera/v1/session.pb.h"
+
+namespace tessera::agent {
+
+// A peer or the server that takes longer than this to accept a frame is
+// gone; the frame fails instead of the pipe thread hanging on it.
+inline constexpr int send_timeout_ms = 10000;
+
+class PeerOutbox {
+public:
+    // `own` are this client's inboxes: channels there need no socket.
+    PeerOutbox(zmq::context_t& context, transport::CurveKeys keys, std::string session,
+               std::set<std::string> own);
+
+    // Replaces the table by `peers` and connects to the endpoints not yet
+    // connected. Returns what kept a channel from being reached (a TCP
+    // inbox without its key), one line each.
+    std::vector<std::string> connect(const v1::SessionPeers& peers);
+
+    // The endpoints of `channels` that are not this client's. Throws
+    // std::runtime_error for a channel no SessionPeers named.
+    std::set<std::string> endpoints(const std::vector<std::string>& channels) const;
+
+    // Sends `message` to every one of `endpoints`; the last takes its
+    // parts, the others share their bytes. Returns the bytes sent.
+    std::uint64_t send(const std::set<std::string>& endpoints, transport::FrameMessage message);
+
+private:
+    zmq::context_t& context_;
+    const transport::CurveKeys keys_;
+    const std::string session_;
+    const std::set<std::string> own_;
+    mutable std::mutex mutex_;
+    std::map<std::string, zmq::socket_t> sockets_;         // endpoint → PUSH socket
+    std::map<std::string, std::string> channel_inboxes_;  // channel → endpoint
+};
+
+}  // namespace tessera::agent
