@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <functional>
 #include <iostream>
 #include <regex>
 #include <string>
@@ -97,36 +98,37 @@ TEST_F(Hostile, MessagesFromStrangersToRenderClientsAndReportsAreNeverReceived) 
     v1::Envelope envelope;
     envelope.mutable_header()->PackFrom(forged);
     zmq::context_t context{1};
-    for (const auto& endpoint : {inboxes.back(), m[1].str()}) {
+    // Garbage and the forged image from a socket that `credentials` sets
+    // up, then the image once more from one with no credentials at all.
+    const auto strangers = [&](const std::string& endpoint,
+                               const std::function<void(zmq::socket_t&)>& credentials) {
         zmq::socket_t push{context, zmq::socket_type::push};
         push.set(zmq::sockopt::linger, 1000);
-        // Keys of its own, as a stranger or another session's peer has.
-        const auto own = transport::make_curve_keys();
-        push.set(zmq::sockopt::curve_serverkey, transport::make_curve_keys().public_key);
-        push.set(zmq::sockopt::curve_publickey, own.public_key);
-        push.set(zmq::sockopt::curve_secretkey, own.secret_key);
+        credentials(push);
         push.connect(endpoint);
         push.send(zmq::str_buffer("\xff\xfe not an envelope"));
         push.send(zmq::buffer(envelope.SerializeAsString()));
-        zmq::socket_t plain{context, zmq::socket_type::push};
-        plain.set(zmq::sockopt::linger, 1000);
-        plain.connect(endpoint);
-        plain.send(zmq::buffer(envelope.SerializeAsString()));
-    }
-    for (const auto& endpoint : local) {
-        // A render client's user name (its public key is no secret) with a
-        // password of its own, and no credentials at all.
-        zmq::socket_t guess{context, zmq::socket_type::push};
-        guess.set(zmq::sockopt::linger, 1000);
-        guess.set(zmq::sockopt::plain_username, transport::make_curve_keys().public_key);
-        guess.set(zmq::sockopt::plain_password, std::string("guessed"));
-        guess.connect(endpoint);
-        guess.send(zmq::str_buffer("\xff\xfe not an envelope"));
-        guess.send(zmq::buffer(envelope.SerializeAsString()));
         zmq::socket_t null{context, zmq::socket_type::push};
         null.set(zmq::sockopt::linger, 1000);
         null.connect(endpoint);
         null.send(zmq::buffer(envelope.SerializeAsString()));
+    };
+    for (const auto& endpoint : {inboxes.back(), m[1].str()}) {
+        strangers(endpoint, [](zmq::socket_t& push) {
+            // Keys of its own, as a stranger or another session's peer has.
+            const auto own = transport::make_curve_keys();
+            push.set(zmq::sockopt::curve_serverkey, transport::make_curve_keys().public_key);
+            push.set(zmq::sockopt::curve_publickey, own.public_key);
+            push.set(zmq::sockopt::curve_secretkey, own.secret_key);
+        });
+    }
+    for (const auto& endpoint : local) {
+        strangers(endpoint, [](zmq::socket_t& push) {
+            // A render client's user name (its public key is no secret)
+            // with a password of its own.
+            push.set(zmq::sockopt::plain_username, transport::make_curve_keys().public_key);
+            push.set(zmq::sockopt::plain_password, std::string("guessed"));
+        });
     }
     // The session renders on, on demand: its next frame is its own.
     const auto more = alpha->send("POST", "/v1/sessions/" + id + "/frames", R"({"count":1})");
