@@ -12,7 +12,11 @@ namespace tessera::agent {
 
 PeerOutbox::PeerOutbox(zmq::context_t& context, transport::CurveKeys keys, std::string session,
                        std::set<std::string> own)
-    : context_(context), keys_(std::move(keys)), session_(std::move(session)), own_(std::move(own)) {}
+    : context_(context),
+      keys_(std::move(keys)),
+      local_password_(transport::local_password(keys_.secret_key)),
+      session_(std::move(session)),
+      own_(std::move(own)) {}
 
 std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
     std::lock_guard lock(mutex_);
@@ -36,8 +40,7 @@ std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
         socket.set(zmq::sockopt::linger, 0);
         socket.set(zmq::sockopt::sndtimeo, send_timeout_ms);
         if (near) {
-            transport::make_plain_client(socket, keys_.public_key,
-                                         transport::local_password(keys_.secret_key));
+            transport::make_plain_client(socket, keys_.public_key, local_password_);
         } else {
             const auto key = peers.channel_keys().find(channel);
             if (key == peers.channel_keys().end()) {
@@ -50,8 +53,8 @@ std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
         sockets_.emplace(endpoint, std::move(socket));
         ++(near ? local_links : tcp_links);
     }
-    spdlog::info("session {}: {} peer inbox(es) through ipc:// on this host, {} over TCP",
-                 session_, local_links, tcp_links);
+    spdlog::info("session {}: {} peer inbox(es) through ipc:// on this host, {} over TCP", session_,
+                 local_links, tcp_links);
     return problems;
 }
 

@@ -45,10 +45,11 @@ public:
 private:
     zmq::context_t& context_;
     const transport::CurveKeys keys_;
+    const std::string local_password_;  // on peers' local inboxes, derived from keys_
     const std::string session_;
     const std::set<std::string> own_;
     mutable std::mutex mutex_;
-    std::map<std::string, zmq::socket_t> sockets_;         // endpoint → PUSH socket
+    std::map<std::string, zmq::socket_t> sockets_;        // endpoint → PUSH socket
     std::map<std::string, std::string> channel_inboxes_;  // channel → endpoint
 };
 
