@@ -27,48 +27,35 @@ std::string backend_name(v1::PipeBackend backend) {
 
 v1::Application Routes::Impl::create_application(const Bearer& caller,
                                                  const v1::CreateApplicationRequest& r) const {
-    return call(
-               caller, [&](v1::AgentMessage& m) { *m.mutable_create_application() = r; },
-               options.control_timeout)
+    return call(caller, [&](v1::AgentMessage& m) { *m.mutable_create_application() = r; })
         .application();
 }
 
 v1::ListApplicationsResponse Routes::Impl::list_applications(
     const Bearer& caller, const v1::ListApplicationsRequest&) const {
-    return call(
-               caller, [](v1::AgentMessage& m) { m.mutable_list_applications(); },
-               options.control_timeout)
-        .applications();
+    return call(caller, [](v1::AgentMessage& m) { m.mutable_list_applications(); }).applications();
 }
 
 v1::Reservation Routes::Impl::create_reservation(const Bearer& caller,
                                                  const v1::CreateReservationRequest& r) const {
-    return call(
-               caller, [&](v1::AgentMessage& m) { *m.mutable_create_reservation() = r; },
-               options.control_timeout)
+    return call(caller, [&](v1::AgentMessage& m) { *m.mutable_create_reservation() = r; })
         .reservation();
 }
 
 v1::ListReservationsResponse Routes::Impl::list_reservations(
     const Bearer& caller, const v1::ListReservationsRequest&) const {
-    return call(
-               caller, [](v1::AgentMessage& m) { m.mutable_list_reservations(); },
-               options.control_timeout)
-        .reservations();
+    return call(caller, [](v1::AgentMessage& m) { m.mutable_list_reservations(); }).reservations();
 }
 
 v1::Reservation Routes::Impl::delete_reservation(const Bearer& caller,
                                                  const v1::DeleteReservationRequest& r) const {
-    return call(
-               caller, [&](v1::AgentMessage& m) { *m.mutable_delete_reservation() = r; },
-               options.control_timeout)
+    return call(caller, [&](v1::AgentMessage& m) { *m.mutable_delete_reservation() = r; })
         .reservation();
 }
 
 v1::ListNodesResponse Routes::Impl::list_nodes(const Bearer& caller,
                                                const v1::ListNodesRequest&) const {
-    const auto reply = call(
-        caller, [](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+    const auto reply = call(caller, [](v1::AgentMessage& m) { m.mutable_status_request(); });
     v1::ListNodesResponse out;
     for (const auto& agent : reply.status_reply().agents()) {
         auto* node = out.add_nodes();

@@ -109,12 +109,11 @@ Routes::Impl::Impl(RoutesOptions o, const HttpCounters& c)
 // One control message on behalf of the caller (an empty credential:
 // the server itself, for the open endpoints).
 v1::AgentMessage Routes::Impl::call(const Bearer& caller,
-                                    const std::function<void(v1::AgentMessage&)>& fill,
-                                    std::chrono::milliseconds timeout) const {
+                                    const std::function<void(v1::AgentMessage&)>& fill) const {
     v1::AgentMessage message;
     fill(message);
     message.set_credential(caller.credential);
-    return control.call(std::move(message), timeout);
+    return control.call(std::move(message), options.control_timeout);
 }
 
 // The caller a bearer token names, judged before any part of the
@@ -167,8 +166,7 @@ std::string Routes::Impl::stream_credential(const HttpRequest& request, Target& 
 
 HttpResponse Routes::Impl::healthz() const {
     // Serving means the control loop answers, not only this thread.
-    call(
-        Bearer{}, [](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+    call(Bearer{}, [](v1::AgentMessage& m) { m.mutable_status_request(); });
     return {200, "application/json", {}, R"({"status":"serving"})"};
 }
 
@@ -187,8 +185,7 @@ void Routes::Impl::authorize_metrics(const HttpRequest& request, const Target& t
 }
 
 HttpResponse Routes::Impl::metrics() const {
-    const auto status = call(
-        Bearer{}, [](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+    const auto status = call(Bearer{}, [](v1::AgentMessage& m) { m.mutable_status_request(); });
     const auto list = sessions(Bearer{}, false);
     std::map<std::string, int> by_state{
         {"queued", 0}, {"starting", 0}, {"running", 0}, {"failed", 0}, {"closed", 0}};

@@ -76,9 +76,10 @@ struct Routes::Impl {
     Impl(RoutesOptions o, const HttpCounters& c);
 
     // One control message on behalf of the caller (an empty credential:
-    // the server itself, for the open endpoints).
-    v1::AgentMessage call(const Bearer& caller, const std::function<void(v1::AgentMessage&)>& fill,
-                          std::chrono::milliseconds timeout) const;
+    // the server itself, for the open endpoints), waited for at most
+    // options.control_timeout.
+    v1::AgentMessage call(const Bearer& caller,
+                          const std::function<void(v1::AgentMessage&)>& fill) const;
 
     // The caller a bearer token names, judged before any part of the
     // request is parsed: an unknown token learns nothing of its request's

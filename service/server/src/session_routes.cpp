@@ -34,6 +34,19 @@ v1::Session to_api(const v1::SessionInfo& info) {
     return out;
 }
 
+namespace {
+
+// The one session a reply to a change of it (close, render) carries.
+v1::Session changed_session(const v1::AgentMessage& reply, const char* what) {
+    const auto& list = reply.sessions_reply().sessions();
+    if (list.empty()) {
+        throw ApiError(ApiCode::internal, std::string(what) + ": no session in the reply");
+    }
+    return to_api(list[0]);
+}
+
+}  // namespace
+
 std::string read_file(const fs::path& file, const std::string& field) {
     std::ifstream in(file, std::ios::binary);
     if (!in) {
@@ -68,8 +81,7 @@ fs::path sample(const fs::path& folder, std::string name, const std::string& ext
 
 std::vector<v1::SessionInfo> Routes::Impl::sessions(const Bearer& caller, bool history) const {
     const auto reply = call(
-        caller, [&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); },
-        options.control_timeout);
+        caller, [&](v1::AgentMessage& m) { m.mutable_sessions_request()->set_history(history); });
     const auto& list = reply.sessions_reply().sessions();
     return {list.begin(), list.end()};
 }
@@ -85,8 +97,7 @@ v1::SessionInfo Routes::Impl::session(const Bearer& caller, const std::string& i
 v1::ListSamplesResponse Routes::Impl::list_samples(const Bearer& caller,
                                                    const v1::ListSamplesRequest&) const {
     // The control loop judges the key, as for every other method.
-    (void)call(
-        caller, [](v1::AgentMessage& m) { m.mutable_status_request(); }, options.control_timeout);
+    (void)call(caller, [](v1::AgentMessage& m) { m.mutable_status_request(); });
     v1::ListSamplesResponse out;
     auto names = [](const fs::path& folder, const std::string& extension) {
         std::vector<std::string> found;
@@ -146,8 +157,7 @@ v1::Session Routes::Impl::create_session(const Bearer& caller,
     open->set_share_pipes(r.share_pipes());
     open->set_reservation(r.reservation());
     open->set_wait(r.wait());
-    message.set_credential(caller.credential);
-    const auto reply = control.call(std::move(message), options.control_timeout);
+    const auto reply = call(caller, [&](v1::AgentMessage& m) { m = std::move(message); });
     return to_api(session(caller, reply.session_opened().session_id(), false));
 }
 
@@ -165,11 +175,8 @@ v1::Session Routes::Impl::get_session(const Bearer& caller, const v1::GetSession
 v1::Session Routes::Impl::delete_session(const Bearer& caller,
                                          const v1::DeleteSessionRequest& r) const {
     const auto reply = call(
-        caller, [&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); },
-        options.control_timeout);
-    const auto& list = reply.sessions_reply().sessions();
-    if (list.empty()) throw ApiError(ApiCode::internal, "close: no session in the reply");
-    return to_api(list[0]);
+        caller, [&](v1::AgentMessage& m) { m.mutable_close_session()->set_session_id(r.id()); });
+    return changed_session(reply, "close");
 }
 
 v1::Session Routes::Impl::render_frames(const Bearer& caller,
@@ -181,33 +188,25 @@ v1::Session Routes::Impl::render_frames(const Bearer& caller,
         throw ApiError(ApiCode::invalid_argument,
                        fmt::format("count {}: expected 1 to {}", r.count(), max_count), "count");
     }
-    const auto reply = call(
-        caller,
-        [&](v1::AgentMessage& m) {
-            m.mutable_render_frames()->set_session_id(r.id());
-            m.mutable_render_frames()->set_count(r.count());
-        },
-        options.control_timeout);
-    const auto& list = reply.sessions_reply().sessions();
-    if (list.empty()) throw ApiError(ApiCode::internal, "render: no session in the reply");
-    return to_api(list[0]);
+    const auto reply = call(caller, [&](v1::AgentMessage& m) {
+        m.mutable_render_frames()->set_session_id(r.id());
+        m.mutable_render_frames()->set_count(r.count());
+    });
+    return changed_session(reply, "render");
 }
 
 v1::SetCameraResponse Routes::Impl::set_camera(const Bearer& caller,
                                                const v1::SetCameraRequest& r) const {
-    const auto reply = call(
-        caller,
-        [&](v1::AgentMessage& m) {
-            auto* set = m.mutable_set_camera();
-            set->set_session_id(r.id());
-            if (r.has_position()) *set->mutable_position() = r.position();
-            if (r.has_focal_point()) *set->mutable_focal_point() = r.focal_point();
-            if (r.has_view_up()) *set->mutable_view_up() = r.view_up();
-            set->set_azimuth(r.azimuth());
-            set->set_elevation(r.elevation());
-            if (r.has_zoom()) set->set_zoom(r.zoom());
-        },
-        options.control_timeout);
+    const auto reply = call(caller, [&](v1::AgentMessage& m) {
+        auto* set = m.mutable_set_camera();
+        set->set_session_id(r.id());
+        if (r.has_position()) *set->mutable_position() = r.position();
+        if (r.has_focal_point()) *set->mutable_focal_point() = r.focal_point();
+        if (r.has_view_up()) *set->mutable_view_up() = r.view_up();
+        set->set_azimuth(r.azimuth());
+        set->set_elevation(r.elevation());
+        if (r.has_zoom()) set->set_zoom(r.zoom());
+    });
     const auto& set = reply.camera_set();
     v1::SetCameraResponse out;
     out.set_id(set.session_id());
