@@ -1,5 +1,5 @@
-// Compositing kernels against memcpy of the same bytes, and the whole
-// direct-send composite of two frames.
+// Compositing kernels against memcpy of the same bytes; whole schedules
+// run as sessions run them in tessera-bench-pipeline.
 //
 // Bytes touched = inputs read + output written. Each iteration times the
 // kernel and a memcpy that touches as many bytes (copies half of them)
@@ -12,15 +12,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 #include <random>
 #include <thread>
 #include <vector>
 
 #include "tessera/composite/alpha_composite.hpp"
-#include "tessera/composite/communicator.hpp"
 #include "tessera/composite/depth_composite.hpp"
-#include "tessera/composite/direct_send.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/composite/tile_assembly.hpp"
 
@@ -58,41 +55,6 @@ Image full_image(int w, int h, ColorFormat format, bool depth, std::uint32_t see
     }
     update_roi(image);
     return image;
-}
-
-// A shaded sphere over a cleared background, as a render of part of the
-// data looks: about half of the pixels differ from the clear value.
-Image sphere_image(int w, int h, ColorFormat format, bool depth, float cx, std::uint32_t seed) {
-    Image image = make_image({0, 0, w, h}, format, depth);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> unit(0.f, 1.f);
-    const float radius = 0.4f * static_cast<float>(h);
-    for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-            const float dx = (static_cast<float>(x) - cx * static_cast<float>(w)) / radius;
-            const float dy = (static_cast<float>(y) - 0.5f * static_cast<float>(h)) / radius;
-            const float r2 = dx * dx + dy * dy;
-            if (r2 >= 1.f) continue;
-            const auto i = static_cast<std::size_t>(y) * static_cast<std::size_t>(w) +
-                           static_cast<std::size_t>(x);
-            const float shade = std::sqrt(1.f - r2);
-            const float a = depth ? 1.f : 0.3f + 0.5f * shade;
-            for (int c = 0; c < 3; ++c) {
-                image.color[4 * i + c] =
-                    static_cast<std::uint8_t>(a * shade * (0.5f + 0.5f * unit(rng)) * 255.f);
-            }
-            image.color[4 * i + 3] = static_cast<std::uint8_t>(a * 255.f + 0.5f);
-            if (depth) image.depth[i] = 0.5f - 0.3f * shade;
-        }
-    }
-    update_roi(image);
-    return image;
-}
-
-double thread_cpu_seconds() {
-    timespec now{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -192,79 +154,6 @@ BENCHMARK(BM_AlphaComposite8)->Apply(kernel_args);
 BENCHMARK(BM_AlphaCompositeFloat32)->Apply(kernel_args);
 BENCHMARK(BM_AlphaCompositeFloat16)->Apply(kernel_args);
 BENCHMARK(BM_RoiDetection)->Apply(kernel_args);
-
-// Two participants, one thread each, from their images to the composite
-// on rank 0: handing over the bands, compositing, and gathering. range(0)
-// = 1: every pixel covered; 0: a sphere per participant over a cleared
-// background. Includes starting the participant threads each frame; each
-// participant keeps its result across frames, as a channel does. In the
-// same run, back to back with each frame, a memcpy of one image's bytes
-// (its color and depth): `vs_memcpy` is that memcpy's time over the
-// frame's, and `memcpy_ms` its time, so a loaded machine shows in both.
-// `rank0_cpu_ms` and `rank1_cpu_ms` are each participant's CPU time per
-// frame: on a machine shared with other work the frame's wall time can
-// exceed them by far, while they stay what the composite itself costs.
-void direct_send_frame(benchmark::State& state, CompositeOp op) {
-    const bool full = state.range(0) == 1;
-    const bool depth = op == CompositeOp::depth;
-    std::vector<Image> images;
-    for (int r = 0; r < 2; ++r) {
-        const auto seed = static_cast<std::uint32_t>(10 + r);
-        images.push_back(
-            full ? full_image(1280, 1024, ColorFormat::rgba8, depth, seed)
-                 : sphere_image(1280, 1024, ColorFormat::rgba8, depth, r == 0 ? 0.4f : 0.6f, seed));
-    }
-    const std::size_t bytes = images[0].color.size() + sizeof(float) * images[0].depth.size();
-    std::vector<std::uint8_t> from(bytes, 1), to(bytes, 0);
-    std::vector<Image> results(images.size());
-    double memcpy_seconds = 0, frame_seconds = 0;
-    std::array<double, 2> cpu_seconds{0, 0};
-    for (auto _ : state) {
-        const auto t0 = Clock::now();
-        std::memcpy(to.data(), from.data(), to.size());
-        benchmark::DoNotOptimize(to.data());
-        benchmark::ClobberMemory();
-        const auto t1 = Clock::now();
-        run_participants(2, [&](Communicator& c) {
-            const auto rank = static_cast<std::size_t>(c.rank());
-            const double begin = thread_cpu_seconds();
-            direct_send(c, images[rank], op, results[rank]);
-            cpu_seconds[rank] += thread_cpu_seconds() - begin;
-        });
-        benchmark::DoNotOptimize(results[0].color.data());
-        const auto t2 = Clock::now();
-        memcpy_seconds += std::chrono::duration<double>(t1 - t0).count();
-        const double frame = std::chrono::duration<double>(t2 - t1).count();
-        frame_seconds += frame;
-        state.SetIterationTime(frame);
-    }
-    const auto iterations = static_cast<double>(state.iterations());
-    state.counters["frames/s"] = benchmark::Counter(iterations / frame_seconds);
-    state.counters["memcpy_ms"] = 1e3 * memcpy_seconds / iterations;
-    state.counters["vs_memcpy"] = memcpy_seconds / frame_seconds;
-    state.counters["rank0_cpu_ms"] = 1e3 * cpu_seconds[0] / iterations;
-    state.counters["rank1_cpu_ms"] = 1e3 * cpu_seconds[1] / iterations;
-}
-
-void BM_DirectSendDepth2x1280x1024(benchmark::State& state) {
-    direct_send_frame(state, CompositeOp::depth);
-}
-void BM_DirectSendAlpha2x1280x1024(benchmark::State& state) {
-    direct_send_frame(state, CompositeOp::alpha);
-}
-
-BENCHMARK(BM_DirectSendDepth2x1280x1024)
-    ->ArgName("full")
-    ->Arg(1)
-    ->Arg(0)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime();
-BENCHMARK(BM_DirectSendAlpha2x1280x1024)
-    ->ArgName("full")
-    ->Arg(1)
-    ->Arg(0)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime();
 
 }  // namespace
 }  // namespace tessera::composite

@@ -217,8 +217,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Sample{"2D-3.eqc", "dragon.json"}, Sample{"2D-4.eqc", "sphere.json"},
                       Sample{"DB-2-ds.eqc", "sphere.json"}, Sample{"DB-3-ds.eqc", "dragon.json"},
                       Sample{"DB-4-ds.eqc", "sphere.json"}, Sample{"DB-4-bs.eqc", "sphere.json"},
-                      Sample{"eye.eqc", "sphere.json"}, Sample{"eye-2D.eqc", "sphere.json"},
-                      Sample{"wall-2x2.eqc", "sphere.json"}, Sample{"cave-4.eqc", "sphere.json"},
+                      Sample{"DB-6-rk.eqc", "sphere.json"}, Sample{"eye.eqc", "sphere.json"},
+                      Sample{"eye-2D.eqc", "sphere.json"}, Sample{"wall-2x2.eqc", "sphere.json"},
+                      Sample{"cave-4.eqc", "sphere.json"},
                       Sample{"volume-DB-alpha.eqc", "head.json"}),
     [](const auto& sample) {
         std::string name = fs::path(sample.param.config).stem().string();

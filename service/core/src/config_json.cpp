@@ -3,11 +3,14 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <cctype>
+#include <stdexcept>
 #include <string>
 
 #include "attribute_syntax.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/json_limits.hpp"
+#include "tessera/core/sort_last_schedule.hpp"
 
 namespace tessera::core {
 
@@ -108,6 +111,22 @@ void put_frustum(const std::optional<Frustum>& frustum, Message* out) {
     } else {
         put(std::get<Projection>(*frustum), out->mutable_projection());
     }
+}
+
+// The message spells a schedule COMPOSITING_ and its config name in capitals.
+std::string message_name(Compositing compositing) {
+    std::string name = compositing_name(compositing);
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+    return "COMPOSITING_" + name;
+}
+
+v1::Compositing put(Compositing compositing) {
+    v1::Compositing out{};
+    if (!v1::Compositing_Parse(message_name(compositing), &out)) {
+        throw std::logic_error("config.proto has no " + message_name(compositing));
+    }
+    return out;
 }
 
 void put(const SwapBarrier& b, v1::SwapBarrier* out) {
@@ -248,10 +267,8 @@ void put(const Compound& c, v1::Compound* out) {
     if (c.eyes) put(*c.eyes, out->mutable_eyes());
     put_frustum(c.frustum, out);
     if (c.swap_barrier) put(*c.swap_barrier, out->mutable_swap_barrier());
-    if (c.compositing)
-        out->set_compositing(*c.compositing == Compositing::direct_send
-                                 ? v1::COMPOSITING_DIRECT_SEND
-                                 : v1::COMPOSITING_BINARY_SWAP);
+    if (c.compositing) out->set_compositing(put(*c.compositing));
+    if (c.radix) out->set_radix(*c.radix);
     for (const Frame& f : c.input_frames) put(f, out->add_input_frames());
     for (const Frame& f : c.output_frames) put(f, out->add_output_frames());
     for (const Equalizer& e : c.equalizers) put(e, out->add_equalizers());
@@ -447,6 +464,15 @@ std::optional<Frustum> get_frustum(const Message& m, const Path& path) {
     if (m.has_wall()) return get(m.wall(), path / "wall");
     if (m.has_projection()) return get(m.projection(), path / "projection");
     return std::nullopt;
+}
+
+Compositing get(v1::Compositing m, const Path& path) {
+    std::string expected;
+    for (const Compositing c : compositings) {
+        if (v1::Compositing_Name(m) == message_name(c)) return c;
+        expected += (expected.empty() ? "" : ", ") + message_name(c);
+    }
+    path.fail("compositing unspecified; expected one of: " + expected);
 }
 
 SwapBarrier get(const v1::SwapBarrier& m, const Path& path) {
@@ -699,20 +725,15 @@ Compound get(const v1::Compound& m, const Path& path) {
     if (m.has_eyes()) c.eyes = get(m.eyes(), path / "eyes");
     c.frustum = get_frustum(m, path);
     if (m.has_swap_barrier()) c.swap_barrier = get(m.swap_barrier(), path / "swap_barrier");
-    if (m.has_compositing()) {
-        switch (m.compositing()) {
-            case v1::COMPOSITING_DIRECT_SEND:
-                c.compositing = Compositing::direct_send;
-                break;
-            case v1::COMPOSITING_BINARY_SWAP:
-                c.compositing = Compositing::binary_swap;
-                break;
-            default:
-                (path / "compositing")
-                    .fail(
-                        "compositing unspecified; expected one of: COMPOSITING_DIRECT_SEND, "
-                        "COMPOSITING_BINARY_SWAP");
+    if (m.has_compositing()) c.compositing = get(m.compositing(), path / "compositing");
+    if (m.has_radix()) {
+        if (!c.compositing || *c.compositing != Compositing::radix_k || m.radix() < 2) {
+            (path / "radix")
+                .fail("radix " + std::to_string(m.radix()) +
+                      "; expected a group size of 2 or more beside compositing "
+                      "COMPOSITING_RADIX_K");
         }
+        c.radix = m.radix();
     }
     for (int i = 0; i < m.input_frames_size(); ++i)
         c.input_frames.push_back(get(m.input_frames(i), path("input_frames", i)));

@@ -11,6 +11,7 @@
 #include "number_text.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/parse.hpp"
+#include "tessera/core/sort_last_schedule.hpp"
 
 namespace tessera::core {
 
@@ -712,10 +713,19 @@ private:
                   } else if (k == "zoom") {
                       result.zoom = numbers<2>("compound zoom");
                   } else if (k == "compositing") {
-                      result.compositing =
-                          choice("compound compositing", {"direct_send", "binary_swap"}) == 0
-                              ? Compositing::direct_send
-                              : Compositing::binary_swap;
+                      result.compositing = compositings[choice(
+                          "compound compositing",
+                          {compositing_name(compositings[0]), compositing_name(compositings[1]),
+                           compositing_name(compositings[2])})];
+                      if (result.compositing == Compositing::radix_k && at(Kind::number)) {
+                          const Token k_token = peek();
+                          const int k_value = integer("compositing radix_k");
+                          if (k_value < 2) {
+                              unexpected(k_token, "compositing radix_k",
+                                         "a group size of 2 or more");
+                          }
+                          result.radix = k_value;
+                      }
                   } else {
                       result.children.push_back(compound(key));
                   }

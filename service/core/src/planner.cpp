@@ -8,8 +8,8 @@
 #include <variant>
 
 #include "channel_index.hpp"
+#include "compositing.hpp"
 #include "destination.hpp"
-#include "direct_send.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/frustum.hpp"
 #include "tessera/core/initial_splits.hpp"
@@ -79,7 +79,7 @@ public:
             const std::string path = std::to_string(i);
             std::vector<int> indices{static_cast<int>(i)};
             apply_splits(compound, indices, request_.splits);
-            expand_direct_send(compound, std::nullopt, path, path, owners_);
+            expand_compositing(compound, std::nullopt, path, path, owners_);
             planned_.push_back(std::move(compound));
         }
         for (Compound& compound : implicit_compounds(config_, channels_, named_destinations())) {

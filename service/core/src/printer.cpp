@@ -3,6 +3,7 @@
 
 #include "number_text.hpp"
 #include "tessera/core/print.hpp"
+#include "tessera/core/sort_last_schedule.hpp"
 
 namespace tessera::core {
 
@@ -312,8 +313,8 @@ private:
         if (c.frustum) frustum(*c.frustum);
         if (c.swap_barrier) swap_barrier(*c.swap_barrier);
         if (c.compositing)
-            line(std::string("compositing ") +
-                 (*c.compositing == Compositing::direct_send ? "direct_send" : "binary_swap"));
+            line(std::string("compositing ") + compositing_name(*c.compositing) +
+                 (c.radix ? " " + std::to_string(*c.radix) : ""));
         attributes(c.attributes);
         for (const Equalizer& e : c.equalizers) equalizer(e);
         for (const Compound& child : c.children) compound(child);

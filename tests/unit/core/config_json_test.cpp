@@ -34,7 +34,7 @@ config { name "all" latency 2 attributes { eye_base 0.05 }
     segment { name "S" channel "c1" viewport [ 0 0 1 1 ] eye [ LEFT ] } }
   compound { name "root" channel ( canvas 0 segment 0 layout "L" view 0 ) task [ ]
     buffer [ COLOR DEPTH ] eye [ LEFT RIGHT ] viewport [ 0 0 1 1 ] range [ 0 0.3333333333333333 ]
-    period 2 phase 1 pixel [ 0 0 2 1 ] subpixel [ 1 2 ] zoom [ 2 2 ] compositing direct_send
+    period 2 phase 1 pixel [ 0 0 2 1 ] subpixel [ 1 2 ] zoom [ 2 2 ] compositing radix_k 3
     attributes { stereo_mode PASSIVE }
     load_equalizer { mode DB damping 0.9 boundary [ 2 2 ] } tile_equalizer { size [ 4 4 ] }
     compound { channel "c2" outputframe { name "f" buffer [ COLOR ] viewport [ 0 0 1 .5 ] type texture zoom [ 1 1 ] } }

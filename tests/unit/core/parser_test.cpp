@@ -227,6 +227,16 @@ TEST(Parser, ReadsTheCompositingShorthand) {
               Compositing::direct_send);
     EXPECT_EQ(only_compound("compound { compositing binary_swap }").compositing,
               Compositing::binary_swap);
+    const Compound radix = only_compound("compound { compositing radix_k }");
+    EXPECT_EQ(radix.compositing, Compositing::radix_k);
+    EXPECT_EQ(radix.radix, std::nullopt);
+    EXPECT_EQ(only_compound("compound { compositing radix_k 4 }").radix, 4);
+}
+
+TEST(Parser, RefusesARadixBelowTwo) {
+    EXPECT_EQ(error_of("server { config { compound { compositing radix_k 1 } } }"),
+              "t.eqc:1:50: unexpected number 1 in compositing radix_k; expected a group size "
+              "of 2 or more");
 }
 
 TEST(Parser, ReadsCompoundAttributes) {

@@ -91,7 +91,7 @@ TEST(Printer, EveryCompoundAttributeRoundTrips) {
            segment { channel "c" eye [ RIGHT ] swapbarrier { NV_group 2 } } }
   compound { name "root" channel ( canvas 0 segment 0 layout 0 view 0 ) task [ ] eye [ LEFT RIGHT ]
     viewport [ 0 0 .5 1 ] period 2 phase 1 pixel [ 0 0 2 1 ] subpixel [ 1 2 ] zoom [ 2 2 ]
-    swapbarrier { name "b" NV_barrier 3 } compositing binary_swap
+    swapbarrier { name "b" NV_barrier 3 } compositing radix_k 4
     attributes { stereo_mode PASSIVE }
     load_equalizer { mode VERTICAL damping 0.25 } DFR_equalizer { framerate 15 }
     tile_equalizer { name "t" size [ 8 8 ] }

@@ -97,6 +97,14 @@ TEST(SampleConfigs, DirectSendConfigsCompositeByDepthOnEveryNode) {
     }
 }
 
+TEST(SampleConfigs, RadixKConfigCompositesInARoundOfThreesThenOneOfPairs) {
+    const FramePlan planned = plan("DB-6-rk.eqc");
+    EXPECT_EQ(planned.channels.size(), 6u);
+    // Two rounds on every channel; the destination's second also takes the tiles.
+    EXPECT_EQ(count(planned, TaskKind::assemble), 12);
+    EXPECT_THAT(ops(planned), ::testing::ElementsAre(CompositeOp::tile, CompositeOp::depth));
+}
+
 TEST(SampleConfigs, VolumeConfigBlendsColorOnlySlabs) {
     EXPECT_THAT(ops(plan("volume-DB-alpha.eqc")), ::testing::ElementsAre(CompositeOp::alpha));
 }

@@ -386,7 +386,7 @@ TEST(SyntheticPipelineTest, EveryDecompositionEqualsTheSingleChannelImageBitForB
     const auto full = pipeline.run(plan("1-window.eqc", scene->scene()));
     ASSERT_EQ(full.destinations.size(), 1u);
     for (const char* config : {"2D-2.eqc", "2D-3.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc",
-                               "DB-4-ds.eqc", "DB-4-bs.eqc"}) {
+                               "DB-4-ds.eqc", "DB-4-bs.eqc", "DB-6-rk.eqc"}) {
         const auto frame = pipeline.run(plan(config, scene->scene()));
         ASSERT_EQ(frame.destinations.size(), 1u) << config;
         const auto& image = frame.destinations.front().image;
@@ -452,6 +452,93 @@ TEST(SyntheticPipelineTest, ACameraChangeChangesTheFrame) {
     for (const auto& s : after.statistics) {
         if (s.kind == TaskKind::draw) {
             EXPECT_FALSE(s.unchanged);
+        }
+    }
+}
+
+// Every compositing schedule as sessions run it: the planner's frames, run
+// by the in-process pipeline, for 2 to 8 children (odd counts included).
+// Depth composites equal one channel drawing all of the data bit for bit;
+// alpha composites stay within one 8-bit level of direct send, which blends
+// every slab of a pixel in one pass.
+
+// `n` nodes with one window each; the compound on the first channel splits
+// the data into n ranges under `compositing`, reading back `buffers`.
+std::string schedule_config(const std::string& compositing, int n, const std::string& buffers) {
+    std::string text = "#Equalizer 1.1 ascii\nserver { config {\n";
+    for (int i = 1; i <= n; ++i) {
+        const std::string c = std::to_string(i);
+        text += std::string(i == 1 ? "appNode" : "node") + " { name \"node" + c +
+                "\" pipe { window { viewport [ 0 0 161 97 ] channel { name \"channel" + c +
+                "\" } } } }\n";
+    }
+    text += R"(observer {} layout { view { observer 0 } }
+        canvas { layout 0 wall { bottom_left [ -.64 -.512 -1 ] bottom_right [ .64 -.512 -1 ]
+                                 top_left [ -.64 .512 -1 ] }
+                 segment { channel "channel1" } }
+        compound { channel ( segment 0 view 0 ) buffer [ )" +
+            buffers + " ]\n";
+    if (n > 1) text += "compositing " + compositing + "\n";
+    for (int i = 0; i < n; ++i) {
+        text += "compound { ";
+        if (i > 0) text += "channel \"channel" + std::to_string(i + 1) + "\" ";
+        text += "range [ " + std::to_string(double(i) / n) + " " +
+                (i + 1 == n ? std::string("1") : std::to_string(double(i + 1) / n)) + " ] }\n";
+    }
+    return text + "} } }\n";
+}
+
+composite::Image frame_of(Pipeline& pipeline, const Scene& scene, const std::string& text) {
+    core::PlanRequest request;
+    request.camera = scene.cameras.front().camera;
+    request.window = odd;
+    const auto frame =
+        pipeline.run(core::plan_frame(core::parse_config(text, "schedule.eqc"), request));
+    EXPECT_EQ(frame.destinations.size(), 1u);
+    return frame.destinations.at(0).image;
+}
+
+// Pixels whose color differs from the bottom-left one, the background's.
+std::size_t drawn_pixels(const composite::Image& image) {
+    std::size_t drawn = 0;
+    for (std::size_t i = 0; i < image.color.size(); i += 4) {
+        drawn += !std::equal(&image.color[i], &image.color[i] + 4, image.color.begin());
+    }
+    return drawn;
+}
+
+const char* const schedules[] = {"direct_send", "binary_swap", "radix_k", "radix_k 2", "radix_k 3"};
+
+TEST(SortLastSchedules, DepthCompositesEqualOneChannelDrawingEverythingBitForBit) {
+    const auto scene = scene_from(R"({"background": [0, 0, 0.2], "meshes": [{"triangles": 400}]})");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const composite::Image whole =
+        frame_of(pipeline, scene->scene(), schedule_config("direct_send", 1, "COLOR DEPTH"));
+    // The mesh covers a good part of the view: equality says something.
+    ASSERT_GT(drawn_pixels(whole), std::size_t(odd.w * odd.h / 10));
+    for (const char* compositing : schedules) {
+        for (int n = 2; n <= 8; ++n) {
+            const composite::Image image =
+                frame_of(pipeline, scene->scene(), schedule_config(compositing, n, "COLOR DEPTH"));
+            EXPECT_EQ(largest_difference(image, whole), 0) << compositing << ", " << n;
+        }
+    }
+}
+
+TEST(SortLastSchedules, AlphaCompositesStayWithinOneLevelOfTheOnePassBlend) {
+    const auto scene = scene_from(R"({"background": [0.1, 0.1, 0.1], "effects": ["transparency"],
+        "meshes": [{"triangles": 400, "opacity": 0.5}]})");
+    Pipeline pipeline(scene, Backend::synthetic);
+    for (int n = 2; n <= 8; ++n) {
+        const composite::Image one_pass =
+            frame_of(pipeline, scene->scene(), schedule_config("direct_send", n, "COLOR"));
+        ASSERT_GT(drawn_pixels(one_pass), std::size_t(odd.w * odd.h / 10));
+        for (const char* compositing : schedules) {
+            const composite::Image image =
+                frame_of(pipeline, scene->scene(), schedule_config(compositing, n, "COLOR"));
+            // Each round stores its blend in the window's 8 bits; direct
+            // send rounds once, the others once per round.
+            EXPECT_LE(largest_difference(image, one_pass), 1) << compositing << ", " << n;
         }
     }
 }

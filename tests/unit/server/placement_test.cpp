@@ -163,9 +163,10 @@ TEST(Placement, NoAgentsNamesTheFirstNode) {
 TEST(Placement, EverySampleConfigFitsFourAgentsOfTwoPipes) {
     const std::vector<Agent> agents{agent("agent-1", "a", "h", 2), agent("agent-2", "b", "h", 2),
                                     agent("agent-3", "c", "h", 2), agent("agent-4", "d", "h", 2)};
-    for (const char* name : {"1-window.eqc", "2D-2.eqc", "2D-3.eqc", "2D-4.eqc", "DB-2-ds.eqc",
-                             "DB-3-ds.eqc", "DB-4-bs.eqc", "DB-4-ds.eqc", "cave-4.eqc",
-                             "eye-2D.eqc", "eye.eqc", "volume-DB-alpha.eqc", "wall-2x2.eqc"}) {
+    for (const char* name :
+         {"1-window.eqc", "2D-2.eqc", "2D-3.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc",
+          "DB-4-bs.eqc", "DB-4-ds.eqc", "DB-6-rk.eqc", "cave-4.eqc", "eye-2D.eqc", "eye.eqc",
+          "volume-DB-alpha.eqc", "wall-2x2.eqc"}) {
         SCOPED_TRACE(name);
         const auto config = sample(name);
         std::size_t pipes = 0;

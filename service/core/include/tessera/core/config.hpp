@@ -306,9 +306,9 @@ struct Equalizer {
     }
 };
 
-// Sort-last shorthand on a DB compound: the planner generates the tile
-// routing of Fig. 9 for the children instead of explicit frames.
-enum class Compositing : std::uint8_t { direct_send, binary_swap };
+// The compositing schedule of a sort-last compound (sort_last_schedule.hpp):
+// the planner writes its frames for the children instead of explicit ones.
+enum class Compositing : std::uint8_t { direct_send, binary_swap, radix_k };
 
 // A pixel or subpixel decomposition `[x y w h]` / `[index size]`; kept so
 // that configs using them parse and the planner can refuse them by place.
@@ -332,6 +332,7 @@ struct Compound {
     std::optional<Frustum> frustum;
     std::optional<SwapBarrier> swap_barrier;
     std::optional<Compositing> compositing;
+    std::optional<int> radix;  // radix_k's target group size k; unset: default_radix_k
     std::vector<Frame> input_frames;
     std::vector<Frame> output_frames;
     std::vector<Equalizer> equalizers;
@@ -348,11 +349,11 @@ struct Compound {
         return a.name == b.name && a.channel == b.channel && a.tasks == b.tasks &&
                a.buffers == b.buffers && a.viewport == b.viewport && a.range == b.range &&
                a.eyes == b.eyes && a.frustum == b.frustum && a.swap_barrier == b.swap_barrier &&
-               a.compositing == b.compositing && a.input_frames == b.input_frames &&
-               a.output_frames == b.output_frames && a.equalizers == b.equalizers &&
-               a.attributes == b.attributes && a.period == b.period && a.phase == b.phase &&
-               a.pixel == b.pixel && a.subpixel == b.subpixel && a.zoom == b.zoom &&
-               a.children == b.children;
+               a.compositing == b.compositing && a.radix == b.radix &&
+               a.input_frames == b.input_frames && a.output_frames == b.output_frames &&
+               a.equalizers == b.equalizers && a.attributes == b.attributes &&
+               a.period == b.period && a.phase == b.phase && a.pixel == b.pixel &&
+               a.subpixel == b.subpixel && a.zoom == b.zoom && a.children == b.children;
     }
 };
 
