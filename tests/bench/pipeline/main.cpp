@@ -4,9 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -17,17 +15,20 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <thread>
 
+#include "composite_cases.hpp"
 #include "imbalance.hpp"
+#include "options.hpp"
 #include "server_process.hpp"
 #include "session_run.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using tessera::bench::Options;
+using tessera::bench::parse_size;
 using tessera::bench::RunTiming;
 using tessera::bench::SessionResult;
 using tessera::bench::SessionSpec;
@@ -39,32 +40,6 @@ constexpr double converged_imbalance = 1.15;
 // Frames the final imbalance is averaged over: long enough to smooth one
 // slow frame of a loaded machine, short enough to be "final".
 constexpr std::size_t final_frames = 10;
-
-struct Options {
-    fs::path server_bin;
-    fs::path configs;
-    fs::path scene;
-    fs::path lb_scene;
-    std::string lb_camera = "corner";
-    std::string window = "1280x1024";
-    int width = 1280, height = 1024;
-    std::vector<std::string> codecs{"raw", "rle", "lz4", "zstd:1", "jpeg:90"};
-    std::vector<std::string> db_codecs{"raw/raw", "lz4/raw", "lz4/depth24+lz4", "lz4/depth16+lz4"};
-    std::vector<std::string> backends{"synthetic", "vtk"};
-    std::vector<std::string> modes{"2D", "DB"};
-    std::vector<std::string> benches{"fig23", "load_equalizer", "latency"};
-    std::vector<int> clients{1, 2, 3, 4};
-    std::string vtk_backend = "egl";
-    double seconds = 3;
-    double warmup = 1;
-    double orbit = 1;
-    std::optional<std::uint32_t> latency;  // fig23; unset: each config's
-    double lb_orbit = 0.05;
-    std::uint64_t lb_frames = 30;
-    bool json = false;
-    bool quick = false;
-    std::string log_level = "warn";
-};
 
 struct ConfigCase {
     const char* file;
@@ -104,13 +79,6 @@ std::pair<std::string, std::string> codec_pair(const std::string& text) {
     return {text.substr(0, slash), text.substr(slash + 1)};
 }
 
-fs::path self_folder() {
-    std::error_code error;
-    const auto self = fs::read_symlink("/proc/self/exe", error);
-    if (error) throw std::runtime_error("cannot read /proc/self/exe: " + error.message());
-    return self.parent_path();
-}
-
 std::string load_average() {
     std::ifstream in("/proc/loadavg");
     std::string one, five, fifteen;
@@ -136,7 +104,7 @@ public:
             const bool lb = wanted("load_equalizer") && backend == "vtk";
             if (!fig23 && !latency && !lb) continue;
             guarded("server for " + backend, [&] {
-                ServerScope server(o_, backend);
+                ServerScope server(o_, backend, 4);
                 if (fig23) run_fig23(server, backend);
                 if (latency) run_latency(server, backend);
                 if (lb) run_load_equalizer(server, backend);
@@ -147,14 +115,21 @@ public:
         // --backends says.
         if (wanted("load_equalizer") && !has_backend("vtk")) {
             guarded("server for vtk", [&] {
-                ServerScope server(o_, "vtk");
+                ServerScope server(o_, "vtk", 4);
                 run_load_equalizer(server, "vtk");
             });
         }
         if (wanted("latency") && !has_backend("synthetic")) {
             guarded("server for synthetic", [&] {
-                ServerScope server(o_, "synthetic");
+                ServerScope server(o_, "synthetic", 4);
                 run_latency(server, "synthetic");
+            });
+        }
+        if (wanted("composite")) {
+            guarded("server for composite", [&] {
+                const int most = *std::max_element(o_.participants.begin(), o_.participants.end());
+                ServerScope server(o_, "synthetic", most);
+                run_composite(server);
             });
         }
     }
@@ -163,18 +138,19 @@ private:
     struct ServerScope {
         fs::path logs;
         std::unique_ptr<tessera::bench::ServerProcess> process;
-        ServerScope(const Options& o, const std::string& backend) {
+        ServerScope(const Options& o, const std::string& backend, int workers) {
             logs = fs::temp_directory_path() /
                    ("tessera-bench-pipeline-" + std::to_string(getpid()) + "-" + backend);
             fs::remove_all(logs);
             fs::create_directories(logs);
             tessera::bench::ServerOptions s;
             s.executable = o.server_bin;
-            s.workers = 4;
+            s.workers = workers;
             s.backend = backend == "vtk" ? o.vtk_backend : backend;
             s.log_folder = logs;
             s.log_level = o.log_level;
-            spdlog::info("starting {} with 4 {} agents", o.server_bin.string(), s.backend);
+            spdlog::info("starting {} with {} {} agents", o.server_bin.string(), workers,
+                         s.backend);
             // Four workers each bringing up VTK and a GL context on a loaded
             // 2-core machine take tens of seconds; two minutes is a failure.
             process = std::make_unique<tessera::bench::ServerProcess>(s, milliseconds(120000));
@@ -434,6 +410,87 @@ private:
         if (complete) emit(j);
     }
 
+    // Every schedule on synthetic channels whose draws are skipped: what a
+    // frame costs is readback, transfer and compositing. Each case beside
+    // the memcpy bound of its bytes and, where IceT runs, IceT's frame.
+    void run_composite(ServerScope& server) {
+        const fs::path folder = server.logs / "composite";
+        fs::create_directories(folder);
+        table_ << "composite schedule     n  size       op    density  ms/frame  latency   "
+                  "MiB/frame  bound_ms  vs_bound  icet_ms  vs_icet\n";
+        for (const auto& size : o_.sizes) {
+            const auto [width, height] = parse_size(size, "--sizes");
+            for (const auto& op : o_.ops) {
+                for (const auto& density : o_.densities) {
+                    for (const auto& schedule : o_.schedules) {
+                        for (const int n : o_.participants) {
+                            run_composite_case(server, folder,
+                                               {schedule, n, width, height, op, density});
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    void run_composite_case(ServerScope& server, const fs::path& folder,
+                            const tessera::bench::CompositeCase& c) {
+        const std::string name = fmt::format("{}-{}-{}x{}-{}-{}", c.schedule, c.participants,
+                                             c.width, c.height, c.op, c.density);
+        SessionSpec s;
+        s.config = folder / (name + ".eqc");
+        s.scene = folder / (name + ".json");
+        std::ofstream(s.config) << tessera::bench::composite_config(c);
+        std::ofstream(s.scene) << tessera::bench::composite_scene(c);
+        s.width = c.width;
+        s.height = c.height;
+        s.color_codec = "raw";
+        s.depth_codec = "raw";
+        s.orbit_degrees_per_frame = 0;
+        // An image's color and depth: large enough that caches do not flatter memcpy.
+        const double bandwidth =
+            tessera::bench::memcpy_bandwidth(std::size_t(c.width) * std::size_t(c.height) * 8);
+        const auto r = measure(server, s, timing(), "composite " + name);
+        if (!r) return;
+        const double ms = 1000 / r->fps;
+        const double bound_ms = 1000 * r->bytes_per_frame / bandwidth;
+        Json j;
+        j["bench"] = "composite";
+        j["schedule"] = c.schedule;
+        j["participants"] = c.participants;
+        j["width"] = c.width;
+        j["height"] = c.height;
+        j["op"] = c.op;
+        j["density"] = c.density;
+        j["ms_per_frame"] = rounded(ms, 3);
+        j["latency_ms"] = rounded(r->frame_ms, 3);
+        j["bytes_per_frame"] = std::llround(r->bytes_per_frame);
+        j["memcpy_gb_per_s"] = rounded(bandwidth / 1e9, 2);
+        j["bound_ms"] = rounded(bound_ms, 3);
+        j["vs_bound"] = rounded(ms / bound_ms, 2);
+        j["stages_ms"] = stages_json(*r);
+        std::string icet = "      -        -";
+        if (!o_.icet.empty()) {
+            std::string why;
+            if (const auto icet_ms =
+                    tessera::bench::icet_frame_ms(o_.icet, o_.icet_build, c, why)) {
+                j["icet_ms"] = rounded(*icet_ms, 3);
+                j["vs_icet"] = rounded(ms / *icet_ms, 2);
+                icet = fmt::format("{:7.2f}  {:7.2f}", *icet_ms, ms / *icet_ms);
+            } else {
+                spdlog::warn("composite {}: no IceT figure: {}", name, why);
+            }
+        }
+        table_ << fmt::format(
+                      "composite {:<12} {:>2}  {:<9}  {:<5} {:<7}  {:8.2f}  {:7.2f}  {:10.1f}  "
+                      "{:8.2f}  {:8.2f}  {}\n",
+                      c.schedule, c.participants, fmt::format("{}x{}", c.width, c.height), c.op,
+                      c.density, ms, r->frame_ms, r->bytes_per_frame / (1 << 20), bound_ms,
+                      ms / bound_ms, icet)
+               << std::flush;
+        emit(j);
+    }
+
     void emit(const Json& j) {
         if (o_.json) lines_ << j.dump() << "\n" << std::flush;
     }
@@ -448,99 +505,16 @@ private:
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{
-        "Tessera pipeline benchmark: frame rate, stage times and bytes of the distributed "
-        "frame loop (Fig. 23), the load equalizer on an unbalanced scene, and config latency "
-        "(Fig. 28a), on a tessera-server with four local agents"};
     Options o;
-    const fs::path source = TESSERA_SOURCE_DIR;
-    o.configs = source / "configs";
-    o.scene = source / "configs/scenes/sphere.json";
-    o.lb_scene = source / "configs/scenes/corner.json";
-    app.add_option("--server-bin", o.server_bin, "tessera-server (default: beside this program)");
-    app.add_option("--configs", o.configs, "the folder of the sample configs")
-        ->check(CLI::ExistingDirectory)
-        ->capture_default_str();
-    app.add_option("--scene", o.scene, "the scene of the vtk backend's fig23 cases")
-        ->check(CLI::ExistingFile)
-        ->capture_default_str();
-    app.add_option("--lb-scene", o.lb_scene, "the unbalanced scene of the load equalizer bench")
-        ->check(CLI::ExistingFile)
-        ->capture_default_str();
-    app.add_option("--lb-camera", o.lb_camera, "its camera preset")->capture_default_str();
-    app.add_option("--window", o.window, "every window this size, WIDTHxHEIGHT")
-        ->capture_default_str();
-    app.add_option("--codecs", o.codecs, "2D: color codecs of the output frames")
-        ->delimiter(',')
-        ->capture_default_str();
-    app.add_option("--db-codecs", o.db_codecs, "DB: COLOR/DEPTH codecs of the output frames")
-        ->delimiter(',')
-        ->capture_default_str();
-    app.add_option("--backends", o.backends, "synthetic (no GL) and/or vtk")
-        ->delimiter(',')
-        ->check(CLI::IsMember({"synthetic", "vtk"}))
-        ->capture_default_str();
-    app.add_option("--vtk-backend", o.vtk_backend, "the agents' GL backend for vtk")
-        ->check(CLI::IsMember({"egl", "osmesa"}))
-        ->capture_default_str();
-    app.add_option("--modes", o.modes, "2D and/or DB")
-        ->delimiter(',')
-        ->check(CLI::IsMember({"2D", "DB"}))
-        ->capture_default_str();
-    app.add_option("--benches", o.benches, "fig23, load_equalizer, latency")
-        ->delimiter(',')
-        ->check(CLI::IsMember({"fig23", "load_equalizer", "latency"}))
-        ->capture_default_str();
-    app.add_option("--clients", o.clients, "fig23: the render client counts to run, 1 to 4")
-        ->delimiter(',')
-        ->check(CLI::Range(1, 4))
-        ->capture_default_str();
-    app.add_option("--seconds", o.seconds, "measurement window of each case")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
-    app.add_option("--warmup", o.warmup, "seconds skipped after a session's first frame")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
-    app.add_option("--latency", o.latency,
-                   "fig23 and load_equalizer: config latency of every session (default: each "
-                   "config's)");
-    app.add_option("--orbit", o.orbit, "degrees the camera turns per frame")->capture_default_str();
-    app.add_option("--lb-frames", o.lb_frames, "frames the load equalizer cases run at least")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
-    app.add_flag("--json", o.json, "one JSON object per case on stdout (the table to stderr)");
-    app.add_flag("--quick", o.quick,
-                 "one small case of each bench; exit status 0 only if every case rendered frames");
-    app.add_option("--log-level", o.log_level, "of this program and the server")
-        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-        ->capture_default_str();
-    CLI11_PARSE(app, argc, argv);
-
+    try {
+        if (const auto exit_code = parse_options(argc, argv, o)) return *exit_code;
+    } catch (const std::exception& e) {
+        std::cerr << "tessera-bench-pipeline: " << e.what() << "\n";
+        return 1;
+    }
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-bench-pipeline"));
     spdlog::set_level(spdlog::level::from_str(o.log_level));
     try {
-        if (o.quick) {
-            // fig23 with two render clients on the synthetic backend; the
-            // load equalizer still runs on vtk.
-            o.window = "320x256";
-            o.backends = {"synthetic"};
-            o.clients = {2};
-            o.codecs = {"lz4"};
-            o.db_codecs = {"lz4/raw"};
-            o.seconds = 0.5;
-            o.warmup = 0.2;
-            o.lb_frames = 8;
-        }
-        static const std::regex size(R"((\d{1,5})x(\d{1,5}))");
-        std::smatch m;
-        if (!std::regex_match(o.window, m, size)) {
-            throw std::invalid_argument("--window: got \"" + o.window +
-                                        "\", expected WIDTHxHEIGHT such as 1280x1024");
-        }
-        o.width = std::stoi(m[1]);
-        o.height = std::stoi(m[2]);
-        if (o.server_bin.empty()) o.server_bin = self_folder() / "tessera-server";
-
         Bench bench(o, o.json ? std::cerr : std::cout, std::cout);
         bench.run();
         if (bench.failures() > 0) {

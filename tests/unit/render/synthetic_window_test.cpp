@@ -125,6 +125,40 @@ TEST(SyntheticWindowTest, AClearedWindowReadsBackTheSceneClearValue) {
     EXPECT_EQ(translucent.clear_value(), composite::ClearValue{});
 }
 
+// The compositing bench's images: with dense coverage every range fills
+// every pixel, at depths that differ between ranges, so the depth test has
+// work everywhere; sparse coverage keeps that inside a quarter of the window.
+TEST(SyntheticWindowTest, DenseCoverageFillsEveryPixelAtDepthsThatDifferByRange) {
+    const PixelViewport full{0, 0, 64, 48};
+    Window window(Backend::synthetic, full,
+                  scene_from(R"({"synthetic_coverage": "dense", "meshes": [{}]})"), "dense");
+    const core::BufferMask both = core::BufferMask(Buffer::color) | Buffer::depth;
+    const auto near_half = clear_and_draw(window, drawing(full, {0, .5}), both);
+    const auto far_half = clear_and_draw(window, drawing(full, {.5, 1}), both);
+    std::size_t differ = 0;
+    for (std::size_t p = 0; p < std::size_t(full.area()); ++p) {
+        ASSERT_LT(near_half.depth[p], 1.f) << "pixel " << p;
+        ASSERT_LT(far_half.depth[p], 1.f) << "pixel " << p;
+        differ += near_half.depth[p] != far_half.depth[p];
+    }
+    // 8x8 cells of 48 hashed depths each way: all but a chance tie differ.
+    EXPECT_GT(differ, std::size_t(full.area()) * 9 / 10);
+}
+
+TEST(SyntheticWindowTest, SparseCoverageFillsADiskOfAQuarterOfTheWindow) {
+    const PixelViewport full{0, 0, 160, 120};
+    Window window(Backend::synthetic, full,
+                  scene_from(R"({"synthetic_coverage": "sparse", "meshes": [{}]})"), "sparse");
+    const auto image =
+        clear_and_draw(window, drawing(full, {0, .25}), core::BufferMask(Buffer::depth));
+    const auto drawn =
+        std::count_if(image.depth.begin(), image.depth.end(), [](float z) { return z < 1.f; });
+    // A disk rasterized to whole pixels: within 2 % of a quarter.
+    EXPECT_NEAR(double(drawn) / full.area(), .25, .02);
+    EXPECT_EQ(image.depth.front(), 1.f) << "a corner is inside the disk";
+    EXPECT_LT(image.depth[std::size_t(60 * 160 + 80)], 1.f) << "the middle is outside";
+}
+
 TEST(SyntheticWindowTest, DrawFillsOnlyTheViewportOpaqueWithDepthInsideTheFrustum) {
     const PixelViewport full{0, 0, 40, 30};
     const PixelViewport tile{8, 5, 17, 11};

@@ -353,6 +353,11 @@ Scene parse_scene(std::string_view text, std::string_view file_name,
                                                      {"anti_aliasing", Effect::anti_aliasing}});
         }
     }
+    scene.synthetic_coverage =
+        f.choice<SyntheticCoverage>("synthetic_coverage", SyntheticCoverage::ranges,
+                                    {{"ranges", SyntheticCoverage::ranges},
+                                     {"dense", SyntheticCoverage::dense},
+                                     {"sparse", SyntheticCoverage::sparse}});
     if (const json* lights = f.array("lights", max_scene_items)) {
         for (std::size_t i = 0; i < lights->size(); ++i) {
             scene.lights.push_back(parse_light((*lights)[i], item("lights", i), file));

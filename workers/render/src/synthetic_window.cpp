@@ -17,9 +17,11 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tessera/composite/roi.hpp"
@@ -99,6 +101,8 @@ struct Pattern {
     Shift shift;
     std::uint32_t first = 0;  // data bound of the range's start
     std::uint32_t span = 0;   // data values in the range
+    // Dense coverage: every cell, at a depth and color that its range mixes in.
+    bool every_cell = false;
 };
 
 // A cell's pixel and depth: integer hashing only, no transcendentals.
@@ -111,6 +115,7 @@ struct Cell {
 template <bool opaque>
 Cell cell(std::uint32_t column, std::uint32_t row_hash, std::uint32_t ramp, const Pattern& p) {
     std::uint32_t h = column * 0x9E3779B1u ^ row_hash;
+    if (p.every_cell) h ^= p.first * 0x27D4EB2Fu;
     h ^= h >> 15;
     h *= 0x2C1B3C6Du;
     h ^= h >> 12;
@@ -132,7 +137,7 @@ Cell cell(std::uint32_t column, std::uint32_t row_hash, std::uint32_t ramp, cons
     // data < 2^24 is exact in a float; depth lies in [0.25, 0.75], in front
     // of the cleared far plane.
     const float z = static_cast<float>(data) * 0x1p-25f + .25f;
-    return {pixel, z, data - p.first < p.span};
+    return {pixel, z, p.every_cell || data - p.first < p.span};
 }
 
 // One row of a draw: `u` is the first pixel's destination x, `v` the row's
@@ -167,6 +172,7 @@ public:
     SyntheticWindow(PixelViewport window_size, const Scene& scene)
         : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(scene)),
           opaque(scene.opaque()),
+          coverage(scene.synthetic_coverage),
           clear_color(pack(clear_value.color)),
           color(std::size_t(window_size.w) * std::size_t(window_size.h), clear_color),
           depth(color.size(), clear_value.depth) {}
@@ -197,6 +203,8 @@ public:
 
         // A clear of exactly the drawn viewport (what plans have) is done
         // in the same pass; any other is done first.
+        pattern.every_cell = coverage != SyntheticCoverage::ranges;
+
         const PixelViewport& pv = task.pixel_viewport;
         const bool fused = clear_pending && clear_viewport == pv;
         if (fused) {
@@ -211,7 +219,16 @@ public:
             const std::size_t at = index(pv.x, pv.y + row);
             const std::uint32_t v =
                 std::uint32_t(task.destination_viewport.y + row) + pattern.shift.y;
-            fill(&color[at], &depth[at], pv.w, u, v, pattern, clear_color, clear_value.depth);
+            const auto [from, to] = covered(pv, pv.y + row);
+            if (fused) {
+                std::fill_n(&color[at], from, clear_color);
+                std::fill_n(&depth[at], from, clear_value.depth);
+                std::fill_n(&color[at + std::size_t(to)], pv.w - to, clear_color);
+                std::fill_n(&depth[at + std::size_t(to)], pv.w - to, clear_value.depth);
+            }
+            const std::size_t start = at + std::size_t(from);
+            fill(&color[start], &depth[start], to - from, u + std::uint32_t(from), v, pattern,
+                 clear_color, clear_value.depth);
         }
         clear_pending = false;
         last_draw = key;
@@ -267,6 +284,20 @@ private:
         PixelViewport viewport;
         const T* pixels;
     };
+
+    // The columns of row `y` a draw of `pv` covers, relative to pv.x: all
+    // of them, or sparse coverage's disk (centered in the window, a quarter
+    // of its area).
+    std::pair<int, int> covered(const PixelViewport& pv, int y) const {
+        if (coverage != SyntheticCoverage::sparse) return {0, pv.w};
+        const double radius = std::sqrt(.25 * size.w * size.h / std::numbers::pi);
+        const double dy = y + .5 - .5 * size.h;
+        if (std::abs(dy) >= radius) return {0, 0};
+        const double half = std::sqrt(radius * radius - dy * dy);
+        const int from = std::clamp(int(std::lround(.5 * size.w - half)) - pv.x, 0, pv.w);
+        const int to = std::clamp(int(std::lround(.5 * size.w + half)) - pv.x, from, pv.w);
+        return {from, to};
+    }
 
     std::size_t index(int x, int y) const {
         return std::size_t(y) * std::size_t(size.w) + std::size_t(x);
@@ -367,6 +398,7 @@ private:
     }
 
     const bool opaque;
+    const SyntheticCoverage coverage;
     const std::uint32_t clear_color;
     std::vector<std::uint32_t> color;
     std::vector<float> depth;

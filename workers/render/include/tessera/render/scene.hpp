@@ -30,6 +30,16 @@ enum class Effect : std::uint8_t {
 };
 using EffectMask = core::Mask<Effect>;
 
+// What the synthetic backend draws, which no GL backend reads. `ranges`:
+// a draw fills the cells whose data value lies in its range, so every pixel
+// belongs to one range and DB splits composite into the single-channel
+// image bit for bit. `dense`: every range fills every pixel, at depths that
+// differ by range, as overlapping geometry does. `sparse`: as dense, inside
+// a disk in the middle of the window that covers a quarter of it, as one
+// object in the view does. The compositing bench draws dense and sparse
+// images so.
+enum class SyntheticCoverage : std::uint8_t { ranges, dense, sparse };
+
 struct Light {
     enum class Kind : std::uint8_t { headlight, scene };
     Kind kind = Kind::headlight;
@@ -85,6 +95,7 @@ struct Scene {
     std::vector<CameraPreset> cameras;  // the first is the default
     std::vector<Mesh> meshes;
     std::vector<Volume> volumes;
+    SyntheticCoverage synthetic_coverage = SyntheticCoverage::ranges;
 
     bool opaque() const { return volumes.empty() && !effects.has(Effect::transparency); }
     // The named preset; throws std::invalid_argument listing the names.
