@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -219,6 +220,68 @@ TEST(AlphaComposite, FloatAccumulationOfRgba16fAndRgba32fInputs) {
             // 1.0. Slab 1 and, for rgba16f, the result convert once each.
             const double tolerance = format == ColorFormat::rgba16f ? 0.13 : 0.07;
             ASSERT_NEAR(v * 255.0, exact[i], tolerance) << to_string(format) << " " << i;
+        }
+    }
+}
+
+// The float path, vectorized or not, is one multiply and one add per value
+// and input, in float: the same bits as doing so by hand, for rgba8,
+// rgba16f and rgba32f inputs, every row width's tail, and a half infinity
+// on the way.
+TEST(AlphaComposite, FloatAccumulationEqualsOneOverPerValueBitForBit) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> unit(0.f, 1.f);
+    for (int w = 1; w <= 19; ++w) {
+        SCOPED_TRACE("width " + std::to_string(w));
+        std::vector<Image> inputs;
+        for (int k = 0; k < 4; ++k) {
+            Image image = make_image({0, 0, w, 3}, ColorFormat::rgba32f, false);
+            image.premultiplied = true;
+            auto* values = reinterpret_cast<float*>(image.color.data());
+            for (int p = 0; p < w * 3; ++p) {
+                const float a = unit(rng);
+                for (int c = 0; c < 3; ++c) values[4 * p + c] = a * unit(rng);
+                values[4 * p + 3] = a;
+            }
+            update_roi(image);
+            const ColorFormat format = k == 1   ? ColorFormat::rgba16f
+                                       : k == 2 ? ColorFormat::rgba8
+                                                : ColorFormat::rgba32f;
+            inputs.push_back(convert_color(image, format));
+        }
+        // 0x7c00: +infinity in the red of one pixel of a half input.
+        const std::uint16_t infinity = 0x7c00;
+        std::memcpy(&inputs[1].color[8 * std::size_t(w - 1)], &infinity, 2);
+        std::vector<CompositeInput> order;
+        for (int k = 0; k < 4; ++k) order.push_back({&inputs[std::size_t(k)], k});
+        Image out = make_image({0, 0, w, 3}, ColorFormat::rgba32f, false);
+        composite_alpha(order, out, Accumulation::float32);
+        auto value = [&](const Image& image, std::size_t i) {
+            if (image.color_format == ColorFormat::rgba8) return float(image.color[i]) / 255.f;
+            if (image.color_format == ColorFormat::rgba16f) {
+                std::uint16_t h;
+                std::memcpy(&h, &image.color[2 * i], 2);
+                return half_to_float(h);
+            }
+            float f;
+            std::memcpy(&f, &image.color[4 * i], 4);
+            return f;
+        };
+        const auto* result = reinterpret_cast<const float*>(out.color.data());
+        for (std::size_t p = 0; p < std::size_t(w * 3); ++p) {
+            float acc[4];
+            for (std::size_t c = 0; c < 4; ++c) acc[c] = value(inputs[0], 4 * p + c);
+            for (std::size_t k = 1; k < 4; ++k) {
+                const float inverse = 1.f - value(inputs[k], 4 * p + 3);
+                for (std::size_t c = 0; c < 4; ++c) {
+                    acc[c] = value(inputs[k], 4 * p + c) + acc[c] * inverse;
+                }
+            }
+            for (std::size_t c = 0; c < 4; ++c) {
+                ASSERT_EQ(std::bit_cast<std::uint32_t>(result[4 * p + c]),
+                          std::bit_cast<std::uint32_t>(acc[c]))
+                    << "pixel " << p << " channel " << c;
+            }
         }
     }
 }

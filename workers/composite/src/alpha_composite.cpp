@@ -2,10 +2,12 @@
 // SSE2, the x86-64 baseline, four pixels at a time on 16-bit lanes, as the
 // compiler's own vectorization of the per-pixel loop spent most of its time
 // moving each pixel's alpha across lanes; elsewhere, and for the last
-// pixels of a row, the scalar loop gives the same bits. load_row, over_row
-// and store_row vectorize for rgba8 and rgba32f (GCC 12, -O3; check with
-// -fopt-info-vec-optimized), and rgba16f rows reach them converted to
-// rgba32f (half_to_float_row).
+// pixels of a row, the scalar loop gives the same bits. The float "over"
+// is written in AVX2 (over_row_avx, two pixels at a time, rgba8 and rgba16f
+// converted in the same loop) where the CPU has it and F16C, since the compiler's
+// vectorization of over_row at the baseline moved each alpha across lanes
+// too; load_row and store_row vectorize for rgba8 and rgba32f (GCC 12, -O3;
+// check with -fopt-info-vec-optimized).
 #include "tessera/composite/alpha_composite.hpp"
 
 #include <algorithm>
@@ -111,6 +113,45 @@ __attribute__((target("avx2"))) int over8_avx2(const std::uint8_t* front, const 
 }
 
 const bool has_avx2 = __builtin_cpu_supports("avx2");
+
+const bool has_avx2_f16c = has_avx2 && __builtin_cpu_supports("f16c");
+
+// over_row on float accumulation two pixels at a time, from rgba8, rgba16f
+// or rgba32f rows: the loads (rgba8 divided by 255, as Rgba8::load does),
+// the multiply and the add over_row does, in its order and unfused, so the
+// bits agree with it. A pair holding a half NaN or infinity converts as
+// half_to_float does (F16C quiets signalling NaNs). Returns how many pixels
+// it did.
+__attribute__((target("avx2,f16c"))) int over_row_avx(const std::uint8_t* src, ColorFormat format,
+                                                      float* acc, int n) {
+    const __m256 one = _mm256_set1_ps(1.f);
+    const __m256 full = _mm256_set1_ps(255.f);
+    const __m128i exponent = _mm_set1_epi16(0x7c00);
+    int i = 0;
+    for (; i + 2 <= n; i += 2) {
+        __m256 front;
+        if (format == ColorFormat::rgba8) {
+            const __m128i bytes = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(src + 4 * i));
+            front = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes)), full);
+        } else if (format == ColorFormat::rgba16f) {
+            const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 8 * i));
+            if (_mm_movemask_epi8(_mm_cmpeq_epi16(_mm_and_si128(h, exponent), exponent)) != 0) {
+                alignas(32) float converted[8];
+                half_to_float_row(src + 8 * i, converted, 8);
+                front = _mm256_load_ps(converted);
+            } else {
+                front = _mm256_cvtph_ps(h);
+            }
+        } else {
+            front = _mm256_loadu_ps(reinterpret_cast<const float*>(src) + 4 * i);
+        }
+        const __m256 inverse =
+            _mm256_sub_ps(one, _mm256_permute_ps(front, _MM_SHUFFLE(3, 3, 3, 3)));
+        const __m256 back = _mm256_loadu_ps(acc + 4 * i);
+        _mm256_storeu_ps(acc + 4 * i, _mm256_add_ps(front, _mm256_mul_ps(back, inverse)));
+    }
+    return i;
+}
 #endif
 
 // front over back into out; `out` may be `back` (over8_in_place).
@@ -234,30 +275,42 @@ void composite_rgba8(const std::vector<CompositeInput>& inputs, Image& destinati
     });
 }
 
-// rgba16f rows are converted a row at a time (half_to_float_row and
-// float_to_half_row use the CPU's conversions where it has them) and then
-// take the rgba32f path; a value at a time they cost several times the
-// blend itself.
+// Float rows blend in AVX2 where the CPU has it, their inputs converted in
+// the same loop (over_row_avx); otherwise rgba16f rows are converted a row at a
+// time (half_to_float_row and float_to_half_row use the CPU's conversions
+// where it has them) and take the rgba32f path, as a value at a time the
+// conversions cost several times the blend itself.
 void composite_float(const std::vector<CompositeInput>& inputs, Image& destination,
                      const PixelViewport& region, const PixelViewport& box, int threads) {
     for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float* acc) {
         float* converted = acc + 4 * static_cast<std::size_t>(box.w);
         const auto values = 4 * static_cast<std::size_t>(n);
-        const auto blend = [&](const Image& image, auto&& row) {
-            const std::uint8_t* color = detail::color_at(image, x, y);
-            if (image.color_format == ColorFormat::rgba16f) {
-                half_to_float_row(color, converted, values);
-                row(Rgba32f{}, reinterpret_cast<const std::uint8_t*>(converted));
-                return;
-            }
-            dispatch(image.color_format, [&](auto format) { row(format, color); });
-        };
-        blend(*inputs[0].image, [&](auto format, const std::uint8_t* color) {
-            load_row<decltype(format)>(color, acc, n);
-        });
+        const Image& back = *inputs[0].image;
+        if (back.color_format == ColorFormat::rgba16f) {
+            half_to_float_row(detail::color_at(back, x, y), acc, values);
+        } else {
+            dispatch(back.color_format, [&](auto format) {
+                load_row<decltype(format)>(detail::color_at(back, x, y), acc, n);
+            });
+        }
         for (std::size_t i = 1; i < inputs.size(); ++i) {
-            blend(*inputs[i].image, [&](auto format, const std::uint8_t* color) {
-                over_row<decltype(format)>(color, acc, n);
+            const Image& image = *inputs[i].image;
+            const std::uint8_t* color = detail::color_at(image, x, y);
+            const bool half = image.color_format == ColorFormat::rgba16f;
+            int done = 0;
+#if defined(__x86_64__)
+            if (has_avx2_f16c) done = over_row_avx(color, image.color_format, acc, n);
+#endif
+            const std::size_t from = static_cast<std::size_t>(done);
+            color += from * bytes_per_pixel(image.color_format);
+            if (half) {
+                half_to_float_row(color, converted, 4 * (static_cast<std::size_t>(n) - from));
+                over_row<Rgba32f>(reinterpret_cast<const std::uint8_t*>(converted), acc + 4 * from,
+                                  n - done);
+                continue;
+            }
+            dispatch(image.color_format, [&](auto format) {
+                over_row<decltype(format)>(color, acc + 4 * from, n - done);
             });
         }
         std::uint8_t* out = detail::color_at(destination, x, y);
