@@ -469,6 +469,8 @@ private:
         j["bound_ms"] = rounded(bound_ms, 3);
         j["vs_bound"] = rounded(ms / bound_ms, 2);
         j["stages_ms"] = stages_json(*r);
+        j["server_cpu_ms"] = rounded(r->server_cpu_ms, 3);
+        j["agents_cpu_ms"] = rounded(r->agents_cpu_ms, 3);
         std::string icet = "      -        -";
         if (!o_.icet.empty()) {
             std::string why;

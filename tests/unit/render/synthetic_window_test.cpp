@@ -577,5 +577,22 @@ TEST(SortLastSchedules, AlphaCompositesStayWithinOneLevelOfTheOnePassBlend) {
     }
 }
 
+// A translucent frame is shown over the scene's opaque background: alpha
+// 255 everywhere, and where no slab drew (outside sparse coverage's disk),
+// the background's 0.1 rounded half up, 26 of 255.
+TEST(SortLastSchedules, TranslucentFramesAreShownOverTheBackground) {
+    const auto scene = scene_from(R"({"background": [0.1, 0.1, 0.1], "effects": ["transparency"],
+        "synthetic_coverage": "sparse", "meshes": [{"triangles": 400, "opacity": 0.5}]})");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const composite::Image shown =
+        frame_of(pipeline, scene->scene(), schedule_config("direct_send", 2, "COLOR"));
+    for (std::size_t i = 0; i < shown.color.size(); i += 4) {
+        ASSERT_EQ(shown.color[i + 3], 255) << "pixel " << i / 4;
+    }
+    EXPECT_EQ(std::vector<int>(shown.color.begin(), shown.color.begin() + 4),
+              (std::vector<int>{26, 26, 26, 255}));
+    ASSERT_GT(drawn_pixels(shown), std::size_t(odd.w * odd.h / 5));
+}
+
 }  // namespace
 }  // namespace tessera::render

@@ -1,6 +1,8 @@
 #include "tessera/render/pipeline.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <chrono>
 #include <map>
 #include <optional>
@@ -65,17 +67,27 @@ void shape_like(const composite::Image& from, composite::Image& to) {
     to.depth.resize(from.depth.size());
 }
 
-// "Over" of premultiplied color onto an opaque background.
+// "Over" of premultiplied color onto an opaque background: c + (1 - a) b
+// per channel, rounded half up and clamped. c is whole, so what is added
+// depends on the alpha and the channel alone: one table of 3 x 256 sums
+// instead of floating point per pixel, which cost more than the whole
+// composite of a translucent frame.
 void flatten(composite::Image& image, const Color& background) {
-    for (std::size_t i = 0; i < image.color.size(); i += 4) {
-        const double keep = 1 - image.color[i + 3] / 255.0;
-        for (int c = 0; c < 3; ++c) {
-            const double v =
-                image.color[i + std::size_t(c)] + keep * background[std::size_t(c)] * 255;
-            image.color[i + std::size_t(c)] =
-                static_cast<std::uint8_t>(std::clamp(v + .5, 0., 255.));
+    std::array<std::array<std::uint16_t, 256>, 3> added{};
+    for (int a = 0; a < 256; ++a) {
+        const double keep = 1 - a / 255.0;
+        for (std::size_t c = 0; c < 3; ++c) {
+            added[c][std::size_t(a)] =
+                static_cast<std::uint16_t>(std::floor(keep * background[c] * 255 + .5));
         }
-        image.color[i + 3] = 255;
+    }
+    for (std::size_t i = 0; i < image.color.size(); i += 4) {
+        std::uint8_t* p = &image.color[i];
+        const std::size_t a = p[3];
+        for (std::size_t c = 0; c < 3; ++c) {
+            p[c] = static_cast<std::uint8_t>(std::min(255, p[c] + int(added[c][a])));
+        }
+        p[3] = 255;
     }
     image.clear.color = {float(background[0]), float(background[1]), float(background[2]), 1.f};
     composite::update_roi(image);
