@@ -94,6 +94,11 @@ void Hostile::SetUpTestSuite() {
 void Hostile::TearDownTestSuite() {
     delete server_;
     server_ = nullptr;
+    // The server's logs stay where a test failed, to say why.
+    if (!::testing::UnitTest::GetInstance()->current_test_suite()->failed_test_count()) {
+        std::error_code ignored;
+        fs::remove_all(*folder_, ignored);
+    }
     delete folder_;
     unsetenv("TESSERA_DATA_DIR");
 }

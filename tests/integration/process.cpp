@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -69,11 +70,38 @@ std::string read_text(const std::filesystem::path& path) {
     return text.str();
 }
 
+namespace {
+
+// One folder per test; a parameterized test's name has slashes, which
+// would make it folders in folders.
+std::filesystem::path folder_of(const ::testing::TestInfo& info) {
+    std::string name =
+        "tessera-" + std::to_string(getpid()) + "-" + info.test_suite_name() + "-" + info.name();
+    std::replace(name.begin(), name.end(), '/', '-');
+    return std::filesystem::path(::testing::TempDir()) / name;
+}
+
+// A passing test's folder goes with it; a failing one's stays, with the
+// logs that say why.
+class RemovePassedFolders : public ::testing::EmptyTestEventListener {
+    void OnTestEnd(const ::testing::TestInfo& info) override {
+        if (!info.result()->Passed()) return;
+        std::error_code ignored;
+        std::filesystem::remove_all(folder_of(info), ignored);
+    }
+};
+
+// gtest owns the listener once appended; every test binary that makes
+// test folders links this file.
+const bool removes_passed_folders = [] {
+    ::testing::UnitTest::GetInstance()->listeners().Append(new RemovePassedFolders);
+    return true;
+}();
+
+}  // namespace
+
 std::filesystem::path test_folder() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const auto folder = std::filesystem::path(::testing::TempDir()) /
-                        ("tessera-" + std::to_string(getpid()) + "-" + info->test_suite_name() +
-                         "-" + info->name());
+    const auto folder = folder_of(*::testing::UnitTest::GetInstance()->current_test_info());
     std::filesystem::remove_all(folder);
     std::filesystem::create_directories(folder);
     return folder;

@@ -3,9 +3,16 @@
 #include "tessera/transport/local_link.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 
@@ -81,6 +88,62 @@ TEST(LocalLink, FolderIsPrivateToItsUserAndGoesWithItsOwner) {
         std::filesystem::create_directory(path + "/left-behind");
     }
     EXPECT_FALSE(std::filesystem::exists(path)) << "removed with what was in it";
+}
+
+// A Unix socket bound at `path`; listening, or closed again at once, as a
+// killed process leaves its socket file.
+int unix_socket(const std::filesystem::path& path, bool listening) {
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    EXPECT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+    if (listening) {
+        EXPECT_EQ(::listen(fd, 1), 0);
+        return fd;
+    }
+    ::close(fd);
+    return -1;
+}
+
+TEST(LocalLink, AFolderLeftByAKilledProcessGoesWhenTheNextIsMade) {
+    namespace fs = std::filesystem;
+    const fs::path root =
+        fs::temp_directory_path() / ("tessera-sweep-test-" + std::to_string(::getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const char* saved = std::getenv("XDG_RUNTIME_DIR");
+    const std::string previous = saved ? saved : "";
+    ::setenv("XDG_RUNTIME_DIR", root.c_str(), 1);
+    const auto old = fs::file_time_type::clock::now() - std::chrono::minutes(2);
+    auto folder = [&](const std::string& name) {
+        fs::create_directory(root / name);
+        return root / name;
+    };
+    unix_socket(folder("tessera-dead-a1") / "inbox", false);
+    const int live = unix_socket(folder("tessera-live-b2") / "inbox", true);
+    unix_socket(folder("tessera-young-c3") / "inbox", false);
+    std::ofstream(folder("tessera-notes-d4") / "notes") << "not a socket";
+    unix_socket(folder("other-e5") / "inbox", false);
+    for (const char* name :
+         {"tessera-dead-a1", "tessera-live-b2", "tessera-notes-d4", "other-e5"}) {
+        fs::last_write_time(root / name, old);
+    }
+    {
+        LocalFolder made("test");
+        EXPECT_FALSE(fs::exists(root / "tessera-dead-a1")) << "its socket refuses connections";
+        EXPECT_TRUE(fs::exists(root / "tessera-live-b2")) << "someone listens on it";
+        EXPECT_TRUE(fs::exists(root / "tessera-young-c3")) << "its owner may not have bound yet";
+        EXPECT_TRUE(fs::exists(root / "tessera-notes-d4")) << "it holds more than sockets";
+        EXPECT_TRUE(fs::exists(root / "other-e5")) << "not a folder of ours";
+    }
+    ::close(live);
+    if (saved) {
+        ::setenv("XDG_RUNTIME_DIR", previous.c_str(), 1);
+    } else {
+        ::unsetenv("XDG_RUNTIME_DIR");
+    }
+    fs::remove_all(root);
 }
 
 TEST(LocalLink, FolderRefusesAPrefixThatIsNoName) {

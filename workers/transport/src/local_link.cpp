@@ -2,13 +2,16 @@
 
 #include <sodium.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -33,6 +36,62 @@ std::string runtime_root() {
     return "/tmp";
 }
 
+// A folder younger than this may belong to a process that has not bound
+// its sockets yet.
+constexpr auto abandoned_after = std::chrono::minutes(1);
+
+// True when nothing listens on the Unix socket at `path`: a connect is
+// refused, as it is once the process that bound it has gone.
+bool refuses_connections(const std::filesystem::path& path) {
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    const std::string name = path.string();
+    if (name.size() >= sizeof(address.sun_path)) return false;
+    std::memcpy(address.sun_path, name.c_str(), name.size() + 1);
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) return false;
+    const bool refused =
+        ::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 &&
+        errno == ECONNREFUSED;
+    ::close(fd);
+    return refused;
+}
+
+// Removes the folders of `root` that a process of this user killed before
+// it could remove them left behind: named tessera-*, a real folder of this
+// user older than a minute, holding nothing but sockets that refuse
+// connections. Anything else is left alone.
+void sweep_abandoned(const std::filesystem::path& root) {
+    namespace fs = std::filesystem;
+    std::error_code error;
+    const auto now = fs::file_time_type::clock::now();
+    for (const fs::directory_entry& entry : fs::directory_iterator(root, error)) {
+        const std::string name = entry.path().filename().string();
+        struct stat folder {};
+        if (!name.starts_with("tessera-") || ::lstat(entry.path().c_str(), &folder) != 0 ||
+            !S_ISDIR(folder.st_mode) || folder.st_uid != ::geteuid()) {
+            continue;
+        }
+        std::error_code age_error;
+        const auto modified = fs::last_write_time(entry.path(), age_error);
+        if (age_error || now - modified < abandoned_after) continue;
+        bool abandoned = true;
+        for (const fs::directory_entry& file : fs::directory_iterator(entry.path(), error)) {
+            struct stat st {};
+            abandoned = abandoned && ::lstat(file.path().c_str(), &st) == 0 &&
+                        S_ISSOCK(st.st_mode) && refuses_connections(file.path());
+        }
+        if (error || !abandoned) continue;
+        fs::remove_all(entry.path(), error);
+        if (error) {
+            spdlog::warn("local folder {}: left behind, but cannot remove it: {}",
+                         entry.path().string(), error.message());
+        } else {
+            spdlog::info("local folder {}: removed, its owner had gone", entry.path().string());
+        }
+    }
+}
+
 }  // namespace
 
 std::string host_identity() {
@@ -55,6 +114,7 @@ LocalFolder::LocalFolder(std::string_view prefix) {
         throw std::invalid_argument("local folder: prefix '" + std::string(prefix) +
                                     "' is not letters, digits and '-'");
     }
+    sweep_abandoned(runtime_root());
     std::string pattern = runtime_root() + "/tessera-" + std::string(prefix) + "-XXXXXX";
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back('\0');

@@ -25,7 +25,9 @@ std::string host_identity();
 
 // A private folder for ipc sockets, made with mkdtemp (0700) under
 // $XDG_RUNTIME_DIR, or /tmp where that is unset, and removed with what is
-// in it when the object goes.
+// in it when the object goes. A process killed before that leaves its
+// folder; making a folder removes those of this user there that are older
+// than a minute and hold only sockets nobody listens on.
 class LocalFolder {
 public:
     // `prefix` names the owner in the folder's name (letters, digits, '-').
