@@ -61,33 +61,44 @@ bool refuses_connections(const std::filesystem::path& path) {
 // it could remove them left behind: named tessera-*, a real folder of this
 // user older than a minute, holding nothing but sockets that refuse
 // connections. Anything else is left alone.
+// Whether the folder `path` holds nothing but sockets nobody listens on.
+bool holds_dead_sockets_only(const std::filesystem::path& path) {
+    std::error_code error;
+    for (auto it = std::filesystem::directory_iterator(path, error);
+         !error && it != std::filesystem::directory_iterator(); it.increment(error)) {
+        struct stat file {};
+        if (::lstat(it->path().c_str(), &file) != 0 || !S_ISSOCK(file.st_mode) ||
+            !refuses_connections(it->path())) {
+            return false;
+        }
+    }
+    return !error;
+}
+
 void sweep_abandoned(const std::filesystem::path& root) {
     namespace fs = std::filesystem;
-    std::error_code error;
     const auto now = fs::file_time_type::clock::now();
-    for (const fs::directory_entry& entry : fs::directory_iterator(root, error)) {
-        const std::string name = entry.path().filename().string();
+    // Every step takes an error code rather than throwing: a folder that
+    // another process removes meanwhile is no reason to refuse a new one.
+    std::error_code listing;
+    for (auto it = fs::directory_iterator(root, listing);
+         !listing && it != fs::directory_iterator(); it.increment(listing)) {
+        const fs::path& path = it->path();
         struct stat folder {};
-        if (!name.starts_with("tessera-") || ::lstat(entry.path().c_str(), &folder) != 0 ||
-            !S_ISDIR(folder.st_mode) || folder.st_uid != ::geteuid()) {
+        if (!path.filename().string().starts_with("tessera-") ||
+            ::lstat(path.c_str(), &folder) != 0 || !S_ISDIR(folder.st_mode) ||
+            folder.st_uid != ::geteuid()) {
             continue;
         }
-        std::error_code age_error;
-        const auto modified = fs::last_write_time(entry.path(), age_error);
-        if (age_error || now - modified < abandoned_after) continue;
-        bool abandoned = true;
-        for (const fs::directory_entry& file : fs::directory_iterator(entry.path(), error)) {
-            struct stat st {};
-            abandoned = abandoned && ::lstat(file.path().c_str(), &st) == 0 &&
-                        S_ISSOCK(st.st_mode) && refuses_connections(file.path());
-        }
-        if (error || !abandoned) continue;
-        fs::remove_all(entry.path(), error);
+        std::error_code error;
+        const auto modified = fs::last_write_time(path, error);
+        if (error || now - modified < abandoned_after || !holds_dead_sockets_only(path)) continue;
+        fs::remove_all(path, error);
         if (error) {
-            spdlog::warn("local folder {}: left behind, but cannot remove it: {}",
-                         entry.path().string(), error.message());
+            spdlog::warn("local folder {}: left behind, but cannot remove it: {}", path.string(),
+                         error.message());
         } else {
-            spdlog::info("local folder {}: removed, its owner had gone", entry.path().string());
+            spdlog::info("local folder {}: removed, its owner had gone", path.string());
         }
     }
 }
