@@ -33,7 +33,7 @@ tessera_unit_tests(tessera_composite_tests SOURCES ${composite_tests} LIBS tesse
 # Render tests need a GL context (EGL surfaceless or OSMesa on Mesa).
 if(TARGET tessera_render)
   file(GLOB render_tests CONFIGURE_DEPENDS render/*_test.cpp)
-  tessera_unit_tests(tessera_render_tests SOURCES ${render_tests} LIBS tessera_render tessera_core tessera_composite LABEL render)
+  tessera_unit_tests(tessera_render_tests SOURCES ${render_tests} LIBS tessera_render tessera_core tessera_composite tessera_test_support LABEL render)
 endif()
 
 foreach(lib cli transport agent server)

@@ -9,7 +9,8 @@ file(GLOB bench_pipeline_sources CONFIGURE_DEPENDS *.cpp)
 list(FILTER bench_pipeline_sources EXCLUDE REGEX "_test\\.cpp$")
 add_executable(tessera-bench-pipeline ${bench_pipeline_sources})
 target_link_libraries(tessera-bench-pipeline PRIVATE
-  tessera_bench_server tessera_server CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog tessera_warnings)
+  tessera_bench_server tessera_server tessera_test_support CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  tessera_warnings)
 target_compile_definitions(tessera-bench-pipeline PRIVATE
   TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # The benchmark runs the executables, so building it builds them.

@@ -12,15 +12,11 @@
 #include <stdexcept>
 #include <vector>
 
+#include "sort_last_config.hpp"
+
 namespace tessera::bench {
 
 namespace {
-
-std::string edge(int i, int n) {
-    if (i == 0) return "0";
-    if (i == n) return "1";
-    return std::to_string(static_cast<double>(i) / n);
-}
 
 bool on_path(const std::string& program) {
     const char* path = std::getenv("PATH");
@@ -46,29 +42,8 @@ std::string quoted(const std::string& text) {
 }  // namespace
 
 std::string composite_config(const CompositeCase& c) {
-    if (c.participants < 1) throw std::invalid_argument("composite case: no participants");
-    const std::string size = std::to_string(c.width) + " " + std::to_string(c.height);
-    std::string text = "#Equalizer 1.1 ascii\n# compositing bench: " + c.schedule + ", " +
-                       std::to_string(c.participants) + " channels\nserver { config {\n";
-    for (int i = 1; i <= c.participants; ++i) {
-        const std::string n = std::to_string(i);
-        text += std::string(i == 1 ? "appNode" : "node") + " { name \"node" + n +
-                "\" pipe { name \"pipe1\" window { name \"window" + n + "\" viewport [ 0 0 " +
-                size + " ] channel { name \"channel" + n + "\" } } } }\n";
-    }
-    text +=
-        "observer {} layout { view { observer 0 } }\n"
-        "canvas { layout 0 wall { bottom_left [ -.64 -.512 -1 ] bottom_right [ .64 -.512 -1 ] "
-        "top_left [ -.64 .512 -1 ] } segment { channel \"channel1\" } }\n"
-        "compound { channel ( segment 0 view 0 ) buffer [ " +
-        std::string(c.op == "depth" ? "COLOR DEPTH" : "COLOR") + " ]\n";
-    if (c.participants > 1) text += "compositing " + c.schedule + "\n";
-    for (int i = 0; i < c.participants; ++i) {
-        text += "compound { ";
-        if (i > 0) text += "channel \"channel" + std::to_string(i + 1) + "\" ";
-        text += "range [ " + edge(i, c.participants) + " " + edge(i + 1, c.participants) + " ] }\n";
-    }
-    return text + "} } }\n";
+    return support::sort_last_config(
+        {c.schedule, c.participants, c.width, c.height, c.op == "depth" ? "COLOR DEPTH" : "COLOR"});
 }
 
 std::string composite_scene(const CompositeCase& c) {

@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 
+#include "sort_last_config.hpp"
 #include "tessera/core/matrix.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
@@ -496,30 +497,10 @@ TEST(SyntheticPipelineTest, ACameraChangeChangesTheFrame) {
 // alpha composites stay within one 8-bit level of direct send, which blends
 // every slab of a pixel in one pass.
 
-// `n` nodes with one window each; the compound on the first channel splits
-// the data into n ranges under `compositing`, reading back `buffers`.
+// `n` channels of the odd window's size, the data split into n ranges
+// under `compositing`, the frames carrying `buffers`.
 std::string schedule_config(const std::string& compositing, int n, const std::string& buffers) {
-    std::string text = "#Equalizer 1.1 ascii\nserver { config {\n";
-    for (int i = 1; i <= n; ++i) {
-        const std::string c = std::to_string(i);
-        text += std::string(i == 1 ? "appNode" : "node") + " { name \"node" + c +
-                "\" pipe { window { viewport [ 0 0 161 97 ] channel { name \"channel" + c +
-                "\" } } } }\n";
-    }
-    text += R"(observer {} layout { view { observer 0 } }
-        canvas { layout 0 wall { bottom_left [ -.64 -.512 -1 ] bottom_right [ .64 -.512 -1 ]
-                                 top_left [ -.64 .512 -1 ] }
-                 segment { channel "channel1" } }
-        compound { channel ( segment 0 view 0 ) buffer [ )" +
-            buffers + " ]\n";
-    if (n > 1) text += "compositing " + compositing + "\n";
-    for (int i = 0; i < n; ++i) {
-        text += "compound { ";
-        if (i > 0) text += "channel \"channel" + std::to_string(i + 1) + "\" ";
-        text += "range [ " + std::to_string(double(i) / n) + " " +
-                (i + 1 == n ? std::string("1") : std::to_string(double(i + 1) / n)) + " ] }\n";
-    }
-    return text + "} } }\n";
+    return support::sort_last_config({compositing, n, odd.w, odd.h, buffers});
 }
 
 composite::Image frame_of(Pipeline& pipeline, const Scene& scene, const std::string& text) {
