@@ -49,47 +49,21 @@ std::vector<bool> children_on_parent_channel(const Compound& parent,
     return on_parent_channel;
 }
 
-// The data range of each child's compounds after each of its steps (the
-// fold, then every round): the hull of the ranges composited into it so
-// far, a run of consecutive children.
-std::vector<std::vector<Range>> ranges_held(const SortLastSchedule& schedule,
-                                            const std::vector<Range>& ranges) {
-    const std::size_t n = schedule.participants.size();
-    std::vector<std::pair<std::size_t, std::size_t>> held(n);  // first and last child
-    std::vector<std::vector<Range>> out(n);
-    auto record = [&](std::size_t c) {
-        Range hull = ranges[held[c].first];
-        for (std::size_t k = held[c].first + 1; k <= held[c].second; ++k) {
-            hull.start = std::min(hull.start, ranges[k].start);
-            hull.end = std::max(hull.end, ranges[k].end);
+// The data range of child c's compounds after each of its steps (the fold,
+// then every round): the hull of the ranges composited into it so far.
+std::vector<Range> ranges_held(const Participant& p, std::size_t c,
+                               const std::vector<Range>& ranges) {
+    const auto hull = [&](std::size_t first, std::size_t last) {
+        Range out = ranges[first];
+        for (std::size_t k = first + 1; k <= last; ++k) {
+            out.start = std::min(out.start, ranges[k].start);
+            out.end = std::max(out.end, ranges[k].end);
         }
-        out[c].push_back(hull);
+        return out;
     };
-    std::size_t rounds = 0;
-    for (std::size_t c = 0; c < n; ++c) {
-        const Participant& p = schedule.participants[c];
-        held[c] = {c, c};
-        if (p.fold_from) {
-            held[c].second = std::max(c, *p.fold_from);
-            record(c);
-        }
-        rounds = std::max(rounds, p.rounds.size());
-    }
-    for (std::size_t r = 0; r < rounds; ++r) {
-        auto next = held;
-        for (std::size_t c = 0; c < n; ++c) {
-            const Participant& p = schedule.participants[c];
-            if (r >= p.rounds.size()) continue;
-            for (const std::size_t from : p.rounds[r].receives) {
-                next[c].first = std::min(next[c].first, held[from].first);
-                next[c].second = std::max(next[c].second, held[from].second);
-            }
-        }
-        held = std::move(next);
-        for (std::size_t c = 0; c < n; ++c) {
-            if (r < schedule.participants[c].rounds.size()) record(c);
-        }
-    }
+    std::vector<Range> out;
+    if (p.fold_from) out.push_back(hull(std::min(c, *p.fold_from), std::max(c, *p.fold_from)));
+    for (const Round& round : p.rounds) out.push_back(hull(round.first_held, round.last_held));
     return out;
 }
 
@@ -113,7 +87,6 @@ std::vector<std::size_t> expand_here(Compound& parent, const std::optional<Chann
     const SortLastSchedule schedule = sort_last_schedule(compositing, parent.children.size(), k);
     std::vector<Range> ranges;
     for (const Compound& child : parent.children) ranges.push_back(child.range.value_or(Range{}));
-    const std::vector<std::vector<Range>> held = ranges_held(schedule, ranges);
     const SourceLocation& where = parent.where;
 
     std::vector<Frame> parent_inputs;
@@ -125,6 +98,7 @@ std::vector<std::size_t> expand_here(Compound& parent, const std::optional<Chann
                 frame_named(compositing_fold(path, c), where));
             continue;
         }
+        const std::vector<Range> held = ranges_held(p, c, ranges);
         // What child c composites at each step, and what it sends after each round.
         std::vector<std::vector<std::string>> received;
         std::vector<std::vector<Frame>> sent;
@@ -162,7 +136,7 @@ std::vector<std::size_t> expand_here(Compound& parent, const std::optional<Chann
         for (std::size_t step = 0; step + 1 < received.size(); ++step) {
             Compound stage;
             stage.tasks = TaskMask(Task::assemble) | Task::readback;
-            stage.range = held[c][step];
+            stage.range = held[step];
             stage.where = where;
             stage.input_frames = frames_named(received[step], where);
             stage.output_frames = sent[step + first_send];

@@ -48,8 +48,13 @@ void radix_rounds(SortLastSchedule& schedule, const std::vector<std::size_t>& ac
             }
             band = band.part(digit, k);
             round.kept = band;
-            participant.rounds.push_back(std::move(round));
             step *= k;
+            // The group of the next round's size: the runs of the group's
+            // members, each with the child folded into it.
+            const std::size_t last = active[v - v % step + step - 1];
+            round.first_held = active[v - v % step];
+            round.last_held = schedule.participants[last].fold_from.value_or(last);
+            participant.rounds.push_back(std::move(round));
         }
         participant.tile = band;
     }

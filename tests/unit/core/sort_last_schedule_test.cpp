@@ -150,6 +150,12 @@ TEST_P(EverySchedule, EveryRoundMergesRunsOfConsecutiveChildren) {
                 }
             }
             EXPECT_TRUE(consecutive(next[c])) << "participant " << c << " round " << r;
+            // ...and the run the round says it holds.
+            for (std::size_t d = 0; d < n; ++d) {
+                const bool said = d >= rounds_of[r].first_held && d <= rounds_of[r].last_held;
+                EXPECT_EQ(next[c][d], said)
+                    << "participant " << c << " round " << r << " child " << d;
+            }
         }
         held = std::move(next);
     }
@@ -171,11 +177,11 @@ std::vector<std::tuple<Compositing, std::size_t, std::size_t>> cases() {
 
 INSTANTIATE_TEST_SUITE_P(
     Counts, EverySchedule, ::testing::ValuesIn(cases()),
-    [](const ::testing::TestParamInfo<std::tuple<Compositing, std::size_t, std::size_t>>& info) {
-        std::string name = compositing_name(std::get<0>(info.param));
+    [](const ::testing::TestParamInfo<std::tuple<Compositing, std::size_t, std::size_t>>& tested) {
+        std::string name = compositing_name(std::get<0>(tested.param));
         name.erase(std::remove(name.begin(), name.end(), '_'), name.end());
-        return name + std::to_string(std::get<1>(info.param)) + "k" +
-               std::to_string(std::get<2>(info.param));
+        return name + std::to_string(std::get<1>(tested.param)) + "k" +
+               std::to_string(std::get<2>(tested.param));
     });
 
 TEST(SortLastSchedule, RefusesNoParticipants) {

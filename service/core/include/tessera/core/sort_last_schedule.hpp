@@ -47,6 +47,9 @@ struct Round {
     std::vector<Send> sends;            // to the other members, in group order
     std::vector<std::size_t> receives;  // whose parts it composites, in group order
     Band kept;                          // what it holds after the round
+    // The children whose data it has composited after the round: a run,
+    // first_held to last_held.
+    std::size_t first_held = 0, last_held = 0;
     friend bool operator==(const Round&, const Round&) = default;
 };
 
