@@ -175,6 +175,26 @@ private:
         return Viewport{v[0], v[1], v[2], v[3]};
     }
 
+    // `compositing NAME`, the names from the schedules' one table, and
+    // radix_k's group size where one follows.
+    void compositing(Compound& result) {
+        const Token token = next();
+        const auto named = token.kind == Kind::word ? compositing_named(token.text) : std::nullopt;
+        if (!named) {
+            std::string names;
+            for (const Compositing c : compositings) {
+                names += (names.empty() ? "" : ", ") + std::string(compositing_name(c));
+            }
+            unexpected(token, "compound compositing", "one of: " + names);
+        }
+        result.compositing = *named;
+        if (*named != Compositing::radix_k || !at(Kind::number)) return;
+        const Token k_token = peek();
+        const int k = integer("compositing radix_k");
+        if (k < 2) unexpected(k_token, "compositing radix_k", "a group size of 2 or more");
+        result.radix = k;
+    }
+
     // One word from choices, as its index.
     std::size_t choice(std::string_view context, Keywords choices) {
         const Token token = next();
@@ -713,19 +733,7 @@ private:
                   } else if (k == "zoom") {
                       result.zoom = numbers<2>("compound zoom");
                   } else if (k == "compositing") {
-                      result.compositing = compositings[choice(
-                          "compound compositing",
-                          {compositing_name(compositings[0]), compositing_name(compositings[1]),
-                           compositing_name(compositings[2])})];
-                      if (result.compositing == Compositing::radix_k && at(Kind::number)) {
-                          const Token k_token = peek();
-                          const int k_value = integer("compositing radix_k");
-                          if (k_value < 2) {
-                              unexpected(k_token, "compositing radix_k",
-                                         "a group size of 2 or more");
-                          }
-                          result.radix = k_value;
-                      }
+                      compositing(result);
                   } else {
                       result.children.push_back(compound(key));
                   }

@@ -233,6 +233,12 @@ TEST(Parser, ReadsTheCompositingShorthand) {
     EXPECT_EQ(only_compound("compound { compositing radix_k 4 }").radix, 4);
 }
 
+TEST(Parser, UnknownCompositingNamesEverySchedule) {
+    EXPECT_EQ(error_of("server { config { compound { compositing radix } } }"),
+              "t.eqc:1:42: unexpected \"radix\" in compound compositing; expected one of: "
+              "direct_send, binary_swap, radix_k");
+}
+
 TEST(Parser, RefusesARadixBelowTwo) {
     EXPECT_EQ(error_of("server { config { compound { compositing radix_k 1 } } }"),
               "t.eqc:1:50: unexpected number 1 in compositing radix_k; expected a group size "
