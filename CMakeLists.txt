@@ -30,9 +30,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 
+# The images' build stage compiles the executables alone, without the test
+# frameworks installed.
+option(TESSERA_TESTS "build the tests and benchmarks" ON)
+
 enable_testing()
 
 add_subdirectory(api)
 add_subdirectory(service)
 add_subdirectory(workers)
-add_subdirectory(tests)
+if(TESSERA_TESTS)
+  add_subdirectory(tests)
+endif()

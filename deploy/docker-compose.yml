@@ -1,12 +1,18 @@
 # A Tessera cluster on one Docker host: tessera-server and render workers
-# that join it. From the checkout:
+# that join it. From the checkout, with Debian's docker-compose 1.29 or
+# `docker compose` v2:
 #
+#   bash deploy/fetch-data.sh            # the data sets, into $TESSERA_DATA_DIR
 #   export TESSERA_ADMIN_TOKEN=$(openssl rand -hex 16) TESSERA_JOIN_TOKEN=$(openssl rand -hex 32)
-#   docker compose -f deploy/docker-compose.yml up --build --scale worker=4
+#   docker-compose -f deploy/docker-compose.yml up --build -d --scale worker=4
 #
 # The HTTP API and the page are on http://localhost:8080 (TESSERA_HTTP_PORT
 # to change it). Workers reach the server by its service name, each other by
-# container address; only the HTTP port is published.
+# container address; only the HTTP port is published. The data sets come
+# from one host folder, TESSERA_DATA_DIR (default /var/cache/tessera/data),
+# mounted read-only into the server (which checks a session's scene files)
+# and every worker (which reads them). TESSERA_BINARIES=build/bin builds the
+# images from a host build's executables instead of compiling (Dockerfile).
 # tests/cluster/ runs the same topology in network namespaces and checks this
 # file against it (tests/cluster/topology.py).
 services:
@@ -16,6 +22,8 @@ services:
       context: ..
       dockerfile: deploy/Dockerfile
       target: server
+      args:
+        TESSERA_BINARIES: ${TESSERA_BINARIES:-}
     # Render clients send final images to the address the server advertises:
     # its service name, which every container on this network resolves.
     command:
@@ -34,6 +42,7 @@ services:
       - "${TESSERA_HTTP_PORT:-8080}:8080"
     volumes:
       - tessera-data:/var/lib/tessera
+      - ${TESSERA_DATA_DIR:-/var/cache/tessera/data}:/var/cache/tessera/data:ro
     healthcheck:
       test: ["CMD", "curl", "--fail", "--silent", "--show-error", "http://127.0.0.1:8080/healthz"]
       interval: 10s
@@ -48,6 +57,8 @@ services:
       context: ..
       dockerfile: deploy/Dockerfile
       target: worker
+      args:
+        TESSERA_BINARIES: ${TESSERA_BINARIES:-}
     # Replicas run one command, so each takes its name and the address its
     # peers reach it at from its own container ($$ is a literal $ here).
     entrypoint: ["/bin/sh", "-c"]
@@ -59,6 +70,8 @@ services:
     # The join token is all a worker holds: its keys derive from it.
     environment:
       TESSERA_JOIN_TOKEN: ${TESSERA_JOIN_TOKEN:?set TESSERA_JOIN_TOKEN to the agents' join token}
+    volumes:
+      - ${TESSERA_DATA_DIR:-/var/cache/tessera/data}:/var/cache/tessera/data:ro
     depends_on:
       server:
         condition: service_healthy

@@ -1,28 +1,63 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package that Tessera's build, tests and benchmarks
 # need. Idempotent: when everything is present it prints nothing and exits 0.
+#
+#   bash deploy/install-deps.sh           # build, tests, benchmarks, tools
+#   bash deploy/install-deps.sh --build   # only what compiles the executables
+#
+# --build is what the images' build stage runs: Debian's archive alone, no
+# test tools, browsers, Go, PyPI or npm.
 set -euo pipefail
 
-packages=(
-  # toolchain
-  build-essential cmake ninja-build ccache pkg-config git clang clang-format-14 libclang-rt-14-dev
-  # tessera_core
+build_only=false
+case "${1:-}" in
+  "") ;;
+  --build) build_only=true ;;
+  *) echo "install-deps: unknown argument '$1', expected none or --build" >&2; exit 2 ;;
+esac
+
+# What compiles tessera, tessera-server and tessera-worker (cmake
+# -DTESSERA_TESTS=OFF).
+build_packages=(
+  build-essential cmake ninja-build pkg-config
   libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
-  # tessera_composite
-  liblz4-dev libzstd-dev libturbojpeg0-dev libjpeg62-turbo-dev libopenimageio-dev
-  # tessera_render: VTK, GL backends (EGL, OSMesa, GLFW under Xvfb), data sets
-  libvtk9-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libglfw3-dev libglew-dev
-  xvfb xauth mricron-data
-  # service <-> worker and worker <-> worker transport
-  libzmq3-dev cppzmq-dev
-  # the HTTP API (Boost.Beast on Asio)
-  libboost-dev
-  # the server's state store and API keys
-  libsqlitecpp-dev libsqlite3-dev libsodium-dev
+  liblz4-dev libzstd-dev libturbojpeg0-dev libjpeg62-turbo-dev libopenimageio-dev libspng-dev
+  libvtk9-dev libegl-dev libosmesa6-dev libglfw3-dev libglew-dev
+  libzmq3-dev cppzmq-dev libboost-dev libsqlitecpp-dev libsqlite3-dev libsodium-dev
+)
+
+install_missing() {
+  local missing=() p
+  for p in "$@"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+      missing+=("$p")
+    fi
+  done
+  if ((${#missing[@]})); then
+    echo "install-deps: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+}
+
+if $build_only; then
+  install_missing "${build_packages[@]}"
+  exit 0
+fi
+
+packages=(
+  "${build_packages[@]}"
+  # the rest of the toolchain: compiler cache, sanitizer runtime, formatter
+  ccache git clang clang-format-14 libclang-rt-14-dev
+  # tessera_render's GL backends at run time (GLFW under Xvfb), data sets
+  libegl-mesa0 libgl1-mesa-dri xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
-  # tests/cluster: network namespaces, image comparison, the compose file's validator
-  iproute2 openimageio-tools python3-yaml docker-compose
+  # tests/cluster: network namespaces, image comparison, the compose file's
+  # validator, and the compose cluster itself (a private dockerd, a base
+  # image made with debootstrap)
+  iproute2 openimageio-tools python3-yaml docker-compose docker.io debootstrap
   # tests/integration/viewer_test: the mouse in the viewer's window, the screen read back
   xdotool libx11-dev
   # the web page's browser tests (tests/browser)
@@ -36,19 +71,7 @@ packages=(
 command -v npm >/dev/null 2>&1 || packages+=(npm)
 python3 -m pip --version >/dev/null 2>&1 || packages+=(python3-pip)
 
-missing=()
-for p in "${packages[@]}"; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-    missing+=("$p")
-  fi
-done
-
-if ((${#missing[@]})); then
-  echo "install-deps: installing ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+install_missing "${packages[@]}"
 
 # tests/cluster's Kubernetes check: kustomize and kubeconform built from the Go
 # module proxy (about 2 minutes on 2 cores, once), and Kubernetes' JSON schemas

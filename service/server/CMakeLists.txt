@@ -1,7 +1,9 @@
 # tessera_server: the resource inventory and placement (pure), the control
 # socket agents join and the CLI queries, the local agents it starts.
 pkg_check_modules(TESSERA_SERVER_ZMQ REQUIRED IMPORTED_TARGET libzmq)
-pkg_check_modules(TESSERA_SERVER_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# PNG through libspng: the server writes files and no more, so it carries
+# none of what OpenImageIO loads (GL, LLVM, GDAL) into its image.
+pkg_check_modules(TESSERA_SERVER_SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)
 # The HTTP API: Boost.Beast on Asio, header-only.
 find_package(Boost 1.74 REQUIRED)
 # The state store (SQLite, WAL) and the API keys' hashes and randomness.
@@ -13,7 +15,7 @@ add_library(tessera_server STATIC ${tessera_server_sources})
 target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
   PUBLIC tessera_core tessera_api tessera_composite tessera_transport
-  PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_OIIO
+  PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_SPNG
           SQLiteCpp PkgConfig::TESSERA_SERVER_SODIUM
           PkgConfig::tessera_codec_libs spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
           Threads::Threads tessera_warnings)

@@ -16,6 +16,19 @@ if(TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera)
     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 endif()
 
+# The compose cluster for real (label compose): a private dockerd under
+# /var/cache/tessera/docker builds the images from these executables and runs
+# the compose file. Alone, as the cluster test: image builds and four
+# containers load both cores. 77: the kernel will not run dockerd.
+if(TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera)
+  add_test(NAME cluster_compose
+    COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/compose_cluster_test.py
+      --bin $<TARGET_FILE_DIR:tessera-server> --source ${CMAKE_SOURCE_DIR}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/compose-cluster)
+  set_tests_properties(cluster_compose PROPERTIES LABELS compose TIMEOUT 2700 RUN_SERIAL TRUE
+    SKIP_RETURN_CODE 77 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()
+
 add_test(NAME deploy_docker_compose
   COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/docker_compose_test.py --source ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/compose)

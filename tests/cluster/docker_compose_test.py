@@ -26,7 +26,10 @@ WORK = Path(".")
 # The file refuses to resolve without an admin token; any value will do here.
 ENVIRONMENT = dict(os.environ, TESSERA_ADMIN_TOKEN="compose-check-token",
                    TESSERA_JOIN_TOKEN="compose-check-join-token")
-ENVIRONMENT.pop("TESSERA_HTTP_PORT", None)
+for variable in ("TESSERA_HTTP_PORT", "TESSERA_DATA_DIR", "TESSERA_BINARIES"):
+    ENVIRONMENT.pop(variable, None)
+# Where the scene files are, in every container and by default on the host.
+DATA_SETS = "/var/cache/tessera/data"
 
 
 def compose_config(path, env=None):
@@ -77,6 +80,24 @@ class DockerCompose(unittest.TestCase):
         probe = server["healthcheck"]["test"]
         self.assertEqual(probe[0], "CMD")
         self.assertEqual(probe[-1], f"http://127.0.0.1:{topology.HTTP_PORT}/healthz")
+
+    def test_server_and_workers_read_the_host_s_data_folder_read_only(self):
+        for name in ("server", "worker"):
+            self.assertIn(f"{DATA_SETS}:{DATA_SETS}:ro", self.services[name]["volumes"], name)
+        env = dict(ENVIRONMENT, TESSERA_DATA_DIR="/srv/tessera-data")
+        rc, out, err = compose_config(SOURCE / "deploy/docker-compose.yml", env)
+        self.assertEqual(rc, 0, err)
+        for name, service in yaml.safe_load(out)["services"].items():
+            self.assertIn(f"/srv/tessera-data:{DATA_SETS}:ro", service["volumes"], name)
+
+    def test_images_build_from_host_executables_when_asked(self):
+        for name in ("server", "worker"):
+            self.assertEqual(self.services[name]["build"]["args"], {"TESSERA_BINARIES": ""})
+        env = dict(ENVIRONMENT, TESSERA_BINARIES="build/bin")
+        rc, out, err = compose_config(SOURCE / "deploy/docker-compose.yml", env)
+        self.assertEqual(rc, 0, err)
+        for name, service in yaml.safe_load(out)["services"].items():
+            self.assertEqual(service["build"]["args"], {"TESSERA_BINARIES": "build/bin"}, name)
 
     def test_server_refuses_to_start_without_an_admin_token(self):
         env = dict(ENVIRONMENT)

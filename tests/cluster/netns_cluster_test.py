@@ -21,7 +21,6 @@ import json
 import os
 import re
 import secrets
-import shlex
 import shutil
 import signal
 import subprocess
@@ -30,6 +29,7 @@ import time
 from pathlib import Path
 
 import topology
+from harness import Client, Failure, check, log, run, same_pixels, wait_until
 
 PREFIX = "tessera-cluster-"
 SUBNET = "10.77.0"
@@ -48,48 +48,6 @@ HEARTBEAT_ARGS = ["--heartbeat-interval-ms", "500", "--heartbeat-timeout-ms", "1
 STARTUP_S = 60
 FRAME_TIMEOUT_MS = 60000
 LOST_S = 30
-
-
-class Failure(Exception):
-    pass
-
-
-def log(text):
-    # Wall-clock time, as in the server's and workers' logs beside it.
-    print(time.strftime("%H:%M:%S"), text, flush=True)
-
-
-def check(condition, what, detail=""):
-    if not condition:
-        raise Failure(what + (f"\n{detail}" if detail else ""))
-    log(f"ok: {what}")
-
-
-def wait_until(done, seconds, what, detail=lambda: ""):
-    """Polls done() until it holds; a command of it that failed counts as
-    not yet (a reply slow under load), and is told if time runs out."""
-    deadline = time.monotonic() + seconds
-    last = ""
-    while time.monotonic() < deadline:
-        try:
-            if done():
-                log(f"ok: {what}")
-                return
-        except Failure as failure:
-            last = f"last try: {failure}\n"
-        time.sleep(0.1)
-    raise Failure(f"{what}: not within {seconds} s\n{last}{detail()}")
-
-
-def run(argv, timeout=120, check_rc=True):
-    try:
-        result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as expired:
-        raise Failure(f"`{shlex.join(argv)}` did not end within {timeout} s") from expired
-    if check_rc and result.returncode != 0:
-        raise Failure(f"`{shlex.join(argv)}` exited {result.returncode}:\n"
-                      f"{result.stdout}{result.stderr}")
-    return result
 
 
 def pid_alive(pid):
@@ -212,6 +170,10 @@ class Scenario:
         # deployments pass them (environment variables).
         self.admin_token = secrets.token_hex(16)
         self.join_token = secrets.token_hex(32)
+        self.client = Client(
+            lambda argv, timeout, check_rc: self.cluster.exec("client", argv, timeout, check_rc),
+            self.bin / "tessera", self.url, self.admin_token, self.source, self.work, WINDOW,
+            CODECS, FRAME_TIMEOUT_MS, self.logs)
 
     def text(self, tag):
         path = self.work / tag
@@ -225,8 +187,7 @@ class Scenario:
     # API, both with the admin token.
 
     def cli(self, *argv, timeout=120, check_rc=True):
-        return self.cluster.exec("client", [str(self.bin / "tessera"), *argv, "--url", self.url,
-                                            "--api-key", self.admin_token], timeout, check_rc)
+        return self.client.cli(*argv, timeout=timeout, check_rc=check_rc)
 
     def agents(self):
         reply = self.cli("status", "--json", "--timeout-ms", "10000")
@@ -258,19 +219,10 @@ class Scenario:
         return int(status), json.loads(body)
 
     def submit(self, config, scene, *flags):
-        reply = self.cli("submit", str(self.source / "configs" / config), "--scene",
-                         str(self.source / "configs/scenes" / scene), "--window", WINDOW,
-                         *CODECS, *flags)
-        return reply.stdout.split("\n")[0].strip()
+        return self.client.submit(config, scene, *flags)
 
     def frame(self, session_id, name, *flags):
-        path = self.work / f"{name}.png"
-        reply = self.cli("frame", session_id, "-o", str(path),
-                         "--timeout-ms", str(FRAME_TIMEOUT_MS), *flags,
-                         timeout=FRAME_TIMEOUT_MS / 1000 + 30, check_rc=False)
-        if reply.returncode != 0:
-            raise Failure(f"frame of {session_id}: {reply.stderr}\n{self.logs()}")
-        return path, reply.stdout
+        return self.client.frame(session_id, name, *flags)
 
     def render_in_place(self, config, scene):
         log(f"rendering {config} in place")
@@ -279,12 +231,6 @@ class Scenario:
              "--scene", str(self.source / "configs/scenes" / scene), "--window", WINDOW,
              "--backend", topology.WORKER_BACKEND, "--out", str(path)])
         return path
-
-    def same_pixels(self, a, b):
-        # idiff's default threshold (1e-6 of full scale) is below one step
-        # of an 8-bit channel, so PASS means every channel of every pixel equal.
-        result = run(["idiff", str(a), str(b)], check_rc=False)
-        return result.returncode == 0, result.stdout + result.stderr
 
     # The scenario.
 
@@ -334,7 +280,7 @@ class Scenario:
               f"{session_id} ({config}) holds a pipe on every worker", json.dumps(holders))
         distributed, _ = self.frame(session_id, Path(config).stem + "-distributed")
         in_place = self.render_in_place(config, scene)
-        same, report = self.same_pixels(distributed, in_place)
+        same, report = same_pixels(distributed, in_place)
         check(same, f"{config} across three hosts equals the in-place render bit for bit",
               report + self.logs())
         status, stats = self.http_get(f"/v1/sessions/{session_id}/stats")

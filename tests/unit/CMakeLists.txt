@@ -42,3 +42,7 @@ foreach(lib cli transport agent server)
     tessera_unit_tests(tessera_${lib}_tests SOURCES ${${lib}_tests} LIBS tessera_${lib})
   endif()
 endforeach()
+# PNGs the server writes are read back with libspng's decoder.
+if(TARGET tessera_server_tests)
+  target_link_libraries(tessera_server_tests PRIVATE PkgConfig::TESSERA_SERVER_SPNG)
+endif()

@@ -1,10 +1,10 @@
 #include "tessera/server/frame_encoding.hpp"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <spng.h>
 #include <turbojpeg.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,21 +23,42 @@ void check_color(const composite::Image& image) {
 
 std::vector<std::uint8_t> encode_png(const composite::Image& image) {
     check_color(image);
-    std::vector<unsigned char> bytes;
-    OIIO::Filesystem::IOVecOutput proxy(bytes);
-    auto out = OIIO::ImageOutput::create("png");
-    if (!out) throw std::runtime_error("encode_png: " + OIIO::geterror());
+    std::unique_ptr<spng_ctx, void (*)(spng_ctx*)> ctx(spng_ctx_new(SPNG_CTX_ENCODER),
+                                                       spng_ctx_free);
+    if (!ctx) throw std::runtime_error("encode_png: spng_ctx_new failed");
+    auto check = [](int error, const char* step) {
+        if (error != 0) {
+            throw std::runtime_error(std::string("encode_png: ") + step + ": " +
+                                     spng_strerror(error));
+        }
+    };
+    check(spng_set_option(ctx.get(), SPNG_ENCODE_TO_BUFFER, 1), "spng_set_option");
     const int w = image.viewport.w, h = image.viewport.h;
-    OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT8);
-    out->set_ioproxy(&proxy);
-    if (!out->open("frame.png", spec)) throw std::runtime_error("encode_png: " + out->geterror());
-    const auto stride = static_cast<OIIO::stride_t>(w) * 4;
-    // Bottom-up rows: start at the last row and step backwards.
-    const auto* top = image.color.data() + std::size_t(h - 1) * std::size_t(stride);
-    if (!out->write_image(OIIO::TypeDesc::UINT8, top, OIIO::AutoStride, -stride) || !out->close()) {
-        throw std::runtime_error("encode_png: " + out->geterror());
+    spng_ihdr ihdr{};
+    ihdr.width = static_cast<std::uint32_t>(w);
+    ihdr.height = static_cast<std::uint32_t>(h);
+    ihdr.bit_depth = 8;
+    ihdr.color_type = SPNG_COLOR_TYPE_TRUECOLOR_ALPHA;
+    check(spng_set_ihdr(ctx.get(), &ihdr), "spng_set_ihdr");
+    // Rows go in one at a time, from the last: images keep them bottom-up.
+    check(spng_encode_image(ctx.get(), nullptr, 0, SPNG_FMT_PNG,
+                            SPNG_ENCODE_PROGRESSIVE | SPNG_ENCODE_FINALIZE),
+          "spng_encode_image");
+    const std::size_t stride = std::size_t(w) * 4;
+    for (int y = h - 1; y >= 0; --y) {
+        const int error =
+            spng_encode_row(ctx.get(), image.color.data() + std::size_t(y) * stride, stride);
+        // The last row ends the image: libspng says so with SPNG_EOI.
+        if (error != 0 && !(y == 0 && error == SPNG_EOI)) check(error, "spng_encode_row");
     }
-    return {bytes.begin(), bytes.end()};
+    std::size_t size = 0;
+    int error = 0;
+    std::unique_ptr<void, void (*)(void*)> png(spng_get_png_buffer(ctx.get(), &size, &error),
+                                               std::free);
+    check(error, "spng_get_png_buffer");
+    if (!png) throw std::runtime_error("encode_png: libspng gave no PNG");
+    const auto* bytes = static_cast<const std::uint8_t*>(png.get());
+    return {bytes, bytes + size};
 }
 
 composite::Image halved(const composite::Image& image) {

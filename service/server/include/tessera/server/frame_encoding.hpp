@@ -1,4 +1,4 @@
-// Final images as files for viewers: PNG (lossless, through OpenImageIO) and
+// Final images as files for viewers: PNG (lossless, through libspng) and
 // JPEG (through libjpeg-turbo, the hot path of streaming).
 #pragma once
 
