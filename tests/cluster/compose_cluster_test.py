@@ -24,13 +24,14 @@ renders with. Every container's log is printed on failure. Exits 77
 (skipped) only where the kernel will not run dockerd or a container.
 
     compose_cluster_test.py --bin BUILD/bin --source CHECKOUT --work DIR
-        [--engine-dir DIR] [--data-dir DIR]
+        [--engine-dir DIR] [--data-dir DIR] [--compose COMMAND]
 """
 
 import argparse
 import json
 import os
 import secrets
+import shlex
 import shutil
 import signal
 import socket
@@ -161,6 +162,7 @@ class Scenario:
             TESSERA_ADMIN_TOKEN=self.admin_token, TESSERA_JOIN_TOKEN=secrets.token_hex(32),
             TESSERA_HTTP_PORT=str(self.port), TESSERA_DATA_DIR=str(Path(args.data_dir).resolve()),
             TESSERA_BINARIES=self.bin.relative_to(self.source).as_posix())
+        self.compose_command = shlex.split(args.compose)
         self.timings = {}
         self.client = Client(run, self.bin / "tessera", self.url, self.admin_token, self.source,
                              self.work, WINDOW, CODECS, FRAME_TIMEOUT_MS)
@@ -168,7 +170,7 @@ class Scenario:
     # docker-compose on the project, with the variables the README sets.
 
     def compose(self, *argv, timeout=300, check_rc=True):
-        command = ["docker-compose", "-p", PROJECT, "-f",
+        command = [*self.compose_command, "-p", PROJECT, "-f",
                    str(self.source / "deploy/docker-compose.yml"), *argv]
         try:
             result = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
@@ -384,10 +386,12 @@ class Scenario:
 def preflight(args):
     if os.geteuid() != 0:
         return "needs root to run its own dockerd (CI runs as root)"
-    for tool, package in (("dockerd", "docker.io"), ("docker-compose", "docker-compose"),
-                          ("debootstrap", "debootstrap"), ("idiff", "openimageio-tools")):
+    for tool, package in (("dockerd", "docker.io"), ("debootstrap", "debootstrap"),
+                          ("idiff", "openimageio-tools")):
         if not shutil.which(tool):
             return f"no `{tool}`: deploy/install-deps.sh installs {package}"
+    if not shutil.which(shlex.split(args.compose)[0]):
+        return f"no `{args.compose}`: deploy/install-deps.sh installs Debian's docker-compose"
     source, binaries = Path(args.source).resolve(), Path(args.bin).resolve()
     if not binaries.is_relative_to(source / "build"):
         return (f"the executables in {binaries} are not under {source}/build: the image "
@@ -404,6 +408,9 @@ def main():
     parser.add_argument("--work", required=True, help="a folder for frames and logs")
     parser.add_argument("--engine-dir", default="/var/cache/tessera/docker",
                         help="the private engine's data root, socket and base image tree")
+    parser.add_argument("--compose", default="docker-compose",
+                        help="the compose command: Debian's docker-compose 1.29, or "
+                        "'docker compose' (v2 and later)")
     parser.add_argument("--data-dir",
                         default=os.environ.get("TESSERA_DATA_DIR", "/var/cache/tessera/data"),
                         help="the data sets' host folder (deploy/fetch-data.sh)")
