@@ -28,8 +28,7 @@ ENVIRONMENT = dict(os.environ, TESSERA_ADMIN_TOKEN="compose-check-token",
                    TESSERA_JOIN_TOKEN="compose-check-join-token")
 for variable in ("TESSERA_HTTP_PORT", "TESSERA_DATA_DIR", "TESSERA_BINARIES"):
     ENVIRONMENT.pop(variable, None)
-# Where the scene files are, in every container and by default on the host.
-DATA_SETS = "/var/cache/tessera/data"
+DATA_SETS = topology.DATA_SETS
 
 
 def compose_config(path, env=None):

@@ -109,12 +109,26 @@ class Rendered(unittest.TestCase):
                          {"secretKeyRef": {"name": "tessera-admin", "key": "token"}})
         self.assertEqual(env["TESSERA_JOIN_TOKEN"],
                          {"secretKeyRef": {"name": "tessera-join", "key": "token"}})
-        (mount,) = main["volumeMounts"]
-        self.assertEqual(mount["mountPath"], topology.DATA_DIR)
-        (volume,) = server["spec"]["template"]["spec"]["volumes"]
-        self.assertEqual(volume["name"], mount["name"])
-        self.assertEqual(volume["persistentVolumeClaim"]["claimName"], "tessera-server-data")
+        mounts = {m["mountPath"]: m for m in main["volumeMounts"]}
+        volumes = {v["name"]: v for v in server["spec"]["template"]["spec"]["volumes"]}
+        self.assertEqual(sorted(mounts), sorted([topology.DATA_DIR, topology.DATA_SETS]))
+        state = volumes[mounts[topology.DATA_DIR]["name"]]
+        self.assertEqual(state["persistentVolumeClaim"]["claimName"], "tessera-server-data")
+        self.assert_reads_the_data_sets(server, main)
         self.assertEqual(main["readinessProbe"]["httpGet"]["path"], "/healthz")
+
+    def assert_reads_the_data_sets(self, workload, main):
+        """The data sets' host folder, read-only, where the scenes look."""
+        mounts = {m["mountPath"]: m for m in main["volumeMounts"]}
+        volumes = {v["name"]: v for v in workload["spec"]["template"]["spec"]["volumes"]}
+        mount = mounts[topology.DATA_SETS]
+        self.assertTrue(mount["readOnly"])
+        self.assertEqual(volumes[mount["name"]]["hostPath"],
+                         {"path": topology.DATA_SETS, "type": "Directory"})
+
+    def test_workers_read_the_data_sets(self):
+        workers = self.base[("StatefulSet", "tessera-worker")]
+        self.assert_reads_the_data_sets(workers, container(workers))
 
     def test_service_publishes_the_topology_s_ports(self):
         service = self.base[("Service", "tessera-server")]

@@ -18,6 +18,10 @@ WORKER_PIPES = 1
 # start from no state and run the server without it.
 DATA_DIR = "/var/lib/tessera"
 DATA_ARGS = ["--data", DATA_DIR]
+# The data sets (deploy/fetch-data.sh): one host folder, mounted read-only
+# here into the server, which checks a session's scene files, and every
+# worker, which reads them. No image carries them.
+DATA_SETS = "/var/cache/tessera/data"
 
 
 def server_args(bind_host, advertise):

@@ -78,7 +78,17 @@ spec:
           volumeMounts:
             - name: data
               mountPath: /var/lib/tessera
+            # The data sets, read-only: a folder each node holds
+            # (deploy/fetch-data.sh there), or a ReadOnlyMany volume in an
+            # overlay.
+            - name: datasets
+              mountPath: /var/cache/tessera/data
+              readOnly: true
       volumes:
         - name: data
           persistentVolumeClaim:
             claimName: tessera-server-data
+        - name: datasets
+          hostPath:
+            path: /var/cache/tessera/data
+            type: Directory

@@ -61,3 +61,15 @@ spec:
             allowPrivilegeEscalation: false
             capabilities:
               drop: ["ALL"]
+          volumeMounts:
+            # The data sets, read-only: a folder each node holds
+            # (deploy/fetch-data.sh there), or a ReadOnlyMany volume in an
+            # overlay.
+            - name: datasets
+              mountPath: /var/cache/tessera/data
+              readOnly: true
+      volumes:
+        - name: datasets
+          hostPath:
+            path: /var/cache/tessera/data
+            type: Directory
