@@ -1,7 +1,7 @@
 # tessera-bench-accuracy measures every codec setting; the plot script draws
 # the PNG. `cmake --build build --target accuracy_vs_time` runs both and
 # writes build/bench/accuracy_vs_time.{json,md,png}.
-add_executable(tessera-bench-accuracy accuracy_vs_time.cpp)
+add_executable(tessera-bench-accuracy accuracy_vs_time.cpp alpha_slabs.cpp)
 target_link_libraries(tessera-bench-accuracy PRIVATE tessera_composite CLI11::CLI11 nlohmann_json::nlohmann_json tessera_warnings)
 target_compile_definitions(tessera-bench-accuracy PRIVATE TESSERA_BENCH_OUT_DIR="${CMAKE_BINARY_DIR}/bench")
 

@@ -1,14 +1,11 @@
 // What accuracy costs in time: every codec setting on a rendered-looking
 // 1280x1024 color frame and its depth plane, timed for encode and decode,
 // with the transfer of its compressed bytes over 1 and 10 GbE, against the
-// error it leaves. Writes accuracy_vs_time.json (for the plot script) and
+// error it leaves; and alpha precision over the slabs of a DB compound
+// (alpha_slabs.hpp). Writes accuracy_vs_time.json (for the plot script) and
 // accuracy_vs_time.md.
 //
-// Times are single-thread CPU time, best of --repeats runs: the figure a
-// quiet core would give, and stable on a loaded machine where wall time
-// is not.
-#include <time.h>
-
+// Times are single-thread CPU time, best of --repeats runs (cpu_time.hpp).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -22,10 +19,13 @@
 #include <vector>
 
 #include "../../unit/composite/codec_frames.hpp"
+#include "alpha_slabs.hpp"
+#include "cpu_time.hpp"
 
 namespace {
 
 using namespace tessera::composite;
+using tessera::bench::best_ms;
 
 struct Link {
     const char* name;
@@ -39,22 +39,6 @@ const char* const color_specs[] = {"raw",     "rle",     "lz4",     "zstd:1",
 const char* const depth_specs[] = {
     "depth32+raw", "depth32+rle",    "depth32+lz4", "depth32+zstd:3", "depth24+rle",
     "depth24+lz4", "depth24+zstd:3", "depth16+rle", "depth16+lz4",    "depth16+zstd:3"};
-
-double thread_cpu_ms() {
-    timespec t{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
-
-double best_ms(int repeats, const std::function<void()>& run) {
-    double best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < repeats; ++i) {
-        const double start = thread_cpu_ms();
-        run();
-        best = std::min(best, thread_cpu_ms() - start);
-    }
-    return best;
-}
 
 struct Row {
     std::string codec;
@@ -223,11 +207,15 @@ int main(int argc, char** argv) {
                      depth_rows.back().encode_ms, depth_rows.back().decode_ms);
     }
 
+    const auto alpha_rows = tessera::bench::measure_alpha_slabs(width, height, repeats);
+    for (const auto& r : alpha_rows) json["alpha_slabs"].push_back(tessera::bench::to_json(r));
+
     const std::filesystem::path dir = out_dir;
     std::filesystem::create_directories(dir);
     if (!write_file(dir / "accuracy_vs_time.json", json.dump(2) + "\n") ||
         !write_file(dir / "accuracy_vs_time.md",
-                    markdown(color_rows, depth_rows, width, height, repeats))) {
+                    markdown(color_rows, depth_rows, width, height, repeats) + "\n" +
+                        tessera::bench::markdown(alpha_rows, width, height))) {
         return 1;
     }
     std::printf("%s\n%s\n", (dir / "accuracy_vs_time.json").c_str(),
