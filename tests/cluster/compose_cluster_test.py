@@ -102,7 +102,8 @@ class Engine:
                         check_rc=False).returncode == 0
 
     def start(self):
-        """None once the engine answers, else why the kernel would not run it."""
+        """None once the engine answers, else why the kernel would not run it
+        (no bridge for its network, or dockerd exiting or silent)."""
         if self.answers():
             log(f"ok: the engine at {self.socket} is already running")
             return None
@@ -113,8 +114,11 @@ class Engine:
         # (image builds) and the compose network, so that it takes nothing
         # another engine on this host uses (docker0, 172.17.0.0/16).
         if run(["ip", "link", "show", BRIDGE], check_rc=False).returncode != 0:
-            run(["ip", "link", "add", "name", BRIDGE, "type", "bridge"])
-            run(["ip", "address", "add", BRIDGE_ADDRESS, "dev", BRIDGE])
+            for step in (["ip", "link", "add", "name", BRIDGE, "type", "bridge"],
+                         ["ip", "address", "add", BRIDGE_ADDRESS, "dev", BRIDGE]):
+                made = run(step, check_rc=False)
+                if made.returncode != 0:
+                    return f"`{' '.join(step)}` exited {made.returncode}: {made.stderr.strip()}"
         run(["ip", "link", "set", BRIDGE, "up"])
         self.process = subprocess.Popen(
             ["dockerd", "--data-root", str(self.folder / "root"),
@@ -387,7 +391,7 @@ def preflight(args):
     if os.geteuid() != 0:
         return "needs root to run its own dockerd (CI runs as root)"
     for tool, package in (("dockerd", "docker.io"), ("debootstrap", "debootstrap"),
-                          ("idiff", "openimageio-tools")):
+                          ("ip", "iproute2"), ("idiff", "openimageio-tools")):
         if not shutil.which(tool):
             return f"no `{tool}`: deploy/install-deps.sh installs {package}"
     if not shutil.which(shlex.split(args.compose)[0]):
