@@ -33,6 +33,12 @@ std::vector<std::uint8_t> encode_png(const composite::Image& image) {
         }
     };
     check(spng_set_option(ctx.get(), SPNG_ENCODE_TO_BUFFER, 1), "spng_set_option");
+    // The "up" filter alone and zlib level 3: on a 1280x1024 frame of the
+    // dragon, 44 ms and 306 KB against 189 ms and 280 KB for libspng's
+    // defaults (every filter tried per row, level 6). A frame is encoded
+    // while a viewer waits for it; a tenth more bytes cost less than that.
+    check(spng_set_option(ctx.get(), SPNG_FILTER_CHOICE, SPNG_FILTER_CHOICE_UP), "spng_set_option");
+    check(spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_LEVEL, 3), "spng_set_option");
     const int w = image.viewport.w, h = image.viewport.h;
     spng_ihdr ihdr{};
     ihdr.width = static_cast<std::uint32_t>(w);
