@@ -53,20 +53,24 @@ RUN set -e; \
     fi; \
     rm -rf /context
 
-# What both images share: the user and the sample configs and scenes.
+# What both images share: the libraries tessera-server and the tessera CLI
+# both load (the CLI speaks the server's API with its code), the user, the
+# sample configs and scenes.
 FROM debian:12 AS runtime
-RUN useradd --uid 10001 --user-group --no-create-home --home-dir /var/lib/tessera \
-      --shell /usr/sbin/nologin tessera
-COPY configs /usr/share/tessera/configs
-
-# The HTTP API and the page, the state store (SQLite), the API keys' hashes
-# (libsodium), PNG (libspng) and JPEG (libjpeg-turbo) for viewers, curl for
-# the health check. No GL and no OpenImageIO: the server draws nothing.
-FROM runtime AS server
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libfmt9 liblz4-1 libprotobuf32 libspdlog1.10 libturbojpeg0 libspng0 libzmq5 libzstd1 \
-      libsqlite3-0 libsodium23 curl ca-certificates \
+      libsqlite3-0 libsodium23 \
+ && apt-get clean && rm -rf /var/lib/apt/lists/* \
+ && useradd --uid 10001 --user-group --no-create-home --home-dir /var/lib/tessera \
+      --shell /usr/sbin/nologin tessera
+COPY configs /usr/share/tessera/configs
+
+# The HTTP API and the page, curl for the health check. No GL and no
+# OpenImageIO: the server draws nothing.
+FROM runtime AS server
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends curl ca-certificates \
  && apt-get clean && rm -rf /var/lib/apt/lists/* \
  && install -d -o tessera -g tessera -m 0700 /var/lib/tessera
 COPY web /usr/share/tessera/web
@@ -84,9 +88,8 @@ ENTRYPOINT ["tessera-server", "--configs", "/usr/share/tessera/configs", \
 FROM runtime AS worker
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libfmt9 liblz4-1 libprotobuf32 libspdlog1.10 libturbojpeg0 libspng0 libzmq5 libzstd1 \
-      libsqlite3-0 libsodium23 libopenimageio2.4 libvtk9.1 libegl1 libegl-mesa0 \
-      libgl1-mesa-dri libosmesa6 libglfw3 libglew2.2 \
+      libopenimageio2.4 libvtk9.1 libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libglfw3 \
+      libglew2.2 \
  && apt-get clean && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/tessera/bin/tessera-worker /opt/tessera/bin/tessera /usr/local/bin/
 USER tessera

@@ -176,16 +176,7 @@ class Scenario:
     def compose(self, *argv, timeout=300, check_rc=True):
         command = [*self.compose_command, "-p", PROJECT, "-f",
                    str(self.source / "deploy/docker-compose.yml"), *argv]
-        try:
-            result = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
-                                    env=self.env)
-        except subprocess.TimeoutExpired as expired:
-            raise Failure(f"`docker-compose {' '.join(argv)}` did not end within "
-                          f"{timeout} s") from expired
-        if check_rc and result.returncode != 0:
-            raise Failure(f"`docker-compose {' '.join(argv)}` exited {result.returncode}:\n"
-                          f"{result.stdout}{result.stderr}")
-        return result
+        return run(command, timeout, check_rc, env=self.env)
 
     def logs(self):
         return self.compose("logs", "--no-color", "--tail", "200", check_rc=False).stdout
