@@ -8,6 +8,8 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -18,6 +20,7 @@
 
 #include "process.hpp"
 #include "tessera/server/http_client.hpp"
+#include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/agent.pb.h"
 #include "tessera/v1/frame_transfer.pb.h"
 #include "tessera/v1/service.pb.h"
@@ -239,14 +242,16 @@ std::vector<fs::path> local_folders(const fs::path& runtime) {
     return found;
 }
 
-// A DB-2-ds session of the sphere on `server`'s two local agents, whose
-// frame must equal the in-place one; its id, empty when it did not open.
-std::string two_agents_render_db_2(const TestServer& server, const fs::path& folder) {
+// A DB-2-ds session of the sphere on `server`'s two local agents, with
+// `options` for `tessera submit`, whose frame must equal the in-place one;
+// its id, empty when it did not open.
+std::string two_agents_render_db_2(const TestServer& server, const fs::path& folder,
+                                   const std::vector<std::string>& options = {}) {
     if (!wait_until([&] { return alive(server) == 2; }, startup)) {
         ADD_FAILURE() << "the two local agents never joined\n" << server.log();
         return {};
     }
-    const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json");
+    const std::string id = submit(server, folder, "DB-2-ds.eqc", "sphere.json", options);
     if (id.empty()) return id;
     const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
     const Pixels in_place = read_png(render_in_place(folder, "DB-2-ds.eqc", "sphere.json"));
@@ -254,9 +259,26 @@ std::string two_agents_render_db_2(const TestServer& server, const fs::path& fol
     return id;
 }
 
+// The shared memory folders of `session`'s render clients.
+std::vector<fs::path> shared_memory_folders(const std::string& session) {
+    // As the render client names its pool: the id's first 32 name characters.
+    std::string name;
+    for (const char c : session) {
+        if (name.size() < 32 && (std::isalnum(static_cast<unsigned char>(c)) || c == '-'))
+            name += c;
+    }
+    const std::string prefix = "tessera-shm-" + name + "-";
+    std::vector<fs::path> found;
+    for (const auto& entry : fs::directory_iterator(transport::shared_memory_root)) {
+        if (entry.path().filename().string().starts_with(prefix)) found.push_back(entry);
+    }
+    return found;
+}
+
 // Render clients on one host and user send frame parts and final images
-// through ipc:// sockets in private folders, not CURVE over TCP; the frame
-// is the same, and the folders go with the session and the server.
+// through ipc:// sockets in private folders, not CURVE over TCP, and the
+// planes of frame parts through shared memory; the frame is the same, and
+// the folders go with the session and the server.
 TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession) {
     const auto folder = test_folder();
     // Short: a socket's path has at most 107 bytes, and the test folder's
@@ -268,11 +290,26 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
     std::vector<fs::path> during;
     {
         TestServer server(folder, with_tokens({"--local-workers", "2"}));
-        const std::string id = two_agents_render_db_2(server, folder);
+        // Raw planes: compressed, the sphere's would be smaller than
+        // min_plane_bytes, and those go through the socket.
+        const std::string id =
+            two_agents_render_db_2(server, folder, {"--codec", "raw", "--depth-codec", "raw"});
         ASSERT_FALSE(id.empty());
         const std::string log = server.log();
         EXPECT_THAT(log, HasSubstr("1 peer inbox(es) through ipc:// on this host, 0 over TCP"));
         EXPECT_THAT(log, HasSubstr("reports to ipc://" + runtime.string() + "/tessera-server-"));
+        EXPECT_THAT(log, HasSubstr("planes to peers on this host go through shared memory in"));
+        const auto shared = shared_memory_folders(id);
+        EXPECT_EQ(shared.size(), 2u);  // one pool per render client
+        for (const auto& made : shared) {
+            EXPECT_EQ(fs::status(made).permissions(), fs::perms::owner_all) << made;
+        }
+        // The sphere's part of the other half of the window is about
+        // 116x58 pixels: 26 KB in each plane, above min_plane_bytes.
+        const bool segment = std::any_of(shared.begin(), shared.end(), [](const fs::path& f) {
+            return fs::exists(f / "segment-1");
+        });
+        EXPECT_TRUE(segment) << "no frame part went through shared memory";
         during = local_folders(runtime);
         // The server's and the session's two render clients'.
         EXPECT_EQ(during.size(), 3u);
@@ -283,6 +320,8 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
             << read_text(folder / "close.err");
         EXPECT_TRUE(wait_until([&] { return local_folders(runtime).size() == 1; }, startup))
             << "the session's folders outlived it";
+        EXPECT_TRUE(wait_until([&] { return shared_memory_folders(id).empty(); }, startup))
+            << "the session's shared memory outlived it";
         EXPECT_TRUE(server.stop());
     }
     EXPECT_TRUE(local_folders(runtime).empty()) << "the server's folder outlived it";

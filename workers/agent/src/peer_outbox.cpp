@@ -11,16 +11,18 @@
 namespace tessera::agent {
 
 PeerOutbox::PeerOutbox(zmq::context_t& context, transport::CurveKeys keys, std::string session,
-                       std::set<std::string> own)
+                       std::set<std::string> own, std::unique_ptr<transport::SharedMemoryPool> pool)
     : context_(context),
       keys_(std::move(keys)),
       local_password_(transport::local_password(keys_.secret_key)),
       session_(std::move(session)),
-      own_(std::move(own)) {}
+      own_(std::move(own)),
+      pool_(std::move(pool)) {}
 
 std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
     std::lock_guard lock(mutex_);
     channel_inboxes_.clear();
+    local_.clear();
     std::vector<std::string> problems;
     std::size_t local_links = 0;
     std::size_t tcp_links = 0;
@@ -35,6 +37,7 @@ std::vector<std::string> PeerOutbox::connect(const v1::SessionPeers& peers) {
                            transport::locally_reachable(local->second, at->second));
         const std::string& endpoint = near ? local->second : remote;
         channel_inboxes_[channel] = endpoint;
+        if (near) local_.insert(endpoint);
         if (own_.contains(endpoint) || sockets_.contains(endpoint)) continue;
         zmq::socket_t socket{context_, zmq::socket_type::push};
         socket.set(zmq::sockopt::linger, 0);
@@ -76,25 +79,45 @@ std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,
     std::uint64_t bytes = 0;
     for (const auto& part : message.payloads) bytes += part.size();
     std::lock_guard lock(mutex_);
-    std::uint64_t sent_bytes = 0;
-    std::size_t sent = 0;
+    std::vector<std::string> local;
+    std::vector<std::string> remote;
     for (const auto& endpoint : endpoints) {
-        // The last peer takes the encoded parts; the others share their
-        // bytes through ZeroMQ's reference-counted copies.
-        const bool last = ++sent == endpoints.size();
-        transport::FrameMessage out;
-        out.header = message.header;
-        for (auto& part : message.payloads) {
-            if (last) {
-                out.payloads.push_back(std::move(part));
-            } else {
-                out.payloads.emplace_back().copy(part);
-            }
-        }
-        transport::send(sockets_.at(endpoint), std::move(out));
-        sent_bytes += bytes;
+        (pool_ && local_.contains(endpoint) ? local : remote).push_back(endpoint);
     }
-    return sent_bytes;
+    // Sends `out` to each of `to`: the last takes its parts, the others
+    // share their bytes through ZeroMQ's reference-counted copies. `sent`
+    // counts the sends that went before one that throws.
+    auto send_all = [&](transport::FrameMessage& out, const std::vector<std::string>& to,
+                        std::size_t& sent) {
+        for (; sent < to.size(); ++sent) {
+            transport::FrameMessage one;
+            one.header = out.header;
+            for (auto& part : out.payloads) {
+                if (sent + 1 == to.size()) {
+                    one.payloads.push_back(std::move(part));
+                } else {
+                    one.payloads.emplace_back().copy(part);
+                }
+            }
+            transport::send(sockets_.at(to[sent]), std::move(one));
+        }
+    };
+    if (!local.empty()) {
+        // Copied into shared memory before the remote sends take the parts.
+        transport::FrameMessage shared = pool_->place(message, std::uint32_t(local.size()));
+        const transport::FrameMessage names{shared.header, {}, {}};
+        std::size_t sent = 0;
+        try {
+            send_all(shared, local, sent);
+        } catch (...) {
+            // The receivers from the failed one on never see the segments.
+            for (std::size_t i = sent; i < local.size(); ++i) pool_->release(names);
+            throw;
+        }
+    }
+    std::size_t sent = 0;
+    send_all(message, remote, sent);
+    return bytes * endpoints.size();
 }
 
 }  // namespace tessera::agent

@@ -1,12 +1,15 @@
 // A render client's sockets to the inboxes of its session's other render
 // clients: which endpoint each channel receives on (the peer's local inbox
 // where it is on this host and user, its TCP inbox with CURVE otherwise),
-// and one PUSH socket per endpoint. Used from the frame thread (connect)
-// and the pipe threads (send); its mutex owns the sockets and the table.
+// and one PUSH socket per endpoint. Planes to local inboxes go through
+// shared memory where a pool is given (shared_memory.hpp), the header
+// alone through the socket. Used from the frame thread (connect) and the
+// pipe threads (send); its mutex owns the sockets, the table and the pool.
 #pragma once
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <string>
@@ -15,6 +18,7 @@
 
 #include "tessera/transport/curve.hpp"
 #include "tessera/transport/frame_transfer.hpp"
+#include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/session.pb.h"
 
 namespace tessera::agent {
@@ -26,8 +30,9 @@ inline constexpr int send_timeout_ms = 10000;
 class PeerOutbox {
 public:
     // `own` are this client's inboxes: channels there need no socket.
+    // `pool` may be null: planes to local inboxes then go through them.
     PeerOutbox(zmq::context_t& context, transport::CurveKeys keys, std::string session,
-               std::set<std::string> own);
+               std::set<std::string> own, std::unique_ptr<transport::SharedMemoryPool> pool);
 
     // Replaces the table by `peers` and connects to the endpoints not yet
     // connected. Returns what kept a channel from being reached (a TCP
@@ -51,6 +56,8 @@ private:
     mutable std::mutex mutex_;
     std::map<std::string, zmq::socket_t> sockets_;        // endpoint → PUSH socket
     std::map<std::string, std::string> channel_inboxes_;  // channel → endpoint
+    std::set<std::string> local_;                         // endpoints on this host
+    std::unique_ptr<transport::SharedMemoryPool> pool_;
 };
 
 }  // namespace tessera::agent

@@ -29,6 +29,7 @@
 #include "tessera/transport/frame_transfer.hpp"
 #include "tessera/transport/local_link.hpp"
 #include "tessera/transport/message.hpp"
+#include "tessera/transport/shared_memory.hpp"
 #include "tessera/transport/zap_handler.hpp"
 
 namespace tessera::agent {
@@ -125,6 +126,8 @@ struct RenderClient::Impl {
     std::optional<transport::LocalFolder> local_folder;
     zmq::socket_t local_inbox_socket{context, zmq::socket_type::pull};
     std::string local_inbox;
+    // The segments local peers' planes lie in; the inbox thread's.
+    transport::SharedMemoryReader shared_memory;
     composite::CodecSpec color_codec;
     composite::CodecSpec depth_codec;
 
@@ -191,7 +194,24 @@ struct RenderClient::Impl {
         bind_local_inbox();
         std::set<std::string> own{inbox};
         if (!local_inbox.empty()) own.insert(local_inbox);
-        outbox = std::make_unique<PeerOutbox>(context, keys, session, std::move(own));
+        outbox = std::make_unique<PeerOutbox>(context, keys, session, std::move(own),
+                                              shared_memory_pool());
+    }
+
+    // Where this client's planes to peers of this host go; none where no
+    // peer can be of this host, or the memory file system refuses.
+    std::unique_ptr<transport::SharedMemoryPool> shared_memory_pool() const {
+        if (host.empty()) return nullptr;
+        try {
+            auto pool = std::make_unique<transport::SharedMemoryPool>(folder_prefix(session));
+            spdlog::info("session {}: planes to peers on this host go through shared memory in {}",
+                         session, pool->folder());
+            return pool;
+        } catch (const std::exception& e) {
+            spdlog::warn("session {}: planes to peers on this host go through ipc:// sockets: {}",
+                         session, e.what());
+            return nullptr;
+        }
     }
 
     void bind_local_inbox() {
@@ -288,7 +308,15 @@ struct RenderClient::Impl {
             frame->plan = core::from_proto(tasks.header.plan(), &frame->consumers);
             post(std::shared_ptr<const Frame>(std::move(frame)));
         } else if (message.is<v1::FramePart>()) {
-            receive_frame(transport::unpack<v1::FramePart>(std::move(message)));
+            auto part = transport::unpack<v1::FramePart>(std::move(message));
+            // Before any other check: a part refused later still gives its
+            // segments back when it goes.
+            if (local) {
+                shared_memory.resolve(part);
+            } else if (transport::names_shared_memory(part)) {
+                throw std::runtime_error("a frame part over TCP that names shared memory");
+            }
+            receive_frame(std::move(part));
         } else if (message.is<v1::SessionPeers>()) {
             auto peers = transport::unpack<v1::SessionPeers>(std::move(message));
             post(peers.header);

@@ -142,6 +142,11 @@ void encode_plane(const composite::CodecSpec& spec, PlaneFormat format, const st
 void decode_plane(const char* plane, const v1::PlaneTransfer& transfer, PlaneFormat format,
                   const zmq::message_t& payload, std::uint8_t* buffer, const PixelViewport& roi,
                   const PixelViewport& viewport) {
+    if (transfer.has_shared()) {
+        // Only a SharedMemoryReader, on a link of this host, may take it.
+        fail(std::string(plane) + " plane names shared memory " + transfer.shared().path() +
+             ", expected its bytes in the payload");
+    }
     const PlaneShape shape{format, static_cast<std::uint32_t>(roi.w),
                            static_cast<std::uint32_t>(roi.h)};
     if (transfer.raw_size() != shape.size_bytes()) {

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <vector>
 
@@ -57,10 +58,6 @@ bool refuses_connections(const std::filesystem::path& path) {
     return refused;
 }
 
-// Removes the folders of `root` that a process of this user killed before
-// it could remove them left behind: named tessera-*, a real folder of this
-// user older than a minute, holding nothing but sockets that refuse
-// connections. Anything else is left alone.
 // Whether the folder `path` holds nothing but sockets nobody listens on.
 bool holds_dead_sockets_only(const std::filesystem::path& path) {
     std::error_code error;
@@ -75,7 +72,10 @@ bool holds_dead_sockets_only(const std::filesystem::path& path) {
     return !error;
 }
 
-void sweep_abandoned(const std::filesystem::path& root) {
+}  // namespace
+
+void remove_abandoned_folders(const std::string& root, std::string_view prefix,
+                              const std::function<bool(const std::filesystem::path&)>& abandoned) {
     namespace fs = std::filesystem;
     const auto now = fs::file_time_type::clock::now();
     // Every step takes an error code rather than throwing: a folder that
@@ -85,25 +85,22 @@ void sweep_abandoned(const std::filesystem::path& root) {
          !listing && it != fs::directory_iterator(); it.increment(listing)) {
         const fs::path& path = it->path();
         struct stat folder {};
-        if (!path.filename().string().starts_with("tessera-") ||
-            ::lstat(path.c_str(), &folder) != 0 || !S_ISDIR(folder.st_mode) ||
-            folder.st_uid != ::geteuid()) {
+        if (!path.filename().string().starts_with(prefix) || ::lstat(path.c_str(), &folder) != 0 ||
+            !S_ISDIR(folder.st_mode) || folder.st_uid != ::geteuid()) {
             continue;
         }
         std::error_code error;
         const auto modified = fs::last_write_time(path, error);
-        if (error || now - modified < abandoned_after || !holds_dead_sockets_only(path)) continue;
+        if (error || now - modified < abandoned_after || !abandoned(path)) continue;
         fs::remove_all(path, error);
         if (error) {
-            spdlog::warn("local folder {}: left behind, but cannot remove it: {}", path.string(),
+            spdlog::warn("folder {}: left behind, but cannot remove it: {}", path.string(),
                          error.message());
         } else {
-            spdlog::info("local folder {}: removed, its owner had gone", path.string());
+            spdlog::info("folder {}: removed, its owner had gone", path.string());
         }
     }
 }
-
-}  // namespace
 
 std::string host_identity() {
     std::ifstream boot("/proc/sys/kernel/random/boot_id");
@@ -125,7 +122,7 @@ LocalFolder::LocalFolder(std::string_view prefix) {
         throw std::invalid_argument("local folder: prefix '" + std::string(prefix) +
                                     "' is not letters, digits and '-'");
     }
-    sweep_abandoned(runtime_root());
+    remove_abandoned_folders(runtime_root(), "tessera-", holds_dead_sockets_only);
     std::string pattern = runtime_root() + "/tessera-" + std::string(prefix) + "-XXXXXX";
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back('\0');

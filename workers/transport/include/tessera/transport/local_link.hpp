@@ -11,6 +11,8 @@
 // socket's ZAP domain allows (the receiver's rule for the message).
 #pragma once
 
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <zmq.hpp>
@@ -45,6 +47,14 @@ public:
 private:
     std::string path_;
 };
+
+// Removes what processes of this user killed before they could clean up
+// left under `root`: the folders named PREFIX*, of this user, older than a
+// minute (a younger one may not be set up yet), that `abandoned` says
+// their owner has gone from. Anything else is left alone; what cannot be
+// removed is logged, never thrown.
+void remove_abandoned_folders(const std::string& root, std::string_view prefix,
+                              const std::function<bool(const std::filesystem::path&)>& abandoned);
 
 // The password a client whose CURVE secret key is `secret_key` gives on
 // local links: derived from that key (BLAKE2b), so whoever made the key

@@ -1,0 +1,258 @@
+#include "tessera/transport/shared_memory.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "transport_images.hpp"
+
+namespace tessera::transport {
+namespace {
+
+namespace fs = std::filesystem;
+using composite::ColorFormat;
+using composite::Image;
+using composite::PixelViewport;
+
+const PixelViewport destination{0, 0, 160, 120};
+
+// 160x120 color and depth: two planes of about 76800 bytes, above the
+// default min_plane_bytes, each in a segment of 128 KiB (the power of two
+// above it).
+constexpr std::size_t segment_bytes = 128 << 10;
+Image frame(std::uint32_t seed) {
+    return testing::patch_image(destination, ColorFormat::rgba8, true, {0, 0, 160, 120}, seed);
+}
+
+FrameMessage encoded(const Image& image) {
+    return encode_frame(image, composite::parse_codec_spec("raw"),
+                        composite::parse_codec_spec("depth32+raw"));
+}
+
+Image decoded(const FrameMessage& message) {
+    FrameExpectations expected;
+    expected.destination = destination;
+    expected.color_formats = {ColorFormat::rgba8};
+    expected.depth = true;
+    return decode_frame(message, expected);
+}
+
+// `message`, resolved by `reader`, decodes to `image` bit for bit.
+void expect_arrives_as(SharedMemoryReader& reader, FrameMessage& message, const Image& image) {
+    reader.resolve(message);
+    EXPECT_FALSE(names_shared_memory(message));
+    const Image out = decoded(message);
+    EXPECT_EQ(out.color, image.color);
+    EXPECT_EQ(out.depth, image.depth);
+}
+
+// The same header, without payloads: what a second receiver gets.
+FrameMessage second_copy(const FrameMessage& message) {
+    FrameMessage copy;
+    copy.header = message.header;
+    for (std::size_t i = 0; i < message.payloads.size(); ++i) copy.payloads.emplace_back();
+    return copy;
+}
+
+std::string refusal(SharedMemoryReader& reader, FrameMessage message) {
+    try {
+        reader.resolve(message);
+    } catch (const TransportError& e) {
+        return e.what();
+    }
+    return "accepted";
+}
+
+// Each test's pools under a folder of its own, not /dev/shm, so that a
+// test's sweep cannot meet another process's pools.
+class SharedMemoryTest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        std::string pattern = (fs::temp_directory_path() / "shared-memory-test-XXXXXX").string();
+        ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+        root = pattern;
+    }
+    void TearDown() override { fs::remove_all(root); }
+
+    fs::path root;
+};
+
+TEST_F(SharedMemoryTest, PlanesGoThroughSegmentsAndDecodeAsSent) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const Image image = frame(1);
+    FrameMessage message = sender.place(encoded(image), 1);
+
+    ASSERT_EQ(message.payloads.size(), 2u);
+    EXPECT_EQ(message.payloads[0].size(), 0u);
+    EXPECT_EQ(message.payloads[1].size(), 0u);
+    EXPECT_TRUE(names_shared_memory(message));
+    EXPECT_EQ(sender.segments(), 2u);
+    EXPECT_EQ(fs::path(message.header.color_plane().shared().path()).parent_path(),
+              fs::path(sender.folder()));
+
+    expect_arrives_as(reader, message, image);
+}
+
+TEST_F(SharedMemoryTest, ASegmentIsFilledAgainOnlyOnceItsReaderHasDoneWithIt) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const Image first = frame(1);
+    const Image second = frame(2);
+    {
+        FrameMessage held = sender.place(encoded(first), 1);
+        reader.resolve(held);
+        // The first frame's parts are alive: the second gets segments of its own.
+        FrameMessage next = sender.place(encoded(second), 1);
+        EXPECT_EQ(sender.segments(), 4u);
+        reader.resolve(next);
+        EXPECT_EQ(decoded(held).color, first.color);
+        EXPECT_EQ(decoded(next).color, second.color);
+    }
+    // Both given back: a third frame reuses them.
+    FrameMessage third = sender.place(encoded(first), 1);
+    EXPECT_EQ(sender.segments(), 4u);
+    EXPECT_EQ(sender.bytes(), 4 * segment_bytes);
+    reader.resolve(third);
+    EXPECT_EQ(decoded(third).depth, first.depth);
+}
+
+TEST_F(SharedMemoryTest, ASegmentForTwoReadersWaitsForBoth) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader one;
+    SharedMemoryReader other;
+    const Image image = frame(3);
+    FrameMessage a = sender.place(encoded(image), 2);
+    FrameMessage b = second_copy(a);
+    one.resolve(a);
+    other.resolve(b);
+    a = {};
+    sender.place(encoded(image), 1);  // b still reads: new segments
+    EXPECT_EQ(sender.segments(), 4u);
+    EXPECT_EQ(decoded(b).color, image.color);
+}
+
+TEST_F(SharedMemoryTest, AReleasedMessageGivesItsSegmentsBack) {
+    SharedMemoryPool sender("test", {}, root.string());
+    FrameMessage lost = sender.place(encoded(frame(4)), 1);
+    sender.release(lost);
+    sender.place(encoded(frame(5)), 1);
+    EXPECT_EQ(sender.segments(), 2u);
+}
+
+TEST_F(SharedMemoryTest, SmallPlanesAndPlanesPastTheBoundStayInTheirPayload) {
+    SharedMemoryLimits small_only;
+    small_only.min_plane_bytes = 100000;
+    SharedMemoryPool untouched("test", small_only, root.string());
+    const Image image = frame(6);
+    FrameMessage kept = untouched.place(encoded(image), 1);
+    EXPECT_FALSE(names_shared_memory(kept));
+    EXPECT_EQ(kept.payloads[0].size(), 76800u);
+    EXPECT_EQ(untouched.segments(), 0u);
+
+    SharedMemoryLimits one_segment;
+    one_segment.max_pool_bytes = segment_bytes;
+    SharedMemoryPool bounded("test", one_segment, root.string());
+    FrameMessage half = bounded.place(encoded(image), 1);
+    EXPECT_TRUE(half.header.color_plane().has_shared());
+    EXPECT_FALSE(half.header.depth_plane().has_shared());
+    EXPECT_EQ(half.payloads[1].size(), encoded(image).payloads[1].size());
+    SharedMemoryReader reader;
+    expect_arrives_as(reader, half, image);
+}
+
+TEST_F(SharedMemoryTest, RefusesWhatIsNotAFillingOfAPrivateSegment) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const FrameMessage sent = sender.place(encoded(frame(7)), 1);
+
+    FrameMessage elsewhere = second_copy(sent);
+    elsewhere.header.mutable_color_plane()->mutable_shared()->set_path("/etc/passwd");
+    EXPECT_NE(refusal(reader, std::move(elsewhere)).find("not a segment file"), std::string::npos);
+
+    FrameMessage climbing = second_copy(sent);
+    climbing.header.mutable_color_plane()->mutable_shared()->set_path(
+        sender.folder() + "/../" + fs::path(sender.folder()).filename().string() + "/segment-1");
+    EXPECT_NE(refusal(reader, std::move(climbing)).find("not a segment file"), std::string::npos);
+
+    FrameMessage stale = second_copy(sent);
+    stale.header.mutable_color_plane()->mutable_shared()->set_generation(
+        sent.header.color_plane().shared().generation() + 1);
+    EXPECT_NE(refusal(reader, std::move(stale)).find("filling"), std::string::npos);
+
+    FrameMessage overlong = second_copy(sent);
+    overlong.header.mutable_color_plane()->set_encoded_size(segment_bytes + 1);
+    EXPECT_NE(refusal(reader, std::move(overlong)).find("bytes in shared memory"),
+              std::string::npos);
+
+    FrameMessage with_bytes = second_copy(sent);
+    with_bytes.payloads[0] = zmq::message_t(std::string(10, 'x'));
+    EXPECT_NE(refusal(reader, std::move(with_bytes)).find("expected none"), std::string::npos);
+
+    // Unresolved, a decoder refuses it too: it came over a link that has no
+    // shared memory.
+    try {
+        decoded(sent);
+        ADD_FAILURE() << "decoded a frame whose planes lie in shared memory";
+    } catch (const TransportError& e) {
+        EXPECT_NE(std::string(e.what()).find("names shared memory"), std::string::npos);
+    }
+
+    fs::permissions(sender.folder(), fs::perms::others_read | fs::perms::others_exec,
+                    fs::perm_options::add);
+    SharedMemoryReader fresh;
+    EXPECT_NE(refusal(fresh, second_copy(sent)).find("not a private folder"), std::string::npos);
+}
+
+TEST_F(SharedMemoryTest, ReaderKeepsAtMostItsBoundOfMappings) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader(1);
+    const Image image = frame(8);
+    // Two planes at once need two mappings.
+    EXPECT_NE(refusal(reader, sender.place(encoded(image), 1)).find("mappings are in use"),
+              std::string::npos);
+
+    SharedMemoryLimits color_only;
+    color_only.max_pool_bytes = segment_bytes;
+    SharedMemoryPool one("test", color_only, root.string());
+    for (int i = 0; i < 3; ++i) {
+        // Each frame's mapping is free again once its parts are gone.
+        FrameMessage message = one.place(encoded(image), 1);
+        reader.resolve(message);
+        EXPECT_EQ(decoded(message).color, image.color);
+        EXPECT_EQ(reader.mapped(), 1u);
+    }
+}
+
+TEST_F(SharedMemoryTest, APoolRemovesItsFolderAndThoseWhoseOwnerHasGone) {
+    std::string folder;
+    {
+        SharedMemoryPool sender("test", {}, root.string());
+        folder = sender.folder();
+        sender.place(encoded(frame(9)), 1);
+        EXPECT_TRUE(fs::exists(folder));
+    }
+    EXPECT_FALSE(fs::exists(folder));
+
+    // A folder as a killed owner leaves it: nobody holds its lock.
+    const fs::path left = root / "tessera-shm-test-left1";
+    fs::create_directory(left);
+    fs::permissions(left, fs::perms::owner_all, fs::perm_options::replace);
+    std::ofstream(left / "owner").put('\0');
+    std::ofstream(left / "segment-1").put('\0');
+    const auto old = fs::file_time_type::clock::now() - std::chrono::minutes(5);
+    fs::last_write_time(left, old);
+
+    SharedMemoryPool alive("test", {}, root.string());
+    fs::last_write_time(alive.folder(), old);
+    SharedMemoryPool next("test", {}, root.string());
+    EXPECT_FALSE(fs::exists(left));
+    EXPECT_TRUE(fs::exists(alive.folder()));  // its owner holds the lock
+}
+
+}  // namespace
+}  // namespace tessera::transport
