@@ -299,17 +299,24 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
         EXPECT_THAT(log, HasSubstr("1 peer inbox(es) through ipc:// on this host, 0 over TCP"));
         EXPECT_THAT(log, HasSubstr("reports to ipc://" + runtime.string() + "/tessera-server-"));
         EXPECT_THAT(log, HasSubstr("planes to peers on this host go through shared memory in"));
+        EXPECT_THAT(log, HasSubstr("planes to the server go through shared memory in"));
         const auto shared = shared_memory_folders(id);
-        EXPECT_EQ(shared.size(), 2u);  // one pool per render client
+        // Two pools per render client: its planes to peers, its final images.
+        EXPECT_EQ(shared.size(), 4u);
         for (const auto& made : shared) {
             EXPECT_EQ(fs::status(made).permissions(), fs::perms::owner_all) << made;
         }
         // The sphere's part of the other half of the window is about
-        // 116x58 pixels: 26 KB in each plane, above min_plane_bytes.
-        const bool segment = std::any_of(shared.begin(), shared.end(), [](const fs::path& f) {
-            return fs::exists(f / "segment-1");
-        });
-        EXPECT_TRUE(segment) << "no frame part went through shared memory";
+        // 116x58 pixels: 26 KB in each plane, above min_plane_bytes; the
+        // final image is the whole window.
+        const auto used = [&](const std::string& what) {
+            return std::any_of(shared.begin(), shared.end(), [&](const fs::path& f) {
+                return f.filename().string().find("-" + what + "-") != std::string::npos &&
+                       fs::exists(f / "segment-1");
+            });
+        };
+        EXPECT_TRUE(used("peers")) << "no frame part went through shared memory";
+        EXPECT_TRUE(used("final")) << "no final image went through shared memory";
         during = local_folders(runtime);
         // The server's and the session's two render clients'.
         EXPECT_EQ(during.size(), 3u);

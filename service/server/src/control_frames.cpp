@@ -10,6 +10,7 @@
 #include "control_impl.hpp"
 #include "tessera/server/credentials.hpp"
 #include "tessera/transport/message.hpp"
+#include "tessera/transport/shared_memory.hpp"
 
 namespace tessera::server {
 
@@ -174,6 +175,11 @@ void ControlServer::Impl::receive_report(zmq::socket_t& inbox) {
             transport::FrameMessage part;
             part.header = header.frame();
             part.payloads = std::move(final_image.payloads);
+            if (&inbox == &local_reports) {
+                found->second.final_memory().resolve(part);
+            } else if (transport::names_shared_memory(part)) {
+                throw std::invalid_argument("a final image over TCP that names shared memory");
+            }
             if (part.header.color_format() != v1::COLOR_FORMAT_RGBA8 || part.header.depth()) {
                 throw std::invalid_argument("a final image must be RGBA8 color only");
             }

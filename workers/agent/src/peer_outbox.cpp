@@ -105,13 +105,13 @@ std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,
     if (!local.empty()) {
         // Copied into shared memory before the remote sends take the parts.
         transport::FrameMessage shared = pool_->place(message, std::uint32_t(local.size()));
-        const transport::FrameMessage names{shared.header, {}, {}};
         std::size_t sent = 0;
         try {
             send_all(shared, local, sent);
         } catch (...) {
-            // The receivers from the failed one on never see the segments.
-            for (std::size_t i = sent; i < local.size(); ++i) pool_->release(names);
+            // The receivers from the failed one on never see the segments;
+            // release reads the header alone, which the sends leave.
+            for (std::size_t i = sent; i < local.size(); ++i) pool_->release(shared);
             throw;
         }
     }

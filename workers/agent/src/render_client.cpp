@@ -195,21 +195,24 @@ struct RenderClient::Impl {
         std::set<std::string> own{inbox};
         if (!local_inbox.empty()) own.insert(local_inbox);
         outbox = std::make_unique<PeerOutbox>(context, keys, session, std::move(own),
-                                              shared_memory_pool());
+                                              shared_memory_pool("peers", "peers on this host"));
     }
 
     // Where this client's planes to peers of this host go; none where no
     // peer can be of this host, or the memory file system refuses.
-    std::unique_ptr<transport::SharedMemoryPool> shared_memory_pool() const {
+    // `name` is in the folder's name, `to` says for whom in the log.
+    std::unique_ptr<transport::SharedMemoryPool> shared_memory_pool(const std::string& name,
+                                                                    const std::string& to) const {
         if (host.empty()) return nullptr;
         try {
-            auto pool = std::make_unique<transport::SharedMemoryPool>(folder_prefix(session));
-            spdlog::info("session {}: planes to peers on this host go through shared memory in {}",
-                         session, pool->folder());
+            auto pool =
+                std::make_unique<transport::SharedMemoryPool>(folder_prefix(session) + "-" + name);
+            spdlog::info("session {}: planes to {} go through shared memory in {}", session, to,
+                         pool->folder());
             return pool;
         } catch (const std::exception& e) {
-            spdlog::warn("session {}: planes to peers on this host go through ipc:// sockets: {}",
-                         session, e.what());
+            spdlog::warn("session {}: planes to {} go through ipc:// sockets: {}", session, to,
+                         e.what());
             return nullptr;
         }
     }
@@ -425,10 +428,14 @@ struct RenderClient::Impl {
         report.set(zmq::sockopt::linger, 0);
         report.set(zmq::sockopt::sndtimeo, send_timeout_ms);
         const std::string& local_report = options.start.local_report_endpoint();
+        // Final images to a server of this host go as frame parts to peers
+        // do: their planes in shared memory, the frame thread's own pool.
+        std::unique_ptr<transport::SharedMemoryPool> final_pool;
         if (transport::locally_reachable(local_report, options.start.server_host())) {
             transport::make_plain_client(report, keys.public_key,
                                          transport::local_password(keys.secret_key));
             report.connect(local_report);
+            final_pool = shared_memory_pool("final", "the server");
         } else {
             transport::make_curve_client(report, keys, options.start.server_public_key());
             report.connect(options.start.report_endpoint());
@@ -448,7 +455,8 @@ struct RenderClient::Impl {
                 for (const auto& problem : outbox->connect(*peers)) fail(problem);
                 continue;
             }
-            run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report);
+            run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report,
+                      final_pool.get());
         }
     }
 
@@ -469,8 +477,9 @@ struct RenderClient::Impl {
         stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }
 
+    // `final_pool`, when set, takes the planes of the final images.
     void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,
-                   zmq::socket_t& report) {
+                   zmq::socket_t& report, transport::SharedMemoryPool* final_pool) {
         const Frame& work = *shared;
         const std::uint64_t frame = work.plan.frame;
         auto state = frame_state(frame);
@@ -523,9 +532,15 @@ struct RenderClient::Impl {
                     {session, frame, "final",
                      work.plan.destinations[std::size_t(shown.destination)].channel,
                      core::eye_name(shown.eye)});
-                *header.mutable_frame() = std::move(part.header);
-                transport::send(report, transport::Message<v1::FinalImage>{
-                                            std::move(header), std::move(part.payloads), {}});
+                if (final_pool) part = final_pool->place(part, 1);
+                *header.mutable_frame() = part.header;
+                try {
+                    transport::send(report, transport::Message<v1::FinalImage>{
+                                                std::move(header), std::move(part.payloads), {}});
+                } catch (...) {
+                    if (final_pool) final_pool->release(part);  // the server never saw it
+                    throw;
+                }
             }
             summary.set_final_seconds(captured + seconds_since(final_start));
             // Each channel's tasks run, and are counted, in plan order.

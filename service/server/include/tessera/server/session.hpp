@@ -31,6 +31,7 @@
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
 #include "tessera/transport/frame_transfer.hpp"
+#include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/session.pb.h"
 
 namespace tessera::server {
@@ -149,6 +150,10 @@ public:
     // Destination index → its latest published image.
     const std::map<int, Published>& published() const { return published_; }
     std::uint64_t frames_done() const { return frames_done_; }
+    // Maps the segments that final images from render clients of this host
+    // name; the control thread's. It goes with the session, and the
+    // segments' memory with it.
+    transport::SharedMemoryReader& final_memory() { return *final_memory_; }
     v1::SessionInfo info(bool with_history = false) const;
     const std::deque<v1::FrameReportSummary>& history() const { return history_; }
 
@@ -184,6 +189,8 @@ private:
     std::map<int, Published> published_;
     std::deque<v1::FrameReportSummary> history_;  // the last frames, newest last
     std::deque<TimePoint> finished_at_;
+    std::unique_ptr<transport::SharedMemoryReader> final_memory_ =
+        std::make_unique<transport::SharedMemoryReader>();
 };
 
 }  // namespace tessera::server
