@@ -259,8 +259,8 @@ std::string two_agents_render_db_2(const TestServer& server, const fs::path& fol
     return id;
 }
 
-// The shared memory folders of `session`'s render clients.
-std::vector<fs::path> shared_memory_folders(const std::string& session) {
+// The shared memory folders of `session`'s render clients under `root`.
+std::vector<fs::path> shared_memory_folders(const fs::path& root, const std::string& session) {
     // As the render client names its pool: the id's first 32 name characters.
     std::string name;
     for (const char c : session) {
@@ -269,7 +269,7 @@ std::vector<fs::path> shared_memory_folders(const std::string& session) {
     }
     const std::string prefix = "tessera-shm-" + name + "-";
     std::vector<fs::path> found;
-    for (const auto& entry : fs::directory_iterator(transport::shared_memory_root)) {
+    for (const auto& entry : fs::directory_iterator(root)) {
         if (entry.path().filename().string().starts_with(prefix)) found.push_back(entry);
     }
     return found;
@@ -287,6 +287,13 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
     ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
     const fs::path runtime = pattern;
     ASSERT_EQ(::setenv("XDG_RUNTIME_DIR", runtime.c_str(), 1), 0);
+    // Segments in a folder of this test's own: sessions of other tests
+    // running beside it have the same ids.
+    std::string memory_pattern =
+        std::string(transport::shared_memory_root) + "/sessions-test-XXXXXX";
+    ASSERT_NE(::mkdtemp(memory_pattern.data()), nullptr);
+    const fs::path memory = memory_pattern;
+    ASSERT_EQ(::setenv("TESSERA_SHARED_MEMORY", memory.c_str(), 1), 0);
     std::vector<fs::path> during;
     {
         TestServer server(folder, with_tokens({"--local-workers", "2"}));
@@ -300,7 +307,7 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
         EXPECT_THAT(log, HasSubstr("reports to ipc://" + runtime.string() + "/tessera-server-"));
         EXPECT_THAT(log, HasSubstr("planes to peers on this host go through shared memory in"));
         EXPECT_THAT(log, HasSubstr("planes to the server go through shared memory in"));
-        const auto shared = shared_memory_folders(id);
+        const auto shared = shared_memory_folders(memory, id);
         // Two pools per render client: its planes to peers, its final images.
         EXPECT_EQ(shared.size(), 4u);
         for (const auto& made : shared) {
@@ -327,12 +334,14 @@ TEST(Sessions, PeersOnOneHostLinkThroughPrivateLocalSocketsThatGoWithTheSession)
             << read_text(folder / "close.err");
         EXPECT_TRUE(wait_until([&] { return local_folders(runtime).size() == 1; }, startup))
             << "the session's folders outlived it";
-        EXPECT_TRUE(wait_until([&] { return shared_memory_folders(id).empty(); }, startup))
+        EXPECT_TRUE(wait_until([&] { return shared_memory_folders(memory, id).empty(); }, startup))
             << "the session's shared memory outlived it";
         EXPECT_TRUE(server.stop());
     }
     EXPECT_TRUE(local_folders(runtime).empty()) << "the server's folder outlived it";
     fs::remove_all(runtime);
+    ::unsetenv("TESSERA_SHARED_MEMORY");
+    fs::remove_all(memory);
 }
 
 // Where no private folder can be made, every link is CurveZMQ over TCP

@@ -80,6 +80,11 @@ int main(int argc, char** argv) {
     join->add_option("--advertise", agent.advertise_host,
                      "the address the server and peers reach this agent's render clients at "
                      "(default: --host)");
+    join->add_option("--shared-memory", agent.shared_memory,
+                     "the memory file system that frame planes to processes of this host go "
+                     "through")
+        ->envname("TESSERA_SHARED_MEMORY")
+        ->capture_default_str();
 
     CLI11_PARSE(app, argc, argv);
     spdlog::set_level(spdlog::level::from_str(log_level));

@@ -206,6 +206,7 @@ private:
         client.backend = options_.pipes.empty() ? "egl" : options_.pipes.front().backend;
         client.advertise_host =
             options_.advertise_host.empty() ? options_.host : options_.advertise_host;
+        client.shared_memory = options_.shared_memory;
         client.start = start;
         try {
             clients_.emplace(id, Client{std::make_unique<RenderClient>(std::move(client)), false});

@@ -205,8 +205,9 @@ struct RenderClient::Impl {
                                                                     const std::string& to) const {
         if (host.empty()) return nullptr;
         try {
-            auto pool =
-                std::make_unique<transport::SharedMemoryPool>(folder_prefix(session) + "-" + name);
+            auto pool = std::make_unique<transport::SharedMemoryPool>(
+                folder_prefix(session) + "-" + name, transport::SharedMemoryLimits{},
+                options.shared_memory);
             spdlog::info("session {}: planes to {} go through shared memory in {}", session, to,
                          pool->folder());
             return pool;

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "tessera/transport/shared_memory.hpp"
+
 namespace tessera::agent {
 
 // What one pipe offers. Empty strings and 0 mean "not probed".
@@ -31,6 +33,9 @@ struct AgentOptions {
     // Where the server and peers reach this agent's render clients; empty:
     // `host`.
     std::string advertise_host;
+    // The memory file system render clients put frame planes in for
+    // processes of this host (shared_memory.hpp).
+    std::string shared_memory{transport::shared_memory_root};
     std::vector<PipeOffer> pipes;
     // How long to wait for an answer to a register before sending it again,
     // and before retrying a name that is taken.

@@ -18,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/session.pb.h"
 
 namespace tessera::agent {
@@ -28,6 +29,8 @@ struct RenderClientOptions {
     // The address peers and the server reach this host at; the inbox binds
     // every interface on a free port.
     std::string advertise_host = "127.0.0.1";
+    // Where planes to processes of this host go: a memory file system.
+    std::string shared_memory{transport::shared_memory_root};
     tessera::v1::StartSession start;
 };
 
