@@ -2,11 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include "pipe_thread.hpp"
 #include "tessera/composite/alpha_composite.hpp"
@@ -71,7 +72,9 @@ void shape_like(const composite::Image& from, composite::Image& to) {
 // per channel, rounded half up and clamped. c is whole, so what is added
 // depends on the alpha and the channel alone: one table of 3 x 256 sums
 // instead of floating point per pixel, which cost more than the whole
-// composite of a translucent frame.
+// composite of a translucent frame. Outside the region of interest every
+// pixel is the clear color, so it is flattened once and copied there: a
+// sparse frame pays per pixel only for its region.
 void flatten(composite::Image& image, const Color& background) {
     std::array<std::array<std::uint16_t, 256>, 3> added{};
     for (int a = 0; a < 256; ++a) {
@@ -81,13 +84,32 @@ void flatten(composite::Image& image, const Color& background) {
                 static_cast<std::uint16_t>(std::floor(keep * background[c] * 255 + .5));
         }
     }
-    for (std::size_t i = 0; i < image.color.size(); i += 4) {
-        std::uint8_t* p = &image.color[i];
-        const std::size_t a = p[3];
-        for (std::size_t c = 0; c < 3; ++c) {
-            p[c] = static_cast<std::uint8_t>(std::min(255, p[c] + int(added[c][a])));
+    // Bytes [from, to) of the color buffer.
+    auto over = [&](std::vector<std::uint8_t>& color, std::size_t from, std::size_t to) {
+        for (std::size_t i = from; i < to; i += 4) {
+            std::uint8_t* p = &color[i];
+            const std::size_t a = p[3];
+            for (std::size_t c = 0; c < 3; ++c) {
+                p[c] = static_cast<std::uint8_t>(std::min(255, p[c] + int(added[c][a])));
+            }
+            p[3] = 255;
         }
-        p[3] = 255;
+    };
+    const auto row_bytes = std::size_t(image.viewport.w) * 4;
+    const auto clear = composite::clear_color_bytes(composite::ColorFormat::rgba8, image.clear);
+    std::vector<std::uint8_t> clear_row(row_bytes);
+    for (std::size_t x = 0; x < row_bytes; x += 4) std::copy_n(clear.begin(), 4, &clear_row[x]);
+    over(clear_row, 0, row_bytes);
+    const auto& roi = image.roi;
+    for (int y = 0; y < image.viewport.h; ++y) {
+        const std::size_t row = std::size_t(y) * row_bytes;
+        const bool inside = !roi.empty() && y >= roi.y && y < roi.y + roi.h;
+        const std::size_t left = inside ? std::size_t(roi.x) * 4 : row_bytes;
+        const std::size_t right = inside ? std::size_t(roi.x + roi.w) * 4 : row_bytes;
+        std::copy_n(clear_row.begin(), left, &image.color[row]);
+        over(image.color, row + left, row + right);
+        std::copy(clear_row.begin() + std::ptrdiff_t(right), clear_row.end(),
+                  image.color.begin() + std::ptrdiff_t(row + right));
     }
     image.clear.color = {float(background[0]), float(background[1]), float(background[2]), 1.f};
     composite::update_roi(image);
