@@ -115,22 +115,30 @@ std::string host_identity() {
     return boot_id + "/mnt:" + std::to_string(mounts.st_ino);
 }
 
-LocalFolder::LocalFolder(std::string_view prefix) {
+void check_folder_prefix(std::string_view prefix, std::string_view owner) {
     if (prefix.empty() || !std::all_of(prefix.begin(), prefix.end(), [](char c) {
             return std::isalnum(static_cast<unsigned char>(c)) || c == '-';
         })) {
-        throw std::invalid_argument("local folder: prefix '" + std::string(prefix) +
+        throw std::invalid_argument(std::string(owner) + ": prefix '" + std::string(prefix) +
                                     "' is not letters, digits and '-'");
     }
-    remove_abandoned_folders(runtime_root(), "tessera-", holds_dead_sockets_only);
-    std::string pattern = runtime_root() + "/tessera-" + std::string(prefix) + "-XXXXXX";
+}
+
+std::string make_private_folder(const std::string& start, std::string_view owner) {
+    const std::string pattern = start + "-XXXXXX";
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back('\0');
     if (!::mkdtemp(name.data())) {
-        throw std::runtime_error("local folder: cannot make " + pattern + ": " +
+        throw std::runtime_error(std::string(owner) + ": cannot make " + pattern + ": " +
                                  std::strerror(errno));
     }
-    path_ = name.data();
+    return name.data();
+}
+
+LocalFolder::LocalFolder(std::string_view prefix) {
+    check_folder_prefix(prefix, "local folder");
+    remove_abandoned_folders(runtime_root(), "tessera-", holds_dead_sockets_only);
+    path_ = make_private_folder(runtime_root() + "/tessera-" + std::string(prefix), "local folder");
 }
 
 LocalFolder::~LocalFolder() {

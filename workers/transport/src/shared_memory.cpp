@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -96,23 +95,13 @@ struct SharedMemoryPool::Segment {
 SharedMemoryPool::SharedMemoryPool(std::string_view prefix, SharedMemoryLimits limits,
                                    std::string_view root)
     : limits_(limits) {
-    if (prefix.empty() || !std::all_of(prefix.begin(), prefix.end(), [](char c) {
-            return std::isalnum(static_cast<unsigned char>(c)) || c == '-';
-        })) {
-        throw std::invalid_argument("shared memory: prefix '" + std::string(prefix) +
-                                    "' is not letters, digits and '-'");
-    }
+    check_folder_prefix(prefix, "shared memory");
     // A pool killed before its destructor ran would hold its segments'
     // memory until the next boot.
     remove_abandoned_folders(std::string(root), folder_prefix, abandoned);
-    std::string pattern =
-        std::string(root) + "/" + std::string(folder_prefix) + std::string(prefix) + "-XXXXXX";
-    std::vector<char> name(pattern.begin(), pattern.end());
-    name.push_back('\0');
-    if (!::mkdtemp(name.data())) {
-        throw std::runtime_error("shared memory: cannot make " + pattern + ": " + error_text());
-    }
-    folder_ = name.data();
+    folder_ = make_private_folder(
+        std::string(root) + "/" + std::string(folder_prefix) + std::string(prefix),
+        "shared memory");
     // Held until this process ends, however it ends.
     const std::string owner = folder_ + "/" + std::string(owner_file);
     owner_fd_ = ::open(owner.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);

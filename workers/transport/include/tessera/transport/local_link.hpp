@@ -48,6 +48,15 @@ private:
     std::string path_;
 };
 
+// Throws std::invalid_argument, naming `owner`, for a folder name prefix
+// that is empty or holds other than letters, digits and '-'.
+void check_folder_prefix(std::string_view prefix, std::string_view owner);
+
+// Makes the folder START-XXXXXX with mkdtemp (0700, only its owner may
+// enter) and returns its path; throws std::runtime_error naming `owner`
+// and the folder when it cannot.
+std::string make_private_folder(const std::string& start, std::string_view owner);
+
 // Removes what processes of this user killed before they could clean up
 // left under `root`: the folders named PREFIX*, of this user, older than a
 // minute (a younger one may not be set up yet), that `abandoned` says
