@@ -18,6 +18,7 @@
 #include <zmq.hpp>
 
 #include "peer_outbox.hpp"
+#include "server_report.hpp"
 #include "tessera/core/frame_plan_json.hpp"
 #include "tessera/core/frame_plan_proto.hpp"
 #include "tessera/render/frame_exchange.hpp"
@@ -425,23 +426,11 @@ struct RenderClient::Impl {
                      scene->scene().name, scene->triangles(), scene->voxels(), inbox,
                      local_inbox.empty() ? std::string() : ", local inbox " + local_inbox);
 
-        zmq::socket_t report{context, zmq::socket_type::push};
-        report.set(zmq::sockopt::linger, 0);
-        report.set(zmq::sockopt::sndtimeo, send_timeout_ms);
-        const std::string& local_report = options.start.local_report_endpoint();
         // Final images to a server of this host go as frame parts to peers
         // do: their planes in shared memory, the frame thread's own pool.
-        std::unique_ptr<transport::SharedMemoryPool> final_pool;
-        if (transport::locally_reachable(local_report, options.start.server_host())) {
-            transport::make_plain_client(report, keys.public_key,
-                                         transport::local_password(keys.secret_key));
-            report.connect(local_report);
-            final_pool = shared_memory_pool("final", "the server");
-        } else {
-            transport::make_curve_client(report, keys, options.start.server_public_key());
-            report.connect(options.start.report_endpoint());
-        }
-        spdlog::info("session {}: reports to {}", session, report.get(zmq::sockopt::last_endpoint));
+        ServerReport report(context, keys, options.start,
+                            [&] { return shared_memory_pool("final", "the server"); });
+        spdlog::info("session {}: reports to {}", session, report.endpoint());
 
         while (true) {
             Event event;
@@ -456,8 +445,7 @@ struct RenderClient::Impl {
                 for (const auto& problem : outbox->connect(*peers)) fail(problem);
                 continue;
             }
-            run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report,
-                      final_pool.get());
+            run_frame(std::get<std::shared_ptr<const Frame>>(event), *pipeline, report);
         }
     }
 
@@ -478,9 +466,8 @@ struct RenderClient::Impl {
         stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }
 
-    // `final_pool`, when set, takes the planes of the final images.
     void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,
-                   zmq::socket_t& report, transport::SharedMemoryPool* final_pool) {
+                   ServerReport& report) {
         const Frame& work = *shared;
         const std::uint64_t frame = work.plan.frame;
         auto state = frame_state(frame);
@@ -490,7 +477,7 @@ struct RenderClient::Impl {
         summary.set_client(options.agent_name);
         if (!state) {
             summary.set_error("frame " + std::to_string(frame) + " came after a later one");
-            transport::send(report, transport::Message<v1::FrameReport>{summary, {}, {}});
+            report.report(summary);
             return;
         }
         std::vector<transport::FrameMessage> early;
@@ -517,9 +504,6 @@ struct RenderClient::Impl {
             double captured = 0;
             for (auto& shown : result.destinations) {
                 captured += shown.seconds;
-                v1::FinalImage header;
-                header.set_destination(shown.destination);
-                header.set_eye(eye_message(shown.eye));
                 // Raw unless the session chose lossy transfer: on the way to
                 // the server, copying costs less than compressing, and the
                 // server encodes once for viewers anyway.
@@ -527,37 +511,17 @@ struct RenderClient::Impl {
                 const auto& color =
                     color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
                 // A raw image travels from its own buffer, not a copy.
-                auto part = transport::encode_frame(
-                    std::make_shared<const composite::Image>(std::move(shown.image)), color,
-                    depth_codec,
-                    {session, frame, "final",
-                     work.plan.destinations[std::size_t(shown.destination)].channel,
-                     core::eye_name(shown.eye)});
-                if (final_pool) part = final_pool->place(part, 1);
-                *header.mutable_frame() = part.header;
-                try {
-                    transport::send(report, transport::Message<v1::FinalImage>{
-                                                std::move(header), std::move(part.payloads), {}});
-                } catch (...) {
-                    if (final_pool) final_pool->release(part);  // the server never saw it
-                    throw;
-                }
+                report.final_image(
+                    shown.destination, eye_message(shown.eye),
+                    transport::encode_frame(
+                        std::make_shared<const composite::Image>(std::move(shown.image)), color,
+                        depth_codec,
+                        {session, frame, "final",
+                         work.plan.destinations[std::size_t(shown.destination)].channel,
+                         core::eye_name(shown.eye)}));
             }
             summary.set_final_seconds(captured + seconds_since(final_start));
-            // Each channel's tasks run, and are counted, in plan order.
-            std::map<std::string, std::uint32_t> next_task;
-            for (const auto& s : result.statistics) {
-                auto* t = summary.add_tasks();
-                t->set_channel(s.channel);
-                t->set_task(next_task[s.channel]++);
-                t->set_compound(s.compound);
-                t->set_kind(core::task_name(s.kind));
-                t->set_seconds(s.seconds);
-                t->set_compress_seconds(s.compress_seconds);
-                t->set_bytes_sent(s.bytes_sent);
-                t->set_wait_seconds(s.wait_seconds);
-                t->set_unchanged(s.unchanged);
-            }
+            add_tasks(summary, result.statistics);
         } catch (const std::exception& e) {
             summary.set_error(e.what());
         }
@@ -569,7 +533,7 @@ struct RenderClient::Impl {
             finished_below = std::max(finished_below, frame + 1);
         }
         try {
-            transport::send(report, transport::Message<v1::FrameReport>{summary, {}, {}});
+            report.report(summary);
         } catch (const std::exception& e) {
             fail(std::string("cannot report to the server: ") + e.what());
         }
