@@ -1,18 +1,22 @@
 #include "tessera/server/frame_encoder.hpp"
 
 #include <exception>
+#include <stdexcept>
+#include <utility>
 
 #include "tessera/server/frame_encoding.hpp"
 #include "tessera/transport/frame_transfer.hpp"
 
 namespace tessera::server {
 
-File encode_file(const transport::FrameMessage& image, const FrameFormat& format) {
+File encode_file(std::shared_ptr<const transport::FrameMessage> image, const FrameFormat& format) {
+    if (!image) throw std::invalid_argument("encode_file: no image");
     transport::FrameExpectations expected;
-    const auto& v = image.header.viewport();
+    const auto& v = image->header.viewport();
     expected.destination = {0, 0, v.w(), v.h()};
     expected.color_formats = {composite::ColorFormat::rgba8};
-    composite::Image decoded = transport::decode_frame(image, expected);
+    composite::Image decoded;
+    transport::decode_frame(std::move(image), expected, decoded);
     if (format.half) decoded = halved(decoded);
     return std::make_shared<const std::vector<std::uint8_t>>(
         format.jpeg ? encode_jpeg(decoded, format.quality) : encode_png(decoded));
@@ -56,7 +60,7 @@ void FrameEncoder::work() {
         File file;
         std::string error;
         try {
-            file = encode_file(*job.image, job.format);
+            file = encode_file(job.image, job.format);
         } catch (const std::exception& e) {
             error = e.what();
         }

@@ -377,6 +377,22 @@ TEST(PremultipliedAlpha, FloatAtAlphaZeroAndOneStep) {
     EXPECT_FLOAT_EQ(out[6], 0.25f);
 }
 
+TEST(AlphaComposite, BorrowedInputsAreReadWhereTheyLie) {
+    std::mt19937 rng(41);
+    std::vector<Image> own;
+    for (int i = 0; i < 3; ++i) own.push_back(random_slab({0, 0, 29, 17}, rng, 0));
+    std::vector<Image> borrowed;
+    for (const Image& image : own) borrowed.push_back(testing::lent(image));
+    for (Accumulation accumulation : {Accumulation::rgba8, Accumulation::float32}) {
+        Image expected = make_image(own[0].viewport, ColorFormat::rgba8, false);
+        composite_alpha(in_order(own), expected, accumulation);
+        Image out = make_image(own[0].viewport, ColorFormat::rgba8, false);
+        composite_alpha(in_order(borrowed), out, accumulation);
+        EXPECT_EQ(out.color, expected.color);
+        for (const Image& image : borrowed) EXPECT_TRUE(testing::still_lent(image));
+    }
+}
+
 TEST(AlphaComposite, RefusesWhatItCannotComposite) {
     Image straight = rgba8_pixels({{1, 2, 3, 4}});
     straight.premultiplied = false;

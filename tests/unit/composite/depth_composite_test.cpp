@@ -224,6 +224,25 @@ TEST(DepthComposite, RegionLeavesTheRestOfTheDestination) {
     }
 }
 
+TEST(DepthComposite, BorrowedInputsAreReadWhereTheyLie) {
+    std::vector<Image> own;
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+        own.push_back(testing::blob_image({0, 0, 37, 23}, ColorFormat::rgba8, true, seed, 4));
+    }
+    std::vector<Image> borrowed;
+    for (const Image& image : own) borrowed.push_back(testing::lent(image));
+    std::vector<CompositeInput> own_inputs, borrowed_inputs;
+    for (int i = 0; i < 3; ++i) {
+        own_inputs.push_back({&own[std::size_t(i)], i});
+        borrowed_inputs.push_back({&borrowed[std::size_t(i)], i});
+    }
+    const Image out = composite(borrowed_inputs, 2);
+    const Image expected = composite(own_inputs, 2);
+    EXPECT_EQ(out.color, expected.color);
+    EXPECT_TRUE(testing::same_depth_bits(out, expected));
+    for (const Image& image : borrowed) EXPECT_TRUE(testing::still_lent(image));
+}
+
 TEST(DepthComposite, RefusesDuplicateOrders) {
     const Image a = row_image({0.5f}, 1);
     try {

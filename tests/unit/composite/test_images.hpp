@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include "tessera/composite/image.hpp"
 #include "tessera/composite/roi.hpp"
@@ -60,6 +62,24 @@ inline Image blob_image(PixelViewport viewport, ColorFormat format, bool depth, 
 }
 
 // Largest difference of corresponding color bytes; sizes must agree.
+// The same image with buffers that borrow a copy of its own (ImageBuffer),
+// kept alive by the image: what a frame received whole looks like.
+inline Image lent(const Image& image) {
+    Image out = image;
+    auto color =
+        std::make_shared<const std::vector<std::uint8_t>>(image.color.begin(), image.color.end());
+    auto depth = std::make_shared<const std::vector<float>>(image.depth.begin(), image.depth.end());
+    out.color = ImageBuffer<std::uint8_t>::borrow(color->data(), color->size(), color);
+    out.depth = ImageBuffer<float>::borrow(depth->data(), depth->size(), depth);
+    return out;
+}
+
+// Whether every buffer of the image still borrows: a kernel that read an
+// input by copying it first would have made it own its pixels.
+inline bool still_lent(const Image& image) {
+    return image.color.borrowed() && (image.depth.empty() || image.depth.borrowed());
+}
+
 inline int max_byte_difference(const Image& a, const Image& b) {
     int worst = 0;
     for (std::size_t i = 0; i < a.color.size(); ++i) {

@@ -121,6 +121,18 @@ TEST(TileAssembly, ThreadCountDoesNotChangeTheResult) {
     EXPECT_EQ(one.depth, four.depth);
 }
 
+TEST(TileAssembly, ABorrowedTileIsReadWhereItLies) {
+    const Image own = testing::blob_image({5, 3, 17, 11}, ColorFormat::rgba8, true, 9);
+    const Image borrowed = testing::lent(own);
+    Image expected = make_image({0, 0, 30, 20}, ColorFormat::rgba8, true);
+    assemble_tile(own, expected);
+    Image out = make_image({0, 0, 30, 20}, ColorFormat::rgba8, true);
+    assemble_tile(borrowed, out);
+    EXPECT_EQ(out.color, expected.color);
+    EXPECT_TRUE(testing::same_depth_bits(out, expected));
+    EXPECT_TRUE(testing::still_lent(borrowed));
+}
+
 TEST(TileAssembly, RefusesMismatchedFormats) {
     const Image tile = make_image({0, 0, 2, 2}, ColorFormat::rgba8, false);
     Image destination = make_image({0, 0, 2, 2}, ColorFormat::rgba32f, false);

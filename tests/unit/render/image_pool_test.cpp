@@ -36,6 +36,23 @@ TEST(ImagePool, ASharedImageComesBackWithItsBuffersOnceTheLastReferenceGoes) {
     EXPECT_EQ(pool.size(), 0u);
 }
 
+TEST(ImagePool, BorrowedBuffersGoBackToTheirLenderNotIntoThePool) {
+    ImagePool pool;
+    auto lent = std::make_shared<std::vector<float>>(32, 0.25f);
+    const std::weak_ptr<std::vector<float>> watch = lent;
+    composite::Image image = image_of(8, 4);
+    image.depth = composite::ImageBuffer<float>::borrow(lent->data(), lent->size(), lent);
+    lent.reset();
+    auto shared = pool.share(std::move(image));
+    EXPECT_FALSE(watch.expired());
+    shared.reset();
+    EXPECT_TRUE(watch.expired());
+    ASSERT_EQ(pool.size(), 1u);
+    const composite::Image again = pool.take(8 * 4 * 4, 0);
+    EXPECT_EQ(again.color.size(), 8u * 4u * 4u);
+    EXPECT_TRUE(again.depth.empty());
+}
+
 TEST(ImagePool, TakePrefersBuffersOfTheAskedSize) {
     ImagePool pool;
     pool.give(image_of(8, 4));

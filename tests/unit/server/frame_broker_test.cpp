@@ -55,12 +55,12 @@ TEST(FrameBroker, APublishedFrameIsAnsweredAsAFileOfTheFormatAsked) {
     EXPECT_EQ(png.frame, 4u);
     EXPECT_EQ(png.width, 33u);
     EXPECT_EQ(png.height, 16u);
-    EXPECT_EQ(*png.file, *encode_file(*image, FrameFormat{}));
+    EXPECT_EQ(*png.file, *encode_file(image, FrameFormat{}));
     const FrameFormat half{true, 60, true};
     const auto jpeg = broker.wait(query_of("s1", {}, half), app_a, milliseconds(0));
     EXPECT_EQ(jpeg.width, 17u) << "a halved frame rounds up";
     EXPECT_EQ(jpeg.height, 8u);
-    EXPECT_EQ(*jpeg.file, *encode_file(*image, half));
+    EXPECT_EQ(*jpeg.file, *encode_file(image, half));
 }
 
 TEST(FrameBroker, AFrameIsEncodedOnceHoweverManyAskForIt) {

@@ -52,7 +52,7 @@ TEST(FrameEncoder, MakesTheFileEncodeFileMakes) {
     ASSERT_TRUE(encoder.submit(image, FrameFormat{}, outcome.sink()));
     ASSERT_TRUE(outcome.wait());
     ASSERT_TRUE(outcome.file) << outcome.error;
-    EXPECT_EQ(*outcome.file, *encode_file(*image, FrameFormat{}));
+    EXPECT_EQ(*outcome.file, *encode_file(image, FrameFormat{}));
     // The PNG signature.
     EXPECT_EQ(outcome.file->at(1), 'P');
 }

@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tessera/composite/codec_header.hpp"
 #include "tessera/composite/roi.hpp"
@@ -241,6 +244,86 @@ TEST(FrameTransfer, DecodeIntoAnImageReusesItsBuffersAndClearsOutsideTheRegion) 
         expect_same(reused, second);
         EXPECT_EQ(reused.color.data(), color) << codec;
         EXPECT_EQ(reused.depth.data(), depth) << codec;
+    }
+}
+
+TEST(FrameTransfer, ARawFrameOfEveryPixelIsDecodedWhereItArrived) {
+    const Image image =
+        testing::patch_image({0, 0, 64, 48}, ColorFormat::rgba8, true, {0, 0, 64, 48}, 16);
+    auto message = std::make_shared<const FrameMessage>(
+        encode_frame(image, parse_codec_spec("raw"), parse_codec_spec("raw")));
+    const std::weak_ptr<const FrameMessage> watch = message;
+    Image decoded;
+    decode_frame(message, expect(ColorFormat::rgba8, true), decoded);
+    expect_same(decoded, image);
+    ASSERT_TRUE(decoded.color.borrowed());
+    ASSERT_TRUE(decoded.depth.borrowed());
+    EXPECT_EQ(std::as_const(decoded).color.data(), message->payloads[0].data());
+    EXPECT_EQ(static_cast<const void*>(std::as_const(decoded).depth.data()),
+              message->payloads[1].data());
+
+    {
+        // A write goes to the image's own copy, never into the message.
+        Image written = decoded;
+        written.color[0] ^= 0xFFu;
+        EXPECT_FALSE(written.color.borrowed());
+        EXPECT_TRUE(written.depth.borrowed());
+        EXPECT_EQ(std::as_const(decoded).color[0], image.color[0]);
+    }
+
+    // The image and its copies keep the message; the last of them lets go.
+    message.reset();
+    EXPECT_FALSE(watch.expired());
+    Image copied = decoded;
+    decoded = Image{};
+    EXPECT_FALSE(watch.expired());
+    expect_same(copied, image);
+    copied = Image{};
+    EXPECT_TRUE(watch.expired());
+}
+
+TEST(FrameTransfer, APlaneOfPartOfTheFrameAnEncodedOneOrAMisalignedOneIsCopied) {
+    const Image whole =
+        testing::patch_image({0, 0, 64, 48}, ColorFormat::rgba8, true, {0, 0, 64, 48}, 17);
+    const Image part =
+        testing::patch_image({0, 0, 64, 48}, ColorFormat::rgba8, true, {0, 4, 64, 20}, 18);
+    // The depth payload one byte into its memory: floats there are misaligned.
+    const FrameMessage raw = encode_frame(whole, parse_codec_spec("raw"), parse_codec_spec("raw"));
+    std::vector<std::uint8_t> unaligned(raw.payloads[1].size() + 1);
+    std::memcpy(unaligned.data() + 1, raw.payloads[1].data(), raw.payloads[1].size());
+    FrameMessage misaligned = copy(raw);
+    misaligned.payloads[1] = zmq::message_t(unaligned.data() + 1, raw.payloads[1].size(), nullptr);
+
+    struct Case {
+        const char* what;
+        std::shared_ptr<const FrameMessage> message;
+        const Image* image;
+        bool color_lent;
+    };
+    const std::vector<Case> cases{
+        {"part of the frame",
+         std::make_shared<const FrameMessage>(
+             encode_frame(part, parse_codec_spec("raw"), parse_codec_spec("raw"))),
+         &part, false},
+        {"lz4",
+         std::make_shared<const FrameMessage>(
+             encode_frame(whole, parse_codec_spec("lz4"), parse_codec_spec("depth32+lz4"))),
+         &whole, false},
+        {"misaligned depth", std::make_shared<const FrameMessage>(std::move(misaligned)), &whole,
+         true},
+    };
+    for (const Case& c : cases) {
+        // An image that borrowed the last frame lets that frame go.
+        auto last = std::make_shared<const FrameMessage>(copy(raw));
+        const std::weak_ptr<const FrameMessage> watch = last;
+        Image decoded;
+        decode_frame(std::move(last), expect(ColorFormat::rgba8, true), decoded);
+        ASSERT_TRUE(decoded.depth.borrowed());
+        decode_frame(c.message, expect(ColorFormat::rgba8, true), decoded);
+        expect_same(decoded, *c.image);
+        EXPECT_EQ(decoded.color.borrowed(), c.color_lent) << c.what;
+        EXPECT_FALSE(decoded.depth.borrowed()) << c.what;
+        EXPECT_TRUE(watch.expired()) << c.what;
     }
 }
 

@@ -351,14 +351,16 @@ struct RenderClient::Impl {
                 return;
             }
         }
-        decode_into(*state, work->plan, message);
+        decode_into(*state, work->plan, std::move(message));
     }
 
     // Decodes a peer's output frame against what this client's tasks expect
-    // of it, and hands it to the frame's exchange.
+    // of it, and hands it to the frame's exchange. A raw frame of every pixel
+    // is composited where it arrived: the image borrows the message.
     void decode_into(FrameState& state, const core::FramePlan& plan,
-                     const transport::FrameMessage& message) {
-        const auto& header = message.header;
+                     transport::FrameMessage received) {
+        const auto message = std::make_shared<const transport::FrameMessage>(std::move(received));
+        const auto& header = message->header;
         const core::PlanTask* consumer = nullptr;
         const core::FrameInput* input = nullptr;
         for (const auto& channel : plan.channels) {
@@ -391,7 +393,7 @@ struct RenderClient::Impl {
         transport::decode_frame(message, expected, image);
         const double took = seconds_since(start);
         std::uint64_t bytes = 0;
-        for (const auto& part : message.payloads) bytes += part.size();
+        for (const auto& part : message->payloads) bytes += part.size();
         {
             std::lock_guard lock(frames_mutex);
             state.decompress_seconds += took;
@@ -486,9 +488,9 @@ struct RenderClient::Impl {
             state->work = shared;
             early.swap(state->early);
         }
-        for (const auto& message : early) {
+        for (auto& message : early) {
             try {
-                decode_into(*state, work.plan, message);
+                decode_into(*state, work.plan, std::move(message));
             } catch (const std::exception& e) {
                 spdlog::warn("session {}: dropped an input frame: {}", session, e.what());
             }

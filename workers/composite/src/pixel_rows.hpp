@@ -12,27 +12,29 @@
 
 namespace tessera::composite::detail {
 
+// Index of pixel (x, y) in the image's buffers.
+inline std::size_t pixel_index(const Image& image, int x, int y) {
+    return static_cast<std::size_t>(y - image.viewport.y) *
+               static_cast<std::size_t>(image.viewport.w) +
+           static_cast<std::size_t>(x - image.viewport.x);
+}
+
+// The const overloads read through the const buffers: a borrowed input
+// (ImageBuffer) must never be copied to be read.
 inline std::uint8_t* color_at(Image& image, int x, int y) {
-    const std::size_t bpp = bytes_per_pixel(image.color_format);
-    const auto index = static_cast<std::size_t>(y - image.viewport.y) *
-                           static_cast<std::size_t>(image.viewport.w) +
-                       static_cast<std::size_t>(x - image.viewport.x);
-    return image.color.data() + index * bpp;
+    return image.color.data() + pixel_index(image, x, y) * bytes_per_pixel(image.color_format);
 }
 
 inline const std::uint8_t* color_at(const Image& image, int x, int y) {
-    return color_at(const_cast<Image&>(image), x, y);
+    return image.color.data() + pixel_index(image, x, y) * bytes_per_pixel(image.color_format);
 }
 
 inline float* depth_at(Image& image, int x, int y) {
-    const auto index = static_cast<std::size_t>(y - image.viewport.y) *
-                           static_cast<std::size_t>(image.viewport.w) +
-                       static_cast<std::size_t>(x - image.viewport.x);
-    return image.depth.data() + index;
+    return image.depth.data() + pixel_index(image, x, y);
 }
 
 inline const float* depth_at(const Image& image, int x, int y) {
-    return depth_at(const_cast<Image&>(image), x, y);
+    return image.depth.data() + pixel_index(image, x, y);
 }
 
 // The region of interest in destination-channel coordinates.

@@ -8,8 +8,8 @@
 namespace tessera::render {
 namespace {
 
-template <typename T>
-std::vector<T> flip_rows(const std::vector<T>& pixels, int width, int height, int channels) {
+template <typename Pixels, typename T = typename Pixels::value_type>
+std::vector<T> flip_rows(const Pixels& pixels, int width, int height, int channels) {
     std::vector<T> out(pixels.size());
     const std::size_t row = std::size_t(width) * std::size_t(channels);
     for (int y = 0; y < height; ++y) {

@@ -85,7 +85,7 @@ void flatten(composite::Image& image, const Color& background) {
         }
     }
     // Bytes [from, to) of the color buffer.
-    auto over = [&](std::vector<std::uint8_t>& color, std::size_t from, std::size_t to) {
+    auto over = [&](auto& color, std::size_t from, std::size_t to) {
         for (std::size_t i = from; i < to; i += 4) {
             std::uint8_t* p = &color[i];
             const std::size_t a = p[3];

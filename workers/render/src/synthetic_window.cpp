@@ -307,8 +307,8 @@ private:
     // layer that covers a row's whole span, else the drawn pixels, with the
     // layers that cover part of it after that one on top, in order.
     template <typename T>
-    void append_rows(std::vector<T>& out, const T* drawn, std::size_t units, PixelViewport pv,
-                     const std::vector<Layer<T>>& layers) const {
+    void append_rows(composite::ImageBuffer<T>& out, const T* drawn, std::size_t units,
+                     PixelViewport pv, const std::vector<Layer<T>>& layers) const {
         const std::size_t w = std::size_t(pv.w) * units;
         for (int y = pv.y; y < pv.y + pv.h; ++y) {
             auto on_row = [&](const Layer<T>& l) {

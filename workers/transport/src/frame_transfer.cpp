@@ -288,20 +288,30 @@ FrameMessage encode(const Image& image, const std::shared_ptr<const Image>* owne
     return message;
 }
 
-}  // namespace
-
-FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
-                          const composite::CodecSpec& depth, const FrameLabel& label) {
-    return encode(image, nullptr, color, depth, label);
+// Whether a plane can be lent to the image as it lies in its payload: raw,
+// every pixel of the frame, exactly its size and aligned for its values. A
+// plane that is not is copied, and decode_plane names what is wrong with it.
+bool lendable(const v1::PlaneTransfer& transfer, PlaneFormat format, const zmq::message_t& payload,
+              const PixelViewport& roi, const PixelViewport& viewport, std::size_t alignment) {
+    if (transfer.has_shared() || roi != PixelViewport{0, 0, viewport.w, viewport.h}) return false;
+    const PlaneShape shape{format, static_cast<std::uint32_t>(roi.w),
+                           static_cast<std::uint32_t>(roi.h)};
+    if (transfer.raw_size() != shape.size_bytes() || transfer.encoded_size() != payload.size() ||
+        payload.size() != shape.size_bytes()) {
+        return false;
+    }
+    try {
+        if (composite::parse_codec_spec(transfer.codec()).kind != composite::CodecKind::raw) {
+            return false;
+        }
+    } catch (const CodecError&) {
+        return false;
+    }
+    return reinterpret_cast<std::uintptr_t>(payload.data()) % alignment == 0;
 }
 
-FrameMessage encode_frame(std::shared_ptr<const Image> image, const composite::CodecSpec& color,
-                          const composite::CodecSpec& depth, const FrameLabel& label) {
-    if (!image) throw std::invalid_argument("encode_frame: no image");
-    return encode(*image, &image, color, depth, label);
-}
-
-void decode_frame(const FrameMessage& message, const FrameExpectations& expected, Image& image) {
+void decode(const FrameMessage& message, const FrameExpectations& expected, Image& image,
+            const std::shared_ptr<const FrameMessage>* keep) {
     const v1::FramePart& header = message.header;
     check_label(header, expected);
     const PixelViewport viewport = rect_of(header.viewport());
@@ -353,22 +363,66 @@ void decode_frame(const FrameMessage& message, const FrameExpectations& expected
     image.premultiplied = header.premultiplied();
     image.roi = roi;
     image.clear = {{c.red(), c.green(), c.blue(), c.alpha()}, c.depth()};
-    image.color.resize(pixels * composite::bytes_per_pixel(*format));
-    if (depth) {
+    const zmq::message_t* color_payload = color_plane ? &message.payloads[0] : nullptr;
+    const zmq::message_t* depth_payload =
+        depth_plane ? &message.payloads[color_plane ? 1 : 0] : nullptr;
+    const bool lend_color = keep && color_plane &&
+                            lendable(header.color_plane(), composite::plane_format(*format),
+                                     *color_payload, roi, viewport, 1);
+    const bool lend_depth = keep && depth_plane &&
+                            lendable(header.depth_plane(), PlaneFormat::depth32f, *depth_payload,
+                                     roi, viewport, alignof(float));
+    // A buffer lent by the last frame goes, not copied to be resized.
+    if (image.color.borrowed()) image.color.clear();
+    if (image.depth.borrowed()) image.depth.clear();
+    const std::shared_ptr<const void> held = keep ? *keep : nullptr;
+    if (lend_color) {
+        image.color = composite::ImageBuffer<std::uint8_t>::borrow(
+            static_cast<const std::uint8_t*>(color_payload->data()), color_payload->size(), held);
+    } else {
+        image.color.resize(pixels * composite::bytes_per_pixel(*format));
+    }
+    if (lend_depth) {
+        image.depth = composite::ImageBuffer<float>::borrow(
+            static_cast<const float*>(depth_payload->data()), pixels, held);
+    } else if (depth) {
         image.depth.resize(pixels);
     } else {
         image.depth.clear();
     }
+    // A lent plane covers every pixel: there is nothing outside it to clear.
     clear_outside_roi(image);
-    std::size_t part = 0;
-    if (color_plane) {
+    if (color_plane && !lend_color) {
         decode_plane("color", header.color_plane(), composite::plane_format(*format),
-                     message.payloads[part++], image.color.data(), roi, viewport);
+                     *color_payload, image.color.data(), roi, viewport);
     }
-    if (depth_plane) {
-        decode_plane("depth", header.depth_plane(), PlaneFormat::depth32f, message.payloads[part],
+    if (depth_plane && !lend_depth) {
+        decode_plane("depth", header.depth_plane(), PlaneFormat::depth32f, *depth_payload,
                      reinterpret_cast<std::uint8_t*>(image.depth.data()), roi, viewport);
     }
+}
+
+}  // namespace
+
+FrameMessage encode_frame(const Image& image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label) {
+    return encode(image, nullptr, color, depth, label);
+}
+
+FrameMessage encode_frame(std::shared_ptr<const Image> image, const composite::CodecSpec& color,
+                          const composite::CodecSpec& depth, const FrameLabel& label) {
+    if (!image) throw std::invalid_argument("encode_frame: no image");
+    return encode(*image, &image, color, depth, label);
+}
+
+void decode_frame(const FrameMessage& message, const FrameExpectations& expected, Image& image) {
+    decode(message, expected, image, nullptr);
+}
+
+void decode_frame(std::shared_ptr<const FrameMessage> message, const FrameExpectations& expected,
+                  Image& image) {
+    if (!message) throw std::invalid_argument("decode_frame: no message");
+    decode(*message, expected, image, &message);
 }
 
 Image decode_frame(const FrameMessage& message, const FrameExpectations& expected) {

@@ -58,7 +58,8 @@ private:
 };
 
 // The file of `image` in `format`; throws with the reason when it has none
-// (no RGBA8 color, a corrupt payload).
-File encode_file(const transport::FrameMessage& image, const FrameFormat& format);
+// (no RGBA8 color, a corrupt payload). A raw frame is encoded where it lies
+// in the message, not copied out first.
+File encode_file(std::shared_ptr<const transport::FrameMessage> image, const FrameFormat& format);
 
 }  // namespace tessera::server

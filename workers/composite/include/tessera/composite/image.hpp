@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "tessera/composite/image_buffer.hpp"
 #include "tessera/core/pixel_viewport.hpp"
 
 namespace tessera::composite {
@@ -47,9 +48,9 @@ struct Image {
     ColorFormat color_format = ColorFormat::none;
     bool premultiplied = true;
     // Tightly packed rows, viewport.w * bytes_per_pixel(color_format) each.
-    std::vector<std::uint8_t> color;
+    ImageBuffer<std::uint8_t> color;
     // float32 window depth in [0, 1]; empty when the image has no depth.
-    std::vector<float> depth;
+    ImageBuffer<float> depth;
     // Bounding box, relative to the image, of pixels that differ from the
     // clear value. Written by kernels (see roi.hpp), never by callers.
     PixelViewport roi;

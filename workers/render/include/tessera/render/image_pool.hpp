@@ -3,7 +3,8 @@
 // a payload still on its way out), and a later take() hands its buffers out
 // again. Buffers that already have the size a frame needs are neither
 // allocated nor zeroed again, which at 1280x1024 is a pass over 10 MB
-// saved per image and frame.
+// saved per image and frame. Buffers an image borrows (ImageBuffer) are let
+// go when it comes back, so a lender's memory is never held here.
 #pragma once
 
 #include <cstddef>

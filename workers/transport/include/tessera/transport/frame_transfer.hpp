@@ -75,4 +75,13 @@ composite::Image decode_frame(const FrameMessage& message, const FrameExpectatio
 void decode_frame(const FrameMessage& message, const FrameExpectations& expected,
                   composite::Image& image);
 
+// The same, but a raw plane that holds every pixel of the frame is not
+// copied out: the image's buffer borrows it where it lies in the payload
+// (socket memory, or a shared-memory segment that stays held), and the image
+// and its copies keep `message` alive. For frames composited once and
+// dropped, as a frame's inputs are; a plane of part of the frame is copied
+// as above, into buffers of the image's own.
+void decode_frame(std::shared_ptr<const FrameMessage> message, const FrameExpectations& expected,
+                  composite::Image& image);
+
 }  // namespace tessera::transport
