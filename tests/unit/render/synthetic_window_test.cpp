@@ -155,7 +155,7 @@ TEST(SyntheticWindowTest, SparseCoverageFillsADiskOfAQuarterOfTheWindow) {
     const auto drawn =
         std::count_if(image.depth.begin(), image.depth.end(), [](float z) { return z < 1.f; });
     // A disk rasterized to whole pixels: within 2 % of a quarter.
-    EXPECT_NEAR(double(drawn) / full.area(), .25, .02);
+    EXPECT_NEAR(double(drawn) / double(full.area()), .25, .02);
     EXPECT_EQ(image.depth.front(), 1.f) << "a corner is inside the disk";
     EXPECT_LT(image.depth[std::size_t(60 * 160 + 80)], 1.f) << "the middle is outside";
 }

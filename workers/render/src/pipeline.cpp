@@ -1,9 +1,7 @@
 #include "tessera/render/pipeline.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cmath>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -12,6 +10,7 @@
 #include "pipe_thread.hpp"
 #include "tessera/composite/alpha_composite.hpp"
 #include "tessera/composite/depth_composite.hpp"
+#include "tessera/composite/flatten.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/composite/tile_assembly.hpp"
 #include "tessera/render/image_pool.hpp"
@@ -68,53 +67,6 @@ void shape_like(const composite::Image& from, composite::Image& to) {
     to.depth.resize(from.depth.size());
 }
 
-// "Over" of premultiplied color onto an opaque background: c + (1 - a) b
-// per channel, rounded half up and clamped. c is whole, so what is added
-// depends on the alpha and the channel alone: one table of 3 x 256 sums
-// instead of floating point per pixel, which cost more than the whole
-// composite of a translucent frame. Outside the region of interest every
-// pixel is the clear color, so it is flattened once and copied there: a
-// sparse frame pays per pixel only for its region.
-void flatten(composite::Image& image, const Color& background) {
-    std::array<std::array<std::uint16_t, 256>, 3> added{};
-    for (int a = 0; a < 256; ++a) {
-        const double keep = 1 - a / 255.0;
-        for (std::size_t c = 0; c < 3; ++c) {
-            added[c][std::size_t(a)] =
-                static_cast<std::uint16_t>(std::floor(keep * background[c] * 255 + .5));
-        }
-    }
-    // Bytes [from, to) of the color buffer.
-    auto over = [&](auto& color, std::size_t from, std::size_t to) {
-        for (std::size_t i = from; i < to; i += 4) {
-            std::uint8_t* p = &color[i];
-            const std::size_t a = p[3];
-            for (std::size_t c = 0; c < 3; ++c) {
-                p[c] = static_cast<std::uint8_t>(std::min(255, p[c] + int(added[c][a])));
-            }
-            p[3] = 255;
-        }
-    };
-    const auto row_bytes = std::size_t(image.viewport.w) * 4;
-    const auto clear = composite::clear_color_bytes(composite::ColorFormat::rgba8, image.clear);
-    std::vector<std::uint8_t> clear_row(row_bytes);
-    for (std::size_t x = 0; x < row_bytes; x += 4) std::copy_n(clear.begin(), 4, &clear_row[x]);
-    over(clear_row, 0, row_bytes);
-    const auto& roi = image.roi;
-    for (int y = 0; y < image.viewport.h; ++y) {
-        const std::size_t row = std::size_t(y) * row_bytes;
-        const bool inside = !roi.empty() && y >= roi.y && y < roi.y + roi.h;
-        const std::size_t left = inside ? std::size_t(roi.x) * 4 : row_bytes;
-        const std::size_t right = inside ? std::size_t(roi.x + roi.w) * 4 : row_bytes;
-        std::copy_n(clear_row.begin(), left, &image.color[row]);
-        over(image.color, row + left, row + right);
-        std::copy(clear_row.begin() + std::ptrdiff_t(right), clear_row.end(),
-                  image.color.begin() + std::ptrdiff_t(row + right));
-    }
-    image.clear.color = {float(background[0]), float(background[1]), float(background[2]), 1.f};
-    composite::update_roi(image);
-}
-
 }  // namespace
 
 struct Pipeline::Impl {
@@ -164,7 +116,7 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     const auto start = std::chrono::steady_clock::now();
     DestinationImage shown{destination, eye, window.capture(pv, {0, 0, pv.w, pv.h}, depth)};
     const Scene& s = scene->scene();
-    if (!s.opaque()) flatten(shown.image, s.background);
+    if (!s.opaque()) composite::flatten(shown.image, s.background);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
     if (window.backend() == Backend::glfw && whole) window.show(shown.image);
     shown.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
