@@ -6,7 +6,10 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 
 #include "transport_images.hpp"
 
@@ -141,6 +144,39 @@ TEST_F(SharedMemoryTest, AReleasedMessageGivesItsSegmentsBack) {
     FrameMessage lost = sender.place(encoded(frame(4)), 1);
     sender.release(lost);
     sender.place(encoded(frame(5)), 1);
+    EXPECT_EQ(sender.segments(), 2u);
+}
+
+TEST_F(SharedMemoryTest, AClaimedSegmentIsNotClaimedAgainAndIsFilledOnAnyThread) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const Image first = frame(6);
+    const Image second = frame(7);
+    const FrameMessage one = encoded(first);
+    const FrameMessage two = encoded(second);
+    // Claimed, not filled: no reader holds the segments yet, and still the
+    // next claim takes others.
+    auto a = sender.claim(one);
+    auto b = sender.claim(two);
+    ASSERT_EQ(a.planes.size(), 2u);
+    EXPECT_EQ(sender.segments(), 4u);
+    EXPECT_NE(a.message.header.color_plane().shared().path(),
+              b.message.header.color_plane().shared().path());
+    FrameMessage filled_a;
+    FrameMessage filled_b;
+    std::thread filler_a([&] { filled_a = SharedMemoryPool::fill(one, std::move(a), 1); });
+    std::thread filler_b([&] { filled_b = SharedMemoryPool::fill(two, std::move(b), 1); });
+    filler_a.join();
+    filler_b.join();
+    expect_arrives_as(reader, filled_a, first);
+    expect_arrives_as(reader, filled_b, second);
+}
+
+TEST_F(SharedMemoryTest, AFillForNoReaderGivesItsClaimsUp) {
+    SharedMemoryPool sender("test", {}, root.string());
+    const FrameMessage message = encoded(frame(8));
+    EXPECT_THROW(SharedMemoryPool::fill(message, sender.claim(message), 0), std::invalid_argument);
+    sender.place(message, 1);
     EXPECT_EQ(sender.segments(), 2u);
 }
 

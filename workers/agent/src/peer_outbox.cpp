@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -78,11 +79,22 @@ std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,
                                transport::FrameMessage message) {
     std::uint64_t bytes = 0;
     for (const auto& part : message.payloads) bytes += part.size();
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     std::vector<std::string> local;
     std::vector<std::string> remote;
     for (const auto& endpoint : endpoints) {
         (pool_ && local_.contains(endpoint) ? local : remote).push_back(endpoint);
+    }
+    // The planes for peers of this host are copied into shared memory
+    // without the lock: pipes of this agent sending at once copy side by
+    // side, and only claim their segments and send one after the other.
+    std::optional<transport::FrameMessage> shared;
+    if (!local.empty()) {
+        auto placement = pool_->claim(message);
+        lock.unlock();
+        shared = transport::SharedMemoryPool::fill(message, std::move(placement),
+                                                   std::uint32_t(local.size()));
+        lock.lock();
     }
     // Sends `out` to each of `to`: the last takes its parts, the others
     // share their bytes through ZeroMQ's reference-counted copies. `sent`
@@ -102,16 +114,14 @@ std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,
             transport::send(sockets_.at(to[sent]), std::move(one));
         }
     };
-    if (!local.empty()) {
-        // Copied into shared memory before the remote sends take the parts.
-        transport::FrameMessage shared = pool_->place(message, std::uint32_t(local.size()));
+    if (shared) {
         std::size_t sent = 0;
         try {
-            send_all(shared, local, sent);
+            send_all(*shared, local, sent);
         } catch (...) {
             // The receivers from the failed one on never see the segments;
             // release reads the header alone, which the sends leave.
-            for (std::size_t i = sent; i < local.size(); ++i) pool_->release(shared);
+            for (std::size_t i = sent; i < local.size(); ++i) pool_->release(*shared);
             throw;
         }
     }

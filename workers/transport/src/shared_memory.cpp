@@ -85,6 +85,13 @@ struct SharedMemoryPool::Segment {
     std::string path;
     std::size_t capacity = 0;  // bytes after the header
     void* base = nullptr;
+    // Claimed for a plane whose bytes are not in yet: set by the pool's
+    // owner, cleared by whichever thread fills it, after the readers count.
+    std::atomic<bool> claimed{false};
+    bool free() const {
+        return !claimed.load(std::memory_order_acquire) &&
+               header()->readers.load(std::memory_order_acquire) == 0;
+    }
     SegmentHeader* header() const { return static_cast<SegmentHeader*>(base); }
     std::uint8_t* data() const { return static_cast<std::uint8_t*>(base) + header_bytes; }
     ~Segment() {
@@ -125,8 +132,7 @@ SharedMemoryPool::~SharedMemoryPool() {
 SharedMemoryPool::Segment* SharedMemoryPool::find_free(std::size_t size) {
     Segment* best = nullptr;
     for (const auto& s : segments_) {
-        if (s->capacity >= size && s->header()->readers.load(std::memory_order_acquire) == 0 &&
-            (!best || s->capacity < best->capacity)) {
+        if (s->capacity >= size && s->free() && (!best || s->capacity < best->capacity)) {
             best = s.get();
         }
     }
@@ -138,7 +144,7 @@ SharedMemoryPool::Segment* SharedMemoryPool::make_segment(std::size_t size) {
     // Room is made by dropping free segments too small for this plane.
     for (auto it = segments_.begin();
          bytes_ + capacity > limits_.max_pool_bytes && it != segments_.end();) {
-        if ((*it)->header()->readers.load(std::memory_order_acquire) == 0) {
+        if ((*it)->free()) {
             ::unlink((*it)->path.c_str());
             bytes_ -= (*it)->capacity;
             it = segments_.erase(it);
@@ -191,11 +197,10 @@ void SharedMemoryPool::warn_full(std::size_t capacity, const std::string& why) {
         folder_, capacity, why);
 }
 
-FrameMessage SharedMemoryPool::place(const FrameMessage& message, std::uint32_t readers) {
-    if (readers == 0) throw std::invalid_argument("shared memory: a plane for no receiver");
-    FrameMessage out;
-    out.header = message.header;
-    const auto planes = planes_of(out.header);
+SharedMemoryPool::Placement SharedMemoryPool::claim(const FrameMessage& message) {
+    Placement placement;
+    placement.message.header = message.header;
+    const auto planes = planes_of(placement.message.header);
     for (std::size_t i = 0; i < message.payloads.size(); ++i) {
         // message_t::copy only shares the buffer, it has no const overload.
         auto& payload = const_cast<zmq::message_t&>(message.payloads[i]);
@@ -206,22 +211,45 @@ FrameMessage SharedMemoryPool::place(const FrameMessage& message, std::uint32_t 
             if (!segment) segment = make_segment(size);
         }
         if (!segment) {
-            out.payloads.emplace_back().copy(payload);
+            placement.message.payloads.emplace_back().copy(payload);
             continue;
         }
+        segment->claimed.store(true, std::memory_order_relaxed);
         SegmentHeader& header = *segment->header();
         const std::uint64_t generation = header.generation.load(std::memory_order_relaxed) + 1;
         header.generation.store(generation, std::memory_order_relaxed);
-        std::memcpy(segment->data(), payload.data(), size);
-        // Publishes the bytes and the generation to receivers, which load
-        // the count with acquire before they read either.
-        header.readers.store(readers, std::memory_order_release);
         auto& shared = *planes[i]->mutable_shared();
         shared.set_path(segment->path);
         shared.set_generation(generation);
-        out.payloads.emplace_back();
+        placement.message.payloads.emplace_back();
+        placement.planes.push_back({i, segment});
     }
-    return out;
+    return placement;
+}
+
+FrameMessage SharedMemoryPool::fill(const FrameMessage& message, Placement placement,
+                                    std::uint32_t readers) {
+    if (readers == 0) {
+        for (const auto& [part, segment] : placement.planes) {
+            segment->claimed.store(false, std::memory_order_release);
+        }
+        throw std::invalid_argument("shared memory: a plane for no receiver");
+    }
+    for (const auto& [part, segment] : placement.planes) {
+        const auto& payload = message.payloads[part];
+        std::memcpy(segment->data(), payload.data(), payload.size());
+        // Publishes the bytes and the generation to receivers, which load
+        // the count with acquire before they read either; the segment is
+        // free to claim again only once they all gave it back.
+        segment->header()->readers.store(readers, std::memory_order_release);
+        segment->claimed.store(false, std::memory_order_release);
+    }
+    return std::move(placement.message);
+}
+
+FrameMessage SharedMemoryPool::place(const FrameMessage& message, std::uint32_t readers) {
+    if (readers == 0) throw std::invalid_argument("shared memory: a plane for no receiver");
+    return fill(message, claim(message), readers);
 }
 
 void SharedMemoryPool::release(const FrameMessage& message) {

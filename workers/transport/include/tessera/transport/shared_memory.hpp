@@ -22,6 +22,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "tessera/transport/frame_transfer.hpp"
@@ -56,6 +57,21 @@ public:
     // segment that `readers` receivers give back; a plane the pool has no
     // room for stays in its payload part. Not thread-safe: one owner.
     FrameMessage place(const FrameMessage& message, std::uint32_t readers);
+
+    struct Segment;
+    // place() in two steps, so that the owner's lock need not be held
+    // while the bytes are copied: claim() picks the segments (one owner, as
+    // above), fill() copies the planes into them and publishes them to
+    // `readers` receivers, on any thread, while the pool lives. Every
+    // placement is filled, once, or its segments stay claimed; fill()
+    // throws std::invalid_argument for no readers, giving them up.
+    struct Placement {
+        FrameMessage message;                                  // the header names the segments
+        std::vector<std::pair<std::size_t, Segment*>> planes;  // payload part, its segment
+    };
+    Placement claim(const FrameMessage& message);
+    static FrameMessage fill(const FrameMessage& message, Placement placement,
+                             std::uint32_t readers);
     // Gives back one receiver's hold on each segment `message` names, for a
     // receiver the message never reached.
     void release(const FrameMessage& message);
@@ -63,8 +79,6 @@ public:
     const std::string& folder() const { return folder_; }
     std::size_t segments() const { return segments_.size(); }
     std::size_t bytes() const { return bytes_; }
-
-    struct Segment;
 
 private:
     Segment* find_free(std::size_t size);
