@@ -48,6 +48,8 @@ struct Image {
     ColorFormat color_format = ColorFormat::none;
     bool premultiplied = true;
     // Tightly packed rows, viewport.w * bytes_per_pixel(color_format) each.
+    // Either buffer may borrow memory (a received frame's): read it through
+    // a const Image, as kernels take their inputs, or the read copies it.
     ImageBuffer<std::uint8_t> color;
     // float32 window depth in [0, 1]; empty when the image has no depth.
     ImageBuffer<float> depth;
