@@ -201,6 +201,33 @@ TEST_F(SharedMemoryTest, SmallPlanesAndPlanesPastTheBoundStayInTheirPayload) {
     expect_arrives_as(reader, half, image);
 }
 
+TEST_F(SharedMemoryTest, SegmentsHeldPastTheBoundAreGivenUpWhenThePoolNeedsRoom) {
+    // Room for one frame's two planes. The first frame's receiver never
+    // reads it, as a receiver that died would not.
+    SharedMemoryLimits one_frame;
+    one_frame.max_pool_bytes = 2 * segment_bytes;
+    one_frame.max_hold = std::chrono::hours(1);
+    SharedMemoryPool patient("test", one_frame, root.string());
+    const FrameMessage lost = patient.place(encoded(frame(9)), 1);
+    const FrameMessage waiting = patient.place(encoded(frame(10)), 1);
+    EXPECT_FALSE(names_shared_memory(waiting)) << "a held segment was taken within the bound";
+    EXPECT_TRUE(fs::exists(lost.header.color_plane().shared().path()));
+
+    one_frame.max_hold = std::chrono::milliseconds(0);
+    SharedMemoryPool sender("test", one_frame, root.string());
+    const FrameMessage gone = sender.place(encoded(frame(9)), 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const Image image = frame(10);
+    FrameMessage next = sender.place(encoded(image), 1);
+    EXPECT_TRUE(names_shared_memory(next));
+    EXPECT_EQ(sender.segments(), 2u);
+    EXPECT_EQ(sender.bytes(), 2 * segment_bytes);
+    EXPECT_FALSE(fs::exists(gone.header.color_plane().shared().path()));
+    EXPECT_FALSE(fs::exists(gone.header.depth_plane().shared().path()));
+    SharedMemoryReader reader;
+    expect_arrives_as(reader, next, image);
+}
+
 TEST_F(SharedMemoryTest, RefusesWhatIsNotAFillingOfAPrivateSegment) {
     SharedMemoryPool sender("test", {}, root.string());
     SharedMemoryReader reader;

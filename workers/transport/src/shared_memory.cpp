@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <new>
@@ -88,6 +89,7 @@ struct SharedMemoryPool::Segment {
     // Claimed for a plane whose bytes are not in yet: set by the pool's
     // owner, cleared by whichever thread fills it, after the readers count.
     std::atomic<bool> claimed{false};
+    std::chrono::steady_clock::time_point claimed_at;  // by the owner, at claim()
     bool free() const {
         return !claimed.load(std::memory_order_acquire) &&
                header()->readers.load(std::memory_order_acquire) == 0;
@@ -141,10 +143,15 @@ SharedMemoryPool::Segment* SharedMemoryPool::find_free(std::size_t size) {
 
 SharedMemoryPool::Segment* SharedMemoryPool::make_segment(std::size_t size) {
     const std::size_t capacity = segment_capacity(size);
-    // Room is made by dropping free segments too small for this plane.
+    // Room is made by dropping free segments too small for this plane, and
+    // segments held past max_hold.
+    const auto now = std::chrono::steady_clock::now();
+    auto abandoned = [&](const Segment& s) {
+        return !s.claimed.load(std::memory_order_acquire) && now - s.claimed_at > limits_.max_hold;
+    };
     for (auto it = segments_.begin();
          bytes_ + capacity > limits_.max_pool_bytes && it != segments_.end();) {
-        if ((*it)->free()) {
+        if ((*it)->free() || abandoned(**it)) {
             ::unlink((*it)->path.c_str());
             bytes_ -= (*it)->capacity;
             it = segments_.erase(it);
@@ -215,6 +222,7 @@ SharedMemoryPool::Placement SharedMemoryPool::claim(const FrameMessage& message)
             continue;
         }
         segment->claimed.store(true, std::memory_order_relaxed);
+        segment->claimed_at = std::chrono::steady_clock::now();
         SegmentHeader& header = *segment->header();
         const std::uint64_t generation = header.generation.load(std::memory_order_relaxed) + 1;
         header.generation.store(generation, std::memory_order_relaxed);

@@ -16,6 +16,7 @@
 // time the message names; anything else is refused.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <map>
@@ -39,6 +40,12 @@ struct SharedMemoryLimits {
     // All of a pool's segments together; past it, planes go through the
     // socket until receivers give segments back.
     std::size_t max_pool_bytes = std::size_t{512} << 20;
+    // A segment still held this long after it was claimed is taken to be
+    // held by a receiver that is gone (a frame gives up on its inputs after
+    // two minutes): when the pool needs room it forgets the segment and
+    // removes its file. A receiver still reading keeps its mapping; only
+    // the name goes, and the pages with the last mapping.
+    std::chrono::milliseconds max_hold = std::chrono::minutes(2);
 };
 
 class SharedMemoryPool {
