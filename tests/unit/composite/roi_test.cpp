@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "test_images.hpp"
 
@@ -110,6 +112,21 @@ TEST(Roi, MatchesBruteForceOnSeededImagesForAnyThreadCount) {
         const PixelViewport expected = reference_roi(image);
         for (int threads : {1, 2, 3, 8}) {
             EXPECT_EQ(detect_roi(image, threads), expected) << "trial " << trial;
+        }
+    }
+}
+
+TEST(Roi, DepthBeyondTheColorBoxGrowsItOnEverySide) {
+    // Depth is scanned after color, only outside the box color gave.
+    const std::vector<std::pair<int, int>> beyond{{1, 20}, {58, 20}, {30, 2}, {30, 37}, {30, 20}};
+    for (const auto& [x, y] : beyond) {
+        Image image = make_image({0, 0, 60, 40}, ColorFormat::rgba8, true);
+        for (int row = 15; row < 25; ++row) set_rgba8(image, 25, row, 9);
+        set_rgba8(image, 35, 18, 9);
+        image.depth[static_cast<std::size_t>(y * 60 + x)] = .5f;
+        for (int threads : {1, 2, 5}) {
+            EXPECT_EQ(detect_roi(image, threads), reference_roi(image))
+                << "depth at " << x << "," << y << ", " << threads << " threads";
         }
     }
 }

@@ -81,30 +81,48 @@ int last_differing(const Plane<Word>& p, const Word* row, int from, int to) {
     return from - 1;
 }
 
-// Bounding box over rows [y_begin, y_end). Rows outside the first and last
-// non-clear row are scanned once; rows between only in the margins left
-// and right of the box found so far.
+// `known` grown by the differing pixels of rows [y_begin, y_end). Rows
+// below and above the box are scanned whole until one differs; every row
+// of the box after that only in the margins left and right of it, so a
+// plane scanned after another reads little beyond the first one's box.
 template <typename Word>
-PixelViewport band_box(const Plane<Word>& p, int y_begin, int y_end) {
+PixelViewport band_box(const Plane<Word>& p, int y_begin, int y_end, const PixelViewport& known) {
     const int w = p.width;
-    int y0 = y_begin;
     int x0 = w;
-    for (; y0 < y_end; ++y0) {
-        x0 = first_differing(p, p.row(y0), 0, w);
-        if (x0 < w) break;
-    }
-    if (y0 == y_end) return {};
-    int x1 = last_differing(p, p.row(y0), x0, w);
+    int x1 = -1;
+    int y0 = y_end;
     int y1 = y_end - 1;
-    for (; y1 > y0; --y1) {
-        const int first = first_differing(p, p.row(y1), 0, w);
+    const PixelViewport start = intersect(known, {0, y_begin, w, y_end - y_begin});
+    if (!start.empty()) {
+        x0 = start.x;
+        x1 = start.x + start.w - 1;
+        y0 = start.y;
+        y1 = start.y + start.h - 1;
+    }
+    auto take_row = [&](int y, int first) {
+        x0 = std::min(x0, first);
+        x1 = std::max(x1, last_differing(p, p.row(y), first, w));
+    };
+    const int below = y0;
+    for (int y = y_begin; y < below; ++y) {
+        const int first = first_differing(p, p.row(y), 0, w);
         if (first < w) {
-            x0 = std::min(x0, first);
-            x1 = std::max(x1, last_differing(p, p.row(y1), first, w));
+            take_row(y, first);
+            y0 = y;
+            if (start.empty()) y1 = y;
             break;
         }
     }
-    for (int y = y0 + 1; y < y1; ++y) {
+    if (x1 < x0) return {};
+    for (int y = y_end - 1; y > y1; --y) {
+        const int first = first_differing(p, p.row(y), 0, w);
+        if (first < w) {
+            take_row(y, first);
+            y1 = y;
+            break;
+        }
+    }
+    for (int y = y0; y <= y1; ++y) {
         const Word* row = p.row(y);
         x0 = first_differing(p, row, 0, x0);
         x1 = std::max(x1, last_differing(p, row, x1 + 1, w));
@@ -113,11 +131,12 @@ PixelViewport band_box(const Plane<Word>& p, int y_begin, int y_end) {
 }
 
 template <typename Word>
-PixelViewport plane_box(const Plane<Word>& p, int height, int threads) {
-    PixelViewport box;
+PixelViewport plane_box(const Plane<Word>& p, int height, int threads,
+                        const PixelViewport& known = {}) {
+    PixelViewport box = known;
     std::mutex mutex;
     for_row_bands(height, threads, [&](int y_begin, int y_end) {
-        const PixelViewport band = band_box(p, y_begin, y_end);
+        const PixelViewport band = band_box(p, y_begin, y_end, known);
         const std::scoped_lock lock(mutex);
         box = unite(box, band);
     });
@@ -180,7 +199,8 @@ PixelViewport detect_roi(const Image& image, int threads) {
         const auto clear = std::bit_cast<std::uint32_t>(image.clear.depth);
         const Plane<std::uint32_t> p{reinterpret_cast<const std::uint32_t*>(image.depth.data()), w,
                                      1, &clear};
-        box = unite(box, plane_box(p, h, threads));
+        // Only what lies outside the color's box is left to find.
+        box = plane_box(p, h, threads, box);
     }
     return box;
 }
