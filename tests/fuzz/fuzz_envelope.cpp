@@ -8,6 +8,7 @@
 // expected answer to bad input; a crash or an abort is a finding.
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 #include <zmq.hpp>
@@ -54,13 +55,18 @@ void take_apart(tessera::transport::AnyMessage message) {
         const auto tasks = tessera::transport::unpack<v1::FrameTasks>(std::move(message));
         (void)tessera::core::from_proto(tasks.header.plan());
     } else if (message.is<v1::FramePart>()) {
-        const auto part = tessera::transport::unpack<v1::FramePart>(std::move(message));
+        const auto part = std::make_shared<const tessera::transport::FrameMessage>(
+            tessera::transport::unpack<v1::FramePart>(std::move(message)));
         tessera::transport::FrameExpectations expected;
         expected.destination = {0, 0, 64, 64};
         expected.color_formats = {tessera::composite::ColorFormat::rgba8,
                                   tessera::composite::ColorFormat::none};
-        expected.depth = part.header.depth();
-        (void)tessera::transport::decode_frame(part, expected);
+        expected.depth = part->header.depth();
+        if (tessera::transport::carries_active_pixels(*part)) {
+            // As a render client takes a sparse depth frame: lent, not expanded.
+            (void)tessera::transport::decode_sparse_frame(part, expected);
+        }
+        (void)tessera::transport::decode_frame(*part, expected);
     } else if (message.is<v1::SessionPeers>()) {
         (void)tessera::transport::unpack<v1::SessionPeers>(std::move(message));
     }

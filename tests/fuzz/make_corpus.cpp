@@ -9,11 +9,11 @@
 #include <fstream>
 #include <string>
 #include <vector>
-
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
 #include "../unit/composite/codec_frames.hpp"
+#include "tessera/composite/roi.hpp"
 #include "tessera/transport/frame_transfer.hpp"
 #include "tessera/v1/session.pb.h"
 
@@ -118,6 +118,20 @@ std::vector<std::pair<std::string, std::string>> envelope_seeds() {
     out.emplace_back("frame_part_lz4_raw_8x6",
                      envelope_input(tessera::transport::encode_frame(
                          image, parse_codec_spec("lz4"), parse_codec_spec("raw"), label)));
+    // A diagonal of drawn pixels on the clear value: its active pixels
+    // travel alone, with their runs.
+    Image sparse = make_image({0, 0, 8, 6}, ColorFormat::rgba8, true);
+    for (int i = 0; i < 6; ++i) {
+        const auto p = static_cast<std::size_t>(i * 8 + i);
+        sparse.color[4 * p] = static_cast<std::uint8_t>(40 * i);
+        sparse.color[4 * p + 3] = 255;
+        sparse.depth[p] = float(i) / 8.0f;
+    }
+    tessera::composite::update_roi(sparse);
+    out.emplace_back("frame_part_active_raw_8x6",
+                     envelope_input(tessera::transport::encode_frame(
+                         sparse, parse_codec_spec("raw"), parse_codec_spec("raw"), label,
+                         tessera::transport::Layout::active)));
     image.depth.clear();
     out.emplace_back("frame_part_rle_8x6",
                      envelope_input(tessera::transport::encode_frame(

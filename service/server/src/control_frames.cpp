@@ -147,7 +147,7 @@ void ControlServer::Impl::watches_told(TimePoint now) {
 
 void ControlServer::Impl::receive_report(zmq::socket_t& inbox) {
     transport::ReceiveLimits limits;
-    limits.max_payloads = 2;
+    limits.max_payloads = transport::max_frame_payloads;
     transport::AnyMessage message;
     try {
         message = transport::receive_any(inbox, limits);

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <memory>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace tessera::composite {
 namespace {
@@ -100,6 +103,20 @@ TEST(Image, ConvertColorClampsOutOfRangeValuesAndNaNInto8Bits) {
 TEST(Image, ConvertColorRefusesImagesWithoutColor) {
     const Image image = make_image({0, 0, 2, 2}, ColorFormat::none, true);
     EXPECT_THROW(convert_color(image, ColorFormat::rgba8), std::invalid_argument);
+}
+
+TEST(Image, DropBorrowedLetsTheLenderGoAndKeepsTheImagesOwnBuffers) {
+    Image image = make_image({0, 0, 4, 2}, ColorFormat::rgba8, true);
+    auto lender = std::make_shared<const std::vector<float>>(8, .5f);
+    const std::weak_ptr<const std::vector<float>> watch = lender;
+    image.depth = ImageBuffer<float>::borrow(lender->data(), lender->size(), lender);
+    lender.reset();
+    const std::uint8_t* own = std::as_const(image).color.data();
+    drop_borrowed(image);
+    EXPECT_TRUE(watch.expired());
+    EXPECT_TRUE(image.depth.empty());
+    EXPECT_EQ(std::as_const(image).color.data(), own);
+    EXPECT_EQ(image.color.size(), 32u);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "frame_messages.hpp"
 #include "tessera/composite/codec_header.hpp"
 #include "tessera/composite/roi.hpp"
 #include "transport_images.hpp"
@@ -26,11 +27,7 @@ using composite::PixelViewport;
 const PixelViewport destination{0, 0, 160, 120};
 
 FrameExpectations expect(ColorFormat format, bool depth) {
-    FrameExpectations expected;
-    expected.destination = destination;
-    expected.color_formats = {format};
-    expected.depth = depth;
-    return expected;
+    return testing::expect_frame(destination, format, depth);
 }
 
 std::string refusal(const FrameMessage& message, const FrameExpectations& expected) {
@@ -42,26 +39,9 @@ std::string refusal(const FrameMessage& message, const FrameExpectations& expect
     return "accepted";
 }
 
-void expect_same(const Image& a, const Image& b) {
-    EXPECT_EQ(a.viewport, b.viewport);
-    EXPECT_EQ(a.color_format, b.color_format);
-    EXPECT_EQ(a.premultiplied, b.premultiplied);
-    EXPECT_EQ(a.roi, b.roi);
-    EXPECT_EQ(a.clear, b.clear);
-    EXPECT_EQ(a.color, b.color);
-    EXPECT_TRUE(testing::same_depth_bits(a, b));
-}
+using testing::expect_same;
 
-// A copy of a message's parts, since decoding leaves the message as it is
-// but the tests below change one field at a time.
-FrameMessage copy(const FrameMessage& message) {
-    FrameMessage out{message.header, {}};
-    for (const auto& part : message.payloads) {
-        const auto bytes = payload_bytes(part);
-        out.payloads.push_back(make_payload({bytes.begin(), bytes.end()}));
-    }
-    return out;
-}
+using testing::copy_of;
 
 struct LosslessCase {
     ColorFormat format;
@@ -291,7 +271,7 @@ TEST(FrameTransfer, APlaneOfPartOfTheFrameAnEncodedOneOrAMisalignedOneIsCopied) 
     const FrameMessage raw = encode_frame(whole, parse_codec_spec("raw"), parse_codec_spec("raw"));
     std::vector<std::uint8_t> unaligned(raw.payloads[1].size() + 1);
     std::memcpy(unaligned.data() + 1, raw.payloads[1].data(), raw.payloads[1].size());
-    FrameMessage misaligned = copy(raw);
+    FrameMessage misaligned = copy_of(raw);
     misaligned.payloads[1] = zmq::message_t(unaligned.data() + 1, raw.payloads[1].size(), nullptr);
 
     struct Case {
@@ -314,7 +294,7 @@ TEST(FrameTransfer, APlaneOfPartOfTheFrameAnEncodedOneOrAMisalignedOneIsCopied) 
     };
     for (const Case& c : cases) {
         // An image that borrowed the last frame lets that frame go.
-        auto last = std::make_shared<const FrameMessage>(copy(raw));
+        auto last = std::make_shared<const FrameMessage>(copy_of(raw));
         const std::weak_ptr<const FrameMessage> watch = last;
         Image decoded;
         decode_frame(std::move(last), expect(ColorFormat::rgba8, true), decoded);
@@ -393,7 +373,7 @@ protected:
 };
 
 TEST_F(FrameTransferRefuses, ViewportOutsideTheDestination) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_viewport()->set_x(100);
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: viewport [100 40 97 61], expected one inside the destination "
@@ -412,7 +392,7 @@ TEST_F(FrameTransferRefuses, ViewportOutsideTheDestination) {
 TEST_F(FrameTransferRefuses, UnexpectedColorFormat) {
     EXPECT_EQ(refusal(message, expect(ColorFormat::rgba16f, true)),
               "decode_frame: color format rgba8, expected rgba16f");
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.set_color_format(static_cast<v1::ColorFormat>(9));
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: color format 9, expected none, rgba8, rgba16f or rgba32f");
@@ -424,14 +404,14 @@ TEST_F(FrameTransferRefuses, MissingDepth) {
 }
 
 TEST_F(FrameTransferRefuses, RegionOfInterestLeavingTheFrame) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_roi()->set_w(90);
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: region of interest [13 7 90 29] leaves the frame of size 97x61");
 }
 
 TEST_F(FrameTransferRefuses, MissingPlane) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.clear_depth_plane();
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: planes color, expected color depth for region of interest "
@@ -439,7 +419,7 @@ TEST_F(FrameTransferRefuses, MissingPlane) {
 }
 
 TEST_F(FrameTransferRefuses, PlanesForAnEmptyRegionOfInterest) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_roi()->set_w(0);
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: planes color depth, expected none for region of interest "
@@ -447,13 +427,13 @@ TEST_F(FrameTransferRefuses, PlanesForAnEmptyRegionOfInterest) {
 }
 
 TEST_F(FrameTransferRefuses, WrongPayloadCount) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.payloads.pop_back();
     EXPECT_EQ(refusal(m, expected), "decode_frame: 1 payloads, expected 2, one per plane");
 }
 
 TEST_F(FrameTransferRefuses, RawSizeThatIsNotTheRegionOfInterest) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_color_plane()->set_raw_size(4);
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: color plane of 4 raw bytes, expected 4756 for rgba8 region of "
@@ -461,7 +441,7 @@ TEST_F(FrameTransferRefuses, RawSizeThatIsNotTheRegionOfInterest) {
 }
 
 TEST_F(FrameTransferRefuses, TruncatedPlane) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     const auto bytes = payload_bytes(m.payloads[1]);
     m.payloads[1] = make_payload({bytes.begin(), bytes.end() - 10});
     EXPECT_EQ(refusal(m, expected), "decode_frame: depth plane of " +
@@ -485,7 +465,7 @@ TEST_F(FrameTransferRefuses, RawPayloadThatIsNotThePixelsAlone) {
 }
 
 TEST_F(FrameTransferRefuses, UnknownCodec) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_color_plane()->set_codec("lz5");
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: color plane: codec spec parse: \"lz5\": unknown codec \"lz5\", "
@@ -493,14 +473,14 @@ TEST_F(FrameTransferRefuses, UnknownCodec) {
 }
 
 TEST_F(FrameTransferRefuses, CodecDataOfAnotherCodec) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     m.header.mutable_color_plane()->set_codec("zstd:3");
     EXPECT_EQ(refusal(m, expected),
               "decode_frame: color plane: zstd decode: header names codec lz4, expected zstd");
 }
 
 TEST_F(FrameTransferRefuses, CorruptCodecData) {
-    FrameMessage m = copy(message);
+    FrameMessage m = copy_of(message);
     auto* data = static_cast<std::uint8_t*>(m.payloads[0].data());
     // Past the codec header: the LZ4 block itself.
     for (std::size_t i = composite::encoded_header_size; i < m.payloads[0].size(); ++i) {

@@ -276,7 +276,7 @@ struct RenderClient::Impl {
                                    {local_inbox_socket.handle(), 0, ZMQ_POLLIN, 0}};
         // Frames are at most a whole color and depth buffer of a window.
         transport::ReceiveLimits limits;
-        limits.max_payloads = 2;
+        limits.max_payloads = transport::max_frame_payloads;
         while (!stopping.load()) {
             try {
                 zmq::poll(items, 2, poll_period);
@@ -356,7 +356,8 @@ struct RenderClient::Impl {
 
     // Decodes a peer's output frame against what this client's tasks expect
     // of it, and hands it to the frame's exchange. A raw frame of every pixel
-    // is composited where it arrived: the image borrows the message.
+    // is composited where it arrived: the image borrows the message; so are
+    // the active pixels of a sparse depth frame.
     void decode_into(FrameState& state, const core::FramePlan& plan,
                      transport::FrameMessage received) {
         const auto message = std::make_shared<const transport::FrameMessage>(std::move(received));
@@ -386,19 +387,29 @@ struct RenderClient::Impl {
         expected.session_id = session;
         expected.frame_number = plan.frame;
         const auto start = Clock::now();
+        std::uint64_t bytes = 0;
+        for (const auto& part : message->payloads) bytes += part.size();
+        auto account = [&] {
+            const double took = seconds_since(start);
+            std::lock_guard lock(frames_mutex);
+            state.decompress_seconds += took;
+            state.bytes_received += bytes;
+        };
+        if (transport::carries_active_pixels(*message) && input->op == core::CompositeOp::depth) {
+            // The depth kernel reads the active pixels as they came.
+            auto sparse = std::make_shared<const composite::SparseImage>(
+                transport::decode_sparse_frame(message, expected));
+            account();
+            state.exchange.put(header.channel(), header.output_frame(), consumer->eye,
+                               std::move(sparse));
+            return;
+        }
         const auto& v = header.viewport();
         const std::size_t pixels =
             std::size_t(std::max(0, v.w())) * std::size_t(std::max(0, v.h()));
         composite::Image image = decoded.take(pixels * 4, expected.depth ? pixels : 0);
         transport::decode_frame(message, expected, image);
-        const double took = seconds_since(start);
-        std::uint64_t bytes = 0;
-        for (const auto& part : message->payloads) bytes += part.size();
-        {
-            std::lock_guard lock(frames_mutex);
-            state.decompress_seconds += took;
-            state.bytes_received += bytes;
-        }
+        account();
         state.exchange.put(header.channel(), header.output_frame(), consumer->eye,
                            decoded.share(std::move(image)));
     }
@@ -463,7 +474,9 @@ struct RenderClient::Impl {
         const auto start = Clock::now();
         transport::FrameLabel label{session, frame, readback.output_frame, producer.channel,
                                     core::eye_name(readback.eye)};
-        auto message = transport::encode_frame(image, color_codec, depth_codec, label);
+        // Where most of the frame is background, its active pixels alone.
+        auto message = transport::encode_frame(image, color_codec, depth_codec, label,
+                                               transport::Layout::active);
         stats.compress_seconds = seconds_since(start);
         stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }

@@ -1,4 +1,4 @@
-// Checks shared by the depth and alpha kernels: every input valid and
+// Checks shared by the kernels: every input valid and
 // covering the region, orders distinct, inputs sorted by order so the
 // result never depends on the order they arrived in.
 #pragma once
@@ -12,6 +12,7 @@
 #include "pixel_rows.hpp"
 #include "tessera/composite/image.hpp"
 #include "tessera/composite/roi.hpp"
+#include "tessera/composite/sparse_image.hpp"
 
 namespace tessera::composite::detail {
 
@@ -30,9 +31,15 @@ inline std::string describe(const PixelViewport& v) {
     return text;
 }
 
-inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput> inputs,
-                                                 const Image& destination,
-                                                 const PixelViewport& region, const char* where) {
+inline bool is_destination(const Image* image, const Image& destination) {
+    return image == &destination;
+}
+inline bool is_destination(const SparseImage*, const Image&) { return false; }
+
+// Inputs: CompositeInput or SparseInput.
+template <typename Input>
+std::vector<Input> sorted_inputs(std::span<const Input> inputs, const Image& destination,
+                                 const PixelViewport& region, const char* where) {
     const std::string w = where;
     if (inputs.empty()) throw std::invalid_argument(w + ": no inputs");
     validate(destination, (w + ": destination").c_str());
@@ -41,13 +48,13 @@ inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput>
                                     " is not inside the destination " +
                                     describe(destination.viewport));
     }
-    std::vector<CompositeInput> sorted(inputs.begin(), inputs.end());
+    std::vector<Input> sorted(inputs.begin(), inputs.end());
     std::sort(sorted.begin(), sorted.end(),
-              [](const CompositeInput& a, const CompositeInput& b) { return a.order < b.order; });
+              [](const Input& a, const Input& b) { return a.order < b.order; });
     for (std::size_t i = 0; i < sorted.size(); ++i) {
         const std::string input = w + ": input of order " + std::to_string(sorted[i].order);
         if (sorted[i].image == nullptr) throw std::invalid_argument(input + " has no image");
-        if (sorted[i].image == &destination) {
+        if (is_destination(sorted[i].image, destination)) {
             throw std::invalid_argument(input +
                                         " is the destination; composite into another image");
         }
@@ -56,7 +63,7 @@ inline std::vector<CompositeInput> sorted_inputs(std::span<const CompositeInput>
                                         std::to_string(sorted[i].order) +
                                         "; orders must be distinct");
         }
-        const Image& image = *sorted[i].image;
+        const auto& image = *sorted[i].image;
         validate(image, input.c_str());
         if (!region.empty() && !covers(image.viewport, region)) {
             throw std::invalid_argument(input + ": viewport " + describe(image.viewport) +

@@ -5,11 +5,15 @@
 // branch-free.
 #include "tessera/composite/depth_composite.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include "composite_inputs.hpp"
+#include "sparse_runs.hpp"
 #include "tessera/composite/row_parallel.hpp"
 
 namespace tessera::composite {
@@ -89,48 +93,148 @@ void composite_rows(const std::vector<CompositeInput>& inputs, Image& destinatio
     });
 }
 
+// Calls f.template operator()<Word, Words>() with the words that hold one
+// pixel of `format`'s color (Words = 0: no color).
+template <typename F>
+void with_color_words(ColorFormat format, F&& f) {
+    switch (format) {
+        case ColorFormat::none:
+            f.template operator()<std::uint32_t, 0>();
+            break;
+        case ColorFormat::rgba8:
+            f.template operator()<std::uint32_t, 1>();
+            break;
+        case ColorFormat::rgba16f:
+            f.template operator()<std::uint64_t, 1>();
+            break;
+        case ColorFormat::rgba32f:
+            f.template operator()<std::uint64_t, 2>();
+            break;
+    }
+}
+
+bool carries_depth(const Image& image) { return image.has_depth(); }
+bool carries_depth(const SparseImage& image) { return image.depth; }
+
+// The inputs sorted and checked, with depth and the destination's color.
+template <typename Input>
+std::vector<Input> depth_inputs(std::span<const Input> inputs, const Image& destination,
+                                const PixelViewport& region) {
+    auto sorted = detail::sorted_inputs(inputs, destination, region, "composite_depth");
+    if (!destination.has_depth() && !region.empty()) {
+        throw std::invalid_argument("composite_depth: destination has no depth buffer");
+    }
+    for (const Input& input : sorted) {
+        const auto& image = *input.image;
+        const std::string name = "composite_depth: input of order " + std::to_string(input.order);
+        if (!carries_depth(image) && !region.empty()) {
+            throw std::invalid_argument(name + " has no depth buffer");
+        }
+        if (image.color_format != destination.color_format) {
+            throw std::invalid_argument(name + " has " + to_string(image.color_format) +
+                                        " color, the destination " +
+                                        to_string(destination.color_format));
+        }
+    }
+    return sorted;
+}
+
+// Whether a pixel of `region` lies behind the clear depth, where an
+// inactive pixel, the clear value, would win over it.
+bool behind_clear(const Image& destination, const PixelViewport& region) {
+    const float clear = destination.clear.depth;
+    for (int y = region.y; y < region.y + region.h; ++y) {
+        const float* d = detail::depth_at(destination, region.x, y);
+        bool behind = false;
+        for (int x = 0; x < region.w; ++x) behind |= nearer(clear, d[x]);
+        if (behind) return true;
+    }
+    return false;
+}
+
+template <typename Word, int Words>
+void composite_sparse(const std::vector<SparseInput>& inputs, Image& destination,
+                      const PixelViewport& region) {
+    const std::size_t bpp = sizeof(Word) * Words;
+    for (const SparseInput& input : inputs) {
+        const SparseImage& image = *input.image;
+        const PixelViewport& v = image.viewport;
+        detail::for_each_segment(image, [&](int y, int x0, int x1, bool active, std::size_t index) {
+            const int cy = v.y + y;
+            if (!active || cy < region.y || cy >= region.y + region.h) return;
+            const int from = std::max(v.x + x0, region.x);
+            const int to = std::min(v.x + x1, region.x + region.w);
+            if (to <= from) return;
+            const std::size_t first = index + static_cast<std::size_t>(from - (v.x + x0));
+            depth_update<Word, Words>(
+                detail::depth_at(destination, from, cy),
+                reinterpret_cast<Word*>(detail::color_at(destination, from, cy)),
+                image.depth_values.data() + first,
+                reinterpret_cast<const Word*>(image.color.data() + first * bpp), to - from);
+        });
+    }
+}
+
+// The same composite over the expanded inputs, for a destination with
+// pixels behind the clear depth.
+void composite_expanded(const std::vector<SparseInput>& inputs, Image& destination,
+                        const PixelViewport& region) {
+    if (inputs.front().order == std::numeric_limits<int>::min()) {
+        throw std::invalid_argument(
+            "composite_depth: a sparse input has the lowest order, which the destination takes");
+    }
+    std::vector<Image> dense;
+    dense.reserve(inputs.size() + 1);
+    std::vector<CompositeInput> all;
+    for (const SparseInput& input : inputs) {
+        dense.push_back(to_dense(*input.image));
+        all.push_back({&dense.back(), input.order});
+    }
+    dense.push_back(destination);
+    all.push_back({&dense.back(), inputs.front().order - 1});
+    composite_depth(all, destination, region);
+}
+
 }  // namespace
 
 void composite_depth(std::span<const CompositeInput> inputs, Image& destination,
                      const PixelViewport& region, int threads) {
-    const auto sorted = detail::sorted_inputs(inputs, destination, region, "composite_depth");
-    if (!destination.has_depth() && !region.empty()) {
-        throw std::invalid_argument("composite_depth: destination has no depth buffer");
-    }
-    for (const CompositeInput& input : sorted) {
-        const Image& image = *input.image;
-        if (!image.has_depth() && !region.empty()) {
-            throw std::invalid_argument("composite_depth: input of order " +
-                                        std::to_string(input.order) + " has no depth buffer");
-        }
-        if (image.color_format != destination.color_format) {
-            throw std::invalid_argument("composite_depth: input of order " +
-                                        std::to_string(input.order) + " has " +
-                                        to_string(image.color_format) + " color, the destination " +
-                                        to_string(destination.color_format));
-        }
-    }
+    const auto sorted = depth_inputs(inputs, destination, region);
     if (region.empty()) return;
     const PixelViewport box = detail::union_roi(sorted, region);
-    switch (destination.color_format) {
-        case ColorFormat::none:
-            composite_rows<std::uint32_t, 0>(sorted, destination, region, box, threads);
-            break;
-        case ColorFormat::rgba8:
-            composite_rows<std::uint32_t, 1>(sorted, destination, region, box, threads);
-            break;
-        case ColorFormat::rgba16f:
-            composite_rows<std::uint64_t, 1>(sorted, destination, region, box, threads);
-            break;
-        case ColorFormat::rgba32f:
-            composite_rows<std::uint64_t, 2>(sorted, destination, region, box, threads);
-            break;
-    }
+    with_color_words(destination.color_format, [&]<typename Word, int Words>() {
+        composite_rows<Word, Words>(sorted, destination, region, box, threads);
+    });
     detail::update_destination_roi(destination, region, box);
 }
 
 void composite_depth(std::span<const CompositeInput> inputs, Image& destination, int threads) {
     composite_depth(inputs, destination, destination.viewport, threads);
+}
+
+void composite_depth(std::span<const SparseInput> inputs, Image& destination,
+                     const PixelViewport& region) {
+    const auto sorted = depth_inputs(inputs, destination, region);
+    if (region.empty()) return;
+    if (behind_clear(destination, region)) {
+        composite_expanded(sorted, destination, region);
+        return;
+    }
+    with_color_words(destination.color_format, [&]<typename Word, int Words>() {
+        composite_sparse<Word, Words>(sorted, destination, region);
+    });
+    // Every winner is active (an inactive pixel wins nothing here), so the
+    // composite's active pixels lie in the inputs' regions and the
+    // destination's own.
+    PixelViewport box = intersect(detail::roi_in_channel(destination), region);
+    for (const SparseInput& input : sorted) {
+        const SparseImage& image = *input.image;
+        if (image.roi.empty()) continue;
+        const PixelViewport in_channel{image.roi.x + image.viewport.x,
+                                       image.roi.y + image.viewport.y, image.roi.w, image.roi.h};
+        box = unite(box, intersect(in_channel, region));
+    }
+    detail::update_destination_roi(destination, region, box);
 }
 
 }  // namespace tessera::composite

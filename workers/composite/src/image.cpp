@@ -85,6 +85,11 @@ std::array<std::uint8_t, 16> clear_color_bytes(ColorFormat format, const ClearVa
     return bytes;
 }
 
+void drop_borrowed(Image& image) {
+    if (image.color.borrowed()) image.color.clear();
+    if (image.depth.borrowed()) image.depth.clear();
+}
+
 Image make_image(PixelViewport viewport, ColorFormat color_format, bool depth,
                  const ClearValue& clear) {
     if (viewport.w < 0 || viewport.h < 0) {

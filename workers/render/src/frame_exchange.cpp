@@ -23,9 +23,23 @@ void FrameExchange::put(const std::string& channel, const std::string& frame, co
         throw std::invalid_argument("output frame \"" + frame + "\" of channel " + channel +
                                     " came without an image");
     }
+    put(channel, frame, eye, Frame{std::move(image), nullptr});
+}
+
+void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
+                        std::shared_ptr<const composite::SparseImage> image) {
+    if (!image) {
+        throw std::invalid_argument("output frame \"" + frame + "\" of channel " + channel +
+                                    " came without an image");
+    }
+    put(channel, frame, eye, Frame{nullptr, std::move(image)});
+}
+
+void FrameExchange::put(const std::string& channel, const std::string& frame, core::Eye eye,
+                        Frame entry) {
     {
         std::lock_guard lock(mutex_);
-        if (!frames_.emplace(key(channel, frame, eye), std::move(image)).second) {
+        if (!frames_.emplace(key(channel, frame, eye), std::move(entry)).second) {
             throw std::invalid_argument("output frame \"" + frame + "\" of channel " + channel +
                                         " came twice in one eye pass of one frame");
         }
@@ -40,12 +54,7 @@ bool FrameExchange::has_all(const std::vector<core::FrameInput>& inputs, core::E
     });
 }
 
-const composite::Image& FrameExchange::get(const core::FrameInput& input, core::Eye eye) const {
-    return *share(input, eye);
-}
-
-std::shared_ptr<const composite::Image> FrameExchange::share(const core::FrameInput& input,
-                                                             core::Eye eye) const {
+FrameExchange::Frame FrameExchange::find(const core::FrameInput& input, core::Eye eye) const {
     std::lock_guard lock(mutex_);
     const auto found = frames_.find(key(input.from_channel, input.name, eye));
     if (found == frames_.end()) {
@@ -53,6 +62,19 @@ std::shared_ptr<const composite::Image> FrameExchange::share(const core::FrameIn
                                 " is not in");
     }
     return found->second;
+}
+
+std::shared_ptr<const composite::Image> FrameExchange::share(const core::FrameInput& input,
+                                                             core::Eye eye) const {
+    Frame frame = find(input, eye);
+    // Expanded outside the lock: the receiving thread puts frames meanwhile.
+    if (frame.sparse) return std::make_shared<const composite::Image>(to_dense(*frame.sparse));
+    return std::move(frame.image);
+}
+
+std::shared_ptr<const composite::SparseImage> FrameExchange::sparse(const core::FrameInput& input,
+                                                                    core::Eye eye) const {
+    return find(input, eye).sparse;
 }
 
 std::size_t FrameExchange::size() const {

@@ -11,8 +11,7 @@ ImagePool::ImagePool(std::size_t capacity) : spare_(std::make_shared<Spare>()) {
 void ImagePool::Spare::give(composite::Image image) {
     // Borrowed memory goes back to its lender now, not when the image is
     // next taken: a shared-memory segment held here would stay full.
-    if (image.color.borrowed()) image.color.clear();
-    if (image.depth.borrowed()) image.depth.clear();
+    composite::drop_borrowed(image);
     std::lock_guard lock(mutex);
     if (images.size() < capacity) images.push_back(std::move(image));
 }

@@ -12,6 +12,7 @@
 #include "tessera/composite/depth_composite.hpp"
 #include "tessera/composite/flatten.hpp"
 #include "tessera/composite/roi.hpp"
+#include "tessera/composite/sparse_image.hpp"
 #include "tessera/composite/tile_assembly.hpp"
 #include "tessera/render/image_pool.hpp"
 #include "tessera/render/window.hpp"
@@ -133,24 +134,29 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     // the pixels the other inputs cover are read, composited and put back: a
     // direct-send tile is a fraction of the window.
     std::vector<std::shared_ptr<const composite::Image>> frames;
+    // Depth frames that came as their active pixels alone are composited
+    // as they came: `sparse` holds them, `frames` null there.
+    std::vector<std::shared_ptr<const composite::SparseImage>> sparse;
+    std::vector<core::PixelViewport> viewports;
     std::vector<bool> straight;
     core::PixelViewport touched;
     for (const auto& in : task.input_frames) {
-        frames.push_back(exchange.share(in, task.eye));
-        const composite::Image& frame = *frames.back();
-        const auto region = composite::intersect(frame.viewport, task.destination_viewport);
-        straight.push_back(in.op == CompositeOp::tile && !frame.has_depth() &&
-                           region == frame.viewport);
+        auto active = in.op == CompositeOp::depth ? exchange.sparse(in, task.eye) : nullptr;
+        frames.push_back(active ? nullptr : exchange.share(in, task.eye));
+        viewports.push_back(active ? active->viewport : frames.back()->viewport);
+        const bool has_depth = active ? active->depth : frames.back()->has_depth();
+        sparse.push_back(std::move(active));
+        const auto region = composite::intersect(viewports.back(), task.destination_viewport);
+        straight.push_back(in.op == CompositeOp::tile && !has_depth && region == viewports.back());
         if (straight.back() || region.empty()) continue;
         touched = touched.empty() ? region : composite::unite(touched, region);
     }
     for (std::size_t i = 0; i < frames.size(); ++i) {
-        if (straight[i] && !composite::intersect(frames[i]->viewport, touched).empty()) {
+        if (straight[i] && !composite::intersect(viewports[i], touched).empty()) {
             // Overlapping inputs composite in the order given, all in one image.
             std::fill(straight.begin(), straight.end(), false);
-            for (const auto& frame : frames) {
-                const auto region =
-                    composite::intersect(frame->viewport, task.destination_viewport);
+            for (const auto& viewport : viewports) {
+                const auto region = composite::intersect(viewport, task.destination_viewport);
                 if (!region.empty())
                     touched = touched.empty() ? region : composite::unite(touched, region);
             }
@@ -184,9 +190,24 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     // one region in one pass; translucent frames after, all at once, back to
     // front.
     std::vector<composite::CompositeInput> depth_run;
+    std::vector<composite::SparseInput> sparse_run;
     core::PixelViewport depth_region;
     auto composite_run = [&] {
-        if (depth_run.empty()) return;
+        if (depth_run.empty() && sparse_run.empty()) return;
+        if (depth_run.empty()) {
+            // Over the window's pixels where they lie, reading the active
+            // pixels alone.
+            composite::composite_depth(sparse_run, current, depth_region);
+            sparse_run.clear();
+            return;
+        }
+        std::vector<composite::Image> expanded;
+        expanded.reserve(sparse_run.size());
+        for (const auto& in : sparse_run) {
+            expanded.push_back(composite::to_dense(*in.image));
+            depth_run.push_back({&expanded.back(), in.order});
+        }
+        sparse_run.clear();
         composite::Image base;
         if (depth_region == current.viewport) {
             // The composite writes every pixel of its region: when that is
@@ -208,27 +229,29 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     for (std::size_t i = 0; i < task.input_frames.size(); ++i) {
         if (straight[i]) continue;
         const auto& in = task.input_frames[i];
-        const composite::Image& frame = *frames[i];
-        const auto region = composite::intersect(frame.viewport, current.viewport);
+        const auto region = composite::intersect(viewports[i], current.viewport);
         if (region.empty()) continue;
-        if (in.op != CompositeOp::depth || (!depth_run.empty() && region != depth_region)) {
-            composite_run();
-        }
+        const bool in_run = !depth_run.empty() || !sparse_run.empty();
+        if (in.op != CompositeOp::depth || (in_run && region != depth_region)) composite_run();
         switch (in.op) {
             case CompositeOp::tile:
-                if (frame.has_depth() == current.has_depth()) {
-                    composite::assemble_tile(frame, current);
+                if (frames[i]->has_depth() == current.has_depth()) {
+                    composite::assemble_tile(*frames[i], current);
                 } else {
-                    place_color(frame, current);
+                    place_color(*frames[i], current);
                 }
                 break;
             case CompositeOp::depth:
                 depth_region = region;
-                depth_run.push_back({&frame, in.order});
+                if (sparse[i]) {
+                    sparse_run.push_back({sparse[i].get(), in.order});
+                } else {
+                    depth_run.push_back({frames[i].get(), in.order});
+                }
                 break;
             case CompositeOp::alpha:
-                translucent.push_back({&frame, in.order});
-                region_of_alpha = composite::intersect(region_of_alpha, frame.viewport);
+                translucent.push_back({frames[i].get(), in.order});
+                region_of_alpha = composite::intersect(region_of_alpha, viewports[i]);
                 break;
         }
     }

@@ -65,6 +65,7 @@ std::string error_text() { return std::strerror(errno); }
 // The planes of `header` in the order of their payload parts.
 std::vector<v1::PlaneTransfer*> planes_of(v1::FramePart& header) {
     std::vector<v1::PlaneTransfer*> planes;
+    if (header.has_runs_plane()) planes.push_back(header.mutable_runs_plane());
     if (header.has_color_plane()) planes.push_back(header.mutable_color_plane());
     if (header.has_depth_plane()) planes.push_back(header.mutable_depth_plane());
     return planes;
@@ -370,9 +371,12 @@ void SharedMemoryReader::resolve(FrameMessage& message) {
     // Resolved into a copy first: a refused plane leaves the message as it
     // came, and the parts made before it give their segments back.
     std::vector<zmq::message_t> resolved(planes.size());
-    const bool color = message.header.has_color_plane();
+    std::vector<const char*> names;
+    if (message.header.has_runs_plane()) names.push_back("runs");
+    if (message.header.has_color_plane()) names.push_back("color");
+    names.push_back("depth");
     for (std::size_t i = 0; i < planes.size(); ++i) {
-        const char* name = i == 0 && color ? "color" : "depth";
+        const char* name = names[i];
         if (!planes[i]->has_shared()) {
             resolved[i].copy(message.payloads[i]);
             continue;
@@ -415,7 +419,9 @@ void SharedMemoryReader::resolve(FrameMessage& message) {
 }
 
 bool names_shared_memory(const FrameMessage& message) {
-    return message.header.color_plane().has_shared() || message.header.depth_plane().has_shared();
+    const auto& header = message.header;
+    return header.runs_plane().has_shared() || header.color_plane().has_shared() ||
+           header.depth_plane().has_shared();
 }
 
 }  // namespace tessera::transport

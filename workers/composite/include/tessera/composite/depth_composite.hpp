@@ -5,6 +5,7 @@
 #include <span>
 
 #include "tessera/composite/image.hpp"
+#include "tessera/composite/sparse_image.hpp"
 
 namespace tessera::composite {
 
@@ -21,5 +22,18 @@ void composite_depth(std::span<const CompositeInput> inputs, Image& destination,
 
 // The whole destination viewport.
 void composite_depth(std::span<const CompositeInput> inputs, Image& destination, int threads = 1);
+
+// Composites the active pixels of sparse inputs over `destination` in
+// `region`, in place and without expanding them: the destination's own
+// pixels are the input of lowest order, and the result is that of the
+// dense composite over the destination and the expanded inputs, bit for
+// bit. Inactive pixels cost nothing, as they hold the clear value, which
+// only wins over a pixel behind the clear depth (farther, or NaN); where
+// the destination holds one in `region`, the inputs are expanded and
+// composited densely instead. Inputs carry depth, the destination's color
+// format and clear value, distinct orders, and cover the region;
+// std::invalid_argument otherwise.
+void composite_depth(std::span<const SparseInput> inputs, Image& destination,
+                     const PixelViewport& region);
 
 }  // namespace tessera::composite

@@ -66,6 +66,11 @@ struct Image {
     }
 };
 
+// Lets go of the memory either buffer borrows, which leaves that buffer
+// empty, so its lender (a message, a segment's hold) goes back now; memory
+// of the image's own stays, to be reused.
+void drop_borrowed(Image& image);
+
 // An image of the given size filled with the clear value; its region of
 // interest is empty.
 Image make_image(PixelViewport viewport, ColorFormat color_format, bool depth,

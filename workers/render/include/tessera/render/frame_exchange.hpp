@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "tessera/composite/image.hpp"
+#include "tessera/composite/sparse_image.hpp"
 #include "tessera/core/frame_plan.hpp"
 
 namespace tessera::render {
@@ -30,14 +31,20 @@ public:
     // peer, an image pool's): the exchange keeps a reference, not a copy.
     void put(const std::string& channel, const std::string& frame, core::Eye eye,
              std::shared_ptr<const composite::Image> image);
+    // A frame that came as its active pixels alone (a peer's), kept so.
+    void put(const std::string& channel, const std::string& frame, core::Eye eye,
+             std::shared_ptr<const composite::SparseImage> image);
 
     // The inputs of an assemble task of eye pass `eye`.
     bool has_all(const std::vector<core::FrameInput>& inputs, core::Eye eye) const;
+    // The image of an input. A frame that came sparse is expanded, anew
+    // each time: take sparse() first where a kernel reads it as it is.
     // Throws std::out_of_range when the frame is not in (yet).
-    const composite::Image& get(const core::FrameInput& input, core::Eye eye) const;
-    // The same image as a reference to keep beyond the exchange.
     std::shared_ptr<const composite::Image> share(const core::FrameInput& input,
                                                   core::Eye eye) const;
+    // The frame's active pixels when it came as them alone, else null.
+    std::shared_ptr<const composite::SparseImage> sparse(const core::FrameInput& input,
+                                                         core::Eye eye) const;
 
     // How many frames are in: what wait() compares with.
     std::size_t size() const;
@@ -54,7 +61,15 @@ public:
 private:
     mutable std::mutex mutex_;
     mutable std::condition_variable changed_;
-    std::map<std::string, std::shared_ptr<const composite::Image>> frames_;
+    // One of the two is set.
+    struct Frame {
+        std::shared_ptr<const composite::Image> image;
+        std::shared_ptr<const composite::SparseImage> sparse;
+    };
+    void put(const std::string& channel, const std::string& frame, core::Eye eye, Frame entry);
+    Frame find(const core::FrameInput& input, core::Eye eye) const;
+
+    std::map<std::string, Frame> frames_;
     std::string failure_;
     bool failed_ = false;
 };

@@ -6,6 +6,10 @@
 // A raw plane's payload is its pixels alone, without the codec header: the
 // plane's PlaneTransfer already names the codec and the size, so the sender
 // can send the image's own memory and the receiver read the bytes in place.
+//
+// Where most of the region of interest is background, only its active
+// pixels travel, with their runs (composite/sparse_image.hpp): the receiver
+// composites them as they came, or expands them into an image.
 #pragma once
 
 #include <cstdint>
@@ -16,12 +20,16 @@
 
 #include "tessera/composite/codec.hpp"
 #include "tessera/composite/image.hpp"
+#include "tessera/composite/sparse_image.hpp"
 #include "tessera/transport/message.hpp"
 #include "tessera/v1/frame_transfer.pb.h"
 
 namespace tessera::transport {
 
 using FrameMessage = Message<v1::FramePart>;
+
+// The payload parts a frame has at most: runs, color and depth.
+inline constexpr std::size_t max_frame_payloads = 3;
 
 // Which output frame of which session and frame an image is.
 struct FrameLabel {
@@ -32,19 +40,41 @@ struct FrameLabel {
     std::string eye;  // the eye pass, as frame_plan_json names eyes
 };
 
+// How the pixels of the region of interest travel.
+enum class Layout : std::uint8_t {
+    // All of them, row by row.
+    roi,
+    // Only the active ones and their runs, where active_worth says so and
+    // the color codec keeps pixels apart (JPEG, which codes blocks of an
+    // image, does not); else all, as roi.
+    active,
+};
+
+// When Layout::active sends the active pixels alone. Past 90 % of the
+// region of interest's bytes (a disc in its bounding box takes 79 %, a
+// frame drawn full 100 %) it saves too little to pay for the sender's scan;
+// with active runs shorter than 64 pixels on average (pixels scattered
+// over the region) the scan, the packing and the kernel's steps run by run
+// cost more than the rows, which go from the image's own memory.
+inline constexpr composite::SparseWorth active_worth{0.9, 64};
+
 // Encodes the region of interest of `image`'s color buffer with `color`
 // and of its depth buffer with `depth`. Throws std::invalid_argument for
 // an invalid image and composite::CodecError for a codec that does not
 // take the buffer (JPEG of float color, a depth codec of color).
 FrameMessage encode_frame(const composite::Image& image, const composite::CodecSpec& color,
-                          const composite::CodecSpec& depth, const FrameLabel& label = {});
+                          const composite::CodecSpec& depth, const FrameLabel& label = {},
+                          Layout layout = Layout::roi);
 
 // The same message, but a raw plane whose region of interest is whole rows
 // is not copied: its payload is `image`'s own buffer, and the message keeps
 // `image` alive until ZeroMQ has sent the last copy of that payload.
 FrameMessage encode_frame(std::shared_ptr<const composite::Image> image,
                           const composite::CodecSpec& color, const composite::CodecSpec& depth,
-                          const FrameLabel& label = {});
+                          const FrameLabel& label = {}, Layout layout = Layout::roi);
+
+// Whether `message` carries only its active pixels (Layout::active).
+bool carries_active_pixels(const FrameMessage& message);
 
 struct FrameExpectations {
     // The frame's viewport lies inside it.
@@ -61,7 +91,8 @@ struct FrameExpectations {
 };
 
 // The image `message` carries, pixels outside its region of interest set
-// to its clear value. Throws TransportError naming the field, what came
+// to its clear value, and inactive pixels too where only the active ones
+// came. Throws TransportError naming the field, what came
 // and what was expected, for anything but a frame that meets `expected`
 // with well-formed encodings of exactly its region of interest.
 composite::Image decode_frame(const FrameMessage& message, const FrameExpectations& expected);
@@ -83,5 +114,12 @@ void decode_frame(const FrameMessage& message, const FrameExpectations& expected
 // as above, into buffers of the image's own.
 void decode_frame(std::shared_ptr<const FrameMessage> message, const FrameExpectations& expected,
                   composite::Image& image);
+
+// The active pixels of a message that carries them alone, as they came: a
+// raw plane is lent as it lies, as above. Checks as above, and that the
+// runs cover the region of interest and the planes hold exactly its active
+// pixels; TransportError otherwise, and for a message of every pixel.
+composite::SparseImage decode_sparse_frame(std::shared_ptr<const FrameMessage> message,
+                                           const FrameExpectations& expected);
 
 }  // namespace tessera::transport
