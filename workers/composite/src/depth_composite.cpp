@@ -228,11 +228,7 @@ void composite_depth(std::span<const SparseInput> inputs, Image& destination,
     // destination's own.
     PixelViewport box = intersect(detail::roi_in_channel(destination), region);
     for (const SparseInput& input : sorted) {
-        const SparseImage& image = *input.image;
-        if (image.roi.empty()) continue;
-        const PixelViewport in_channel{image.roi.x + image.viewport.x,
-                                       image.roi.y + image.viewport.y, image.roi.w, image.roi.h};
-        box = unite(box, intersect(in_channel, region));
+        box = unite(box, intersect(detail::roi_in_channel(*input.image), region));
     }
     detail::update_destination_roi(destination, region, box);
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "tessera/composite/image.hpp"
+#include "tessera/composite/sparse_image.hpp"
 
 namespace tessera::composite::detail {
 
@@ -39,6 +40,12 @@ inline const float* depth_at(const Image& image, int x, int y) {
 
 // The region of interest in destination-channel coordinates.
 inline PixelViewport roi_in_channel(const Image& image) {
+    if (image.roi.empty()) return {};
+    return {image.roi.x + image.viewport.x, image.roi.y + image.viewport.y, image.roi.w,
+            image.roi.h};
+}
+
+inline PixelViewport roi_in_channel(const SparseImage& image) {
     if (image.roi.empty()) return {};
     return {image.roi.x + image.viewport.x, image.roi.y + image.viewport.y, image.roi.w,
             image.roi.h};
