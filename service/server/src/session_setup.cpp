@@ -10,6 +10,7 @@
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/core/validate.hpp"
+#include "tessera/render/compound_check.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/server/field_error.hpp"
 #include "tessera/server/session.hpp"
@@ -20,20 +21,6 @@ namespace {
 // Equalizer's default config latency: one frame may be under way while
 // the next is planned.
 constexpr std::uint32_t default_latency = 1;
-
-// The first frame a compound of `plan` composites by depth: the compound's
-// path and the frame's name.
-std::optional<std::pair<std::string, std::string>> depth_composited(const core::FramePlan& plan) {
-    for (const auto& channel : plan.channels) {
-        for (const auto& task : channel.tasks) {
-            for (const auto& input : task.input_frames) {
-                if (input.op == core::CompositeOp::depth)
-                    return std::pair{task.compound, input.name};
-            }
-        }
-    }
-    return std::nullopt;
-}
 
 }  // namespace
 
@@ -82,19 +69,10 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
         plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};
     }
     const core::FramePlan planned = core::plan_frame(setup.config, plan);
-    // A depth test keeps the nearest slab's pixel and drops the others:
-    // right for opaque data, whole slabs missing where light passes
-    // through (volumes, translucent meshes).
-    const auto depth = scene.opaque() ? std::nullopt : depth_composited(planned);
-    if (depth) {
-        throw FieldError(fmt::format("compound {}: it composites the sort-last (DB) frame '{}' by "
-                                     "depth, which keeps the nearest slab's pixels and drops the "
-                                     "rest of a scene with {}; give its output frames buffer "
-                                     "[ COLOR ] to blend the slabs back to front, as "
-                                     "volume-DB-alpha.eqc does",
-                                     depth->first, depth->second,
-                                     scene.volumes.empty() ? "translucent meshes" : "volumes"),
-                         "config");
+    try {
+        render::check_compounds(scene, planned);
+    } catch (const std::invalid_argument& e) {
+        throw FieldError(e.what(), "config");
     }
     // The config's own window sizes bound the agents' memory as the
     // request's do; the largest is what one message of the session's

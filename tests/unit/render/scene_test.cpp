@@ -66,14 +66,96 @@ TEST(SceneTest, ErrorsNameTheFileTheFieldAndWhatWasExpected) {
     EXPECT_EQ(error_of(R"({"meshes": [{"opacity": 0.5}]})"),
               "bad.json: meshes[0].opacity: expected 1 unless \"effects\" lists "
               "\"transparency\", got 0.5");
-    EXPECT_EQ(error_of(R"({"effects": ["shadows"], "meshes": [{}]})"),
+    EXPECT_EQ(error_of(R"({"effects": ["shade"], "meshes": [{}]})"),
               "bad.json: effects[0]: expected one of lighting transparency volume_shading "
-              "anti_aliasing, got \"shadows\"");
+              "anti_aliasing shadows ambient_occlusion fxaa, got \"shade\"");
     EXPECT_EQ(error_of(R"({"volumes": [{"dimensions": [8, 8, 8]}]})"),
               "bad.json: volumes[0].transfer_function: expected a transfer function, got "
               "{\"dimensions\":[8,8,8]}");
     EXPECT_EQ(error_of(R"({})"), "bad.json: meshes: expected at least one mesh or volume, got {}");
     EXPECT_NE(error_of("{ not json").find("bad.json: not JSON"), std::string::npos);
+}
+
+TEST(SceneEffectsTest, ANameTakesTheDefaultsAndAnObjectSetsParameters) {
+    const Scene s = parse_scene(R"({"effects": [
+        "lighting", {"name": "shadows", "map_size": 2048},
+        {"name": "ambient_occlusion", "radius": 0.1, "kernel_size": 64, "bias": 0.02, "blur": true},
+        {"name": "anti_aliasing", "samples": 8}, "fxaa"],
+        "lights": [{"kind": "scene"}], "meshes": [{}]})",
+                                "fx.json", ".");
+    EXPECT_TRUE(s.effects.has(Effect::shadows));
+    EXPECT_TRUE(s.effects.has(Effect::fxaa));
+    EXPECT_FALSE(s.effects.has(Effect::transparency));
+    EXPECT_EQ(s.effect.shadows.map_size, 2048);
+    EXPECT_EQ(s.effect.ambient_occlusion.radius, 0.1);
+    EXPECT_EQ(s.effect.ambient_occlusion.kernel_size, 64);
+    EXPECT_EQ(s.effect.ambient_occlusion.bias, 0.02);
+    EXPECT_TRUE(s.effect.ambient_occlusion.blur);
+    EXPECT_EQ(s.effect.anti_aliasing.samples, 8);
+    EXPECT_EQ(s.effect.fxaa.endpoint_search_iterations, 12);
+
+    const Scene t = parse_scene(
+        R"({"effects": [{"name": "transparency", "peels": 8, "occlusion_ratio": 0.1}],
+            "meshes": [{"opacity": 0.5}]})",
+        "fx.json", ".");
+    EXPECT_EQ(t.effect.transparency.peels, 8);
+    EXPECT_EQ(t.effect.transparency.occlusion_ratio, 0.1);
+}
+
+TEST(SceneEffectsTest, AParameterOutOfRangeOrUnknownIsAnError) {
+    EXPECT_EQ(error_of(R"({"effects": [{"name": "anti_aliasing", "samples": 3}], "meshes": [{}]})"),
+              "bad.json: effects[0].samples: expected 2, 4 or 8, got 3");
+    EXPECT_EQ(error_of(R"({"effects": [{"name": "fxaa", "strength": 1}], "meshes": [{}]})"),
+              "bad.json: effects[0].strength: unknown field; expected one of name "
+              "relative_contrast_threshold hard_contrast_threshold subpixel_blend_limit "
+              "subpixel_contrast_threshold endpoint_search_iterations, got 1");
+    EXPECT_EQ(error_of(R"({"effects": [{"map_size": 512}], "meshes": [{}]})"),
+              "bad.json: effects[0].name: expected the effect's name, got {\"map_size\":512}");
+    EXPECT_EQ(error_of(R"({"effects": ["lighting", {"name": "lighting"}], "meshes": [{}]})"),
+              "bad.json: effects[1].name: expected each effect once, got \"lighting\"");
+    EXPECT_EQ(error_of(R"({"effects": [3], "meshes": [{}]})"),
+              "bad.json: effects[0]: expected an effect's name or an object with its \"name\", "
+              "got 3");
+    EXPECT_EQ(
+        error_of(
+            R"({"effects": [{"name": "ambient_occlusion", "kernel_size": 1.5}], "meshes": [{}]})"),
+        "bad.json: effects[0].kernel_size: expected an integer in [1, 1000], got 1.5");
+}
+
+TEST(SceneEffectsTest, ShadowsNeedLightingASceneLightAndOpaqueMeshes) {
+    EXPECT_EQ(error_of(R"({"effects": ["shadows"], "lights": [{"kind": "scene"}],
+                           "meshes": [{}]})"),
+              "bad.json: effects: expected \"lighting\" with \"shadows\": shadows are where a "
+              "light does not reach, and an unlit scene has no light, got [\"shadows\"]");
+    EXPECT_EQ(error_of(R"({"effects": ["lighting", "shadows"], "meshes": [{}]})"),
+              "bad.json: lights: expected a light of kind \"scene\" for \"shadows\": a "
+              "headlight casts every shadow straight behind what it lights, out of view, got []");
+    EXPECT_EQ(error_of(R"({"effects": ["lighting", "shadows", "transparency"],
+                           "lights": [{"kind": "scene"}], "meshes": [{"opacity": 0.5}]})"),
+              "bad.json: effects: expected an opaque scene for \"shadows\": shadow maps are drawn "
+              "for opaque meshes, and this scene has translucent meshes, got "
+              "[\"lighting\",\"shadows\",\"transparency\"]");
+}
+
+TEST(SceneEffectsTest, AmbientOcclusionNeedsAnOpaqueScene) {
+    EXPECT_EQ(error_of(R"({"effects": ["ambient_occlusion"], "volumes": [{"dimensions": [8, 8, 8],
+                           "transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 1]]}}]})"),
+              "bad.json: effects: expected an opaque scene for \"ambient_occlusion\": it darkens "
+              "surfaces by the depth of opaque ones near them, and this scene has volumes, got "
+              "[\"ambient_occlusion\"]");
+}
+
+TEST(SceneEffectsTest, EveryEffectHasOneName) {
+    for (const Effect e :
+         {Effect::lighting, Effect::transparency, Effect::volume_shading, Effect::anti_aliasing,
+          Effect::shadows, Effect::ambient_occlusion, Effect::fxaa}) {
+        // Shadows need lighting beside them.
+        const std::string lighting = e == Effect::shadows ? R"("lighting", )" : "";
+        const std::string json = R"({"effects": [)" + lighting + "\"" +
+                                 std::string(effect_name(e)) +
+                                 R"("], "lights": [{"kind": "scene"}], "meshes": [{}]})";
+        EXPECT_TRUE(parse_scene(json, "fx.json", ".").effects.has(e)) << effect_name(e);
+    }
 }
 
 TEST(SceneTest, AnUnknownFieldIsAnErrorNotADefault) {

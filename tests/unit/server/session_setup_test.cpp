@@ -64,5 +64,43 @@ TEST(SessionSetup, AlphaCompositedSlabsAndOpaqueScenesAreAccepted) {
     EXPECT_NO_THROW((void)make_setup(request_of("1-window.eqc", translucent_mesh), 16384, 8));
 }
 
+std::string lit_mesh_with(const std::string& effect) {
+    return R"({"effects":["lighting",")" + effect + R"("],"lights":[{"kind":"scene"}],
+        "meshes":[{"shape":"sphere"}]})";
+}
+
+// Shadows and screen-space effects are computed on the frame a draw sees;
+// on a tile or a range they come out different from one window's, so such
+// a compound is refused, naming the part, the effect and why.
+TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
+    for (const std::string effect : {"shadows", "ambient_occlusion", "fxaa"}) {
+        try {
+            (void)make_setup(request_of("2D-2.eqc", lit_mesh_with(effect)), 16384, 8);
+            ADD_FAILURE() << effect << " on the tiles of 2D-2 was accepted";
+        } catch (const FieldError& e) {
+            EXPECT_EQ(e.field(), "config");
+            EXPECT_THAT(e.what(), HasSubstr("the tile [0 0 32 48] of the frame"));
+            EXPECT_THAT(e.what(), HasSubstr("the scene's effect \"" + effect + "\""));
+            EXPECT_THAT(e.what(), HasSubstr("1-window"));
+        }
+        try {
+            (void)make_setup(request_of("DB-3-ds.eqc", lit_mesh_with(effect)), 16384, 8);
+            ADD_FAILURE() << effect << " on the ranges of DB-3-ds was accepted";
+        } catch (const FieldError& e) {
+            EXPECT_THAT(e.what(), HasSubstr("the range [0 0.333"));
+            EXPECT_THAT(e.what(), HasSubstr("\"" + effect + "\""));
+        }
+        EXPECT_NO_THROW(
+            (void)make_setup(request_of("1-window.eqc", lit_mesh_with(effect)), 16384, 8))
+            << effect;
+        // Each eye is a whole frame of its own.
+        EXPECT_NO_THROW((void)make_setup(request_of("eye.eqc", lit_mesh_with(effect)), 16384, 8))
+            << effect;
+    }
+    // Effects that are per pixel stay exact on every part.
+    EXPECT_NO_THROW(
+        (void)make_setup(request_of("2D-2.eqc", lit_mesh_with("anti_aliasing")), 16384, 8));
+}
+
 }  // namespace
 }  // namespace tessera::server

@@ -10,6 +10,7 @@
 
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/render/compound_check.hpp"
 #include "tessera/render/image_file.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/scene_data.hpp"
@@ -89,6 +90,9 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["samples"] = s.samples;
                 t["lighting"] = s.lighting;
                 t["depth_peeling"] = s.depth_peeling;
+                t["shadows"] = s.shadows;
+                t["ambient_occlusion"] = s.ambient_occlusion;
+                t["fxaa"] = s.fxaa;
                 totals[s.unchanged ? "draws_unchanged" : "draws"] =
                     totals[s.unchanged ? "draws_unchanged" : "draws"].get<int>() + 1;
                 if (s.samples > 0) {
@@ -141,6 +145,7 @@ std::vector<FrameResult> render_standalone(const RenderOptions& options) {
         request.camera = camera;
         request.window = options.window;
         const core::FramePlan plan = core::plan_frame(config, request);
+        if (f == 0) check_compounds(data->scene(), plan);
         frames.push_back(pipeline.run(plan));
         double seconds = 0;
         for (const auto& s : frames.back().statistics) seconds += s.seconds;

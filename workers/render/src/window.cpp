@@ -31,6 +31,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "effect_passes.hpp"
 #include "scene_data_impl.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
@@ -86,7 +87,7 @@ private:
     vtkNew<vtkGenericOpenGLRenderWindow> window;
     vtkNew<vtkRenderer> renderer;
     bool opaque = true;
-    int samples = 0;
+    std::unique_ptr<EffectPasses> effects;
 
     // Props per (mesh, first triangle, end) and per (volume, range): built
     // on first use, kept while the window lives.
@@ -138,7 +139,6 @@ void VtkWindow::flush_clear() {
 void VtkWindow::setup(const std::string& name) {
     const Scene& s = scene->scene();
     opaque = s.opaque();
-    samples = s.effects.has(Effect::anti_aliasing) ? 4 : 0;
     context->make_current();
 
     vtkNew<vtkCallbackCommand> make_current;
@@ -156,9 +156,7 @@ void VtkWindow::setup(const std::string& name) {
 
     window->SetWindowName(name.c_str());
     window->SetSize(size.w, size.h);
-    // VTK 9.1 defaults to 8x multisampling, which triples draw time on
-    // llvmpipe and makes readback resolve first.
-    window->SetMultiSamples(samples);
+    effects = std::make_unique<EffectPasses>(s, window, renderer);
     window->SetAlphaBitPlanes(opaque ? 0 : 1);
     window->SetIsDirect(true);
     window->SetSupportsOpenGL(true);
@@ -180,10 +178,6 @@ void VtkWindow::setup(const std::string& name) {
     std::array<double, 3> background = opaque ? s.background : Color{0, 0, 0};
     renderer->SetBackground(background.data());
     renderer->SetBackgroundAlpha(opaque ? 1 : 0);
-    const bool translucent_meshes =
-        s.effects.has(Effect::transparency) &&
-        std::any_of(s.meshes.begin(), s.meshes.end(), [](const Mesh& m) { return m.opacity < 1; });
-    renderer->SetUseDepthPeeling(translucent_meshes);
     if (s.effects.has(Effect::lighting) || s.effects.has(Effect::volume_shading)) {
         std::vector<Light> lights = s.lights;
         if (lights.empty()) lights.push_back(Light{});
@@ -350,9 +344,6 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     bind();
     assembled.reset();
     const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range};
-    stats.samples = samples;
-    stats.lighting = scene->scene().effects.has(Effect::lighting);
-    stats.depth_peeling = renderer->GetUseDepthPeeling();
     if (last_draw && *last_draw == key) {
         // The framebuffer still holds this very picture.
         stats.unchanged = true;
@@ -380,8 +371,10 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
     // A draw without a clear task before it draws over what is there.
     renderer->SetErase(clear_pending);
+    effects->start();
     window->Render();
-    stats.pieces_drawn = std::size_t(renderer->GetNumberOfPropsRendered());
+    effects->record(stats);
+    stats.lighting = scene->scene().effects.has(Effect::lighting);
     clear_pending = false;
     last_draw = key;
 }

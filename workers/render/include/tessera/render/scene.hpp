@@ -21,14 +21,54 @@ namespace tessera::render {
 
 using Color = std::array<double, 3>;
 
-// What a scene asks the worker to enable; anything not asked for is off.
+// What a scene asks the worker to enable; anything not asked for is off,
+// and costs nothing: no pass, no buffer, no readback.
 enum class Effect : std::uint8_t {
-    lighting = 1,        // Phong shading of meshes; off: flat, unlit color
-    transparency = 2,    // meshes with opacity < 1 and alpha in the frame
-    volume_shading = 4,  // gradient shading of volumes
-    anti_aliasing = 8,   // multisampling (4x)
+    lighting = 1,            // Phong shading of meshes; off: flat, unlit color
+    transparency = 2,        // meshes with opacity < 1 and alpha in the frame
+    volume_shading = 4,      // gradient shading of volumes
+    anti_aliasing = 8,       // multisampling (MSAA)
+    shadows = 16,            // shadow maps of the scene lights
+    ambient_occlusion = 32,  // screen-space ambient occlusion (SSAO)
+    fxaa = 64,               // fast approximate anti-aliasing, a screen-space filter
 };
 using EffectMask = core::Mask<Effect>;
+
+// The effects' parameters, as a scene's `effects` entries set them: a plain
+// name takes these defaults, an object ({"name": "shadows", "map_size":
+// 2048}) sets some. Lengths are in the normalized model, the unit cube.
+struct EffectParameters {
+    struct AntiAliasing {
+        int samples = 4;  // 2, 4 or 8
+    } anti_aliasing;
+    struct Transparency {
+        int peels = 4;               // depth peeling's most layers
+        double occlusion_ratio = 0;  // stop peeling when fewer pixels change; 0: exact
+    } transparency;
+    struct Shadows {
+        int map_size = 1024;  // the shadow map's side in texels, per light
+    } shadows;
+    struct AmbientOcclusion {
+        double radius = 0.05;  // the sampled hemisphere's radius
+        int kernel_size = 32;  // samples per pixel
+        double bias = 0.01;    // depth difference below which a sample does not occlude
+        bool blur = false;     // a 3x3 blur of the occlusion before it is applied
+    } ambient_occlusion;
+    struct Fxaa {
+        double relative_contrast_threshold = 1. / 8;
+        double hard_contrast_threshold = 1. / 16;
+        double subpixel_blend_limit = 3. / 4;
+        double subpixel_contrast_threshold = 1. / 4;
+        int endpoint_search_iterations = 12;
+    } fxaa;
+};
+
+// The effects whose result at a pixel depends on other pixels of the
+// frame, which a tile or a range of a decomposition does not have.
+constexpr EffectMask screen_space_effects = EffectMask(Effect::ambient_occlusion) | Effect::fxaa;
+
+// The effect's name in scene files and messages.
+std::string_view effect_name(Effect effect);
 
 // What the synthetic backend draws, which no GL backend reads. `ranges`:
 // a draw fills the cells whose data value lies in its range, so every pixel
@@ -91,6 +131,7 @@ struct Scene {
     std::string name;
     Color background{0, 0, 0};
     EffectMask effects;
+    EffectParameters effect;  // read for the effects in `effects` only
     std::vector<Light> lights;
     std::vector<CameraPreset> cameras;  // the first is the default
     std::vector<Mesh> meshes;

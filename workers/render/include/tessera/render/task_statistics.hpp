@@ -23,9 +23,14 @@ struct TaskStatistics {
     bool unchanged = false;        // same draw as last time: the frame was kept, not drawn again
     std::size_t pieces = 0;        // props of the range
     std::size_t pieces_drawn = 0;  // of those, the ones not culled by the tile's frustum
-    int samples = 0;               // multisamples; 0 unless the scene asks for anti-aliasing
+    // What the draw ran, as VTK reports it after the render: each is off
+    // unless the scene lists its effect.
+    int samples = 0;  // multisamples
     bool lighting = false;
     bool depth_peeling = false;  // only for translucent meshes
+    bool shadows = false;        // shadow maps baked
+    bool ambient_occlusion = false;
+    bool fxaa = false;
 
     // readback
     bool color = false;

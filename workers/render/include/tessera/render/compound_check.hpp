@@ -1,0 +1,19 @@
+// What a scene needs of the compounds that draw it, checked on a frame's
+// plan before a session or a render starts: a picture a decomposition
+// would get wrong is refused, naming the compound and why, never drawn
+// silently different from one window's.
+#pragma once
+
+#include "tessera/core/frame_plan.hpp"
+#include "tessera/render/scene.hpp"
+
+namespace tessera::render {
+
+// Throws std::invalid_argument when `plan` composites by depth a scene
+// that is not opaque (the depth test would drop whole slabs of volumes and
+// translucent meshes), or draws part of a destination's frame, a tile of a
+// 2D split or a range of a DB one, for a scene whose shadows or
+// screen-space effects need the whole frame.
+void check_compounds(const Scene& scene, const core::FramePlan& plan);
+
+}  // namespace tessera::render

@@ -1,0 +1,91 @@
+#include "tessera/render/compound_check.hpp"
+
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace tessera::render {
+namespace {
+
+// The first frame of `plan` composited by depth: its consumer and input.
+const core::FrameInput* depth_composited(const core::FramePlan& plan,
+                                         const core::PlanTask** consumer) {
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            for (const auto& input : task.input_frames) {
+                if (input.op != core::CompositeOp::depth) continue;
+                *consumer = &task;
+                return &input;
+            }
+        }
+    }
+    return nullptr;
+}
+
+bool whole_range(const core::Range& r) { return r.start <= 0 && r.end >= 1; }
+
+// The first draw of `plan` that renders part of its destination's frame.
+const core::PlanTask* partial_draw(const core::FramePlan& plan) {
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            if (task.kind != core::TaskKind::draw) continue;
+            const auto& size = plan.destinations.at(std::size_t(task.destination)).size;
+            const auto& v = task.destination_viewport;
+            const bool whole_frame =
+                v.x <= 0 && v.y <= 0 && v.x + v.w >= size.w && v.y + v.h >= size.h;
+            if (!whole_frame || !whole_range(task.range)) return &task;
+        }
+    }
+    return nullptr;
+}
+
+// Why an effect is wrong on part of the frame.
+std::string needs(Effect effect) {
+    switch (effect) {
+        case Effect::shadows:
+            return "its shadow maps need every caster in the light's view, and a part of the "
+                   "frame draws and fits its map to what it sees only";
+        case Effect::ambient_occlusion:
+            return "it darkens each pixel by the depth of the pixels around it, which a part of "
+                   "the frame does not have";
+        case Effect::fxaa:
+            return "it filters each pixel with its neighbours, which a part of the frame does "
+                   "not have";
+        default:
+            break;
+    }
+    return "it needs the whole frame";
+}
+
+}  // namespace
+
+void check_compounds(const Scene& scene, const core::FramePlan& plan) {
+    const core::PlanTask* consumer = nullptr;
+    if (const core::FrameInput* input =
+            scene.opaque() ? nullptr : depth_composited(plan, &consumer)) {
+        throw std::invalid_argument(fmt::format(
+            "compound {}: it composites the sort-last (DB) frame '{}' by depth, which keeps the "
+            "nearest slab's pixels and drops the rest of a scene with {}; give its output frames "
+            "buffer [ COLOR ] to blend the slabs back to front, as volume-DB-alpha.eqc does",
+            consumer->compound, input->name,
+            scene.volumes.empty() ? "translucent meshes" : "volumes"));
+    }
+    const core::PlanTask* part = partial_draw(plan);
+    if (!part) return;
+    for (const Effect effect : {Effect::shadows, Effect::ambient_occlusion, Effect::fxaa}) {
+        if (!scene.effects.has(effect)) continue;
+        const auto& v = part->destination_viewport;
+        const std::string what =
+            whole_range(part->range)
+                ? fmt::format("the tile [{} {} {} {}] of the frame", v.x, v.y, v.w, v.h)
+                : fmt::format("the range [{} {}] of the data", part->range.start, part->range.end);
+        throw std::invalid_argument(fmt::format(
+            "compound {}: it draws {}, and the scene's effect \"{}\" is not exact on part of a "
+            "frame: {}; draw it with a compound whose channels render whole frames (1-window, "
+            "or one per eye), or without \"{}\"",
+            part->compound, what, effect_name(effect), needs(effect), effect_name(effect)));
+    }
+}
+
+}  // namespace tessera::render

@@ -1,0 +1,163 @@
+#include "effect_passes.hpp"
+
+#include <spdlog/spdlog.h>
+#include <vtkCameraPass.h>
+#include <vtkDualDepthPeelingPass.h>
+#include <vtkFXAAOptions.h>
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkOpenGLFXAAPass.h>
+#include <vtkRenderPassCollection.h>
+#include <vtkRenderStepsPass.h>
+#include <vtkSSAOPass.h>
+#include <vtkSequencePass.h>
+#include <vtkShadowMapBakerPass.h>
+#include <vtkShadowMapPass.h>
+
+#include <algorithm>
+
+namespace tessera::render {
+
+// A pass that runs another and counts how often it did.
+class CountedPass final : public vtkRenderPass {
+public:
+    static CountedPass* New();
+
+    void Render(const vtkRenderState* s) override {
+        ++runs;
+        inner->Render(s);
+        this->NumberOfRenderedProps = inner->GetNumberOfRenderedProps();
+    }
+    void ReleaseGraphicsResources(vtkWindow* w) override { inner->ReleaseGraphicsResources(w); }
+
+    vtkSmartPointer<vtkRenderPass> inner;
+    int runs = 0;
+
+    // clang-format off
+    vtkTypeMacro(CountedPass, vtkRenderPass)
+
+protected:
+    CountedPass() = default;
+    // clang-format on
+};
+
+vtkStandardNewMacro(CountedPass);
+
+namespace {
+
+vtkSmartPointer<CountedPass> counted(vtkRenderPass* pass) {
+    auto c = vtkSmartPointer<CountedPass>::New();
+    c->inner = pass;
+    return c;
+}
+
+}  // namespace
+
+EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRenderer* renderer)
+    : window_(window), renderer_(renderer) {
+    const EffectMask e = scene.effects;
+    const EffectParameters& p = scene.effect;
+    // VTK 9.1 defaults to 8x multisampling, which triples draw time on
+    // llvmpipe and makes readback resolve first.
+    samples_ = e.has(Effect::anti_aliasing) ? p.anti_aliasing.samples : 0;
+    window->SetMultiSamples(samples_);
+
+    const bool translucent_meshes =
+        e.has(Effect::transparency) && std::any_of(scene.meshes.begin(), scene.meshes.end(),
+                                                   [](const Mesh& m) { return m.opacity < 1; });
+    renderer->SetUseDepthPeeling(translucent_meshes);
+    renderer->SetMaximumNumberOfPeels(p.transparency.peels);
+    renderer->SetOcclusionRatio(p.transparency.occlusion_ratio);
+
+    if (e.has(Effect::fxaa)) {
+        vtkNew<vtkFXAAOptions> options;
+        options->SetRelativeContrastThreshold(float(p.fxaa.relative_contrast_threshold));
+        options->SetHardContrastThreshold(float(p.fxaa.hard_contrast_threshold));
+        options->SetSubpixelBlendLimit(float(p.fxaa.subpixel_blend_limit));
+        options->SetSubpixelContrastThreshold(float(p.fxaa.subpixel_contrast_threshold));
+        options->SetEndpointSearchIterations(p.fxaa.endpoint_search_iterations);
+        vtkNew<vtkOpenGLFXAAPass> pass;
+        pass->SetFXAAOptions(options);
+        fxaa_ = counted(pass);
+    }
+    if (!e.has(Effect::shadows) && !e.has(Effect::ambient_occlusion) && !fxaa_) return;
+
+    // The scene's geometry: VTK's usual steps, or the opaque meshes lit
+    // through shadow maps (parse_scene refuses shadows with anything else).
+    vtkSmartPointer<vtkRenderPass> scene_pass;
+    if (e.has(Effect::shadows)) {
+        vtkNew<vtkShadowMapPass> shadow_map;
+        shadow_map->GetShadowMapBakerPass()->SetResolution(unsigned(p.shadows.map_size));
+        vtkNew<vtkRenderPassCollection> steps;
+        shadows_ = counted(shadow_map->GetShadowMapBakerPass());
+        steps->AddItem(shadows_);
+        steps->AddItem(shadow_map);
+        geometry_ = shadow_map;
+        vtkNew<vtkSequencePass> sequence;
+        sequence->SetPasses(steps);
+        auto camera = vtkSmartPointer<vtkCameraPass>::New();
+        camera->SetDelegatePass(sequence);
+        scene_pass = camera;
+    } else {
+        auto steps = vtkSmartPointer<vtkRenderStepsPass>::New();
+        if (translucent_meshes) {
+            // A pass of its own replaces the renderer's depth peeling, which
+            // only its default passes do.
+            vtkNew<vtkDualDepthPeelingPass> peeling;
+            peeling->SetTranslucentPass(steps->GetTranslucentPass());
+            peeling->SetMaximumNumberOfPeels(p.transparency.peels);
+            peeling->SetOcclusionRatio(p.transparency.occlusion_ratio);
+            depth_peeling_ = counted(peeling);
+            steps->SetTranslucentPass(depth_peeling_);
+        }
+        scene_pass = steps;
+        geometry_ = steps;
+    }
+    if (e.has(Effect::ambient_occlusion)) {
+        const auto& a = p.ambient_occlusion;
+        vtkNew<vtkSSAOPass> ssao;
+        ssao->SetRadius(a.radius);
+        ssao->SetKernelSize(unsigned(a.kernel_size));
+        ssao->SetBias(a.bias);
+        ssao->SetBlur(a.blur);
+        ssao->SetDelegatePass(scene_pass);
+        ambient_occlusion_ = counted(ssao);
+        scene_pass = ambient_occlusion_;
+    }
+    if (fxaa_) {
+        static_cast<vtkOpenGLFXAAPass*>(fxaa_->inner.Get())->SetDelegatePass(scene_pass);
+        scene_pass = fxaa_;
+    }
+    renderer->SetPass(scene_pass);
+}
+
+EffectPasses::~EffectPasses() = default;
+
+void EffectPasses::start() {
+    for (CountedPass* pass :
+         {shadows_.Get(), ambient_occlusion_.Get(), fxaa_.Get(), depth_peeling_.Get()}) {
+        if (pass) pass->runs = 0;
+    }
+}
+
+void EffectPasses::record(TaskStatistics& stats) {
+    // Passes that process images count no props of their own.
+    stats.pieces_drawn = std::size_t(geometry_ ? geometry_->GetNumberOfRenderedProps()
+                                               : renderer_->GetNumberOfPropsRendered());
+    stats.samples = window_->GetMultiSamples();
+    if (stats.samples != samples_ && !said_samples_) {
+        // VTK takes the most the GL allows, which a scene cannot know.
+        spdlog::warn("window {}: the scene asks for {} samples of anti_aliasing; the GL draws {}",
+                     window_->GetWindowName(), samples_, stats.samples);
+        said_samples_ = true;
+    }
+    stats.depth_peeling = renderer_->GetLastRenderingUsedDepthPeeling() ||
+                          (depth_peeling_ && depth_peeling_->runs > 0);
+    // A baker that ran without a light to bake for made no shadow map.
+    stats.shadows = shadows_ && shadows_->runs > 0 &&
+                    static_cast<vtkShadowMapBakerPass*>(shadows_->inner.Get())->GetHasShadows();
+    stats.ambient_occlusion = ambient_occlusion_ && ambient_occlusion_->runs > 0;
+    stats.fxaa = fxaa_ && fxaa_->runs > 0;
+}
+
+}  // namespace tessera::render

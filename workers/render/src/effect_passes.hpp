@@ -1,0 +1,51 @@
+// The VTK render passes of a scene's effects, set up on a window's
+// renderer: only those the scene lists. A scene without shadows, ambient
+// occlusion or FXAA renders through VTK's default passes, with no pass,
+// framebuffer or texture of theirs.
+//
+// Each pass of an effect is counted as it runs, so what a draw reports is
+// what VTK did, not what the scene asked for.
+#pragma once
+
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+
+#include "tessera/render/scene.hpp"
+#include "tessera/render/task_statistics.hpp"
+
+namespace tessera::render {
+
+class CountedPass;
+
+class EffectPasses {
+public:
+    // Sets up `renderer` for the scene's shadows, ambient occlusion, FXAA
+    // and depth peeling; `window` is set to the scene's multisamples, which
+    // must be done before VTK initializes it.
+    EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRenderer* renderer);
+    ~EffectPasses();
+    EffectPasses(const EffectPasses&) = delete;
+    EffectPasses& operator=(const EffectPasses&) = delete;
+
+    // Call before a render: the counts start again.
+    void start();
+    // What the render since start() ran, read from VTK and the counts,
+    // with the props it drew.
+    void record(TaskStatistics& stats);
+
+private:
+    vtkRenderWindow* window_;
+    vtkRenderer* renderer_;
+    int samples_ = 0;  // as the scene asks
+    bool said_samples_ = false;
+    vtkSmartPointer<CountedPass> shadows_;
+    vtkSmartPointer<CountedPass> ambient_occlusion_;
+    vtkSmartPointer<CountedPass> fxaa_;
+    // The pass that draws the props, where a chain replaces VTK's own.
+    vtkSmartPointer<vtkRenderPass> geometry_;
+    // Where a pass chain replaces the renderer's own depth peeling.
+    vtkSmartPointer<CountedPass> depth_peeling_;
+};
+
+}  // namespace tessera::render
