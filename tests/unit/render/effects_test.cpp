@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
@@ -34,10 +35,10 @@ struct Drawn {
     TaskStatistics stats;
 };
 
-Drawn draw(const std::string& json) {
-    Window window(Backend::egl, full, scene_from(json), "effects");
+Drawn draw(const std::string& json, PixelViewport size = full) {
+    Window window(Backend::egl, size, scene_from(json), "effects");
     Drawn d;
-    d.image = render(window, full, full, core::Buffer::color, &d.stats);
+    d.image = render(window, size, size, core::Buffer::color, &d.stats);
     return d;
 }
 
@@ -74,11 +75,72 @@ TEST(Effects, ShadowsDarkenWhereTheSphereHidesTheLightAndNowhereBrighten) {
     EXPECT_TRUE(shadowed.stats.shadows);
     EXPECT_FALSE(shadowed.stats.ambient_occlusion);
     EXPECT_EQ(shadowed.stats.pieces_drawn, plain.stats.pieces_drawn);
-    const Change c = change(plain.image, shadowed.image);
-    // A shadow map only takes light away; a few hundred channel values of
-    // the wave lie in the sphere's shadow at this size.
-    EXPECT_EQ(c.brighter, 0);
-    EXPECT_GT(c.darker, 300);
+    // A shadow map only takes light away, and the light comes from the
+    // upper right: the shadow falls on the wave's lower left, away from it.
+    int darker = 0, brighter = 0, toward_light = 0;
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t at = (std::size_t(y) * full.w + x) * 4;
+            const int d = int(shadowed.image.color[at + 1]) - int(plain.image.color[at + 1]);
+            brighter += d > 0;
+            if (d >= 0) continue;
+            ++darker;
+            toward_light += (x - full.w / 2) + (y - full.h / 2) > 0;
+        }
+    }
+    EXPECT_EQ(brighter, 0);
+    // The wave's corner beside the sphere, about 90 pixels at 96x72.
+    EXPECT_GT(darker, 50);
+    EXPECT_EQ(toward_light, 0);
+}
+
+// Shadow acne: a surface shadowing itself where its depth in the shadow
+// map rounds against it, worst where light grazes it. A lone sphere casts
+// no shadow onto itself where it faces the light, so any pixel the shadow
+// map darkens there is acne; the map's bias must keep it to the grazing
+// band at the terminator, whatever the map's size.
+TEST(Effects, ShadowAcneStaysInTheGrazingBandOfALoneSphere) {
+    const std::string sphere = R"({"background": [0, 0, 0], "effects": ["lighting"%s],
+        "lights": [{"kind": "scene", "position": [2, 1, 1]}],
+        "meshes": [{"shape": "sphere", "triangles": 20000, "color": [1, 1, 1]}]})";
+    // Large enough for a few thousand lit pixels.
+    const PixelViewport view{0, 0, 256, 192};
+    auto with = [&](const std::string& effects) {
+        std::string json(sphere);
+        json.replace(json.find("%s"), 2, effects);
+        return draw(json, view);
+    };
+    const auto plain = with("");
+    for (const int map_size : {256, 1024, 4096}) {
+        const auto shadowed =
+            with(R"(, {"name": "shadows", "map_size": )" + std::to_string(map_size) + "}");
+        ASSERT_TRUE(shadowed.stats.shadows);
+        // The sphere of radius 0.5 seen from 2.2 away through the planner's
+        // wall (half height 0.05 at distance 0.1): its outline in pixels, and
+        // its normal at a pixel, up to the few percent perspective bends it.
+        const double radius = 0.5 / std::sqrt(2.2 * 2.2 - 0.25) / 0.5 * (view.h / 2.0);
+        const double lx = 2, ly = 1, lz = 1;  // toward the light, a directional one
+        const double ll = std::sqrt(lx * lx + ly * ly + lz * lz);
+        int lit = 0, acne = 0;
+        for (int y = 0; y < view.h; ++y) {
+            for (int x = 0; x < view.w; ++x) {
+                const double nx = (x + .5 - view.w / 2.0) / radius;
+                const double ny = (y + .5 - view.h / 2.0) / radius;
+                if (nx * nx + ny * ny >= 0.9) continue;  // the outline's pixels blend
+                const double nz = std::sqrt(1 - nx * nx - ny * ny);
+                const double facing = (nx * lx + ny * ly + nz * lz) / ll;
+                // Beyond the grazing band: the light meets the surface at
+                // less than about 78 degrees from its normal.
+                if (facing < 0.2) continue;
+                ++lit;
+                const std::size_t at = (std::size_t(y) * view.w + x) * 4;
+                acne += int(plain.image.color[at]) - int(shadowed.image.color[at]) > 2;
+            }
+        }
+        ASSERT_GT(lit, 1000);
+        EXPECT_EQ(acne, 0) << "map " << map_size << ": " << acne << " of " << lit
+                           << " lit pixels darkened";
+    }
 }
 
 TEST(Effects, AShadowMapOfTheSizeTheSceneGives) {
@@ -133,16 +195,17 @@ TEST(Effects, FxaaChangesEdgePixelsOnly) {
     EXPECT_GT(changed, 20);
 }
 
-TEST(Effects, MultisamplesAsManyAsTheSceneAsks) {
-    EXPECT_EQ(draw(scene(R"("lighting", {"name": "anti_aliasing", "samples": 2})")).stats.samples,
-              2);
+TEST(Effects, MultisamplesAsTheGlDrawsThem) {
+    // The samples of the framebuffer the GL made: at least those asked
+    // (llvmpipe draws 4 for 2), at most its most (llvmpipe: 4).
+    const int two =
+        draw(scene(R"("lighting", {"name": "anti_aliasing", "samples": 2})")).stats.samples;
+    EXPECT_GE(two, 2);
     EXPECT_EQ(draw(scene(R"("lighting", "anti_aliasing")")).stats.samples, 4);
-    // Beyond what the GL allows (llvmpipe: 4), VTK draws with its most,
-    // and says so; the statistics tell what was drawn.
-    const int most =
+    const int eight =
         draw(scene(R"("lighting", {"name": "anti_aliasing", "samples": 8})")).stats.samples;
-    EXPECT_GE(most, 4);
-    EXPECT_LE(most, 8);
+    EXPECT_GE(eight, 4);
+    EXPECT_LE(eight, 8);
 }
 
 // Behind FXAA, the renderer's own depth peeling is replaced by a pass of

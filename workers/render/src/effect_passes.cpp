@@ -7,12 +7,17 @@
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLFXAAPass.h>
+#include <vtkOpenGLFramebufferObject.h>
+#include <vtkOpenGLRenderWindow.h>
+#include <vtkOpenGLState.h>
 #include <vtkRenderPassCollection.h>
+#include <vtkRenderState.h>
 #include <vtkRenderStepsPass.h>
 #include <vtkSSAOPass.h>
 #include <vtkSequencePass.h>
 #include <vtkShadowMapBakerPass.h>
 #include <vtkShadowMapPass.h>
+#include <vtk_glew.h>
 
 #include <algorithm>
 
@@ -42,6 +47,43 @@ protected:
 };
 
 vtkStandardNewMacro(CountedPass);
+
+// Bakes shadow maps with the renderer's viewport made square for the
+// while. VTK 9.1's baker draws each map into a square framebuffer through
+// a light camera whose projection takes the renderer's aspect, while the
+// shadow pass reads the map with a projection of aspect 1: in any window
+// that is not square the map came out stretched, and lit surfaces facing
+// away from the light's axis fell into the shadow of their own stretched
+// silhouette (half of a lone sphere's lit side at 4:3).
+class SquareBakePass final : public vtkRenderPass {
+public:
+    static SquareBakePass* New();
+
+    void Render(const vtkRenderState* s) override {
+        vtkRenderer* r = s->GetRenderer();
+        double v[4];
+        r->GetViewport(v);
+        const int* size = r->GetRenderWindow()->GetSize();
+        const double w = (v[2] - v[0]) * size[0], h = (v[3] - v[1]) * size[1];
+        const double side = std::min(w, h);
+        r->SetViewport(v[0], v[1], v[0] + side / size[0], v[1] + side / size[1]);
+        inner->Render(s);
+        r->SetViewport(v);
+        this->NumberOfRenderedProps = inner->GetNumberOfRenderedProps();
+    }
+    void ReleaseGraphicsResources(vtkWindow* w) override { inner->ReleaseGraphicsResources(w); }
+
+    vtkSmartPointer<vtkRenderPass> inner;
+
+    // clang-format off
+    vtkTypeMacro(SquareBakePass, vtkRenderPass)
+
+protected:
+    SquareBakePass() = default;
+    // clang-format on
+};
+
+vtkStandardNewMacro(SquareBakePass);
 
 namespace {
 
@@ -89,7 +131,10 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
         vtkNew<vtkShadowMapPass> shadow_map;
         shadow_map->GetShadowMapBakerPass()->SetResolution(unsigned(p.shadows.map_size));
         vtkNew<vtkRenderPassCollection> steps;
-        shadows_ = counted(shadow_map->GetShadowMapBakerPass());
+        auto square = vtkSmartPointer<SquareBakePass>::New();
+        baker_ = shadow_map->GetShadowMapBakerPass();
+        square->inner = baker_;
+        shadows_ = counted(square);
         steps->AddItem(shadows_);
         steps->AddItem(shadow_map);
         geometry_ = shadow_map;
@@ -140,13 +185,26 @@ void EffectPasses::start() {
     }
 }
 
+int EffectPasses::drawn_samples() const {
+    if (window_->GetMultiSamples() == 0) return 0;
+    auto* gl = vtkOpenGLRenderWindow::SafeDownCast(window_);
+    vtkOpenGLState* state = gl->GetState();
+    state->PushFramebufferBindings();
+    gl->GetRenderFramebuffer()->Bind();
+    GLint samples = 0;
+    glGetIntegerv(GL_SAMPLES, &samples);
+    state->PopFramebufferBindings();
+    return samples;
+}
+
 void EffectPasses::record(TaskStatistics& stats) {
     // Passes that process images count no props of their own.
     stats.pieces_drawn = std::size_t(geometry_ ? geometry_->GetNumberOfRenderedProps()
                                                : renderer_->GetNumberOfPropsRendered());
-    stats.samples = window_->GetMultiSamples();
+    stats.samples = drawn_samples();
     if (stats.samples != samples_ && !said_samples_) {
-        // VTK takes the most the GL allows, which a scene cannot know.
+        // The GL may draw more samples than asked (llvmpipe draws 4 for 2)
+        // or fewer (its most), which a scene cannot know.
         spdlog::warn("window {}: the scene asks for {} samples of anti_aliasing; the GL draws {}",
                      window_->GetWindowName(), samples_, stats.samples);
         said_samples_ = true;
@@ -154,8 +212,7 @@ void EffectPasses::record(TaskStatistics& stats) {
     stats.depth_peeling = renderer_->GetLastRenderingUsedDepthPeeling() ||
                           (depth_peeling_ && depth_peeling_->runs > 0);
     // A baker that ran without a light to bake for made no shadow map.
-    stats.shadows = shadows_ && shadows_->runs > 0 &&
-                    static_cast<vtkShadowMapBakerPass*>(shadows_->inner.Get())->GetHasShadows();
+    stats.shadows = shadows_ && shadows_->runs > 0 && baker_->GetHasShadows();
     stats.ambient_occlusion = ambient_occlusion_ && ambient_occlusion_->runs > 0;
     stats.fxaa = fxaa_ && fxaa_->runs > 0;
 }

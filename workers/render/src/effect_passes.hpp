@@ -14,6 +14,8 @@
 #include "tessera/render/scene.hpp"
 #include "tessera/render/task_statistics.hpp"
 
+class vtkShadowMapBakerPass;
+
 namespace tessera::render {
 
 class CountedPass;
@@ -35,11 +37,15 @@ public:
     void record(TaskStatistics& stats);
 
 private:
+    // The samples of VTK's render framebuffer, as the GL made it.
+    int drawn_samples() const;
+
     vtkRenderWindow* window_;
     vtkRenderer* renderer_;
     int samples_ = 0;  // as the scene asks
     bool said_samples_ = false;
     vtkSmartPointer<CountedPass> shadows_;
+    vtkShadowMapBakerPass* baker_ = nullptr;  // the shadow map pass's own
     vtkSmartPointer<CountedPass> ambient_occlusion_;
     vtkSmartPointer<CountedPass> fxaa_;
     // The pass that draws the props, where a chain replaces VTK's own.

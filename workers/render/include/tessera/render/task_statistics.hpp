@@ -25,7 +25,7 @@ struct TaskStatistics {
     std::size_t pieces_drawn = 0;  // of those, the ones not culled by the tile's frustum
     // What the draw ran, as VTK reports it after the render: each is off
     // unless the scene lists its effect.
-    int samples = 0;  // multisamples
+    int samples = 0;  // multisamples, as the GL made the framebuffer
     bool lighting = false;
     bool depth_peeling = false;  // only for translucent meshes
     bool shadows = false;        // shadow maps baked
