@@ -54,6 +54,8 @@ packages=(
   libegl-mesa0 libgl1-mesa-dri xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
+  # tests/bench/render/render_accuracy.py: PSNR and SSIM
+  python3-skimage
   # tests/cluster: network namespaces, image comparison, the compose file's
   # validator, and the compose cluster itself (a private dockerd, a base
   # image made with debootstrap)
@@ -118,6 +120,17 @@ if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_ve
   echo "install-deps: schemathesis $schemathesis_version into $venv"
   /usr/bin/python3 -m venv "$venv"
   "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
+fi
+
+# FLIP for the rendering accuracy table (tests/bench/render), pinned, in an
+# environment that sees Debian's numpy, scikit-image and matplotlib.
+metrics=/opt/tessera-metrics
+flip_version=1.7
+if ! "$metrics/bin/python" -c "import importlib.metadata as m, sys
+sys.exit(m.version('flip-evaluator') != '$flip_version')" 2>/dev/null; then
+  echo "install-deps: flip-evaluator $flip_version into $metrics"
+  /usr/bin/python3 -m venv --system-site-packages "$metrics"
+  "$metrics/bin/pip" install --quiet --disable-pip-version-check "flip-evaluator==$flip_version"
 fi
 
 # The browser tests' drivers (playwright-core, puppeteer-core), the versions
