@@ -24,7 +24,7 @@ target_link_libraries(tessera_render_gl_hooks PRIVATE PkgConfig::OSMESA ${CMAKE_
 # Scene files parsed without VTK: the server reads a session's scene (its
 # cameras, whether it is opaque, what its compounds must not decompose)
 # before any worker loads it.
-add_library(tessera_scene STATIC src/scene.cpp src/compound_check.cpp)
+add_library(tessera_scene STATIC src/scene.cpp src/scene_effects.cpp src/compound_check.cpp)
 target_include_directories(tessera_scene PUBLIC include)
 target_compile_definitions(tessera_scene PRIVATE TESSERA_DATA_DIR="${TESSERA_DATA_DIR}")
 target_link_libraries(tessera_scene
@@ -34,6 +34,7 @@ target_link_libraries(tessera_scene
 file(GLOB tessera_render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(REMOVE_ITEM tessera_render_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/gl_hooks.cpp
                                         ${CMAKE_CURRENT_SOURCE_DIR}/src/scene.cpp
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_effects.cpp
                                         ${CMAKE_CURRENT_SOURCE_DIR}/src/compound_check.cpp)
 add_library(tessera_render STATIC ${tessera_render_sources})
 target_include_directories(tessera_render PUBLIC include PRIVATE src)

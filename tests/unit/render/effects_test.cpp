@@ -97,8 +97,10 @@ TEST(Effects, ShadowsDarkenWhereTheSphereHidesTheLightAndNowhereBrighten) {
 // Shadow acne: a surface shadowing itself where its depth in the shadow
 // map rounds against it, worst where light grazes it. A lone sphere casts
 // no shadow onto itself where it faces the light, so any pixel the shadow
-// map darkens there is acne; the map's bias must keep it to the grazing
-// band at the terminator, whatever the map's size.
+// map darkens there is acne. VTK's maps are exponential (the comparison is
+// exp(c (map depth - depth)), softened, with no bias to set): that must keep
+// it to the grazing band at the terminator, whatever the map's size. The
+// map stretched by a window's aspect failed this on half the lit side.
 TEST(Effects, ShadowAcneStaysInTheGrazingBandOfALoneSphere) {
     const std::string sphere = R"({"background": [0, 0, 0], "effects": ["lighting"%s],
         "lights": [{"kind": "scene", "position": [2, 1, 1]}],

@@ -64,6 +64,22 @@ TEST(SessionSetup, AlphaCompositedSlabsAndOpaqueScenesAreAccepted) {
     EXPECT_NO_THROW((void)make_setup(request_of("1-window.eqc", translucent_mesh), 16384, 8));
 }
 
+// A range of a mesh is a run of its triangles, anywhere in depth: blending
+// ranges back to front cannot give the whole scene's picture.
+TEST(SessionSetup, RangesOfTranslucentMeshesAreRefusedNamingWhy) {
+    try {
+        (void)make_setup(request_of("volume-DB-alpha.eqc", translucent_mesh), 16384, 8);
+        ADD_FAILURE() << "alpha-composited ranges of translucent meshes were accepted";
+    } catch (const FieldError& e) {
+        EXPECT_EQ(e.field(), "config");
+        EXPECT_THAT(e.what(), HasSubstr("of a scene with translucent meshes, whose ranges "
+                                        "interleave in depth"));
+        EXPECT_THAT(e.what(), HasSubstr("the range [0 0.333"));
+    }
+    // Tiles draw every triangle.
+    EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", translucent_mesh), 16384, 8));
+}
+
 std::string lit_mesh_with(const std::string& effect) {
     return R"({"effects":["lighting",")" + effect + R"("],"lights":[{"kind":"scene"}],
         "meshes":[{"shape":"sphere"}]})";

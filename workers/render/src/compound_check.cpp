@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -73,6 +74,19 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
     }
     const core::PlanTask* part = partial_draw(plan);
     if (!part) return;
+    const bool translucent_meshes = scene.effects.has(Effect::transparency) &&
+                                    std::any_of(scene.meshes.begin(), scene.meshes.end(),
+                                                [](const Mesh& m) { return m.opacity < 1; });
+    if (translucent_meshes && !whole_range(part->range)) {
+        // A range of a mesh is a run of its triangles, which lie anywhere in
+        // depth among the other ranges' triangles; slabs of a volume do not.
+        throw std::invalid_argument(fmt::format(
+            "compound {}: it draws the range [{} {}] of a scene with translucent meshes, whose "
+            "ranges interleave in depth: no back-to-front order of them blends as the whole "
+            "scene does; draw translucent meshes with a compound whose channels draw the whole "
+            "range (1-window, 2D, or one per eye)",
+            part->compound, part->range.start, part->range.end));
+    }
     for (const Effect effect : {Effect::shadows, Effect::ambient_occlusion, Effect::fxaa}) {
         if (!scene.effects.has(effect)) continue;
         const auto& v = part->destination_viewport;
