@@ -90,6 +90,29 @@ TEST(PipelineTest, TwoDTilesAssembledEqualTheSingleChannelRender) {
     }
 }
 
+// Shadow maps are baked from every prop the renderer has, not only those a
+// tile's frustum keeps, and fitted to the light and their bounds: each tile
+// bakes the map the single channel does.
+TEST(PipelineTest, ShadowedTilesAssembledEqualTheSingleChannelRender) {
+    const auto scene = load(R"({"background": [0.2, 0.2, 0.3], "effects": ["lighting", "shadows"],
+        "lights": [{"kind": "scene", "position": [1, 1, 1]}],
+        "meshes": [{"shape": "sphere", "triangles": 4000, "color": [0.9, 0.6, 0.3]},
+                   {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})");
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    for (const char* config : {"2D-2.eqc", "2D-4.eqc"}) {
+        const auto tiled = pipeline.run(plan(config, scene->scene(), small));
+        // Within 1 level on 99.9 % of the pixels: a tile reads the map
+        // through its own projection, whose float rounding the exponential
+        // map's exp(11 dz) magnifies on the odd pixel at a shadow's edge
+        // (measured: 2 of 6912 pixels, by at most 3 levels).
+        const Difference d = compare(first(tiled), first(full), 1);
+        EXPECT_LE(d.over, std::size_t(small.w) * small.h / 1000)
+            << config << ": largest difference " << d.max;
+        EXPECT_GT(d.psnr, 60) << config;
+    }
+}
+
 TEST(PipelineTest, VolumeTilesAssembledEqualTheSingleChannelRender) {
     const auto scene = load(blobs);
     Pipeline pipeline(scene, Backend::egl);

@@ -85,11 +85,12 @@ std::string lit_mesh_with(const std::string& effect) {
         "meshes":[{"shape":"sphere"}]})";
 }
 
-// Shadows and screen-space effects are computed on the frame a draw sees;
-// on a tile or a range they come out different from one window's, so such
-// a compound is refused, naming the part, the effect and why.
+// Screen-space effects are computed on the frame a draw sees, shadows on
+// the casters it draws: on a tile (screen-space) or a range (both) they
+// come out different from one window's, so such a compound is refused,
+// naming the part, the effect and why.
 TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
-    for (const std::string effect : {"shadows", "ambient_occlusion", "fxaa"}) {
+    for (const std::string effect : {"ambient_occlusion", "fxaa"}) {
         try {
             (void)make_setup(request_of("2D-2.eqc", lit_mesh_with(effect)), 16384, 8);
             ADD_FAILURE() << effect << " on the tiles of 2D-2 was accepted";
@@ -99,6 +100,8 @@ TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
             EXPECT_THAT(e.what(), HasSubstr("the scene's effect \"" + effect + "\""));
             EXPECT_THAT(e.what(), HasSubstr("1-window"));
         }
+    }
+    for (const std::string effect : {"shadows", "ambient_occlusion", "fxaa"}) {
         try {
             (void)make_setup(request_of("DB-3-ds.eqc", lit_mesh_with(effect)), 16384, 8);
             ADD_FAILURE() << effect << " on the ranges of DB-3-ds was accepted";
@@ -113,6 +116,8 @@ TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
         EXPECT_NO_THROW((void)make_setup(request_of("eye.eqc", lit_mesh_with(effect)), 16384, 8))
             << effect;
     }
+    // Every tile bakes the single channel's shadow maps.
+    EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", lit_mesh_with("shadows")), 16384, 8));
     // Effects that are per pixel stay exact on every part.
     EXPECT_NO_THROW(
         (void)make_setup(request_of("2D-2.eqc", lit_mesh_with("anti_aliasing")), 16384, 8));

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -26,8 +27,12 @@ const core::FrameInput* depth_composited(const core::FramePlan& plan,
 
 bool whole_range(const core::Range& r) { return r.start <= 0 && r.end >= 1; }
 
-// The first draw of `plan` that renders part of its destination's frame.
-const core::PlanTask* partial_draw(const core::FramePlan& plan) {
+// What of its destination's frame a draw renders.
+enum class Part : std::uint8_t { tile, range };
+
+// The first draw of `plan` that renders a part of its destination's frame:
+// a tile of its pixels (or a range as well), or a range of the data.
+const core::PlanTask* partial_draw(const core::FramePlan& plan, Part part) {
     for (const auto& channel : plan.channels) {
         for (const auto& task : channel.tasks) {
             if (task.kind != core::TaskKind::draw) continue;
@@ -35,7 +40,7 @@ const core::PlanTask* partial_draw(const core::FramePlan& plan) {
             const auto& v = task.destination_viewport;
             const bool whole_frame =
                 v.x <= 0 && v.y <= 0 && v.x + v.w >= size.w && v.y + v.h >= size.h;
-            if (!whole_frame || !whole_range(task.range)) return &task;
+            if (!whole_range(task.range) || (part == Part::tile && !whole_frame)) return &task;
         }
     }
     return nullptr;
@@ -45,8 +50,8 @@ const core::PlanTask* partial_draw(const core::FramePlan& plan) {
 std::string needs(Effect effect) {
     switch (effect) {
         case Effect::shadows:
-            return "its shadow maps need every caster in the light's view, and a part of the "
-                   "frame draws and fits its map to what it sees only";
+            return "its shadow maps need every caster in the light's view, and a range draws "
+                   "its own only";
         case Effect::ambient_occlusion:
             return "it darkens each pixel by the depth of the pixels around it, which a part of "
                    "the frame does not have";
@@ -72,12 +77,11 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
             consumer->compound, input->name,
             scene.volumes.empty() ? "translucent meshes" : "volumes"));
     }
-    const core::PlanTask* part = partial_draw(plan);
-    if (!part) return;
     const bool translucent_meshes = scene.effects.has(Effect::transparency) &&
                                     std::any_of(scene.meshes.begin(), scene.meshes.end(),
                                                 [](const Mesh& m) { return m.opacity < 1; });
-    if (translucent_meshes && !whole_range(part->range)) {
+    const core::PlanTask* range = partial_draw(plan, Part::range);
+    if (translucent_meshes && range) {
         // A range of a mesh is a run of its triangles, which lie anywhere in
         // depth among the other ranges' triangles; slabs of a volume do not.
         throw std::invalid_argument(fmt::format(
@@ -85,10 +89,16 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
             "ranges interleave in depth: no back-to-front order of them blends as the whole "
             "scene does; draw translucent meshes with a compound whose channels draw the whole "
             "range (1-window, 2D, or one per eye)",
-            part->compound, part->range.start, part->range.end));
+            range->compound, range->range.start, range->range.end));
     }
     for (const Effect effect : {Effect::shadows, Effect::ambient_occlusion, Effect::fxaa}) {
         if (!scene.effects.has(effect)) continue;
+        // Every tile bakes the single channel's shadow maps: each has every
+        // prop, culled or not, and fits the map to the light and their
+        // bounds. Only a range lacks casters.
+        const core::PlanTask* part =
+            partial_draw(plan, effect == Effect::shadows ? Part::range : Part::tile);
+        if (!part) continue;
         const auto& v = part->destination_viewport;
         const std::string what =
             whole_range(part->range)
@@ -97,8 +107,9 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
         throw std::invalid_argument(fmt::format(
             "compound {}: it draws {}, and the scene's effect \"{}\" is not exact on part of a "
             "frame: {}; draw it with a compound whose channels render whole frames (1-window, "
-            "or one per eye), or without \"{}\"",
-            part->compound, what, effect_name(effect), needs(effect), effect_name(effect)));
+            "or one per eye){}, or without \"{}\"",
+            part->compound, what, effect_name(effect), needs(effect),
+            effect == Effect::shadows ? " or tiles of them (2D)" : "", effect_name(effect)));
     }
 }
 

@@ -12,9 +12,10 @@ namespace tessera::render {
 // Throws std::invalid_argument when `plan` composites by depth a scene
 // that is not opaque (the depth test would drop whole slabs of volumes and
 // translucent meshes); draws a range of translucent meshes (no order of
-// ranges blends them right); or draws part of a destination's frame, a
-// tile of a 2D split or a range of a DB one, for a scene whose shadows or
-// screen-space effects need the whole frame.
+// ranges blends them right); draws a range of a scene with shadows (its
+// casters are missing); or draws part of a destination's frame, a tile of
+// a 2D split or a range of a DB one, for a scene whose screen-space effects
+// need the whole frame.
 void check_compounds(const Scene& scene, const core::FramePlan& plan);
 
 }  // namespace tessera::render
