@@ -1,7 +1,9 @@
 // The .eqc of a sort-last compound on n channels, for the tests and benches
 // that run every schedule: n nodes of one pipe and window each, child i on
 // channel i + 1 drawing the i-th of equal data ranges, composited into
-// channel1 under `compositing`, its frames carrying `buffers`.
+// channel1 under `compositing`, its frames carrying `buffers`. Without
+// `destination_draws`, channel1 only composites and the children are on
+// channels 2 to n + 1, as in configs/volume-DB-alpha.eqc.
 #pragma once
 
 #include <stdexcept>
@@ -15,6 +17,7 @@ struct SortLastConfig {
     int width = 1280;
     int height = 1024;
     std::string buffers = "COLOR DEPTH";  // or "COLOR": alpha compositing
+    bool destination_draws = true;
 };
 
 inline std::string sort_last_config(const SortLastConfig& c) {
@@ -29,7 +32,8 @@ inline std::string sort_last_config(const SortLastConfig& c) {
     const std::string size = std::to_string(c.width) + " " + std::to_string(c.height);
     std::string text = "#Equalizer 1.1 ascii\n# sort-last: " + c.compositing + ", " +
                        std::to_string(n) + " channels\nserver { config {\n";
-    for (int i = 1; i <= n; ++i) {
+    const int first = c.destination_draws ? 0 : 1;  // channel index of child 0, less 1
+    for (int i = 1; i <= n + first; ++i) {
         const std::string k = std::to_string(i);
         text += std::string(i == 1 ? "appNode" : "node") + " { name \"node" + k +
                 "\" pipe { name \"pipe1\" window { name \"window" + k + "\" viewport [ 0 0 " +
@@ -43,7 +47,7 @@ inline std::string sort_last_config(const SortLastConfig& c) {
     if (n > 1) text += "compositing " + c.compositing + "\n";
     for (int i = 0; i < n; ++i) {
         text += "compound { ";
-        if (i > 0) text += "channel \"channel" + std::to_string(i + 1) + "\" ";
+        if (i + first > 0) text += "channel \"channel" + std::to_string(i + first + 1) + "\" ";
         text += "range [ " + edge(i) + " " + edge(i + 1) + " ] }\n";
     }
     return text + "} } }\n";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -436,6 +437,9 @@ private:
 
     void emit(const Node& node, PlanTask task) {
         auto& tasks = channel_tasks_[node.channel->index];
+        const std::pair<int, Eye> pixels{node.channel->index, task.eye};
+        if (task.kind == TaskKind::clear) held_.erase(pixels);
+        if (task.kind == TaskKind::draw) held_[pixels] = task.range;
         if (task.kind != TaskKind::clear || !already_cleared(tasks, task)) {
             tasks.push_back(std::move(task));
         }
@@ -538,7 +542,35 @@ private:
         }
         if (inputs.empty()) return;
         PlanTask task = make_task(node, TaskKind::assemble, eye, clipped_region(node));
+        // The slab this channel's pixels hold (what it drew, and blended
+        // since) goes back to front among the slabs it receives: its place
+        // in the order is left free, and the pixels take it where they lie.
+        const std::pair<int, Eye> pixels{node.channel->index, eye};
+        const auto held = held_.find(pixels);
+        std::optional<Range> blended;
+        for (const RoutedInput& in : inputs) {
+            if (in.input.op != CompositeOp::alpha) continue;
+            blended = blended ? Range{std::min(blended->start, in.range.start),
+                                      std::max(blended->end, in.range.end)}
+                              : in.range;
+        }
+        const bool own_slab = blended && held != held_.end();
+        if (own_slab) {
+            RoutedInput own;
+            own.input.op = CompositeOp::alpha;
+            own.range = held->second;
+            inputs.push_back(std::move(own));
+        }
         task.input_frames = order_inputs(std::move(inputs), request_.data, viewer_);
+        if (own_slab) {
+            std::erase_if(task.input_frames, [](const FrameInput& in) { return in.name.empty(); });
+        }
+        if (blended) {
+            held_[pixels] = held == held_.end()
+                                ? *blended
+                                : Range{std::min(blended->start, held->second.start),
+                                        std::max(blended->end, held->second.end)};
+        }
         emit(node, std::move(task));
     }
 
@@ -574,6 +606,9 @@ private:
     std::set<std::string> owners_;
     std::vector<DestinationInfo> destinations_;
     std::map<int, std::vector<PlanTask>> channel_tasks_;
+    // The data range each channel's pixels hold per eye, from its last draw
+    // and the slabs blended into them since; none after a clear.
+    std::map<std::pair<int, Eye>, Range> held_;
     std::map<std::string, std::size_t> barrier_index_;
     std::vector<std::vector<std::string>> barriers_;
 };

@@ -362,3 +362,45 @@ TEST(Compositing, RadixKOfOneIsRefusedWhereItIsWritten) {
 
 }  // namespace
 }  // namespace tessera::core
+
+namespace tessera::core {
+namespace {
+
+// The order of the one input of channel2's direct-send assemble, which
+// blends channel1's slab [0 0.5] with channel2's own [0.5 1], seen from
+// `eye` on the data axis.
+int order_of_received_slab(double eye) {
+    const std::string text = compositing_plans::resources(2) +
+                             "compound { channel ( segment 0 view 0 ) buffer [ COLOR ]\n"
+                             "compositing direct_send\n"
+                             "compound { range [ 0 0.5 ] }\n"
+                             "compound { channel \"channel2\" range [ 0.5 1 ] }\n"
+                             "} } }\n";
+    PlanRequest request;
+    request.camera = Camera{{0, 0, eye}, {0, 0, 0}, {0, 1, 0}};
+    const FramePlan plan = plan_frame(parse_config(text, "alpha.eqc"), request);
+    for (const ChannelPlan& channel : plan.channels) {
+        if (channel.channel != "channel2") continue;
+        for (const PlanTask& task : channel.tasks) {
+            if (task.kind != TaskKind::assemble) continue;
+            EXPECT_EQ(task.input_frames.size(), 1u);
+            EXPECT_EQ(task.input_frames.front().op, CompositeOp::alpha);
+            return task.input_frames.front().order;
+        }
+    }
+    ADD_FAILURE() << "channel2 has no assemble";
+    return -1;
+}
+
+// A channel's own slab goes back to front among the slabs it receives:
+// the plan leaves its order free, the lowest no input takes.
+TEST(Compositing, AChannelsOwnSlabKeepsItsPlaceInTheBackToFrontOrder) {
+    // From +z, channel1's slab [0 0.5] is the farther one: received first
+    // (order 0), the own nearer slab then takes order 1.
+    EXPECT_EQ(order_of_received_slab(2.2), 0);
+    // From -z it is the nearer one: the own slab takes order 0.
+    EXPECT_EQ(order_of_received_slab(-2.2), 1);
+}
+
+}  // namespace
+}  // namespace tessera::core

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "sort_last_config.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/render/scene.hpp"
@@ -155,17 +156,49 @@ TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {
     EXPECT_TRUE(first(db).has_depth());
 }
 
-TEST(PipelineTest, VolumeSlabsAlphaCompositedReachFortyDecibels) {
-    const auto scene = load(blobs);
-    Pipeline pipeline(scene, Backend::egl);
-    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
-    const auto p = plan("volume-DB-alpha.eqc", scene->scene(), small);
-    const auto slabs = pipeline.run(p);
-    const Difference d = compare(first(slabs), first(full), 255);
-    // Slabs see the same samples as the whole volume (one overlap slice
-    // each side, rays cropped at the seam), and each slab rounds to 8 bits
-    // once before compositing: the issue's bar of 40 dB.
-    EXPECT_GE(d.psnr, 40) << "largest difference " << d.max;
+// Every slab is the whole volume cropped to its planes: its rays sample the
+// whole view's lattice and take exactly the samples between the planes, so
+// the slabs blended back to front are the one-window picture but for 8-bit
+// rounding: each slab is read back as rgba8, and binary swap and radix-k
+// carry partial images between rounds as rgba8 too. Measured at 96x72 over
+// 2 to 8 slabs: at most 3 levels, on at most 33 pixels (0.48 %) beyond 1
+// level; the bar is 3 levels on 1 %. From the front and the side, with and
+// without gradient shading, under every schedule, with a slab drawn on the
+// destination channel or not: a channel's own slab takes its place in the
+// back-to-front order as the slabs it receives do (kept behind all of them,
+// it was off by up to 70 levels).
+TEST(PipelineTest, VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel) {
+    for (const bool shaded : {false, true}) {
+        std::string json = blobs;
+        if (shaded) json.insert(1, R"("effects": ["volume_shading"], )");
+        const auto scene = load(json);
+        Pipeline pipeline(scene, Backend::egl);
+        for (const char* camera : {"front", "side"}) {
+            auto frame = [&](const std::string& text) {
+                core::PlanRequest request;
+                request.camera = scene->scene().camera(camera);
+                request.window = small;
+                return first(
+                    pipeline.run(core::plan_frame(core::parse_config(text, "slabs"), request)));
+            };
+            const auto full = frame(read("configs/1-window.eqc"));
+            for (const char* compositing : {"direct_send", "binary_swap", "radix_k 3"}) {
+                for (const bool destination_draws : {true, false}) {
+                    for (int n = 2; n <= 8; ++n) {
+                        const auto slabs = frame(support::sort_last_config(
+                            {compositing, n, small.w, small.h, "COLOR", destination_draws}));
+                        const Difference d = compare(slabs, full, 1);
+                        EXPECT_LE(d.max, 3);
+                        EXPECT_LE(d.over, std::size_t(small.w) * small.h / 100)
+                            << compositing << ", " << n << " slabs"
+                            << (destination_draws ? ", one on the destination, " : ", ") << camera
+                            << (shaded ? ", shaded" : "") << ": largest difference " << d.max
+                            << " on " << d.over << " pixels";
+                    }
+                }
+            }
+        }
+    }
 }
 
 // The sphere's horizontal centre of mass: where its pixels differ from the

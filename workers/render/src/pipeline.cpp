@@ -4,6 +4,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <vector>
 
@@ -185,6 +186,13 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     // The channel's own pixels win ties and lie at the back: they were
     // there first, as in a framebuffer that frames are drawn into.
     const int own_order = lowest - 1;
+    // In a blend they take the order the plan left free for the slab they
+    // hold: the lowest no input has. Pixels this channel did not draw are
+    // transparent, which blend the same in any order.
+    std::set<int> orders;
+    for (const auto& in : task.input_frames) orders.insert(in.order);
+    int own_alpha_order = 0;
+    while (orders.count(own_alpha_order)) ++own_alpha_order;
 
     // Tiles and depth frames in the order given, a run of depth frames over
     // one region in one pass; translucent frames after, all at once, back to
@@ -258,7 +266,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     composite_run();
     if (!translucent.empty()) {
         const composite::Image base = current;
-        translucent.push_back({&base, own_order});
+        translucent.push_back({&base, own_alpha_order});
         composite::composite_alpha(translucent, current, region_of_alpha,
                                    composite::Accumulation::float32);
     }

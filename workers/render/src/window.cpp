@@ -89,10 +89,10 @@ private:
     bool opaque = true;
     std::unique_ptr<EffectPasses> effects;
 
-    // Props per (mesh, first triangle, end) and per (volume, range): built
-    // on first use, kept while the window lives.
+    // Props per (mesh, first triangle, end) and per volume: built on first
+    // use, kept while the window lives.
     std::map<std::tuple<std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>> pieces;
-    std::map<std::tuple<std::size_t, double, double>, vtkSmartPointer<vtkVolume>> slabs;
+    std::map<std::size_t, vtkSmartPointer<vtkVolume>> volumes;
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
@@ -117,6 +117,7 @@ private:
     void setup(const std::string& name);
     vtkActor* piece(std::size_t mesh, const TriangleRun& run);
     vtkVolume* slab(std::size_t volume, core::Range range);
+    vtkVolume* volume_prop(std::size_t volume);
     void place_camera(const PlanTask& task);
     composite::Image read(PixelViewport pv, PixelViewport destination, bool color, bool depth);
     void flush_clear();
@@ -236,51 +237,41 @@ vtkActor* VtkWindow::piece(std::size_t mesh, const TriangleRun& run) {
     return actor;
 }
 
+// The range is a slab along z of the volume's extent, the order the
+// planner sorts slabs in. Every slab is the whole volume cropped: rays
+// enter at the volume's bounds whatever the range, so each slab samples the
+// whole view's lattice along each ray, takes exactly the samples between
+// its planes, and interpolates with the same neighbours at its faces. A
+// copy of the slab's voxels instead started each slab's rays at its own
+// faces: 0.54 % of the head's pixels off by up to 25 levels against one
+// window, in bands along the seams.
 vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
-    auto key = std::make_tuple(volume, range.start, range.end);
-    if (auto it = slabs.find(key); it != slabs.end()) return it->second;
-    const LoadedVolume& v = scene->impl().volumes[volume];
-    vtkImageData* image = v.image;
-    int dims[3];
-    image->GetDimensions(dims);
-    double origin[3], spacing[3], bounds[6];
-    image->GetOrigin(origin);
-    image->GetSpacing(spacing);
-    image->GetBounds(bounds);
-
-    // The range is a slab along z of the volume's own extent, the order the
-    // planner sorts slabs in. Rays are cropped to the slab exactly; the
-    // copy keeps one sample beyond each face so that interpolation at the
-    // seams sees the same neighbours as in the whole volume.
+    vtkVolume* prop = volume_prop(volume);
+    double bounds[6];
+    scene->impl().volumes[volume].image->GetBounds(bounds);
     const double z0 = bounds[4] + range.start * (bounds[5] - bounds[4]);
     const double z1 = bounds[4] + range.end * (bounds[5] - bounds[4]);
-    const int k0 = std::max(0, int(std::floor((z0 - origin[2]) / spacing[2])) - 1);
-    const int k1 = std::min(dims[2] - 1, int(std::ceil((z1 - origin[2]) / spacing[2])) + 1);
-    vtkDataArray* scalars = image->GetPointData()->GetScalars();
-    const std::size_t slice = std::size_t(dims[0]) * dims[1] *
-                              std::size_t(scalars->GetNumberOfComponents()) *
-                              std::size_t(scalars->GetDataTypeSize());
-    auto copy = vtk::TakeSmartPointer(scalars->NewInstance());
-    copy->SetNumberOfComponents(scalars->GetNumberOfComponents());
-    copy->SetNumberOfTuples(vtkIdType(dims[0]) * dims[1] * (k1 - k0 + 1));
-    std::memcpy(copy->GetVoidPointer(0),
-                static_cast<const char*>(scalars->GetVoidPointer(0)) + slice * std::size_t(k0),
-                slice * std::size_t(k1 - k0 + 1));
-    copy->SetName(scalars->GetName());
-    auto part = vtkSmartPointer<vtkImageData>::New();
-    part->SetDimensions(dims[0], dims[1], k1 - k0 + 1);
-    part->SetSpacing(spacing);
-    part->SetOrigin(origin[0], origin[1], origin[2] + k0 * spacing[2]);
-    part->GetPointData()->SetScalars(copy);
+    auto* mapper = static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper());
+    mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
+    return prop;
+}
+
+// One prop per volume for the window's life: the voxels go to the GL once,
+// and a draw of another range moves the cropping planes only.
+vtkVolume* VtkWindow::volume_prop(std::size_t volume) {
+    if (auto it = volumes.find(volume); it != volumes.end()) return it->second;
+    const LoadedVolume& v = scene->impl().volumes[volume];
+    vtkImageData* image = v.image;
+    double spacing[3];
+    image->GetSpacing(spacing);
 
     const Volume& d = *v.description;
     vtkNew<vtkGPUVolumeRayCastMapper> mapper;
-    mapper->SetInputData(part);
+    mapper->SetInputData(image);
     mapper->SetAutoAdjustSampleDistances(0);
     const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
     mapper->SetSampleDistance(float(d.sample_distance * voxel));
     mapper->SetCropping(1);
-    mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
     mapper->SetCroppingRegionFlagsToSubVolume();
 
     vtkNew<vtkColorTransferFunction> color;
@@ -301,7 +292,7 @@ vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
     auto prop = vtkSmartPointer<vtkVolume>::New();
     prop->SetMapper(mapper);
     prop->SetProperty(property);
-    slabs.emplace(key, prop);
+    volumes.emplace(volume, prop);
     return prop;
 }
 
@@ -485,7 +476,7 @@ VtkWindow::~VtkWindow() {
     context->make_current();
     renderer->RemoveAllViewProps();
     pieces.clear();
-    slabs.clear();
+    volumes.clear();
     window->Finalize();
     context->release();
 }

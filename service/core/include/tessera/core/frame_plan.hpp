@@ -33,7 +33,9 @@ struct FrameInput {
     std::string from_channel;  // the channel whose readback produced it
     CompositeOp op = CompositeOp::tile;
     // Composite order: ties in depth go to the lower order; alpha goes back
-    // to front by order.
+    // to front by order. In a blend the channel's own pixels (the slab it
+    // drew, and blended since) take the lowest order no input of its
+    // assemble has, which the planner leaves free at the slab's place.
     int order = 0;
     PixelViewport pixel_viewport;        // where the frame lands in this channel's window
     PixelViewport destination_viewport;  // the same in the destination channel
