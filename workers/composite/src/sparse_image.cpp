@@ -236,8 +236,6 @@ SparseImage scan(const Image& image, const Marker& marker) {
     return sparse;
 }
 
-std::string where_of(const char* where) { return where; }
-
 }  // namespace
 
 std::size_t SparseImage::active_pixels() const {
@@ -328,7 +326,7 @@ Image to_dense(const SparseImage& sparse) {
 }
 
 void validate(const SparseImage& image, const char* where) {
-    const std::string w = where_of(where);
+    const std::string w = where;
     const PixelViewport& v = image.viewport;
     if (v.w < 0 || v.h < 0) {
         throw std::invalid_argument(w + ": negative size in viewport " + detail::describe(v));
