@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <map>
-#include <optional>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -11,6 +10,8 @@
 #include "channel_index.hpp"
 #include "compositing.hpp"
 #include "destination.hpp"
+#include "held_slabs.hpp"
+#include "plan_node.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/frustum.hpp"
 #include "tessera/core/initial_splits.hpp"
@@ -23,27 +24,9 @@ namespace tessera::core {
 
 namespace {
 
-constexpr Eye eye_order[] = {Eye::cyclop, Eye::left, Eye::right};
+using plan_tree::Node;
 
-// A compound with everything it inherits resolved.
-struct Node {
-    const Compound* compound = nullptr;
-    std::string path;                       // compound_path() in the config
-    const ChannelEntry* channel = nullptr;  // null for a group without a channel
-    int destination = -1;
-    TaskMask tasks;
-    BufferMask buffers;
-    Viewport viewport;     // within the destination channel
-    PixelViewport region;  // the same in pixels of the destination channel
-    Range range;
-    EyeMask eyes;
-    Wall wall;                     // the wall this compound's frustum comes from …
-    PixelViewport wall_region;     // … and the part of the destination it covers
-    int shift_x = 0, shift_y = 0;  // region + shift: the pixels in the channel's window
-    std::optional<SwapBarrier> swap_barrier;
-    std::string barrier_scope;
-    std::vector<Node> children;
-};
+constexpr Eye eye_order[] = {Eye::cyclop, Eye::left, Eye::right};
 
 struct DestinationInfo {
     ResolvedDestination resolved;
@@ -322,37 +305,6 @@ private:
 
     // ---- frames ---------------------------------------------------------
 
-    std::string frame_name(const Node& node, const Frame& frame) const {
-        return frame.name.empty() ? "frame." + node.channel->channel : frame.name;
-    }
-
-    void collect_names(const Node& node, std::set<std::string>& outputs) const {
-        if (node.channel) {
-            for (const Frame& frame : node.compound->output_frames)
-                outputs.insert(frame_name(node, frame));
-        }
-        for (const Node& child : node.children) collect_names(child, outputs);
-    }
-
-    void check_inputs(const Node& node, const std::set<std::string>& outputs) const {
-        for (const Frame& frame : node.compound->input_frames) {
-            if (!node.channel) {
-                throw ConfigError(frame.where, "input frame on a compound without a channel");
-            }
-            if (!outputs.contains(frame_name(node, frame))) {
-                throw ConfigError(frame.where, "input frame \"" + frame_name(node, frame) +
-                                                   "\" has no output frame of that name");
-            }
-        }
-        for (const Node& child : node.children) check_inputs(child, outputs);
-    }
-
-    void check_frames(const Node& tree) const {
-        std::set<std::string> outputs;
-        collect_names(tree, outputs);
-        check_inputs(tree, outputs);
-    }
-
     bool renders(const Node& node, Eye eye) const { return node.channel && node.eyes.has(eye); }
 
     void collect_producers(const Node& node, Eye eye,
@@ -437,9 +389,8 @@ private:
 
     void emit(const Node& node, PlanTask task) {
         auto& tasks = channel_tasks_[node.channel->index];
-        const std::pair<int, Eye> pixels{node.channel->index, task.eye};
-        if (task.kind == TaskKind::clear) held_.erase(pixels);
-        if (task.kind == TaskKind::draw) held_[pixels] = task.range;
+        if (task.kind == TaskKind::clear) held_.cleared(node.channel->index, task.eye);
+        if (task.kind == TaskKind::draw) held_.drew(node.channel->index, task.eye, task.range);
         if (task.kind != TaskKind::clear || !already_cleared(tasks, task)) {
             tasks.push_back(std::move(task));
         }
@@ -542,35 +493,9 @@ private:
         }
         if (inputs.empty()) return;
         PlanTask task = make_task(node, TaskKind::assemble, eye, clipped_region(node));
-        // The slab this channel's pixels hold (what it drew, and blended
-        // since) goes back to front among the slabs it receives: its place
-        // in the order is left free, and the pixels take it where they lie.
-        const std::pair<int, Eye> pixels{node.channel->index, eye};
-        const auto held = held_.find(pixels);
-        std::optional<Range> blended;
-        for (const RoutedInput& in : inputs) {
-            if (in.input.op != CompositeOp::alpha) continue;
-            blended = blended ? Range{std::min(blended->start, in.range.start),
-                                      std::max(blended->end, in.range.end)}
-                              : in.range;
-        }
-        const bool own_slab = blended && held != held_.end();
-        if (own_slab) {
-            RoutedInput own;
-            own.input.op = CompositeOp::alpha;
-            own.range = held->second;
-            inputs.push_back(std::move(own));
-        }
-        task.input_frames = order_inputs(std::move(inputs), request_.data, viewer_);
-        if (own_slab) {
-            std::erase_if(task.input_frames, [](const FrameInput& in) { return in.name.empty(); });
-        }
-        if (blended) {
-            held_[pixels] = held == held_.end()
-                                ? *blended
-                                : Range{std::min(blended->start, held->second.start),
-                                        std::max(blended->end, held->second.end)};
-        }
+        // The channel's own pixels keep their place among the slabs it blends.
+        task.input_frames =
+            held_.assemble(node.channel->index, eye, std::move(inputs), request_.data, viewer_);
         emit(node, std::move(task));
     }
 
@@ -606,9 +531,7 @@ private:
     std::set<std::string> owners_;
     std::vector<DestinationInfo> destinations_;
     std::map<int, std::vector<PlanTask>> channel_tasks_;
-    // The data range each channel's pixels hold per eye, from its last draw
-    // and the slabs blended into them since; none after a clear.
-    std::map<std::pair<int, Eye>, Range> held_;
+    HeldSlabs held_;
     std::map<std::string, std::size_t> barrier_index_;
     std::vector<std::vector<std::string>> barriers_;
 };

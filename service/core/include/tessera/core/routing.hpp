@@ -2,6 +2,7 @@
 // takes it as input, and in which order the inputs of one assemble go.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "tessera/core/frame_plan.hpp"
@@ -24,8 +25,10 @@ struct RoutedInput {
 // Sets `order` and sorts: tile and depth inputs first, in the order the
 // config lists them; then the alpha inputs back to front as seen from
 // `eye` (world coordinates), the slab farthest from the eye along the data
-// axis first.
+// axis first. `held`, where the consuming channel's pixels hold a slab of
+// the blend, is sorted with the alpha inputs and its order left free: the
+// channel's own pixels take the lowest order no input has.
 std::vector<FrameInput> order_inputs(std::vector<RoutedInput> inputs, const DataLayout& data,
-                                     const Vec3& eye);
+                                     const Vec3& eye, std::optional<Range> held = std::nullopt);
 
 }  // namespace tessera::core

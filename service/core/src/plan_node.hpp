@@ -1,0 +1,43 @@
+// The compound tree as the planner walks it: each compound with what it
+// inherits resolved, and the checks of its frames' names, which need the
+// tree and nothing of the planner. For planner.cpp and plan_node.cpp.
+#pragma once
+
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "channel_index.hpp"
+#include "tessera/core/config.hpp"
+
+namespace tessera::core::plan_tree {
+
+// A compound with everything it inherits resolved.
+struct Node {
+    const Compound* compound = nullptr;
+    std::string path;                       // compound_path() in the config
+    const ChannelEntry* channel = nullptr;  // null for a group without a channel
+    int destination = -1;
+    TaskMask tasks;
+    BufferMask buffers;
+    Viewport viewport;     // within the destination channel
+    PixelViewport region;  // the same in pixels of the destination channel
+    Range range;
+    EyeMask eyes;
+    Wall wall;                     // the wall this compound's frustum comes from …
+    PixelViewport wall_region;     // … and the part of the destination it covers
+    int shift_x = 0, shift_y = 0;  // region + shift: the pixels in the channel's window
+    std::optional<SwapBarrier> swap_barrier;
+    std::string barrier_scope;
+    std::vector<Node> children;
+};
+
+// A frame's name, or the default Equalizer gives an unnamed one.
+std::string frame_name(const Node& node, const Frame& frame);
+
+// Throws ConfigError for an input frame on a compound without a channel,
+// or one that no output frame of the tree is named as.
+void check_frames(const Node& tree);
+
+}  // namespace tessera::core::plan_tree
