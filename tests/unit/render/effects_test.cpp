@@ -30,6 +30,12 @@ std::string scene(const std::string& effects) {
                    {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})";
 }
 
+// `text` with its "%s" replaced by `effects`.
+std::string filled(std::string text, const std::string& effects) {
+    text.replace(text.find("%s"), 2, effects);
+    return text;
+}
+
 struct Drawn {
     composite::Image image;
     TaskStatistics stats;
@@ -107,11 +113,7 @@ TEST(Effects, ShadowAcneStaysInTheGrazingBandOfALoneSphere) {
         "meshes": [{"shape": "sphere", "triangles": 20000, "color": [1, 1, 1]}]})";
     // Large enough for a few thousand lit pixels.
     const PixelViewport view{0, 0, 256, 192};
-    auto with = [&](const std::string& effects) {
-        std::string json(sphere);
-        json.replace(json.find("%s"), 2, effects);
-        return draw(json, view);
-    };
+    auto with = [&](const std::string& effects) { return draw(filled(sphere, effects), view); };
     const auto plain = with("");
     for (const int map_size : {256, 1024, 4096}) {
         const auto shadowed =
@@ -171,11 +173,7 @@ TEST(Effects, AmbientOcclusionOnlyDarkens) {
 TEST(Effects, FxaaChangesEdgePixelsOnly) {
     const char* flat = R"({"background": [0, 0, 0],%s
         "meshes": [{"shape": "sphere", "triangles": 4000, "color": [1, 1, 1]}]})";
-    auto with = [&](const std::string& effects) {
-        std::string json(flat);
-        json.replace(json.find("%s"), 2, effects);
-        return draw(json);
-    };
+    auto with = [&](const std::string& effects) { return draw(filled(flat, effects)); };
     const auto plain = with("");
     const auto smooth = with(R"( "effects": ["fxaa"],)");
     EXPECT_TRUE(smooth.stats.fxaa);
@@ -217,11 +215,7 @@ TEST(Effects, TranslucentMeshesArePeeledBehindFxaaToo) {
     const std::string translucent = R"({"background": [0, 0, 0], "effects": ["transparency"%s],
         "meshes": [{"shape": "sphere", "triangles": 4000, "color": [1, 0.5, 0.2], "opacity": 0.5},
                    {"shape": "wave", "triangles": 4000, "color": [0.2, 0.5, 1], "opacity": 0.5}]})";
-    auto with = [&](const std::string& more) {
-        std::string json(translucent);
-        json.replace(json.find("%s"), 2, more);
-        return draw(json);
-    };
+    auto with = [&](const std::string& more) { return draw(filled(translucent, more)); };
     const auto peeled = with("");
     const auto smooth = with(R"(, "fxaa")");
     EXPECT_TRUE(peeled.stats.depth_peeling);

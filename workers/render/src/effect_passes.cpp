@@ -201,14 +201,19 @@ void EffectPasses::record(TaskStatistics& stats) {
     // Passes that process images count no props of their own.
     stats.pieces_drawn = std::size_t(geometry_ ? geometry_->GetNumberOfRenderedProps()
                                                : renderer_->GetNumberOfPropsRendered());
-    stats.samples = drawn_samples();
-    if (stats.samples != samples_ && !said_samples_) {
-        // The GL may draw more samples than asked (llvmpipe draws 4 for 2)
-        // or fewer (its most), which a scene cannot know.
-        spdlog::warn("window {}: the scene asks for {} samples of anti_aliasing; the GL draws {}",
-                     window_->GetWindowName(), samples_, stats.samples);
-        said_samples_ = true;
+    if (!drawn_samples_) {
+        // The framebuffer's samples are fixed for the window's life: asked
+        // of the GL once, after the first render made it.
+        drawn_samples_ = drawn_samples();
+        if (*drawn_samples_ != samples_) {
+            // The GL may draw more samples than asked (llvmpipe draws 4 for
+            // 2) or fewer (its most), which a scene cannot know.
+            spdlog::warn(
+                "window {}: the scene asks for {} samples of anti_aliasing; the GL draws {}",
+                window_->GetWindowName(), samples_, *drawn_samples_);
+        }
     }
+    stats.samples = *drawn_samples_;
     stats.depth_peeling = renderer_->GetLastRenderingUsedDepthPeeling() ||
                           (depth_peeling_ && depth_peeling_->runs > 0);
     // A baker that ran without a light to bake for made no shadow map.

@@ -11,6 +11,8 @@
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
 
+#include <optional>
+
 #include "tessera/render/scene.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -42,8 +44,8 @@ private:
 
     vtkRenderWindow* window_;
     vtkRenderer* renderer_;
-    int samples_ = 0;  // as the scene asks
-    bool said_samples_ = false;
+    int samples_ = 0;                   // as the scene asks
+    std::optional<int> drawn_samples_;  // as the GL made them, once it has
     vtkSmartPointer<CountedPass> shadows_;
     vtkShadowMapBakerPass* baker_ = nullptr;  // the shadow map pass's own
     vtkSmartPointer<CountedPass> ambient_occlusion_;
