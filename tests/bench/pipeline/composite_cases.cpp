@@ -51,9 +51,14 @@ std::string composite_scene(const CompositeCase& c) {
     scene["name"] = "composite-" + c.op + "-" + c.density;
     scene["synthetic_coverage"] = c.density;
     if (c.op == "alpha") {
+        // A volume: what sort-last blends back to front (translucent meshes
+        // are refused there, their ranges interleave in depth). The
+        // synthetic backend draws its pattern whatever the volume holds.
         scene["background"] = {0.1, 0.1, 0.1};
-        scene["effects"] = {"transparency"};
-        scene["meshes"] = {{{"triangles", 200}, {"opacity", 0.5}}};
+        scene["volumes"] = {
+            {{"dimensions", {8, 8, 8}},
+             {"transfer_function",
+              {{"color", {{0, 0, 0, 0}, {255, 1, 1, 1}}}, {"opacity", {{0, 0}, {255, 0.5}}}}}}};
     } else {
         scene["background"] = {0, 0, 0.2};
         scene["meshes"] = {{{"triangles", 200}}};

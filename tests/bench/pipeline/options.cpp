@@ -133,7 +133,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
     }
     if (o.quick) {
         // fig23 with two render clients on the synthetic backend; the
-        // load equalizer still runs on vtk.
+        // load equalizer still runs on vtk; one composite case of each op.
         o.window = "320x256";
         o.backends = {"synthetic"};
         o.clients = {2};
@@ -145,7 +145,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
         o.schedules = {"binary_swap"};
         o.participants = {3};
         o.sizes = {"320x256"};
-        o.ops = {"depth"};
+        o.ops = {"depth", "alpha"};
         o.densities = {"sparse"};
         o.icet.clear();
         if (std::find(o.benches.begin(), o.benches.end(), "composite") == o.benches.end()) {

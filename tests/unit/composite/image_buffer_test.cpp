@@ -66,6 +66,38 @@ TEST(ImageBuffer, ACopyBorrowsTheSameMemoryAndTheLastBorrowerLetsItGo) {
     EXPECT_EQ(moved, (std::vector<std::uint8_t>{1, 2, 3, 4}));
 }
 
+TEST(ImageBuffer, MemoryLentForWritingIsWrittenInPlaceAndItsCopiesOnlyRead) {
+    Lender lender(8);
+    const auto memory = lender.watch.lock();
+    auto* bytes = static_cast<std::vector<std::uint8_t>*>(const_cast<void*>(memory.get()));
+    ImageBuffer<std::uint8_t> buffer =
+        ImageBuffer<std::uint8_t>::lend(bytes->data(), bytes->size(), std::move(lender.memory));
+    EXPECT_TRUE(buffer.lent());
+    EXPECT_TRUE(buffer.borrowed());
+    buffer[0] = 200;
+    buffer.resize(8);  // its size: still in place
+    EXPECT_EQ(buffer.data(), bytes->data());
+    EXPECT_EQ((*bytes)[0], 200) << "a write did not reach the lent memory";
+
+    // A copy reads the same memory and writes into a buffer of its own.
+    ImageBuffer<std::uint8_t> copy = buffer;
+    EXPECT_FALSE(copy.lent());
+    EXPECT_EQ(std::as_const(copy).data(), bytes->data());
+    copy[1] = 100;
+    EXPECT_EQ((*bytes)[1], 2) << "a copy wrote into memory lent to the original";
+    EXPECT_EQ(copy[0], 200);
+
+    // Moved from, a buffer holds nothing and writes nowhere.
+    ImageBuffer<std::uint8_t> moved = std::move(buffer);
+    EXPECT_TRUE(moved.lent());
+    EXPECT_TRUE(buffer.empty());  // NOLINT(bugprone-use-after-move): what a move leaves
+    EXPECT_FALSE(buffer.lent());
+    // Another size copies out of the memory lent and lets it go.
+    moved.resize(4);
+    EXPECT_FALSE(moved.borrowed());
+    EXPECT_EQ(moved, (std::vector<std::uint8_t>{200, 2, 3, 4}));
+}
+
 TEST(ImageBuffer, AssigningFromItsOwnBorrowedMemoryKeepsTheValues) {
     Lender lender(6);
     ImageBuffer<std::uint8_t> buffer = lender.lend();

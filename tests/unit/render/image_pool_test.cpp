@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -53,7 +55,7 @@ TEST(ImagePool, BorrowedBuffersGoBackToTheirLenderNotIntoThePool) {
     EXPECT_TRUE(again.depth.empty());
 }
 
-TEST(ImagePool, TakePrefersBuffersOfTheAskedSize) {
+TEST(ImagePool, TakeGivesBuffersOfTheAskedSizeOnly) {
     ImagePool pool;
     pool.give(image_of(8, 4));
     pool.give(image_of(16, 4));
@@ -61,9 +63,38 @@ TEST(ImagePool, TakePrefersBuffersOfTheAskedSize) {
     const composite::Image image = pool.take(16 * 4 * 4, 16 * 4);
     EXPECT_EQ(image.color.size(), 16u * 4 * 4);
     EXPECT_EQ(image.depth.size(), 16u * 4);
-    // None of that size: another one, to be resized by the caller.
+    // None of that size: an empty one, since growing another one's
+    // buffers would move their old pixels along.
     const composite::Image other = pool.take(1, 1);
-    EXPECT_FALSE(other.color.empty());
+    EXPECT_TRUE(other.color.empty());
+    EXPECT_TRUE(other.depth.empty());
+    EXPECT_EQ(pool.size(), 2u);
+}
+
+TEST(ImagePool, TakeOfAShapeHandsUsedBuffersOutAsTheyWereWithTheShapeSet) {
+    ImagePool pool;
+    composite::Image used = image_of(8, 4);
+    std::fill(used.color.begin(), used.color.end(), std::uint8_t{7});
+    used.roi = {1, 1, 2, 2};
+    const auto* color = used.color.data();
+    pool.give(std::move(used));
+    const composite::ClearValue clear{{0, 0, 0.5f, 1}, 0.75f};
+    const composite::Image image =
+        pool.take(ImageShape{{16, 32, 8, 4}, composite::ColorFormat::rgba8, true, clear});
+    EXPECT_EQ(image.color.data(), color) << "buffers of the shape's size are reused";
+    EXPECT_EQ(image.color[0], 7) << "and not written: the reader writes every pixel";
+    EXPECT_EQ(image.viewport, (composite::PixelViewport{16, 32, 8, 4}));
+    EXPECT_EQ(image.color_format, composite::ColorFormat::rgba8);
+    EXPECT_EQ(image.clear, clear);
+    EXPECT_TRUE(image.roi.empty());
+    EXPECT_NO_THROW(composite::validate(image, "taken"));
+    // A color-only shape of another size: new buffers, the pool's stay.
+    pool.give(image_of(8, 4));
+    const composite::Image fresh =
+        pool.take(ImageShape{{0, 0, 3, 2}, composite::ColorFormat::rgba8, false, clear});
+    EXPECT_EQ(fresh.color.size(), 3u * 2 * 4);
+    EXPECT_FALSE(fresh.has_depth());
+    EXPECT_NO_THROW(composite::validate(fresh, "fresh"));
     EXPECT_EQ(pool.size(), 1u);
 }
 
@@ -92,7 +123,8 @@ TEST(ImagePool, ImagesGoBackFromManyThreads) {
     for (int t = 0; t < 4; ++t) {
         threads.emplace_back([&pool] {
             for (int i = 0; i < 100; ++i) {
-                auto shared = pool.share(pool.take(16 * 4, 16));
+                auto shared = pool.share(
+                    pool.take(ImageShape{{0, 0, 4, 4}, composite::ColorFormat::rgba8, true, {}}));
                 shared.reset();
             }
         });

@@ -12,12 +12,15 @@
 #include <sstream>
 
 #include "sort_last_config.hpp"
+#include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/pipeline.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/window.hpp"
+#include "window_tasks.hpp"
 
 namespace tessera::render {
 namespace {
@@ -296,6 +299,38 @@ TEST(SyntheticWindowTest, AnUnchangedDrawKeepsItsPictureAndACameraChangeRedraws)
     EXPECT_FALSE(moved.unchanged);
     const auto c = *window.execute(task(TaskKind::readback, full), moved);
     EXPECT_NE(a.color, c.color) << "the camera moved and the picture did not";
+}
+
+// Buffers a pool hands out hold an earlier frame's pixels: a read into
+// them must write every pixel, drawn, cleared or assembled.
+TEST(SyntheticWindowTest, AReadIntoUsedBuffersEqualsAReadIntoNewOnes) {
+    const PixelViewport full{0, 0, 40, 24};
+    Window window(Backend::synthetic, full, scene_from(opaque_scene), "test");
+    const core::BufferMask both = core::BufferMask(Buffer::color) | Buffer::depth;
+    // Half the data range: cleared pixels between the drawn cells.
+    clear_and_draw(window, drawing(full, {0, 0.5}), both);
+    const PixelViewport tile{8, 4, 24, 12};
+    PlanTask readback = task(TaskKind::readback, tile, both);
+    readback.destination_viewport = {108, 104, 24, 12};
+    auto check = [&](const char* when) {
+        test::expect_reads_into_used_buffers_as_into_new(window, readback, when);
+        TaskStatistics stats;
+        const composite::Image fresh = *window.execute(readback, stats);
+        ImagePool pool;
+        pool.give(composite::make_image(readback.destination_viewport,
+                                        composite::ColorFormat::rgba8, true,
+                                        composite::ClearValue{{0.3f, 0.6f, 0.9f, 1}, 0.125f}));
+        const composite::Image captured =
+            window.capture(tile, tile, true, pool.take(window.capture_shape(tile, tile, true)));
+        EXPECT_EQ(captured.color, fresh.color) << when;
+        EXPECT_EQ(captured.depth, fresh.depth) << when;
+    };
+    check("drawn");
+    // An assembled frame over part of the tile, color only.
+    const PixelViewport part{12, 6, 10, 5};
+    window.replace(part, composite::make_image(part, composite::ColorFormat::rgba8, false,
+                                               composite::ClearValue{{1, 0, 0, 1}, 1}));
+    check("assembled");
 }
 
 TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes) {

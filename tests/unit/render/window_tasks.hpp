@@ -2,11 +2,15 @@
 // for one channel of the default wall, and the scenes they draw.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <memory>
 #include <string>
 
+#include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/window.hpp"
@@ -49,6 +53,29 @@ inline composite::Image render(Window& window, core::PixelViewport tile, core::P
     window.execute(task(core::TaskKind::draw, tile, full), draw);
     if (drawn) *drawn = draw;
     return *window.execute(task(core::TaskKind::readback, tile, full, buffers), stats);
+}
+
+// Reads `readback` into new buffers, then into used ones of its size that
+// hold another picture, and expects the same image: a read into buffers of
+// an earlier frame (ImagePool::take) must write every pixel.
+inline void expect_reads_into_used_buffers_as_into_new(Window& window,
+                                                       const core::PlanTask& readback,
+                                                       const char* when) {
+    TaskStatistics stats;
+    const composite::Image fresh = *window.execute(readback, stats);
+    const ImageShape shape = window.shape_of(readback);
+    composite::Image used = composite::make_image(shape.viewport, shape.color_format, shape.depth,
+                                                  composite::ClearValue{{1, 0, 1, 0.5f}, 0.25f});
+    composite::update_roi(used);
+    const std::uint8_t* lent = used.color.data();
+    ImagePool pool;
+    pool.give(std::move(used));
+    const composite::Image reused = *window.execute(readback, stats, pool.take(shape));
+    EXPECT_EQ(reused.color.data(), lent) << when << ": the pool's buffers were not used";
+    EXPECT_EQ(reused.viewport, fresh.viewport) << when;
+    EXPECT_EQ(reused.color, fresh.color) << when;
+    EXPECT_EQ(reused.depth, fresh.depth) << when;
+    EXPECT_EQ(reused.roi, fresh.roi) << when;
 }
 
 inline const std::uint8_t* pixel(const composite::Image& image, int x, int y) {

@@ -86,6 +86,27 @@ TEST(WindowTest, ReadsDepthOnlyWhenThePlanAsksForIt) {
     EXPECT_EQ(both.depth[0], 1.f);
 }
 
+// GL reads into buffers an earlier frame used, as pooled readbacks do:
+// every pixel is the framebuffer's, none the buffers' old contents.
+TEST(WindowTest, ReadsIntoUsedBuffersWhatItReadsIntoNewOnes) {
+    const PixelViewport full{0, 0, 64, 48};
+    Window window(Backend::egl, full, scene_from(flat_sphere), "test");
+    const core::BufferMask both = core::BufferMask(Buffer::color) | Buffer::depth;
+    render(window, full, full, both);
+    const PixelViewport tile{8, 6, 40, 30};
+    auto check = [&](const char* when) {
+        test::expect_reads_into_used_buffers_as_into_new(
+            window, task(TaskKind::readback, tile, full, both), when);
+    };
+    check("drawn");
+    // A color-only frame assembled into part of the window: reads then come
+    // from the window's assembled copy.
+    const PixelViewport part{16, 10, 20, 12};
+    window.replace(part, composite::make_image(part, composite::ColorFormat::rgba8, false,
+                                               composite::ClearValue{{1, 1, 1, 1}, 1}));
+    check("assembled");
+}
+
 // Pieces of the mesh whose bounds miss a tile's frustum are culled, so a
 // corner tile draws fewer of them than the whole view.
 TEST(WindowTest, ATileCullsThePiecesOutsideItsFrustum) {

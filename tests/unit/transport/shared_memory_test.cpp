@@ -4,8 +4,10 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -172,6 +174,80 @@ TEST_F(SharedMemoryTest, AClaimedSegmentIsNotClaimedAgainAndIsFilledOnAnyThread)
     expect_arrives_as(reader, filled_b, second);
 }
 
+// `image`'s pixels written into segments `pool` lends, as a readback
+// writes them, and the image that reads them there.
+std::shared_ptr<const Image> written_into_loans(SharedMemoryPool& pool, const Image& image) {
+    auto color = pool.lend(image.color.size());
+    auto depth = pool.lend(image.depth.size() * sizeof(float));
+    if (!color || !depth) return nullptr;
+    std::memcpy(color->data, image.color.data(), image.color.size());
+    std::memcpy(depth->data, image.depth.data(), image.depth.size() * sizeof(float));
+    Image lent = image;
+    lent.color = composite::ImageBuffer<std::uint8_t>::lend(color->data, image.color.size(),
+                                                            std::move(color->hold));
+    lent.depth = composite::ImageBuffer<float>::lend(reinterpret_cast<float*>(depth->data),
+                                                     image.depth.size(), std::move(depth->hold));
+    return std::make_shared<const Image>(std::move(lent));
+}
+
+// Raw planes of the image's own memory: what a render client sends of an
+// image read into segments.
+FrameMessage encoded(const std::shared_ptr<const Image>& image) {
+    return encode_frame(image, composite::parse_codec_spec("raw"),
+                        composite::parse_codec_spec("raw"));
+}
+
+TEST_F(SharedMemoryTest, PlanesWrittenIntoLentSegmentsArePublishedThereWithoutACopy) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const Image image = frame(11);
+    auto lent = written_into_loans(sender, image);
+    ASSERT_NE(lent, nullptr);
+    EXPECT_EQ(sender.segments(), 2u);
+    FrameMessage message = sender.place(encoded(lent), 1);
+    EXPECT_EQ(sender.segments(), 2u) << "the planes were copied into other segments";
+    EXPECT_EQ(message.header.color_plane().shared().offset(), 0u);
+    // The image still reads the segments, and the receiver reads them too.
+    expect_arrives_as(reader, message, image);
+}
+
+TEST_F(SharedMemoryTest, ALentSegmentIsNotGivenOutAgainWhileItsImageLives) {
+    SharedMemoryLimits two_segments;
+    two_segments.max_pool_bytes = 2 * segment_bytes;
+    SharedMemoryPool sender("test", two_segments, root.string());
+    SharedMemoryReader reader;
+    const Image image = frame(11);
+    auto lent = written_into_loans(sender, image);
+    ASSERT_NE(lent, nullptr);
+    {
+        FrameMessage message = sender.place(encoded(lent), 1);
+        expect_arrives_as(reader, message, image);
+    }  // the receiver has done with the segments; the image still reads them
+    EXPECT_FALSE(sender.lend(image.color.size())) << "a segment its image reads was lent again";
+    const FrameMessage other = sender.place(encoded(frame(12)), 1);
+    EXPECT_FALSE(names_shared_memory(other)) << "a segment its image reads was filled again";
+    EXPECT_EQ(lent->color, image.color);
+    lent.reset();
+    EXPECT_TRUE(sender.lend(image.color.size()));
+}
+
+TEST_F(SharedMemoryTest, APlaneWrittenInPlaceFromARowOnStartsThereInItsSegment) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    // Drawn from row 30 up, over whole rows: the planes start 30 rows into
+    // their segments.
+    const Image image =
+        testing::patch_image(destination, ColorFormat::rgba8, true, {0, 30, 160, 60}, 13);
+    ASSERT_EQ(image.roi, (PixelViewport{0, 30, 160, 60}));
+    auto lent = written_into_loans(sender, image);
+    ASSERT_NE(lent, nullptr);
+    FrameMessage message = sender.place(encoded(lent), 1);
+    EXPECT_EQ(sender.segments(), 2u);
+    EXPECT_EQ(message.header.color_plane().shared().offset(), 30u * 160 * 4);
+    EXPECT_EQ(message.header.depth_plane().shared().offset(), 30u * 160 * 4);
+    expect_arrives_as(reader, message, image);
+}
+
 TEST_F(SharedMemoryTest, AFillForNoReaderGivesItsClaimsUp) {
     SharedMemoryPool sender("test", {}, root.string());
     const FrameMessage message = encoded(frame(8));
@@ -251,6 +327,9 @@ TEST_F(SharedMemoryTest, RefusesWhatIsNotAFillingOfAPrivateSegment) {
     overlong.header.mutable_color_plane()->set_encoded_size(segment_bytes + 1);
     EXPECT_NE(refusal(reader, std::move(overlong)).find("bytes in shared memory"),
               std::string::npos);
+    FrameMessage beyond = second_copy(sent);
+    beyond.header.mutable_color_plane()->mutable_shared()->set_offset(segment_bytes - 76800 + 4);
+    EXPECT_NE(refusal(reader, std::move(beyond)).find("from byte"), std::string::npos);
 
     FrameMessage with_bytes = second_copy(sent);
     with_bytes.payloads[0] = zmq::message_t(std::string(10, 'x'));

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -73,6 +74,16 @@ std::set<std::string> PeerOutbox::endpoints(const std::vector<std::string>& chan
         if (!own_.contains(at->second)) out.insert(at->second);
     }
     return out;
+}
+
+std::optional<transport::SharedMemoryPool::Loan> PeerOutbox::lend(
+    const std::set<std::string>& endpoints, std::size_t bytes) {
+    std::lock_guard lock(mutex_);
+    if (!pool_) return std::nullopt;
+    const bool near = std::any_of(endpoints.begin(), endpoints.end(),
+                                  [&](const std::string& e) { return local_.contains(e); });
+    if (!near) return std::nullopt;
+    return pool_->lend(bytes);
 }
 
 std::uint64_t PeerOutbox::send(const std::set<std::string>& endpoints,

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -46,6 +47,13 @@ public:
     // Sends `message` to every one of `endpoints`; the last takes its
     // parts, the others share their bytes. Returns the bytes sent.
     std::uint64_t send(const std::set<std::string>& endpoints, transport::FrameMessage message);
+
+    // Shared memory to read a plane of `bytes` into when one of `endpoints`
+    // is on this host: send() then publishes it without a copy. Nothing
+    // without a pool, for peers elsewhere only, or where the pool has no
+    // room.
+    std::optional<transport::SharedMemoryPool::Loan> lend(const std::set<std::string>& endpoints,
+                                                          std::size_t bytes);
 
 private:
     zmq::context_t& context_;

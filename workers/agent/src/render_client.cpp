@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <zmq.hpp>
@@ -211,6 +212,34 @@ struct RenderClient::Impl {
         stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }
 
+    // Shared memory to read an output frame into where it goes, raw, to a
+    // peer of this host: the peer composites the pixels where the readback
+    // put them, with no copy between.
+    std::optional<composite::Image> lend_output(const Frame& work,
+                                                const core::ChannelPlan& producer, std::size_t task,
+                                                const render::ImageShape& shape) {
+        const bool raw = color_codec.kind == composite::CodecKind::raw &&
+                         (!shape.depth || depth_codec.kind == composite::CodecKind::raw);
+        const auto found = work.consumers.find({producer.channel, task});
+        if (!raw || found == work.consumers.end()) return std::nullopt;
+        const std::set<std::string> endpoints = outbox->endpoints(found->second);
+        composite::ImageBuffer<std::uint8_t> color;
+        composite::ImageBuffer<float> depth;
+        if (shape.color_bytes() > 0) {
+            auto loan = outbox->lend(endpoints, shape.color_bytes());
+            if (!loan) return std::nullopt;
+            color = composite::ImageBuffer<std::uint8_t>::lend(loan->data, shape.color_bytes(),
+                                                               std::move(loan->hold));
+        }
+        if (shape.depth_values() > 0) {
+            auto loan = outbox->lend(endpoints, shape.depth_values() * sizeof(float));
+            if (!loan) return std::nullopt;
+            depth = composite::ImageBuffer<float>::lend(
+                reinterpret_cast<float*>(loan->data), shape.depth_values(), std::move(loan->hold));
+        }
+        return shape.image(std::move(color), std::move(depth), "shared memory for an output");
+    }
+
     void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,
                    ServerReport& report) {
         const Frame& work = *shared;
@@ -233,12 +262,17 @@ struct RenderClient::Impl {
             }
         }
         try {
-            auto result = pipeline.run(work.plan, state->exchange,
-                                       [&](const core::ChannelPlan& producer, std::size_t task,
-                                           const std::shared_ptr<const composite::Image>& image,
-                                           render::TaskStatistics& stats) {
-                                           send_output(frame, work, producer, task, image, stats);
-                                       });
+            auto result = pipeline.run(
+                work.plan, state->exchange,
+                [&](const core::ChannelPlan& producer, std::size_t task,
+                    const std::shared_ptr<const composite::Image>& image,
+                    render::TaskStatistics& stats) {
+                    send_output(frame, work, producer, task, image, stats);
+                },
+                [&](const core::ChannelPlan& producer, std::size_t task,
+                    const render::ImageShape& shape) {
+                    return lend_output(work, producer, task, shape);
+                });
             const auto final_start = Clock::now();
             double captured = 0;
             for (auto& shown : result.destinations) {
@@ -249,12 +283,12 @@ struct RenderClient::Impl {
                 const composite::CodecSpec lossless{composite::CodecKind::raw};
                 const auto& color =
                     color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
-                // A raw image travels from its own buffer, not a copy.
+                // A raw image travels from its own buffer, not a copy, and
+                // the buffer goes back to the pipeline once sent.
                 report.final_image(
                     shown.destination, eye_message(shown.eye),
                     transport::encode_frame(
-                        std::make_shared<const composite::Image>(std::move(shown.image)), color,
-                        depth_codec,
+                        pipeline.share(std::move(shown.image)), color, depth_codec,
                         {session, frame, "final",
                          work.plan.destinations[std::size_t(shown.destination)].channel,
                          core::eye_name(shown.eye)}));

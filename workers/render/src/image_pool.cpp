@@ -1,5 +1,8 @@
 #include "tessera/render/image_pool.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace tessera::render {
@@ -19,17 +22,48 @@ void ImagePool::Spare::give(composite::Image image) {
 composite::Image ImagePool::take(std::size_t color_bytes, std::size_t depth_values) {
     std::lock_guard lock(spare_->mutex);
     auto& images = spare_->images;
-    if (images.empty()) return {};
-    std::size_t best = images.size() - 1;
-    for (std::size_t i = 0; i < images.size(); ++i) {
-        if (images[i].color.size() == color_bytes && images[i].depth.size() == depth_values) {
-            best = i;
-            break;
-        }
-    }
-    composite::Image image = std::move(images[best]);
-    images.erase(images.begin() + static_cast<std::ptrdiff_t>(best));
+    const auto found = std::find_if(images.begin(), images.end(), [&](const auto& i) {
+        return i.color.size() == color_bytes && i.depth.size() == depth_values;
+    });
+    // Buffers of another size would be allocated again, and their old
+    // pixels moved along: new ones cost less.
+    if (found == images.end()) return {};
+    composite::Image image = std::move(*found);
+    images.erase(found);
     return image;
+}
+
+composite::Image ImageShape::image(composite::ImageBuffer<std::uint8_t> color_buffer,
+                                   composite::ImageBuffer<float> depth_buffer,
+                                   const char* where) const {
+    if (color_buffer.size() != color_bytes() || depth_buffer.size() != depth_values()) {
+        throw std::invalid_argument(
+            std::string(where) + ": buffers of " + std::to_string(color_buffer.size()) +
+            " color bytes and " + std::to_string(depth_buffer.size()) + " depth values for " +
+            std::to_string(color_bytes()) + " and " + std::to_string(depth_values()));
+    }
+    composite::Image image;
+    image.viewport = viewport;
+    image.color_format = color_format;
+    image.premultiplied = true;
+    image.clear = clear;
+    image.color = std::move(color_buffer);
+    image.depth = std::move(depth_buffer);
+    return image;
+}
+
+bool ImageShape::fits(const composite::Image& image) const {
+    return image.viewport == viewport && image.color_format == color_format &&
+           image.color.size() == color_bytes() && image.depth.size() == depth_values();
+}
+
+composite::Image ImagePool::take(const ImageShape& shape) {
+    composite::Image image = take(shape.color_bytes(), shape.depth_values());
+    // Equal sizes keep the pixels untouched: no allocation and no pass to
+    // zero them, which is what the pool is for.
+    image.color.resize(shape.color_bytes());
+    image.depth.resize(shape.depth_values());
+    return shape.image(std::move(image.color), std::move(image.depth), "image pool");
 }
 
 std::shared_ptr<const composite::Image> ImagePool::share(composite::Image image) {

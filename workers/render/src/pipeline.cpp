@@ -75,8 +75,8 @@ struct Pipeline::Impl {
     std::shared_ptr<const SceneData> scene;
     Backend backend;
     bool destination_depth = true;
-    // Buffers of assembled regions, kept from frame to frame; shared by
-    // the pipe threads.
+    // Buffers of readbacks and assembled regions, kept from frame to frame;
+    // shared by the pipe threads.
     ImagePool scratch;
     // The destructor resets every window on its own thread; the map itself
     // goes before the threads do.
@@ -94,7 +94,7 @@ struct Pipeline::Impl {
 
     void assemble(Window& window, const PlanTask& task, const FrameExchange& exchange);
     void run_pipe(const core::FramePlan& plan, const std::vector<const ChannelPlan*>& channels,
-                  FrameExchange& exchange, const OutputSink& sink,
+                  FrameExchange& exchange, const OutputSink& sink, const OutputMemory& memory,
                   std::vector<TaskStatistics>& stats, std::vector<DestinationImage>& shown);
     DestinationImage show(const core::FramePlan& plan, int destination, const ChannelPlan& channel,
                           core::Eye eye);
@@ -116,7 +116,10 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
-    DestinationImage shown{destination, eye, window.capture(pv, {0, 0, pv.w, pv.h}, depth)};
+    const core::PixelViewport at{0, 0, pv.w, pv.h};
+    DestinationImage shown{
+        destination, eye,
+        window.capture(pv, at, depth, scratch.take(window.capture_shape(pv, at, depth)))};
     const Scene& s = scene->scene();
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
@@ -180,7 +183,8 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         return;
     }
     const core::PixelViewport in_window = to_window(touched);
-    composite::Image current = window.capture(in_window, touched, depth);
+    composite::Image current = window.capture(
+        in_window, touched, depth, scratch.take(window.capture_shape(in_window, touched, depth)));
     int lowest = task.input_frames.front().order;
     for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
     // The channel's own pixels win ties and lie at the back: they were
@@ -265,10 +269,16 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     }
     composite_run();
     if (!translucent.empty()) {
-        const composite::Image base = current;
+        // The blend writes over `current` what it reads as the channel's
+        // own slab: that slab is a copy, into reused buffers.
+        composite::Image base = scratch.take(current.color.size(), current.depth.size());
+        shape_like(current, base);
+        std::copy(current.color.cbegin(), current.color.cend(), base.color.begin());
+        std::copy(current.depth.cbegin(), current.depth.cend(), base.depth.begin());
         translucent.push_back({&base, own_alpha_order});
         composite::composite_alpha(translucent, current, region_of_alpha,
                                    composite::Accumulation::float32);
+        scratch.give(std::move(base));
     }
     window.replace(in_window, scratch.share(std::move(current)));
     place_straight();
@@ -277,7 +287,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
 void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                               const std::vector<const ChannelPlan*>& channels,
                               FrameExchange& exchange, const OutputSink& sink,
-                              std::vector<TaskStatistics>& stats,
+                              const OutputMemory& memory, std::vector<TaskStatistics>& stats,
                               std::vector<DestinationImage>& shown) {
     using Clock = std::chrono::steady_clock;
     std::vector<std::size_t> next(channels.size(), 0);
@@ -289,6 +299,17 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             if (plan.destinations[d].channel == channels[c]->channel) destination[c] = int(d);
         }
     }
+    // What a readback reads into: memory lent for sending, else buffers
+    // of earlier frames; nothing for other tasks.
+    auto read_into = [&](const ChannelPlan& channel, std::size_t task) -> composite::Image {
+        const PlanTask& t = channel.tasks[task];
+        if (t.kind != TaskKind::readback) return {};
+        const ImageShape shape = window_of(channel).shape_of(t);
+        if (memory) {
+            if (auto lent = memory(channel, task, shape)) return std::move(*lent);
+        }
+        return scratch.take(shape);
+    };
     auto done = [&] {
         for (std::size_t c = 0; c < channels.size(); ++c) {
             if (next[c] < channels[c]->tasks.size()) return false;
@@ -330,8 +351,10 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                         s.compound = task.compound;
                         s.pixel_viewport = task.pixel_viewport;
                         s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-                    } else if (auto image = window.execute(task, s)) {
-                        auto shared = std::make_shared<const composite::Image>(std::move(*image));
+                    } else if (auto image = window.execute(task, s, read_into(channel, next[c]))) {
+                        // Back to the pool once the exchange and the sends
+                        // that lend its pixels are done with it.
+                        auto shared = scratch.share(std::move(*image));
                         if (sink) sink(channel, next[c], shared, s);
                         exchange.put(channel.channel, task.output_frame, task.eye,
                                      std::move(shared));
@@ -403,8 +426,12 @@ FrameResult Pipeline::run(const core::FramePlan& plan) {
     return result;
 }
 
+std::shared_ptr<const composite::Image> Pipeline::share(composite::Image image) {
+    return impl_->scratch.share(std::move(image));
+}
+
 FrameResult Pipeline::run(const core::FramePlan& plan, FrameExchange& exchange,
-                          const OutputSink& sink) {
+                          const OutputSink& sink, const OutputMemory& memory) {
     std::map<std::string, std::vector<const ChannelPlan*>> by_pipe;
     for (const ChannelPlan& c : plan.channels) by_pipe[Impl::pipe_key(c)].push_back(&c);
     // Window objects are created on the pipe threads; the map entries for
@@ -425,7 +452,7 @@ FrameResult Pipeline::run(const core::FramePlan& plan, FrameExchange& exchange,
     for (const auto& [key, channels] : by_pipe) {
         running.emplace_back(key, impl_->pipes[key]->post([&, key = key, channels = channels] {
             try {
-                impl_->run_pipe(plan, channels, exchange, sink, stats[key], shown[key]);
+                impl_->run_pipe(plan, channels, exchange, sink, memory, stats[key], shown[key]);
             } catch (const GaveUp&) {
                 throw;
             } catch (const std::exception&) {

@@ -234,18 +234,15 @@ public:
         last_draw = key;
     }
 
-    composite::Image readback(const PlanTask& task, TaskStatistics& stats) override {
-        const bool with_color = task.buffers.has(core::Buffer::color);
-        const bool with_depth = task.buffers.has(core::Buffer::depth);
-        stats.color = with_color;
-        stats.alpha = with_color && !opaque;
-        stats.depth = with_depth;
-        return read(task.pixel_viewport, task.destination_viewport, with_color, with_depth);
+    void readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) override {
+        stats.color = into.has_color();
+        stats.alpha = into.has_color() && !opaque;
+        stats.depth = into.has_depth();
+        read(task.pixel_viewport, into);
     }
 
-    composite::Image capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
-                             bool with_depth) override {
-        return read(pixel_viewport, destination_viewport, true, with_depth);
+    void capture(PixelViewport pixel_viewport, composite::Image& into) override {
+        read(pixel_viewport, into);
     }
 
     // Assembled frames lie over the drawn pixels instead of overwriting
@@ -303,12 +300,12 @@ private:
         return std::size_t(y) * std::size_t(size.w) + std::size_t(x);
     }
 
-    // Appends the rows of `pv` of one plane as reads see it: from the last
-    // layer that covers a row's whole span, else the drawn pixels, with the
-    // layers that cover part of it after that one on top, in order.
+    // Copies the rows of `pv` of one plane into `out` as reads see them:
+    // from the last layer that covers a row's whole span, else the drawn
+    // pixels, with the layers that cover part of it after that one on top.
     template <typename T>
-    void append_rows(composite::ImageBuffer<T>& out, const T* drawn, std::size_t units,
-                     PixelViewport pv, const std::vector<Layer<T>>& layers) const {
+    void copy_rows(T* out, const T* drawn, std::size_t units, PixelViewport pv,
+                   const std::vector<Layer<T>>& layers) const {
         const std::size_t w = std::size_t(pv.w) * units;
         for (int y = pv.y; y < pv.y + pv.h; ++y) {
             auto on_row = [&](const Layer<T>& l) {
@@ -329,8 +326,8 @@ private:
             }
             const T* from =
                 base < layers.size() ? at(layers[base], pv.x) : drawn + index(pv.x, y) * units;
-            const std::size_t row = out.size();
-            out.insert(out.end(), from, from + w);
+            const std::size_t row = std::size_t(y - pv.y) * w;
+            std::memcpy(&out[row], from, w * sizeof(T));
             for (std::size_t k = base < layers.size() ? base + 1 : 0; k < layers.size(); ++k) {
                 if (!on_row(layers[k])) continue;
                 const int x0 = std::max(pv.x, layers[k].viewport.x);
@@ -366,35 +363,24 @@ private:
         last_draw.reset();
     }
 
-    composite::Image read(PixelViewport pv, PixelViewport destination, bool with_color,
-                          bool with_depth) {
+    // Copies each row once into the image's buffers: readback is what this
+    // backend measures.
+    void read(PixelViewport pv, composite::Image& image) {
         settle();
-        PixelViewport where = destination;
-        where.w = pv.w;
-        where.h = pv.h;
-        // The buffers are filled by appending rows, not made at the clear
-        // value and then overwritten: readback is what this backend measures.
-        composite::Image image =
-            composite::make_image(where, composite::ColorFormat::none, false, clear_value);
-        const std::size_t count = std::size_t(pv.w) * std::size_t(pv.h);
-        if (with_color) {
-            image.color_format = composite::ColorFormat::rgba8;
-            image.color.reserve(count * 4);
+        if (image.has_color()) {
             std::vector<Layer<std::uint8_t>> layers;
             for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
-            append_rows(image.color, reinterpret_cast<const std::uint8_t*>(color.data()), 4, pv,
-                        layers);
+            copy_rows(image.color.data(), reinterpret_cast<const std::uint8_t*>(color.data()), 4,
+                      pv, layers);
         }
-        if (with_depth) {
-            image.depth.reserve(count);
+        if (image.has_depth()) {
             std::vector<Layer<float>> layers;
             for (const auto& o : overlays) {
                 if (o.image->has_depth()) layers.push_back({o.viewport, o.image->depth.data()});
             }
-            append_rows(image.depth, depth.data(), 1, pv, layers);
+            copy_rows(image.depth.data(), depth.data(), 1, pv, layers);
         }
         composite::update_roi(image);
-        return image;
     }
 
     const bool opaque;

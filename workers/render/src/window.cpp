@@ -74,9 +74,8 @@ public:
 
     void clear(const PlanTask& task) override;
     void draw(const PlanTask& task, TaskStatistics& stats) override;
-    composite::Image readback(const PlanTask& task, TaskStatistics& stats) override;
-    composite::Image capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
-                             bool depth) override;
+    void readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) override;
+    void capture(PixelViewport pixel_viewport, composite::Image& into) override;
     void replace(PixelViewport pixel_viewport, const composite::Image& image) override;
     void show(const composite::Image& image) override;
     Backend backend() const override { return context->backend(); }
@@ -119,7 +118,8 @@ private:
     vtkVolume* slab(std::size_t volume, core::Range range);
     vtkVolume* volume_prop(std::size_t volume);
     void place_camera(const PlanTask& task);
-    composite::Image read(PixelViewport pv, PixelViewport destination, bool color, bool depth);
+    void read(PixelViewport pv, composite::Image& into);
+    composite::Image read_window(bool color, bool depth);
     void flush_clear();
 };
 
@@ -370,14 +370,9 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     last_draw = key;
 }
 
-composite::Image VtkWindow::read(PixelViewport pv, PixelViewport destination, bool color,
-                                 bool depth) {
-    PixelViewport where = destination;
-    where.w = pv.w;
-    where.h = pv.h;
-    composite::Image image = composite::make_image(
-        where, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
-        clear_value);
+void VtkWindow::read(PixelViewport pv, composite::Image& image) {
+    const bool color = image.has_color();
+    const bool depth = image.has_depth();
     bind();
     flush_clear();
     if (assembled) {
@@ -391,15 +386,20 @@ composite::Image VtkWindow::read(PixelViewport pv, PixelViewport destination, bo
             }
             if (depth && assembled->has_depth()) {
                 std::memcpy(&image.depth[to], &assembled->depth[from], std::size_t(pv.w) * 4);
+            } else if (depth) {
+                std::fill_n(&image.depth[to], std::size_t(pv.w), clear_value.depth);
             }
         }
         composite::update_roi(image);
-        return image;
+        return;
     }
     if (color) {
+        // GL reads straight into the image: an array of the right size,
+        // lent the image's buffer, is not resized by VTK.
         vtkNew<vtkUnsignedCharArray> rgba;
+        rgba->SetNumberOfComponents(4);
+        rgba->SetArray(image.color.data(), vtkIdType(image.color.size()), 1);
         window->GetRGBACharPixelData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, 0, rgba);
-        std::memcpy(image.color.data(), rgba->GetPointer(0), image.color.size());
         if (opaque) {
             // No alpha planes: the framebuffer's alpha is undefined, and an
             // opaque scene's pixels are all opaque.
@@ -410,32 +410,36 @@ composite::Image VtkWindow::read(PixelViewport pv, PixelViewport destination, bo
         window->GetZbufferData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, image.depth.data());
     }
     composite::update_roi(image);
+}
+
+composite::Image VtkWindow::read_window(bool color, bool depth) {
+    composite::Image image = composite::make_image(
+        size, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
+        clear_value);
+    read(size, image);
     return image;
 }
 
-composite::Image VtkWindow::readback(const PlanTask& task, TaskStatistics& stats) {
-    const bool depth = task.buffers.has(core::Buffer::depth);
-    const bool color = task.buffers.has(core::Buffer::color);
-    stats.color = color;
-    stats.alpha = color && !opaque;
-    stats.depth = depth;
-    return read(task.pixel_viewport, task.destination_viewport, color, depth);
+void VtkWindow::readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) {
+    stats.color = into.has_color();
+    stats.alpha = into.has_color() && !opaque;
+    stats.depth = into.has_depth();
+    read(task.pixel_viewport, into);
 }
 
-composite::Image VtkWindow::capture(PixelViewport pixel_viewport,
-                                    PixelViewport destination_viewport, bool depth) {
-    return read(pixel_viewport, destination_viewport, true, depth);
+void VtkWindow::capture(PixelViewport pixel_viewport, composite::Image& into) {
+    read(pixel_viewport, into);
 }
 
 void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& image) {
     if (!assembled) {
-        assembled = read(size, size, true, image.has_depth());
+        assembled = read_window(true, image.has_depth());
     } else if (image.has_depth() && !assembled->has_depth()) {
         // The depth of what was drawn, from GL rather than the color-only
         // assembled copy.
         auto color_only = std::move(assembled);
         assembled.reset();
-        auto with_depth = read(size, size, false, true);
+        auto with_depth = read_window(false, true);
         assembled = std::move(color_only);
         assembled->depth = std::move(with_depth.depth);
     }
@@ -514,7 +518,50 @@ Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const 
 
 Window::~Window() = default;
 
-std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatistics& stats) {
+namespace {
+
+ImageShape read_shape(PixelViewport pixel_viewport, PixelViewport destination, bool color,
+                      bool depth, const composite::ClearValue& clear) {
+    return {{destination.x, destination.y, pixel_viewport.w, pixel_viewport.h},
+            color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none,
+            depth,
+            clear};
+}
+
+// `into`, or new buffers where it is empty: an image of `shape`.
+composite::Image read_into(const ImageShape& shape, composite::Image into, const char* where) {
+    if (into.color.empty() && into.depth.empty() &&
+        into.color_format == composite::ColorFormat::none) {
+        return composite::make_image(shape.viewport, shape.color_format, shape.depth, shape.clear);
+    }
+    if (!shape.fits(into)) {
+        throw std::invalid_argument(
+            std::string(where) + ": the image to read into is " + describe(into.viewport) +
+            " with " + std::to_string(into.color.size()) + " color bytes and " +
+            std::to_string(into.depth.size()) + " depth values, not " + describe(shape.viewport) +
+            " with " + std::to_string(shape.color_bytes()) + " and " +
+            std::to_string(shape.depth_values()));
+    }
+    into.clear = shape.clear;
+    into.premultiplied = true;
+    return into;
+}
+
+}  // namespace
+
+ImageShape Window::shape_of(const PlanTask& readback) const {
+    return read_shape(readback.pixel_viewport, readback.destination_viewport,
+                      readback.buffers.has(core::Buffer::color),
+                      readback.buffers.has(core::Buffer::depth), impl_->clear_value);
+}
+
+ImageShape Window::capture_shape(PixelViewport pixel_viewport, PixelViewport destination_viewport,
+                                 bool depth) const {
+    return read_shape(pixel_viewport, destination_viewport, true, depth, impl_->clear_value);
+}
+
+std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatistics& stats,
+                                                composite::Image into) {
     const auto start = std::chrono::steady_clock::now();
     stats.kind = task.kind;
     stats.eye = task.eye;
@@ -537,7 +584,8 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
             impl_->draw(task, stats);
             break;
         case TaskKind::readback:
-            image = impl_->readback(task, stats);
+            image = read_into(shape_of(task), std::move(into), "window readback");
+            impl_->readback(task, stats, *image);
             break;
         case TaskKind::assemble:
             break;
@@ -547,12 +595,15 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
 }
 
 composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
-                                 bool depth) {
+                                 bool depth, composite::Image into) {
     if (!inside(pixel_viewport, impl_->size)) {
         throw std::invalid_argument("window capture: " + describe(pixel_viewport) +
                                     " is not inside the window " + describe(impl_->size));
     }
-    return impl_->capture(pixel_viewport, destination_viewport, depth);
+    composite::Image image = read_into(capture_shape(pixel_viewport, destination_viewport, depth),
+                                       std::move(into), "window capture");
+    impl_->capture(pixel_viewport, image);
+    return image;
 }
 
 namespace {

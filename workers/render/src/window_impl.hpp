@@ -22,10 +22,14 @@ struct Window::Impl {
     // or read, so that a draw equal to the last one may keep its picture.
     virtual void clear(const core::PlanTask& task) = 0;
     virtual void draw(const core::PlanTask& task, TaskStatistics& stats) = 0;
-    virtual composite::Image readback(const core::PlanTask& task, TaskStatistics& stats) = 0;
-    // Window::capture, replace and show, their arguments already checked.
-    virtual composite::Image capture(core::PixelViewport pixel_viewport,
-                                     core::PixelViewport destination_viewport, bool depth) = 0;
+    // Reads the task's pixels into `into`, which Window has given the
+    // task's shape: the buffers the plan names, sized, in destination
+    // coordinates. Every pixel is written and the region of interest set.
+    virtual void readback(const core::PlanTask& task, TaskStatistics& stats,
+                          composite::Image& into) = 0;
+    // Window::capture, replace and show, their arguments already checked;
+    // capture fills `into` as readback does.
+    virtual void capture(core::PixelViewport pixel_viewport, composite::Image& into) = 0;
     virtual void replace(core::PixelViewport pixel_viewport, const composite::Image& image) = 0;
     // Window::replace of an image the implementation may keep; copied in
     // unless it says otherwise.

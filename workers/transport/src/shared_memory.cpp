@@ -91,8 +91,11 @@ struct SharedMemoryPool::Segment {
     // owner, cleared by whichever thread fills it, after the readers count.
     std::atomic<bool> claimed{false};
     std::chrono::steady_clock::time_point claimed_at;  // by the owner, at claim()
+    // Holds of loans of this segment alive, released on any thread.
+    std::atomic<std::uint32_t> lent{0};
     bool free() const {
         return !claimed.load(std::memory_order_acquire) &&
+               lent.load(std::memory_order_acquire) == 0 &&
                header()->readers.load(std::memory_order_acquire) == 0;
     }
     SegmentHeader* header() const { return static_cast<SegmentHeader*>(base); }
@@ -148,7 +151,8 @@ SharedMemoryPool::Segment* SharedMemoryPool::make_segment(std::size_t size) {
     // segments held past max_hold.
     const auto now = std::chrono::steady_clock::now();
     auto abandoned = [&](const Segment& s) {
-        return !s.claimed.load(std::memory_order_acquire) && now - s.claimed_at > limits_.max_hold;
+        return !s.claimed.load(std::memory_order_acquire) &&
+               s.lent.load(std::memory_order_acquire) == 0 && now - s.claimed_at > limits_.max_hold;
     };
     for (auto it = segments_.begin();
          bytes_ + capacity > limits_.max_pool_bytes && it != segments_.end();) {
@@ -166,7 +170,7 @@ SharedMemoryPool::Segment* SharedMemoryPool::make_segment(std::size_t size) {
         return nullptr;
     }
 
-    auto segment = std::make_unique<Segment>();
+    auto segment = std::make_shared<Segment>();
     segment->path = folder_ + "/" + std::string(segment_prefix) + std::to_string(++made_);
     const int fd =
         ::open(segment->path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
@@ -214,8 +218,11 @@ SharedMemoryPool::Placement SharedMemoryPool::claim(const FrameMessage& message)
         auto& payload = const_cast<zmq::message_t&>(message.payloads[i]);
         const std::size_t size = payload.size();
         Segment* segment = nullptr;
+        bool in_place = false;
         if (planes.size() == message.payloads.size() && size >= limits_.min_plane_bytes) {
-            segment = find_free(size);
+            segment = lent_at(payload.data(), size);
+            in_place = segment != nullptr;
+            if (!segment) segment = find_free(size);
             if (!segment) segment = make_segment(size);
         }
         if (!segment) {
@@ -230,8 +237,12 @@ SharedMemoryPool::Placement SharedMemoryPool::claim(const FrameMessage& message)
         auto& shared = *planes[i]->mutable_shared();
         shared.set_path(segment->path);
         shared.set_generation(generation);
+        if (in_place) {
+            shared.set_offset(
+                std::uint64_t(static_cast<const std::uint8_t*>(payload.data()) - segment->data()));
+        }
         placement.message.payloads.emplace_back();
-        placement.planes.push_back({i, segment});
+        placement.planes.push_back({i, segment, in_place});
     }
     return placement;
 }
@@ -239,14 +250,14 @@ SharedMemoryPool::Placement SharedMemoryPool::claim(const FrameMessage& message)
 FrameMessage SharedMemoryPool::fill(const FrameMessage& message, Placement placement,
                                     std::uint32_t readers) {
     if (readers == 0) {
-        for (const auto& [part, segment] : placement.planes) {
-            segment->claimed.store(false, std::memory_order_release);
+        for (const auto& plane : placement.planes) {
+            plane.segment->claimed.store(false, std::memory_order_release);
         }
         throw std::invalid_argument("shared memory: a plane for no receiver");
     }
-    for (const auto& [part, segment] : placement.planes) {
+    for (const auto& [part, segment, in_place] : placement.planes) {
         const auto& payload = message.payloads[part];
-        std::memcpy(segment->data(), payload.data(), payload.size());
+        if (!in_place) std::memcpy(segment->data(), payload.data(), payload.size());
         // Publishes the bytes and the generation to receivers, which load
         // the count with acquire before they read either; the segment is
         // free to claim again only once they all gave it back.
@@ -259,6 +270,38 @@ FrameMessage SharedMemoryPool::fill(const FrameMessage& message, Placement place
 FrameMessage SharedMemoryPool::place(const FrameMessage& message, std::uint32_t readers) {
     if (readers == 0) throw std::invalid_argument("shared memory: a plane for no receiver");
     return fill(message, claim(message), readers);
+}
+
+std::optional<SharedMemoryPool::Loan> SharedMemoryPool::lend(std::size_t size) {
+    if (size < limits_.min_plane_bytes) return std::nullopt;
+    Segment* found = find_free(size);
+    if (!found) found = make_segment(size);
+    if (!found) return std::nullopt;
+    std::shared_ptr<Segment> segment;
+    for (const auto& s : segments_) {
+        if (s.get() == found) segment = s;
+    }
+    segment->lent.fetch_add(1, std::memory_order_acq_rel);
+    std::uint8_t* data = segment->data();
+    std::shared_ptr<const void> hold(
+        data, [segment](const void*) { segment->lent.fetch_sub(1, std::memory_order_acq_rel); });
+    return Loan{data, size, std::move(hold)};
+}
+
+SharedMemoryPool::Segment* SharedMemoryPool::lent_at(const void* data, std::size_t size) {
+    const auto* at = static_cast<const std::uint8_t*>(data);
+    for (const auto& s : segments_) {
+        // Lent, not yet published: a second placement of the same bytes
+        // copies them, as the segment's receivers may still read.
+        if (at >= s->data() && at <= s->data() + s->capacity &&
+            size <= std::size_t(s->data() + s->capacity - at) &&
+            s->lent.load(std::memory_order_acquire) > 0 &&
+            !s->claimed.load(std::memory_order_acquire) &&
+            s->header()->readers.load(std::memory_order_acquire) == 0) {
+            return s.get();
+        }
+    }
+    return nullptr;
 }
 
 void SharedMemoryPool::release(const FrameMessage& message) {
@@ -389,10 +432,12 @@ void SharedMemoryReader::resolve(FrameMessage& message) {
         }
         const auto mapping = map(shared.path(), name);
         const std::size_t size = planes[i]->encoded_size();
-        if (size > mapping->size - header_bytes) {
+        const std::size_t capacity = mapping->size - header_bytes;
+        if (shared.offset() > capacity || size > capacity - shared.offset()) {
             throw TransportError(std::string(name) + " plane of " + std::to_string(size) +
                                  " bytes in shared memory " + shared.path() + " of " +
-                                 std::to_string(mapping->size - header_bytes));
+                                 std::to_string(capacity) + ", from byte " +
+                                 std::to_string(shared.offset()));
         }
         SegmentHeader& header = *mapping->header();
         if (header.readers.load(std::memory_order_acquire) == 0 ||
@@ -406,7 +451,7 @@ void SharedMemoryReader::resolve(FrameMessage& message) {
         auto hold = std::make_unique<Hold>(Hold{mapping});
         // The part only reads; ZeroMQ takes a mutable pointer all the same.
         resolved[i] = zmq::message_t(
-            static_cast<std::uint8_t*>(mapping->base) + header_bytes, size,
+            static_cast<std::uint8_t*>(mapping->base) + header_bytes + shared.offset(), size,
             [](void*, void* hint) {
                 std::unique_ptr<Hold> held(static_cast<Hold*>(hint));
                 held->mapping->header()->readers.fetch_sub(1, std::memory_order_release);

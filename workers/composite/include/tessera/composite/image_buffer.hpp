@@ -6,7 +6,9 @@
 // Reading never copies. Writing to a borrowed buffer (non-const data(),
 // an element, resize) first copies its pixels into a buffer of its own:
 // the memory lent is read-only, and nothing written can reach the sender.
-// A copy of a borrowed buffer borrows the same memory.
+// Memory lent for writing (a segment a readback fills for sending) is the
+// exception: writes go into it, and only a change of size copies.
+// A copy of a borrowed buffer borrows the same memory, for reading only.
 #pragma once
 
 #include <algorithm>
@@ -41,6 +43,36 @@ public:
     // was before it could borrow.
     ImageBuffer(std::vector<T> values) : owned_(std::move(values)) {}  // NOLINT
 
+    // A copy reads what the original does, but never writes into memory
+    // lent to the original; a buffer moved from is empty.
+    ImageBuffer(const ImageBuffer& other)
+        : owned_(other.owned_),
+          view_(other.view_),
+          view_size_(other.view_size_),
+          keep_(other.keep_) {}
+    ImageBuffer(ImageBuffer&& other) noexcept
+        : owned_(std::move(other.owned_)),
+          view_(std::exchange(other.view_, nullptr)),
+          writable_(std::exchange(other.writable_, nullptr)),
+          view_size_(std::exchange(other.view_size_, 0)),
+          keep_(std::move(other.keep_)) {}
+    ImageBuffer& operator=(const ImageBuffer& other) {
+        if (this != &other) *this = ImageBuffer(other);
+        return *this;
+    }
+    ImageBuffer& operator=(ImageBuffer&& other) noexcept {
+        if (this != &other) {
+            owned_ = std::move(other.owned_);
+            other.owned_.clear();
+            view_ = std::exchange(other.view_, nullptr);
+            writable_ = std::exchange(other.writable_, nullptr);
+            view_size_ = std::exchange(other.view_size_, 0);
+            keep_ = std::move(other.keep_);
+        }
+        return *this;
+    }
+    ~ImageBuffer() = default;
+
     // `count` values at `data`, valid as long as `keep` is held.
     static ImageBuffer borrow(const T* data, size_type count, std::shared_ptr<const void> keep) {
         ImageBuffer buffer;
@@ -50,13 +82,24 @@ public:
         return buffer;
     }
 
+    // `count` values at `data` that writes go into, valid as long as
+    // `keep` is held.
+    static ImageBuffer lend(T* data, size_type count, std::shared_ptr<const void> keep) {
+        ImageBuffer buffer = borrow(data, count, std::move(keep));
+        buffer.writable_ = data;
+        return buffer;
+    }
+
     bool borrowed() const { return keep_ != nullptr; }
+    // Borrowed memory that writes go into.
+    bool lent() const { return writable_ != nullptr; }
 
     size_type size() const { return borrowed() ? view_size_ : owned_.size(); }
     bool empty() const { return size() == 0; }
 
     const T* data() const { return borrowed() ? view_ : owned_.data(); }
     T* data() {
+        if (writable_) return writable_;
         own();
         return owned_.data();
     }
@@ -75,6 +118,7 @@ public:
     iterator end() { return data() + size(); }
 
     void resize(size_type count) {
+        if (writable_ && count == view_size_) return;
         own();
         owned_.resize(count);
     }
@@ -134,11 +178,13 @@ private:
     void drop_borrow() {
         keep_.reset();
         view_ = nullptr;
+        writable_ = nullptr;
         view_size_ = 0;
     }
 
     std::vector<T> owned_;
     const T* view_ = nullptr;
+    T* writable_ = nullptr;  // view_ when lent for writing
     size_type view_size_ = 0;
     std::shared_ptr<const void> keep_;
 };

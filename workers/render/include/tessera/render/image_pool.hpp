@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -16,15 +17,38 @@
 
 namespace tessera::render {
 
+// What a readback or capture reads into: where the image lies in the
+// destination channel, and the buffers it has.
+struct ImageShape {
+    core::PixelViewport viewport;
+    composite::ColorFormat color_format = composite::ColorFormat::none;
+    bool depth = false;
+    composite::ClearValue clear;
+
+    std::size_t pixels() const { return std::size_t(viewport.w) * std::size_t(viewport.h); }
+    std::size_t color_bytes() const { return pixels() * composite::bytes_per_pixel(color_format); }
+    std::size_t depth_values() const { return depth ? pixels() : 0; }
+    // An image of this shape whose buffers are `color` and `depth`, which
+    // must have its sizes (std::invalid_argument naming `where` if not).
+    composite::Image image(composite::ImageBuffer<std::uint8_t> color,
+                           composite::ImageBuffer<float> depth, const char* where) const;
+    // Whether `image` has this shape, buffers included.
+    bool fits(const composite::Image& image) const;
+};
+
 class ImagePool {
 public:
     // Keeps at most `capacity` images; more given back are freed.
     explicit ImagePool(std::size_t capacity = 16);
 
-    // An image whose buffers have been used before, preferably of
-    // `color_bytes` and `depth_values`, or an empty one. Its pixels and
-    // fields are whatever they were: the caller sets them all.
+    // An image whose buffers of `color_bytes` and `depth_values` have been
+    // used before, or an empty one where the pool has none of that size.
+    // Its pixels and fields are whatever they were: the caller sets them.
     composite::Image take(std::size_t color_bytes, std::size_t depth_values);
+    // An image of `shape`, buffers sized to it, region of interest empty:
+    // a readback or capture writes every pixel into it. Buffers of that
+    // size when the pool has them, else new ones.
+    composite::Image take(const ImageShape& shape);
 
     // `image` for readers on any thread; it returns to this pool when the
     // last reference goes, also after the pool itself is gone (then it is

@@ -9,12 +9,14 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "tessera/composite/image.hpp"
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/render/context.hpp"
 #include "tessera/render/frame_exchange.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -48,6 +50,13 @@ using OutputSink = std::function<void(const core::ChannelPlan& producer, std::si
                                       const std::shared_ptr<const composite::Image>& image,
                                       TaskStatistics& stats)>;
 
+// Called on a pipe's thread before a readback whose output frame the sink
+// will see: memory to read it into, an image of `shape` whose buffers are
+// lent for writing (shared memory that the sink then sends without copying
+// the pixels again), or nothing for the pipeline's own buffers.
+using OutputMemory = std::function<std::optional<composite::Image>(
+    const core::ChannelPlan& producer, std::size_t task, const ImageShape& shape)>;
+
 class Pipeline {
 public:
     // `destination_depth`: destination images carry the depth their
@@ -67,10 +76,17 @@ public:
 
     // Runs the channels `plan` has, which may be part of a frame: input
     // frames from channels elsewhere arrive in `exchange` from another
-    // thread, and `sink` sees every output frame. The result holds the
-    // destinations whose channels the plan has. A failed exchange stops the
-    // frame with its reason.
-    FrameResult run(const core::FramePlan& plan, FrameExchange& exchange, const OutputSink& sink);
+    // thread, `sink` sees every output frame, and `memory`, where given,
+    // may lend what they are read into. The result holds the destinations
+    // whose channels the plan has. A failed exchange stops the frame with
+    // its reason.
+    FrameResult run(const core::FramePlan& plan, FrameExchange& exchange, const OutputSink& sink,
+                    const OutputMemory& memory = {});
+
+    // A destination's image for readers on any thread, whose buffers come
+    // back to the pipeline for later frames' reads once the last reference
+    // goes: a frame's images need not be allocated anew every frame.
+    std::shared_ptr<const composite::Image> share(composite::Image image);
 
 private:
     struct Impl;

@@ -14,6 +14,7 @@
 #include "tessera/composite/image.hpp"
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/render/context.hpp"
+#include "tessera/render/image_pool.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -33,14 +34,25 @@ public:
     // Runs one clear, draw or readback task (std::invalid_argument for an
     // assemble task, or a viewport outside the window). A readback returns
     // its image, in destination-channel coordinates, premultiplied RGBA8
-    // with float depth when the task's buffers name depth.
-    std::optional<composite::Image> execute(const core::PlanTask& task, TaskStatistics& stats);
+    // with float depth when the task's buffers name depth. It reads into
+    // `into` when given, an image of the readback's shape (shape_of) whose
+    // buffers were used before (ImagePool::take) or are lent for sending,
+    // instead of buffers allocated and zeroed for it; another shape is
+    // std::invalid_argument.
+    std::optional<composite::Image> execute(const core::PlanTask& task, TaskStatistics& stats,
+                                            composite::Image into = {});
+    // What a readback task returns: its place and buffers.
+    ImageShape shape_of(const core::PlanTask& readback) const;
 
     // The window's pixels in `pixel_viewport` as an image placed at
     // `destination_viewport`, with depth when asked: what a readback of that
-    // region returns, assembled frames included.
+    // region returns, assembled frames included. `into` as for execute, of
+    // capture_shape.
     composite::Image capture(core::PixelViewport pixel_viewport,
-                             core::PixelViewport destination_viewport, bool depth);
+                             core::PixelViewport destination_viewport, bool depth,
+                             composite::Image into = {});
+    ImageShape capture_shape(core::PixelViewport pixel_viewport,
+                             core::PixelViewport destination_viewport, bool depth) const;
     // Puts an assembled image (as capture returned it, then composited) back
     // into the window at `pixel_viewport`, for the readbacks that follow.
     // The next clear or draw discards it.

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -72,9 +73,14 @@ public:
     // `readers` receivers, on any thread, while the pool lives. Every
     // placement is filled, once, or its segments stay claimed; fill()
     // throws std::invalid_argument for no readers, giving them up.
+    struct PlacedPlane {
+        std::size_t part = 0;  // in the message's payloads
+        Segment* segment = nullptr;
+        bool in_place = false;  // the plane was written into the segment lent
+    };
     struct Placement {
-        FrameMessage message;                                  // the header names the segments
-        std::vector<std::pair<std::size_t, Segment*>> planes;  // payload part, its segment
+        FrameMessage message;  // the header names the segments
+        std::vector<PlacedPlane> planes;
     };
     Placement claim(const FrameMessage& message);
     static FrameMessage fill(const FrameMessage& message, Placement placement,
@@ -83,12 +89,29 @@ public:
     // receiver the message never reached.
     void release(const FrameMessage& message);
 
+    // A segment's bytes lent to the owner to write a plane into before the
+    // message that carries the plane is placed: claim() of a plane that
+    // starts where a lent segment's bytes do, and fits, publishes that
+    // segment and copies nothing. The segment is not lent or claimed again
+    // while `hold`, or a copy of it, lives, and stays mapped as long; its
+    // receivers hold it as for any other plane.
+    struct Loan {
+        std::uint8_t* data = nullptr;
+        std::size_t size = 0;
+        std::shared_ptr<const void> hold;
+    };
+    // At least `size` bytes, or nothing where a plane of this size would
+    // go through the socket (under min_plane_bytes, no room). One owner,
+    // as claim().
+    std::optional<Loan> lend(std::size_t size);
+
     const std::string& folder() const { return folder_; }
     std::size_t segments() const { return segments_.size(); }
     std::size_t bytes() const { return bytes_; }
 
 private:
     Segment* find_free(std::size_t size);
+    Segment* lent_at(const void* data, std::size_t size);
     Segment* make_segment(std::size_t size);
     void warn_full(std::size_t capacity, const std::string& why);
 
@@ -96,7 +119,8 @@ private:
     std::string folder_;
     int owner_fd_ = -1;  // its lock tells other processes this pool is alive
     std::uint64_t made_ = 0;
-    std::vector<std::unique_ptr<Segment>> segments_;
+    // Shared with the holds of loans, which keep a segment mapped.
+    std::vector<std::shared_ptr<Segment>> segments_;
     std::size_t bytes_ = 0;
     bool warned_full_ = false;
 };
