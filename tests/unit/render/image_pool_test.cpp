@@ -53,6 +53,16 @@ TEST(ImagePool, BorrowedBuffersGoBackToTheirLenderNotIntoThePool) {
     const composite::Image again = pool.take(8 * 4 * 4, 0);
     EXPECT_EQ(again.color.size(), 8u * 4u * 4u);
     EXPECT_TRUE(again.depth.empty());
+
+    // All its buffers borrowed: nothing comes back, and nothing takes the
+    // place of an image with buffers of its own.
+    auto bytes = std::make_shared<std::vector<std::uint8_t>>(2 * 2 * 4, std::uint8_t{1});
+    composite::Image all_borrowed =
+        composite::make_image({0, 0, 2, 2}, composite::ColorFormat::rgba8, false);
+    all_borrowed.color =
+        composite::ImageBuffer<std::uint8_t>::borrow(bytes->data(), bytes->size(), bytes);
+    pool.share(std::move(all_borrowed)).reset();
+    EXPECT_EQ(pool.size(), 0u);
 }
 
 TEST(ImagePool, TakeGivesBuffersOfTheAskedSizeOnly) {

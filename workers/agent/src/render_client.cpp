@@ -10,7 +10,9 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <string>
 #include <thread>
+#include <utility>
 #include <zmq.hpp>
 
 #include "client_inbox.hpp"
@@ -78,6 +80,13 @@ struct RenderClient::Impl {
 
     FrameTable frames;
     std::unique_ptr<ClientInbox> inbox;
+
+    // Output frames (producer channel, readback task) whose last frame went
+    // as its active pixels alone: the encoding copied those out, so shared
+    // memory read into for them would be held for nothing. Written and read
+    // by the pipe threads.
+    std::mutex went_active_mutex;  // owns went_active
+    std::set<std::pair<std::string, std::size_t>> went_active;
 
     // The sockets to peers, used from the pipe threads; made once the
     // inboxes are bound, whose endpoints it needs.
@@ -209,12 +218,22 @@ struct RenderClient::Impl {
         auto message = transport::encode_frame(image, color_codec, depth_codec, label,
                                                transport::Layout::active);
         stats.compress_seconds = seconds_since(start);
+        {
+            std::lock_guard lock(went_active_mutex);
+            const std::pair<std::string, std::size_t> output{producer.channel, task};
+            if (transport::carries_active_pixels(message)) {
+                went_active.insert(output);
+            } else {
+                went_active.erase(output);
+            }
+        }
         stats.bytes_sent += outbox->send(endpoints, std::move(message));
     }
 
     // Shared memory to read an output frame into where it goes, raw, to a
     // peer of this host: the peer composites the pixels where the readback
-    // put them, with no copy between.
+    // put them, with no copy between. Not for an output whose last frame
+    // went as its active pixels, which the encoding copies out anyway.
     std::optional<composite::Image> lend_output(const Frame& work,
                                                 const core::ChannelPlan& producer, std::size_t task,
                                                 const render::ImageShape& shape) {
@@ -222,6 +241,10 @@ struct RenderClient::Impl {
                          (!shape.depth || depth_codec.kind == composite::CodecKind::raw);
         const auto found = work.consumers.find({producer.channel, task});
         if (!raw || found == work.consumers.end()) return std::nullopt;
+        {
+            std::lock_guard lock(went_active_mutex);
+            if (went_active.contains({producer.channel, task})) return std::nullopt;
+        }
         const std::set<std::string> endpoints = outbox->endpoints(found->second);
         composite::ImageBuffer<std::uint8_t> color;
         composite::ImageBuffer<float> depth;

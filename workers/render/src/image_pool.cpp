@@ -15,6 +15,9 @@ void ImagePool::Spare::give(composite::Image image) {
     // Borrowed memory goes back to its lender now, not when the image is
     // next taken: a shared-memory segment held here would stay full.
     composite::drop_borrowed(image);
+    // An image whose buffers were all lent has nothing left to reuse, and
+    // would only take the place of one that has.
+    if (image.color.empty() && image.depth.empty()) return;
     std::lock_guard lock(mutex);
     if (images.size() < capacity) images.push_back(std::move(image));
 }
