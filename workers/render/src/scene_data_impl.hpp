@@ -1,4 +1,4 @@
-// The VTK side of SceneData, for window.cpp.
+// The VTK side of SceneData, for vtk_window.cpp.
 #pragma once
 
 #include <vtkImageData.h>

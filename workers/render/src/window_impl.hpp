@@ -1,5 +1,5 @@
 // What a Window is made of, one implementation per kind of backend: VTK on a
-// GL context (window.cpp) or a CPU framebuffer (synthetic_window.cpp).
+// GL context (vtk_window.cpp) or a CPU framebuffer (synthetic_window.cpp).
 // Window checks a task against the window and times it; the implementation
 // only does it.
 #pragma once

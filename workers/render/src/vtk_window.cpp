@@ -1,0 +1,495 @@
+// The GL backends' window: VTK's generic render window on a context of
+// EGL, OSMesa or GLFW, the scene's props in it, and the plan's frusta,
+// view matrices and ranges applied to them for each task.
+#include <vtkActor.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkFloatArray.h>
+#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkIdTypeArray.h>
+#include <vtkLight.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkTimerLog.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <tuple>
+
+#include "effect_passes.hpp"
+#include "scene_data_impl.hpp"
+#include "tessera/composite/roi.hpp"
+#include "tessera/core/matrix.hpp"
+#include "tessera/render/mesh_partition.hpp"
+#include "tessera/render/window.hpp"
+#include "window_impl.hpp"
+
+namespace tessera::render {
+namespace {
+
+using core::PixelViewport;
+using core::PlanTask;
+using core::TaskKind;
+
+// What makes two draws the same picture; the scene itself does not change
+// within a window's life.
+struct DrawKey {
+    PixelViewport pixel_viewport;
+    core::PlanFrustum frustum;
+    core::Matrix4 view_matrix;
+    core::Range range;
+    friend bool operator==(const DrawKey&, const DrawKey&) = default;
+};
+
+// VTK's generic render window on a context of a GL backend.
+class VtkWindow final : public Window::Impl {
+public:
+    VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
+              std::shared_ptr<const SceneData> data, const std::string& name);
+    ~VtkWindow() override;
+
+    void clear(const PlanTask& task) override;
+    void draw(const PlanTask& task, TaskStatistics& stats) override;
+    void readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) override;
+    void capture(PixelViewport pixel_viewport, composite::Image& into) override;
+    void replace(PixelViewport pixel_viewport, const composite::Image& image) override;
+    void show(const composite::Image& image) override;
+    Backend backend() const override { return context->backend(); }
+
+private:
+    std::unique_ptr<Context> context;
+    std::shared_ptr<const SceneData> scene;
+    vtkNew<vtkGenericOpenGLRenderWindow> window;
+    vtkNew<vtkRenderer> renderer;
+    bool opaque = true;
+    std::unique_ptr<EffectPasses> effects;
+
+    // Props per (mesh, first triangle, end) and per volume: built on first
+    // use, kept while the window lives.
+    std::map<std::tuple<std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>> pieces;
+    std::map<std::size_t, vtkSmartPointer<vtkVolume>> volumes;
+
+    bool clear_pending = false;
+    PixelViewport clear_viewport;
+    // Window-sized color and depth holding assembled frames: compositing
+    // happens in memory, and later readbacks of the window must see it.
+    std::optional<composite::Image> assembled;
+    std::optional<DrawKey> last_draw;
+
+    static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
+        static_cast<VtkWindow*>(self)->context->make_current();
+    }
+    static void on_is_current(vtkObject*, unsigned long, void* self, void* answer) {
+        *static_cast<bool*>(answer) = static_cast<VtkWindow*>(self)->context->is_current();
+    }
+    static void on_frame(vtkObject*, unsigned long, void* self, void*) {
+        static_cast<VtkWindow*>(self)->context->present();
+    }
+
+    void bind() {
+        if (!context->is_current()) context->make_current();
+    }
+    void setup(const std::string& name);
+    vtkActor* piece(std::size_t mesh, const TriangleRun& run);
+    vtkVolume* slab(std::size_t volume, core::Range range);
+    vtkVolume* volume_prop(std::size_t volume);
+    void place_camera(const PlanTask& task);
+    void read(PixelViewport pv, composite::Image& into);
+    composite::Image read_window(bool color, bool depth);
+    void flush_clear();
+};
+
+// A clear that no draw followed, done before its pixels are read: a VTK
+// renderer clears only when it renders.
+void VtkWindow::flush_clear() {
+    if (!clear_pending) return;
+    renderer->RemoveAllViewProps();
+    const double w = size.w, h = size.h;
+    const PixelViewport& pv = clear_viewport;
+    renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
+    renderer->SetErase(true);
+    window->Render();
+    clear_pending = false;
+    last_draw.reset();
+}
+
+void VtkWindow::setup(const std::string& name) {
+    const Scene& s = scene->scene();
+    opaque = s.opaque();
+    context->make_current();
+
+    vtkNew<vtkCallbackCommand> make_current;
+    make_current->SetCallback(&VtkWindow::on_make_current);
+    make_current->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowMakeCurrentEvent, make_current);
+    vtkNew<vtkCallbackCommand> is_current;
+    is_current->SetCallback(&VtkWindow::on_is_current);
+    is_current->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowIsCurrentEvent, is_current);
+    vtkNew<vtkCallbackCommand> frame;
+    frame->SetCallback(&VtkWindow::on_frame);
+    frame->SetClientData(this);
+    window->AddObserver(vtkCommand::WindowFrameEvent, frame);
+
+    window->SetWindowName(name.c_str());
+    window->SetSize(size.w, size.h);
+    effects = std::make_unique<EffectPasses>(s, window, renderer);
+    window->SetAlphaBitPlanes(opaque ? 0 : 1);
+    window->SetIsDirect(true);
+    window->SetSupportsOpenGL(true);
+    window->SetReadyForRendering(true);
+    // Off-screen windows have no framebuffer 0 worth a blit; the on-screen
+    // one shows VTK's frame.
+    if (context->backend() == Backend::glfw) {
+        window->SetFrameBlitModeToBlitToHardware();
+    } else {
+        window->SetFrameBlitModeToNoBlit();
+    }
+    if (!window->InitializeFromCurrentContext()) {
+        throw std::runtime_error("window " + name + ": VTK could not initialize OpenGL on the " +
+                                 std::string(to_string(context->backend())) + " context");
+    }
+    window->AddRenderer(renderer);
+
+    renderer->AutomaticLightCreationOff();
+    std::array<double, 3> background = opaque ? s.background : Color{0, 0, 0};
+    renderer->SetBackground(background.data());
+    renderer->SetBackgroundAlpha(opaque ? 1 : 0);
+    if (s.effects.has(Effect::lighting) || s.effects.has(Effect::volume_shading)) {
+        std::vector<Light> lights = s.lights;
+        if (lights.empty()) lights.push_back(Light{});
+        for (const Light& l : lights) {
+            vtkNew<vtkLight> light;
+            if (l.kind == Light::Kind::headlight) {
+                light->SetLightTypeToHeadlight();
+            } else {
+                light->SetLightTypeToSceneLight();
+                light->SetPosition(l.position.x, l.position.y, l.position.z);
+                light->SetFocalPoint(0, 0, 0);
+            }
+            light->SetColor(l.color.data());
+            light->SetIntensity(l.intensity);
+            renderer->AddLight(light);
+        }
+    }
+}
+
+vtkActor* VtkWindow::piece(std::size_t mesh, const TriangleRun& run) {
+    auto key = std::make_tuple(mesh, run.begin, run.end);
+    if (auto it = pieces.find(key); it != pieces.end()) return it->second;
+    const LoadedMesh& m = scene->impl().meshes[mesh];
+    // Points and normals are shared by every piece of every window; a VTK
+    // window keeps one vertex buffer per array, so they upload once.
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->SetPoints(m.points->GetPoints());
+    poly->GetPointData()->SetNormals(m.points->GetPointData()->GetNormals());
+    vtkNew<vtkIdTypeArray> connectivity;
+    connectivity->SetNumberOfValues(vtkIdType(run.size() * 3));
+    std::memcpy(connectivity->GetPointer(0), &m.triangles[run.begin * 3],
+                run.size() * 3 * sizeof(vtkIdType));
+    vtkNew<vtkCellArray> cells;
+    cells->SetData(3, connectivity);
+    poly->SetPolys(cells);
+    poly->GetBounds();
+
+    vtkNew<vtkPolyDataMapper> mapper;
+    mapper->SetInputData(poly);
+    mapper->ScalarVisibilityOff();
+    mapper->StaticOn();
+    auto actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(mapper);
+    vtkProperty* property = actor->GetProperty();
+    Color color = m.description->color;
+    property->SetColor(color.data());
+    property->SetOpacity(m.description->opacity);
+    const bool lighting = scene->scene().effects.has(Effect::lighting);
+    property->SetLighting(lighting);
+    if (!lighting) {
+        property->SetAmbient(1);
+        property->SetDiffuse(0);
+        property->SetSpecular(0);
+    }
+    pieces.emplace(key, actor);
+    return actor;
+}
+
+// The range is a slab along z of the volume's extent, the order the
+// planner sorts slabs in. Every slab is the whole volume cropped: rays
+// enter at the volume's bounds whatever the range, so each slab samples the
+// whole view's lattice along each ray, takes exactly the samples between
+// its planes, and interpolates with the same neighbours at its faces. A
+// copy of the slab's voxels instead started each slab's rays at its own
+// faces: 0.54 % of the head's pixels off by up to 25 levels against one
+// window, in bands along the seams.
+vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
+    vtkVolume* prop = volume_prop(volume);
+    double bounds[6];
+    scene->impl().volumes[volume].image->GetBounds(bounds);
+    const double z0 = bounds[4] + range.start * (bounds[5] - bounds[4]);
+    const double z1 = bounds[4] + range.end * (bounds[5] - bounds[4]);
+    auto* mapper = static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper());
+    mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
+    return prop;
+}
+
+// One prop per volume for the window's life: the voxels go to the GL once,
+// and a draw of another range moves the cropping planes only.
+vtkVolume* VtkWindow::volume_prop(std::size_t volume) {
+    if (auto it = volumes.find(volume); it != volumes.end()) return it->second;
+    const LoadedVolume& v = scene->impl().volumes[volume];
+    vtkImageData* image = v.image;
+    double spacing[3];
+    image->GetSpacing(spacing);
+
+    const Volume& d = *v.description;
+    vtkNew<vtkGPUVolumeRayCastMapper> mapper;
+    mapper->SetInputData(image);
+    mapper->SetAutoAdjustSampleDistances(0);
+    const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
+    mapper->SetSampleDistance(float(d.sample_distance * voxel));
+    mapper->SetCropping(1);
+    mapper->SetCroppingRegionFlagsToSubVolume();
+
+    vtkNew<vtkColorTransferFunction> color;
+    for (const auto& p : d.transfer_function.color) color->AddRGBPoint(p[0], p[1], p[2], p[3]);
+    vtkNew<vtkPiecewiseFunction> opacity;
+    for (const auto& p : d.transfer_function.opacity) opacity->AddPoint(p[0], p[1]);
+    vtkNew<vtkVolumeProperty> property;
+    property->SetColor(color);
+    property->SetScalarOpacity(opacity);
+    property->SetScalarOpacityUnitDistance(voxel);
+    if (d.labels) {
+        property->SetInterpolationTypeToNearest();
+    } else {
+        property->SetInterpolationTypeToLinear();
+    }
+    property->SetShade(scene->scene().effects.has(Effect::volume_shading));
+
+    auto prop = vtkSmartPointer<vtkVolume>::New();
+    prop->SetMapper(mapper);
+    prop->SetProperty(property);
+    volumes.emplace(volume, prop);
+    return prop;
+}
+
+void VtkWindow::place_camera(const PlanTask& task) {
+    const core::Matrix4 p = core::projection_matrix(task.frustum);
+    vtkNew<vtkMatrix4x4> projection;
+    for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) projection->SetElement(r, c, p[std::size_t(c * 4 + r)]);
+    }
+    vtkCamera* camera = renderer->GetActiveCamera();
+    camera->SetExplicitProjectionTransformMatrix(projection);
+    camera->UseExplicitProjectionTransformMatrixOn();
+    camera->SetClippingRange(task.frustum.near, task.frustum.far);
+
+    // The view matrix is rigid (rotation R, translation t): the eye sits at
+    // -Rᵀt, looks along -R's third row, with R's second row up.
+    const auto& v = task.view_matrix;
+    auto row = [&](int r) {
+        return std::array<double, 3>{v[std::size_t(r)], v[std::size_t(4 + r)],
+                                     v[std::size_t(8 + r)]};
+    };
+    const auto x = row(0), y = row(1), z = row(2);
+    const double t[3] = {v[12], v[13], v[14]};
+    double eye[3];
+    for (int a = 0; a < 3; ++a) {
+        eye[a] = -(x[std::size_t(a)] * t[0] + y[std::size_t(a)] * t[1] + z[std::size_t(a)] * t[2]);
+    }
+    camera->SetPosition(eye);
+    camera->SetFocalPoint(eye[0] - z[0], eye[1] - z[1], eye[2] - z[2]);
+    camera->SetViewUp(y[0], y[1], y[2]);
+}
+
+void VtkWindow::clear(const PlanTask& task) {
+    clear_pending = true;
+    clear_viewport = task.pixel_viewport;
+    assembled.reset();
+}
+
+void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
+    bind();
+    assembled.reset();
+    const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range};
+    if (last_draw && *last_draw == key) {
+        // The framebuffer still holds this very picture.
+        stats.unchanged = true;
+        clear_pending = false;
+        return;
+    }
+    renderer->RemoveAllViewProps();
+    const auto& data = scene->impl();
+    for (std::size_t m = 0; m < data.meshes.size(); ++m) {
+        const std::size_t triangles = data.meshes[m].triangles.size() / 3;
+        for (const TriangleRun& run : range_pieces(task.range, triangles, data.meshes[m].chunk)) {
+            renderer->AddActor(piece(m, run));
+            ++stats.pieces;
+        }
+    }
+    for (std::size_t v = 0; v < data.volumes.size(); ++v) {
+        if (task.range.end > task.range.start) {
+            renderer->AddVolume(slab(v, task.range));
+            ++stats.pieces;
+        }
+    }
+    place_camera(task);
+    const double w = size.w, h = size.h;
+    const PixelViewport& pv = task.pixel_viewport;
+    renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
+    // A draw without a clear task before it draws over what is there.
+    renderer->SetErase(clear_pending);
+    effects->start();
+    window->Render();
+    effects->record(stats);
+    stats.lighting = scene->scene().effects.has(Effect::lighting);
+    clear_pending = false;
+    last_draw = key;
+}
+
+void VtkWindow::read(PixelViewport pv, composite::Image& image) {
+    const bool color = image.has_color();
+    const bool depth = image.has_depth();
+    bind();
+    flush_clear();
+    if (assembled) {
+        const std::size_t W = std::size_t(size.w);
+        for (int row = 0; row < pv.h; ++row) {
+            const std::size_t from = (std::size_t(pv.y + row) * W + std::size_t(pv.x));
+            const std::size_t to = std::size_t(row) * std::size_t(pv.w);
+            if (color) {
+                std::memcpy(&image.color[to * 4], &assembled->color[from * 4],
+                            std::size_t(pv.w) * 4);
+            }
+            if (depth && assembled->has_depth()) {
+                std::memcpy(&image.depth[to], &assembled->depth[from], std::size_t(pv.w) * 4);
+            } else if (depth) {
+                std::fill_n(&image.depth[to], std::size_t(pv.w), clear_value.depth);
+            }
+        }
+        composite::update_roi(image);
+        return;
+    }
+    if (color) {
+        // GL reads straight into the image: an array of the right size,
+        // lent the image's buffer, is not resized by VTK.
+        vtkNew<vtkUnsignedCharArray> rgba;
+        rgba->SetNumberOfComponents(4);
+        rgba->SetArray(image.color.data(), vtkIdType(image.color.size()), 1);
+        window->GetRGBACharPixelData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, 0, rgba);
+        if (opaque) {
+            // No alpha planes: the framebuffer's alpha is undefined, and an
+            // opaque scene's pixels are all opaque.
+            for (std::size_t i = 3; i < image.color.size(); i += 4) image.color[i] = 255;
+        }
+    }
+    if (depth) {
+        window->GetZbufferData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, image.depth.data());
+    }
+    composite::update_roi(image);
+}
+
+composite::Image VtkWindow::read_window(bool color, bool depth) {
+    composite::Image image = composite::make_image(
+        size, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
+        clear_value);
+    read(size, image);
+    return image;
+}
+
+void VtkWindow::readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) {
+    stats.color = into.has_color();
+    stats.alpha = into.has_color() && !opaque;
+    stats.depth = into.has_depth();
+    read(task.pixel_viewport, into);
+}
+
+void VtkWindow::capture(PixelViewport pixel_viewport, composite::Image& into) {
+    read(pixel_viewport, into);
+}
+
+void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& image) {
+    if (!assembled) {
+        assembled = read_window(true, image.has_depth());
+    } else if (image.has_depth() && !assembled->has_depth()) {
+        // The depth of what was drawn, from GL rather than the color-only
+        // assembled copy.
+        auto color_only = std::move(assembled);
+        assembled.reset();
+        auto with_depth = read_window(false, true);
+        assembled = std::move(color_only);
+        assembled->depth = std::move(with_depth.depth);
+    }
+    const std::size_t W = std::size_t(size.w);
+    for (int row = 0; row < pixel_viewport.h; ++row) {
+        const std::size_t to =
+            std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
+        const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
+        std::memcpy(&assembled->color[to * 4], &image.color[from * 4],
+                    std::size_t(pixel_viewport.w) * 4);
+        if (image.has_depth()) {
+            std::memcpy(&assembled->depth[to], &image.depth[from],
+                        std::size_t(pixel_viewport.w) * 4);
+        }
+    }
+}
+
+void VtkWindow::show(const composite::Image& image) {
+    bind();
+    std::vector<unsigned char> pixels(image.color.begin(), image.color.end());
+    vtkOpenGLRenderWindow* gl = window;
+    gl->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1, pixels.data(), 0, 0,
+                             0);
+    gl->Frame();
+    last_draw.reset();
+}
+
+VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
+                     std::shared_ptr<const SceneData> data, const std::string& name)
+    : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
+      context(std::move(gl)),
+      scene(std::move(data)) {
+    setup(name);
+}
+
+VtkWindow::~VtkWindow() {
+    // VTK frees its GL objects on Finalize; the context must be current.
+    context->make_current();
+    renderer->RemoveAllViewProps();
+    pieces.clear();
+    volumes.clear();
+    window->Finalize();
+    context->release();
+}
+
+}  // namespace
+
+std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
+                                              std::shared_ptr<const SceneData> scene,
+                                              const std::string& name) {
+    // VTK's timer log is one process-wide table that renders append to
+    // without a lock, and the first entry allocates it: pipes rendering on
+    // their own threads at once crashed in vtkTimerLog::MarkEventInternal.
+    // Nothing here reads the log.
+    static std::once_flag timer_log_off;
+    std::call_once(timer_log_off, [] { vtkTimerLog::LoggingOff(); });
+    auto context = create_context(backend, size.w, size.h, name);
+    return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name);
+}
+
+}  // namespace tessera::render
