@@ -91,10 +91,10 @@ public:
 
     // A segment's bytes lent to the owner to write a plane into before the
     // message that carries the plane is placed: claim() of a plane that
-    // starts where a lent segment's bytes do, and fits, publishes that
-    // segment and copies nothing. The segment is not lent or claimed again
-    // while `hold`, or a copy of it, lives, and stays mapped as long; its
-    // receivers hold it as for any other plane.
+    // lies within a lent segment's bytes publishes that segment, naming the
+    // plane's offset in it, and copies nothing. The segment is not lent or
+    // claimed again while `hold`, or a copy of it, lives, and stays mapped
+    // as long; its receivers hold it as for any other plane.
     struct Loan {
         std::uint8_t* data = nullptr;
         std::size_t size = 0;
