@@ -326,6 +326,15 @@ TEST(SyntheticWindowTest, AReadIntoUsedBuffersEqualsAReadIntoNewOnes) {
         EXPECT_EQ(captured.depth, fresh.depth) << when;
     };
     check("drawn");
+    // Buffers of another shape are refused by name, not read past.
+    TaskStatistics refused;
+    EXPECT_THAT(
+        [&] {
+            window.execute(
+                readback, refused,
+                composite::make_image({0, 0, 4, 4}, composite::ColorFormat::rgba8, true));
+        },
+        ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("window readback")));
     // An assembled frame over part of the tile, color only.
     const PixelViewport part{12, 6, 10, 5};
     window.replace(part, composite::make_image(part, composite::ColorFormat::rgba8, false,
