@@ -263,6 +263,30 @@ struct RenderClient::Impl {
         return shape.image(std::move(color), std::move(depth), "shared memory for an output");
     }
 
+    // Shared memory to take a destination's image into where it goes raw
+    // (the session's transfer is not lossy) to a server of this host.
+    static std::optional<composite::Image> lend_final(ServerReport& report,
+                                                      const composite::CodecSpec& color,
+                                                      const render::ImageShape& shape) {
+        if (color.kind != composite::CodecKind::raw || shape.depth || shape.color_bytes() == 0) {
+            return std::nullopt;
+        }
+        auto loan = report.lend(shape.color_bytes());
+        if (!loan) return std::nullopt;
+        return shape.image(composite::ImageBuffer<std::uint8_t>::lend(
+                               loan->data, shape.color_bytes(), std::move(loan->hold)),
+                           {}, "shared memory for a final image");
+    }
+
+    // The codec of final images: raw unless the session chose lossy
+    // transfer. On the way to the server copying costs less than
+    // compressing, and the server encodes once for viewers anyway.
+    composite::CodecSpec final_color_codec() const {
+        return color_codec.kind == composite::CodecKind::jpeg
+                   ? color_codec
+                   : composite::CodecSpec{composite::CodecKind::raw};
+    }
+
     void run_frame(const std::shared_ptr<const Frame>& shared, render::Pipeline& pipeline,
                    ServerReport& report) {
         const Frame& work = *shared;
@@ -292,26 +316,21 @@ struct RenderClient::Impl {
                     render::TaskStatistics& stats) {
                     send_output(frame, work, producer, task, image, stats);
                 },
-                [&](const core::ChannelPlan& producer, std::size_t task,
+                [&](const core::ChannelPlan& channel, std::optional<std::size_t> task,
                     const render::ImageShape& shape) {
-                    return lend_output(work, producer, task, shape);
+                    return task ? lend_output(work, channel, *task, shape)
+                                : lend_final(report, final_color_codec(), shape);
                 });
             const auto final_start = Clock::now();
             double captured = 0;
             for (auto& shown : result.destinations) {
                 captured += shown.seconds;
-                // Raw unless the session chose lossy transfer: on the way to
-                // the server, copying costs less than compressing, and the
-                // server encodes once for viewers anyway.
-                const composite::CodecSpec lossless{composite::CodecKind::raw};
-                const auto& color =
-                    color_codec.kind == composite::CodecKind::jpeg ? color_codec : lossless;
                 // A raw image travels from its own buffer, not a copy, and
                 // the buffer goes back to the pipeline once sent.
                 report.final_image(
                     shown.destination, eye_message(shown.eye),
                     transport::encode_frame(
-                        pipeline.share(std::move(shown.image)), color, depth_codec,
+                        pipeline.share(std::move(shown.image)), final_color_codec(), depth_codec,
                         {session, frame, "final",
                          work.plan.destinations[std::size_t(shown.destination)].channel,
                          core::eye_name(shown.eye)}));

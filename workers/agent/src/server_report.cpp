@@ -33,15 +33,25 @@ void ServerReport::final_image(int destination, v1::Eye eye, transport::FrameMes
     v1::FinalImage header;
     header.set_destination(destination);
     header.set_eye(eye);
-    if (pool_) part = pool_->place(part, 1);
+    {
+        std::lock_guard lock(pool_mutex_);
+        if (pool_) part = pool_->place(part, 1);
+    }
     *header.mutable_frame() = part.header;
     try {
         transport::send(socket_, transport::Message<v1::FinalImage>{
                                      std::move(header), std::move(part.payloads), {}});
     } catch (...) {
+        std::lock_guard lock(pool_mutex_);
         if (pool_) pool_->release(part);  // the server never saw it
         throw;
     }
+}
+
+std::optional<transport::SharedMemoryPool::Loan> ServerReport::lend(std::size_t bytes) {
+    std::lock_guard lock(pool_mutex_);
+    if (!pool_) return std::nullopt;
+    return pool_->lend(bytes);
 }
 
 void ServerReport::report(const v1::FrameReport& summary) {

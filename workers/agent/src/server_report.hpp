@@ -1,11 +1,14 @@
 // A render client's link to the server's report inbox: the local one, with
 // ZMQ PLAIN, where the server is of this host and user (final images' planes
 // then in shared memory), CurveZMQ over TCP otherwise. What goes on it: a
-// frame's final images and its report. Used from the frame thread only.
+// frame's final images and its report. Used from the frame thread, and
+// lend() from the pipe threads too: its mutex owns the pool.
 #pragma once
 
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 #include <zmq.hpp>
@@ -34,8 +37,14 @@ public:
     void final_image(int destination, v1::Eye eye, transport::FrameMessage part);
     void report(const v1::FrameReport& summary);
 
+    // Shared memory to take a final image of `bytes` into, which
+    // final_image() then sends without a copy; nothing where the link is
+    // not local or the pool has no room.
+    std::optional<transport::SharedMemoryPool::Loan> lend(std::size_t bytes);
+
 private:
     zmq::socket_t socket_;
+    std::mutex pool_mutex_;  // owns pool_
     std::unique_ptr<transport::SharedMemoryPool> pool_;
 };
 

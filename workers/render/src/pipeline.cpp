@@ -97,13 +97,14 @@ struct Pipeline::Impl {
                   FrameExchange& exchange, const OutputSink& sink, const OutputMemory& memory,
                   std::vector<TaskStatistics>& stats, std::vector<DestinationImage>& shown);
     DestinationImage show(const core::FramePlan& plan, int destination, const ChannelPlan& channel,
-                          core::Eye eye);
+                          core::Eye eye, const OutputMemory& memory);
 };
 
 // The destination's pixels as they are now: the windows have one color
 // buffer, so each eye's image is taken before the next eye draws.
 DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destination,
-                                      const ChannelPlan& channel, core::Eye eye) {
+                                      const ChannelPlan& channel, core::Eye eye,
+                                      const OutputMemory& memory) {
     const core::Destination& d = plan.destinations[std::size_t(destination)];
     const bool depth =
         destination_depth &&
@@ -117,9 +118,12 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
     const core::PixelViewport at{0, 0, pv.w, pv.h};
+    const ImageShape shape = window.capture_shape(pv, at, depth);
+    std::optional<composite::Image> lent;
+    if (memory) lent = memory(channel, std::nullopt, shape);
     DestinationImage shown{
         destination, eye,
-        window.capture(pv, at, depth, scratch.take(window.capture_shape(pv, at, depth)))};
+        window.capture(pv, at, depth, lent ? std::move(*lent) : scratch.take(shape))};
     const Scene& s = scene->scene();
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
@@ -331,8 +335,8 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                 }
                 if (destination[c] >= 0 && next[c] > 0 &&
                     channel.tasks[next[c] - 1].eye != task.eye) {
-                    shown.push_back(
-                        show(plan, destination[c], channel, channel.tasks[next[c] - 1].eye));
+                    shown.push_back(show(plan, destination[c], channel,
+                                         channel.tasks[next[c] - 1].eye, memory));
                 }
                 TaskStatistics s;
                 s.channel = channel.channel;
@@ -366,7 +370,7 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                 ++next[c];
                 progress = true;
                 if (destination[c] >= 0 && next[c] == channel.tasks.size()) {
-                    shown.push_back(show(plan, destination[c], channel, task.eye));
+                    shown.push_back(show(plan, destination[c], channel, task.eye, memory));
                 }
             }
         }

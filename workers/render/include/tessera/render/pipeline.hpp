@@ -51,11 +51,13 @@ using OutputSink = std::function<void(const core::ChannelPlan& producer, std::si
                                       TaskStatistics& stats)>;
 
 // Called on a pipe's thread before a readback whose output frame the sink
-// will see: memory to read it into, an image of `shape` whose buffers are
-// lent for writing (shared memory that the sink then sends without copying
-// the pixels again), or nothing for the pipeline's own buffers.
+// will see (`task` its index among the channel's tasks), and before a
+// destination's image is taken from its window (no `task`): memory to read
+// it into, an image of `shape` whose buffers are lent for writing (shared
+// memory that the image is then sent from without copying the pixels
+// again), or nothing for the pipeline's own buffers.
 using OutputMemory = std::function<std::optional<composite::Image>(
-    const core::ChannelPlan& producer, std::size_t task, const ImageShape& shape)>;
+    const core::ChannelPlan& channel, std::optional<std::size_t> task, const ImageShape& shape)>;
 
 class Pipeline {
 public:
