@@ -6,7 +6,9 @@
 #include <barrier>
 #include <cstdlib>
 #include <functional>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "tessera/core/matrix.hpp"
 #include "tessera/render/scene.hpp"
@@ -183,6 +185,44 @@ TEST(WindowTest, TwoPipesRenderAtTheSameTime) {
     EXPECT_TRUE(left.color == expected_left.color);
     EXPECT_TRUE(right.color == expected_right.color);
     EXPECT_FALSE(left.color == right.color);
+}
+
+// Pipes on their own threads drawing one volume for the first time at
+// once, as the windows of a sort-last session do: each gets the picture a
+// window gets alone. The voxels are the scene's, one copy for every
+// window; what VTK caches as it uploads them (the range, written inside
+// the array) must be each window's own. Each round loads the scene anew,
+// so nothing is cached before the pipes start.
+TEST(WindowTest, PipesUploadingOneVolumeAtOnceDrawWhatOneDrawsAlone) {
+    const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
+        "dimensions": [24, 24, 24], "sample_distance": 0.5,
+        "transfer_function": {
+          "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
+          "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
+    const PixelViewport full{0, 0, 48, 36};
+    Window one(Backend::egl, full, scene_from(blobs), "alone");
+    const auto alone = render(one, full, full);
+    // Two pipes over 48 rounds: with one array shared by the windows, each
+    // run of ten crashed or drew wrong (ten of ten), in about a second.
+    constexpr int pipes = 2;
+    for (int round = 0; round < 48; ++round) {
+        const auto scene = scene_from(blobs);
+        std::barrier<> start(pipes);
+        std::vector<composite::Image> drawn(pipes);
+        std::vector<std::thread> threads;
+        for (int p = 0; p < pipes; ++p) {
+            threads.emplace_back([&, p] {
+                Window window(Backend::egl, full, scene, "pipe " + std::to_string(p));
+                start.arrive_and_wait();
+                drawn[std::size_t(p)] = render(window, full, full);
+            });
+        }
+        for (auto& t : threads) t.join();
+        for (int p = 0; p < pipes; ++p) {
+            EXPECT_TRUE(drawn[std::size_t(p)].color == alone.color)
+                << "round " << round << ", pipe " << p;
+        }
+    }
 }
 
 }  // namespace

@@ -303,15 +303,16 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             if (plan.destinations[d].channel == channels[c]->channel) destination[c] = int(d);
         }
     }
-    // What a readback reads into: memory lent for sending, else new
-    // buffers. Readbacks into the pool's buffers made
-    // PipelineTest.VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel fail
-    // in one run of four (a case off by up to 139 levels), for a reason not
-    // yet found; until it is, they are not reused.
+    // What a readback reads into: memory lent for sending, else buffers
+    // of earlier frames; nothing for other tasks.
     auto read_into = [&](const ChannelPlan& channel, std::size_t task) -> composite::Image {
         const PlanTask& t = channel.tasks[task];
-        if (t.kind != TaskKind::readback || !memory) return {};
-        return memory(channel, task, window_of(channel).shape_of(t)).value_or(composite::Image{});
+        if (t.kind != TaskKind::readback) return {};
+        const ImageShape shape = window_of(channel).shape_of(t);
+        if (memory) {
+            if (auto lent = memory(channel, task, shape)) return std::move(*lent);
+        }
+        return scratch.take(shape);
     };
     auto done = [&] {
         for (std::size_t c = 0; c < channels.size(); ++c) {

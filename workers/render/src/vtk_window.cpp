@@ -6,10 +6,12 @@
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkColorTransferFunction.h>
+#include <vtkDataArray.h>
 #include <vtkFloatArray.h>
 #include <vtkGPUVolumeRayCastMapper.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
+#include <vtkImageData.h>
 #include <vtkLight.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
@@ -239,13 +241,36 @@ vtkActor* VtkWindow::piece(std::size_t mesh, const TriangleRun& run) {
 // window, in bands along the seams.
 vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
     vtkVolume* prop = volume_prop(volume);
+    auto* mapper = static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper());
     double bounds[6];
-    scene->impl().volumes[volume].image->GetBounds(bounds);
+    mapper->GetInput()->GetBounds(bounds);
     const double z0 = bounds[4] + range.start * (bounds[5] - bounds[4]);
     const double z1 = bounds[4] + range.end * (bounds[5] - bounds[4]);
-    auto* mapper = static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper());
     mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
     return prop;
+}
+
+// An image of `shared`'s structure whose scalars are an array object of
+// its own over `shared`'s voxels, which are not copied. VTK arrays are not
+// safe to read from two threads: the GPU mapper asks the array for its
+// finite range on every upload (vtkVolumeTexture::LoadVolume), which
+// writes a cache inside the array, and windows on other pipes upload the
+// same volume at the same time. Through one shared array, slabs now and
+// then drew with a range another pipe was halfway through writing
+// (PipelineTest.VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel: up
+// to 220 levels off, in about one run of three).
+vtkSmartPointer<vtkImageData> voxels_of_own(vtkImageData* shared) {
+    vtkDataArray* voxels = shared->GetPointData()->GetScalars();
+    auto view = vtk::TakeSmartPointer(voxels->NewInstance());
+    view->SetNumberOfComponents(voxels->GetNumberOfComponents());
+    view->SetName(voxels->GetName());
+    // Saved: the view never frees the scene's memory, which outlives the
+    // window (the window holds the scene).
+    view->SetVoidArray(voxels->GetVoidPointer(0), voxels->GetNumberOfValues(), 1);
+    auto image = vtkSmartPointer<vtkImageData>::New();
+    image->CopyStructure(shared);
+    image->GetPointData()->SetScalars(view);
+    return image;
 }
 
 // One prop per volume for the window's life: the voxels go to the GL once,
@@ -253,7 +278,7 @@ vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
 vtkVolume* VtkWindow::volume_prop(std::size_t volume) {
     if (auto it = volumes.find(volume); it != volumes.end()) return it->second;
     const LoadedVolume& v = scene->impl().volumes[volume];
-    vtkImageData* image = v.image;
+    const vtkSmartPointer<vtkImageData> image = voxels_of_own(v.image);
     double spacing[3];
     image->GetSpacing(spacing);
 
