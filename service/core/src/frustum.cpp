@@ -1,6 +1,8 @@
 #include "tessera/core/frustum.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -191,6 +193,44 @@ Vec3 eye_position(Eye eye, double eye_base, const Matrix4& head) {
     }
     throw std::invalid_argument("eye_position: eye value " + std::to_string(static_cast<int>(eye)) +
                                 "; expected one of cyclop, left, right");
+}
+
+PixelViewport footprint(const Vec3& lo, const Vec3& hi, const PlanFrustum& frustum,
+                        const Matrix4& view_matrix, const PixelViewport& viewport, int margin) {
+    if (viewport.empty()) return {};
+    const Matrix4 m = multiply(projection_matrix(frustum), view_matrix);
+    double x0 = std::numeric_limits<double>::infinity(), y0 = x0;
+    double x1 = -x0, y1 = -x0;
+    for (int corner = 0; corner < 8; ++corner) {
+        const double p[3] = {corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y,
+                             corner & 4 ? hi.z : lo.z};
+        double clip[4];
+        for (int r = 0; r < 4; ++r) {
+            clip[r] = m[std::size_t(r)] * p[0] + m[std::size_t(4 + r)] * p[1] +
+                      m[std::size_t(8 + r)] * p[2] + m[std::size_t(12 + r)];
+        }
+        if (!(clip[3] > 0)) return viewport;
+        x0 = std::min(x0, clip[0] / clip[3]);
+        x1 = std::max(x1, clip[0] / clip[3]);
+        y0 = std::min(y0, clip[1] / clip[3]);
+        y1 = std::max(y1, clip[1] / clip[3]);
+    }
+    // Normalized device coordinates [-1, 1] span the viewport; rounded out,
+    // and clamped first so that far-off corners cannot overflow an int.
+    auto column = [&](double ndc) {
+        return viewport.x + viewport.w * (std::clamp(ndc, -3.0, 3.0) + 1) / 2;
+    };
+    auto row = [&](double ndc) {
+        return viewport.y + viewport.h * (std::clamp(ndc, -3.0, 3.0) + 1) / 2;
+    };
+    const int left = int(std::floor(column(x0))) - margin;
+    const int right = int(std::ceil(column(x1))) + margin;
+    const int bottom = int(std::floor(row(y0))) - margin;
+    const int top = int(std::ceil(row(y1))) + margin;
+    const int cx0 = std::max(left, viewport.x), cx1 = std::min(right, viewport.x + viewport.w);
+    const int cy0 = std::max(bottom, viewport.y), cy1 = std::min(top, viewport.y + viewport.h);
+    if (cx1 <= cx0 || cy1 <= cy0) return {};
+    return {cx0, cy0, cx1 - cx0, cy1 - cy0};
 }
 
 }  // namespace tessera::core

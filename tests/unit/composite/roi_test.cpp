@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -135,6 +136,64 @@ TEST(Roi, BlobImagesMatchBruteForce) {
     const Image image = testing::blob_image({0, 0, 301, 203}, ColorFormat::rgba8, true, 11);
     EXPECT_EQ(image.roi, reference_roi(image));
     EXPECT_FALSE(image.roi.empty());
+}
+
+// Pixels outside `within` are not read: garbage there (a buffer used
+// before) changes nothing, and the box is the brute-force one of the
+// pixels inside.
+TEST(Roi, WithinARegionOnlyItsPixelsAreRead) {
+    std::mt19937 rng(13);
+    for (int trial = 0; trial < 40; ++trial) {
+        const int w = 1 + static_cast<int>(rng() % 90);
+        const int h = 1 + static_cast<int>(rng() % 70);
+        const ColorFormat format = trial % 2 ? ColorFormat::rgba8 : ColorFormat::rgba16f;
+        const int x = static_cast<int>(rng() % unsigned(w)),
+                  y = static_cast<int>(rng() % unsigned(h));
+        const PixelViewport within{x, y, 1 + static_cast<int>(rng() % unsigned(w - x)),
+                                   1 + static_cast<int>(rng() % unsigned(h - y))};
+        Image image = make_image({0, 0, w, h}, format, true);
+        for (int p = 0; p < 3; ++p) {
+            const int px = within.x + static_cast<int>(rng() % unsigned(within.w));
+            const int py = within.y + static_cast<int>(rng() % unsigned(within.h));
+            image.depth[static_cast<std::size_t>(py * w + px)] = 0.25f;
+        }
+        const PixelViewport expected = reference_roi(image);
+        for (int py = 0; py < h; ++py) {
+            for (int px = 0; px < w; ++px) {
+                if (!intersect({px, py, 1, 1}, within).empty()) continue;
+                image.depth[static_cast<std::size_t>(py * w + px)] = 0.5f;
+                image.color[static_cast<std::size_t>(py * w + px) * bytes_per_pixel(format)] = 7;
+            }
+        }
+        for (int threads : {1, 3}) {
+            EXPECT_EQ(detect_roi(image, within, threads), expected) << "trial " << trial;
+        }
+    }
+    const Image image = make_image({0, 0, 8, 8}, ColorFormat::rgba8, true);
+    EXPECT_EQ(detect_roi(image, PixelViewport{}), PixelViewport{});
+    EXPECT_THROW(detect_roi(image, {4, 4, 5, 1}), std::invalid_argument);
+    EXPECT_THROW(detect_roi(image, {-1, 0, 2, 2}), std::invalid_argument);
+}
+
+TEST(Roi, ClearOutsideTheRegionOfInterestWritesTheClearValueThereAlone) {
+    const ClearValue clear{{0.2f, 0.4f, 0.6f, 1}, 1};
+    Image image = make_image({0, 0, 7, 5}, ColorFormat::rgba8, true, clear);
+    for (auto& c : image.color) c = 9;
+    for (auto& d : image.depth) d = 0.5f;
+    image.roi = {2, 1, 3, 2};
+    clear_outside_roi(image);
+    const auto pattern = clear_color_bytes(ColorFormat::rgba8, clear);
+    for (int y = 0; y < 5; ++y) {
+        for (int x = 0; x < 7; ++x) {
+            const bool in = !intersect({x, y, 1, 1}, image.roi).empty();
+            const auto i = static_cast<std::size_t>(y * 7 + x);
+            EXPECT_EQ(image.depth[i], in ? 0.5f : 1.0f) << x << "," << y;
+            EXPECT_EQ(image.color[4 * i], in ? 9 : pattern[0]) << x << "," << y;
+        }
+    }
+    image.roi = {};
+    clear_outside_roi(image);
+    EXPECT_EQ(detect_roi(image), PixelViewport{});
 }
 
 TEST(Roi, UpdateRoiWritesTheImage) {

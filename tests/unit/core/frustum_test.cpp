@@ -446,5 +446,37 @@ TEST(FrustumProperty, ViewportTilesOfASplitMeetWithinRounding) {
     }
 }
 
+// A square of half-size 0.5 seen head-on from 2 away through a frustum of
+// half-size 0.1 at near 0.1 spans a quarter of the view either side of
+// the middle: columns 47.5 to 72.5 of the viewport from 10, rounded out.
+TEST(Footprint, IsTheProjectedBoxRoundedOutGrownByTheMarginAndCutToTheViewport) {
+    const PlanFrustum frustum{-.1, .1, -.1, .1, .1, 100};
+    const Matrix4 view = look_at({0, 0, 2}, {0, 0, 0}, {0, 1, 0});
+    const PixelViewport viewport{10, 20, 100, 100};
+    EXPECT_EQ(footprint({-.5, -.5, 0}, {.5, .5, 0}, frustum, view, viewport, 0),
+              (PixelViewport{47, 57, 26, 26}));
+    EXPECT_EQ(footprint({-.5, -.5, 0}, {.5, .5, 0}, frustum, view, viewport, 2),
+              (PixelViewport{45, 55, 30, 30}));
+    // The near face, 1.5 away, reaches further out than the far one.
+    EXPECT_EQ(footprint({-.5, -.5, -.5}, {.5, .5, .5}, frustum, view, viewport, 0),
+              (PixelViewport{43, 53, 34, 34}));
+    // Larger than the view: all of the viewport, no more.
+    EXPECT_EQ(footprint({-50, -50, -1}, {50, 50, 1}, frustum, view, viewport, 4), viewport);
+    // Beside the frustum: nothing.
+    EXPECT_EQ(footprint({5, -.5, 0}, {6, .5, 0}, frustum, view, viewport, 2), PixelViewport{});
+    EXPECT_EQ(footprint({-.5, -.5, 0}, {.5, .5, 0}, frustum, view, PixelViewport{}, 2),
+              PixelViewport{});
+}
+
+TEST(Footprint, ABoxAroundOrBehindTheEyeCoversTheWholeViewport) {
+    const PlanFrustum frustum{-.1, .1, -.1, .1, .1, 100};
+    const Matrix4 view = look_at({0, 0, 2}, {0, 0, 0}, {0, 1, 0});
+    const PixelViewport viewport{0, 0, 64, 48};
+    // Its far corners project beside the view, its near ones behind the eye
+    // fold over: only the whole viewport is sure to hold what it draws.
+    EXPECT_EQ(footprint({-.1, -.1, 1}, {.1, .1, 3}, frustum, view, viewport, 0), viewport);
+    EXPECT_EQ(footprint({-.1, -.1, 2.5}, {.1, .1, 3}, frustum, view, viewport, 0), viewport);
+}
+
 }  // namespace
 }  // namespace tessera::core

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <numbers>
 
 #include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
@@ -149,6 +150,64 @@ TEST(SyntheticWindowTest, SparseCoverageFillsADiskOfAQuarterOfTheWindow) {
     EXPECT_NEAR(double(drawn) / double(full.area()), .25, .02);
     EXPECT_EQ(image.depth.front(), 1.f) << "a corner is inside the disk";
     EXPECT_LT(image.depth[std::size_t(60 * 160 + 80)], 1.f) << "the middle is outside";
+}
+
+// Only the pixels the draws since the last clear may have touched are
+// read; the others are written as the clear value. A clear of part of them
+// keeps the rest read.
+TEST(SyntheticWindowTest, ReadbackReadsOnlyWhatTheDrawsAndFramesSinceTheClearTouched) {
+    const PixelViewport full{0, 0, 160, 120};
+    Window window(Backend::synthetic, full,
+                  scene_from(R"({"synthetic_coverage": "sparse", "meshes": [{}]})"), "sparse");
+    const core::BufferMask both = core::BufferMask(Buffer::color) | Buffer::depth;
+    TaskStatistics stats;
+    auto read = [&] {
+        stats = {};
+        return *window.execute(task(TaskKind::readback, full, both), stats);
+    };
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    const auto disk = read();
+    // The disk's bounding square, a quarter of the window times 4 / pi.
+    EXPECT_EQ(stats.pixels_read, std::size_t(disk.roi.area()));
+    EXPECT_NEAR(double(stats.pixels_read) / double(full.area()), 1 / std::numbers::pi, .02);
+
+    const PixelViewport left{0, 0, 80, 120};
+    window.execute(task(TaskKind::clear, left), stats);
+    const auto right_half = read();
+    EXPECT_EQ(stats.pixels_read, std::size_t(disk.roi.area())) << "what the clear kept is read";
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t p = std::size_t(y * full.w + x);
+            if (x < left.w) {
+                ASSERT_EQ(right_half.depth[p], 1.f) << x << "," << y;
+                ASSERT_EQ(word(right_half, p),
+                          word(composite::make_image({0, 0, 1, 1}, composite::ColorFormat::rgba8,
+                                                     false, window.clear_value()),
+                               0))
+                    << x << "," << y;
+            } else {
+                ASSERT_EQ(right_half.depth[p], disk.depth[p]) << x << "," << y;
+                ASSERT_EQ(word(right_half, p), word(disk, p)) << x << "," << y;
+            }
+        }
+    }
+
+    window.execute(task(TaskKind::clear, full), stats);
+    const auto cleared = read();
+    EXPECT_EQ(stats.pixels_read, 0u);
+    EXPECT_TRUE(cleared.roi.empty());
+    EXPECT_EQ(cleared.depth, composite::ImageBuffer<float>(std::size_t(full.area()), 1.f));
+
+    // A frame assembled into the window is read where it lies.
+    const PixelViewport corner{0, 0, 10, 10};
+    auto frame = composite::make_image(corner, composite::ColorFormat::rgba8, true);
+    std::fill(frame.depth.begin(), frame.depth.end(), .5f);
+    window.replace(corner, frame);
+    const auto assembled = read();
+    EXPECT_EQ(stats.pixels_read, std::size_t(corner.area()));
+    EXPECT_EQ(assembled.roi, corner);
+    EXPECT_EQ(assembled.depth[0], .5f);
 }
 
 TEST(SyntheticWindowTest, DrawFillsOnlyTheViewportOpaqueWithDepthInsideTheFrustum) {

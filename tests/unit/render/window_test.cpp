@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <barrier>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "tessera/composite/roi.hpp"
 #include "tessera/core/matrix.hpp"
 #include "tessera/render/scene.hpp"
 #include "window_tasks.hpp"
@@ -47,6 +49,41 @@ TEST(WindowTest, DrawsTheSceneInTheMiddleAndTheBackgroundAround) {
     EXPECT_EQ(corner[0], 0);
     EXPECT_EQ(corner[2], 51);
     EXPECT_FALSE(image.has_depth());
+}
+
+// A readback reads the rows the draw can have touched, the footprint of
+// the props' bounds, not the whole viewport. The unit sphere (radius 0.5)
+// seen from 2.2 away spans tan(asin(0.5 / 2.2)) = 0.2334 of the near
+// plane's distance either side of the middle: 11.2 of the 24 pixels from
+// the middle to the top, a disk 22.4 pixels across. Its bounding cube,
+// nearest face 1.7 away, projects to 28.2 pixels, 32 with the margin.
+TEST(WindowTest, ReadbackReadsOnlyTheRowsTheDrawCanHaveTouched) {
+    const PixelViewport full{0, 0, 64, 48};
+    Window window(Backend::egl, full, scene_from(flat_sphere), "test");
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full, full), stats);
+    window.execute(task(TaskKind::draw, full, full), stats);
+    const auto image = *window.execute(task(TaskKind::readback, full, full), stats);
+    // Whole pixels of a tessellated disk: within a pixel and a half.
+    EXPECT_NEAR(image.roi.w, 22.4, 1.5);
+    EXPECT_NEAR(image.roi.h, 22.4, 1.5);
+    EXPECT_NEAR(image.roi.x + image.roi.w / 2.0, 32, 1);
+    EXPECT_NEAR(image.roi.y + image.roi.h / 2.0, 24, 1);
+    EXPECT_GE(stats.pixels_read, std::size_t(image.roi.h * full.w));
+    EXPECT_LE(stats.pixels_read, std::size_t(34 * full.w));
+    const auto clear = composite::clear_color_bytes(image.color_format, image.clear);
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            if (!composite::intersect({x, y, 1, 1}, image.roi).empty()) continue;
+            ASSERT_EQ(std::memcmp(pixel(image, x, y), clear.data(), 4), 0) << x << "," << y;
+        }
+    }
+    // Cleared again, the window has nothing to read.
+    window.execute(task(TaskKind::clear, full, full), stats);
+    stats = {};
+    const auto cleared = *window.execute(task(TaskKind::readback, full, full), stats);
+    EXPECT_EQ(stats.pixels_read, 0u);
+    EXPECT_TRUE(cleared.roi.empty());
 }
 
 // The fallback backend draws the same picture as the default one.

@@ -8,6 +8,9 @@
 #include <bit>
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "tessera/composite/row_parallel.hpp"
 
@@ -24,11 +27,20 @@ struct Plane {
     int width;  // in pixels
     int words;  // words per pixel
     const Word* clear;
+    std::size_t stride;  // words from one row to the next
 
-    const Word* row(int y) const {
-        return data + static_cast<std::size_t>(y) * static_cast<std::size_t>(width * words);
-    }
+    const Word* row(int y) const { return data + static_cast<std::size_t>(y) * stride; }
 };
+
+// The part of an image's plane inside `within`, as a plane of its own.
+template <typename Word>
+Plane<Word> part(const Word* data, int image_width, int words, const Word* clear,
+                 const PixelViewport& within) {
+    const std::size_t stride = static_cast<std::size_t>(image_width) * std::size_t(words);
+    return {data + static_cast<std::size_t>(within.y) * stride +
+                static_cast<std::size_t>(within.x) * std::size_t(words),
+            within.w, words, clear, stride};
+}
 
 // Chunks let the XOR-OR reduction vectorize while still stopping early.
 constexpr int chunk = 64;
@@ -165,10 +177,21 @@ PixelViewport intersect(const PixelViewport& a, const PixelViewport& b) {
 }
 
 PixelViewport detect_roi(const Image& image, int threads) {
+    return detect_roi(image, {0, 0, image.viewport.w, image.viewport.h}, threads);
+}
+
+PixelViewport detect_roi(const Image& image, const PixelViewport& within, int threads) {
     validate(image, "detect_roi");
     const int w = image.viewport.w;
-    const int h = image.viewport.h;
-    if (w == 0 || h == 0) return {};
+    if (within.empty()) return {};
+    if (within.x < 0 || within.y < 0 || within.x + within.w > w ||
+        within.y + within.h > image.viewport.h) {
+        throw std::invalid_argument("detect_roi: region [" + std::to_string(within.x) + " " +
+                                    std::to_string(within.y) + " " + std::to_string(within.w) +
+                                    " " + std::to_string(within.h) + "] leaves the image of size " +
+                                    std::to_string(w) + "x" + std::to_string(image.viewport.h));
+    }
+    const int h = within.h;
     PixelViewport box;
     if (image.has_color()) {
         const auto bytes = clear_color_bytes(image.color_format, image.clear);
@@ -176,9 +199,9 @@ PixelViewport detect_roi(const Image& image, int threads) {
             case ColorFormat::rgba8: {
                 std::uint32_t clear;
                 std::memcpy(&clear, bytes.data(), 4);
-                const Plane<std::uint32_t> p{
-                    reinterpret_cast<const std::uint32_t*>(image.color.data()), w, 1, &clear};
-                box = plane_box(p, h, threads);
+                box = plane_box(part(reinterpret_cast<const std::uint32_t*>(image.color.data()), w,
+                                     1, &clear, within),
+                                h, threads);
                 break;
             }
             case ColorFormat::rgba16f:
@@ -186,9 +209,9 @@ PixelViewport detect_roi(const Image& image, int threads) {
                 std::uint64_t clear[2];
                 std::memcpy(clear, bytes.data(), 16);
                 const int words = image.color_format == ColorFormat::rgba16f ? 1 : 2;
-                const Plane<std::uint64_t> p{
-                    reinterpret_cast<const std::uint64_t*>(image.color.data()), w, words, clear};
-                box = plane_box(p, h, threads);
+                box = plane_box(part(reinterpret_cast<const std::uint64_t*>(image.color.data()), w,
+                                     words, clear, within),
+                                h, threads);
                 break;
             }
             case ColorFormat::none:
@@ -197,14 +220,56 @@ PixelViewport detect_roi(const Image& image, int threads) {
     }
     if (image.has_depth()) {
         const auto clear = std::bit_cast<std::uint32_t>(image.clear.depth);
-        const Plane<std::uint32_t> p{reinterpret_cast<const std::uint32_t*>(image.depth.data()), w,
-                                     1, &clear};
         // Only what lies outside the color's box is left to find.
-        box = plane_box(p, h, threads, box);
+        box = plane_box(
+            part(reinterpret_cast<const std::uint32_t*>(image.depth.data()), w, 1, &clear, within),
+            h, threads, box);
     }
-    return box;
+    if (box.empty()) return {};
+    return {box.x + within.x, box.y + within.y, box.w, box.h};
 }
 
 void update_roi(Image& image, int threads) { image.roi = detect_roi(image, threads); }
+
+void update_roi(Image& image, const PixelViewport& within, int threads) {
+    image.roi = detect_roi(image, within, threads);
+}
+
+namespace {
+
+// Sets the pixels of a plane (`units` values per pixel) outside `roi` to
+// `pattern`, row by row from one row of the pattern.
+template <typename T>
+void clear_outside(T* plane, const PixelViewport& v, const PixelViewport& roi, std::size_t units,
+                   const T* pattern) {
+    const auto width = static_cast<std::size_t>(v.w) * units;
+    std::vector<T> row(width);
+    for (std::size_t x = 0; x < width; x += units) std::copy_n(pattern, units, &row[x]);
+    const auto left = static_cast<std::size_t>(roi.x) * units;
+    const auto right = static_cast<std::size_t>(roi.x + roi.w) * units;
+    for (int y = 0; y < v.h; ++y) {
+        T* line = plane + static_cast<std::size_t>(y) * width;
+        if (roi.empty() || y < roi.y || y >= roi.y + roi.h) {
+            std::copy(row.begin(), row.end(), line);
+            continue;
+        }
+        std::copy_n(row.data(), left, line);
+        std::copy(row.begin() + static_cast<std::ptrdiff_t>(right), row.end(), line + right);
+    }
+}
+
+}  // namespace
+
+void clear_outside_roi(Image& image) {
+    const PixelViewport& v = image.viewport;
+    const PixelViewport& roi = image.roi;
+    if (!roi.empty() && roi.w == v.w && roi.h == v.h) return;
+    if (image.has_color()) {
+        const auto pattern = clear_color_bytes(image.color_format, image.clear);
+        clear_outside(image.color.data(), v, roi, bytes_per_pixel(image.color_format),
+                      pattern.data());
+    }
+    if (image.has_depth()) clear_outside(image.depth.data(), v, roi, 1, &image.clear.depth);
+}
 
 }  // namespace tessera::composite

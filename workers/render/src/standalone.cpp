@@ -108,6 +108,7 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["color"] = s.color;
                 t["depth"] = s.depth;
                 t["alpha"] = s.alpha;
+                t["pixels_read"] = s.pixels_read;
                 for (auto [flag, name] :
                      {std::pair{s.color, "color_readbacks"}, std::pair{s.depth, "depth_readbacks"},
                       std::pair{s.alpha, "alpha_readbacks"}}) {

@@ -215,6 +215,9 @@ public:
         const auto fill = fused ? (opaque ? &fill_row<true, true> : &fill_row<true, false>)
                                 : (opaque ? &fill_row<false, true> : &fill_row<false, false>);
         const std::uint32_t u = std::uint32_t(task.destination_viewport.x) + pattern.shift.x;
+        // A clear of pv that comes with the draw leaves what pv holds the
+        // draw's alone.
+        if (fused && covers(pv, touched)) touched = {};
         for (int row = 0; row < pv.h; ++row) {
             const std::size_t at = index(pv.x, pv.y + row);
             const std::uint32_t v =
@@ -229,6 +232,8 @@ public:
             const std::size_t start = at + std::size_t(from);
             fill(&color[start], &depth[start], to - from, u + std::uint32_t(from), v, pattern,
                  clear_color, clear_value.depth);
+            if (to > from)
+                touched = composite::unite(touched, {pv.x + from, pv.y + row, to - from, 1});
         }
         clear_pending = false;
         last_draw = key;
@@ -238,7 +243,7 @@ public:
         stats.color = into.has_color();
         stats.alpha = into.has_color() && !opaque;
         stats.depth = into.has_depth();
-        read(task.pixel_viewport, into);
+        read(task.pixel_viewport, into, &stats);
     }
 
     void capture(PixelViewport pixel_viewport, composite::Image& into) override {
@@ -263,6 +268,7 @@ public:
         settle();
         overlays.clear();
         std::memcpy(color.data(), image.color.data(), image.color.size());
+        touched = size;
         last_draw.reset();
     }
 
@@ -300,12 +306,13 @@ private:
         return std::size_t(y) * std::size_t(size.w) + std::size_t(x);
     }
 
-    // Copies the rows of `pv` of one plane into `out` as reads see them:
+    // Copies the rows of `pv` of one plane into `out`, rows `out_stride`
+    // values apart, as reads see them:
     // from the last layer that covers a row's whole span, else the drawn
     // pixels, with the layers that cover part of it after that one on top.
     template <typename T>
-    void copy_rows(T* out, const T* drawn, std::size_t units, PixelViewport pv,
-                   const std::vector<Layer<T>>& layers) const {
+    void copy_rows(T* out, std::size_t out_stride, const T* drawn, std::size_t units,
+                   PixelViewport pv, const std::vector<Layer<T>>& layers) const {
         const std::size_t w = std::size_t(pv.w) * units;
         for (int y = pv.y; y < pv.y + pv.h; ++y) {
             auto on_row = [&](const Layer<T>& l) {
@@ -326,7 +333,7 @@ private:
             }
             const T* from =
                 base < layers.size() ? at(layers[base], pv.x) : drawn + index(pv.x, y) * units;
-            const std::size_t row = std::size_t(y - pv.y) * w;
+            const std::size_t row = std::size_t(y - pv.y) * out_stride;
             std::memcpy(&out[row], from, w * sizeof(T));
             for (std::size_t k = base < layers.size() ? base + 1 : 0; k < layers.size(); ++k) {
                 if (!on_row(layers[k])) continue;
@@ -359,28 +366,39 @@ private:
             std::fill_n(&color[at], pv.w, clear_color);
             std::fill_n(&depth[at], pv.w, clear_value.depth);
         }
+        if (covers(pv, touched)) touched = {};
         clear_pending = false;
         last_draw.reset();
     }
 
-    // Copies each row once into the image's buffers: readback is what this
-    // backend measures.
-    void read(PixelViewport pv, composite::Image& image) {
+    // Copies the pixels of `pv` that draws and assembled frames may have
+    // touched into the image's buffers, each row once (readback is what
+    // this backend measures), and writes the clear value into the others.
+    void read(PixelViewport pv, composite::Image& image, TaskStatistics* stats = nullptr) {
         settle();
-        if (image.has_color()) {
+        PixelViewport region = touched;
+        for (const auto& o : overlays) region = composite::unite(region, o.viewport);
+        region = composite::intersect(region, pv);
+        const PixelViewport in_image{region.x - pv.x, region.y - pv.y, region.w, region.h};
+        const std::size_t first =
+            std::size_t(in_image.y) * std::size_t(pv.w) + std::size_t(in_image.x);
+        if (image.has_color() && !region.empty()) {
             std::vector<Layer<std::uint8_t>> layers;
             for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
-            copy_rows(image.color.data(), reinterpret_cast<const std::uint8_t*>(color.data()), 4,
-                      pv, layers);
+            copy_rows(image.color.data() + first * 4, std::size_t(pv.w) * 4,
+                      reinterpret_cast<const std::uint8_t*>(color.data()), 4, region, layers);
         }
-        if (image.has_depth()) {
+        if (image.has_depth() && !region.empty()) {
             std::vector<Layer<float>> layers;
             for (const auto& o : overlays) {
                 if (o.image->has_depth()) layers.push_back({o.viewport, o.image->depth.data()});
             }
-            copy_rows(image.depth.data(), depth.data(), 1, pv, layers);
+            copy_rows(image.depth.data() + first, std::size_t(pv.w), depth.data(), 1, region,
+                      layers);
         }
-        composite::update_roi(image);
+        composite::update_roi(image, in_image);
+        composite::clear_outside_roi(image);
+        if (stats) stats->pixels_read = std::size_t(region.area());
     }
 
     const bool opaque;
@@ -391,6 +409,9 @@ private:
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
+    // Every drawn pixel that may differ from the clear value lies in here;
+    // the assembled frames over them are apart.
+    PixelViewport touched;
     // Assembled frames over the drawn pixels, in the order they came.
     std::vector<Overlay> overlays;
     // A clear or draw came after the last replace: the assembled frames go

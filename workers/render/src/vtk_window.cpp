@@ -13,6 +13,7 @@
 #include <vtkIdTypeArray.h>
 #include <vtkImageData.h>
 #include <vtkLight.h>
+#include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkPiecewiseFunction.h>
@@ -37,6 +38,7 @@
 #include "effect_passes.hpp"
 #include "scene_data_impl.hpp"
 #include "tessera/composite/roi.hpp"
+#include "tessera/core/frustum.hpp"
 #include "tessera/core/matrix.hpp"
 #include "tessera/render/mesh_partition.hpp"
 #include "tessera/render/window.hpp"
@@ -89,6 +91,10 @@ private:
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
+    // Every pixel that may differ from the clear value lies in here: what
+    // draws and assembled frames since the clears of it touched. All of the
+    // window until the first clear, as the GL leaves it undefined.
+    PixelViewport touched;
     // Window-sized color and depth holding assembled frames: compositing
     // happens in memory, and later readbacks of the window must see it.
     std::optional<composite::Image> assembled;
@@ -112,7 +118,8 @@ private:
     vtkVolume* slab(std::size_t volume, core::Range range);
     vtkVolume* volume_prop(std::size_t volume);
     void place_camera(const PlanTask& task);
-    void read(PixelViewport pv, composite::Image& into);
+    void read(PixelViewport pv, composite::Image& into, TaskStatistics* stats = nullptr);
+    PixelViewport drawn_region(const PlanTask& task);
     composite::Image read_window(bool color, bool depth);
     void flush_clear();
 };
@@ -127,8 +134,24 @@ void VtkWindow::flush_clear() {
     renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
     renderer->SetErase(true);
     window->Render();
+    if (covers(pv, touched)) touched = {};
     clear_pending = false;
     last_draw.reset();
+}
+
+// Where the props the renderer holds for `task` can land: the footprint
+// of their bounds, 2 pixels wider for multisampling. A pass chain
+// (shadows, ambient occlusion, FXAA) draws through framebuffers of its own,
+// filters in screen space and writes the whole viewport back, its
+// background not bit for bit the clear value (with shadow maps, blue 76
+// where the clear value has 77): all of the viewport is read then.
+PixelViewport VtkWindow::drawn_region(const PlanTask& task) {
+    if (renderer->GetPass()) return task.pixel_viewport;
+    double b[6];
+    renderer->ComputeVisiblePropBounds(b);
+    if (!vtkMath::AreBoundsInitialized(b)) return {};
+    return core::footprint({b[0], b[2], b[4]}, {b[1], b[3], b[5]}, task.frustum, task.view_matrix,
+                           task.pixel_viewport, 2);
 }
 
 void VtkWindow::setup(const std::string& name) {
@@ -379,6 +402,8 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     renderer->SetViewport(pv.x / w, pv.y / h, (pv.x + pv.w) / w, (pv.y + pv.h) / h);
     // A draw without a clear task before it draws over what is there.
     renderer->SetErase(clear_pending);
+    if (clear_pending && covers(pv, touched)) touched = {};
+    touched = composite::unite(touched, drawn_region(task));
     effects->start();
     window->Render();
     effects->record(stats);
@@ -387,46 +412,62 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     last_draw = key;
 }
 
-void VtkWindow::read(PixelViewport pv, composite::Image& image) {
+// Only the rows of `pv` that hold touched pixels are read from the GL
+// (whole rows, which it writes straight into the image), only the touched
+// pixels from an assembled copy; every other pixel is written as the clear
+// value.
+void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* stats) {
     const bool color = image.has_color();
     const bool depth = image.has_depth();
     bind();
     flush_clear();
-    if (assembled) {
+    const PixelViewport region = composite::intersect(touched, pv);
+    const PixelViewport in_image{region.x - pv.x, region.y - pv.y, region.w, region.h};
+    std::size_t read_pixels = 0;
+    if (region.empty()) {
+        // Nothing to read.
+    } else if (assembled) {
         const std::size_t W = std::size_t(size.w);
-        for (int row = 0; row < pv.h; ++row) {
-            const std::size_t from = (std::size_t(pv.y + row) * W + std::size_t(pv.x));
-            const std::size_t to = std::size_t(row) * std::size_t(pv.w);
-            if (color) {
-                std::memcpy(&image.color[to * 4], &assembled->color[from * 4],
-                            std::size_t(pv.w) * 4);
-            }
+        const std::size_t w = std::size_t(region.w);
+        for (int row = 0; row < region.h; ++row) {
+            const std::size_t from = std::size_t(region.y + row) * W + std::size_t(region.x);
+            const std::size_t to =
+                std::size_t(in_image.y + row) * std::size_t(pv.w) + std::size_t(in_image.x);
+            if (color) std::memcpy(&image.color[to * 4], &assembled->color[from * 4], w * 4);
             if (depth && assembled->has_depth()) {
-                std::memcpy(&image.depth[to], &assembled->depth[from], std::size_t(pv.w) * 4);
+                std::memcpy(&image.depth[to], &assembled->depth[from], w * 4);
             } else if (depth) {
-                std::fill_n(&image.depth[to], std::size_t(pv.w), clear_value.depth);
+                std::fill_n(&image.depth[to], w, clear_value.depth);
             }
         }
-        composite::update_roi(image);
-        return;
-    }
-    if (color) {
-        // GL reads straight into the image: an array of the right size,
-        // lent the image's buffer, is not resized by VTK.
-        vtkNew<vtkUnsignedCharArray> rgba;
-        rgba->SetNumberOfComponents(4);
-        rgba->SetArray(image.color.data(), vtkIdType(image.color.size()), 1);
-        window->GetRGBACharPixelData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, 0, rgba);
-        if (opaque) {
-            // No alpha planes: the framebuffer's alpha is undefined, and an
-            // opaque scene's pixels are all opaque.
-            for (std::size_t i = 3; i < image.color.size(); i += 4) image.color[i] = 255;
+        read_pixels = std::size_t(region.area());
+    } else {
+        const std::size_t first = std::size_t(in_image.y) * std::size_t(pv.w);
+        const std::size_t pixels = std::size_t(region.h) * std::size_t(pv.w);
+        const int top = region.y + region.h - 1;
+        if (color) {
+            // GL reads straight into the image: an array of the right size,
+            // lent the image's buffer, is not resized by VTK.
+            std::uint8_t* rows = image.color.data() + first * 4;
+            vtkNew<vtkUnsignedCharArray> rgba;
+            rgba->SetNumberOfComponents(4);
+            rgba->SetArray(rows, vtkIdType(pixels * 4), 1);
+            window->GetRGBACharPixelData(pv.x, region.y, pv.x + pv.w - 1, top, 0, rgba);
+            if (opaque) {
+                // No alpha planes: the framebuffer's alpha is undefined, and an
+                // opaque scene's pixels are all opaque.
+                for (std::size_t i = 3; i < pixels * 4; i += 4) rows[i] = 255;
+            }
         }
+        if (depth) {
+            window->GetZbufferData(pv.x, region.y, pv.x + pv.w - 1, top,
+                                   image.depth.data() + first);
+        }
+        read_pixels = pixels;
     }
-    if (depth) {
-        window->GetZbufferData(pv.x, pv.y, pv.x + pv.w - 1, pv.y + pv.h - 1, image.depth.data());
-    }
-    composite::update_roi(image);
+    composite::update_roi(image, in_image);
+    composite::clear_outside_roi(image);
+    if (stats) stats->pixels_read = read_pixels;
 }
 
 composite::Image VtkWindow::read_window(bool color, bool depth) {
@@ -441,7 +482,7 @@ void VtkWindow::readback(const PlanTask& task, TaskStatistics& stats, composite:
     stats.color = into.has_color();
     stats.alpha = into.has_color() && !opaque;
     stats.depth = into.has_depth();
-    read(task.pixel_viewport, into);
+    read(task.pixel_viewport, into, &stats);
 }
 
 void VtkWindow::capture(PixelViewport pixel_viewport, composite::Image& into) {
@@ -460,6 +501,8 @@ void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& im
         assembled = std::move(color_only);
         assembled->depth = std::move(with_depth.depth);
     }
+    // After the reads above: a clear they do first would take it out.
+    touched = composite::unite(touched, pixel_viewport);
     const std::size_t W = std::size_t(size.w);
     for (int row = 0; row < pixel_viewport.h; ++row) {
         const std::size_t to =
@@ -480,6 +523,7 @@ void VtkWindow::show(const composite::Image& image) {
     vtkOpenGLRenderWindow* gl = window;
     gl->SetRGBACharPixelData(0, 0, image.viewport.w - 1, image.viewport.h - 1, pixels.data(), 0, 0,
                              0);
+    touched = size;
     gl->Frame();
     last_draw.reset();
 }
@@ -488,7 +532,8 @@ VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_siz
                      std::shared_ptr<const SceneData> data, const std::string& name)
     : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
       context(std::move(gl)),
-      scene(std::move(data)) {
+      scene(std::move(data)),
+      touched(size) {
     setup(name);
 }
 

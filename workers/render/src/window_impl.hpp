@@ -7,9 +7,16 @@
 #include <memory>
 #include <string>
 
+#include "tessera/composite/roi.hpp"
 #include "tessera/render/window.hpp"
 
 namespace tessera::render {
+
+// Whether a clear of `outer` clears every pixel of `inner`: the region a
+// window's draws touched is gone only when a clear covers it.
+inline bool covers(const core::PixelViewport& outer, const core::PixelViewport& inner) {
+    return inner.empty() || composite::intersect(outer, inner) == inner;
+}
 
 struct Window::Impl {
     Impl(core::PixelViewport window_size, composite::ClearValue scene_clear)

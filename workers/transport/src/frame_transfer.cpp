@@ -9,6 +9,7 @@
 #include <string>
 
 #include "frame_planes.hpp"
+#include "tessera/composite/roi.hpp"
 
 namespace tessera::transport {
 
@@ -69,39 +70,6 @@ void set_rect(v1::PixelRect& out, const PixelViewport& v) {
 }
 
 PixelViewport rect_of(const v1::PixelRect& r) { return {r.x(), r.y(), r.w(), r.h()}; }
-
-// Sets the pixels of a plane (`units` values per pixel) outside the region
-// of interest to `pattern`, row by row from one row of the pattern.
-template <typename T>
-void clear_outside(T* plane, const PixelViewport& v, const PixelViewport& roi, std::size_t units,
-                   const T* pattern) {
-    const auto width = static_cast<std::size_t>(v.w) * units;
-    std::vector<T> row(width);
-    for (std::size_t x = 0; x < width; x += units) std::copy_n(pattern, units, &row[x]);
-    const auto left = static_cast<std::size_t>(roi.x) * units;
-    const auto right = static_cast<std::size_t>(roi.x + roi.w) * units;
-    for (int y = 0; y < v.h; ++y) {
-        T* line = plane + static_cast<std::size_t>(y) * width;
-        if (roi.empty() || y < roi.y || y >= roi.y + roi.h) {
-            std::copy(row.begin(), row.end(), line);
-            continue;
-        }
-        std::copy_n(row.data(), left, line);
-        std::copy(row.begin() + static_cast<std::ptrdiff_t>(right), row.end(), line + right);
-    }
-}
-
-void clear_outside_roi(Image& image) {
-    const PixelViewport& v = image.viewport;
-    const PixelViewport& roi = image.roi;
-    if (!roi.empty() && roi.w == v.w && roi.h == v.h) return;
-    if (image.has_color()) {
-        const auto pattern = composite::clear_color_bytes(image.color_format, image.clear);
-        clear_outside(image.color.data(), v, roi, composite::bytes_per_pixel(image.color_format),
-                      pattern.data());
-    }
-    if (image.has_depth()) clear_outside(image.depth.data(), v, roi, 1, &image.clear.depth);
-}
 
 void check_label(const v1::FramePart& header, const FrameExpectations& expected) {
     if (expected.session_id && header.session_id() != *expected.session_id) {
@@ -412,7 +380,7 @@ void decode(const FrameMessage& message, const FrameExpectations& expected, Imag
         image.depth.clear();
     }
     // A lent plane covers every pixel: there is nothing outside it to clear.
-    clear_outside_roi(image);
+    composite::clear_outside_roi(image);
     if (color_plane && !lend_color) {
         decode_plane("color", header.color_plane(), composite::plane_format(format), *color_payload,
                      image.color.data(), roi, viewport);

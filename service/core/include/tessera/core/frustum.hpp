@@ -60,4 +60,14 @@ PlanFrustum sub_frustum(const PlanFrustum& parent, const PixelViewport& parent_p
 // is not one eye.
 Vec3 eye_position(Eye eye, double eye_base, const Matrix4& head = identity_matrix());
 
+// The pixels of `viewport` that anything inside the box from `lo` to `hi`
+// can cover when drawn onto it through `frustum` from `view_matrix`: the
+// rectangle around the box's corners as projected, grown by `margin`
+// pixels (rasterization and filters reach past the exact edge) and cut to
+// the viewport; empty when the box lies beside the frustum. All of the
+// viewport when a corner lies on or behind the eye's plane, where the
+// projection folds over.
+PixelViewport footprint(const Vec3& lo, const Vec3& hi, const PlanFrustum& frustum,
+                        const Matrix4& view_matrix, const PixelViewport& viewport, int margin);
+
 }  // namespace tessera::core

@@ -10,8 +10,19 @@ namespace tessera::composite {
 // differs bit for bit from image.clear; empty ({0, 0, 0, 0}) when none does.
 PixelViewport detect_roi(const Image& image, int threads = 1);
 
+// The same box where only the pixels inside `within` (relative to the
+// image, and inside it) may differ from the clear value: the rest is not
+// read. std::invalid_argument when `within` leaves the image.
+PixelViewport detect_roi(const Image& image, const PixelViewport& within, int threads = 1);
+
 // Sets image.roi to detect_roi(image, threads).
 void update_roi(Image& image, int threads = 1);
+// Sets image.roi to detect_roi(image, within, threads).
+void update_roi(Image& image, const PixelViewport& within, int threads = 1);
+
+// Writes the clear value into every pixel outside image.roi, which makes
+// it true that they hold it.
+void clear_outside_roi(Image& image);
 
 // The smallest rectangle holding both; an empty rectangle adds nothing.
 PixelViewport unite(const PixelViewport& a, const PixelViewport& b);

@@ -36,6 +36,10 @@ struct TaskStatistics {
     bool color = false;
     bool depth = false;           // float depth read: only when the plan asks for it
     bool alpha = false;           // alpha kept: only for scenes that are not opaque
+    // Pixels read from the framebuffer: those the draws since the last
+    // clear may have touched. The others hold the clear value and are
+    // written as such, not read.
+    std::size_t pixels_read = 0;
     double compress_seconds = 0;  // encoding the output frame for peers elsewhere
     std::size_t bytes_sent = 0;   // encoded bytes sent to them
 
