@@ -196,6 +196,30 @@ TEST(Roi, ClearOutsideTheRegionOfInterestWritesTheClearValueThereAlone) {
     EXPECT_EQ(detect_roi(image), PixelViewport{});
 }
 
+// Inside `within` only: the pixels outside it are left as they are, those
+// of the region of interest too.
+TEST(Roi, ClearOutsideTheRegionOfInterestWithinARegionWritesThereAlone) {
+    const ClearValue clear{{0, 0, 0, 0}, 1};
+    for (const PixelViewport roi : {PixelViewport{2, 1, 3, 2}, PixelViewport{0, 0, 1, 1},
+                                    PixelViewport{5, 3, 2, 2}, PixelViewport{}}) {
+        Image image = make_image({0, 0, 7, 5}, ColorFormat::rgba8, true, clear);
+        for (auto& c : image.color) c = 9;
+        for (auto& d : image.depth) d = 0.5f;
+        image.roi = roi;
+        const PixelViewport within{1, 1, 5, 3};
+        clear_outside_roi(image, within);
+        for (int y = 0; y < 5; ++y) {
+            for (int x = 0; x < 7; ++x) {
+                const bool cleared = !intersect({x, y, 1, 1}, within).empty() &&
+                                     intersect({x, y, 1, 1}, roi).empty();
+                const auto i = static_cast<std::size_t>(y * 7 + x);
+                EXPECT_EQ(image.depth[i], cleared ? 1.0f : 0.5f) << x << "," << y;
+                EXPECT_EQ(image.color[4 * i], cleared ? 0 : 9) << x << "," << y;
+            }
+        }
+    }
+}
+
 TEST(Roi, UpdateRoiWritesTheImage) {
     Image image = make_image({0, 0, 4, 4}, ColorFormat::rgba8, false);
     set_rgba8(image, 2, 1, 5);

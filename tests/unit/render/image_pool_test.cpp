@@ -96,7 +96,8 @@ TEST(ImagePool, TakeOfAShapeHandsUsedBuffersOutAsTheyWereWithTheShapeSet) {
     EXPECT_EQ(image.viewport, (composite::PixelViewport{16, 32, 8, 4}));
     EXPECT_EQ(image.color_format, composite::ColorFormat::rgba8);
     EXPECT_EQ(image.clear, clear);
-    EXPECT_TRUE(image.roi.empty());
+    EXPECT_EQ(image.roi, (composite::PixelViewport{0, 0, 8, 4}))
+        << "the last image had another clear value: any pixel may differ from this one";
     EXPECT_NO_THROW(composite::validate(image, "taken"));
     // A color-only shape of another size: new buffers, the pool's stay.
     pool.give(image_of(8, 4));
@@ -106,6 +107,25 @@ TEST(ImagePool, TakeOfAShapeHandsUsedBuffersOutAsTheyWereWithTheShapeSet) {
     EXPECT_FALSE(fresh.has_depth());
     EXPECT_NO_THROW(composite::validate(fresh, "fresh"));
     EXPECT_EQ(pool.size(), 1u);
+}
+
+// By Image's contract, buffers hold their last image's clear value
+// outside its region of interest: a reader of the same size, format and
+// clear value needs to write that value only inside it.
+TEST(ImagePool, TakeOfAShapeSaysWhereTheUsedPixelsMayDifferFromTheClearValue) {
+    const composite::ClearValue clear{{0, 0, 0.5f, 1}, 0.75f};
+    const ImageShape shape{{16, 32, 8, 4}, composite::ColorFormat::rgba8, true, clear};
+    ImagePool pool;
+    composite::Image used = composite::make_image({0, 0, 8, 4}, shape.color_format, true, clear);
+    used.roi = {1, 1, 2, 2};
+    pool.give(std::move(used));
+    EXPECT_EQ(pool.take(shape).roi, (composite::PixelViewport{1, 1, 2, 2}));
+    // Another size of the same bytes, or no depth where the shape has it:
+    // not known.
+    pool.give(composite::make_image({0, 0, 4, 8}, shape.color_format, true, clear));
+    EXPECT_EQ(pool.take(shape).roi, (composite::PixelViewport{0, 0, 8, 4}));
+    // New buffers: nothing known either.
+    EXPECT_EQ(pool.take(shape).roi, (composite::PixelViewport{0, 0, 8, 4}));
 }
 
 TEST(ImagePool, KeepsNoMoreThanItsCapacity) {

@@ -210,6 +210,36 @@ TEST(SyntheticWindowTest, ReadbackReadsOnlyWhatTheDrawsAndFramesSinceTheClearTou
     EXPECT_EQ(assembled.depth[0], .5f);
 }
 
+// Buffers of an earlier frame hold the clear value outside that frame's
+// region of interest: a read into them writes it only inside, over what
+// that frame drew, and is the read into new buffers.
+TEST(SyntheticWindowTest, AReadIntoBuffersOfAnEarlierFrameClearsWhatThatFrameDrew) {
+    const PixelViewport full{0, 0, 160, 120};
+    Window window(Backend::synthetic, full,
+                  scene_from(R"({"synthetic_coverage": "sparse", "meshes": [{}]})"), "sparse");
+    const PlanTask readback =
+        task(TaskKind::readback, full, core::BufferMask(Buffer::color) | Buffer::depth);
+    const ImageShape shape = window.shape_of(readback);
+    ImagePool pool;
+    TaskStatistics stats;
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    composite::Image disk = *window.execute(readback, stats, pool.take(shape));
+    ASSERT_FALSE(disk.roi.empty());
+    const std::uint8_t* buffers = disk.color.data();
+    pool.give(std::move(disk));
+
+    // The disk lies apart from this corner: the frame is all background.
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing({0, 0, 40, 30}), stats);
+    const composite::Image corner = *window.execute(readback, stats, pool.take(shape));
+    EXPECT_EQ(corner.color.data(), buffers) << "the pool's buffers were not used";
+    EXPECT_TRUE(corner.roi.empty());
+    const composite::Image fresh = *window.execute(readback, stats);
+    EXPECT_EQ(corner.color, fresh.color);
+    EXPECT_EQ(corner.depth, fresh.depth);
+}
+
 TEST(SyntheticWindowTest, DrawFillsOnlyTheViewportOpaqueWithDepthInsideTheFrustum) {
     const PixelViewport full{0, 0, 40, 30};
     const PixelViewport tile{8, 5, 17, 11};

@@ -114,7 +114,10 @@ void flatten(Image& image, const std::array<double, 3>& background) {
     }
     image.clear.color = {static_cast<float>(background[0]), static_cast<float>(background[1]),
                          static_cast<float>(background[2]), 1.f};
-    update_roi(image);
+    // Outside the old region of interest every pixel is now the new clear
+    // color: only inside it can one differ.
+    const PixelViewport old_roi = roi;
+    update_roi(image, old_roi);
 }
 
 }  // namespace tessera::composite

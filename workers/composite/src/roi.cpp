@@ -237,39 +237,49 @@ void update_roi(Image& image, const PixelViewport& within, int threads) {
 
 namespace {
 
-// Sets the pixels of a plane (`units` values per pixel) outside `roi` to
-// `pattern`, row by row from one row of the pattern.
+// Sets the pixels of a plane (`units` values per pixel) inside `within`
+// but outside `roi` to `pattern`, row by row from one row of the pattern.
 template <typename T>
-void clear_outside(T* plane, const PixelViewport& v, const PixelViewport& roi, std::size_t units,
-                   const T* pattern) {
+void clear_outside(T* plane, const PixelViewport& v, const PixelViewport& roi,
+                   const PixelViewport& within, std::size_t units, const T* pattern) {
     const auto width = static_cast<std::size_t>(v.w) * units;
     std::vector<T> row(width);
     for (std::size_t x = 0; x < width; x += units) std::copy_n(pattern, units, &row[x]);
-    const auto left = static_cast<std::size_t>(roi.x) * units;
-    const auto right = static_cast<std::size_t>(roi.x + roi.w) * units;
-    for (int y = 0; y < v.h; ++y) {
+    const auto from = static_cast<std::size_t>(within.x) * units;
+    const auto to = static_cast<std::size_t>(within.x + within.w) * units;
+    const auto left = std::clamp(static_cast<std::size_t>(roi.x) * units, from, to);
+    const auto right = std::clamp(static_cast<std::size_t>(roi.x + roi.w) * units, left, to);
+    for (int y = within.y; y < within.y + within.h; ++y) {
         T* line = plane + static_cast<std::size_t>(y) * width;
         if (roi.empty() || y < roi.y || y >= roi.y + roi.h) {
-            std::copy(row.begin(), row.end(), line);
+            std::copy(row.begin() + std::ptrdiff_t(from), row.begin() + std::ptrdiff_t(to),
+                      line + from);
             continue;
         }
-        std::copy_n(row.data(), left, line);
-        std::copy(row.begin() + static_cast<std::ptrdiff_t>(right), row.end(), line + right);
+        std::copy(row.begin() + std::ptrdiff_t(from), row.begin() + std::ptrdiff_t(left),
+                  line + from);
+        std::copy(row.begin() + std::ptrdiff_t(right), row.begin() + std::ptrdiff_t(to),
+                  line + right);
     }
 }
 
 }  // namespace
 
 void clear_outside_roi(Image& image) {
+    clear_outside_roi(image, {0, 0, image.viewport.w, image.viewport.h});
+}
+
+void clear_outside_roi(Image& image, const PixelViewport& within) {
     const PixelViewport& v = image.viewport;
+    const PixelViewport part = intersect(within, {0, 0, v.w, v.h});
     const PixelViewport& roi = image.roi;
-    if (!roi.empty() && roi.w == v.w && roi.h == v.h) return;
+    if (part.empty() || (!roi.empty() && intersect(roi, part) == part)) return;
     if (image.has_color()) {
         const auto pattern = clear_color_bytes(image.color_format, image.clear);
-        clear_outside(image.color.data(), v, roi, bytes_per_pixel(image.color_format),
+        clear_outside(image.color.data(), v, roi, part, bytes_per_pixel(image.color_format),
                       pattern.data());
     }
-    if (image.has_depth()) clear_outside(image.depth.data(), v, roi, 1, &image.clear.depth);
+    if (image.has_depth()) clear_outside(image.depth.data(), v, roi, part, 1, &image.clear.depth);
 }
 
 }  // namespace tessera::composite

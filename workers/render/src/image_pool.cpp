@@ -52,6 +52,8 @@ composite::Image ImageShape::image(composite::ImageBuffer<std::uint8_t> color_bu
     image.clear = clear;
     image.color = std::move(color_buffer);
     image.depth = std::move(depth_buffer);
+    // Nothing is known of the pixels: any of them may differ.
+    image.roi = {0, 0, viewport.w, viewport.h};
     return image;
 }
 
@@ -61,12 +63,21 @@ bool ImageShape::fits(const composite::Image& image) const {
 }
 
 composite::Image ImagePool::take(const ImageShape& shape) {
-    composite::Image image = take(shape.color_bytes(), shape.depth_values());
+    composite::Image used = take(shape.color_bytes(), shape.depth_values());
+    // Buffers of an image of this size, format and clear value hold it
+    // outside its region of interest, by Image's contract.
+    const bool known = used.viewport.w == shape.viewport.w && used.viewport.h == shape.viewport.h &&
+                       used.color_format == shape.color_format && used.has_depth() == shape.depth &&
+                       used.clear == shape.clear;
+    const composite::PixelViewport roi = used.roi;
     // Equal sizes keep the pixels untouched: no allocation and no pass to
     // zero them, which is what the pool is for.
-    image.color.resize(shape.color_bytes());
-    image.depth.resize(shape.depth_values());
-    return shape.image(std::move(image.color), std::move(image.depth), "image pool");
+    used.color.resize(shape.color_bytes());
+    used.depth.resize(shape.depth_values());
+    composite::Image image =
+        shape.image(std::move(used.color), std::move(used.depth), "image pool");
+    if (known) image.roi = roi;
+    return image;
 }
 
 std::shared_ptr<const composite::Image> ImagePool::share(composite::Image image) {

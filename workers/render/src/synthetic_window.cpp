@@ -375,6 +375,8 @@ private:
     // touched into the image's buffers, each row once (readback is what
     // this backend measures), and writes the clear value into the others.
     void read(PixelViewport pv, composite::Image& image, TaskStatistics* stats = nullptr) {
+        // Where the buffers may hold pixels other than the clear value.
+        const PixelViewport dirty = image.roi;
         settle();
         PixelViewport region = touched;
         for (const auto& o : overlays) region = composite::unite(region, o.viewport);
@@ -397,7 +399,7 @@ private:
                       layers);
         }
         composite::update_roi(image, in_image);
-        composite::clear_outside_roi(image);
+        composite::clear_outside_roi(image, dirty);
         if (stats) stats->pixels_read = std::size_t(region.area());
     }
 

@@ -419,6 +419,8 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
 void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* stats) {
     const bool color = image.has_color();
     const bool depth = image.has_depth();
+    // Where the buffers may hold pixels other than the clear value.
+    const PixelViewport dirty = image.roi;
     bind();
     flush_clear();
     const PixelViewport region = composite::intersect(touched, pv);
@@ -466,7 +468,7 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
         read_pixels = pixels;
     }
     composite::update_roi(image, in_image);
-    composite::clear_outside_roi(image);
+    composite::clear_outside_roi(image, dirty);
     if (stats) stats->pixels_read = read_pixels;
 }
 

@@ -57,7 +57,9 @@ ImageShape read_shape(PixelViewport pixel_viewport, PixelViewport destination, b
             clear};
 }
 
-// `into`, or new buffers where it is empty: an image of `shape`.
+// `into`, or new buffers where it is empty: an image of `shape`, whose
+// region of interest says where its pixels may differ from its clear
+// value.
 composite::Image read_into(const ImageShape& shape, composite::Image into, const char* where) {
     if (into.color.empty() && into.depth.empty() &&
         into.color_format == composite::ColorFormat::none) {
@@ -71,6 +73,9 @@ composite::Image read_into(const ImageShape& shape, composite::Image into, const
             " with " + std::to_string(shape.color_bytes()) + " and " +
             std::to_string(shape.depth_values()));
     }
+    // Its region of interest says where its pixels may differ from its
+    // clear value; from another clear value, any of them may.
+    if (into.clear != shape.clear) into.roi = {0, 0, into.viewport.w, into.viewport.h};
     into.clear = shape.clear;
     into.premultiplied = true;
     return into;

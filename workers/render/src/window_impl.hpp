@@ -31,7 +31,9 @@ struct Window::Impl {
     virtual void draw(const core::PlanTask& task, TaskStatistics& stats) = 0;
     // Reads the task's pixels into `into`, which Window has given the
     // task's shape: the buffers the plan names, sized, in destination
-    // coordinates. Every pixel is written and the region of interest set.
+    // coordinates, its region of interest where they may hold pixels other
+    // than the clear value. Every pixel ends as the window's, and the
+    // region of interest is set.
     virtual void readback(const core::PlanTask& task, TaskStatistics& stats,
                           composite::Image& into) = 0;
     // Window::capture, replace and show, their arguments already checked;

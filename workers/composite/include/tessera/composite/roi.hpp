@@ -23,6 +23,10 @@ void update_roi(Image& image, const PixelViewport& within, int threads = 1);
 // Writes the clear value into every pixel outside image.roi, which makes
 // it true that they hold it.
 void clear_outside_roi(Image& image);
+// The same for the pixels inside `within` alone: where the image's
+// pixels outside `within` already hold the clear value (an image whose
+// buffers held another with region of interest `within`).
+void clear_outside_roi(Image& image, const PixelViewport& within);
 
 // The smallest rectangle holding both; an empty rectangle adds nothing.
 PixelViewport unite(const PixelViewport& a, const PixelViewport& b);

@@ -30,6 +30,8 @@ struct ImageShape {
     std::size_t depth_values() const { return depth ? pixels() : 0; }
     // An image of this shape whose buffers are `color` and `depth`, which
     // must have its sizes (std::invalid_argument naming `where` if not).
+    // Its region of interest is the whole image: what the buffers hold is
+    // not known.
     composite::Image image(composite::ImageBuffer<std::uint8_t> color,
                            composite::ImageBuffer<float> depth, const char* where) const;
     // Whether `image` has this shape, buffers included.
@@ -45,9 +47,13 @@ public:
     // used before, or an empty one where the pool has none of that size.
     // Its pixels and fields are whatever they were: the caller sets them.
     composite::Image take(std::size_t color_bytes, std::size_t depth_values);
-    // An image of `shape`, buffers sized to it, region of interest empty:
-    // a readback or capture writes every pixel into it. Buffers of that
-    // size when the pool has them, else new ones.
+    // An image of `shape`, buffers sized to it, for a readback or capture
+    // to write every pixel into. Buffers of that size when the pool has
+    // them, else new ones. Its region of interest says where its pixels
+    // may differ from the shape's clear value: the last image's, where
+    // its buffers held one of the same size, format and clear value (by
+    // Image's contract it holds that value everywhere else), else all of
+    // it. A read then writes the clear value only inside that region.
     composite::Image take(const ImageShape& shape);
 
     // `image` for readers on any thread; it returns to this pool when the
