@@ -248,6 +248,30 @@ TEST_F(SharedMemoryTest, APlaneWrittenInPlaceFromARowOnStartsThereInItsSegment) 
     expect_arrives_as(reader, message, image);
 }
 
+// A box narrower than the frame, read into loans, goes as the whole rows
+// it spans, where they lie: the pixels beside it hold the clear value, and
+// cropping the box would copy it out of the segment and into another.
+TEST_F(SharedMemoryTest, ABoxReadIntoLoansGoesAsTheWholeRowsItSpansWithoutACopy) {
+    SharedMemoryPool sender("test", {}, root.string());
+    SharedMemoryReader reader;
+    const Image image =
+        testing::patch_image(destination, ColorFormat::rgba8, true, {40, 30, 50, 60}, 13);
+    ASSERT_EQ(image.roi, (PixelViewport{40, 30, 50, 60}));
+    auto lent = written_into_loans(sender, image);
+    ASSERT_NE(lent, nullptr);
+    FrameMessage message = sender.place(encoded(lent), 1);
+    EXPECT_EQ(sender.segments(), 2u) << "the planes were copied into other segments";
+    const auto& roi = message.header.roi();
+    EXPECT_EQ(PixelViewport(roi.x(), roi.y(), roi.w(), roi.h()), (PixelViewport{0, 30, 160, 60}));
+    EXPECT_EQ(message.header.color_plane().shared().offset(), 30u * 160 * 4);
+    expect_arrives_as(reader, message, image);
+    // Not lent, the box alone goes.
+    const FrameMessage own =
+        encode_frame(std::make_shared<const Image>(image), composite::parse_codec_spec("raw"),
+                     composite::parse_codec_spec("raw"));
+    EXPECT_EQ(own.header.roi().w(), 50);
+}
+
 TEST_F(SharedMemoryTest, AFillForNoReaderGivesItsClaimsUp) {
     SharedMemoryPool sender("test", {}, root.string());
     const FrameMessage message = encoded(frame(8));

@@ -149,7 +149,21 @@ FrameMessage encode(const Image& image, const std::shared_ptr<const Image>* owne
     set_rect(*header.mutable_viewport(), image.viewport);
     header.set_color_format(to_proto(image.color_format));
     header.set_premultiplied(image.premultiplied);
-    set_rect(*header.mutable_roi(), image.roi);
+    // Planes written into memory lent for sending (a shared-memory
+    // segment) go from there, uncopied, only as whole rows: raw, they are
+    // sent as the rows the region of interest spans, every column. The
+    // pixels beside the box hold the clear value, so the wider region is
+    // one still.
+    PixelViewport roi = image.roi;
+    const auto raw = [](const composite::CodecSpec& spec) {
+        return spec.kind == composite::CodecKind::raw;
+    };
+    if (owner && layout == Layout::roi && !roi.empty() && raw(color) &&
+        (!image.has_color() || image.color.lent()) &&
+        (!image.has_depth() || (raw(depth) && image.depth.lent()))) {
+        roi = {0, roi.y, image.viewport.w, roi.h};
+    }
+    set_rect(*header.mutable_roi(), roi);
     header.set_depth(image.has_depth());
     v1::ClearValue& clear = *header.mutable_clear();
     clear.set_red(image.clear.color[0]);
@@ -157,19 +171,18 @@ FrameMessage encode(const Image& image, const std::shared_ptr<const Image>* owne
     clear.set_blue(image.clear.color[2]);
     clear.set_alpha(image.clear.color[3]);
     clear.set_depth(image.clear.depth);
-    if (image.roi.empty()) return message;
+    if (roi.empty()) return message;
     if (layout == Layout::active && encode_active(image, color, depth, message)) return message;
     const std::shared_ptr<const void> keep = owner ? *owner : nullptr;
     const std::shared_ptr<const void>* kept = owner ? &keep : nullptr;
     if (image.has_color()) {
-        encode_plane(color, composite::plane_format(image.color_format), image.color.data(),
-                     image.roi, image.viewport, kept, *header.mutable_color_plane(),
-                     message.payloads);
+        encode_plane(color, composite::plane_format(image.color_format), image.color.data(), roi,
+                     image.viewport, kept, *header.mutable_color_plane(), message.payloads);
     }
     if (image.has_depth()) {
         encode_plane(depth, PlaneFormat::depth32f,
-                     reinterpret_cast<const std::uint8_t*>(image.depth.data()), image.roi,
-                     image.viewport, kept, *header.mutable_depth_plane(), message.payloads);
+                     reinterpret_cast<const std::uint8_t*>(image.depth.data()), roi, image.viewport,
+                     kept, *header.mutable_depth_plane(), message.payloads);
     }
     return message;
 }
