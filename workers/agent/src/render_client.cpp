@@ -251,16 +251,22 @@ struct RenderClient::Impl {
         if (shape.color_bytes() > 0) {
             auto loan = outbox->lend(endpoints, shape.color_bytes());
             if (!loan) return std::nullopt;
-            color = composite::ImageBuffer<std::uint8_t>::lend(loan->data, shape.color_bytes(),
-                                                               std::move(loan->hold));
+            color = lent_buffer<std::uint8_t>(std::move(*loan), shape.color_bytes());
         }
         if (shape.depth_values() > 0) {
             auto loan = outbox->lend(endpoints, shape.depth_values() * sizeof(float));
             if (!loan) return std::nullopt;
-            depth = composite::ImageBuffer<float>::lend(
-                reinterpret_cast<float*>(loan->data), shape.depth_values(), std::move(loan->hold));
+            depth = lent_buffer<float>(std::move(*loan), shape.depth_values());
         }
         return shape.image(std::move(color), std::move(depth), "shared memory for an output");
+    }
+
+    // A loan's bytes as `values` values of T, lent to an image for writing.
+    template <typename T>
+    static composite::ImageBuffer<T> lent_buffer(transport::SharedMemoryPool::Loan loan,
+                                                 std::size_t values) {
+        return composite::ImageBuffer<T>::lend(reinterpret_cast<T*>(loan.data), values,
+                                               std::move(loan.hold));
     }
 
     // Shared memory to take a destination's image into where it goes raw
@@ -273,9 +279,8 @@ struct RenderClient::Impl {
         }
         auto loan = report.lend(shape.color_bytes());
         if (!loan) return std::nullopt;
-        return shape.image(composite::ImageBuffer<std::uint8_t>::lend(
-                               loan->data, shape.color_bytes(), std::move(loan->hold)),
-                           {}, "shared memory for a final image");
+        return shape.image(lent_buffer<std::uint8_t>(std::move(*loan), shape.color_bytes()), {},
+                           "shared memory for a final image");
     }
 
     // The codec of final images: raw unless the session chose lossy
