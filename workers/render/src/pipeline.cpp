@@ -57,18 +57,6 @@ void place_color(const composite::Image& tile, composite::Image& into) {
         into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
 }
 
-// `to` gets the shape of `from` (viewport, format, clear value, region of
-// interest) and buffers of its size, their pixels left as they were.
-void shape_like(const composite::Image& from, composite::Image& to) {
-    to.viewport = from.viewport;
-    to.color_format = from.color_format;
-    to.premultiplied = from.premultiplied;
-    to.roi = from.roi;
-    to.clear = from.clear;
-    to.color.resize(from.color.size());
-    to.depth.resize(from.depth.size());
-}
-
 }  // namespace
 
 struct Pipeline::Impl {
@@ -98,6 +86,30 @@ struct Pipeline::Impl {
                   std::vector<TaskStatistics>& stats, std::vector<DestinationImage>& shown);
     DestinationImage show(const core::FramePlan& plan, int destination, const ChannelPlan& channel,
                           core::Eye eye, const OutputMemory& memory);
+
+    // What a read of `shape` goes into: memory lent for sending (`task`
+    // the readback's index, none for a destination's image), else buffers
+    // of earlier frames.
+    composite::Image read_buffers(const OutputMemory& memory, const ChannelPlan& channel,
+                                  std::optional<std::size_t> task, const ImageShape& shape) {
+        if (memory) {
+            if (auto lent = memory(channel, task, shape)) return std::move(*lent);
+        }
+        return scratch.take(shape);
+    }
+    // Buffers of earlier frames with `from`'s shape (viewport, format,
+    // clear value, region of interest), their pixels as they were.
+    composite::Image take_like(const composite::Image& from) {
+        composite::Image image = scratch.take(from.color.size(), from.depth.size());
+        image.viewport = from.viewport;
+        image.color_format = from.color_format;
+        image.premultiplied = from.premultiplied;
+        image.roi = from.roi;
+        image.clear = from.clear;
+        image.color.resize(from.color.size());
+        image.depth.resize(from.depth.size());
+        return image;
+    }
 };
 
 // The destination's pixels as they are now: the windows have one color
@@ -118,12 +130,10 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
     const core::PixelViewport at{0, 0, pv.w, pv.h};
-    const ImageShape shape = window.capture_shape(pv, at, depth);
-    std::optional<composite::Image> lent;
-    if (memory) lent = memory(channel, std::nullopt, shape);
-    DestinationImage shown{
-        destination, eye,
-        window.capture(pv, at, depth, lent ? std::move(*lent) : scratch.take(shape))};
+    DestinationImage shown{destination, eye,
+                           window.capture(pv, at, depth,
+                                          read_buffers(memory, channel, std::nullopt,
+                                                       window.capture_shape(pv, at, depth)))};
     const Scene& s = scene->scene();
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
@@ -230,8 +240,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
             // all of `current`, the captured pixels are the base as they
             // are and the result goes into reused buffers, with no copy.
             base = std::move(current);
-            current = scratch.take(base.color.size(), base.depth.size());
-            shape_like(base, current);
+            current = take_like(base);
         } else {
             base = current;
         }
@@ -275,8 +284,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     if (!translucent.empty()) {
         // The blend writes over `current` what it reads as the channel's
         // own slab: that slab is a copy, into reused buffers.
-        composite::Image base = scratch.take(current.color.size(), current.depth.size());
-        shape_like(current, base);
+        composite::Image base = take_like(current);
         std::copy(current.color.cbegin(), current.color.cend(), base.color.begin());
         std::copy(current.depth.cbegin(), current.depth.cend(), base.depth.begin());
         translucent.push_back({&base, own_alpha_order});
@@ -308,11 +316,7 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
     auto read_into = [&](const ChannelPlan& channel, std::size_t task) -> composite::Image {
         const PlanTask& t = channel.tasks[task];
         if (t.kind != TaskKind::readback) return {};
-        const ImageShape shape = window_of(channel).shape_of(t);
-        if (memory) {
-            if (auto lent = memory(channel, task, shape)) return std::move(*lent);
-        }
-        return scratch.take(shape);
+        return read_buffers(memory, channel, task, window_of(channel).shape_of(t));
     };
     auto done = [&] {
         for (std::size_t c = 0; c < channels.size(); ++c) {
