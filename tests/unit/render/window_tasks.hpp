@@ -42,17 +42,20 @@ inline core::PlanTask task(core::TaskKind kind, core::PixelViewport tile, core::
     return t;
 }
 
-// Clears, draws and reads `tile`; `drawn`, where given, gets what the draw
-// did.
+// Clears, draws and reads `tile`; `drawn` and `read`, where given, get what
+// the draw and the readback did.
 inline composite::Image render(Window& window, core::PixelViewport tile, core::PixelViewport full,
                                core::BufferMask buffers = core::Buffer::color,
-                               TaskStatistics* drawn = nullptr) {
+                               TaskStatistics* drawn = nullptr, TaskStatistics* read = nullptr) {
     TaskStatistics stats;
     window.execute(task(core::TaskKind::clear, tile, full), stats);
     TaskStatistics draw;
     window.execute(task(core::TaskKind::draw, tile, full), draw);
     if (drawn) *drawn = draw;
-    return *window.execute(task(core::TaskKind::readback, tile, full, buffers), stats);
+    TaskStatistics readback;
+    auto image = *window.execute(task(core::TaskKind::readback, tile, full, buffers), readback);
+    if (read) *read = readback;
+    return image;
 }
 
 // Reads `readback` into new buffers, then into used ones of its size that

@@ -61,9 +61,7 @@ TEST(WindowTest, ReadbackReadsOnlyTheRowsTheDrawCanHaveTouched) {
     const PixelViewport full{0, 0, 64, 48};
     Window window(Backend::egl, full, scene_from(flat_sphere), "test");
     TaskStatistics stats;
-    window.execute(task(TaskKind::clear, full, full), stats);
-    window.execute(task(TaskKind::draw, full, full), stats);
-    const auto image = *window.execute(task(TaskKind::readback, full, full), stats);
+    const auto image = render(window, full, full, Buffer::color, nullptr, &stats);
     // Whole pixels of a tessellated disk: within a pixel and a half.
     EXPECT_NEAR(image.roi.w, 22.4, 1.5);
     EXPECT_NEAR(image.roi.h, 22.4, 1.5);
@@ -106,9 +104,7 @@ TEST(WindowTest, ReadsDepthOnlyWhenThePlanAsksForIt) {
     const PixelViewport full{0, 0, 64, 48};
     Window window(Backend::egl, full, scene_from(flat_sphere), "test");
     TaskStatistics stats;
-    window.execute(task(TaskKind::clear, full, full), stats);
-    window.execute(task(TaskKind::draw, full, full), stats);
-    const auto color = *window.execute(task(TaskKind::readback, full, full), stats);
+    const auto color = render(window, full, full, Buffer::color, nullptr, &stats);
     EXPECT_TRUE(stats.color);
     EXPECT_FALSE(stats.depth);
     EXPECT_FALSE(color.has_depth());
