@@ -515,6 +515,16 @@ components:
         reservation: {type: string, description: admit it on this reservation's pipes}
         wait: {type: boolean, description: "pipes not free: queue it instead of answering 409"}
         share_pipes: {type: boolean, description: "its pipes may serve other sessions that share theirs, and it may be placed on theirs (free pipes first); frames on a shared pipe take turns"}
+        interactive:
+          type: object
+          additionalProperties: false
+          description: "what frames are drawn at while the camera moves (an orbit, or camera moves less than still_after_ms apart); once it rests, one frame at full quality follows, the still. Unset: every frame at full quality; a knob 0 or unset: that part at full quality"
+          properties:
+            resolution_scale: {type: number, description: "0, or 0.1 to 1: the fraction of each window's width and height drawn"}
+            lod: {type: number, description: "0, or 0.001 to 1: about this fraction of each mesh's triangles drawn, decimated once when the scene loads"}
+            sample_distance_scale: {type: number, description: "0, or 1 to 16: volumes sampled this many times farther apart"}
+            effects: {type: boolean, description: "shadows, ambient occlusion, FXAA and depth peeling stay on while moving"}
+            still_after_ms: {type: integer, minimum: 0, maximum: 10000, description: "the rest before the still; 0: 300"}
     Session:
       type: object
       properties:

@@ -41,7 +41,7 @@ key=$(curl -sf -X POST -H "Authorization: Bearer $admin_token" -d '{"name":"demo
   "$url/v1/applications" | python3 -c 'import json, sys; print(json.load(sys.stdin)["api_key"])')
 export TESSERA_API_KEY=$key
 session=$(build/bin/tessera submit configs/DB-3-ds.eqc --scene configs/scenes/dragon.json \
-  --window 1280x1024)
+  --window 1280x1024 --interactive 0.5,0.1)
 build/bin/tessera frame "$session" --timeout-ms 120000 -o build/demo/dragon-DB-3-ds.png
 build/bin/tessera sessions
 echo "plan:    $PWD/build/demo/DB-3-ds.plan.txt"

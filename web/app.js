@@ -132,6 +132,9 @@ async function startSession(event) {
         height: Number($('height').value),
         continuous: $('continuous').checked,
     };
+    if ($('interactive').value === 'reduced') {
+        request.interactive = {resolution_scale: 0.5, lod: 0.1, sample_distance_scale: 2};
+    }
     $('start').disabled = true;
     try {
         const session = await api.createSession(request);
@@ -150,8 +153,9 @@ async function startSession(event) {
 function drawFrame(frame) {
     const canvas = $('frame');
     // A still (and a pulled frame) has the destination's size; interactive
-    // frames come smaller and are drawn scaled to it.
-    if (frame.still || !view.sized) {
+    // frames come smaller (halved by the stream, drawn at a lower
+    // resolution) and are drawn scaled to it.
+    if ((frame.still && !frame.interactive) || !view.sized) {
         if (canvas.width !== frame.bitmap.width || canvas.height !== frame.bitmap.height) {
             canvas.width = frame.bitmap.width;
             canvas.height = frame.bitmap.height;
@@ -164,6 +168,7 @@ function drawFrame(frame) {
     canvas.getContext('2d').drawImage(frame.bitmap, 0, 0, canvas.width, canvas.height);
     frame.bitmap.close();
     $('frame-number').textContent = String(frame.frame);
+    $('quality').textContent = frame.interactive ? 'moving' : 'still';
     view.shown.push(performance.now());
     showRate();
 }
@@ -271,6 +276,7 @@ function openView(id) {
     $('frame-number').textContent = '–';
     $('fps').textContent = '–';
     $('session-fps').textContent = '–';
+    $('quality').textContent = '–';
     const current = {id, shown: [], stats: null, sized: false};
     view = current;
     current.stream = openStream(api, id, {

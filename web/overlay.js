@@ -35,11 +35,18 @@ function label(context, text, x, y, font, color) {
     context.fillText(text, x, y);
 }
 
-// Draws the shares onto `context`, whose canvas has the destination's size
-// in pixels. Viewports count rows from the bottom, the canvas from the top.
+// Draws the shares onto `context`'s canvas. Viewports are in the pixels of
+// the destination as that frame drew it, which is smaller than the canvas
+// for a frame drawn at an interactive quality: the shares together cover
+// the destination, so their extent is its size, scaled to the canvas.
+// Viewports count rows from the bottom, the canvas from the top.
 export function drawOverlay(context, shares, channels) {
     const {width, height} = context.canvas;
     context.clearRect(0, 0, width, height);
+    const extent = (axis, size) =>
+        Math.max(1, ...shares.map((s) => (s.viewport?.[axis] ?? 0) + (s.viewport?.[size] ?? 0)));
+    const sx = width / extent('x', 'w');
+    const sy = height / extent('y', 'h');
     const line = Math.max(2, Math.round(width / 320));
     const font = Math.max(12, Math.round(height / 32));
     context.font = `${font}px system-ui, sans-serif`;
@@ -47,10 +54,10 @@ export function drawOverlay(context, shares, channels) {
     for (const share of shares) {
         const index = channels.indexOf(share.channel);
         const v = share.viewport ?? {};
-        const x = v.x ?? 0;
-        const w = v.w ?? 0;
-        const h = v.h ?? 0;
-        const top = height - (v.y ?? 0) - h;
+        const x = (v.x ?? 0) * sx;
+        const w = (v.w ?? 0) * sx;
+        const h = (v.h ?? 0) * sy;
+        const top = height - (v.y ?? 0) * sy - h;
         context.strokeStyle = channelColor(index, 0.95);
         context.lineWidth = line;
         if (isWhole(share.range)) {

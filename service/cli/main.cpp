@@ -61,6 +61,11 @@ int main(int argc, char** argv) {
                              "turns on theirs where free pipes are too few");
     submit_command->add_option("--orbit", submit.orbit_degrees,
                                "continuous: degrees the camera orbits per frame");
+    submit_command
+        ->add_option("--interactive", submit.interactive,
+                     "while the camera moves, draw at RESOLUTION_SCALE,LOD[,SAMPLE_DISTANCE_SCALE] "
+                     "(such as 0.5,0.1,2); a full-quality still follows once it rests")
+        ->delimiter(',');
     submit_command->add_option("--timeout-ms", submit.timeout_ms, "how long to wait for the reply")
         ->check(CLI::PositiveNumber);
 

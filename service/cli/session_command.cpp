@@ -50,6 +50,17 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
         if (!options.depth_codec.empty()) body["depth_codec"] = options.depth_codec;
         if (options.orbit_degrees != 0) body["orbit_degrees_per_frame"] = options.orbit_degrees;
         if (options.latency) body["latency"] = *options.latency;
+        if (!options.interactive.empty()) {
+            const auto& q = options.interactive;
+            if (q.size() < 2 || q.size() > 3) {
+                throw std::invalid_argument(
+                    "--interactive: expected RESOLUTION_SCALE,LOD[,SAMPLE_DISTANCE_SCALE] such as "
+                    "0.5,0.1,2, got " +
+                    std::to_string(q.size()) + " numbers");
+            }
+            body["interactive"] = {{"resolution_scale", q[0]}, {"lod", q[1]}};
+            if (q.size() == 3) body["interactive"]["sample_distance_scale"] = q[2];
+        }
         if (!options.window.empty()) {
             const auto x = options.window.find('x');
             if (x == std::string::npos || x == 0 || x + 1 == options.window.size() ||

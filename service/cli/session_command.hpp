@@ -33,6 +33,9 @@ struct SubmitOptions {
     bool continuous = false;
     bool share_pipes = false;
     double orbit_degrees = 0;
+    // While the camera moves: resolution scale, level of detail and,
+    // optionally, sample distance scale; empty: full quality.
+    std::vector<double> interactive;
     int timeout_ms = 10000;
 };
 

@@ -111,6 +111,8 @@ async function run() {
     await page.selectOption('#config', args.config);
     await page.selectOption('#scene', args.scene);
     check(!(await page.isChecked('#continuous')), 'a new session is continuous by default');
+    // Drawn at a lower quality while the camera moves; the still follows.
+    await page.selectOption('#interactive', 'reduced');
     await page.click('#start');
     await page.waitForSelector('#view:not([hidden])', {timeout: frameMs});
     const id = await page.textContent('#view-id');
@@ -151,6 +153,18 @@ async function run() {
     });
     log(`after the drag, frame ${await frameNumber(page)} (was ${restFrame}): ` +
         `${(100 * changedFraction(rest, moved)).toFixed(1)} % of blocks changed`);
+    // Once the camera rests, the session draws its still by itself and
+    // the page says so.
+    const movedFrame = await frameNumber(page);
+    const stillFrame = await waitFor('the still after the drag', frameMs, async () => {
+        const frame = await frameNumber(page);
+        return frame > movedFrame && (await page.textContent('#quality')) === 'still' ? frame : null;
+    });
+    const stats = await call(base, application.api_key, 'GET', `/v1/sessions/${id}/stats`);
+    const drawn = (stats.frames ?? []).map((f) => `${f.frame}${f.interactive ? ' moving' : ''}`);
+    check((stats.frames ?? []).some((f) => f.interactive),
+          `no frame drawn at the interactive quality: ${drawn.join(', ')}`);
+    log(`still: frame ${stillFrame}; frames ${drawn.join(', ')}`);
     await page.screenshot({path: path.join(out, 'orbit.png')});
 
     // The wheel zooms, a shift-drag pans: each a new frame, another picture.

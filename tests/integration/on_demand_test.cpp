@@ -207,5 +207,57 @@ TEST_F(OnDemand, AnUnchangedSessionRendersNothingAndIdlesUntilItsCameraMoves) {
     EXPECT_EQ(frames_done(id), "2");
 }
 
+// A PNG's width and height, from its IHDR chunk (bytes 16 to 23).
+std::pair<int, int> png_size(const std::string& png) {
+    if (png.size() < 24 || png.compare(1, 3, "PNG") != 0) return {0, 0};
+    auto word = [&](std::size_t at) {
+        int v = 0;
+        for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(png[at + i]);
+        return v;
+    };
+    return {word(16), word(20)};
+}
+
+// A camera move draws a frame at the session's interactive quality (half
+// the resolution here); once the camera rests, one still at full quality
+// follows by itself, and then nothing.
+TEST_F(OnDemand, ACameraMoveDrawsAnInteractiveFrameAndTheRestOneStill) {
+    json body{{"config", "2D-2"},
+              {"scene", "sphere"},
+              {"width", 160},
+              {"height", 128},
+              {"interactive", {{"resolution_scale", 0.5}, {"still_after_ms", 200}}}};
+    const auto created = send("POST", "/v1/sessions", body.dump());
+    ASSERT_EQ(created.status, 201) << created.body << server_.log();
+    const std::string id = json::parse(created.body)["id"];
+    const auto first = send("GET", "/v1/sessions/" + id + "/frame.png");
+    ASSERT_EQ(first.status, 200) << first.body << server_.log();
+    EXPECT_EQ(png_size(first.body), (std::pair{160, 128})) << "no move yet: full quality";
+
+    const auto camera = send("PUT", "/v1/sessions/" + id + "/camera", R"({"azimuth":30})");
+    ASSERT_EQ(camera.status, 200) << camera.body;
+    const auto moving = send("GET", "/v1/sessions/" + id + "/frame.png?after=0");
+    ASSERT_EQ(moving.status, 200) << moving.body;
+    EXPECT_EQ(header(moving, "Tessera-Frame"), "1");
+    EXPECT_EQ(png_size(moving.body), (std::pair{80, 64})) << "drawn at half resolution";
+
+    const auto still = send("GET", "/v1/sessions/" + id + "/frame.png?after=1");
+    ASSERT_EQ(still.status, 200) << still.body << server_.log();
+    EXPECT_EQ(header(still, "Tessera-Frame"), "2");
+    EXPECT_EQ(png_size(still.body), (std::pair{160, 128})) << "the still, at full quality";
+    const auto none = send("GET", "/v1/sessions/" + id + "/frame.png?after=2&timeout_ms=500");
+    EXPECT_EQ(none.status, 504) << "one still; frame "
+                                << header(none, "Tessera-Frame").value_or("?");
+
+    ASSERT_TRUE(wait_until([&] { return frames_done(id) == "3"; }, startup)) << frames_done(id);
+    const auto stats = send("GET", "/v1/sessions/" + id + "/stats");
+    ASSERT_EQ(stats.status, 200) << stats.body;
+    const auto frames = json::parse(stats.body)["frames"];
+    ASSERT_EQ(frames.size(), 3u) << stats.body;
+    EXPECT_FALSE(frames[0].value("interactive", false));
+    EXPECT_TRUE(frames[1].value("interactive", false));
+    EXPECT_FALSE(frames[2].value("interactive", false));
+}
+
 }  // namespace
 }  // namespace tessera::integration

@@ -1,7 +1,9 @@
 #include "channel_index.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "tessera/core/config_error.hpp"
@@ -64,9 +66,24 @@ PixelViewport window_size(const Window& window, const PlanRequest& request) {
     }
 }
 
+// `pixels` of a window drawn at `scale` of its size: edges are scaled and
+// rounded, so channels that share an edge still share it, and each keeps
+// at least a pixel.
+PixelViewport scaled(const PixelViewport& pixels, double scale) {
+    if (scale == 1) return pixels;
+    auto edge = [&](int at) { return int(std::lround(at * scale)); };
+    const int x = edge(pixels.x), y = edge(pixels.y);
+    return {x, y, std::max(1, edge(pixels.x + pixels.w) - x),
+            std::max(1, edge(pixels.y + pixels.h) - y)};
+}
+
 }  // namespace
 
 ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
+    if (!(request.resolution_scale > 0 && request.resolution_scale <= 1)) {
+        throw std::invalid_argument("plan_frame: expected 0 < resolution_scale <= 1, got " +
+                                    std::to_string(request.resolution_scale));
+    }
     for (std::size_t n = 0; n < config.nodes.size(); ++n) {
         const Node& node = config.nodes[n];
         for (std::size_t p = 0; p < node.pipes.size(); ++p) {
@@ -88,7 +105,8 @@ ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
                     entry.pipe = name_or(pipe.name, "pipe", p);
                     entry.window = name_or(window.name, "window", w);
                     entry.window_size = size;
-                    entry.pixel_viewport = channel_pixels(channel, size);
+                    entry.pixel_viewport =
+                        scaled(channel_pixels(channel, size), request.resolution_scale);
                     entry.model = &channel;
                     for (const ChannelEntry& other : entries_) {
                         if (other.channel == entry.channel) {

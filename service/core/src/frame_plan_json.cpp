@@ -111,6 +111,7 @@ std::string frame_plan_json(const FramePlan& plan, int indent) {
              {"tasks", std::move(tasks)}});
     }
     const Json json = {{"frame", plan.frame},
+                       {"interactive", plan.interactive},
                        {"destinations", std::move(destinations)},
                        {"channels", std::move(channels)},
                        {"swap_barriers", plan.swap_barriers}};

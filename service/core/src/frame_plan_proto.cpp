@@ -217,6 +217,7 @@ v1::FramePlan to_proto(const FramePlan& plan, const Consumers& consumers) {
 FramePlan from_proto(const v1::FramePlan& message, Consumers* consumers) {
     FramePlan plan;
     plan.frame = message.frame();
+    plan.interactive = message.interactive();
     for (int d = 0; d < message.destinations_size(); ++d) {
         const auto& m = message.destinations(d);
         const std::string where = "destinations[" + std::to_string(d) + "]";

@@ -502,6 +502,7 @@ private:
     FramePlan finish() {
         FramePlan plan;
         plan.frame = request_.frame;
+        plan.interactive = request_.interactive;
         for (const DestinationInfo& info : destinations_) {
             plan.destinations.push_back({info.resolved.channel->channel, info.size,
                                          info.resolved.pixel_viewport, info.resolved.eyes});

@@ -63,7 +63,7 @@ void ControlServer::Impl::set_camera(const zmq::message_t& peer, const Caller& c
         refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
         return;
     }
-    const std::uint64_t frame = session->set_camera(camera);
+    const std::uint64_t frame = session->set_camera(camera, now);
     camera_moved.insert(session->id());
     if (session->state() == v1::SESSION_STATE_RUNNING) pump(*session, now);
     auto answer = envelope();
@@ -83,6 +83,28 @@ void ControlServer::Impl::pump(Session& session, TimePoint now) {
     }
     while (session.wants_frame() && issue_frame(session, now)) {
     }
+}
+
+void ControlServer::Impl::rest_cameras(TimePoint now) {
+    for (auto& [id, session] : sessions) {
+        const auto due = session.still_due();
+        if (!due || now < *due || session.state() != v1::SESSION_STATE_RUNNING) continue;
+        session.rest(now);
+        pump(session, now);
+    }
+}
+
+std::chrono::milliseconds ControlServer::Impl::wait_before(TimePoint now) const {
+    auto wait = poll_period;
+    for (const auto& [id, session] : sessions) {
+        const auto due = session.still_due();
+        if (!due || session.state() != v1::SESSION_STATE_RUNNING) continue;
+        // Rounded up: a wait that ends just before the still is due would
+        // wake the loop once more for nothing.
+        const auto left = std::chrono::ceil<std::chrono::milliseconds>(*due - now);
+        wait = std::clamp(left, std::chrono::milliseconds(0), wait);
+    }
+    return wait;
 }
 
 // False when the session failed at it.
@@ -131,7 +153,7 @@ void ControlServer::Impl::take_turns(TimePoint now) {
 // broker: a pointer each, the pixels stay where they are.
 void ControlServer::Impl::hand_over(const Session& session) {
     for (const auto& [destination, shown] : session.published()) {
-        frames->publish(session.id(), destination, shown.frame, shown.image);
+        frames->publish(session.id(), destination, shown.frame, shown.image, shown.interactive);
     }
 }
 

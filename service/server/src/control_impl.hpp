@@ -249,6 +249,11 @@ struct ControlServer::Impl {
     // Sends frames while the session's latency window allows, or, when it
     // shares its pipes, while it is its turn.
     void pump(Session& session, TimePoint now);
+    // On-demand sessions whose camera rested: their stills go.
+    void rest_cameras(TimePoint now);
+    // How long the loop may wait for a message: the poll period, or less
+    // when a still is due sooner.
+    std::chrono::milliseconds wait_before(TimePoint now) const;
 
     // False when the session failed at it.
     bool issue_frame(Session& session, TimePoint now);

@@ -374,7 +374,7 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
     };
     while (keep_running()) {
         try {
-            zmq::poll(items, 5, poll_period);
+            zmq::poll(items, 5, impl_->wait_before(Clock::now()));
             // Drain what is there before looking at the clock again, so a
             // burst of heartbeats does not make their senders look late.
             drain_control();
@@ -397,6 +397,7 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
                          agent.id, agent.host, impl_->options.heartbeat_timeout.count());
         }
         impl_->agents_lost(lost);
+        impl_->rest_cameras(Clock::now());
         impl_->tick(Clock::now());
     }
 }

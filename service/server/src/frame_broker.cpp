@@ -55,7 +55,7 @@ void FrameBroker::started(const std::string& session, const std::string& applica
 }
 
 void FrameBroker::publish(const std::string& session, int destination, std::uint64_t frame,
-                          std::shared_ptr<const transport::FrameMessage> image) {
+                          std::shared_ptr<const transport::FrameMessage> image, bool interactive) {
     {
         std::lock_guard lock(mutex_);
         const auto found = sessions_.find(session);
@@ -65,6 +65,7 @@ void FrameBroker::publish(const std::string& session, int destination, std::uint
         slot = std::make_shared<Shown>();
         slot->frame = frame;
         slot->image = std::move(image);
+        slot->interactive = interactive;
     }
     changed_.notify_all();
 }
@@ -122,6 +123,7 @@ FrameFile FrameBroker::answer(const Shown& shown, const FrameQuery& query, const
     FrameFile out;
     out.session = query.session;
     out.frame = shown.frame;
+    out.interactive = shown.interactive;
     out.width = std::uint32_t((v.w() + scale - 1) / scale);
     out.height = std::uint32_t((v.h() + scale - 1) / scale);
     out.format = query.format;

@@ -224,6 +224,7 @@ struct FrameHub::Impl : std::enable_shared_from_this<FrameHub::Impl> {
                 frame->height = got.height;
                 frame->format = feed->format;
                 frame->file = std::move(got.file);
+                frame->interactive = got.interactive;
                 after = frame->frame;
                 std::vector<std::pair<std::uint64_t, std::shared_ptr<Subscriber>>> to;
                 {

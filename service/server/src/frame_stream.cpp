@@ -393,12 +393,11 @@ private:
 }  // namespace
 
 std::string websocket_message(const HubFrame& frame, bool still) {
-    const std::string header = json{
-        {"frame", frame.frame},
-        {"width", frame.width},
-        {"height", frame.height},
-        {"format", frame.format.jpeg ? "jpeg" : "png"},
-        {"still", still}}.dump();
+    const std::string header =
+        json{{"frame", frame.frame},   {"width", frame.width},
+             {"height", frame.height}, {"format", frame.format.jpeg ? "jpeg" : "png"},
+             {"still", still},         {"interactive", frame.interactive}}
+            .dump();
     std::string out;
     out.reserve(4 + header.size() + frame.file->size());
     const auto n = static_cast<std::uint32_t>(header.size());

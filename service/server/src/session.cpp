@@ -196,6 +196,7 @@ v1::StartSession Session::start_message(const std::string& agent_id,
     start.set_depth_codec(r.depth_codec().empty() ? "raw" : r.depth_codec());
     start.set_report_endpoint(report_endpoint);
     start.set_max_message_bytes(setup_.max_part_bytes);
+    if (r.has_interactive()) *start.mutable_interactive() = r.interactive();
     for (const auto& p : placement_.pipes) {
         if (p.agent_id != agent_id) continue;
         auto* assignment = start.add_pipes();
@@ -238,8 +239,9 @@ v1::SessionPeers Session::peers() const {
 
 void Session::request_frames(std::uint32_t count) { requested_ += count; }
 
-std::uint64_t Session::set_camera(const core::Camera& camera) {
+std::uint64_t Session::set_camera(const core::Camera& camera, TimePoint now) {
     setup_.camera = camera;
+    moved_ = now;
     if (!setup_.request.continuous()) requested_ = std::max<std::uint64_t>(requested_, 1);
     return next_frame_;
 }
@@ -278,8 +280,37 @@ bool Session::wants_frame() const {
     return !taken || next_frame_ <= *taken + 1;
 }
 
+bool Session::orbiting() const {
+    return setup_.request.continuous() && setup_.request.orbit_degrees_per_frame() != 0;
+}
+
+// A continuous session needs no asking: its next frame after the rest is
+// the still.
+std::optional<TimePoint> Session::still_due() const {
+    if (!setup_.request.has_interactive() || setup_.request.continuous() || !issued_interactive_ ||
+        still_asked_ || !moved_) {
+        return std::nullopt;
+    }
+    return *moved_ + setup_.rest;
+}
+
+void Session::rest(TimePoint now) {
+    const auto due = still_due();
+    if (!due || now < *due) return;
+    requested_ = std::max<std::uint64_t>(requested_, 1);
+    still_asked_ = true;
+}
+
 std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
     core::PlanRequest request;
+    const bool interactive =
+        setup_.request.has_interactive() && (orbiting() || (moved_ && now - *moved_ < setup_.rest));
+    if (interactive) {
+        request.interactive = true;
+        request.resolution_scale = setup_.resolution_scale;
+    }
+    issued_interactive_ = interactive;
+    still_asked_ = false;
     request.frame = next_frame_;
     request.camera =
         orbit(setup_.camera, setup_.request.orbit_degrees_per_frame() * double(next_frame_));
@@ -362,7 +393,7 @@ void Session::publish(FrameUnderWay& frame) {
         if (barrier && !std::all_of(barrier->begin(), barrier->end(), arrived)) continue;
         auto& latest = published_[d];
         if (latest.image && latest.frame >= plan.frame) continue;
-        latest = Published{plan.frame, image};
+        latest = Published{plan.frame, image, plan.interactive};
     }
 }
 
@@ -400,6 +431,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
     v1::FrameReportSummary summary;
     summary.set_frame(plan.frame);
     summary.set_seconds(seconds_between(frame.issued, now));
+    summary.set_interactive(plan.interactive);
     // Per stage, the busiest channel's time: channels run in parallel.
     std::map<std::string, std::map<std::string, double>> stages;
     std::vector<core::TaskTime> times;

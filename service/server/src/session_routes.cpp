@@ -152,6 +152,7 @@ v1::Session Routes::Impl::create_session(const Bearer& caller,
     open->set_color_codec(r.codec());
     open->set_depth_codec(r.depth_codec());
     open->set_orbit_degrees_per_frame(r.orbit_degrees_per_frame());
+    if (r.has_interactive()) *open->mutable_interactive() = r.interactive();
     if (r.has_latency()) open->set_latency(r.latency());
     open->set_continuous(r.continuous());
     open->set_share_pipes(r.share_pipes());

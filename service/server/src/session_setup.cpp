@@ -22,6 +22,28 @@ namespace {
 // the next is planned.
 constexpr std::uint32_t default_latency = 1;
 
+// Each knob zero (full quality) or within its bounds; the defaults of
+// the planner's side filled into `setup`.
+void check_interactive(const v1::InteractiveQuality& q, SessionSetup& setup) {
+    auto within = [](double value, double low, double high, const char* field) {
+        if (value != 0 && !(value >= low && value <= high)) {
+            throw FieldError(fmt::format("interactive.{} {}: expected 0 (full quality) or {} to {}",
+                                         field, value, low, high),
+                             std::string("interactive.") + field);
+        }
+    };
+    within(q.resolution_scale(), 0.1, 1, "resolution_scale");
+    within(q.lod(), 0.001, 1, "lod");
+    within(q.sample_distance_scale(), 1, 16, "sample_distance_scale");
+    if (q.still_after_ms() > 10000) {
+        throw FieldError(fmt::format("interactive.still_after_ms {}: expected at most 10000",
+                                     q.still_after_ms()),
+                         "interactive.still_after_ms");
+    }
+    if (q.resolution_scale() > 0) setup.resolution_scale = q.resolution_scale();
+    if (q.still_after_ms() > 0) setup.rest = std::chrono::milliseconds(q.still_after_ms());
+}
+
 }  // namespace
 
 SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window_side,
@@ -62,6 +84,7 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
         throw FieldError(fmt::format("latency {}: expected at most {}", setup.latency, max_latency),
                          "latency");
     }
+    if (request.has_interactive()) check_interactive(request.interactive(), setup);
     // Planned once here so that a config the planner refuses is refused now.
     core::PlanRequest plan;
     plan.camera = setup.camera;
@@ -69,6 +92,10 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
         plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};
     }
     const core::FramePlan planned = core::plan_frame(setup.config, plan);
+    if (setup.resolution_scale < 1) {
+        plan.resolution_scale = setup.resolution_scale;
+        (void)core::plan_frame(setup.config, plan);
+    }
     try {
         render::check_compounds(scene, planned);
     } catch (const std::invalid_argument& e) {

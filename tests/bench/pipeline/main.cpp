@@ -102,12 +102,14 @@ public:
             const bool fig23 = wanted("fig23");
             const bool latency = wanted("latency") && backend == "synthetic";
             const bool lb = wanted("load_equalizer") && backend == "vtk";
-            if (!fig23 && !latency && !lb) continue;
+            const bool interactive = wanted("interactive");
+            if (!fig23 && !latency && !lb && !interactive) continue;
             guarded("server for " + backend, [&] {
                 ServerScope server(o_, backend, 4);
                 if (fig23) run_fig23(server, backend);
                 if (latency) run_latency(server, backend);
                 if (lb) run_load_equalizer(server, backend);
+                if (interactive) run_interactive(server, backend);
             });
         }
         // The other benchmarks name their backend; the load equalizer needs
@@ -282,6 +284,57 @@ private:
                     emit(j);
                 }
             }
+        }
+    }
+
+    // Per config: orbiting at full quality and at the interactive quality
+    // (the same camera path, one after the other on one server), then
+    // moved on demand and left to rest for its still.
+    void run_interactive(ServerScope& server, const std::string& backend) {
+        stage_header();
+        for (const auto& config : o_.interactive_configs) {
+            auto s = spec(config);
+            s.scene = o_.interactive_scene;
+            const std::string what = "interactive " + backend + " " + config;
+            const auto full = measure(server, s, timing(), what + " full quality");
+            s.interactive = tessera::bench::InteractiveSpec{
+                o_.resolution_scale, o_.lod, o_.sample_distance_scale, o_.still_after_ms};
+            const auto moving = measure(server, s, timing(), what + " moving");
+            if (!full || !moving) continue;
+            row("interact", "", backend, 0, config, "full", *full);
+            row("interact", "", backend, 0, config, "moving", *moving);
+            std::optional<tessera::bench::StillResult> still;
+            ++cases_;
+            guarded(what + " still", [&] {
+                still = tessera::bench::measure_still(
+                    {server.process->port(), server.process->admin_token()}, s, o_.moves, timing());
+                tessera::bench::wait_for_free_pipes(
+                    {server.process->port(), server.process->admin_token()}, milliseconds(10000));
+            });
+            if (!still) continue;
+            table_ << fmt::format(
+                "interactive {} {}: {:.1f} FPS moving, {:.1f} at full quality "
+                "({:.2f}x); still {:.0f} ms after the last move (rest {} ms), "
+                "a move's frame {:.0f} ms\n",
+                backend, config, moving->fps, full->fps, moving->fps / full->fps, still->still_ms,
+                o_.still_after_ms, still->moving_frame_ms);
+            Json j;
+            j["bench"] = "interactive";
+            j["config"] = config;
+            j["backend"] = backend;
+            j["width"] = o_.width;
+            j["height"] = o_.height;
+            j["moving_fps"] = rounded(moving->fps, 2);
+            j["full_fps"] = rounded(full->fps, 2);
+            j["vs_full"] = rounded(moving->fps / full->fps, 3);
+            j["still_ms"] = rounded(still->still_ms, 1);
+            j["still_after_ms"] = o_.still_after_ms;
+            j["moving_frame_ms"] = rounded(still->moving_frame_ms, 1);
+            j["quality"] = {{"resolution_scale", o_.resolution_scale},
+                            {"lod", o_.lod},
+                            {"sample_distance_scale", o_.sample_distance_scale}};
+            j["moving_stages_ms"] = stages_json(*moving);
+            emit(j);
         }
     }
 

@@ -38,6 +38,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
     o.configs = source / "configs";
     o.scene = source / "configs/scenes/sphere.json";
     o.lb_scene = source / "configs/scenes/corner.json";
+    o.interactive_scene = source / "configs/scenes/dragon.json";
     app.add_option("--server-bin", o.server_bin, "tessera-server (default: beside this program)");
     app.add_option("--configs", o.configs, "the folder of the sample configs")
         ->check(CLI::ExistingDirectory)
@@ -68,9 +69,33 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
         ->delimiter(',')
         ->check(CLI::IsMember({"2D", "DB"}))
         ->capture_default_str();
-    app.add_option("--benches", o.benches, "fig23, load_equalizer, latency, composite")
+    app.add_option("--benches", o.benches, "fig23, load_equalizer, latency, composite, interactive")
         ->delimiter(',')
-        ->check(CLI::IsMember({"fig23", "load_equalizer", "latency", "composite"}))
+        ->check(CLI::IsMember({"fig23", "load_equalizer", "latency", "composite", "interactive"}))
+        ->capture_default_str();
+    app.add_option("--interactive-scene", o.interactive_scene,
+                   "interactive: the scene, orbited and moved")
+        ->check(CLI::ExistingFile)
+        ->capture_default_str();
+    app.add_option("--interactive-configs", o.interactive_configs, "interactive: the configs")
+        ->delimiter(',')
+        ->capture_default_str();
+    app.add_option("--resolution-scale", o.resolution_scale,
+                   "interactive: the fraction of each side drawn while moving")
+        ->check(CLI::Range(0.1, 1.0))
+        ->capture_default_str();
+    app.add_option("--lod", o.lod, "interactive: the fraction of triangles drawn while moving")
+        ->check(CLI::Range(0.001, 1.0))
+        ->capture_default_str();
+    app.add_option("--sample-distance-scale", o.sample_distance_scale,
+                   "interactive: volumes' sample distance times this while moving")
+        ->check(CLI::Range(1.0, 16.0))
+        ->capture_default_str();
+    app.add_option("--still-after-ms", o.still_after_ms, "interactive: the rest before the still")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    app.add_option("--moves", o.moves, "interactive: camera moves before the rest")
+        ->check(CLI::Range(1, 1000))
         ->capture_default_str();
     app.add_option("--schedules", o.schedules, "composite: the schedules")
         ->delimiter(',')
@@ -148,8 +173,13 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
         o.ops = {"depth", "alpha"};
         o.densities = {"sparse"};
         o.icet.clear();
-        if (std::find(o.benches.begin(), o.benches.end(), "composite") == o.benches.end()) {
-            o.benches.push_back("composite");
+        o.interactive_scene = source / "configs/scenes/sphere.json";
+        o.interactive_configs = {"DB-3-ds.eqc"};
+        o.moves = 2;
+        for (const char* bench : {"composite", "interactive"}) {
+            if (std::find(o.benches.begin(), o.benches.end(), bench) == o.benches.end()) {
+                o.benches.push_back(bench);
+            }
         }
     }
     std::tie(o.width, o.height) = parse_size(o.window, "--window");

@@ -41,6 +41,15 @@ struct Options {
     double orbit = 1;
     std::optional<std::uint32_t> latency;  // fig23; unset: each config's
     double lb_orbit = 0.05;
+    // interactive: each config orbiting at full quality, then at this
+    // quality, then moved and left to rest for its still.
+    fs::path interactive_scene;
+    std::vector<std::string> interactive_configs{"1-window.eqc", "DB-3-ds.eqc"};
+    double resolution_scale = 0.5;
+    double lod = 0.1;
+    double sample_distance_scale = 2;
+    unsigned still_after_ms = 300;
+    int moves = 5;
     std::uint64_t lb_frames = 30;
     bool json = false;
     bool quick = false;

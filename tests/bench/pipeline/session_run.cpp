@@ -27,6 +27,8 @@ using std::chrono::milliseconds;
 constexpr milliseconds request_timeout{10000};
 // The frames the server's history holds (session.cpp's history_length).
 constexpr std::size_t history_length = 64;
+// The longest a frame request may wait (the API's bound on timeout_ms).
+constexpr milliseconds longest_frame_wait{60000};
 // Polling faster than this loads the server more than it helps.
 constexpr milliseconds min_poll{40};
 
@@ -115,13 +117,19 @@ std::optional<std::uint64_t> newest(const v1::SessionInfo& info) {
 
 class OpenedSession {
 public:
-    OpenedSession(const Api& api, const SessionSpec& spec) : api_(api) {
+    OpenedSession(const Api& api, const SessionSpec& spec, bool continuous = true) : api_(api) {
         nlohmann::json body = {{"config_text", read_text(spec.config, "config")},
                                {"scene_inline", read_text(spec.scene, "scene")},
                                {"width", spec.width},
                                {"height", spec.height},
-                               {"continuous", true},
-                               {"orbit_degrees_per_frame", spec.orbit_degrees_per_frame}};
+                               {"continuous", continuous}};
+        if (continuous) body["orbit_degrees_per_frame"] = spec.orbit_degrees_per_frame;
+        if (const auto& q = spec.interactive) {
+            body["interactive"] = {{"resolution_scale", q->resolution_scale},
+                                   {"lod", q->lod},
+                                   {"sample_distance_scale", q->sample_distance_scale},
+                                   {"still_after_ms", q->still_after_ms}};
+        }
         if (!spec.camera.empty()) body["camera"] = spec.camera;
         if (!spec.color_codec.empty()) body["codec"] = spec.color_codec;
         if (!spec.depth_codec.empty()) body["depth_codec"] = spec.depth_codec;
@@ -241,6 +249,61 @@ SessionResult run_session(const Api& api, const SessionSpec& spec, const RunTimi
         for (auto& [stage, sum] : result.stages_ms) sum = sum * 1000 / double(result.sampled);
         result.bytes_per_frame = double(bytes) / double(result.sampled);
         result.frame_ms = result.frame_ms * 1000 / double(result.sampled);
+    }
+    return result;
+}
+
+StillResult measure_still(const Api& api, const SessionSpec& spec, int moves,
+                          const RunTiming& timing) {
+    const OpenedSession session(api, spec, false);
+    server::HttpClient client("127.0.0.1", api.port, timing.start_timeout);
+    client.set_bearer(api.token);
+    const std::string prefix = "/v1/sessions/" + session.id();
+    // The first frame newer than `after`, as a viewer gets it; its number.
+    const auto frame_after = [&](std::optional<std::uint64_t> after) {
+        const auto response = client.send(
+            "GET", prefix + "/frame.jpg" +
+                       (after ? "?after=" + std::to_string(*after) +
+                                    "&timeout_ms=" + std::to_string(timing.stall_timeout.count())
+                              : "?timeout_ms=" + std::to_string(longest_frame_wait.count())));
+        const auto number = server::header(response, "Tessera-Frame");
+        if (response.status != 200 || !number) {
+            throw std::runtime_error(fmt::format("session {}: GET frame.jpg: {} {}", session.id(),
+                                                 response.status, response.body));
+        }
+        return std::stoull(*number);
+    };
+    std::uint64_t shown = frame_after(std::nullopt);
+    const auto move = [&] {
+        const auto response =
+            client.send("PUT", prefix + "/camera",
+                        nlohmann::json{{"azimuth", spec.orbit_degrees_per_frame}}.dump());
+        if (response.status != 200) {
+            throw std::runtime_error(fmt::format("session {}: PUT camera: {} {}", session.id(),
+                                                 response.status, response.body));
+        }
+        return Clock::now();
+    };
+    StillResult result;
+    Clock::time_point moved;
+    for (int m = 0; m < moves; ++m) {
+        moved = move();
+        shown = frame_after(shown);
+        result.moving_frame_ms +=
+            std::chrono::duration<double, std::milli>(Clock::now() - moved).count();
+    }
+    result.moving_frame_ms /= std::max(1, moves);
+    result.still_frame = frame_after(shown);
+    result.still_ms = std::chrono::duration<double, std::milli>(Clock::now() - moved).count();
+    // The frame after the rest must be the full-quality one.
+    const Poll p = poll(api, session.id());
+    for (const auto& h : p.info.history()) {
+        if (h.frame() == result.still_frame && h.interactive()) {
+            throw std::runtime_error(
+                fmt::format("session {}: frame {} after the rest was drawn "
+                            "at the interactive quality",
+                            session.id(), result.still_frame));
+        }
     }
     return result;
 }

@@ -15,6 +15,15 @@
 
 namespace tessera::bench {
 
+// What frames are drawn at while the camera moves (the API's
+// InteractiveQuality).
+struct InteractiveSpec {
+    double resolution_scale = 0.5;
+    double lod = 0.1;
+    double sample_distance_scale = 2;
+    unsigned still_after_ms = 300;
+};
+
 struct SessionSpec {
     std::filesystem::path config;  // .eqc
     std::filesystem::path scene;   // .json
@@ -26,6 +35,7 @@ struct SessionSpec {
     std::optional<std::uint32_t> latency;  // unset: the config's
     // Every frame a new camera, so that no draw is skipped as unchanged.
     double orbit_degrees_per_frame = 1;
+    std::optional<InteractiveSpec> interactive;  // unset: every frame at full quality
 };
 
 struct RunTiming {
@@ -83,6 +93,21 @@ using CpuProbe = std::function<CpuTimes()>;
 // With `cpu`, the CPU time of the window is measured too.
 SessionResult run_session(const Api& api, const SessionSpec& spec, const RunTiming& timing,
                           const CpuProbe& cpu = {});
+
+// What the still after a rest costs, from the viewer's side.
+struct StillResult {
+    double still_ms = 0;         // from the last move's answer to its still, served as JPEG
+    double moving_frame_ms = 0;  // from a move's answer to its frame served, the mean
+    std::uint64_t still_frame = 0;
+};
+
+// An on-demand session of `spec` (its orbit used as the degrees of each
+// move) whose camera moves `moves` times, each move's frame awaited as a
+// viewer awaits it; then the still that follows the last move by itself.
+// Throws as run_session does, and when the frame after the rest was drawn
+// at the interactive quality.
+StillResult measure_still(const Api& api, const SessionSpec& spec, int moves,
+                          const RunTiming& timing);
 
 // Waits until no pipe of the server is held by a session; throws
 // std::runtime_error when some still are after `timeout`.

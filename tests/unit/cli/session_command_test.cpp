@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <sstream>
+#include <vector>
 
 namespace tessera::cli {
 namespace {
@@ -35,6 +36,19 @@ TEST(SubmitCommand, RefusesAWindowThatIsNoSize) {
     std::ostringstream out, err;
     EXPECT_EQ(run_submit(options, out, err), 1);
     EXPECT_THAT(err.str(), HasSubstr("--window: got \"big\", expected WIDTHxHEIGHT"));
+}
+
+TEST(SubmitCommand, RefusesAnInteractiveQualityOfTheWrongLength) {
+    SubmitOptions options;
+    options.server = nobody;
+    options.config = std::string(TESSERA_SOURCE_DIR) + "/configs/1-window.eqc";
+    options.scene = std::string(TESSERA_SOURCE_DIR) + "/configs/scenes/sphere.json";
+    for (const std::vector<double>& q : {std::vector<double>{0.5}, {0.5, 0.1, 2, 4}}) {
+        options.interactive = q;
+        std::ostringstream out, err;
+        EXPECT_EQ(run_submit(options, out, err), 1);
+        EXPECT_THAT(err.str(), HasSubstr("--interactive: expected RESOLUTION_SCALE,LOD"));
+    }
 }
 
 TEST(SubmitCommand, SaysWhenNoServerAnswers) {

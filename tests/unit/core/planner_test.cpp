@@ -494,6 +494,28 @@ TEST(Planner, BadNearFarIsRefused) {
                  std::invalid_argument);
 }
 
+TEST(Planner, AnInteractiveFrameAtHalfResolutionTilesHalfTheDestination) {
+    const std::string text = config_with(R"(compound { channel ( segment 0 view 0 )
+        compound { viewport [ 0 0 .5 1 ] outputframe { name "left" } }
+        compound { channel "channel2" viewport [ .5 0 .5 1 ] outputframe { name "right" } }
+        inputframe { name "left" } inputframe { name "right" } })");
+    PlanRequest request;
+    request.resolution_scale = .5;
+    request.interactive = true;
+    const FramePlan p = plan(text, request);
+    EXPECT_TRUE(p.interactive);
+    ASSERT_EQ(p.destinations.size(), 1u);
+    EXPECT_EQ(p.destinations[0].size, (PixelViewport{0, 0, 400, 300}));
+    const PlanTask& right = first(channel(p, "channel2"), draw);
+    EXPECT_EQ(right.pixel_viewport, (PixelViewport{0, 0, 200, 300}));
+    EXPECT_EQ(right.destination_viewport, (PixelViewport{200, 0, 200, 300}));
+    EXPECT_EQ(channel(p, "channel2").window_size, (PixelViewport{0, 0, 800, 600}));
+    // The same view, fewer pixels: the frusta do not change.
+    const FramePlan full = plan(text);
+    EXPECT_FALSE(full.interactive);
+    EXPECT_EQ(right.frustum, first(channel(full, "channel2"), draw).frustum);
+}
+
 TEST(Planner, CompoundPathJoinsIndices) {
     const std::vector<int> indices{0, 2, 1};
     EXPECT_EQ(compound_path(indices), "0/2/1");

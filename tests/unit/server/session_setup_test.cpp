@@ -2,8 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tessera/server/field_error.hpp"
 #include "tessera/server/session.hpp"
@@ -121,6 +125,43 @@ TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
     // Effects that are per pixel stay exact on every part.
     EXPECT_NO_THROW(
         (void)make_setup(request_of("2D-2.eqc", lit_mesh_with("anti_aliasing")), 16384, 8));
+}
+
+TEST(SessionSetup, InteractiveKnobsOutsideTheirBoundsAreRefusedByField) {
+    const std::vector<std::pair<std::string, std::function<void(v1::InteractiveQuality&)>>> bad{
+        {"interactive.resolution_scale", [](auto& q) { q.set_resolution_scale(0.05); }},
+        {"interactive.resolution_scale", [](auto& q) { q.set_resolution_scale(1.5); }},
+        {"interactive.resolution_scale",
+         [](auto& q) { q.set_resolution_scale(std::numeric_limits<double>::quiet_NaN()); }},
+        {"interactive.lod", [](auto& q) { q.set_lod(-0.5); }},
+        {"interactive.lod", [](auto& q) { q.set_lod(2); }},
+        {"interactive.sample_distance_scale", [](auto& q) { q.set_sample_distance_scale(0.5); }},
+        {"interactive.sample_distance_scale", [](auto& q) { q.set_sample_distance_scale(17); }},
+        {"interactive.still_after_ms", [](auto& q) { q.set_still_after_ms(10001); }},
+    };
+    for (const auto& [field, set] : bad) {
+        v1::OpenSession request = request_of("DB-3-ds.eqc", opaque_mesh);
+        set(*request.mutable_interactive());
+        try {
+            (void)make_setup(request, 16384, 8);
+            ADD_FAILURE() << field << " accepted";
+        } catch (const FieldError& e) {
+            EXPECT_EQ(e.field(), field) << e.what();
+        }
+    }
+}
+
+TEST(SessionSetup, InteractiveDefaultsAreFullQualityAndARestOf300Ms) {
+    v1::OpenSession request = request_of("DB-3-ds.eqc", opaque_mesh);
+    request.mutable_interactive();
+    const SessionSetup plain = make_setup(request, 16384, 8);
+    EXPECT_EQ(plain.resolution_scale, 1);
+    EXPECT_EQ(plain.rest, std::chrono::milliseconds(300));
+    request.mutable_interactive()->set_resolution_scale(0.25);
+    request.mutable_interactive()->set_still_after_ms(50);
+    const SessionSetup set = make_setup(request, 16384, 8);
+    EXPECT_EQ(set.resolution_scale, 0.25);
+    EXPECT_EQ(set.rest, std::chrono::milliseconds(50));
 }
 
 }  // namespace

@@ -354,13 +354,120 @@ TEST(Session, NewCameraRendersOneFrameWithItOnDemand) {
     const auto before = views(session.issue(TimePoint{}));
     ASSERT_FALSE(session.wants_frame());
     const core::Camera moved{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}};
-    EXPECT_EQ(session.set_camera(moved), 1u) << "frame 0 is under way with the old camera";
+    EXPECT_EQ(session.set_camera(moved, TimePoint{}), 1u)
+        << "frame 0 is under way with the old camera";
     EXPECT_TRUE(session.wants_frame());
     const auto after = views(session.issue(TimePoint{}));
     ASSERT_FALSE(after.empty());
     EXPECT_NE(after, before);
     EXPECT_FALSE(session.wants_frame()) << "one camera, one frame";
     EXPECT_EQ(session.camera().position.x, 2.0);
+}
+
+// An on-demand or continuous 1-window session of 64x48 windows drawn at
+// half resolution while its camera moves, resting after 300 ms.
+Session interactive_session(bool continuous, double orbit = 0) {
+    SessionSetup setup;
+    setup.request.set_config_name("1-window.eqc");
+    setup.request.set_config_text(text_of("1-window.eqc"));
+    setup.request.set_continuous(continuous);
+    setup.request.set_orbit_degrees_per_frame(orbit);
+    setup.request.set_width(64);
+    setup.request.set_height(48);
+    setup.request.mutable_interactive()->set_resolution_scale(0.5);
+    setup.config = core::parse_config(setup.request.config_text(), "1-window.eqc");
+    setup.camera = core::Camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
+    // Room for every frame the tests issue without reporting them.
+    setup.latency = 8;
+    setup.resolution_scale = 0.5;
+    setup.rest = std::chrono::milliseconds(300);
+    Session session("s1", setup, place(setup.config.configs.front(), {agent("a0")}));
+    start_all(session);
+    return session;
+}
+
+// The plan of the one agent's frame: interactive or not, and its
+// destination's size.
+struct Planned {
+    bool interactive;
+    int width, height;
+};
+Planned planned(const std::map<std::string, v1::FrameTasks>& tasks) {
+    const auto& plan = tasks.at("a0").plan();
+    return {plan.interactive(), plan.destinations(0).size().w(), plan.destinations(0).size().h()};
+}
+
+TEST(Session, FramesWhileTheCameraMovesAreInteractiveAndARestAsksForOneStill) {
+    Session session = interactive_session(false);
+    const TimePoint t0{std::chrono::seconds(10)};
+    const auto first = planned(session.issue(t0));
+    EXPECT_FALSE(first.interactive) << "the camera has not moved yet";
+    EXPECT_EQ(first.width, 64);
+    EXPECT_FALSE(session.still_due());
+
+    session.set_camera(core::Camera{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}}, t0);
+    const auto moving = planned(session.issue(t0 + std::chrono::milliseconds(5)));
+    EXPECT_TRUE(moving.interactive);
+    EXPECT_EQ(moving.width, 32) << "drawn at half resolution while moving";
+    EXPECT_EQ(moving.height, 24);
+    ASSERT_TRUE(session.still_due());
+    EXPECT_EQ(*session.still_due(), t0 + std::chrono::milliseconds(300));
+
+    // Too early: nothing asked for.
+    session.rest(t0 + std::chrono::milliseconds(299));
+    EXPECT_FALSE(session.wants_frame());
+    session.rest(t0 + std::chrono::milliseconds(300));
+    EXPECT_TRUE(session.wants_frame()) << "the still";
+    EXPECT_FALSE(session.still_due()) << "asked for once";
+    const auto still = planned(session.issue(t0 + std::chrono::milliseconds(301)));
+    EXPECT_FALSE(still.interactive);
+    EXPECT_EQ(still.width, 64);
+    EXPECT_EQ(still.height, 48);
+    EXPECT_FALSE(session.wants_frame()) << "one still";
+    EXPECT_FALSE(session.still_due());
+}
+
+TEST(Session, AMoveBeforeTheRestPutsTheStillOff) {
+    Session session = interactive_session(false);
+    const TimePoint t0{std::chrono::seconds(10)};
+    session.set_camera(core::Camera{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}}, t0);
+    EXPECT_TRUE(planned(session.issue(t0)).interactive);
+    const TimePoint t1 = t0 + std::chrono::milliseconds(200);
+    session.set_camera(core::Camera{{0, 2, 0}, {0, 0, 0}, {0, 0, 1}}, t1);
+    ASSERT_TRUE(session.still_due());
+    EXPECT_EQ(*session.still_due(), t1 + std::chrono::milliseconds(300));
+}
+
+TEST(Session, AnOrbitMovesTheCameraEveryFrameSoEveryFrameIsInteractive) {
+    Session session = interactive_session(true, 1);
+    const TimePoint t0{std::chrono::seconds(10)};
+    for (int frame = 0; frame < 3; ++frame) {
+        const auto p = planned(session.issue(t0 + std::chrono::seconds(frame)));
+        EXPECT_TRUE(p.interactive) << frame;
+        EXPECT_EQ(p.width, 32) << frame;
+        EXPECT_FALSE(session.still_due()) << "an orbit never rests";
+    }
+}
+
+TEST(Session, AContinuousSessionsFramesAfterTheRestAreAtFullQuality) {
+    Session session = interactive_session(true);
+    const TimePoint t0{std::chrono::seconds(10)};
+    session.set_camera(core::Camera{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}}, t0);
+    EXPECT_TRUE(planned(session.issue(t0 + std::chrono::milliseconds(100))).interactive);
+    EXPECT_FALSE(session.still_due()) << "its frames go on without asking";
+    const auto after = planned(session.issue(t0 + std::chrono::milliseconds(300)));
+    EXPECT_FALSE(after.interactive);
+    EXPECT_EQ(after.width, 64);
+}
+
+TEST(Session, WithoutAnInteractiveQualityEveryFrameIsAtFullQuality) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    const TimePoint t0{std::chrono::seconds(10)};
+    session.set_camera(core::Camera{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}}, t0);
+    const auto tasks = session.issue(t0);
+    EXPECT_FALSE(tasks.begin()->second.plan().interactive());
+    EXPECT_FALSE(session.still_due());
 }
 
 // Camera moves are exact in these cases up to rounding of the sines and

@@ -162,10 +162,17 @@ struct RenderClient::Impl {
             const auto& start = options.start;
             render::Scene parsed = render::parse_scene(start.scene_json(), start.scene_name(),
                                                        start.scene_directory());
-            scene = std::make_shared<const render::SceneData>(std::move(parsed));
+            const auto& interactive = start.interactive();
+            scene = std::make_shared<const render::SceneData>(
+                std::move(parsed), interactive.lod() > 0 ? interactive.lod() : 1);
+            render::InteractiveQuality quality;
+            if (interactive.sample_distance_scale() > 0) {
+                quality.sample_distance_scale = interactive.sample_distance_scale();
+            }
+            quality.effects = interactive.effects();
             // The server shows color only: destination depth is never read.
             pipeline = std::make_unique<render::Pipeline>(
-                scene, render::parse_backend(options.backend), false);
+                scene, render::parse_backend(options.backend), false, quality);
         } catch (const std::exception& e) {
             fail(std::string("cannot load the scene: ") + e.what());
             return;
@@ -174,10 +181,13 @@ struct RenderClient::Impl {
             std::lock_guard lock(state_mutex);
             if (state_ == State::starting) state_ = State::ready;
         }
-        spdlog::info("session {}: scene {} loaded ({} triangles, {} voxels); inbox {}{}", session,
-                     scene->scene().name, scene->triangles(), scene->voxels(), inbox->endpoint(),
-                     inbox->local_endpoint().empty() ? std::string()
-                                                     : ", local inbox " + inbox->local_endpoint());
+        spdlog::info(
+            "session {}: scene {} loaded ({} triangles, {} while moving, {} voxels); "
+            "inbox {}{}",
+            session, scene->scene().name, scene->triangles(), scene->coarse_triangles(),
+            scene->voxels(), inbox->endpoint(),
+            inbox->local_endpoint().empty() ? std::string()
+                                            : ", local inbox " + inbox->local_endpoint());
 
         // Final images to a server of this host go as frame parts to peers
         // do: their planes in shared memory, the frame thread's own pool.

@@ -107,6 +107,7 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
     const bool translucent_meshes =
         e.has(Effect::transparency) && std::any_of(scene.meshes.begin(), scene.meshes.end(),
                                                    [](const Mesh& m) { return m.opacity < 1; });
+    peeling_ = translucent_meshes;
     renderer->SetUseDepthPeeling(translucent_meshes);
     renderer->SetMaximumNumberOfPeels(p.transparency.peels);
     renderer->SetOcclusionRatio(p.transparency.occlusion_ratio);
@@ -173,7 +174,15 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
         static_cast<vtkOpenGLFXAAPass*>(fxaa_->inner.Get())->SetDelegatePass(scene_pass);
         scene_pass = fxaa_;
     }
+    chain_ = scene_pass;
     renderer->SetPass(scene_pass);
+}
+
+void EffectPasses::use(bool effects) {
+    if (effects == used_) return;
+    used_ = effects;
+    renderer_->SetPass(effects ? chain_.Get() : nullptr);
+    renderer_->SetUseDepthPeeling(effects && peeling_);
 }
 
 EffectPasses::~EffectPasses() = default;

@@ -32,6 +32,9 @@ public:
     EffectPasses(const EffectPasses&) = delete;
     EffectPasses& operator=(const EffectPasses&) = delete;
 
+    // Whether the renders from now on draw the effects' passes and depth
+    // peeling (on at first), or VTK's default passes alone.
+    void use(bool effects);
     // Call before a render: the counts start again.
     void start();
     // What the render since start() ran, read from VTK and the counts,
@@ -54,6 +57,11 @@ private:
     vtkSmartPointer<vtkRenderPass> geometry_;
     // Where a pass chain replaces the renderer's own depth peeling.
     vtkSmartPointer<CountedPass> depth_peeling_;
+    // The chain the scene's effects make (none without one), and whether
+    // the renderer's own depth peeling is asked for.
+    vtkSmartPointer<vtkRenderPass> chain_;
+    bool peeling_ = false;
+    bool used_ = true;
 };
 
 }  // namespace tessera::render

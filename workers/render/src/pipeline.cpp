@@ -63,6 +63,7 @@ struct Pipeline::Impl {
     std::shared_ptr<const SceneData> scene;
     Backend backend;
     bool destination_depth = true;
+    InteractiveQuality interactive;
     // Buffers of readbacks and assembled regions, kept from frame to frame;
     // shared by the pipe threads.
     ImagePool scratch;
@@ -318,6 +319,10 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
         if (t.kind != TaskKind::readback) return {};
         return read_buffers(memory, channel, task, window_of(channel).shape_of(t));
     };
+    for (const ChannelPlan* channel : channels) {
+        window_of(*channel).set_quality(plan.interactive ? std::optional(interactive)
+                                                         : std::nullopt);
+    }
     auto done = [&] {
         for (std::size_t c = 0; c < channels.size(); ++c) {
             if (next[c] < channels[c]->tasks.size()) return false;
@@ -395,12 +400,14 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
     }
 }
 
-Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend, bool destination_depth)
+Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend, bool destination_depth,
+                   InteractiveQuality interactive)
     : impl_(std::make_unique<Impl>()) {
     if (!scene) throw std::invalid_argument("pipeline: no scene");
     impl_->scene = std::move(scene);
     impl_->backend = backend;
     impl_->destination_depth = destination_depth;
+    impl_->interactive = interactive;
 }
 
 Pipeline::~Pipeline() {

@@ -14,6 +14,7 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyDataNormals.h>
+#include <vtkQuadricClustering.h>
 #include <vtkSTLReader.h>
 #include <vtkSphereSource.h>
 #include <vtkTriangleFilter.h>
@@ -27,6 +28,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "scene_data_impl.hpp"
 #include "tessera/render/mesh_partition.hpp"
@@ -37,6 +39,12 @@ namespace {
 // Culling pieces: enough that a quarter tile drops most of a mesh, few
 // enough that per-prop overhead stays small next to the triangles.
 constexpr std::size_t pieces_per_mesh = 64;
+// A coarse mesh's pieces hold at least this many triangles. Each piece is
+// a draw call of its own, about 0.4 ms on llvmpipe whatever its size (a
+// 21k-triangle mesh drew in 40 ms as 64 pieces, 16 ms as 8), and a
+// triangle about 0.5 µs: pieces of 8192 triangles spend a tenth of their
+// time on the call. Culling saves less than that on a mesh so small.
+constexpr std::size_t min_coarse_piece = 8192;
 
 bool ends_with(const std::string& s, std::string_view suffix) {
     return s.size() >= suffix.size() &&
@@ -331,6 +339,78 @@ std::vector<vtkIdType> sorted_triangles(vtkPolyData* mesh) {
     return sorted;
 }
 
+// A mesh ready for drawing: normals, triangles in Morton order, culling
+// pieces of at least `min_piece` triangles, and every range the upload
+// asks for cached.
+LoadedMesh loaded_mesh(const Mesh& description, vtkPolyData* normalized,
+                       std::size_t min_piece = 1) {
+    vtkNew<vtkPolyDataNormals> normals;
+    normals->SetInputData(normalized);
+    normals->SplittingOff();
+    normals->ConsistencyOff();
+    normals->ComputePointNormalsOn();
+    normals->ComputeCellNormalsOff();
+    normals->Update();
+
+    LoadedMesh loaded;
+    loaded.description = &description;
+    loaded.triangles = sorted_triangles(normals->GetOutput());
+    loaded.points = vtkSmartPointer<vtkPolyData>::New();
+    loaded.points->SetPoints(normals->GetOutput()->GetPoints());
+    loaded.points->GetPointData()->SetNormals(normals->GetOutput()->GetPointData()->GetNormals());
+    // Filled now, on this thread: bounds and ranges are cached on first
+    // use, and pipes must only ever read them.
+    // Uploading vertex buffers asks for every component's range (VTK's
+    // shift and scale); a range not cached yet would be written into
+    // the array's information by two pipes at once.
+    loaded.points->GetPoints()->GetBounds();
+    for (vtkDataArray* array :
+         {loaded.points->GetPoints()->GetData(), loaded.points->GetPointData()->GetNormals()}) {
+        for (int c = -1; c < array->GetNumberOfComponents(); ++c) {
+            array->GetRange(c);
+            double range[2];
+            array->GetFiniteRange(range, c);
+        }
+    }
+    const std::size_t count = loaded.triangles.size() / 3;
+    loaded.chunk = std::max(min_piece, (count + pieces_per_mesh - 1) / pieces_per_mesh);
+    return loaded;
+}
+
+// `mesh` with about `lod` of its triangles, for frames drawn while the
+// camera moves. Quadric clustering: one pass over the triangles into a
+// grid of cells, the vertices of each cell merged at the point that keeps
+// their faces' planes best, in time linear in the triangles.
+vtkSmartPointer<vtkPolyData> decimated(vtkPolyData* mesh, double lod) {
+    const double wanted = double(mesh->GetNumberOfPolys()) * lod;
+    auto cluster = [&](int cells) {
+        vtkNew<vtkQuadricClustering> c;
+        c->SetInputData(mesh);
+        c->SetNumberOfDivisions(cells, cells, cells);
+        c->AutoAdjustNumberOfDivisionsOff();
+        c->UseInputPointsOff();
+        c->CopyCellDataOff();
+        c->Update();
+        return vtkSmartPointer<vtkPolyData>(c->GetOutput());
+    };
+    // A surface crosses some k^2 cells of a k^3 grid, each left with about
+    // two triangles; how many depends on the surface's area against its
+    // box, so k is corrected from what the first grid gave.
+    int cells = std::clamp(int(std::lround(std::sqrt(wanted / 2))), 2, 4096);
+    vtkSmartPointer<vtkPolyData> out = cluster(cells);
+    for (int pass = 0; pass < 2; ++pass) {
+        const double got = double(out->GetNumberOfPolys());
+        if (got > 0 && std::abs(got / wanted - 1) < 0.25) break;
+        const double correction = got > 0 ? std::sqrt(wanted / got) : 2;
+        const int next = std::clamp(int(std::lround(cells * correction)), 2, 4096);
+        if (next == cells) break;
+        cells = next;
+        out = cluster(cells);
+    }
+    if (out->GetNumberOfPolys() == 0) return mesh;
+    return out;
+}
+
 void extend(std::array<double, 6>& box, const double* b) {
     for (int a = 0; a < 3; ++a) {
         box[2 * a] = std::min(box[2 * a], b[2 * a]);
@@ -340,7 +420,10 @@ void extend(std::array<double, 6>& box, const double* b) {
 
 }  // namespace
 
-SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
+SceneData::SceneData(Scene scene, double lod) : impl_(std::make_unique<Impl>()) {
+    if (!(lod > 0 && lod <= 1)) {
+        throw std::invalid_argument("scene: expected 0 < lod <= 1, got " + std::to_string(lod));
+    }
     impl_->scene = std::move(scene);
     const Scene& s = impl_->scene;
     constexpr double inf = std::numeric_limits<double>::infinity();
@@ -389,38 +472,10 @@ SceneData::SceneData(Scene scene) : impl_(std::make_unique<Impl>()) {
         auto normalized = vtkSmartPointer<vtkPolyData>::New();
         normalized->SetPoints(points);
         normalized->SetPolys(in->GetPolys());
-        vtkNew<vtkPolyDataNormals> normals;
-        normals->SetInputData(normalized);
-        normals->SplittingOff();
-        normals->ConsistencyOff();
-        normals->ComputePointNormalsOn();
-        normals->ComputeCellNormalsOff();
-        normals->Update();
-
-        LoadedMesh loaded;
-        loaded.description = &s.meshes[m];
-        loaded.triangles = sorted_triangles(normals->GetOutput());
-        loaded.points = vtkSmartPointer<vtkPolyData>::New();
-        loaded.points->SetPoints(normals->GetOutput()->GetPoints());
-        loaded.points->GetPointData()->SetNormals(
-            normals->GetOutput()->GetPointData()->GetNormals());
-        // Filled now, on this thread: bounds and ranges are cached on first
-        // use, and pipes must only ever read them.
-        // Uploading vertex buffers asks for every component's range (VTK's
-        // shift and scale); a range not cached yet would be written into
-        // the array's information by two pipes at once.
-        loaded.points->GetPoints()->GetBounds();
-        for (vtkDataArray* array :
-             {loaded.points->GetPoints()->GetData(), loaded.points->GetPointData()->GetNormals()}) {
-            for (int c = -1; c < array->GetNumberOfComponents(); ++c) {
-                array->GetRange(c);
-                double range[2];
-                array->GetFiniteRange(range, c);
-            }
-        }
-        const std::size_t count = loaded.triangles.size() / 3;
-        loaded.chunk = std::max<std::size_t>(1, (count + pieces_per_mesh - 1) / pieces_per_mesh);
-        impl_->meshes.push_back(std::move(loaded));
+        impl_->meshes.push_back(loaded_mesh(s.meshes[m], normalized));
+        if (lod < 1)
+            impl_->coarse.push_back(
+                loaded_mesh(s.meshes[m], decimated(normalized, lod), min_coarse_piece));
     }
     for (std::size_t v = 0; v < raw_volumes.size(); ++v) {
         vtkImageData* image = raw_volumes[v];
@@ -452,6 +507,13 @@ const Scene& SceneData::scene() const { return impl_->scene; }
 std::size_t SceneData::triangles() const {
     std::size_t n = 0;
     for (const auto& m : impl_->meshes) n += m.triangles.size() / 3;
+    return n;
+}
+
+std::size_t SceneData::coarse_triangles() const {
+    if (impl_->coarse.empty()) return triangles();
+    std::size_t n = 0;
+    for (const auto& m : impl_->coarse) n += m.triangles.size() / 3;
     return n;
 }
 

@@ -30,6 +30,9 @@ struct LoadedVolume {
 struct SceneData::Impl {
     Scene scene;
     std::vector<LoadedMesh> meshes;
+    // The meshes at the level of detail asked for, mesh by mesh; none when
+    // full detail was asked for.
+    std::vector<LoadedMesh> coarse;
     std::vector<LoadedVolume> volumes;
 };
 

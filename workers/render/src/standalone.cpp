@@ -87,6 +87,8 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["unchanged"] = s.unchanged;
                 t["pieces"] = s.pieces;
                 t["pieces_drawn"] = s.pieces_drawn;
+                t["triangles"] = s.triangles;
+                t["interactive"] = s.interactive;
                 t["samples"] = s.samples;
                 t["lighting"] = s.lighting;
                 t["depth_peeling"] = s.depth_peeling;

@@ -58,6 +58,7 @@ struct DrawKey {
     core::PlanFrustum frustum;
     core::Matrix4 view_matrix;
     core::Range range;
+    std::optional<InteractiveQuality> quality;
     friend bool operator==(const DrawKey&, const DrawKey&) = default;
 };
 
@@ -74,6 +75,9 @@ public:
     void capture(PixelViewport pixel_viewport, composite::Image& into) override;
     void replace(PixelViewport pixel_viewport, const composite::Image& image) override;
     void show(const composite::Image& image) override;
+    void set_quality(const std::optional<InteractiveQuality>& interactive) override {
+        quality = interactive;
+    }
     Backend backend() const override { return context->backend(); }
 
 private:
@@ -84,10 +88,15 @@ private:
     bool opaque = true;
     std::unique_ptr<EffectPasses> effects;
 
-    // Props per (mesh, first triangle, end) and per volume: built on first
-    // use, kept while the window lives.
-    std::map<std::tuple<std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>> pieces;
+    // Props per (detail, mesh, first triangle, end) and per volume: built
+    // on first use, kept while the window lives.
+    std::map<std::tuple<bool, std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>>
+        pieces;
     std::map<std::size_t, vtkSmartPointer<vtkVolume>> volumes;
+    // Per volume, its sample distance at full quality.
+    std::map<std::size_t, float> sample_distances;
+    // The draws' quality: interactive, or full (none).
+    std::optional<InteractiveQuality> quality;
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
@@ -98,6 +107,10 @@ private:
     // Window-sized color and depth holding assembled frames: compositing
     // happens in memory, and later readbacks of the window must see it.
     std::optional<composite::Image> assembled;
+    // The buffers of the last assembled copy, for the next one: its region
+    // of interest bounds what it holds other than the clear value, so only
+    // that is cleared again.
+    std::optional<composite::Image> spare;
     std::optional<DrawKey> last_draw;
 
     static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
@@ -114,13 +127,17 @@ private:
         if (!context->is_current()) context->make_current();
     }
     void setup(const std::string& name);
-    vtkActor* piece(std::size_t mesh, const TriangleRun& run);
+    vtkActor* piece(bool coarse, std::size_t mesh, const TriangleRun& run);
     vtkVolume* slab(std::size_t volume, core::Range range);
     vtkVolume* volume_prop(std::size_t volume);
     void place_camera(const PlanTask& task);
     void read(PixelViewport pv, composite::Image& into, TaskStatistics* stats = nullptr);
     PixelViewport drawn_region(const PlanTask& task);
     composite::Image read_window(bool color, bool depth);
+    void retire_assembled() {
+        if (assembled) spare = std::move(assembled);
+        assembled.reset();
+    }
     void flush_clear();
 };
 
@@ -215,10 +232,10 @@ void VtkWindow::setup(const std::string& name) {
     }
 }
 
-vtkActor* VtkWindow::piece(std::size_t mesh, const TriangleRun& run) {
-    auto key = std::make_tuple(mesh, run.begin, run.end);
+vtkActor* VtkWindow::piece(bool coarse, std::size_t mesh, const TriangleRun& run) {
+    auto key = std::make_tuple(coarse, mesh, run.begin, run.end);
     if (auto it = pieces.find(key); it != pieces.end()) return it->second;
-    const LoadedMesh& m = scene->impl().meshes[mesh];
+    const LoadedMesh& m = (coarse ? scene->impl().coarse : scene->impl().meshes)[mesh];
     // Points and normals are shared by every piece of every window; a VTK
     // window keeps one vertex buffer per array, so they upload once.
     auto poly = vtkSmartPointer<vtkPolyData>::New();
@@ -310,7 +327,8 @@ vtkVolume* VtkWindow::volume_prop(std::size_t volume) {
     mapper->SetInputData(image);
     mapper->SetAutoAdjustSampleDistances(0);
     const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
-    mapper->SetSampleDistance(float(d.sample_distance * voxel));
+    sample_distances[volume] = float(d.sample_distance * voxel);
+    mapper->SetSampleDistance(sample_distances[volume]);
     mapper->SetCropping(1);
     mapper->SetCroppingRegionFlagsToSubVolume();
 
@@ -368,13 +386,14 @@ void VtkWindow::place_camera(const PlanTask& task) {
 void VtkWindow::clear(const PlanTask& task) {
     clear_pending = true;
     clear_viewport = task.pixel_viewport;
-    assembled.reset();
+    retire_assembled();
 }
 
 void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     bind();
-    assembled.reset();
-    const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range};
+    retire_assembled();
+    const DrawKey key{task.pixel_viewport, task.frustum, task.view_matrix, task.range, quality};
+    stats.interactive = quality.has_value();
     if (last_draw && *last_draw == key) {
         // The framebuffer still holds this very picture.
         stats.unchanged = true;
@@ -383,19 +402,27 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     }
     renderer->RemoveAllViewProps();
     const auto& data = scene->impl();
-    for (std::size_t m = 0; m < data.meshes.size(); ++m) {
-        const std::size_t triangles = data.meshes[m].triangles.size() / 3;
-        for (const TriangleRun& run : range_pieces(task.range, triangles, data.meshes[m].chunk)) {
-            renderer->AddActor(piece(m, run));
+    const bool coarse = quality && !data.coarse.empty();
+    const auto& meshes = coarse ? data.coarse : data.meshes;
+    for (std::size_t m = 0; m < meshes.size(); ++m) {
+        const std::size_t triangles = meshes[m].triangles.size() / 3;
+        for (const TriangleRun& run : range_pieces(task.range, triangles, meshes[m].chunk)) {
+            renderer->AddActor(piece(coarse, m, run));
             ++stats.pieces;
+            stats.triangles += run.size();
         }
     }
     for (std::size_t v = 0; v < data.volumes.size(); ++v) {
         if (task.range.end > task.range.start) {
-            renderer->AddVolume(slab(v, task.range));
+            vtkVolume* prop = slab(v, task.range);
+            const double scale = quality ? quality->sample_distance_scale : 1;
+            static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper())
+                ->SetSampleDistance(float(sample_distances.at(v) * scale));
+            renderer->AddVolume(prop);
             ++stats.pieces;
         }
     }
+    effects->use(!quality || quality->effects);
     place_camera(task);
     const double w = size.w, h = size.h;
     const PixelViewport& pv = task.pixel_viewport;
@@ -473,9 +500,15 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
 }
 
 composite::Image VtkWindow::read_window(bool color, bool depth) {
-    composite::Image image = composite::make_image(
-        size, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
-        clear_value);
+    composite::Image image;
+    if (spare && spare->has_color() == color && spare->has_depth() == depth) {
+        image = std::move(*spare);
+    } else {
+        image = composite::make_image(
+            size, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
+            clear_value);
+    }
+    spare.reset();
     read(size, image);
     return image;
 }
@@ -502,7 +535,11 @@ void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& im
         auto with_depth = read_window(false, true);
         assembled = std::move(color_only);
         assembled->depth = std::move(with_depth.depth);
+        assembled->roi = composite::unite(assembled->roi, with_depth.roi);
     }
+    // What the copy holds besides the clear value, for when its buffers
+    // are reused.
+    assembled->roi = composite::unite(assembled->roi, pixel_viewport);
     // After the reads above: a clear they do first would take it out.
     touched = composite::unite(touched, pixel_viewport);
     const std::size_t W = std::size_t(size.w);

@@ -155,6 +155,14 @@ void check_replace(PixelViewport pixel_viewport, const composite::Image& image,
 
 }  // namespace
 
+void Window::set_quality(const std::optional<InteractiveQuality>& interactive) {
+    if (interactive && !(interactive->sample_distance_scale >= 1)) {
+        throw std::invalid_argument("window quality: expected a sample distance scale >= 1, got " +
+                                    std::to_string(interactive->sample_distance_scale));
+    }
+    impl_->set_quality(interactive);
+}
+
 void Window::replace(PixelViewport pixel_viewport, const composite::Image& image) {
     check_replace(pixel_viewport, image, impl_->size);
     impl_->replace(pixel_viewport, image);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tessera/composite/roi.hpp"
@@ -47,6 +48,7 @@ struct Window::Impl {
         replace(pixel_viewport, *image);
     }
     virtual void show(const composite::Image& image) = 0;
+    virtual void set_quality(const std::optional<InteractiveQuality>&) {}
     virtual Backend backend() const = 0;
 
     const core::PixelViewport size;  // x, y = 0

@@ -79,6 +79,8 @@ struct FramePlan {
     std::vector<Destination> destinations;  // one per active root compound
     std::vector<ChannelPlan> channels;
     std::vector<std::vector<std::string>> swap_barriers;  // channel names per barrier
+    // Drawn at the session's interactive quality (PlanRequest::interactive).
+    bool interactive = false;
 };
 
 }  // namespace tessera::core

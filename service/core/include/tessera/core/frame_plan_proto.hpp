@@ -48,6 +48,7 @@ template <class Keep>
 v1::FramePlan to_proto(const FramePlan& plan, const Consumers& consumers, Keep keep) {
     v1::FramePlan message;
     message.set_frame(plan.frame);
+    message.set_interactive(plan.interactive);
     detail::add_destinations(plan, message);
     for (const ChannelPlan& channel : plan.channels) {
         if (keep(channel)) *message.add_channels() = detail::to_proto(channel, consumers);

@@ -60,6 +60,12 @@ struct PlanRequest {
     // an equalizer and no entry gets the equalizer's initial even split.
     std::map<std::string, EqualizerSplit> splits;
     DataLayout data;
+    // Every channel draws this fraction of its width and height, in the
+    // lower left of where it would draw at full resolution, its window
+    // keeping its size: an interactive frame at a lower resolution. 0 < s <= 1.
+    double resolution_scale = 1;
+    // Drawn at the session's interactive quality; the plan says so.
+    bool interactive = false;
 };
 
 // A compound's stable name within its config: the index of its root

@@ -43,6 +43,7 @@ struct FrameFile {
     std::uint32_t height = 0;
     FrameFormat format;
     File file;
+    bool interactive = false;  // drawn at the session's interactive quality
 };
 
 // What the viewers of one feed (a session's frames in one format) told:
@@ -78,10 +79,10 @@ public:
     // Placed and starting (queued before or not): from now on a wait
     // without a frame ends in "no frame within".
     void started(const std::string& session, const std::string& application);
-    // The latest image of `destination`; an older frame than the one
-    // published is ignored.
+    // The latest image of `destination`, drawn at the session's interactive
+    // quality or not; an older frame than the one published is ignored.
     void publish(const std::string& session, int destination, std::uint64_t frame,
-                 std::shared_ptr<const transport::FrameMessage> image);
+                 std::shared_ptr<const transport::FrameMessage> image, bool interactive = false);
     // No newer frame comes: whoever waits for one hears `why`, a sentence
     // ("session s1 failed: ..."); the frames published stay served.
     void ended(const std::string& session, const std::string& why);
@@ -114,6 +115,7 @@ private:
     struct Shown {
         std::uint64_t frame = 0;
         std::shared_ptr<const transport::FrameMessage> image;
+        bool interactive = false;
         std::map<std::string, File> files;
         std::map<std::string, std::string> errors;  // formats it makes no file in
         std::set<std::string> encoding;             // formats on the encoder now

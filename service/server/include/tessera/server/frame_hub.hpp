@@ -30,7 +30,8 @@ struct HubFrame {
     std::uint32_t width = 0;
     std::uint32_t height = 0;
     FrameFormat format;
-    File file;  // the broker's, shared
+    File file;                 // the broker's, shared
+    bool interactive = false;  // drawn at the session's interactive quality
 
     // What a stream sends of this frame as `kind` (a WebSocket message, an
     // MJPEG part): made by the first viewer that sends it, by `make`, and

@@ -6,7 +6,10 @@
 // a full-size still (JPEG 95, or PNG when asked).
 //
 // A WebSocket frame message: a 4-byte big-endian length n, n bytes of JSON
-// {"frame","width","height","format":"jpeg"|"png","still"}, the file. Text
+// {"frame","width","height","format":"jpeg"|"png","still","interactive"},
+// the file: `still` in the viewer's still format, `interactive` drawn at
+// the session's interactive quality (a frame with `still` and not
+// `interactive` is the full-quality still of a rest). Text
 // messages in: {"ack":N} once frame N is drawn,
 // {"camera":{...SetCamera fields...}} and
 // {"quality":{"interactive":"jpeg:60/2","still":"png"}}.

@@ -4,12 +4,14 @@
 // says to send.
 //
 // Life: starting (the render clients load the scene) → running → failed
-// or closed. Frames: frame n is planned and sent while at most `latency`
-// older frames are still under way (the paper's config latency; 0 is strict
-// frame synchronization). A frame is done when every render client reported
-// it; its draw times then drive the load equalizers for the frames planned
-// after. A destination's final image is published when it arrives, unless
-// its channel is in a swap barrier: then the barrier's images are published
+// or closed. Quality: with an interactive quality, a frame planned while
+// the camera moves (an orbit, or a move less than its rest ago) is drawn at
+// it; once the camera rested, the next frame is drawn at full quality (an
+// on-demand session asks for that one itself: the still). Frames: frame n is planned and sent while
+// at most `latency` older frames are still under way (the paper's config latency; 0 is strict frame
+// synchronization). A frame is done when every render client reported it; its draw times then drive
+// the load equalizers for the frames planned after. A destination's final image is published when
+// it arrives, unless its channel is in a swap barrier: then the barrier's images are published
 // together, once all of them arrived.
 #pragma once
 
@@ -47,6 +49,10 @@ struct SessionSetup {
     // The largest message one of the session's render clients may receive:
     // a frame of its largest window, uncompressed, with its header.
     std::uint64_t max_part_bytes = 0;
+    // The interactive quality's resolution scale and rest, defaults filled
+    // in (request.interactive, when set, holds the rest).
+    double resolution_scale = 1;
+    std::chrono::milliseconds rest{300};
 };
 
 // Everything a session needs checked before any pipe is held: the config
@@ -65,6 +71,7 @@ v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup);
 struct Published {
     std::uint64_t frame = 0;
     std::shared_ptr<const transport::FrameMessage> image;
+    bool interactive = false;  // drawn at the session's interactive quality
 };
 
 // `camera` moved as `request` says (its set fields, then its orbit deltas).
@@ -115,9 +122,18 @@ public:
 
     // Frames on demand: `count` more.
     void request_frames(std::uint32_t count);
-    // The camera of the frames planned from now on; an on-demand session
-    // renders one frame with it. Returns the first frame that shows it.
-    std::uint64_t set_camera(const core::Camera& camera);
+    // The camera of the frames planned from now on, moved at `now`; an
+    // on-demand session renders one frame with it. Returns the first frame
+    // that shows it.
+    std::uint64_t set_camera(const core::Camera& camera, TimePoint now);
+    // When an on-demand session's camera will have rested after the
+    // interactive frames issued: the time to call rest(). None without an
+    // interactive quality, for a continuous session (its next frame after
+    // the rest is the still), once the still is asked for, or when the last
+    // frame issued was at full quality.
+    std::optional<TimePoint> still_due() const;
+    // At or after still_due(): an on-demand session asks for its still.
+    void rest(TimePoint now);
     const core::Camera& camera() const { return setup_.camera; }
     // The `viewers` of a stream of `format` (FrameFormat::text()) took
     // frame `taken` of `destination` (none: the latest published) and have
@@ -167,6 +183,8 @@ private:
     };
 
     void finish(FrameUnderWay& frame, TimePoint now);
+    // A continuous session whose camera orbits: it moves every frame.
+    bool orbiting() const;
     void publish(FrameUnderWay& frame);
 
     std::string id_;
@@ -184,6 +202,11 @@ private:
     // Per stream format watched, the newest frame its viewers took (none
     // yet: they hold back nothing).
     std::map<std::string, std::optional<std::uint64_t>> watched_;
+    // The last camera move, whether the last frame issued was
+    // interactive, and whether its still is asked for.
+    std::optional<TimePoint> moved_;
+    bool issued_interactive_ = false;
+    bool still_asked_ = false;
     std::map<std::string, core::EqualizerSplit> splits_;
     core::LoadHistory load_history_;
     std::map<int, Published> published_;

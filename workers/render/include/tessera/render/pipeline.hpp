@@ -17,6 +17,7 @@
 #include "tessera/render/context.hpp"
 #include "tessera/render/frame_exchange.hpp"
 #include "tessera/render/image_pool.hpp"
+#include "tessera/render/interactive_quality.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -63,9 +64,10 @@ class Pipeline {
 public:
     // `destination_depth`: destination images carry the depth their
     // channel composited with (a file of it is asked for); without it they
-    // are color only, which is all a viewer is sent.
-    Pipeline(std::shared_ptr<const SceneData> scene, Backend backend,
-             bool destination_depth = true);
+    // are color only, which is all a viewer is sent. `interactive`: what
+    // the plans marked interactive are drawn at.
+    Pipeline(std::shared_ptr<const SceneData> scene, Backend backend, bool destination_depth = true,
+             InteractiveQuality interactive = {});
     ~Pipeline();
     Pipeline(const Pipeline&) = delete;
     Pipeline& operator=(const Pipeline&) = delete;

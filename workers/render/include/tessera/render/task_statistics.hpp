@@ -23,6 +23,8 @@ struct TaskStatistics {
     bool unchanged = false;        // same draw as last time: the frame was kept, not drawn again
     std::size_t pieces = 0;        // props of the range
     std::size_t pieces_drawn = 0;  // of those, the ones not culled by the tile's frustum
+    std::size_t triangles = 0;     // in the range's pieces, at the detail drawn
+    bool interactive = false;      // drawn at an interactive quality
     // What the draw ran, as VTK reports it after the render: each is off
     // unless the scene lists its effect.
     int samples = 0;  // multisamples, as the GL made the framebuffer

@@ -15,6 +15,7 @@
 #include "tessera/core/frame_plan.hpp"
 #include "tessera/render/context.hpp"
 #include "tessera/render/image_pool.hpp"
+#include "tessera/render/interactive_quality.hpp"
 #include "tessera/render/scene_data.hpp"
 #include "tessera/render/task_statistics.hpp"
 
@@ -61,6 +62,10 @@ public:
     // synthetic window holds the reference until its next clear or draw and
     // reads those pixels from it meanwhile, GL windows copy it in.
     void replace(core::PixelViewport pixel_viewport, std::shared_ptr<const composite::Image> image);
+
+    // The draws from now on: at an interactive quality, or at full quality
+    // (none). The synthetic window's draws have nothing to lower.
+    void set_quality(const std::optional<InteractiveQuality>& interactive);
 
     // Shows an assembled image in the window (on-screen destinations).
     void show(const composite::Image& image);
