@@ -37,13 +37,15 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// One setting of a knob: what it changes in the scene file, and the
-// fraction of the window's size it renders at.
+// One setting of a knob: what it changes in the scene file, the fraction
+// of the window's size it renders at, and the fraction of the meshes'
+// triangles it draws (an interactive frame's level of detail).
 struct Setting {
     std::string label;
     double value = 0;
     std::function<void(json&)> apply;
     double scale = 1;
+    double lod = 1;
 };
 
 struct Knob {
@@ -117,6 +119,14 @@ std::vector<Knob> knobs() {
         scale.reference = {"scale 1", 1, [](json&) {}};
         k.push_back(std::move(scale));
     }
+    {
+        Knob lod{"level of detail", "dragon.json", "front", {}, {}};
+        for (double f : {0.01, 0.03, 0.1, 0.3}) {
+            lod.settings.push_back({fmt::format("lod {:g}", f), f, [](json&) {}, 1, f});
+        }
+        lod.reference = {"lod 1", 1, [](json&) {}};
+        k.push_back(std::move(lod));
+    }
     for (const auto& [scene, camera] : {std::pair{"head.json", "front"}, {"frog.json", "top"}}) {
         Knob volume{"volume sample distance", scene, camera, {}, {}};
         for (double d : {4., 2., 1., 0.5, 0.25}) volume.settings.push_back(sample_distance(d));
@@ -146,9 +156,13 @@ Measured measure(const json& scene_json, const fs::path& scenes, const core::Con
     json s = scene_json;
     if (!s.contains("effects")) s["effects"] = json::array();
     setting.apply(s);
-    auto data = std::make_shared<const SceneData>(parse_scene(s.dump(), knob.scene, scenes));
-    Pipeline pipeline(data, backend, false);
+    auto data = std::make_shared<const SceneData>(parse_scene(s.dump(), knob.scene, scenes),
+                                                  setting.lod);
+    // The coarse meshes are drawn in frames planned as interactive; the
+    // effects stay, so that the level of detail alone is measured.
+    Pipeline pipeline(data, backend, false, InteractiveQuality{1, true});
     core::PlanRequest request;
+    request.interactive = setting.lod < 1;
     request.camera = data->scene().camera(knob.camera);
     request.window = core::PixelViewport{0, 0, int(std::lround(size.w * setting.scale)),
                                          int(std::lround(size.h * setting.scale))};
