@@ -22,6 +22,7 @@ namespace tessera::render {
 namespace {
 
 using core::PixelViewport;
+using test::blobs;
 using test::render;
 
 const char* lit_sphere = R"({"effects": ["lighting"],
@@ -142,11 +143,6 @@ TEST(InteractiveQuality, AnInteractiveDBFrameEqualsTheInteractiveOneWindowFrame)
 }
 
 TEST(InteractiveQuality, VolumesSampledFartherApartWhileMovingAndAtTheirOwnDistanceAfter) {
-    const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
-        "dimensions": [24, 24, 24], "sample_distance": 0.5,
-        "transfer_function": {
-          "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
-          "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
     const auto scene = load(blobs, 1);
     const PixelViewport window{0, 0, 64, 48};
     Pipeline pipeline(scene, Backend::egl, true, InteractiveQuality{4, false});

@@ -12,9 +12,12 @@
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/render/scene.hpp"
+#include "window_tasks.hpp"
 
 namespace tessera::render {
 namespace {
+
+using test::blobs;
 
 std::string read(const std::string& path) {
     std::ifstream in(std::string(TESSERA_SOURCE_DIR) + "/" + path);
@@ -40,13 +43,6 @@ std::shared_ptr<const SceneData> load(const std::string& json) {
 // frustum or view shows at once.
 const char* sphere = R"({"background": [0.1, 0.1, 0.15], "effects": ["lighting"],
     "meshes": [{"shape": "sphere", "triangles": 8000, "color": [0.9, 0.6, 0.3]}]})";
-
-// A small procedural volume: volume windows cost a shader compile each.
-const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
-    "dimensions": [24, 24, 24], "sample_distance": 0.5,
-    "transfer_function": {
-      "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
-      "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
 
 struct Difference {
     int max = 0;           // largest difference of one channel

@@ -17,6 +17,13 @@
 
 namespace tessera::render::test {
 
+// A small procedural volume: volume windows cost a shader compile each.
+inline constexpr const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
+    "dimensions": [24, 24, 24], "sample_distance": 0.5,
+    "transfer_function": {
+      "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
+      "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
+
 inline std::shared_ptr<const SceneData> scene_from(const std::string& json) {
     return std::make_shared<const SceneData>(parse_scene(json, "test.json", "."));
 }

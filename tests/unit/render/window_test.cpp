@@ -23,6 +23,7 @@ using core::Buffer;
 using core::PixelViewport;
 using core::PlanTask;
 using core::TaskKind;
+using test::blobs;
 using test::pixel;
 using test::render;
 using test::scene_from;
@@ -227,11 +228,6 @@ TEST(WindowTest, TwoPipesRenderAtTheSameTime) {
 // the array) must be each window's own. Each round loads the scene anew,
 // so nothing is cached before the pipes start.
 TEST(WindowTest, PipesUploadingOneVolumeAtOnceDrawWhatOneDrawsAlone) {
-    const char* blobs = R"({"background": [0.1, 0.1, 0.1], "volumes": [{
-        "dimensions": [24, 24, 24], "sample_distance": 0.5,
-        "transfer_function": {
-          "color": [[0, 0, 0, 0], [100, 0.9, 0.4, 0.1], [180, 1, 0.9, 0.5], [255, 1, 1, 1]],
-          "opacity": [[0, 0], [60, 0], [120, 0.1], [255, 0.5]]}}]})";
     const PixelViewport full{0, 0, 48, 36};
     Window one(Backend::egl, full, scene_from(blobs), "alone");
     const auto alone = render(one, full, full);
