@@ -5,10 +5,8 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
-#include <vtkColorTransferFunction.h>
 #include <vtkDataArray.h>
 #include <vtkFloatArray.h>
-#include <vtkGPUVolumeRayCastMapper.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkImageData.h>
@@ -16,7 +14,6 @@
 #include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
-#include <vtkPiecewiseFunction.h>
 #include <vtkPointData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
@@ -24,7 +21,6 @@
 #include <vtkTimerLog.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
-#include <vtkVolumeProperty.h>
 
 #include <algorithm>
 #include <chrono>
@@ -42,6 +38,7 @@
 #include "tessera/core/matrix.hpp"
 #include "tessera/render/mesh_partition.hpp"
 #include "tessera/render/window.hpp"
+#include "volume_slabs.hpp"
 #include "window_impl.hpp"
 
 namespace tessera::render {
@@ -88,13 +85,11 @@ private:
     bool opaque = true;
     std::unique_ptr<EffectPasses> effects;
 
-    // Props per (detail, mesh, first triangle, end) and per volume: built
-    // on first use, kept while the window lives.
+    // Props per (detail, mesh, first triangle, end): built on first use,
+    // kept while the window lives.
     std::map<std::tuple<bool, std::size_t, std::size_t, std::size_t>, vtkSmartPointer<vtkActor>>
         pieces;
-    std::map<std::size_t, vtkSmartPointer<vtkVolume>> volumes;
-    // Per volume, its sample distance at full quality.
-    std::map<std::size_t, float> sample_distances;
+    VolumeSlabs volumes;
     // The draws' quality: interactive, or full (none).
     std::optional<InteractiveQuality> quality;
 
@@ -128,8 +123,6 @@ private:
     }
     void setup(const std::string& name);
     vtkActor* piece(bool coarse, std::size_t mesh, const TriangleRun& run);
-    vtkVolume* slab(std::size_t volume, core::Range range);
-    vtkVolume* volume_prop(std::size_t volume);
     void place_camera(const PlanTask& task);
     void read(PixelViewport pv, composite::Image& into, TaskStatistics* stats = nullptr);
     PixelViewport drawn_region(const PlanTask& task);
@@ -271,89 +264,6 @@ vtkActor* VtkWindow::piece(bool coarse, std::size_t mesh, const TriangleRun& run
     return actor;
 }
 
-// The range is a slab along z of the volume's extent, the order the
-// planner sorts slabs in. Every slab is the whole volume cropped: rays
-// enter at the volume's bounds whatever the range, so each slab samples the
-// whole view's lattice along each ray, takes exactly the samples between
-// its planes, and interpolates with the same neighbours at its faces. A
-// copy of the slab's voxels instead started each slab's rays at its own
-// faces: 0.54 % of the head's pixels off by up to 25 levels against one
-// window, in bands along the seams.
-vtkVolume* VtkWindow::slab(std::size_t volume, core::Range range) {
-    vtkVolume* prop = volume_prop(volume);
-    auto* mapper = static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper());
-    double bounds[6];
-    mapper->GetInput()->GetBounds(bounds);
-    const double z0 = bounds[4] + range.start * (bounds[5] - bounds[4]);
-    const double z1 = bounds[4] + range.end * (bounds[5] - bounds[4]);
-    mapper->SetCroppingRegionPlanes(bounds[0], bounds[1], bounds[2], bounds[3], z0, z1);
-    return prop;
-}
-
-// An image of `shared`'s structure whose scalars are an array object of
-// its own over `shared`'s voxels, which are not copied. VTK arrays are not
-// safe to read from two threads: the GPU mapper asks the array for its
-// finite range on every upload (vtkVolumeTexture::LoadVolume), which
-// writes a cache inside the array, and windows on other pipes upload the
-// same volume at the same time. Through one shared array, slabs now and
-// then drew with a range another pipe was halfway through writing
-// (PipelineTest.VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel: up
-// to 220 levels off, in about one run of three).
-vtkSmartPointer<vtkImageData> voxels_of_own(vtkImageData* shared) {
-    vtkDataArray* voxels = shared->GetPointData()->GetScalars();
-    auto view = vtk::TakeSmartPointer(voxels->NewInstance());
-    view->SetNumberOfComponents(voxels->GetNumberOfComponents());
-    view->SetName(voxels->GetName());
-    // Saved: the view never frees the scene's memory, which outlives the
-    // window (the window holds the scene).
-    view->SetVoidArray(voxels->GetVoidPointer(0), voxels->GetNumberOfValues(), 1);
-    auto image = vtkSmartPointer<vtkImageData>::New();
-    image->CopyStructure(shared);
-    image->GetPointData()->SetScalars(view);
-    return image;
-}
-
-// One prop per volume for the window's life: the voxels go to the GL once,
-// and a draw of another range moves the cropping planes only.
-vtkVolume* VtkWindow::volume_prop(std::size_t volume) {
-    if (auto it = volumes.find(volume); it != volumes.end()) return it->second;
-    const LoadedVolume& v = scene->impl().volumes[volume];
-    const vtkSmartPointer<vtkImageData> image = voxels_of_own(v.image);
-    double spacing[3];
-    image->GetSpacing(spacing);
-
-    const Volume& d = *v.description;
-    vtkNew<vtkGPUVolumeRayCastMapper> mapper;
-    mapper->SetInputData(image);
-    mapper->SetAutoAdjustSampleDistances(0);
-    const double voxel = std::min({spacing[0], spacing[1], spacing[2]});
-    sample_distances[volume] = float(d.sample_distance * voxel);
-    mapper->SetSampleDistance(sample_distances[volume]);
-    mapper->SetCropping(1);
-    mapper->SetCroppingRegionFlagsToSubVolume();
-
-    vtkNew<vtkColorTransferFunction> color;
-    for (const auto& p : d.transfer_function.color) color->AddRGBPoint(p[0], p[1], p[2], p[3]);
-    vtkNew<vtkPiecewiseFunction> opacity;
-    for (const auto& p : d.transfer_function.opacity) opacity->AddPoint(p[0], p[1]);
-    vtkNew<vtkVolumeProperty> property;
-    property->SetColor(color);
-    property->SetScalarOpacity(opacity);
-    property->SetScalarOpacityUnitDistance(voxel);
-    if (d.labels) {
-        property->SetInterpolationTypeToNearest();
-    } else {
-        property->SetInterpolationTypeToLinear();
-    }
-    property->SetShade(scene->scene().effects.has(Effect::volume_shading));
-
-    auto prop = vtkSmartPointer<vtkVolume>::New();
-    prop->SetMapper(mapper);
-    prop->SetProperty(property);
-    volumes.emplace(volume, prop);
-    return prop;
-}
-
 void VtkWindow::place_camera(const PlanTask& task) {
     const core::Matrix4 p = core::projection_matrix(task.frustum);
     vtkNew<vtkMatrix4x4> projection;
@@ -414,11 +324,8 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     }
     for (std::size_t v = 0; v < data.volumes.size(); ++v) {
         if (task.range.end > task.range.start) {
-            vtkVolume* prop = slab(v, task.range);
-            const double scale = quality ? quality->sample_distance_scale : 1;
-            static_cast<vtkGPUVolumeRayCastMapper*>(prop->GetMapper())
-                ->SetSampleDistance(float(sample_distances.at(v) * scale));
-            renderer->AddVolume(prop);
+            renderer->AddVolume(
+                volumes.slab(v, task.range, quality ? quality->sample_distance_scale : 1));
             ++stats.pieces;
         }
     }
@@ -572,6 +479,7 @@ VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_siz
     : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
       context(std::move(gl)),
       scene(std::move(data)),
+      volumes(scene),
       touched(size) {
     setup(name);
 }
