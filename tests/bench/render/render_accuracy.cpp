@@ -147,6 +147,7 @@ std::string read_text(const fs::path& file) {
 struct Measured {
     std::vector<double> ms;
     TaskStatistics draw;
+    bool fxaa = false;  // the frame was filtered by FXAA
 };
 
 // Renders `frames` frames of the setting and writes the last to `png`.
@@ -182,6 +183,7 @@ Measured measure(const json& scene_json, const fs::path& scenes, const core::Con
     for (const auto& t : last.statistics) {
         if (t.kind == core::TaskKind::draw) m.draw = t;
     }
+    m.fxaa = last.destinations.at(0).fxaa;
     write_color(last.destinations.at(0).image, png);
     return m;
 }
@@ -199,7 +201,7 @@ json row(const Setting& setting, const Measured& m, const std::string& image) {
              {{"samples", m.draw.samples},
               {"shadows", m.draw.shadows},
               {"ambient_occlusion", m.draw.ambient_occlusion},
-              {"fxaa", m.draw.fxaa}}}};
+              {"fxaa", m.fxaa}}}};
 }
 
 int run(int argc, char** argv) {

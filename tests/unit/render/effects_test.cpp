@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "tessera/composite/flatten.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/window.hpp"
 #include "window_tasks.hpp"
@@ -39,12 +40,18 @@ std::string filled(std::string text, const std::string& effects) {
 struct Drawn {
     composite::Image image;
     TaskStatistics stats;
+    bool fxaa = false;  // the frame was finished with FXAA
 };
 
+// Draws and reads the frame, then finishes it as a destination's is: laid
+// over the background, then filtered.
 Drawn draw(const std::string& json, PixelViewport size = full) {
-    Window window(Backend::egl, size, scene_from(json), "effects");
+    const auto scene = scene_from(json);
+    Window window(Backend::egl, size, scene, "effects");
     Drawn d;
     d.image = render(window, size, size, core::Buffer::color, &d.stats);
+    if (!scene->scene().opaque()) composite::flatten(d.image, scene->scene().background);
+    d.fxaa = window.finish(d.image);
     return d;
 }
 
@@ -70,7 +77,7 @@ TEST(Effects, ASceneThatListsNoneRunsNoPassOfAny) {
     EXPECT_EQ(d.stats.samples, 0);
     EXPECT_FALSE(d.stats.shadows);
     EXPECT_FALSE(d.stats.ambient_occlusion);
-    EXPECT_FALSE(d.stats.fxaa);
+    EXPECT_FALSE(d.fxaa);
     EXPECT_FALSE(d.stats.depth_peeling);
     EXPECT_TRUE(d.stats.lighting);
 }
@@ -176,7 +183,7 @@ TEST(Effects, FxaaChangesEdgePixelsOnly) {
     auto with = [&](const std::string& effects) { return draw(filled(flat, effects)); };
     const auto plain = with("");
     const auto smooth = with(R"( "effects": ["fxaa"],)");
-    EXPECT_TRUE(smooth.stats.fxaa);
+    EXPECT_TRUE(smooth.fxaa);
     int changed = 0;
     for (int y = 1; y < full.h - 1; ++y) {
         for (int x = 1; x < full.w - 1; ++x) {
@@ -208,10 +215,10 @@ TEST(Effects, MultisamplesAsTheGlDrawsThem) {
     EXPECT_LE(eight, 8);
 }
 
-// Behind FXAA, the renderer's own depth peeling is replaced by a pass of
-// the chain: translucent meshes are still peeled, and the picture is the
-// one peeled without FXAA but at its edges.
-TEST(Effects, TranslucentMeshesArePeeledBehindFxaaToo) {
+// FXAA filters the finished frame, translucent meshes peeled and laid over
+// the background: the picture is the one peeled without FXAA but at its
+// edges.
+TEST(Effects, TranslucentMeshesArePeeledBeforeFxaaFilters) {
     const std::string translucent = R"({"background": [0, 0, 0], "effects": ["transparency"%s],
         "meshes": [{"shape": "sphere", "triangles": 4000, "color": [1, 0.5, 0.2], "opacity": 0.5},
                    {"shape": "wave", "triangles": 4000, "color": [0.2, 0.5, 1], "opacity": 0.5}]})";
@@ -220,7 +227,7 @@ TEST(Effects, TranslucentMeshesArePeeledBehindFxaaToo) {
     const auto smooth = with(R"(, "fxaa")");
     EXPECT_TRUE(peeled.stats.depth_peeling);
     EXPECT_TRUE(smooth.stats.depth_peeling);
-    EXPECT_TRUE(smooth.stats.fxaa);
+    EXPECT_TRUE(smooth.fxaa);
     const Change c = change(peeled.image, smooth.image);
     // FXAA blends across edges, which are a small part of the frame.
     EXPECT_LT(c.darker + c.brighter, int(peeled.image.color.size() / 4 / 10));

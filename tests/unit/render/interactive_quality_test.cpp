@@ -117,6 +117,21 @@ TEST(InteractiveQuality, AnInteractiveDrawLeavesTheEffectsPassesOutUnlessKept) {
     EXPECT_TRUE(drawn.shadows);
 }
 
+TEST(InteractiveQuality, AnInteractiveFrameIsNotFilteredByFxaaUnlessKept) {
+    const char* smoothed = R"({"effects": ["fxaa"],
+        "meshes": [{"shape": "sphere", "triangles": 2000}]})";
+    const PixelViewport size{0, 0, 64, 48};
+    Window window(Backend::egl, size, load(smoothed, 1), "test");
+    auto frame = render(window, size, size);
+    EXPECT_TRUE(window.finish(frame));
+    window.set_quality(InteractiveQuality{});
+    frame = render(window, size, size);
+    EXPECT_FALSE(window.finish(frame)) << "not filtered while moving";
+    window.set_quality(InteractiveQuality{1, true});
+    frame = render(window, size, size);
+    EXPECT_TRUE(window.finish(frame)) << "kept when the quality says so";
+}
+
 TEST(InteractiveQuality, ASampleDistanceScaleBelowOneIsRefused) {
     Window window(Backend::egl, {0, 0, 8, 8}, load(lit_sphere, 1), "test");
     EXPECT_THROW(window.set_quality(InteractiveQuality{0.5, false}), std::invalid_argument);

@@ -89,25 +89,75 @@ TEST(PipelineTest, TwoDTilesAssembledEqualTheSingleChannelRender) {
 
 // Shadow maps are baked from every prop the renderer has, not only those a
 // tile's frustum keeps, and fitted to the light and their bounds: each tile
-// bakes the map the single channel does.
-TEST(PipelineTest, ShadowedTilesAssembledEqualTheSingleChannelRender) {
+// bakes the map the single channel does. A range's renderer holds the other
+// ranges' pieces as casters it does not draw, so it bakes that map too.
+TEST(PipelineTest, ShadowedTilesAndRangesEqualTheSingleChannelRender) {
     const auto scene = load(R"({"background": [0.2, 0.2, 0.3], "effects": ["lighting", "shadows"],
         "lights": [{"kind": "scene", "position": [1, 1, 1]}],
         "meshes": [{"shape": "sphere", "triangles": 4000, "color": [0.9, 0.6, 0.3]},
                    {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})");
     Pipeline pipeline(scene, Backend::egl);
     const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
-    for (const char* config : {"2D-2.eqc", "2D-4.eqc"}) {
+    for (const char* config : {"2D-2.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc"}) {
         const auto tiled = pipeline.run(plan(config, scene->scene(), small));
         // Within 1 level on 99.9 % of the pixels: a tile reads the map
         // through its own projection, whose float rounding the exponential
         // map's exp(11 dz) magnifies on the odd pixel at a shadow's edge
-        // (measured: 2 of 6912 pixels, by at most 3 levels).
+        // (measured: 2 of 6912 pixels, by at most 3 levels; ranges draw
+        // the whole frame's projection, and no pixel differs). Ranges that
+        // baked their own pieces only differed on 67 pixels, by up to 170.
         const Difference d = compare(first(tiled), first(full), 1);
         EXPECT_LE(d.over, std::size_t(small.w) * small.h / 1000)
             << config << ": largest difference " << d.max;
         EXPECT_GT(d.psnr, 60) << config;
     }
+}
+
+// FXAA filters the composited frame, not each tile or range as drawn: every
+// compound hands it the pixels one window would, so it blends each edge as
+// one window does, seams between tiles and ranges included.
+TEST(PipelineTest, FxaaOfTilesAndRangesEqualsTheSingleChannels) {
+    const auto scene = load(R"({"background": [0.1, 0.1, 0.15], "effects": ["lighting", "fxaa"],
+        "meshes": [{"shape": "sphere", "triangles": 8000, "color": [0.9, 0.6, 0.3]},
+                   {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})");
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    ASSERT_TRUE(full.destinations.front().fxaa);
+    for (const char* config : {"2D-2.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc"}) {
+        const auto parts = pipeline.run(plan(config, scene->scene(), small));
+        EXPECT_TRUE(parts.destinations.front().fxaa) << config;
+        // Within 1 level on 99.9 % of the pixels, as the compounds are
+        // without FXAA: tiles are the single channel's rasterization up to
+        // a step of shading, ranges up to the depth test's ties at their
+        // seams, which FXAA may spread to the neighbours of the odd pixel
+        // (measured: no pixel differs in any of them).
+        const Difference d = compare(first(parts), first(full), 1);
+        EXPECT_LE(d.over, std::size_t(small.area() / 1000))
+            << config << ": largest difference " << d.max << ", " << d.over << " pixels over 1";
+    }
+}
+
+// The same for a volume, in tiles and in slabs blended back to front.
+TEST(PipelineTest, FxaaOfVolumeTilesAndSlabsEqualsTheSingleChannels) {
+    std::string json = blobs;
+    json.insert(1, R"("effects": ["fxaa"], )");
+    const auto scene = load(json);
+    Pipeline pipeline(scene, Backend::egl);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    ASSERT_TRUE(full.destinations.front().fxaa);
+    // Tiles are the single channel's rays (measured: no pixel differs).
+    const Difference tiles =
+        compare(first(pipeline.run(plan("2D-4.eqc", scene->scene(), small))), first(full), 1);
+    EXPECT_LE(tiles.over, std::size_t(small.area() / 1000)) << "largest difference " << tiles.max;
+    // Slabs are the single channel's picture up to 8-bit rounding of each
+    // slab (the bar of the slab test above: 1 % of the pixels beyond a
+    // level). FXAA's contrast thresholds may turn a level of rounding at an
+    // edge into a blend of other neighbours (measured: 11 pixels beyond a
+    // level, up to 13, against 5, up to 2, without FXAA).
+    const Difference slabs = compare(
+        first(pipeline.run(plan("volume-DB-alpha.eqc", scene->scene(), small))), first(full), 1);
+    EXPECT_LE(slabs.over, std::size_t(small.area() / 100)) << "largest difference " << slabs.max;
+    EXPECT_GT(slabs.psnr, 40);
 }
 
 TEST(PipelineTest, VolumeTilesAssembledEqualTheSingleChannelRender) {
@@ -136,6 +186,23 @@ TEST(PipelineTest, DragonTilesAssembledEqualTheSingleChannelRender) {
     // As for the sphere: the same rasterization, up to one step of shading.
     const Difference d = compare(first(tiled), first(full), 1);
     EXPECT_EQ(d.over, 0u) << "largest difference " << d.max;
+
+    // FXAA on the composited dragon, whose thin features make edges
+    // everywhere, and its shadows on itself, with the bars and the reasons
+    // of the sphere's tests.
+    for (const Effect effect : {Effect::fxaa, Effect::shadows}) {
+        Scene with = scene->scene();
+        with.effects = with.effects | effect;
+        const auto data = std::make_shared<const SceneData>(std::move(with));
+        Pipeline effected(data, Backend::egl);
+        const auto whole = effected.run(plan("1-window.eqc", data->scene(), small));
+        for (const char* config : {"2D-4.eqc", "DB-3-ds.eqc"}) {
+            const Difference e =
+                compare(first(effected.run(plan(config, data->scene(), small))), first(whole), 1);
+            EXPECT_LE(e.over, std::size_t(small.area() / 1000))
+                << effect_name(effect) << ", " << config << ": largest difference " << e.max;
+        }
+    }
 }
 
 TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {

@@ -89,12 +89,14 @@ std::string lit_mesh_with(const std::string& effect) {
         "meshes":[{"shape":"sphere"}]})";
 }
 
-// Screen-space effects are computed on the frame a draw sees, shadows on
-// the casters it draws: on a tile (screen-space) or a range (both) they
-// come out different from one window's, so such a compound is refused,
-// naming the part, the effect and why.
+// Ambient occlusion is computed on the frame a draw sees: on a tile or a
+// range it comes out different from one window's, so such a compound is
+// refused, naming the part, the effect and why. FXAA filters the
+// composited frame, which every compound makes whole, and every part bakes
+// its shadow maps from the whole scene.
 TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
-    for (const std::string effect : {"ambient_occlusion", "fxaa"}) {
+    {
+        const std::string effect = "ambient_occlusion";
         try {
             (void)make_setup(request_of("2D-2.eqc", lit_mesh_with(effect)), 16384, 8);
             ADD_FAILURE() << effect << " on the tiles of 2D-2 was accepted";
@@ -105,14 +107,14 @@ TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
             EXPECT_THAT(e.what(), HasSubstr("1-window"));
         }
     }
+    try {
+        (void)make_setup(request_of("DB-3-ds.eqc", lit_mesh_with("ambient_occlusion")), 16384, 8);
+        ADD_FAILURE() << "ambient_occlusion on the ranges of DB-3-ds was accepted";
+    } catch (const FieldError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("the range [0 0.333"));
+        EXPECT_THAT(e.what(), HasSubstr("\"ambient_occlusion\""));
+    }
     for (const std::string effect : {"shadows", "ambient_occlusion", "fxaa"}) {
-        try {
-            (void)make_setup(request_of("DB-3-ds.eqc", lit_mesh_with(effect)), 16384, 8);
-            ADD_FAILURE() << effect << " on the ranges of DB-3-ds was accepted";
-        } catch (const FieldError& e) {
-            EXPECT_THAT(e.what(), HasSubstr("the range [0 0.333"));
-            EXPECT_THAT(e.what(), HasSubstr("\"" + effect + "\""));
-        }
         EXPECT_NO_THROW(
             (void)make_setup(request_of("1-window.eqc", lit_mesh_with(effect)), 16384, 8))
             << effect;
@@ -120,8 +122,12 @@ TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
         EXPECT_NO_THROW((void)make_setup(request_of("eye.eqc", lit_mesh_with(effect)), 16384, 8))
             << effect;
     }
-    // Every tile bakes the single channel's shadow maps.
-    EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", lit_mesh_with("shadows")), 16384, 8));
+    for (const char* config : {"2D-2.eqc", "DB-3-ds.eqc"}) {
+        for (const char* effect : {"shadows", "fxaa"}) {
+            EXPECT_NO_THROW((void)make_setup(request_of(config, lit_mesh_with(effect)), 16384, 8))
+                << effect << " on " << config;
+        }
+    }
     // Effects that are per pixel stay exact on every part.
     EXPECT_NO_THROW(
         (void)make_setup(request_of("2D-2.eqc", lit_mesh_with("anti_aliasing")), 16384, 8));

@@ -46,24 +46,6 @@ const core::PlanTask* partial_draw(const core::FramePlan& plan, Part part) {
     return nullptr;
 }
 
-// Why an effect is wrong on part of the frame.
-std::string needs(Effect effect) {
-    switch (effect) {
-        case Effect::shadows:
-            return "its shadow maps need every caster in the light's view, and a range draws "
-                   "its own only";
-        case Effect::ambient_occlusion:
-            return "it darkens each pixel by the depth of the pixels around it, which a part of "
-                   "the frame does not have";
-        case Effect::fxaa:
-            return "it filters each pixel with its neighbours, which a part of the frame does "
-                   "not have";
-        default:
-            break;
-    }
-    return "it needs the whole frame";
-}
-
 }  // namespace
 
 void check_compounds(const Scene& scene, const core::FramePlan& plan) {
@@ -91,26 +73,23 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
             "range (1-window, 2D, or one per eye)",
             range->compound, range->range.start, range->range.end));
     }
-    for (const Effect effect : {Effect::shadows, Effect::ambient_occlusion, Effect::fxaa}) {
-        if (!scene.effects.has(effect)) continue;
-        // Every tile bakes the single channel's shadow maps: each has every
-        // prop, culled or not, and fits the map to the light and their
-        // bounds. Only a range lacks casters.
-        const core::PlanTask* part =
-            partial_draw(plan, effect == Effect::shadows ? Part::range : Part::tile);
-        if (!part) continue;
-        const auto& v = part->destination_viewport;
-        const std::string what =
-            whole_range(part->range)
-                ? fmt::format("the tile [{} {} {} {}] of the frame", v.x, v.y, v.w, v.h)
-                : fmt::format("the range [{} {}] of the data", part->range.start, part->range.end);
-        throw std::invalid_argument(fmt::format(
-            "compound {}: it draws {}, and the scene's effect \"{}\" is not exact on part of a "
-            "frame: {}; draw it with a compound whose channels render whole frames (1-window, "
-            "or one per eye){}, or without \"{}\"",
-            part->compound, what, effect_name(effect), needs(effect),
-            effect == Effect::shadows ? " or tiles of them (2D)" : "", effect_name(effect)));
-    }
+    // FXAA filters the composited frame (Window::finish), which every
+    // compound makes whole; every tile and range bakes shadow maps from the
+    // whole scene. Ambient occlusion alone reads pixels a part lacks.
+    if (!scene.effects.has(Effect::ambient_occlusion)) return;
+    const core::PlanTask* part = partial_draw(plan, Part::tile);
+    if (!part) return;
+    const auto& v = part->destination_viewport;
+    const std::string what =
+        whole_range(part->range)
+            ? fmt::format("the tile [{} {} {} {}] of the frame", v.x, v.y, v.w, v.h)
+            : fmt::format("the range [{} {}] of the data", part->range.start, part->range.end);
+    throw std::invalid_argument(fmt::format(
+        "compound {}: it draws {}, and the scene's effect \"ambient_occlusion\" is not exact on "
+        "part of a frame: it darkens each pixel by the depth of the pixels around it, which a "
+        "part of the frame does not have; draw it with a compound whose channels render whole "
+        "frames (1-window, or one per eye), or without \"ambient_occlusion\"",
+        part->compound, what));
 }
 
 }  // namespace tessera::render

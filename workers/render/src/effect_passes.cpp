@@ -3,10 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <vtkCameraPass.h>
 #include <vtkDualDepthPeelingPass.h>
-#include <vtkFXAAOptions.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
-#include <vtkOpenGLFXAAPass.h>
 #include <vtkOpenGLFramebufferObject.h>
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkOpenGLState.h>
@@ -20,6 +18,8 @@
 #include <vtk_glew.h>
 
 #include <algorithm>
+#include <stdexcept>
+#include <utility>
 
 namespace tessera::render {
 
@@ -85,6 +85,45 @@ protected:
 
 vtkStandardNewMacro(SquareBakePass);
 
+// Draws the props of the render state but those that only cast shadows.
+// The shadow map baker takes every visible prop of the renderer as a
+// caster, so they stay visible; a prop hidden from the renderer for the
+// draw was not baked into every map (measured: a DB range's frame then
+// differed from the whole scene's on 0.4 % of the pixels, by up to 99
+// levels).
+class ReceiverPass final : public vtkRenderPass {
+public:
+    static ReceiverPass* New();
+
+    void Render(const vtkRenderState* s) override {
+        std::vector<vtkProp*> drawn;
+        drawn.reserve(std::size_t(s->GetPropArrayCount()));
+        for (int i = 0; i < s->GetPropArrayCount(); ++i) {
+            vtkProp* p = s->GetPropArray()[i];
+            if (std::find(casters.begin(), casters.end(), p) == casters.end()) drawn.push_back(p);
+        }
+        vtkRenderState receivers(s->GetRenderer());
+        receivers.SetPropArrayAndCount(drawn.data(), int(drawn.size()));
+        receivers.SetFrameBuffer(s->GetFrameBuffer());
+        receivers.SetRequiredKeys(s->GetRequiredKeys());
+        inner->Render(&receivers);
+        this->NumberOfRenderedProps = inner->GetNumberOfRenderedProps();
+    }
+    void ReleaseGraphicsResources(vtkWindow* w) override { inner->ReleaseGraphicsResources(w); }
+
+    vtkSmartPointer<vtkRenderPass> inner;
+    std::vector<vtkProp*> casters;
+
+    // clang-format off
+    vtkTypeMacro(ReceiverPass, vtkRenderPass)
+
+protected:
+    ReceiverPass() = default;
+    // clang-format on
+};
+
+vtkStandardNewMacro(ReceiverPass);
+
 namespace {
 
 vtkSmartPointer<CountedPass> counted(vtkRenderPass* pass) {
@@ -112,18 +151,7 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
     renderer->SetMaximumNumberOfPeels(p.transparency.peels);
     renderer->SetOcclusionRatio(p.transparency.occlusion_ratio);
 
-    if (e.has(Effect::fxaa)) {
-        vtkNew<vtkFXAAOptions> options;
-        options->SetRelativeContrastThreshold(float(p.fxaa.relative_contrast_threshold));
-        options->SetHardContrastThreshold(float(p.fxaa.hard_contrast_threshold));
-        options->SetSubpixelBlendLimit(float(p.fxaa.subpixel_blend_limit));
-        options->SetSubpixelContrastThreshold(float(p.fxaa.subpixel_contrast_threshold));
-        options->SetEndpointSearchIterations(p.fxaa.endpoint_search_iterations);
-        vtkNew<vtkOpenGLFXAAPass> pass;
-        pass->SetFXAAOptions(options);
-        fxaa_ = counted(pass);
-    }
-    if (!e.has(Effect::shadows) && !e.has(Effect::ambient_occlusion) && !fxaa_) return;
+    if (!e.has(Effect::shadows) && !e.has(Effect::ambient_occlusion)) return;
 
     // The scene's geometry: VTK's usual steps, or the opaque meshes lit
     // through shadow maps (parse_scene refuses shadows with anything else).
@@ -137,7 +165,9 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
         square->inner = baker_;
         shadows_ = counted(square);
         steps->AddItem(shadows_);
-        steps->AddItem(shadow_map);
+        receivers_ = vtkSmartPointer<ReceiverPass>::New();
+        receivers_->inner = shadow_map;
+        steps->AddItem(receivers_);
         geometry_ = shadow_map;
         vtkNew<vtkSequencePass> sequence;
         sequence->SetPasses(steps);
@@ -170,10 +200,6 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
         ambient_occlusion_ = counted(ssao);
         scene_pass = ambient_occlusion_;
     }
-    if (fxaa_) {
-        static_cast<vtkOpenGLFXAAPass*>(fxaa_->inner.Get())->SetDelegatePass(scene_pass);
-        scene_pass = fxaa_;
-    }
     chain_ = scene_pass;
     renderer->SetPass(scene_pass);
 }
@@ -187,9 +213,18 @@ void EffectPasses::use(bool effects) {
 
 EffectPasses::~EffectPasses() = default;
 
+bool EffectPasses::bakes_shadows() const { return receivers_ && used_; }
+
+void EffectPasses::cast_only(std::vector<vtkProp*> props) {
+    if (!receivers_) {
+        if (!props.empty()) throw std::logic_error("casters given to a scene without shadows");
+        return;
+    }
+    receivers_->casters = std::move(props);
+}
+
 void EffectPasses::start() {
-    for (CountedPass* pass :
-         {shadows_.Get(), ambient_occlusion_.Get(), fxaa_.Get(), depth_peeling_.Get()}) {
+    for (CountedPass* pass : {shadows_.Get(), ambient_occlusion_.Get(), depth_peeling_.Get()}) {
         if (pass) pass->runs = 0;
     }
 }
@@ -228,7 +263,6 @@ void EffectPasses::record(TaskStatistics& stats) {
     // A baker that ran without a light to bake for made no shadow map.
     stats.shadows = shadows_ && shadows_->runs > 0 && baker_->GetHasShadows();
     stats.ambient_occlusion = ambient_occlusion_ && ambient_occlusion_->runs > 0;
-    stats.fxaa = fxaa_ && fxaa_->runs > 0;
 }
 
 }  // namespace tessera::render

@@ -1,6 +1,6 @@
 // The VTK render passes of a scene's effects, set up on a window's
-// renderer: only those the scene lists. A scene without shadows, ambient
-// occlusion or FXAA renders through VTK's default passes, with no pass,
+// renderer: only those the scene lists. A scene without shadows or ambient
+// occlusion renders through VTK's default passes, with no pass,
 // framebuffer or texture of theirs.
 //
 // Each pass of an effect is counted as it runs, so what a draw reports is
@@ -12,19 +12,22 @@
 #include <vtkSmartPointer.h>
 
 #include <optional>
+#include <vector>
 
 #include "tessera/render/scene.hpp"
 #include "tessera/render/task_statistics.hpp"
 
+class vtkProp;
 class vtkShadowMapBakerPass;
 
 namespace tessera::render {
 
 class CountedPass;
+class ReceiverPass;
 
 class EffectPasses {
 public:
-    // Sets up `renderer` for the scene's shadows, ambient occlusion, FXAA
+    // Sets up `renderer` for the scene's shadows, ambient occlusion
     // and depth peeling; `window` is set to the scene's multisamples, which
     // must be done before VTK initializes it.
     EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRenderer* renderer);
@@ -35,6 +38,13 @@ public:
     // Whether the renders from now on draw the effects' passes and depth
     // peeling (on at first), or VTK's default passes alone.
     void use(bool effects);
+    // Whether the renders from now on bake shadow maps.
+    bool bakes_shadows() const;
+    // Props of the renderer that the shadow maps of the renders from now on
+    // take as casters but that are not drawn: the rest of the scene, for a
+    // draw of one range of it, so that its maps are the whole scene's. None
+    // for a scene without shadows.
+    void cast_only(std::vector<vtkProp*> props);
     // Call before a render: the counts start again.
     void start();
     // What the render since start() ran, read from VTK and the counts,
@@ -50,9 +60,9 @@ private:
     int samples_ = 0;                   // as the scene asks
     std::optional<int> drawn_samples_;  // as the GL made them, once it has
     vtkSmartPointer<CountedPass> shadows_;
+    vtkSmartPointer<ReceiverPass> receivers_;  // draws the meshes through the shadow maps
     vtkShadowMapBakerPass* baker_ = nullptr;  // the shadow map pass's own
     vtkSmartPointer<CountedPass> ambient_occlusion_;
-    vtkSmartPointer<CountedPass> fxaa_;
     // The pass that draws the props, where a chain replaces VTK's own.
     vtkSmartPointer<vtkRenderPass> geometry_;
     // Where a pass chain replaces the renderer's own depth peeling.

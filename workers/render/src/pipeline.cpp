@@ -137,6 +137,7 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
                                                        window.capture_shape(pv, at, depth)))};
     const Scene& s = scene->scene();
     if (!s.opaque()) composite::flatten(shown.image, s.background);
+    shown.fxaa = window.finish(shown.image);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
     if (window.backend() == Backend::glfw && whole) window.show(shown.image);
     shown.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -94,7 +94,6 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["depth_peeling"] = s.depth_peeling;
                 t["shadows"] = s.shadows;
                 t["ambient_occlusion"] = s.ambient_occlusion;
-                t["fxaa"] = s.fxaa;
                 totals[s.unchanged ? "draws_unchanged" : "draws"] =
                     totals[s.unchanged ? "draws_unchanged" : "draws"].get<int>() + 1;
                 if (s.samples > 0) {
@@ -119,7 +118,15 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
             }
             tasks.push_back(std::move(t));
         }
-        out["frames"].push_back({{"frame", f}, {"tasks", std::move(tasks)}});
+        nlohmann::json destinations = nlohmann::json::array();
+        for (const DestinationImage& d : frames[f].destinations) {
+            destinations.push_back({{"destination", d.destination},
+                                    {"eye", eye_name(d.eye)},
+                                    {"seconds", d.seconds},
+                                    {"fxaa", d.fxaa}});
+        }
+        out["frames"].push_back(
+            {{"frame", f}, {"tasks", std::move(tasks)}, {"destinations", std::move(destinations)}});
     }
     out["totals"] = totals;
     return out.dump(2);

@@ -32,6 +32,7 @@
 #include <tuple>
 
 #include "effect_passes.hpp"
+#include "fxaa_filter.hpp"
 #include "scene_data_impl.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/core/frustum.hpp"
@@ -72,6 +73,7 @@ public:
     void capture(PixelViewport pixel_viewport, composite::Image& into) override;
     void replace(PixelViewport pixel_viewport, const composite::Image& image) override;
     void show(const composite::Image& image) override;
+    bool finish(composite::Image& frame) override;
     void set_quality(const std::optional<InteractiveQuality>& interactive) override {
         quality = interactive;
     }
@@ -84,6 +86,7 @@ private:
     vtkNew<vtkRenderer> renderer;
     bool opaque = true;
     std::unique_ptr<EffectPasses> effects;
+    std::unique_ptr<FxaaFilter> fxaa;  // only for scenes that list it
 
     // Props per (detail, mesh, first triangle, end): built on first use,
     // kept while the window lives.
@@ -151,7 +154,7 @@ void VtkWindow::flush_clear() {
 
 // Where the props the renderer holds for `task` can land: the footprint
 // of their bounds, 2 pixels wider for multisampling. A pass chain
-// (shadows, ambient occlusion, FXAA) draws through framebuffers of its own,
+// (shadows, ambient occlusion) draws through framebuffers of its own,
 // filters in screen space and writes the whole viewport back, its
 // background not bit for bit the clear value (with shadow maps, blue 76
 // where the clear value has 77): all of the viewport is read then.
@@ -185,6 +188,9 @@ void VtkWindow::setup(const std::string& name) {
     window->SetWindowName(name.c_str());
     window->SetSize(size.w, size.h);
     effects = std::make_unique<EffectPasses>(s, window, renderer);
+    if (s.effects.has(Effect::fxaa)) {
+        fxaa = std::make_unique<FxaaFilter>(s.effect.fxaa, window, renderer);
+    }
     window->SetAlphaBitPlanes(opaque ? 0 : 1);
     window->SetIsDirect(true);
     window->SetSupportsOpenGL(true);
@@ -311,9 +317,15 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
         return;
     }
     renderer->RemoveAllViewProps();
+    effects->use(!quality || quality->effects);
     const auto& data = scene->impl();
     const bool coarse = quality && !data.coarse.empty();
     const auto& meshes = coarse ? data.coarse : data.meshes;
+    // A range's shadows are cast by the whole scene: the other ranges'
+    // pieces bake into its shadow maps but are not drawn.
+    const bool casters = effects->bakes_shadows() && task.range.end > task.range.start &&
+                         !(task.range.start <= 0 && task.range.end >= 1);
+    std::vector<vtkProp*> cast_only;
     for (std::size_t m = 0; m < meshes.size(); ++m) {
         const std::size_t triangles = meshes[m].triangles.size() / 3;
         for (const TriangleRun& run : range_pieces(task.range, triangles, meshes[m].chunk)) {
@@ -321,7 +333,18 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
             ++stats.pieces;
             stats.triangles += run.size();
         }
+        if (!casters) continue;
+        for (const core::Range other :
+             {core::Range{0, task.range.start}, core::Range{task.range.end, 1}}) {
+            if (other.end <= other.start) continue;
+            for (const TriangleRun& run : range_pieces(other, triangles, meshes[m].chunk)) {
+                vtkActor* actor = piece(coarse, m, run);
+                renderer->AddActor(actor);
+                cast_only.push_back(actor);
+            }
+        }
     }
+    effects->cast_only(std::move(cast_only));
     for (std::size_t v = 0; v < data.volumes.size(); ++v) {
         if (task.range.end > task.range.start) {
             renderer->AddVolume(
@@ -329,7 +352,6 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
             ++stats.pieces;
         }
     }
-    effects->use(!quality || quality->effects);
     place_camera(task);
     const double w = size.w, h = size.h;
     const PixelViewport& pv = task.pixel_viewport;
@@ -474,6 +496,13 @@ void VtkWindow::show(const composite::Image& image) {
     last_draw.reset();
 }
 
+bool VtkWindow::finish(composite::Image& frame) {
+    if (!fxaa || (quality && !quality->effects)) return false;
+    bind();
+    fxaa->apply(frame);
+    return true;
+}
+
 VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
                      std::shared_ptr<const SceneData> data, const std::string& name)
     : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
@@ -490,6 +519,7 @@ VtkWindow::~VtkWindow() {
     renderer->RemoveAllViewProps();
     pieces.clear();
     volumes.clear();
+    if (fxaa) fxaa->release();
     window->Finalize();
     context->release();
 }

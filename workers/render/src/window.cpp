@@ -183,6 +183,15 @@ void Window::show(const composite::Image& image) {
     impl_->show(image);
 }
 
+bool Window::finish(composite::Image& frame) {
+    if (frame.color_format != composite::ColorFormat::rgba8 ||
+        !inside(frame.viewport, impl_->size)) {
+        throw std::invalid_argument("window finish: expected an rgba8 frame the window holds " +
+                                    describe(impl_->size) + ", got " + describe(frame.viewport));
+    }
+    return impl_->finish(frame);
+}
+
 composite::ClearValue Window::clear_value() const { return impl_->clear_value; }
 
 Backend Window::backend() const { return impl_->backend(); }

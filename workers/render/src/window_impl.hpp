@@ -48,6 +48,7 @@ struct Window::Impl {
         replace(pixel_viewport, *image);
     }
     virtual void show(const composite::Image& image) = 0;
+    virtual bool finish(composite::Image&) { return false; }
     virtual void set_quality(const std::optional<InteractiveQuality>&) {}
     virtual Backend backend() const = 0;
 

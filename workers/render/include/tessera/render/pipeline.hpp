@@ -30,7 +30,8 @@ struct DestinationImage {
     int destination = 0;  // index into FramePlan::destinations
     core::Eye eye = core::Eye::cyclop;
     composite::Image image;
-    double seconds = 0;  // taking it from the window
+    double seconds = 0;  // taking it from the window and finishing it
+    bool fxaa = false;   // filtered by FXAA, once composited (Window::finish)
 };
 
 struct FrameResult {

@@ -63,10 +63,6 @@ struct EffectParameters {
     } fxaa;
 };
 
-// The effects whose result at a pixel depends on other pixels of the
-// frame, which a tile or a range of a decomposition does not have.
-constexpr EffectMask screen_space_effects = EffectMask(Effect::ambient_occlusion) | Effect::fxaa;
-
 // The effect's name in scene files and messages.
 std::string_view effect_name(Effect effect);
 

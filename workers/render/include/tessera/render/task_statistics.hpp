@@ -32,7 +32,6 @@ struct TaskStatistics {
     bool depth_peeling = false;  // only for translucent meshes
     bool shadows = false;        // shadow maps baked
     bool ambient_occlusion = false;
-    bool fxaa = false;
 
     // readback
     bool color = false;

@@ -67,6 +67,12 @@ public:
     // (none). The synthetic window's draws have nothing to lower.
     void set_quality(const std::optional<InteractiveQuality>& interactive);
 
+    // Finishes a destination's composited frame, opaque rgba8 as it is
+    // shown: runs the scene's effects that filter whole frames (FXAA), at
+    // the quality of this frame's draws. Whether one ran; the synthetic
+    // window has none.
+    bool finish(composite::Image& frame);
+
     // Shows an assembled image in the window (on-screen destinations).
     void show(const composite::Image& image);
 
