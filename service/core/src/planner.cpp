@@ -459,7 +459,8 @@ private:
                 const Producer& producer = found->second;
                 check_fits(node, producer.region, frame.where);
                 PlanTask task = make_task(node, TaskKind::readback, eye, producer.region);
-                task.buffers = producer.buffers;
+                task.buffers = request_.destination_depth ? producer.buffers | Buffer::depth
+                                                          : producer.buffers;
                 task.output_frame = name;
                 emit(node, std::move(task));
             }

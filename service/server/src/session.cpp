@@ -320,6 +320,7 @@ std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
     }
     request.splits = splits_;
     request.data = setup_.data;
+    request.destination_depth = setup_.destination_depth;
     FrameUnderWay frame;
     frame.plan = core::plan_frame(setup_.config, request);
     frame.issued = now;

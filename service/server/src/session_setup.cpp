@@ -87,6 +87,8 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
     if (request.has_interactive()) check_interactive(request.interactive(), setup);
     // Planned once here so that a config the planner refuses is refused now.
     core::PlanRequest plan;
+    render::plan_for(scene, plan);
+    setup.destination_depth = plan.destination_depth;
     plan.camera = setup.camera;
     if (request.width() > 0) {
         plan.window = core::PixelViewport{0, 0, int(request.width()), int(request.height())};

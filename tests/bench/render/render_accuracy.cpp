@@ -26,6 +26,7 @@
 
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/render/compound_check.hpp"
 #include "tessera/render/image_file.hpp"
 #include "tessera/render/pipeline.hpp"
 #include "tessera/render/scene.hpp"
@@ -147,7 +148,8 @@ std::string read_text(const fs::path& file) {
 struct Measured {
     std::vector<double> ms;
     TaskStatistics draw;
-    bool fxaa = false;  // the frame was filtered by FXAA
+    bool ambient_occlusion = false;  // the frame was darkened by its occlusion
+    bool fxaa = false;               // the frame was filtered by FXAA
 };
 
 // Renders `frames` frames of the setting and writes the last to `png`.
@@ -163,6 +165,7 @@ Measured measure(const json& scene_json, const fs::path& scenes, const core::Con
     // effects stay, so that the level of detail alone is measured.
     Pipeline pipeline(data, backend, false, InteractiveQuality{1, true});
     core::PlanRequest request;
+    plan_for(data->scene(), request);
     request.interactive = setting.lod < 1;
     request.camera = data->scene().camera(knob.camera);
     request.window = core::PixelViewport{0, 0, int(std::lround(size.w * setting.scale)),
@@ -183,6 +186,7 @@ Measured measure(const json& scene_json, const fs::path& scenes, const core::Con
     for (const auto& t : last.statistics) {
         if (t.kind == core::TaskKind::draw) m.draw = t;
     }
+    m.ambient_occlusion = last.destinations.at(0).ambient_occlusion;
     m.fxaa = last.destinations.at(0).fxaa;
     write_color(last.destinations.at(0).image, png);
     return m;
@@ -200,7 +204,7 @@ json row(const Setting& setting, const Measured& m, const std::string& image) {
             {"drawn",
              {{"samples", m.draw.samples},
               {"shadows", m.draw.shadows},
-              {"ambient_occlusion", m.draw.ambient_occlusion},
+              {"ambient_occlusion", m.ambient_occlusion},
               {"fxaa", m.fxaa}}}};
 }
 

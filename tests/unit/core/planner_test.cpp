@@ -516,6 +516,31 @@ TEST(Planner, AnInteractiveFrameAtHalfResolutionTilesHalfTheDestination) {
     EXPECT_EQ(right.frustum, first(channel(full, "channel2"), draw).frustum);
 }
 
+// Frames bring their depth to the destination when asked, for effects on
+// the composited frame; how they composite is still the config's to say.
+TEST(Planner, DestinationDepthReadsBackDepthAndKeepsEachCompositeOp) {
+    const std::string tiles = config_with(R"(compound { channel ( segment 0 view 0 )
+        compound { viewport [ 0 0 .5 1 ] }
+        compound { channel "channel2" viewport [ .5 0 .5 1 ] outputframe { name "right" } }
+        inputframe { name "right" } })");
+    const std::string slabs = config_with(R"(compound { channel ( segment 0 view 0 )
+        buffer [ COLOR ]
+        compound { range [ 0 .5 ] }
+        compound { channel "channel2" range [ .5 1 ] outputframe { name "back" } }
+        inputframe { name "back" } })");
+    PlanRequest request;
+    request.destination_depth = true;
+    for (const auto& [text, op] :
+         {std::pair{tiles, CompositeOp::tile}, std::pair{slabs, CompositeOp::alpha}}) {
+        EXPECT_FALSE(first(channel(plan(text), "channel2"), readback).buffers.has(Buffer::depth));
+        const FramePlan p = plan(text, request);
+        const PlanTask& read = first(channel(p, "channel2"), readback);
+        EXPECT_TRUE(read.buffers.has(Buffer::color));
+        EXPECT_TRUE(read.buffers.has(Buffer::depth));
+        EXPECT_EQ(first(channel(p, "channel1"), assemble).input_frames.at(0).op, op);
+    }
+}
+
 TEST(Planner, CompoundPathJoinsIndices) {
     const std::vector<int> indices{0, 2, 1};
     EXPECT_EQ(compound_path(indices), "0/2/1");

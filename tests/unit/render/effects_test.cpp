@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "tessera/composite/ambient_occlusion.hpp"
 #include "tessera/composite/flatten.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/window.hpp"
@@ -43,14 +44,25 @@ struct Drawn {
     bool fxaa = false;  // the frame was finished with FXAA
 };
 
-// Draws and reads the frame, then finishes it as a destination's is: laid
-// over the background, then filtered.
+// Draws and reads the frame, then finishes it as a pipeline finishes a
+// destination's: darkened by its occlusion, laid over the background,
+// filtered.
 Drawn draw(const std::string& json, PixelViewport size = full) {
     const auto scene = scene_from(json);
+    const Scene& s = scene->scene();
     Window window(Backend::egl, size, scene, "effects");
     Drawn d;
-    d.image = render(window, size, size, core::Buffer::color, &d.stats);
-    if (!scene->scene().opaque()) composite::flatten(d.image, scene->scene().background);
+    const bool occlusion = s.effects.has(Effect::ambient_occlusion);
+    d.image = render(window, size, size,
+                     occlusion ? core::BufferMask(core::Buffer::color) | core::Buffer::depth
+                               : core::BufferMask(core::Buffer::color),
+                     &d.stats);
+    if (occlusion) {
+        const auto& a = s.effect.ambient_occlusion;
+        composite::ambient_occlusion(d.image, test::task(core::TaskKind::draw, size, size).frustum,
+                                     {a.radius, a.kernel_size, a.bias, a.blur});
+    }
+    if (!s.opaque()) composite::flatten(d.image, s.background);
     d.fxaa = window.finish(d.image);
     return d;
 }
@@ -76,7 +88,6 @@ TEST(Effects, ASceneThatListsNoneRunsNoPassOfAny) {
     const auto d = draw(scene(R"("lighting")"));
     EXPECT_EQ(d.stats.samples, 0);
     EXPECT_FALSE(d.stats.shadows);
-    EXPECT_FALSE(d.stats.ambient_occlusion);
     EXPECT_FALSE(d.fxaa);
     EXPECT_FALSE(d.stats.depth_peeling);
     EXPECT_TRUE(d.stats.lighting);
@@ -86,7 +97,6 @@ TEST(Effects, ShadowsDarkenWhereTheSphereHidesTheLightAndNowhereBrighten) {
     const auto plain = draw(scene(R"("lighting")"));
     const auto shadowed = draw(scene(R"("lighting", "shadows")"));
     EXPECT_TRUE(shadowed.stats.shadows);
-    EXPECT_FALSE(shadowed.stats.ambient_occlusion);
     EXPECT_EQ(shadowed.stats.pieces_drawn, plain.stats.pieces_drawn);
     // A shadow map only takes light away, and the light comes from the
     // upper right: the shadow falls on the wave's lower left, away from it.
@@ -166,15 +176,11 @@ TEST(Effects, AmbientOcclusionOnlyDarkens) {
     const auto plain = draw(scene(R"("lighting")"));
     const auto occluded =
         draw(scene(R"("lighting", {"name": "ambient_occlusion", "radius": 0.1})"));
-    EXPECT_TRUE(occluded.stats.ambient_occlusion);
     EXPECT_FALSE(occluded.stats.shadows);
-    // The pass chain still culls and counts the props it drew.
-    EXPECT_EQ(occluded.stats.pieces_drawn, plain.stats.pieces_drawn);
     const Change c = change(plain.image, occluded.image);
     EXPECT_GT(c.darker, 100);
-    // The occlusion scales the ambient term down; rounding of the pass's
-    // own framebuffer may lift a channel by one level, never more.
-    EXPECT_LE(c.brighter, c.darker / 20);
+    // Each pixel's color is scaled by what of it stays lit, at most 1.
+    EXPECT_EQ(c.brighter, 0);
 }
 
 TEST(Effects, FxaaChangesEdgePixelsOnly) {

@@ -12,6 +12,7 @@
 
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/render/compound_check.hpp"
 #include "tessera/render/pipeline.hpp"
 #include "tessera/render/scene.hpp"
 #include "tessera/render/scene_data.hpp"
@@ -130,6 +131,28 @@ TEST(InteractiveQuality, AnInteractiveFrameIsNotFilteredByFxaaUnlessKept) {
     window.set_quality(InteractiveQuality{1, true});
     frame = render(window, size, size);
     EXPECT_TRUE(window.finish(frame)) << "kept when the quality says so";
+}
+
+TEST(InteractiveQuality, AnInteractiveFrameIsNotDarkenedByItsOcclusionUnlessKept) {
+    const auto scene = load(R"({"effects": ["lighting", "ambient_occlusion"],
+        "meshes": [{"shape": "sphere", "triangles": 2000}]})",
+                            1);
+    const PixelViewport window{0, 0, 64, 48};
+    auto occluded = [&](InteractiveQuality quality, bool interactive) {
+        Pipeline pipeline(scene, Backend::egl, false, quality);
+        core::PlanRequest request;
+        plan_for(scene->scene(), request);
+        request.camera = scene->scene().cameras.front().camera;
+        request.window = window;
+        request.interactive = interactive;
+        return pipeline
+            .run(core::plan_frame(core::parse_config(config_text("2D-2.eqc"), "2D-2"), request))
+            .destinations.at(0)
+            .ambient_occlusion;
+    };
+    EXPECT_TRUE(occluded(InteractiveQuality{}, false));
+    EXPECT_FALSE(occluded(InteractiveQuality{}, true)) << "darkened while moving";
+    EXPECT_TRUE(occluded(InteractiveQuality{1, true}, true)) << "not kept when asked";
 }
 
 TEST(InteractiveQuality, ASampleDistanceScaleBelowOneIsRefused) {

@@ -1,5 +1,6 @@
 #include "tessera/render/pipeline.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <barrier>
@@ -11,6 +12,7 @@
 #include "sort_last_config.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/render/compound_check.hpp"
 #include "tessera/render/scene.hpp"
 #include "window_tasks.hpp"
 
@@ -29,6 +31,7 @@ std::string read(const std::string& path) {
 core::FramePlan plan(const std::string& config, const Scene& scene, core::PixelViewport window,
                      std::uint64_t frame = 0) {
     core::PlanRequest request;
+    plan_for(scene, request);
     request.frame = frame;
     request.camera = scene.cameras.front().camera;
     request.window = window;
@@ -67,6 +70,17 @@ Difference compare(const composite::Image& a, const composite::Image& b, int tol
     const double mse = squared / (double(a.color.size()) / 4 * 3);
     d.psnr = mse == 0 ? 99 : 10 * std::log10(255.0 * 255.0 / mse);
     return d;
+}
+
+// The 871k-triangle dragon, or none and `missing` saying why (its data
+// not fetched).
+Scene load_dragon(std::string& missing) {
+    try {
+        return load_scene(std::string(TESSERA_SOURCE_DIR) + "/configs/scenes/dragon.json");
+    } catch (const SceneError& e) {
+        missing = e.what();
+        return {};
+    }
 }
 
 const composite::Image& first(const FrameResult& r) { return r.destinations.front().image; }
@@ -113,28 +127,86 @@ TEST(PipelineTest, ShadowedTilesAndRangesEqualTheSingleChannelRender) {
     }
 }
 
-// FXAA filters the composited frame, not each tile or range as drawn: every
-// compound hands it the pixels one window would, so it blends each edge as
-// one window does, seams between tiles and ranges included.
-TEST(PipelineTest, FxaaOfTilesAndRangesEqualsTheSingleChannels) {
-    const auto scene = load(R"({"background": [0.1, 0.1, 0.15], "effects": ["lighting", "fxaa"],
+// A lit sphere and wave with `effect`, which runs on the composited frame
+// (`ran` says it did), under 2D and DB compounds against one window.
+void expect_compounds_keep(const std::string& effect, bool DestinationImage::*ran) {
+    const auto scene =
+        load(R"({"background": [0.1, 0.1, 0.15], "effects": ["lighting", )" + effect + R"(],
         "meshes": [{"shape": "sphere", "triangles": 8000, "color": [0.9, 0.6, 0.3]},
                    {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})");
     Pipeline pipeline(scene, Backend::egl);
     const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
-    ASSERT_TRUE(full.destinations.front().fxaa);
+    ASSERT_TRUE(full.destinations.front().*ran) << effect;
     for (const char* config : {"2D-2.eqc", "2D-4.eqc", "DB-2-ds.eqc", "DB-3-ds.eqc"}) {
         const auto parts = pipeline.run(plan(config, scene->scene(), small));
-        EXPECT_TRUE(parts.destinations.front().fxaa) << config;
-        // Within 1 level on 99.9 % of the pixels, as the compounds are
-        // without FXAA: tiles are the single channel's rasterization up to
-        // a step of shading, ranges up to the depth test's ties at their
-        // seams, which FXAA may spread to the neighbours of the odd pixel
-        // (measured: no pixel differs in any of them).
+        EXPECT_TRUE(parts.destinations.front().*ran) << config;
         const Difference d = compare(first(parts), first(full), 1);
         EXPECT_LE(d.over, std::size_t(small.area() / 1000))
+            << effect << ", " << config << ": largest difference " << d.max << ", " << d.over
+            << " pixels over 1";
+    }
+}
+
+// FXAA filters the composited frame, not each tile or range as drawn: every
+// compound hands it the pixels one window would, so it blends each edge as
+// one window does, seams between tiles and ranges included. Within 1 level
+// on 99.9 % of the pixels, as the compounds are without FXAA: tiles are the
+// single channel's rasterization up to a step of shading, ranges up to the
+// depth test's ties at their seams, which FXAA may spread to the
+// neighbours of the odd pixel (measured: no pixel differs in any of them).
+TEST(PipelineTest, FxaaOfTilesAndRangesEqualsTheSingleChannels) {
+    expect_compounds_keep(R"("fxaa")", &DestinationImage::fxaa);
+}
+
+// Ambient occlusion darkens the composited frame by its depth, which every
+// compound's frames bring along: tiles and ranges are darkened as one
+// window is. Within 1 level on 99.9 % of the pixels: a tile's depths differ
+// from one window's in their last bits (its own projection), which the
+// occlusion, continuous in them, turns into rounding.
+TEST(PipelineTest, AmbientOcclusionOfTilesAndRangesEqualsTheSingleChannels) {
+    expect_compounds_keep(R"({"name": "ambient_occlusion", "radius": 0.1})",
+                          &DestinationImage::ambient_occlusion);
+}
+
+// The dragon's thin features and creases at 640x512, where a tile's depths
+// differ from one window's on 6 % of the pixels, in their last bits. The
+// bar and its reason are the sphere's (measured: 3 pixels beyond a level
+// under 2D-2, by up to 3; 2 under 2D-4; none under DB-3-ds). Darkened
+// through the tile's own frustum instead of the whole frame's, 11742 were.
+TEST(PipelineTest, AmbientOcclusionOfTheDragonInTilesAndRangesEqualsTheSingleChannels) {
+    std::string missing;
+    Scene dragon = load_dragon(missing);
+    if (!missing.empty()) GTEST_SKIP() << "data not fetched (" << missing << ")";
+    dragon.effects = dragon.effects | Effect::ambient_occlusion;
+    const auto scene = std::make_shared<const SceneData>(std::move(dragon));
+    Pipeline pipeline(scene, Backend::egl);
+    const core::PixelViewport size{0, 0, 640, 512};
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), size));
+    for (const char* config : {"2D-2.eqc", "2D-4.eqc", "DB-3-ds.eqc"}) {
+        const Difference d =
+            compare(first(pipeline.run(plan(config, scene->scene(), size))), first(full), 1);
+        EXPECT_LE(d.over, std::size_t(size.area() / 1000))
             << config << ": largest difference " << d.max << ", " << d.over << " pixels over 1";
     }
+}
+
+TEST(PipelineTest, APlanWithoutTheDepthAmbientOcclusionNeedsIsRefused) {
+    const auto scene =
+        load(R"({"effects": ["ambient_occlusion"], "meshes": [{"shape": "sphere"}]})");
+    core::PlanRequest request;
+    request.camera = scene->scene().cameras.front().camera;
+    const auto without =
+        core::plan_frame(core::parse_config(read("configs/2D-2.eqc"), "2D-2"), request);
+    try {
+        check_compounds(scene->scene(), without);
+        ADD_FAILURE() << "a 2D-2 plan of color-only tiles was accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("carries no depth"));
+    }
+    plan_for(scene->scene(), request);
+    EXPECT_NO_THROW(check_compounds(
+        scene->scene(),
+        core::plan_frame(core::parse_config(read("configs/2D-2.eqc"), "2D-2"), request)));
 }
 
 // The same for a volume, in tiles and in slabs blended back to front.
@@ -173,12 +245,9 @@ TEST(PipelineTest, VolumeTilesAssembledEqualTheSingleChannelRender) {
 
 // The real data set, once: the 871k-triangle dragon in tiles.
 TEST(PipelineTest, DragonTilesAssembledEqualTheSingleChannelRender) {
-    Scene dragon;
-    try {
-        dragon = load_scene(std::string(TESSERA_SOURCE_DIR) + "/configs/scenes/dragon.json");
-    } catch (const SceneError& e) {
-        GTEST_SKIP() << "data not fetched (" << e.what() << ")";
-    }
+    std::string missing;
+    Scene dragon = load_dragon(missing);
+    if (!missing.empty()) GTEST_SKIP() << "data not fetched (" << missing << ")";
     const auto scene = std::make_shared<const SceneData>(std::move(dragon));
     Pipeline pipeline(scene, Backend::egl);
     const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));

@@ -89,48 +89,21 @@ std::string lit_mesh_with(const std::string& effect) {
         "meshes":[{"shape":"sphere"}]})";
 }
 
-// Ambient occlusion is computed on the frame a draw sees: on a tile or a
-// range it comes out different from one window's, so such a compound is
-// refused, naming the part, the effect and why. FXAA filters the
-// composited frame, which every compound makes whole, and every part bakes
-// its shadow maps from the whole scene.
-TEST(SessionSetup, EffectsThatNeedTheWholeFrameAreRefusedOnPartsOfIt) {
-    {
-        const std::string effect = "ambient_occlusion";
-        try {
-            (void)make_setup(request_of("2D-2.eqc", lit_mesh_with(effect)), 16384, 8);
-            ADD_FAILURE() << effect << " on the tiles of 2D-2 was accepted";
-        } catch (const FieldError& e) {
-            EXPECT_EQ(e.field(), "config");
-            EXPECT_THAT(e.what(), HasSubstr("the tile [0 0 32 48] of the frame"));
-            EXPECT_THAT(e.what(), HasSubstr("the scene's effect \"" + effect + "\""));
-            EXPECT_THAT(e.what(), HasSubstr("1-window"));
-        }
-    }
-    try {
-        (void)make_setup(request_of("DB-3-ds.eqc", lit_mesh_with("ambient_occlusion")), 16384, 8);
-        ADD_FAILURE() << "ambient_occlusion on the ranges of DB-3-ds was accepted";
-    } catch (const FieldError& e) {
-        EXPECT_THAT(e.what(), HasSubstr("the range [0 0.333"));
-        EXPECT_THAT(e.what(), HasSubstr("\"ambient_occlusion\""));
-    }
-    for (const std::string effect : {"shadows", "ambient_occlusion", "fxaa"}) {
-        EXPECT_NO_THROW(
-            (void)make_setup(request_of("1-window.eqc", lit_mesh_with(effect)), 16384, 8))
-            << effect;
-        // Each eye is a whole frame of its own.
-        EXPECT_NO_THROW((void)make_setup(request_of("eye.eqc", lit_mesh_with(effect)), 16384, 8))
-            << effect;
-    }
-    for (const char* config : {"2D-2.eqc", "DB-3-ds.eqc"}) {
-        for (const char* effect : {"shadows", "fxaa"}) {
+// Every effect is exact under every compound: ambient occlusion and FXAA
+// work on the composited frame, and every part bakes its shadow maps from
+// the whole scene. A scene with ambient occlusion has its frames read back
+// with depth, tiles included, for the occlusion to read.
+TEST(SessionSetup, EveryEffectRunsUnderEveryCompound) {
+    for (const char* config : {"1-window.eqc", "eye.eqc", "2D-2.eqc", "DB-3-ds.eqc"}) {
+        for (const char* effect : {"shadows", "ambient_occlusion", "fxaa", "anti_aliasing"}) {
             EXPECT_NO_THROW((void)make_setup(request_of(config, lit_mesh_with(effect)), 16384, 8))
                 << effect << " on " << config;
         }
     }
-    // Effects that are per pixel stay exact on every part.
-    EXPECT_NO_THROW(
-        (void)make_setup(request_of("2D-2.eqc", lit_mesh_with("anti_aliasing")), 16384, 8));
+    EXPECT_TRUE(make_setup(request_of("2D-2.eqc", lit_mesh_with("ambient_occlusion")), 16384, 8)
+                    .destination_depth);
+    EXPECT_FALSE(
+        make_setup(request_of("2D-2.eqc", lit_mesh_with("fxaa")), 16384, 8).destination_depth);
 }
 
 TEST(SessionSetup, InteractiveKnobsOutsideTheirBoundsAreRefusedByField) {

@@ -27,20 +27,11 @@ const core::FrameInput* depth_composited(const core::FramePlan& plan,
 
 bool whole_range(const core::Range& r) { return r.start <= 0 && r.end >= 1; }
 
-// What of its destination's frame a draw renders.
-enum class Part : std::uint8_t { tile, range };
-
-// The first draw of `plan` that renders a part of its destination's frame:
-// a tile of its pixels (or a range as well), or a range of the data.
-const core::PlanTask* partial_draw(const core::FramePlan& plan, Part part) {
+// The first draw of `plan` that renders a range of the data.
+const core::PlanTask* range_draw(const core::FramePlan& plan) {
     for (const auto& channel : plan.channels) {
         for (const auto& task : channel.tasks) {
-            if (task.kind != core::TaskKind::draw) continue;
-            const auto& size = plan.destinations.at(std::size_t(task.destination)).size;
-            const auto& v = task.destination_viewport;
-            const bool whole_frame =
-                v.x <= 0 && v.y <= 0 && v.x + v.w >= size.w && v.y + v.h >= size.h;
-            if (!whole_range(task.range) || (part == Part::tile && !whole_frame)) return &task;
+            if (task.kind == core::TaskKind::draw && !whole_range(task.range)) return &task;
         }
     }
     return nullptr;
@@ -62,7 +53,7 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
     const bool translucent_meshes = scene.effects.has(Effect::transparency) &&
                                     std::any_of(scene.meshes.begin(), scene.meshes.end(),
                                                 [](const Mesh& m) { return m.opacity < 1; });
-    const core::PlanTask* range = partial_draw(plan, Part::range);
+    const core::PlanTask* range = range_draw(plan);
     if (translucent_meshes && range) {
         // A range of a mesh is a run of its triangles, which lie anywhere in
         // depth among the other ranges' triangles; slabs of a volume do not.
@@ -73,23 +64,24 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
             "range (1-window, 2D, or one per eye)",
             range->compound, range->range.start, range->range.end));
     }
-    // FXAA filters the composited frame (Window::finish), which every
-    // compound makes whole; every tile and range bakes shadow maps from the
-    // whole scene. Ambient occlusion alone reads pixels a part lacks.
+    // Every compound makes the frame whole before ambient occlusion reads
+    // it, if the frames bring their depth along.
     if (!scene.effects.has(Effect::ambient_occlusion)) return;
-    const core::PlanTask* part = partial_draw(plan, Part::tile);
-    if (!part) return;
-    const auto& v = part->destination_viewport;
-    const std::string what =
-        whole_range(part->range)
-            ? fmt::format("the tile [{} {} {} {}] of the frame", v.x, v.y, v.w, v.h)
-            : fmt::format("the range [{} {}] of the data", part->range.start, part->range.end);
-    throw std::invalid_argument(fmt::format(
-        "compound {}: it draws {}, and the scene's effect \"ambient_occlusion\" is not exact on "
-        "part of a frame: it darkens each pixel by the depth of the pixels around it, which a "
-        "part of the frame does not have; draw it with a compound whose channels render whole "
-        "frames (1-window, or one per eye), or without \"ambient_occlusion\"",
-        part->compound, what));
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            if (task.kind == core::TaskKind::readback && !task.buffers.has(core::Buffer::depth)) {
+                throw std::invalid_argument(fmt::format(
+                    "compound {}: its output frame '{}' carries no depth, which the scene's "
+                    "\"ambient_occlusion\" needs to darken the composited frame; plan the "
+                    "scene's frames with plan_for (PlanRequest::destination_depth)",
+                    task.compound, task.output_frame));
+            }
+        }
+    }
+}
+
+void plan_for(const Scene& scene, core::PlanRequest& request) {
+    request.destination_depth = scene.effects.has(Effect::ambient_occlusion);
 }
 
 }  // namespace tessera::render

@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 #include <vtkCameraPass.h>
-#include <vtkDualDepthPeelingPass.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLFramebufferObject.h>
@@ -10,8 +9,6 @@
 #include <vtkOpenGLState.h>
 #include <vtkRenderPassCollection.h>
 #include <vtkRenderState.h>
-#include <vtkRenderStepsPass.h>
-#include <vtkSSAOPass.h>
 #include <vtkSequencePass.h>
 #include <vtkShadowMapBakerPass.h>
 #include <vtkShadowMapPass.h>
@@ -151,57 +148,28 @@ EffectPasses::EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRende
     renderer->SetMaximumNumberOfPeels(p.transparency.peels);
     renderer->SetOcclusionRatio(p.transparency.occlusion_ratio);
 
-    if (!e.has(Effect::shadows) && !e.has(Effect::ambient_occlusion)) return;
+    if (!e.has(Effect::shadows)) return;
 
-    // The scene's geometry: VTK's usual steps, or the opaque meshes lit
-    // through shadow maps (parse_scene refuses shadows with anything else).
-    vtkSmartPointer<vtkRenderPass> scene_pass;
-    if (e.has(Effect::shadows)) {
-        vtkNew<vtkShadowMapPass> shadow_map;
-        shadow_map->GetShadowMapBakerPass()->SetResolution(unsigned(p.shadows.map_size));
-        vtkNew<vtkRenderPassCollection> steps;
-        auto square = vtkSmartPointer<SquareBakePass>::New();
-        baker_ = shadow_map->GetShadowMapBakerPass();
-        square->inner = baker_;
-        shadows_ = counted(square);
-        steps->AddItem(shadows_);
-        receivers_ = vtkSmartPointer<ReceiverPass>::New();
-        receivers_->inner = shadow_map;
-        steps->AddItem(receivers_);
-        geometry_ = shadow_map;
-        vtkNew<vtkSequencePass> sequence;
-        sequence->SetPasses(steps);
-        auto camera = vtkSmartPointer<vtkCameraPass>::New();
-        camera->SetDelegatePass(sequence);
-        scene_pass = camera;
-    } else {
-        auto steps = vtkSmartPointer<vtkRenderStepsPass>::New();
-        if (translucent_meshes) {
-            // A pass of its own replaces the renderer's depth peeling, which
-            // only its default passes do.
-            vtkNew<vtkDualDepthPeelingPass> peeling;
-            peeling->SetTranslucentPass(steps->GetTranslucentPass());
-            peeling->SetMaximumNumberOfPeels(p.transparency.peels);
-            peeling->SetOcclusionRatio(p.transparency.occlusion_ratio);
-            depth_peeling_ = counted(peeling);
-            steps->SetTranslucentPass(depth_peeling_);
-        }
-        scene_pass = steps;
-        geometry_ = steps;
-    }
-    if (e.has(Effect::ambient_occlusion)) {
-        const auto& a = p.ambient_occlusion;
-        vtkNew<vtkSSAOPass> ssao;
-        ssao->SetRadius(a.radius);
-        ssao->SetKernelSize(unsigned(a.kernel_size));
-        ssao->SetBias(a.bias);
-        ssao->SetBlur(a.blur);
-        ssao->SetDelegatePass(scene_pass);
-        ambient_occlusion_ = counted(ssao);
-        scene_pass = ambient_occlusion_;
-    }
-    chain_ = scene_pass;
-    renderer->SetPass(scene_pass);
+    // The opaque meshes lit through shadow maps (parse_scene refuses
+    // shadows with anything else), in place of VTK's default passes.
+    vtkNew<vtkShadowMapPass> shadow_map;
+    shadow_map->GetShadowMapBakerPass()->SetResolution(unsigned(p.shadows.map_size));
+    vtkNew<vtkRenderPassCollection> steps;
+    auto square = vtkSmartPointer<SquareBakePass>::New();
+    baker_ = shadow_map->GetShadowMapBakerPass();
+    square->inner = baker_;
+    shadows_ = counted(square);
+    steps->AddItem(shadows_);
+    receivers_ = vtkSmartPointer<ReceiverPass>::New();
+    receivers_->inner = shadow_map;
+    steps->AddItem(receivers_);
+    geometry_ = shadow_map;
+    vtkNew<vtkSequencePass> sequence;
+    sequence->SetPasses(steps);
+    auto camera = vtkSmartPointer<vtkCameraPass>::New();
+    camera->SetDelegatePass(sequence);
+    chain_ = camera;
+    renderer->SetPass(camera);
 }
 
 void EffectPasses::use(bool effects) {
@@ -224,9 +192,7 @@ void EffectPasses::cast_only(std::vector<vtkProp*> props) {
 }
 
 void EffectPasses::start() {
-    for (CountedPass* pass : {shadows_.Get(), ambient_occlusion_.Get(), depth_peeling_.Get()}) {
-        if (pass) pass->runs = 0;
-    }
+    if (shadows_) shadows_->runs = 0;
 }
 
 int EffectPasses::drawn_samples() const {
@@ -258,11 +224,9 @@ void EffectPasses::record(TaskStatistics& stats) {
         }
     }
     stats.samples = *drawn_samples_;
-    stats.depth_peeling = renderer_->GetLastRenderingUsedDepthPeeling() ||
-                          (depth_peeling_ && depth_peeling_->runs > 0);
+    stats.depth_peeling = renderer_->GetLastRenderingUsedDepthPeeling();
     // A baker that ran without a light to bake for made no shadow map.
     stats.shadows = shadows_ && shadows_->runs > 0 && baker_->GetHasShadows();
-    stats.ambient_occlusion = ambient_occlusion_ && ambient_occlusion_->runs > 0;
 }
 
 }  // namespace tessera::render

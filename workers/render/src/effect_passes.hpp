@@ -1,7 +1,9 @@
 // The VTK render passes of a scene's effects, set up on a window's
-// renderer: only those the scene lists. A scene without shadows or ambient
-// occlusion renders through VTK's default passes, with no pass,
-// framebuffer or texture of theirs.
+// renderer: only those the scene lists. A scene without shadows renders
+// through VTK's default passes, with no pass, framebuffer or texture of
+// theirs; multisampling and depth peeling are the renderer's own. Ambient
+// occlusion and FXAA work on the composited frame instead (Pipeline,
+// Window::finish).
 //
 // Each pass of an effect is counted as it runs, so what a draw reports is
 // what VTK did, not what the scene asked for.
@@ -27,9 +29,8 @@ class ReceiverPass;
 
 class EffectPasses {
 public:
-    // Sets up `renderer` for the scene's shadows, ambient occlusion
-    // and depth peeling; `window` is set to the scene's multisamples, which
-    // must be done before VTK initializes it.
+    // Sets up `renderer` for the scene's shadows and depth peeling; `window` is set to the scene's
+    // multisamples, which must be done before VTK initializes it.
     EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRenderer* renderer);
     ~EffectPasses();
     EffectPasses(const EffectPasses&) = delete;
@@ -62,13 +63,10 @@ private:
     vtkSmartPointer<CountedPass> shadows_;
     vtkSmartPointer<ReceiverPass> receivers_;  // draws the meshes through the shadow maps
     vtkShadowMapBakerPass* baker_ = nullptr;  // the shadow map pass's own
-    vtkSmartPointer<CountedPass> ambient_occlusion_;
-    // The pass that draws the props, where a chain replaces VTK's own.
+    // The pass that draws the props, where the chain replaces VTK's own.
     vtkSmartPointer<vtkRenderPass> geometry_;
-    // Where a pass chain replaces the renderer's own depth peeling.
-    vtkSmartPointer<CountedPass> depth_peeling_;
-    // The chain the scene's effects make (none without one), and whether
-    // the renderer's own depth peeling is asked for.
+    // The shadows' chain (none without them), and whether the renderer's
+    // own depth peeling is asked for.
     vtkSmartPointer<vtkRenderPass> chain_;
     bool peeling_ = false;
     bool used_ = true;

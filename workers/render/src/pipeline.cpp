@@ -6,15 +6,18 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "pipe_thread.hpp"
 #include "tessera/composite/alpha_composite.hpp"
+#include "tessera/composite/ambient_occlusion.hpp"
 #include "tessera/composite/depth_composite.hpp"
 #include "tessera/composite/flatten.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/composite/sparse_image.hpp"
 #include "tessera/composite/tile_assembly.hpp"
+#include "tessera/core/frustum.hpp"
 #include "tessera/render/image_pool.hpp"
 #include "tessera/render/window.hpp"
 
@@ -55,6 +58,24 @@ void place_color(const composite::Image& tile, composite::Image& into) {
     }
     into.roi = composite::unite(
         into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
+}
+
+// The frustum of all of a destination's frame, `size` pixels, for `eye`:
+// that of a draw into it, widened from the part it draws to the whole.
+core::PlanFrustum destination_frustum(const core::FramePlan& plan, int destination, core::Eye eye,
+                                      const core::PixelViewport& size) {
+    for (const auto& channel : plan.channels) {
+        for (const auto& task : channel.tasks) {
+            if (task.kind == TaskKind::draw && task.destination == destination && task.eye == eye &&
+                !task.destination_viewport.empty()) {
+                return task.destination_viewport == size
+                           ? task.frustum
+                           : core::sub_frustum(task.frustum, task.destination_viewport, size);
+            }
+        }
+    }
+    throw std::runtime_error("destination " + plan.destinations[std::size_t(destination)].channel +
+                             ": no draw of the frame to take its frustum from");
 }
 
 }  // namespace
@@ -119,14 +140,19 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
                                       const ChannelPlan& channel, core::Eye eye,
                                       const OutputMemory& memory) {
     const core::Destination& d = plan.destinations[std::size_t(destination)];
+    const Scene& s = scene->scene();
+    // Ambient occlusion darkens the composited frame by its depth.
+    const bool occlusion =
+        s.effects.has(Effect::ambient_occlusion) && (!plan.interactive || interactive.effects);
     const bool depth =
-        destination_depth &&
-        std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
-            return t.buffers.has(core::Buffer::depth) ||
-                   std::any_of(
-                       t.input_frames.begin(), t.input_frames.end(),
-                       [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
-        });
+        occlusion ||
+        (destination_depth &&
+         std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
+             return t.buffers.has(core::Buffer::depth) ||
+                    std::any_of(
+                        t.input_frames.begin(), t.input_frames.end(),
+                        [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+         }));
     const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
@@ -135,7 +161,15 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
                            window.capture(pv, at, depth,
                                           read_buffers(memory, channel, std::nullopt,
                                                        window.capture_shape(pv, at, depth)))};
-    const Scene& s = scene->scene();
+    if (occlusion) {
+        const auto& a = s.effect.ambient_occlusion;
+        // Its rows split over the machine's cores: the frame is done when
+        // its destinations are.
+        const int threads = int(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+        composite::ambient_occlusion(shown.image, destination_frustum(plan, destination, eye, at),
+                                     {a.radius, a.kernel_size, a.bias, a.blur}, threads);
+        shown.ambient_occlusion = true;
+    }
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     shown.fxaa = window.finish(shown.image);
     const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
@@ -146,9 +180,9 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
 
 void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameExchange& exchange) {
     if (task.input_frames.empty()) return;
-    const bool depth =
-        std::any_of(task.input_frames.begin(), task.input_frames.end(),
-                    [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+    // Depth frames composite by it; tiles carry it where the plan asks for
+    // the destination's depth (PlanRequest::destination_depth).
+    bool depth = false;
     // Color tiles that lie whole inside the channel, apart from every other
     // input, are what the window shows there: each goes straight in. Only
     // the pixels the other inputs cover are read, composited and put back: a
@@ -165,6 +199,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         frames.push_back(active ? nullptr : exchange.share(in, task.eye));
         viewports.push_back(active ? active->viewport : frames.back()->viewport);
         const bool has_depth = active ? active->depth : frames.back()->has_depth();
+        depth = depth || in.op == CompositeOp::depth || has_depth;
         sparse.push_back(std::move(active));
         const auto region = composite::intersect(viewports.back(), task.destination_viewport);
         straight.push_back(in.op == CompositeOp::tile && !has_depth && region == viewports.back());

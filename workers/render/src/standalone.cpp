@@ -93,7 +93,6 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
                 t["lighting"] = s.lighting;
                 t["depth_peeling"] = s.depth_peeling;
                 t["shadows"] = s.shadows;
-                t["ambient_occlusion"] = s.ambient_occlusion;
                 totals[s.unchanged ? "draws_unchanged" : "draws"] =
                     totals[s.unchanged ? "draws_unchanged" : "draws"].get<int>() + 1;
                 if (s.samples > 0) {
@@ -123,6 +122,7 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
             destinations.push_back({{"destination", d.destination},
                                     {"eye", eye_name(d.eye)},
                                     {"seconds", d.seconds},
+                                    {"ambient_occlusion", d.ambient_occlusion},
                                     {"fxaa", d.fxaa}});
         }
         out["frames"].push_back(
@@ -151,6 +151,7 @@ std::vector<FrameResult> render_standalone(const RenderOptions& options) {
     std::vector<FrameResult> frames;
     for (int f = 0; f < options.frames; ++f) {
         core::PlanRequest request;
+        plan_for(data->scene(), request);
         request.frame = std::uint64_t(f);
         request.camera = camera;
         request.window = options.window;

@@ -66,6 +66,11 @@ struct PlanRequest {
     double resolution_scale = 1;
     // Drawn at the session's interactive quality; the plan says so.
     bool interactive = false;
+    // Every frame read back carries depth as well as the buffers its config
+    // gives, and so does what a destination assembles: for effects that
+    // work on the composited frame's depth. How frames composite stays as
+    // the config's buffers say (a COLOR frame of a range still blends).
+    bool destination_depth = false;
 };
 
 // A compound's stable name within its config: the index of its root

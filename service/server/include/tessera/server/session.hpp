@@ -53,6 +53,9 @@ struct SessionSetup {
     // in (request.interactive, when set, holds the rest).
     double resolution_scale = 1;
     std::chrono::milliseconds rest{300};
+    // Every frame read back carries depth (render::plan_for): the scene's
+    // ambient occlusion darkens the composited frame by it.
+    bool destination_depth = false;
 };
 
 // Everything a session needs checked before any pipe is held: the config

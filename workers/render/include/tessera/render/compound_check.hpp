@@ -5,17 +5,21 @@
 #pragma once
 
 #include "tessera/core/frame_plan.hpp"
+#include "tessera/core/planner.hpp"
 #include "tessera/render/scene.hpp"
 
 namespace tessera::render {
 
+// What the plans of the scene's frames must carry beyond what the config
+// says, set on `request`: depth in every frame read back, when the scene's
+// ambient occlusion darkens the composited frame by its depth.
+void plan_for(const Scene& scene, core::PlanRequest& request);
+
 // Throws std::invalid_argument when `plan` composites by depth a scene
 // that is not opaque (the depth test would drop whole slabs of volumes and
 // translucent meshes); draws a range of translucent meshes (no order of
-// ranges blends them right); draws a range of a scene with shadows (its
-// casters are missing); or draws part of a destination's frame, a tile of
-// a 2D split or a range of a DB one, for a scene whose screen-space effects
-// need the whole frame.
+// ranges blends them right); or reads back a frame without depth for a
+// scene with ambient occlusion (a plan not made with plan_for).
 void check_compounds(const Scene& scene, const core::FramePlan& plan);
 
 }  // namespace tessera::render

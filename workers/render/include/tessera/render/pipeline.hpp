@@ -31,7 +31,8 @@ struct DestinationImage {
     core::Eye eye = core::Eye::cyclop;
     composite::Image image;
     double seconds = 0;  // taking it from the window and finishing it
-    bool fxaa = false;   // filtered by FXAA, once composited (Window::finish)
+    bool ambient_occlusion = false;  // darkened by its occlusion, once composited
+    bool fxaa = false;               // filtered by FXAA, once composited (Window::finish)
 };
 
 struct FrameResult {

@@ -31,7 +31,6 @@ struct TaskStatistics {
     bool lighting = false;
     bool depth_peeling = false;  // only for translucent meshes
     bool shadows = false;        // shadow maps baked
-    bool ambient_occlusion = false;
 
     // readback
     bool color = false;
