@@ -29,8 +29,9 @@ class ReceiverPass;
 
 class EffectPasses {
 public:
-    // Sets up `renderer` for the scene's shadows and depth peeling; `window` is set to the scene's
-    // multisamples, which must be done before VTK initializes it.
+    // Sets up `renderer` for the scene's shadows and depth peeling;
+    // `window` is set to the scene's multisamples, which must be done
+    // before VTK initializes it.
     EffectPasses(const Scene& scene, vtkRenderWindow* window, vtkRenderer* renderer);
     ~EffectPasses();
     EffectPasses(const EffectPasses&) = delete;

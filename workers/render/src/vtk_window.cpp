@@ -153,10 +153,9 @@ void VtkWindow::flush_clear() {
 }
 
 // Where the props the renderer holds for `task` can land: the footprint
-// of their bounds, 2 pixels wider for multisampling. A pass chain
-// (shadows, ambient occlusion) draws through framebuffers of its own,
-// filters in screen space and writes the whole viewport back, its
-// background not bit for bit the clear value (with shadow maps, blue 76
+// of their bounds, 2 pixels wider for multisampling. The shadows' pass
+// chain draws through framebuffers of its own and writes the whole
+// viewport back, its background not bit for bit the clear value (blue 76
 // where the clear value has 77): all of the viewport is read then.
 PixelViewport VtkWindow::drawn_region(const PlanTask& task) {
     if (renderer->GetPass()) return task.pixel_viewport;
