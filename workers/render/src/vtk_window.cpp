@@ -102,13 +102,18 @@ private:
     // draws and assembled frames since the clears of it touched. All of the
     // window until the first clear, as the GL leaves it undefined.
     PixelViewport touched;
-    // Window-sized color and depth holding assembled frames: compositing
-    // happens in memory, and later readbacks of the window must see it.
-    std::optional<composite::Image> assembled;
-    // The buffers of the last assembled copy, for the next one: its region
-    // of interest bounds what it holds other than the clear value, so only
-    // that is cleared again.
-    std::optional<composite::Image> spare;
+    // Assembled frames: compositing happens in memory, and later reads of
+    // the window must see it. `assembled` is window-sized color (depth once
+    // an assembled frame has it), kept for the window's life; what of it
+    // holds the window's pixels is `replaced`, in the order put there,
+    // until the next clear or draw. Everything else is read from the GL,
+    // which still holds what was drawn.
+    struct Replaced {
+        PixelViewport region;
+        bool depth = false;
+    };
+    composite::Image assembled;
+    std::vector<Replaced> replaced;
     std::optional<DrawKey> last_draw;
 
     static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
@@ -129,11 +134,9 @@ private:
     void place_camera(const PlanTask& task);
     void read(PixelViewport pv, composite::Image& into, TaskStatistics* stats = nullptr);
     PixelViewport drawn_region(const PlanTask& task);
-    composite::Image read_window(bool color, bool depth);
-    void retire_assembled() {
-        if (assembled) spare = std::move(assembled);
-        assembled.reset();
-    }
+    // Writes what `replaced` holds of `pv` over `image`, read from the GL.
+    void overlay_replaced(PixelViewport pv, composite::Image& image) const;
+    void retire_assembled() { replaced.clear(); }
     void flush_clear();
 };
 
@@ -368,9 +371,9 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
 }
 
 // Only the rows of `pv` that hold touched pixels are read from the GL
-// (whole rows, which it writes straight into the image), only the touched
-// pixels from an assembled copy; every other pixel is written as the clear
-// value.
+// (whole rows, which it writes straight into the image), and what assembled
+// frames replaced is copied over them; every other pixel is written as the
+// clear value.
 void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* stats) {
     const bool color = image.has_color();
     const bool depth = image.has_depth();
@@ -383,21 +386,6 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
     std::size_t read_pixels = 0;
     if (region.empty()) {
         // Nothing to read.
-    } else if (assembled) {
-        const std::size_t W = std::size_t(size.w);
-        const std::size_t w = std::size_t(region.w);
-        for (int row = 0; row < region.h; ++row) {
-            const std::size_t from = std::size_t(region.y + row) * W + std::size_t(region.x);
-            const std::size_t to =
-                std::size_t(in_image.y + row) * std::size_t(pv.w) + std::size_t(in_image.x);
-            if (color) std::memcpy(&image.color[to * 4], &assembled->color[from * 4], w * 4);
-            if (depth && assembled->has_depth()) {
-                std::memcpy(&image.depth[to], &assembled->depth[from], w * 4);
-            } else if (depth) {
-                std::fill_n(&image.depth[to], w, clear_value.depth);
-            }
-        }
-        read_pixels = std::size_t(region.area());
     } else {
         const std::size_t first = std::size_t(in_image.y) * std::size_t(pv.w);
         const std::size_t pixels = std::size_t(region.h) * std::size_t(pv.w);
@@ -421,24 +409,30 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
                                    image.depth.data() + first);
         }
         read_pixels = pixels;
+        overlay_replaced(pv, image);
     }
     composite::update_roi(image, in_image);
     composite::clear_outside_roi(image, dirty);
     if (stats) stats->pixels_read = read_pixels;
 }
 
-composite::Image VtkWindow::read_window(bool color, bool depth) {
-    composite::Image image;
-    if (spare && spare->has_color() == color && spare->has_depth() == depth) {
-        image = std::move(*spare);
-    } else {
-        image = composite::make_image(
-            size, color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none, depth,
-            clear_value);
+void VtkWindow::overlay_replaced(PixelViewport pv, composite::Image& image) const {
+    const std::size_t W = std::size_t(size.w);
+    for (const Replaced& r : replaced) {
+        const PixelViewport region = composite::intersect(r.region, pv);
+        const std::size_t w = std::size_t(region.w);
+        for (int row = 0; row < region.h; ++row) {
+            const std::size_t from = std::size_t(region.y + row) * W + std::size_t(region.x);
+            const std::size_t to = std::size_t(region.y - pv.y + row) * std::size_t(pv.w) +
+                                   std::size_t(region.x - pv.x);
+            if (image.has_color()) {
+                std::memcpy(&image.color[to * 4], &assembled.color[from * 4], w * 4);
+            }
+            if (image.has_depth() && r.depth) {
+                std::memcpy(&image.depth[to], &assembled.depth[from], w * 4);
+            }
+        }
     }
-    spare.reset();
-    read(size, image);
-    return image;
 }
 
 void VtkWindow::readback(const PlanTask& task, TaskStatistics& stats, composite::Image& into) {
@@ -453,35 +447,31 @@ void VtkWindow::capture(PixelViewport pixel_viewport, composite::Image& into) {
 }
 
 void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& image) {
-    if (!assembled) {
-        assembled = read_window(true, image.has_depth());
-    } else if (image.has_depth() && !assembled->has_depth()) {
-        // The depth of what was drawn, from GL rather than the color-only
-        // assembled copy.
-        auto color_only = std::move(assembled);
-        assembled.reset();
-        auto with_depth = read_window(false, true);
-        assembled = std::move(color_only);
-        assembled->depth = std::move(with_depth.depth);
-        assembled->roi = composite::unite(assembled->roi, with_depth.roi);
+    const std::size_t pixels = std::size_t(size.area());
+    if (!assembled.has_color()) {
+        assembled.viewport = size;
+        assembled.color_format = composite::ColorFormat::rgba8;
+        assembled.color.resize(pixels * 4);
     }
-    // What the copy holds besides the clear value, for when its buffers
-    // are reused.
-    assembled->roi = composite::unite(assembled->roi, pixel_viewport);
-    // After the reads above: a clear they do first would take it out.
+    if (image.has_depth() && !assembled.has_depth()) assembled.depth.resize(pixels);
+    // A clear still to do goes first: done at a later read, it would take
+    // these pixels out of the touched region.
+    bind();
+    flush_clear();
     touched = composite::unite(touched, pixel_viewport);
     const std::size_t W = std::size_t(size.w);
     for (int row = 0; row < pixel_viewport.h; ++row) {
         const std::size_t to =
             std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
         const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
-        std::memcpy(&assembled->color[to * 4], &image.color[from * 4],
+        std::memcpy(&assembled.color[to * 4], &image.color[from * 4],
                     std::size_t(pixel_viewport.w) * 4);
         if (image.has_depth()) {
-            std::memcpy(&assembled->depth[to], &image.depth[from],
+            std::memcpy(&assembled.depth[to], &image.depth[from],
                         std::size_t(pixel_viewport.w) * 4);
         }
     }
+    replaced.push_back({pixel_viewport, image.has_depth()});
 }
 
 void VtkWindow::show(const composite::Image& image) {
