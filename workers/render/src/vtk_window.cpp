@@ -198,11 +198,14 @@ void VtkWindow::setup(const std::string& name) {
     window->SetSupportsOpenGL(true);
     window->SetReadyForRendering(true);
     // Off-screen windows have no framebuffer 0 worth a blit; the on-screen
-    // one shows VTK's frame.
+    // one shows VTK's frame. Nor do they swap: VTK's frame would copy the
+    // render framebuffer, color and depth, to the display one after every
+    // render, which nothing reads (reads take the render framebuffer).
     if (context->backend() == Backend::glfw) {
         window->SetFrameBlitModeToBlitToHardware();
     } else {
         window->SetFrameBlitModeToNoBlit();
+        window->SwapBuffersOff();
     }
     if (!window->InitializeFromCurrentContext()) {
         throw std::runtime_error("window " + name + ": VTK could not initialize OpenGL on the " +
