@@ -1,5 +1,6 @@
 #include "tessera/render/pipeline.hpp"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -207,6 +208,48 @@ TEST(PipelineTest, APlanWithoutTheDepthAmbientOcclusionNeedsIsRefused) {
     EXPECT_NO_THROW(check_compounds(
         scene->scene(),
         core::plan_frame(core::parse_config(read("configs/2D-2.eqc"), "2D-2"), request)));
+}
+
+// The hard case of tiles: two of one pixel's width at the frame's left
+// edge, beside one of the rest. Effects on the composited frame do not see
+// the tiles at all; their frames, depth included, must still land where
+// they belong.
+TEST(PipelineTest, EffectsOnTheCompositedFrameHoldForTilesOfOnePixelAtTheFrameEdge) {
+    std::string text = read("configs/2D-3.eqc");
+    const std::string children = R"(            load_equalizer { mode VERTICAL }
+            compound {}
+            compound { channel "channel2" outputframe {} }
+            compound { channel "channel3" outputframe {} })";
+    const auto at = text.find(children);
+    ASSERT_NE(at, std::string::npos) << "2D-3.eqc changed";
+    const double px = 1.0 / small.w;
+    text.replace(at, children.size(),
+                 fmt::format(R"(            compound {{ viewport [ {} 0 {} 1 ] }}
+            compound {{ channel "channel2" viewport [ 0 0 {} 1 ] outputframe {{}} }}
+            compound {{ channel "channel3" viewport [ {} 0 {} 1 ] outputframe {{}} }})",
+                             2 * px, 1 - 2 * px, px, px, px));
+    const auto scene = load(R"({"background": [0.1, 0.1, 0.15],
+        "effects": ["lighting", "fxaa", {"name": "ambient_occlusion", "radius": 0.1}],
+        "meshes": [{"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})");
+    Pipeline pipeline(scene, Backend::egl);
+    core::PlanRequest request;
+    plan_for(scene->scene(), request);
+    request.camera = scene->scene().cameras.front().camera;
+    request.window = small;
+    const auto tiles = core::plan_frame(core::parse_config(text, "thin tiles"), request);
+    const auto narrow =
+        std::find_if(tiles.channels.begin(), tiles.channels.end(),
+                     [](const core::ChannelPlan& c) { return c.channel == "channel2"; });
+    ASSERT_NE(narrow, tiles.channels.end());
+    EXPECT_EQ(narrow->tasks.back().destination_viewport, (core::PixelViewport{0, 0, 1, small.h}));
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene(), small));
+    const auto split = pipeline.run(tiles);
+    EXPECT_TRUE(split.destinations.front().fxaa);
+    EXPECT_TRUE(split.destinations.front().ambient_occlusion);
+    // The bar and the reasons of the tests above.
+    const Difference d = compare(first(split), first(full), 1);
+    EXPECT_LE(d.over, std::size_t(small.area() / 1000))
+        << "largest difference " << d.max << ", " << d.over << " pixels over 1";
 }
 
 // The same for a volume, in tiles and in slabs blended back to front.
