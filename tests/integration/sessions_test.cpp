@@ -12,6 +12,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <regex>
@@ -231,6 +232,33 @@ INSTANTIATE_TEST_SUITE_P(
         }
         return name;
     });
+
+// Effects that work on the composited frame (ambient occlusion, FXAA) and
+// shadows baked from the whole scene, across agents: the destination's
+// agent finishes the frame it assembled from the others' tiles and ranges,
+// depth included, into the one process's frame bit for bit.
+TEST(Sessions, EffectsOfTheWholeFrameAcrossAgentsEqualTheInProcessFrame) {
+    const auto folder = test_folder();
+    const fs::path scene = folder / "effects.json";
+    std::ofstream(scene) << R"({"background": [0.1, 0.1, 0.15],
+        "effects": ["lighting", "shadows", "ambient_occlusion", "fxaa"],
+        "lights": [{"kind": "scene", "position": [1, 1, 1]}],
+        "meshes": [{"shape": "sphere", "triangles": 4000, "color": [0.9, 0.6, 0.3]},
+                   {"shape": "wave", "triangles": 8000, "color": [0.7, 0.8, 0.9]}]})";
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
+    for (const std::string config : {"2D-2.eqc", "DB-2-ds.eqc"}) {
+        const std::string id = submit(server, folder, config, scene.string());
+        ASSERT_FALSE(id.empty()) << config;
+        const Pixels distributed = read_png(fetch(server, folder, id, "distributed"));
+        const Pixels in_place = read_png(render_in_place(folder, config, scene.string()));
+        EXPECT_TRUE(distributed.rgba == in_place.rgba)
+            << config << ": PSNR " << psnr(distributed, in_place) << " dB\n"
+            << server.log();
+        EXPECT_EQ(run(tessera_command(server, {"close", id}), folder, "close"), 0)
+            << read_text(folder / "close.err");
+    }
+}
 
 // The folders of local links under `runtime`: the server's and each
 // session's render clients'.

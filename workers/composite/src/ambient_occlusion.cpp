@@ -13,9 +13,10 @@
 //
 // Tiles of a frame are drawn through their own projections, and their
 // depths differ from one window's in the last bits (measured: 18828 of
-// 327680 pixels of the dragon at 640x512, by up to 6 units of 2^-24); a
-// threshold and a nearest pixel turned that into up to 41 levels of
-// occlusion on the odd pixel, a continuous rule into rounding.
+// 327680 pixels of the dragon at 640x512, by up to 6 units of 2^-24). A
+// threshold at the bias and the nearest pixel's depth turned that into 172
+// pixels of the dragon at 1280x1024 off by more than a level under 2D-4;
+// the continuous rule leaves 20 (docs/effects.md).
 #include "tessera/composite/ambient_occlusion.hpp"
 
 #include <algorithm>

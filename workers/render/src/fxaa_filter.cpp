@@ -68,7 +68,7 @@ void FxaaFilter::apply(composite::Image& frame) {
     glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, frame.color.data());
     framebuffer_->RemoveColorAttachment(0);
     state->PopFramebufferBindings();
-    composite::update_roi(frame, frame.viewport);
+    composite::update_roi(frame);
 }
 
 void FxaaFilter::release() {

@@ -30,8 +30,7 @@ public:
     FxaaFilter& operator=(const FxaaFilter&) = delete;
 
     // Filters an opaque rgba8 frame in place, on the window's context,
-    // which must be current. Every pixel may change, so its region of
-    // interest becomes all of it.
+    // which must be current; its region of interest is found again.
     void apply(composite::Image& frame);
     // Frees the GL objects while the context is still current.
     void release();

@@ -144,15 +144,17 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     // Ambient occlusion darkens the composited frame by its depth.
     const bool occlusion =
         s.effects.has(Effect::ambient_occlusion) && (!plan.interactive || interactive.effects);
-    const bool depth =
-        occlusion ||
-        (destination_depth &&
-         std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
-             return t.buffers.has(core::Buffer::depth) ||
-                    std::any_of(
-                        t.input_frames.begin(), t.input_frames.end(),
-                        [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
-         }));
+    // The depth the destination image carries, and the depth it is taken
+    // with: the occlusion's, dropped after it unless carried.
+    const bool carried =
+        destination_depth &&
+        std::any_of(channel.tasks.begin(), channel.tasks.end(), [](const PlanTask& t) {
+            return t.buffers.has(core::Buffer::depth) ||
+                   std::any_of(
+                       t.input_frames.begin(), t.input_frames.end(),
+                       [](const core::FrameInput& in) { return in.op == CompositeOp::depth; });
+        });
+    const bool depth = carried || occlusion;
     const auto pv = d.pixel_viewport.empty() ? d.size : d.pixel_viewport;
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
@@ -169,6 +171,7 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
         composite::ambient_occlusion(shown.image, destination_frustum(plan, destination, eye, at),
                                      {a.radius, a.kernel_size, a.bias, a.blur}, threads);
         shown.ambient_occlusion = true;
+        if (!carried) shown.image.depth = {};
     }
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     shown.fxaa = window.finish(shown.image);
