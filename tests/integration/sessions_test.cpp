@@ -404,6 +404,23 @@ TEST(Sessions, JpegTransferStaysCloseToTheLosslessFrame) {
     EXPECT_LT(db, INFINITY) << "lossy transfer must not be bit-exact";
 }
 
+// JPEG takes rgba8 only: slabs that blend travel in half floats, as lz4,
+// and the session's final image still goes as JPEG.
+TEST(Sessions, JpegSessionsCarryBlendedSlabsInFloats) {
+    const auto folder = test_folder();
+    TestServer server(folder, with_tokens({"--local-workers", "4"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 4; }, startup)) << server.log();
+    const std::string id =
+        submit(server, folder, "volume-DB-alpha.eqc", "head.json", {"--codec", "jpeg:90"});
+    ASSERT_FALSE(id.empty()) << server.log();
+    const Pixels jpeg = read_png(fetch(server, folder, id, "jpeg"));
+    const Pixels exact = read_png(render_in_place(folder, "volume-DB-alpha.eqc", "head.json"));
+    ASSERT_EQ(jpeg.rgba.size(), exact.rgba.size());
+    // As the tiles above: quality 90 keeps about 40 dB of a render.
+    EXPECT_GT(psnr(jpeg, exact), 35.0) << server.log();
+    EXPECT_THAT(server.log(), HasSubstr("frames read back in floats, which blend, go as lz4"));
+}
+
 TEST(Sessions, BadConfigIsRefusedWithItsPlaceAndTheServerGoesOn) {
     const auto folder = test_folder();
     TestServer server(folder, with_tokens({"--local-workers", "1"}));

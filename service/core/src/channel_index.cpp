@@ -1,6 +1,7 @@
 #include "channel_index.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -77,6 +78,37 @@ PixelViewport scaled(const PixelViewport& pixels, double scale) {
             std::max(1, edge(pixels.y + pixels.h) - y)};
 }
 
+// Equalizer's `planes_color`: bits per channel, or a float format by name.
+// Integer depths map to the narrowest format holding them, half floats
+// keeping 11 significant bits; AUTO, ON and OFF leave the default.
+ColorFormat planes_color(const Window& window) {
+    ColorFormat planes = ColorFormat::rgba8;
+    for (const Attribute& a : window.attributes) {
+        if (a.name != "planes_color") continue;
+        if (a.value == "RGBA16F") {
+            planes = ColorFormat::rgba16f;
+        } else if (a.value == "RGBA32F") {
+            planes = ColorFormat::rgba32f;
+        } else if (a.value == "AUTO" || a.value == "ON" || a.value == "OFF") {
+            planes = ColorFormat::rgba8;
+        } else {
+            int bits = 0;
+            const auto [end, error] =
+                std::from_chars(a.value.data(), a.value.data() + a.value.size(), bits);
+            if (error != std::errc{} || end != a.value.data() + a.value.size() || bits < 1 ||
+                bits > 32) {
+                throw ConfigError(a.where, "planes_color " + a.value +
+                                               ": expected bits per channel (1 to 32), RGBA16F, "
+                                               "RGBA32F, AUTO, ON or OFF");
+            }
+            planes = bits <= 8    ? ColorFormat::rgba8
+                     : bits <= 11 ? ColorFormat::rgba16f
+                                  : ColorFormat::rgba32f;
+        }
+    }
+    return planes;
+}
+
 }  // namespace
 
 ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
@@ -91,6 +123,7 @@ ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
             for (std::size_t w = 0; w < pipe.windows.size(); ++w) {
                 const Window& window = pipe.windows[w];
                 const PixelViewport size = window_size(window, request);
+                const ColorFormat planes = planes_color(window);
                 if (size.empty()) {
                     throw ConfigError(window.where, "window " + name_or(window.name, "window", w) +
                                                         " has no pixels (" +
@@ -105,6 +138,7 @@ ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
                     entry.pipe = name_or(pipe.name, "pipe", p);
                     entry.window = name_or(window.name, "window", w);
                     entry.window_size = size;
+                    entry.planes_color = planes;
                     entry.pixel_viewport =
                         scaled(channel_pixels(channel, size), request.resolution_scale);
                     entry.model = &channel;

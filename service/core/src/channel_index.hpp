@@ -18,6 +18,8 @@ struct ChannelEntry {
     std::string window;
     PixelViewport window_size;     // x, y = 0
     PixelViewport pixel_viewport;  // the channel within its window
+    // The window's `planes_color` attribute: the least its draws keep.
+    ColorFormat planes_color = ColorFormat::rgba8;
     const Channel* model = nullptr;
 };
 

@@ -33,21 +33,24 @@ Json task_json(const PlanTask& task) {
                           {"op", op_name(input.op)},
                           {"order", input.order},
                           {"pixel_viewport", pixels(input.pixel_viewport)},
-                          {"destination_viewport", pixels(input.destination_viewport)}});
+                          {"destination_viewport", pixels(input.destination_viewport)},
+                          {"color_format", to_string(input.color_format)}});
     }
     const PlanFrustum& f = task.frustum;
-    return {{"task", task_name(task.kind)},
-            {"compound", task.compound},
-            {"destination", task.destination},
-            {"pixel_viewport", pixels(task.pixel_viewport)},
-            {"destination_viewport", pixels(task.destination_viewport)},
-            {"frustum", Json::array({f.left, f.right, f.bottom, f.top, f.near, f.far})},
-            {"view_matrix", task.view_matrix},
-            {"range", Json::array({task.range.start, task.range.end})},
-            {"eye", eye_name(task.eye)},
-            {"buffers", buffers(task.buffers)},
-            {"output_frame", task.output_frame},
-            {"input_frames", std::move(inputs)}};
+    Json json = {{"task", task_name(task.kind)},
+                 {"compound", task.compound},
+                 {"destination", task.destination},
+                 {"pixel_viewport", pixels(task.pixel_viewport)},
+                 {"destination_viewport", pixels(task.destination_viewport)},
+                 {"frustum", Json::array({f.left, f.right, f.bottom, f.top, f.near, f.far})},
+                 {"view_matrix", task.view_matrix},
+                 {"range", Json::array({task.range.start, task.range.end})},
+                 {"eye", eye_name(task.eye)},
+                 {"buffers", buffers(task.buffers)},
+                 {"output_frame", task.output_frame},
+                 {"input_frames", std::move(inputs)}};
+    if (task.kind == TaskKind::readback) json["color_format"] = to_string(task.color_format);
+    return json;
 }
 
 }  // namespace
@@ -108,6 +111,7 @@ std::string frame_plan_json(const FramePlan& plan, int indent) {
              {"pipe", channel.pipe},
              {"window", channel.window},
              {"window_size", Json::array({channel.window_size.w, channel.window_size.h})},
+             {"planes_color", to_string(channel.planes_color)},
              {"tasks", std::move(tasks)}});
     }
     const Json json = {{"frame", plan.frame},

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "tessera/core/color_format_proto.hpp"
+
 namespace tessera::core {
 namespace {
 
@@ -125,6 +127,15 @@ BufferMask read_buffers(const google::protobuf::RepeatedField<int>& values,
     return mask;
 }
 
+// Unset (a plan from before formats were planned) is what such plans
+// meant: rgba8.
+ColorFormat read_color_format(int value, const std::string& where) {
+    if (value == v1::COLOR_FORMAT_UNSPECIFIED) return ColorFormat::rgba8;
+    if (const auto format = color_format_of(value)) return *format;
+    throw PlanMessageError(where + ": color format " + std::to_string(value) +
+                           ", expected NONE, RGBA8, RGBA16F or RGBA32F");
+}
+
 }  // namespace
 
 Consumers frame_consumers(const FramePlan& plan) {
@@ -171,6 +182,7 @@ v1::ChannelPlan to_proto(const ChannelPlan& channel, const Consumers& consumers)
     m.set_pipe(channel.pipe);
     m.set_window(channel.window);
     *m.mutable_window_size() = message_of(channel.window_size);
+    m.set_planes_color(core::to_proto(channel.planes_color));
     for (std::size_t t = 0; t < channel.tasks.size(); ++t) {
         const PlanTask& task = channel.tasks[t];
         auto* out = m.add_tasks();
@@ -192,6 +204,7 @@ v1::ChannelPlan to_proto(const ChannelPlan& channel, const Consumers& consumers)
         out->set_eye(message_of(task.eye));
         add_buffers(task.buffers, out->mutable_buffers());
         out->set_output_frame(task.output_frame);
+        out->set_color_format(core::to_proto(task.color_format));
         for (const FrameInput& in : task.input_frames) {
             auto* i = out->add_input_frames();
             i->set_name(in.name);
@@ -200,6 +213,7 @@ v1::ChannelPlan to_proto(const ChannelPlan& channel, const Consumers& consumers)
             i->set_order(in.order);
             *i->mutable_pixel_viewport() = message_of(in.pixel_viewport);
             *i->mutable_destination_viewport() = message_of(in.destination_viewport);
+            i->set_color_format(core::to_proto(in.color_format));
         }
         if (auto found = consumers.find({channel.channel, t}); found != consumers.end()) {
             for (const auto& c : found->second) out->add_consumers(c);
@@ -240,6 +254,7 @@ FramePlan from_proto(const v1::FramePlan& message, Consumers* consumers) {
         channel.pipe = m.pipe();
         channel.window = m.window();
         channel.window_size = read(m.window_size(), where + ".window_size");
+        channel.planes_color = read_color_format(m.planes_color(), where + ".planes_color");
         for (int t = 0; t < m.tasks_size(); ++t) {
             const auto& tm = m.tasks(t);
             const std::string at = where + ".tasks[" + std::to_string(t) + "]";
@@ -267,6 +282,7 @@ FramePlan from_proto(const v1::FramePlan& message, Consumers* consumers) {
             task.eye = read_eye(tm.eye(), at + ".eye");
             task.buffers = read_buffers(tm.buffers(), at + ".buffers");
             task.output_frame = tm.output_frame();
+            task.color_format = read_color_format(tm.color_format(), at + ".color_format");
             for (int i = 0; i < tm.input_frames_size(); ++i) {
                 const auto& im = tm.input_frames(i);
                 const std::string in_at = at + ".input_frames[" + std::to_string(i) + "]";
@@ -278,6 +294,7 @@ FramePlan from_proto(const v1::FramePlan& message, Consumers* consumers) {
                 in.pixel_viewport = read(im.pixel_viewport(), in_at + ".pixel_viewport");
                 in.destination_viewport =
                     read(im.destination_viewport(), in_at + ".destination_viewport");
+                in.color_format = read_color_format(im.color_format(), in_at + ".color_format");
                 task.input_frames.push_back(std::move(in));
             }
             if (consumers && task.kind == TaskKind::readback) {

@@ -34,6 +34,7 @@ void print_task(std::ostream& out, const PlanTask& task) {
         }
         case TaskKind::readback:
             out << "  => \"" << task.output_frame << '"';
+            if (task.color_format != ColorFormat::rgba8) out << ' ' << to_string(task.color_format);
             break;
         case TaskKind::assemble:
             out << "  <=";
@@ -63,7 +64,11 @@ std::string frame_plan_text(const FramePlan& plan) {
     for (const ChannelPlan& channel : plan.channels) {
         out << "channel " << channel.channel << "  node " << channel.node << "  pipe "
             << channel.pipe << "  window " << channel.window << ' ' << channel.window_size.w << 'x'
-            << channel.window_size.h << '\n';
+            << channel.window_size.h;
+        if (channel.planes_color != ColorFormat::rgba8) {
+            out << "  planes " << to_string(channel.planes_color);
+        }
+        out << '\n';
         for (const PlanTask& task : channel.tasks) print_task(out, task);
     }
     for (std::size_t i = 0; i < plan.swap_barriers.size(); ++i) {

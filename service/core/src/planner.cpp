@@ -38,7 +38,24 @@ struct Producer {
     const Frame* frame;
     BufferMask buffers;
     PixelViewport region;
+    bool blended = false;  // some assemble takes it by alpha
 };
+
+// What a frame's color is read back and carried in. A blend does
+// arithmetic on every slab's color, and a slab read back as rgba8 is
+// rounded before it: each adds up to half a level, and a volume over 2 to
+// 8 slabs came out up to 3 levels off one window's picture. Blended
+// frames go in half floats (11 significant bits: under a sixteenth of a
+// level of rounding), which keep the composite within a level of one
+// window's (tests/unit/render/pipeline_test.cpp), and within a level over
+// 64 slabs carried round after round (docs/accuracy_vs_time.md), for twice
+// the bytes of rgba8. Tiles and depth frames copy pixels and lose nothing
+// in the window's own planes.
+ColorFormat frame_color(const Producer& producer) {
+    if (!producer.buffers.has(Buffer::color)) return ColorFormat::none;
+    const ColorFormat planes = producer.node->channel->planes_color;
+    return producer.blended ? wider(planes, ColorFormat::rgba16f) : planes;
+}
 
 class Planner {
 public:
@@ -341,7 +358,11 @@ private:
                 const auto producer = producers.find(frame_name(node, frame));
                 // The producer may not render this eye (a left-eye-only pass).
                 if (producer == producers.end() || in_place(producer->second, node)) continue;
-                consumed.insert(*producer);
+                auto taken = consumed.insert(*producer).first;
+                const Producer& p = producer->second;
+                if (composite_op(p.node->range, node.range, p.buffers) == CompositeOp::alpha) {
+                    taken->second.blended = true;
+                }
             }
         }
         for (const Node& child : node.children) collect_consumers(child, eye, producers, consumed);
@@ -462,6 +483,7 @@ private:
                 task.buffers = request_.destination_depth ? producer.buffers | Buffer::depth
                                                           : producer.buffers;
                 task.output_frame = name;
+                task.color_format = frame_color(producer);
                 emit(node, std::move(task));
             }
         }
@@ -479,6 +501,7 @@ private:
             routed.input.from_channel = producer->second.node->channel->channel;
             routed.input.op =
                 composite_op(producer->second.node->range, node.range, producer->second.buffers);
+            routed.input.color_format = frame_color(producer->second);
             PixelViewport region = producer->second.region;
             if (producer->second.node->destination != node.destination) {
                 // A frame from another destination (an off-screen buffer
@@ -518,10 +541,24 @@ private:
             channel.window = entry.window;
             channel.window_size = entry.window_size;
             channel.tasks = std::move(tasks->second);
+            channel.planes_color = planes_of(entry, channel.tasks);
             plan.channels.push_back(std::move(channel));
         }
         plan.swap_barriers = std::move(barriers_);
         return plan;
+    }
+
+    // A window keeps what it reads back and what it blends at the precision
+    // it goes in: its own slab's pixels join the blend from its planes.
+    static ColorFormat planes_of(const ChannelEntry& entry, const std::vector<PlanTask>& tasks) {
+        ColorFormat planes = entry.planes_color;
+        for (const PlanTask& task : tasks) {
+            if (task.kind == TaskKind::readback) planes = wider(planes, task.color_format);
+            for (const FrameInput& in : task.input_frames) {
+                if (in.op == CompositeOp::alpha) planes = wider(planes, in.color_format);
+            }
+        }
+        return planes;
     }
 
     const Config& config_;

@@ -156,6 +156,30 @@ std::string markdown(const std::vector<AlphaSlabsRow>& rows, std::uint32_t width
                       r.composite_ms, r.max_error, psnr);
         md += line;
     }
+    // Where rounding per round breaks a level, and what half floats keep:
+    // the reason the planner carries blended frames as rgba16f.
+    int eight_breaks = 0, eight_worst = 0, half_worst = 0, most = 0;
+    for (const auto& r : rows) {
+        if (r.schedule != "tree of pairs") continue;
+        most = std::max(most, r.slabs);
+        if (r.carried_as == "rgba8") {
+            if (r.max_error > 1 && eight_breaks == 0) eight_breaks = r.slabs;
+            eight_worst = std::max(eight_worst, r.max_error);
+        } else if (r.carried_as == "rgba16f") {
+            half_worst = std::max(half_worst, r.max_error);
+        }
+    }
+    if (eight_breaks > 0) {
+        md +=
+            "\nWhere 8 bits break: carried as rgba8, the tree of pairs is first more than a "
+            "level off at " +
+            std::to_string(eight_breaks) + " slabs (" + std::to_string(eight_worst) +
+            " levels at most up to " + std::to_string(most) +
+            "); carried as rgba16f it is at most " + std::to_string(half_worst) +
+            (half_worst == 1 ? " level" : " levels") + " off up to " + std::to_string(most) +
+            " slabs. So the planner reads back and carries every frame that blends as "
+            "rgba16f ([compositing](compositing.md#color-formats)).\n";
+    }
     return md;
 }
 

@@ -264,14 +264,14 @@ TEST(PipelineTest, FxaaOfVolumeTilesAndSlabsEqualsTheSingleChannels) {
     const Difference tiles =
         compare(first(pipeline.run(plan("2D-4.eqc", scene->scene(), small))), first(full), 1);
     EXPECT_LE(tiles.over, std::size_t(small.area() / 1000)) << "largest difference " << tiles.max;
-    // Slabs are the single channel's picture up to 8-bit rounding of each
-    // slab (the bar of the slab test above: 1 % of the pixels beyond a
-    // level). FXAA's contrast thresholds may turn a level of rounding at an
-    // edge into a blend of other neighbours (measured: 11 pixels beyond a
-    // level, up to 13, against 5, up to 2, without FXAA).
+    // Slabs blended in half floats are the single channel's picture up to
+    // a level of rounding (the slab test below). FXAA's contrast
+    // thresholds may turn that level at an edge into a blend of other
+    // neighbours (measured: 2 pixels beyond a level, up to 4; with slabs
+    // read back as rgba8, 11, up to 13).
     const Difference slabs = compare(
         first(pipeline.run(plan("volume-DB-alpha.eqc", scene->scene(), small))), first(full), 1);
-    EXPECT_LE(slabs.over, std::size_t(small.area() / 100)) << "largest difference " << slabs.max;
+    EXPECT_LE(slabs.over, std::size_t(small.area() / 1000)) << "largest difference " << slabs.max;
     EXPECT_GT(slabs.psnr, 40);
 }
 
@@ -333,15 +333,18 @@ TEST(PipelineTest, DbRangesDepthCompositedEqualTheFullRender) {
 
 // Every slab is the whole volume cropped to its planes: its rays sample the
 // whole view's lattice and take exactly the samples between the planes, so
-// the slabs blended back to front are the one-window picture but for 8-bit
-// rounding: each slab is read back as rgba8, and binary swap and radix-k
-// carry partial images between rounds as rgba8 too. Measured at 96x72 over
-// 2 to 8 slabs: at most 3 levels, on at most 33 pixels (0.48 %) beyond 1
-// level; the bar is 3 levels on 1 %. From the front and the side, with and
-// without gradient shading, under every schedule, with a slab drawn on the
-// destination channel or not: a channel's own slab takes its place in the
-// back-to-front order as the slabs it receives do (kept behind all of them,
-// it was off by up to 70 levels).
+// the slabs blended back to front are the one-window picture but for
+// rounding. The planner has blended slabs drawn, read back and carried
+// between rounds in half floats (core frame_color), so the composited
+// frame is rounded to 8 bits once, as the one window rounds its draw once:
+// two roundings of values that differ by float error differ by at most a
+// level, on every pixel. (Read back as rgba8, each slab added its own
+// rounding: up to 3 levels, on up to 0.48 % of the pixels beyond 1.) From
+// the front and the side, with and without gradient shading, 2 to 8 slabs,
+// under every schedule, with a slab drawn on the destination channel or
+// not: a channel's own slab takes its place in the back-to-front order as
+// the slabs it receives do (kept behind all of them, it was off by up to
+// 70 levels).
 TEST(PipelineTest, VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel) {
     for (const bool shaded : {false, true}) {
         std::string json = blobs;
@@ -363,8 +366,7 @@ TEST(PipelineTest, VolumeSlabsAlphaCompositedEqualOneWindowWithinALevel) {
                         const auto slabs = frame(support::sort_last_config(
                             {compositing, n, small.w, small.h, "COLOR", destination_draws}));
                         const Difference d = compare(slabs, full, 1);
-                        EXPECT_LE(d.max, 3);
-                        EXPECT_LE(d.over, std::size_t(small.w) * small.h / 100)
+                        EXPECT_LE(d.max, 1)
                             << compositing << ", " << n << " slabs"
                             << (destination_draws ? ", one on the destination, " : ", ") << camera
                             << (shaded ? ", shaded" : "") << ": largest difference " << d.max

@@ -29,6 +29,8 @@ using ::testing::HasSubstr;
 
 using test::scene_from;
 
+constexpr auto rgba8 = composite::ColorFormat::rgba8;
+
 const char* opaque_scene = R"({"background": [0, 0, 0.2], "meshes": [{"triangles": 200}]})";
 const char* translucent_scene = R"({"background": [0.1, 0.1, 0.1], "effects": ["transparency"],
     "meshes": [{"triangles": 200, "opacity": 0.5}]})";
@@ -397,8 +399,8 @@ TEST(SyntheticWindowTest, AReadIntoUsedBuffersEqualsAReadIntoNewOnes) {
         pool.give(composite::make_image(readback.destination_viewport,
                                         composite::ColorFormat::rgba8, true,
                                         composite::ClearValue{{0.3f, 0.6f, 0.9f, 1}, 0.125f}));
-        const composite::Image captured =
-            window.capture(tile, tile, true, pool.take(window.capture_shape(tile, tile, true)));
+        const composite::Image captured = window.capture(
+            tile, tile, true, rgba8, pool.take(window.capture_shape(tile, tile, true, rgba8)));
         EXPECT_EQ(captured.color, fresh.color) << when;
         EXPECT_EQ(captured.depth, fresh.depth) << when;
     };
@@ -427,7 +429,7 @@ TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes
     composite::Image white = composite::make_image(region, composite::ColorFormat::rgba8, false,
                                                    composite::ClearValue{{1, 1, 1, 1}, 1});
     window.replace(region, white);
-    const auto assembled = window.capture(full, full, false);
+    const auto assembled = window.capture(full, full, false, rgba8);
     for (int y = 0; y < full.h; ++y) {
         for (int x = 0; x < full.w; ++x) {
             const std::size_t p = std::size_t(y * full.w + x);
@@ -441,25 +443,25 @@ TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes
     const PixelViewport overlap{8, 4, 10, 8};
     window.replace(overlap, composite::make_image(overlap, composite::ColorFormat::rgba8, false,
                                                   composite::ClearValue{{1, 0, 0, 1}, 1}));
-    EXPECT_EQ(word(window.capture(overlap, overlap, false), 0), 0xFF0000FFu);
+    EXPECT_EQ(word(window.capture(overlap, overlap, false, rgba8), 0), 0xFF0000FFu);
     // The same draw again keeps the picture drawn, not the assembled one.
     TaskStatistics stats;
     window.execute(task(TaskKind::clear, full), stats);
     window.execute(drawing(full), stats);
     EXPECT_TRUE(stats.unchanged);
-    const auto again = window.capture(full, full, false);
+    const auto again = window.capture(full, full, false, rgba8);
     EXPECT_EQ(again.color, drawn.color);
     // The whole window, with depth, as an assemble task replaces it.
-    const auto depth_before = window.capture(full, full, true).depth;
+    const auto depth_before = window.capture(full, full, true, rgba8).depth;
     window.replace(full, composite::make_image(full, composite::ColorFormat::rgba8, true,
                                                composite::ClearValue{{1, 1, 1, 1}, 0.5f}));
-    const auto whole = window.capture(full, full, true);
+    const auto whole = window.capture(full, full, true, rgba8);
     EXPECT_EQ(word(whole, 0), 0xFFFFFFFFu);
     EXPECT_EQ(whole.depth[0], 0.5f);
     window.execute(task(TaskKind::clear, full), stats);
     window.execute(drawing(full), stats);
     EXPECT_TRUE(stats.unchanged);
-    const auto restored = window.capture(full, full, true);
+    const auto restored = window.capture(full, full, true, rgba8);
     EXPECT_EQ(restored.color, drawn.color);
     EXPECT_EQ(restored.depth, depth_before);
     EXPECT_THROW(window.replace({20, 10, 8, 6}, white), std::invalid_argument);
@@ -480,7 +482,7 @@ TEST(SyntheticWindowTest, ASharedReplaceIsKeptNotCopiedUntilTheNextDraw) {
     window.replace(part, std::make_shared<const composite::Image>(
                              composite::make_image(part, composite::ColorFormat::rgba8, false,
                                                    composite::ClearValue{{1, 0, 0, 1}, 1})));
-    const auto seen = window.capture(full, full, true);
+    const auto seen = window.capture(full, full, true, rgba8);
     for (int y = 0; y < full.h; ++y) {
         for (int x = 0; x < full.w; ++x) {
             const std::size_t p = std::size_t(y * full.w + x);
@@ -491,7 +493,7 @@ TEST(SyntheticWindowTest, ASharedReplaceIsKeptNotCopiedUntilTheNextDraw) {
         }
     }
     // A part of the window read back takes the same pixels.
-    const auto band = window.capture({0, 6, 24, 2}, {0, 6, 24, 2}, true);
+    const auto band = window.capture({0, 6, 24, 2}, {0, 6, 24, 2}, true, rgba8);
     EXPECT_EQ(word(band, 2), 0xFFFFFFFFu);
     EXPECT_EQ(word(band, 3), 0xFF0000FFu);
     EXPECT_EQ(word(band, 10), 0xFFFFFFFFu);
@@ -500,7 +502,7 @@ TEST(SyntheticWindowTest, ASharedReplaceIsKeptNotCopiedUntilTheNextDraw) {
     window.execute(drawing(full), stats);
     EXPECT_TRUE(stats.unchanged);
     EXPECT_EQ(whole.use_count(), 1);
-    const auto restored = window.capture(full, full, true);
+    const auto restored = window.capture(full, full, true, rgba8);
     EXPECT_EQ(restored.color, drawn.color);
     EXPECT_EQ(restored.depth, drawn.depth);
     EXPECT_THROW(window.replace(full, std::shared_ptr<const composite::Image>()),

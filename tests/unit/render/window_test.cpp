@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <barrier>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -251,6 +252,45 @@ TEST(WindowTest, PipesUploadingOneVolumeAtOnceDrawWhatOneDrawsAlone) {
             EXPECT_TRUE(drawn[std::size_t(p)].color == alone.color)
                 << "round " << round << ", pipe " << p;
         }
+    }
+}
+
+// A window of float planes draws without rounding: a translucent volume's
+// pixels read back in floats are what the 8-bit window rounds, within the
+// half level that rounding moves a value (and, read as half floats, their
+// own rounding: 11 significant bits, under a sixteenth of a level), and
+// most of them lie between levels, which widened 8-bit pixels never do.
+TEST(WindowTest, FloatPlanesKeepWhatEightBitPlanesRound) {
+    const PixelViewport full{0, 0, 48, 36};
+    Window eight(Backend::egl, full, scene_from(blobs), "rgba8");
+    const auto rounded = render(eight, full, full);
+    for (const auto format : {composite::ColorFormat::rgba16f, composite::ColorFormat::rgba32f}) {
+        SCOPED_TRACE(composite::to_string(format));
+        Window window(Backend::egl, full, scene_from(blobs), "float", format);
+        EXPECT_EQ(window.planes(), format);
+        auto readback = task(TaskKind::readback, full, full);
+        readback.color_format = format;
+        TaskStatistics stats;
+        window.execute(task(TaskKind::clear, full, full), stats);
+        window.execute(task(TaskKind::draw, full, full), stats);
+        const auto kept = *window.execute(readback, stats);
+        ASSERT_EQ(kept.color_format, format);
+        const auto wide = composite::convert_color(kept, composite::ColorFormat::rgba32f);
+        // Of the values the volume made (neither the clear value's 0 nor
+        // full), those more than a twentieth of a level off every level.
+        std::size_t made = 0, between = 0;
+        double worst = 0;
+        for (std::size_t i = 0; i < rounded.color.size(); ++i) {
+            float v;
+            std::memcpy(&v, &wide.color[i * 4], 4);
+            const double level = double(v) * 255;
+            worst = std::max(worst, std::abs(level - rounded.color[i]));
+            if (level <= 0 || level >= 255) continue;
+            ++made;
+            if (std::abs(level - std::round(level)) > 0.05) ++between;
+        }
+        EXPECT_LE(worst, format == composite::ColorFormat::rgba16f ? 0.5 + 1. / 16 : 0.5 + 1e-3);
+        EXPECT_GT(between, made / 2) << between << " of " << made << ", worst " << worst;
     }
 }
 

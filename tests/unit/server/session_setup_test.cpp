@@ -84,6 +84,22 @@ TEST(SessionSetup, RangesOfTranslucentMeshesAreRefusedNamingWhy) {
     EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", translucent_mesh), 16384, 8));
 }
 
+// Blended slabs draw into float color planes, which VTK's multisample
+// resolve would round to 8 bits again; FXAA filters the composited frame.
+TEST(SessionSetup, MultisampledSlabsThatBlendAreRefusedNamingTheRemedy) {
+    std::string multisampled = volume;
+    multisampled.insert(1, R"("effects": ["anti_aliasing"], )");
+    try {
+        (void)make_setup(request_of("volume-DB-alpha.eqc", multisampled), 16384, 8);
+        ADD_FAILURE() << "multisampled float planes were accepted";
+    } catch (const FieldError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("rgba16f color planes"));
+        EXPECT_THAT(e.what(), HasSubstr("\"anti_aliasing\" (4 samples)"));
+        EXPECT_THAT(e.what(), HasSubstr("use \"fxaa\""));
+    }
+    EXPECT_NO_THROW((void)make_setup(request_of("2D-2.eqc", multisampled), 16384, 8));
+}
+
 std::string lit_mesh_with(const std::string& effect) {
     return R"({"effects":["lighting",")" + effect + R"("],"lights":[{"kind":"scene"}],
         "meshes":[{"shape":"sphere"}]})";

@@ -214,7 +214,7 @@ void ClientInbox::decode(FrameState& state, const core::FramePlan& plan,
     }
     transport::FrameExpectations expected;
     expected.destination = plan.destinations[std::size_t(consumer->destination)].size;
-    expected.color_formats = {composite::ColorFormat::rgba8, composite::ColorFormat::none};
+    expected.color_formats = {input->color_format, composite::ColorFormat::none};
     expected.depth = input->op == core::CompositeOp::depth || header.depth();
     expected.session_id = session_;
     expected.frame_number = plan.frame;
@@ -235,7 +235,8 @@ void ClientInbox::decode(FrameState& state, const core::FramePlan& plan,
     }
     const auto& v = header.viewport();
     const std::size_t pixels = std::size_t(std::max(0, v.w())) * std::size_t(std::max(0, v.h()));
-    composite::Image image = decoded_.take(pixels * 4, expected.depth ? pixels : 0);
+    composite::Image image = decoded_.take(pixels * composite::bytes_per_pixel(input->color_format),
+                                           expected.depth ? pixels : 0);
     transport::decode_frame(message, expected, image);
     account();
     state.exchange.put(header.channel(), header.output_frame(), consumer->eye,

@@ -64,6 +64,9 @@ struct RenderClient::Impl {
     transport::CurveKeys keys;
     std::string host = transport::host_identity();
     composite::CodecSpec color_codec;
+    // Of frames read back in floats (blended slabs): the session's color
+    // codec where it takes them, else lz4.
+    composite::CodecSpec float_color_codec;
     composite::CodecSpec depth_codec;
 
     mutable std::mutex state_mutex;  // owns state_ and failure_
@@ -101,6 +104,15 @@ struct RenderClient::Impl {
             options.start.color_codec().empty() ? "lz4" : options.start.color_codec());
         depth_codec = composite::parse_codec_spec(
             options.start.depth_codec().empty() ? "raw" : options.start.depth_codec());
+        float_color_codec = color_codec;
+        if (!composite::make_codec(color_codec)->accepts(composite::PlaneFormat::rgba16f)) {
+            float_color_codec = {composite::CodecKind::lz4};
+            spdlog::info(
+                "session {}: {} takes rgba8 only; frames read back in floats, which "
+                "blend, go as {}",
+                session, composite::to_string(color_codec),
+                composite::to_string(float_color_codec));
+        }
         if (options.start.max_message_bytes() == 0) {
             throw std::invalid_argument("render client of session " + session +
                                         ": start message without max_message_bytes");
@@ -225,8 +237,10 @@ struct RenderClient::Impl {
         transport::FrameLabel label{session, frame, readback.output_frame, producer.channel,
                                     core::eye_name(readback.eye)};
         // Where most of the frame is background, its active pixels alone.
-        auto message = transport::encode_frame(image, color_codec, depth_codec, label,
-                                               transport::Layout::active);
+        const bool floats = image->color_format == composite::ColorFormat::rgba16f ||
+                            image->color_format == composite::ColorFormat::rgba32f;
+        auto message = transport::encode_frame(image, floats ? float_color_codec : color_codec,
+                                               depth_codec, label, transport::Layout::active);
         stats.compress_seconds = seconds_since(start);
         {
             std::lock_guard lock(went_active_mutex);

@@ -25,26 +25,6 @@ std::uint8_t to_unorm8(float v) {
     return static_cast<std::uint8_t>(c * 255.f + 0.5f);
 }
 
-float load_channel(ColorFormat format, const std::uint8_t* pixel, int channel) {
-    switch (format) {
-        case ColorFormat::rgba8:
-            return static_cast<float>(pixel[channel]) / 255.f;
-        case ColorFormat::rgba16f: {
-            std::uint16_t h;
-            std::memcpy(&h, pixel + 2 * channel, 2);
-            return half_to_float(h);
-        }
-        case ColorFormat::rgba32f: {
-            float f;
-            std::memcpy(&f, pixel + 4 * channel, 4);
-            return f;
-        }
-        case ColorFormat::none:
-            break;
-    }
-    return 0.f;
-}
-
 void store_channel(ColorFormat format, std::uint8_t* pixel, int channel, float v) {
     switch (format) {
         case ColorFormat::rgba8:
@@ -63,21 +43,74 @@ void store_channel(ColorFormat format, std::uint8_t* pixel, int channel, float v
     }
 }
 
-}  // namespace
+// Every conversion goes through blocks of floats, each side in a loop that
+// vectorizes (half floats by the CPU's own conversions where it has them):
+// the frames of blending sessions convert whole (1280x1024: 5 million
+// values) on every readback and assemble, and a value at a time that was
+// most of their agents' time.
+constexpr std::size_t block_values = 1024;
 
-const char* to_string(ColorFormat f) {
-    switch (f) {
-        case ColorFormat::none:
-            return "none";
-        case ColorFormat::rgba8:
-            return "rgba8";
-        case ColorFormat::rgba16f:
-            return "rgba16f";
-        case ColorFormat::rgba32f:
-            return "rgba32f";
-    }
-    return "unknown";
+void unorm8_to_floats(const std::uint8_t* from, float* out, std::size_t values) {
+    for (std::size_t i = 0; i < values; ++i) out[i] = static_cast<float>(from[i]) / 255.f;
 }
+
+void floats_to_unorm8(const float* in, std::uint8_t* to, std::size_t values) {
+    for (std::size_t i = 0; i < values; ++i) to[i] = to_unorm8(in[i]);
+}
+
+#if defined(__x86_64__)
+// The same loops at AVX2's width where the CPU has it: the same operations
+// on each value, so the same bits.
+__attribute__((target("avx2"))) void unorm8_to_floats_avx2(const std::uint8_t* from, float* out,
+                                                           std::size_t values) {
+    for (std::size_t i = 0; i < values; ++i) out[i] = static_cast<float>(from[i]) / 255.f;
+}
+
+__attribute__((target("avx2"))) void floats_to_unorm8_avx2(const float* in, std::uint8_t* to,
+                                                           std::size_t values) {
+    for (std::size_t i = 0; i < values; ++i) to[i] = to_unorm8(in[i]);
+}
+
+const bool has_avx2 = __builtin_cpu_supports("avx2");
+#endif
+
+void to_floats(const std::uint8_t* from, ColorFormat format, float* out, std::size_t values) {
+    switch (format) {
+        case ColorFormat::rgba8:
+#if defined(__x86_64__)
+            if (has_avx2) return unorm8_to_floats_avx2(from, out, values);
+#endif
+            return unorm8_to_floats(from, out, values);
+        case ColorFormat::rgba16f:
+            half_to_float_row(from, out, values);
+            return;
+        case ColorFormat::rgba32f:
+            std::memcpy(out, from, values * 4);
+            return;
+        case ColorFormat::none:
+            return;
+    }
+}
+
+void from_floats(const float* in, std::uint8_t* to, ColorFormat format, std::size_t values) {
+    switch (format) {
+        case ColorFormat::rgba8:
+#if defined(__x86_64__)
+            if (has_avx2) return floats_to_unorm8_avx2(in, to, values);
+#endif
+            return floats_to_unorm8(in, to, values);
+        case ColorFormat::rgba16f:
+            float_to_half_row(in, to, values);
+            return;
+        case ColorFormat::rgba32f:
+            std::memcpy(to, in, values * 4);
+            return;
+        case ColorFormat::none:
+            return;
+    }
+}
+
+}  // namespace
 
 std::array<std::uint8_t, 16> clear_color_bytes(ColorFormat format, const ClearValue& clear) {
     std::array<std::uint8_t, 16> bytes{};
@@ -153,16 +186,29 @@ Image convert_color(const Image& image, ColorFormat format) {
     out.roi = image.roi;
     out.clear = image.clear;
     const auto pixels = static_cast<std::size_t>(image.viewport.area());
-    const std::size_t in_bpp = bytes_per_pixel(image.color_format);
-    const std::size_t out_bpp = bytes_per_pixel(format);
-    out.color.resize(pixels * out_bpp);
-    for (std::size_t i = 0; i < pixels; ++i) {
-        for (int c = 0; c < 4; ++c) {
-            store_channel(format, out.color.data() + i * out_bpp, c,
-                          load_channel(image.color_format, image.color.data() + i * in_bpp, c));
-        }
-    }
+    out.color.resize(pixels * bytes_per_pixel(format));
+    convert_pixels(image.color.data(), image.color_format, out.color.data(), format, pixels);
     return out;
+}
+
+void convert_pixels(const std::uint8_t* from, ColorFormat from_format, std::uint8_t* to,
+                    ColorFormat to_format, std::size_t pixels) {
+    if (from_format == ColorFormat::none || to_format == ColorFormat::none) {
+        throw std::invalid_argument(std::string("convert_pixels: cannot convert ") +
+                                    to_string(from_format) + " to " + to_string(to_format));
+    }
+    if (from_format == to_format) {
+        std::memcpy(to, from, pixels * bytes_per_pixel(from_format));
+        return;
+    }
+    const std::size_t in_value = bytes_per_pixel(from_format) / 4;
+    const std::size_t out_value = bytes_per_pixel(to_format) / 4;
+    float floats[block_values];
+    for (std::size_t at = 0; at < pixels * 4; at += block_values) {
+        const std::size_t n = std::min(block_values, pixels * 4 - at);
+        to_floats(from + at * in_value, from_format, floats, n);
+        from_floats(floats, to + at * out_value, to_format, n);
+    }
 }
 
 }  // namespace tessera::composite

@@ -63,6 +63,19 @@ void check_compounds(const Scene& scene, const core::FramePlan& plan) {
             "range (1-window, 2D, or one per eye)",
             range->compound, range->range.start, range->range.end));
     }
+    // VTK resolves multisampled pixels through 8-bit color of its own,
+    // which would round every slab that float planes are there to keep.
+    if (scene.effects.has(Effect::anti_aliasing) && scene.effect.anti_aliasing.samples > 0) {
+        for (const auto& channel : plan.channels) {
+            if (channel.planes_color == core::ColorFormat::rgba8) continue;
+            throw std::invalid_argument(fmt::format(
+                "channel {}: its window draws into {} color planes, which the scene's "
+                "multisampled \"anti_aliasing\" ({} samples) would resolve through 8 bits; use "
+                "\"fxaa\", which filters the composited frame",
+                channel.channel, core::to_string(channel.planes_color),
+                scene.effect.anti_aliasing.samples));
+        }
+    }
     // Every compound makes the frame whole before ambient occlusion reads
     // it, if the frames bring their depth along.
     if (!scene.effects.has(Effect::ambient_occlusion)) return;

@@ -45,16 +45,21 @@ std::string place(const ChannelPlan& channel, std::size_t task) {
     return "channel " + channel.channel + " task " + std::to_string(task);
 }
 
-// A color-only tile into an image with depth (or the reverse): the color
-// of the overlap is copied, the depth there left as it was.
+// A color-only tile into an image with depth (or the reverse), or one of
+// another color format: the color of the overlap is copied in the image's
+// format, the depth there left as it was.
 void place_color(const composite::Image& tile, composite::Image& into) {
     const auto region = composite::intersect(tile.viewport, into.viewport);
+    const std::size_t from_bpp = composite::bytes_per_pixel(tile.color_format);
+    const std::size_t to_bpp = composite::bytes_per_pixel(into.color_format);
     for (int y = region.y; y < region.y + region.h; ++y) {
         const std::size_t from = std::size_t(y - tile.viewport.y) * std::size_t(tile.viewport.w) +
                                  std::size_t(region.x - tile.viewport.x);
         const std::size_t to = std::size_t(y - into.viewport.y) * std::size_t(into.viewport.w) +
                                std::size_t(region.x - into.viewport.x);
-        std::copy_n(&tile.color[from * 4], std::size_t(region.w) * 4, &into.color[to * 4]);
+        composite::convert_pixels(&tile.color[from * from_bpp], tile.color_format,
+                                  &into.color[to * to_bpp], into.color_format,
+                                  std::size_t(region.w));
     }
     into.roi = composite::unite(
         into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
@@ -96,9 +101,13 @@ struct Pipeline::Impl {
     static std::string pipe_key(const ChannelPlan& c) { return c.node + "/" + c.pipe; }
     static std::string window_key(const ChannelPlan& c) { return pipe_key(c) + "/" + c.window; }
 
+    // A window whose plan asks for other color planes than it has is made
+    // again: what it drew in the old ones is no use to the new plan.
     Window& window_of(const ChannelPlan& c) {
         auto& w = windows[window_key(c)];
-        if (!w) w = std::make_unique<Window>(backend, c.window_size, scene, c.window);
+        if (w && w->planes() != c.planes_color) w.reset();
+        if (!w)
+            w = std::make_unique<Window>(backend, c.window_size, scene, c.window, c.planes_color);
         return *w;
     }
 
@@ -159,10 +168,14 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     Window& window = window_of(channel);
     const auto start = std::chrono::steady_clock::now();
     const core::PixelViewport at{0, 0, pv.w, pv.h};
-    DestinationImage shown{destination, eye,
-                           window.capture(pv, at, depth,
-                                          read_buffers(memory, channel, std::nullopt,
-                                                       window.capture_shape(pv, at, depth)))};
+    // Shown and streamed as rgba8 whatever the window's planes: rounded
+    // once, as a window of 8-bit planes rounds its one draw.
+    constexpr auto shown_format = composite::ColorFormat::rgba8;
+    DestinationImage shown{
+        destination, eye,
+        window.capture(pv, at, depth, shown_format,
+                       read_buffers(memory, channel, std::nullopt,
+                                    window.capture_shape(pv, at, depth, shown_format)))};
     if (occlusion) {
         const auto& a = s.effect.ambient_occlusion;
         // Its rows split over the machine's cores: the frame is done when
@@ -237,8 +250,25 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         return;
     }
     const core::PixelViewport in_window = to_window(touched);
-    composite::Image current = window.capture(
-        in_window, touched, depth, scratch.take(window.capture_shape(in_window, touched, depth)));
+    // Composited at the precision of the window's planes, which the plan
+    // makes float where slabs blend. Half floats, not the single floats a
+    // GL window holds: the blend copies and clears the image whole, and
+    // at 16 bytes a pixel that cost more than the conversions it saves.
+    const composite::ColorFormat planes = window.planes();
+    composite::Image current =
+        window.capture(in_window, touched, depth, planes,
+                       scratch.take(window.capture_shape(in_window, touched, depth, planes)));
+    // Tiles and depth frames take the format they are composited into;
+    // a frame of other planes (a window's own `planes_color`) is converted.
+    std::vector<composite::Image> converted;
+    converted.reserve(frames.size());
+    auto in_format = [&](std::size_t i) -> const composite::Image& {
+        if (frames[i]->color_format == current.color_format || !frames[i]->has_color()) {
+            return *frames[i];
+        }
+        converted.push_back(composite::convert_color(*frames[i], current.color_format));
+        return converted.back();
+    };
     int lowest = task.input_frames.front().order;
     for (const auto& in : task.input_frames) lowest = std::min(lowest, in.order);
     // The channel's own pixels win ties and lie at the back: they were
@@ -300,7 +330,8 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
         if (in.op != CompositeOp::depth || (in_run && region != depth_region)) composite_run();
         switch (in.op) {
             case CompositeOp::tile:
-                if (frames[i]->has_depth() == current.has_depth()) {
+                if (frames[i]->has_depth() == current.has_depth() &&
+                    frames[i]->color_format == current.color_format) {
                     composite::assemble_tile(*frames[i], current);
                 } else {
                     place_color(*frames[i], current);
@@ -308,10 +339,14 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
                 break;
             case CompositeOp::depth:
                 depth_region = region;
-                if (sparse[i]) {
+                if (sparse[i] && sparse[i]->color_format != current.color_format) {
+                    converted.push_back(composite::convert_color(composite::to_dense(*sparse[i]),
+                                                                 current.color_format));
+                    depth_run.push_back({&converted.back(), in.order});
+                } else if (sparse[i]) {
                     sparse_run.push_back({sparse[i].get(), in.order});
                 } else {
-                    depth_run.push_back({frames[i].get(), in.order});
+                    depth_run.push_back({&in_format(i), in.order});
                 }
                 break;
             case CompositeOp::alpha:
@@ -323,10 +358,18 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
     composite_run();
     if (!translucent.empty()) {
         // The blend writes over `current` what it reads as the channel's
-        // own slab: that slab is a copy, into reused buffers.
-        composite::Image base = take_like(current);
-        std::copy(current.color.cbegin(), current.color.cend(), base.color.begin());
-        std::copy(current.depth.cbegin(), current.depth.cend(), base.depth.begin());
+        // own slab. Where it writes all of `current`, the captured pixels
+        // are that slab as they are and the blend goes into reused buffers;
+        // otherwise the slab is a copy, so the pixels outside keep theirs.
+        composite::Image base;
+        if (region_of_alpha == current.viewport) {
+            base = std::move(current);
+            current = take_like(base);
+        } else {
+            base = take_like(current);
+            std::copy(current.color.cbegin(), current.color.cend(), base.color.begin());
+            std::copy(current.depth.cbegin(), current.depth.cend(), base.depth.begin());
+        }
         translucent.push_back({&base, own_alpha_order});
         composite::composite_alpha(translucent, current, region_of_alpha,
                                    composite::Accumulation::float32);

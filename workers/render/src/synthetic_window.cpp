@@ -169,8 +169,8 @@ void fill_row(std::uint32_t* color, float* depth, int w, std::uint32_t u, std::u
 
 class SyntheticWindow final : public Window::Impl {
 public:
-    SyntheticWindow(PixelViewport window_size, const Scene& scene)
-        : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(scene)),
+    SyntheticWindow(PixelViewport window_size, const Scene& scene, core::ColorFormat color_planes)
+        : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(scene), color_planes),
           opaque(scene.opaque()),
           coverage(scene.synthetic_coverage),
           clear_color(pack(clear_value.color)),
@@ -257,9 +257,14 @@ public:
         replace_shared(pv, std::make_shared<const composite::Image>(image));
     }
 
-    // The image itself is kept, not copied.
+    // The image itself is kept, not copied, where it is rgba8 as the drawn
+    // pixels are; float pixels are kept rounded to 8 bits.
     void replace_shared(PixelViewport pv, std::shared_ptr<const composite::Image> image) override {
         settle();
+        if (image->color_format != composite::ColorFormat::rgba8) {
+            image = std::make_shared<const composite::Image>(
+                composite::convert_color(*image, composite::ColorFormat::rgba8));
+        }
         overlays.push_back({pv, std::move(image)});
     }
 
@@ -387,8 +392,24 @@ private:
         if (image.has_color() && !region.empty()) {
             std::vector<Layer<std::uint8_t>> layers;
             for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
-            copy_rows(image.color.data() + first * 4, std::size_t(pv.w) * 4,
-                      reinterpret_cast<const std::uint8_t*>(color.data()), 4, region, layers);
+            const auto* drawn = reinterpret_cast<const std::uint8_t*>(color.data());
+            const std::size_t stride = std::size_t(pv.w) * 4;
+            if (image.color_format == composite::ColorFormat::rgba8) {
+                copy_rows(image.color.data() + first * 4, stride, drawn, 4, region, layers);
+            } else {
+                // Read as the pixels are held, then widened row by row.
+                widened.resize(std::size_t(region.h) * stride);
+                copy_rows(widened.data() + std::size_t(in_image.x) * 4, stride, drawn, 4, region,
+                          layers);
+                const std::size_t bpp = composite::bytes_per_pixel(image.color_format);
+                for (int row = 0; row < region.h; ++row) {
+                    composite::convert_pixels(
+                        &widened[std::size_t(row) * stride + std::size_t(in_image.x) * 4],
+                        composite::ColorFormat::rgba8,
+                        &image.color[(first + std::size_t(row) * std::size_t(pv.w)) * bpp],
+                        image.color_format, std::size_t(region.w));
+                }
+            }
         }
         if (image.has_depth() && !region.empty()) {
             std::vector<Layer<float>> layers;
@@ -408,6 +429,8 @@ private:
     const std::uint32_t clear_color;
     std::vector<std::uint32_t> color;
     std::vector<float> depth;
+    // Rows read for an image in a float format, kept between reads.
+    std::vector<std::uint8_t> widened;
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
@@ -424,12 +447,13 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Window::Impl> make_synthetic_window(PixelViewport size, const Scene& scene) {
+std::unique_ptr<Window::Impl> make_synthetic_window(PixelViewport size, const Scene& scene,
+                                                    core::ColorFormat planes) {
     if (size.w <= 0 || size.h <= 0) {
         throw std::invalid_argument("synthetic window: size " + std::to_string(size.w) + "x" +
                                     std::to_string(size.h) + " must be positive");
     }
-    return std::make_unique<SyntheticWindow>(size, scene);
+    return std::make_unique<SyntheticWindow>(size, scene, planes);
 }
 
 }  // namespace tessera::render

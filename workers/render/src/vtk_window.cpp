@@ -6,7 +6,6 @@
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkDataArray.h>
-#include <vtkFloatArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkImageData.h>
@@ -19,7 +18,6 @@
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
 #include <vtkTimerLog.h>
-#include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
 
 #include <algorithm>
@@ -33,6 +31,7 @@
 
 #include "effect_passes.hpp"
 #include "fxaa_filter.hpp"
+#include "gl_color.hpp"
 #include "scene_data_impl.hpp"
 #include "tessera/composite/roi.hpp"
 #include "tessera/core/frustum.hpp"
@@ -64,7 +63,8 @@ struct DrawKey {
 class VtkWindow final : public Window::Impl {
 public:
     VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
-              std::shared_ptr<const SceneData> data, const std::string& name);
+              std::shared_ptr<const SceneData> data, const std::string& name,
+              core::ColorFormat planes);
     ~VtkWindow() override;
 
     void clear(const PlanTask& task) override;
@@ -103,17 +103,20 @@ private:
     // window until the first clear, as the GL leaves it undefined.
     PixelViewport touched;
     // Assembled frames: compositing happens in memory, and later reads of
-    // the window must see it. `assembled` is window-sized color (depth once
-    // an assembled frame has it), kept for the window's life; what of it
-    // holds the window's pixels is `replaced`, in the order put there,
-    // until the next clear or draw. Everything else is read from the GL,
-    // which still holds what was drawn.
+    // the window must see it. `assembled` is window-sized color in the
+    // format of the GL's color (depth once an assembled frame has it), kept
+    // for the window's life; what of it holds the window's pixels is
+    // `replaced`, in the order put there, until the next clear or draw.
+    // Everything else is read from the GL, which still holds what was drawn.
     struct Replaced {
         PixelViewport region;
         bool depth = false;
     };
     composite::Image assembled;
     std::vector<Replaced> replaced;
+    // Float color read from the GL for an image converted from it, kept
+    // between reads.
+    std::vector<float> float_rows;
     std::optional<DrawKey> last_draw;
 
     static void on_make_current(vtkObject*, unsigned long, void* self, void*) {
@@ -130,6 +133,11 @@ private:
         if (!context->is_current()) context->make_current();
     }
     void setup(const std::string& name);
+    // The format of the GL's color buffer, and of `assembled`.
+    composite::ColorFormat held_format() const {
+        return planes == composite::ColorFormat::rgba8 ? composite::ColorFormat::rgba8
+                                                       : composite::ColorFormat::rgba32f;
+    }
     vtkActor* piece(bool coarse, std::size_t mesh, const TriangleRun& run);
     void place_camera(const PlanTask& task);
     void read(PixelViewport pv, composite::Image& into, TaskStatistics* stats = nullptr);
@@ -212,6 +220,7 @@ void VtkWindow::setup(const std::string& name) {
                                  std::string(to_string(context->backend())) + " context");
     }
     window->AddRenderer(renderer);
+    if (planes != composite::ColorFormat::rgba8) use_float_color(window, size, planes);
 
     renderer->AutomaticLightCreationOff();
     std::array<double, 3> background = opaque ? s.background : Color{0, 0, 0};
@@ -373,10 +382,10 @@ void VtkWindow::draw(const PlanTask& task, TaskStatistics& stats) {
     last_draw = key;
 }
 
-// Only the rows of `pv` that hold touched pixels are read from the GL
-// (whole rows, which it writes straight into the image), and what assembled
-// frames replaced is copied over them; every other pixel is written as the
-// clear value.
+// Only the rows of `pv` that hold touched pixels and no assembled frame
+// covers whole are read from the GL (whole rows, which it writes straight
+// into the image), and what assembled frames replaced is copied over them;
+// every other pixel is written as the clear value.
 void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* stats) {
     const bool color = image.has_color();
     const bool depth = image.has_depth();
@@ -390,28 +399,39 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
     if (region.empty()) {
         // Nothing to read.
     } else {
-        const std::size_t first = std::size_t(in_image.y) * std::size_t(pv.w);
-        const std::size_t pixels = std::size_t(region.h) * std::size_t(pv.w);
-        const int top = region.y + region.h - 1;
-        if (color) {
-            // GL reads straight into the image: an array of the right size,
-            // lent the image's buffer, is not resized by VTK.
-            std::uint8_t* rows = image.color.data() + first * 4;
-            vtkNew<vtkUnsignedCharArray> rgba;
-            rgba->SetNumberOfComponents(4);
-            rgba->SetArray(rows, vtkIdType(pixels * 4), 1);
-            window->GetRGBACharPixelData(pv.x, region.y, pv.x + pv.w - 1, top, 0, rgba);
-            if (opaque) {
-                // No alpha planes: the framebuffer's alpha is undefined, and an
-                // opaque scene's pixels are all opaque.
-                for (std::size_t i = 3; i < pixels * 4; i += 4) rows[i] = 255;
+        // Rows that an assembled frame as wide as the read holds, with the
+        // buffers read, come from it alone: after a whole frame's
+        // assemble the GL is not read at all.
+        std::vector<bool> from_gl(std::size_t(region.h), true);
+        for (const Replaced& r : replaced) {
+            if (r.region.x > pv.x || r.region.x + r.region.w < pv.x + pv.w || (depth && !r.depth)) {
+                continue;
+            }
+            const PixelViewport rows = composite::intersect(r.region, region);
+            for (int y = rows.y; y < rows.y + rows.h; ++y) {
+                from_gl[std::size_t(y - region.y)] = false;
             }
         }
-        if (depth) {
-            window->GetZbufferData(pv.x, region.y, pv.x + pv.w - 1, top,
-                                   image.depth.data() + first);
+        for (int y = 0; y < region.h;) {
+            if (!from_gl[std::size_t(y)]) {
+                ++y;
+                continue;
+            }
+            int end = y;
+            while (end < region.h && from_gl[std::size_t(end)]) ++end;
+            const PixelViewport rows{pv.x, region.y + y, pv.w, end - y};
+            const std::size_t first = std::size_t(in_image.y + y) * std::size_t(pv.w);
+            if (color) {
+                read_color(window, rows, opaque, planes != composite::ColorFormat::rgba8, image,
+                           first, float_rows);
+            }
+            if (depth) {
+                window->GetZbufferData(rows.x, rows.y, rows.x + rows.w - 1, rows.y + rows.h - 1,
+                                       image.depth.data() + first);
+            }
+            y = end;
         }
-        read_pixels = pixels;
+        read_pixels = std::size_t(region.h) * std::size_t(pv.w);
         overlay_replaced(pv, image);
     }
     composite::update_roi(image, in_image);
@@ -421,6 +441,8 @@ void VtkWindow::read(PixelViewport pv, composite::Image& image, TaskStatistics* 
 
 void VtkWindow::overlay_replaced(PixelViewport pv, composite::Image& image) const {
     const std::size_t W = std::size_t(size.w);
+    const std::size_t held = composite::bytes_per_pixel(assembled.color_format);
+    const std::size_t bpp = composite::bytes_per_pixel(image.color_format);
     for (const Replaced& r : replaced) {
         const PixelViewport region = composite::intersect(r.region, pv);
         const std::size_t w = std::size_t(region.w);
@@ -429,7 +451,8 @@ void VtkWindow::overlay_replaced(PixelViewport pv, composite::Image& image) cons
             const std::size_t to = std::size_t(region.y - pv.y + row) * std::size_t(pv.w) +
                                    std::size_t(region.x - pv.x);
             if (image.has_color()) {
-                std::memcpy(&image.color[to * 4], &assembled.color[from * 4], w * 4);
+                composite::convert_pixels(&assembled.color[from * held], assembled.color_format,
+                                          &image.color[to * bpp], image.color_format, w);
             }
             if (image.has_depth() && r.depth) {
                 std::memcpy(&image.depth[to], &assembled.depth[from], w * 4);
@@ -451,10 +474,11 @@ void VtkWindow::capture(PixelViewport pixel_viewport, composite::Image& into) {
 
 void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& image) {
     const std::size_t pixels = std::size_t(size.area());
+    const std::size_t held = composite::bytes_per_pixel(held_format());
     if (!assembled.has_color()) {
         assembled.viewport = size;
-        assembled.color_format = composite::ColorFormat::rgba8;
-        assembled.color.resize(pixels * 4);
+        assembled.color_format = held_format();
+        assembled.color.resize(pixels * held);
     }
     if (image.has_depth() && !assembled.has_depth()) assembled.depth.resize(pixels);
     // A clear still to do goes first: done at a later read, it would take
@@ -467,8 +491,9 @@ void VtkWindow::replace(PixelViewport pixel_viewport, const composite::Image& im
         const std::size_t to =
             std::size_t(pixel_viewport.y + row) * W + std::size_t(pixel_viewport.x);
         const std::size_t from = std::size_t(row) * std::size_t(pixel_viewport.w);
-        std::memcpy(&assembled.color[to * 4], &image.color[from * 4],
-                    std::size_t(pixel_viewport.w) * 4);
+        composite::convert_pixels(
+            &image.color[from * composite::bytes_per_pixel(image.color_format)], image.color_format,
+            &assembled.color[to * held], assembled.color_format, std::size_t(pixel_viewport.w));
         if (image.has_depth()) {
             std::memcpy(&assembled.depth[to], &image.depth[from],
                         std::size_t(pixel_viewport.w) * 4);
@@ -496,8 +521,9 @@ bool VtkWindow::finish(composite::Image& frame) {
 }
 
 VtkWindow::VtkWindow(std::unique_ptr<Context> gl, core::PixelViewport window_size,
-                     std::shared_ptr<const SceneData> data, const std::string& name)
-    : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene())),
+                     std::shared_ptr<const SceneData> data, const std::string& name,
+                     core::ColorFormat color_planes)
+    : Impl({0, 0, window_size.w, window_size.h}, scene_clear_value(data->scene()), color_planes),
       context(std::move(gl)),
       scene(std::move(data)),
       volumes(scene),
@@ -520,7 +546,7 @@ VtkWindow::~VtkWindow() {
 
 std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
                                               std::shared_ptr<const SceneData> scene,
-                                              const std::string& name) {
+                                              const std::string& name, core::ColorFormat planes) {
     // VTK's timer log is one process-wide table that renders append to
     // without a lock, and the first entry allocates it: pipes rendering on
     // their own threads at once crashed in vtkTimerLog::MarkEventInternal.
@@ -528,7 +554,7 @@ std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewpo
     static std::once_flag timer_log_off;
     std::call_once(timer_log_off, [] { vtkTimerLog::LoggingOff(); });
     auto context = create_context(backend, size.w, size.h, name);
-    return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name);
+    return std::make_unique<VtkWindow>(std::move(context), size, std::move(scene), name, planes);
 }
 
 }  // namespace tessera::render

@@ -39,22 +39,26 @@ composite::ClearValue scene_clear_value(const Scene& scene) {
 }
 
 Window::Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
-               const std::string& name) {
+               const std::string& name, core::ColorFormat planes) {
     if (!scene) throw std::invalid_argument("window " + name + ": no scene");
-    impl_ = backend == Backend::synthetic ? make_synthetic_window(size, scene->scene())
-                                          : make_vtk_window(backend, size, std::move(scene), name);
+    if (planes == core::ColorFormat::none) {
+        throw std::invalid_argument("window " + name +
+                                    ": color planes none, expected rgba8, rgba16f or rgba32f");
+    }
+    impl_ = backend == Backend::synthetic
+                ? make_synthetic_window(size, scene->scene(), planes)
+                : make_vtk_window(backend, size, std::move(scene), name, planes);
 }
 
 Window::~Window() = default;
 
 namespace {
 
-ImageShape read_shape(PixelViewport pixel_viewport, PixelViewport destination, bool color,
-                      bool depth, const composite::ClearValue& clear) {
-    return {{destination.x, destination.y, pixel_viewport.w, pixel_viewport.h},
-            color ? composite::ColorFormat::rgba8 : composite::ColorFormat::none,
-            depth,
-            clear};
+ImageShape read_shape(PixelViewport pixel_viewport, PixelViewport destination,
+                      composite::ColorFormat color, bool depth,
+                      const composite::ClearValue& clear) {
+    return {
+        {destination.x, destination.y, pixel_viewport.w, pixel_viewport.h}, color, depth, clear};
 }
 
 // `into`, or new buffers where it is empty: an image of `shape`, whose
@@ -84,14 +88,22 @@ composite::Image read_into(const ImageShape& shape, composite::Image into, const
 }  // namespace
 
 ImageShape Window::shape_of(const PlanTask& readback) const {
+    const bool color = readback.buffers.has(core::Buffer::color);
+    if (color && readback.color_format == core::ColorFormat::none) {
+        throw std::invalid_argument("window readback of \"" + readback.output_frame +
+                                    "\": color in format none");
+    }
     return read_shape(readback.pixel_viewport, readback.destination_viewport,
-                      readback.buffers.has(core::Buffer::color),
+                      color ? readback.color_format : core::ColorFormat::none,
                       readback.buffers.has(core::Buffer::depth), impl_->clear_value);
 }
 
 ImageShape Window::capture_shape(PixelViewport pixel_viewport, PixelViewport destination_viewport,
-                                 bool depth) const {
-    return read_shape(pixel_viewport, destination_viewport, true, depth, impl_->clear_value);
+                                 bool depth, composite::ColorFormat color) const {
+    if (color == composite::ColorFormat::none) {
+        throw std::invalid_argument("window capture: color in format none");
+    }
+    return read_shape(pixel_viewport, destination_viewport, color, depth, impl_->clear_value);
 }
 
 std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatistics& stats,
@@ -129,13 +141,14 @@ std::optional<composite::Image> Window::execute(const PlanTask& task, TaskStatis
 }
 
 composite::Image Window::capture(PixelViewport pixel_viewport, PixelViewport destination_viewport,
-                                 bool depth, composite::Image into) {
+                                 bool depth, composite::ColorFormat color, composite::Image into) {
     if (!inside(pixel_viewport, impl_->size)) {
         throw std::invalid_argument("window capture: " + describe(pixel_viewport) +
                                     " is not inside the window " + describe(impl_->size));
     }
-    composite::Image image = read_into(capture_shape(pixel_viewport, destination_viewport, depth),
-                                       std::move(into), "window capture");
+    composite::Image image =
+        read_into(capture_shape(pixel_viewport, destination_viewport, depth, color),
+                  std::move(into), "window capture");
     impl_->capture(pixel_viewport, image);
     return image;
 }
@@ -145,11 +158,11 @@ namespace {
 void check_replace(PixelViewport pixel_viewport, const composite::Image& image,
                    const PixelViewport& window) {
     if (!inside(pixel_viewport, window) || image.viewport.w != pixel_viewport.w ||
-        image.viewport.h != pixel_viewport.h ||
-        image.color_format != composite::ColorFormat::rgba8) {
-        throw std::invalid_argument("window replace: expected an rgba8 image of " +
+        image.viewport.h != pixel_viewport.h || !image.has_color()) {
+        throw std::invalid_argument("window replace: expected an image with color of " +
                                     describe(pixel_viewport) + " inside the window " +
-                                    describe(window) + ", got " + describe(image.viewport));
+                                    describe(window) + ", got " + describe(image.viewport) +
+                                    " in " + composite::to_string(image.color_format));
     }
 }
 
@@ -195,5 +208,7 @@ bool Window::finish(composite::Image& frame) {
 composite::ClearValue Window::clear_value() const { return impl_->clear_value; }
 
 Backend Window::backend() const { return impl_->backend(); }
+
+core::ColorFormat Window::planes() const { return impl_->planes; }
 
 }  // namespace tessera::render

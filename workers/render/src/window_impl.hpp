@@ -20,8 +20,9 @@ inline bool covers(const core::PixelViewport& outer, const core::PixelViewport& 
 }
 
 struct Window::Impl {
-    Impl(core::PixelViewport window_size, composite::ClearValue scene_clear)
-        : size(window_size), clear_value(scene_clear) {}
+    Impl(core::PixelViewport window_size, composite::ClearValue scene_clear,
+         core::ColorFormat color_planes)
+        : size(window_size), clear_value(scene_clear), planes(color_planes) {}
     virtual ~Impl() = default;
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;
@@ -54,12 +55,14 @@ struct Window::Impl {
 
     const core::PixelViewport size;  // x, y = 0
     const composite::ClearValue clear_value;
+    const core::ColorFormat planes;
 };
 
 std::unique_ptr<Window::Impl> make_vtk_window(Backend backend, core::PixelViewport size,
                                               std::shared_ptr<const SceneData> scene,
-                                              const std::string& name);
-std::unique_ptr<Window::Impl> make_synthetic_window(core::PixelViewport size, const Scene& scene);
+                                              const std::string& name, core::ColorFormat planes);
+std::unique_ptr<Window::Impl> make_synthetic_window(core::PixelViewport size, const Scene& scene,
+                                                    core::ColorFormat planes);
 
 // The clear value of a scene's frames, the same for every backend: the
 // background for opaque scenes, transparent black (the identity of "over")

@@ -10,6 +10,7 @@
 
 #include "frame_planes.hpp"
 #include "tessera/composite/roi.hpp"
+#include "tessera/core/color_format_proto.hpp"
 
 namespace tessera::transport {
 
@@ -32,35 +33,6 @@ using detail::describe;
 using detail::encode_plane;
 using detail::fail;
 using detail::lendable;
-
-v1::ColorFormat to_proto(ColorFormat format) {
-    switch (format) {
-        case ColorFormat::none:
-            return v1::COLOR_FORMAT_NONE;
-        case ColorFormat::rgba8:
-            return v1::COLOR_FORMAT_RGBA8;
-        case ColorFormat::rgba16f:
-            return v1::COLOR_FORMAT_RGBA16F;
-        case ColorFormat::rgba32f:
-            return v1::COLOR_FORMAT_RGBA32F;
-    }
-    return v1::COLOR_FORMAT_UNSPECIFIED;
-}
-
-std::optional<ColorFormat> from_proto(v1::ColorFormat format) {
-    switch (format) {
-        case v1::COLOR_FORMAT_NONE:
-            return ColorFormat::none;
-        case v1::COLOR_FORMAT_RGBA8:
-            return ColorFormat::rgba8;
-        case v1::COLOR_FORMAT_RGBA16F:
-            return ColorFormat::rgba16f;
-        case v1::COLOR_FORMAT_RGBA32F:
-            return ColorFormat::rgba32f;
-        default:
-            return std::nullopt;
-    }
-}
 
 void set_rect(v1::PixelRect& out, const PixelViewport& v) {
     out.set_x(v.x);
@@ -147,7 +119,7 @@ FrameMessage encode(const Image& image, const std::shared_ptr<const Image>* owne
     header.set_channel(label.channel);
     header.set_eye(label.eye);
     set_rect(*header.mutable_viewport(), image.viewport);
-    header.set_color_format(to_proto(image.color_format));
+    header.set_color_format(core::to_proto(image.color_format));
     header.set_premultiplied(image.premultiplied);
     // Planes written into memory lent for sending (a shared-memory
     // segment) go from there, uncopied, only as whole rows: raw, they are
@@ -207,7 +179,7 @@ Checked check_header(const FrameMessage& message, const FrameExpectations& expec
         fail("viewport " + describe(viewport) + ", expected one inside the destination " +
              describe(expected.destination));
     }
-    const auto format = from_proto(header.color_format());
+    const auto format = core::color_format_of(header.color_format());
     if (!format) {
         fail("color format " + std::to_string(header.color_format()) +
              ", expected none, rgba8, rgba16f or rgba32f");

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tessera/core/color_format.hpp"
 #include "tessera/core/config.hpp"
 
 namespace tessera::core {
@@ -39,6 +40,7 @@ struct FrameInput {
     int order = 0;
     PixelViewport pixel_viewport;        // where the frame lands in this channel's window
     PixelViewport destination_viewport;  // the same in the destination channel
+    ColorFormat color_format = ColorFormat::rgba8;  // what its producer reads it back in
 };
 
 struct PlanTask {
@@ -54,6 +56,9 @@ struct PlanTask {
     Eye eye = Eye::cyclop;
     BufferMask buffers;                    // readback: what to read; clear: what to clear
     std::string output_frame;              // readback only
+    // Readback only: the format its color is read in. Frames that blend
+    // are read in floats (see planner.cpp, frame_color).
+    ColorFormat color_format = ColorFormat::rgba8;
     std::vector<FrameInput> input_frames;  // assemble only
 };
 
@@ -63,6 +68,9 @@ struct ChannelPlan {
     std::string pipe;
     std::string window;
     PixelViewport window_size;  // the window's pixel size; x, y = 0
+    // What the window's draws accumulate in: its `planes_color`, or floats
+    // where it draws or blends a frame read back in floats.
+    ColorFormat planes_color = ColorFormat::rgba8;
     std::vector<PlanTask> tasks;
 };
 

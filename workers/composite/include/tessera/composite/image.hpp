@@ -10,29 +10,15 @@
 #include <vector>
 
 #include "tessera/composite/image_buffer.hpp"
+#include "tessera/core/color_format.hpp"
 #include "tessera/core/pixel_viewport.hpp"
 
 namespace tessera::composite {
 
+using core::bytes_per_pixel;
+using core::ColorFormat;
 using core::PixelViewport;
-
-enum class ColorFormat : std::uint8_t { none, rgba8, rgba16f, rgba32f };
-
-constexpr std::size_t bytes_per_pixel(ColorFormat f) {
-    switch (f) {
-        case ColorFormat::none:
-            return 0;
-        case ColorFormat::rgba8:
-            return 4;
-        case ColorFormat::rgba16f:
-            return 8;
-        case ColorFormat::rgba32f:
-            return 16;
-    }
-    return 0;
-}
-
-const char* to_string(ColorFormat f);
+using core::to_string;
 
 // The value a channel's clear task writes. The region of interest is
 // defined against it, bit for bit, so -0.0 differs from +0.0.
@@ -87,6 +73,11 @@ std::array<std::uint8_t, 16> clear_color_bytes(ColorFormat format, const ClearVa
 // The same pixels in another color format. rgba8 stores round(v * 255) of
 // v clamped to [0, 1]; rgba16f rounds to nearest even.
 Image convert_color(const Image& image, ColorFormat format);
+
+// `pixels` pixels of `from` written to `to` in `to_format`, converted as
+// convert_color does (a copy where the formats agree). Neither may be none.
+void convert_pixels(const std::uint8_t* from, ColorFormat from_format, std::uint8_t* to,
+                    ColorFormat to_format, std::size_t pixels);
 
 // An input of a composite and its place in the composite order: ties in
 // depth go to the lower order, alpha runs back to front from order 0.

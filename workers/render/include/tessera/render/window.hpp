@@ -25,17 +25,21 @@ class Window {
 public:
     // Creates the context and makes it current on the calling thread, which
     // from then on is the only one that may use this window. A synthetic
-    // window creates no context.
+    // window creates no context. `planes` is what draws accumulate in
+    // (core::ChannelPlan::planes_color): a GL window with float planes
+    // draws into float color; the synthetic window's draws are 8-bit
+    // patterns, kept in 8 bits whatever the planes.
     Window(Backend backend, core::PixelViewport size, std::shared_ptr<const SceneData> scene,
-           const std::string& name);
+           const std::string& name, core::ColorFormat planes = core::ColorFormat::rgba8);
     ~Window();
     Window(const Window&) = delete;
     Window& operator=(const Window&) = delete;
 
     // Runs one clear, draw or readback task (std::invalid_argument for an
     // assemble task, or a viewport outside the window). A readback returns
-    // its image, in destination-channel coordinates, premultiplied RGBA8
-    // with float depth when the task's buffers name depth. It reads into
+    // its image, in destination-channel coordinates, premultiplied color in
+    // the task's color format with float depth when the task's buffers
+    // name depth. It reads into
     // `into` when given, an image of the readback's shape (shape_of) whose
     // buffers were used before (ImagePool::take) or are lent for sending,
     // instead of buffers allocated and zeroed for it; another shape is
@@ -46,17 +50,19 @@ public:
     ImageShape shape_of(const core::PlanTask& readback) const;
 
     // The window's pixels in `pixel_viewport` as an image placed at
-    // `destination_viewport`, with depth when asked: what a readback of that
-    // region returns, assembled frames included. `into` as for execute, of
-    // capture_shape.
+    // `destination_viewport`, its color in `color`, with depth when asked:
+    // what a readback of that region returns, assembled frames included.
+    // `into` as for execute, of capture_shape.
     composite::Image capture(core::PixelViewport pixel_viewport,
                              core::PixelViewport destination_viewport, bool depth,
-                             composite::Image into = {});
+                             composite::ColorFormat color, composite::Image into = {});
     ImageShape capture_shape(core::PixelViewport pixel_viewport,
-                             core::PixelViewport destination_viewport, bool depth) const;
+                             core::PixelViewport destination_viewport, bool depth,
+                             composite::ColorFormat color) const;
     // Puts an assembled image (as capture returned it, then composited) back
-    // into the window at `pixel_viewport`, for the readbacks that follow.
-    // The next clear or draw discards it.
+    // into the window at `pixel_viewport`, for the readbacks that follow,
+    // kept at the precision of the window's planes. The next clear or draw
+    // discards it.
     void replace(core::PixelViewport pixel_viewport, const composite::Image& image);
     // The same for an image the window may keep rather than copy: the
     // synthetic window holds the reference until its next clear or draw and
@@ -81,6 +87,7 @@ public:
     composite::ClearValue clear_value() const;
 
     Backend backend() const;
+    core::ColorFormat planes() const;
 
     // One per kind of backend, VTK on GL or the synthetic CPU framebuffer;
     // see src/window_impl.hpp.
