@@ -3,11 +3,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstring>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <utility>
 #include <vector>
+
+#include "tessera/composite/roi.hpp"
 
 namespace tessera::composite {
 namespace {
@@ -86,6 +90,7 @@ TEST(Image, ConvertColorRoundTripsRgba8ThroughFloatFormats) {
     for (int i = 0; i < 256; ++i) {
         for (int c = 0; c < 4; ++c) image.color[4 * i + c] = static_cast<std::uint8_t>(i);
     }
+    update_roi(image);
     for (ColorFormat format : {ColorFormat::rgba16f, ColorFormat::rgba32f}) {
         const Image back = convert_color(convert_color(image, format), ColorFormat::rgba8);
         EXPECT_EQ(back.color, image.color) << to_string(format);
@@ -96,8 +101,70 @@ TEST(Image, ConvertColorClampsOutOfRangeValuesAndNaNInto8Bits) {
     Image image = make_image({0, 0, 1, 1}, ColorFormat::rgba32f, false);
     const float values[4] = {-0.5f, 2.f, std::nanf(""), 0.5f};
     std::memcpy(image.color.data(), values, 16);
+    update_roi(image);
     const Image out = convert_color(image, ColorFormat::rgba8);
     EXPECT_EQ(out.color, (std::vector<std::uint8_t>{0, 255, 0, 128}));
+}
+
+// The pixels outside the region of interest hold the clear value, so only
+// the region is converted: the rest must come out as the clear color in
+// the new format, the region as each of its pixels converts.
+TEST(Image, ConvertColorOfAnImageWithARegionOfInterestConvertsItsPixelsAndClearsTheRest) {
+    const ClearValue clear{{0.2f, 0.4f, 0.6f, 1.f}, 1.f};
+    const PixelViewport viewport{3, 5, 23, 17};
+    for (const ColorFormat from :
+         {ColorFormat::rgba8, ColorFormat::rgba16f, ColorFormat::rgba32f}) {
+        for (const ColorFormat to :
+             {ColorFormat::rgba8, ColorFormat::rgba16f, ColorFormat::rgba32f}) {
+            for (const PixelViewport roi : {PixelViewport{4, 2, 9, 11}, PixelViewport{0, 3, 23, 5},
+                                            PixelViewport{}, PixelViewport{0, 0, 23, 17}}) {
+                SCOPED_TRACE(std::string(to_string(from)) + " to " + to_string(to) + ", roi " +
+                             std::to_string(roi.x) + " " + std::to_string(roi.y) + " " +
+                             std::to_string(roi.w) + " " + std::to_string(roi.h));
+                Image image = make_image(viewport, from, true, clear);
+                std::mt19937 rng(7);
+                std::uniform_real_distribution<float> unit(0.f, 1.f);
+                const std::size_t bpp = bytes_per_pixel(from);
+                for (int y = roi.y; y < roi.y + roi.h; ++y) {
+                    for (int x = roi.x; x < roi.x + roi.w; ++x) {
+                        const std::size_t at =
+                            std::size_t(y) * std::size_t(viewport.w) + std::size_t(x);
+                        Image one = make_image({0, 0, 1, 1}, ColorFormat::rgba32f, false);
+                        const float rgba[4] = {unit(rng), unit(rng), unit(rng), unit(rng)};
+                        std::memcpy(one.color.data(), rgba, 16);
+                        const Image pixel = convert_color(one, from);
+                        std::memcpy(image.color.data() + at * bpp, pixel.color.data(), bpp);
+                        image.depth[at] = .5f;
+                    }
+                }
+                image.roi = roi;
+                const Image out = convert_color(image, to);
+                EXPECT_EQ(out.roi, roi);
+                EXPECT_TRUE(out.depth == image.depth);
+                const std::size_t out_bpp = bytes_per_pixel(to);
+                const auto clear_bytes = clear_color_bytes(to, clear);
+                int wrong = 0;
+                for (int y = 0; y < viewport.h; ++y) {
+                    for (int x = 0; x < viewport.w; ++x) {
+                        const std::size_t at =
+                            std::size_t(y) * std::size_t(viewport.w) + std::size_t(x);
+                        std::array<std::uint8_t, 16> expected{};
+                        const bool inside =
+                            x >= roi.x && x < roi.x + roi.w && y >= roi.y && y < roi.y + roi.h;
+                        if (inside) {
+                            convert_pixels(image.color.data() + at * bpp, from, expected.data(), to,
+                                           1);
+                        } else {
+                            expected = clear_bytes;
+                        }
+                        wrong += std::memcmp(out.color.data() + at * out_bpp, expected.data(),
+                                             out_bpp) != 0;
+                    }
+                }
+                EXPECT_EQ(wrong, 0);
+            }
+        }
+    }
 }
 
 TEST(Image, ConvertColorRefusesImagesWithoutColor) {

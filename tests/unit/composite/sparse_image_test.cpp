@@ -106,6 +106,32 @@ TEST(SparseImage, ExpandsIntoAReusedImageOverWhatItHeld) {
     expect_same(reused, image);
 }
 
+TEST(SparseImage, ExpandsIntoAnImageOfAnyPastShapeAsIntoNewBuffers) {
+    // One image takes frame after frame, whose regions of interest move,
+    // grow and shrink; between them it holds images of another clear value
+    // and another format. Each comes out as it would into new buffers:
+    // where the image held pixels outside the new region of interest (its
+    // old region, or all of it for another clear value), they are cleared.
+    const PixelViewport viewport{8, 4, 48, 36};
+    Image reused;
+    auto expect_expands = [&](const Image& image) {
+        to_dense(to_sparse(image), reused);
+        expect_same(reused, image);
+        EXPECT_TRUE(reused.color == to_dense(to_sparse(image)).color);
+    };
+    for (std::uint32_t seed = 20; seed < 26; ++seed) {
+        SCOPED_TRACE("seed " + std::to_string(seed));
+        expect_expands(testing::blob_image(viewport, ColorFormat::rgba8, true, seed));
+    }
+    Image white = make_image(viewport, ColorFormat::rgba8, true, {{1.f, 1.f, 1.f, 1.f}, .3f});
+    update_roi(white);
+    expect_expands(white);
+    expect_expands(testing::blob_image(viewport, ColorFormat::rgba8, true, 30));
+    expect_expands(testing::blob_image(viewport, ColorFormat::rgba32f, true, 31));
+    expect_expands(testing::blob_image(viewport, ColorFormat::rgba8, false, 32));
+    expect_expands(testing::blob_image(viewport, ColorFormat::rgba8, true, 33));
+}
+
 TEST(SparseImage, IsRefusedWhereMostOfTheRegionIsActive) {
     const PixelViewport viewport{0, 0, 64, 64};
     Image full = make_image(viewport, ColorFormat::rgba8, true);
@@ -258,6 +284,36 @@ TEST(SparseDepthComposite, ClearPixelsStillWinOverPixelsBehindTheClearDepth) {
     EXPECT_EQ(got.depth[1], .9f);
     EXPECT_EQ(got.color[8], 9);
     EXPECT_EQ(got.color[12], 4);
+}
+
+TEST(SparseDepthComposite, APixelBehindTheClearDepthCountsWhereverItLiesInTheRegionOfInterest) {
+    // The destination lies off the channel's origin, and its one pixel
+    // behind the clear depth at the far corner of its region of interest:
+    // a scan that misplaces the region, or stops short of its last row or
+    // column, would let the clear pixels of the input lose to it.
+    const ClearValue clear{{0.f, 0.f, 0.f, 0.f}, .9f};
+    const PixelViewport viewport{16, 8, 40, 30};
+    Image destination = make_image(viewport, ColorFormat::rgba8, true, clear);
+    auto set = [&](int x, int y, float depth) {
+        const std::size_t at = std::size_t(y) * std::size_t(viewport.w) + std::size_t(x);
+        destination.depth[at] = depth;
+        destination.color[4 * at] = 9;
+    };
+    set(5, 4, .5f);
+    set(37, 25, .95f);
+    update_roi(destination);
+    ASSERT_EQ(destination.roi, (PixelViewport{5, 4, 33, 22}));
+    Image input = make_image(viewport, ColorFormat::rgba8, true, clear);
+    input.depth[0] = .2f;
+    input.color[0] = 4;
+    update_roi(input);
+    for (const PixelViewport region : {viewport, PixelViewport{40, 20, 16, 18}}) {
+        const Image expected = dense_reference(destination, {input}, region);
+        const Image got = sparse_composite(destination, {input}, region);
+        EXPECT_TRUE(got.color == expected.color);
+        EXPECT_TRUE(testing::same_depth_bits(got, expected));
+        EXPECT_EQ(got.depth[25 * 40 + 37], .9f);
+    }
 }
 
 TEST(SparseDepthComposite, RefusesInputsThatDoNotFit) {

@@ -128,6 +128,27 @@ TEST(ImagePool, TakeOfAShapeSaysWhereTheUsedPixelsMayDifferFromTheClearValue) {
     EXPECT_EQ(pool.take(shape).roi, (composite::PixelViewport{0, 0, 8, 4}));
 }
 
+// Readbacks of tiles of one size take buffers frame after frame: each
+// gets the buffers of its own tile's last frame, whose region of interest
+// is much the same, so the reader clears least.
+TEST(ImagePool, TakePrefersTheBuffersOfAnImageAtTheSameViewport) {
+    const composite::ClearValue clear;
+    ImagePool pool;
+    for (const int y : {0, 256, 512}) {
+        composite::Image used =
+            composite::make_image({0, y, 64, 256}, composite::ColorFormat::rgba8, true, clear);
+        used.roi = {y / 64, 1, 2, 2};
+        pool.give(std::move(used));
+    }
+    const ImageShape middle{{0, 256, 64, 256}, composite::ColorFormat::rgba8, true, clear};
+    EXPECT_EQ(pool.take(middle).roi, (composite::PixelViewport{4, 1, 2, 2}));
+    EXPECT_EQ(pool.take(64 * 256 * 4, 64 * 256, {0, 512, 64, 256}).viewport,
+              (composite::PixelViewport{0, 512, 64, 256}));
+    // None at this viewport: any of the size.
+    EXPECT_EQ(pool.take(middle).roi, (composite::PixelViewport{0, 1, 2, 2}));
+    EXPECT_EQ(pool.size(), 0u);
+}
+
 TEST(ImagePool, KeepsNoMoreThanItsCapacity) {
     ImagePool pool(2);
     for (int i = 0; i < 5; ++i) pool.give(image_of(4, 4));

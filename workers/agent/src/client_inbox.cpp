@@ -235,8 +235,9 @@ void ClientInbox::decode(FrameState& state, const core::FramePlan& plan,
     }
     const auto& v = header.viewport();
     const std::size_t pixels = std::size_t(std::max(0, v.w())) * std::size_t(std::max(0, v.h()));
-    composite::Image image = decoded_.take(pixels * composite::bytes_per_pixel(input->color_format),
-                                           expected.depth ? pixels : 0);
+    composite::Image image =
+        decoded_.take(pixels * composite::bytes_per_pixel(input->color_format),
+                      expected.depth ? pixels : 0, {v.x(), v.y(), v.w(), v.h()});
     transport::decode_frame(message, expected, image);
     account();
     state.exchange.put(header.channel(), header.output_frame(), consumer->eye,

@@ -140,14 +140,20 @@ std::vector<Input> depth_inputs(std::span<const Input> inputs, const Image& dest
 }
 
 // Whether a pixel of `region` lies behind the clear depth, where an
-// inactive pixel, the clear value, would win over it.
+// inactive pixel, the clear value, would win over it. Outside the
+// destination's region of interest its pixels hold the clear depth, which
+// is not behind itself, so only the part inside is read: a composite of
+// sparse inputs runs this on every frame, over the whole region.
 bool behind_clear(const Image& destination, const PixelViewport& region) {
     const float clear = destination.clear.depth;
-    for (int y = region.y; y < region.y + region.h; ++y) {
-        const float* d = detail::depth_at(destination, region.x, y);
-        bool behind = false;
-        for (int x = 0; x < region.w; ++x) behind |= nearer(clear, d[x]);
-        if (behind) return true;
+    const PixelViewport part = intersect(detail::roi_in_channel(destination), region);
+    for (int y = part.y; y < part.y + part.h; ++y) {
+        const float* d = detail::depth_at(destination, part.x, y);
+        // nearer(clear, d): d beyond it, or NaN (depth_inputs refuses a
+        // clear depth of NaN, which equals no other).
+        int behind = 0;
+        for (int x = 0; x < part.w; ++x) behind |= static_cast<int>(!(d[x] <= clear));
+        if (behind != 0) return true;
     }
     return false;
 }

@@ -186,8 +186,39 @@ Image convert_color(const Image& image, ColorFormat format) {
     out.roi = image.roi;
     out.clear = image.clear;
     const auto pixels = static_cast<std::size_t>(image.viewport.area());
-    out.color.resize(pixels * bytes_per_pixel(format));
-    convert_pixels(image.color.data(), image.color_format, out.color.data(), format, pixels);
+    const std::size_t in_bpp = bytes_per_pixel(image.color_format);
+    const std::size_t out_bpp = bytes_per_pixel(format);
+    out.color.resize(pixels * out_bpp);
+    // Outside the region of interest every pixel holds the clear value
+    // (Image's contract): only the region is converted and the rest takes
+    // the clear color in `format`, so the frame of a sparse picture
+    // converts only the part its picture covers.
+    const PixelViewport& roi = image.roi;
+    const auto w = static_cast<std::size_t>(image.viewport.w);
+    if (roi.x == 0 && roi.y == 0 && roi.w == image.viewport.w && roi.h == image.viewport.h) {
+        convert_pixels(image.color.data(), image.color_format, out.color.data(), format, pixels);
+        return out;
+    }
+    const auto clear = clear_color_bytes(format, image.clear);
+    auto fill = [&](std::size_t at, std::size_t count) {
+        detail::fill_pattern(out.color.data() + at * out_bpp, count, clear.data(), out_bpp);
+    };
+    if (roi.empty()) {
+        fill(0, pixels);
+        return out;
+    }
+    const auto x0 = static_cast<std::size_t>(roi.x);
+    const auto x1 = x0 + static_cast<std::size_t>(roi.w);
+    fill(0, static_cast<std::size_t>(roi.y) * w);
+    for (int y = roi.y; y < roi.y + roi.h; ++y) {
+        const std::size_t row = static_cast<std::size_t>(y) * w;
+        fill(row, x0);
+        convert_pixels(image.color.data() + (row + x0) * in_bpp, image.color_format,
+                       out.color.data() + (row + x0) * out_bpp, format, x1 - x0);
+        fill(row + x1, w - x1);
+    }
+    const std::size_t end = static_cast<std::size_t>(roi.y + roi.h) * w;
+    fill(end, pixels - end);
     return out;
 }
 

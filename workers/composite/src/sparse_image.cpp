@@ -3,6 +3,7 @@
 // eight at a time, so a long run costs a compare per eight pixels.
 #include "tessera/composite/sparse_image.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -273,6 +274,18 @@ void to_dense(const SparseImage& sparse, Image& image) {
     validate(sparse, "to_dense");
     const auto pixels = static_cast<std::size_t>(sparse.viewport.area());
     const std::size_t bpp = bytes_per_pixel(sparse.color_format);
+    const PixelViewport& v = sparse.viewport;
+    // Where `image` may differ from the clear value now: where it holds an
+    // image of this size, format and clear value in buffers of its own, by
+    // Image's contract only its region of interest; else anywhere. Only
+    // there are inactive pixels cleared: a frame decoded into the buffers
+    // of the one before writes its background once, not on every frame.
+    const bool known =
+        image.viewport.w == v.w && image.viewport.h == v.h &&
+        image.color_format == sparse.color_format && image.has_depth() == sparse.depth &&
+        image.clear == sparse.clear && !image.color.borrowed() && !image.depth.borrowed() &&
+        image.color.size() == pixels * bpp && image.depth.size() == (sparse.depth ? pixels : 0);
+    const PixelViewport dirty = known ? image.roi : PixelViewport{0, 0, v.w, v.h};
     image.viewport = sparse.viewport;
     image.color_format = sparse.color_format;
     image.premultiplied = sparse.premultiplied;
@@ -286,11 +299,14 @@ void to_dense(const SparseImage& sparse, Image& image) {
     } else {
         image.depth.clear();
     }
-    const PixelViewport& v = sparse.viewport;
     const PixelViewport& roi = sparse.roi;
-    // Rows are written in viewport coordinates: the helpers take channel ones.
+    // Rows are written in viewport coordinates: the helpers take channel
+    // ones.
     auto fill = [&](int y, int x0, int x1) {
-        detail::fill_clear(image, v.y + y, v.x + x0, v.x + x1);
+        if (y < dirty.y || y >= dirty.y + dirty.h) return;
+        x0 = std::max(x0, dirty.x);
+        x1 = std::min(x1, dirty.x + dirty.w);
+        if (x0 < x1) detail::fill_clear(image, v.y + y, v.x + x0, v.x + x1);
     };
     for (int y = 0; y < v.h; ++y) {
         if (roi.empty() || y < roi.y || y >= roi.y + roi.h) {

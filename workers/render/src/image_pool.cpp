@@ -22,12 +22,16 @@ void ImagePool::Spare::give(composite::Image image) {
     if (images.size() < capacity) images.push_back(std::move(image));
 }
 
-composite::Image ImagePool::take(std::size_t color_bytes, std::size_t depth_values) {
+composite::Image ImagePool::take(std::size_t color_bytes, std::size_t depth_values,
+                                 const core::PixelViewport& where) {
     std::lock_guard lock(spare_->mutex);
     auto& images = spare_->images;
-    const auto found = std::find_if(images.begin(), images.end(), [&](const auto& i) {
+    auto sized = [&](const composite::Image& i) {
         return i.color.size() == color_bytes && i.depth.size() == depth_values;
-    });
+    };
+    auto found = std::find_if(images.begin(), images.end(),
+                              [&](const auto& i) { return sized(i) && i.viewport == where; });
+    if (found == images.end()) found = std::find_if(images.begin(), images.end(), sized);
     // Buffers of another size would be allocated again, and their old
     // pixels moved along: new ones cost less.
     if (found == images.end()) return {};
@@ -63,7 +67,7 @@ bool ImageShape::fits(const composite::Image& image) const {
 }
 
 composite::Image ImagePool::take(const ImageShape& shape) {
-    composite::Image used = take(shape.color_bytes(), shape.depth_values());
+    composite::Image used = take(shape.color_bytes(), shape.depth_values(), shape.viewport);
     // Buffers of an image of this size, format and clear value hold it
     // outside its region of interest, by Image's contract.
     const bool known = used.viewport.w == shape.viewport.w && used.viewport.h == shape.viewport.h &&

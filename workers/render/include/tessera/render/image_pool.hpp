@@ -46,7 +46,12 @@ public:
     // An image whose buffers of `color_bytes` and `depth_values` have been
     // used before, or an empty one where the pool has none of that size.
     // Its pixels and fields are whatever they were: the caller sets them.
-    composite::Image take(std::size_t color_bytes, std::size_t depth_values);
+    // Of such images, one that lay at `where` when there is one: frame
+    // after frame it held the same part of much the same picture, so the
+    // pixels a reader must clear (those of its old region of interest
+    // outside the new one) are fewest.
+    composite::Image take(std::size_t color_bytes, std::size_t depth_values,
+                          const core::PixelViewport& where = {});
     // An image of `shape`, buffers sized to it, for a readback or capture
     // to write every pixel into. Buffers of that size when the pool has
     // them, else new ones. Its region of interest says where its pixels
