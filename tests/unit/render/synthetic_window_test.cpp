@@ -212,6 +212,66 @@ TEST(SyntheticWindowTest, ReadbackReadsOnlyWhatTheDrawsAndFramesSinceTheClearTou
     EXPECT_EQ(assembled.depth[0], .5f);
 }
 
+// A frame assembled into the window holds the window's clear value
+// outside its region of interest, over whatever was drawn: a read takes its
+// pixels from its region of interest alone, and the clear value around it.
+// A frame of another clear value holds that one over all of its viewport.
+TEST(SyntheticWindowTest, AnAssembledFrameIsReadWhereItsPictureLies) {
+    const PixelViewport full{0, 0, 160, 120};
+    Window window(Backend::synthetic, full,
+                  scene_from(R"({"synthetic_coverage": "sparse", "meshes": [{}]})"), "sparse");
+    const core::BufferMask both = core::BufferMask(Buffer::color) | Buffer::depth;
+    TaskStatistics stats;
+    auto read = [&] {
+        stats = {};
+        return *window.execute(task(TaskKind::readback, full, both), stats);
+    };
+    window.execute(task(TaskKind::clear, full), stats);
+    window.execute(drawing(full), stats);
+    const auto disk = read();
+    // Over the disk's lowest rows, a picture of a few pixels.
+    const PixelViewport strip{0, 0, 160, 30};
+    const PixelViewport picture{70, 2, 20, 5};
+    ASSERT_FALSE(composite::intersect(disk.roi, strip).empty());
+    composite::Image frame =
+        composite::make_image(strip, composite::ColorFormat::rgba8, true, window.clear_value());
+    for (int y = picture.y; y < picture.y + picture.h; ++y) {
+        for (int x = picture.x; x < picture.x + picture.w; ++x) {
+            const std::size_t p = std::size_t(y * strip.w + x);
+            std::fill_n(&frame.color[4 * p], 4, std::uint8_t{0xFF});
+            frame.depth[p] = .25f;
+        }
+    }
+    composite::update_roi(frame);
+    ASSERT_EQ(frame.roi, picture);
+    window.replace(strip, frame);
+    const auto seen = read();
+    EXPECT_EQ(stats.pixels_read, std::size_t(composite::unite(disk.roi, picture).area()));
+    const auto clear = composite::make_image({0, 0, 1, 1}, rgba8, true, window.clear_value());
+    for (int y = 0; y < full.h; ++y) {
+        for (int x = 0; x < full.w; ++x) {
+            const std::size_t p = std::size_t(y * full.w + x);
+            const bool in_picture = x >= picture.x && x < picture.x + picture.w && y >= picture.y &&
+                                    y < picture.y + picture.h;
+            if (y >= strip.h) {
+                ASSERT_EQ(word(seen, p), word(disk, p)) << x << "," << y;
+                ASSERT_EQ(seen.depth[p], disk.depth[p]) << x << "," << y;
+            } else {
+                ASSERT_EQ(word(seen, p), in_picture ? 0xFFFFFFFFu : word(clear, 0))
+                    << x << "," << y;
+                ASSERT_EQ(seen.depth[p], in_picture ? .25f : clear.depth[0]) << x << "," << y;
+            }
+        }
+    }
+    // Another clear value: white over the whole strip.
+    window.replace(
+        strip, composite::make_image(strip, rgba8, false, composite::ClearValue{{1, 1, 1, 1}, 1}));
+    const auto white = read();
+    EXPECT_EQ(stats.pixels_read, std::size_t(composite::unite(disk.roi, strip).area()));
+    EXPECT_EQ(word(white, 0), 0xFFFFFFFFu);
+    EXPECT_EQ(word(white, std::size_t(29 * full.w + 159)), 0xFFFFFFFFu);
+}
+
 // Buffers of an earlier frame hold the clear value outside that frame's
 // region of interest: a read into them writes it only inside, over what
 // that frame drew, and is the read into new buffers.

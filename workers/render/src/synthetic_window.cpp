@@ -351,6 +351,21 @@ private:
         }
     }
 
+    // Where an assembled frame may hold other than the window's clear
+    // value: outside its region of interest it holds its own clear value,
+    // which is the window's where the frame came from a window of this
+    // scene (its depth too where it carries depth), as the drawn pixels
+    // outside `touched` do. A composited tile of a sparse picture is read
+    // where its picture lies, not over its whole viewport.
+    PixelViewport held(const Overlay& o) const {
+        const composite::Image& image = *o.image;
+        const bool clear_alike = image.clear.color == clear_value.color &&
+                                 (!image.has_depth() || image.clear.depth == clear_value.depth);
+        if (!clear_alike) return o.viewport;
+        if (image.roi.empty()) return {};
+        return {o.viewport.x + image.roi.x, o.viewport.y + image.roi.y, image.roi.w, image.roi.h};
+    }
+
     // The drawn pixels come back: the assembled frames over them go.
     void restore_drawn() {
         overlays.clear();
@@ -384,7 +399,7 @@ private:
         const PixelViewport dirty = image.roi;
         settle();
         PixelViewport region = touched;
-        for (const auto& o : overlays) region = composite::unite(region, o.viewport);
+        for (const auto& o : overlays) region = composite::unite(region, held(o));
         region = composite::intersect(region, pv);
         const PixelViewport in_image{region.x - pv.x, region.y - pv.y, region.w, region.h};
         const std::size_t first =
