@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -525,6 +526,52 @@ TEST(SyntheticWindowTest, ReplacedPixelsAreReadUntilTheNextDrawKeepsTheDrawnOnes
     EXPECT_EQ(restored.color, drawn.color);
     EXPECT_EQ(restored.depth, depth_before);
     EXPECT_THROW(window.replace({20, 10, 8, 6}, white), std::invalid_argument);
+}
+
+// Float planes hold the drawn pattern widened from 8 bits, and the frames
+// assembled into them as they came: a blend's half floats are not rounded
+// to 8 bits until an 8-bit read.
+TEST(SyntheticWindowTest, FloatPlanesHoldAssembledFloatFramesAsTheyCame) {
+    constexpr auto rgba16f = composite::ColorFormat::rgba16f;
+    const PixelViewport full{0, 0, 24, 16};
+    Window eight(Backend::synthetic, full, scene_from(translucent_scene), "rgba8");
+    Window window(Backend::synthetic, full, scene_from(translucent_scene), "float", rgba16f);
+    auto read_float = [&] {
+        PlanTask readback = task(TaskKind::readback, full);
+        readback.color_format = rgba16f;
+        TaskStatistics stats;
+        return *window.execute(readback, stats);
+    };
+    const auto drawn = clear_and_draw(eight, drawing(full));
+    clear_and_draw(window, drawing(full));
+    EXPECT_TRUE(read_float().color == composite::convert_color(drawn, rgba16f).color);
+    // A third of a level: no 8-bit value.
+    const PixelViewport region{4, 2, 8, 6};
+    const float third = (100.f + 1.f / 3) / 255.f;
+    composite::Image wide =
+        composite::make_image(region, composite::ColorFormat::rgba32f, false, window.clear_value());
+    const float pixel[4] = {third, third, third, 1.f};
+    for (std::size_t p = 0; p < std::size_t(region.area()); ++p) {
+        std::memcpy(&wide.color[p * 16], pixel, 16);
+    }
+    composite::update_roi(wide);
+    const composite::Image blended = composite::convert_color(wide, rgba16f);
+    window.replace(region, blended);
+    const auto kept = read_float();
+    const std::size_t corner = std::size_t(region.y * full.w + region.x) * 8;
+    EXPECT_EQ(std::memcmp(&kept.color[corner], blended.color.data(), 8), 0);
+    const auto rounded = window.capture(full, full, false, rgba8);
+    EXPECT_EQ(rounded.color[std::size_t(region.y * full.w + region.x) * 4], 100);
+    // A draw of another picture is widened again; the same one keeps its.
+    TaskStatistics stats;
+    PlanTask moved = drawing(full);
+    moved.view_matrix = core::look_at({0.3, 0, 2.2}, {0, 0, 0}, {0, 1, 0});
+    const auto drawn_moved = clear_and_draw(eight, moved);
+    clear_and_draw(window, moved);
+    EXPECT_TRUE(read_float().color == composite::convert_color(drawn_moved, rgba16f).color);
+    window.replace(region, blended);
+    clear_and_draw(window, moved);
+    EXPECT_TRUE(read_float().color == composite::convert_color(drawn_moved, rgba16f).color);
 }
 
 TEST(SyntheticWindowTest, ASharedReplaceIsKeptNotCopiedUntilTheNextDraw) {

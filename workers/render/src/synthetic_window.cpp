@@ -1,5 +1,6 @@
 // The synthetic backend's window: a CPU framebuffer (premultiplied RGBA8 and
-// float depth, rows bottom-up as in GL) that a draw fills with a pattern, so
+// float depth, rows bottom-up as in GL, and a copy of the color in the
+// window's planes where they are float) that a draw fills with a pattern, so
 // that the pipeline around it (readback, codecs, transfer, compositing) can
 // be measured and tested without GL, as the paper's trivial geometry meant.
 //
@@ -235,6 +236,7 @@ public:
             if (to > from)
                 touched = composite::unite(touched, {pv.x + from, pv.y + row, to - from, 1});
         }
+        stale = composite::unite(stale, pv);
         clear_pending = false;
         last_draw = key;
     }
@@ -257,13 +259,14 @@ public:
         replace_shared(pv, std::make_shared<const composite::Image>(image));
     }
 
-    // The image itself is kept, not copied, where it is rgba8 as the drawn
-    // pixels are; float pixels are kept rounded to 8 bits.
+    // The image itself is kept, not copied, where it is in the format of
+    // the window's planes; otherwise it is kept converted to them, as a GL
+    // window's planes would hold it.
     void replace_shared(PixelViewport pv, std::shared_ptr<const composite::Image> image) override {
         settle();
-        if (image->color_format != composite::ColorFormat::rgba8) {
-            image = std::make_shared<const composite::Image>(
-                composite::convert_color(*image, composite::ColorFormat::rgba8));
+        if (image->has_color() && image->color_format != planes) {
+            image =
+                std::make_shared<const composite::Image>(composite::convert_color(*image, planes));
         }
         overlays.push_back({pv, std::move(image)});
     }
@@ -274,6 +277,7 @@ public:
         overlays.clear();
         std::memcpy(color.data(), image.color.data(), image.color.size());
         touched = size;
+        stale = size;
         last_draw.reset();
     }
 
@@ -387,8 +391,30 @@ private:
             std::fill_n(&depth[at], pv.w, clear_value.depth);
         }
         if (covers(pv, touched)) touched = {};
+        stale = composite::unite(stale, pv);
         clear_pending = false;
         last_draw.reset();
+    }
+
+    // The drawn pixels in the format of the window's planes: the 8-bit
+    // pixels themselves, or their float copy brought up to date where draws
+    // and clears changed them since, so a draw that stays the same picture
+    // is converted once, not on every read.
+    const std::uint8_t* drawn_planes() {
+        const auto* pixels = reinterpret_cast<const std::uint8_t*>(color.data());
+        if (planes == composite::ColorFormat::rgba8) return pixels;
+        const std::size_t bpp = composite::bytes_per_pixel(planes);
+        if (wide.empty()) {
+            wide.resize(color.size() * bpp);
+            stale = size;
+        }
+        for (int y = stale.y; y < stale.y + stale.h; ++y) {
+            const std::size_t at = index(stale.x, y);
+            composite::convert_pixels(pixels + at * 4, composite::ColorFormat::rgba8,
+                                      wide.data() + at * bpp, planes, std::size_t(stale.w));
+        }
+        stale = {};
+        return wide.data();
     }
 
     // Copies the pixels of `pv` that draws and assembled frames may have
@@ -407,20 +433,20 @@ private:
         if (image.has_color() && !region.empty()) {
             std::vector<Layer<std::uint8_t>> layers;
             for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
-            const auto* drawn = reinterpret_cast<const std::uint8_t*>(color.data());
-            const std::size_t stride = std::size_t(pv.w) * 4;
-            if (image.color_format == composite::ColorFormat::rgba8) {
-                copy_rows(image.color.data() + first * 4, stride, drawn, 4, region, layers);
+            const std::size_t units = composite::bytes_per_pixel(planes);
+            const std::uint8_t* drawn = drawn_planes();
+            if (image.color_format == planes) {
+                copy_rows(image.color.data() + first * units, std::size_t(pv.w) * units, drawn,
+                          units, region, layers);
             } else {
-                // Read as the pixels are held, then widened row by row.
-                widened.resize(std::size_t(region.h) * stride);
-                copy_rows(widened.data() + std::size_t(in_image.x) * 4, stride, drawn, 4, region,
-                          layers);
+                // Read as the planes hold the pixels, then converted row by row.
+                const std::size_t stride = std::size_t(region.w) * units;
+                converted.resize(std::size_t(region.h) * stride);
+                copy_rows(converted.data(), stride, drawn, units, region, layers);
                 const std::size_t bpp = composite::bytes_per_pixel(image.color_format);
                 for (int row = 0; row < region.h; ++row) {
                     composite::convert_pixels(
-                        &widened[std::size_t(row) * stride + std::size_t(in_image.x) * 4],
-                        composite::ColorFormat::rgba8,
+                        &converted[std::size_t(row) * stride], planes,
                         &image.color[(first + std::size_t(row) * std::size_t(pv.w)) * bpp],
                         image.color_format, std::size_t(region.w));
                 }
@@ -444,8 +470,12 @@ private:
     const std::uint32_t clear_color;
     std::vector<std::uint32_t> color;
     std::vector<float> depth;
-    // Rows read for an image in a float format, kept between reads.
-    std::vector<std::uint8_t> widened;
+    // Float planes: `color` in their format, up to date outside `stale`.
+    std::vector<std::uint8_t> wide;
+    PixelViewport stale;
+    // Rows read for an image in another format than the planes', kept
+    // between reads.
+    std::vector<std::uint8_t> converted;
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
