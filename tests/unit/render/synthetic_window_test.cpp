@@ -562,6 +562,19 @@ TEST(SyntheticWindowTest, FloatPlanesHoldAssembledFloatFramesAsTheyCame) {
     EXPECT_EQ(std::memcmp(&kept.color[corner], blended.color.data(), 8), 0);
     const auto rounded = window.capture(full, full, false, rgba8);
     EXPECT_EQ(rounded.color[std::size_t(region.y * full.w + region.x) * 4], 100);
+    // An 8-bit frame (a tile) reads in floats as its values widened.
+    const PixelViewport tile{14, 8, 6, 5};
+    const auto tile_pixels = clear_and_draw(eight, drawing(tile));
+    window.replace(tile, tile_pixels);
+    const auto widened = composite::convert_color(tile_pixels, rgba16f);
+    const auto with_tile = read_float();
+    for (int y = 0; y < tile.h; ++y) {
+        EXPECT_EQ(std::memcmp(&with_tile.color[std::size_t((tile.y + y) * full.w + tile.x) * 8],
+                              &widened.color[std::size_t(y * tile.w) * 8], std::size_t(tile.w) * 8),
+                  0)
+            << "row " << y;
+    }
+    EXPECT_TRUE(window.capture(tile, tile, false, rgba8).color == tile_pixels.color);
     // A draw of another picture is widened again; the same one keeps its.
     TaskStatistics stats;
     PlanTask moved = drawing(full);

@@ -260,11 +260,13 @@ public:
     }
 
     // The image itself is kept, not copied, where it is in the format of
-    // the window's planes; otherwise it is kept converted to them, as a GL
-    // window's planes would hold it.
+    // the window's planes or 8-bit (which float planes hold exactly, and
+    // reads convert where they ask for float); otherwise it is kept
+    // converted to the planes, as a GL window's planes would hold it.
     void replace_shared(PixelViewport pv, std::shared_ptr<const composite::Image> image) override {
         settle();
-        if (image->has_color() && image->color_format != planes) {
+        if (image->has_color() && image->color_format != planes &&
+            image->color_format != composite::ColorFormat::rgba8) {
             image =
                 std::make_shared<const composite::Image>(composite::convert_color(*image, planes));
         }
@@ -290,11 +292,14 @@ private:
         std::shared_ptr<const composite::Image> image;  // rows of viewport.w pixels
     };
 
-    // One plane of an overlay: its place in the window and its pixels.
+    // One plane of the drawn pixels or of an overlay: its place in the
+    // window, its pixels of `units` values of T, and for color their format.
     template <typename T>
     struct Layer {
         PixelViewport viewport;
         const T* pixels;
+        std::size_t units = 1;
+        composite::ColorFormat format = composite::ColorFormat::none;
     };
 
     // The columns of row `y` a draw of `pv` covers, relative to pv.x: all
@@ -316,13 +321,14 @@ private:
     }
 
     // Copies the rows of `pv` of one plane into `out`, rows `out_stride`
-    // values apart, as reads see them:
-    // from the last layer that covers a row's whole span, else the drawn
-    // pixels, with the layers that cover part of it after that one on top.
-    template <typename T>
-    void copy_rows(T* out, std::size_t out_stride, const T* drawn, std::size_t units,
-                   PixelViewport pv, const std::vector<Layer<T>>& layers) const {
-        const std::size_t w = std::size_t(pv.w) * units;
+    // pixels apart, as reads see them: from the last layer that covers a
+    // row's whole span, else the drawn pixels, with the layers that cover
+    // part of it after that one on top. copy(to, from, pixels, layer)
+    // moves a run of a layer's pixels into `out`, whose pixels are
+    // `out_units` values of T, copying or converting them.
+    template <typename T, typename Copy>
+    void copy_rows(T* out, std::size_t out_stride, std::size_t out_units, const Layer<T>& drawn,
+                   PixelViewport pv, const std::vector<Layer<T>>& layers, Copy&& copy) const {
         for (int y = pv.y; y < pv.y + pv.h; ++y) {
             auto on_row = [&](const Layer<T>& l) {
                 return y >= l.viewport.y && y < l.viewport.y + l.viewport.h;
@@ -330,7 +336,7 @@ private:
             auto at = [&](const Layer<T>& l, int x) {
                 return l.pixels + (std::size_t(y - l.viewport.y) * std::size_t(l.viewport.w) +
                                    std::size_t(x - l.viewport.x)) *
-                                      units;
+                                      l.units;
             };
             std::size_t base = layers.size();
             for (std::size_t k = layers.size(); k-- > 0;) {
@@ -340,17 +346,16 @@ private:
                     break;
                 }
             }
-            const T* from =
-                base < layers.size() ? at(layers[base], pv.x) : drawn + index(pv.x, y) * units;
-            const std::size_t row = std::size_t(y - pv.y) * out_stride;
-            std::memcpy(&out[row], from, w * sizeof(T));
+            const Layer<T>& from = base < layers.size() ? layers[base] : drawn;
+            T* row = out + std::size_t(y - pv.y) * out_stride * out_units;
+            copy(row, at(from, pv.x), std::size_t(pv.w), from);
             for (std::size_t k = base < layers.size() ? base + 1 : 0; k < layers.size(); ++k) {
                 if (!on_row(layers[k])) continue;
                 const int x0 = std::max(pv.x, layers[k].viewport.x);
                 const int x1 = std::min(pv.x + pv.w, layers[k].viewport.x + layers[k].viewport.w);
                 if (x1 <= x0) continue;
-                std::memcpy(&out[row + std::size_t(x0 - pv.x) * units], at(layers[k], x0),
-                            std::size_t(x1 - x0) * units * sizeof(T));
+                copy(row + std::size_t(x0 - pv.x) * out_units, at(layers[k], x0),
+                     std::size_t(x1 - x0), layers[k]);
             }
         }
     }
@@ -431,34 +436,41 @@ private:
         const std::size_t first =
             std::size_t(in_image.y) * std::size_t(pv.w) + std::size_t(in_image.x);
         if (image.has_color() && !region.empty()) {
+            // Every layer as it is held, converted in the copy where its
+            // format is not the read's. 8-bit reads take the drawn 8-bit
+            // pixels, which float planes hold exactly.
+            auto layer = [](PixelViewport viewport, const std::uint8_t* pixels,
+                            composite::ColorFormat format) {
+                return Layer<std::uint8_t>{viewport, pixels, composite::bytes_per_pixel(format),
+                                           format};
+            };
             std::vector<Layer<std::uint8_t>> layers;
-            for (const auto& o : overlays) layers.push_back({o.viewport, o.image->color.data()});
-            const std::size_t units = composite::bytes_per_pixel(planes);
-            const std::uint8_t* drawn = drawn_planes();
-            if (image.color_format == planes) {
-                copy_rows(image.color.data() + first * units, std::size_t(pv.w) * units, drawn,
-                          units, region, layers);
-            } else {
-                // Read as the planes hold the pixels, then converted row by row.
-                const std::size_t stride = std::size_t(region.w) * units;
-                converted.resize(std::size_t(region.h) * stride);
-                copy_rows(converted.data(), stride, drawn, units, region, layers);
-                const std::size_t bpp = composite::bytes_per_pixel(image.color_format);
-                for (int row = 0; row < region.h; ++row) {
-                    composite::convert_pixels(
-                        &converted[std::size_t(row) * stride], planes,
-                        &image.color[(first + std::size_t(row) * std::size_t(pv.w)) * bpp],
-                        image.color_format, std::size_t(region.w));
-                }
+            for (const auto& o : overlays) {
+                layers.push_back(layer(o.viewport, o.image->color.data(), o.image->color_format));
             }
+            const bool eight = image.color_format == composite::ColorFormat::rgba8;
+            const auto drawn =
+                eight ? layer(size, reinterpret_cast<const std::uint8_t*>(color.data()),
+                              composite::ColorFormat::rgba8)
+                      : layer(size, drawn_planes(), planes);
+            const std::size_t bpp = composite::bytes_per_pixel(image.color_format);
+            copy_rows(image.color.data() + first * bpp, std::size_t(pv.w), bpp, drawn, region,
+                      layers,
+                      [&](std::uint8_t* to, const std::uint8_t* from, std::size_t pixels,
+                          const Layer<std::uint8_t>& l) {
+                          composite::convert_pixels(from, l.format, to, image.color_format, pixels);
+                      });
         }
         if (image.has_depth() && !region.empty()) {
             std::vector<Layer<float>> layers;
             for (const auto& o : overlays) {
                 if (o.image->has_depth()) layers.push_back({o.viewport, o.image->depth.data()});
             }
-            copy_rows(image.depth.data() + first, std::size_t(pv.w), depth.data(), 1, region,
-                      layers);
+            copy_rows(image.depth.data() + first, std::size_t(pv.w), 1, {size, depth.data()},
+                      region, layers,
+                      [](float* to, const float* from, std::size_t pixels, const Layer<float>&) {
+                          std::memcpy(to, from, pixels * sizeof(float));
+                      });
         }
         composite::update_roi(image, in_image);
         composite::clear_outside_roi(image, dirty);
@@ -473,9 +485,6 @@ private:
     // Float planes: `color` in their format, up to date outside `stale`.
     std::vector<std::uint8_t> wide;
     PixelViewport stale;
-    // Rows read for an image in another format than the planes', kept
-    // between reads.
-    std::vector<std::uint8_t> converted;
 
     bool clear_pending = false;
     PixelViewport clear_viewport;
