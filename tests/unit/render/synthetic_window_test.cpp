@@ -206,6 +206,7 @@ TEST(SyntheticWindowTest, ReadbackReadsOnlyWhatTheDrawsAndFramesSinceTheClearTou
     const PixelViewport corner{0, 0, 10, 10};
     auto frame = composite::make_image(corner, composite::ColorFormat::rgba8, true);
     std::fill(frame.depth.begin(), frame.depth.end(), .5f);
+    composite::update_roi(frame);
     window.replace(corner, frame);
     const auto assembled = read();
     EXPECT_EQ(stats.pixels_read, std::size_t(corner.area()));
