@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <map>
 
 #include "plan_command.hpp"
 #include "session_command.hpp"
@@ -59,6 +60,12 @@ int main(int argc, char** argv) {
     submit_command->add_flag("--share-pipes", submit.share_pipes,
                              "let sessions that share theirs take turns on its pipes, and take "
                              "turns on theirs where free pipes are too few");
+    submit_command
+        ->add_option("--on-lost-agent", submit.on_lost_agent,
+                     "when an agent of the session is lost: place the session again on free "
+                     "pipes (replace, the default) or fail it")
+        ->transform(CLI::CheckedTransformer(std::map<std::string, std::string>{
+            {"replace", "LOST_AGENT_POLICY_REPLACE"}, {"fail", "LOST_AGENT_POLICY_FAIL"}}));
     submit_command->add_option("--orbit", submit.orbit_degrees,
                                "continuous: degrees the camera orbits per frame");
     submit_command

@@ -4,6 +4,7 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -50,6 +51,7 @@ int run_submit(const SubmitOptions& options, std::ostream& out, std::ostream& er
         if (!options.depth_codec.empty()) body["depth_codec"] = options.depth_codec;
         if (options.orbit_degrees != 0) body["orbit_degrees_per_frame"] = options.orbit_degrees;
         if (options.latency) body["latency"] = *options.latency;
+        if (!options.on_lost_agent.empty()) body["on_lost_agent"] = options.on_lost_agent;
         if (!options.interactive.empty()) {
             const auto& q = options.interactive;
             if (q.size() < 2 || q.size() > 3) {
@@ -133,6 +135,22 @@ int run_sessions(const SessionsOptions& options, std::ostream& out, std::ostream
             if (const auto error = s.value("error", ""); !error.empty())
                 out << "  error: " << error;
             out << "\n";
+            // What happened to it (an agent lost, the session placed again).
+            for (const auto& e : s.value("events", nlohmann::json::array())) {
+                std::string kind = e.value("kind", "");
+                if (const std::string prefix = "SESSION_EVENT_KIND_"; kind.starts_with(prefix)) {
+                    kind = kind.substr(prefix.size());
+                }
+                std::transform(kind.begin(), kind.end(), kind.begin(),
+                               [](unsigned char c) { return char(std::tolower(c)); });
+                const auto frame = e.value("frame", nlohmann::json("0"));
+                out << "    " << e.value("time", "") << "  " << kind << "  frame "
+                    << (frame.is_string() ? frame.get<std::string>() : frame.dump());
+                if (const auto node = e.value("node", ""); !node.empty()) out << "  " << node;
+                if (const auto detail = e.value("detail", ""); !detail.empty())
+                    out << ": " << detail;
+                out << "\n";
+            }
         }
         return 0;
     });

@@ -32,6 +32,9 @@ struct SubmitOptions {
     std::optional<unsigned> latency;
     bool continuous = false;
     bool share_pipes = false;
+    // The API's name of the policy for a lost agent; empty: the server's
+    // default (replace).
+    std::string on_lost_agent;
     double orbit_degrees = 0;
     // While the camera moves: resolution scale, level of detail and,
     // optionally, sample distance scale; empty: full quality.

@@ -15,6 +15,7 @@
 #include <zmq.hpp>
 
 #include "process.hpp"
+#include "session_client.hpp"
 #include "tessera/server/http_client.hpp"
 #include "tessera/transport/curve.hpp"
 #include "tessera/v1/agent.pb.h"
@@ -28,21 +29,6 @@ namespace fs = std::filesystem;
 namespace v1 = tessera::v1;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
-
-const std::string bin = TESSERA_BIN_DIR;
-
-// Loading a worker's VTK libraries takes a few seconds on a loaded 2-core
-// machine; 30 s bounds a wait that normally ends within 3.
-constexpr milliseconds startup{30000};
-
-const std::string admin_token = "agents-test-admin";
-const std::string join_token = "agents-test-join-token";
-
-// The flags of a server agents join with the test's token.
-std::vector<std::string> with_tokens(std::vector<std::string> flags) {
-    flags.insert(flags.begin(), {"--admin-token", admin_token, "--join-token", join_token});
-    return flags;
-}
 
 std::unique_ptr<Process> join(const fs::path& folder, const std::string& endpoint,
                               const std::string& name, int pipes,
@@ -93,15 +79,6 @@ bool in_state(const TestServer& server, const std::string& name, v1::AgentState 
     const auto reply = status(server);
     const auto* agent = find(reply, name);
     return agent && agent->state() == state;
-}
-
-int alive(const TestServer& server) {
-    int count = 0;
-    const auto reply = status(server);
-    for (const auto& agent : reply.agents()) {
-        count += agent.state() == v1::AGENT_STATE_ALIVE;
-    }
-    return count;
 }
 
 std::vector<pid_t> children_of(pid_t pid) {

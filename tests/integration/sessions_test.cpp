@@ -1,7 +1,6 @@
 // Sessions end to end: a real tessera-server with real agents renders every
 // sample config distributed, and the final image equals what one process
-// renders in place; a lost agent fails its session while others go on; bad
-// input to the server or to a render client is refused and logged.
+// renders in place; bad input to the server or to a render client is refused and logged.
 #include <gmock/gmock.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
@@ -20,6 +19,7 @@
 #include <zmq.hpp>
 
 #include "process.hpp"
+#include "session_client.hpp"
 #include "tessera/server/http_client.hpp"
 #include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/agent.pb.h"
@@ -27,9 +27,6 @@
 #include "tessera/v1/service.pb.h"
 #include "tessera/v1/session.pb.h"
 #include "test_server.hpp"
-// After the protobuf headers: OpenImageIO's byte-swap macros hide the
-// functions protobuf's port.h calls.
-#include <OpenImageIO/imageio.h>
 
 namespace tessera::integration {
 namespace {
@@ -39,116 +36,6 @@ namespace v1 = tessera::v1;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-const std::string bin = TESSERA_BIN_DIR;
-const fs::path source = TESSERA_SOURCE_DIR;
-
-// Starting a worker (VTK, a GL context probe) takes seconds on a loaded
-// 2-core machine; 60 s bounds waits that normally end within 5.
-constexpr milliseconds startup{60000};
-
-const std::string admin_token = "sessions-test-admin";
-const std::string join_token = "sessions-test-join-token";
-
-// A server whose agents join with the test's token, its HTTP API as admin.
-std::vector<std::string> with_tokens(std::vector<std::string> flags) {
-    flags.insert(flags.end(), {"--admin-token", admin_token, "--join-token", join_token});
-    return flags;
-}
-
-// `method target` on the server's HTTP API as its admin; the body parsed as `Out`.
-template <class Out>
-Out api(const TestServer& server, const std::string& method, const std::string& target,
-        const std::string& body = {}) {
-    tessera::server::HttpClient client("127.0.0.1", server.port(), milliseconds(10000));
-    client.set_bearer(admin_token);
-    const auto response = client.send(method, target, body);
-    EXPECT_LT(response.status, 300) << method << " " << target << ": " << response.body;
-    Out out;
-    google::protobuf::util::JsonParseOptions options;
-    options.ignore_unknown_fields = true;
-    EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(response.body, &out, options).ok())
-        << response.body;
-    return out;
-}
-
-int alive(const TestServer& server) {
-    int count = 0;
-    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
-    for (const auto& node : listed.nodes()) {
-        count += node.state() == "alive";
-    }
-    return count;
-}
-
-// The API's flags of every `tessera` command.
-std::vector<std::string> at(const TestServer& server) {
-    return {"--url", "http://127.0.0.1:" + std::to_string(server.port()), "--api-key", admin_token};
-}
-
-// The exit code of a command, or -1 when it did not exit by itself.
-int run(const std::vector<std::string>& argv, const fs::path& folder, const std::string& tag) {
-    Process process(argv, folder / (tag + ".out"), folder / (tag + ".err"));
-    const auto status = process.wait_for_exit(milliseconds(120000));
-    return status && WIFEXITED(*status) ? WEXITSTATUS(*status) : -1;
-}
-
-struct Pixels {
-    int width = 0, height = 0;
-    std::vector<std::uint8_t> rgba;
-};
-
-Pixels read_png(const fs::path& file) {
-    Pixels p;
-    auto in = OIIO::ImageInput::open(file.string());
-    if (!in) return p;
-    const auto& spec = in->spec();
-    p.width = spec.width;
-    p.height = spec.height;
-    p.rgba.resize(std::size_t(p.width) * std::size_t(p.height) * 4);
-    in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, p.rgba.data());
-    return p;
-}
-
-double psnr(const Pixels& a, const Pixels& b) {
-    double sum = 0;
-    for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-        if (i % 4 == 3) continue;
-        const double d = double(a.rgba[i]) - double(b.rgba[i]);
-        sum += d * d;
-    }
-    const double mse = sum / double(a.rgba.size() / 4 * 3);
-    return mse == 0 ? INFINITY : 10 * std::log10(255.0 * 255.0 / mse);
-}
-
-std::string submit(const TestServer& server, const fs::path& folder, const std::string& config,
-                   const std::string& scene, std::vector<std::string> flags = {}) {
-    std::vector<std::string> argv{bin + "/tessera",
-                                  "submit",
-                                  (source / "configs" / config).string(),
-                                  "--scene",
-                                  (source / "configs/scenes" / scene).string(),
-                                  "--window",
-                                  "320x256"};
-    const auto api_flags = at(server);
-    argv.insert(argv.end(), api_flags.begin(), api_flags.end());
-    argv.insert(argv.end(), flags.begin(), flags.end());
-    const std::string tag = "submit-" + fs::path(config).stem().string();
-    EXPECT_EQ(run(argv, folder, tag), 0) << read_text(folder / (tag + ".err"));
-    const std::string id = read_text(folder / (tag + ".out"));
-    return id.substr(0, id.find('\n'));
-}
-
-fs::path fetch(const TestServer& server, const fs::path& folder, const std::string& id,
-               const std::string& name) {
-    const auto file = folder / (name + ".png");
-    std::vector<std::string> argv{bin + "/tessera", "frame", id, "-o", file.string()};
-    const auto api_flags = at(server);
-    argv.insert(argv.end(), api_flags.begin(), api_flags.end());
-    EXPECT_EQ(run(argv, folder, "frame-" + name), 0)
-        << read_text(folder / ("frame-" + name + ".err")) << server.log();
-    return file;
-}
 
 fs::path render_in_place(const fs::path& folder, const std::string& config,
                          const std::string& scene) {
@@ -160,33 +47,6 @@ fs::path render_in_place(const fs::path& folder, const std::string& config,
               0)
         << read_text(folder / "render.err");
     return file;
-}
-
-// A session as the API lists it, and its last frame's statistics.
-struct SessionView {
-    v1::Session session;
-    v1::FrameReportSummary last_frame;
-};
-
-SessionView session_info(const TestServer& server, const std::string& id) {
-    SessionView view{api<v1::Session>(server, "GET", "/v1/sessions/" + id), {}};
-    const auto stats = api<v1::SessionStats>(server, "GET", "/v1/sessions/" + id + "/stats");
-    if (stats.frames_size() > 0) view.last_frame = stats.frames(stats.frames_size() - 1);
-    return view;
-}
-
-// An on-demand session renders one more frame.
-void render_one_more(const TestServer& server, const std::string& id) {
-    (void)api<v1::Session>(server, "POST", "/v1/sessions/" + id + "/frames", R"({"count":1})");
-}
-
-// A `tessera` command with the API's flags.
-std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words) {
-    std::vector<std::string> argv{bin + "/tessera"};
-    argv.insert(argv.end(), words.begin(), words.end());
-    const auto api_flags = at(server);
-    argv.insert(argv.end(), api_flags.begin(), api_flags.end());
-    return argv;
 }
 
 struct Sample {
@@ -441,55 +301,6 @@ TEST(Sessions, BadConfigIsRefusedWithItsPlaceAndTheServerGoesOn) {
     // Still serving: a good session renders.
     const std::string id = submit(server, folder, "1-window.eqc", "sphere.json");
     EXPECT_EQ(read_png(fetch(server, folder, id, "good")).width, 320);
-}
-
-TEST(Sessions, LostAgentFailsItsSessionWithTheReasonAndOtherSessionsGoOn) {
-    const auto folder = test_folder();
-    TestServer server(
-        folder, with_tokens({"--heartbeat-interval-ms", "250", "--heartbeat-timeout-ms", "1500"}));
-    std::vector<std::unique_ptr<Process>> agents;
-    for (const char* name : {"a", "b", "c"}) {
-        agents.push_back(std::make_unique<Process>(
-            std::vector<std::string>{bin + "/tessera-worker", "join", server.endpoint(),
-                                     "--join-token", join_token, "--name", name, "--host",
-                                     "127.0.0.1"},
-            folder / (std::string(name) + ".out"), folder / (std::string(name) + ".err")));
-    }
-    ASSERT_TRUE(wait_until([&] { return alive(server) == 3; }, startup)) << server.log();
-    // Placement takes agents in registration order: 2D-2 gets two, 1-window the third.
-    const std::string doomed = submit(server, folder, "2D-2.eqc", "sphere.json");
-    fetch(server, folder, doomed, "doomed");
-    const std::string survivor = submit(server, folder, "1-window.eqc", "sphere.json");
-    fetch(server, folder, survivor, "survivor");
-
-    std::string victim;
-    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
-    for (const auto& node : listed.nodes()) {
-        if (node.pipes(0).holder() == doomed) victim = node.name();
-    }
-    ASSERT_FALSE(victim.empty());
-    agents[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
-
-    ASSERT_TRUE(wait_until([&] { return session_info(server, doomed).session.state() == "failed"; },
-                           milliseconds(20000)))
-        << server.log();
-    EXPECT_THAT(session_info(server, doomed).session.error(), HasSubstr("agent '" + victim + "'"));
-    EXPECT_THAT(session_info(server, doomed).session.error(), HasSubstr("lost"));
-
-    // The other session renders a new frame on demand.
-    render_one_more(server, survivor);
-    EXPECT_EQ(run(tessera_command(server, {"frame", survivor, "-o", (folder / "after.png").string(),
-                                           "--after", "0"}),
-                  folder, "after"),
-              0)
-        << read_text(folder / "after.err") << server.log();
-    EXPECT_THAT(read_text(folder / "after.out"), HasSubstr("frame 1 "));
-    // A frame of the failed session is refused with the reason.
-    EXPECT_EQ(run(tessera_command(server, {"frame", doomed, "-o", (folder / "never.png").string(),
-                                           "--after", "0", "--timeout-ms", "2000"}),
-                  folder, "never"),
-              1);
-    EXPECT_THAT(read_text(folder / "never.err"), HasSubstr("lost"));
 }
 
 TEST(Sessions, ContinuousSessionWithLatencyRendersFrameAfterFrame) {

@@ -22,7 +22,7 @@ class TestServer {
 public:
     // `flags` beyond --listen, --workers (a free port unless `flags` name
     // their own) and the heartbeat timeout, which is far above the default
-    // 3 s unless `flags` name their own: on a loaded machine an agent may
+    // 0.8 s unless `flags` name their own: on a loaded machine an agent may
     // go unheard that long, and only tests about losing agents want that.
     // Its output goes to `folder`/TAG.out and TAG.err. Fails the test
     // (EXPECT) when the server prints no HTTP line within 10 s.

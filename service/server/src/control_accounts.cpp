@@ -69,10 +69,11 @@ std::size_t ControlServer::Impl::alive_pipes() const {
 }
 
 // Per reservation, the pipes its started sessions hold.
-std::map<std::string, std::size_t> ControlServer::Impl::pipes_in_use() const {
+std::map<std::string, std::size_t> ControlServer::Impl::pipes_in_use(
+    const std::string& except) const {
     std::map<std::string, std::size_t> out;
     for (const auto& [id, session] : sessions) {
-        if (session.request().reservation().empty()) continue;
+        if (id == except || session.request().reservation().empty()) continue;
         if (session.state() != v1::SESSION_STATE_STARTING &&
             session.state() != v1::SESSION_STATE_RUNNING) {
             continue;

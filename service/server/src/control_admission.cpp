@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <variant>
 
 #include "control_impl.hpp"
 #include "tessera/server/credentials.hpp"
@@ -68,20 +69,22 @@ void ControlServer::Impl::persist(const Session& session) {
     store.put_session(record);
 }
 
-// Places `setup` on pipes its application may use now and starts the
-// session `id`; or says why not. Throws std::out_of_range when it names
-// a reservation its application does not have.
-auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
-    -> std::optional<NotAdmitted> {
+// Holds pipes for `request`'s config that its application may use now,
+// for session `id`, leaving out what `except`'s started sessions hold;
+// or says why not. Throws std::out_of_range when it names a reservation
+// its application does not have.
+auto ControlServer::Impl::admit(const std::string& id, const v1::OpenSession& request,
+                                const core::Config& config, const std::string& except)
+    -> std::variant<Placement, NotAdmitted> {
     Allowance allowance;
     try {
-        allowance = reservations.allowance(setup.request.application(), setup.request.reservation(),
-                                           pipes_in_use(), WallClock::now());
+        allowance = reservations.allowance(request.application(), request.reservation(),
+                                           pipes_in_use(except), WallClock::now());
     } catch (const ReservationConflict& e) {
         return NotAdmitted{v1::REFUSAL_CODE_CONFLICT, e.what()};
     }
     // Pipes withheld for other applications look held to the placement.
-    const bool share = setup.request.share_pipes();
+    const bool share = request.share_pipes();
     auto agents = inventory.agents();
     std::size_t free = 0;
     std::set<std::pair<std::string, int>> shared;  // agent id, pipe index: held, sharable
@@ -104,7 +107,7 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
     }
     Placement placement;
     try {
-        placement = place(setup.config.configs.front(), agents);
+        placement = place(config, agents);
     } catch (const PlacementError& e) {
         if (shared.empty()) return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, e.what()};
         // Free pipes first; where they are too few, also the pipes of
@@ -115,7 +118,7 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
             }
         }
         try {
-            placement = place(setup.config.configs.front(), agents);
+            placement = place(config, agents);
         } catch (const PlacementError& again) {
             return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, again.what()};
         }
@@ -138,20 +141,43 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
             return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, held.message};
         }
     }
-    std::set<PipeName> pipe_names;
-    for (const auto& p : placement.pipes) {
-        pipe_names.insert({inventory.find(p.agent_id)->name, p.pipe_index});
-    }
+    return placement;
+}
+
+// Places `setup` on pipes its application may use now and starts the
+// session `id`; or says why not. Throws std::out_of_range when it names
+// a reservation its application does not have.
+auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
+    -> std::optional<NotAdmitted> {
+    auto admitted = admit(id, setup.request, setup.config.configs.front());
+    if (auto* refused = std::get_if<NotAdmitted>(&admitted)) return *refused;
+    Placement& placement = std::get<Placement>(admitted);
     if (setup.request.reservation().empty()) {
-        setup.request.set_reservation(
-            reservations.binding(setup.request.application(), pipe_names, WallClock::now()));
+        setup.request.set_reservation(reservations.binding(
+            setup.request.application(), pipe_names(placement), WallClock::now()));
     }
     const std::string config = setup.request.config_name();
     const std::string reservation = setup.request.reservation();
     auto [it, inserted] = sessions.emplace(id, Session(id, std::move(setup), std::move(placement)));
     frames->started(id, it->second.request().application());
     Session& session = it->second;
-    if (share) turns.join(id, std::move(pipe_names));
+    launch(session);
+    spdlog::info("session {} opened: {} on {} agent(s), latency {}{}", id, config,
+                 session.agents().size(), session.info().latency(),
+                 reservation.empty() ? "" : ", reservation " + reservation);
+    return std::nullopt;
+}
+
+std::set<PipeName> ControlServer::Impl::pipe_names(const Placement& placement) const {
+    std::set<PipeName> names;
+    for (const auto& p : placement.pipes) names.insert({p.agent_name, p.pipe_index});
+    return names;
+}
+
+// Starts the render clients of `session` where it was placed.
+void ControlServer::Impl::launch(Session& session) {
+    const std::string& id = session.id();
+    if (session.request().share_pipes()) turns.join(id, pipe_names(session.placement()));
     // Each render client gets keys of its own: its inbox lets in its
     // session's peers and this server's task sender alone, and this
     // server's report inbox knows which session each report is of.
@@ -184,10 +210,6 @@ auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
         send_to(inventory.find(agent_id)->connection, start);
     }
     persist(session);
-    spdlog::info("session {} opened: {} on {} agent(s), latency {}{}", id, config,
-                 session.agents().size(), session.info().latency(),
-                 reservation.empty() ? "" : ", reservation " + reservation);
-    return std::nullopt;
 }
 
 void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller& caller,

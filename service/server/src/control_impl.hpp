@@ -14,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <variant>
 #include <vector>
 #include <zmq.hpp>
 
@@ -164,7 +165,6 @@ struct ControlServer::Impl {
     void send_to(const std::string& connection, const v1::AgentMessage& message);
     const Agent* agent_by_connection(const std::string& connection) const;
     const Agent* agent_by_name(const std::string& name) const;
-    void agents_lost(const std::vector<Agent>& lost);
     void reply(const zmq::message_t& peer, const v1::AgentMessage& message);
 
     void refuse(const zmq::message_t& peer, v1::RefusalCode code, const std::string& reason,
@@ -182,8 +182,9 @@ struct ControlServer::Impl {
     void list_applications(const zmq::message_t& peer);
     std::size_t alive_pipes() const;
 
-    // Per reservation, the pipes its started sessions hold.
-    std::map<std::string, std::size_t> pipes_in_use() const;
+    // Per reservation, the pipes its started sessions hold, but for the
+    // session `except`.
+    std::map<std::string, std::size_t> pipes_in_use(const std::string& except = {}) const;
     v1::Reservation to_api(const ReservationEntry& entry, WallTime now) const;
 
     void create_reservation(const zmq::message_t& peer, const Caller& caller,
@@ -204,10 +205,21 @@ struct ControlServer::Impl {
     void persist(const Queued& queued);
     void persist(const Session& session);
 
+    // Holds pipes for `request`'s config that its application may use
+    // now, for session `id`, leaving out what `except`'s started sessions
+    // hold; or says why not. Throws std::out_of_range when it names a
+    // reservation its application does not have.
+    std::variant<Placement, NotAdmitted> admit(const std::string& id,
+                                               const v1::OpenSession& request,
+                                               const core::Config& config,
+                                               const std::string& except = {});
     // Places `setup` on pipes its application may use now and starts the
     // session `id`; or says why not. Throws std::out_of_range when it names
     // a reservation its application does not have.
     std::optional<NotAdmitted> start(const std::string& id, SessionSetup& setup);
+    std::set<PipeName> pipe_names(const Placement& placement) const;
+    // Starts the render clients of `session` where it was placed.
+    void launch(Session& session);
 
     void open_session(const zmq::message_t& peer, const Caller& caller,
                       const v1::OpenSession& request);
@@ -236,6 +248,16 @@ struct ControlServer::Impl {
     // freed, and whoever waits for its frames hears why.
     void session_failed(Session& session);
     void session_started(const std::string& connection, const v1::SessionStarted& started);
+
+    // ---- sessions through a lost agent (control_recovery.cpp) ----------------------------------
+
+    // Agents whose heartbeats stopped: each session on them is placed
+    // again or failed, as its policy says.
+    void agents_lost(const std::vector<Agent>& lost);
+    // `session` lost `agent`: its render clients stop everywhere and start
+    // again on free pipes its application may use; without them, or
+    // under the fail policy, it fails saying `why`.
+    void recover(Session& session, const Agent& agent, const std::string& why);
 
     // ---- frames: cameras, tasks, reports, hand-over to the broker (control_frames.cpp) ---------
 

@@ -144,22 +144,6 @@ const Agent* ControlServer::Impl::agent_by_name(const std::string& name) const {
     return nullptr;
 }
 
-void ControlServer::Impl::agents_lost(const std::vector<Agent>& lost) {
-    for (const auto& agent : lost) {
-        for (auto& [id, session] : sessions) {
-            const auto ids = session.agents();
-            if (std::find(ids.begin(), ids.end(), agent.id) == ids.end()) continue;
-            if (session.state() != v1::SESSION_STATE_STARTING &&
-                session.state() != v1::SESSION_STATE_RUNNING) {
-                continue;
-            }
-            fail_session(session, "agent '" + agent.name + "' (" + agent.id +
-                                      ") lost: no message for more than " +
-                                      std::to_string(options.heartbeat_timeout.count()) + " ms");
-        }
-    }
-}
-
 void ControlServer::Impl::reply(const zmq::message_t& peer, const v1::AgentMessage& message) {
     const std::string bytes = encode(message);
     answering->send(zmq::buffer(peer.data(), peer.size()), zmq::send_flags::sndmore);

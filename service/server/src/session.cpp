@@ -1,6 +1,7 @@
 #include "tessera/server/session.hpp"
 
 #include <fmt/format.h>
+#include <google/protobuf/util/time_util.h>
 
 #include <algorithm>
 #include <cmath>
@@ -145,8 +146,14 @@ core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& reque
 
 Session::Session(std::string id, SessionSetup setup, Placement placement)
     : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
+    place_channels();
+    if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
+}
+
+void Session::place_channels() {
     // Channels are named as the planner names them, so that every plan's
     // channels find the agent their pipe was placed on.
+    channel_agents_.clear();
     const core::Config& config = setup_.config.configs.front();
     std::size_t channels = 0;
     for (std::size_t n = 0; n < config.nodes.size(); ++n) {
@@ -171,7 +178,6 @@ Session::Session(std::string id, SessionSetup setup, Placement placement)
             }
         }
     }
-    if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
 }
 
 std::vector<std::string> Session::agents() const {
@@ -220,6 +226,10 @@ bool Session::started(const std::string& agent_id, const v1::SessionStarted& sta
     clients_[agent_id] = started;
     if (clients_.size() < ids.size()) return false;
     state_ = v1::SESSION_STATE_RUNNING;
+    if (replaced_) {
+        record(v1::SESSION_EVENT_KIND_RESUMED, {}, "running again", WallClock::now());
+        replaced_ = false;
+    }
     return true;
 }
 
@@ -514,6 +524,46 @@ void Session::close() {
     under_way_.clear();
 }
 
+void Session::record(v1::SessionEventKind kind, const std::string& node, const std::string& detail,
+                     WallTime now) {
+    v1::SessionEvent event;
+    event.set_kind(kind);
+    event.set_node(node);
+    event.set_frame(next_frame_);
+    *event.mutable_time() = google::protobuf::util::TimeUtil::NanosecondsToTimestamp(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count());
+    event.set_detail(detail);
+    events_.push_back(std::move(event));
+    while (events_.size() > max_events) events_.pop_front();
+}
+
+void Session::lost(const std::string& node, const std::string& why, WallTime now) {
+    record(v1::SESSION_EVENT_KIND_AGENT_LOST, node, why, now);
+}
+
+void Session::replace(const std::string& node, Placement placement, WallTime now) {
+    if (state_ != v1::SESSION_STATE_STARTING && state_ != v1::SESSION_STATE_RUNNING) {
+        throw std::logic_error("session " + id_ +
+                               ": only a starting or running session is "
+                               "placed again, not one that ended");
+    }
+    placement_ = std::move(placement);
+    place_channels();
+    clients_.clear();
+    // The requests of frames dropped are asked again: an on-demand frame
+    // somebody waits for still comes.
+    if (!setup_.request.continuous()) requested_ += under_way_.size();
+    under_way_.clear();
+    state_ = v1::SESSION_STATE_STARTING;
+    replaced_ = true;
+    std::string where;
+    for (const auto& p : placement_.pipes) {
+        where += (where.empty() ? "" : ", ") + p.node + "/" + p.pipe + " on '" + p.agent_name +
+                 "' pipe " + std::to_string(p.pipe_index);
+    }
+    record(v1::SESSION_EVENT_KIND_REPLACED, node, "placed again: " + where, now);
+}
+
 v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     v1::SessionInfo info;
     info.set_session_id(id);
@@ -522,6 +572,7 @@ v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     info.set_reservation(setup.request.reservation());
     info.set_config_name(setup.request.config_name());
     info.set_share_pipes(setup.request.share_pipes());
+    info.set_on_lost_agent(setup.request.on_lost_agent());
     return info;
 }
 
@@ -536,6 +587,7 @@ v1::SessionInfo Session::info(bool with_history) const {
         if (span > 0) info.set_frames_per_second(double(finished_at_.size() - 1) / span);
     }
     if (!history_.empty()) *info.mutable_last_frame() = history_.back();
+    for (const auto& event : events_) *info.add_events() = event;
     if (with_history) {
         for (const auto& frame : history_) *info.add_history() = frame;
     }

@@ -31,6 +31,8 @@ v1::Session to_api(const v1::SessionInfo& info) {
     out.set_reservation(info.reservation());
     out.set_config(info.config_name());
     out.set_share_pipes(info.share_pipes());
+    out.set_on_lost_agent(info.on_lost_agent());
+    *out.mutable_events() = info.events();
     return out;
 }
 
@@ -156,6 +158,7 @@ v1::Session Routes::Impl::create_session(const Bearer& caller,
     if (r.has_latency()) open->set_latency(r.latency());
     open->set_continuous(r.continuous());
     open->set_share_pipes(r.share_pipes());
+    open->set_on_lost_agent(r.on_lost_agent());
     open->set_reservation(r.reservation());
     open->set_wait(r.wait());
     const auto reply = call(caller, [&](v1::AgentMessage& m) { m = std::move(message); });

@@ -9,6 +9,7 @@
 #include "tessera/composite/codec.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/core/robustness.hpp"
 #include "tessera/core/validate.hpp"
 #include "tessera/render/compound_check.hpp"
 #include "tessera/render/scene.hpp"
@@ -85,6 +86,19 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
                          "latency");
     }
     if (request.has_interactive()) check_interactive(request.interactive(), setup);
+    if (!v1::LostAgentPolicy_IsValid(request.on_lost_agent())) {
+        throw FieldError(
+            fmt::format("on_lost_agent {}: expected replace or fail", int(request.on_lost_agent())),
+            "on_lost_agent");
+    }
+    // The request's policy, else the config's robustness, Equalizer's
+    // word for the same thing.
+    const auto robust = core::robustness(config);
+    if (request.on_lost_agent() == v1::LOST_AGENT_POLICY_UNSPECIFIED) {
+        setup.request.set_on_lost_agent(robust == core::Robustness::off
+                                            ? v1::LOST_AGENT_POLICY_FAIL
+                                            : v1::LOST_AGENT_POLICY_REPLACE);
+    }
     // Planned once here so that a config the planner refuses is refused now.
     core::PlanRequest plan;
     render::plan_for(scene, plan);

@@ -1,7 +1,6 @@
 #include "session_run.hpp"
 
 #include <fmt/format.h>
-#include <google/protobuf/util/json_util.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -11,7 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "tessera/server/http_client.hpp"
+#include "api_call.hpp"
 #include "tessera/v1/service.pb.h"
 
 namespace tessera::bench {
@@ -22,9 +21,6 @@ namespace v1 = tessera::v1;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
-// A loaded 2-core machine answers a control request within a second; 10 s
-// means the server is gone or stuck.
-constexpr milliseconds request_timeout{10000};
 // The frames the server's history holds (session.cpp's history_length).
 constexpr std::size_t history_length = 64;
 // The longest a frame request may wait (the API's bound on timeout_ms).
@@ -40,25 +36,10 @@ std::string read_text(const fs::path& file, const char* what) {
     return text.str();
 }
 
-// The body of `method target` as `Out`; throws naming what failed.
 template <class Out>
 Out call(const Api& api, const std::string& method, const std::string& target,
          const std::string& body = {}) {
-    server::HttpClient client("127.0.0.1", api.port, request_timeout);
-    client.set_bearer(api.token);
-    const auto response = client.send(method, target, body);
-    if (response.status >= 300) {
-        throw std::runtime_error(
-            fmt::format("{} {}: {} {}", method, target, response.status, response.body));
-    }
-    Out out;
-    google::protobuf::util::JsonParseOptions options;
-    options.ignore_unknown_fields = true;
-    if (!google::protobuf::util::JsonStringToMessage(response.body, &out, options).ok()) {
-        throw std::runtime_error(
-            fmt::format("{} {}: no {} in the answer", method, target, Out::descriptor()->name()));
-    }
-    return out;
+    return api_call<Out>(api.port, api.token, method, target, body);
 }
 
 v1::SessionState state_of(const std::string& name) {

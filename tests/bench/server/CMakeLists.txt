@@ -1,5 +1,5 @@
 # A tessera-server child process for the benches that measure a real server
-# (tessera-bench-pipeline, tessera-bench-stream).
+# (tessera-bench-pipeline, tessera-bench-stream, tessera-bench-recovery).
 if(NOT TARGET tessera-server)
   return()
 endif()

@@ -56,10 +56,40 @@ std::optional<ProcStat> proc_stat(pid_t pid) {
     return ProcStat{pid_t(parent), double(utime + stime) / ticks};
 }
 
+// Starts `args` with its output in `out` and `err`; `on_parent_death` is
+// sent to it when this process dies, however it dies.
+pid_t spawn(std::vector<std::string> args, const std::filesystem::path& out,
+            const std::filesystem::path& err, int on_parent_death) {
+    std::vector<char*> argv;
+    for (auto& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    const std::string out_path = out.string(), err_path = err.string();
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error(args.front() + ": fork: " + std::strerror(errno));
+    if (pid == 0) {
+        // Only async-signal-safe calls between fork and exec.
+        prctl(PR_SET_PDEATHSIG, on_parent_death);
+        if (getppid() != parent) _exit(1);
+        const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (out_fd < 0 || err_fd < 0) _exit(126);
+        dup2(out_fd, STDOUT_FILENO);
+        dup2(err_fd, STDERR_FILENO);
+        close(out_fd);
+        close(err_fd);
+        execv(argv[0], argv.data());
+        _exit(127);
+    }
+    return pid;
+}
+
 }  // namespace
 
 ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
-    : out_(options.log_folder / "server.out"), err_(options.log_folder / "server.err") {
+    : options_(options),
+      out_(options.log_folder / "server.out"),
+      err_(options.log_folder / "server.err") {
     if (access(options.executable.c_str(), X_OK) != 0) {
         throw std::runtime_error(fmt::format("server: '{}' is not an executable: {}",
                                              options.executable.string(), std::strerror(errno)));
@@ -73,31 +103,13 @@ ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
                                   options.backend,
                                   "--log-level",
                                   options.log_level};
-    if (options.admin_token.empty()) throw std::invalid_argument("server: no admin token");
-    admin_token_ = options.admin_token;
-    args.insert(args.end(), {"--listen", "127.0.0.1:0", "--admin-token", options.admin_token});
-    std::vector<char*> argv;
-    for (auto& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    const std::string out_path = out_.string(), err_path = err_.string();
-    const pid_t parent = getpid();
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error(std::string("server: fork: ") + std::strerror(errno));
-    if (pid_ == 0) {
-        // Only async-signal-safe calls between fork and exec. SIGTERM when
-        // this process dies, so that the server still stops its agents.
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        if (getppid() != parent) _exit(1);
-        const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (out_fd < 0 || err_fd < 0) _exit(126);
-        dup2(out_fd, STDOUT_FILENO);
-        dup2(err_fd, STDERR_FILENO);
-        close(out_fd);
-        close(err_fd);
-        execv(argv[0], argv.data());
-        _exit(127);
+    if (options.admin_token.empty() || options.join_token.empty()) {
+        throw std::invalid_argument("server: no admin token or no join token");
     }
+    admin_token_ = options.admin_token;
+    args.insert(args.end(), {"--listen", "127.0.0.1:0", "--admin-token", options.admin_token,
+                             "--join-token", options.join_token});
+    pid_ = spawn(args, out_, err_, SIGTERM);
     try {
         const auto deadline = Clock::now() + startup;
         // Its first line names the control endpoint, the second the HTTP API.
@@ -148,7 +160,45 @@ ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
     }
 }
 
-ServerProcess::~ServerProcess() { stop(milliseconds(5000)); }
+ServerProcess::~ServerProcess() {
+    for (const auto& [name, pid] : joined_) {
+        kill(pid, SIGTERM);
+        waitpid(pid, nullptr, 0);
+    }
+    stop(milliseconds(5000));
+}
+
+void ServerProcess::join_agent(const std::string& name) {
+    if (joined_.count(name)) throw std::invalid_argument("agent '" + name + "' joined already");
+    const auto worker = options_.executable.parent_path() / "tessera-worker";
+    joined_[name] = spawn(
+        {worker.string(), "join", endpoint_, "--join-token", options_.join_token, "--name", name,
+         "--pipes", "1", "--backend", options_.backend, "--host", "127.0.0.1"},
+        options_.log_folder / (name + ".out"), options_.log_folder / (name + ".err"), SIGKILL);
+}
+
+void ServerProcess::kill_agent(const std::string& name) {
+    if (const auto joined = joined_.find(name); joined != joined_.end()) {
+        kill(joined->second, SIGKILL);
+        waitpid(joined->second, nullptr, 0);
+        joined_.erase(joined);
+        return;
+    }
+    // A local agent: the server's child whose command line names it.
+    const std::string named = std::string("--name\0", 7) + name + '\0';
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
+        const std::string pid = entry.path().filename().string();
+        if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+        const auto stat = proc_stat(pid_t(std::stol(pid)));
+        if (!stat || stat->parent != pid_) continue;
+        if (read_text(entry.path() / "cmdline").find(named) != std::string::npos) {
+            kill(pid_t(std::stol(pid)), SIGKILL);
+            return;
+        }
+    }
+    throw std::runtime_error("server: no agent '" + name + "' to kill");
+}
 
 void ServerProcess::stop(milliseconds grace) {
     if (exited_ || pid_ <= 0) return;

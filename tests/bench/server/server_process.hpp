@@ -1,14 +1,16 @@
-// A tessera-server child process with its local agents, for the length of a
-// benchmark's measurement: started with its output in files, asked to stop
-// (SIGTERM, so that it stops its agents) and killed after a grace period
-// when the object goes away, whatever happened meanwhile. The benches of
-// the frame pipeline and of the streams share it.
+// A tessera-server child process with its local agents (and agents joined
+// beside it), for the length of a benchmark's measurement: started with
+// its output in files, asked to stop (SIGTERM, so that it stops its
+// agents) and killed after a grace period when the object goes away,
+// whatever happened meanwhile. The benches of the frame pipeline, the
+// streams and recovery share it.
 #pragma once
 
 #include <sys/types.h>
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <string>
 
 namespace tessera::bench {
@@ -22,6 +24,8 @@ struct ServerOptions {
     // The HTTP API, on a free loopback port, takes this admin token; the
     // benches speak to the server through it alone.
     std::string admin_token = "bench-admin-token";
+    // Agents that join_agent starts join with it.
+    std::string join_token = "bench-join-token";
 };
 
 class ServerProcess {
@@ -50,15 +54,25 @@ public:
     // The server's resident memory now (VmRSS), 0 once it is gone.
     std::size_t rss_bytes() const;
 
+    // Starts agent `name`, one pipe of the options' backend, joining the
+    // server from beside it (`tessera-worker join`, tessera-server's
+    // sibling); it runs until kill_agent or until this object goes.
+    void join_agent(const std::string& name);
+    // Kills agent `name`, a local one of the server's or one joined, with
+    // SIGKILL: a crash, not a stop.
+    void kill_agent(const std::string& name);
+
 private:
     void stop(std::chrono::milliseconds grace);
 
+    ServerOptions options_;
     pid_t pid_ = -1;
     bool exited_ = false;
     std::string endpoint_;
     unsigned short port_ = 0;
     std::string admin_token_;
     std::filesystem::path out_, err_;
+    std::map<std::string, pid_t> joined_;  // by agent name
 };
 
 }  // namespace tessera::bench

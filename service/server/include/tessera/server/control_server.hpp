@@ -40,8 +40,11 @@ struct ControlServerOptions {
     std::string endpoint = "tcp://127.0.0.1:0";  // port 0: a free port
     // The secret agents join with (CurveZMQ keys derived from it); required.
     std::string join_token;
-    std::chrono::milliseconds heartbeat_interval{500};
-    std::chrono::milliseconds heartbeat_timeout{3000};
+    // A lost agent is heard of within a second on a LAN: four heartbeats
+    // missed. Agents heartbeat from a thread of their own, not their
+    // render clients', so a slow frame never looks like a lost agent.
+    std::chrono::milliseconds heartbeat_interval{200};
+    std::chrono::milliseconds heartbeat_timeout{800};
     // Control messages are a few hundred bytes; anything far larger is an
     // error or an attack, logged and dropped.
     // A session's config and scene text travel in one message too.

@@ -4,15 +4,22 @@
 // says to send.
 //
 // Life: starting (the render clients load the scene) → running → failed
-// or closed. Quality: with an interactive quality, a frame planned while
-// the camera moves (an orbit, or a move less than its rest ago) is drawn at
-// it; once the camera rested, the next frame is drawn at full quality (an
-// on-demand session asks for that one itself: the still). Frames: frame n is planned and sent while
-// at most `latency` older frames are still under way (the paper's config latency; 0 is strict frame
-// synchronization). A frame is done when every render client reported it; its draw times then drive
-// the load equalizers for the frames planned after. A destination's final image is published when
-// it arrives, unless its channel is in a swap barrier: then the barrier's images are published
-// together, once all of them arrived.
+// or closed. An agent lost under the replace policy takes a starting or
+// running session back to starting on its new placement, its frame
+// numbers going on from where they were.
+//
+// Quality: with an interactive quality, a frame planned while the camera
+// moves (an orbit, or a move less than its rest ago) is drawn at it; once
+// the camera rested, the next frame is drawn at full quality (an on-demand
+// session asks for that one itself: the still).
+//
+// Frames: frame n is planned and sent while at most `latency` older frames
+// are still under way (the paper's config latency; 0 is strict frame
+// synchronization). A frame is done when every render client reported it;
+// its draw times then drive the load equalizers for the frames planned
+// after. A destination's final image is published when it arrives, unless
+// its channel is in a swap barrier: then the barrier's images are
+// published together, once all of them arrived.
 #pragma once
 
 #include <chrono>
@@ -32,6 +39,7 @@
 #include "tessera/server/field_error.hpp"
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
+#include "tessera/server/reservation_book.hpp"
 #include "tessera/transport/frame_transfer.hpp"
 #include "tessera/transport/shared_memory.hpp"
 #include "tessera/v1/session.pb.h"
@@ -108,6 +116,7 @@ public:
     const Placement& placement() const { return placement_; }
     // What it was opened with, as accepted (its application and reservation set).
     const v1::OpenSession& request() const { return setup_.request; }
+    const core::Config& config() const { return setup_.config.configs.front(); }
 
     // The agents it runs on, in placement order.
     std::vector<std::string> agents() const;
@@ -164,6 +173,19 @@ public:
     void fail(const std::string& reason);
     void close();
 
+    // The agent `node` (its name), which runs part of the session, was
+    // lost at `now`: said in the session's events.
+    void lost(const std::string& node, const std::string& why, WallTime now);
+    // The session placed again on `placement` after `node` was lost: the
+    // frames under way are dropped, none of them published half
+    // composited; the images published stay until newer ones come; the
+    // next frame issued is the one that would have come next. Starting
+    // again: its render clients load the scene where they were placed.
+    void replace(const std::string& node, Placement placement, WallTime now);
+    // What happened to it, oldest first: the last `max_events`.
+    static constexpr std::size_t max_events = 32;
+    const std::deque<v1::SessionEvent>& events() const { return events_; }
+
     // Channel → the agent its pipe was placed on.
     const std::map<std::string, std::string>& channel_agents() const { return channel_agents_; }
     // Destination index → its latest published image.
@@ -185,6 +207,10 @@ private:
         std::map<int, std::shared_ptr<const transport::FrameMessage>> finals;  // by destination
     };
 
+    // Channel → agent, from the placement.
+    void place_channels();
+    void record(v1::SessionEventKind kind, const std::string& node, const std::string& detail,
+                WallTime now);
     void finish(FrameUnderWay& frame, TimePoint now);
     // A continuous session whose camera orbits: it moves every frame.
     bool orbiting() const;
@@ -215,6 +241,9 @@ private:
     std::map<int, Published> published_;
     std::deque<v1::FrameReportSummary> history_;  // the last frames, newest last
     std::deque<TimePoint> finished_at_;
+    std::deque<v1::SessionEvent> events_;
+    // Replaced since it last ran: its next start is a resume.
+    bool replaced_ = false;
     std::unique_ptr<transport::SharedMemoryReader> final_memory_ =
         std::make_unique<transport::SharedMemoryReader>();
 };

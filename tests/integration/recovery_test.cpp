@@ -1,0 +1,240 @@
+// Sessions through a lost agent, end to end: a real server and real
+// agents, one of them killed (SIGKILL) while it renders part of a session.
+// Under the replace policy (the default) the session is placed again on a
+// free pipe and its frames go on, the same image as before the fault;
+// without a free pipe, or under the fail policy, it fails saying why; the
+// other sessions go on either way.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "process.hpp"
+#include "session_client.hpp"
+#include "tessera/v1/service.pb.h"
+#include "tessera/v1/session.pb.h"
+#include "test_server.hpp"
+
+namespace tessera::integration {
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = tessera::v1;
+using std::chrono::milliseconds;
+using ::testing::HasSubstr;
+
+// Short enough that the test sees the loss within seconds, long enough
+// that agents starved of the CPU by render clients beside them on a
+// loaded 2-core machine are not lost too.
+std::vector<std::string> losing_agents_fast() {
+    return with_tokens({"--heartbeat-interval-ms", "250", "--heartbeat-timeout-ms", "1500"});
+}
+
+// Agents `names`, joined by hand, once all of them are alive.
+std::vector<std::unique_ptr<Process>> agents(const TestServer& server, const fs::path& folder,
+                                             const std::vector<std::string>& names) {
+    std::vector<std::unique_ptr<Process>> started;
+    for (const auto& name : names) started.push_back(join(server, folder, name));
+    EXPECT_TRUE(wait_until([&] { return alive(server) == int(names.size()); }, startup))
+        << server.log();
+    return started;
+}
+
+// The name of an agent one of whose pipes `session` holds.
+std::string holder_of(const TestServer& server, const std::string& session) {
+    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
+    for (const auto& node : listed.nodes()) {
+        for (const auto& pipe : node.pipes()) {
+            if (pipe.holder() == session) return node.name();
+        }
+    }
+    return {};
+}
+
+std::vector<v1::SessionEventKind> kinds(const v1::Session& session) {
+    std::vector<v1::SessionEventKind> out;
+    for (const auto& event : session.events()) out.push_back(event.kind());
+    return out;
+}
+
+// `tessera frame id --after after` into `folder`/NAME.png; what the
+// command printed (`frame N -> FILE`).
+std::string frame_after(const TestServer& server, const fs::path& folder, const std::string& id,
+                        int after, const std::string& name) {
+    EXPECT_EQ(run(tessera_command(server, {"frame", id, "-o", (folder / (name + ".png")).string(),
+                                           "--after", std::to_string(after)}),
+                  folder, name),
+              0)
+        << read_text(folder / (name + ".err")) << server.log();
+    return read_text(folder / (name + ".out"));
+}
+
+TEST(Recovery, LostAgentIsReplacedByAFreeOneAndTheFramesGoOnAsBefore) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto running = agents(server, folder, {"a", "b", "c"});
+    ASSERT_EQ(running.size(), 3u);
+    // Placement takes agents in registration order: 2D-2 gets two of them,
+    // the third stays free.
+    const std::string id = submit(server, folder, "2D-2.eqc", "sphere.json");
+    ASSERT_FALSE(id.empty());
+    const Pixels before = read_png(fetch(server, folder, id, "before"));
+    ASSERT_EQ(before.width, 320);
+    EXPECT_EQ(session_info(server, id).session.on_lost_agent(), v1::LOST_AGENT_POLICY_REPLACE)
+        << "replace is the default";
+
+    const std::string victim = holder_of(server, id);
+    ASSERT_FALSE(victim.empty());
+    running[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
+
+    ASSERT_TRUE(wait_until(
+        [&] {
+            const auto now = session_info(server, id).session;
+            const auto ks = kinds(now);
+            return now.state() == "failed" ||
+                   std::count(ks.begin(), ks.end(), v1::SESSION_EVENT_KIND_RESUMED) == 1;
+        },
+        milliseconds(60000)))
+        << server.log();
+    const auto info = session_info(server, id).session;
+    ASSERT_EQ(info.state(), "running") << info.error();
+    ASSERT_EQ(info.events_size(), 3) << info.DebugString();
+    EXPECT_EQ(info.events(0).kind(), v1::SESSION_EVENT_KIND_AGENT_LOST);
+    EXPECT_EQ(info.events(0).node(), victim);
+    EXPECT_THAT(info.events(0).detail(), HasSubstr("lost"));
+    EXPECT_EQ(info.events(1).kind(), v1::SESSION_EVENT_KIND_REPLACED);
+    EXPECT_EQ(info.events(1).node(), victim);
+    EXPECT_EQ(info.events(2).kind(), v1::SESSION_EVENT_KIND_RESUMED);
+    // Frame 0 was done before the fault: the next one issued is frame 1.
+    EXPECT_EQ(info.events(1).frame(), 1u);
+    EXPECT_EQ(holder_of(server, id).empty(), false);
+    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
+    for (const auto& node : listed.nodes()) {
+        if (node.name() == victim) continue;
+        EXPECT_EQ(node.pipes(0).holder(), id) << node.name() << ": the survivor and the free one";
+    }
+
+    // `tessera sessions` tells it too.
+    ASSERT_EQ(run(tessera_command(server, {"sessions"}), folder, "sessions"), 0);
+    EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("agent_lost  frame 1  " + victim));
+    EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("resumed  frame 1"));
+
+    // The next frame has the number after the last one shown, and the
+    // same decomposition of the same scene draws the same image.
+    render_one_more(server, id);
+    EXPECT_THAT(frame_after(server, folder, id, 0, "after"), HasSubstr("frame 1 "));
+    const Pixels after = read_png(folder / "after.png");
+    EXPECT_TRUE(after.rgba == before.rgba) << "PSNR " << psnr(after, before) << " dB";
+}
+
+TEST(Recovery, LostAgentWithoutAFreePipeFailsItsSessionWithTheReasonAndOtherSessionsGoOn) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto running = agents(server, folder, {"a", "b", "c"});
+    ASSERT_EQ(running.size(), 3u);
+    // 2D-2 gets two agents, 1-window the third: no pipe is left free.
+    const std::string doomed = submit(server, folder, "2D-2.eqc", "sphere.json");
+    fetch(server, folder, doomed, "doomed");
+    const std::string survivor = submit(server, folder, "1-window.eqc", "sphere.json");
+    fetch(server, folder, survivor, "survivor");
+
+    const std::string victim = holder_of(server, doomed);
+    ASSERT_FALSE(victim.empty());
+    running[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
+
+    ASSERT_TRUE(wait_until([&] { return session_info(server, doomed).session.state() == "failed"; },
+                           milliseconds(20000)))
+        << server.log();
+    const auto failed = session_info(server, doomed).session;
+    EXPECT_THAT(failed.error(), HasSubstr("agent '" + victim + "'"));
+    EXPECT_THAT(failed.error(), HasSubstr("lost"));
+    EXPECT_THAT(failed.error(), HasSubstr("no free pipe to place it again"));
+
+    // The other session renders a new frame on demand.
+    render_one_more(server, survivor);
+    EXPECT_THAT(frame_after(server, folder, survivor, 0, "after"), HasSubstr("frame 1 "));
+    // A frame of the failed session is refused with the reason.
+    EXPECT_EQ(run(tessera_command(server, {"frame", doomed, "-o", (folder / "never.png").string(),
+                                           "--after", "0", "--timeout-ms", "2000"}),
+                  folder, "never"),
+              1);
+    EXPECT_THAT(read_text(folder / "never.err"), HasSubstr("lost"));
+}
+
+TEST(Recovery, UnderTheFailPolicyALostAgentFailsItsSessionThoughAPipeIsFree) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto running = agents(server, folder, {"a", "b", "c"});
+    ASSERT_EQ(running.size(), 3u);
+    const std::string id =
+        submit(server, folder, "2D-2.eqc", "sphere.json", {"--on-lost-agent", "fail"});
+    ASSERT_FALSE(id.empty());
+    fetch(server, folder, id, "before");
+    EXPECT_EQ(session_info(server, id).session.on_lost_agent(), v1::LOST_AGENT_POLICY_FAIL);
+
+    const std::string victim = holder_of(server, id);
+    ASSERT_FALSE(victim.empty());
+    running[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
+
+    ASSERT_TRUE(wait_until([&] { return session_info(server, id).session.state() == "failed"; },
+                           milliseconds(20000)))
+        << server.log();
+    const auto failed = session_info(server, id).session;
+    EXPECT_THAT(failed.error(), HasSubstr("agent '" + victim + "'"));
+    EXPECT_THAT(failed.error(), ::testing::Not(HasSubstr("place")));
+    ASSERT_EQ(failed.events_size(), 1);
+    EXPECT_EQ(failed.events(0).kind(), v1::SESSION_EVENT_KIND_AGENT_LOST);
+    EXPECT_EQ(holder_of(server, id), "") << "its pipes are freed";
+}
+
+// A policy the API does not know is refused naming the field; nothing is
+// placed.
+TEST(Recovery, UnknownPolicyIsRefusedNamingTheField) {
+    const auto folder = test_folder();
+    TestServer server(folder,
+                      with_tokens({"--local-workers", "1", "--local-backend", "synthetic"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 1; }, startup)) << server.log();
+    server::HttpClient client("127.0.0.1", server.port());
+    client.set_bearer(admin_token);
+    const auto response = client.send(
+        "POST", "/v1/sessions", R"({"config": "1-window", "scene": "sphere", "on_lost_agent": 7})");
+    EXPECT_EQ(response.status, 400) << response.body;
+    EXPECT_THAT(response.body, HasSubstr("on_lost_agent"));
+}
+
+// Unset in the request, the policy is the config's: Equalizer's
+// `robustness OFF` fails, the request's own policy wins over it.
+TEST(Recovery, ConfigRobustnessOffMeansFailUnlessTheRequestSaysOtherwise) {
+    const auto folder = test_folder();
+    TestServer server(folder,
+                      with_tokens({"--local-workers", "2", "--local-backend", "synthetic"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup)) << server.log();
+    std::string text = read_text(source / "configs" / "1-window.eqc");
+    const std::string config = "    config\n    {\n";
+    ASSERT_NE(text.find(config), std::string::npos);
+    text.insert(text.find(config) + config.size(), "        attributes { robustness OFF }\n");
+    v1::CreateSessionRequest request;
+    request.set_config_text(text);
+    request.set_scene("sphere");
+    request.set_width(64);
+    request.set_height(64);
+    auto body = [&](v1::LostAgentPolicy policy) {
+        request.set_on_lost_agent(policy);
+        std::string json;
+        EXPECT_TRUE(google::protobuf::util::MessageToJsonString(request, &json).ok());
+        return json;
+    };
+    const auto by_config =
+        api<v1::Session>(server, "POST", "/v1/sessions", body(v1::LOST_AGENT_POLICY_UNSPECIFIED));
+    EXPECT_EQ(by_config.on_lost_agent(), v1::LOST_AGENT_POLICY_FAIL);
+    const auto by_request =
+        api<v1::Session>(server, "POST", "/v1/sessions", body(v1::LOST_AGENT_POLICY_REPLACE));
+    EXPECT_EQ(by_request.on_lost_agent(), v1::LOST_AGENT_POLICY_REPLACE);
+}
+
+}  // namespace
+}  // namespace tessera::integration
