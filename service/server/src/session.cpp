@@ -554,6 +554,9 @@ void Session::replace(const std::string& node, Placement placement, WallTime now
     // somebody waits for still comes.
     if (!setup_.request.continuous()) requested_ += under_way_.size();
     under_way_.clear();
+    // The stopped render clients' segments are mapped no more: those
+    // still held by a published image stay with it.
+    final_memory_ = std::make_unique<transport::SharedMemoryReader>();
     state_ = v1::SESSION_STATE_STARTING;
     replaced_ = true;
     std::string where;

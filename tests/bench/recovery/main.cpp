@@ -79,8 +79,6 @@ struct Kill {
 
 Kill kill_one(tessera::bench::ServerProcess& server, const std::string& id, const Options& o) {
     const std::string target = "/v1/sessions/" + id;
-    const auto before = call<v1::Session>(server, "GET", target);
-    const int events_before = before.events_size();
     Kill k;
     const auto listed = call<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
     for (const auto& node : listed.nodes()) {
@@ -94,8 +92,10 @@ Kill kill_one(tessera::bench::ServerProcess& server, const std::string& id, cons
     while (ms_since(killed) < double(o.give_up.count())) {
         const auto now = call<v1::Session>(server, "GET", target);
         if (now.state() == "failed") throw std::runtime_error(id + " failed: " + now.error());
-        for (int e = events_before; e < now.events_size(); ++e) {
-            const auto& event = now.events(e);
+        // The session keeps its last events only: those of this kill are
+        // the ones after it.
+        for (const auto& event : now.events()) {
+            if (ms_since(killed, event.time()) < 0) continue;
             if (event.kind() == v1::SESSION_EVENT_KIND_AGENT_LOST) {
                 k.lost_ms = ms_since(killed, event.time());
             }
