@@ -1,5 +1,6 @@
 // A child process of a test: started with its output in files, killed
-// (SIGKILL) and reaped when the object goes away, whatever the test did.
+// (SIGKILL) and reaped when the object goes away, whatever the test did,
+// and stopped (SIGTERM) when the test's process dies without that.
 #pragma once
 
 #include <sys/types.h>
