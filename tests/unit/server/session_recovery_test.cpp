@@ -1,0 +1,98 @@
+// A session through a lost agent (session.cpp: lost, replace, events): the
+// frames under way dropped and none published half composited, the frame
+// numbers going on, the on-demand frames asked for still coming, and the
+// events that say so.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "session_fixture.hpp"
+#include "tessera/server/session.hpp"
+
+namespace tessera::server {
+namespace {
+
+using ::testing::HasSubstr;
+using namespace fixture;
+
+const WallTime at{std::chrono::seconds(1800000000)};
+
+// The placement of `config` on agents named `ids`.
+Placement placed_on(const Session& session, const std::vector<std::string>& ids) {
+    std::vector<Agent> inventory;
+    for (const auto& id : ids) inventory.push_back(agent(id));
+    return place(session.config(), inventory);
+}
+
+std::vector<v1::SessionEventKind> kinds(const Session& session) {
+    std::vector<v1::SessionEventKind> out;
+    for (const auto& event : session.events()) out.push_back(event.kind());
+    return out;
+}
+
+TEST(SessionRecovery, PlacedAgainItStartsOverOnTheNewAgentsAndItsFramesGoOn) {
+    Session session = make_session("2D-2.eqc", 1, true, 2);
+    start_all(session);
+    session.issue(TimePoint{});  // frame 0, done
+    session.report("a0", report_of(0, "a0"), TimePoint{});
+    session.report("a1", report_of(0, "a1"), TimePoint{});
+    session.issue(TimePoint{});  // frame 1, under way when a1 goes
+    ASSERT_EQ(session.frames_under_way(), 1u);
+
+    session.lost("name-a1", "agent 'name-a1' (a1) lost", at);
+    session.replace("name-a1", placed_on(session, {"a0", "a2"}), at);
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
+    EXPECT_EQ(session.frames_under_way(), 0u) << "frame 1 is dropped";
+    EXPECT_EQ(session.agents(), (std::vector<std::string>{"a0", "a2"}));
+    EXPECT_EQ(session.channel_agents().at("channel2"), "a2");
+    EXPECT_FALSE(session.wants_frame()) << "no frame before the new render clients are ready";
+    EXPECT_THROW(session.report("a1", report_of(1, "a1"), TimePoint{}), std::invalid_argument)
+        << "a report of the dropped frame counts no more";
+
+    EXPECT_FALSE(session.started("a0", started_at("tcp://inbox-a0-again")));
+    EXPECT_TRUE(session.started("a2", started_at("tcp://inbox-a2")));
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_RUNNING);
+    EXPECT_EQ(session.peers().channel_inboxes().at("channel2"), "tcp://inbox-a2");
+    const auto tasks = session.issue(TimePoint{});
+    ASSERT_TRUE(tasks.count("a2"));
+    EXPECT_EQ(tasks.at("a2").plan().frame(), 2u) << "frame numbers never go back";
+    EXPECT_EQ(kinds(session),
+              (std::vector{v1::SESSION_EVENT_KIND_AGENT_LOST, v1::SESSION_EVENT_KIND_REPLACED,
+                           v1::SESSION_EVENT_KIND_RESUMED}));
+    EXPECT_EQ(session.events()[0].node(), "name-a1");
+    EXPECT_EQ(session.events()[0].frame(), 2u) << "the first frame not yet issued";
+    EXPECT_EQ(session.events()[0].time().seconds(), 1800000000);
+    EXPECT_THAT(session.events()[1].detail(), HasSubstr("'name-a2' pipe 0"));
+    EXPECT_EQ(session.info().events_size(), 3);
+}
+
+TEST(SessionRecovery, AnOnDemandFrameDroppedIsRenderedOnceRunningAgain) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    start_all(session);
+    session.issue(TimePoint{});  // the first frame, which somebody waits for
+    EXPECT_FALSE(session.wants_frame());
+    session.replace("name-a0", placed_on(session, {"a1"}), at);
+    session.started("a1", started_at("tcp://inbox-a1"));
+    EXPECT_TRUE(session.wants_frame());
+    session.issue(TimePoint{});
+    EXPECT_FALSE(session.wants_frame()) << "asked again once, not more";
+}
+
+TEST(SessionRecovery, AnEndedSessionIsNotPlacedAgain) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    session.fail("scene did not load");
+    EXPECT_THROW(session.replace("name-a0", placed_on(session, {"a1"}), at), std::logic_error);
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_FAILED);
+}
+
+TEST(SessionRecovery, ItKeepsItsLastEventsOnly) {
+    Session session = make_session("1-window.eqc", 1, false, 1);
+    for (std::size_t i = 0; i < Session::max_events + 5; ++i) {
+        session.lost("agent-" + std::to_string(i), "lost", at);
+    }
+    ASSERT_EQ(session.events().size(), Session::max_events);
+    EXPECT_EQ(session.events().front().node(), "agent-5");
+    EXPECT_EQ(session.events().back().node(), "agent-" + std::to_string(Session::max_events + 4));
+}
+
+}  // namespace
+}  // namespace tessera::server
