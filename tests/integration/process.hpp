@@ -43,6 +43,10 @@ std::filesystem::path test_folder();
 // Polls `done` every 50 ms; false when `timeout` passed first.
 bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 
+// A loopback TCP port free now, for a server that must come back on the
+// same one.
+int free_port();
+
 // A process's resident memory, from /proc/PID/status; fails the test
 // (ADD_FAILURE) and returns 0 when it says none.
 std::size_t rss_bytes(pid_t pid);

@@ -4,14 +4,10 @@
 // authentication, applications isolated from each other, reservations that
 // conflict and withhold pipes, sessions queued until their pipes free, and a
 // restart after kill -9 that keeps every key, reservation and session.
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -36,21 +32,6 @@ const std::string admin_token = "resource-test-admin";
 const std::string join_token = "resource-test-join-token";
 // Agents start in well under 5 s; a loaded 2-core machine may take longer.
 constexpr milliseconds startup{60000};
-
-// A port free now, for a server that must come back on the same one.
-int free_port() {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t size = sizeof address;
-    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&address), size) != 0 ||
-        ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size) != 0) {
-        throw std::runtime_error("no free port");
-    }
-    ::close(fd);
-    return ntohs(address.sin_port);
-}
 
 // The server, its HTTP port read from its first lines, and the agents that
 // join it from outside, so that they outlive a killed server and register
@@ -79,7 +60,7 @@ public:
                 bin + "/tessera-server", "--workers", "tcp://127.0.0.1:" + std::to_string(workers_),
                 "--listen", "127.0.0.1:0", "--data", (folder_ / "data").string(), "--admin-token",
                 admin_token, "--join-token", join_token, "--max-queued", "1",
-                // Far above the default 3 s, which a loaded machine's
+                // Far above the default 0.8 s, which a loaded machine's
                 // agents may exceed: this test loses no agent.
                 "--heartbeat-timeout-ms", "30000"},
             out, log());

@@ -36,6 +36,7 @@ void ControlServer::Impl::restore() {
             SessionSetup setup =
                 make_setup(stored.request(), options.max_window_side, options.max_latency);
             if (stored.has_camera()) setup.camera = to_camera(stored.camera());
+            setup.first_frame = stored.frames_reserved();
             frames->queued(stored.id(), setup.request.application());
             queue.push_back({stored.id(), std::move(setup)});
             persist(queue.back());
@@ -66,6 +67,7 @@ void ControlServer::Impl::persist(const Session& session) {
     record.set_state(session.state());
     record.set_error(session.error());
     record.set_frames_done(session.frames_done());
+    record.set_frames_reserved(session.frames_reserved());
     store.put_session(record);
 }
 

@@ -109,6 +109,13 @@ std::chrono::milliseconds ControlServer::Impl::wait_before(TimePoint now) const 
 
 // False when the session failed at it.
 bool ControlServer::Impl::issue_frame(Session& session, TimePoint now) {
+    // Frame numbers are written a block ahead, before any is issued: a
+    // session resumed after a kill starts past every number it issued,
+    // for one write per block, not one per frame.
+    if (session.next_frame() >= session.frames_reserved()) {
+        session.reserve_frames(session.next_frame() + frame_number_block);
+        persist(session);
+    }
     try {
         auto tasks = session.issue(now);
         auto& sockets = task_sockets.at(session.id());

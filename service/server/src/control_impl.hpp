@@ -44,6 +44,10 @@ inline constexpr int task_send_timeout_ms = 5000;
 // Queued sessions are tried again at least this often, so that one waiting
 // for a reservation to begin starts when it does.
 inline constexpr std::chrono::milliseconds admission_period{1000};
+// Frame numbers a session reserves in the state store at a time: a store
+// write every 1024 frames, and a resumed session's numbers jump by at
+// most that.
+inline constexpr std::uint64_t frame_number_block = 1024;
 
 // The ZAP domains of this server's CURVE sockets and the users it names.
 inline constexpr const char* agents_domain = "agents";

@@ -146,6 +146,7 @@ core::Camera moved_camera(const core::Camera& camera, const v1::SetCamera& reque
 
 Session::Session(std::string id, SessionSetup setup, Placement placement)
     : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
+    next_frame_ = frames_reserved_ = setup_.first_frame;
     place_channels();
     if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
 }

@@ -29,8 +29,7 @@ inline Agent agent(const std::string& id, int pipes = 1) {
     return a;
 }
 
-inline Session make_session(const std::string& config, std::uint32_t latency, bool continuous,
-                            int agents) {
+inline SessionSetup setup_of(const std::string& config, std::uint32_t latency, bool continuous) {
     SessionSetup setup;
     setup.request.set_config_name(config);
     setup.request.set_config_text(text_of(config));
@@ -38,6 +37,12 @@ inline Session make_session(const std::string& config, std::uint32_t latency, bo
     setup.config = core::parse_config(setup.request.config_text(), config);
     setup.camera = core::Camera{{0, 0, 2}, {0, 0, 0}, {0, 1, 0}};
     setup.latency = latency;
+    return setup;
+}
+
+inline Session make_session(const std::string& config, std::uint32_t latency, bool continuous,
+                            int agents) {
+    SessionSetup setup = setup_of(config, latency, continuous);
     std::vector<Agent> inventory;
     for (int i = 0; i < agents; ++i) inventory.push_back(agent("a" + std::to_string(i)));
     return Session("s1", setup, place(setup.config.configs.front(), inventory));

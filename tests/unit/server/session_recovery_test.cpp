@@ -77,6 +77,16 @@ TEST(SessionRecovery, AnOnDemandFrameDroppedIsRenderedOnceRunningAgain) {
     EXPECT_FALSE(session.wants_frame()) << "asked again once, not more";
 }
 
+TEST(SessionRecovery, AResumedSessionNumbersItsFramesPastWhatWasReserved) {
+    SessionSetup setup = setup_of("1-window.eqc", 1, false);
+    setup.first_frame = 1024;
+    Session resumed("s1", setup, place(setup.config.configs.front(), {agent("a0")}));
+    EXPECT_EQ(resumed.frames_reserved(), 1024u) << "nothing reserved past it yet";
+    start_all(resumed);
+    EXPECT_EQ(resumed.issue(TimePoint{}).at("a0").plan().frame(), 1024u);
+    EXPECT_EQ(resumed.next_frame(), 1025u);
+}
+
 TEST(SessionRecovery, AnEndedSessionIsNotPlacedAgain) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     session.fail("scene did not load");

@@ -64,6 +64,9 @@ struct SessionSetup {
     // Every frame read back carries depth (render::plan_for): the scene's
     // ambient occlusion darkens the composited frame by it.
     bool destination_depth = false;
+    // The number of its first frame: a resumed session's goes on past
+    // every number it may have issued before.
+    std::uint64_t first_frame = 0;
 };
 
 // Everything a session needs checked before any pipe is held: the config
@@ -158,6 +161,12 @@ public:
     // Whether the next frame may be sent now.
     bool wants_frame() const;
     std::size_t frames_under_way() const { return under_way_.size(); }
+    // The number of the next frame issued.
+    std::uint64_t next_frame() const { return next_frame_; }
+    // Frame numbers below this are written in the state store as maybe
+    // issued; the server reserves a block more before it issues past it.
+    std::uint64_t frames_reserved() const { return frames_reserved_; }
+    void reserve_frames(std::uint64_t below) { frames_reserved_ = below; }
     // Plans the next frame; per agent id, its tasks.
     std::map<std::string, v1::FrameTasks> issue(TimePoint now);
 
@@ -225,6 +234,7 @@ private:
     std::map<std::string, std::string> channel_agents_;  // channel → agent id
 
     std::uint64_t next_frame_ = 0;
+    std::uint64_t frames_reserved_ = 0;
     std::uint64_t frames_done_ = 0;
     std::uint64_t requested_ = 0;
     std::map<std::uint64_t, FrameUnderWay> under_way_;
