@@ -1,7 +1,6 @@
 #include "tessera/server/session.hpp"
 
 #include <fmt/format.h>
-#include <google/protobuf/util/time_util.h>
 
 #include <algorithm>
 #include <cmath>
@@ -523,49 +522,6 @@ void Session::fail(const std::string& reason) {
 void Session::close() {
     state_ = v1::SESSION_STATE_CLOSED;
     under_way_.clear();
-}
-
-void Session::record(v1::SessionEventKind kind, const std::string& node, const std::string& detail,
-                     WallTime now) {
-    v1::SessionEvent event;
-    event.set_kind(kind);
-    event.set_node(node);
-    event.set_frame(next_frame_);
-    *event.mutable_time() = google::protobuf::util::TimeUtil::NanosecondsToTimestamp(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count());
-    event.set_detail(detail);
-    events_.push_back(std::move(event));
-    while (events_.size() > max_events) events_.pop_front();
-}
-
-void Session::lost(const std::string& node, const std::string& why, WallTime now) {
-    record(v1::SESSION_EVENT_KIND_AGENT_LOST, node, why, now);
-}
-
-void Session::replace(const std::string& node, Placement placement, WallTime now) {
-    if (state_ != v1::SESSION_STATE_STARTING && state_ != v1::SESSION_STATE_RUNNING) {
-        throw std::logic_error("session " + id_ +
-                               ": only a starting or running session is "
-                               "placed again, not one that ended");
-    }
-    placement_ = std::move(placement);
-    place_channels();
-    clients_.clear();
-    // The requests of frames dropped are asked again: an on-demand frame
-    // somebody waits for still comes.
-    if (!setup_.request.continuous()) requested_ += under_way_.size();
-    under_way_.clear();
-    // The stopped render clients' segments are mapped no more: those
-    // still held by a published image stay with it.
-    final_memory_ = std::make_unique<transport::SharedMemoryReader>();
-    state_ = v1::SESSION_STATE_STARTING;
-    replaced_ = true;
-    std::string where;
-    for (const auto& p : placement_.pipes) {
-        where += (where.empty() ? "" : ", ") + p.node + "/" + p.pipe + " on '" + p.agent_name +
-                 "' pipe " + std::to_string(p.pipe_index);
-    }
-    record(v1::SESSION_EVENT_KIND_REPLACED, node, "placed again: " + where, now);
 }
 
 v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
