@@ -93,14 +93,6 @@ protected:
         return json::parse(created.body).value("api_key", "");
     }
 
-    std::vector<std::string> command(const Tenant& t, std::vector<std::string> words) {
-        std::vector<std::string> argv{bin + "/tessera"};
-        argv.insert(argv.end(), words.begin(), words.end());
-        argv.insert(argv.end(), {"--url", "http://127.0.0.1:" + std::to_string(server().port()),
-                                 "--api-key", t.key});
-        return argv;
-    }
-
     // The tenant's next frame as its application fetches it.
     Pixels next_frame(Tenant& t, const std::string& tag) {
         if (t.frames >= 0) {
@@ -113,7 +105,7 @@ protected:
         const auto file = folder_ / (tag + ".png");
         std::vector<std::string> words{"frame", t.id, "-o", file.string(), "--timeout-ms", "30000"};
         if (t.frames >= 0) words.insert(words.end(), {"--after", std::to_string(t.frames)});
-        EXPECT_EQ(run(command(t, words), folder_, tag), 0)
+        EXPECT_EQ(run(tessera_command(server(), words, t.key), folder_, tag), 0)
             << read_text(folder_ / (tag + ".err")) << server().log();
         const std::string said = read_text(folder_ / (tag + ".out"));
         // "frame N -> FILE"

@@ -1,11 +1,9 @@
 #include "process.hpp"
 
 #include <arpa/inet.h>
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,35 +16,16 @@
 #include <stdexcept>
 #include <thread>
 
+#include "child_process.hpp"
 #include "resident_memory.hpp"
 
 namespace tessera::integration {
 
 Process::Process(std::vector<std::string> argv, const std::filesystem::path& out,
-                 const std::filesystem::path& err) {
-    std::vector<char*> args;
-    for (auto& arg : argv) args.push_back(arg.data());
-    args.push_back(nullptr);
-    const std::string out_path = out.string(), err_path = err.string();
-    const pid_t parent = getpid();
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-    if (pid_ == 0) {
-        // A test that crashes runs no destructor: its children stop with it
-        // (SIGTERM, so that a server still stops its agents).
-        prctl(PR_SET_PDEATHSIG, SIGTERM);
-        if (getppid() != parent) _exit(1);
-        const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (out_fd < 0 || err_fd < 0) _exit(126);
-        dup2(out_fd, STDOUT_FILENO);
-        dup2(err_fd, STDERR_FILENO);
-        if (out_fd > STDERR_FILENO) close(out_fd);
-        if (err_fd > STDERR_FILENO) close(err_fd);
-        execv(args[0], args.data());
-        _exit(127);
-    }
-}
+                 const std::filesystem::path& err)
+    // A test that crashes runs no destructor: its children stop with it
+    // (SIGTERM, so that a server still stops its agents).
+    : pid_(support::spawn(std::move(argv), out, err, SIGTERM)) {}
 
 Process::~Process() {
     if (status_) return;

@@ -31,11 +31,12 @@ int run(const std::vector<std::string>& argv, const fs::path& folder, const std:
     return status && WIFEXITED(*status) ? WEXITSTATUS(*status) : -1;
 }
 
-std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words) {
+std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words,
+                                         const std::string& key) {
     std::vector<std::string> argv{bin + "/tessera"};
     argv.insert(argv.end(), words.begin(), words.end());
-    argv.insert(argv.end(), {"--url", "http://127.0.0.1:" + std::to_string(server.port()),
-                             "--api-key", admin_token});
+    argv.insert(argv.end(),
+                {"--url", "http://127.0.0.1:" + std::to_string(server.port()), "--api-key", key});
     return argv;
 }
 

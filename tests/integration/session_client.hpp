@@ -60,8 +60,10 @@ int alive(const TestServer& server);
 int run(const std::vector<std::string>& argv, const std::filesystem::path& folder,
         const std::string& tag);
 
-// A `tessera` command with the API's flags.
-std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words);
+// A `tessera` command with the API's flags, speaking as `key` (an
+// application's API key, or the admin token).
+std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words,
+                                         const std::string& key = admin_token);
 
 // `tessera-worker join` of the server as agent `name` on 127.0.0.1, its
 // output in `folder`/NAME.out and NAME.err.

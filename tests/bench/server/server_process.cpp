@@ -1,9 +1,7 @@
 #include "server_process.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "child_process.hpp"
 #include "resident_memory.hpp"
 #include "tessera/server/http_client.hpp"
 
@@ -56,34 +55,6 @@ std::optional<ProcStat> proc_stat(pid_t pid) {
     return ProcStat{pid_t(parent), double(utime + stime) / ticks};
 }
 
-// Starts `args` with its output in `out` and `err`; `on_parent_death` is
-// sent to it when this process dies, however it dies.
-pid_t spawn(std::vector<std::string> args, const std::filesystem::path& out,
-            const std::filesystem::path& err, int on_parent_death) {
-    std::vector<char*> argv;
-    for (auto& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    const std::string out_path = out.string(), err_path = err.string();
-    const pid_t parent = getpid();
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error(args.front() + ": fork: " + std::strerror(errno));
-    if (pid == 0) {
-        // Only async-signal-safe calls between fork and exec.
-        prctl(PR_SET_PDEATHSIG, on_parent_death);
-        if (getppid() != parent) _exit(1);
-        const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (out_fd < 0 || err_fd < 0) _exit(126);
-        dup2(out_fd, STDOUT_FILENO);
-        dup2(err_fd, STDERR_FILENO);
-        close(out_fd);
-        close(err_fd);
-        execv(argv[0], argv.data());
-        _exit(127);
-    }
-    return pid;
-}
-
 }  // namespace
 
 ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
@@ -109,7 +80,7 @@ ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
     admin_token_ = options.admin_token;
     args.insert(args.end(), {"--listen", "127.0.0.1:0", "--admin-token", options.admin_token,
                              "--join-token", options.join_token});
-    pid_ = spawn(args, out_, err_, SIGTERM);
+    pid_ = support::spawn(args, out_, err_, SIGTERM);
     try {
         const auto deadline = Clock::now() + startup;
         // Its first line names the control endpoint, the second the HTTP API.
@@ -171,7 +142,7 @@ ServerProcess::~ServerProcess() {
 void ServerProcess::join_agent(const std::string& name) {
     if (joined_.count(name)) throw std::invalid_argument("agent '" + name + "' joined already");
     const auto worker = options_.executable.parent_path() / "tessera-worker";
-    joined_[name] = spawn(
+    joined_[name] = support::spawn(
         {worker.string(), "join", endpoint_, "--join-token", options_.join_token, "--name", name,
          "--pipes", "1", "--backend", options_.backend, "--host", "127.0.0.1"},
         options_.log_folder / (name + ".out"), options_.log_folder / (name + ".err"), SIGKILL);
