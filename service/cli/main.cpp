@@ -63,9 +63,12 @@ int main(int argc, char** argv) {
     submit_command
         ->add_option("--on-lost-agent", submit.on_lost_agent,
                      "when an agent of the session is lost: place the session again on free "
-                     "pipes (replace, the default) or fail it")
-        ->transform(CLI::CheckedTransformer(std::map<std::string, std::string>{
-            {"replace", "LOST_AGENT_POLICY_REPLACE"}, {"fail", "LOST_AGENT_POLICY_FAIL"}}));
+                     "pipes (replace, the default), go on without the agent's nodes "
+                     "(degrade, also where replace finds no free pipe) or fail it")
+        ->transform(CLI::CheckedTransformer(
+            std::map<std::string, std::string>{{"replace", "LOST_AGENT_POLICY_REPLACE"},
+                                               {"degrade", "LOST_AGENT_POLICY_DEGRADE"},
+                                               {"fail", "LOST_AGENT_POLICY_FAIL"}}));
     submit_command->add_option("--orbit", submit.orbit_degrees,
                                "continuous: degrees the camera orbits per frame");
     submit_command

@@ -2,8 +2,10 @@
 // agents, one of them killed (SIGKILL) while it renders part of a session.
 // Under the replace policy (the default) the session is placed again on a
 // free pipe and its frames go on, the same image as before the fault;
-// without a free pipe, or under the fail policy, it fails saying why; the
-// other sessions go on either way.
+// without a free pipe, or under the degrade policy, it goes on without the
+// lost nodes, the others drawing their part; where they cannot, or under
+// the fail policy, it fails saying why; the other sessions go on either
+// way.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -34,12 +36,14 @@ std::vector<std::string> losing_agents_fast() {
     return with_tokens({"--heartbeat-interval-ms", "250", "--heartbeat-timeout-ms", "1500"});
 }
 
-// Agents `names`, joined by hand, once all of them are alive.
+// Agents `names`, joined by hand, once all of them are alive beside those
+// that were.
 std::vector<std::unique_ptr<Process>> agents(const TestServer& server, const fs::path& folder,
                                              const std::vector<std::string>& names) {
+    const int before = alive(server);
     std::vector<std::unique_ptr<Process>> started;
     for (const auto& name : names) started.push_back(join(server, folder, name));
-    EXPECT_TRUE(wait_until([&] { return alive(server) == int(names.size()); }, startup))
+    EXPECT_TRUE(wait_until([&] { return alive(server) == before + int(names.size()); }, startup))
         << server.log();
     return started;
 }
@@ -73,6 +77,28 @@ std::string frame_after(const TestServer& server, const fs::path& folder, const 
     return read_text(folder / (name + ".out"));
 }
 
+// Frame 1 of `id`, asked for after the fault: the frame after the one
+// shown before, numbered so.
+Pixels next_frame(const TestServer& server, const fs::path& folder, const std::string& id) {
+    render_one_more(server, id);
+    EXPECT_THAT(frame_after(server, folder, id, 0, "after"), HasSubstr("frame 1 "));
+    return read_png(folder / "after.png");
+}
+
+// Waits until `id` ran again after a fault (or failed); its info then.
+v1::Session resumed(const TestServer& server, const std::string& id) {
+    EXPECT_TRUE(wait_until(
+        [&] {
+            const auto now = session_info(server, id).session;
+            const auto ks = kinds(now);
+            return now.state() == "failed" ||
+                   std::count(ks.begin(), ks.end(), v1::SESSION_EVENT_KIND_RESUMED) == 1;
+        },
+        milliseconds(60000)))
+        << server.log();
+    return session_info(server, id).session;
+}
+
 TEST(Recovery, LostAgentIsReplacedByAFreeOneAndTheFramesGoOnAsBefore) {
     const auto folder = test_folder();
     TestServer server(folder, losing_agents_fast());
@@ -91,16 +117,7 @@ TEST(Recovery, LostAgentIsReplacedByAFreeOneAndTheFramesGoOnAsBefore) {
     ASSERT_FALSE(victim.empty());
     running[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
 
-    ASSERT_TRUE(wait_until(
-        [&] {
-            const auto now = session_info(server, id).session;
-            const auto ks = kinds(now);
-            return now.state() == "failed" ||
-                   std::count(ks.begin(), ks.end(), v1::SESSION_EVENT_KIND_RESUMED) == 1;
-        },
-        milliseconds(60000)))
-        << server.log();
-    const auto info = session_info(server, id).session;
+    const auto info = resumed(server, id);
     ASSERT_EQ(info.state(), "running") << info.error();
     ASSERT_EQ(info.events_size(), 3) << info.DebugString();
     EXPECT_EQ(info.events(0).kind(), v1::SESSION_EVENT_KIND_AGENT_LOST);
@@ -125,40 +142,111 @@ TEST(Recovery, LostAgentIsReplacedByAFreeOneAndTheFramesGoOnAsBefore) {
 
     // The next frame has the number after the last one shown, and the
     // same decomposition of the same scene draws the same image.
-    render_one_more(server, id);
-    EXPECT_THAT(frame_after(server, folder, id, 0, "after"), HasSubstr("frame 1 "));
-    const Pixels after = read_png(folder / "after.png");
+    const Pixels after = next_frame(server, folder, id);
     EXPECT_TRUE(after.rgba == before.rgba) << "PSNR " << psnr(after, before) << " dB";
 }
 
-TEST(Recovery, LostAgentWithoutAFreePipeFailsItsSessionWithTheReasonAndOtherSessionsGoOn) {
+TEST(Recovery, LostAgentWithoutAFreePipeDegradesItsSessionToTheSameImageAndOtherSessionsGoOn) {
     const auto folder = test_folder();
     TestServer server(folder, losing_agents_fast());
     const auto running = agents(server, folder, {"a", "b", "c"});
     ASSERT_EQ(running.size(), 3u);
     // 2D-2 gets two agents, 1-window the third: no pipe is left free.
-    const std::string doomed = submit(server, folder, "2D-2.eqc", "sphere.json");
-    fetch(server, folder, doomed, "doomed");
+    const std::string id = submit(server, folder, "2D-2.eqc", "sphere.json");
+    const Pixels before = read_png(fetch(server, folder, id, "before"));
     const std::string survivor = submit(server, folder, "1-window.eqc", "sphere.json");
     fetch(server, folder, survivor, "survivor");
 
-    const std::string victim = holder_of(server, doomed);
+    const std::string victim = holder_of(server, id);
     ASSERT_FALSE(victim.empty());
     running[std::size_t(victim[0] - 'a')]->signal(SIGKILL);
 
-    ASSERT_TRUE(wait_until([&] { return session_info(server, doomed).session.state() == "failed"; },
+    const auto info = resumed(server, id);
+    ASSERT_EQ(info.state(), "running") << info.error();
+    ASSERT_EQ(info.events_size(), 3) << info.DebugString();
+    EXPECT_EQ(info.events(0).kind(), v1::SESSION_EVENT_KIND_AGENT_LOST);
+    EXPECT_EQ(info.events(1).kind(), v1::SESSION_EVENT_KIND_DEGRADED);
+    EXPECT_EQ(info.events(1).node(), victim);
+    // The one child left draws the whole window.
+    EXPECT_THAT(info.events(1).detail(), HasSubstr("the 1 children left draw viewports [0 0 1 1]"));
+    EXPECT_EQ(info.events(2).kind(), v1::SESSION_EVENT_KIND_RESUMED);
+    EXPECT_EQ(info.events(1).frame(), 1u);
+    ASSERT_EQ(run(tessera_command(server, {"sessions"}), folder, "sessions"), 0);
+    EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("degraded  frame 1  " + victim));
+
+    // One window draws what two did, the next frame number: the image of
+    // one window, bit for bit.
+    const Pixels after = next_frame(server, folder, id);
+    const Pixels one_window = read_png(render_in_place(folder, "1-window.eqc", "sphere.json"));
+    EXPECT_TRUE(after.rgba == one_window.rgba) << "PSNR " << psnr(after, one_window) << " dB";
+    // Two tiles' frusta differ from the whole window's in their last bits:
+    // one color value of the picture before is a level off.
+    EXPECT_GT(psnr(after, before), 90.);
+    render_one_more(server, survivor);
+    EXPECT_THAT(frame_after(server, folder, survivor, 0, "survivor-after"), HasSubstr("frame 1 "));
+}
+
+TEST(Recovery, UnderTheDegradePolicyALostDestinationMovesAndTheDataRangesAreSharedOut) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    // Placement takes agents in registration order: node1, which holds
+    // the destination channel, goes to a, which registers first; one of
+    // the others stays free.
+    auto running = agents(server, folder, {"a"});
+    for (auto& agent : agents(server, folder, {"b", "c", "d"})) running.push_back(std::move(agent));
+    ASSERT_EQ(running.size(), 4u);
+    const std::string id =
+        submit(server, folder, "DB-3-ds.eqc", "sphere.json", {"--on-lost-agent", "degrade"});
+    ASSERT_FALSE(id.empty());
+    const Pixels before = read_png(fetch(server, folder, id, "before"));
+    EXPECT_EQ(session_info(server, id).session.on_lost_agent(), v1::LOST_AGENT_POLICY_DEGRADE);
+    running[0]->signal(SIGKILL);
+
+    const auto info = resumed(server, id);
+    ASSERT_EQ(info.state(), "running") << info.error();
+    ASSERT_EQ(info.events_size(), 3) << info.DebugString();
+    EXPECT_EQ(info.events(1).kind(), v1::SESSION_EVENT_KIND_DEGRADED);
+    EXPECT_EQ(info.events(1).node(), "a");
+    EXPECT_THAT(info.events(1).detail(), HasSubstr("ranges [0 0.5], [0.5 1]"));
+    EXPECT_THAT(info.events(1).detail(),
+                HasSubstr("moved from channel \"channel1\" of lost node node1 to channel "
+                          "\"channel2\""));
+    // Degraded, not replaced: two of the three alive agents run it, one
+    // stays free.
+    int holders = 0;
+    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
+    for (const auto& node : listed.nodes()) {
+        holders += node.pipes(0).holder() == id;
+    }
+    EXPECT_EQ(holders, 2);
+
+    // Two ranges composite to the image that three did.
+    const Pixels after = next_frame(server, folder, id);
+    EXPECT_TRUE(after.rgba == before.rgba) << "PSNR " << psnr(after, before) << " dB";
+}
+
+TEST(Recovery, ALostAgentWhosePartCannotBeDrawnByOthersFailsItsSessionSayingWhy) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto running = agents(server, folder, {"a", "b"});
+    ASSERT_EQ(running.size(), 2u);
+    // eye.eqc: each node draws one eye, which no other channel draws.
+    const std::string id = submit(server, folder, "eye.eqc", "sphere.json");
+    ASSERT_FALSE(id.empty());
+    fetch(server, folder, id, "before");
+    running[1]->signal(SIGKILL);
+
+    ASSERT_TRUE(wait_until([&] { return session_info(server, id).session.state() == "failed"; },
                            milliseconds(20000)))
         << server.log();
-    const auto failed = session_info(server, doomed).session;
-    EXPECT_THAT(failed.error(), HasSubstr("agent '" + victim + "'"));
-    EXPECT_THAT(failed.error(), HasSubstr("lost"));
+    const auto failed = session_info(server, id).session;
+    EXPECT_THAT(failed.error(), HasSubstr("agent 'b'"));
     EXPECT_THAT(failed.error(), HasSubstr("no free pipe to place it again"));
-
-    // The other session renders a new frame on demand.
-    render_one_more(server, survivor);
-    EXPECT_THAT(frame_after(server, folder, survivor, 0, "after"), HasSubstr("frame 1 "));
+    EXPECT_THAT(failed.error(), HasSubstr("cannot go on without the agent's nodes: compound 0."));
+    EXPECT_THAT(failed.error(), HasSubstr("is lost and has neither a range nor a viewport"));
+    EXPECT_EQ(holder_of(server, id), "") << "its pipes are freed";
     // A frame of the failed session is refused with the reason.
-    EXPECT_EQ(run(tessera_command(server, {"frame", doomed, "-o", (folder / "never.png").string(),
+    EXPECT_EQ(run(tessera_command(server, {"frame", id, "-o", (folder / "never.png").string(),
                                            "--after", "0", "--timeout-ms", "2000"}),
                   folder, "never"),
               1);

@@ -48,6 +48,18 @@ std::unique_ptr<Process> join(const TestServer& server, const fs::path& folder,
         folder / (name + ".out"), folder / (name + ".err"));
 }
 
+fs::path render_in_place(const fs::path& folder, const std::string& config,
+                         const std::string& scene) {
+    const auto file = folder / (fs::path(config).stem().string() + "-in-place.png");
+    EXPECT_EQ(run({bin + "/tessera-worker", "render", (source / "configs" / config).string(),
+                   "--scene", (source / "configs/scenes" / scene).string(), "--window", "320x256",
+                   "--out", file.string()},
+                  folder, "render"),
+              0)
+        << read_text(folder / "render.err");
+    return file;
+}
+
 Pixels read_png(const fs::path& file) {
     Pixels p;
     auto in = OIIO::ImageInput::open(file.string());

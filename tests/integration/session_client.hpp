@@ -75,6 +75,12 @@ struct Pixels {
     std::vector<std::uint8_t> rgba;
 };
 
+// `tessera-worker render` of configs/`config` with configs/scenes/`scene`
+// in one process, 320x256 as submit's windows: the image a session of
+// them must equal. The file it wrote, in `folder`.
+std::filesystem::path render_in_place(const std::filesystem::path& folder,
+                                      const std::string& config, const std::string& scene);
+
 // An image file's pixels as RGBA8; empty when it cannot be read.
 Pixels read_png(const std::filesystem::path& file);
 // Over the color channels; infinite when equal.

@@ -37,18 +37,6 @@ using std::chrono::milliseconds;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-fs::path render_in_place(const fs::path& folder, const std::string& config,
-                         const std::string& scene) {
-    const auto file = folder / (fs::path(config).stem().string() + "-in-place.png");
-    EXPECT_EQ(run({bin + "/tessera-worker", "render", (source / "configs" / config).string(),
-                   "--scene", (source / "configs/scenes" / scene).string(), "--window", "320x256",
-                   "--out", file.string()},
-                  folder, "render"),
-              0)
-        << read_text(folder / "render.err");
-    return file;
-}
-
 struct Sample {
     const char* config;
     const char* scene;

@@ -259,9 +259,15 @@ struct ControlServer::Impl {
     // again or failed, as its policy says.
     void agents_lost(const std::vector<Agent>& lost);
     // `session` lost `agent`: its render clients stop everywhere and start
-    // again on free pipes its application may use; without them, or
-    // under the fail policy, it fails saying `why`.
+    // again on free pipes its application may use (replace), or without
+    // the agent's nodes (degrade, and replace without free pipes); where
+    // neither can be, or under the fail policy, it fails saying `why`.
     void recover(Session& session, const Agent& agent, const std::string& why);
+    void degrade_session(Session& session, const Agent& agent, const std::string& why);
+    // admit() for a session that runs already, leaving out its own pipes.
+    std::variant<Placement, NotAdmitted> admit_again(const Session& session,
+                                                     const v1::OpenSession& request,
+                                                     const core::Config& config);
 
     // ---- frames: cameras, tasks, reports, hand-over to the broker (control_frames.cpp) ---------
 

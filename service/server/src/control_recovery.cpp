@@ -1,18 +1,24 @@
-// Sessions through a lost agent: placed again on free pipes, or failed,
-// as each session's policy says.
+// Sessions through a lost agent: placed again on free pipes, degraded to
+// go on without the agent's nodes, or failed, as each session's policy
+// says.
 //
 // Placing again restarts every render client of the session, the
 // survivors' too: peers learn each other's inboxes and keys once, at
 // start, and the frames under way when the agent went hold parts that
-// will never come. The compound stays the same, so the new placement
-// draws the same decomposition; the frame numbers go on.
+// will never come. Placed again, the compound stays the same, so the new
+// placement draws the same decomposition; degraded, the survivors draw
+// the lost nodes' shares too. Either way the frame numbers go on.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <set>
 #include <variant>
 
 #include "control_impl.hpp"
+#include "tessera/core/degrade.hpp"
+#include "tessera/core/print.hpp"
 
 namespace tessera::server {
 
@@ -42,25 +48,74 @@ void ControlServer::Impl::agents_lost(const std::vector<Agent>& lost) {
 
 void ControlServer::Impl::recover(Session& session, const Agent& agent, const std::string& why) {
     session.lost(agent.name, why, WallClock::now());
-    if (session.request().on_lost_agent() == v1::LOST_AGENT_POLICY_FAIL) {
+    const auto policy = session.request().on_lost_agent();
+    if (policy == v1::LOST_AGENT_POLICY_FAIL) {
         fail_session(session, why);
         return;
     }
-    stop_session(session, why + "; placing the session again");
-    std::variant<Placement, NotAdmitted> admitted;
-    try {
-        admitted = admit(session.id(), session.request(), session.config(), session.id());
-    } catch (const std::out_of_range& e) {
-        admitted = NotAdmitted{v1::REFUSAL_CODE_NOT_FOUND, e.what()};
+    const bool replace = policy != v1::LOST_AGENT_POLICY_DEGRADE;
+    stop_session(session,
+                 why + (replace ? "; placing the session again" : "; going on without it"));
+    std::string refused;
+    if (replace) {
+        auto admitted = admit_again(session, session.request(), session.config());
+        if (auto* placement = std::get_if<Placement>(&admitted)) {
+            session.replace(agent.name, std::move(*placement), WallClock::now());
+            launch(session);
+            spdlog::warn("session {}: {}; placed again on {} agent(s), frames go on from {}",
+                         session.id(), why, session.agents().size(),
+                         session.events().back().frame());
+            return;
+        }
+        refused =
+            "; no free pipe to place it again (" + std::get<NotAdmitted>(admitted).reason + ")";
     }
-    if (const auto* refused = std::get_if<NotAdmitted>(&admitted)) {
-        fail_session(session, why + "; no free pipe to place it again: " + refused->reason);
+    degrade_session(session, agent, why + refused);
+}
+
+void ControlServer::Impl::degrade_session(Session& session, const Agent& agent,
+                                          const std::string& why) {
+    std::set<std::string> nodes;
+    for (const auto& pipe : session.placement().pipes) {
+        if (pipe.agent_id == agent.id) nodes.insert(pipe.node);
+    }
+    core::Degraded degraded;
+    SessionSetup setup;
+    try {
+        degraded = core::degrade(session.config(), nodes);
+        // The request carries the compound degraded, so that a restart
+        // resumes the session as it runs now.
+        core::ConfigFile file = session.config_file();
+        file.configs.front() = degraded.config;
+        v1::OpenSession request = session.request();
+        request.set_config_text(core::print_config(file));
+        setup = make_setup(request, options.max_window_side, options.max_latency);
+    } catch (const std::exception& e) {
+        fail_session(session, why + "; it cannot go on without the agent's nodes: " + e.what());
         return;
     }
-    session.replace(agent.name, std::move(std::get<Placement>(admitted)), WallClock::now());
+    auto admitted = admit_again(session, setup.request, setup.config.configs.front());
+    if (const auto* refused = std::get_if<NotAdmitted>(&admitted)) {
+        fail_session(session, why + "; no pipes to go on without the agent's nodes either: " +
+                                  refused->reason);
+        return;
+    }
+    session.degrade(agent.name, std::move(setup), std::move(std::get<Placement>(admitted)),
+                    degraded.changes, WallClock::now());
     launch(session);
-    spdlog::warn("session {}: {}; placed again on {} agent(s), frames go on from {}", session.id(),
-                 why, session.agents().size(), session.events().back().frame());
+    spdlog::warn("session {}: {}; going on without node(s) {} on {} agent(s): {}", session.id(),
+                 why, fmt::join(nodes, ", "), session.agents().size(),
+                 fmt::join(degraded.changes, "; "));
+}
+
+auto ControlServer::Impl::admit_again(const Session& session, const v1::OpenSession& request,
+                                      const core::Config& config)
+    -> std::variant<Placement, NotAdmitted> {
+    try {
+        return admit(session.id(), request, config, session.id());
+    } catch (const std::out_of_range& e) {
+        return NotAdmitted{v1::REFUSAL_CODE_NOT_FOUND, e.what()};
+    }
 }
 
 }  // namespace tessera::server

@@ -3,6 +3,7 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <stdexcept>
+#include <utility>
 
 #include "tessera/server/session.hpp"
 
@@ -25,7 +26,7 @@ void Session::lost(const std::string& node, const std::string& why, WallTime now
     record(v1::SESSION_EVENT_KIND_AGENT_LOST, node, why, now);
 }
 
-void Session::replace(const std::string& node, Placement placement, WallTime now) {
+std::string Session::restart(Placement placement) {
     if (state_ != v1::SESSION_STATE_STARTING && state_ != v1::SESSION_STATE_RUNNING) {
         throw std::logic_error("session " + id_ +
                                ": only a starting or running session is "
@@ -48,7 +49,34 @@ void Session::replace(const std::string& node, Placement placement, WallTime now
         where += (where.empty() ? "" : ", ") + p.node + "/" + p.pipe + " on '" + p.agent_name +
                  "' pipe " + std::to_string(p.pipe_index);
     }
+    return where;
+}
+
+void Session::replace(const std::string& node, Placement placement, WallTime now) {
+    const std::string where = restart(std::move(placement));
     record(v1::SESSION_EVENT_KIND_REPLACED, node, "placed again: " + where, now);
+}
+
+void Session::degrade(const std::string& node, SessionSetup setup, Placement placement,
+                      const std::vector<std::string>& changes, WallTime now) {
+    if (setup.config.configs.empty()) {
+        throw std::invalid_argument("session " + id_ + ": a degraded setup without a config");
+    }
+    // The camera goes on from where it was moved, not from the request's.
+    setup.camera = setup_.camera;
+    const SessionSetup before = std::exchange(setup_, std::move(setup));
+    // The equalizers' splits and measurements were of the compound before.
+    splits_.clear();
+    load_history_.clear();
+    try {
+        std::string detail;
+        for (const auto& change : changes) detail += change + "; ";
+        detail += "on " + restart(std::move(placement));
+        record(v1::SESSION_EVENT_KIND_DEGRADED, node, detail, now);
+    } catch (...) {
+        setup_ = before;
+        throw;
+    }
 }
 
 }  // namespace tessera::server

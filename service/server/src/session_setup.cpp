@@ -87,9 +87,9 @@ SessionSetup make_setup(const v1::OpenSession& request, std::uint32_t max_window
     }
     if (request.has_interactive()) check_interactive(request.interactive(), setup);
     if (!v1::LostAgentPolicy_IsValid(request.on_lost_agent())) {
-        throw FieldError(
-            fmt::format("on_lost_agent {}: expected replace or fail", int(request.on_lost_agent())),
-            "on_lost_agent");
+        throw FieldError(fmt::format("on_lost_agent {}: expected replace, degrade or fail",
+                                     int(request.on_lost_agent())),
+                         "on_lost_agent");
     }
     // The request's policy, else the config's robustness, Equalizer's
     // word for the same thing.

@@ -1,11 +1,12 @@
-// A session through a lost agent (session.cpp: lost, replace, events): the
-// frames under way dropped and none published half composited, the frame
-// numbers going on, the on-demand frames asked for still coming, and the
-// events that say so.
+// A session through a lost agent (session_recovery.cpp: lost, replace,
+// degrade, events): the frames under way dropped and none published half
+// composited, the frame numbers going on, the on-demand frames asked for
+// still coming, and the events that say so.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "session_fixture.hpp"
+#include "tessera/core/degrade.hpp"
 #include "tessera/server/session.hpp"
 
 namespace tessera::server {
@@ -85,6 +86,46 @@ TEST(SessionRecovery, AResumedSessionNumbersItsFramesPastWhatWasReserved) {
     start_all(resumed);
     EXPECT_EQ(resumed.issue(TimePoint{}).at("a0").plan().frame(), 1024u);
     EXPECT_EQ(resumed.next_frame(), 1025u);
+}
+
+TEST(SessionRecovery, DegradedItPlansTheCompoundWithoutTheLostNodeAndItsCameraStays) {
+    Session session = make_session("DB-3-ds.eqc", 1, true, 3);
+    start_all(session);
+    const core::Camera moved{{0, 1, 3}, {0, 0, 0}, {0, 1, 0}};
+    session.set_camera(moved, TimePoint{});
+    session.issue(TimePoint{});  // frame 0, under way when node3's agent goes
+    const core::Degraded degraded = core::degrade(session.config(), {"node3"});
+    SessionSetup setup = setup_of("DB-3-ds.eqc", 1, true);
+    setup.config.configs.front() = degraded.config;
+    session.lost("name-a2", "agent 'name-a2' (a2) lost", at);
+    std::vector<Agent> inventory{agent("a0"), agent("a1")};
+    session.degrade("name-a2", setup, place(degraded.config, inventory), degraded.changes, at);
+    EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
+    EXPECT_EQ(session.frames_under_way(), 0u) << "frame 0 is dropped";
+    EXPECT_EQ(session.agents(), (std::vector<std::string>{"a0", "a1"}));
+    EXPECT_EQ(session.camera().position, moved.position) << "not the request's camera";
+    start_all(session);
+    const auto tasks = session.issue(TimePoint{});
+    ASSERT_EQ(tasks.size(), 2u);
+    EXPECT_EQ(tasks.at("a0").plan().frame(), 1u) << "frame numbers never go back";
+    // The two channels left draw the two halves of the data.
+    std::vector<std::pair<double, double>> ranges;
+    for (const auto& [id, frame] : tasks) {
+        for (const auto& channel : frame.plan().channels()) {
+            for (const auto& task : channel.tasks()) {
+                if (task.kind() == v1::TASK_DRAW) {
+                    ranges.emplace_back(task.range().start(), task.range().end());
+                }
+            }
+        }
+    }
+    std::sort(ranges.begin(), ranges.end());
+    EXPECT_EQ(ranges, (std::vector<std::pair<double, double>>{{0, .5}, {.5, 1}}));
+    EXPECT_EQ(kinds(session),
+              (std::vector{v1::SESSION_EVENT_KIND_AGENT_LOST, v1::SESSION_EVENT_KIND_DEGRADED,
+                           v1::SESSION_EVENT_KIND_RESUMED}));
+    EXPECT_THAT(session.events()[1].detail(), HasSubstr("ranges [0 0.5], [0.5 1]"));
+    EXPECT_THAT(session.events()[1].detail(), HasSubstr("'name-a1' pipe 0"));
 }
 
 TEST(SessionRecovery, AnEndedSessionIsNotPlacedAgain) {

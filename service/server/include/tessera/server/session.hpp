@@ -4,9 +4,10 @@
 // says to send.
 //
 // Life: starting (the render clients load the scene) → running → failed
-// or closed. An agent lost under the replace policy takes a starting or
-// running session back to starting on its new placement, its frame
-// numbers going on from where they were.
+// or closed. An agent lost under the replace or degrade policy takes a
+// starting or running session back to starting on its new placement (and,
+// degraded, its new compound), its frame numbers going on from where they
+// were.
 //
 // Quality: with an interactive quality, a frame planned while the camera
 // moves (an orbit, or a move less than its rest ago) is drawn at it; once
@@ -120,6 +121,7 @@ public:
     // What it was opened with, as accepted (its application and reservation set).
     const v1::OpenSession& request() const { return setup_.request; }
     const core::Config& config() const { return setup_.config.configs.front(); }
+    const core::ConfigFile& config_file() const { return setup_.config; }
 
     // The agents it runs on, in placement order.
     std::vector<std::string> agents() const;
@@ -191,6 +193,13 @@ public:
     // next frame issued is the one that would have come next. Starting
     // again: its render clients load the scene where they were placed.
     void replace(const std::string& node, Placement placement, WallTime now);
+    // The session going on without the nodes `node` ran: as replace, on
+    // `setup`, which holds the compound degraded (core/degrade.hpp) and
+    // its request, and `placement` of it; `changes` say what moved. The
+    // camera stays where it was; the equalizers start again from their
+    // even split.
+    void degrade(const std::string& node, SessionSetup setup, Placement placement,
+                 const std::vector<std::string>& changes, WallTime now);
     // What happened to it, oldest first: the last `max_events`.
     static constexpr std::size_t max_events = 32;
     const std::deque<v1::SessionEvent>& events() const { return events_; }
@@ -218,6 +227,9 @@ private:
 
     // Channel → agent, from the placement.
     void place_channels();
+    // Starting again on `placement`, the frames under way dropped; returns
+    // where its pipes went, for its events.
+    std::string restart(Placement placement);
     void record(v1::SessionEventKind kind, const std::string& node, const std::string& detail,
                 WallTime now);
     void finish(FrameUnderWay& frame, TimePoint now);
