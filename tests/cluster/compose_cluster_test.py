@@ -8,8 +8,11 @@ cluster is used through its published HTTP port alone, as a user would.
   whose data every container reads from the host's data folder, renders a
   frame equal bit for bit to the host's `tessera-worker render`; the page
   loads;
-- a worker container killed: its session fails with an error naming it,
-  and the other workers go on rendering;
+- a worker container killed: its DB-3-ds session, with no free pipe to be
+  placed again on, goes on degraded on the other two (or placed again on
+  the killed container, where its restart policy brought it back first),
+  the same image bit for bit, and the other workers render a new session
+  once it closed;
 - the server restarted: applications, keys and reservations are still there
   (its named volume);
 - `down -v` leaves no container, network or volume of the project.
@@ -308,8 +311,10 @@ class Scenario:
                   "the web page loads through the published port", page[:300])
 
     def killed_worker(self):
+        # Continuous with a still camera: its frames after the fault show the
+        # same view as before it.
         doomed = self.submit("DB-3-ds.eqc", "sphere.json", "--continuous")
-        self.frame(doomed, "doomed-first")
+        before, _ = self.frame(doomed, "doomed-first")
         victim = self.containers("worker")[0]
         name = self.engine.cli("inspect", "--format", "{{.Config.Hostname}}",
                                victim).stdout.strip()
@@ -317,10 +322,27 @@ class Scenario:
               json.dumps(sorted(self.nodes())))
         self.engine.cli("kill", victim)
         log(f"killed worker container {victim[:12]} (agent '{name}')")
-        wait_until(lambda: self.session(doomed).get("state") == "failed", LOST_S,
-                   f"{doomed}, which had a pipe on '{name}', failed", self.logs)
-        error = self.session(doomed).get("error", "")
-        check(f"'{name}'" in error, f"{doomed}'s error names the killed agent: {error}")
+        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in kinds(self.session(doomed)), LOST_S,
+                   f"{doomed}, which had a pipe on '{name}', runs again", self.logs)
+        session = self.session(doomed)
+        events = session.get("events", [])
+        # Degraded, unless the restart policy brought the killed container
+        # back first: then its free pipe takes the lost one's place.
+        how = kinds(session)[1:2]
+        check(session.get("state") == "running" and
+              kinds(session)[0::2] == ["SESSION_EVENT_KIND_AGENT_LOST",
+                                       "SESSION_EVENT_KIND_RESUMED"] and
+              how in (["SESSION_EVENT_KIND_DEGRADED"], ["SESSION_EVENT_KIND_REPLACED"]) and
+              events[1].get("node") == name,
+              f"{doomed} goes on without '{name}': {how}", json.dumps(session))
+        if how == ["SESSION_EVENT_KIND_DEGRADED"]:
+            check("ranges [0 0.5], [0.5 1]" in events[1].get("detail", ""),
+                  f"the two workers left draw half the data each: {events[1].get('detail')}")
+        resumed_at = int(events[2].get("frame", 0))
+        after, _ = self.frame(doomed, "doomed-degraded", "--after", str(resumed_at - 1))
+        same, report = same_pixels(after, before)
+        check(same, f"{doomed} on two workers equals its frame on three bit for bit", report)
+        self.cli("close", doomed)
         others = [n for n in self.nodes() if n != name]
         wait_until(lambda: all(self.nodes()[n]["state"] == "alive" and
                                self.nodes()[n]["pipes"][0]["holder"] == "" for n in others),
@@ -376,6 +398,10 @@ class Scenario:
         self.down()
         log("timings: " + ", ".join(f"{k} {v:.0f}" + ("" if k.endswith("MB") else " s")
                                     for k, v in self.timings.items()))
+
+
+def kinds(session):
+    return [e.get("kind") for e in session.get("events", [])]
 
 
 def preflight(args):

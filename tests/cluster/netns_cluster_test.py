@@ -5,9 +5,11 @@ every process binds and advertises only its namespace's address.
 
 A DB direct-send session and a 2D session render across the three workers
 and their final images equal, pixel for pixel, what one process renders in
-place. Then one worker's link is cut: the server reports that node lost, the
-session on it failed with an error naming it, its other pipes freed, and a
-session on another worker goes on rendering new frames.
+place. Then one worker's link is cut: the server reports that node lost,
+and the 2D session on it, with no free pipe to be placed again on, goes on
+degraded on its other worker alone, which draws the whole window: the image
+of one window, pixel for pixel; a session on another worker goes on
+rendering new frames.
 
 Needs root and `ip netns` (iproute2). Namespaces, links and processes are
 removed at the end whatever happened; a run killed before that leaves names
@@ -294,7 +296,9 @@ class Scenario:
         # one and 2D-2 the other two.
         survivor = self.submit("1-window.eqc", "sphere.json", "--continuous", "--orbit", "5")
         self.frame(survivor, "survivor-first")
-        doomed = self.submit("2D-2.eqc", "sphere.json")
+        # Continuous with a still camera: its frames after the fault show the
+        # same view as before it.
+        doomed = self.submit("2D-2.eqc", "sphere.json", "--continuous")
         self.frame(doomed, "doomed-first")
         holders = {n: a["pipes"][0]["holder"] for n, a in self.agents().items()}
         on_doomed = sorted(n for n, h in holders.items() if h == doomed)
@@ -308,18 +312,30 @@ class Scenario:
         log(f"cut {victim}'s link")
         wait_until(lambda: self.agents().get(victim, {}).get("state") == "lost",
                    LOST_S, f"`tessera status` reports {victim} lost", self.logs)
-        wait_until(lambda: self.session(doomed).get("state") == "failed",
-                   LOST_S, f"{doomed}, which had a pipe on {victim}, failed", self.logs)
-        error = self.session(doomed).get("error", "")
-        check(f"agent '{victim}'" in error and "lost" in error,
-              f"{doomed}'s error names the lost node: {error}")
+        # No pipe is free: the session goes on without the lost node.
+        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in kinds(self.session(doomed)), LOST_S,
+                   f"{doomed}, which had a pipe on {victim}, runs again", self.logs)
+        session = self.session(doomed)
+        events = session.get("events", [])
+        check(session.get("state") == "running" and kinds(session) == [
+            "SESSION_EVENT_KIND_AGENT_LOST", "SESSION_EVENT_KIND_DEGRADED",
+            "SESSION_EVENT_KIND_RESUMED"] and events[1].get("node") == victim,
+              f"{doomed} degraded without {victim}", json.dumps(session))
+        check(f"agent '{victim}'" in events[0].get("detail", "") and
+              "lost" in events[0].get("detail", ""),
+              f"{doomed}'s events name the lost node: {events[0].get('detail')}")
         status, nodes = self.http_get("/v1/nodes")
         states = dict(sorted((n["name"], n["state"]) for n in nodes.get("nodes", [])))
         check(status == 200 and states.get(victim) == "lost" and
               all(states.get(n) == "alive" for n in WORKERS if n != victim),
               f"GET /v1/nodes: {states}", json.dumps(nodes))
-        wait_until(lambda: self.agents()[bystander]["pipes"][0]["holder"] == "", LOST_S,
-                   f"{bystander}'s pipe, {doomed}'s other one, is free again", self.logs)
+        check(self.agents()[bystander]["pipes"][0]["holder"] == doomed,
+              f"{doomed} runs on {bystander} alone", json.dumps(self.agents()))
+        resumed_at = int(events[2].get("frame", 0))
+        degraded, said = self.frame(doomed, "doomed-degraded", "--after", str(resumed_at - 1))
+        same, report = same_pixels(degraded, self.render_in_place("1-window.eqc", "sphere.json"))
+        check(same, f"{doomed} degraded on {bystander} equals one window's render bit for bit "
+              f"({said.strip()})", report + self.logs())
 
         # A frame numbered after one that came once the failure showed was
         # rendered after the cut.
@@ -338,6 +354,10 @@ class Scenario:
         self.distributed_equals_in_place("DB-3-ds.eqc", "dragon.json")
         self.distributed_equals_in_place("2D-3.eqc", "sphere.json")
         self.lost_worker()
+
+
+def kinds(session):
+    return [e.get("kind") for e in session.get("events", [])]
 
 
 def preflight():

@@ -81,14 +81,6 @@ bool in_state(const TestServer& server, const std::string& name, v1::AgentState 
     return agent && agent->state() == state;
 }
 
-std::vector<pid_t> children_of(pid_t pid) {
-    std::vector<pid_t> children;
-    const auto path = "/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children";
-    std::istringstream text(read_text(path));
-    for (pid_t child; text >> child;) children.push_back(child);
-    return children;
-}
-
 }  // namespace
 
 TEST(Agents, ServerWithLocalWorkersRegistersThemAll) {

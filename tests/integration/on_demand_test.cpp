@@ -83,16 +83,6 @@ double own_cpu_seconds(pid_t pid) {
     return ticks / double(sysconf(_SC_CLK_TCK));
 }
 
-// The children of a process, from every one of its threads' children lists.
-std::vector<pid_t> children_of(pid_t pid) {
-    std::vector<pid_t> out;
-    for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
-        std::istringstream list(read_text(task.path() / "children"));
-        for (pid_t child; list >> child;) out.push_back(child);
-    }
-    return out;
-}
-
 struct TreeCpu {
     double seconds = 0;
     int processes = 0;
@@ -151,9 +141,10 @@ protected:
 
     // The server's and its agent's CPU time over the window, as a share of
     // one core; nothing is asked of the server meanwhile.
-    double share_of_one_core_over_window() {
+    double share_of_one_core_over_window(int sessions) {
         const auto before = tree_cpu(server_.pid());
-        EXPECT_EQ(before.processes, 2) << "expected the server and its one agent";
+        EXPECT_EQ(before.processes, 2 + sessions)
+            << "expected the server, its one agent and a render client per session";
         const auto start = std::chrono::steady_clock::now();
         std::this_thread::sleep_for(window);
         const auto after = tree_cpu(server_.pid());
@@ -176,7 +167,7 @@ TEST_F(OnDemand, AnUnchangedSessionRendersNothingAndIdlesUntilItsCameraMoves) {
     ASSERT_TRUE(wait_until([&] { return frames_done(id) == "1"; }, startup))
         << frames_done(id) << server_.log();
 
-    const double idle = share_of_one_core_over_window();
+    const double idle = share_of_one_core_over_window(1);
     EXPECT_EQ(frames_done(id), "1") << "an unchanged session rendered frames";
     EXPECT_LT(idle, idle_share_of_one_core) << server_.log();
     std::cout << "idle on-demand session: " << idle * 100 << " % of one core over "
@@ -197,7 +188,7 @@ TEST_F(OnDemand, AnUnchangedSessionRendersNothingAndIdlesUntilItsCameraMoves) {
     const std::string busy_id = open(true);
     ASSERT_FALSE(busy_id.empty());
     const std::uint64_t busy_before = std::stoull(frames_done(busy_id));
-    const double busy = share_of_one_core_over_window();
+    const double busy = share_of_one_core_over_window(2);
     EXPECT_GT(std::stoull(frames_done(busy_id)), busy_before + 10)
         << "a continuous session rendered few frames";
     EXPECT_GT(busy, busy_share_of_one_core) << "the measurement does not see the frame loop";

@@ -126,3 +126,18 @@ std::size_t rss_bytes(pid_t pid) {
 }
 
 }  // namespace tessera::integration
+
+namespace tessera::integration {
+
+std::vector<pid_t> children_of(pid_t pid) {
+    std::vector<pid_t> out;
+    for (const auto& task :
+         std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+        std::istringstream list(read_text(task.path() / "children"));
+        for (pid_t child; list >> child;) out.push_back(child);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+}  // namespace tessera::integration

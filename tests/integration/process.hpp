@@ -47,6 +47,10 @@ bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds tim
 // same one.
 int free_port();
 
+// The children of a process, from every one of its threads' children
+// lists, oldest (lowest id) first.
+std::vector<pid_t> children_of(pid_t pid);
+
 // A process's resident memory, from /proc/PID/status; fails the test
 // (ADD_FAILURE) and returns 0 when it says none.
 std::size_t rss_bytes(pid_t pid);

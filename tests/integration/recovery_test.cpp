@@ -253,6 +253,79 @@ TEST(Recovery, ALostAgentWhosePartCannotBeDrawnByOthersFailsItsSessionSayingWhy)
     EXPECT_THAT(read_text(folder / "never.err"), HasSubstr("lost"));
 }
 
+// Every session's render client is a process of its own, a child of its
+// agent: a crash in one (SIGSEGV, as a fault in a scene's pipeline or a
+// driver ends it) ends that session's part only. The agent says so and the
+// session's policy applies: placed again, here on the same agent, whose
+// pipe is free again; the other session on the agent never notices.
+TEST(Recovery, ACrashedRenderClientEndsItsOwnSessionsPartOnlyAndIsPlacedAgain) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto agent = join(server, folder, "a", 2);
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 1; }, startup)) << server.log();
+    const std::string first = submit(server, folder, "1-window.eqc", "sphere.json");
+    const Pixels before = read_png(fetch(server, folder, first, "first"));
+    const std::string second = submit(server, folder, "1-window.eqc", "sphere.json");
+    fetch(server, folder, second, "second");
+    const auto clients = children_of(agent->pid());
+    ASSERT_EQ(clients.size(), 2u) << "one render client process per session";
+    // The older is the first session's.
+    ASSERT_EQ(kill(clients.front(), SIGSEGV), 0);
+
+    const auto info = resumed(server, first);
+    ASSERT_EQ(info.state(), "running") << info.error();
+    ASSERT_EQ(info.events_size(), 3) << info.DebugString();
+    EXPECT_EQ(info.events(0).kind(), v1::SESSION_EVENT_KIND_CRASHED);
+    EXPECT_EQ(info.events(0).node(), "a");
+    EXPECT_THAT(info.events(0).detail(), HasSubstr("killed by signal 11 (Segmentation fault)"));
+    EXPECT_EQ(info.events(1).kind(), v1::SESSION_EVENT_KIND_REPLACED);
+    EXPECT_EQ(info.events(2).kind(), v1::SESSION_EVENT_KIND_RESUMED);
+    EXPECT_FALSE(agent->wait_for_exit(milliseconds(0))) << "the agent lives on";
+    EXPECT_EQ(alive(server), 1);
+    EXPECT_EQ(session_info(server, second).session.events_size(), 0)
+        << "the other session on the agent never noticed";
+    render_one_more(server, second);
+    EXPECT_THAT(frame_after(server, folder, second, 0, "second-after"), HasSubstr("frame 1 "));
+    const Pixels after = next_frame(server, folder, first);
+    EXPECT_TRUE(after.rgba == before.rgba) << "PSNR " << psnr(after, before) << " dB";
+}
+
+// A fault that comes back each time the render client starts (a scene that
+// crashes its pipeline) is not placed again for ever.
+TEST(Recovery, ARenderClientThatKeepsCrashingFailsItsSessionAtTheThirdCrash) {
+    const auto folder = test_folder();
+    TestServer server(folder, losing_agents_fast());
+    const auto agent = join(server, folder, "a");
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 1; }, startup)) << server.log();
+    const std::string id = submit(server, folder, "1-window.eqc", "sphere.json");
+    fetch(server, folder, id, "before");
+    for (int crash = 1; crash <= 3; ++crash) {
+        std::vector<pid_t> clients;
+        ASSERT_TRUE(wait_until(
+            [&] {
+                clients = children_of(agent->pid());
+                return session_info(server, id).session.state() == "running" && clients.size() == 1;
+            },
+            milliseconds(20000)))
+            << "crash " << crash << "\n"
+            << server.log();
+        ASSERT_EQ(kill(clients.front(), SIGSEGV), 0);
+        ASSERT_TRUE(wait_until(
+            [&] {
+                const auto ks = kinds(session_info(server, id).session);
+                return std::count(ks.begin(), ks.end(), v1::SESSION_EVENT_KIND_CRASHED) == crash;
+            },
+            milliseconds(20000)))
+            << server.log();
+    }
+    ASSERT_TRUE(wait_until([&] { return session_info(server, id).session.state() == "failed"; },
+                           milliseconds(20000)))
+        << server.log();
+    EXPECT_THAT(session_info(server, id).session.error(),
+                HasSubstr("its render clients crashed 3 times"));
+    EXPECT_FALSE(agent->wait_for_exit(milliseconds(0))) << "the agent lives on";
+}
+
 TEST(Recovery, UnderTheFailPolicyALostAgentFailsItsSessionThoughAPipeIsFree) {
     const auto folder = test_folder();
     TestServer server(folder, losing_agents_fast());

@@ -41,10 +41,11 @@ std::vector<std::string> tessera_command(const TestServer& server, std::vector<s
 }
 
 std::unique_ptr<Process> join(const TestServer& server, const fs::path& folder,
-                              const std::string& name) {
+                              const std::string& name, int pipes) {
     return std::make_unique<Process>(
         std::vector<std::string>{bin + "/tessera-worker", "join", server.endpoint(), "--join-token",
-                                 join_token, "--name", name, "--host", "127.0.0.1"},
+                                 join_token, "--name", name, "--host", "127.0.0.1", "--pipes",
+                                 std::to_string(pipes)},
         folder / (name + ".out"), folder / (name + ".err"));
 }
 

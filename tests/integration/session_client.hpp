@@ -65,10 +65,10 @@ int run(const std::vector<std::string>& argv, const std::filesystem::path& folde
 std::vector<std::string> tessera_command(const TestServer& server, std::vector<std::string> words,
                                          const std::string& key = admin_token);
 
-// `tessera-worker join` of the server as agent `name` on 127.0.0.1, its
-// output in `folder`/NAME.out and NAME.err.
+// `tessera-worker join` of the server as agent `name` on 127.0.0.1 with
+// `pipes` pipes, its output in `folder`/NAME.out and NAME.err.
 std::unique_ptr<Process> join(const TestServer& server, const std::filesystem::path& folder,
-                              const std::string& name);
+                              const std::string& name, int pipes = 1);
 
 struct Pixels {
     int width = 0, height = 0;

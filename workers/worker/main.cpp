@@ -3,13 +3,16 @@
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <exception>
+#include <filesystem>
 
 #include "tessera/agent/agent.hpp"
 #include "tessera/agent/pipe_probe.hpp"
+#include "tessera/agent/render_client_process.hpp"
 #include "tessera/render/standalone.hpp"
 
 namespace {
@@ -24,6 +27,9 @@ int run_join(const tessera::agent::AgentOptions& options) {
     sigemptyset(&action.sa_mask);
     sigaction(SIGTERM, &action, nullptr);
     sigaction(SIGINT, &action, nullptr);
+    // A render client that ended before it read its launch is told by its
+    // exit status, not by a signal to the agent.
+    signal(SIGPIPE, SIG_IGN);
     tessera::agent::run_agent(options, [] { return !stopping.load(); });
     return 0;
 }
@@ -86,9 +92,20 @@ int main(int argc, char** argv) {
         ->envname("TESSERA_SHARED_MEMORY")
         ->capture_default_str();
 
+    // Started by an agent, one per session; not for people to run.
+    CLI::App* render_client =
+        app.add_subcommand("render-client", "one session's render client, run by an agent")
+            ->group("");
+
     CLI11_PARSE(app, argc, argv);
     spdlog::set_level(spdlog::level::from_str(log_level));
     try {
+        if (*render_client) {
+            // Its standard output carries its status to the agent.
+            spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-render-client"));
+            spdlog::set_level(spdlog::level::from_str(log_level));
+            return tessera::agent::serve_render_client(STDIN_FILENO, STDOUT_FILENO);
+        }
         if (*join) {
             // Logs on stderr: an agent's stdout is its parent's, often a server's.
             spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-worker"));
@@ -96,6 +113,7 @@ int main(int argc, char** argv) {
             if (agent.host.empty()) agent.host = tessera::agent::this_host();
             agent.pipes = tessera::agent::host_pipes(pipes, join_backend);
             if (auto why = tessera::agent::probe(agent.pipes)) spdlog::warn("{}", *why);
+            agent.render_client = std::filesystem::read_symlink("/proc/self/exe").string();
             return run_join(agent);
         }
         if (!window.empty()) options.window = tessera::render::parse_window_size(window);

@@ -263,6 +263,15 @@ struct ControlServer::Impl {
     // the agent's nodes (degrade, and replace without free pipes); where
     // neither can be, or under the fail policy, it fails saying `why`.
     void recover(Session& session, const Agent& agent, const std::string& why);
+    // The render client of `session` on `agent` crashed; the agent lives
+    // on. The session's policy applies as for a lost agent, up to
+    // max_crashes crashes in its last events: a fault that comes back
+    // every time it starts fails it then.
+    void render_client_crashed(Session& session, const Agent& agent, const std::string& why);
+    static constexpr int max_crashes = 3;
+    // What `session` does without `agent`'s part, by its policy: placed
+    // again, degraded or failed.
+    void apply_policy(Session& session, const Agent& agent, const std::string& why);
     void degrade_session(Session& session, const Agent& agent, const std::string& why);
     // admit() for a session that runs already, leaving out its own pipes.
     std::variant<Placement, NotAdmitted> admit_again(const Session& session,

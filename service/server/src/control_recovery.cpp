@@ -46,8 +46,27 @@ void ControlServer::Impl::agents_lost(const std::vector<Agent>& lost) {
     }
 }
 
+void ControlServer::Impl::render_client_crashed(Session& session, const Agent& agent,
+                                                const std::string& why) {
+    session.crashed(agent.name, why, WallClock::now());
+    const auto& events = session.events();
+    const auto crashes = std::count_if(events.begin(), events.end(), [](const auto& e) {
+        return e.kind() == v1::SESSION_EVENT_KIND_CRASHED;
+    });
+    if (crashes >= max_crashes) {
+        fail_session(session, fmt::format("{}; its render clients crashed {} times", why, crashes));
+        return;
+    }
+    apply_policy(session, agent, why);
+}
+
 void ControlServer::Impl::recover(Session& session, const Agent& agent, const std::string& why) {
     session.lost(agent.name, why, WallClock::now());
+    apply_policy(session, agent, why);
+}
+
+void ControlServer::Impl::apply_policy(Session& session, const Agent& agent,
+                                       const std::string& why) {
     const auto policy = session.request().on_lost_agent();
     if (policy == v1::LOST_AGENT_POLICY_FAIL) {
         fail_session(session, why);

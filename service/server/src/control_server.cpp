@@ -229,7 +229,11 @@ void ControlServer::Impl::handle(const zmq::message_t& peer, const std::string& 
                     who, failed.session_id());
                 return;
             }
-            fail_session(found->second, failed.reason());
+            if (failed.crashed()) {
+                render_client_crashed(found->second, *agent, failed.reason());
+            } else {
+                fail_session(found->second, failed.reason());
+            }
             return;
         }
         default:

@@ -26,6 +26,10 @@ void Session::lost(const std::string& node, const std::string& why, WallTime now
     record(v1::SESSION_EVENT_KIND_AGENT_LOST, node, why, now);
 }
 
+void Session::crashed(const std::string& node, const std::string& why, WallTime now) {
+    record(v1::SESSION_EVENT_KIND_CRASHED, node, why, now);
+}
+
 std::string Session::restart(Placement placement) {
     if (state_ != v1::SESSION_STATE_STARTING && state_ != v1::SESSION_STATE_RUNNING) {
         throw std::logic_error("session " + id_ +

@@ -1,11 +1,13 @@
 // tessera-bench-recovery: a continuous session on a real tessera-server
 // whose agents are killed (SIGKILL) one at a time while they render part of
 // it; for each kill, when the server said the agent was lost, when the
-// session ran again on a free agent, and when its next frame was done, all
-// from the moment of the kill. A fresh agent joins after each kill, so
-// that one is always free. The server runs with its default heartbeat
-// timeouts. Figures per kill as JSON lines, then their median, 99th
-// percentile and maximum.
+// session ran again (placed again on a free agent, or degraded to go on
+// without the lost one: --on-lost-agent), and when its next frame was
+// done, all from the moment of the kill. A fresh agent joins after each
+// kill, so that one is always free; a degraded session is closed after
+// its next frame and opened again whole for the next kill. The server runs
+// with its default heartbeat timeouts. Figures per kill as JSON lines,
+// then their median, 99th percentile and maximum.
 #include <fmt/format.h>
 #include <google/protobuf/util/time_util.h>
 #include <spdlog/spdlog.h>
@@ -40,6 +42,7 @@ struct Options {
     std::string backend = "synthetic";
     int width = 640, height = 512;
     int pipes = 2;  // of the config: the agents the session holds
+    std::string on_lost_agent = "replace";
     fs::path server_bin;
     // Polling the session this often bounds how late a frame is seen.
     milliseconds poll{10};
@@ -73,6 +76,7 @@ double ms_since(WallClock::time_point from) {
 
 struct Kill {
     std::string agent;
+    std::string recovery;  // replaced or degraded, as the session's events say
     double lost_ms = 0, resumed_ms = 0, next_frame_ms = 0;
     std::uint64_t last_frame_before = 0, first_frame_after = 0;
 };
@@ -99,6 +103,8 @@ Kill kill_one(tessera::bench::ServerProcess& server, const std::string& id, cons
             if (event.kind() == v1::SESSION_EVENT_KIND_AGENT_LOST) {
                 k.lost_ms = ms_since(killed, event.time());
             }
+            if (event.kind() == v1::SESSION_EVENT_KIND_REPLACED) k.recovery = "replaced";
+            if (event.kind() == v1::SESSION_EVENT_KIND_DEGRADED) k.recovery = "degraded";
             if (event.kind() == v1::SESSION_EVENT_KIND_RESUMED) {
                 k.resumed_ms = ms_since(killed, event.time());
                 k.first_frame_after = event.frame();
@@ -150,13 +156,17 @@ int run(const Options& o) {
     s.log_folder = logs;
     tessera::bench::ServerProcess server(s, milliseconds(120000));
     const fs::path configs = fs::path(TESSERA_SOURCE_DIR) / "configs";
-    const Json body = {{"config_text", read_text(configs / o.config)},
-                       {"scene_inline", read_text(configs / "scenes" / o.scene)},
-                       {"width", o.width},
-                       {"height", o.height},
-                       {"continuous", true},
-                       {"orbit_degrees_per_frame", 1}};
-    const std::string id = call<v1::Session>(server, "POST", "/v1/sessions", body.dump()).id();
+    const Json body = {
+        {"config_text", read_text(configs / o.config)},
+        {"scene_inline", read_text(configs / "scenes" / o.scene)},
+        {"width", o.width},
+        {"height", o.height},
+        {"continuous", true},
+        {"orbit_degrees_per_frame", 1},
+        {"on_lost_agent",
+         o.on_lost_agent == "degrade" ? "LOST_AGENT_POLICY_DEGRADE" : "LOST_AGENT_POLICY_REPLACE"}};
+    const bool degrade = o.on_lost_agent == "degrade";
+    std::string id = call<v1::Session>(server, "POST", "/v1/sessions", body.dump()).id();
     std::vector<double> lost, resumed, next_frame;
     for (int i = 0; i < o.kills; ++i) {
         // Before each kill: frames coming, and a free agent to place on.
@@ -172,9 +182,20 @@ int run(const Options& o) {
         }
         const Kill k = kill_one(server, id, o);
         server.join_agent(fmt::format("spare-{}", i + 1));
+        if (degrade) {
+            (void)call<v1::Session>(server, "DELETE", "/v1/sessions/" + id);
+            while (alive(server) < o.pipes + 1) {
+                if (ms_since(started) > double(o.give_up.count())) {
+                    throw std::runtime_error("the fresh agent never came");
+                }
+                std::this_thread::sleep_for(o.poll);
+            }
+            id = call<v1::Session>(server, "POST", "/v1/sessions", body.dump()).id();
+        }
         std::cout << Json{{"kill", i + 1},
                           {"agent", k.agent},
                           {"config", o.config},
+                          {"recovery", k.recovery},
                           {"backend", o.backend},
                           {"lost_ms", k.lost_ms},
                           {"resumed_ms", k.resumed_ms},
@@ -193,10 +214,10 @@ int run(const Options& o) {
                            quantile(v, 1));
     };
     std::cout << fmt::format(
-        "{} kills, {} on {} agents ({}), ms from the kill, median / p99 / max: lost {}, "
+        "{} kills, {} on {} agents ({}, {}), ms from the kill, median / p99 / max: lost {}, "
         "running again {}, next frame done {}\n",
-        o.kills, o.config, o.pipes, o.backend, figures(lost), figures(resumed),
-        figures(next_frame));
+        o.kills, o.config, o.pipes, o.backend, degrade ? "degraded" : "placed again", figures(lost),
+        figures(resumed), figures(next_frame));
     std::error_code ignored;
     fs::remove_all(logs, ignored);
     return 0;
@@ -213,6 +234,10 @@ int main(int argc, char** argv) {
     app.add_option("--config", o.config, "a config under configs/")->capture_default_str();
     app.add_option("--pipes", o.pipes, "the pipes the config takes")
         ->check(CLI::Range(1, 16))
+        ->capture_default_str();
+    app.add_option("--on-lost-agent", o.on_lost_agent,
+                   "the session's policy: replace (on the free agent) or degrade")
+        ->check(CLI::IsMember({"replace", "degrade"}))
         ->capture_default_str();
     app.add_option("--scene", o.scene, "a scene under configs/scenes/")->capture_default_str();
     app.add_option("--backend", o.backend, "the agents' render backend")

@@ -11,6 +11,7 @@
 #include <zmq.hpp>
 
 #include "tessera/agent/render_client.hpp"
+#include "tessera/agent/render_client_process.hpp"
 #include "tessera/transport/curve.hpp"
 #include "tessera/v1/agent.pb.h"
 
@@ -148,7 +149,7 @@ private:
             const auto& stop = message.stop_session();
             auto found = clients_.find(stop.session_id());
             if (found != clients_.end()) {
-                found->second.render->stop(stop.reason());
+                found->second.render->stop();
                 stopping_.push_back(std::move(found->second.render));
                 clients_.erase(found);
                 spdlog::info("agent '{}': session {} stopped: {}", options_.name, stop.session_id(),
@@ -187,7 +188,7 @@ private:
 
     void stop_all(const std::string& reason) {
         for (auto& [id, client] : clients_) {
-            client.render->stop(reason);
+            client.render->stop();
             stopping_.push_back(std::move(client.render));
             spdlog::info("agent '{}': session {} stopped: {}", options_.name, id, reason);
         }
@@ -209,7 +210,9 @@ private:
         client.shared_memory = options_.shared_memory;
         client.start = start;
         try {
-            clients_.emplace(id, Client{std::make_unique<RenderClient>(std::move(client)), false});
+            clients_.emplace(
+                id, Client{std::make_unique<RenderClientProcess>(options_.render_client, client),
+                           false});
             spdlog::info("agent '{}': session {} starting ({} pipe(s))", options_.name, id,
                          start.pipes_size());
         } catch (const std::exception& e) {
@@ -242,6 +245,11 @@ private:
                 failed.mutable_session_failed()->set_session_id(id);
                 failed.mutable_session_failed()->set_reason("agent '" + options_.name +
                                                             "': " + client.render->failure());
+                failed.mutable_session_failed()->set_crashed(client.render->crashed());
+                if (client.render->crashed()) {
+                    spdlog::warn("agent '{}': session {}: {}", options_.name, id,
+                                 client.render->failure());
+                }
                 send(failed);
                 it = clients_.erase(it);
                 continue;
@@ -251,13 +259,13 @@ private:
     }
 
     struct Client {
-        std::unique_ptr<RenderClient> render;
+        std::unique_ptr<RenderClientProcess> render;
         bool announced = false;
     };
 
     const AgentOptions& options_;
     std::map<std::string, Client> clients_;  // by session id
-    std::vector<std::unique_ptr<RenderClient>> stopping_;
+    std::vector<std::unique_ptr<RenderClientProcess>> stopping_;
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
     v1::AgentMessage register_ = envelope();

@@ -187,6 +187,9 @@ public:
     // The agent `node` (its name), which runs part of the session, was
     // lost at `now`: said in the session's events.
     void lost(const std::string& node, const std::string& why, WallTime now);
+    // Its render client on the agent `node` crashed at `now`; the agent
+    // lives on.
+    void crashed(const std::string& node, const std::string& why, WallTime now);
     // The session placed again on `placement` after `node` was lost: the
     // frames under way are dropped, none of them published half
     // composited; the images published stay until newer ones come; the

@@ -37,6 +37,9 @@ struct AgentOptions {
     // processes of this host (shared_memory.hpp).
     std::string shared_memory{transport::shared_memory_root};
     std::vector<PipeOffer> pipes;
+    // The executable each session's render client runs in, a process of
+    // its own (render_client_process.hpp): `EXECUTABLE render-client`.
+    std::string render_client;
     // How long to wait for an answer to a register before sending it again,
     // and before retrying a name that is taken.
     std::chrono::milliseconds register_retry{1000};
