@@ -92,6 +92,12 @@ int main(int argc, char** argv) {
     app.add_option("--heartbeat-timeout-ms", timeout_ms, "silence after which an agent is lost")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    int frame_timeout_ms = static_cast<int>(options.frame_timeout.count());
+    app.add_option("--frame-timeout-ms", frame_timeout_ms,
+                   "a frame under way this long has a hung render client: the session's render "
+                   "clients start again")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     std::string listen;
     app.add_option("--listen", listen,
                    "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
@@ -150,6 +156,7 @@ int main(int argc, char** argv) {
     }
     options.heartbeat_interval = std::chrono::milliseconds(interval_ms);
     options.heartbeat_timeout = std::chrono::milliseconds(timeout_ms);
+    options.frame_timeout = std::chrono::milliseconds(frame_timeout_ms);
 
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-server"));
     spdlog::set_level(spdlog::level::from_str(log_level));

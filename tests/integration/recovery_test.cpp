@@ -322,8 +322,44 @@ TEST(Recovery, ARenderClientThatKeepsCrashingFailsItsSessionAtTheThirdCrash) {
                            milliseconds(20000)))
         << server.log();
     EXPECT_THAT(session_info(server, id).session.error(),
-                HasSubstr("its render clients crashed 3 times"));
+                HasSubstr("its render clients crashed or hung 3 times"));
     EXPECT_FALSE(agent->wait_for_exit(milliseconds(0))) << "the agent lives on";
+}
+
+// A render client that hangs (stopped, as a deadlock in a scene's pipeline
+// would leave it) on an agent that still heartbeats: its frame is overdue
+// past the frame timeout, and the session's render clients start again;
+// the agent kills the hung one once its grace to stop ran out.
+TEST(Recovery, AHungRenderClientIsStartedAgainOnceAFrameIsOverdue) {
+    const auto folder = test_folder();
+    auto flags = losing_agents_fast();
+    // Far beyond a 320x256 frame of the sphere here, which takes tens of
+    // milliseconds, so only the hang is overdue.
+    flags.insert(flags.end(), {"--frame-timeout-ms", "2000"});
+    TestServer server(folder, flags);
+    const auto agent = join(server, folder, "a");
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 1; }, startup)) << server.log();
+    const std::string id = submit(server, folder, "1-window.eqc", "sphere.json", {"--continuous"});
+    const Pixels before = read_png(fetch(server, folder, id, "before"));
+    const auto clients = children_of(agent->pid());
+    ASSERT_EQ(clients.size(), 1u);
+    ASSERT_EQ(kill(clients.front(), SIGSTOP), 0);
+
+    const auto info = resumed(server, id);
+    ASSERT_EQ(info.state(), "running") << info.error();
+    ASSERT_GE(info.events_size(), 3) << info.DebugString();
+    EXPECT_EQ(info.events(0).kind(), v1::SESSION_EVENT_KIND_FRAME_TIMED_OUT);
+    EXPECT_EQ(info.events(0).node(), "a");
+    EXPECT_THAT(info.events(0).detail(),
+                HasSubstr("no report within 2000 ms from the render client(s) on 'a'"));
+    EXPECT_EQ(info.events(1).kind(), v1::SESSION_EVENT_KIND_REPLACED);
+    EXPECT_FALSE(agent->wait_for_exit(milliseconds(0))) << "the agent lives on";
+    EXPECT_TRUE(wait_until([&] { return kill(clients.front(), 0) != 0; }, milliseconds(15000)))
+        << "the hung render client is killed past its grace";
+    const auto last = session_info(server, id).session.events(2).frame();
+    EXPECT_THAT(frame_after(server, folder, id, int(last) - 1, "after"), HasSubstr("frame "));
+    const Pixels after = read_png(folder / "after.png");
+    EXPECT_TRUE(after.rgba == before.rgba) << "PSNR " << psnr(after, before) << " dB";
 }
 
 TEST(Recovery, UnderTheFailPolicyALostAgentFailsItsSessionThoughAPipeIsFree) {

@@ -265,14 +265,20 @@ struct ControlServer::Impl {
     void recover(Session& session, const Agent& agent, const std::string& why);
     // The render client of `session` on `agent` crashed; the agent lives
     // on. The session's policy applies as for a lost agent, up to
-    // max_crashes crashes in its last events: a fault that comes back
-    // every time it starts fails it then.
+    // max_crashes crashes or hung frames in its last events: a fault that
+    // comes back every time it starts fails it then.
     void render_client_crashed(Session& session, const Agent& agent, const std::string& why);
     static constexpr int max_crashes = 3;
-    // What `session` does without `agent`'s part, by its policy: placed
-    // again, degraded or failed.
-    void apply_policy(Session& session, const Agent& agent, const std::string& why);
-    void degrade_session(Session& session, const Agent& agent, const std::string& why);
+    // Running sessions with a frame under way past the frame timeout: their
+    // render clients start again (a hung one cannot be told from those
+    // that wait for its frames), or, under the fail policy, they fail.
+    void frames_overdue(TimePoint now);
+    // What `session` does without the part of the agent named
+    // `agent_name`, by its policy: placed again, degraded (where
+    // `may_degrade`) or failed.
+    void apply_policy(Session& session, const std::string& agent_name, const std::string& why,
+                      bool may_degrade);
+    void degrade_session(Session& session, const std::string& agent_name, const std::string& why);
     // admit() for a session that runs already, leaving out its own pipes.
     std::variant<Placement, NotAdmitted> admit_again(const Session& session,
                                                      const v1::OpenSession& request,

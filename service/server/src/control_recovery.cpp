@@ -46,40 +46,84 @@ void ControlServer::Impl::agents_lost(const std::vector<Agent>& lost) {
     }
 }
 
+namespace {
+
+// How often the session's render clients crashed or hung, among its last
+// events.
+long faults_of(const Session& session) {
+    const auto& events = session.events();
+    return std::count_if(events.begin(), events.end(), [](const auto& e) {
+        return e.kind() == v1::SESSION_EVENT_KIND_CRASHED ||
+               e.kind() == v1::SESSION_EVENT_KIND_FRAME_TIMED_OUT;
+    });
+}
+
+}  // namespace
+
 void ControlServer::Impl::render_client_crashed(Session& session, const Agent& agent,
                                                 const std::string& why) {
     session.crashed(agent.name, why, WallClock::now());
-    const auto& events = session.events();
-    const auto crashes = std::count_if(events.begin(), events.end(), [](const auto& e) {
-        return e.kind() == v1::SESSION_EVENT_KIND_CRASHED;
-    });
-    if (crashes >= max_crashes) {
-        fail_session(session, fmt::format("{}; its render clients crashed {} times", why, crashes));
+    if (const auto faults = faults_of(session); faults >= max_crashes) {
+        fail_session(session,
+                     fmt::format("{}; its render clients crashed or hung {} times", why, faults));
         return;
     }
-    apply_policy(session, agent, why);
+    apply_policy(session, agent.name, why, true);
+}
+
+void ControlServer::Impl::frames_overdue(TimePoint now) {
+    std::vector<std::pair<std::string, Session::Overdue>> hit;
+    for (const auto& [id, session] : sessions) {
+        if (auto overdue = session.overdue(now, options.frame_timeout)) {
+            hit.emplace_back(id, std::move(*overdue));
+        }
+    }
+    for (const auto& [id, overdue] : hit) {
+        auto found = sessions.find(id);
+        if (found == sessions.end()) continue;
+        Session& session = found->second;
+        std::vector<std::string> names;
+        for (const auto& agent_id : overdue.silent) {
+            const Agent* agent = inventory.find(agent_id);
+            names.push_back("'" + (agent ? agent->name : agent_id) + "'");
+        }
+        const std::string why =
+            fmt::format("frame {}: no report within {} ms from the render client(s) on {}",
+                        overdue.frame, options.frame_timeout.count(), fmt::join(names, ", "));
+        const std::string node = names.front().substr(1, names.front().size() - 2);
+        session.timed_out(node, why, WallClock::now());
+        spdlog::warn("session {}: {}", id, why);
+        if (const auto faults = faults_of(session); faults >= max_crashes) {
+            fail_session(session, fmt::format("{}; its render clients crashed or hung {} times",
+                                              why, faults));
+            continue;
+        }
+        // Which render client hung, and which only waited for its frames,
+        // the reports cannot tell: they start again, none is left out.
+        apply_policy(session, node, why, false);
+    }
 }
 
 void ControlServer::Impl::recover(Session& session, const Agent& agent, const std::string& why) {
     session.lost(agent.name, why, WallClock::now());
-    apply_policy(session, agent, why);
+    apply_policy(session, agent.name, why, true);
 }
 
-void ControlServer::Impl::apply_policy(Session& session, const Agent& agent,
-                                       const std::string& why) {
+void ControlServer::Impl::apply_policy(Session& session, const std::string& agent_name,
+                                       const std::string& why, bool may_degrade) {
     const auto policy = session.request().on_lost_agent();
     if (policy == v1::LOST_AGENT_POLICY_FAIL) {
         fail_session(session, why);
         return;
     }
-    const bool replace = policy != v1::LOST_AGENT_POLICY_DEGRADE;
+    const bool replace = policy != v1::LOST_AGENT_POLICY_DEGRADE || !may_degrade;
     stop_session(session,
                  why + (replace ? "; placing the session again" : "; going on without it"));
     std::string refused;
     if (replace) {
         auto admitted = admit_again(session, session.request(), session.config());
         if (auto* placement = std::get_if<Placement>(&admitted)) {
-            session.replace(agent.name, std::move(*placement), WallClock::now());
+            session.replace(agent_name, std::move(*placement), WallClock::now());
             launch(session);
             spdlog::warn("session {}: {}; placed again on {} agent(s), frames go on from {}",
                          session.id(), why, session.agents().size(),
@@ -88,15 +132,19 @@ void ControlServer::Impl::apply_policy(Session& session, const Agent& agent,
         }
         refused =
             "; no free pipe to place it again (" + std::get<NotAdmitted>(admitted).reason + ")";
+        if (!may_degrade) {
+            fail_session(session, why + refused);
+            return;
+        }
     }
-    degrade_session(session, agent, why + refused);
+    degrade_session(session, agent_name, why + refused);
 }
 
-void ControlServer::Impl::degrade_session(Session& session, const Agent& agent,
+void ControlServer::Impl::degrade_session(Session& session, const std::string& agent_name,
                                           const std::string& why) {
     std::set<std::string> nodes;
     for (const auto& pipe : session.placement().pipes) {
-        if (pipe.agent_id == agent.id) nodes.insert(pipe.node);
+        if (pipe.agent_name == agent_name) nodes.insert(pipe.node);
     }
     core::Degraded degraded;
     SessionSetup setup;
@@ -119,7 +167,7 @@ void ControlServer::Impl::degrade_session(Session& session, const Agent& agent,
                                   refused->reason);
         return;
     }
-    session.degrade(agent.name, std::move(setup), std::move(std::get<Placement>(admitted)),
+    session.degrade(agent_name, std::move(setup), std::move(std::get<Placement>(admitted)),
                     degraded.changes, WallClock::now());
     launch(session);
     spdlog::warn("session {}: {}; going on without node(s) {} on {} agent(s): {}", session.id(),

@@ -385,6 +385,7 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
                          agent.id, agent.host, impl_->options.heartbeat_timeout.count());
         }
         impl_->agents_lost(lost);
+        impl_->frames_overdue(Clock::now());
         impl_->rest_cameras(Clock::now());
         impl_->tick(Clock::now());
     }

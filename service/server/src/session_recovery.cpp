@@ -30,6 +30,25 @@ void Session::crashed(const std::string& node, const std::string& why, WallTime 
     record(v1::SESSION_EVENT_KIND_CRASHED, node, why, now);
 }
 
+std::optional<Session::Overdue> Session::overdue(TimePoint now,
+                                                 std::chrono::milliseconds timeout) const {
+    if (state_ != v1::SESSION_STATE_RUNNING || under_way_.empty()) return std::nullopt;
+    const auto& [number, frame] = *under_way_.begin();
+    if (now - frame.issued <= timeout) return std::nullopt;
+    Overdue out{number, {}};
+    for (const auto& agent : agents()) {
+        if (!frame.reported.contains(agent)) out.silent.push_back(agent);
+    }
+    // Every report in and the frame still under way waits on its final
+    // images: the destinations' agents are the silent ones then.
+    if (out.silent.empty()) out.silent = agents();
+    return out;
+}
+
+void Session::timed_out(const std::string& node, const std::string& why, WallTime now) {
+    record(v1::SESSION_EVENT_KIND_FRAME_TIMED_OUT, node, why, now);
+}
+
 std::string Session::restart(Placement placement) {
     if (state_ != v1::SESSION_STATE_STARTING && state_ != v1::SESSION_STATE_RUNNING) {
         throw std::logic_error("session " + id_ +

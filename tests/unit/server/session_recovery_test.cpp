@@ -128,6 +128,24 @@ TEST(SessionRecovery, DegradedItPlansTheCompoundWithoutTheLostNodeAndItsCameraSt
     EXPECT_THAT(session.events()[1].detail(), HasSubstr("'name-a1' pipe 0"));
 }
 
+TEST(SessionRecovery, AFrameIsOverdueOnlyPastTheTimeoutAndNamesTheAgentsThatDidNotReport) {
+    using std::chrono::milliseconds;
+    Session session = make_session("2D-2.eqc", 1, true, 2);
+    const milliseconds timeout{2000};
+    EXPECT_FALSE(session.overdue(TimePoint{} + milliseconds(5000), timeout))
+        << "starting: nothing is under way";
+    start_all(session);
+    session.issue(TimePoint{});  // frame 0
+    session.report("a0", report_of(0, "a0"), TimePoint{});
+    EXPECT_FALSE(session.overdue(TimePoint{} + timeout, timeout)) << "at the timeout, not past it";
+    const auto overdue = session.overdue(TimePoint{} + timeout + milliseconds(1), timeout);
+    ASSERT_TRUE(overdue);
+    EXPECT_EQ(overdue->frame, 0u);
+    EXPECT_EQ(overdue->silent, (std::vector<std::string>{"a1"}));
+    session.report("a1", report_of(0, "a1"), TimePoint{});
+    EXPECT_FALSE(session.overdue(TimePoint{} + milliseconds(60000), timeout)) << "frame 0 is done";
+}
+
 TEST(SessionRecovery, AnEndedSessionIsNotPlacedAgain) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     session.fail("scene did not load");

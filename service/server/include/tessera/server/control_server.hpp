@@ -45,6 +45,11 @@ struct ControlServerOptions {
     // render clients', so a slow frame never looks like a lost agent.
     std::chrono::milliseconds heartbeat_interval{200};
     std::chrono::milliseconds heartbeat_timeout{800};
+    // A frame under way this long has a hung render client (a live agent
+    // whose session's pipeline stopped): the session's render clients start
+    // again. Far beyond any frame measured here (a volume frame on
+    // llvmpipe takes a few seconds), so a slow frame is never cut short.
+    std::chrono::milliseconds frame_timeout{30000};
     // Control messages are a few hundred bytes; anything far larger is an
     // error or an attack, logged and dropped.
     // A session's config and scene text travel in one message too.

@@ -190,6 +190,16 @@ public:
     // Its render client on the agent `node` crashed at `now`; the agent
     // lives on.
     void crashed(const std::string& node, const std::string& why, WallTime now);
+    // A running session's oldest frame under way that was issued more than
+    // `timeout` before `now`, and the agents that have not reported it,
+    // in placement order.
+    struct Overdue {
+        std::uint64_t frame = 0;
+        std::vector<std::string> silent;
+    };
+    std::optional<Overdue> overdue(TimePoint now, std::chrono::milliseconds timeout) const;
+    // A frame of it timed out at `now`, `node` the first silent agent.
+    void timed_out(const std::string& node, const std::string& why, WallTime now);
     // The session placed again on `placement` after `node` was lost: the
     // frames under way are dropped, none of them published half
     // composited; the images published stay until newer ones come; the
