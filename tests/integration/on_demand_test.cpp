@@ -141,10 +141,24 @@ protected:
 
     // The server's and its agent's CPU time over the window, as a share of
     // one core; nothing is asked of the server meanwhile.
+    // Until the spare render client the agent starts once a session is
+    // ready has loaded its libraries (half a second of CPU here).
+    void settle() {
+        EXPECT_TRUE(wait_until(
+            [&] {
+                const auto start = tree_cpu(server_.pid());
+                std::this_thread::sleep_for(std::chrono::milliseconds(200));
+                return tree_cpu(server_.pid()).seconds - start.seconds <
+                       idle_share_of_one_core * 0.2;
+            },
+            std::chrono::milliseconds(10000)))
+            << "the server and its agent never went quiet";
+    }
+
     double share_of_one_core_over_window(int sessions) {
         const auto before = tree_cpu(server_.pid());
-        EXPECT_EQ(before.processes, 2 + sessions)
-            << "expected the server, its one agent and a render client per session";
+        EXPECT_EQ(before.processes, 3 + sessions)
+            << "expected the server, its one agent, a render client per session and the spare";
         const auto start = std::chrono::steady_clock::now();
         std::this_thread::sleep_for(window);
         const auto after = tree_cpu(server_.pid());
@@ -167,6 +181,7 @@ TEST_F(OnDemand, AnUnchangedSessionRendersNothingAndIdlesUntilItsCameraMoves) {
     ASSERT_TRUE(wait_until([&] { return frames_done(id) == "1"; }, startup))
         << frames_done(id) << server_.log();
 
+    settle();
     const double idle = share_of_one_core_over_window(1);
     EXPECT_EQ(frames_done(id), "1") << "an unchanged session rendered frames";
     EXPECT_LT(idle, idle_share_of_one_core) << server_.log();

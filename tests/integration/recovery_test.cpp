@@ -268,8 +268,9 @@ TEST(Recovery, ACrashedRenderClientEndsItsOwnSessionsPartOnlyAndIsPlacedAgain) {
     const std::string second = submit(server, folder, "1-window.eqc", "sphere.json");
     fetch(server, folder, second, "second");
     const auto clients = children_of(agent->pid());
-    ASSERT_EQ(clients.size(), 2u) << "one render client process per session";
-    // The older is the first session's.
+    // One render client process per session, and the spare started ahead
+    // for the next; the oldest is the first session's.
+    ASSERT_EQ(clients.size(), 3u);
     ASSERT_EQ(kill(clients.front(), SIGSEGV), 0);
 
     const auto info = resumed(server, first);
@@ -304,7 +305,8 @@ TEST(Recovery, ARenderClientThatKeepsCrashingFailsItsSessionAtTheThirdCrash) {
         ASSERT_TRUE(wait_until(
             [&] {
                 clients = children_of(agent->pid());
-                return session_info(server, id).session.state() == "running" && clients.size() == 1;
+                // Its render client and the spare.
+                return session_info(server, id).session.state() == "running" && clients.size() == 2;
             },
             milliseconds(20000)))
             << "crash " << crash << "\n"
@@ -342,7 +344,7 @@ TEST(Recovery, AHungRenderClientIsStartedAgainOnceAFrameIsOverdue) {
     const std::string id = submit(server, folder, "1-window.eqc", "sphere.json", {"--continuous"});
     const Pixels before = read_png(fetch(server, folder, id, "before"));
     const auto clients = children_of(agent->pid());
-    ASSERT_EQ(clients.size(), 1u);
+    ASSERT_EQ(clients.size(), 2u) << "its render client, and the spare";
     ASSERT_EQ(kill(clients.front(), SIGSTOP), 0);
 
     const auto info = resumed(server, id);

@@ -53,7 +53,8 @@ bool within(milliseconds timeout, const std::function<bool()>& done) {
 }
 
 TEST(RenderClientProcess, OneKilledByASignalCrashedAndSaysWhich) {
-    RenderClientProcess client(script("segv", "kill -SEGV $$"), options());
+    RenderClientProcess client(script("segv", "kill -SEGV $$"));
+    client.launch(options());
     ASSERT_TRUE(
         within(milliseconds(5000), [&] { return client.state() == RenderClient::State::failed; }));
     EXPECT_TRUE(client.crashed());
@@ -62,7 +63,8 @@ TEST(RenderClientProcess, OneKilledByASignalCrashedAndSaysWhich) {
 }
 
 TEST(RenderClientProcess, OneThatEndsWithoutAStatusCrashedToo) {
-    RenderClientProcess client(script("exit", "exit 3"), options());
+    RenderClientProcess client(script("exit", "exit 3"));
+    client.launch(options());
     ASSERT_TRUE(
         within(milliseconds(5000), [&] { return client.state() == RenderClient::State::failed; }));
     EXPECT_TRUE(client.crashed());
@@ -71,8 +73,8 @@ TEST(RenderClientProcess, OneThatEndsWithoutAStatusCrashedToo) {
 
 TEST(RenderClientProcess, AStatusThatIsNoStatusEndsItAsFailedNotCrashed) {
     // A length past any status: the agent reads no further.
-    RenderClientProcess client(script("garbage", "printf '\\377\\377\\377\\377'; exec sleep 30"),
-                               options());
+    RenderClientProcess client(script("garbage", "printf '\\377\\377\\377\\377'; exec sleep 30"));
+    client.launch(options());
     ASSERT_TRUE(
         within(milliseconds(5000), [&] { return client.state() == RenderClient::State::failed; }));
     EXPECT_FALSE(client.crashed());
@@ -83,7 +85,8 @@ TEST(RenderClientProcess, AStatusThatIsNoStatusEndsItAsFailedNotCrashed) {
 
 TEST(RenderClientProcess, StoppedItsInputEndsAndSoDoesIt) {
     // As a render client does: runs until its standard input closes.
-    RenderClientProcess client(script("reader", "cat > /dev/null"), options());
+    RenderClientProcess client(script("reader", "cat > /dev/null"));
+    client.launch(options());
     std::this_thread::sleep_for(milliseconds(100));
     EXPECT_EQ(client.state(), RenderClient::State::starting);
     EXPECT_FALSE(client.stopped());
@@ -93,7 +96,8 @@ TEST(RenderClientProcess, StoppedItsInputEndsAndSoDoesIt) {
 }
 
 TEST(RenderClientProcess, OneThatDoesNotStopWithinItsGraceIsKilled) {
-    RenderClientProcess client(script("stubborn", "exec sleep 60"), options());
+    RenderClientProcess client(script("stubborn", "exec sleep 60"));
+    client.launch(options());
     client.stop();
     const auto asked = std::chrono::steady_clock::now();
     EXPECT_TRUE(
@@ -102,7 +106,18 @@ TEST(RenderClientProcess, OneThatDoesNotStopWithinItsGraceIsKilled) {
 }
 
 TEST(RenderClientProcess, NoExecutableIsAnError) {
-    EXPECT_THROW(RenderClientProcess("", options()), std::runtime_error);
+    EXPECT_THROW(RenderClientProcess(""), std::runtime_error);
+}
+
+TEST(RenderClientProcess, ASpareWaitsForItsLaunchAndIsLaunchedOnce) {
+    RenderClientProcess spare(script("spare", "cat > /dev/null"));
+    std::this_thread::sleep_for(milliseconds(100));
+    EXPECT_EQ(spare.state(), RenderClient::State::starting) << "waiting, not failed";
+    spare.launch(options());
+    EXPECT_THROW(spare.launch(options()), std::logic_error);
+    spare.stop();
+    EXPECT_TRUE(within(milliseconds(5000), [&] { return spare.stopped(); }));
+    EXPECT_FALSE(spare.crashed());
 }
 
 }  // namespace

@@ -72,6 +72,7 @@ public:
             offer->set_gl_renderer(pipe.gl_renderer);
             offer->set_memory_bytes(pipe.memory_bytes);
         }
+        if (!options.render_client.empty()) make_spare();
     }
 
     void run(const std::function<bool()>& keep_running) {
@@ -93,6 +94,7 @@ public:
         }
         clients_.clear();
         stopping_.clear();
+        spare_.reset();
         if (agent_id_) {
             auto leave = envelope();
             leave.mutable_leave()->set_agent_id(*agent_id_);
@@ -210,9 +212,9 @@ private:
         client.shared_memory = options_.shared_memory;
         client.start = start;
         try {
-            clients_.emplace(
-                id, Client{std::make_unique<RenderClientProcess>(options_.render_client, client),
-                           false});
+            auto process = take_spare();
+            process->launch(client);
+            clients_.emplace(id, Client{std::move(process), false});
             spdlog::info("agent '{}': session {} starting ({} pipe(s))", options_.name, id,
                          start.pipes_size());
         } catch (const std::exception& e) {
@@ -220,6 +222,21 @@ private:
             failed.mutable_session_failed()->set_session_id(id);
             failed.mutable_session_failed()->set_reason(e.what());
             send(failed);
+        }
+    }
+
+    // A render client process started ahead, waiting for its session, or
+    // a new one where there is none or it ended.
+    std::unique_ptr<RenderClientProcess> take_spare() {
+        if (spare_ && spare_->state() == RenderClient::State::starting) return std::move(spare_);
+        spare_.reset();
+        return std::make_unique<RenderClientProcess>(options_.render_client);
+    }
+    void make_spare() {
+        try {
+            spare_ = std::make_unique<RenderClientProcess>(options_.render_client);
+        } catch (const std::exception& e) {
+            spdlog::warn("agent '{}': no spare render client: {}", options_.name, e.what());
         }
     }
 
@@ -239,6 +256,9 @@ private:
                 said->set_host(client.render->host());
                 send(started);
                 client.announced = true;
+                // The next session's spare loads once this one's scene
+                // did, not beside it.
+                if (!spare_) make_spare();
             }
             if (state == RenderClient::State::failed) {
                 auto failed = envelope();
@@ -266,6 +286,10 @@ private:
     const AgentOptions& options_;
     std::map<std::string, Client> clients_;  // by session id
     std::vector<std::unique_ptr<RenderClientProcess>> stopping_;
+    // Started ahead (its executable and libraries loaded), so that a
+    // session's start, and its start again after a fault, does not wait
+    // for them.
+    std::unique_ptr<RenderClientProcess> spare_;
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
     v1::AgentMessage register_ = envelope();

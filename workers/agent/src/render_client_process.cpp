@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
+#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -90,18 +92,10 @@ std::string how_it_ended(int status) {
 
 }  // namespace
 
-RenderClientProcess::RenderClientProcess(const std::string& executable,
-                                         const RenderClientOptions& options) {
+RenderClientProcess::RenderClientProcess(const std::string& executable) {
     if (executable.empty()) {
         throw std::runtime_error("no render client executable to start the session's pipes in");
     }
-    v1::RenderClientLaunch launch;
-    launch.set_agent_name(options.agent_name);
-    launch.set_backend(options.backend);
-    launch.set_advertise_host(options.advertise_host);
-    launch.set_shared_memory(options.shared_memory);
-    *launch.mutable_start() = options.start;
-
     int in[2];
     int out[2];
     if (pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error(system_error("render client: pipe"));
@@ -136,12 +130,36 @@ RenderClientProcess::RenderClientProcess(const std::string& executable,
     to_child_ = in[1];
     from_child_ = out[0];
     fcntl(from_child_, F_SETFL, fcntl(from_child_, F_GETFL) | O_NONBLOCK);
+}
+
+void RenderClientProcess::launch(const RenderClientOptions& options) {
+    if (launched_) throw std::logic_error("render client process launched twice");
+    if (to_child_ < 0) throw std::logic_error("render client process launched after its stop");
+    launched_ = true;
+    v1::RenderClientLaunch launch;
+    launch.set_agent_name(options.agent_name);
+    launch.set_backend(options.backend);
+    launch.set_advertise_host(options.advertise_host);
+    launch.set_shared_memory(options.shared_memory);
+    *launch.mutable_start() = options.start;
+    // A process that ended before it read its launch makes the write fail
+    // with EPIPE, which state() then tells of; the SIGPIPE that comes with
+    // it is held back and taken, so that it ends no process that did not
+    // ignore it.
+    sigset_t pipe_signal;
+    sigset_t before;
+    sigemptyset(&pipe_signal);
+    sigaddset(&pipe_signal, SIGPIPE);
+    pthread_sigmask(SIG_BLOCK, &pipe_signal, &before);
     try {
         write_message(to_child_, launch);
     } catch (const std::exception& e) {
-        // It ended before it read its launch: state() says how.
         spdlog::warn("render client of session {}: {}", options.start.session_id(), e.what());
+        const timespec now{0, 0};
+        while (sigtimedwait(&pipe_signal, nullptr, &now) == SIGPIPE) {
+        }
     }
+    pthread_sigmask(SIG_SETMASK, &before, nullptr);
 }
 
 RenderClientProcess::~RenderClientProcess() {
@@ -239,10 +257,8 @@ bool RenderClientProcess::stopped() {
 int serve_render_client(int in, int out) {
     v1::RenderClientLaunch launch;
     try {
-        if (!read_message(in, launch, max_launch_bytes)) {
-            spdlog::error("render client: no launch on its standard input");
-            return 2;
-        }
+        // Closed before any launch: a spare the agent no longer needs.
+        if (!read_message(in, launch, max_launch_bytes)) return 0;
     } catch (const std::exception& e) {
         spdlog::error("render client: {}", e.what());
         return 2;

@@ -17,11 +17,15 @@
 
 namespace tessera::agent {
 
-// The agent's side: `executable render-client`, started on `options`.
+// The agent's side: `executable render-client`, started ahead of its
+// session and launched on `options` when one comes, so that a session's
+// start does not wait for the executable and its libraries to load.
 class RenderClientProcess {
 public:
     // Throws std::runtime_error when the process cannot be started.
-    RenderClientProcess(const std::string& executable, const RenderClientOptions& options);
+    explicit RenderClientProcess(const std::string& executable);
+    // Hands it its session; once only (std::logic_error after that).
+    void launch(const RenderClientOptions& options);
     // Stops it, and kills it where it has not ended after its grace.
     ~RenderClientProcess();
     RenderClientProcess(const RenderClientProcess&) = delete;
@@ -58,12 +62,14 @@ private:
     std::string failure_, inbox_, local_inbox_, host_;
     bool crashed_ = false;
     bool ended_ = false;
+    bool launched_ = false;
     std::chrono::steady_clock::time_point stop_asked_{};
 };
 
 // The child's side, `tessera-worker render-client`: reads its launch from
 // `in`, runs the render client, writes its status to `out` when it is
-// ready or fails, and stops when `in` closes. Returns the exit status.
+// ready or fails, and stops when `in` closes (before its launch too: a
+// spare the agent no longer needs). Returns the exit status.
 int serve_render_client(int in, int out);
 
 }  // namespace tessera::agent
