@@ -369,6 +369,12 @@ struct RenderClient::Impl {
         } catch (const std::exception& e) {
             summary.set_error(e.what());
         }
+        // A frame given up because this render client stops is no frame
+        // that failed: the server asked for the stop, or the agent is gone
+        // (killed, its render client sees the end of its pipe before the
+        // signal that ends it too) and the server hears of that by the
+        // heartbeats; a report of it would fail the session.
+        if (stopping.load()) return;
         const Received received = frames.finish(frame);
         summary.set_decompress_seconds(received.decompress_seconds);
         summary.set_bytes_received(received.bytes);
