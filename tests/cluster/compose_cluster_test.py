@@ -46,7 +46,8 @@ import urllib.request
 from pathlib import Path
 
 import topology
-from harness import Client, Failure, check, log, run, same_pixels, wait_until
+from harness import (Client, Failure, check, event_kinds, log, run, same_pixels,
+                     wait_until)
 
 SKIPPED = 77
 BRIDGE = "tessera-docker0"
@@ -322,15 +323,15 @@ class Scenario:
               json.dumps(sorted(self.nodes())))
         self.engine.cli("kill", victim)
         log(f"killed worker container {victim[:12]} (agent '{name}')")
-        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in kinds(self.session(doomed)), LOST_S,
+        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in event_kinds(self.session(doomed)), LOST_S,
                    f"{doomed}, which had a pipe on '{name}', runs again", self.logs)
         session = self.session(doomed)
         events = session.get("events", [])
         # Degraded, unless the restart policy brought the killed container
         # back first: then its free pipe takes the lost one's place.
-        how = kinds(session)[1:2]
+        how = event_kinds(session)[1:2]
         check(session.get("state") == "running" and
-              kinds(session)[0::2] == ["SESSION_EVENT_KIND_AGENT_LOST",
+              event_kinds(session)[0::2] == ["SESSION_EVENT_KIND_AGENT_LOST",
                                        "SESSION_EVENT_KIND_RESUMED"] and
               how in (["SESSION_EVENT_KIND_DEGRADED"], ["SESSION_EVENT_KIND_REPLACED"]) and
               events[1].get("node") == name,
@@ -398,10 +399,6 @@ class Scenario:
         self.down()
         log("timings: " + ", ".join(f"{k} {v:.0f}" + ("" if k.endswith("MB") else " s")
                                     for k, v in self.timings.items()))
-
-
-def kinds(session):
-    return [e.get("kind") for e in session.get("events", [])]
 
 
 def preflight(args):

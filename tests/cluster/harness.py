@@ -51,6 +51,11 @@ def run(argv, timeout=120, check_rc=True, env=None):
     return result
 
 
+def event_kinds(session):
+    """The kinds of a session's events, as GET /v1/sessions lists them, oldest first."""
+    return [e.get("kind") for e in session.get("events", [])]
+
+
 def same_pixels(a, b):
     """Whether two image files hold the same pixels, and idiff's report.
     idiff's default threshold (1e-6 of full scale) is below one step of an

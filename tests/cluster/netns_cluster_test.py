@@ -31,7 +31,8 @@ import time
 from pathlib import Path
 
 import topology
-from harness import Client, Failure, check, log, run, same_pixels, wait_until
+from harness import (Client, Failure, check, event_kinds, log, run, same_pixels,
+                     wait_until)
 
 PREFIX = "tessera-cluster-"
 SUBNET = "10.77.0"
@@ -313,11 +314,11 @@ class Scenario:
         wait_until(lambda: self.agents().get(victim, {}).get("state") == "lost",
                    LOST_S, f"`tessera status` reports {victim} lost", self.logs)
         # No pipe is free: the session goes on without the lost node.
-        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in kinds(self.session(doomed)), LOST_S,
+        wait_until(lambda: "SESSION_EVENT_KIND_RESUMED" in event_kinds(self.session(doomed)), LOST_S,
                    f"{doomed}, which had a pipe on {victim}, runs again", self.logs)
         session = self.session(doomed)
         events = session.get("events", [])
-        check(session.get("state") == "running" and kinds(session) == [
+        check(session.get("state") == "running" and event_kinds(session) == [
             "SESSION_EVENT_KIND_AGENT_LOST", "SESSION_EVENT_KIND_DEGRADED",
             "SESSION_EVENT_KIND_RESUMED"] and events[1].get("node") == victim,
               f"{doomed} degraded without {victim}", json.dumps(session))
@@ -354,10 +355,6 @@ class Scenario:
         self.distributed_equals_in_place("DB-3-ds.eqc", "dragon.json")
         self.distributed_equals_in_place("2D-3.eqc", "sphere.json")
         self.lost_worker()
-
-
-def kinds(session):
-    return [e.get("kind") for e in session.get("events", [])]
 
 
 def preflight():

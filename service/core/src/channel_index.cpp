@@ -8,17 +8,12 @@
 #include <variant>
 
 #include "tessera/core/config_error.hpp"
+#include "tessera/core/default_name.hpp"
 #include "tessera/core/tiling.hpp"
 
 namespace tessera::core {
 
 namespace {
-
-// Unnamed resources get their kind and position, so that a plan can still
-// say which node or window a task runs on.
-std::string name_or(const std::string& name, const char* kind, std::size_t index) {
-    return name.empty() ? kind + std::to_string(index) : name;
-}
 
 // A channel's viewport in pixels (the text gave values above 1) must lie in
 // its window; a fraction that overshoots the window by a printed digit's
@@ -125,18 +120,18 @@ ChannelIndex::ChannelIndex(const Config& config, const PlanRequest& request) {
                 const PixelViewport size = window_size(window, request);
                 const ColorFormat planes = planes_color(window);
                 if (size.empty()) {
-                    throw ConfigError(window.where, "window " + name_or(window.name, "window", w) +
-                                                        " has no pixels (" +
-                                                        std::to_string(size.w) + "x" +
-                                                        std::to_string(size.h) + ")");
+                    throw ConfigError(window.where,
+                                      "window " + default_name(window.name, "window", w) +
+                                          " has no pixels (" + std::to_string(size.w) + "x" +
+                                          std::to_string(size.h) + ")");
                 }
                 for (const Channel& channel : window.channels) {
                     ChannelEntry entry;
                     entry.index = static_cast<int>(entries_.size());
-                    entry.channel = name_or(channel.name, "channel", entries_.size());
-                    entry.node = name_or(node.name, "node", n);
-                    entry.pipe = name_or(pipe.name, "pipe", p);
-                    entry.window = name_or(window.name, "window", w);
+                    entry.channel = default_name(channel.name, "channel", entries_.size());
+                    entry.node = default_name(node.name, "node", n);
+                    entry.pipe = default_name(pipe.name, "pipe", p);
+                    entry.window = default_name(window.name, "window", w);
                     entry.window_size = size;
                     entry.planes_color = planes;
                     entry.pixel_viewport =

@@ -7,15 +7,12 @@
 
 #include "destination.hpp"
 #include "number_text.hpp"
+#include "tessera/core/default_name.hpp"
 #include "tessera/core/initial_splits.hpp"
 
 namespace tessera::core {
 
 namespace {
-
-std::string name_or(const std::string& name, const char* kind, std::size_t index) {
-    return name.empty() ? kind + std::to_string(index) : name;
-}
 
 // What must match for a compound to move from one channel to another and
 // keep its frame's size: the window's size (pixels or a share of the
@@ -71,13 +68,13 @@ public:
         std::size_t channel_index = 0;
         for (std::size_t n = 0; n < config.nodes.size(); ++n) {
             Node& node = config.nodes[n];
-            node.name = name_or(node.name, "node", n);
+            node.name = default_name(node.name, "node", n);
             for (Pipe& pipe : node.pipes) {
                 for (Window& window : pipe.windows) {
                     for (Channel& channel : window.channels) {
                         // Unnamed channels are named by their index over
                         // the whole config, which the lost nodes shift.
-                        channel.name = name_or(channel.name, "channel", channel_index++);
+                        channel.name = default_name(channel.name, "channel", channel_index++);
                         homes_[channel.name] = {node.name, Shape::of(window, channel)};
                         channel_names_.push_back(channel.name);
                     }

@@ -273,6 +273,11 @@ struct ControlServer::Impl {
     // render clients start again (a hung one cannot be told from those
     // that wait for its frames), or, under the fail policy, they fail.
     void frames_overdue(TimePoint now);
+    // A crash or hung frame of `session`'s render client, said in its
+    // events already: its policy applies, unless it had max_crashes of
+    // them, which fails it.
+    void render_client_fault(Session& session, const std::string& agent_name,
+                             const std::string& why, bool may_degrade);
     // What `session` does without the part of the agent named
     // `agent_name`, by its policy: placed again, degraded (where
     // `may_degrade`) or failed.

@@ -63,12 +63,7 @@ long faults_of(const Session& session) {
 void ControlServer::Impl::render_client_crashed(Session& session, const Agent& agent,
                                                 const std::string& why) {
     session.crashed(agent.name, why, WallClock::now());
-    if (const auto faults = faults_of(session); faults >= max_crashes) {
-        fail_session(session,
-                     fmt::format("{}; its render clients crashed or hung {} times", why, faults));
-        return;
-    }
-    apply_policy(session, agent.name, why, true);
+    render_client_fault(session, agent.name, why, true);
 }
 
 void ControlServer::Impl::frames_overdue(TimePoint now) {
@@ -85,23 +80,27 @@ void ControlServer::Impl::frames_overdue(TimePoint now) {
         std::vector<std::string> names;
         for (const auto& agent_id : overdue.silent) {
             const Agent* agent = inventory.find(agent_id);
-            names.push_back("'" + (agent ? agent->name : agent_id) + "'");
+            names.push_back(agent ? agent->name : agent_id);
         }
         const std::string why =
-            fmt::format("frame {}: no report within {} ms from the render client(s) on {}",
-                        overdue.frame, options.frame_timeout.count(), fmt::join(names, ", "));
-        const std::string node = names.front().substr(1, names.front().size() - 2);
-        session.timed_out(node, why, WallClock::now());
+            fmt::format("frame {}: no report within {} ms from the render client(s) on '{}'",
+                        overdue.frame, options.frame_timeout.count(), fmt::join(names, "', '"));
+        session.timed_out(names.front(), why, WallClock::now());
         spdlog::warn("session {}: {}", id, why);
-        if (const auto faults = faults_of(session); faults >= max_crashes) {
-            fail_session(session, fmt::format("{}; its render clients crashed or hung {} times",
-                                              why, faults));
-            continue;
-        }
         // Which render client hung, and which only waited for its frames,
         // the reports cannot tell: they start again, none is left out.
-        apply_policy(session, node, why, false);
+        render_client_fault(session, names.front(), why, false);
     }
+}
+
+void ControlServer::Impl::render_client_fault(Session& session, const std::string& agent_name,
+                                              const std::string& why, bool may_degrade) {
+    if (const auto faults = faults_of(session); faults >= max_crashes) {
+        fail_session(session,
+                     fmt::format("{}; its render clients crashed or hung {} times", why, faults));
+        return;
+    }
+    apply_policy(session, agent_name, why, may_degrade);
 }
 
 void ControlServer::Impl::recover(Session& session, const Agent& agent, const std::string& why) {

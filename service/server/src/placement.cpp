@@ -6,14 +6,10 @@
 #include <optional>
 #include <set>
 
+#include "tessera/core/default_name.hpp"
+
 namespace tessera::server {
 namespace {
-
-// The planner's names for unnamed nodes and pipes, so that a plan's channels
-// find their placement: "node0", "pipe1".
-std::string display_name(const std::string& name, const char* kind, std::size_t index) {
-    return name.empty() ? fmt::format("{}{}", kind, index) : name;
-}
 
 std::string location(const core::SourceLocation& where) {
     if (where.line == 0) return {};
@@ -104,7 +100,7 @@ Placement place(const core::Config& config, const std::vector<Agent>& agents) {
     std::vector<std::vector<PipePlacement>> by_node(config.nodes.size());
     for (const auto& request : order) {
         const auto& node = config.nodes[request.node];
-        const std::string node_name = display_name(node.name, "node", request.node);
+        const std::string node_name = core::default_name(node.name, "node", request.node);
         const auto& host = request.required_host ? request.required_host : request.preferred_host;
         const std::size_t needed = node.pipes.size();
 
@@ -148,7 +144,7 @@ Placement place(const core::Config& config, const std::vector<Agent>& agents) {
         }
         for (std::size_t p = 0; p < node.pipes.size(); ++p) {
             by_node[request.node].push_back(
-                PipePlacement{node_name, display_name(node.pipes[p].name, "pipe", p),
+                PipePlacement{node_name, core::default_name(node.pipes[p].name, "pipe", p),
                               chosen->agent->id, chosen->agent->name, *indices[p]});
         }
     }

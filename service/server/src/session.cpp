@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "tessera/core/default_name.hpp"
 #include "tessera/core/frame_plan_proto.hpp"
 
 namespace tessera::server {
@@ -14,10 +15,6 @@ namespace {
 
 // How many finished frames the statistics keep.
 constexpr std::size_t history_length = 64;
-
-std::string name_or(const std::string& name, const char* kind, std::size_t index) {
-    return name.empty() ? kind + std::to_string(index) : name;
-}
 
 double seconds_between(TimePoint from, TimePoint to) {
     return std::chrono::duration<double>(to - from).count();
@@ -160,8 +157,8 @@ void Session::place_channels() {
         const auto& node = config.nodes[n];
         for (std::size_t p = 0; p < node.pipes.size(); ++p) {
             const auto& pipe = node.pipes[p];
-            const std::string node_name = name_or(node.name, "node", n);
-            const std::string pipe_name = name_or(pipe.name, "pipe", p);
+            const std::string node_name = core::default_name(node.name, "node", n);
+            const std::string pipe_name = core::default_name(pipe.name, "pipe", p);
             const auto placed = std::find_if(
                 placement_.pipes.begin(), placement_.pipes.end(), [&](const PipePlacement& pp) {
                     return pp.node == node_name && pp.pipe == pipe_name;
@@ -172,7 +169,7 @@ void Session::place_channels() {
             }
             for (const auto& window : pipe.windows) {
                 for (const auto& channel : window.channels) {
-                    channel_agents_[name_or(channel.name, "channel", channels++)] =
+                    channel_agents_[core::default_name(channel.name, "channel", channels++)] =
                         placed->agent_id;
                 }
             }

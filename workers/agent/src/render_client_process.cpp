@@ -107,7 +107,8 @@ RenderClientProcess::RenderClientProcess(const std::string& executable) {
     std::string path = executable;
     std::string level_option = "--log-level";
     // The agent's own level: its render clients log as it does.
-    std::string level(spdlog::level::to_string_view(spdlog::get_level()).data());
+    const auto level_name = spdlog::level::to_string_view(spdlog::get_level());
+    std::string level(level_name.data(), level_name.size());
     std::string command = "render-client";
     char* argv[] = {path.data(), level_option.data(), level.data(), command.data(), nullptr};
     const pid_t parent = getpid();
@@ -163,18 +164,9 @@ void RenderClientProcess::launch(const RenderClientOptions& options) {
 }
 
 RenderClientProcess::~RenderClientProcess() {
-    if (!ended_) {
-        stop();
-        const auto until = std::chrono::steady_clock::now() + grace;
-        while (!ended_ && std::chrono::steady_clock::now() < until) {
-            reap(false);
-            if (!ended_) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        }
-        if (!ended_) {
-            kill(pid_, SIGKILL);
-            reap(true);
-        }
-    }
+    // stopped() kills it once its grace ran out.
+    stop();
+    while (!stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     if (to_child_ >= 0) close(to_child_);
     if (from_child_ >= 0) close(from_child_);
 }
