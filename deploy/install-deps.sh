@@ -56,10 +56,10 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
   # tests/bench/render/render_accuracy.py: PSNR and SSIM
   python3-skimage
-  # tests/cluster: network namespaces, image comparison, the compose file's
-  # validator, and the compose cluster itself (a private dockerd, a base
-  # image made with debootstrap)
-  iproute2 openimageio-tools python3-yaml docker-compose docker.io debootstrap
+  # tests/cluster: network namespaces, image comparison (the chaos test's
+  # in Python), the compose file's validator, and the compose cluster itself
+  # (a private dockerd, a base image made with debootstrap)
+  iproute2 openimageio-tools python3-pil python3-yaml docker-compose docker.io debootstrap
   # tests/integration/viewer_test: the mouse in the viewer's window, the screen read back
   xdotool libx11-dev
   # the web page's browser tests (tests/browser)

@@ -16,6 +16,18 @@ if(TARGET tessera-server AND TARGET tessera-worker AND TARGET tessera)
     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 endif()
 
+# Chaos on the same kind of cluster (label chaos): seeded faults of workers,
+# links and the server under three applications' sessions. Alone, as the
+# cluster test: its bounds are times from a fault to the next frame.
+if(TARGET tessera-server AND TARGET tessera-worker)
+  add_test(NAME cluster_netns_chaos
+    COMMAND ${TESSERA_CLUSTER_PYTHON} ${cluster_dir}/netns_chaos_test.py
+      --bin $<TARGET_FILE_DIR:tessera-server> --source ${CMAKE_SOURCE_DIR}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/netns-chaos)
+  set_tests_properties(cluster_netns_chaos PROPERTIES LABELS chaos TIMEOUT 600 PROCESSORS 2
+    ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()
+
 # The compose cluster for real (label compose): a private dockerd under
 # /var/cache/tessera/docker builds the images from these executables and runs
 # the compose file. Alone, as the cluster test: image builds and four

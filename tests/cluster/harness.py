@@ -51,6 +51,13 @@ def run(argv, timeout=120, check_rc=True, env=None):
     return result
 
 
+def error_logs(work, chars=4000):
+    """The end of every *.err file in `work`: what a failure shows beside
+    its own message."""
+    return "".join(f"--- {p.name}\n{p.read_text(errors='replace')[-chars:]}"
+                   for p in sorted(Path(work).glob("*.err")))
+
+
 def event_kinds(session):
     """The kinds of a session's events, as GET /v1/sessions lists them, oldest first."""
     return [e.get("kind") for e in session.get("events", [])]

@@ -11,30 +11,26 @@ degraded on its other worker alone, which draws the whole window: the image
 of one window, pixel for pixel; a session on another worker goes on
 rendering new frames.
 
-Needs root and `ip netns` (iproute2). Namespaces, links and processes are
-removed at the end whatever happened; a run killed before that leaves names
-with a dead process id in them, which the next run removes.
+Needs root and `ip netns` (iproute2); netns.py makes and removes the hosts.
 
     netns_cluster_test.py --bin BUILD/bin --source CHECKOUT --work DIR
 """
 
 import argparse
 import json
-import os
 import re
 import secrets
 import shutil
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import topology
-from harness import (Client, Failure, check, event_kinds, log, run, same_pixels,
+from netns import Cluster, preflight, remove_stale_namespaces
+from harness import (Client, Failure, check, error_logs, event_kinds, log, run, same_pixels,
                      wait_until)
 
-PREFIX = "tessera-cluster-"
 SUBNET = "10.77.0"
 SERVER_ADDRESS = f"{SUBNET}.1"
 CLIENT_ADDRESS = f"{SUBNET}.100"
@@ -51,112 +47,6 @@ HEARTBEAT_ARGS = ["--heartbeat-interval-ms", "500", "--heartbeat-timeout-ms", "1
 STARTUP_S = 60
 FRAME_TIMEOUT_MS = 60000
 LOST_S = 30
-
-
-def pid_alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def namespaces():
-    listing = run(["ip", "netns", "list"]).stdout
-    return [line.split()[0] for line in listing.splitlines() if line.strip()]
-
-
-def remove_namespace(name):
-    # Deleting a namespace does not end the processes inside it.
-    pids = run(["ip", "netns", "pids", name], check_rc=False).stdout.split()
-    for pid in pids:
-        try:
-            os.kill(int(pid), signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-    run(["ip", "netns", "delete", name], check_rc=False)
-
-
-def remove_stale_namespaces():
-    pattern = re.compile(re.escape(PREFIX) + r"(\d+)-")
-    for name in namespaces():
-        match = pattern.match(name)
-        if match and not pid_alive(int(match.group(1))):
-            log(f"removing stale namespace {name}")
-            remove_namespace(name)
-
-
-class Cluster:
-    """The namespaces, links and processes of one run; close() removes them."""
-
-    def __init__(self, bin_dir, work):
-        self.bin = Path(bin_dir)
-        self.work = work
-        self.run_id = f"{PREFIX}{os.getpid()}"
-        self.switch = f"{self.run_id}-switch"
-        self.created = []
-        self.processes = []
-
-    def namespace(self, host):
-        return f"{self.run_id}-{host}"
-
-    def add_switch(self):
-        run(["ip", "netns", "add", self.switch])
-        self.created.append(self.switch)
-        run(["ip", "-n", self.switch, "link", "set", "lo", "up"])
-        run(["ip", "-n", self.switch, "link", "add", "bridge", "type", "bridge"])
-        run(["ip", "-n", self.switch, "link", "set", "bridge", "up"])
-
-    def add_host(self, host, address):
-        """A namespace whose eth0 has `address`, its peer (named after the
-        host) a port of the switch's bridge."""
-        name = self.namespace(host)
-        run(["ip", "netns", "add", name])
-        self.created.append(name)
-        run(["ip", "-n", name, "link", "set", "lo", "up"])
-        run(["ip", "-n", self.switch, "link", "add", host, "type", "veth",
-             "peer", "name", "eth0", "netns", name])
-        run(["ip", "-n", self.switch, "link", "set", host, "master", "bridge", "up"])
-        run(["ip", "-n", name, "addr", "add", f"{address}/24", "dev", "eth0"])
-        run(["ip", "-n", name, "link", "set", "eth0", "up"])
-
-    def cut(self, host):
-        # Deleting the switch's end deletes the pair: the host keeps running
-        # with no link, as a machine whose cable was pulled.
-        run(["ip", "-n", self.switch, "link", "delete", host])
-
-    def start(self, host, tag, argv, env=None):
-        out = open(self.work / f"{tag}.out", "w")
-        err = open(self.work / f"{tag}.err", "w")
-        process = subprocess.Popen(["ip", "netns", "exec", self.namespace(host)] + argv,
-                                   stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                   env=dict(os.environ, **(env or {})))
-        self.processes.append((process, out, err))
-        return process
-
-    def exec(self, host, argv, timeout=120, check_rc=True):
-        return run(["ip", "netns", "exec", self.namespace(host)] + argv, timeout, check_rc)
-
-    def close(self):
-        for process, _, _ in self.processes:
-            if process.poll() is None:
-                process.terminate()
-        deadline = time.monotonic() + 5
-        for process, out, err in self.processes:
-            try:
-                process.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
-            out.close()
-            err.close()
-        for name in reversed(self.created):
-            remove_namespace(name)
-        left = [name for name in namespaces() if name.startswith(self.run_id + "-")]
-        if left:
-            log(f"namespaces left behind: {left}")
 
 
 class Scenario:
@@ -183,8 +73,7 @@ class Scenario:
         return path.read_text(errors="replace") if path.exists() else ""
 
     def logs(self):
-        return "".join(f"--- {p.name}\n{p.read_text(errors='replace')[-4000:]}"
-                       for p in sorted(self.work.glob("*.err")))
+        return error_logs(self.work)
 
     # The client host's view of the server: the `tessera` CLI and the HTTP
     # API, both with the admin token.
@@ -238,13 +127,7 @@ class Scenario:
     # The scenario.
 
     def build_network(self):
-        self.cluster.add_switch()
-        self.cluster.add_host("server", SERVER_ADDRESS)
-        for worker, address in WORKERS.items():
-            self.cluster.add_host(worker, address)
-        self.cluster.add_host("client", CLIENT_ADDRESS)
-        log(f"ok: namespaces {self.cluster.run_id}-{{switch,server,worker-1..3,client}} "
-            f"on {SUBNET}.0/24")
+        self.cluster.build({"server": SERVER_ADDRESS, **WORKERS, "client": CLIENT_ADDRESS})
 
     def start_cluster(self):
         server = [str(self.bin / "tessera-server"),
@@ -355,18 +238,6 @@ class Scenario:
         self.distributed_equals_in_place("DB-3-ds.eqc", "dragon.json")
         self.distributed_equals_in_place("2D-3.eqc", "sphere.json")
         self.lost_worker()
-
-
-def preflight():
-    if os.geteuid() != 0:
-        return "needs root to make network namespaces (CI runs as root)"
-    for tool, package in (("ip", "iproute2"), ("idiff", "openimageio-tools")):
-        if not shutil.which(tool):
-            return f"no `{tool}`: deploy/install-deps.sh installs {package}"
-    probe = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True)
-    if probe.returncode != 0:
-        return f"`ip netns` is not available: {probe.stderr.strip()}"
-    return None
 
 
 def main():

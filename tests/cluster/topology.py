@@ -34,13 +34,13 @@ def server_args(bind_host, advertise):
     ]
 
 
-def worker_args(server_host, name, advertise, backend=WORKER_BACKEND):
+def worker_args(server_host, name, advertise, backend=WORKER_BACKEND, pipes=WORKER_PIPES):
     """tessera-worker's arguments: join the server at server_host as agent
     `name`; peers and the server reach its render clients at advertise."""
     return [
         "join", f"tcp://{server_host}:{WORKERS_PORT}",
         "--name", name,
         "--advertise", advertise,
-        "--pipes", str(WORKER_PIPES),
+        "--pipes", str(pipes),
         "--backend", backend,
     ]

@@ -8,8 +8,8 @@ pkg_check_modules(TESSERA_INTEGRATION_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 file(GLOB integration_tests CONFIGURE_DEPENDS *_test.cpp)
 list(FILTER integration_tests EXCLUDE REGEX "/(viewer|chaos)_test\\.cpp$")
-add_executable(tessera_integration_tests ${integration_tests} process.cpp session_client.cpp
-  test_server.cpp ws_viewer.cpp)
+add_executable(tessera_integration_tests ${integration_tests} process.cpp recovery_client.cpp
+  session_client.cpp test_server.cpp ws_viewer.cpp)
 target_link_libraries(tessera_integration_tests PRIVATE
   tessera_server tessera_test_support PkgConfig::TESSERA_INTEGRATION_ZMQ PkgConfig::TESSERA_INTEGRATION_OIIO GTest::gtest_main GTest::gmock tessera_warnings)
 target_compile_definitions(tessera_integration_tests PRIVATE

@@ -141,8 +141,8 @@ protected:
 
     // The server's and its agent's CPU time over the window, as a share of
     // one core; nothing is asked of the server meanwhile.
-    // Until the spare render client the agent starts once a session is
-    // ready has loaded its libraries (half a second of CPU here).
+    // Until the spare render clients the agent starts once a session is
+    // ready have loaded their libraries (half a second of CPU each here).
     void settle() {
         EXPECT_TRUE(wait_until(
             [&] {
@@ -157,8 +157,9 @@ protected:
 
     double share_of_one_core_over_window(int sessions) {
         const auto before = tree_cpu(server_.pid());
-        EXPECT_EQ(before.processes, 3 + sessions)
-            << "expected the server, its one agent, a render client per session and the spare";
+        EXPECT_EQ(before.processes, 2 + sessions + pipes)
+            << "expected the server, its one agent, a render client per session and a spare "
+               "per pipe";
         const auto start = std::chrono::steady_clock::now();
         std::this_thread::sleep_for(window);
         const auto after = tree_cpu(server_.pid());
@@ -169,9 +170,10 @@ protected:
 
     fs::path folder_ = test_folder();
     // Two pipes on one local agent.
+    static constexpr int pipes = 2;
     TestServer server_{folder_,
-                       {"--local-workers", "1", "--local-pipes", "2", "--local-backend",
-                        "synthetic", "--admin-token", admin_token}};
+                       {"--local-workers", "1", "--local-pipes", std::to_string(pipes),
+                        "--local-backend", "synthetic", "--admin-token", admin_token}};
     std::unique_ptr<HttpClient> client_;
 };
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "process.hpp"
+#include "recovery_client.hpp"
 #include "session_client.hpp"
 #include "tessera/v1/service.pb.h"
 #include "tessera/v1/session.pb.h"
@@ -28,76 +29,7 @@ namespace fs = std::filesystem;
 namespace v1 = tessera::v1;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
-
-// Short enough that the test sees the loss within seconds, long enough
-// that agents starved of the CPU by render clients beside them on a
-// loaded 2-core machine are not lost too.
-std::vector<std::string> losing_agents_fast() {
-    return with_tokens({"--heartbeat-interval-ms", "250", "--heartbeat-timeout-ms", "1500"});
-}
-
-// Agents `names`, joined by hand, once all of them are alive beside those
-// that were.
-std::vector<std::unique_ptr<Process>> agents(const TestServer& server, const fs::path& folder,
-                                             const std::vector<std::string>& names) {
-    const int before = alive(server);
-    std::vector<std::unique_ptr<Process>> started;
-    for (const auto& name : names) started.push_back(join(server, folder, name));
-    EXPECT_TRUE(wait_until([&] { return alive(server) == before + int(names.size()); }, startup))
-        << server.log();
-    return started;
-}
-
-// The name of an agent one of whose pipes `session` holds.
-std::string holder_of(const TestServer& server, const std::string& session) {
-    const auto listed = api<v1::ListNodesResponse>(server, "GET", "/v1/nodes");
-    for (const auto& node : listed.nodes()) {
-        for (const auto& pipe : node.pipes()) {
-            if (pipe.holder() == session) return node.name();
-        }
-    }
-    return {};
-}
-
-std::vector<v1::SessionEventKind> kinds(const v1::Session& session) {
-    std::vector<v1::SessionEventKind> out;
-    for (const auto& event : session.events()) out.push_back(event.kind());
-    return out;
-}
-
-// `tessera frame id --after after` into `folder`/NAME.png; what the
-// command printed (`frame N -> FILE`).
-std::string frame_after(const TestServer& server, const fs::path& folder, const std::string& id,
-                        int after, const std::string& name) {
-    EXPECT_EQ(run(tessera_command(server, {"frame", id, "-o", (folder / (name + ".png")).string(),
-                                           "--after", std::to_string(after)}),
-                  folder, name),
-              0)
-        << read_text(folder / (name + ".err")) << server.log();
-    return read_text(folder / (name + ".out"));
-}
-
-// Frame 1 of `id`, asked for after the fault: the frame after the one
-// shown before, numbered so.
-Pixels next_frame(const TestServer& server, const fs::path& folder, const std::string& id) {
-    render_one_more(server, id);
-    EXPECT_THAT(frame_after(server, folder, id, 0, "after"), HasSubstr("frame 1 "));
-    return read_png(folder / "after.png");
-}
-
-// Waits until `id` ran again after a fault (or failed); its info then.
-v1::Session resumed(const TestServer& server, const std::string& id) {
-    EXPECT_TRUE(wait_until(
-        [&] {
-            const auto now = session_info(server, id).session;
-            const auto ks = kinds(now);
-            return now.state() == "failed" ||
-                   std::count(ks.begin(), ks.end(), v1::SESSION_EVENT_KIND_RESUMED) == 1;
-        },
-        milliseconds(60000)))
-        << server.log();
-    return session_info(server, id).session;
-}
+using ::testing::Not;
 
 TEST(Recovery, LostAgentIsReplacedByAFreeOneAndTheFramesGoOnAsBefore) {
     const auto folder = test_folder();
@@ -200,6 +132,7 @@ TEST(Recovery, UnderTheDegradePolicyALostDestinationMovesAndTheDataRangesAreShar
     ASSERT_FALSE(id.empty());
     const Pixels before = read_png(fetch(server, folder, id, "before"));
     EXPECT_EQ(session_info(server, id).session.on_lost_agent(), v1::LOST_AGENT_POLICY_DEGRADE);
+    EXPECT_THAT(session_info(server, id).session.config_text(), HasSubstr("\"node1\""));
     running[0]->signal(SIGKILL);
 
     const auto info = resumed(server, id);
@@ -219,6 +152,9 @@ TEST(Recovery, UnderTheDegradePolicyALostDestinationMovesAndTheDataRangesAreShar
         holders += node.pipes(0).holder() == id;
     }
     EXPECT_EQ(holders, 2);
+    // The config it runs now, as the API shows it: without the lost node.
+    EXPECT_THAT(info.config_text(), Not(HasSubstr("\"node1\"")));
+    EXPECT_THAT(info.config_text(), HasSubstr("\"channel2\""));
 
     // Two ranges composite to the image that three did.
     const Pixels after = next_frame(server, folder, id);

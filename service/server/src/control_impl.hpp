@@ -280,10 +280,15 @@ struct ControlServer::Impl {
                              const std::string& why, bool may_degrade);
     // What `session` does without the part of the agent named
     // `agent_name`, by its policy: placed again, degraded (where
-    // `may_degrade`) or failed.
+    // `may_degrade`), one where the other cannot be, or failed.
     void apply_policy(Session& session, const std::string& agent_name, const std::string& why,
                       bool may_degrade);
-    void degrade_session(Session& session, const std::string& agent_name, const std::string& why);
+    // Each of these either goes on with the session (true) or adds to
+    // `refused` why it cannot.
+    bool replace_session(Session& session, const std::string& agent_name, const std::string& why,
+                         std::string& refused);
+    bool degrade_session(Session& session, const std::string& agent_name, const std::string& why,
+                         std::string& refused);
     // admit() for a session that runs already, leaving out its own pipes.
     std::variant<Placement, NotAdmitted> admit_again(const Session& session,
                                                      const v1::OpenSession& request,

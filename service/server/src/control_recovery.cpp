@@ -115,32 +115,41 @@ void ControlServer::Impl::apply_policy(Session& session, const std::string& agen
         fail_session(session, why);
         return;
     }
-    const bool replace = policy != v1::LOST_AGENT_POLICY_DEGRADE || !may_degrade;
+    const bool replace_first = policy != v1::LOST_AGENT_POLICY_DEGRADE || !may_degrade;
     stop_session(session,
-                 why + (replace ? "; placing the session again" : "; going on without it"));
+                 why + (replace_first ? "; placing the session again" : "; going on without it"));
     std::string refused;
-    if (replace) {
-        auto admitted = admit_again(session, session.request(), session.config());
-        if (auto* placement = std::get_if<Placement>(&admitted)) {
-            session.replace(agent_name, std::move(*placement), WallClock::now());
-            launch(session);
-            spdlog::warn("session {}: {}; placed again on {} agent(s), frames go on from {}",
-                         session.id(), why, session.agents().size(),
-                         session.events().back().frame());
-            return;
-        }
-        refused =
-            "; no free pipe to place it again (" + std::get<NotAdmitted>(admitted).reason + ")";
+    if (replace_first) {
+        if (replace_session(session, agent_name, why, refused)) return;
         if (!may_degrade) {
             fail_session(session, why + refused);
             return;
         }
     }
-    degrade_session(session, agent_name, why + refused);
+    if (degrade_session(session, agent_name, why + refused, refused)) return;
+    // Degrading first, and nothing can go on without the lost nodes (all
+    // of them lost, an eye pass): placed again, where free pipes allow,
+    // rather than failed.
+    if (!replace_first && replace_session(session, agent_name, why + refused, refused)) return;
+    fail_session(session, why + refused);
 }
 
-void ControlServer::Impl::degrade_session(Session& session, const std::string& agent_name,
-                                          const std::string& why) {
+bool ControlServer::Impl::replace_session(Session& session, const std::string& agent_name,
+                                          const std::string& why, std::string& refused) {
+    auto admitted = admit_again(session, session.request(), session.config());
+    if (auto* placement = std::get_if<Placement>(&admitted)) {
+        session.replace(agent_name, std::move(*placement), WallClock::now());
+        launch(session);
+        spdlog::warn("session {}: {}; placed again on {} agent(s), frames go on from {}",
+                     session.id(), why, session.agents().size(), session.events().back().frame());
+        return true;
+    }
+    refused += "; no free pipe to place it again (" + std::get<NotAdmitted>(admitted).reason + ")";
+    return false;
+}
+
+bool ControlServer::Impl::degrade_session(Session& session, const std::string& agent_name,
+                                          const std::string& why, std::string& refused) {
     std::set<std::string> nodes;
     for (const auto& pipe : session.placement().pipes) {
         if (pipe.agent_name == agent_name) nodes.insert(pipe.node);
@@ -157,14 +166,13 @@ void ControlServer::Impl::degrade_session(Session& session, const std::string& a
         request.set_config_text(core::print_config(file));
         setup = make_setup(request, options.max_window_side, options.max_latency);
     } catch (const std::exception& e) {
-        fail_session(session, why + "; it cannot go on without the agent's nodes: " + e.what());
-        return;
+        refused += std::string("; it cannot go on without the agent's nodes: ") + e.what();
+        return false;
     }
     auto admitted = admit_again(session, setup.request, setup.config.configs.front());
-    if (const auto* refused = std::get_if<NotAdmitted>(&admitted)) {
-        fail_session(session, why + "; no pipes to go on without the agent's nodes either: " +
-                                  refused->reason);
-        return;
+    if (const auto* not_admitted = std::get_if<NotAdmitted>(&admitted)) {
+        refused += "; no pipes to go on without the agent's nodes either: " + not_admitted->reason;
+        return false;
     }
     session.degrade(agent_name, std::move(setup), std::move(std::get<Placement>(admitted)),
                     degraded.changes, WallClock::now());
@@ -172,6 +180,7 @@ void ControlServer::Impl::degrade_session(Session& session, const std::string& a
     spdlog::warn("session {}: {}; going on without node(s) {} on {} agent(s): {}", session.id(),
                  why, fmt::join(nodes, ", "), session.agents().size(),
                  fmt::join(degraded.changes, "; "));
+    return true;
 }
 
 auto ControlServer::Impl::admit_again(const Session& session, const v1::OpenSession& request,

@@ -530,6 +530,7 @@ v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     info.set_config_name(setup.request.config_name());
     info.set_share_pipes(setup.request.share_pipes());
     info.set_on_lost_agent(setup.request.on_lost_agent());
+    info.set_config_text(setup.request.config_text());
     return info;
 }
 

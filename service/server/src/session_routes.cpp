@@ -33,6 +33,7 @@ v1::Session to_api(const v1::SessionInfo& info) {
     out.set_share_pipes(info.share_pipes());
     out.set_on_lost_agent(info.on_lost_agent());
     *out.mutable_events() = info.events();
+    out.set_config_text(info.config_text());
     return out;
 }
 

@@ -72,7 +72,7 @@ public:
             offer->set_gl_renderer(pipe.gl_renderer);
             offer->set_memory_bytes(pipe.memory_bytes);
         }
-        if (!options.render_client.empty()) make_spare();
+        top_up_spares();
     }
 
     void run(const std::function<bool()>& keep_running) {
@@ -94,7 +94,7 @@ public:
         }
         clients_.clear();
         stopping_.clear();
-        spare_.reset();
+        spares_.clear();
         if (agent_id_) {
             auto leave = envelope();
             leave.mutable_leave()->set_agent_id(*agent_id_);
@@ -156,6 +156,7 @@ private:
                 clients_.erase(found);
                 spdlog::info("agent '{}': session {} stopped: {}", options_.name, stop.session_id(),
                              stop.reason());
+                top_up_spares();
             }
             return;
         }
@@ -226,17 +227,34 @@ private:
     }
 
     // A render client process started ahead, waiting for its session, or
-    // a new one where there is none or it ended.
+    // a new one where none is left.
     std::unique_ptr<RenderClientProcess> take_spare() {
-        if (spare_ && spare_->state() == RenderClient::State::starting) return std::move(spare_);
-        spare_.reset();
-        return std::make_unique<RenderClientProcess>(options_.render_client);
+        std::erase_if(spares_, [](const auto& spare) {
+            return spare->state() != RenderClient::State::starting;
+        });
+        if (spares_.empty()) return std::make_unique<RenderClientProcess>(options_.render_client);
+        auto spare = std::move(spares_.back());
+        spares_.pop_back();
+        return spare;
     }
-    void make_spare() {
-        try {
-            spare_ = std::make_unique<RenderClientProcess>(options_.render_client);
-        } catch (const std::exception& e) {
-            spdlog::warn("agent '{}': no spare render client: {}", options_.name, e.what());
+
+    // One spare a pipe: every session the agent serves (one pipe each at
+    // least) may start again at once after a fault elsewhere, and none
+    // waits for an executable to load. Started once no session's render
+    // client loads its scene, not beside it.
+    void top_up_spares() {
+        if (options_.render_client.empty()) return;
+        const bool loading = std::any_of(clients_.begin(), clients_.end(),
+                                         [](const auto& entry) { return !entry.second.announced; });
+        if (loading) return;
+        const std::size_t wanted = std::max<std::size_t>(options_.pipes.size(), 1);
+        while (spares_.size() < wanted) {
+            try {
+                spares_.push_back(std::make_unique<RenderClientProcess>(options_.render_client));
+            } catch (const std::exception& e) {
+                spdlog::warn("agent '{}': no spare render client: {}", options_.name, e.what());
+                return;
+            }
         }
     }
 
@@ -244,6 +262,7 @@ private:
     // go of the stopped ones once their threads ended.
     void watch_clients() {
         std::erase_if(stopping_, [](const auto& client) { return client->stopped(); });
+        bool changed = false;
         for (auto it = clients_.begin(); it != clients_.end();) {
             auto& [id, client] = *it;
             const auto state = client.render->state();
@@ -256,9 +275,7 @@ private:
                 said->set_host(client.render->host());
                 send(started);
                 client.announced = true;
-                // The next session's spare loads once this one's scene
-                // did, not beside it.
-                if (!spare_) make_spare();
+                changed = true;
             }
             if (state == RenderClient::State::failed) {
                 auto failed = envelope();
@@ -272,10 +289,12 @@ private:
                 }
                 send(failed);
                 it = clients_.erase(it);
+                changed = true;
                 continue;
             }
             ++it;
         }
+        if (changed) top_up_spares();
     }
 
     struct Client {
@@ -286,10 +305,10 @@ private:
     const AgentOptions& options_;
     std::map<std::string, Client> clients_;  // by session id
     std::vector<std::unique_ptr<RenderClientProcess>> stopping_;
-    // Started ahead (its executable and libraries loaded), so that a
+    // Started ahead (their executable and libraries loaded), so that a
     // session's start, and its start again after a fault, does not wait
     // for them.
-    std::unique_ptr<RenderClientProcess> spare_;
+    std::vector<std::unique_ptr<RenderClientProcess>> spares_;
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
     v1::AgentMessage register_ = envelope();
