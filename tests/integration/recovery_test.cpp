@@ -203,10 +203,17 @@ TEST(Recovery, ACrashedRenderClientEndsItsOwnSessionsPartOnlyAndIsPlacedAgain) {
     const Pixels before = read_png(fetch(server, folder, first, "first"));
     const std::string second = submit(server, folder, "1-window.eqc", "sphere.json");
     fetch(server, folder, second, "second");
-    const auto clients = children_of(agent->pid());
-    // One render client process per session, and the spare started ahead
-    // for the next; the oldest is the first session's.
-    ASSERT_EQ(clients.size(), 3u);
+    // One render client process per session, and a spare a pipe started
+    // ahead (once the sessions' render clients are ready); the agent takes
+    // the oldest spare, so the oldest process is the first session's.
+    std::vector<pid_t> clients;
+    ASSERT_TRUE(wait_until(
+        [&] {
+            clients = children_of(agent->pid());
+            return clients.size() == 4;
+        },
+        startup))
+        << clients.size() << " render client processes";
     ASSERT_EQ(kill(clients.front(), SIGSEGV), 0);
 
     const auto info = resumed(server, first);

@@ -233,8 +233,9 @@ private:
             return spare->state() != RenderClient::State::starting;
         });
         if (spares_.empty()) return std::make_unique<RenderClientProcess>(options_.render_client);
-        auto spare = std::move(spares_.back());
-        spares_.pop_back();
+        // The oldest: the likeliest to have loaded already.
+        auto spare = std::move(spares_.front());
+        spares_.erase(spares_.begin());
         return spare;
     }
 
