@@ -286,6 +286,64 @@ TEST(AlphaComposite, FloatAccumulationEqualsOneOverPerValueBitForBit) {
     }
 }
 
+// Rows rgba16f in and out blend in registers, four pixels at a time: the
+// bits of one "over" per value in float, rounded to half once, for 1 to 6
+// inputs, every width's tail, and the values the fast conversions treat
+// otherwise (a signalling NaN, infinities) beside subnormals and -0.
+TEST(AlphaComposite, HalfRowsBlendToTheBitsOfOneOverPerValueRoundedOnce) {
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<float> unit(0.f, 1.f);
+    for (std::size_t k = 1; k <= 6; ++k) {
+        for (int w = 1; w <= 13; ++w) {
+            SCOPED_TRACE(std::to_string(k) + " inputs, width " + std::to_string(w));
+            std::vector<Image> inputs;
+            for (std::size_t i = 0; i < k; ++i) {
+                Image image = make_image({0, 0, w, 2}, ColorFormat::rgba32f, false);
+                image.premultiplied = true;
+                auto* values = reinterpret_cast<float*>(image.color.data());
+                for (int p = 0; p < w * 2; ++p) {
+                    const float a = unit(rng);
+                    for (int c = 0; c < 3; ++c) values[4 * p + c] = a * unit(rng);
+                    values[4 * p + 3] = a;
+                }
+                update_roi(image);
+                inputs.push_back(convert_color(image, ColorFormat::rgba16f));
+            }
+            auto put = [&](std::size_t input, std::size_t value, std::uint16_t h) {
+                std::memcpy(&inputs[input % k].color[2 * (value % (8 * std::size_t(w)))], &h, 2);
+            };
+            put(0, 1, 0x0001);              // the smallest subnormal
+            put(1, 6, 0x8000);              // -0
+            put(k - 1, 4 * 5 + 2, 0x7d01);  // a signalling NaN
+            put(k / 2, 4 * 9 + 3, 0xfc00);  // -infinity as an alpha
+            std::vector<CompositeInput> order;
+            for (std::size_t i = 0; i < k; ++i) order.push_back({&inputs[i], int(i)});
+            Image out = make_image({0, 0, w, 2}, ColorFormat::rgba16f, false);
+            composite_alpha(order, out, Accumulation::float32);
+            auto value = [&](const Image& image, std::size_t i) {
+                std::uint16_t h;
+                std::memcpy(&h, &image.color[2 * i], 2);
+                return half_to_float(h);
+            };
+            for (std::size_t p = 0; p < std::size_t(w * 2); ++p) {
+                float acc[4];
+                for (std::size_t c = 0; c < 4; ++c) acc[c] = value(inputs[0], 4 * p + c);
+                for (std::size_t i = 1; i < k; ++i) {
+                    const float inverse = 1.f - value(inputs[i], 4 * p + 3);
+                    for (std::size_t c = 0; c < 4; ++c) {
+                        acc[c] = value(inputs[i], 4 * p + c) + acc[c] * inverse;
+                    }
+                }
+                for (std::size_t c = 0; c < 4; ++c) {
+                    std::uint16_t got;
+                    std::memcpy(&got, &out.color[2 * (4 * p + c)], 2);
+                    ASSERT_EQ(got, float_to_half(acc[c])) << "pixel " << p << " channel " << c;
+                }
+            }
+        }
+    }
+}
+
 TEST(AlphaComposite, OddImageSizesAndThreadCountsAgree) {
     std::mt19937 rng(77);
     for (auto [w, h] : {std::pair{1, 1}, std::pair{1, 29}, std::pair{45, 3}, std::pair{101, 67}}) {

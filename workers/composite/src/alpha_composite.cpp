@@ -7,10 +7,14 @@
 // converted in the same loop) where the CPU has it and F16C, since the compiler's
 // vectorization of over_row at the baseline moved each alpha across lanes
 // too; load_row and store_row vectorize for rgba8 and rgba32f (GCC 12, -O3;
-// check with -fopt-info-vec-optimized).
+// check with -fopt-info-vec-optimized). Rows that are rgba16f in and out,
+// the float path of volume sessions, blend in registers (over_half_avx):
+// every input read once, the sum rounded to half once, no float row in
+// between.
 #include "tessera/composite/alpha_composite.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -27,6 +31,13 @@
 namespace tessera::composite {
 
 namespace {
+
+// Value c of the half pixel at p.
+inline std::uint16_t load_half(const std::uint8_t* p, int c) {
+    std::uint16_t h;
+    std::memcpy(&h, p + 2 * c, 2);
+    return h;
+}
 
 // round(x / 255) for x in [0, 255 * 255]: with t = x + 128,
 // (t + (t >> 8)) >> 8 equals (x + 127) / 255, which is exact rounding to
@@ -154,6 +165,77 @@ __attribute__((target("avx2,f16c"))) int over_row_avx(const std::uint8_t* src, C
 }
 #endif
 
+#if defined(__x86_64__)
+// Pixels [from, to) of k rgba16f rows, rows[0] the back one, over one
+// another in float and rounded to half once, converting a value at a time:
+// composite_float's bits, half NaNs and infinities included.
+void over_half_scalar(const std::uint8_t* const* rows, std::size_t k, std::uint8_t* out, int from,
+                      int to) {
+    for (int i = from; i < to; ++i) {
+        const std::size_t at = 8 * static_cast<std::size_t>(i);
+        float acc[4];
+        for (int c = 0; c < 4; ++c) acc[c] = half_to_float(load_half(rows[0] + at, c));
+        for (std::size_t r = 1; r < k; ++r) {
+            const float inverse = 1.f - half_to_float(load_half(rows[r] + at, 3));
+            for (int c = 0; c < 4; ++c) {
+                acc[c] = half_to_float(load_half(rows[r] + at, c)) + acc[c] * inverse;
+            }
+        }
+        for (int c = 0; c < 4; ++c) {
+            const std::uint16_t h = float_to_half(acc[c]);
+            std::memcpy(out + at + 2 * static_cast<std::size_t>(c), &h, 2);
+        }
+    }
+}
+
+// Lanes set where a half is a NaN or an infinity (exponent all ones).
+__attribute__((target("avx2"))) inline __m256i special_halves(__m256i h) {
+    const __m256i exponent = _mm256_set1_epi16(0x7c00);
+    return _mm256_cmpeq_epi16(_mm256_and_si256(h, exponent), exponent);
+}
+
+// over_half_scalar four pixels at a time, as far as whole fours go, in
+// registers: F16C converts as the scalar code does but for half NaNs and
+// infinities, so a block where an input holds one is done again by the
+// scalar code (finite inputs never sum to a NaN, and the stores of other
+// blocks match). The "over" is composite_float's, in its order and
+// unfused. `out` may be one of the rows: a block is read whole before it
+// is written. Returns how many pixels it did.
+__attribute__((target("avx2,f16c"))) int over_half_avx(const std::uint8_t* const* rows,
+                                                       std::size_t k, std::uint8_t* out, int n) {
+    const __m256 one = _mm256_set1_ps(1.f);
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const std::size_t at = 8 * static_cast<std::size_t>(i);
+        __m256i h = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows[0] + at));
+        __m256i odd = special_halves(h);
+        __m256 low = _mm256_cvtph_ps(_mm256_castsi256_si128(h));
+        __m256 high = _mm256_cvtph_ps(_mm256_extracti128_si256(h, 1));
+        for (std::size_t r = 1; r < k; ++r) {
+            h = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows[r] + at));
+            odd = _mm256_or_si256(odd, special_halves(h));
+            const __m256 front_low = _mm256_cvtph_ps(_mm256_castsi256_si128(h));
+            const __m256 front_high = _mm256_cvtph_ps(_mm256_extracti128_si256(h, 1));
+            const __m256 inverse_low =
+                _mm256_sub_ps(one, _mm256_permute_ps(front_low, _MM_SHUFFLE(3, 3, 3, 3)));
+            const __m256 inverse_high =
+                _mm256_sub_ps(one, _mm256_permute_ps(front_high, _MM_SHUFFLE(3, 3, 3, 3)));
+            low = _mm256_add_ps(front_low, _mm256_mul_ps(low, inverse_low));
+            high = _mm256_add_ps(front_high, _mm256_mul_ps(high, inverse_high));
+        }
+        if (_mm256_movemask_epi8(odd) != 0) {
+            over_half_scalar(rows, k, out, i, i + 4);
+            continue;
+        }
+        constexpr int rounding = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+        _mm256_storeu_si256(
+            reinterpret_cast<__m256i*>(out + at),
+            _mm256_set_m128i(_mm256_cvtps_ph(high, rounding), _mm256_cvtps_ph(low, rounding)));
+    }
+    return i;
+}
+#endif
+
 // front over back into out; `out` may be `back` (over8_in_place).
 void over8(const std::uint8_t* front, const std::uint8_t* back, std::uint8_t* out, int n) {
     int i = 0;
@@ -275,13 +357,35 @@ void composite_rgba8(const std::vector<CompositeInput>& inputs, Image& destinati
     });
 }
 
-// Float rows blend in AVX2 where the CPU has it, their inputs converted in
-// the same loop (over_row_avx); otherwise rgba16f rows are converted a row at a
-// time (half_to_float_row and float_to_half_row use the CPU's conversions
-// where it has them) and take the rgba32f path, as a value at a time the
-// conversions cost several times the blend itself.
+// Rows rgba16f in and out blend in registers where the CPU has AVX2 and
+// F16C (over_half_avx). Other float rows blend in AVX2 where the CPU has
+// it, their inputs converted in the same loop (over_row_avx); otherwise rgba16f rows are converted
+// a row at a time (half_to_float_row and float_to_half_row use the CPU's conversions where it has
+// them) and take the rgba32f path, as a value at a time the conversions cost several times the
+// blend itself.
 void composite_float(const std::vector<CompositeInput>& inputs, Image& destination,
                      const PixelViewport& region, const PixelViewport& box, int threads) {
+#if defined(__x86_64__)
+    constexpr std::size_t most_in_registers = 16;
+    const bool all_half =
+        has_avx2_f16c && destination.color_format == ColorFormat::rgba16f &&
+        inputs.size() <= most_in_registers &&
+        std::all_of(inputs.begin(), inputs.end(), [](const CompositeInput& input) {
+            return input.image->color_format == ColorFormat::rgba16f;
+        });
+    if (all_half) {
+        for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float*) {
+            std::array<const std::uint8_t*, most_in_registers> rows{};
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+                rows[i] = detail::color_at(*inputs[i].image, x, y);
+            }
+            std::uint8_t* out = detail::color_at(destination, x, y);
+            const int done = over_half_avx(rows.data(), inputs.size(), out, n);
+            over_half_scalar(rows.data(), inputs.size(), out, done, n);
+        });
+        return;
+    }
+#endif
     for_box_rows(destination, region, box, threads, [&](int y, int x, int n, float* acc) {
         float* converted = acc + 4 * static_cast<std::size_t>(box.w);
         const auto values = 4 * static_cast<std::size_t>(n);
