@@ -98,6 +98,12 @@ int main(int argc, char** argv) {
                    "clients start again")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    std::string handover = "migrate";
+    app.add_option("--reservation-handover", handover,
+                   "at a reservation's start, other applications' sessions on its pipes are "
+                   "placed again elsewhere (migrate) or ended (end)")
+        ->check(CLI::IsMember({"migrate", "end"}))
+        ->capture_default_str();
     std::string listen;
     app.add_option("--listen", listen,
                    "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
@@ -157,6 +163,9 @@ int main(int argc, char** argv) {
     options.heartbeat_interval = std::chrono::milliseconds(interval_ms);
     options.heartbeat_timeout = std::chrono::milliseconds(timeout_ms);
     options.frame_timeout = std::chrono::milliseconds(frame_timeout_ms);
+    options.reservation_handover = handover == "end"
+                                       ? tessera::server::ControlServerOptions::Handover::end
+                                       : tessera::server::ControlServerOptions::Handover::migrate;
 
     spdlog::set_default_logger(spdlog::stderr_color_mt("tessera-server"));
     spdlog::set_level(spdlog::level::from_str(log_level));

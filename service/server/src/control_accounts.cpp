@@ -93,6 +93,10 @@ v1::Reservation ControlServer::Impl::to_api(const ReservationEntry& entry, WallT
     *out.mutable_end() = to_timestamp(entry.end);
     out.set_state(entry.active(now) ? "active" : "pending");
     for (const auto& [id, session] : sessions) {
+        out.set_displaces(out.displaces() + (session.until() == entry.start &&
+                                             session.request().application() != entry.application));
+    }
+    for (const auto& [id, session] : sessions) {
         if (session.request().reservation() == entry.id &&
             (session.state() == v1::SESSION_STATE_STARTING ||
              session.state() == v1::SESSION_STATE_RUNNING)) {
@@ -150,6 +154,7 @@ void ControlServer::Impl::create_reservation(const zmq::message_t& peer, const C
         }
         spdlog::info("reservation {} of '{}': {} pipe(s)", kept.id,
                      kept.application.empty() ? "the operator" : kept.application, kept.size());
+        update_deadlines(now);
         auto answer = envelope();
         *answer.mutable_reservation() = to_api(kept, now);
         reply(peer, answer);
@@ -187,6 +192,7 @@ void ControlServer::Impl::delete_reservation(const zmq::message_t& peer, const C
     spdlog::info("reservation {} deleted", id);
     reply(peer, answer);
     admit_queued();
+    update_deadlines(WallClock::now());
 }
 
 void ControlServer::Impl::expire_reservations(WallTime now) {

@@ -246,6 +246,9 @@ void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller&
         }
     }
     setup.request.set_application(caller.application);
+    // A reservation that started since the last tick has its pipes from
+    // its first second: a session opened on it does not wait for the tick.
+    hand_over_reservations(WallClock::now());
     std::optional<NotAdmitted> refused;
     try {
         refused = start(id, setup);
@@ -273,6 +276,8 @@ void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller&
         persist(queue.back());
         spdlog::info("session {} queued: {}", id, refused->reason);
     }
+    // The answer's session says already when its pipes are due.
+    update_deadlines(WallClock::now());
     auto answer = envelope();
     answer.mutable_session_opened()->set_session_id(id);
     reply(peer, answer);
@@ -365,7 +370,9 @@ void ControlServer::Impl::tick(TimePoint now) {
     if (store.fault()) (void)store.flush();
     persist_moved_cameras();
     expire_reservations(WallClock::now());
+    hand_over_reservations(WallClock::now());
     if (!queue.empty()) admit_queued();
+    update_deadlines(WallClock::now());
 }
 
 // A write the store could not make, refused so that the client may

@@ -64,7 +64,6 @@ std::string host_of(const std::string& endpoint);
 core::Camera to_camera(const v1::CameraSpec& spec);
 v1::CameraSpec to_spec(const core::Camera& camera);
 WallTime to_wall(const google::protobuf::Timestamp& time);
-google::protobuf::Timestamp to_timestamp(WallTime time);
 // An application's name: 1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit.
 bool plain_name(const std::string& name);
 // `text` with every byte that is not part of valid UTF-8 replaced by '?':
@@ -198,6 +197,15 @@ struct ControlServer::Impl {
     void delete_reservation(const zmq::message_t& peer, const Caller& caller,
                             const std::string& id);
     void expire_reservations(WallTime now);
+    // Every active reservation keeps its pipes (control_handover.cpp):
+    // other applications' sessions on its named pipes, and as many of the
+    // youngest sessions on no reservation as its count is short of free
+    // pipes, are handed over: placed again where they may run, else ended.
+    void hand_over_reservations(WallTime now);
+    void hand_over(Session& session, const ReservationEntry& reservation, WallTime now);
+    // Each session's `until`: when a reservation to come will need its
+    // pipes (ReservationBook::deadlines), as things stand now.
+    void update_deadlines(WallTime now);
 
     // ---- sessions admitted, queued, started and ended (control_admission.cpp) ------------------
 

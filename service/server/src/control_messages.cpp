@@ -59,11 +59,6 @@ WallTime to_wall(const google::protobuf::Timestamp& time) {
     return WallTime(std::chrono::milliseconds(pbu::TimeUtil::TimestampToMilliseconds(time)));
 }
 
-google::protobuf::Timestamp to_timestamp(WallTime time) {
-    return pbu::TimeUtil::MillisecondsToTimestamp(
-        std::chrono::duration_cast<std::chrono::milliseconds>(time.time_since_epoch()).count());
-}
-
 bool plain_name(const std::string& name) {
     static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]{0,63})");
     return std::regex_match(name, plain);

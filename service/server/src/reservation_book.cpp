@@ -199,4 +199,60 @@ std::string ReservationBook::binding(const std::string& application,
     return counted ? counted->id : std::string();
 }
 
+std::map<std::string, WallTime> ReservationBook::deadlines(const std::vector<Holding>& holdings,
+                                                           const std::set<PipeName>& free,
+                                                           WallTime now) const {
+    std::set<WallTime> starts;
+    for (const auto& [id, entry] : entries_) {
+        if (entry.start > now) starts.insert(entry.start);
+    }
+    std::map<std::string, WallTime> out;
+    for (const WallTime at : starts) {
+        std::set<PipeName> named;
+        std::set<std::string> owners;
+        for (const auto& [id, entry] : entries_) {
+            if (!entry.active(at)) continue;
+            named.insert(entry.named.begin(), entry.named.end());
+            owners.insert(entry.application);
+        }
+        auto hand_over = [&](const Holding& holding) { out.emplace(holding.id, at); };
+        for (const auto& [id, entry] : entries_) {
+            if (!entry.active(at) || entry.named.empty()) continue;
+            for (const Holding& holding : holdings) {
+                if (out.count(holding.id) || holding.application == entry.application) continue;
+                if (std::any_of(entry.named.begin(), entry.named.end(),
+                                [&](const PipeName& p) { return holding.pipes.count(p) > 0; })) {
+                    hand_over(holding);
+                }
+            }
+        }
+        for (;;) {
+            std::map<std::string, std::size_t> in_use;
+            std::set<PipeName> open = free;
+            for (const Holding& holding : holdings) {
+                if (out.count(holding.id)) {
+                    open.insert(holding.pipes.begin(), holding.pipes.end());
+                } else if (!holding.reservation.empty()) {
+                    in_use[holding.reservation] += holding.pipes.size();
+                }
+            }
+            const Allowance kept = allowance("", "", in_use, at);
+            const auto available = static_cast<std::size_t>(std::count_if(
+                open.begin(), open.end(), [&](const PipeName& p) { return !named.count(p); }));
+            if (available >= kept.withheld_count) break;
+            const Holding* youngest = nullptr;
+            for (const Holding& holding : holdings) {
+                if (out.count(holding.id) || !holding.reservation.empty() ||
+                    owners.count(holding.application)) {
+                    continue;
+                }
+                if (!youngest || holding.opened > youngest->opened) youngest = &holding;
+            }
+            if (!youngest) break;
+            hand_over(*youngest);
+        }
+    }
+    return out;
+}
+
 }  // namespace tessera::server

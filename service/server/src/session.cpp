@@ -1,6 +1,7 @@
 #include "tessera/server/session.hpp"
 
 #include <fmt/format.h>
+#include <google/protobuf/util/time_util.h>
 
 #include <algorithm>
 #include <cmath>
@@ -521,6 +522,11 @@ void Session::close() {
     under_way_.clear();
 }
 
+google::protobuf::Timestamp to_timestamp(WallTime time) {
+    return google::protobuf::util::TimeUtil::NanosecondsToTimestamp(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(time.time_since_epoch()).count());
+}
+
 v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     v1::SessionInfo info;
     info.set_session_id(id);
@@ -539,6 +545,7 @@ v1::SessionInfo Session::info(bool with_history) const {
     info.set_state(state_);
     info.set_error(error_);
     info.set_frames_done(frames_done_);
+    if (until_) *info.mutable_until() = to_timestamp(*until_);
     for (const auto& agent : agents()) info.add_agents(agent);
     if (finished_at_.size() >= 2) {
         const double span = seconds_between(finished_at_.front(), finished_at_.back());

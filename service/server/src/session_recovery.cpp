@@ -15,8 +15,7 @@ void Session::record(v1::SessionEventKind kind, const std::string& node, const s
     event.set_kind(kind);
     event.set_node(node);
     event.set_frame(next_frame_);
-    *event.mutable_time() = google::protobuf::util::TimeUtil::NanosecondsToTimestamp(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count());
+    *event.mutable_time() = to_timestamp(now);
     event.set_detail(detail);
     events_.push_back(std::move(event));
     while (events_.size() > max_events) events_.pop_front();
@@ -78,6 +77,12 @@ std::string Session::restart(Placement placement) {
 void Session::replace(const std::string& node, Placement placement, WallTime now) {
     const std::string where = restart(std::move(placement));
     record(v1::SESSION_EVENT_KIND_REPLACED, node, "placed again: " + where, now);
+}
+
+void Session::hand_over(const std::string& reservation, Placement placement, WallTime now) {
+    const std::string where = restart(std::move(placement));
+    record(v1::SESSION_EVENT_KIND_REPLACED, "",
+           "its pipes handed over to reservation " + reservation + "; placed again: " + where, now);
 }
 
 void Session::degrade(const std::string& node, SessionSetup setup, Placement placement,

@@ -34,6 +34,7 @@ v1::Session to_api(const v1::SessionInfo& info) {
     out.set_on_lost_agent(info.on_lost_agent());
     *out.mutable_events() = info.events();
     out.set_config_text(info.config_text());
+    if (info.has_until()) *out.mutable_until() = info.until();
     return out;
 }
 

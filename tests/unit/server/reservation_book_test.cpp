@@ -172,5 +172,62 @@ TEST(ReservationBook, ExpiresEndedReservations) {
     EXPECT_FALSE(book.remove("r2"));
 }
 
+// Deadlines: when a session must hand its pipes over, by the hand-over's
+// rules, known from the moment it is admitted.
+
+Holding holding(std::string id, std::string application, std::set<PipeName> pipes,
+                unsigned long opened, std::string reservation = {}) {
+    return Holding{std::move(id), std::move(application), std::move(reservation), std::move(pipes),
+                   opened};
+}
+
+TEST(ReservationDeadlines, ASessionOnANamedPipeOfAFutureReservationHasItsStart) {
+    ReservationBook book;
+    book.add(named("r1", "a", {{"w1", 0}}, now + hours(1), now + hours(2)), 2, now);
+    const auto due = book.deadlines(
+        {holding("s1", "b", {{"w1", 0}}, 1), holding("s2", "b", {{"w2", 0}}, 2)}, {}, now);
+    ASSERT_EQ(due.size(), 1u);
+    EXPECT_EQ(due.at("s1"), now + hours(1));
+}
+
+TEST(ReservationDeadlines, TheOwnersSessionsKeepTheirPipes) {
+    ReservationBook book;
+    book.add(named("r1", "a", {{"w1", 0}}, now + hours(1), now + hours(2)), 2, now);
+    EXPECT_TRUE(book.deadlines({holding("s1", "a", {{"w1", 0}}, 1)}, {}, now).empty());
+}
+
+TEST(ReservationDeadlines, ACountShortOfFreePipesTakesTheYoungestFirst) {
+    ReservationBook book;
+    // Three pipes, one free; a reservation of two from in an hour needs
+    // one more: the youngest session's.
+    book.add(counted("r1", "a", 2, now + hours(1), now + hours(2)), 3, now);
+    const auto due = book.deadlines(
+        {holding("s1", "b", {{"w1", 0}}, 1), holding("s2", "c", {{"w2", 0}}, 2)}, {{"w3", 0}}, now);
+    ASSERT_EQ(due.size(), 1u);
+    EXPECT_EQ(due.at("s2"), now + hours(1));
+}
+
+TEST(ReservationDeadlines, EnoughFreePipesMeansNoDeadline) {
+    ReservationBook book;
+    book.add(counted("r1", "a", 1, now + hours(1), now + hours(2)), 2, now);
+    EXPECT_TRUE(book.deadlines({holding("s1", "b", {{"w1", 0}}, 1)}, {{"w2", 0}}, now).empty());
+}
+
+TEST(ReservationDeadlines, TheFirstReservationThatNeedsThePipesSetsTheDeadline) {
+    ReservationBook book;
+    book.add(counted("r1", "a", 1, now + hours(1), now + hours(2)), 2, now);
+    book.add(counted("r2", "c", 2, now + hours(3), now + hours(4)), 2, now);
+    // One free pipe meets the first; the second needs both.
+    const auto due = book.deadlines({holding("s1", "b", {{"w1", 0}}, 1)}, {{"w2", 0}}, now);
+    ASSERT_EQ(due.size(), 1u);
+    EXPECT_EQ(due.at("s1"), now + hours(3));
+}
+
+TEST(ReservationDeadlines, ActiveReservationsAreTheHandOversBusinessNotADeadline) {
+    ReservationBook book;
+    book.add(named("r1", "a", {{"w1", 0}}, now, now + hours(1)), 1, now);
+    EXPECT_TRUE(book.deadlines({holding("s1", "b", {{"w1", 0}}, 1)}, {}, now).empty());
+}
+
 }  // namespace
 }  // namespace tessera::server

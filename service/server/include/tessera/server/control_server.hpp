@@ -50,6 +50,11 @@ struct ControlServerOptions {
     // again. Far beyond any frame measured here (a volume frame on
     // llvmpipe takes a few seconds), so a slow frame is never cut short.
     std::chrono::milliseconds frame_timeout{30000};
+    // At a reservation's start, what becomes of other applications'
+    // sessions on the pipes it keeps: placed again on pipes they may use
+    // (migrate), or ended (end); where migrating finds no pipes, ended.
+    enum class Handover { migrate, end };
+    Handover reservation_handover = Handover::migrate;
     // Control messages are a few hundred bytes; anything far larger is an
     // error or an attack, logged and dropped.
     // A session's config and scene text travel in one message too.

@@ -82,6 +82,15 @@ struct Allowance {
     std::optional<std::set<PipeName>> only;
 };
 
+// A session as the calendar sees it: the pipes it holds, by name.
+struct Holding {
+    std::string id;
+    std::string application;
+    std::string reservation;  // the one it was admitted on; empty: none
+    std::set<PipeName> pipes;
+    unsigned long opened = 0;  // the order sessions were opened in
+};
+
 class ReservationBook {
 public:
     // Adds `entry` (its id and application set by the caller), starting it
@@ -119,6 +128,16 @@ public:
     // ends first; empty: none.
     std::string binding(const std::string& application, const std::set<PipeName>& pipes,
                         WallTime now) const;
+
+    // When each of `holdings` must hand its pipes over, if nothing else
+    // changes: the start of the first reservation after `now` of another
+    // application that names one of its pipes, or that the pipes free then
+    // (`free`, and those of holdings handed over before) cannot meet, the
+    // youngest holding on no reservation, of an application with no
+    // reservation then, handing over first: the server's hand-over rules.
+    // Holdings absent from the result keep their pipes.
+    std::map<std::string, WallTime> deadlines(const std::vector<Holding>& holdings,
+                                              const std::set<PipeName>& free, WallTime now) const;
 
 private:
     std::map<std::string, ReservationEntry> entries_;

@@ -70,6 +70,9 @@ struct SessionSetup {
     std::uint64_t first_frame = 0;
 };
 
+// A wall-clock time as the API carries it.
+google::protobuf::Timestamp to_timestamp(WallTime time);
+
 // Everything a session needs checked before any pipe is held: the config
 // parses, validates and plans; the scene parses and has the camera asked
 // for; its windows and latency are within the bounds. Throws with the
@@ -118,6 +121,9 @@ public:
     v1::SessionState state() const { return state_; }
     const std::string& error() const { return error_; }
     const Placement& placement() const { return placement_; }
+    // When its pipes are to be handed over to a reservation; unset: never.
+    const std::optional<WallTime>& until() const { return until_; }
+    void set_until(std::optional<WallTime> until) { until_ = until; }
     // What it was opened with, as accepted (its application and reservation set).
     const v1::OpenSession& request() const { return setup_.request; }
     const core::Config& config() const { return setup_.config.configs.front(); }
@@ -206,6 +212,9 @@ public:
     // next frame issued is the one that would have come next. Starting
     // again: its render clients load the scene where they were placed.
     void replace(const std::string& node, Placement placement, WallTime now);
+    // As replace, off the pipes that reservation `reservation` keeps from
+    // now on.
+    void hand_over(const std::string& reservation, Placement placement, WallTime now);
     // The session going on without the nodes `node` ran: as replace, on
     // `setup`, which holds the compound degraded (core/degrade.hpp) and
     // its request, and `placement` of it; `changes` say what moved. The
@@ -253,6 +262,7 @@ private:
     std::string id_;
     SessionSetup setup_;
     Placement placement_;
+    std::optional<WallTime> until_;
     v1::SessionState state_ = v1::SESSION_STATE_STARTING;
     std::string error_;
     std::map<std::string, v1::SessionStarted> clients_;  // agent id → where it receives
