@@ -104,6 +104,11 @@ int main(int argc, char** argv) {
                    "placed again elsewhere (migrate) or ended (end)")
         ->check(CLI::IsMember({"migrate", "end"}))
         ->capture_default_str();
+    int handover_warning_s = static_cast<int>(options.handover_warning.count());
+    app.add_option("--handover-warning-s", handover_warning_s,
+                   "this long before a session's pipes go to a reservation, its events say so")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     std::string listen;
     app.add_option("--listen", listen,
                    "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
@@ -163,6 +168,7 @@ int main(int argc, char** argv) {
     options.heartbeat_interval = std::chrono::milliseconds(interval_ms);
     options.heartbeat_timeout = std::chrono::milliseconds(timeout_ms);
     options.frame_timeout = std::chrono::milliseconds(frame_timeout_ms);
+    options.handover_warning = std::chrono::seconds(handover_warning_s);
     options.reservation_handover = handover == "end"
                                        ? tessera::server::ControlServerOptions::Handover::end
                                        : tessera::server::ControlServerOptions::Handover::migrate;

@@ -136,10 +136,15 @@ TEST_F(Handover, AtTheStartASessionOnTheReservedPipeMovesToAFreeOneAndTheOwnerRu
     ASSERT_TRUE(wait_until([&] { return state(b, b_session) == "running"; }, startup));
     EXPECT_EQ(holder_of(server_, b_session), "b") << "placed again on the free pipe";
     EXPECT_FALSE(session(b, b_session).contains("until")) << "its new pipe is due to no one";
+    // Warned (the default warning, 30 s, is longer than the lead), then
+    // placed again.
     const auto events = session(b, b_session)["events"];
-    ASSERT_GE(events.size(), 1u) << events.dump();
-    EXPECT_EQ(events[0].value("kind", ""), "SESSION_EVENT_KIND_REPLACED");
+    ASSERT_GE(events.size(), 2u) << events.dump();
+    EXPECT_EQ(events[0].value("kind", ""), "SESSION_EVENT_KIND_HANDOVER_DUE");
     EXPECT_THAT(events[0].value("detail", ""),
+                HasSubstr("its pipes go to a reservation at " + rfc3339(start)));
+    EXPECT_EQ(events[1].value("kind", ""), "SESSION_EVENT_KIND_REPLACED");
+    EXPECT_THAT(events[1].value("detail", ""),
                 HasSubstr("its pipes handed over to reservation " + reservation));
 }
 
@@ -170,6 +175,27 @@ TEST_F(Handover, WithoutAFreePipeTheSessionIsEndedSayingWhichReservationTookItsP
                                       std::chrono::floor<std::chrono::seconds>(start))));
     EXPECT_THAT(ended.value("error", ""), HasSubstr("no other pipes to place it on"));
     EXPECT_EQ(state(a, a_session), "running");
+}
+
+TEST_F(Handover, ASessionThatWouldHandItsPipesOverTooSoonIsRefusedWhenItSaysSo) {
+    join_agents();
+    const std::string a = application("a-lab"), b = application("b-lab");
+    const auto start = ahead();
+    reserve(a, {{"pipes", 2}}, start);
+    json body{{"config", "1-window"},
+              {"scene", "sphere"},
+              {"width", 160},
+              {"height", 128},
+              {"require_until_after", rfc3339(start + std::chrono::minutes(10))}};
+    const auto refused = send(b, "POST", "/v1/sessions", body.dump());
+    EXPECT_EQ(refused.status, 409) << refused.body;
+    EXPECT_THAT(refused.body,
+                HasSubstr("its pipes would go to a reservation at " + rfc3339(start)));
+    // A deadline after the one it asks for is fine.
+    body["require_until_after"] = rfc3339(start - std::chrono::seconds(1));
+    const auto opened = send(b, "POST", "/v1/sessions", body.dump());
+    EXPECT_EQ(opened.status, 201) << opened.body;
+    EXPECT_EQ(json::parse(opened.body).value("until", ""), rfc3339(start));
 }
 
 class HandoverEnd : public Handover {

@@ -1,6 +1,7 @@
 // Sessions through the control loop: checked, placed on pipes or queued
 // for them, started on their agents, resumed after a restart, closed,
 // failed and forgotten.
+#include <fmt/chrono.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -278,6 +279,19 @@ void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller&
     }
     // The answer's session says already when its pipes are due.
     update_deadlines(WallClock::now());
+    if (!refused && request.has_require_until_after()) {
+        Session& opened = sessions.at(id);
+        const WallTime required = to_wall(request.require_until_after());
+        if (opened.until() && *opened.until() < required) {
+            const std::string why = fmt::format(
+                "require_until_after {:%FT%TZ}: its pipes would go to a reservation at {:%FT%TZ}",
+                std::chrono::floor<std::chrono::seconds>(required),
+                std::chrono::floor<std::chrono::seconds>(*opened.until()));
+            fail_session(opened, "not opened: " + why);
+            refuse(peer, v1::REFUSAL_CODE_CONFLICT, why, "require_until_after");
+            return;
+        }
+    }
     auto answer = envelope();
     answer.mutable_session_opened()->set_session_id(id);
     reply(peer, answer);

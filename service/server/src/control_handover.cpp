@@ -117,6 +117,9 @@ void ControlServer::Impl::update_deadlines(WallTime now) {
     for (auto& [id, session] : sessions) {
         const auto found = due.find(id);
         session.set_until(found == due.end() ? std::nullopt : std::optional(found->second));
+        if (found != due.end() && found->second - now <= options.handover_warning) {
+            session.warn_of_handover(now);
+        }
     }
 }
 

@@ -63,7 +63,6 @@ v1::RefusalCode refusal_code(Refusal refusal);
 std::string host_of(const std::string& endpoint);
 core::Camera to_camera(const v1::CameraSpec& spec);
 v1::CameraSpec to_spec(const core::Camera& camera);
-WallTime to_wall(const google::protobuf::Timestamp& time);
 // An application's name: 1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit.
 bool plain_name(const std::string& name);
 // `text` with every byte that is not part of valid UTF-8 replaced by '?':

@@ -55,10 +55,6 @@ v1::CameraSpec to_spec(const core::Camera& camera) {
     return spec;
 }
 
-WallTime to_wall(const google::protobuf::Timestamp& time) {
-    return WallTime(std::chrono::milliseconds(pbu::TimeUtil::TimestampToMilliseconds(time)));
-}
-
 bool plain_name(const std::string& name) {
     static const std::regex plain(R"([A-Za-z0-9][A-Za-z0-9_.-]{0,63})");
     return std::regex_match(name, plain);

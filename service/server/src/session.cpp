@@ -527,6 +527,11 @@ google::protobuf::Timestamp to_timestamp(WallTime time) {
         std::chrono::duration_cast<std::chrono::nanoseconds>(time.time_since_epoch()).count());
 }
 
+WallTime to_wall(const google::protobuf::Timestamp& time) {
+    return WallTime(std::chrono::duration_cast<WallClock::duration>(
+        std::chrono::nanoseconds(google::protobuf::util::TimeUtil::TimestampToNanoseconds(time))));
+}
+
 v1::SessionInfo setup_info(const std::string& id, const SessionSetup& setup) {
     v1::SessionInfo info;
     info.set_session_id(id);

@@ -1,5 +1,7 @@
 // A session through a lost agent: what happened, said in its events, and
 // its placement again (session.hpp: lost, replace, events).
+#include <fmt/chrono.h>
+#include <fmt/format.h>
 #include <google/protobuf/util/time_util.h>
 
 #include <stdexcept>
@@ -77,6 +79,17 @@ std::string Session::restart(Placement placement) {
 void Session::replace(const std::string& node, Placement placement, WallTime now) {
     const std::string where = restart(std::move(placement));
     record(v1::SESSION_EVENT_KIND_REPLACED, node, "placed again: " + where, now);
+}
+
+void Session::warn_of_handover(WallTime now) {
+    if (!until_ || warned_until_ == until_) return;
+    warned_until_ = until_;
+    const auto left = std::chrono::duration_cast<std::chrono::seconds>(*until_ - now);
+    record(v1::SESSION_EVENT_KIND_HANDOVER_DUE, "",
+           fmt::format("its pipes go to a reservation at {:%FT%TZ}, in {} s: it will be placed "
+                       "again elsewhere or end",
+                       std::chrono::floor<std::chrono::seconds>(*until_), left.count()),
+           now);
 }
 
 void Session::hand_over(const std::string& reservation, Placement placement, WallTime now) {

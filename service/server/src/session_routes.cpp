@@ -163,6 +163,7 @@ v1::Session Routes::Impl::create_session(const Bearer& caller,
     open->set_on_lost_agent(r.on_lost_agent());
     open->set_reservation(r.reservation());
     open->set_wait(r.wait());
+    if (r.has_require_until_after()) *open->mutable_require_until_after() = r.require_until_after();
     const auto reply = call(caller, [&](v1::AgentMessage& m) { m = std::move(message); });
     return to_api(session(caller, reply.session_opened().session_id(), false));
 }

@@ -55,6 +55,9 @@ struct ControlServerOptions {
     // (migrate), or ended (end); where migrating finds no pipes, ended.
     enum class Handover { migrate, end };
     Handover reservation_handover = Handover::migrate;
+    // This long before a session's pipes go to a reservation, its events
+    // say so (SESSION_EVENT_KIND_HANDOVER_DUE).
+    std::chrono::seconds handover_warning{30};
     // Control messages are a few hundred bytes; anything far larger is an
     // error or an attack, logged and dropped.
     // A session's config and scene text travel in one message too.

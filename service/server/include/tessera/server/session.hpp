@@ -70,8 +70,9 @@ struct SessionSetup {
     std::uint64_t first_frame = 0;
 };
 
-// A wall-clock time as the API carries it.
+// A wall-clock time as the API carries it, and back.
 google::protobuf::Timestamp to_timestamp(WallTime time);
+WallTime to_wall(const google::protobuf::Timestamp& time);
 
 // Everything a session needs checked before any pipe is held: the config
 // parses, validates and plans; the scene parses and has the camera asked
@@ -124,6 +125,9 @@ public:
     // When its pipes are to be handed over to a reservation; unset: never.
     const std::optional<WallTime>& until() const { return until_; }
     void set_until(std::optional<WallTime> until) { until_ = until; }
+    // Says once per deadline, at `now`, that its pipes go to a reservation
+    // at `until`.
+    void warn_of_handover(WallTime now);
     // What it was opened with, as accepted (its application and reservation set).
     const v1::OpenSession& request() const { return setup_.request; }
     const core::Config& config() const { return setup_.config.configs.front(); }
@@ -263,6 +267,7 @@ private:
     SessionSetup setup_;
     Placement placement_;
     std::optional<WallTime> until_;
+    std::optional<WallTime> warned_until_;
     v1::SessionState state_ = v1::SESSION_STATE_STARTING;
     std::string error_;
     std::map<std::string, v1::SessionStarted> clients_;  // agent id → where it receives
