@@ -1,6 +1,7 @@
 #include "tessera/render/scene.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -187,20 +188,22 @@ TEST(SceneTest, RelativeFilesResolveBesideTheScene) {
 class SceneFilesTest : public ::testing::Test {
 protected:
     void SetUp() override {
-        dir_ = std::filesystem::temp_directory_path() / "tessera_scene_files_test";
-        outside_ = std::filesystem::temp_directory_path() / "tessera_scene_files_outside";
-        std::filesystem::remove_all(dir_);
-        std::filesystem::remove_all(outside_);
+        // Folders of its own per test and process: ctest runs this
+        // fixture's tests at once, each creating and removing them.
+        root_ = std::filesystem::temp_directory_path() /
+                ("tessera_scene_files_" +
+                 std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+                 "_" + std::to_string(getpid()));
+        dir_ = root_ / "data";
+        outside_ = root_ / "outside";
+        std::filesystem::remove_all(root_);
         std::filesystem::create_directories(dir_);
         std::filesystem::create_directories(outside_);
         std::ofstream(outside_ / "secret.raw") << std::string(64, 'x');
         std::filesystem::create_symlink(outside_ / "secret.raw", dir_ / "link.raw");
         std::filesystem::create_symlink(outside_ / "absent.raw", dir_ / "dangling.raw");
     }
-    void TearDown() override {
-        std::filesystem::remove_all(dir_);
-        std::filesystem::remove_all(outside_);
-    }
+    void TearDown() override { std::filesystem::remove_all(root_); }
 
     std::string error_of(const std::string& file) const {
         const std::string json = R"({"volumes": [{"file": ")" + file +
@@ -223,7 +226,7 @@ protected:
         return e;
     }
 
-    std::filesystem::path dir_, outside_;
+    std::filesystem::path root_, dir_, outside_;
 };
 
 TEST_F(SceneFilesTest, AnAbsolutePathOutsideIsRefusedAlikeWhetherOrNotItExists) {
@@ -236,7 +239,7 @@ TEST_F(SceneFilesTest, AnAbsolutePathOutsideIsRefusedAlikeWhetherOrNotItExists) 
 }
 
 TEST_F(SceneFilesTest, DotDotOutIsRefusedAlikeWhetherOrNotItExists) {
-    const std::string up = "../tessera_scene_files_outside/";
+    const std::string up = "../outside/";
     EXPECT_NE(error_of(up + "secret.raw").find("expected a file in the data folders"),
               std::string::npos);
     EXPECT_EQ(refusal_of(up + "secret.raw"), refusal_of(up + "absent.raw"));
