@@ -73,9 +73,7 @@ std::map<std::string, std::size_t> ControlServer::Impl::pipes_in_use(
     const std::string& except) const {
     std::map<std::string, std::size_t> out;
     for (const auto& [id, session] : sessions) {
-        if (id == except || session.request().reservation().empty()) continue;
-        if (session.state() != v1::SESSION_STATE_STARTING &&
-            session.state() != v1::SESSION_STATE_RUNNING) {
+        if (id == except || session.request().reservation().empty() || !session.holds_pipes()) {
             continue;
         }
         out[session.request().reservation()] += session.placement().pipes.size();
@@ -97,9 +95,7 @@ v1::Reservation ControlServer::Impl::to_api(const ReservationEntry& entry, WallT
                                              session.request().application() != entry.application));
     }
     for (const auto& [id, session] : sessions) {
-        if (session.request().reservation() == entry.id &&
-            (session.state() == v1::SESSION_STATE_STARTING ||
-             session.state() == v1::SESSION_STATE_RUNNING)) {
+        if (session.request().reservation() == entry.id && session.holds_pipes()) {
             out.add_sessions(id);
         }
     }

@@ -367,8 +367,7 @@ void ControlServer::Impl::close_session(const zmq::message_t& peer, const Caller
     }
     Session* session = session_of(peer, caller, id);
     if (!session) return;
-    if (session->state() == v1::SESSION_STATE_STARTING ||
-        session->state() == v1::SESSION_STATE_RUNNING) {
+    if (session->holds_pipes()) {
         session->close();
         reply_sessions(peer, caller, id);
         finish_session(*session, "closed");

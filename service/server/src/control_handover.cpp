@@ -20,11 +20,6 @@ namespace tessera::server {
 
 namespace {
 
-bool holds_pipes(const Session& session) {
-    return session.state() == v1::SESSION_STATE_STARTING ||
-           session.state() == v1::SESSION_STATE_RUNNING;
-}
-
 // The order sessions were opened in: this server numbers them s1, s2, ...
 unsigned long opened(const std::string& id) { return id.size() > 1 ? std::stoul(id.substr(1)) : 0; }
 
@@ -37,7 +32,7 @@ void ControlServer::Impl::hand_over_reservations(WallTime now) {
         const std::set<PipeName> kept(reservation->named.begin(), reservation->named.end());
         std::vector<std::string> holding;
         for (const auto& [id, session] : sessions) {
-            if (!holds_pipes(session) ||
+            if (!session.holds_pipes() ||
                 session.request().application() == reservation->application) {
                 continue;
             }
@@ -83,7 +78,7 @@ void ControlServer::Impl::hand_over_reservations(WallTime now) {
         }
         Session* youngest = nullptr;
         for (auto& [id, session] : sessions) {
-            if (!holds_pipes(session) || !session.request().reservation().empty() ||
+            if (!session.holds_pipes() || !session.request().reservation().empty() ||
                 owners.count(session.request().application()) || handed.count(id)) {
                 continue;
             }
@@ -98,7 +93,7 @@ void ControlServer::Impl::hand_over_reservations(WallTime now) {
 void ControlServer::Impl::update_deadlines(WallTime now) {
     std::vector<Holding> holdings;
     for (const auto& [id, session] : sessions) {
-        if (!holds_pipes(session)) continue;
+        if (!session.holds_pipes()) continue;
         Holding holding{
             id, session.request().application(), session.request().reservation(), {}, opened(id)};
         for (const auto& p : session.placement().pipes) {

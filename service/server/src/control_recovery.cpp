@@ -31,10 +31,7 @@ void ControlServer::Impl::agents_lost(const std::vector<Agent>& lost) {
         // forgotten, which changes `sessions`.
         std::vector<std::string> hit;
         for (const auto& [id, session] : sessions) {
-            if (session.state() != v1::SESSION_STATE_STARTING &&
-                session.state() != v1::SESSION_STATE_RUNNING) {
-                continue;
-            }
+            if (!session.holds_pipes()) continue;
             const auto ids = session.agents();
             if (std::find(ids.begin(), ids.end(), agent.id) != ids.end()) hit.push_back(id);
         }

@@ -122,6 +122,10 @@ public:
     v1::SessionState state() const { return state_; }
     const std::string& error() const { return error_; }
     const Placement& placement() const { return placement_; }
+    // Starting or running: its placement's pipes are held for it.
+    bool holds_pipes() const {
+        return state_ == v1::SESSION_STATE_STARTING || state_ == v1::SESSION_STATE_RUNNING;
+    }
     // When its pipes are to be handed over to a reservation; unset: never.
     const std::optional<WallTime>& until() const { return until_; }
     void set_until(std::optional<WallTime> until) { until_ = until; }
