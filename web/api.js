@@ -58,6 +58,12 @@ export class Api {
     sessions() { return this.call('GET', '/v1/sessions'); }
     createSession(request) { return this.call('POST', '/v1/sessions', request); }
     deleteSession(id) { return this.call('DELETE', `/v1/sessions/${encodeURIComponent(id)}`); }
+    nodes() { return this.call('GET', '/v1/nodes'); }
+    reservations() { return this.call('GET', '/v1/reservations'); }
+    createReservation(request) { return this.call('POST', '/v1/reservations', request); }
+    deleteReservation(id) {
+        return this.call('DELETE', `/v1/reservations/${encodeURIComponent(id)}`);
+    }
     stats(id) { return this.call('GET', `/v1/sessions/${encodeURIComponent(id)}/stats`); }
     setCamera(id, request) {
         return this.call('PUT', `/v1/sessions/${encodeURIComponent(id)}/camera`, request);

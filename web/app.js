@@ -2,6 +2,7 @@
 // one session with its channels' statistics.
 import {Api} from './api.js';
 import {CameraLink} from './camera.js';
+import {dueText, layoutCalendar, renderCalendar} from './calendar.js';
 import {attachControls} from './controls.js';
 import {channelColor, channelOrder, drawOverlay, sharesShown} from './overlay.js';
 import {drawPlot} from './plot.js';
@@ -52,6 +53,8 @@ function button(label, onClick) {
 
 // ---- sessions -------------------------------------------------------------
 
+const clockTime = (text) => new Date(text).toLocaleTimeString();
+
 // Rows are kept and updated in place, so that a button under the pointer
 // stays the same element from one refresh to the next.
 function renderSessions(sessions) {
@@ -72,6 +75,14 @@ function renderSessions(sessions) {
         cells[0].textContent = s.id;
         cells[1].textContent = s.config;
         cells[2].textContent = s.state + (s.error ? `: ${s.error}` : '');
+        // Under its state, what its pipes are due for.
+        const pipes = dueText(s);
+        if (pipes.text) {
+            const due = document.createElement('div');
+            due.className = pipes.warning ? 'due warning' : 'due';
+            due.textContent = pipes.text;
+            cells[2].append(due);
+        }
         cells[3].textContent = s.frames_done;
         cells[4].textContent = (s.frames_per_second ?? 0).toFixed(1);
         const live = s.state !== 'closed' && s.state !== 'failed';
@@ -90,11 +101,96 @@ function renderSessions(sessions) {
 async function refreshSessions() {
     if (!api) return;
     try {
-        const answer = await api.sessions();
-        renderSessions(answer.sessions ?? []);
+        const [answer, nodes, reservations] =
+            await Promise.all([api.sessions(), api.nodes(), api.reservations()]);
+        calendar.sessions = answer.sessions ?? [];
+        calendar.nodes = nodes.nodes ?? [];
+        calendar.reservations = reservations.reservations ?? [];
+        renderSessions(calendar.sessions);
+        renderReservations(calendar.reservations);
+        drawCalendar();
     } catch (e) {
         showError(e);
     }
+}
+
+// ---- the calendar and reservations ----------------------------------------
+
+// What the last refresh brought; the draft redraws from it between refreshes.
+const calendar = {sessions: [], nodes: [], reservations: []};
+
+// A datetime-local input's value, local time, to RFC 3339; null when empty.
+function inputTime(input) {
+    return input.value ? new Date(input.value).toISOString() : null;
+}
+
+function localInput(ms) {
+    const d = new Date(ms - new Date(ms).getTimezoneOffset() * 60_000);
+    return d.toISOString().slice(0, 16);
+}
+
+// The reservation the form describes, as the API takes it; null while the
+// form does not describe one.
+function reservationRequest() {
+    const start = inputTime($('reserve-start'));
+    const end = inputTime($('reserve-end'));
+    if (!start || !end) return null;
+    const ids = $('reserve-pipe-ids').value.split(',').map((p) => p.trim()).filter(Boolean);
+    const request = {start, end, lend: $('reserve-lend').value};
+    if (ids.length) request.pipe_ids = ids;
+    else request.pipes = Number($('reserve-pipes').value);
+    return request;
+}
+
+function drawCalendar() {
+    const layout = layoutCalendar({...calendar, draft: reservationRequest(), now: Date.now(),
+                                   spanMs: Number($('calendar-span').value)});
+    renderCalendar($('calendar'), layout);
+}
+
+const lendText = {LEND_UNTIL_NEEDED: 'until needed', LEND_NEVER_MIND: 'for the window'};
+
+function renderReservations(reservations) {
+    const body = $('reservations').tBodies[0];
+    body.replaceChildren(...reservations.map((r) => {
+        const row = document.createElement('tr');
+        cell(row, r.id);
+        cell(row, (r.pipe_ids ?? []).length ? r.pipe_ids.join(', ') : String(r.pipes));
+        cell(row, new Date(r.start).toLocaleString());
+        cell(row, new Date(r.end).toLocaleString());
+        cell(row, r.state + (r.displaces ? `, displaces ${r.displaces}` : '') +
+                  (r.lent ? `, lent to ${r.lent}` : ''));
+        cell(row, lendText[r.lend] ?? 'no');
+        cell(row, r.guaranteed ? 'yes' : `no: ${r.shortfall}`, r.guaranteed ? '' : 'warning');
+        row.insertCell().append(button('Delete', () => deleteReservation(r.id)));
+        return row;
+    }));
+}
+
+async function reserve(event) {
+    event.preventDefault();
+    const request = reservationRequest();
+    if (!request) return;
+    $('reserve').disabled = true;
+    try {
+        await api.createReservation(request);
+        clearError();
+        await refreshSessions();
+    } catch (e) {
+        showError(e);
+    } finally {
+        $('reserve').disabled = false;
+    }
+}
+
+async function deleteReservation(id) {
+    try {
+        await api.deleteReservation(id);
+        clearError();
+    } catch (e) {
+        showError(e);
+    }
+    refreshSessions();
 }
 
 async function deleteSession(id) {
@@ -325,6 +421,9 @@ function useKey(key) {
     sessionsTimer = null;
     api = key ? new Api(key) : null;
     $('sessions').tBodies[0].replaceChildren();
+    $('reservations').tBodies[0].replaceChildren();
+    Object.assign(calendar, {sessions: [], nodes: [], reservations: []});
+    drawCalendar();
     if (!api) return;
     clearError();
     loadSamples();
@@ -346,6 +445,15 @@ function start() {
     });
     $('error-dismiss').addEventListener('click', clearError);
     $('start-form').addEventListener('submit', startSession);
+    $('reserve-form').addEventListener('submit', reserve);
+    for (const id of ['reserve-pipes', 'reserve-pipe-ids', 'reserve-start', 'reserve-end',
+                      'calendar-span']) {
+        $(id).addEventListener('input', drawCalendar);
+    }
+    // A reservation of the next hour, from the next whole minute, to begin with.
+    const minute = Math.ceil(Date.now() / 60_000) * 60_000;
+    $('reserve-start').value = localInput(minute);
+    $('reserve-end').value = localInput(minute + 3_600_000);
     $('close-view').addEventListener('click', closeView);
     $('overlay-toggle').addEventListener('change', (event) => {
         $('overlay').hidden = !event.target.checked;

@@ -12,6 +12,11 @@ if(NOT TESSERA_NODE)
   return()
 endif()
 
+# The page's calendar layout is pure: node alone runs its test, in UTC so
+# that the clock labels it checks are the same everywhere.
+add_test(NAME browser_calendar
+  COMMAND ${TESSERA_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/calendar_test.mjs)
+set_tests_properties(browser_calendar PROPERTIES LABELS unit ENVIRONMENT TZ=UTC TIMEOUT 60)
 add_test(NAME browser_page
   COMMAND ${TESSERA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/page_test.mjs
     --bin $<TARGET_FILE_DIR:tessera-server>

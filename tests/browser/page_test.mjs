@@ -120,6 +120,27 @@ async function run() {
     await waitFor(`session ${id} listed`, frameMs, async () =>
         (await page.$$eval('#sessions tbody tr', (rows) => rows.map((r) => r.dataset.id)))
             .includes(id));
+    // The calendar: the session on its pipes' rows, then a reservation made
+    // through the form (tomorrow, so that it takes nothing from this test),
+    // drawn before it is asked for, then listed, guaranteed and drawn.
+    await waitFor(`session ${id} on the calendar`, frameMs, async () =>
+        (await page.$$eval('#calendar .calendar-bar.session', (bars) =>
+            bars.map((b) => b.textContent))).some((t) => t.startsWith(id)));
+    const tomorrow = new Date(Date.now() + 86_400_000);
+    const local = (d) => new Date(d - d.getTimezoneOffset() * 60_000).toISOString().slice(0, 16);
+    await page.fill('#reserve-pipes', '2');
+    await page.fill('#reserve-start', local(tomorrow));
+    await page.fill('#reserve-end', local(new Date(tomorrow.getTime() + 3_600_000)));
+    await page.selectOption('#calendar-span', '86400000');
+    check((await page.$$eval('#calendar .calendar-bar.draft', (b) => b.length)) === 1,
+          'the reservation being made is not drawn');
+    await page.click('#reserve');
+    await waitFor('the reservation listed', frameMs, async () =>
+        (await page.$$eval('#reservations tbody tr', (rows) => rows.length)) === 1);
+    check((await page.$$eval('#calendar .calendar-bar.reservation', (b) => b.length)) === 1,
+          'the reservation is not on the calendar');
+    check((await page.textContent('#reservations tbody tr td:nth-child(7)')) === 'yes',
+          'the reservation does not say it is guaranteed');
 
     // A frame: the canvas opaque, and more than a handful of colors, which
     // a blank or single-color canvas does not have.
@@ -136,6 +157,8 @@ async function run() {
     const restFrame = await frameNumber(page);
     await page.screenshot({path: path.join(out, 'page.png')});
 
+    // The calendar's form scrolled the page: the canvas in view again.
+    await page.locator('#frame').scrollIntoViewIfNeeded();
     const box = await page.locator('#frame').boundingBox();
     const cx = box.x + box.width / 2;
     const cy = box.y + box.height / 2;
