@@ -108,6 +108,12 @@ int main(int argc, char** argv) {
     reserve_command->add_option("--start", reserve.start, "from this time (RFC 3339); unset: now");
     reserve_command->add_option("--minutes", reserve.minutes, "for this long")
         ->capture_default_str();
+    reserve_command
+        ->add_option("--lend", reserve.lend,
+                     "the pipes your sessions leave idle: kept (none), lent until a session of "
+                     "yours needs them (until_needed), lent for the window (never_mind)")
+        ->check(CLI::IsMember(tessera::cli::lend_names()))
+        ->capture_default_str();
 
     tessera::cli::ViewOptions view;
     auto* view_command = app.add_subcommand("view", "show a session's frames in a window");

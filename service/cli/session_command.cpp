@@ -165,6 +165,30 @@ int run_close(const SessionsOptions& options, std::ostream& out, std::ostream& e
     });
 }
 
+std::vector<std::string> lend_names() {
+    std::vector<std::string> out;
+    const auto* values = v1::Lend_descriptor();
+    for (int i = 0; i < values->value_count(); ++i) {
+        if (values->value(i)->number() == v1::LEND_UNSPECIFIED) continue;
+        std::string name = values->value(i)->name().substr(std::string("LEND_").size());
+        for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        out.push_back(std::move(name));
+    }
+    return out;
+}
+
+v1::Lend lend_of(const std::string& name) {
+    std::string wire = "LEND_" + name;
+    for (auto& c : wire) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    const auto* value = v1::Lend_descriptor()->FindValueByName(wire);
+    if (!value || value->number() == v1::LEND_UNSPECIFIED) {
+        std::string names;
+        for (const auto& known : lend_names()) names += (names.empty() ? "" : ", ") + known;
+        throw std::invalid_argument("--lend: got \"" + name + "\", expected one of " + names);
+    }
+    return static_cast<v1::Lend>(value->number());
+}
+
 int run_reserve(const ReserveOptions& options, std::ostream& out, std::ostream& err) {
     namespace pbu = google::protobuf::util;
     return guarded(err, [&] {
@@ -180,6 +204,7 @@ int run_reserve(const ReserveOptions& options, std::ostream& out, std::ostream& 
         *request.mutable_start() = start;
         *request.mutable_end() =
             start + pbu::TimeUtil::MillisecondsToDuration(std::int64_t(options.minutes * 60000));
+        request.set_lend(lend_of(options.lend));
         std::string body;
         (void)pbu::MessageToJsonString(request, &body);
         const auto response = api_call(options.server, "POST", "/v1/reservations", body,
@@ -189,7 +214,9 @@ int run_reserve(const ReserveOptions& options, std::ostream& out, std::ostream& 
             throw std::runtime_error("reserve: the answer is no Reservation");
         }
         out << made.id() << "  " << pbu::TimeUtil::ToString(made.start()) << " to "
-            << pbu::TimeUtil::ToString(made.end()) << "\n";
+            << pbu::TimeUtil::ToString(made.end());
+        if (!made.guaranteed()) out << "  not guaranteed: " << made.shortfall();
+        out << "\n";
         return 0;
     });
 }

@@ -64,8 +64,14 @@ struct ReserveOptions {
     std::vector<std::string> pipe_ids;
     std::string start;  // RFC 3339; empty: now
     double minutes = 60;
+    // What other applications may do with the pipes its sessions leave
+    // idle: a Lend value's name without its prefix, in lower case.
+    std::string lend = "none";
     int timeout_ms = 3000;
 };
+
+// The names --lend takes: LEND_* without the prefix, in lower case.
+std::vector<std::string> lend_names();
 
 // Each prints its result to `out`, or why there is none to `err`, and
 // returns the process exit code.

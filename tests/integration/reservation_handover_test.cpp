@@ -15,11 +15,7 @@
 #include <string>
 #include <thread>
 
-#include "process.hpp"
-#include "recovery_client.hpp"
-#include "session_client.hpp"
-#include "tessera/server/http_client.hpp"
-#include "test_server.hpp"
+#include "reservation_fixture.hpp"
 
 namespace tessera::integration {
 namespace {
@@ -29,95 +25,13 @@ using std::chrono::milliseconds;
 using std::chrono::system_clock;
 using ::testing::HasSubstr;
 
-// A reservation's window starts this far ahead, on a whole second: time
-// enough for the other application's session to be running on its pipes.
-constexpr std::chrono::seconds lead{4};
+using Reservations = ReservationFixture;
 
-class Handover : public ::testing::Test {
-protected:
-    explicit Handover(std::vector<std::string> flags = {})
-        : folder_(test_folder()), server_(folder_, with_tokens(std::move(flags))) {}
-
-    // Agents a and b, one pipe each, a registered first so that placement
-    // takes it first.
-    void join_agents() {
-        agents_.push_back(join(server_, folder_, "a"));
-        ASSERT_TRUE(wait_until([&] { return alive(server_) == 1; }, startup)) << server_.log();
-        agents_.push_back(join(server_, folder_, "b"));
-        ASSERT_TRUE(wait_until([&] { return alive(server_) == 2; }, startup)) << server_.log();
-    }
-
-    // `method target` on the HTTP API with `key`.
-    server::HttpResponse send(const std::string& key, const std::string& method,
-                              const std::string& target, const std::string& body = {}) {
-        server::HttpClient client("127.0.0.1", server_.port(), milliseconds(10000));
-        client.set_bearer(key);
-        return client.send(method, target, body);
-    }
-
-    std::string application(const std::string& name) {
-        const auto created =
-            send(admin_token, "POST", "/v1/applications", json{{"name", name}}.dump());
-        EXPECT_EQ(created.status, 201) << created.body;
-        return json::parse(created.body).value("api_key", "");
-    }
-
-    // A running continuous session of `key`'s application; its id.
-    std::string open(const std::string& key, const std::string& config,
-                     const std::string& reservation = {}) {
-        json body{{"config", config},
-                  {"scene", "sphere"},
-                  {"width", 160},
-                  {"height", 128},
-                  {"continuous", true}};
-        if (!reservation.empty()) body["reservation"] = reservation;
-        const auto created = send(key, "POST", "/v1/sessions", body.dump());
-        EXPECT_EQ(created.status, 201) << created.body << server_.log();
-        const std::string id = json::parse(created.body).value("id", "");
-        EXPECT_TRUE(wait_until([&] { return state(key, id) == "running"; }, startup))
-            << server_.log();
-        return id;
-    }
-
-    json session(const std::string& key, const std::string& id) {
-        const auto got = send(key, "GET", "/v1/sessions/" + id);
-        return got.status == 200 ? json::parse(got.body) : json::object();
-    }
-    std::string state(const std::string& key, const std::string& id) {
-        return session(key, id).value("state", "");
-    }
-
-    // A reservation of `key`'s application from `start` for an hour: its id.
-    std::string reserve(const std::string& key, json what, system_clock::time_point start) {
-        return reservation(key, std::move(what), start).value("id", "");
-    }
-    // The same, the reservation as its creation answers it.
-    json reservation(const std::string& key, json what, system_clock::time_point start) {
-        what["start"] = rfc3339(start);
-        what["end"] = rfc3339(start + std::chrono::hours(1));
-        const auto created = send(key, "POST", "/v1/reservations", what.dump());
-        EXPECT_EQ(created.status, 201) << created.body;
-        return created.status == 201 ? json::parse(created.body) : json::object();
-    }
-
-    static std::string rfc3339(system_clock::time_point time) {
-        return fmt::format("{:%FT%TZ}", std::chrono::floor<std::chrono::seconds>(time));
-    }
-
-    static system_clock::time_point ahead() {
-        return std::chrono::ceil<std::chrono::seconds>(system_clock::now() + lead);
-    }
-
-    std::filesystem::path folder_;
-    TestServer server_;
-    std::vector<std::unique_ptr<Process>> agents_;
-};
-
-TEST_F(Handover, AtTheStartASessionOnTheReservedPipeMovesToAFreeOneAndTheOwnerRunsThere) {
+TEST_F(Reservations, AtTheStartASessionOnTheReservedPipeMovesToAFreeOneAndTheOwnerRunsThere) {
     join_agents();
     const std::string a = application("a-lab"), b = application("b-lab");
     const std::string b_session = open(b, "1-window");
-    ASSERT_EQ(holder_of(server_, b_session), "a");
+    ASSERT_EQ(holder_of(*server_, b_session), "a");
     EXPECT_FALSE(session(b, b_session).contains("until")) << "no reservation needs its pipe yet";
     const auto start = ahead();
     const json made = reservation(a, {{"pipe_ids", {"a/0"}}}, start);
@@ -132,9 +46,9 @@ TEST_F(Handover, AtTheStartASessionOnTheReservedPipeMovesToAFreeOneAndTheOwnerRu
     const std::string a_session = open(a, "1-window", reservation);
     EXPECT_LT(system_clock::now() - start, std::chrono::seconds(2))
         << "the owner's session runs within 2 s of the start";
-    EXPECT_EQ(holder_of(server_, a_session), "a");
+    EXPECT_EQ(holder_of(*server_, a_session), "a");
     ASSERT_TRUE(wait_until([&] { return state(b, b_session) == "running"; }, startup));
-    EXPECT_EQ(holder_of(server_, b_session), "b") << "placed again on the free pipe";
+    EXPECT_EQ(holder_of(*server_, b_session), "b") << "placed again on the free pipe";
     EXPECT_FALSE(session(b, b_session).contains("until")) << "its new pipe is due to no one";
     // Warned (the default warning, 30 s, is longer than the lead), then
     // placed again.
@@ -148,19 +62,13 @@ TEST_F(Handover, AtTheStartASessionOnTheReservedPipeMovesToAFreeOneAndTheOwnerRu
                 HasSubstr("its pipes handed over to reservation " + reservation));
 }
 
-TEST_F(Handover, WithoutAFreePipeTheSessionIsEndedSayingWhichReservationTookItsPipes) {
+TEST_F(Reservations, WithoutAFreePipeTheSessionIsEndedSayingWhichReservationTookItsPipes) {
     join_agents();
     const std::string a = application("a-lab"), b = application("b-lab");
     const auto start = ahead();
     const std::string reservation = reserve(a, {{"pipes", 1}}, start);
     // Opened after the reservation: the answer says when its pipes are due.
-    const auto created = send(b, "POST", "/v1/sessions",
-                              json{{"config", "2D-2"},
-                                   {"scene", "sphere"},
-                                   {"width", 160},
-                                   {"height", 128},
-                                   {"continuous", true}}
-                                  .dump());
+    const auto created = create(b, "2D-2");
     ASSERT_EQ(created.status, 201) << created.body;
     EXPECT_EQ(json::parse(created.body).value("until", ""), rfc3339(start)) << created.body;
     const std::string b_session = json::parse(created.body).value("id", "");
@@ -177,7 +85,33 @@ TEST_F(Handover, WithoutAFreePipeTheSessionIsEndedSayingWhichReservationTookItsP
     EXPECT_EQ(state(a, a_session), "running");
 }
 
-TEST_F(Handover, ASessionThatWouldHandItsPipesOverTooSoonIsRefusedWhenItSaysSo) {
+TEST_F(Reservations, WithoutAFreePipeASessionOfSeveralNodesGoesOnWithoutTheOnesOnTheReservedPipe) {
+    join_agents();
+    const std::string a = application("a-lab"), b = application("b-lab");
+    const std::string b_session = open(b, "2D-2");
+    const auto start = ahead();
+    const std::string reservation = reserve(a, {{"pipe_ids", {"a/0"}}}, start);
+    std::this_thread::sleep_until(start);
+
+    const std::string a_session = open(a, "1-window", reservation);
+    EXPECT_LT(system_clock::now() - start, std::chrono::seconds(2));
+    EXPECT_EQ(holder_of(*server_, a_session), "a");
+    ASSERT_TRUE(wait_until([&] { return state(b, b_session) == "running"; }, startup))
+        << server_->log();
+    const auto degraded = session(b, b_session);
+    EXPECT_EQ(degraded["nodes"].size(), 1u) << degraded.dump();
+    EXPECT_EQ(holder_of(*server_, b_session), "b");
+    bool said = false;
+    for (const auto& event : degraded["events"]) {
+        said = said || (event.value("kind", "") == "SESSION_EVENT_KIND_DEGRADED" &&
+                        event.value("detail", "")
+                                .find("its pipes handed over to reservation " + reservation) !=
+                            std::string::npos);
+    }
+    EXPECT_TRUE(said) << degraded["events"].dump();
+}
+
+TEST_F(Reservations, ASessionThatWouldHandItsPipesOverTooSoonIsRefusedWhenItSaysSo) {
     join_agents();
     const std::string a = application("a-lab"), b = application("b-lab");
     const auto start = ahead();
@@ -198,24 +132,24 @@ TEST_F(Handover, ASessionThatWouldHandItsPipesOverTooSoonIsRefusedWhenItSaysSo) 
     EXPECT_EQ(json::parse(opened.body).value("until", ""), rfc3339(start));
 }
 
-class HandoverEnd : public Handover {
+class ReservationsEnd : public ReservationFixture {
 protected:
-    HandoverEnd() : Handover({"--reservation-handover", "end"}) {}
+    ReservationsEnd() : ReservationFixture({"--reservation-handover", "end"}) {}
 };
 
-TEST_F(HandoverEnd, UnderTheEndPolicyTheSessionEndsThoughAPipeIsFree) {
+TEST_F(ReservationsEnd, UnderTheEndPolicyTheSessionEndsThoughAPipeIsFree) {
     join_agents();
     const std::string a = application("a-lab"), b = application("b-lab");
     const std::string b_session = open(b, "1-window");
-    ASSERT_EQ(holder_of(server_, b_session), "a");
+    ASSERT_EQ(holder_of(*server_, b_session), "a");
     const auto start = ahead();
     reserve(a, {{"pipe_ids", {"a/0"}}}, start);
     std::this_thread::sleep_until(start);
     // The tick hands the pipes over within a second of the start.
     ASSERT_TRUE(wait_until([&] { return state(b, b_session) == "failed"; }, milliseconds(5000)))
-        << server_.log();
+        << server_->log();
     EXPECT_THAT(session(b, b_session).value("error", ""), HasSubstr("--reservation-handover end"));
-    EXPECT_EQ(holder_of(server_, b_session), "");
+    EXPECT_EQ(holder_of(*server_, b_session), "");
 }
 
 }  // namespace

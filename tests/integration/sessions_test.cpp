@@ -35,6 +35,7 @@ namespace fs = std::filesystem;
 namespace v1 = tessera::v1;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 struct Sample {
@@ -364,12 +365,13 @@ TEST(Sessions, CommandsSpeakTheHttpApi) {
         run({bin + "/tessera", "sessions", "--url", url, "--api-key", key}, folder, "sessions"), 0);
     EXPECT_THAT(read_text(folder / "sessions.out"), HasSubstr("s1  running"));
     // A reservation of both pipes, and one more refused naming it.
-    ASSERT_EQ(run({bin + "/tessera", "reserve", "--pipes", "2", "--minutes", "5", "--url", url,
-                   "--api-key", key},
+    ASSERT_EQ(run({bin + "/tessera", "reserve", "--pipes", "2", "--minutes", "5", "--lend",
+                   "until_needed", "--url", url, "--api-key", key},
                   folder, "reserve"),
               0)
         << read_text(folder / "reserve.err");
     EXPECT_THAT(read_text(folder / "reserve.out"), StartsWith("r1  "));
+    EXPECT_THAT(read_text(folder / "reserve.out"), Not(HasSubstr("not guaranteed")));
     EXPECT_EQ(run({bin + "/tessera", "reserve", "--pipes", "1", "--url", url, "--api-key", key},
                   folder, "reserve"),
               1);

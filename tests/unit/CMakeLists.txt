@@ -44,5 +44,7 @@ foreach(lib cli transport agent server)
 endforeach()
 # PNGs the server writes are read back with libspng's decoder.
 if(TARGET tessera_server_tests)
-  target_link_libraries(tessera_server_tests PRIVATE PkgConfig::TESSERA_SERVER_SPNG)
+  # The state store's tests write a store of an earlier schema themselves.
+  find_package(SQLiteCpp REQUIRED)
+  target_link_libraries(tessera_server_tests PRIVATE PkgConfig::TESSERA_SERVER_SPNG SQLiteCpp)
 endif()

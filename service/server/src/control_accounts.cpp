@@ -90,9 +90,18 @@ v1::Reservation ControlServer::Impl::to_api(const ReservationEntry& entry, WallT
     *out.mutable_start() = to_timestamp(entry.start);
     *out.mutable_end() = to_timestamp(entry.end);
     out.set_state(entry.active(now) ? "active" : "pending");
+    out.set_lend(to_wire(entry.lend));
+    std::set<PipeName> alive;
+    for (const auto& agent : inventory.agents()) {
+        if (agent.state != AgentState::alive) continue;
+        for (const auto& pipe : agent.pipes) alive.insert({agent.name, pipe.capability.index});
+    }
+    out.set_shortfall(reservations.shortfall(entry, alive));
+    out.set_guaranteed(out.shortfall().empty());
     for (const auto& [id, session] : sessions) {
         out.set_displaces(out.displaces() + (session.until() == entry.start &&
                                              session.request().application() != entry.application));
+        out.set_lent(out.lent() + (session.borrowed_from() == entry.id));
     }
     for (const auto& [id, session] : sessions) {
         if (session.request().reservation() == entry.id && session.holds_pipes()) {
@@ -107,7 +116,7 @@ v1::Reservation ControlServer::Impl::to_api(const ReservationEntry& entry, WallT
 
 void ControlServer::Impl::create_reservation(const zmq::message_t& peer, const Caller& caller,
                                              const v1::CreateReservationRequest& r) {
-    const WallTime now = WallClock::now();
+    const WallTime now = calendar.now();
     ReservationEntry entry;
     entry.id = "r" + std::to_string(store.current("reservation") + 1);
     entry.application = caller.application;
@@ -125,6 +134,12 @@ void ControlServer::Impl::create_reservation(const zmq::message_t& peer, const C
     }
     entry.start = r.has_start() ? to_wall(r.start()) : now;
     entry.end = to_wall(r.end());
+    try {
+        entry.lend = to_lend(r.lend());
+    } catch (const FieldError& e) {
+        refuse(peer, v1::REFUSAL_CODE_INVALID_REQUEST, e.what(), e.field());
+        return;
+    }
     if (!caller.admin) {
         std::size_t held = 0;
         for (const auto* kept : reservations.entries()) {
@@ -162,7 +177,7 @@ void ControlServer::Impl::create_reservation(const zmq::message_t& peer, const C
 }
 
 void ControlServer::Impl::list_reservations(const zmq::message_t& peer, const Caller& caller) {
-    const WallTime now = WallClock::now();
+    const WallTime now = calendar.now();
     auto answer = envelope();
     auto* list = answer.mutable_reservations();
     for (const auto* entry : reservations.entries()) {
@@ -183,12 +198,12 @@ void ControlServer::Impl::delete_reservation(const zmq::message_t& peer, const C
         return;
     }
     auto answer = envelope();
-    *answer.mutable_reservation() = to_api(*entry, WallClock::now());
+    *answer.mutable_reservation() = to_api(*entry, calendar.now());
     reservations.remove(id);
     spdlog::info("reservation {} deleted", id);
     reply(peer, answer);
     admit_queued();
-    update_deadlines(WallClock::now());
+    update_deadlines(calendar.now());
 }
 
 void ControlServer::Impl::expire_reservations(WallTime now) {
@@ -196,6 +211,13 @@ void ControlServer::Impl::expire_reservations(WallTime now) {
         // Not written: it ends again at the next start, as it ended.
         (void)store.remove_reservation(ended.id);
         spdlog::info("reservation {} ended", ended.id);
+        // Placed again after this (a lost agent, a hand-over), a session
+        // of it must not ask for a reservation that is gone.
+        for (auto& [id, session] : sessions) {
+            if (session.request().reservation() != ended.id) continue;
+            session.outlive_reservation();
+            persist(session);
+        }
     }
 }
 

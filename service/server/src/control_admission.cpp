@@ -25,7 +25,7 @@ void ControlServer::Impl::restore() {
         applications.emplace(id, std::move(application));
     }
     for (auto& reservation : store.reservations()) reservations.restore(std::move(reservation));
-    expire_reservations(WallClock::now());
+    expire_reservations(calendar.now());
     for (const auto& stored : store.sessions()) {
         const auto state = stored.state();
         if (state != v1::SESSION_STATE_QUEUED && state != v1::SESSION_STATE_STARTING &&
@@ -79,10 +79,29 @@ void ControlServer::Impl::persist(const Session& session) {
 auto ControlServer::Impl::admit(const std::string& id, const v1::OpenSession& request,
                                 const core::Config& config, const std::string& except)
     -> std::variant<Placement, NotAdmitted> {
+    auto admitted = fit(request, config, except, {});
+    if (auto* placement = std::get_if<Placement>(&admitted)) {
+        const bool share = request.share_pipes();
+        for (const auto& p : placement->pipes) {
+            const auto held = inventory.hold(p.agent_id, p.pipe_index, id, share);
+            if (!held.accepted()) {
+                inventory.release(id);
+                return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, held.message};
+            }
+        }
+    }
+    return admitted;
+}
+
+// Where `request`'s config would go now, the pipes of the sessions
+// `vacating` counted free; holds nothing.
+auto ControlServer::Impl::fit(const v1::OpenSession& request, const core::Config& config,
+                              const std::string& except, const std::set<std::string>& vacating)
+    -> std::variant<Placement, NotAdmitted> {
     Allowance allowance;
     try {
         allowance = reservations.allowance(request.application(), request.reservation(),
-                                           pipes_in_use(except), WallClock::now());
+                                           pipes_in_use(except), calendar.now(), reclaiming);
     } catch (const ReservationConflict& e) {
         return NotAdmitted{v1::REFUSAL_CODE_CONFLICT, e.what()};
     }
@@ -94,6 +113,7 @@ auto ControlServer::Impl::admit(const std::string& id, const v1::OpenSession& re
     for (auto& agent : agents) {
         if (agent.state != AgentState::alive) continue;
         for (auto& pipe : agent.pipes) {
+            if (vacating.count(pipe.holder)) pipe.holder.clear();
             const PipeName name{agent.name, pipe.capability.index};
             const bool barred =
                 allowance.withheld.count(name) || (allowance.only && !allowance.only->count(name));
@@ -137,13 +157,6 @@ auto ControlServer::Impl::admit(const std::string& id, const v1::OpenSession& re
                         "other applications",
                         taken_free, free, allowance.withheld_count)};
     }
-    for (const auto& p : placement.pipes) {
-        const auto held = inventory.hold(p.agent_id, p.pipe_index, id, share);
-        if (!held.accepted()) {
-            inventory.release(id);
-            return NotAdmitted{v1::REFUSAL_CODE_PIPES_BUSY, held.message};
-        }
-    }
     return placement;
 }
 
@@ -153,11 +166,15 @@ auto ControlServer::Impl::admit(const std::string& id, const v1::OpenSession& re
 auto ControlServer::Impl::start(const std::string& id, SessionSetup& setup)
     -> std::optional<NotAdmitted> {
     auto admitted = admit(id, setup.request, setup.config.configs.front());
+    if (auto* refused = std::get_if<NotAdmitted>(&admitted);
+        refused && refused->code == v1::REFUSAL_CODE_PIPES_BUSY) {
+        admitted = reclaim(id, setup.request, setup.config.configs.front(), std::move(*refused));
+    }
     if (auto* refused = std::get_if<NotAdmitted>(&admitted)) return *refused;
     Placement& placement = std::get<Placement>(admitted);
     if (setup.request.reservation().empty()) {
-        setup.request.set_reservation(reservations.binding(
-            setup.request.application(), pipe_names(placement), WallClock::now()));
+        setup.request.set_reservation(reservations.binding(setup.request.application(),
+                                                           pipe_names(placement), calendar.now()));
     }
     const std::string config = setup.request.config_name();
     const std::string reservation = setup.request.reservation();
@@ -248,8 +265,10 @@ void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller&
     }
     setup.request.set_application(caller.application);
     // A reservation that started since the last tick has its pipes from
-    // its first second: a session opened on it does not wait for the tick.
-    hand_over_reservations(WallClock::now());
+    // its first second, and one that ended leaves them: a session opened
+    // on it does not wait for the tick.
+    expire_reservations(calendar.now());
+    hand_over_reservations(calendar.now());
     std::optional<NotAdmitted> refused;
     try {
         refused = start(id, setup);
@@ -278,7 +297,7 @@ void ControlServer::Impl::open_session(const zmq::message_t& peer, const Caller&
         spdlog::info("session {} queued: {}", id, refused->reason);
     }
     // The answer's session says already when its pipes are due.
-    update_deadlines(WallClock::now());
+    update_deadlines(calendar.now());
     if (!refused && request.has_require_until_after()) {
         Session& opened = sessions.at(id);
         const WallTime required = to_wall(request.require_until_after());
@@ -382,10 +401,10 @@ void ControlServer::Impl::tick(TimePoint now) {
     next_admission = now + admission_period;
     if (store.fault()) (void)store.flush();
     persist_moved_cameras();
-    expire_reservations(WallClock::now());
-    hand_over_reservations(WallClock::now());
+    expire_reservations(calendar.now());
+    hand_over_reservations(calendar.now());
     if (!queue.empty()) admit_queued();
-    update_deadlines(WallClock::now());
+    update_deadlines(calendar.now());
 }
 
 // A write the store could not make, refused so that the client may

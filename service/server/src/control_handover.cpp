@@ -6,6 +6,7 @@
 // which reservation took the pipes and from when.
 #include <fmt/chrono.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -25,73 +26,8 @@ unsigned long opened(const std::string& id) { return id.size() > 1 ? std::stoul(
 
 }  // namespace
 
-void ControlServer::Impl::hand_over_reservations(WallTime now) {
-    // Named pipes: whoever else holds one gives it up.
-    for (const ReservationEntry* reservation : reservations.entries()) {
-        if (!reservation->active(now) || reservation->named.empty()) continue;
-        const std::set<PipeName> kept(reservation->named.begin(), reservation->named.end());
-        std::vector<std::string> holding;
-        for (const auto& [id, session] : sessions) {
-            if (!session.holds_pipes() ||
-                session.request().application() == reservation->application) {
-                continue;
-            }
-            const auto& pipes = session.placement().pipes;
-            if (std::any_of(pipes.begin(), pipes.end(), [&](const PipePlacement& p) {
-                    return kept.count(PipeName{p.agent_name, p.pipe_index}) > 0;
-                })) {
-                holding.push_back(id);
-            }
-        }
-        for (const auto& id : holding) {
-            if (auto found = sessions.find(id); found != sessions.end()) {
-                hand_over(found->second, *reservation, now);
-            }
-        }
-    }
-    // Counted pipes: while fewer pipes are free than the active
-    // reservations still keep for their applications, the youngest session
-    // on no reservation, of an application that has none active, gives its
-    // pipes up. Each round either ends one or places it where the count
-    // allows, so the loop ends.
-    std::set<std::string> handed;
-    for (;;) {
-        const Allowance kept = reservations.allowance("", "", pipes_in_use(), now);
-        std::size_t free = 0;
-        for (const auto& agent : inventory.agents()) {
-            if (agent.state != AgentState::alive) continue;
-            for (const auto& pipe : agent.pipes) {
-                free += pipe.holder.empty() &&
-                        !kept.withheld.count(PipeName{agent.name, pipe.capability.index});
-            }
-        }
-        if (free >= kept.withheld_count) return;
-        const ReservationEntry* short_of = nullptr;
-        std::set<std::string> owners;
-        const auto in_use = pipes_in_use();
-        for (const ReservationEntry* reservation : reservations.entries()) {
-            if (!reservation->active(now)) continue;
-            owners.insert(reservation->application);
-            const auto used = in_use.find(reservation->id);
-            const std::size_t held = used == in_use.end() ? 0 : used->second;
-            if (!short_of && reservation->pipes > held) short_of = reservation;
-        }
-        Session* youngest = nullptr;
-        for (auto& [id, session] : sessions) {
-            if (!session.holds_pipes() || !session.request().reservation().empty() ||
-                owners.count(session.request().application()) || handed.count(id)) {
-                continue;
-            }
-            if (!youngest || opened(id) > opened(youngest->id())) youngest = &session;
-        }
-        if (!youngest || !short_of) return;
-        handed.insert(youngest->id());
-        hand_over(*youngest, *short_of, now);
-    }
-}
-
-void ControlServer::Impl::update_deadlines(WallTime now) {
-    std::vector<Holding> holdings;
+std::vector<Holding> ControlServer::Impl::holdings() const {
+    std::vector<Holding> out;
     for (const auto& [id, session] : sessions) {
         if (!session.holds_pipes()) continue;
         Holding holding{
@@ -99,30 +35,118 @@ void ControlServer::Impl::update_deadlines(WallTime now) {
         for (const auto& p : session.placement().pipes) {
             holding.pipes.insert(PipeName{p.agent_name, p.pipe_index});
         }
-        holdings.push_back(std::move(holding));
+        out.push_back(std::move(holding));
     }
-    std::set<PipeName> free;
+    return out;
+}
+
+std::set<PipeName> ControlServer::Impl::free_pipes() const {
+    std::set<PipeName> out;
     for (const auto& agent : inventory.agents()) {
         if (agent.state != AgentState::alive) continue;
         for (const auto& pipe : agent.pipes) {
-            if (pipe.holder.empty()) free.insert(PipeName{agent.name, pipe.capability.index});
+            if (pipe.holder.empty()) out.insert(PipeName{agent.name, pipe.capability.index});
         }
     }
-    const auto due = reservations.deadlines(holdings, free, now);
+    return out;
+}
+
+void ControlServer::Impl::hand_over_reservations(WallTime now) {
+    // Each hand-over changes what is held and free (a session placed
+    // again takes free pipes): the rules are asked again after each, and
+    // each session is handed over at most once per call, so the loop ends.
+    std::set<std::string> handed;
+    for (;;) {
+        const auto due = reservations.hand_overs(holdings(), free_pipes(), now, reclaiming);
+        const auto next = std::find_if(due.begin(), due.end(),
+                                       [&](const HandOver& h) { return !handed.count(h.session); });
+        if (next == due.end()) return;
+        handed.insert(next->session);
+        hand_over(sessions.at(next->session), *reservations.find(next->reservation), now);
+    }
+}
+
+auto ControlServer::Impl::reclaim(const std::string& id, const v1::OpenSession& request,
+                                  const core::Config& config, NotAdmitted refused)
+    -> std::variant<Placement, NotAdmitted> {
+    const WallTime now = calendar.now();
+    std::set<std::string> lenders;
+    for (const ReservationEntry* entry : reservations.entries()) {
+        if (entry->application == request.application() && entry->active(now) &&
+            entry->lend == Lend::until_needed &&
+            (request.reservation().empty() || request.reservation() == entry->id)) {
+            lenders.insert(entry->id);
+        }
+    }
+    if (lenders.empty()) return refused;
+    // Taken back for this admission alone, whatever way it leaves.
+    reclaiming = lenders;
+    struct Reclaiming {
+        std::set<std::string>& kept;
+        ~Reclaiming() { kept.clear(); }
+    } scope{reclaiming};
+    // Nobody is displaced for a session that all the borrowers gone would
+    // not place either.
+    std::set<std::string> borrowers;
+    for (const HandOver& h : reservations.hand_overs(holdings(), free_pipes(), now, reclaiming)) {
+        if (lenders.count(h.reservation)) borrowers.insert(h.session);
+    }
+    if (borrowers.empty() ||
+        !std::holds_alternative<Placement>(fit(request, config, {}, borrowers))) {
+        return refused;
+    }
+    std::variant<Placement, NotAdmitted> admitted = std::move(refused);
+    std::set<std::string> handed;
+    for (;;) {
+        const auto due = reservations.hand_overs(holdings(), free_pipes(), now, reclaiming);
+        const auto next = std::find_if(due.begin(), due.end(), [&](const HandOver& h) {
+            return lenders.count(h.reservation) && !handed.count(h.session);
+        });
+        if (next == due.end()) break;
+        handed.insert(next->session);
+        hand_over(sessions.at(next->session), *reservations.find(next->reservation), now);
+        admitted = admit(id, request, config);
+        if (std::holds_alternative<Placement>(admitted)) break;
+    }
+    return admitted;
+}
+
+void ControlServer::Impl::update_deadlines(WallTime now) {
+    const auto held = holdings();
+    const auto free = free_pipes();
+    const auto due = reservations.deadlines(held, free, now);
+    // Borrowers: whom the reservations that lend would displace, were they
+    // to keep their pipes now.
+    std::set<std::string> lending;
+    for (const ReservationEntry* entry : reservations.entries()) {
+        if (entry->active(now) && entry->lend != Lend::none) lending.insert(entry->id);
+    }
+    std::map<std::string, std::string> borrowers;
+    if (!lending.empty()) {
+        for (const HandOver& h : reservations.hand_overs(held, free, now, lending)) {
+            if (lending.count(h.reservation)) borrowers.emplace(h.session, h.reservation);
+        }
+    }
     for (auto& [id, session] : sessions) {
         const auto found = due.find(id);
         session.set_until(found == due.end() ? std::nullopt : std::optional(found->second));
         if (found != due.end() && found->second - now <= options.handover_warning) {
             session.warn_of_handover(now);
         }
+        const auto borrowing = borrowers.find(id);
+        session.set_borrowed_from(borrowing == borrowers.end() ? std::string() : borrowing->second);
     }
 }
 
 void ControlServer::Impl::hand_over(Session& session, const ReservationEntry& reservation,
                                     WallTime now) {
+    // A reservation that lends takes its pipes back when asked, not at
+    // its start.
+    const bool lent = reservation.lend != Lend::none;
+    const WallTime at = std::chrono::floor<std::chrono::seconds>(lent ? now : reservation.start);
     const std::string why = fmt::format(
-        "pipes kept by reservation {} of application '{}' from {:%FT%TZ}", reservation.id,
-        reservation.application, std::chrono::floor<std::chrono::seconds>(reservation.start));
+        "pipes {} by reservation {} of application '{}' {} {:%FT%TZ}", lent ? "lent" : "kept",
+        reservation.id, reservation.application, lent ? "taken back at" : "from", at);
     stop_session(session, why);
     std::string refused = "; --reservation-handover end";
     if (options.reservation_handover == ControlServerOptions::Handover::migrate) {
@@ -136,11 +160,27 @@ void ControlServer::Impl::hand_over(Session& session, const ReservationEntry& re
         }
         refused =
             "; no other pipes to place it on (" + std::get<NotAdmitted>(admitted).reason + ")";
+        // Handing named pipes over, the session may go on without the
+        // nodes that ran there, unless it asked to fail rather than lose
+        // part of its compound.
+        std::set<std::string> nodes;
+        std::set<std::string> agents;
+        for (const auto& p : session.placement().pipes) {
+            if (std::binary_search(reservation.named.begin(), reservation.named.end(),
+                                   PipeName{p.agent_name, p.pipe_index})) {
+                nodes.insert(p.node);
+                agents.insert(p.agent_name);
+            }
+        }
+        if (!nodes.empty() && session.request().on_lost_agent() != v1::LOST_AGENT_POLICY_FAIL &&
+            degrade_session(session, nodes, fmt::format("{}", fmt::join(agents, ", ")),
+                            fmt::format("node(s) {}", fmt::join(nodes, ", ")), why, refused,
+                            "its pipes handed over to reservation " + reservation.id)) {
+            return;
+        }
     }
-    fail_session(
-        session,
-        fmt::format("preempted by reservation {} at {:%FT%TZ}: {}{}", reservation.id,
-                    std::chrono::floor<std::chrono::seconds>(reservation.start), why, refused));
+    fail_session(session, fmt::format("preempted by reservation {} at {:%FT%TZ}: {}{}",
+                                      reservation.id, at, why, refused));
 }
 
 }  // namespace tessera::server

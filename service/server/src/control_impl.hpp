@@ -19,6 +19,7 @@
 #include <zmq.hpp>
 
 #include "tessera/core/planner.hpp"
+#include "tessera/server/calendar_clock.hpp"
 #include "tessera/server/caller.hpp"
 #include "tessera/server/control_server.hpp"
 #include "tessera/server/frame_broker.hpp"
@@ -63,6 +64,10 @@ v1::RefusalCode refusal_code(Refusal refusal);
 std::string host_of(const std::string& endpoint);
 core::Camera to_camera(const v1::CameraSpec& spec);
 v1::CameraSpec to_spec(const core::Camera& camera);
+// A reservation's Lend from the wire (LEND_UNSPECIFIED: none); throws
+// FieldError naming `lend` for a value that is none of them.
+Lend to_lend(v1::Lend lend);
+v1::Lend to_wire(Lend lend);
 // An application's name: 1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit.
 bool plain_name(const std::string& name);
 // `text` with every byte that is not part of valid UTF-8 replaced by '?':
@@ -116,6 +121,8 @@ struct ControlServer::Impl {
     StateStore store;
     std::map<std::string, StoredApplication> applications;  // by id
     ReservationBook reservations;
+    // The time that reservations and deadlines are compared with.
+    CalendarClock calendar;
 
     // Sessions accepted but not started: waiting for their pipes, oldest
     // first; and those of them that ended before they started.
@@ -196,15 +203,29 @@ struct ControlServer::Impl {
     void delete_reservation(const zmq::message_t& peer, const Caller& caller,
                             const std::string& id);
     void expire_reservations(WallTime now);
-    // Every active reservation keeps its pipes (control_handover.cpp):
-    // other applications' sessions on its named pipes, and as many of the
-    // youngest sessions on no reservation as its count is short of free
-    // pipes, are handed over: placed again where they may run, else ended.
+    // Every active reservation that keeps its pipes has them
+    // (control_handover.cpp): the sessions ReservationBook::hand_overs
+    // names are handed over, placed again where they may run, else ended.
     void hand_over_reservations(WallTime now);
     void hand_over(Session& session, const ReservationEntry& reservation, WallTime now);
-    // Each session's `until`: when a reservation to come will need its
-    // pipes (ReservationBook::deadlines), as things stand now.
+    // Takes back the pipes that `request`'s active reservations lend until
+    // needed, a borrower at a time, until `admit` places it; returns what
+    // the last try gave.
+    std::variant<Placement, NotAdmitted> reclaim(const std::string& id,
+                                                 const v1::OpenSession& request,
+                                                 const core::Config& config, NotAdmitted refused);
+    // Each session's `until`, when a reservation to come will need its
+    // pipes (ReservationBook::deadlines), and the reservation it borrows
+    // idle pipes of, as things stand now.
     void update_deadlines(WallTime now);
+    // The started sessions' pipes, and the free pipes of the alive agents,
+    // as the reservation book sees them.
+    std::vector<Holding> holdings() const;
+    std::set<PipeName> free_pipes() const;
+    // The reservations taken back while a session of their application is
+    // admitted (reclaim): they keep their idle pipes, and the borrowers
+    // placed again meanwhile go elsewhere.
+    std::set<std::string> reclaiming;
 
     // ---- sessions admitted, queued, started and ended (control_admission.cpp) ------------------
 
@@ -220,6 +241,11 @@ struct ControlServer::Impl {
     // now, for session `id`, leaving out what `except`'s started sessions
     // hold; or says why not. Throws std::out_of_range when it names a
     // reservation its application does not have.
+    // Where `request`'s config would go now, the pipes of the sessions
+    // `vacating` counted free; holds nothing.
+    std::variant<Placement, NotAdmitted> fit(const v1::OpenSession& request,
+                                             const core::Config& config, const std::string& except,
+                                             const std::set<std::string>& vacating);
     std::variant<Placement, NotAdmitted> admit(const std::string& id,
                                                const v1::OpenSession& request,
                                                const core::Config& config,
@@ -296,6 +322,12 @@ struct ControlServer::Impl {
                          std::string& refused);
     bool degrade_session(Session& session, const std::string& agent_name, const std::string& why,
                          std::string& refused);
+    // The same without `nodes` (said as `without`), the event naming
+    // `agent_name` and, first, `cause` where there is one.
+    bool degrade_session(Session& session, const std::set<std::string>& nodes,
+                         const std::string& agent_name, const std::string& without,
+                         const std::string& why, std::string& refused,
+                         const std::string& cause = {});
     // admit() for a session that runs already, leaving out its own pipes.
     std::variant<Placement, NotAdmitted> admit_again(const Session& session,
                                                      const v1::OpenSession& request,

@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <google/protobuf/util/time_util.h>
 
 #include <regex>
@@ -53,6 +54,35 @@ v1::CameraSpec to_spec(const core::Camera& camera) {
         to->set_z(from->z);
     }
     return spec;
+}
+
+namespace {
+
+// The one table of Lend and its wire values.
+constexpr std::pair<Lend, v1::Lend> lend_values[] = {
+    {Lend::none, v1::LEND_NONE},
+    {Lend::until_needed, v1::LEND_UNTIL_NEEDED},
+    {Lend::never_mind, v1::LEND_NEVER_MIND},
+};
+
+}  // namespace
+
+Lend to_lend(v1::Lend lend) {
+    if (lend == v1::LEND_UNSPECIFIED) return Lend::none;
+    for (const auto& [ours, wire] : lend_values) {
+        if (wire == lend) return ours;
+    }
+    throw FieldError(fmt::format("lend {}: expected LEND_NONE, LEND_UNTIL_NEEDED or "
+                                 "LEND_NEVER_MIND",
+                                 static_cast<int>(lend)),
+                     "lend");
+}
+
+v1::Lend to_wire(Lend lend) {
+    for (const auto& [ours, wire] : lend_values) {
+        if (ours == lend) return wire;
+    }
+    throw std::logic_error("a Lend without a wire value");
 }
 
 bool plain_name(const std::string& name) {

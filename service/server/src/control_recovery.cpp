@@ -151,6 +151,13 @@ bool ControlServer::Impl::degrade_session(Session& session, const std::string& a
     for (const auto& pipe : session.placement().pipes) {
         if (pipe.agent_name == agent_name) nodes.insert(pipe.node);
     }
+    return degrade_session(session, nodes, agent_name, "the agent's nodes", why, refused);
+}
+
+bool ControlServer::Impl::degrade_session(Session& session, const std::set<std::string>& nodes,
+                                          const std::string& agent_name, const std::string& without,
+                                          const std::string& why, std::string& refused,
+                                          const std::string& cause) {
     core::Degraded degraded;
     SessionSetup setup;
     try {
@@ -163,16 +170,19 @@ bool ControlServer::Impl::degrade_session(Session& session, const std::string& a
         request.set_config_text(core::print_config(file));
         setup = make_setup(request, options.max_window_side, options.max_latency);
     } catch (const std::exception& e) {
-        refused += std::string("; it cannot go on without the agent's nodes: ") + e.what();
+        refused += fmt::format("; it cannot go on without {}: {}", without, e.what());
         return false;
     }
     auto admitted = admit_again(session, setup.request, setup.config.configs.front());
     if (const auto* not_admitted = std::get_if<NotAdmitted>(&admitted)) {
-        refused += "; no pipes to go on without the agent's nodes either: " + not_admitted->reason;
+        refused +=
+            fmt::format("; no pipes to go on without {} either: {}", without, not_admitted->reason);
         return false;
     }
-    session.degrade(agent_name, std::move(setup), std::move(std::get<Placement>(admitted)),
-                    degraded.changes, WallClock::now());
+    std::vector<std::string> said = degraded.changes;
+    if (!cause.empty()) said.insert(said.begin(), cause);
+    session.degrade(agent_name, std::move(setup), std::move(std::get<Placement>(admitted)), said,
+                    WallClock::now());
     launch(session);
     spdlog::warn("session {}: {}; going on without node(s) {} on {} agent(s): {}", session.id(),
                  why, fmt::join(nodes, ", "), session.agents().size(),

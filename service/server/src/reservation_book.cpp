@@ -21,6 +21,36 @@ bool overlap(const ReservationEntry& a, const ReservationEntry& b) {
     return a.start < b.end && b.start < a.end;
 }
 
+// The most pipes `entry` and the reservations overlapping it hold at once:
+// how many, from when, and the last of those that starts by then.
+struct Peak {
+    std::size_t held = 0;
+    WallTime at;
+    const ReservationEntry* with = nullptr;
+};
+
+Peak peak_of(const ReservationEntry& entry,
+             const std::vector<const ReservationEntry*>& overlapping) {
+    // The sum of active reservations only grows at a start: checking each
+    // start inside the window finds its peak.
+    std::vector<WallTime> moments{entry.start};
+    for (const auto* other : overlapping) {
+        if (other->start > entry.start) moments.push_back(other->start);
+    }
+    Peak out;
+    for (const WallTime moment : moments) {
+        Peak here{entry.size(), moment, nullptr};
+        for (const auto* other : overlapping) {
+            if (other->active(moment)) {
+                here.held += other->size();
+                here.with = other;
+            }
+        }
+        if (here.held > out.held) out = here;
+    }
+    return out;
+}
+
 }  // namespace
 
 PipeName parse_pipe_name(const std::string& text) {
@@ -87,28 +117,12 @@ const ReservationEntry& ReservationBook::add(ReservationEntry entry, std::size_t
         throw ReservationConflict(
             fmt::format("{} pipes asked; the alive nodes have {}", entry.size(), alive_pipes), "");
     }
-    // The sum of active reservations only grows at a start: checking each
-    // start inside the window finds its peak.
-    std::vector<WallTime> moments{entry.start};
-    for (const auto* other : overlapping) {
-        if (other->start > entry.start) moments.push_back(other->start);
-    }
-    for (const WallTime moment : moments) {
-        std::size_t held = entry.size();
-        const ReservationEntry* last = nullptr;
-        for (const auto* other : overlapping) {
-            if (other->start <= moment && moment < other->end) {
-                held += other->size();
-                last = other;
-            }
-        }
-        if (held > alive_pipes) {
-            throw ReservationConflict(
-                fmt::format("with {} (and the reservations active at {}) {} pipes would be "
-                            "reserved; the alive nodes have {}",
-                            last->id, when(moment), held, alive_pipes),
-                last->id);
-        }
+    if (const Peak peak = peak_of(entry, overlapping); peak.held > alive_pipes) {
+        throw ReservationConflict(
+            fmt::format("with {} (and the reservations active at {}) {} pipes would be "
+                        "reserved; the alive nodes have {}",
+                        peak.with->id, when(peak.at), peak.held, alive_pipes),
+            peak.with->id);
     }
     const std::string id = entry.id;
     return entries_.emplace(id, std::move(entry)).first->second;
@@ -158,8 +172,8 @@ std::vector<const ReservationEntry*> ReservationBook::entries() const {
 }
 
 Allowance ReservationBook::allowance(const std::string& application, const std::string& reservation,
-                                     const std::map<std::string, std::size_t>& in_use,
-                                     WallTime now) const {
+                                     const std::map<std::string, std::size_t>& in_use, WallTime now,
+                                     const std::set<std::string>& reclaimed) const {
     Allowance out;
     if (!reservation.empty()) {
         const ReservationEntry* own = find(reservation);
@@ -174,8 +188,15 @@ Allowance ReservationBook::allowance(const std::string& application, const std::
         }
         if (!own->named.empty()) out.only.emplace(own->named.begin(), own->named.end());
     }
+    withhold(out, application, in_use, now, reclaimed);
+    return out;
+}
+
+void ReservationBook::withhold(Allowance& out, const std::optional<std::string>& application,
+                               const std::map<std::string, std::size_t>& in_use, WallTime now,
+                               const std::set<std::string>& reclaimed) const {
     for (const auto& [id, entry] : entries_) {
-        if (entry.application == application || !entry.active(now)) continue;
+        if (entry.application == application || !entry.keeps(now, reclaimed)) continue;
         out.withheld.insert(entry.named.begin(), entry.named.end());
         if (entry.pipes > 0) {
             const auto used = in_use.find(id);
@@ -183,7 +204,6 @@ Allowance ReservationBook::allowance(const std::string& application, const std::
             out.withheld_count += entry.pipes > held ? entry.pipes - held : 0;
         }
     }
-    return out;
 }
 
 std::string ReservationBook::binding(const std::string& application,
@@ -199,6 +219,65 @@ std::string ReservationBook::binding(const std::string& application,
     return counted ? counted->id : std::string();
 }
 
+std::vector<HandOver> ReservationBook::hand_overs(const std::vector<Holding>& holdings,
+                                                  const std::set<PipeName>& free, WallTime at,
+                                                  const std::set<std::string>& reclaimed) const {
+    std::vector<HandOver> out;
+    std::set<std::string> handed;
+    std::set<std::string> owners;
+    for (const auto& [id, entry] : entries_) {
+        if (entry.active(at)) owners.insert(entry.application);
+    }
+    for (const auto& [id, entry] : entries_) {
+        if (!entry.keeps(at, reclaimed) || entry.named.empty()) continue;
+        for (const Holding& holding : holdings) {
+            if (handed.count(holding.id) || holding.application == entry.application) continue;
+            if (std::any_of(entry.named.begin(), entry.named.end(),
+                            [&](const PipeName& p) { return holding.pipes.count(p) > 0; })) {
+                handed.insert(holding.id);
+                out.push_back({holding.id, id});
+            }
+        }
+    }
+    for (;;) {
+        std::map<std::string, std::size_t> in_use;
+        std::set<PipeName> open = free;
+        for (const Holding& holding : holdings) {
+            if (handed.count(holding.id)) {
+                open.insert(holding.pipes.begin(), holding.pipes.end());
+            } else if (!holding.reservation.empty()) {
+                in_use[holding.reservation] += holding.pipes.size();
+            }
+        }
+        Allowance kept;
+        withhold(kept, std::nullopt, in_use, at, reclaimed);
+        const auto available = static_cast<std::size_t>(std::count_if(
+            open.begin(), open.end(), [&](const PipeName& p) { return !kept.withheld.count(p); }));
+        if (available >= kept.withheld_count) break;
+        const ReservationEntry* short_of = nullptr;
+        for (const ReservationEntry* entry : entries()) {
+            const auto used = in_use.find(entry->id);
+            const std::size_t held = used == in_use.end() ? 0 : used->second;
+            if (entry->keeps(at, reclaimed) && entry->pipes > held) {
+                short_of = entry;
+                break;
+            }
+        }
+        const Holding* youngest = nullptr;
+        for (const Holding& holding : holdings) {
+            if (handed.count(holding.id) || !holding.reservation.empty() ||
+                owners.count(holding.application)) {
+                continue;
+            }
+            if (!youngest || holding.opened > youngest->opened) youngest = &holding;
+        }
+        if (!youngest || !short_of) break;
+        handed.insert(youngest->id);
+        out.push_back({youngest->id, short_of->id});
+    }
+    return out;
+}
+
 std::map<std::string, WallTime> ReservationBook::deadlines(const std::vector<Holding>& holdings,
                                                            const std::set<PipeName>& free,
                                                            WallTime now) const {
@@ -208,51 +287,35 @@ std::map<std::string, WallTime> ReservationBook::deadlines(const std::vector<Hol
     }
     std::map<std::string, WallTime> out;
     for (const WallTime at : starts) {
-        std::set<PipeName> named;
-        std::set<std::string> owners;
-        for (const auto& [id, entry] : entries_) {
-            if (!entry.active(at)) continue;
-            named.insert(entry.named.begin(), entry.named.end());
-            owners.insert(entry.application);
-        }
-        auto hand_over = [&](const Holding& holding) { out.emplace(holding.id, at); };
-        for (const auto& [id, entry] : entries_) {
-            if (!entry.active(at) || entry.named.empty()) continue;
-            for (const Holding& holding : holdings) {
-                if (out.count(holding.id) || holding.application == entry.application) continue;
-                if (std::any_of(entry.named.begin(), entry.named.end(),
-                                [&](const PipeName& p) { return holding.pipes.count(p) > 0; })) {
-                    hand_over(holding);
-                }
+        std::vector<Holding> staying;
+        std::set<PipeName> open = free;
+        for (const Holding& holding : holdings) {
+            if (out.count(holding.id)) {
+                open.insert(holding.pipes.begin(), holding.pipes.end());
+            } else {
+                staying.push_back(holding);
             }
         }
-        for (;;) {
-            std::map<std::string, std::size_t> in_use;
-            std::set<PipeName> open = free;
-            for (const Holding& holding : holdings) {
-                if (out.count(holding.id)) {
-                    open.insert(holding.pipes.begin(), holding.pipes.end());
-                } else if (!holding.reservation.empty()) {
-                    in_use[holding.reservation] += holding.pipes.size();
-                }
-            }
-            const Allowance kept = allowance("", "", in_use, at);
-            const auto available = static_cast<std::size_t>(std::count_if(
-                open.begin(), open.end(), [&](const PipeName& p) { return !named.count(p); }));
-            if (available >= kept.withheld_count) break;
-            const Holding* youngest = nullptr;
-            for (const Holding& holding : holdings) {
-                if (out.count(holding.id) || !holding.reservation.empty() ||
-                    owners.count(holding.application)) {
-                    continue;
-                }
-                if (!youngest || holding.opened > youngest->opened) youngest = &holding;
-            }
-            if (!youngest) break;
-            hand_over(*youngest);
-        }
+        for (const HandOver& due : hand_overs(staying, open, at)) out.emplace(due.session, at);
     }
     return out;
+}
+
+std::string ReservationBook::shortfall(const ReservationEntry& entry,
+                                       const std::set<PipeName>& alive) const {
+    for (const auto& pipe : entry.named) {
+        if (!alive.count(pipe)) return fmt::format("pipe {} is on no alive node", to_string(pipe));
+    }
+    std::vector<const ReservationEntry*> overlapping;
+    for (const auto& [id, other] : entries_) {
+        if (id != entry.id && overlap(entry, other)) overlapping.push_back(&other);
+    }
+    if (const Peak peak = peak_of(entry, overlapping); peak.held > alive.size()) {
+        return fmt::format("{} pipes reserved at {}{}; the alive nodes have {}", peak.held,
+                           when(peak.at), peak.with ? " with " + peak.with->id : std::string(),
+                           alive.size());
+    }
+    return {};
 }
 
 }  // namespace tessera::server

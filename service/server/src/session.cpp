@@ -551,6 +551,7 @@ v1::SessionInfo Session::info(bool with_history) const {
     info.set_error(error_);
     info.set_frames_done(frames_done_);
     if (until_) *info.mutable_until() = to_timestamp(*until_);
+    info.set_borrowed_from(borrowed_from_);
     for (const auto& agent : agents()) info.add_agents(agent);
     if (finished_at_.size() >= 2) {
         const double span = seconds_between(finished_at_.front(), finished_at_.back());

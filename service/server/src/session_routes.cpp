@@ -35,6 +35,7 @@ v1::Session to_api(const v1::SessionInfo& info) {
     *out.mutable_events() = info.events();
     out.set_config_text(info.config_text());
     if (info.has_until()) *out.mutable_until() = info.until();
+    out.set_borrowed_from(info.borrowed_from());
     return out;
 }
 

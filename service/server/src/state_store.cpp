@@ -45,7 +45,8 @@ CREATE TABLE IF NOT EXISTS applications (
     created_ms INTEGER NOT NULL);
 CREATE TABLE IF NOT EXISTS reservations (
     id TEXT PRIMARY KEY, application TEXT NOT NULL, pipes INTEGER NOT NULL,
-    named TEXT NOT NULL, start_ms INTEGER NOT NULL, end_ms INTEGER NOT NULL);
+    named TEXT NOT NULL, start_ms INTEGER NOT NULL, end_ms INTEGER NOT NULL,
+    lend INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE IF NOT EXISTS sessions (
     id TEXT PRIMARY KEY, application TEXT NOT NULL, record BLOB NOT NULL);
 CREATE TABLE IF NOT EXISTS counters (name TEXT PRIMARY KEY, value INTEGER NOT NULL);
@@ -75,6 +76,11 @@ struct StateStore::Impl {
         db.exec("PRAGMA journal_mode=WAL");
         db.exec("PRAGMA synchronous=NORMAL");
         db.exec(schema);
+        // A store written before reservations lent: theirs lend nothing.
+        SQLite::Statement columns(db, "SELECT name FROM pragma_table_info('reservations')");
+        bool lend = false;
+        while (columns.executeStep()) lend = lend || columns.getColumn(0).getString() == "lend";
+        if (!lend) db.exec("ALTER TABLE reservations ADD COLUMN lend INTEGER NOT NULL DEFAULT 0");
         SQLite::Statement query(db, "SELECT name, value FROM counters");
         while (query.executeStep()) {
             counters[query.getColumn(0).getString()] =
@@ -204,14 +210,15 @@ bool StateStore::put_reservation(const ReservationEntry& reservation) {
     return impl_->durable("put reservation " + reservation.id, [&] {
         SQLite::Statement insert(
             impl_->db,
-            "INSERT OR REPLACE INTO reservations (id, application, pipes, named, start_ms, end_ms) "
-            "VALUES (?, ?, ?, ?, ?, ?)");
+            "INSERT OR REPLACE INTO reservations (id, application, pipes, named, start_ms, end_ms, "
+            "lend) VALUES (?, ?, ?, ?, ?, ?, ?)");
         insert.bind(1, reservation.id);
         insert.bind(2, reservation.application);
         insert.bind(3, static_cast<int64_t>(reservation.pipes));
         insert.bind(4, pipe_names(reservation.named));
         insert.bind(5, static_cast<int64_t>(to_ms(reservation.start)));
         insert.bind(6, static_cast<int64_t>(to_ms(reservation.end)));
+        insert.bind(7, static_cast<int>(reservation.lend));
         insert.exec();
     });
 }
@@ -228,7 +235,7 @@ std::vector<ReservationEntry> StateStore::reservations() const {
     return impl_->guarded("read reservations", [&] {
         std::vector<ReservationEntry> out;
         SQLite::Statement query(impl_->db,
-                                "SELECT id, application, pipes, named, start_ms, end_ms "
+                                "SELECT id, application, pipes, named, start_ms, end_ms, lend "
                                 "FROM reservations ORDER BY rowid");
         while (query.executeStep()) {
             ReservationEntry entry;
@@ -238,6 +245,14 @@ std::vector<ReservationEntry> StateStore::reservations() const {
             entry.named = parse_pipe_names(query.getColumn(3).getString());
             entry.start = from_ms(query.getColumn(4).getInt64());
             entry.end = from_ms(query.getColumn(5).getInt64());
+            const int lend = query.getColumn(6).getInt();
+            if (lend < static_cast<int>(Lend::none) || lend > static_cast<int>(Lend::never_mind)) {
+                throw std::runtime_error(fmt::format(
+                    "reservation {}: lend {}: expected 0 (none), 1 (until needed) or 2 (never "
+                    "mind)",
+                    entry.id, lend));
+            }
+            entry.lend = static_cast<Lend>(lend);
             out.push_back(std::move(entry));
         }
         return out;

@@ -229,5 +229,79 @@ TEST(ReservationDeadlines, ActiveReservationsAreTheHandOversBusinessNotADeadline
     EXPECT_TRUE(book.deadlines({holding("s1", "b", {{"w1", 0}}, 1)}, {}, now).empty());
 }
 
+TEST(ReservationDeadlines, TouchingWindowsHandOverAtTheSecondsStart) {
+    ReservationBook book;
+    // r1 ends as r2 begins, on the same pipe: they do not conflict, and
+    // r1's owner hands the pipe to r2's at that moment.
+    book.add(named("r1", "a", {{"w1", 0}}, now + hours(1), now + hours(2)), 1, now);
+    book.add(named("r2", "b", {{"w1", 0}}, now + hours(2), now + hours(3)), 1, now);
+    const auto due = book.deadlines({holding("s1", "a", {{"w1", 0}}, 1, "r1")}, {}, now);
+    ASSERT_EQ(due.size(), 1u);
+    EXPECT_EQ(due.at("s1"), now + hours(2));
+}
+
+// Lending: what a reservation leaves idle, other applications borrow.
+
+ReservationEntry lending(ReservationEntry entry, Lend lend) {
+    entry.lend = lend;
+    return entry;
+}
+
+TEST(ReservationLending, AReservationThatLendsWithholdsNothingUntilTakenBack) {
+    ReservationBook book;
+    book.add(lending(named("r1", "a", {{"w1", 0}}, now, now + hours(1)), Lend::until_needed), 3,
+             now);
+    book.add(lending(counted("r2", "a", 1, now, now + hours(1)), Lend::never_mind), 3, now);
+    const auto idle = book.allowance("b", "", {}, now);
+    EXPECT_TRUE(idle.withheld.empty());
+    EXPECT_EQ(idle.withheld_count, 0u);
+    const auto taken_back = book.allowance("b", "", {}, now, {"r1"});
+    EXPECT_EQ(taken_back.withheld, (std::set<PipeName>{{"w1", 0}}));
+    EXPECT_EQ(taken_back.withheld_count, 0u);
+    EXPECT_EQ(book.allowance("b", "", {}, now, {"r1", "r2"}).withheld_count, 1u);
+}
+
+TEST(ReservationLending, TakenBackTheBorrowersHandOverNamedFirstThenTheYoungest) {
+    ReservationBook book;
+    book.add(lending(named("r1", "a", {{"w1", 0}}, now, now + hours(1)), Lend::until_needed), 4,
+             now);
+    book.add(lending(counted("r2", "a", 1, now, now + hours(1)), Lend::until_needed), 4, now);
+    const std::vector<Holding> held{holding("s1", "b", {{"w2", 0}}, 1),
+                                    holding("s2", "c", {{"w3", 0}}, 2),
+                                    holding("s3", "b", {{"w1", 0}}, 3)};
+    // Lending, nobody hands over.
+    EXPECT_TRUE(book.hand_overs(held, {}, now).empty());
+    // Taken back: s3 leaves r1's named pipe; r2's count of one is then
+    // short of free pipes (w1 is r1's), and s2 is the youngest left.
+    EXPECT_EQ(book.hand_overs(held, {}, now, {"r1", "r2"}),
+              (std::vector<HandOver>{{"s3", "r1"}, {"s2", "r2"}}));
+    // A free pipe meets r2's count.
+    EXPECT_EQ(book.hand_overs(held, {{"w4", 0}}, now, {"r1", "r2"}),
+              (std::vector<HandOver>{{"s3", "r1"}}));
+}
+
+TEST(ReservationLending, AReservationToComeThatLendsSetsNoDeadline) {
+    ReservationBook book;
+    book.add(
+        lending(named("r1", "a", {{"w1", 0}}, now + hours(1), now + hours(2)), Lend::until_needed),
+        2, now);
+    EXPECT_TRUE(book.deadlines({holding("s1", "b", {{"w1", 0}}, 1)}, {}, now).empty());
+}
+
+// Guarantees: what a reservation lacks as the alive pipes stand.
+
+TEST(ReservationShortfall, NamesTheMissingPipeOrThePeak) {
+    ReservationBook book;
+    const auto& r1 =
+        book.add(named("r1", "a", {{"w1", 0}, {"w9", 0}}, now + hours(1), now + hours(2)), 3, now);
+    EXPECT_EQ(book.shortfall(r1, {{"w1", 0}, {"w2", 0}, {"w3", 0}}),
+              "pipe w9/0 is on no alive node");
+    const auto& r2 = book.add(counted("r2", "b", 1, now, now + hours(3)), 3, now);
+    EXPECT_EQ(book.shortfall(r2, {{"w1", 0}, {"w9", 0}, {"w3", 0}}), "");
+    // One node lost since: three reserved at r1's start, two alive.
+    EXPECT_EQ(book.shortfall(r2, {{"w1", 0}, {"w9", 0}}),
+              "3 pipes reserved at 2027-01-15T09:00:00Z with r1; the alive nodes have 2");
+}
+
 }  // namespace
 }  // namespace tessera::server

@@ -1,6 +1,7 @@
 // The state store keeps what it is given across reopening the file.
 #include "tessera/server/state_store.hpp"
 
+#include <SQLiteCpp/SQLiteCpp.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -50,6 +51,7 @@ TEST_F(StateStoreFile, KeepsEverythingAcrossReopening) {
         reservation.named = {{"w1", 0}, {"w/2", 3}};
         reservation.start = created;
         reservation.end = created + std::chrono::hours(1);
+        reservation.lend = Lend::until_needed;
         EXPECT_TRUE(store.put_reservation(reservation));
         store.put_session(session("s1", "a1"));
         store.put_session(session("s2", "a2"));
@@ -72,6 +74,7 @@ TEST_F(StateStoreFile, KeepsEverythingAcrossReopening) {
     ASSERT_EQ(reservations.size(), 1u);
     EXPECT_EQ(reservations[0].named, (std::vector<PipeName>{{"w1", 0}, {"w/2", 3}}));
     EXPECT_EQ(reservations[0].end, created + std::chrono::hours(1));
+    EXPECT_EQ(reservations[0].lend, Lend::until_needed);
     const auto sessions = store.sessions();
     ASSERT_EQ(sessions.size(), 2u);
     // Updated in place: creation order stays.
@@ -84,6 +87,27 @@ TEST_F(StateStoreFile, KeepsEverythingAcrossReopening) {
     EXPECT_TRUE(store.remove_reservation("r1"));
     EXPECT_EQ(store.sessions().size(), 1u);
     EXPECT_TRUE(store.reservations().empty());
+}
+
+TEST_F(StateStoreFile, ReadsAStoreFromBeforeReservationsLent) {
+    {
+        SQLite::Database old(file().string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        old.exec(
+            "CREATE TABLE reservations (id TEXT PRIMARY KEY, application TEXT NOT NULL, "
+            "pipes INTEGER NOT NULL, named TEXT NOT NULL, start_ms INTEGER NOT NULL, "
+            "end_ms INTEGER NOT NULL);"
+            "INSERT INTO reservations VALUES ('r1', 'a1', 2, '', 1000, 2000);");
+    }
+    StateStore store(file());
+    const auto reservations = store.reservations();
+    ASSERT_EQ(reservations.size(), 1u);
+    EXPECT_EQ(reservations[0].pipes, 2u);
+    EXPECT_EQ(reservations[0].lend, Lend::none);
+    ReservationEntry lending = reservations[0];
+    lending.id = "r2";
+    lending.lend = Lend::never_mind;
+    EXPECT_TRUE(store.put_reservation(lending));
+    EXPECT_EQ(store.reservations().at(1).lend, Lend::never_mind);
 }
 
 TEST_F(StateStoreFile, UsesWriteAheadLogging) {

@@ -13,6 +13,13 @@
 // application: its named pipes, and as many free pipes as its count minus
 // what its own sessions already hold. A session of its application may use
 // them. Past its end it is gone, and its pipes free.
+//
+// A reservation that lends (Lend) withholds nothing its application leaves
+// idle: other applications' sessions borrow those pipes. The caller names
+// the reservations it takes back as `reclaimed`, which then keep their
+// pipes as if they lent none: the server takes back what is lent until
+// needed when its application's session asks for it, and asks the same
+// of what is lent never mind only to see who borrows it.
 #pragma once
 
 #include <chrono>
@@ -43,6 +50,13 @@ struct PipeName {
 PipeName parse_pipe_name(const std::string& text);
 std::string to_string(const PipeName& pipe);
 
+// What a reservation does with the pipes its application leaves idle.
+enum class Lend {
+    none,          // keeps them for its application alone
+    until_needed,  // lends them until its application asks for them
+    never_mind,    // lends them for the rest of its window
+};
+
 struct ReservationEntry {
     std::string id;
     std::string application;
@@ -50,9 +64,15 @@ struct ReservationEntry {
     std::vector<PipeName> named;  // sorted, unique
     WallTime start;
     WallTime end;
+    Lend lend = Lend::none;
 
     bool active(WallTime now) const { return start <= now && now < end; }
     std::size_t size() const { return pipes > 0 ? pipes : named.size(); }
+    // Whether it keeps its idle pipes at `now`: active, and lending
+    // nothing or taken back (`reclaimed`).
+    bool keeps(WallTime now, const std::set<std::string>& reclaimed) const {
+        return active(now) && (lend == Lend::none || reclaimed.count(id) > 0);
+    }
 };
 
 // The reservation `conflicting` names ("r3"); empty when the request
@@ -91,6 +111,13 @@ struct Holding {
     unsigned long opened = 0;  // the order sessions were opened in
 };
 
+// A session that gives its pipes up to a reservation.
+struct HandOver {
+    std::string session;
+    std::string reservation;
+    friend bool operator==(const HandOver&, const HandOver&) = default;
+};
+
 class ReservationBook {
 public:
     // Adds `entry` (its id and application set by the caller), starting it
@@ -119,8 +146,10 @@ public:
     // sessions admitted on it hold. Throws std::out_of_range when
     // `reservation` is no reservation of `application` (to the caller it
     // does not exist), ReservationConflict when it is not active now.
+    // Reservations that lend withhold nothing, but those `reclaimed`.
     Allowance allowance(const std::string& application, const std::string& reservation,
-                        const std::map<std::string, std::size_t>& in_use, WallTime now) const;
+                        const std::map<std::string, std::size_t>& in_use, WallTime now,
+                        const std::set<std::string>& reclaimed = {}) const;
 
     // The reservation a session of `application` placed on `pipes` is
     // admitted on, when it named none: the active one of `application`
@@ -129,17 +158,39 @@ public:
     std::string binding(const std::string& application, const std::set<PipeName>& pipes,
                         WallTime now) const;
 
+    // The hand-over rules: who gives pipes up at `at` so that the
+    // reservations that keep their pipes then (ReservationEntry::keeps)
+    // have them. First every holding of another application on one of
+    // their named pipes; then, while the pipes free (`free`, and those of
+    // the holdings handed over) are fewer than their counts still lack,
+    // the youngest holding on no reservation, of an application with none
+    // active then. In that order, each holding once.
+    std::vector<HandOver> hand_overs(const std::vector<Holding>& holdings,
+                                     const std::set<PipeName>& free, WallTime at,
+                                     const std::set<std::string>& reclaimed = {}) const;
+
     // When each of `holdings` must hand its pipes over, if nothing else
-    // changes: the start of the first reservation after `now` of another
-    // application that names one of its pipes, or that the pipes free then
-    // (`free`, and those of holdings handed over before) cannot meet, the
-    // youngest holding on no reservation, of an application with no
-    // reservation then, handing over first: the server's hand-over rules.
-    // Holdings absent from the result keep their pipes.
+    // changes: the start of the first reservation after `now` at which
+    // hand_overs names it, those handed over at earlier starts leaving
+    // their pipes free. A reservation that lends takes nothing at its
+    // start: its application has no session on it yet. Holdings absent
+    // from the result keep their pipes.
     std::map<std::string, WallTime> deadlines(const std::vector<Holding>& holdings,
                                               const std::set<PipeName>& free, WallTime now) const;
 
+    // Whether `entry` will have its pipes at its start as the alive pipes
+    // stand now (`alive`, by name): empty when it will, else what it
+    // lacks, a named pipe no alive node has or a peak of the reservations
+    // overlapping it above their number.
+    std::string shortfall(const ReservationEntry& entry, const std::set<PipeName>& alive) const;
+
 private:
+    // Adds to `out` what the reservations that keep their pipes at `now`
+    // withhold from `application` (nothing: from everyone).
+    void withhold(Allowance& out, const std::optional<std::string>& application,
+                  const std::map<std::string, std::size_t>& in_use, WallTime now,
+                  const std::set<std::string>& reclaimed) const;
+
     std::map<std::string, ReservationEntry> entries_;
 };
 

@@ -129,11 +129,17 @@ public:
     // When its pipes are to be handed over to a reservation; unset: never.
     const std::optional<WallTime>& until() const { return until_; }
     void set_until(std::optional<WallTime> until) { until_ = until; }
+    // The reservation of another application whose idle pipes it runs on;
+    // empty: none.
+    const std::string& borrowed_from() const { return borrowed_from_; }
+    void set_borrowed_from(std::string reservation) { borrowed_from_ = std::move(reservation); }
     // Says once per deadline, at `now`, that its pipes go to a reservation
     // at `until`.
     void warn_of_handover(WallTime now);
     // What it was opened with, as accepted (its application and reservation set).
     const v1::OpenSession& request() const { return setup_.request; }
+    // Its reservation ended: it runs on, on pipes like any session's.
+    void outlive_reservation() { setup_.request.clear_reservation(); }
     const core::Config& config() const { return setup_.config.configs.front(); }
     const core::ConfigFile& config_file() const { return setup_.config; }
 
@@ -271,6 +277,7 @@ private:
     SessionSetup setup_;
     Placement placement_;
     std::optional<WallTime> until_;
+    std::string borrowed_from_;
     std::optional<WallTime> warned_until_;
     v1::SessionState state_ = v1::SESSION_STATE_STARTING;
     std::string error_;
