@@ -248,10 +248,19 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
     // The REST form names a frame's format in the path.
     if (rest && route.path.ends_with("/frame.png")) fixed["format"] = "png";
     if (rest && route.path.ends_with("/frame.jpg")) fixed["format"] = "jpeg";
+    const Codec codec = rest ? Codec::json : connect_codec(request);
     // Who asks before what: a request without a key learns nothing
     // about its body's faults.
     const Bearer caller = judged(credential_of(request, target));
-    fill_request(*message, request.body, fixed, target.query);
+    if (codec == Codec::proto) {
+        if (!message->ParseFromString(request.body)) {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("body: not a {} in binary protobuf",
+                                       message->GetDescriptor()->full_name()));
+        }
+    } else {
+        fill_request(*message, request.body, fixed, target.query);
+    }
     const Reply reply = method.call(caller, *message);
     if (rest) {
         if (const auto* frame = dynamic_cast<const v1::GetFrameResponse*>(reply.get())) {
@@ -262,8 +271,30 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
                 frame->image()};
         }
     }
-    // The Connect protocol answers success with 200 only.
+    // The Connect protocol answers success with 200 only, in the codec
+    // asked in; its errors are JSON whatever the codec.
+    if (codec == Codec::proto) return {200, "application/proto", {}, reply->SerializeAsString()};
     return {rest ? route.status : 200, "application/json", {}, to_json(*reply)};
+}
+
+// The codec of a Connect unary request: its Content-Type's media type
+// (none: JSON, as curl sends it), under protocol version 1.
+Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
+    if (!request.connect_protocol_version.empty() && request.connect_protocol_version != "1") {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("Connect-Protocol-Version: got \"{}\", expected 1",
+                                   request.connect_protocol_version));
+    }
+    std::string media = request.content_type.substr(0, request.content_type.find(';'));
+    media.erase(media.find_last_not_of(" \t") + 1);
+    std::transform(media.begin(), media.end(), media.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (media.empty() || media == "application/json") return Codec::json;
+    if (media == "application/proto") return Codec::proto;
+    throw ApiError(ApiCode::unimplemented, 415,
+                   fmt::format("Content-Type: got \"{}\", expected application/json or "
+                               "application/proto",
+                               request.content_type));
 }
 
 HttpResponse Routes::Impl::dispatch(const HttpRequest& request,

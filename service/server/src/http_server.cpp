@@ -100,9 +100,13 @@ private:
         auto request = parser_->release();
         const bool keep_alive = request.keep_alive();
         const unsigned version = request.version();
-        HttpRequest incoming{std::string(request.method_string()), std::string(request.target()),
-                             request.body(), std::string(request[http::field::authorization]),
-                             websocket::is_upgrade(request)};
+        HttpRequest incoming{std::string(request.method_string()),
+                             std::string(request.target()),
+                             request.body(),
+                             std::string(request[http::field::authorization]),
+                             websocket::is_upgrade(request),
+                             std::string(request[http::field::content_type]),
+                             std::string(request["Connect-Protocol-Version"])};
         stream_.expires_never();
         // The handler may wait on the control loop: off the I/O threads.
         asio::post(pool_, [self = shared_from_this(), incoming = std::move(incoming), version,

@@ -114,6 +114,10 @@ struct Routes::Impl {
     std::optional<HttpResponse> web_file(const std::string& path) const;
     static HttpResponse error(const ApiError& e);
 
+    // How a Connect request's message and its answer are written.
+    enum class Codec { json, proto };
+    static Codec connect_codec(const HttpRequest& request);
+
     // ---- the Sessions service and the samples (session_routes.cpp) -----------------------------
     std::vector<v1::SessionInfo> sessions(const Bearer& caller, bool history) const;
     v1::SessionInfo session(const Bearer& caller, const std::string& id, bool history) const;

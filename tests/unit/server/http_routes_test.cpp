@@ -2,6 +2,8 @@
 
 #include <gmock/gmock.h>
 #include <google/protobuf/descriptor.h>
+#include <google/protobuf/util/json_util.h>
+#include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -22,6 +24,7 @@ namespace tessera::server {
 namespace {
 
 namespace v1 = tessera::v1;
+namespace pb = google::protobuf;
 using json = nlohmann::json;
 using std::chrono::milliseconds;
 using ::testing::HasSubstr;
@@ -385,6 +388,54 @@ TEST_F(HttpRoutesTest, ConnectAndRestGiveTheSameAnswer) {
     };
     EXPECT_EQ(nodes(call("POST", "/tessera.v1.Nodes/ListNodes", "{}")),
               nodes(call("GET", "/v1/nodes")));
+}
+
+// Connect clients in most languages speak binary protobuf by default.
+TEST_F(HttpRoutesTest, ConnectSpeaksBinaryProtobufAsItsClientsDo) {
+    Agent agent(serving_.endpoint());
+    ASSERT_EQ(call("POST", "/v1/sessions", sphere_on_one_window).status, 201);
+    v1::GetSessionRequest asked;
+    asked.set_id("s1");
+    HttpRequest request{"POST", "/tessera.v1.Sessions/GetSession", asked.SerializeAsString(),
+                        "Bearer " + admin_token};
+    request.content_type = "application/proto";
+    request.connect_protocol_version = "1";
+    const auto binary = routes_.handle(request, {"127.0.0.1:1"});
+    ASSERT_EQ(binary.status, 200) << binary.body;
+    EXPECT_EQ(binary.content_type, "application/proto");
+    v1::Session got;
+    ASSERT_TRUE(got.ParseFromString(binary.body));
+    v1::Session rest;
+    ASSERT_TRUE(pb::util::JsonStringToMessage(call("GET", "/v1/sessions/s1").body, &rest).ok());
+    EXPECT_TRUE(pb::util::MessageDifferencer::Equals(got, rest))
+        << got.DebugString() << " vs " << rest.DebugString();
+    // JSON named so, with a charset, is JSON.
+    request.content_type = "application/json; charset=utf-8";
+    request.body = R"({"id":"s1"})";
+    const auto json_answer = routes_.handle(request, {"127.0.0.1:1"});
+    EXPECT_EQ(json_answer.status, 200) << json_answer.body;
+    EXPECT_EQ(json_answer.content_type, "application/json");
+}
+
+TEST_F(HttpRoutesTest, ConnectRefusesWhatItCannotReadSayingWhy) {
+    auto connect = [&](std::string content_type, std::string version, std::string body) {
+        HttpRequest request{"POST", "/tessera.v1.Nodes/ListNodes", std::move(body),
+                            "Bearer " + admin_token};
+        request.content_type = std::move(content_type);
+        request.connect_protocol_version = std::move(version);
+        return routes_.handle(request, {"127.0.0.1:1"});
+    };
+    const auto xml = connect("application/xml", "1", "<a/>");
+    EXPECT_EQ(xml.status, 415);
+    EXPECT_THAT(xml.body, HasSubstr("expected application/json or application/proto"));
+    const auto version = connect("application/proto", "2", "");
+    EXPECT_EQ(version.status, 400);
+    EXPECT_EQ(json::parse(version.body).value("message", ""),
+              "Connect-Protocol-Version: got \"2\", expected 1");
+    const auto garbage = connect("application/proto", "1", "\xff\xff\xff");
+    EXPECT_EQ(garbage.status, 400);
+    EXPECT_THAT(garbage.body, HasSubstr("not a tessera.v1.ListNodesRequest in binary protobuf"));
+    EXPECT_EQ(garbage.content_type, "application/json") << "Connect's errors are JSON";
 }
 
 TEST_F(HttpRoutesTest, HealthzAnswersWhenTheControlLoopDoes) {

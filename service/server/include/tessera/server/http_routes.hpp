@@ -32,6 +32,9 @@ struct HttpRequest {
     std::string body;
     std::string authorization;  // the Authorization header; empty: none
     bool websocket = false;     // a WebSocket upgrade
+    std::string content_type;   // the Content-Type header; empty: none
+    // The Connect protocol's Connect-Protocol-Version header; empty: none.
+    std::string connect_protocol_version;
 };
 
 struct HttpResponse {
