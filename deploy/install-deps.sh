@@ -94,6 +94,8 @@ PATH="$PATH:/usr/local/go/bin"
 if command -v go >/dev/null 2>&1; then
   go_tool kubeconform github.com/yannh/kubeconform/cmd/kubeconform github.com/yannh/kubeconform v0.8.0
   go_tool kustomize sigs.k8s.io/kustomize/kustomize/v5 sigs.k8s.io/kustomize/kustomize/v5 v5.8.2
+  # buf, whose `buf curl` is the Connect client tests/api checks the API with.
+  go_tool buf github.com/bufbuild/buf/cmd/buf github.com/bufbuild/buf v1.75.0
   schemas="$tools/kubernetes-json-schema/v1.33.0-local-strict"
   if [[ ! -f "$schemas/_definitions.json" ]]; then
     echo "install-deps: kubernetes-validate==1.37.0 (PyPI)"

@@ -17,4 +17,13 @@ add_test(NAME api_readme_examples
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples_test.py
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/readme_examples)
-set_tests_properties(api_schemathesis api_readme_examples PROPERTIES LABELS api TIMEOUT 120)
+set(TESSERA_TOOLS_DIR /var/cache/tessera/tools CACHE PATH
+  "where deploy/install-deps.sh installs the tools it builds with Go (buf among them)")
+add_test(NAME api_connect_client
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/connect_client_test.py
+    --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
+    --buf ${TESSERA_TOOLS_DIR}/bin/buf
+    --work ${CMAKE_CURRENT_BINARY_DIR}/connect_client)
+set_tests_properties(api_schemathesis api_readme_examples api_connect_client
+  PROPERTIES LABELS api TIMEOUT 120)
+set_tests_properties(api_connect_client PROPERTIES SKIP_RETURN_CODE 77)

@@ -291,10 +291,15 @@ Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (media.empty() || media == "application/json") return Codec::json;
     if (media == "application/proto") return Codec::proto;
+    // What curl -d sends unless told otherwise.
+    const bool form = media == "application/x-www-form-urlencoded";
     throw ApiError(ApiCode::unimplemented, 415,
                    fmt::format("Content-Type: got \"{}\", expected application/json or "
-                               "application/proto",
-                               request.content_type));
+                               "application/proto{}",
+                               request.content_type,
+                               form ? " (curl -d sends a form unless given -H 'Content-Type: "
+                                      "application/json')"
+                                    : ""));
 }
 
 HttpResponse Routes::Impl::dispatch(const HttpRequest& request,
