@@ -23,7 +23,7 @@ build_packages=(
   libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   liblz4-dev libzstd-dev libturbojpeg0-dev libjpeg62-turbo-dev libopenimageio-dev libspng-dev
   libvtk9-dev libegl-dev libosmesa6-dev libglfw3-dev libglew-dev
-  libzmq3-dev cppzmq-dev libboost-dev libsqlitecpp-dev libsqlite3-dev libsodium-dev
+  libzmq3-dev cppzmq-dev libboost-dev libsqlitecpp-dev libsqlite3-dev libsodium-dev zlib1g-dev
 )
 
 install_missing() {

@@ -9,6 +9,8 @@ find_package(Boost 1.74 REQUIRED)
 # The state store (SQLite, WAL) and the API keys' hashes and randomness.
 find_package(SQLiteCpp REQUIRED)
 pkg_check_modules(TESSERA_SERVER_SODIUM REQUIRED IMPORTED_TARGET libsodium)
+# gzip of the Connect protocol's bodies.
+pkg_check_modules(TESSERA_SERVER_ZLIB REQUIRED IMPORTED_TARGET zlib)
 
 file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
@@ -16,7 +18,7 @@ target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
   PUBLIC tessera_core tessera_api tessera_composite tessera_transport
   PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_SPNG
-          SQLiteCpp PkgConfig::TESSERA_SERVER_SODIUM
+          SQLiteCpp PkgConfig::TESSERA_SERVER_SODIUM PkgConfig::TESSERA_SERVER_ZLIB
           PkgConfig::tessera_codec_libs spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
           Threads::Threads tessera_warnings)
 

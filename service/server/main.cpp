@@ -226,6 +226,7 @@ int main(int argc, char** argv) {
             routes_options.keys = server.keys();
             routes_options.configs = configs;
             routes_options.web = web;
+            routes_options.body_limit = http_options.body_limit;
             // Half the handler threads at most wait for frames; the other
             // half answer the rest of the API meanwhile.
             routes_options.max_waiting_frames = http_options.handler_threads / 2;

@@ -1,8 +1,8 @@
 """The Connect protocol as a client no one here wrote speaks it: `buf curl`
 (buf's Connect client, connect-go underneath), which sends binary protobuf
-(`Content-Type: application/proto`) by default, against a fresh
-tessera-server with one synthetic local worker. Each call's answer is
-checked, and so is the codec of both directions. Skipped (exit 77) where
+(`Content-Type: application/proto`) by default, with its timeout and
+accepting gzip, against a fresh tessera-server with one synthetic local
+worker. Each call's answer is checked, and so are the headers both ways. Skipped (exit 77) where
 buf is not installed; deploy/install-deps.sh installs it where Go is.
 
     connect_client_test.py --bin-dir DIR --source-dir DIR --work DIR [--buf PATH]
@@ -35,7 +35,9 @@ def main():
     schema = os.path.join(os.path.abspath(args.source_dir), "api")
 
     def buf_curl(server, method, data, key=TOKEN, verbose=False):
-        command = [args.buf, "curl", "--schema", schema, "--data", json.dumps(data)]
+        # --timeout: sent as Connect-Timeout-Ms.
+        command = [args.buf, "curl", "--schema", schema, "--data", json.dumps(data),
+                   "--timeout", "20s"]
         if key:
             command += ["--header", f"Authorization: Bearer {key}"]
         if verbose:
@@ -65,13 +67,20 @@ def main():
         check("> (#1) Content-Type: application/proto" in err, f"request codec: {err}")
         check("< (#1) Content-Type: application/proto" in err, f"answer codec: {err}")
 
+        # The config as text, with a comment that makes the answer, which
+        # carries it, larger than a KiB.
+        with open(os.path.join(args.source_dir, "configs", "1-window.eqc")) as eqc:
+            config_text = eqc.read() + "# " + "padding " * 128 + "\n"
         code, out, err = buf_curl(server, "Sessions/CreateSession",
-                                  {"config": "1-window", "scene": "sphere", "width": 64,
-                                   "height": 48})
+                                  {"config_text": config_text, "scene": "sphere", "width": 64,
+                                   "height": 48}, verbose=True)
         check(code == 0, f"CreateSession: exit {code}: {err}")
+        check("> (#1) Connect-Timeout-Ms: " in err, f"no timeout sent: {err}")
+        # Over a KiB: gzip, as buf accepts it.
+        check("< (#1) Content-Encoding: gzip" in err, f"answer not compressed: {err}")
         if code == 0:
             made = json.loads(out)
-            check(made.get("id") == "s1" and made.get("config") == "1-window.eqc",
+            check(made.get("id") == "s1" and made.get("configText") == config_text,
                   f"CreateSession: {out}")
             code, out, err = buf_curl(server, "Sessions/GetSession", {"id": "s1"})
             check(code == 0 and json.loads(out).get("id") == "s1", f"GetSession: {code} {out}")

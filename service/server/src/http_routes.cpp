@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -17,6 +18,7 @@
 #include "tessera/server/frame_broker.hpp"
 #include "tessera/server/frame_hub.hpp"
 #include "tessera/server/frame_stream.hpp"
+#include "tessera/server/gzip.hpp"
 #include "tessera/server/key_table.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/v1/service.pb.h"
@@ -113,7 +115,38 @@ v1::AgentMessage Routes::Impl::call(const Bearer& caller,
     v1::AgentMessage message;
     fill(message);
     message.set_credential(caller.credential);
-    return control.call(std::move(message), options.control_timeout);
+    if (!caller.deadline || *caller.deadline >= options.control_timeout) {
+        return control.call(std::move(message), options.control_timeout);
+    }
+    const auto asked = std::chrono::steady_clock::now();
+    try {
+        return control.call(std::move(message), *caller.deadline);
+    } catch (const ApiError& e) {
+        if (e.code() != ApiCode::unavailable ||
+            std::chrono::steady_clock::now() - asked < *caller.deadline) {
+            throw;
+        }
+        throw ApiError(ApiCode::deadline_exceeded,
+                       fmt::format("Connect-Timeout-Ms {}: no answer within it ({})",
+                                   caller.deadline->count(), e.what()));
+    }
+}
+
+// Connect-Timeout-Ms: at most 10 digits, a positive number.
+std::optional<std::chrono::milliseconds> Routes::Impl::connect_deadline(
+    const HttpRequest& request) {
+    const std::string& text = request.connect_timeout_ms;
+    if (text.empty()) return std::nullopt;
+    const bool digits = text.size() <= 10 && std::all_of(text.begin(), text.end(), [](char c) {
+                            return c >= '0' && c <= '9';
+                        });
+    if (!digits || std::stoll(text) == 0) {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("Connect-Timeout-Ms: got \"{}\", expected 1 to 10 digits, "
+                                   "a number of milliseconds above 0",
+                                   text));
+    }
+    return std::chrono::milliseconds(std::stoll(text));
 }
 
 // The caller a bearer token names, judged before any part of the
@@ -251,15 +284,24 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
     const Codec codec = rest ? Codec::json : connect_codec(request);
     // Who asks before what: a request without a key learns nothing
     // about its body's faults.
-    const Bearer caller = judged(credential_of(request, target));
+    Bearer caller = judged(credential_of(request, target));
+    std::string inflated;
+    const std::string* body = &request.body;
+    if (!rest) {
+        caller.deadline = connect_deadline(request);
+        if (connect_compressed(request)) {
+            inflated = gunzip(request.body, options.body_limit);
+            body = &inflated;
+        }
+    }
     if (codec == Codec::proto) {
-        if (!message->ParseFromString(request.body)) {
+        if (!message->ParseFromString(*body)) {
             throw ApiError(ApiCode::invalid_argument,
                            fmt::format("body: not a {} in binary protobuf",
                                        message->GetDescriptor()->full_name()));
         }
     } else {
-        fill_request(*message, request.body, fixed, target.query);
+        fill_request(*message, *body, fixed, target.query);
     }
     const Reply reply = method.call(caller, *message);
     if (rest) {
@@ -271,10 +313,49 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
                 frame->image()};
         }
     }
+    if (rest) return {route.status, "application/json", {}, to_json(*reply)};
     // The Connect protocol answers success with 200 only, in the codec
-    // asked in; its errors are JSON whatever the codec.
-    if (codec == Codec::proto) return {200, "application/proto", {}, reply->SerializeAsString()};
-    return {rest ? route.status : 200, "application/json", {}, to_json(*reply)};
+    // asked in, compressed where the client takes gzip and it pays; its
+    // errors are JSON whatever the codec.
+    HttpResponse out{200,
+                     codec == Codec::proto ? "application/proto" : "application/json",
+                     {},
+                     codec == Codec::proto ? reply->SerializeAsString() : to_json(*reply)};
+    if (out.body.size() >= min_compressed_body && takes_gzip(request.accept_encoding)) {
+        out.body = gzip(out.body);
+        out.headers.emplace_back("Content-Encoding", "gzip");
+    }
+    return out;
+}
+
+// Whether a Connect request's body is gzip; identity or none: not. Any
+// other encoding is unimplemented, saying which this server takes.
+bool Routes::Impl::connect_compressed(const HttpRequest& request) {
+    const std::string& encoding = request.content_encoding;
+    if (encoding.empty() || encoding == "identity") return false;
+    if (encoding == "gzip") return true;
+    throw ApiError(
+        ApiCode::unimplemented,
+        fmt::format("Content-Encoding: got \"{}\", expected gzip or identity", encoding));
+}
+
+// Whether an Accept-Encoding lists gzip with a weight above 0.
+bool Routes::Impl::takes_gzip(const std::string& accept_encoding) {
+    std::size_t start = 0;
+    while (start <= accept_encoding.size()) {
+        const std::size_t comma =
+            std::min(accept_encoding.find(',', start), accept_encoding.size());
+        std::string item = accept_encoding.substr(start, comma - start);
+        std::string name = item.substr(0, item.find(';'));
+        name.erase(0, name.find_first_not_of(" \t"));
+        name.erase(name.find_last_not_of(" \t") + 1);
+        if (name == "gzip") {
+            const auto q = item.find("q=");
+            return q == std::string::npos || std::strtod(item.c_str() + q + 2, nullptr) > 0;
+        }
+        start = comma + 1;
+    }
+    return false;
 }
 
 // The codec of a Connect unary request: its Content-Type's media type

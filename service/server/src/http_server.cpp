@@ -106,7 +106,10 @@ private:
                              std::string(request[http::field::authorization]),
                              websocket::is_upgrade(request),
                              std::string(request[http::field::content_type]),
-                             std::string(request["Connect-Protocol-Version"])};
+                             std::string(request["Connect-Protocol-Version"]),
+                             std::string(request["Connect-Timeout-Ms"]),
+                             std::string(request[http::field::content_encoding]),
+                             std::string(request[http::field::accept_encoding])};
         stream_.expires_never();
         // The handler may wait on the control loop: off the I/O threads.
         asio::post(pool_, [self = shared_from_this(), incoming = std::move(incoming), version,

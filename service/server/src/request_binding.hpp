@@ -8,6 +8,7 @@
 
 #include <google/protobuf/message.h>
 
+#include <chrono>
 #include <map>
 #include <optional>
 #include <string>
@@ -42,6 +43,9 @@ std::string to_json(const google::protobuf::Message& message);
 struct Bearer {
     std::string credential;
     Caller caller;
+    // The caller's own bound on the answer (Connect-Timeout-Ms), where
+    // shorter than the server's.
+    std::optional<std::chrono::milliseconds> deadline;
 };
 
 // The bearer token of an Authorization header.

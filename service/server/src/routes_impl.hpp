@@ -117,6 +117,11 @@ struct Routes::Impl {
     // How a Connect request's message and its answer are written.
     enum class Codec { json, proto };
     static Codec connect_codec(const HttpRequest& request);
+    static std::optional<std::chrono::milliseconds> connect_deadline(const HttpRequest& request);
+    static bool connect_compressed(const HttpRequest& request);
+    static bool takes_gzip(const std::string& accept_encoding);
+    // Below this, gzip costs more than the bytes it saves.
+    static constexpr std::size_t min_compressed_body = 1024;
 
     // ---- the Sessions service and the samples (session_routes.cpp) -----------------------------
     std::vector<v1::SessionInfo> sessions(const Bearer& caller, bool history) const;

@@ -16,6 +16,7 @@
 
 #include "tessera/server/control_server.hpp"
 #include "tessera/server/credentials.hpp"
+#include "tessera/server/gzip.hpp"
 #include "tessera/server/protocol.hpp"
 #include "tessera/transport/curve.hpp"
 #include "tessera/v1/service.pb.h"
@@ -417,6 +418,31 @@ TEST_F(HttpRoutesTest, ConnectSpeaksBinaryProtobufAsItsClientsDo) {
     EXPECT_EQ(json_answer.content_type, "application/json");
 }
 
+TEST_F(HttpRoutesTest, ConnectBodiesAreGzipBothWaysWhereTheClientAsks) {
+    Agent agent(serving_.endpoint());
+    ASSERT_EQ(call("POST", "/v1/sessions", sphere_on_one_window).status, 201);
+    HttpRequest request{"POST", "/tessera.v1.Sessions/GetSession", gzip(R"({"id":"s1"})"),
+                        "Bearer " + admin_token};
+    request.content_type = "application/json";
+    request.content_encoding = "gzip";
+    request.accept_encoding = "br;q=1.0, gzip;q=0.5";
+    const auto packed = routes_.handle(request, {"127.0.0.1:1"});
+    ASSERT_EQ(packed.status, 200) << packed.body;
+    const auto encoding =
+        std::find(packed.headers.begin(), packed.headers.end(),
+                  std::pair<std::string, std::string>{"Content-Encoding", "gzip"});
+    ASSERT_NE(encoding, packed.headers.end()) << "a session's answer is over a KiB";
+    EXPECT_EQ(gunzip(packed.body, 1 << 20), call("GET", "/v1/sessions/s1").body);
+    // gzip;q=0 declines it.
+    request.accept_encoding = "gzip;q=0";
+    const auto plain = routes_.handle(request, {"127.0.0.1:1"});
+    EXPECT_EQ(plain.body, call("GET", "/v1/sessions/s1").body);
+    request.content_encoding = "br";
+    const auto unknown = routes_.handle(request, {"127.0.0.1:1"});
+    EXPECT_EQ(unknown.status, 501) << unknown.body;
+    EXPECT_THAT(unknown.body, HasSubstr("expected gzip or identity"));
+}
+
 TEST_F(HttpRoutesTest, ConnectRefusesWhatItCannotReadSayingWhy) {
     auto connect = [&](std::string content_type, std::string version, std::string body) {
         HttpRequest request{"POST", "/tessera.v1.Nodes/ListNodes", std::move(body),
@@ -481,6 +507,37 @@ TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
     EXPECT_EQ(json::parse(response.body)["code"], "unavailable");
     routes.shutdown();
     EXPECT_EQ(routes.handle({"GET", "/v1/nodes", "", "Bearer " + admin_token}, {}).status, 503);
+}
+
+TEST(HttpRoutes, ConnectTimeoutBoundsTheWaitAndSaysTheDeadlinePassed) {
+    ControlServerOptions options;
+    options.admin_token_hash = key_hash(admin_token);
+    options.join_token = join_token;
+    ControlServer silent(options);
+    HttpCounters counters;
+    RoutesOptions o;
+    o.control = silent.operator_link();
+    o.keys = silent.keys();
+    o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+    // Far longer than the caller's bound below: only that one can end it.
+    o.control_timeout = milliseconds(20000);
+    Routes routes(o, counters);
+    HttpRequest request{"POST", "/tessera.v1.Nodes/ListNodes", "{}", "Bearer " + admin_token};
+    request.connect_timeout_ms = "150";
+    const auto asked = std::chrono::steady_clock::now();
+    const auto response = routes.handle(request, {});
+    EXPECT_LT(std::chrono::steady_clock::now() - asked, milliseconds(10000));
+    EXPECT_EQ(response.status, 504) << response.body;
+    EXPECT_EQ(json::parse(response.body)["code"], "deadline_exceeded");
+    EXPECT_THAT(json::parse(response.body).value("message", ""),
+                StartsWith("Connect-Timeout-Ms 150: no answer within it"));
+    for (const char* bad : {"0", "-5", "12345678901", "1.5", "soon"}) {
+        request.connect_timeout_ms = bad;
+        const auto refused = routes.handle(request, {});
+        EXPECT_EQ(refused.status, 400) << bad;
+        EXPECT_THAT(refused.body, HasSubstr("Connect-Timeout-Ms")) << bad;
+    }
+    routes.shutdown();
 }
 
 }  // namespace

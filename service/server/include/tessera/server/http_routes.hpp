@@ -35,6 +35,9 @@ struct HttpRequest {
     std::string content_type;   // the Content-Type header; empty: none
     // The Connect protocol's Connect-Protocol-Version header; empty: none.
     std::string connect_protocol_version;
+    std::string connect_timeout_ms;  // Connect-Timeout-Ms; empty: none
+    std::string content_encoding;    // Content-Encoding; empty: none
+    std::string accept_encoding;     // Accept-Encoding; empty: none
 };
 
 struct HttpResponse {
@@ -90,6 +93,9 @@ struct RoutesOptions {
     int max_waiting_frames = 8;
     // The longest `timeout_ms` a frame request may ask for; more is refused.
     std::chrono::milliseconds max_frame_wait{60000};
+    // The most a compressed body may hold, as the HTTP server bounds the
+    // body itself (HttpServerOptions::body_limit).
+    std::size_t body_limit = 4u << 20;
 };
 
 class Routes {
