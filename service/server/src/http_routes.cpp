@@ -1,7 +1,10 @@
 #include "tessera/server/http_routes.hpp"
 
 #include <fmt/format.h>
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/descriptor.pb.h>
 #include <google/protobuf/util/json_util.h>
+#include <sodium.h>
 
 #include <algorithm>
 #include <atomic>
@@ -328,6 +331,69 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
     return out;
 }
 
+// Whether the rpc is marked as having no side effects, which the
+// Connect protocol lets a client call with GET.
+bool Routes::Impl::without_side_effects(const std::string& rpc) {
+    std::string name = rpc;
+    std::replace(name.begin(), name.end(), '/', '.');
+    const auto* method = pb::DescriptorPool::generated_pool()->FindMethodByName(name);
+    return method && method->options().idempotency_level() == pb::MethodOptions::NO_SIDE_EFFECTS;
+}
+
+// A Connect GET as the POST it stands for: `message` (URL-safe base64
+// where `base64=1`) the body, `encoding` its codec, `compression` its
+// Content-Encoding, `connect` the protocol version; nothing else.
+HttpRequest Routes::Impl::connect_get(const HttpRequest& request, const Target& target) {
+    HttpRequest out{"POST", target.path, {}, request.authorization};
+    out.accept_encoding = request.accept_encoding;
+    out.connect_timeout_ms = request.connect_timeout_ms;
+    std::optional<std::string> message, encoding;
+    bool base64 = false;
+    for (const auto& [key, value] : target.query) {
+        if (key == "message") {
+            message = value;
+        } else if (key == "encoding") {
+            encoding = value;
+        } else if (key == "base64") {
+            base64 = value == "1";
+        } else if (key == "compression") {
+            out.content_encoding = value;
+        } else if (key == "connect") {
+            if (value != "v1") {
+                throw ApiError(ApiCode::invalid_argument,
+                               fmt::format("connect: got \"{}\", expected v1", value));
+            }
+            out.connect_protocol_version = "1";
+        } else {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("{}: not a query parameter of a Connect GET (message, "
+                                       "encoding, base64, compression, connect)",
+                                       key));
+        }
+    }
+    if (!encoding) {
+        throw ApiError(ApiCode::invalid_argument,
+                       "encoding: a Connect GET names its codec, json or proto");
+    }
+    out.content_type = "application/" + *encoding;
+    if (message && base64) {
+        std::string bytes(message->size(), '\0');
+        std::size_t length = 0;
+        const char* end = nullptr;
+        if (sodium_base642bin(reinterpret_cast<unsigned char*>(bytes.data()), bytes.size(),
+                              message->data(), message->size(), "=", &length, &end,
+                              sodium_base64_VARIANT_URLSAFE_NO_PADDING) != 0 ||
+            end != message->data() + message->size()) {
+            throw ApiError(ApiCode::invalid_argument, "message: not URL-safe base64");
+        }
+        bytes.resize(length);
+        out.body = std::move(bytes);
+    } else if (message) {
+        out.body = *message;
+    }
+    return out;
+}
+
 // Whether a Connect request's body is gzip; identity or none: not. Any
 // other encoding is unimplemented, saying which this server takes.
 bool Routes::Impl::connect_compressed(const HttpRequest& request) {
@@ -400,9 +466,15 @@ HttpResponse Routes::Impl::dispatch(const HttpRequest& request,
     if (target.path.rfind(prefix, 0) == 0) {
         const std::string rpc = target.path.substr(1);
         if (methods.count(rpc)) {
+            if (request.method == "GET" && without_side_effects(rpc)) {
+                const Route connect{"GET", target.path, rpc, 200};
+                return respond(connect, rpc, {}, {target.path, {}}, connect_get(request, target),
+                               context, false);
+            }
             if (request.method != "POST") {
                 throw ApiError(ApiCode::unimplemented, 405,
-                               fmt::format("{} {}: expected POST", request.method, target.path));
+                               fmt::format("{} {}: expected POST{}", request.method, target.path,
+                                           without_side_effects(rpc) ? " or GET" : ""));
             }
             if (!target.query.empty()) {
                 throw ApiError(

@@ -119,6 +119,8 @@ struct Routes::Impl {
     static Codec connect_codec(const HttpRequest& request);
     static std::optional<std::chrono::milliseconds> connect_deadline(const HttpRequest& request);
     static bool connect_compressed(const HttpRequest& request);
+    static bool without_side_effects(const std::string& rpc);
+    static HttpRequest connect_get(const HttpRequest& request, const Target& target);
     static bool takes_gzip(const std::string& accept_encoding);
     // Below this, gzip costs more than the bytes it saves.
     static constexpr std::size_t min_compressed_body = 1024;

@@ -201,11 +201,13 @@ TEST_F(HttpRoutesTest, KnownPathUnderAnotherMethodIsMethodNotAllowedWithWhatIsAl
     EXPECT_EQ(session.status, 405);
     EXPECT_EQ(session.headers,
               (std::vector<std::pair<std::string, std::string>>{{"Allow", "GET, DELETE"}}));
-    const auto connect = call("GET", "/tessera.v1.Nodes/ListNodes");
+    // GET only for methods without side effects.
+    const auto connect = call("GET", "/tessera.v1.Sessions/CreateSession");
     EXPECT_EQ(connect.status, 405);
-    EXPECT_EQ(
-        connect.body,
-        R"({"code":"unimplemented","message":"GET /tessera.v1.Nodes/ListNodes: expected POST"})");
+    EXPECT_EQ(connect.body,
+              R"({"code":"unimplemented","message":"GET /tessera.v1.Sessions/CreateSession: )"
+              R"(expected POST"})");
+    EXPECT_THAT(call("PUT", "/tessera.v1.Nodes/ListNodes").body, HasSubstr("expected POST or GET"));
 }
 
 TEST_F(HttpRoutesTest, ConnectPathOfNoMethodIsNotFound) {
@@ -441,6 +443,35 @@ TEST_F(HttpRoutesTest, ConnectBodiesAreGzipBothWaysWhereTheClientAsks) {
     const auto unknown = routes_.handle(request, {"127.0.0.1:1"});
     EXPECT_EQ(unknown.status, 501) << unknown.body;
     EXPECT_THAT(unknown.body, HasSubstr("expected gzip or identity"));
+}
+
+TEST_F(HttpRoutesTest, ConnectGetCallsAMethodWithoutSideEffectsWithTheMessageInTheQuery) {
+    Agent agent(serving_.endpoint());
+    ASSERT_EQ(call("POST", "/v1/sessions", sphere_on_one_window).status, 201);
+    const auto rest = call("GET", "/v1/sessions/s1");
+    const auto json_get =
+        call("GET",
+             "/tessera.v1.Sessions/"
+             "GetSession?connect=v1&encoding=json&message=%7B%22id%22%3A%22s1%22%7D");
+    EXPECT_EQ(json_get.status, 200) << json_get.body;
+    EXPECT_EQ(json_get.body, rest.body);
+    // Binary protobuf, URL-safe base64 without padding: "\x0a\x02s1" is CgJzMQ.
+    const auto proto_get =
+        call("GET", "/tessera.v1.Sessions/GetSession?encoding=proto&base64=1&message=CgJzMQ");
+    ASSERT_EQ(proto_get.status, 200) << proto_get.body;
+    EXPECT_EQ(proto_get.content_type, "application/proto");
+    v1::Session got;
+    ASSERT_TRUE(got.ParseFromString(proto_get.body));
+    EXPECT_EQ(got.id(), "s1");
+    // An empty message: the request's defaults.
+    EXPECT_EQ(call("GET", "/tessera.v1.Nodes/ListNodes?encoding=json").status, 200);
+    EXPECT_THAT(call("GET", "/tessera.v1.Nodes/ListNodes").body,
+                HasSubstr("a Connect GET names its codec"));
+    EXPECT_THAT(call("GET", "/tessera.v1.Nodes/ListNodes?encoding=json&id=3").body,
+                HasSubstr("id: not a query parameter of a Connect GET"));
+    EXPECT_THAT(
+        call("GET", "/tessera.v1.Nodes/ListNodes?encoding=proto&base64=1&message=%25%25").body,
+        HasSubstr("message: not URL-safe base64"));
 }
 
 TEST_F(HttpRoutesTest, ConnectRefusesWhatItCannotReadSayingWhy) {
