@@ -432,6 +432,11 @@ components:
           items: {type: string, description: "NODE_NAME/INDEX"}
         start: {$ref: "#/components/schemas/Timestamp"}
         end: {$ref: "#/components/schemas/Timestamp"}
+        lend: {$ref: "#/components/schemas/Lend"}
+    Lend:
+      type: string
+      enum: [LEND_UNSPECIFIED, LEND_NONE, LEND_UNTIL_NEEDED, LEND_NEVER_MIND]
+      description: "what the pipes its application's sessions leave idle serve: nothing else (LEND_NONE, unset), other applications' sessions until a session of its own needs them (LEND_UNTIL_NEEDED), or for the rest of the window (LEND_NEVER_MIND)"
     Reservation:
       type: object
       properties:
@@ -447,6 +452,11 @@ components:
         sessions:
           type: array
           items: {type: string}
+        displaces: {type: integer, description: "other applications' sessions that hand pipes over at its start, as things stand"}
+        lend: {$ref: "#/components/schemas/Lend"}
+        guaranteed: {type: boolean, description: "it will have all its pipes at its start, as the alive nodes stand"}
+        shortfall: {type: string, description: "where not guaranteed: what it lacks"}
+        lent: {type: integer, description: "other applications' sessions on its idle pipes now"}
     ListReservationsResponse:
       type: object
       properties:
@@ -514,6 +524,7 @@ components:
         camera: {type: string, description: a camera preset of the scene}
         reservation: {type: string, description: admit it on this reservation's pipes}
         wait: {type: boolean, description: "pipes not free: queue it instead of answering 409"}
+        require_until_after: {$ref: "#/components/schemas/Timestamp"}
         share_pipes: {type: boolean, description: "its pipes may serve other sessions that share theirs, and it may be placed on theirs (free pipes first); frames on a shared pipe take turns"}
         interactive:
           type: object
@@ -541,6 +552,8 @@ components:
         reservation: {type: string}
         config: {type: string}
         share_pipes: {type: boolean}
+        until: {$ref: "#/components/schemas/Timestamp"}
+        borrowed_from: {type: string, description: "the reservation of another application whose idle pipes it runs on"}
     ListSessionsResponse:
       type: object
       properties:
