@@ -9,7 +9,8 @@ function(tessera_unit_tests name)
     return()
   endif()
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock tessera_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock tessera_warnings
+                                        tessera_test_support)
   target_compile_definitions(${name} PRIVATE
     TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     TESSERA_SHARED_DIR="${TESSERA_SHARED_DIR}")

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "equalizer_corpus.hpp"
+
 namespace tessera::cli {
 namespace {
 
@@ -96,8 +98,7 @@ TEST(PlanCommand, SyntaxErrorNamesLineAndColumn) {
 }
 
 TEST(PlanCommand, UnsupportedAttributeIsRefusedByName) {
-    const std::string config =
-        std::string(TESSERA_SHARED_DIR) + "/equalizer-configs/3-window.PIXEL.eqc";
+    const std::string config = (support::equalizer_corpus() / "3-window.PIXEL.eqc").string();
     if (!std::filesystem::exists(config)) GTEST_SKIP() << "no corpus config at " << config;
     const Outcome run = plan({config, 0, std::nullopt, false});
     EXPECT_EQ(run.code, 1);

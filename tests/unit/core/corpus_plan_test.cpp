@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "equalizer_corpus.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
@@ -18,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(CorpusPlan, EveryEqualizerConfigPlansOrIsRefusedAsUnsupported) {
-    const fs::path corpus = fs::path(TESSERA_SHARED_DIR) / "equalizer-configs";
+    const fs::path corpus = support::equalizer_corpus();
     if (!fs::exists(corpus)) GTEST_SKIP() << "no corpus at " << corpus;
     int total = 0;
     int planned = 0;

@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "equalizer_corpus.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/config_json.hpp"
 #include "tessera/core/parse.hpp"
@@ -21,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path equalizer_dir = fs::path(TESSERA_SHARED_DIR "/equalizer-configs");
+const fs::path equalizer_dir = support::equalizer_corpus();
 const fs::path samples_dir = fs::path(TESSERA_SOURCE_DIR "/configs");
 constexpr std::size_t equalizer_config_count = 101;
 

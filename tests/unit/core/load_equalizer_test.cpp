@@ -18,6 +18,7 @@
 #include <tuple>
 #include <utility>
 
+#include "equalizer_corpus.hpp"
 #include "tessera/core/initial_splits.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
@@ -663,9 +664,9 @@ std::string loop_name(const testing::TestParamInfo<LoopCase>& param) {
 // balance its channels on the corner scene to the 1.15.
 TEST_P(FrameLoop, BalancesTheChannelsOfASampleConfig) {
     const LoopCase& c = GetParam();
-    const fs::path path = (c.shared ? fs::path(TESSERA_SHARED_DIR) / "equalizer-configs"
-                                    : fs::path(TESSERA_SOURCE_DIR) / "configs") /
-                          c.file;
+    const fs::path path =
+        (c.shared ? support::equalizer_corpus() : fs::path(TESSERA_SOURCE_DIR) / "configs") /
+        c.file;
     if (c.shared && !fs::exists(path)) GTEST_SKIP() << "no corpus config at " << path;
     const ConfigFile file = parse_config(read(path), c.file);
     ASSERT_FALSE(file.configs.empty());
@@ -706,7 +707,7 @@ INSTANTIATE_TEST_SUITE_P(LoadEqualizer, FrameLoop,
 // issue's 1.15. Fifteen frames, since stress.2D.eqc has 9 children, more than
 // the bound of 10 frames is asked for (2, 3, 4 and 7: CornerScene).
 TEST(LoadEqualizer, FrameLoopBalancesEveryCorpusLoadEqualizer) {
-    const fs::path corpus = fs::path(TESSERA_SHARED_DIR) / "equalizer-configs";
+    const fs::path corpus = support::equalizer_corpus();
     if (!fs::exists(corpus)) GTEST_SKIP() << "no corpus at " << corpus;
     Scene scene;
     int equalized = 0;
