@@ -307,6 +307,33 @@ TEST(Planner, CompoundEyeRestrictsAndNoTaskForAnEyeNotRendered) {
     }
 }
 
+// The paper's stereo form: eye passes as compounds on a channel of no view,
+// which has no mono or stereo mode to follow.
+std::string viewless_config(const std::string& children) {
+    return R"(server { config {
+        appNode { pipe { window { viewport [ 0 0 640 480 ] channel { name "channel1" } } } }
+        compound { channel "channel1"
+            wall { bottom_left [ -.64 -.48 -1 ] bottom_right [ .64 -.48 -1 ] top_left [ -.64 .48 -1 ] }
+            )" +
+           children + " } } }";
+}
+
+TEST(Planner, AChannelOfNoViewShowsTheEyesItsCompoundsName) {
+    const FramePlan p =
+        plan(viewless_config("compound { eye [ LEFT ] } compound { eye [ RIGHT ] }"));
+    const ChannelPlan& c = channel(p, "channel1");
+    ASSERT_THAT(kinds(c), ElementsAre(clear, draw, clear, draw));
+    EXPECT_EQ(c.tasks[1].eye, Eye::left);
+    EXPECT_EQ(c.tasks[3].eye, Eye::right);
+    // Equalizer's default eye base, 5 cm, without an observer to set one.
+    const Wall wall{{-.64, -.48, -1}, {.64, -.48, -1}, {-.64, .48, -1}};
+    EXPECT_EQ(c.tasks[1].frustum, eye_frustum(wall, {-.025, 0, 0}, .1, 100).frustum);
+    EXPECT_EQ(c.tasks[3].frustum, eye_frustum(wall, {.025, 0, 0}, .1, 100).frustum);
+    // Naming no eye, it shows the cyclop eye alone.
+    const FramePlan mono = plan(viewless_config("compound { }"));
+    for (const PlanTask& task : channel(mono, "channel1").tasks) EXPECT_EQ(task.eye, Eye::cyclop);
+}
+
 TEST(Planner, CyclopOnlyCompoundDoesNothingInAStereoView) {
     const FramePlan p = plan(config_with(R"(compound { channel ( segment 0 view 0 )
         compound { channel "channel2" eye [ CYCLOP ] outputframe {} }
