@@ -62,12 +62,23 @@ double eye_base_of(const Config& config, const View& view) {
     return default_eye_base;
 }
 
+// The eyes a compound tree names (its own and its descendants' `eye`).
+EyeMask eyes_named(const Compound& compound) {
+    EyeMask out = compound.eyes.value_or(EyeMask{});
+    for (const Compound& child : compound.children) out = out | eyes_named(child);
+    return out;
+}
+
+// A channel without a view has no mono or stereo mode to follow: it shows
+// the eyes its compound tree names, the paper's stereo form (children
+// `eye [ LEFT ]` and `eye [ RIGHT ]`), and else the cyclop eye alone.
 ResolvedDestination resolve_channel(const ChannelIndex& channels, const std::string& name,
-                                    const SourceLocation& where) {
+                                    const Compound& compound) {
     ResolvedDestination destination;
-    destination.channel = &channels.find(name, where);
+    destination.channel = &channels.find(name, compound.channel_where);
     destination.pixel_viewport = destination.channel->pixel_viewport;
-    destination.eyes = Eye::cyclop;
+    const EyeMask named = eyes_named(compound);
+    destination.eyes = named.empty() ? EyeMask(Eye::cyclop) : named;
     destination.eye_base = default_eye_base;
     return destination;
 }
@@ -76,10 +87,11 @@ ResolvedDestination resolve_channel(const ChannelIndex& channels, const std::str
 
 std::optional<ResolvedDestination> resolve_destination(const Config& config,
                                                        const ChannelIndex& channels,
-                                                       const ChannelRef& ref,
-                                                       const SourceLocation& where) {
+                                                       const Compound& compound) {
+    const ChannelRef& ref = *compound.channel;
+    const SourceLocation& where = compound.channel_where;
     if (const auto* name = std::get_if<std::string>(&ref)) {
-        return resolve_channel(channels, *name, where);
+        return resolve_channel(channels, *name, compound);
     }
     const auto& view_segment = std::get<ViewSegmentRef>(ref);
     const Canvas& canvas =

@@ -27,16 +27,16 @@ struct ResolvedDestination {
 // Eye separation of Equalizer's default observer, in meters.
 inline constexpr double default_eye_base = .05;
 
-// Resolves the destination of a compound whose channel is `ref`; unset parts
+// Resolves the destination of `compound`, whose channel is set; unset parts
 // of a view/segment reference are index 0 (of the config's canvases and
 // layouts, of the canvas's segments, of the layout's views). Returns
 // nothing for a view of a layout that is not its canvas's active one (the
 // first): such compounds are inactive. Throws ConfigError for references
-// that name nothing.
+// that name nothing. A plain channel shows the eyes the compound tree
+// names, else the cyclop eye.
 std::optional<ResolvedDestination> resolve_destination(const Config& config,
                                                        const ChannelIndex& channels,
-                                                       const ChannelRef& ref,
-                                                       const SourceLocation& where);
+                                                       const Compound& compound);
 
 // A view/segment destination by indices: canvas, segment within it, layout
 // of the config, view within it.

@@ -186,26 +186,10 @@ private:
         }
     }
 
-    // The eyes a compound tree names (its own and its descendants' `eye`).
-    static EyeMask eyes_named(const Compound& compound) {
-        EyeMask out = compound.eyes.value_or(EyeMask{});
-        for (const Compound& child : compound.children) out = out | eyes_named(child);
-        return out;
-    }
-
     // A compound with a channel under no other: the root of a destination.
     bool start_destination(Node& node, const Compound& compound) {
-        auto resolved =
-            resolve_destination(config_, channels_, *compound.channel, compound.channel_where);
+        auto resolved = resolve_destination(config_, channels_, compound);
         if (!resolved) return false;
-        // A channel without a view has no mono or stereo mode to follow: it
-        // shows the eyes its compound tree names, the paper's stereo form
-        // (children `eye [ LEFT ]` and `eye [ RIGHT ]`), and else the
-        // cyclop eye alone.
-        if (std::holds_alternative<std::string>(*compound.channel)) {
-            const EyeMask named = eyes_named(compound);
-            if (!named.empty()) resolved->eyes = named;
-        }
         const PixelViewport size{0, 0, resolved->pixel_viewport.w, resolved->pixel_viewport.h};
         if (size.empty()) {
             throw ConfigError(
