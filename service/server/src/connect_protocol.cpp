@@ -49,13 +49,14 @@ std::optional<std::chrono::milliseconds> Routes::Impl::connect_deadline(
     const bool digits = text.size() <= 10 && std::all_of(text.begin(), text.end(), [](char c) {
                             return c >= '0' && c <= '9';
                         });
-    if (!digits || std::stoll(text) == 0) {
+    const long long ms = digits ? std::stoll(text) : 0;
+    if (ms == 0) {
         throw ApiError(ApiCode::invalid_argument,
                        fmt::format("Connect-Timeout-Ms: got \"{}\", expected 1 to 10 digits, "
                                    "a number of milliseconds above 0",
                                    text));
     }
-    return std::chrono::milliseconds(std::stoll(text));
+    return std::chrono::milliseconds(ms);
 }
 
 // Whether the rpc is marked as having no side effects, which the

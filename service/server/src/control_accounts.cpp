@@ -60,12 +60,13 @@ void ControlServer::Impl::list_applications(const zmq::message_t& peer) {
     reply(peer, answer);
 }
 
-std::size_t ControlServer::Impl::alive_pipes() const {
-    std::size_t n = 0;
+std::set<PipeName> ControlServer::Impl::alive_pipes() const {
+    std::set<PipeName> out;
     for (const auto& agent : inventory.agents()) {
-        if (agent.state == AgentState::alive) n += agent.pipes.size();
+        if (agent.state != AgentState::alive) continue;
+        for (const auto& pipe : agent.pipes) out.insert({agent.name, pipe.capability.index});
     }
-    return n;
+    return out;
 }
 
 // Per reservation, the pipes its started sessions hold.
@@ -91,12 +92,7 @@ v1::Reservation ControlServer::Impl::to_api(const ReservationEntry& entry, WallT
     *out.mutable_end() = to_timestamp(entry.end);
     out.set_state(entry.active(now) ? "active" : "pending");
     out.set_lend(to_wire(entry.lend));
-    std::set<PipeName> alive;
-    for (const auto& agent : inventory.agents()) {
-        if (agent.state != AgentState::alive) continue;
-        for (const auto& pipe : agent.pipes) alive.insert({agent.name, pipe.capability.index});
-    }
-    out.set_shortfall(reservations.shortfall(entry, alive));
+    out.set_shortfall(reservations.shortfall(entry, alive_pipes()));
     out.set_guaranteed(out.shortfall().empty());
     for (const auto& [id, session] : sessions) {
         out.set_displaces(out.displaces() + (session.until() == entry.start &&
@@ -155,7 +151,8 @@ void ControlServer::Impl::create_reservation(const zmq::message_t& peer, const C
         }
     }
     try {
-        const ReservationEntry& kept = reservations.add(std::move(entry), alive_pipes(), now);
+        const ReservationEntry& kept =
+            reservations.add(std::move(entry), alive_pipes().size(), now);
         (void)store.next("reservation");
         if (!store.put_reservation(kept)) {
             const std::string id = kept.id;

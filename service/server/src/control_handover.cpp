@@ -51,18 +51,24 @@ std::set<PipeName> ControlServer::Impl::free_pipes() const {
     return out;
 }
 
-void ControlServer::Impl::hand_over_reservations(WallTime now) {
+bool ControlServer::Impl::hand_over_next(WallTime now, std::set<std::string>& handed,
+                                         const std::set<std::string>& only) {
     // Each hand-over changes what is held and free (a session placed
-    // again takes free pipes): the rules are asked again after each, and
-    // each session is handed over at most once per call, so the loop ends.
+    // again takes free pipes): the rules are asked again for each.
+    const auto due = reservations.hand_overs(holdings(), free_pipes(), now, reclaiming);
+    const auto next = std::find_if(due.begin(), due.end(), [&](const HandOver& h) {
+        return !handed.count(h.session) && (only.empty() || only.count(h.reservation));
+    });
+    if (next == due.end()) return false;
+    handed.insert(next->session);
+    hand_over(sessions.at(next->session), *reservations.find(next->reservation), now);
+    return true;
+}
+
+void ControlServer::Impl::hand_over_reservations(WallTime now) {
+    // Each session is handed over at most once per call, so the loop ends.
     std::set<std::string> handed;
-    for (;;) {
-        const auto due = reservations.hand_overs(holdings(), free_pipes(), now, reclaiming);
-        const auto next = std::find_if(due.begin(), due.end(),
-                                       [&](const HandOver& h) { return !handed.count(h.session); });
-        if (next == due.end()) return;
-        handed.insert(next->session);
-        hand_over(sessions.at(next->session), *reservations.find(next->reservation), now);
+    while (hand_over_next(now, handed, {})) {
     }
 }
 
@@ -97,14 +103,7 @@ auto ControlServer::Impl::reclaim(const std::string& id, const v1::OpenSession& 
     }
     std::variant<Placement, NotAdmitted> admitted = std::move(refused);
     std::set<std::string> handed;
-    for (;;) {
-        const auto due = reservations.hand_overs(holdings(), free_pipes(), now, reclaiming);
-        const auto next = std::find_if(due.begin(), due.end(), [&](const HandOver& h) {
-            return lenders.count(h.reservation) && !handed.count(h.session);
-        });
-        if (next == due.end()) break;
-        handed.insert(next->session);
-        hand_over(sessions.at(next->session), *reservations.find(next->reservation), now);
+    while (hand_over_next(now, handed, lenders)) {
         admitted = admit(id, request, config);
         if (std::holds_alternative<Placement>(admitted)) break;
     }

@@ -189,7 +189,8 @@ struct ControlServer::Impl {
     // ---- applications and reservations (control_accounts.cpp) ----------------------------------
     void create_application(const zmq::message_t& peer, const v1::CreateApplicationRequest& r);
     void list_applications(const zmq::message_t& peer);
-    std::size_t alive_pipes() const;
+    // The pipes of the alive agents, by name.
+    std::set<PipeName> alive_pipes() const;
 
     // Per reservation, the pipes its started sessions hold, but for the
     // session `except`.
@@ -207,6 +208,11 @@ struct ControlServer::Impl {
     // (control_handover.cpp): the sessions ReservationBook::hand_overs
     // names are handed over, placed again where they may run, else ended.
     void hand_over_reservations(WallTime now);
+    // Hands over the first session the rules name that `handed` lacks, on
+    // one of the reservations `only` (empty: any), and adds it there;
+    // false when there is none.
+    bool hand_over_next(WallTime now, std::set<std::string>& handed,
+                        const std::set<std::string>& only);
     void hand_over(Session& session, const ReservationEntry& reservation, WallTime now);
     // Takes back the pipes that `request`'s active reservations lend until
     // needed, a borrower at a time, until `admit` places it; returns what
