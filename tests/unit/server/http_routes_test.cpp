@@ -519,20 +519,35 @@ TEST_F(HttpRoutesTest, MetricsCountSessionsPipesAndResponses) {
     EXPECT_THAT(response.body, HasSubstr("# TYPE tessera_frame_seconds gauge\n"));
 }
 
-TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
-    // Bound, never served: calls get no reply.
-    ControlServerOptions options;
-    options.admin_token_hash = key_hash(admin_token);
-    options.join_token = join_token;
-    ControlServer silent(options);
-    HttpCounters counters;
-    RoutesOptions o;
-    o.control = silent.operator_link();
-    o.keys = silent.keys();
+// Routes on a control server that is bound and never served: calls get no
+// reply, and end at `control_timeout`.
+struct SilentRoutes {
+    explicit SilentRoutes(milliseconds control_timeout)
+        : silent(options()), routes(routes_options(control_timeout), counters) {}
 
-    o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
-    o.control_timeout = milliseconds(200);
-    Routes routes(o, counters);
+    static ControlServerOptions options() {
+        ControlServerOptions o;
+        o.admin_token_hash = key_hash(admin_token);
+        o.join_token = join_token;
+        return o;
+    }
+    RoutesOptions routes_options(milliseconds control_timeout) {
+        RoutesOptions o;
+        o.control = silent.operator_link();
+        o.keys = silent.keys();
+        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+        o.control_timeout = control_timeout;
+        return o;
+    }
+
+    ControlServer silent;
+    HttpCounters counters;
+    Routes routes;
+};
+
+TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
+    SilentRoutes silent(milliseconds(200));
+    Routes& routes = silent.routes;
     const auto response = routes.handle({"GET", "/healthz", "", ""}, {});
     EXPECT_EQ(response.status, 503);
     EXPECT_EQ(json::parse(response.body)["code"], "unavailable");
@@ -541,18 +556,9 @@ TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
 }
 
 TEST(HttpRoutes, ConnectTimeoutBoundsTheWaitAndSaysTheDeadlinePassed) {
-    ControlServerOptions options;
-    options.admin_token_hash = key_hash(admin_token);
-    options.join_token = join_token;
-    ControlServer silent(options);
-    HttpCounters counters;
-    RoutesOptions o;
-    o.control = silent.operator_link();
-    o.keys = silent.keys();
-    o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
     // Far longer than the caller's bound below: only that one can end it.
-    o.control_timeout = milliseconds(20000);
-    Routes routes(o, counters);
+    SilentRoutes silent(milliseconds(20000));
+    Routes& routes = silent.routes;
     HttpRequest request{"POST", "/tessera.v1.Nodes/ListNodes", "{}", "Bearer " + admin_token};
     request.connect_timeout_ms = "150";
     const auto asked = std::chrono::steady_clock::now();
