@@ -66,18 +66,18 @@ RUN apt-get update \
       --shell /usr/sbin/nologin tessera
 COPY configs /usr/share/tessera/configs
 
-# The HTTP API and the page, curl for the health check. No GL and no
+# The HTTP and gRPC API and the page, curl for the health check. No GL and no
 # OpenImageIO: the server draws nothing.
 FROM runtime AS server
 RUN apt-get update \
- && apt-get install -y --no-install-recommends curl ca-certificates \
+ && apt-get install -y --no-install-recommends curl ca-certificates libgrpc++1.51 \
  && apt-get clean && rm -rf /var/lib/apt/lists/* \
  && install -d -o tessera -g tessera -m 0700 /var/lib/tessera
 COPY web /usr/share/tessera/web
 COPY --from=build /opt/tessera/bin/tessera-server /usr/local/bin/
 USER tessera
 VOLUME /var/lib/tessera
-EXPOSE 7000 8080
+EXPOSE 7000 8080 9090
 ENTRYPOINT ["tessera-server", "--configs", "/usr/share/tessera/configs", \
             "--web", "/usr/share/tessera/web"]
 

@@ -7,8 +7,9 @@
 #   docker-compose -f deploy/docker-compose.yml up --build -d --scale worker=4
 #
 # The HTTP API and the page are on http://localhost:8080 (TESSERA_HTTP_PORT
-# to change it). Workers reach the server by its service name, each other by
-# container address; only the HTTP port is published. The data sets come
+# to change it), the API over gRPC on localhost:9090 (TESSERA_GRPC_PORT).
+# Workers reach the server by its service name, each other by container
+# address; only the API's ports are published. The data sets come
 # from one host folder, TESSERA_DATA_DIR (default /var/cache/tessera/data),
 # mounted read-only into the server (which checks a session's scene files)
 # and every worker (which reads them). TESSERA_BINARIES=build/bin builds the
@@ -33,6 +34,8 @@ services:
       - server
       - --listen
       - 0.0.0.0:8080
+      - --grpc-listen
+      - 0.0.0.0:9090
       - --data
       - /var/lib/tessera
     environment:
@@ -40,6 +43,7 @@ services:
       TESSERA_JOIN_TOKEN: ${TESSERA_JOIN_TOKEN:?set TESSERA_JOIN_TOKEN to the agents' join token}
     ports:
       - "${TESSERA_HTTP_PORT:-8080}:8080"
+      - "${TESSERA_GRPC_PORT:-9090}:9090"
     volumes:
       - tessera-data:/var/lib/tessera
       - ${TESSERA_DATA_DIR:-/var/cache/tessera/data}:/var/cache/tessera/data:ro

@@ -20,7 +20,7 @@ esac
 # -DTESSERA_TESTS=OFF).
 build_packages=(
   build-essential cmake ninja-build pkg-config
-  libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
+  libprotobuf-dev protobuf-compiler libgrpc++-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   liblz4-dev libzstd-dev libturbojpeg0-dev libjpeg62-turbo-dev libopenimageio-dev libspng-dev
   libvtk9-dev libegl-dev libosmesa6-dev libglfw3-dev libglew-dev
   libzmq3-dev cppzmq-dev libboost-dev libsqlitecpp-dev libsqlite3-dev libsodium-dev zlib1g-dev
@@ -54,6 +54,8 @@ packages=(
   libegl-mesa0 libgl1-mesa-dri xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
+  # tests/api's gRPC client: Python's grpcio, its stubs generated from api/
+  protobuf-compiler-grpc python3-grpcio python3-protobuf
   # tests/bench/render/render_accuracy.py: PSNR and SSIM
   python3-skimage
   # tests/cluster: network namespaces, image comparison (the chaos test's

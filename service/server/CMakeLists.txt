@@ -12,12 +12,16 @@ pkg_check_modules(TESSERA_SERVER_SODIUM REQUIRED IMPORTED_TARGET libsodium)
 # gzip of the Connect protocol's bodies.
 pkg_check_modules(TESSERA_SERVER_ZLIB REQUIRED IMPORTED_TARGET zlib)
 
+# The typed API over gRPC, with the health service and reflection.
+find_package(gRPC CONFIG REQUIRED)
+
 file(GLOB tessera_server_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(tessera_server STATIC ${tessera_server_sources})
 target_include_directories(tessera_server PUBLIC include PRIVATE src)
 target_link_libraries(tessera_server
   PUBLIC tessera_core tessera_api tessera_composite tessera_transport
   PRIVATE tessera_scene PkgConfig::TESSERA_SERVER_ZMQ PkgConfig::TESSERA_SERVER_SPNG
+          gRPC::grpc++ gRPC::grpc++_reflection
           SQLiteCpp PkgConfig::TESSERA_SERVER_SODIUM PkgConfig::TESSERA_SERVER_ZLIB
           PkgConfig::tessera_codec_libs spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
           Threads::Threads tessera_warnings)

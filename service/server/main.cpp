@@ -17,6 +17,7 @@
 
 #include "tessera/server/control_server.hpp"
 #include "tessera/server/credentials.hpp"
+#include "tessera/server/grpc_server.hpp"
 #include "tessera/server/http_routes.hpp"
 #include "tessera/server/http_server.hpp"
 #include "tessera/server/local_workers.hpp"
@@ -110,8 +111,14 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     std::string listen;
-    app.add_option("--listen", listen,
-                   "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
+    auto* listen_option = app.add_option(
+        "--listen", listen,
+        "where the HTTP API listens, HOST:PORT (port 0: a free one); unset: no HTTP");
+    std::string grpc_listen;
+    app.add_option("--grpc-listen", grpc_listen,
+                   "where the API listens for gRPC (HTTP/2 without TLS), HOST:PORT (port 0: a "
+                   "free one); unset: a free port on the --listen host")
+        ->needs(listen_option);
     std::string configs = TESSERA_CONFIGS_DIR;
     app.add_option(
            "--configs", configs,
@@ -219,8 +226,17 @@ int main(int argc, char** argv) {
         tessera::server::HttpCounters counters;
         std::optional<tessera::server::Routes> routes;
         std::optional<tessera::server::HttpServer> http;
+        std::optional<tessera::server::GrpcServer> grpc;
         if (!listen.empty()) {
             std::tie(http_options.host, http_options.port) = tessera::server::parse_listen(listen);
+            tessera::server::GrpcServerOptions grpc_options;
+            grpc_options.host = http_options.host;
+            if (!grpc_listen.empty()) {
+                std::tie(grpc_options.host, grpc_options.port) =
+                    tessera::server::parse_listen(grpc_listen);
+            }
+            grpc_options.max_threads = http_options.handler_threads;
+            grpc_options.message_limit = http_options.body_limit;
             tessera::server::RoutesOptions routes_options;
             routes_options.control = server.operator_link();
             routes_options.keys = server.keys();
@@ -243,6 +259,8 @@ int main(int argc, char** argv) {
                     return routes->stream(request, context);
                 });
             std::cout << "http: " << http->url() << std::endl;
+            grpc.emplace(grpc_options, *routes);
+            std::cout << "grpc: " << grpc->address() << std::endl;
             if (print_token) std::cout << "admin token: " << token << std::endl;
         }
         if (print_join_token) std::cout << "join token: " << options.join_token << std::endl;
@@ -258,6 +276,7 @@ int main(int argc, char** argv) {
         });
         spdlog::info("stopping");
         if (routes) routes->shutdown();
+        grpc.reset();
         http.reset();
         if (workers) workers->stop(std::chrono::milliseconds(3000));
     } catch (const std::exception& e) {

@@ -1,6 +1,7 @@
 # The HTTP API from outside, against a real tessera-server on a free port
 # (label api): schemathesis generating requests from api/openapi.yaml, and
-# the README's curl examples run as they are written.
+# the README's curl examples run as they are written, and clients no one here
+# wrote (buf curl, grpcio).
 if(NOT TARGET tessera-server)
   return()
 endif()
@@ -19,11 +20,19 @@ add_test(NAME api_readme_examples
     --work ${CMAKE_CURRENT_BINARY_DIR}/readme_examples)
 set(TESSERA_TOOLS_DIR /var/cache/tessera/tools CACHE PATH
   "where deploy/install-deps.sh installs the tools it builds with Go (buf among them)")
-add_test(NAME api_connect_client
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/connect_client_test.py
+add_test(NAME api_buf_curl
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/buf_curl_test.py
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --buf ${TESSERA_TOOLS_DIR}/bin/buf
-    --work ${CMAKE_CURRENT_BINARY_DIR}/connect_client)
-set_tests_properties(api_schemathesis api_readme_examples api_connect_client
+    --work ${CMAKE_CURRENT_BINARY_DIR}/buf_curl)
+# Debian's python3-grpcio and python3-protobuf are its own Python's, which
+# another python3 first on the PATH may not see.
+set(TESSERA_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH
+  "the Python with Debian's python3-grpcio and python3-protobuf (deploy/install-deps.sh)")
+add_test(NAME api_grpc_client
+  COMMAND ${TESSERA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/grpc_client_test.py
+    --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/grpc_client)
+set_tests_properties(api_schemathesis api_readme_examples api_buf_curl api_grpc_client
   PROPERTIES LABELS api TIMEOUT 120)
-set_tests_properties(api_connect_client PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(api_buf_curl api_grpc_client PROPERTIES SKIP_RETURN_CODE 77)

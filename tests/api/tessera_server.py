@@ -1,5 +1,5 @@
-"""A tessera-server for the API tests: started on free ports, its HTTP URL read
-from what it prints, stopped with SIGTERM (so that it stops its agents) and
+"""A tessera-server for the API tests: started on free ports, its HTTP URL and
+its gRPC address read from what it prints, stopped with SIGTERM (so that it stops its agents) and
 killed when that takes too long, whatever the test did."""
 
 import json
@@ -13,6 +13,38 @@ import urllib.request
 
 # The bearer token of every request the API tests make.
 TOKEN = "tessera-test-admin-token"
+
+
+def one_synthetic_worker(bin_dir):
+    """The command line of a server on free ports with one local agent of the
+    synthetic backend and TOKEN as its admin token."""
+    return [os.path.join(bin_dir, "tessera-server"), "--workers", "tcp://127.0.0.1:0",
+            "--listen", "127.0.0.1:0", "--local-workers", "1", "--local-backend", "synthetic",
+            "--admin-token", TOKEN]
+
+
+class Checks:
+    """What a test found wrong, reported together at its end."""
+
+    def __init__(self, test):
+        self.test = test
+        self.failures = []
+
+    def __call__(self, condition, what):
+        if not condition:
+            self.failures.append(what)
+
+    def fail(self, what):
+        self.failures.append(what)
+
+    def report(self, passed):
+        """The test's exit status, each failure printed, or `passed`."""
+        for failure in self.failures:
+            print(f"{self.test}: FAILED:", failure)
+        if not self.failures:
+            print(f"{self.test}: {passed}")
+        return 1 if self.failures else 0
+
 
 # Starting agents takes seconds on a loaded two-core machine; these bound
 # waits that normally end within 5 s.
@@ -28,6 +60,7 @@ class TesseraServer:
         self.folder = folder
         self.process = None
         self.url = None
+        self.grpc = None  # HOST:PORT
 
     def __enter__(self):
         os.makedirs(self.folder, exist_ok=True)
@@ -35,7 +68,7 @@ class TesseraServer:
         with open(self.log_path, "wb") as log:
             self.process = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=log)
         try:
-            self.url = self._read_url()
+            self.url, self.grpc = self._read_addresses()
         except BaseException:
             self.stop()
             raise
@@ -45,26 +78,30 @@ class TesseraServer:
         self.stop()
         return False
 
-    def _read_url(self):
-        # The server prints `workers: tcp://...`, then `http: http://HOST:PORT`.
+    def _read_addresses(self):
+        # The server prints `workers: tcp://...`, `http: http://HOST:PORT`,
+        # then `grpc: HOST:PORT`.
         selector = selectors.DefaultSelector()
         selector.register(self.process.stdout, selectors.EVENT_READ)
         deadline = time.monotonic() + STARTUP_SECONDS
         text = b""
-        while b"\nhttp: " not in text or not text.endswith(b"\n"):
+        while b"\ngrpc: " not in text or not text.endswith(b"\n"):
             left = deadline - time.monotonic()
             if left <= 0 or not selector.select(left):
                 raise RuntimeError(
-                    f"no 'http: URL' line within {STARTUP_SECONDS} s; printed {text!r}\n"
-                    + self.log())
+                    f"no 'http: URL' and 'grpc: ADDRESS' lines within {STARTUP_SECONDS} s; "
+                    f"printed {text!r}\n" + self.log())
             chunk = os.read(self.process.stdout.fileno(), 4096)
             if not chunk:
                 raise RuntimeError(
-                    f"server exited ({self.process.wait()}) before its 'http: URL' line; "
+                    f"server exited ({self.process.wait()}) before its 'grpc: ADDRESS' line; "
                     f"printed {text!r}\n" + self.log())
             text += chunk
-        line = text[text.index(b"\nhttp: ") + 1:].split(b"\n")[0].decode()
-        return line[len("http: "):]
+
+        def line(name):
+            start = text.index(b"\n" + name + b": ") + len(name) + 3
+            return text[start:].split(b"\n")[0].decode()
+        return line(b"http"), line(b"grpc")
 
     def log(self):
         with open(self.log_path, errors="replace") as log:

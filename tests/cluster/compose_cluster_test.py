@@ -168,7 +168,8 @@ class Scenario:
         self.admin_token = secrets.token_hex(16)
         self.env = engine.env(
             TESSERA_ADMIN_TOKEN=self.admin_token, TESSERA_JOIN_TOKEN=secrets.token_hex(32),
-            TESSERA_HTTP_PORT=str(self.port), TESSERA_DATA_DIR=str(Path(args.data_dir).resolve()),
+            TESSERA_HTTP_PORT=str(self.port), TESSERA_GRPC_PORT=str(free_port()),
+            TESSERA_DATA_DIR=str(Path(args.data_dir).resolve()),
             TESSERA_BINARIES=self.bin.relative_to(self.source).as_posix())
         self.compose_command = shlex.split(args.compose)
         self.timings = {}

@@ -26,7 +26,7 @@ WORK = Path(".")
 # The file refuses to resolve without an admin token; any value will do here.
 ENVIRONMENT = dict(os.environ, TESSERA_ADMIN_TOKEN="compose-check-token",
                    TESSERA_JOIN_TOKEN="compose-check-join-token")
-for variable in ("TESSERA_HTTP_PORT", "TESSERA_DATA_DIR", "TESSERA_BINARIES"):
+for variable in ("TESSERA_HTTP_PORT", "TESSERA_GRPC_PORT", "TESSERA_DATA_DIR", "TESSERA_BINARIES"):
     ENVIRONMENT.pop(variable, None)
 DATA_SETS = topology.DATA_SETS
 
@@ -71,8 +71,9 @@ class DockerCompose(unittest.TestCase):
         server = self.services["server"]
         self.assertEqual(server["command"],
                          topology.server_args("0.0.0.0", "server") + topology.DATA_ARGS)
-        self.assertEqual(server["ports"], [{"published": topology.HTTP_PORT,
-                                            "target": topology.HTTP_PORT}])
+        self.assertEqual(server["ports"], [
+            {"published": topology.HTTP_PORT, "target": topology.HTTP_PORT},
+            {"published": topology.GRPC_PORT, "target": topology.GRPC_PORT}])
         self.assertIn(f"tessera-data:{topology.DATA_DIR}:rw", server["volumes"])
         self.assertIn("tessera-data", self.resolved["volumes"])
         self.assertEqual(server["environment"]["TESSERA_ADMIN_TOKEN"], "compose-check-token")

@@ -132,11 +132,11 @@ class Rendered(unittest.TestCase):
 
     def test_service_publishes_the_topology_s_ports(self):
         service = self.base[("Service", "tessera-server")]
-        self.assertEqual({p["name"]: p["port"] for p in service["spec"]["ports"]},
-                         {"workers": topology.WORKERS_PORT, "http": topology.HTTP_PORT})
+        ports = {"workers": topology.WORKERS_PORT, "http": topology.HTTP_PORT,
+                 "grpc": topology.GRPC_PORT}
+        self.assertEqual({p["name"]: p["port"] for p in service["spec"]["ports"]}, ports)
         server = container(self.base[("Deployment", "tessera-server")])
-        self.assertEqual({p["name"]: p["containerPort"] for p in server["ports"]},
-                         {"workers": topology.WORKERS_PORT, "http": topology.HTTP_PORT})
+        self.assertEqual({p["name"]: p["containerPort"] for p in server["ports"]}, ports)
         self.assertEqual(service["spec"]["selector"],
                          self.base[("Deployment", "tessera-server")]["spec"]["selector"]
                          ["matchLabels"])

@@ -9,6 +9,8 @@ backend or a flag changed in one place and not the other fails a test.
 WORKERS_PORT = 7000
 # The HTTP API and the page.
 HTTP_PORT = 8080
+# The API over gRPC.
+GRPC_PORT = 9090
 # Mesa's software rasterizer: every host has it, GPU or not. The GPU overlay
 # of the Kubernetes manifests switches to egl, which reaches the GPU's driver.
 WORKER_BACKEND = "osmesa"
@@ -31,6 +33,7 @@ def server_args(bind_host, advertise):
         "--workers", f"tcp://{bind_host}:{WORKERS_PORT}",
         "--advertise", advertise,
         "--listen", f"{bind_host}:{HTTP_PORT}",
+        "--grpc-listen", f"{bind_host}:{GRPC_PORT}",
     ]
 
 

@@ -47,5 +47,8 @@ endforeach()
 if(TARGET tessera_server_tests)
   # The state store's tests write a store of an earlier schema themselves.
   find_package(SQLiteCpp REQUIRED)
-  target_link_libraries(tessera_server_tests PRIVATE PkgConfig::TESSERA_SERVER_SPNG SQLiteCpp)
+  # The gRPC server's tests are gRPC clients.
+  find_package(gRPC CONFIG REQUIRED)
+  target_link_libraries(tessera_server_tests PRIVATE PkgConfig::TESSERA_SERVER_SPNG SQLiteCpp
+                                                     gRPC::grpc++)
 endif()

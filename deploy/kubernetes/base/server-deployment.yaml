@@ -34,6 +34,8 @@ spec:
             - $(POD_IP)
             - --listen
             - 0.0.0.0:8080
+            - --grpc-listen
+            - 0.0.0.0:9090
             - --data
             - /var/lib/tessera
           env:
@@ -56,6 +58,8 @@ spec:
               containerPort: 7000
             - name: http
               containerPort: 8080
+            - name: grpc
+              containerPort: 9090
           readinessProbe:
             httpGet:
               path: /healthz

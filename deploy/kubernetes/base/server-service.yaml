@@ -1,4 +1,4 @@
-# Where workers join and clients reach the HTTP API.
+# Where workers join and clients reach the API, over HTTP and gRPC.
 apiVersion: v1
 kind: Service
 metadata:
@@ -13,3 +13,6 @@ spec:
     - name: http
       port: 8080
       targetPort: http
+    - name: grpc
+      port: 9090
+      targetPort: grpc

@@ -110,18 +110,22 @@ ErrorResponse to_error_response(const ApiError& error) {
     return {error.status(), body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)};
 }
 
-ErrorResponse to_error_response(std::exception_ptr error) {
+ApiError api_error_of(std::exception_ptr error) {
     try {
         std::rethrow_exception(error);
     } catch (const ApiError& e) {
-        return to_error_response(e);
+        return e;
     } catch (const std::invalid_argument& e) {
-        return to_error_response(ApiError(ApiCode::invalid_argument, e.what()));
+        return {ApiCode::invalid_argument, e.what()};
     } catch (const std::exception& e) {
-        return to_error_response(ApiError(ApiCode::internal, e.what()));
+        return {ApiCode::internal, e.what()};
     } catch (...) {
-        return to_error_response(ApiError(ApiCode::internal, "unknown error"));
+        return {ApiCode::internal, "unknown error"};
     }
+}
+
+ErrorResponse to_error_response(std::exception_ptr error) {
+    return to_error_response(api_error_of(error));
 }
 
 }  // namespace tessera::server

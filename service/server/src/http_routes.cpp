@@ -126,7 +126,7 @@ v1::AgentMessage Routes::Impl::call(const Bearer& caller,
             throw;
         }
         throw ApiError(ApiCode::deadline_exceeded,
-                       fmt::format("Connect-Timeout-Ms {}: no answer within it ({})",
+                       fmt::format("the caller's deadline, {} ms: no answer within it ({})",
                                    caller.deadline->count(), e.what()));
     }
 }
@@ -141,7 +141,7 @@ Bearer Routes::Impl::judged(std::string credential) const {
                        "Authorization: the bearer token is neither an application's API key "
                        "nor the admin token");
     }
-    return {std::move(credential), std::move(*judgement.caller)};
+    return {std::move(credential), std::move(*judgement.caller), std::nullopt};
 }
 
 // The bearer token of the Authorization header. `access_token` in the
@@ -251,6 +251,14 @@ HttpResponse Routes::Impl::metrics() const {
     return {200, "text/plain; version=0.0.4", {}, text};
 }
 
+void Routes::Impl::parse_binary(pb::Message& message, const std::string& body) {
+    if (!message.ParseFromString(body)) {
+        throw ApiError(
+            ApiCode::invalid_argument,
+            fmt::format("body: not a {} in binary protobuf", message.GetDescriptor()->full_name()));
+    }
+}
+
 HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
                                    const std::map<std::string, std::string>& params, Target target,
                                    const HttpRequest& request, const RequestContext& context,
@@ -277,11 +285,7 @@ HttpResponse Routes::Impl::respond(const Route& route, const std::string& rpc,
         }
     }
     if (codec == Codec::proto) {
-        if (!message->ParseFromString(*body)) {
-            throw ApiError(ApiCode::invalid_argument,
-                           fmt::format("body: not a {} in binary protobuf",
-                                       message->GetDescriptor()->full_name()));
-        }
+        parse_binary(*message, *body);
     } else {
         fill_request(*message, *body, fixed, target.query);
     }
@@ -399,6 +403,20 @@ Routes::Routes(RoutesOptions options, const HttpCounters& counters)
 Routes::~Routes() = default;
 
 const std::vector<Route>& Routes::table() const { return impl_->table; }
+
+std::string Routes::unary(const std::string& rpc, const std::string& credential,
+                          std::optional<std::chrono::milliseconds> deadline,
+                          const std::string& request) const {
+    const auto method = impl_->methods.find(rpc);
+    if (method == impl_->methods.end()) {
+        throw ApiError(ApiCode::unimplemented, fmt::format("{}: no such method", rpc));
+    }
+    Bearer caller = impl_->judged(credential);
+    caller.deadline = deadline;
+    std::unique_ptr<pb::Message> message(method->second.prototype->New());
+    Impl::parse_binary(*message, request);
+    return method->second.call(caller, *message)->SerializeAsString();
+}
 
 void Routes::shutdown() {
     impl_->control.shutdown();

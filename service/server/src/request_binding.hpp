@@ -43,8 +43,8 @@ std::string to_json(const google::protobuf::Message& message);
 struct Bearer {
     std::string credential;
     Caller caller;
-    // The caller's own bound on the answer (Connect-Timeout-Ms), where
-    // shorter than the server's.
+    // The caller's own bound on the answer (Connect-Timeout-Ms, a gRPC
+    // deadline), where shorter than the server's.
     std::optional<std::chrono::milliseconds> deadline;
 };
 

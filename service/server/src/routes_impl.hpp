@@ -113,6 +113,8 @@ struct Routes::Impl {
     // of the folder itself, plain names only, never a path out of it.
     std::optional<HttpResponse> web_file(const std::string& path) const;
     static HttpResponse error(const ApiError& e);
+    // A request message from its binary protobuf; invalid_argument if not one.
+    static void parse_binary(pb::Message& message, const std::string& body);
 
     // How a Connect request's message and its answer are written.
     enum class Codec { json, proto };

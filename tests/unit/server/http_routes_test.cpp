@@ -14,6 +14,7 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "routes_fixture.hpp"
 #include "tessera/server/control_server.hpp"
 #include "tessera/server/credentials.hpp"
 #include "tessera/server/gzip.hpp"
@@ -28,40 +29,12 @@ namespace v1 = tessera::v1;
 namespace pb = google::protobuf;
 using json = nlohmann::json;
 using std::chrono::milliseconds;
+using test::admin_token;
+using test::join_token;
+using test::Serving;
+using test::SilentRoutes;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-// A real control loop on its own thread, stopped and joined with the test.
-// Agents stay alive for the whole test without heartbeats.
-// The admin's bearer token of the control server these tests run.
-const std::string admin_token = "routes-test-admin";
-const std::string join_token = "routes-test-join-token";
-
-class Serving {
-public:
-    Serving() : server_(options()) {
-        thread_ = std::thread([this] { server_.run([this] { return !stop_.load(); }); });
-    }
-    ~Serving() {
-        stop_.store(true);
-        thread_.join();
-    }
-    const std::string& endpoint() const { return server_.endpoint(); }
-    std::shared_ptr<const KeyTable> keys() const { return server_.keys(); }
-    ControlLink operator_link() const { return server_.operator_link(); }
-
-private:
-    static ControlServerOptions options() {
-        ControlServerOptions o;
-        o.heartbeat_timeout = milliseconds(600000);
-        o.admin_token_hash = key_hash(admin_token);
-        o.join_token = join_token;
-        return o;
-    }
-    ControlServer server_;
-    std::atomic<bool> stop_{false};
-    std::thread thread_;
-};
 
 // An agent of one pipe, registered by hand; it never starts what it is sent,
 // so its sessions stay starting.
@@ -519,32 +492,6 @@ TEST_F(HttpRoutesTest, MetricsCountSessionsPipesAndResponses) {
     EXPECT_THAT(response.body, HasSubstr("# TYPE tessera_frame_seconds gauge\n"));
 }
 
-// Routes on a control server that is bound and never served: calls get no
-// reply, and end at `control_timeout`.
-struct SilentRoutes {
-    explicit SilentRoutes(milliseconds control_timeout)
-        : silent(options()), routes(routes_options(control_timeout), counters) {}
-
-    static ControlServerOptions options() {
-        ControlServerOptions o;
-        o.admin_token_hash = key_hash(admin_token);
-        o.join_token = join_token;
-        return o;
-    }
-    RoutesOptions routes_options(milliseconds control_timeout) {
-        RoutesOptions o;
-        o.control = silent.operator_link();
-        o.keys = silent.keys();
-        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
-        o.control_timeout = control_timeout;
-        return o;
-    }
-
-    ControlServer silent;
-    HttpCounters counters;
-    Routes routes;
-};
-
 TEST(HttpRoutes, SilentControlLoopIsUnavailable) {
     SilentRoutes silent(milliseconds(200));
     Routes& routes = silent.routes;
@@ -567,7 +514,7 @@ TEST(HttpRoutes, ConnectTimeoutBoundsTheWaitAndSaysTheDeadlinePassed) {
     EXPECT_EQ(response.status, 504) << response.body;
     EXPECT_EQ(json::parse(response.body)["code"], "deadline_exceeded");
     EXPECT_THAT(json::parse(response.body).value("message", ""),
-                StartsWith("Connect-Timeout-Ms 150: no answer within it"));
+                StartsWith("the caller's deadline, 150 ms: no answer within it"));
     for (const char* bad : {"0", "-5", "12345678901", "1.5", "soon"}) {
         request.connect_timeout_ms = bad;
         const auto refused = routes.handle(request, {});

@@ -58,9 +58,11 @@ struct ErrorResponse {
     std::string body;  // {"code":"…","field":"…","message":"…"}; no field when none
 };
 
-// The current exception (call inside a catch block) as a response: an
-// ApiError as it says, std::invalid_argument as invalid_argument, anything
-// else as internal.
+// An exception as the API error it means: an ApiError as it says,
+// std::invalid_argument as invalid_argument, anything else as internal.
+ApiError api_error_of(std::exception_ptr error);
+
+// An exception as a response, its error as api_error_of says.
 ErrorResponse to_error_response(std::exception_ptr error);
 ErrorResponse to_error_response(const ApiError& error);
 

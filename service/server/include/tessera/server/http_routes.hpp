@@ -117,6 +117,15 @@ public:
 
     const std::vector<Route>& table() const;
 
+    // One unary call of the typed API as another transport (gRPC) carries
+    // it: the rpc ("tessera.v1.Sessions/GetSession"), the bearer token,
+    // the caller's bound on the answer, the request in binary protobuf; the
+    // response in binary protobuf. The same methods as every route, the
+    // caller judged before the request is parsed. Throws ApiError.
+    std::string unary(const std::string& rpc, const std::string& credential,
+                      std::optional<std::chrono::milliseconds> deadline,
+                      const std::string& request) const;
+
     // Ends the calls waiting on the control loop or for frames, and every
     // later one (unavailable): the server is stopping.
     void shutdown();

@@ -1,11 +1,14 @@
-"""The Connect protocol as a client no one here wrote speaks it: `buf curl`
-(buf's Connect client, connect-go underneath), which sends binary protobuf
+"""The API as a client no one here wrote speaks it: `buf curl` (buf's client,
+connect-go underneath), against a fresh tessera-server with one synthetic
+local worker. In the Connect protocol, which it sends in binary protobuf
 (`Content-Type: application/proto`) by default, with its timeout and
-accepting gzip, against a fresh tessera-server with one synthetic local
-worker. Each call's answer is checked, and so are the headers both ways. Skipped (exit 77) where
-buf is not installed; deploy/install-deps.sh installs it where Go is.
+accepting gzip, given the schema; and in gRPC over HTTP/2 at the server's
+`grpc:` address, given no schema: buf learns it from server reflection. Each
+call's answer is checked, and for Connect the headers both ways. Skipped
+(exit 77) where buf is not installed; deploy/install-deps.sh installs it
+where Go is.
 
-    connect_client_test.py --bin-dir DIR --source-dir DIR --work DIR [--buf PATH]
+    buf_curl_test.py --bin-dir DIR --source-dir DIR --work DIR [--buf PATH]
 """
 import argparse
 import json
@@ -14,7 +17,7 @@ import shutil
 import subprocess
 import sys
 
-from tessera_server import TOKEN, TesseraServer
+from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker
 
 SKIPPED = 77
 # A call answers in well under a second; a loaded machine may take longer.
@@ -29,7 +32,7 @@ def main():
     parser.add_argument("--buf", default=shutil.which("buf") or "/var/cache/tessera/tools/bin/buf")
     args = parser.parse_args()
     if not os.access(args.buf, os.X_OK):
-        print(f"connect_client_test: skipped: no buf at {args.buf} (deploy/install-deps.sh "
+        print(f"buf_curl_test: skipped: no buf at {args.buf} (deploy/install-deps.sh "
               "installs it where Go is)")
         return SKIPPED
     schema = os.path.join(os.path.abspath(args.source_dir), "api")
@@ -46,16 +49,20 @@ def main():
         done = subprocess.run(command, capture_output=True, text=True, timeout=CALL_SECONDS)
         return done.returncode, done.stdout, done.stderr
 
-    failures = []
+    def buf_grpc(server, method, data=None, key=TOKEN):
+        # No --schema: buf asks the server's reflection service.
+        command = [args.buf, "curl", "--protocol", "grpc", "--http2-prior-knowledge",
+                   "--timeout", "20s"]
+        if data is not None:
+            command += ["--data", json.dumps(data)]
+        if key:
+            command += ["--header", f"Authorization: Bearer {key}"]
+        command.append(f"http://{server.grpc}{method}")
+        done = subprocess.run(command, capture_output=True, text=True, timeout=CALL_SECONDS)
+        return done.returncode, done.stdout, done.stderr
 
-    def check(condition, what):
-        if not condition:
-            failures.append(what)
-
-    argv = [os.path.join(args.bin_dir, "tessera-server"), "--workers", "tcp://127.0.0.1:0",
-            "--listen", "127.0.0.1:0", "--local-workers", "1", "--local-backend", "synthetic",
-            "--admin-token", TOKEN]
-    with TesseraServer(argv, args.work) as server:
+    check = Checks("buf_curl_test")
+    with TesseraServer(one_synthetic_worker(args.bin_dir), args.work) as server:
         server.wait_for_alive_nodes(1)
 
         code, out, err = buf_curl(server, "Nodes/ListNodes", {}, verbose=True)
@@ -94,12 +101,35 @@ def main():
         code, out, err = buf_curl(server, "Nodes/ListNodes", {}, key="")
         check(code != 0 and '"code": "unauthenticated"' in err,
               f"ListNodes without a key: {code} {out} {err}")
-    if failures:
-        for failure in failures:
-            print("connect_client_test: FAILED:", failure)
-        return 1
-    print("connect_client_test: buf curl spoke the Connect protocol in binary protobuf")
-    return 0
+
+        # gRPC, the schema from reflection.
+        listed = subprocess.run(
+            [args.buf, "curl", "--protocol", "grpc", "--http2-prior-knowledge",
+             "--list-services", f"http://{server.grpc}"],
+            capture_output=True, text=True, timeout=CALL_SECONDS)
+        services = set(listed.stdout.split())
+        check(listed.returncode == 0 and {
+            "tessera.v1.Applications", "tessera.v1.Nodes", "tessera.v1.Reservations",
+            "tessera.v1.Samples", "tessera.v1.Sessions", "grpc.health.v1.Health",
+            "grpc.reflection.v1alpha.ServerReflection"} <= services,
+            f"gRPC --list-services: exit {listed.returncode}: {listed.stdout} {listed.stderr}")
+        code, out, err = buf_grpc(server, "/grpc.health.v1.Health/Check", {}, key="")
+        check(code == 0 and json.loads(out or "{}").get("status") == "SERVING",
+              f"gRPC health: exit {code}: {out} {err}")
+        code, out, err = buf_grpc(server, "/tessera.v1.Nodes/ListNodes", {})
+        check(code == 0 and [n["name"] for n in json.loads(out or "{}").get("nodes", [])]
+              == ["local-0"], f"gRPC ListNodes: exit {code}: {out} {err}")
+        code, out, err = buf_grpc(server, "/tessera.v1.Sessions/GetSession", {"id": "s1"})
+        check(code == 0 and json.loads(out or "{}").get("id") == "s1",
+              f"gRPC GetSession: exit {code}: {out} {err}")
+        code, out, err = buf_grpc(server, "/tessera.v1.Sessions/GetSession", {"id": "s9"})
+        check(code != 0 and '"code": "not_found"' in err and "no session 's9'" in err,
+              f"gRPC GetSession s9: {code} {out} {err}")
+        code, out, err = buf_grpc(server, "/tessera.v1.Nodes/ListNodes", {}, key="")
+        check(code != 0 and '"code": "unauthenticated"' in err,
+              f"gRPC ListNodes without a key: {code} {out} {err}")
+    return check.report("buf curl spoke the Connect protocol in binary protobuf, and gRPC "
+                        "with the schema from reflection")
 
 
 if __name__ == "__main__":

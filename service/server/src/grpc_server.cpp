@@ -1,0 +1,190 @@
+#include "tessera/server/grpc_server.hpp"
+
+#include <fmt/format.h>
+#include <google/protobuf/descriptor.h>
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/rpc_service_method.h>
+#include <grpcpp/support/method_handler.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <deque>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+#include "grpc/health/v1/health.pb.h"
+#include "request_binding.hpp"
+#include "tessera/server/api_error.hpp"
+#include "tessera/server/http_routes.hpp"
+#include "tessera/v1/service.pb.h"
+
+namespace tessera::server {
+namespace pb = google::protobuf;
+
+namespace {
+
+// The API's codes are gRPC's, by name.
+grpc::StatusCode grpc_code(ApiCode code) {
+    switch (code) {
+        case ApiCode::invalid_argument:
+            return grpc::StatusCode::INVALID_ARGUMENT;
+        case ApiCode::failed_precondition:
+            return grpc::StatusCode::FAILED_PRECONDITION;
+        case ApiCode::unauthenticated:
+            return grpc::StatusCode::UNAUTHENTICATED;
+        case ApiCode::permission_denied:
+            return grpc::StatusCode::PERMISSION_DENIED;
+        case ApiCode::not_found:
+            return grpc::StatusCode::NOT_FOUND;
+        case ApiCode::already_exists:
+            return grpc::StatusCode::ALREADY_EXISTS;
+        case ApiCode::aborted:
+            return grpc::StatusCode::ABORTED;
+        case ApiCode::resource_exhausted:
+            return grpc::StatusCode::RESOURCE_EXHAUSTED;
+        case ApiCode::deadline_exceeded:
+            return grpc::StatusCode::DEADLINE_EXCEEDED;
+        case ApiCode::unimplemented:
+            return grpc::StatusCode::UNIMPLEMENTED;
+        case ApiCode::unavailable:
+            return grpc::StatusCode::UNAVAILABLE;
+        case ApiCode::internal:
+            return grpc::StatusCode::INTERNAL;
+    }
+    return grpc::StatusCode::INTERNAL;
+}
+
+std::string bytes_of(const grpc::ByteBuffer& buffer) {
+    std::vector<grpc::Slice> slices;
+    std::string out;
+    if (!buffer.Dump(&slices).ok()) return out;
+    out.reserve(buffer.Length());
+    for (const auto& slice : slices) {
+        out.append(reinterpret_cast<const char*>(slice.begin()), slice.size());
+    }
+    return out;
+}
+
+// The caller's deadline as the time left to it; none when it set none.
+std::optional<std::chrono::milliseconds> time_left(const grpc::ServerContext& context) {
+    const auto deadline = context.deadline();
+    if (deadline == std::chrono::system_clock::time_point::max()) return std::nullopt;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::system_clock::now());
+    return std::max(left, std::chrono::milliseconds(1));
+}
+
+// One unary call: the routes' call of the rpc, its errors as gRPC
+// statuses; the field at fault, where an error names one, in the trailing
+// metadata `tessera-field` (as the JSON errors' `field`).
+grpc::Status serve(const Routes& routes, const std::string& rpc, grpc::ServerContext& context,
+                   const grpc::ByteBuffer& request, grpc::ByteBuffer& response) {
+    try {
+        const auto& metadata = context.client_metadata();
+        const auto authorization = metadata.find("authorization");
+        const std::string header =
+            authorization == metadata.end()
+                ? std::string()
+                : std::string(authorization->second.data(), authorization->second.size());
+        grpc::Slice reply(
+            routes.unary(rpc, bearer_token(header), time_left(context), bytes_of(request)));
+        response = grpc::ByteBuffer(&reply, 1);
+        return grpc::Status::OK;
+    } catch (...) {
+        const ApiError error = api_error_of(std::current_exception());
+        if (!error.field().empty()) context.AddTrailingMetadata("tessera-field", error.field());
+        return {grpc_code(error.code()), error.what()};
+    }
+}
+
+// One service of the API as gRPC serves it, its methods those of its
+// descriptor: each takes and gives the message's bytes, so that the caller
+// is judged before the message is parsed, and the routes answer.
+class DescribedService final : public grpc::Service {
+public:
+    DescribedService(const pb::ServiceDescriptor& service, const Routes& routes) {
+        for (int i = 0; i < service.method_count(); ++i) {
+            const pb::MethodDescriptor& method = *service.method(i);
+            if (method.client_streaming() || method.server_streaming()) {
+                throw std::logic_error(method.full_name() + ": streams are not served over gRPC");
+            }
+            const std::string rpc = service.full_name() + "/" + method.name();
+            // gRPC keeps the name's pointer.
+            const std::string& path = paths_.emplace_back("/" + rpc);
+            AddMethod(new grpc::internal::RpcServiceMethod(
+                path.c_str(), grpc::internal::RpcMethod::NORMAL_RPC,
+                new grpc::internal::RpcMethodHandler<DescribedService, grpc::ByteBuffer,
+                                                     grpc::ByteBuffer>(
+                    [&routes, rpc](DescribedService*, grpc::ServerContext* context,
+                                   const grpc::ByteBuffer* request, grpc::ByteBuffer* response) {
+                        return serve(routes, rpc, *context, *request, *response);
+                    },
+                    this)));
+        }
+    }
+
+private:
+    std::deque<std::string> paths_;
+};
+
+}  // namespace
+
+struct GrpcServer::Impl {
+    std::string host;
+    int port = 0;
+    std::vector<std::unique_ptr<DescribedService>> services;
+    std::unique_ptr<grpc::Server> server;
+};
+
+GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes)
+    : impl_(std::make_unique<Impl>()) {
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    grpc::ServerBuilder builder;
+    const std::string where = fmt::format("{}:{}", options.host, options.port);
+    builder.AddListeningPort(where, grpc::InsecureServerCredentials(), &impl_->port);
+    grpc::ResourceQuota quota("tessera-grpc");
+    quota.SetMaxThreads(options.max_threads);
+    builder.SetResourceQuota(quota);
+    builder.SetMaxReceiveMessageSize(static_cast<int>(options.message_limit));
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, options.max_concurrent_streams);
+    // gRPC shares a port in use by default (SO_REUSEPORT): a second server
+    // would take half of the first one's calls instead of failing.
+    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+    // The file that declares the services, by a message it declares (which
+    // registers the file with the descriptor pool reflection reads).
+    const pb::FileDescriptor& api = *tessera::v1::CreateSessionRequest::descriptor()->file();
+    // gRPC serves the health service; its descriptor, linked in here, lets
+    // reflection describe it.
+    static_cast<void>(grpc::health::v1::HealthCheckRequest::descriptor());
+    std::vector<std::string> names;
+    for (int i = 0; i < api.service_count(); ++i) {
+        const pb::ServiceDescriptor& service = *api.service(i);
+        impl_->services.push_back(std::make_unique<DescribedService>(service, routes));
+        builder.RegisterService(impl_->services.back().get());
+        names.push_back(service.full_name());
+    }
+    impl_->server = builder.BuildAndStart();
+    if (!impl_->server || impl_->port == 0) {
+        throw std::runtime_error(fmt::format("grpc: cannot listen on {}", where));
+    }
+    impl_->host = options.host;
+    auto* health = impl_->server->GetHealthCheckService();
+    for (const auto& name : names) health->SetServingStatus(name, true);
+    spdlog::debug("grpc: serving {} services on {}", names.size(), address());
+}
+
+GrpcServer::~GrpcServer() {
+    impl_->server->GetHealthCheckService()->Shutdown();
+    impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
+    impl_->server->Wait();
+}
+
+unsigned short GrpcServer::port() const { return static_cast<unsigned short>(impl_->port); }
+
+std::string GrpcServer::address() const { return fmt::format("{}:{}", impl_->host, impl_->port); }
+
+}  // namespace tessera::server

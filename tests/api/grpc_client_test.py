@@ -1,0 +1,132 @@
+"""The API over gRPC as a Python program speaks it: grpcio with stubs generated
+from api/ here (protoc and grpc_python_plugin, never copied), against a fresh
+tessera-server with one synthetic local worker, at the address of its `grpc:`
+line. The program checks health, makes an application, and with that
+application's key creates a session, takes its frame, moves the camera, takes
+the frame that shows it, and deletes the session; then errors: an unknown
+session, a missing key. Skipped (exit 77) where grpcio, Python's protobuf or
+the plugin is missing; deploy/install-deps.sh installs them.
+
+    grpc_client_test.py --bin-dir DIR --source-dir DIR --work DIR
+"""
+import argparse
+import glob
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+
+from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker
+
+SKIPPED = 77
+# A call answers in well under a second, a first frame within seconds; a
+# loaded machine may take longer.
+CALL_SECONDS = 30
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def generate_stubs(source_dir, out):
+    """The API's and the health protocol's modules, generated into `out`. The
+    health protocol's go to a folder of their own, imported as `health_pb2`:
+    a `grpc` folder on the path would hide grpcio's own package."""
+    api = os.path.join(source_dir, "api")
+    health = os.path.join(api, "grpc", "health", "v1")
+    shutil.rmtree(out, ignore_errors=True)
+    for include, protos, folder in (
+            (api, sorted(glob.glob(os.path.join(api, "tessera", "v1", "*.proto"))), "api"),
+            (health, [os.path.join(health, "health.proto")], "health")):
+        os.makedirs(os.path.join(out, folder))
+        subprocess.run(["protoc", f"-I{include}", f"--python_out={out}/{folder}",
+                        f"--grpc_out={out}/{folder}",
+                        f"--plugin=protoc-gen-grpc={shutil.which('grpc_python_plugin')}",
+                        *protos], check=True)
+        sys.path.insert(0, os.path.join(out, folder))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--bin-dir", required=True)
+    parser.add_argument("--source-dir", required=True)
+    parser.add_argument("--work", required=True)
+    args = parser.parse_args()
+    missing = [m for m in ("grpc", "google.protobuf") if importlib.util.find_spec(m) is None]
+    missing += [t for t in ("protoc", "grpc_python_plugin") if not shutil.which(t)]
+    if missing:
+        print(f"grpc_client_test: skipped: no {', '.join(missing)} for {sys.executable} "
+              "(deploy/install-deps.sh installs python3-grpcio, python3-protobuf and "
+              "protobuf-compiler-grpc)")
+        return SKIPPED
+    import grpc
+    generate_stubs(os.path.abspath(args.source_dir), os.path.join(args.work, "stubs"))
+    from tessera.v1 import service_pb2 as api
+    from tessera.v1 import service_pb2_grpc as api_grpc
+    import health_pb2
+    import health_pb2_grpc
+
+    check = Checks("grpc_client_test")
+    with TesseraServer(one_synthetic_worker(args.bin_dir), args.work) as server:
+        server.wait_for_alive_nodes(1)
+        channel = grpc.insecure_channel(server.grpc)
+        admin = [("authorization", f"Bearer {TOKEN}")]
+
+        health = health_pb2_grpc.HealthStub(channel).Check(
+            health_pb2.HealthCheckRequest(service="tessera.v1.Sessions"), timeout=CALL_SECONDS)
+        check(health.status == health_pb2.HealthCheckResponse.SERVING, f"health: {health}")
+
+        nodes = api_grpc.NodesStub(channel).ListNodes(api.ListNodesRequest(), metadata=admin,
+                                                      timeout=CALL_SECONDS)
+        check([n.name for n in nodes.nodes] == ["local-0"], f"ListNodes: {nodes}")
+
+        application = api_grpc.ApplicationsStub(channel).CreateApplication(
+            api.CreateApplicationRequest(name="notebook"), metadata=admin, timeout=CALL_SECONDS)
+        check(application.api_key.startswith("tsk_"), f"CreateApplication: {application}")
+        key = [("authorization", f"Bearer {application.api_key}")]
+        sessions = api_grpc.SessionsStub(channel)
+
+        made = sessions.CreateSession(
+            api.CreateSessionRequest(config="1-window", scene="sphere", width=64, height=48),
+            metadata=key, timeout=CALL_SECONDS)
+        check(made.id and made.application == application.id, f"CreateSession: {made}")
+        first = sessions.GetFrame(api.GetFrameRequest(id=made.id, timeout_ms=20000),
+                                  metadata=key, timeout=CALL_SECONDS)
+        check(first.image.startswith(PNG_SIGNATURE) and (first.width, first.height) == (64, 48)
+              and first.content_type == "image/png",
+              f"GetFrame: {first.content_type} {first.width}x{first.height} "
+              f"{first.image[:8]!r}")
+
+        moved = sessions.SetCamera(api.SetCameraRequest(id=made.id, azimuth=30), metadata=key,
+                                   timeout=CALL_SECONDS)
+        check(moved.frame > first.frame, f"SetCamera: frame {moved.frame} after {first.frame}")
+        shown = sessions.GetFrame(
+            api.GetFrameRequest(id=made.id, after=moved.frame - 1, timeout_ms=20000),
+            metadata=key, timeout=CALL_SECONDS)
+        check(shown.frame >= moved.frame and shown.image.startswith(PNG_SIGNATURE),
+              f"GetFrame after the camera: frame {shown.frame}, camera's {moved.frame}")
+
+        deleted = sessions.DeleteSession(api.DeleteSessionRequest(id=made.id), metadata=key,
+                                         timeout=CALL_SECONDS)
+        check(deleted.state == "closed", f"DeleteSession: {deleted}")
+
+        try:
+            sessions.GetSession(api.GetSessionRequest(id="s99"), metadata=key,
+                                timeout=CALL_SECONDS)
+            check.fail("GetSession of no session succeeded")
+        except grpc.RpcError as error:
+            trailers = dict(error.trailing_metadata() or ())
+            check(error.code() == grpc.StatusCode.NOT_FOUND and "s99" in error.details()
+                  and trailers.get("tessera-field") == "id",
+                  f"GetSession s99: {error.code()} {error.details()} {trailers}")
+        try:
+            sessions.ListSessions(api.ListSessionsRequest(), timeout=CALL_SECONDS)
+            check.fail("ListSessions without a key succeeded")
+        except grpc.RpcError as error:
+            check(error.code() == grpc.StatusCode.UNAUTHENTICATED,
+                  f"ListSessions without a key: {error.code()} {error.details()}")
+        channel.close()
+    return check.report("grpcio with generated stubs made a session, took its frames, "
+                        "moved its camera and deleted it over gRPC")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
