@@ -122,6 +122,11 @@ def main():
         code, out, err = buf_grpc(server, "/tessera.v1.Sessions/GetSession", {"id": "s1"})
         check(code == 0 and json.loads(out or "{}").get("id") == "s1",
               f"gRPC GetSession: exit {code}: {out} {err}")
+        # A server stream, ended by its max_frames.
+        code, out, err = buf_grpc(server, "/tessera.v1.Sessions/WatchFrames",
+                                  {"id": "s1", "max_frames": 1})
+        check(code == 0 and out.count('"contentType": "image/png"') == 1,
+              f"gRPC WatchFrames: exit {code}: {out[:300]} {err}")
         code, out, err = buf_grpc(server, "/tessera.v1.Sessions/GetSession", {"id": "s9"})
         check(code != 0 and '"code": "not_found"' in err and "no session 's9'" in err,
               f"gRPC GetSession s9: {code} {out} {err}")

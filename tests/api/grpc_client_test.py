@@ -3,8 +3,9 @@ from api/ here (protoc and grpc_python_plugin, never copied), against a fresh
 tessera-server with one synthetic local worker, at the address of its `grpc:`
 line. The program checks health, makes an application, and with that
 application's key creates a session, takes its frame, moves the camera, takes
-the frame that shows it, and deletes the session; then errors: an unknown
-session, a missing key. Skipped (exit 77) where grpcio, Python's protobuf or
+the frame that shows it, and deletes the session; watches a continuous
+session's frames at a rate and a count, and cancels a watch; then errors: an
+unknown session, a missing key. Skipped (exit 77) where grpcio, Python's protobuf or
 the plugin is missing; deploy/install-deps.sh installs them.
 
     grpc_client_test.py --bin-dir DIR --source-dir DIR --work DIR
@@ -16,6 +17,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 
 from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker
 
@@ -42,6 +44,70 @@ def generate_stubs(source_dir, out):
                         f"--plugin=protoc-gen-grpc={shutil.which('grpc_python_plugin')}",
                         *protos], check=True)
         sys.path.insert(0, os.path.join(out, folder))
+
+
+def watch_frames(check, api, sessions, key, server):
+    """WatchFrames of a continuous session: at most max_rate frames a second,
+    each newer than the one before, the stream over after max_frames; a
+    cancelled watch of an idle session lets go of the session's feed."""
+    import grpc
+    made = sessions.CreateSession(
+        api.CreateSessionRequest(config="1-window", scene="sphere", width=64, height=48,
+                                 continuous=True), metadata=key, timeout=CALL_SECONDS)
+    # Its first frame drawn: the session's start is no part of the pace.
+    sessions.GetFrame(api.GetFrameRequest(id=made.id, timeout_ms=20000), metadata=key,
+                      timeout=CALL_SECONDS)
+    rate, count = 20, 10
+    started = time.monotonic()
+    frames = list(sessions.WatchFrames(
+        api.WatchFramesRequest(id=made.id, format="jpeg", max_rate=rate, max_frames=count),
+        metadata=key, timeout=CALL_SECONDS))
+    took = time.monotonic() - started
+    numbers = [f.frame for f in frames]
+    check(len(frames) == count and numbers == sorted(set(numbers)),
+          f"WatchFrames: frames {numbers}, expected {count}, each newer")
+    check(all(f.image.startswith(b"\xff\xd8") and f.content_type == "image/jpeg"
+              and (f.width, f.height) == (64, 48) for f in frames),
+          f"WatchFrames: not 64x48 JPEG: {[(f.content_type, f.width, f.height) for f in frames]}")
+    # The first frame comes at once, each later one a period after the one
+    # before at the soonest: (count - 1) periods, less a scheduler's slack.
+    check(took >= 0.9 * (count - 1) / rate,
+          f"WatchFrames: {count} frames in {took:.3f} s, faster than {rate} a second")
+
+    sessions.DeleteSession(api.DeleteSessionRequest(id=made.id), metadata=key,
+                           timeout=CALL_SECONDS)
+
+    # On demand: after its first frame the session renders nothing, so only
+    # the cancel can end the watch.
+    made = sessions.CreateSession(
+        api.CreateSessionRequest(config="1-window", scene="sphere", width=64, height=48),
+        metadata=key, timeout=CALL_SECONDS)
+    stream = sessions.WatchFrames(api.WatchFramesRequest(id=made.id), metadata=key,
+                                  timeout=CALL_SECONDS)
+    next(stream)
+    check(feeds(server) == 1, f"watching: {feeds(server)} frame feeds, expected 1")
+    stream.cancel()
+    deadline = time.monotonic() + CALL_SECONDS
+    while feeds(server) != 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    check(feeds(server) == 0, "a cancelled WatchFrames still holds its feed")
+    try:
+        list(sessions.WatchFrames(api.WatchFramesRequest(id="s99"), metadata=key,
+                                  timeout=CALL_SECONDS))
+        check.fail("WatchFrames of no session succeeded")
+    except grpc.RpcError as error:
+        check(error.code() == grpc.StatusCode.NOT_FOUND, f"WatchFrames s99: {error.code()}")
+    sessions.DeleteSession(api.DeleteSessionRequest(id=made.id), metadata=key,
+                           timeout=CALL_SECONDS)
+
+
+def feeds(server):
+    """The server's frame feeds now, as /metrics counts them."""
+    status, body = server.request("GET", "/metrics")
+    for line in body.decode().splitlines():
+        if line.startswith("tessera_frame_feeds "):
+            return int(line.split()[1])
+    raise RuntimeError(f"/metrics {status}: no tessera_frame_feeds")
 
 
 def main():
@@ -108,6 +174,8 @@ def main():
                                          timeout=CALL_SECONDS)
         check(deleted.state == "closed", f"DeleteSession: {deleted}")
 
+        watch_frames(check, api, sessions, key, server)
+
         try:
             sessions.GetSession(api.GetSessionRequest(id="s99"), metadata=key,
                                 timeout=CALL_SECONDS)
@@ -125,7 +193,7 @@ def main():
                   f"ListSessions without a key: {error.code()} {error.details()}")
         channel.close()
     return check.report("grpcio with generated stubs made a session, took its frames, "
-                        "moved its camera and deleted it over gRPC")
+                        "moved its camera, deleted it and watched frames over gRPC")
 
 
 if __name__ == "__main__":

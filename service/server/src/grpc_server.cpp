@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -77,21 +78,24 @@ std::optional<std::chrono::milliseconds> time_left(const grpc::ServerContext& co
     return std::max(left, std::chrono::milliseconds(1));
 }
 
-// One unary call: the routes' call of the rpc, its errors as gRPC
-// statuses; the field at fault, where an error names one, in the trailing
-// metadata `tessera-field` (as the JSON errors' `field`).
-grpc::Status serve(const Routes& routes, const std::string& rpc, grpc::ServerContext& context,
-                   const grpc::ByteBuffer& request, grpc::ByteBuffer& response) {
+grpc::ByteBuffer buffer_of(const std::string& bytes) {
+    grpc::Slice slice(bytes);
+    return grpc::ByteBuffer(&slice, 1);
+}
+
+// A call answered by `answer`, given the bearer token of its
+// `authorization` metadata: its errors as gRPC statuses, the field at
+// fault, where an error names one, in the trailing metadata
+// `tessera-field` (as the JSON errors' `field`).
+grpc::Status serve(grpc::ServerContext& context,
+                   const std::function<void(const std::string& credential)>& answer) {
     try {
         const auto& metadata = context.client_metadata();
         const auto authorization = metadata.find("authorization");
-        const std::string header =
+        answer(bearer_token(
             authorization == metadata.end()
                 ? std::string()
-                : std::string(authorization->second.data(), authorization->second.size());
-        grpc::Slice reply(
-            routes.unary(rpc, bearer_token(header), time_left(context), bytes_of(request)));
-        response = grpc::ByteBuffer(&reply, 1);
+                : std::string(authorization->second.data(), authorization->second.size())));
         return grpc::Status::OK;
     } catch (...) {
         const ApiError error = api_error_of(std::current_exception());
@@ -101,26 +105,49 @@ grpc::Status serve(const Routes& routes, const std::string& rpc, grpc::ServerCon
 }
 
 // One service of the API as gRPC serves it, its methods those of its
-// descriptor: each takes and gives the message's bytes, so that the caller
+// descriptor: each takes and gives the messages' bytes, so that the caller
 // is judged before the message is parsed, and the routes answer.
 class DescribedService final : public grpc::Service {
 public:
     DescribedService(const pb::ServiceDescriptor& service, const Routes& routes) {
+        using grpc::ByteBuffer;
+        using grpc::ServerContext;
         for (int i = 0; i < service.method_count(); ++i) {
             const pb::MethodDescriptor& method = *service.method(i);
-            if (method.client_streaming() || method.server_streaming()) {
-                throw std::logic_error(method.full_name() + ": streams are not served over gRPC");
+            if (method.client_streaming()) {
+                throw std::logic_error(method.full_name() + ": client streams are not served");
             }
             const std::string rpc = service.full_name() + "/" + method.name();
             // gRPC keeps the name's pointer.
-            const std::string& path = paths_.emplace_back("/" + rpc);
+            const char* path = paths_.emplace_back("/" + rpc).c_str();
+            if (method.server_streaming()) {
+                AddMethod(new grpc::internal::RpcServiceMethod(
+                    path, grpc::internal::RpcMethod::SERVER_STREAMING,
+                    new grpc::internal::ServerStreamingHandler<DescribedService, ByteBuffer,
+                                                               ByteBuffer>(
+                        [&routes, rpc](DescribedService*, ServerContext* context,
+                                       const ByteBuffer* request,
+                                       grpc::ServerWriter<ByteBuffer>* writer) {
+                            const StreamCall call{[writer](const std::string& message) {
+                                                      return writer->Write(buffer_of(message));
+                                                  },
+                                                  [context] { return context->IsCancelled(); }};
+                            return serve(*context, [&](const std::string& credential) {
+                                routes.server_stream(rpc, credential, bytes_of(*request), call);
+                            });
+                        },
+                        this)));
+                continue;
+            }
             AddMethod(new grpc::internal::RpcServiceMethod(
-                path.c_str(), grpc::internal::RpcMethod::NORMAL_RPC,
-                new grpc::internal::RpcMethodHandler<DescribedService, grpc::ByteBuffer,
-                                                     grpc::ByteBuffer>(
-                    [&routes, rpc](DescribedService*, grpc::ServerContext* context,
-                                   const grpc::ByteBuffer* request, grpc::ByteBuffer* response) {
-                        return serve(routes, rpc, *context, *request, *response);
+                path, grpc::internal::RpcMethod::NORMAL_RPC,
+                new grpc::internal::RpcMethodHandler<DescribedService, ByteBuffer, ByteBuffer>(
+                    [&routes, rpc](DescribedService*, ServerContext* context,
+                                   const ByteBuffer* request, ByteBuffer* response) {
+                        return serve(*context, [&](const std::string& credential) {
+                            *response = buffer_of(routes.unary(rpc, credential, time_left(*context),
+                                                               bytes_of(*request)));
+                        });
                     },
                     this)));
         }

@@ -105,6 +105,7 @@ Routes::Impl::Impl(RoutesOptions o, const HttpCounters& c)
     add<v1::SetCameraRequest>("tessera.v1.Sessions/SetCamera", &Impl::set_camera);
     add<v1::GetFrameRequest>("tessera.v1.Sessions/GetFrame", &Impl::get_frame);
     add<v1::GetStatsRequest>("tessera.v1.Sessions/GetStats", &Impl::get_stats);
+    add_stream<v1::WatchFramesRequest>("tessera.v1.Sessions/WatchFrames", &Impl::watch_frames);
 }
 
 // One control message on behalf of the caller (an empty credential:
@@ -330,6 +331,12 @@ HttpResponse Routes::Impl::dispatch(const HttpRequest& request,
     const std::string prefix = "/tessera.v1.";
     if (target.path.rfind(prefix, 0) == 0) {
         const std::string rpc = target.path.substr(1);
+        if (streams.count(rpc)) {
+            throw ApiError(ApiCode::unimplemented,
+                           fmt::format("{}: a stream, served over gRPC only (the server's "
+                                       "`grpc:` address)",
+                                       rpc));
+        }
         if (methods.count(rpc)) {
             if (request.method == "GET" && without_side_effects(rpc)) {
                 const Route connect{"GET", target.path, rpc, 200};
@@ -416,6 +423,18 @@ std::string Routes::unary(const std::string& rpc, const std::string& credential,
     std::unique_ptr<pb::Message> message(method->second.prototype->New());
     Impl::parse_binary(*message, request);
     return method->second.call(caller, *message)->SerializeAsString();
+}
+
+void Routes::server_stream(const std::string& rpc, const std::string& credential,
+                           const std::string& request, const StreamCall& call) const {
+    const auto method = impl_->streams.find(rpc);
+    if (method == impl_->streams.end()) {
+        throw ApiError(ApiCode::unimplemented, fmt::format("{}: no such stream", rpc));
+    }
+    const Bearer caller = impl_->judged(credential);
+    std::unique_ptr<pb::Message> message(method->second.prototype->New());
+    Impl::parse_binary(*message, request);
+    method->second.call(caller, *message, call);
 }
 
 void Routes::shutdown() {

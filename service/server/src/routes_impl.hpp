@@ -58,6 +58,11 @@ struct Routes::Impl {
         std::function<Reply(const Bearer&, const pb::Message&)> call;
     };
     std::map<std::string, Method> methods;  // by rpc
+    struct StreamMethod {
+        const pb::Message* prototype;  // the request type
+        std::function<void(const Bearer&, const pb::Message&, const StreamCall&)> call;
+    };
+    std::map<std::string, StreamMethod> streams;  // by rpc; served over gRPC only
     // REST routes of the plain endpoints: their own responses.
     std::map<std::string, std::function<HttpResponse(const RequestContext&)>> plain;  // by path
     std::vector<Route> table;
@@ -69,6 +74,16 @@ struct Routes::Impl {
                         [this, handler](const Bearer& caller, const pb::Message& request) {
                             return Reply(std::make_unique<Response>(
                                 (this->*handler)(caller, static_cast<const Request&>(request))));
+                        }};
+    }
+
+    template <typename Request>
+    void add_stream(const std::string& rpc,
+                    void (Impl::*handler)(const Bearer&, const Request&, const StreamCall&) const) {
+        streams[rpc] = {&Request::default_instance(),
+                        [this, handler](const Bearer& caller, const pb::Message& request,
+                                        const StreamCall& call) {
+                            (this->*handler)(caller, static_cast<const Request&>(request), call);
                         }};
     }
 
@@ -146,6 +161,8 @@ struct Routes::Impl {
     std::optional<StreamAnswer> stream(const HttpRequest& request) const;
     static FrameFormat format_of(const std::string& text, const std::string& field);
     v1::GetFrameResponse get_frame(const Bearer& caller, const v1::GetFrameRequest& r) const;
+    void watch_frames(const Bearer& caller, const v1::WatchFramesRequest& r,
+                      const StreamCall& call) const;
 
     // ---- applications, reservations and nodes (account_routes.cpp) -----------------------------
 

@@ -83,15 +83,18 @@ ServerProcess::ServerProcess(const ServerOptions& options, milliseconds startup)
     pid_ = support::spawn(args, out_, err_, SIGTERM);
     try {
         const auto deadline = Clock::now() + startup;
-        // Its first line names the control endpoint, the second the HTTP API.
-        const std::regex lines(R"(^workers: (tcp://\S+)\nhttp: http://127\.0\.0\.1:(\d+)\n)");
+        // Its first line names the control endpoint, the second the HTTP
+        // API, the third the gRPC API.
+        const std::regex lines(
+            R"(^workers: (tcp://\S+)\nhttp: http://127\.0\.0\.1:(\d+)\ngrpc: (\S+)\n)");
         while (endpoint_.empty()) {
             check_alive();
             const std::string text = read_text(out_);
             std::smatch m;
             if (std::regex_search(text, m, lines)) {
                 endpoint_ = m[1].str();
-                if (m.size() > 2) port_ = static_cast<unsigned short>(std::stoi(m[2].str()));
+                port_ = static_cast<unsigned short>(std::stoi(m[2].str()));
+                grpc_address_ = m[3].str();
                 break;
             }
             if (Clock::now() >= deadline) {

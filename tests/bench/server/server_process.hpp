@@ -41,6 +41,8 @@ public:
     const std::string& endpoint() const { return endpoint_; }
     // The HTTP API's port and its admin token.
     unsigned short port() const { return port_; }
+    // The gRPC API's HOST:PORT.
+    const std::string& grpc_address() const { return grpc_address_; }
     const std::string& admin_token() const { return admin_token_; }
     pid_t pid() const { return pid_; }
     // The end of the server's log, for error messages.
@@ -70,6 +72,7 @@ private:
     bool exited_ = false;
     std::string endpoint_;
     unsigned short port_ = 0;
+    std::string grpc_address_;
     std::string admin_token_;
     std::filesystem::path out_, err_;
     std::map<std::string, pid_t> joined_;  // by agent name

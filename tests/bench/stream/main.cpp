@@ -4,7 +4,10 @@
 // each acknowledging every frame as the page does, while an API client
 // calls the server a few times a second and the server's memory is sampled
 // every second. The bound: many viewers cost the render rate no more than
-// 5 % against one, in the same run.
+// 5 % against one, in the same run. With --compare-watch: one WebSocket
+// viewer and one gRPC WatchFrames client of the same session and format in
+// turn, each taking frames as fast as they come, and what a frame costs
+// over each.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -12,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -19,6 +23,7 @@
 #include <thread>
 
 #include "api_calls.hpp"
+#include "frame_watcher.hpp"
 #include "server_process.hpp"
 #include "tessera/server/http_client.hpp"
 #include "viewer_crowd.hpp"
@@ -52,6 +57,8 @@ struct Options {
     int api_period_ms = 250;
     bool json = false;
     bool quick = false;
+    bool compare_watch = false;
+    int rounds = 3;
     std::string log_level = "warn";
 };
 
@@ -157,7 +164,7 @@ Phase measure(const Options& o, tessera::bench::ServerProcess& server,
 
 double mib(std::size_t bytes) { return double(bytes) / (1024.0 * 1024.0); }
 
-int run(const Options& o) {
+tessera::bench::ServerOptions server_options(const Options& o) {
     const fs::path logs =
         fs::temp_directory_path() / ("tessera-bench-stream-" + std::to_string(getpid()));
     fs::remove_all(logs);
@@ -169,8 +176,11 @@ int run(const Options& o) {
     spec.admin_token = token;
     spec.log_folder = logs;
     spec.log_level = o.log_level;
-    tessera::bench::ServerProcess server(spec, milliseconds(120000));
+    return spec;
+}
 
+// The continuous session of the options, once it rendered a few frames.
+std::string start_session(const Options& o, tessera::bench::ServerProcess& server) {
     const auto created = connect(server.port())
                              ->send("POST", "/v1/sessions",
                                     Json{{"config", o.config},
@@ -190,6 +200,120 @@ int run(const Options& o) {
         if (Clock::now() >= deadline) throw std::runtime_error("session " + id + ": no frames");
         std::this_thread::sleep_for(milliseconds(100));
     }
+    return id;
+}
+
+// One client's turn: frames taken, their bytes, the server's CPU meanwhile.
+struct Turn {
+    double seconds = 0;
+    std::uint64_t frames = 0, bytes = 0;
+    double server_cpu_seconds = 0;
+    double ms_per_frame() const { return frames ? 1000 * seconds / double(frames) : 0; }
+    double cpu_ms_per_frame() const {
+        return frames ? 1000 * server_cpu_seconds / double(frames) : 0;
+    }
+};
+
+template <typename Client>
+Turn take_turn(const Options& o, tessera::bench::ServerProcess& server, const Client& client,
+               const std::function<std::uint64_t()>& frames,
+               const std::function<std::uint64_t()>& bytes) {
+    client.wait_for_frames(milliseconds(30000));
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
+    server.check_alive();
+    const auto from_frames = frames(), from_bytes = bytes();
+    const double from_cpu = server.server_cpu_seconds();
+    const auto start = Clock::now();
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.seconds));
+    Turn turn;
+    turn.frames = frames() - from_frames;
+    turn.bytes = bytes() - from_bytes;
+    turn.server_cpu_seconds = server.server_cpu_seconds() - from_cpu;
+    turn.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    server.check_alive();
+    return turn;
+}
+
+double median(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    return values.empty() ? 0 : values[values.size() / 2];
+}
+
+// One WebSocket viewer, acknowledging each frame at once, then one
+// WatchFrames client, `rounds` times, both JPEG 90 at full size.
+int compare_watch(const Options& o) {
+    tessera::bench::ServerProcess server(server_options(o), milliseconds(120000));
+    const std::string id = start_session(o, server);
+    const std::string ws_target =
+        "/v1/sessions/" + id + "/ws?access_token=" + token + "&still=jpeg:90&interactive=jpeg:90";
+    std::vector<double> ws_ms, grpc_ms, ws_cpu, grpc_cpu;
+    std::vector<std::string> failures;
+    fmt::print("session {} {} {}x{}, {} {} workers, JPEG 90, {:.1f} s per turn\n", o.config,
+               o.scene, o.width, o.height, o.workers, o.backend, o.seconds);
+    fmt::print("{:>5} {:>9} {:>10} {:>13} {:>9}\n", "round", "client", "ms/frame", "server CPU ms",
+               "KB/frame");
+    for (int round = 1; round <= o.rounds; ++round) {
+        for (const bool grpc : {false, true}) {
+            Turn turn;
+            if (grpc) {
+                const tessera::bench::FrameWatcher watcher(server.grpc_address(), token, id, "jpeg",
+                                                           90);
+                turn = take_turn(
+                    o, server, watcher, [&] { return watcher.frames(); },
+                    [&] { return watcher.bytes(); });
+                if (!watcher.error().empty()) failures.push_back(watcher.error());
+            } else {
+                const tessera::bench::ViewerCrowd viewer(server.port(), ws_target, 1,
+                                                         milliseconds(0));
+                turn = take_turn(
+                    o, server, viewer, [&] { return viewer.frames().front(); },
+                    [&] { return viewer.bytes(); });
+                for (const auto& error : viewer.errors()) failures.push_back(error);
+            }
+            (grpc ? grpc_ms : ws_ms).push_back(turn.ms_per_frame());
+            (grpc ? grpc_cpu : ws_cpu).push_back(turn.cpu_ms_per_frame());
+            const char* name = grpc ? "grpc" : "websocket";
+            fmt::print("{:>5} {:>9} {:>10.3f} {:>13.3f} {:>9.1f}\n", round, name,
+                       turn.ms_per_frame(), turn.cpu_ms_per_frame(),
+                       turn.frames ? double(turn.bytes) / 1e3 / double(turn.frames) : 0);
+            if (o.json) {
+                std::cout << Json{{"bench", "watch"},
+                                  {"client", name},
+                                  {"round", round},
+                                  {"width", o.width},
+                                  {"height", o.height},
+                                  {"seconds", turn.seconds},
+                                  {"frames", turn.frames},
+                                  {"bytes", turn.bytes},
+                                  {"ms_per_frame", turn.ms_per_frame()},
+                                  {"server_cpu_ms_per_frame", turn.cpu_ms_per_frame()}}
+                                 .dump()
+                          << "\n";
+            }
+        }
+    }
+    (void)connect(server.port())->send("DELETE", "/v1/sessions/" + id);
+    const double ratio = median(ws_ms) > 0 ? median(grpc_ms) / median(ws_ms) : 0;
+    const double cpu_ratio = median(ws_cpu) > 0 ? median(grpc_cpu) / median(ws_cpu) : 0;
+    fmt::print(
+        "medians: websocket {:.3f} ms/frame ({:.3f} server CPU ms), grpc {:.3f} "
+        "({:.3f}); grpc/websocket {:.3f} ms, {:.3f} CPU\n",
+        median(ws_ms), median(ws_cpu), median(grpc_ms), median(grpc_cpu), ratio, cpu_ratio);
+    if (o.json) {
+        std::cout << Json{{"bench", "watch"},
+                          {"ratio", ratio},
+                          {"cpu_ratio", cpu_ratio},
+                          {"failures", failures.size()}}
+                         .dump()
+                  << "\n";
+    }
+    for (const auto& failure : failures) fmt::print("failed: {}\n", failure);
+    return failures.empty() ? 0 : 1;
+}
+
+int run(const Options& o) {
+    tessera::bench::ServerProcess server(server_options(o), milliseconds(120000));
+    const std::string id = start_session(o, server);
     std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup));
     const std::size_t rss_start = server.rss_bytes();
     RssSampler rss(server);
@@ -314,16 +438,22 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_flag("--json", o.json, "JSON lines after the table");
     app.add_flag("--quick", o.quick, "a few seconds and 5 viewers: proves it runs");
+    app.add_flag("--compare-watch", o.compare_watch,
+                 "instead: one WebSocket viewer against one gRPC WatchFrames client, in turn");
+    app.add_option("--rounds", o.rounds, "--compare-watch: turns of each client")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     app.add_option("--log-level", o.log_level, "the server's log level")->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     if (o.quick) {
         o.seconds = 3;
         o.warmup = 1;
         o.viewers = 5;
+        o.rounds = 1;
     }
     try {
         if (o.server_bin.empty()) o.server_bin = self_folder() / "tessera-server";
-        return run(o);
+        return o.compare_watch ? compare_watch(o) : run(o);
     } catch (const std::exception& e) {
         std::cerr << "tessera-bench-stream: " << e.what() << "\n";
         return 1;

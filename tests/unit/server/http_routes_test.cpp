@@ -109,8 +109,16 @@ TEST_F(HttpRoutesTest, EveryRpcOfTheServicesHasARestPathAndEveryRouteAnRpcOfThem
         const auto* service = pool->FindServiceByName(name);
         ASSERT_NE(service, nullptr);
         for (int m = 0; m < service->method_count(); ++m) {
-            EXPECT_TRUE(served.count(std::string(name) + "/" + service->method(m)->name()))
-                << service->method(m)->name();
+            const std::string rpc = std::string(name) + "/" + service->method(m)->name();
+            if (service->method(m)->server_streaming()) {
+                // Streams are gRPC's alone, and the Connect path says so.
+                EXPECT_FALSE(served.count(rpc)) << rpc;
+                const auto refused = call("POST", "/" + rpc, "{}");
+                EXPECT_EQ(refused.status, 501) << rpc;
+                EXPECT_THAT(refused.body, HasSubstr("served over gRPC only")) << rpc;
+                continue;
+            }
+            EXPECT_TRUE(served.count(rpc)) << rpc;
         }
     }
 }

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -98,6 +99,17 @@ struct RoutesOptions {
     std::size_t body_limit = 4u << 20;
 };
 
+// The client's end of a server stream, as its transport gives it.
+struct StreamCall {
+    // Writes one message in binary protobuf, blocking while the transport's
+    // flow control holds it back (the stream's backpressure); false: the
+    // client is gone.
+    std::function<bool(const std::string& message)> send;
+    // Whether the client is gone (cancelled, disconnected, past its
+    // deadline), asked between messages.
+    std::function<bool()> gone;
+};
+
 class Routes {
 public:
     Routes(RoutesOptions options, const HttpCounters& counters);
@@ -125,6 +137,10 @@ public:
     std::string unary(const std::string& rpc, const std::string& credential,
                       std::optional<std::chrono::milliseconds> deadline,
                       const std::string& request) const;
+    // One server-streaming call, as `unary` takes one: its messages go to
+    // `call` until the stream ends, when this returns, or the client is gone.
+    void server_stream(const std::string& rpc, const std::string& credential,
+                       const std::string& request, const StreamCall& call) const;
 
     // Ends the calls waiting on the control loop or for frames, and every
     // later one (unavailable): the server is stopping.
