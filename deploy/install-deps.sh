@@ -54,8 +54,11 @@ packages=(
   libegl-mesa0 libgl1-mesa-dri xvfb xauth mricron-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-matplotlib python3-venv curl
-  # tests/api's gRPC client: Python's grpcio, its stubs generated from api/
-  protobuf-compiler-grpc python3-grpcio python3-protobuf
+  # tests/api's gRPC clients: Python's grpcio, its stubs generated from api/,
+  # and clients/python's package with the notebook its test runs
+  protobuf-compiler-grpc python3-grpcio python3-protobuf python3-numpy python3-pil
+  python3-setuptools python3-pip python3-nbclient python3-nbformat python3-ipykernel
+  python3-ipywidgets
   # tests/bench/render/render_accuracy.py: PSNR and SSIM
   python3-skimage
   # tests/cluster: network namespaces, image comparison (the chaos test's

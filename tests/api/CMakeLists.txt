@@ -1,7 +1,7 @@
 # The HTTP API from outside, against a real tessera-server on a free port
 # (label api): schemathesis generating requests from api/openapi.yaml, and
 # the README's curl examples run as they are written, and clients no one here
-# wrote (buf curl, grpcio).
+# wrote (buf curl, grpcio), and clients/python installed with pip and used.
 if(NOT TARGET tessera-server)
   return()
 endif()
@@ -33,6 +33,12 @@ add_test(NAME api_grpc_client
   COMMAND ${TESSERA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/grpc_client_test.py
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/grpc_client)
+add_test(NAME api_python_client
+  COMMAND ${TESSERA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
+    --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
 set_tests_properties(api_schemathesis api_readme_examples api_buf_curl api_grpc_client
   PROPERTIES LABELS api TIMEOUT 120)
-set_tests_properties(api_buf_curl api_grpc_client PROPERTIES SKIP_RETURN_CODE 77)
+# pip builds the package first.
+set_tests_properties(api_python_client PROPERTIES LABELS api TIMEOUT 600)
+set_tests_properties(api_buf_curl api_grpc_client api_python_client PROPERTIES SKIP_RETURN_CODE 77)

@@ -10,16 +10,15 @@ the plugin is missing; deploy/install-deps.sh installs them.
 
     grpc_client_test.py --bin-dir DIR --source-dir DIR --work DIR
 """
-import argparse
 import glob
-import importlib.util
 import os
 import shutil
 import subprocess
 import sys
 import time
 
-from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker
+from tessera_server import (TOKEN, Checks, TesseraServer, missing, one_synthetic_worker,
+                            test_arguments)
 
 SKIPPED = 77
 # A call answers in well under a second, a first frame within seconds; a
@@ -111,15 +110,10 @@ def feeds(server):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--bin-dir", required=True)
-    parser.add_argument("--source-dir", required=True)
-    parser.add_argument("--work", required=True)
-    args = parser.parse_args()
-    missing = [m for m in ("grpc", "google.protobuf") if importlib.util.find_spec(m) is None]
-    missing += [t for t in ("protoc", "grpc_python_plugin") if not shutil.which(t)]
-    if missing:
-        print(f"grpc_client_test: skipped: no {', '.join(missing)} for {sys.executable} "
+    args = test_arguments(__doc__).parse_args()
+    lacking = missing(("grpc", "google.protobuf"), ("protoc", "grpc_python_plugin"))
+    if lacking:
+        print(f"grpc_client_test: skipped: no {', '.join(lacking)} for {sys.executable} "
               "(deploy/install-deps.sh installs python3-grpcio, python3-protobuf and "
               "protobuf-compiler-grpc)")
         return SKIPPED

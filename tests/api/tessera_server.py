@@ -2,8 +2,11 @@
 its gRPC address read from what it prints, stopped with SIGTERM (so that it stops its agents) and
 killed when that takes too long, whatever the test did."""
 
+import argparse
+import importlib.util
 import json
 import os
+import shutil
 import selectors
 import signal
 import subprocess
@@ -13,6 +16,23 @@ import urllib.request
 
 # The bearer token of every request the API tests make.
 TOKEN = "tessera-test-admin-token"
+
+
+def test_arguments(doc):
+    """The arguments every API test takes: --bin-dir, --source-dir, --work;
+    `doc` (the test's docstring) describes it."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    parser.add_argument("--bin-dir", required=True)
+    parser.add_argument("--source-dir", required=True)
+    parser.add_argument("--work", required=True)
+    return parser
+
+
+def missing(modules=(), tools=()):
+    """The Python modules and the programs on the PATH, of those named, that
+    this machine lacks."""
+    return ([m for m in modules if importlib.util.find_spec(m) is None]
+            + [t for t in tools if not shutil.which(t)])
 
 
 def one_synthetic_worker(bin_dir):
