@@ -4,8 +4,9 @@ tessera-server with one synthetic local worker, at the address of its `grpc:`
 line. The program checks health, makes an application, and with that
 application's key creates a session, takes its frame, moves the camera, takes
 the frame that shows it, and deletes the session; watches a continuous
-session's frames at a rate and a count, and cancels a watch; then errors: an
-unknown session, a missing key. Skipped (exit 77) where grpcio, Python's protobuf or
+session's frames at a rate and a count, cancels a watch, and watches a
+session's changes until it ends; then errors: an unknown session, a missing
+key. Skipped (exit 77) where grpcio, Python's protobuf or
 the plugin is missing; deploy/install-deps.sh installs them.
 
     grpc_client_test.py --bin-dir DIR --source-dir DIR --work DIR
@@ -100,6 +101,24 @@ def watch_frames(check, api, sessions, key, server):
                            timeout=CALL_SECONDS)
 
 
+def watch_session(check, api, sessions, key):
+    """WatchSession: the session at once, then its changes; the stream ends
+    once the session has, its last message the ended session."""
+    made = sessions.CreateSession(
+        api.CreateSessionRequest(config="1-window", scene="sphere", width=64, height=48),
+        metadata=key, timeout=CALL_SECONDS)
+    watch = sessions.WatchSession(api.WatchSessionRequest(id=made.id), metadata=key,
+                                  timeout=CALL_SECONDS)
+    first = next(watch)
+    check(first.session.id == made.id and first.session.state in ("starting", "running"),
+          f"WatchSession: first {first.session.state}")
+    sessions.DeleteSession(api.DeleteSessionRequest(id=made.id), metadata=key,
+                           timeout=CALL_SECONDS)
+    states = [first.session.state] + [m.session.state for m in watch]
+    check(len(states) >= 2 and states[-1] == "closed" and "closed" not in states[:-1],
+          f"WatchSession: states {states}, expected the last one closed")
+
+
 def feeds(server):
     """The server's frame feeds now, as /metrics counts them."""
     status, body = server.request("GET", "/metrics")
@@ -169,6 +188,7 @@ def main():
         check(deleted.state == "closed", f"DeleteSession: {deleted}")
 
         watch_frames(check, api, sessions, key, server)
+        watch_session(check, api, sessions, key)
 
         try:
             sessions.GetSession(api.GetSessionRequest(id="s99"), metadata=key,
@@ -187,7 +207,7 @@ def main():
                   f"ListSessions without a key: {error.code()} {error.details()}")
         channel.close()
     return check.report("grpcio with generated stubs made a session, took its frames, "
-                        "moved its camera, deleted it and watched frames over gRPC")
+                        "moved its camera, deleted it and watched frames and sessions over gRPC")
 
 
 if __name__ == "__main__":

@@ -106,6 +106,7 @@ Routes::Impl::Impl(RoutesOptions o, const HttpCounters& c)
     add<v1::GetFrameRequest>("tessera.v1.Sessions/GetFrame", &Impl::get_frame);
     add<v1::GetStatsRequest>("tessera.v1.Sessions/GetStats", &Impl::get_stats);
     add_stream<v1::WatchFramesRequest>("tessera.v1.Sessions/WatchFrames", &Impl::watch_frames);
+    add_stream<v1::WatchSessionRequest>("tessera.v1.Sessions/WatchSession", &Impl::watch_session);
 }
 
 // One control message on behalf of the caller (an empty credential:

@@ -3,6 +3,8 @@
 // the helpers more than one service uses. Private to the server library.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -40,6 +42,28 @@ std::string read_file(const std::filesystem::path& file, const std::string& fiel
 std::filesystem::path sample(const std::filesystem::path& folder, std::string name,
                              const std::string& extension, const std::string& field,
                              const char* kind);
+
+// One frame request or watch, which may wait, counted in `waiting` for as
+// long as it lives; throws unavailable when `most` are counted already.
+class WaitingFrame {
+public:
+    WaitingFrame(std::atomic<int>& waiting, int most) : waiting_(waiting) {
+        if (waiting_.fetch_add(1) >= most) {
+            waiting_.fetch_sub(1);
+            throw ApiError(ApiCode::unavailable,
+                           fmt::format("{} frame requests and watches wait already, the most "
+                                       "this server lets wait at once; ask again, or watch the "
+                                       "session's stream (ws or stream.mjpeg)",
+                                       most));
+        }
+    }
+    ~WaitingFrame() { waiting_.fetch_sub(1); }
+    WaitingFrame(const WaitingFrame&) = delete;
+    WaitingFrame& operator=(const WaitingFrame&) = delete;
+
+private:
+    std::atomic<int>& waiting_;
+};
 
 struct Routes::Impl {
     RoutesOptions options;
@@ -156,6 +180,8 @@ struct Routes::Impl {
     v1::Session render_frames(const Bearer& caller, const v1::RenderFramesRequest& r) const;
     v1::SetCameraResponse set_camera(const Bearer& caller, const v1::SetCameraRequest& r) const;
     v1::SessionStats get_stats(const Bearer& caller, const v1::GetStatsRequest& r) const;
+    void watch_session(const Bearer& caller, const v1::WatchSessionRequest& r,
+                       const StreamCall& call) const;
 
     // ---- frames: a frame request, the streams (frame_routes.cpp) -------------------------------
     std::optional<StreamAnswer> stream(const HttpRequest& request) const;

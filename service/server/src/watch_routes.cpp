@@ -1,0 +1,148 @@
+// The typed API's streams, served over gRPC: a session's frames as they
+// are finished, from the hub's feed, and a session's changes. Each holds
+// its transport's thread for as long as it lasts, and counts among the
+// frame requests that may wait at once.
+#include <google/protobuf/util/message_differencer.h>
+
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "routes_impl.hpp"
+#include "tessera/server/api_error.hpp"
+
+namespace tessera::server {
+
+namespace {
+
+// How often a watch that waits notices its client has gone.
+constexpr std::chrono::milliseconds gone_check{100};
+
+// A watch's newest frame, at most one: the feed's thread puts, the
+// watch's takes; a frame not taken yet is replaced, never queued.
+struct Mailbox {
+    std::mutex mutex;
+    std::condition_variable changed;
+    std::shared_ptr<const HubFrame> frame;
+    bool ended = false;
+};
+
+// How often a session watch asks the control loop for the session: the
+// loop publishes no change notices, and a question costs it a lookup.
+constexpr std::chrono::milliseconds session_poll{250};
+
+// Waits `period` unless the client goes first; whether it is still there.
+bool stays(const StreamCall& call, std::chrono::steady_clock::duration period) {
+    const auto until = std::chrono::steady_clock::now() + period;
+    while (std::chrono::steady_clock::now() < until) {
+        if (call.gone()) return false;
+        std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+            gone_check, until - std::chrono::steady_clock::now()));
+    }
+    return !call.gone();
+}
+
+}  // namespace
+
+void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesRequest& r,
+                                const StreamCall& call) const {
+    if (!r.format().empty() && r.format() != "png" && r.format() != "jpeg") {
+        throw ApiError(ApiCode::invalid_argument,
+                       "format \"" + r.format() + "\": expected png or jpeg", "format");
+    }
+    if (r.quality() > 100) {
+        throw ApiError(
+            ApiCode::invalid_argument,
+            fmt::format("quality {}: expected 1 to 100 (0: the default, 90)", r.quality()),
+            "quality");
+    }
+    if (!std::isfinite(r.max_rate()) || r.max_rate() < 0) {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("max_rate {}: expected frames per second, 0 or more (0: as "
+                                   "they come)",
+                                   r.max_rate()),
+                       "max_rate");
+    }
+    // Seen by this caller, or not found, before anything is held.
+    (void)session(caller, r.id(), false);
+    FrameFormat format;
+    format.jpeg = r.format() == "jpeg";
+    format.quality = r.quality() == 0 ? 90 : int(r.quality());
+    // A watch holds its transport's thread for as long as it lasts.
+    const WaitingFrame waiting(waiting_frames, options.max_waiting_frames);
+    auto box = std::make_shared<Mailbox>();
+    const auto subscription = hub.subscribe(
+        r.id(), format,
+        [box](const std::shared_ptr<const HubFrame>& frame) {
+            {
+                std::lock_guard lock(box->mutex);
+                box->frame = frame;
+            }
+            box->changed.notify_one();
+            // Busy until the frame is sent: the feed fetches no newer one
+            // for this watch meanwhile.
+            return false;
+        },
+        [box](const std::string&) {
+            {
+                std::lock_guard lock(box->mutex);
+                box->ended = true;
+            }
+            box->changed.notify_one();
+        });
+    using clock = std::chrono::steady_clock;
+    const auto period = std::chrono::duration_cast<clock::duration>(
+        std::chrono::duration<double>(r.max_rate() > 0 ? 1 / r.max_rate() : 0));
+    for (std::uint32_t sent = 0; r.max_frames() == 0 || sent < r.max_frames(); ++sent) {
+        std::shared_ptr<const HubFrame> frame;
+        {
+            std::unique_lock lock(box->mutex);
+            while (!box->frame && !box->ended) {
+                if (call.gone()) return;
+                box->changed.wait_for(lock, gone_check);
+            }
+            if (!box->frame) return;
+            frame = std::move(box->frame);
+        }
+        v1::WatchFramesResponse out;
+        out.set_id(r.id());
+        out.set_frame(frame->frame);
+        out.set_width(frame->width);
+        out.set_height(frame->height);
+        out.set_content_type(frame->format.content_type());
+        out.set_image(reinterpret_cast<const char*>(frame->file->data()), frame->file->size());
+        out.set_interactive(frame->interactive);
+        const auto started = clock::now();
+        if (!call.send(out.SerializeAsString())) return;
+        // At most max_rate: the next frame no sooner than a period after
+        // this one was sent.
+        if (!stays(call, started + period - clock::now())) return;
+        subscription->ready(clock::now() - started);
+    }
+}
+
+void Routes::Impl::watch_session(const Bearer& caller, const v1::WatchSessionRequest& r,
+                                 const StreamCall& call) const {
+    // Seen by this caller, or not found, before anything is held.
+    v1::Session now = to_api(session(caller, r.id(), true));
+    const WaitingFrame waiting(waiting_frames, options.max_waiting_frames);
+    std::optional<v1::Session> sent;
+    while (true) {
+        // What a change is: anything but the counts every frame moves.
+        v1::Session changes = now;
+        changes.clear_frames_done();
+        changes.clear_frames_per_second();
+        if (!sent || !pb::util::MessageDifferencer::Equals(changes, *sent)) {
+            v1::WatchSessionResponse out;
+            *out.mutable_session() = now;
+            if (!call.send(out.SerializeAsString())) return;
+            sent = std::move(changes);
+        }
+        if (now.state() == "closed" || now.state() == "failed") return;
+        if (!stays(call, session_poll)) return;
+        now = to_api(session(caller, r.id(), true));
+    }
+}
+
+}  // namespace tessera::server
