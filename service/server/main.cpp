@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
         }
         tessera::server::ControlServer server(options);
         std::cout << "workers: " << server.endpoint() << std::endl;
-        tessera::server::HttpCounters counters;
+        tessera::server::ApiCounters counters;
         std::optional<tessera::server::Routes> routes;
         std::optional<tessera::server::HttpServer> http;
         std::optional<tessera::server::GrpcServer> grpc;
@@ -237,6 +237,7 @@ int main(int argc, char** argv) {
             }
             grpc_options.max_threads = http_options.handler_threads;
             grpc_options.message_limit = http_options.body_limit;
+            grpc_options.idle_timeout = http_options.read_timeout;
             tessera::server::RoutesOptions routes_options;
             routes_options.control = server.operator_link();
             routes_options.keys = server.keys();
@@ -259,7 +260,7 @@ int main(int argc, char** argv) {
                     return routes->stream(request, context);
                 });
             std::cout << "http: " << http->url() << std::endl;
-            grpc.emplace(grpc_options, *routes);
+            grpc.emplace(grpc_options, *routes, counters);
             std::cout << "grpc: " << grpc->address() << std::endl;
             if (print_token) std::cout << "admin token: " << token << std::endl;
         }

@@ -52,7 +52,7 @@ private:
     ControlServer control_;
     std::atomic<bool> stop_{false};
     std::thread loop_;
-    HttpCounters counters_;
+    ApiCounters counters_;
     std::unique_ptr<Routes> routes_;
 };
 

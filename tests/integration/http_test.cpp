@@ -312,7 +312,7 @@ TEST_F(HttpApi, RequestsWaitingForFramesLeaveThreadsForTheRestOfTheApi) {
     EXPECT_EQ(refused.status, 503) << refused.body;
     EXPECT_EQ(header(refused, "Retry-After"), "1");
     EXPECT_THAT(json::parse(refused.body)["message"].get<std::string>(),
-                HasSubstr("wait for frames already"));
+                HasSubstr("frame requests and watches wait already"));
     // A frame request without `after` may wait too (for a session's first
     // frame), so it counts alike; everything else still answers.
     EXPECT_EQ(send("GET", path + "/frame.png").status, 503);

@@ -10,10 +10,13 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "grpc/health/v1/health.pb.h"
@@ -86,8 +89,8 @@ grpc::ByteBuffer buffer_of(const std::string& bytes) {
 // A call answered by `answer`, given the bearer token of its
 // `authorization` metadata: its errors as gRPC statuses, the field at
 // fault, where an error names one, in the trailing metadata
-// `tessera-field` (as the JSON errors' `field`).
-grpc::Status serve(grpc::ServerContext& context,
+// `tessera-field` (as the JSON errors' `field`); its code counted.
+grpc::Status serve(grpc::ServerContext& context, ApiCounters& counters,
                    const std::function<void(const std::string& credential)>& answer) {
     try {
         const auto& metadata = context.client_metadata();
@@ -96,9 +99,11 @@ grpc::Status serve(grpc::ServerContext& context,
             authorization == metadata.end()
                 ? std::string()
                 : std::string(authorization->second.data(), authorization->second.size())));
+        counters.count_grpc("ok");
         return grpc::Status::OK;
     } catch (...) {
         const ApiError error = api_error_of(std::current_exception());
+        counters.count_grpc(std::string(code_name(error.code())));
         if (!error.field().empty()) context.AddTrailingMetadata("tessera-field", error.field());
         return {grpc_code(error.code()), error.what()};
     }
@@ -109,7 +114,8 @@ grpc::Status serve(grpc::ServerContext& context,
 // is judged before the message is parsed, and the routes answer.
 class DescribedService final : public grpc::Service {
 public:
-    DescribedService(const pb::ServiceDescriptor& service, const Routes& routes) {
+    DescribedService(const pb::ServiceDescriptor& service, const Routes& routes,
+                     ApiCounters& counters) {
         using grpc::ByteBuffer;
         using grpc::ServerContext;
         for (int i = 0; i < service.method_count(); ++i) {
@@ -125,14 +131,14 @@ public:
                     path, grpc::internal::RpcMethod::SERVER_STREAMING,
                     new grpc::internal::ServerStreamingHandler<DescribedService, ByteBuffer,
                                                                ByteBuffer>(
-                        [&routes, rpc](DescribedService*, ServerContext* context,
-                                       const ByteBuffer* request,
-                                       grpc::ServerWriter<ByteBuffer>* writer) {
+                        [&routes, &counters, rpc](DescribedService*, ServerContext* context,
+                                                  const ByteBuffer* request,
+                                                  grpc::ServerWriter<ByteBuffer>* writer) {
                             const StreamCall call{[writer](const std::string& message) {
                                                       return writer->Write(buffer_of(message));
                                                   },
                                                   [context] { return context->IsCancelled(); }};
-                            return serve(*context, [&](const std::string& credential) {
+                            return serve(*context, counters, [&](const std::string& credential) {
                                 routes.server_stream(rpc, credential, bytes_of(*request), call);
                             });
                         },
@@ -142,9 +148,9 @@ public:
             AddMethod(new grpc::internal::RpcServiceMethod(
                 path, grpc::internal::RpcMethod::NORMAL_RPC,
                 new grpc::internal::RpcMethodHandler<DescribedService, ByteBuffer, ByteBuffer>(
-                    [&routes, rpc](DescribedService*, ServerContext* context,
-                                   const ByteBuffer* request, ByteBuffer* response) {
-                        return serve(*context, [&](const std::string& credential) {
+                    [&routes, &counters, rpc](DescribedService*, ServerContext* context,
+                                              const ByteBuffer* request, ByteBuffer* response) {
+                        return serve(*context, counters, [&](const std::string& credential) {
                             *response = buffer_of(routes.unary(rpc, credential, time_left(*context),
                                                                bytes_of(*request)));
                         });
@@ -164,9 +170,38 @@ struct GrpcServer::Impl {
     int port = 0;
     std::vector<std::unique_ptr<DescribedService>> services;
     std::unique_ptr<grpc::Server> server;
+    // Asks the routes whether the control loop answers, every health
+    // period, and tells the health service; stopped through `stopping`.
+    std::thread prober;
+    std::mutex mutex;
+    std::condition_variable wake;
+    bool stopping = false;  // under mutex
+
+    void probe(const Routes& routes, std::chrono::milliseconds period) {
+        auto* health = server->GetHealthCheckService();
+        std::optional<bool> said;
+        std::unique_lock lock(mutex);
+        while (!stopping) {
+            lock.unlock();
+            const bool serving = routes.serving();
+            lock.lock();
+            if (stopping) break;
+            if (serving != said) {
+                health->SetServingStatus(serving);
+                if (said || !serving) {
+                    spdlog::log(serving ? spdlog::level::info : spdlog::level::warn,
+                                "grpc: health {}: the control loop {}",
+                                serving ? "SERVING" : "NOT_SERVING",
+                                serving ? "answers again" : "does not answer");
+                }
+                said = serving;
+            }
+            wake.wait_for(lock, period, [this] { return stopping; });
+        }
+    }
 };
 
-GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes)
+GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes, ApiCounters& counters)
     : impl_(std::make_unique<Impl>()) {
     grpc::EnableDefaultHealthCheckService(true);
     grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -181,6 +216,9 @@ GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes)
     // gRPC shares a port in use by default (SO_REUSEPORT): a second server
     // would take half of the first one's calls instead of failing.
     builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+    const int idle_ms = static_cast<int>(options.idle_timeout.count());
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, idle_ms);
+    builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS, idle_ms);
     // The file that declares the services, by a message it declares (which
     // registers the file with the descriptor pool reflection reads).
     const pb::FileDescriptor& api = *tessera::v1::CreateSessionRequest::descriptor()->file();
@@ -190,7 +228,7 @@ GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes)
     std::vector<std::string> names;
     for (int i = 0; i < api.service_count(); ++i) {
         const pb::ServiceDescriptor& service = *api.service(i);
-        impl_->services.push_back(std::make_unique<DescribedService>(service, routes));
+        impl_->services.push_back(std::make_unique<DescribedService>(service, routes, counters));
         builder.RegisterService(impl_->services.back().get());
         names.push_back(service.full_name());
     }
@@ -199,12 +237,24 @@ GrpcServer::GrpcServer(GrpcServerOptions options, const Routes& routes)
         throw std::runtime_error(fmt::format("grpc: cannot listen on {}", where));
     }
     impl_->host = options.host;
+    // Serving once the control loop answers, as /healthz says; every
+    // service is the server's, and serves when it does.
     auto* health = impl_->server->GetHealthCheckService();
-    for (const auto& name : names) health->SetServingStatus(name, true);
+    health->SetServingStatus("", false);
+    for (const auto& name : names) health->SetServingStatus(name, false);
+    impl_->prober = std::thread([impl = impl_.get(), &routes, period = options.health_period] {
+        impl->probe(routes, period);
+    });
     spdlog::debug("grpc: serving {} services on {}", names.size(), address());
 }
 
 GrpcServer::~GrpcServer() {
+    {
+        std::lock_guard lock(impl_->mutex);
+        impl_->stopping = true;
+    }
+    impl_->wake.notify_all();
+    impl_->prober.join();
     impl_->server->GetHealthCheckService()->Shutdown();
     impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
     impl_->server->Wait();

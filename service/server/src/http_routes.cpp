@@ -28,14 +28,24 @@ namespace pb = google::protobuf;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-void HttpCounters::count(int status) {
+void ApiCounters::count(int status) {
     std::lock_guard lock(mutex_);
     ++counts_[status];
 }
 
-std::map<int, std::uint64_t> HttpCounters::by_status() const {
+void ApiCounters::count_grpc(const std::string& code) {
+    std::lock_guard lock(mutex_);
+    ++grpc_counts_[code];
+}
+
+std::map<int, std::uint64_t> ApiCounters::by_status() const {
     std::lock_guard lock(mutex_);
     return counts_;
+}
+
+std::map<std::string, std::uint64_t> ApiCounters::grpc_by_code() const {
+    std::lock_guard lock(mutex_);
+    return grpc_counts_;
 }
 
 namespace {
@@ -48,7 +58,7 @@ FrameBroker& broker_of(const ControlLink& link) {
 
 }  // namespace
 
-Routes::Impl::Impl(RoutesOptions o, const HttpCounters& c)
+Routes::Impl::Impl(RoutesOptions o, const ApiCounters& c)
     : options(std::move(o)),
       counters(c),
       control(options.control),
@@ -250,6 +260,12 @@ HttpResponse Routes::Impl::metrics() const {
     for (const auto& [code, n] : counters.by_status()) {
         text += fmt::format("tessera_http_requests_total{{code=\"{}\"}} {}\n", code, n);
     }
+    text +=
+        "# HELP tessera_grpc_requests_total gRPC calls by status code.\n"
+        "# TYPE tessera_grpc_requests_total counter\n";
+    for (const auto& [code, n] : counters.grpc_by_code()) {
+        text += fmt::format("tessera_grpc_requests_total{{code=\"{}\"}} {}\n", code, n);
+    }
     return {200, "text/plain; version=0.0.4", {}, text};
 }
 
@@ -405,12 +421,21 @@ HttpResponse Routes::Impl::error(const ApiError& e) {
     return {response.status, "application/json", {}, response.body};
 }
 
-Routes::Routes(RoutesOptions options, const HttpCounters& counters)
+Routes::Routes(RoutesOptions options, const ApiCounters& counters)
     : impl_(std::make_unique<Impl>(std::move(options), counters)) {}
 
 Routes::~Routes() = default;
 
 const std::vector<Route>& Routes::table() const { return impl_->table; }
+
+bool Routes::serving() const {
+    try {
+        (void)impl_->healthz();
+        return true;
+    } catch (const std::exception&) {
+        return false;
+    }
+}
 
 std::string Routes::unary(const std::string& rpc, const std::string& credential,
                           std::optional<std::chrono::milliseconds> deadline,

@@ -46,7 +46,7 @@ void close_on_exec(int fd) {
 class Connection : public std::enable_shared_from_this<Connection> {
 public:
     Connection(tcp::socket socket, Slot slot, const HttpServerOptions& options,
-               const HttpHandler& handler, const StreamHandler& streams, HttpCounters& counters,
+               const HttpHandler& handler, const StreamHandler& streams, ApiCounters& counters,
                asio::thread_pool& pool)
         : stream_(std::move(socket)),
           slot_(std::move(slot)),
@@ -191,7 +191,7 @@ private:
     const HttpServerOptions& options_;
     const HttpHandler& handler_;
     const StreamHandler& streams_;
-    HttpCounters& counters_;
+    ApiCounters& counters_;
     asio::thread_pool& pool_;
     RequestContext context_;
 };
@@ -202,7 +202,7 @@ struct HttpServer::Impl {
     HttpServerOptions options;
     HttpHandler handler;
     StreamHandler streams;
-    HttpCounters& counters;
+    ApiCounters& counters;
     asio::io_context io;
     tcp::acceptor acceptor{io};
     asio::steady_timer retry{io};
@@ -212,7 +212,7 @@ struct HttpServer::Impl {
     asio::thread_pool pool;
     std::vector<std::thread> threads;
 
-    Impl(HttpServerOptions o, HttpHandler h, HttpCounters& c, StreamHandler s)
+    Impl(HttpServerOptions o, HttpHandler h, ApiCounters& c, StreamHandler s)
         : options(std::move(o)),
           handler(std::move(h)),
           streams(std::move(s)),
@@ -314,7 +314,7 @@ struct HttpServer::Impl {
     }
 };
 
-HttpServer::HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters,
+HttpServer::HttpServer(HttpServerOptions options, HttpHandler handler, ApiCounters& counters,
                        StreamHandler streams)
     : impl_(std::make_unique<Impl>(std::move(options), std::move(handler), counters,
                                    std::move(streams))) {}

@@ -67,7 +67,7 @@ private:
 
 struct Routes::Impl {
     RoutesOptions options;
-    const HttpCounters& counters;
+    const ApiCounters& counters;
     ControlChannel control;
     // Where frames are taken: the control server's broker.
     FrameBroker& frames;
@@ -112,7 +112,7 @@ struct Routes::Impl {
     }
 
     // ---- the table, the binding of a request to its method, the plain endpoints (http_routes.cpp)
-    Impl(RoutesOptions o, const HttpCounters& c);
+    Impl(RoutesOptions o, const ApiCounters& c);
 
     // One control message on behalf of the caller (an empty credential:
     // the server itself, for the open endpoints), waited for at most

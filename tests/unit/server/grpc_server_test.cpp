@@ -7,6 +7,7 @@
 
 #include <future>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "grpc/health/v1/health.pb.h"
 #include "routes_fixture.hpp"
@@ -85,7 +86,8 @@ private:
 
 class GrpcServerTest : public ::testing::Test {
 protected:
-    GrpcServerTest() : routes_(options(), counters_), server_(GrpcServerOptions{}, routes_) {}
+    GrpcServerTest()
+        : routes_(options(), counters_), server_(GrpcServerOptions{}, routes_, counters_) {}
 
     RoutesOptions options() {
         RoutesOptions o;
@@ -97,7 +99,7 @@ protected:
     }
 
     Serving serving_;
-    HttpCounters counters_;
+    ApiCounters counters_;
     Routes routes_;
     GrpcServer server_;
     Client client_{server_};
@@ -165,14 +167,40 @@ TEST_F(GrpcServerTest, AnErrorSaysItsCodeAndTheFieldAtFault) {
     EXPECT_EQ(answer.trailers.find("tessera-field")->second, "id");
 }
 
+TEST_F(GrpcServerTest, MetricsCountEachCallByItsCode) {
+    v1::GetSessionRequest get;
+    get.set_id("s404");
+    for (int i = 0; i < 2; ++i) {
+        (void)client_.call("/tessera.v1.Sessions/GetSession", get.SerializeAsString());
+    }
+    (void)client_.call<v1::ListNodesResponse>("/tessera.v1.Nodes/ListNodes",
+                                              v1::ListNodesRequest());
+    const auto metrics = routes_.handle({"GET", "/metrics", "", "Bearer " + admin_token}, {});
+    EXPECT_THAT(metrics.body, HasSubstr("tessera_grpc_requests_total{code=\"not_found\"} 2\n"));
+    EXPECT_THAT(metrics.body, HasSubstr("tessera_grpc_requests_total{code=\"ok\"} 1\n"));
+}
+
+// What the health service says of `service` (the health service asks for
+// no key: a load balancer's probe has none).
+grpc::health::v1::HealthCheckResponse::ServingStatus health_of(Client& client,
+                                                               const std::string& service) {
+    grpc::health::v1::HealthCheckRequest check;
+    check.set_service(service);
+    return client
+        .call<grpc::health::v1::HealthCheckResponse>("/grpc.health.v1.Health/Check", check, "")
+        .status();
+}
+
 TEST_F(GrpcServerTest, TheHealthServiceServesTheApisServices) {
+    const auto serving = grpc::health::v1::HealthCheckResponse::SERVING;
+    // Serving once the first probe found the control loop answering: at
+    // once on an idle machine, far within this on a loaded one.
+    const auto deadline = std::chrono::steady_clock::now() + milliseconds(10000);
+    while (health_of(client_, "") != serving && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(milliseconds(20));
+    }
     for (const char* service : {"", "tessera.v1.Sessions", "tessera.v1.Reservations"}) {
-        grpc::health::v1::HealthCheckRequest check;
-        check.set_service(service);
-        // The health service asks for no key: a load balancer's probe has none.
-        const auto health = client_.call<grpc::health::v1::HealthCheckResponse>(
-            "/grpc.health.v1.Health/Check", check, "");
-        EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+        EXPECT_EQ(health_of(client_, service), serving) << service;
     }
     grpc::health::v1::HealthCheckRequest unknown;
     unknown.set_service("tessera.v1.Nothing");
@@ -181,16 +209,32 @@ TEST_F(GrpcServerTest, TheHealthServiceServesTheApisServices) {
               grpc::StatusCode::NOT_FOUND);
 }
 
+TEST(GrpcServer, HealthIsNotServingWhileTheControlLoopDoesNotAnswer) {
+    SilentRoutes silent(milliseconds(100));
+    GrpcServerOptions often;
+    often.health_period = milliseconds(50);
+    GrpcServer server(often, silent.routes, silent.counters);
+    Client client(server);
+    // Probe after probe: each waits its 100 ms for the loop and finds none.
+    for (int i = 0; i < 10; ++i) {
+        EXPECT_EQ(health_of(client, ""), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+        EXPECT_EQ(health_of(client, "tessera.v1.Sessions"),
+                  grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+        std::this_thread::sleep_for(milliseconds(100));
+    }
+    silent.routes.shutdown();
+}
+
 TEST(GrpcServer, AMessageOverTheLimitIsRefused) {
     Serving serving;
-    HttpCounters counters;
+    ApiCounters counters;
     RoutesOptions options;
     options.control = serving.operator_link();
     options.keys = serving.keys();
     Routes routes(options, counters);
     GrpcServerOptions limited;
     limited.message_limit = 1024;
-    GrpcServer server(limited, routes);
+    GrpcServer server(limited, routes, counters);
     Client client(server);
     v1::CreateApplicationRequest create;
     create.set_name(std::string(2048, 'a'));
@@ -214,7 +258,7 @@ GrpcServerOptions two_threads() {
 TEST(GrpcServer, ACallPastTheThreadsIsRefusedAtOnce) {
     // Far longer than the test: the first call holds its thread throughout.
     SilentRoutes silent(milliseconds(20000));
-    GrpcServer server(two_threads(), silent.routes);
+    GrpcServer server(two_threads(), silent.routes, silent.counters);
     Client client(server);
     auto held = std::async(std::launch::async, [&] {
         return client.call("/tessera.v1.Nodes/ListNodes", "", admin_token, milliseconds(3000));
@@ -233,7 +277,7 @@ TEST(GrpcServer, ACallPastTheThreadsIsRefusedAtOnce) {
 TEST(GrpcServer, TheCallersDeadlineBoundsTheWaitOnTheControlLoop) {
     // Far longer than the caller's bound below: only that can end the wait.
     SilentRoutes silent(milliseconds(20000));
-    GrpcServer server(two_threads(), silent.routes);
+    GrpcServer server(two_threads(), silent.routes, silent.counters);
     Client client(server);
     const auto first =
         client.call("/tessera.v1.Nodes/ListNodes", "", admin_token, milliseconds(300));
@@ -251,11 +295,11 @@ TEST(GrpcServer, TheCallersDeadlineBoundsTheWaitOnTheControlLoop) {
 
 TEST(GrpcServer, AnAddressInUseIsAnErrorNamingIt) {
     SilentRoutes silent(milliseconds(200));
-    GrpcServer first(GrpcServerOptions{}, silent.routes);
+    GrpcServer first(GrpcServerOptions{}, silent.routes, silent.counters);
     GrpcServerOptions same;
     same.port = first.port();
     try {
-        GrpcServer second(same, silent.routes);
+        GrpcServer second(same, silent.routes, silent.counters);
         FAIL() << "a second server on port " << first.port();
     } catch (const std::runtime_error& e) {
         EXPECT_THAT(e.what(),

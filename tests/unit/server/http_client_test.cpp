@@ -15,7 +15,7 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
 TEST(HttpClient, ResponseCarriesStatusTypeHeadersAndBody) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server(
         {},
         [](const HttpRequest& request, const RequestContext&) {
@@ -35,7 +35,7 @@ TEST(HttpClient, ResponseCarriesStatusTypeHeadersAndBody) {
 TEST(HttpClient, NoServerIsAnErrorNamingTheAddress) {
     unsigned short port = 0;
     {
-        HttpCounters counters;
+        ApiCounters counters;
         HttpServer gone(
             {}, [](const HttpRequest&, const RequestContext&) { return HttpResponse{}; }, counters);
         port = gone.port();

@@ -81,7 +81,7 @@ protected:
     }
 
     Serving serving_;
-    HttpCounters counters_;
+    ApiCounters counters_;
     Routes routes_;
 };
 

@@ -24,14 +24,14 @@ HttpResponse echo(const HttpRequest& request, const RequestContext& context) {
 }
 
 TEST(HttpServer, ListensOnAFreePortAndNamesIt) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server({}, echo, counters);
     EXPECT_NE(server.port(), 0);
     EXPECT_EQ(server.url(), "http://127.0.0.1:" + std::to_string(server.port()));
 }
 
 TEST(HttpServer, PortTakenIsAnErrorNamingTheAddress) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer first({}, echo, counters);
     HttpServerOptions options;
     options.port = first.port();
@@ -46,7 +46,7 @@ TEST(HttpServer, PortTakenIsAnErrorNamingTheAddress) {
 }
 
 TEST(HttpServer, KeepsTheConnectionAliveAcrossRequests) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server({}, echo, counters);
     HttpClient client("127.0.0.1", server.port());
     const auto first = client.send("POST", "/a?x=1", "one");
@@ -65,7 +65,7 @@ TEST(HttpServer, ServesManyConnectionsAtOnce) {
     std::mutex mutex;
     std::condition_variable all_in;
     int arrived = 0;
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server(
         {},
         [&](const HttpRequest&, const RequestContext&) {
@@ -92,7 +92,7 @@ TEST(HttpServer, ServesManyConnectionsAtOnce) {
 TEST(HttpServer, BodyOverTheLimitIsRefusedAndTheConnectionClosed) {
     HttpServerOptions options;
     options.body_limit = 16;
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server(options, echo, counters);
     HttpClient client("127.0.0.1", server.port());
     const auto response = client.send("POST", "/big", std::string(100, 'x'));
@@ -103,7 +103,7 @@ TEST(HttpServer, BodyOverTheLimitIsRefusedAndTheConnectionClosed) {
 }
 
 TEST(HttpServer, BytesThatAreNoHttpAreAnsweredAndTheConnectionClosed) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server({}, echo, counters);
     HttpClient client("127.0.0.1", server.port());
     client.send_raw("HELLO THERE\r\n\r\n");
@@ -117,7 +117,7 @@ TEST(HttpServer, BytesThatAreNoHttpAreAnsweredAndTheConnectionClosed) {
 }
 
 TEST(HttpServer, HandlerThatThrowsIsAnInternalError) {
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server(
         {},
         [](const HttpRequest&, const RequestContext&) -> HttpResponse {
@@ -134,7 +134,7 @@ TEST(HttpServer, HandlerThatThrowsIsAnInternalError) {
 TEST(HttpServer, IdleConnectionIsClosedAfterTheReadTimeout) {
     HttpServerOptions options;
     options.read_timeout = milliseconds(200);
-    HttpCounters counters;
+    ApiCounters counters;
     HttpServer server(options, echo, counters);
     HttpClient client("127.0.0.1", server.port(), milliseconds(20000));
     EXPECT_EQ(client.send("GET", "/").status, 200);

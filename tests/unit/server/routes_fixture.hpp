@@ -70,7 +70,7 @@ struct SilentRoutes {
     }
 
     ControlServer silent;
-    HttpCounters counters;
+    ApiCounters counters;
     Routes routes;
 };
 

@@ -6,12 +6,14 @@
 // its deadline the caller's bound on the answer.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <memory>
 #include <string>
 
 namespace tessera::server {
 
+class ApiCounters;
 class Routes;
 
 struct GrpcServerOptions {
@@ -25,15 +27,23 @@ struct GrpcServerOptions {
     std::size_t message_limit = 4u << 20;
     // Calls under way at once on one connection; more wait in the client.
     int max_concurrent_streams = 64;
+    // A connection without a call this long is closed, and a handshake
+    // must end within it, as the HTTP server's read timeout.
+    std::chrono::milliseconds idle_timeout{30000};
+    // How often the health service asks whether the control loop answers:
+    // NOT_SERVING from the start until it does, and whenever it does not.
+    std::chrono::milliseconds health_period{2000};
 };
 
 class GrpcServer {
 public:
     // Binds and starts serving; throws std::runtime_error naming the
-    // address when it cannot bind. `routes` must outlive the server.
-    GrpcServer(GrpcServerOptions options, const Routes& routes);
+    // address when it cannot bind. `routes` and `counters` (each call's
+    // code is counted there) must outlive the server.
+    GrpcServer(GrpcServerOptions options, const Routes& routes, ApiCounters& counters);
     // Health says NOT_SERVING, then the calls under way get a moment to end
-    // (the routes' shutdown ends those waiting) before they are cancelled.
+    // (the routes' shutdown ends those waiting, and the health probe's)
+    // before they are cancelled.
     ~GrpcServer();
     GrpcServer(const GrpcServer&) = delete;
     GrpcServer& operator=(const GrpcServer&) = delete;

@@ -63,15 +63,19 @@ struct Route {
     int status = 200;
 };
 
-// Responses by HTTP status, for /metrics; the server counts, the routes read.
-class HttpCounters {
+// Answers of the API, for /metrics: HTTP responses by status, gRPC calls
+// by code name ("ok", "not_found"); the servers count, the routes read.
+class ApiCounters {
 public:
     void count(int status);
+    void count_grpc(const std::string& code);
     std::map<int, std::uint64_t> by_status() const;
+    std::map<std::string, std::uint64_t> grpc_by_code() const;
 
 private:
     mutable std::mutex mutex_;
     std::map<int, std::uint64_t> counts_;
+    std::map<std::string, std::uint64_t> grpc_counts_;
 };
 
 struct RoutesOptions {
@@ -112,7 +116,7 @@ struct StreamCall {
 
 class Routes {
 public:
-    Routes(RoutesOptions options, const HttpCounters& counters);
+    Routes(RoutesOptions options, const ApiCounters& counters);
     ~Routes();
     Routes(const Routes&) = delete;
     Routes& operator=(const Routes&) = delete;
@@ -128,6 +132,10 @@ public:
                                        const RequestContext& context) const;
 
     const std::vector<Route>& table() const;
+
+    // Whether the control loop answers, as /healthz says; waits at most
+    // the control timeout.
+    bool serving() const;
 
     // One unary call of the typed API as another transport (gRPC) carries
     // it: the rpc ("tessera.v1.Sessions/GetSession"), the bearer token,

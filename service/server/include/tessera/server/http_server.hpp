@@ -44,7 +44,7 @@ public:
     // Binds and starts serving; throws std::runtime_error naming the
     // address when it cannot bind. Every response's status is counted in
     // `counters`.
-    HttpServer(HttpServerOptions options, HttpHandler handler, HttpCounters& counters,
+    HttpServer(HttpServerOptions options, HttpHandler handler, ApiCounters& counters,
                StreamHandler streams = {});
     // Stops accepting and serving, and waits for the handlers running.
     ~HttpServer();
