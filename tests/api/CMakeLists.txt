@@ -25,6 +25,9 @@ add_test(NAME api_buf_curl
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --buf ${TESSERA_TOOLS_DIR}/bin/buf
     --work ${CMAKE_CURRENT_BINARY_DIR}/buf_curl)
+add_test(NAME api_buf_lint
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/buf_lint_test.py
+    --source-dir ${CMAKE_SOURCE_DIR} --buf ${TESSERA_TOOLS_DIR}/bin/buf)
 # Debian's python3-grpcio and python3-protobuf are its own Python's, which
 # another python3 first on the PATH may not see.
 set(TESSERA_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH
@@ -37,8 +40,9 @@ add_test(NAME api_python_client
   COMMAND ${TESSERA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
-set_tests_properties(api_schemathesis api_readme_examples api_buf_curl api_grpc_client
-  PROPERTIES LABELS api TIMEOUT 120)
+set_tests_properties(api_schemathesis api_readme_examples api_buf_curl api_buf_lint
+  api_grpc_client PROPERTIES LABELS api TIMEOUT 120)
 # pip builds the package first.
 set_tests_properties(api_python_client PROPERTIES LABELS api TIMEOUT 600)
-set_tests_properties(api_buf_curl api_grpc_client api_python_client PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(api_buf_curl api_buf_lint api_grpc_client api_python_client
+  PROPERTIES SKIP_RETURN_CODE 77)
