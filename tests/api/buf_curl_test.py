@@ -2,7 +2,7 @@
 connect-go underneath), against a fresh tessera-server with one synthetic
 local worker. In the Connect protocol, which it sends in binary protobuf
 (`Content-Type: application/proto`) by default, with its timeout and
-accepting gzip, given the schema; and in gRPC over HTTP/2 at the server's
+accepting gzip, given the schema, a server stream too; and in gRPC over HTTP/2 at the server's
 `grpc:` address, given no schema: buf learns it from server reflection. Each
 call's answer is checked, and for Connect the headers both ways. Skipped
 (exit 77) where buf is not installed; deploy/install-deps.sh installs it
@@ -101,6 +101,18 @@ def main():
         code, out, err = buf_curl(server, "Nodes/ListNodes", {}, key="")
         check(code != 0 and '"code": "unauthenticated"' in err,
               f"ListNodes without a key: {code} {out} {err}")
+
+        # A server stream in the Connect protocol: envelopes over HTTP/1.1,
+        # then the end of the stream, which carries its error.
+        code, out, err = buf_curl(server, "Sessions/WatchFrames", {"id": "s1", "max_frames": 1})
+        check(code == 0 and out.count('"contentType": "image/png"') == 1,
+              f"Connect WatchFrames: exit {code}: {out[:300]} {err}")
+        code, out, err = buf_curl(server, "Sessions/WatchSession", {"id": "s9"})
+        check(code != 0 and '"code": "not_found"' in err and "no session 's9'" in err,
+              f"Connect WatchSession s9: {code} {out} {err}")
+        code, out, err = buf_curl(server, "Sessions/WatchFrames", {"id": "s1"}, key="")
+        check(code != 0 and '"code": "unauthenticated"' in err and "Bearer" in err,
+              f"Connect WatchFrames without a key: {code} {out} {err}")
 
         # gRPC, the schema from reflection.
         listed = subprocess.run(

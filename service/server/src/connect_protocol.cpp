@@ -5,10 +5,13 @@
 #include <fmt/format.h>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/descriptor.pb.h>
+#include <google/protobuf/message.h>
 #include <sodium.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 #include "routes_impl.hpp"
 #include "tessera/server/api_error.hpp"
@@ -24,10 +27,7 @@ Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
                        fmt::format("Connect-Protocol-Version: got \"{}\", expected 1",
                                    request.connect_protocol_version));
     }
-    std::string media = request.content_type.substr(0, request.content_type.find(';'));
-    media.erase(media.find_last_not_of(" \t") + 1);
-    std::transform(media.begin(), media.end(), media.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string media = media_type(request);
     if (media.empty() || media == "application/json") return Codec::json;
     if (media == "application/proto") return Codec::proto;
     // What curl -d sends unless told otherwise.
@@ -39,6 +39,112 @@ Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
                                form ? " (curl -d sends a form unless given -H 'Content-Type: "
                                       "application/json')"
                                     : ""));
+}
+
+std::string Routes::Impl::media_type(const HttpRequest& request) {
+    std::string media = request.content_type.substr(0, request.content_type.find(';'));
+    media.erase(media.find_last_not_of(" \t") + 1);
+    std::transform(media.begin(), media.end(), media.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return media;
+}
+
+namespace {
+
+// A Connect envelope: a flags byte, the data's length (4 bytes, big
+// endian), the data.
+constexpr char end_of_stream = 0x02;
+constexpr char compressed = 0x01;
+
+std::string envelope(char flags, const std::string& data) {
+    const auto n = static_cast<std::uint32_t>(data.size());
+    std::string out{flags, char(n >> 24), char(n >> 16), char(n >> 8), char(n)};
+    return out + data;
+}
+
+// The end of a Connect stream: `{}`, or the error that ended it.
+std::string end_of(const std::optional<ApiError>& error) {
+    nlohmann::json end = nlohmann::json::object();
+    if (error) end["error"] = {{"code", code_name(error->code())}, {"message", error->what()}};
+    return envelope(end_of_stream,
+                    end.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+}  // namespace
+
+std::optional<StreamAnswer> Routes::Impl::connect_stream(const HttpRequest& request) const {
+    const Target target = parse_target(request.target);
+    if (target.path.rfind("/tessera.v1.", 0) != 0) return std::nullopt;
+    const std::string rpc = target.path.substr(1);
+    const auto method = streams.find(rpc);
+    const std::string media = media_type(request);
+    const bool json = media == "application/connect+json";
+    if (method == streams.end() || (!json && media != "application/connect+proto")) {
+        return std::nullopt;
+    }
+    StreamAnswer answer;
+    answer.content_type = media;
+    // A stream's errors, also those before its first message, are its end
+    // (HTTP 200), as the protocol has them.
+    try {
+        if (!request.connect_protocol_version.empty() && request.connect_protocol_version != "1") {
+            throw ApiError(ApiCode::invalid_argument,
+                           fmt::format("Connect-Protocol-Version: got \"{}\", expected 1",
+                                       request.connect_protocol_version));
+        }
+        // Who asks before what, as for every route.
+        const Bearer caller = judged(credential_of(request, target));
+        const std::string& body = request.body;
+        const auto length = body.size() < 5 ? 0
+                                            : std::uint32_t(std::uint8_t(body[1])) << 24 |
+                                                  std::uint32_t(std::uint8_t(body[2])) << 16 |
+                                                  std::uint32_t(std::uint8_t(body[3])) << 8 |
+                                                  std::uint32_t(std::uint8_t(body[4]));
+        if (body.size() < 5 || body.size() - 5 != length || (body[0] & end_of_stream)) {
+            throw ApiError(ApiCode::invalid_argument,
+                           "body: expected one Connect envelope (a flags byte, the message's "
+                           "length in 4 bytes, the message)");
+        }
+        if (body[0] & compressed) {
+            throw ApiError(ApiCode::unimplemented,
+                           "body: a compressed envelope; this server takes streams' requests "
+                           "uncompressed (Connect-Content-Encoding: identity)");
+        }
+        std::shared_ptr<pb::Message> message(method->second.prototype->New());
+        const std::string data = body.substr(5);
+        if (json) {
+            fill_request(*message, data, {}, {});
+        } else {
+            parse_binary(*message, data);
+        }
+        std::string name = rpc;
+        std::replace(name.begin(), name.end(), '/', '.');
+        // The stream's messages come in binary protobuf; JSON is written
+        // from their type.
+        const pb::Message* response = pb::MessageFactory::generated_factory()->GetPrototype(
+            pb::DescriptorPool::generated_pool()->FindMethodByName(name)->output_type());
+        answer.body = [caller, message, call = method->second.call, json,
+                       response](const StreamCall& client) {
+            std::optional<ApiError> error;
+            try {
+                call(caller, *message,
+                     StreamCall{[&](const std::string& bytes) {
+                                    if (!json) return client.send(envelope(0, bytes));
+                                    std::unique_ptr<pb::Message> out(response->New());
+                                    out->ParseFromString(bytes);
+                                    return client.send(envelope(0, to_json(*out)));
+                                },
+                                client.gone});
+            } catch (...) {
+                error = api_error_of(std::current_exception());
+            }
+            client.send(end_of(error));
+        };
+    } catch (...) {
+        answer.body = [end = end_of(api_error_of(std::current_exception()))](
+                          const StreamCall& client) { client.send(end); };
+    }
+    return answer;
 }
 
 // Connect-Timeout-Ms: at most 10 digits, a positive number.

@@ -349,9 +349,10 @@ HttpResponse Routes::Impl::dispatch(const HttpRequest& request,
     if (target.path.rfind(prefix, 0) == 0) {
         const std::string rpc = target.path.substr(1);
         if (streams.count(rpc)) {
-            throw ApiError(ApiCode::unimplemented,
-                           fmt::format("{}: a stream, served over gRPC only (the server's "
-                                       "`grpc:` address)",
+            throw ApiError(ApiCode::unimplemented, 415,
+                           fmt::format("{}: a server stream; POST it with Content-Type "
+                                       "application/connect+proto or application/connect+json "
+                                       "(the Connect protocol's streams), or call it over gRPC",
                                        rpc));
         }
         if (methods.count(rpc)) {

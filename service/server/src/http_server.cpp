@@ -137,7 +137,11 @@ private:
     // The connection becomes the stream's: this object's part ends here.
     void start_stream(StreamAnswer answer, http::request<http::string_body> request,
                       unsigned version) {
-        if (answer.websocket) {
+        if (answer.body) {
+            counters_.count(200);
+            start_body(std::move(stream_), std::move(answer.body), pool_, options_.write_timeout,
+                       std::move(slot_), version, answer.content_type);
+        } else if (answer.websocket) {
             counters_.count(101);
             start_websocket(std::move(stream_), std::move(answer.source), pool_, std::move(slot_),
                             std::move(request));

@@ -163,6 +163,13 @@ struct Routes::Impl {
     static bool without_side_effects(const std::string& rpc);
     static HttpRequest connect_get(const HttpRequest& request, const Target& target);
     static bool takes_gzip(const std::string& accept_encoding);
+    // The media type of a request's Content-Type, lower case, without
+    // parameters.
+    static std::string media_type(const HttpRequest& request);
+    // A Connect server stream: the answer of a POST of a stream rpc in
+    // application/connect+proto or +json, its messages and its end in
+    // envelopes; nothing for any other request.
+    std::optional<StreamAnswer> connect_stream(const HttpRequest& request) const;
     // Below this, gzip costs more than the bytes it saves.
     static constexpr std::size_t min_compressed_body = 1024;
 

@@ -3,12 +3,14 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <deque>
+#include <future>
 #include <optional>
 
 namespace tessera::server {
@@ -27,6 +29,14 @@ constexpr std::size_t websocket_message_limit = 64 * 1024;
 // Text messages (a frame's statistics, answers to the client) a stream
 // may have waiting while a slow client reads; one more and it is closed.
 constexpr std::size_t max_waiting_texts = 64;
+
+// The head of a response whose body goes on until the connection closes.
+std::string streamed_header(unsigned version, const std::string& content_type) {
+    return fmt::format(
+        "HTTP/{}.{} 200 OK\r\nServer: tessera\r\nContent-Type: {}\r\n"
+        "Cache-Control: no-store\r\nConnection: close\r\n\r\n",
+        version / 10, version % 10, content_type);
+}
 
 // What a stream sink shares whichever its transport: the newest frame
 // waits while one is written (an older one is dropped), text messages
@@ -226,10 +236,7 @@ public:
           slot_(std::move(slot)) {}
 
     void start(unsigned version, const std::string& content_type) {
-        header_ = fmt::format(
-            "HTTP/{}.{} 200 OK\r\nServer: tessera\r\nContent-Type: {}\r\n"
-            "Cache-Control: no-store\r\nConnection: close\r\n\r\n",
-            version / 10, version % 10, content_type);
+        header_ = streamed_header(version, content_type);
         stream_.expires_after(write_timeout_);
         asio::async_write(stream_, asio::buffer(header_),
                           [self = shared_from_this()](beast::error_code ec, std::size_t) {
@@ -294,7 +301,112 @@ private:
     char sink_byte_[1]{};
 };
 
+// A response body written as it goes by a function on a pool thread: each
+// write posted to the connection's strand and waited for, so the writer
+// goes no faster than the client reads; the client's leaving (EOF on the
+// read side, a failed write) is what `gone` says.
+class BodyStream : public std::enable_shared_from_this<BodyStream> {
+public:
+    BodyStream(beast::tcp_stream stream, std::function<void(const StreamCall&)> body,
+               asio::thread_pool& pool, std::chrono::milliseconds write_timeout, Slot slot)
+        : stream_(std::move(stream)),
+          body_(std::move(body)),
+          pool_(pool),
+          write_timeout_(write_timeout),
+          slot_(std::move(slot)) {}
+
+    void start(unsigned version, const std::string& content_type) {
+        header_ = streamed_header(version, content_type);
+        stream_.expires_after(write_timeout_);
+        asio::async_write(stream_, asio::buffer(header_),
+                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              if (ec) {
+                                  self->finish();
+                                  return;
+                              }
+                              self->watch_close();
+                              asio::post(self->pool_, [self] { self->run(); });
+                          });
+    }
+
+private:
+    void run() {
+        const StreamCall call{[this](const std::string& bytes) { return write(bytes); },
+                              [this] { return gone_.load(); }};
+        try {
+            body_(call);
+        } catch (const std::exception& e) {
+            spdlog::warn("http: a response body ended: {}", e.what());
+        }
+        asio::post(stream_.get_executor(), [self = shared_from_this()] { self->finish(); });
+    }
+
+    // On the pool thread: the bytes written, or false once the client is
+    // gone. The write's state is shared with its handlers, which a server
+    // that stops may drop uncalled: the wait ends at the write's timeout.
+    bool write(const std::string& bytes) {
+        if (gone_) return false;
+        struct Write {
+            std::string bytes;
+            std::promise<bool> written;
+        };
+        auto state = std::make_shared<Write>(Write{bytes, {}});
+        auto written = state->written.get_future();
+        asio::post(stream_.get_executor(), [self = shared_from_this(), state] {
+            self->stream_.expires_after(self->write_timeout_);
+            asio::async_write(self->stream_, asio::buffer(state->bytes),
+                              [self, state](beast::error_code ec, std::size_t) {
+                                  if (ec) self->gone_ = true;
+                                  state->written.set_value(!ec);
+                              });
+        });
+        // The write's own timer ends it first; this is for a stopped server.
+        if (written.wait_for(write_timeout_ + std::chrono::seconds(1)) !=
+            std::future_status::ready) {
+            gone_ = true;
+            return false;
+        }
+        return written.get();
+    }
+
+    void watch_close() {
+        stream_.socket().async_read_some(
+            asio::buffer(sink_byte_),
+            [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                // The client's request is read; EOF or an error means it left.
+                if (ec) {
+                    self->gone_ = true;
+                } else {
+                    self->watch_close();
+                }
+            });
+    }
+
+    void finish() {
+        gone_ = true;
+        beast::error_code ec;
+        stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+    }
+
+    beast::tcp_stream stream_;
+    std::function<void(const StreamCall&)> body_;
+    asio::thread_pool& pool_;
+    std::chrono::milliseconds write_timeout_;
+    Slot slot_;
+    std::string header_;
+    std::atomic<bool> gone_{false};
+    char sink_byte_[1]{};
+};
+
 }  // namespace
+
+void start_body(beast::tcp_stream stream, std::function<void(const StreamCall&)> body,
+                asio::thread_pool& pool, std::chrono::milliseconds write_timeout, Slot slot,
+                unsigned version, const std::string& content_type) {
+    std::make_shared<BodyStream>(std::move(stream), std::move(body), pool, write_timeout,
+                                 std::move(slot))
+        ->start(version, content_type);
+}
 
 void start_websocket(beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
                      asio::thread_pool& pool, Slot slot, http::request<http::string_body> request) {

@@ -1,8 +1,9 @@
-// The two kinds of stream a connection may become, as sinks of a stream
-// source's messages: a WebSocket (frames out as binary messages, the
-// client's text messages in) and a multipart HTTP response (MJPEG). Each
-// writes one message at a time on its connection's strand and keeps the
-// newest frame waiting, never a queue. Private to the HTTP server.
+// The kinds of stream a connection may become: as sinks of a stream
+// source's messages, a WebSocket (frames out as binary messages, the
+// client's text messages in) and a multipart HTTP response (MJPEG), each
+// writing one message at a time on its connection's strand and keeping the
+// newest frame waiting, never a queue; and a response body that a function
+// writes as it goes, each write waited for. Private to the HTTP server.
 #pragma once
 
 #include <boost/asio/thread_pool.hpp>
@@ -10,6 +11,7 @@
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -33,5 +35,12 @@ void start_websocket(boost::beast::tcp_stream stream, std::shared_ptr<StreamSour
 void start_multipart(boost::beast::tcp_stream stream, std::shared_ptr<StreamSource> source,
                      std::chrono::milliseconds write_timeout, Slot slot, unsigned version,
                      const std::string& content_type);
+
+// Answers with a response of `content_type` whose body `body` writes on a
+// thread of `pool`, each write waited for (a write that takes longer than
+// `write_timeout` ends it), until it returns; then closes the connection.
+void start_body(boost::beast::tcp_stream stream, std::function<void(const StreamCall&)> body,
+                boost::asio::thread_pool& pool, std::chrono::milliseconds write_timeout, Slot slot,
+                unsigned version, const std::string& content_type);
 
 }  // namespace tessera::server

@@ -30,35 +30,12 @@ namespace pb = google::protobuf;
 using json = nlohmann::json;
 using std::chrono::milliseconds;
 using test::admin_token;
+using test::Agent;
 using test::join_token;
 using test::Serving;
 using test::SilentRoutes;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-// An agent of one pipe, registered by hand; it never starts what it is sent,
-// so its sessions stay starting.
-class Agent {
-public:
-    explicit Agent(const std::string& endpoint) {
-        socket_.set(zmq::sockopt::linger, 0);
-        const auto keys = transport::join_keys(join_token);
-        transport::make_curve_client(socket_, keys.agent, keys.server.public_key);
-        socket_.connect(endpoint);
-        auto message = envelope();
-        message.mutable_registration()->set_name("vm1");
-        message.mutable_registration()->set_host("vm");
-        message.mutable_registration()->add_pipes()->set_index(0);
-        socket_.send(zmq::buffer(encode(message)));
-        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
-        // Far beyond a loopback round trip.
-        EXPECT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1);
-    }
-
-private:
-    zmq::context_t context_{1};
-    zmq::socket_t socket_{context_, zmq::socket_type::dealer};
-};
 
 class HttpRoutesTest : public ::testing::Test {
 protected:
@@ -111,11 +88,12 @@ TEST_F(HttpRoutesTest, EveryRpcOfTheServicesHasARestPathAndEveryRouteAnRpcOfThem
         for (int m = 0; m < service->method_count(); ++m) {
             const std::string rpc = std::string(name) + "/" + service->method(m)->name();
             if (service->method(m)->server_streaming()) {
-                // Streams are gRPC's alone, and the Connect path says so.
+                // A stream has no REST path, and its Connect path takes the
+                // protocol's streaming form alone.
                 EXPECT_FALSE(served.count(rpc)) << rpc;
                 const auto refused = call("POST", "/" + rpc, "{}");
-                EXPECT_EQ(refused.status, 501) << rpc;
-                EXPECT_THAT(refused.body, HasSubstr("served over gRPC only")) << rpc;
+                EXPECT_EQ(refused.status, 415) << rpc;
+                EXPECT_THAT(refused.body, HasSubstr("application/connect+proto")) << rpc;
                 continue;
             }
             EXPECT_TRUE(served.count(rpc)) << rpc;

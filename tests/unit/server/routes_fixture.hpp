@@ -1,16 +1,22 @@
 // What the tests of the API's transports run the routes on: a real control
-// loop on its own thread, or one bound and never served.
+// loop on its own thread with an agent registered by hand, or a loop bound
+// and never served.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <zmq.hpp>
 
 #include "tessera/server/control_server.hpp"
 #include "tessera/server/credentials.hpp"
 #include "tessera/server/http_routes.hpp"
+#include "tessera/server/protocol.hpp"
+#include "tessera/transport/curve.hpp"
 
 namespace tessera::server::test {
 
@@ -46,6 +52,30 @@ private:
     ControlServer server_;
     std::atomic<bool> stop_{false};
     std::thread thread_;
+};
+
+// An agent of one pipe, registered by hand; it never starts what it is sent,
+// so its sessions stay starting.
+class Agent {
+public:
+    explicit Agent(const std::string& endpoint) {
+        socket_.set(zmq::sockopt::linger, 0);
+        const auto keys = transport::join_keys(join_token);
+        transport::make_curve_client(socket_, keys.agent, keys.server.public_key);
+        socket_.connect(endpoint);
+        auto message = envelope();
+        message.mutable_registration()->set_name("vm1");
+        message.mutable_registration()->set_host("vm");
+        message.mutable_registration()->add_pipes()->set_index(0);
+        socket_.send(zmq::buffer(encode(message)));
+        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+        // Far beyond a loopback round trip.
+        EXPECT_EQ(zmq::poll(items, 1, milliseconds(5000)), 1);
+    }
+
+private:
+    zmq::context_t context_{1};
+    zmq::socket_t socket_{context_, zmq::socket_type::dealer};
 };
 
 // Routes on a control server that is bound and never served: calls get no

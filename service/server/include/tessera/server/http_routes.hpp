@@ -103,17 +103,6 @@ struct RoutesOptions {
     std::size_t body_limit = 4u << 20;
 };
 
-// The client's end of a server stream, as its transport gives it.
-struct StreamCall {
-    // Writes one message in binary protobuf, blocking while the transport's
-    // flow control holds it back (the stream's backpressure); false: the
-    // client is gone.
-    std::function<bool(const std::string& message)> send;
-    // Whether the client is gone (cancelled, disconnected, past its
-    // deadline), asked between messages.
-    std::function<bool()> gone;
-};
-
 class Routes {
 public:
     Routes(RoutesOptions options, const ApiCounters& counters);

@@ -1,9 +1,11 @@
 // A long-lived answer: frames pushed to one client until either side ends
-// it (a WebSocket, or a multipart/x-mixed-replace MJPEG response). The HTTP
-// server owns the connection and is the sink; the API side decides what to
-// send and is the source.
+// it (a WebSocket, or a multipart/x-mixed-replace MJPEG response), or a
+// response body written as it goes (the Connect protocol's server streams).
+// The HTTP server owns the connection and is the sink; the API side decides
+// what to send and is the source.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -33,11 +35,27 @@ public:
     virtual void stop() = 0;
 };
 
+// The client's end of a server stream, as its transport gives it.
+struct StreamCall {
+    // Writes one message in binary protobuf, blocking while the transport's
+    // flow control holds it back (the stream's backpressure); false: the
+    // client is gone.
+    std::function<bool(const std::string& message)> send;
+    // Whether the client is gone (cancelled, disconnected, past its
+    // deadline), asked between messages.
+    std::function<bool()> gone;
+};
+
 struct StreamAnswer {
     bool websocket = false;
-    // Multipart: the response's content type with its boundary.
+    // Multipart: the response's content type with its boundary; a body:
+    // its content type.
     std::string content_type;
     std::shared_ptr<StreamSource> source;
+    // Else the response's body, written by this function through its call
+    // on a handler thread, for as long as it runs (each send returns once
+    // written); the response ends, closed, when it returns.
+    std::function<void(const StreamCall&)> body;
 };
 
 }  // namespace tessera::server
