@@ -2,7 +2,8 @@
 connect-go underneath), against a fresh tessera-server with one synthetic
 local worker. In the Connect protocol, which it sends in binary protobuf
 (`Content-Type: application/proto`) by default, with its timeout and
-accepting gzip, given the schema, a server stream too; and in gRPC over HTTP/2 at the server's
+accepting gzip, given the schema, a server stream too; in gRPC-Web on the
+HTTP port; and in gRPC over HTTP/2 at the server's
 `grpc:` address, given no schema: buf learns it from server reflection. Each
 call's answer is checked, and for Connect the headers both ways. Skipped
 (exit 77) where buf is not installed; deploy/install-deps.sh installs it
@@ -37,10 +38,10 @@ def main():
         return SKIPPED
     schema = os.path.join(os.path.abspath(args.source_dir), "api")
 
-    def buf_curl(server, method, data, key=TOKEN, verbose=False):
+    def buf_curl(server, method, data, key=TOKEN, verbose=False, extra=()):
         # --timeout: sent as Connect-Timeout-Ms.
         command = [args.buf, "curl", "--schema", schema, "--data", json.dumps(data),
-                   "--timeout", "20s"]
+                   "--timeout", "20s", *extra]
         if key:
             command += ["--header", f"Authorization: Bearer {key}"]
         if verbose:
@@ -114,6 +115,19 @@ def main():
         check(code != 0 and '"code": "unauthenticated"' in err and "Bearer" in err,
               f"Connect WatchFrames without a key: {code} {out} {err}")
 
+        # gRPC-Web on the HTTP port: unary, a stream, an error.
+        web = ["--protocol", "grpcweb"]
+        code, out, err = buf_curl(server, "Nodes/ListNodes", {}, extra=web)
+        check(code == 0 and [n["name"] for n in json.loads(out or "{}").get("nodes", [])]
+              == ["local-0"], f"gRPC-Web ListNodes: exit {code}: {out} {err}")
+        code, out, err = buf_curl(server, "Sessions/WatchFrames", {"id": "s1", "max_frames": 1},
+                                  extra=web)
+        check(code == 0 and out.count('"contentType": "image/png"') == 1,
+              f"gRPC-Web WatchFrames: exit {code}: {out[:300]} {err}")
+        code, out, err = buf_curl(server, "Sessions/GetSession", {"id": "s9"}, extra=web)
+        check(code != 0 and '"code": "not_found"' in err and "no session 's9'" in err,
+              f"gRPC-Web GetSession s9: {code} {out} {err}")
+
         # gRPC, the schema from reflection.
         listed = subprocess.run(
             [args.buf, "curl", "--protocol", "grpc", "--http2-prior-knowledge",
@@ -145,8 +159,8 @@ def main():
         code, out, err = buf_grpc(server, "/tessera.v1.Nodes/ListNodes", {}, key="")
         check(code != 0 and '"code": "unauthenticated"' in err,
               f"gRPC ListNodes without a key: {code} {out} {err}")
-    return check.report("buf curl spoke the Connect protocol in binary protobuf, and gRPC "
-                        "with the schema from reflection")
+    return check.report("buf curl spoke the Connect protocol in binary protobuf, gRPC-Web, "
+                        "and gRPC with the schema from reflection")
 
 
 if __name__ == "__main__":

@@ -34,6 +34,37 @@ std::string_view code_name(ApiCode code) {
     return "internal";
 }
 
+// gRPC's status codes (grpc/status.h).
+int grpc_number(ApiCode code) {
+    switch (code) {
+        case ApiCode::invalid_argument:
+            return 3;
+        case ApiCode::deadline_exceeded:
+            return 4;
+        case ApiCode::not_found:
+            return 5;
+        case ApiCode::already_exists:
+            return 6;
+        case ApiCode::permission_denied:
+            return 7;
+        case ApiCode::resource_exhausted:
+            return 8;
+        case ApiCode::failed_precondition:
+            return 9;
+        case ApiCode::aborted:
+            return 10;
+        case ApiCode::unimplemented:
+            return 12;
+        case ApiCode::internal:
+            return 13;
+        case ApiCode::unavailable:
+            return 14;
+        case ApiCode::unauthenticated:
+            return 16;
+    }
+    return 13;
+}
+
 // The Connect protocol's table of codes to HTTP statuses.
 int http_status(ApiCode code) {
     switch (code) {

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
+#include "length_prefixed.hpp"
 #include "routes_impl.hpp"
 #include "tessera/server/api_error.hpp"
 
@@ -51,16 +52,11 @@ std::string Routes::Impl::media_type(const HttpRequest& request) {
 
 namespace {
 
-// A Connect envelope: a flags byte, the data's length (4 bytes, big
-// endian), the data.
+// A Connect envelope's flags.
 constexpr char end_of_stream = 0x02;
 constexpr char compressed = 0x01;
 
-std::string envelope(char flags, const std::string& data) {
-    const auto n = static_cast<std::uint32_t>(data.size());
-    std::string out{flags, char(n >> 24), char(n >> 16), char(n >> 8), char(n)};
-    return out + data;
-}
+std::string envelope(char flags, const std::string& data) { return length_prefixed(flags, data); }
 
 // The end of a Connect stream: `{}`, or the error that ended it.
 std::string end_of(const std::optional<ApiError>& error) {
@@ -94,24 +90,19 @@ std::optional<StreamAnswer> Routes::Impl::connect_stream(const HttpRequest& requ
         }
         // Who asks before what, as for every route.
         const Bearer caller = judged(credential_of(request, target));
-        const std::string& body = request.body;
-        const auto length = body.size() < 5 ? 0
-                                            : std::uint32_t(std::uint8_t(body[1])) << 24 |
-                                                  std::uint32_t(std::uint8_t(body[2])) << 16 |
-                                                  std::uint32_t(std::uint8_t(body[3])) << 8 |
-                                                  std::uint32_t(std::uint8_t(body[4]));
-        if (body.size() < 5 || body.size() - 5 != length || (body[0] & end_of_stream)) {
+        const auto one = one_length_prefixed(request.body);
+        if (!one || (one->flags & end_of_stream)) {
             throw ApiError(ApiCode::invalid_argument,
                            "body: expected one Connect envelope (a flags byte, the message's "
                            "length in 4 bytes, the message)");
         }
-        if (body[0] & compressed) {
+        if (one->flags & compressed) {
             throw ApiError(ApiCode::unimplemented,
                            "body: a compressed envelope; this server takes streams' requests "
                            "uncompressed (Connect-Content-Encoding: identity)");
         }
         std::shared_ptr<pb::Message> message(method->second.prototype->New());
-        const std::string data = body.substr(5);
+        const std::string& data = one->data;
         if (json) {
             fill_request(*message, data, {}, {});
         } else {

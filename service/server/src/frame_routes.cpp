@@ -19,7 +19,10 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 std::optional<StreamAnswer> Routes::Impl::stream(const HttpRequest& request) const {
-    if (request.method == "POST") return connect_stream(request);
+    if (request.method == "POST") {
+        if (auto web = grpc_web_stream(request)) return web;
+        return connect_stream(request);
+    }
     if (request.method != "GET") return std::nullopt;
     Target target = parse_target(request.target);
     auto ws = match("/v1/sessions/{id}/ws", target.path);

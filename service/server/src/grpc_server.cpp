@@ -30,37 +30,6 @@ namespace pb = google::protobuf;
 
 namespace {
 
-// The API's codes are gRPC's, by name.
-grpc::StatusCode grpc_code(ApiCode code) {
-    switch (code) {
-        case ApiCode::invalid_argument:
-            return grpc::StatusCode::INVALID_ARGUMENT;
-        case ApiCode::failed_precondition:
-            return grpc::StatusCode::FAILED_PRECONDITION;
-        case ApiCode::unauthenticated:
-            return grpc::StatusCode::UNAUTHENTICATED;
-        case ApiCode::permission_denied:
-            return grpc::StatusCode::PERMISSION_DENIED;
-        case ApiCode::not_found:
-            return grpc::StatusCode::NOT_FOUND;
-        case ApiCode::already_exists:
-            return grpc::StatusCode::ALREADY_EXISTS;
-        case ApiCode::aborted:
-            return grpc::StatusCode::ABORTED;
-        case ApiCode::resource_exhausted:
-            return grpc::StatusCode::RESOURCE_EXHAUSTED;
-        case ApiCode::deadline_exceeded:
-            return grpc::StatusCode::DEADLINE_EXCEEDED;
-        case ApiCode::unimplemented:
-            return grpc::StatusCode::UNIMPLEMENTED;
-        case ApiCode::unavailable:
-            return grpc::StatusCode::UNAVAILABLE;
-        case ApiCode::internal:
-            return grpc::StatusCode::INTERNAL;
-    }
-    return grpc::StatusCode::INTERNAL;
-}
-
 std::string bytes_of(const grpc::ByteBuffer& buffer) {
     std::vector<grpc::Slice> slices;
     std::string out;
@@ -105,7 +74,7 @@ grpc::Status serve(grpc::ServerContext& context, ApiCounters& counters,
         const ApiError error = api_error_of(std::current_exception());
         counters.count_grpc(std::string(code_name(error.code())));
         if (!error.field().empty()) context.AddTrailingMetadata("tessera-field", error.field());
-        return {grpc_code(error.code()), error.what()};
+        return {static_cast<grpc::StatusCode>(grpc_number(error.code())), error.what()};
     }
 }
 

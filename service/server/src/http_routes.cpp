@@ -348,6 +348,7 @@ HttpResponse Routes::Impl::dispatch(const HttpRequest& request,
     const std::string prefix = "/tessera.v1.";
     if (target.path.rfind(prefix, 0) == 0) {
         const std::string rpc = target.path.substr(1);
+        if (auto web = grpc_web_unary(request, rpc)) return *web;
         if (streams.count(rpc)) {
             throw ApiError(ApiCode::unimplemented, 415,
                            fmt::format("{}: a server stream; POST it with Content-Type "

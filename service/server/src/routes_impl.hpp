@@ -170,6 +170,13 @@ struct Routes::Impl {
     // application/connect+proto or +json, its messages and its end in
     // envelopes; nothing for any other request.
     std::optional<StreamAnswer> connect_stream(const HttpRequest& request) const;
+
+    // ---- gRPC-Web on the HTTP port (grpc_web.cpp) --------------------------------------------
+    // A unary call in gRPC-Web, or nothing for another form.
+    std::optional<HttpResponse> grpc_web_unary(const HttpRequest& request,
+                                               const std::string& rpc) const;
+    // A server stream in gRPC-Web, or nothing for another request.
+    std::optional<StreamAnswer> grpc_web_stream(const HttpRequest& request) const;
     // Below this, gzip costs more than the bytes it saves.
     static constexpr std::size_t min_compressed_body = 1024;
 

@@ -14,43 +14,27 @@ namespace {
 
 namespace v1 = tessera::v1;
 using json = nlohmann::json;
-using std::chrono::milliseconds;
 using test::admin_token;
 using test::Agent;
 using test::Serving;
 using ::testing::HasSubstr;
 
-struct Envelope {
-    int flags = 0;
-    std::string data;
-};
+using Envelope = test::Prefixed;
 
 std::string envelope(const std::string& data, char flags = 0) {
-    const auto n = static_cast<std::uint32_t>(data.size());
-    return std::string{flags, char(n >> 24), char(n >> 16), char(n >> 8), char(n)} + data;
+    return test::length_prefixed(data, flags);
 }
 
+// One write's bytes: one envelope.
 Envelope parse(const std::string& bytes) {
-    EXPECT_GE(bytes.size(), 5u);
-    const std::uint32_t n =
-        std::uint32_t(std::uint8_t(bytes[1])) << 24 | std::uint32_t(std::uint8_t(bytes[2])) << 16 |
-        std::uint32_t(std::uint8_t(bytes[3])) << 8 | std::uint32_t(std::uint8_t(bytes[4]));
-    EXPECT_EQ(bytes.size(), 5u + n) << "one write, one envelope";
-    return {bytes[0], bytes.substr(5)};
+    const auto all = test::all_length_prefixed(bytes);
+    EXPECT_EQ(all.size(), 1u) << "one write, one envelope";
+    return all.empty() ? Envelope{} : all.front();
 }
 
 class ConnectStreamTest : public ::testing::Test {
 protected:
-    ConnectStreamTest() : routes_(options(), counters_) {}
-
-    RoutesOptions options() {
-        RoutesOptions o;
-        o.control = serving_.operator_link();
-        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
-        o.control_timeout = milliseconds(5000);
-        o.keys = serving_.keys();
-        return o;
-    }
+    ConnectStreamTest() : routes_(test::routes_on(serving_), counters_) {}
 
     // The envelopes a stream wrote, until `keep` of them, then the client
     // is gone.

@@ -87,16 +87,8 @@ private:
 class GrpcServerTest : public ::testing::Test {
 protected:
     GrpcServerTest()
-        : routes_(options(), counters_), server_(GrpcServerOptions{}, routes_, counters_) {}
-
-    RoutesOptions options() {
-        RoutesOptions o;
-        o.control = serving_.operator_link();
-        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
-        o.control_timeout = milliseconds(5000);
-        o.keys = serving_.keys();
-        return o;
-    }
+        : routes_(test::routes_on(serving_), counters_),
+          server_(GrpcServerOptions{}, routes_, counters_) {}
 
     Serving serving_;
     ApiCounters counters_;

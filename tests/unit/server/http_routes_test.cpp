@@ -42,13 +42,8 @@ protected:
     HttpRoutesTest() : routes_(options(), counters_) {}
 
     RoutesOptions options() {
-        RoutesOptions o;
-        o.control = serving_.operator_link();
-        o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+        RoutesOptions o = test::routes_on(serving_);
         o.web = std::filesystem::path(TESSERA_SOURCE_DIR) / "web";
-        o.control_timeout = milliseconds(5000);
-        o.keys = serving_.keys();
-
         return o;
     }
 

@@ -5,11 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <vector>
 #include <zmq.hpp>
 
 #include "tessera/server/control_server.hpp"
@@ -77,6 +79,44 @@ private:
     zmq::context_t context_{1};
     zmq::socket_t socket_{context_, zmq::socket_type::dealer};
 };
+
+// The routes' options on `serving`'s control loop, the sample configs'.
+inline RoutesOptions routes_on(const Serving& serving) {
+    RoutesOptions o;
+    o.control = serving.operator_link();
+    o.configs = std::filesystem::path(TESSERA_SOURCE_DIR) / "configs";
+    o.control_timeout = milliseconds(5000);
+    o.keys = serving.keys();
+    return o;
+}
+
+// A Connect envelope or gRPC-Web frame: a flags byte, the data's length in
+// 4 bytes, big endian, the data.
+struct Prefixed {
+    int flags = 0;
+    std::string data;
+};
+
+inline std::string length_prefixed(const std::string& data, char flags = 0) {
+    const auto n = static_cast<std::uint32_t>(data.size());
+    return std::string{flags, char(n >> 24), char(n >> 16), char(n >> 8), char(n)} + data;
+}
+
+// Every envelope or frame of `bytes`, which must hold whole ones.
+inline std::vector<Prefixed> all_length_prefixed(std::string bytes) {
+    std::vector<Prefixed> out;
+    while (bytes.size() >= 5) {
+        const std::uint32_t n = std::uint32_t(std::uint8_t(bytes[1])) << 24 |
+                                std::uint32_t(std::uint8_t(bytes[2])) << 16 |
+                                std::uint32_t(std::uint8_t(bytes[3])) << 8 |
+                                std::uint32_t(std::uint8_t(bytes[4]));
+        EXPECT_GE(bytes.size() - 5, n) << "a torn envelope";
+        out.push_back({std::uint8_t(bytes[0]), bytes.substr(5, n)});
+        bytes.erase(0, std::min<std::size_t>(bytes.size(), 5 + n));
+    }
+    EXPECT_TRUE(bytes.empty()) << "a torn envelope";
+    return out;
+}
 
 // Routes on a control server that is bound and never served: calls get no
 // reply, and end at `control_timeout`.

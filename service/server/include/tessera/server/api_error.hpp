@@ -29,6 +29,9 @@ enum class ApiCode {
 
 // "invalid_argument", as the body's `code` says it.
 std::string_view code_name(ApiCode code);
+// gRPC's number of a code (invalid_argument 3, not_found 5, ...), as
+// gRPC's status and gRPC-Web's grpc-status say it.
+int grpc_number(ApiCode code);
 // The HTTP status a code answers with (invalid_argument 400, not_found 404,
 // aborted 409, ...).
 int http_status(ApiCode code);
