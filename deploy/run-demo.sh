@@ -23,13 +23,15 @@ server=$!
 trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
 endpoint=""
 url=""
+grpc=""
 for _ in $(seq 100); do
   endpoint=$(sed -n 's/^workers: //p' build/demo/server.out)
   url=$(sed -n 's/^http: //p' build/demo/server.out)
-  [ -n "$endpoint" ] && [ -n "$url" ] && break
+  grpc=$(sed -n 's/^grpc: //p' build/demo/server.out)
+  [ -n "$endpoint" ] && [ -n "$url" ] && [ -n "$grpc" ] && break
   sleep 0.1
 done
-[ -n "$endpoint" ] && [ -n "$url" ] || { cat build/demo/server.log; exit 1; }
+[ -n "$endpoint" ] && [ -n "$url" ] && [ -n "$grpc" ] || { cat build/demo/server.log; exit 1; }
 # The agents register within seconds (each probes its GL context first).
 export TESSERA_URL=$url
 for _ in $(seq 120); do
@@ -49,6 +51,7 @@ echo "frame:   $PWD/build/demo/dragon-DB-3-ds.png"
 echo "server:  $url, agents at $endpoint (log: $PWD/build/demo/server.log)"
 echo "key:     $key (the demo application's; TESSERA_API_KEY for the tessera command)"
 echo "session: $session; a frame: TESSERA_URL=$url TESSERA_API_KEY=$key build/bin/tessera frame $session -o F.png"
+echo "grpc:    $grpc, the same API over gRPC (clients/python: Client(\"$grpc\", api_key=...))"
 echo "page:    $url/#key=$key&session=$session"
 echo "serving until interrupted (Ctrl-C)"
 wait "$server"
