@@ -284,7 +284,7 @@ paths:
     parameters:
       - {$ref: "#/components/parameters/Id"}
     get:
-      operationId: WatchSession
+      operationId: StreamWebSocket
       summary: >
         WebSocket of the session's frames: binary messages of a 4-byte
         big-endian length, that many bytes of JSON {frame, width, height,

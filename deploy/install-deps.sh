@@ -129,6 +129,22 @@ if [[ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != *" $schemathesis_ve
   "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$schemathesis_version"
 fi
 
+# connect-python, the Connect project's Python client, for the API test of
+# clients no one here wrote (tests/api/connect_client_test.py), with its stub
+# generator and a protoc of the protobuf it needs, pinned, in its own
+# environment: Debian's python3-protobuf is older than it takes.
+connect=/opt/tessera-connect
+connect_pins=(connect-python==0.9.0 protoc-gen-connect-python==0.9.0 pyqwest==0.16.0
+  grpcio-tools==1.86.0 grpcio==1.86.1 protobuf==7.37.1 opentelemetry-api==1.46.2
+  typing_extensions==4.16.0)
+if ! "$connect/bin/python" -c "import importlib.metadata as m, sys
+sys.exit(any(m.version(n) != v for n, v in (p.split('==') for p in sys.argv[1:])))" \
+    "${connect_pins[@]}" 2>/dev/null; then
+  echo "install-deps: connect-python into $connect"
+  /usr/bin/python3 -m venv "$connect"
+  "$connect/bin/pip" install --quiet --disable-pip-version-check "${connect_pins[@]}"
+fi
+
 # FLIP for the rendering accuracy table (tests/bench/render), pinned, in an
 # environment that sees Debian's numpy, scikit-image and matplotlib.
 metrics=/opt/tessera-metrics

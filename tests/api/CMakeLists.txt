@@ -1,7 +1,8 @@
 # The HTTP API from outside, against a real tessera-server on a free port
 # (label api): schemathesis generating requests from api/openapi.yaml, and
 # the README's curl examples run as they are written, and clients no one here
-# wrote (buf curl, grpcio), and clients/python installed with pip and used.
+# wrote (buf curl, grpcio, connect-python), and clients/python installed with
+# pip and used.
 if(NOT TARGET tessera-server)
   return()
 endif()
@@ -40,9 +41,21 @@ add_test(NAME api_python_client
   COMMAND ${TESSERA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
     --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
     --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
+# connect-python's environment; without it, a Python that skips the test.
+set(TESSERA_CONNECT_VENV /opt/tessera-connect CACHE PATH
+  "the Python environment with connect-python that deploy/install-deps.sh makes")
+if(EXISTS ${TESSERA_CONNECT_VENV}/bin/python)
+  set(connect_python ${TESSERA_CONNECT_VENV}/bin/python)
+else()
+  set(connect_python ${Python3_EXECUTABLE})
+endif()
+add_test(NAME api_connect_client
+  COMMAND ${connect_python} ${CMAKE_CURRENT_SOURCE_DIR}/connect_client_test.py
+    --bin-dir $<TARGET_FILE_DIR:tessera-server> --source-dir ${CMAKE_SOURCE_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/connect_client)
 set_tests_properties(api_schemathesis api_readme_examples api_buf_curl api_buf_lint
-  api_grpc_client PROPERTIES LABELS api TIMEOUT 120)
+  api_grpc_client api_connect_client PROPERTIES LABELS api TIMEOUT 120)
 # pip builds the package first.
 set_tests_properties(api_python_client PROPERTIES LABELS api TIMEOUT 600)
 set_tests_properties(api_buf_curl api_buf_lint api_grpc_client api_python_client
-  PROPERTIES SKIP_RETURN_CODE 77)
+  api_connect_client PROPERTIES SKIP_RETURN_CODE 77)

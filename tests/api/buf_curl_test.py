@@ -11,14 +11,13 @@ where Go is.
 
     buf_curl_test.py --bin-dir DIR --source-dir DIR --work DIR [--buf PATH]
 """
-import argparse
 import json
 import os
 import shutil
 import subprocess
 import sys
 
-from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker
+from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker, test_arguments
 
 SKIPPED = 77
 # A call answers in well under a second; a loaded machine may take longer.
@@ -26,10 +25,7 @@ CALL_SECONDS = 30
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--bin-dir", required=True)
-    parser.add_argument("--source-dir", required=True)
-    parser.add_argument("--work", required=True)
+    parser = test_arguments(__doc__)
     parser.add_argument("--buf", default=shutil.which("buf") or "/var/cache/tessera/tools/bin/buf")
     args = parser.parse_args()
     if not os.access(args.buf, os.X_OK):

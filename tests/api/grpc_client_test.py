@@ -4,8 +4,9 @@ tessera-server with one synthetic local worker, at the address of its `grpc:`
 line. The program checks health, makes an application, and with that
 application's key creates a session, takes its frame, moves the camera, takes
 the frame that shows it, and deletes the session; watches a continuous
-session's frames at a rate and a count, cancels a watch, and watches a
-session's changes until it ends; then errors: an unknown session, a missing
+session's frames at a rate and a count (each with the newest frame report),
+cancels a watch, watches a session's changes until it ends and a
+load-equalized session's splits; then errors: an unknown session, a missing
 key. Skipped (exit 77) where grpcio, Python's protobuf or
 the plugin is missing; deploy/install-deps.sh installs them.
 
@@ -69,6 +70,10 @@ def watch_frames(check, api, sessions, key, server):
     check(all(f.image.startswith(b"\xff\xd8") and f.content_type == "image/jpeg"
               and (f.width, f.height) == (64, 48) for f in frames),
           f"WatchFrames: not 64x48 JPEG: {[(f.content_type, f.width, f.height) for f in frames]}")
+    # Each carries the newest report the server had: none newer than it.
+    reported = [f.report.frame for f in frames if f.HasField("report")]
+    check(reported and all(r <= f.frame for r, f in zip(reported, frames[-len(reported):])),
+          f"WatchFrames: reports of frames {reported} with frames {numbers}")
     # The first frame comes at once, each later one a period after the one
     # before at the soonest: (count - 1) periods, less a scheduler's slack.
     check(took >= 0.9 * (count - 1) / rate,
@@ -119,6 +124,23 @@ def watch_session(check, api, sessions, key):
           f"WatchSession: states {states}, expected the last one closed")
 
 
+def watch_splits(check, api, sessions, key):
+    """WatchSession of a continuous session under a load equalizer (2D-3,
+    its three channels on the worker's three pipes): its splits come with
+    the session."""
+    made = sessions.CreateSession(
+        api.CreateSessionRequest(config="2D-3", scene="sphere", width=96, height=48,
+                                 continuous=True), metadata=key, timeout=CALL_SECONDS)
+    watch = sessions.WatchSession(api.WatchSessionRequest(id=made.id), metadata=key,
+                                  timeout=CALL_SECONDS)
+    split = next((m for m in watch if m.splits), None)
+    watch.cancel()
+    check(split is not None and all(split.splits.values()),
+          f"WatchSession of 2D-3: no load equalizer's split: {split}")
+    sessions.DeleteSession(api.DeleteSessionRequest(id=made.id), metadata=key,
+                           timeout=CALL_SECONDS)
+
+
 def feeds(server):
     """The server's frame feeds now, as /metrics counts them."""
     status, body = server.request("GET", "/metrics")
@@ -144,7 +166,8 @@ def main():
     import health_pb2_grpc
 
     check = Checks("grpc_client_test")
-    with TesseraServer(one_synthetic_worker(args.bin_dir), args.work) as server:
+    with TesseraServer(one_synthetic_worker(args.bin_dir) + ["--local-pipes", "3"],
+                       args.work) as server:
         server.wait_for_alive_nodes(1)
         channel = grpc.insecure_channel(server.grpc)
         admin = [("authorization", f"Bearer {TOKEN}")]
@@ -189,6 +212,7 @@ def main():
 
         watch_frames(check, api, sessions, key, server)
         watch_session(check, api, sessions, key)
+        watch_splits(check, api, sessions, key)
 
         try:
             sessions.GetSession(api.GetSessionRequest(id="s99"), metadata=key,

@@ -56,6 +56,9 @@ for frame in session.watch_frames(format="png"):
     break
 check(len(frames) == 1 and frames[0].image.shape == (64, 96, 3) and frames[0].number >= moved.number,
       f"watch_frames: {[f.number for f in frames]}")
+# Frames were reported by now: the watched one carries the newest report.
+check(frames and frames[0].report is not None and 0 < frames[0].report.frame <= frames[0].number,
+      f"watch_frames: report {frames[0].report if frames else None}")
 check(session.stats().frames_done >= 1, "stats")
 check(session.id in [s.id for s in client.sessions()], "sessions")
 check(session.delete().state == "closed", "delete")

@@ -25,6 +25,9 @@ class Frame:
     content_type: str
     encoded: bytes
     interactive: bool = False  # drawn at the session's interactive quality
+    # Where the frame came over a watch: the newest frame report the server
+    # had as it was sent (a FrameReportSummary; its `frame` says which).
+    report: object = None
 
     @property
     def image(self):
@@ -104,7 +107,7 @@ class Session:
         try:
             for got in messages:
                 yield Frame(got.frame, got.width, got.height, got.content_type, got.image,
-                            got.interactive)
+                            got.interactive, got.report if got.HasField("report") else None)
         finally:
             messages.close()
 

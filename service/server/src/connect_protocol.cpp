@@ -54,7 +54,6 @@ namespace {
 
 // A Connect envelope's flags.
 constexpr char end_of_stream = 0x02;
-constexpr char compressed = 0x01;
 
 std::string envelope(char flags, const std::string& data) { return length_prefixed(flags, data); }
 
@@ -96,13 +95,9 @@ std::optional<StreamAnswer> Routes::Impl::connect_stream(const HttpRequest& requ
                            "body: expected one Connect envelope (a flags byte, the message's "
                            "length in 4 bytes, the message)");
         }
-        if (one->flags & compressed) {
-            throw ApiError(ApiCode::unimplemented,
-                           "body: a compressed envelope; this server takes streams' requests "
-                           "uncompressed (Connect-Content-Encoding: identity)");
-        }
         std::shared_ptr<pb::Message> message(method->second.prototype->New());
-        const std::string& data = one->data;
+        const std::string data = message_of(*one, request.connect_content_encoding,
+                                            "Connect-Content-Encoding", options.body_limit);
         if (json) {
             fill_request(*message, data, {}, {});
         } else {
@@ -114,23 +109,15 @@ std::optional<StreamAnswer> Routes::Impl::connect_stream(const HttpRequest& requ
         // from their type.
         const pb::Message* response = pb::MessageFactory::generated_factory()->GetPrototype(
             pb::DescriptorPool::generated_pool()->FindMethodByName(name)->output_type());
-        answer.body = [caller, message, call = method->second.call, json,
-                       response](const StreamCall& client) {
-            std::optional<ApiError> error;
-            try {
-                call(caller, *message,
-                     StreamCall{[&](const std::string& bytes) {
-                                    if (!json) return client.send(envelope(0, bytes));
-                                    std::unique_ptr<pb::Message> out(response->New());
-                                    out->ParseFromString(bytes);
-                                    return client.send(envelope(0, to_json(*out)));
-                                },
-                                client.gone});
-            } catch (...) {
-                error = api_error_of(std::current_exception());
-            }
-            client.send(end_of(error));
-        };
+        answer.body = framed_stream(
+            method->second, caller, std::move(message),
+            [json, response](const std::string& bytes) {
+                if (!json) return envelope(0, bytes);
+                std::unique_ptr<pb::Message> out(response->New());
+                out->ParseFromString(bytes);
+                return envelope(0, to_json(*out));
+            },
+            end_of);
     } catch (...) {
         answer.body = [end = end_of(api_error_of(std::current_exception()))](
                           const StreamCall& client) { client.send(end); };

@@ -84,6 +84,22 @@ FrameFormat Routes::Impl::format_of(const std::string& text, const std::string& 
     }
 }
 
+FrameFormat Routes::Impl::requested_format(const std::string& format, std::uint32_t quality) {
+    if (!format.empty() && format != "png" && format != "jpeg") {
+        throw ApiError(ApiCode::invalid_argument, "format \"" + format + "\": expected png or jpeg",
+                       "format");
+    }
+    if (quality > 100) {
+        throw ApiError(ApiCode::invalid_argument,
+                       fmt::format("quality {}: expected 1 to 100 (0: the default, 90)", quality),
+                       "quality");
+    }
+    FrameFormat out;
+    out.jpeg = format == "jpeg";
+    out.quality = quality == 0 ? 90 : int(quality);
+    return out;
+}
+
 v1::GetFrameResponse Routes::Impl::get_frame(const Bearer& caller,
                                              const v1::GetFrameRequest& r) const {
     const auto max_wait = std::uint32_t(options.max_frame_wait.count());
@@ -93,25 +109,14 @@ v1::GetFrameResponse Routes::Impl::get_frame(const Bearer& caller,
                        "timeout_ms");
     }
     const std::uint32_t wait = r.timeout_ms() == 0 ? default_frame_wait_ms : r.timeout_ms();
-    // Any frame request may wait (for a newer frame, or for the first of
-    // a session that is queued or starting): each counts while it is
-    // answered, so that waiting never takes every handler thread.
-    if (!r.format().empty() && r.format() != "png" && r.format() != "jpeg") {
-        throw ApiError(ApiCode::invalid_argument,
-                       "format \"" + r.format() + "\": expected png or jpeg", "format");
-    }
-    if (r.quality() > 100) {
-        throw ApiError(
-            ApiCode::invalid_argument,
-            fmt::format("quality {}: expected 1 to 100 (0: the default, 90)", r.quality()),
-            "quality");
-    }
     FrameQuery query;
     query.session = r.id();
     query.destination = r.destination();
     if (r.has_after()) query.after = r.after();
-    query.format.jpeg = r.format() == "jpeg";
-    query.format.quality = r.quality() == 0 ? 90 : int(r.quality());
+    query.format = requested_format(r.format(), r.quality());
+    // Any frame request may wait (for a newer frame, or for the first of
+    // a session that is queued or starting): each counts while it is
+    // answered, so that waiting never takes every handler thread.
     const WaitingFrame waiting(waiting_frames, options.max_waiting_frames);
     const auto got = frames.wait(query, caller.caller, std::chrono::milliseconds(wait));
     v1::GetFrameResponse out;

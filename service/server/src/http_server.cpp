@@ -109,7 +109,9 @@ private:
                              std::string(request["Connect-Protocol-Version"]),
                              std::string(request["Connect-Timeout-Ms"]),
                              std::string(request[http::field::content_encoding]),
-                             std::string(request[http::field::accept_encoding])};
+                             std::string(request[http::field::accept_encoding]),
+                             std::string(request["Connect-Content-Encoding"]),
+                             std::string(request["grpc-encoding"])};
         stream_.expires_never();
         // The handler may wait on the control loop: off the I/O threads.
         asio::post(pool_, [self = shared_from_this(), incoming = std::move(incoming), version,

@@ -171,6 +171,16 @@ struct Routes::Impl {
     // envelopes; nothing for any other request.
     std::optional<StreamAnswer> connect_stream(const HttpRequest& request) const;
 
+    // The body of a stream over HTTP (the Connect protocol's, gRPC-Web's):
+    // `method` called for `caller` with `message`, each of its messages
+    // written as `frame` makes it, then its end as `end` makes it of the
+    // error that ended it, or of none (watch_routes.cpp).
+    using Body = std::function<void(const StreamCall&)>;
+    static Body framed_stream(const StreamMethod& method, const Bearer& caller,
+                              std::shared_ptr<const pb::Message> message,
+                              std::function<std::string(const std::string&)> frame,
+                              std::function<std::string(const std::optional<ApiError>&)> end);
+
     // ---- gRPC-Web on the HTTP port (grpc_web.cpp) --------------------------------------------
     // A unary call in gRPC-Web, or nothing for another form.
     std::optional<HttpResponse> grpc_web_unary(const HttpRequest& request,
@@ -200,6 +210,10 @@ struct Routes::Impl {
     // ---- frames: a frame request, the streams (frame_routes.cpp) -------------------------------
     std::optional<StreamAnswer> stream(const HttpRequest& request) const;
     static FrameFormat format_of(const std::string& text, const std::string& field);
+    // The format a frame request or watch names by its `format` (png, the
+    // default, or jpeg) and `quality` (jpeg: 1 to 100; 0: 90);
+    // invalid_argument naming the field otherwise.
+    static FrameFormat requested_format(const std::string& format, std::uint32_t quality);
     v1::GetFrameResponse get_frame(const Bearer& caller, const v1::GetFrameRequest& r) const;
     void watch_frames(const Bearer& caller, const v1::WatchFramesRequest& r,
                       const StreamCall& call) const;

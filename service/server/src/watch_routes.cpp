@@ -47,16 +47,7 @@ bool stays(const StreamCall& call, std::chrono::steady_clock::duration period) {
 
 void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesRequest& r,
                                 const StreamCall& call) const {
-    if (!r.format().empty() && r.format() != "png" && r.format() != "jpeg") {
-        throw ApiError(ApiCode::invalid_argument,
-                       "format \"" + r.format() + "\": expected png or jpeg", "format");
-    }
-    if (r.quality() > 100) {
-        throw ApiError(
-            ApiCode::invalid_argument,
-            fmt::format("quality {}: expected 1 to 100 (0: the default, 90)", r.quality()),
-            "quality");
-    }
+    const FrameFormat format = requested_format(r.format(), r.quality());
     if (!std::isfinite(r.max_rate()) || r.max_rate() < 0) {
         throw ApiError(ApiCode::invalid_argument,
                        fmt::format("max_rate {}: expected frames per second, 0 or more (0: as "
@@ -66,9 +57,6 @@ void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesReque
     }
     // Seen by this caller, or not found, before anything is held.
     (void)session(caller, r.id(), false);
-    FrameFormat format;
-    format.jpeg = r.format() == "jpeg";
-    format.quality = r.quality() == 0 ? 90 : int(r.quality());
     // A watch holds its transport's thread for as long as it lasts.
     const WaitingFrame waiting(waiting_frames, options.max_waiting_frames);
     auto box = std::make_shared<Mailbox>();
@@ -113,6 +101,10 @@ void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesReque
         out.set_content_type(frame->format.content_type());
         out.set_image(reinterpret_cast<const char*>(frame->file->data()), frame->file->size());
         out.set_interactive(frame->interactive);
+        // The session's newest report, asked for as the frame goes out: a
+        // lookup on the control loop per frame sent, at most max_rate.
+        const auto info = session(caller, r.id(), false);
+        if (info.has_last_frame()) *out.mutable_report() = info.last_frame();
         const auto started = clock::now();
         if (!call.send(out.SerializeAsString())) return;
         // At most max_rate: the next frame no sooner than a period after
@@ -122,26 +114,50 @@ void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesReque
     }
 }
 
+Routes::Impl::Body Routes::Impl::framed_stream(
+    const StreamMethod& method, const Bearer& caller, std::shared_ptr<const pb::Message> message,
+    std::function<std::string(const std::string&)> frame,
+    std::function<std::string(const std::optional<ApiError>&)> end) {
+    return [call = method.call, caller, message = std::move(message), frame = std::move(frame),
+            end = std::move(end)](const StreamCall& client) {
+        std::optional<ApiError> error;
+        try {
+            call(caller, *message,
+                 StreamCall{[&](const std::string& bytes) { return client.send(frame(bytes)); },
+                            client.gone});
+        } catch (...) {
+            error = api_error_of(std::current_exception());
+        }
+        client.send(end(error));
+    };
+}
+
 void Routes::Impl::watch_session(const Bearer& caller, const v1::WatchSessionRequest& r,
                                  const StreamCall& call) const {
+    const auto snapshot = [&] {
+        const auto info = session(caller, r.id(), false);
+        v1::WatchSessionResponse out;
+        *out.mutable_session() = to_api(info);
+        *out.mutable_splits() = info.last_frame().splits();
+        return out;
+    };
     // Seen by this caller, or not found, before anything is held.
-    v1::Session now = to_api(session(caller, r.id(), true));
+    v1::WatchSessionResponse now = snapshot();
     const WaitingFrame waiting(waiting_frames, options.max_waiting_frames);
-    std::optional<v1::Session> sent;
+    std::optional<v1::WatchSessionResponse> sent;
     while (true) {
         // What a change is: anything but the counts every frame moves.
-        v1::Session changes = now;
-        changes.clear_frames_done();
-        changes.clear_frames_per_second();
+        v1::WatchSessionResponse changes = now;
+        changes.mutable_session()->clear_frames_done();
+        changes.mutable_session()->clear_frames_per_second();
         if (!sent || !pb::util::MessageDifferencer::Equals(changes, *sent)) {
-            v1::WatchSessionResponse out;
-            *out.mutable_session() = now;
-            if (!call.send(out.SerializeAsString())) return;
+            if (!call.send(now.SerializeAsString())) return;
             sent = std::move(changes);
         }
-        if (now.state() == "closed" || now.state() == "failed") return;
+        const std::string& state = now.session().state();
+        if (state == "closed" || state == "failed") return;
         if (!stays(call, session_poll)) return;
-        now = to_api(session(caller, r.id(), true));
+        now = snapshot();
     }
 }
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "routes_fixture.hpp"
+#include "tessera/server/gzip.hpp"
 #include "tessera/v1/service.pb.h"
 
 namespace tessera::server {
@@ -44,10 +45,14 @@ protected:
         HttpRequest request{"POST", "/tessera.v1.Sessions/" + rpc, body,
                             token.empty() ? "" : "Bearer " + token};
         request.content_type = content_type;
+        return run(request, keep);
+    }
+
+    std::vector<Envelope> run(const HttpRequest& request, std::size_t keep = 16) {
         const auto answer = routes_.stream(request, {"127.0.0.1:1"});
-        EXPECT_TRUE(answer && answer->body) << rpc << " " << content_type;
+        EXPECT_TRUE(answer && answer->body) << request.target << " " << request.content_type;
         if (!answer || !answer->body) return {};
-        EXPECT_EQ(answer->content_type, content_type);
+        EXPECT_EQ(answer->content_type, request.content_type);
         std::vector<Envelope> sent;
         answer->body({[&](const std::string& bytes) {
                           sent.push_back(parse(bytes));
@@ -108,11 +113,32 @@ TEST_F(ConnectStreamTest, AnErrorIsTheEndOfTheStreamEvenBeforeItsFirstMessage) {
     const auto torn = end_of(run("WatchFrames", "application/connect+json", s9.substr(0, 8)));
     EXPECT_EQ(torn["code"], "invalid_argument");
     EXPECT_THAT(torn["message"].get<std::string>(), HasSubstr("one Connect envelope"));
+    // A compressed envelope with no compression named.
     const auto squeezed = end_of(run("WatchFrames", "application/connect+json", envelope("{}", 1)));
-    EXPECT_EQ(squeezed["code"], "unimplemented");
+    EXPECT_EQ(squeezed["code"], "invalid_argument");
+    EXPECT_THAT(squeezed["message"].get<std::string>(), HasSubstr("Connect-Content-Encoding"));
     const auto unknown_field =
         end_of(run("WatchFrames", "application/connect+json", envelope(R"({"idd":"s1"})")));
     EXPECT_EQ(unknown_field["code"], "invalid_argument");
+}
+
+TEST_F(ConnectStreamTest, ACompressedRequestIsReadInTheEncodingItNames) {
+    HttpRequest request{"POST", "/tessera.v1.Sessions/WatchFrames",
+                        envelope(gzip(R"({"id":"s9"})"), 1), "Bearer " + admin_token};
+    request.content_type = "application/connect+json";
+    request.connect_content_encoding = "gzip";
+    // Read whole: the session it names is the one not found.
+    const auto read = run(request);
+    ASSERT_EQ(read.size(), 1u);
+    const auto error = json::parse(read[0].data)["error"];
+    EXPECT_EQ(error["code"], "not_found");
+    EXPECT_THAT(error["message"].get<std::string>(), HasSubstr("s9"));
+    request.connect_content_encoding = "br";
+    const auto other = run(request);
+    ASSERT_EQ(other.size(), 1u);
+    EXPECT_EQ(json::parse(other[0].data)["error"]["code"], "unimplemented");
+    EXPECT_THAT(json::parse(other[0].data)["error"]["message"].get<std::string>(),
+                HasSubstr("expected gzip or identity"));
 }
 
 TEST_F(ConnectStreamTest, TheUnaryFormOfAStreamIsUnsupportedMedia) {

@@ -2,8 +2,10 @@
 // trailers as a frame of their own, with HTTP 200 also for errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sodium.h>
 
 #include "routes_fixture.hpp"
+#include "tessera/server/gzip.hpp"
 #include "tessera/v1/service.pb.h"
 
 namespace tessera::server {
@@ -71,6 +73,63 @@ TEST_F(GrpcWebTest, AnErrorIsTrailersAloneWithItsCodeAndMessage) {
     ASSERT_EQ(torn.size(), 1u);
     EXPECT_THAT(torn[0].data, HasSubstr("grpc-status: 3\r\n"));
     EXPECT_THAT(torn[0].data, HasSubstr("one gRPC-Web message frame"));
+}
+
+TEST_F(GrpcWebTest, TheTextFormIsTheSameFramesInBase64) {
+    v1::CreateApplicationRequest create;
+    create.set_name("text");
+    const std::string message = frame(create.SerializeAsString());
+    std::string text(sodium_base64_encoded_len(message.size(), sodium_base64_VARIANT_ORIGINAL),
+                     '\0');
+    sodium_bin2base64(text.data(), text.size(),
+                      reinterpret_cast<const unsigned char*>(message.data()), message.size(),
+                      sodium_base64_VARIANT_ORIGINAL);
+    text.pop_back();
+    HttpRequest request{"POST", "/tessera.v1.Applications/CreateApplication", text,
+                        "Bearer " + admin_token};
+    request.content_type = "application/grpc-web-text";
+    const auto answer = routes_.handle(request, {});
+    EXPECT_EQ(answer.status, 200);
+    EXPECT_EQ(answer.content_type, "application/grpc-web-text+proto");
+    std::string bytes(answer.body.size(), '\0');
+    std::size_t length = 0;
+    ASSERT_EQ(sodium_base642bin(reinterpret_cast<unsigned char*>(bytes.data()), bytes.size(),
+                                answer.body.data(), answer.body.size(), nullptr, &length, nullptr,
+                                sodium_base64_VARIANT_ORIGINAL),
+              0)
+        << answer.body;
+    bytes.resize(length);
+    const auto frames = frames_of(bytes);
+    ASSERT_EQ(frames.size(), 2u);
+    v1::Application made;
+    ASSERT_TRUE(made.ParseFromString(frames[0].data));
+    EXPECT_EQ(made.name(), "text");
+    EXPECT_EQ(frames[1].data, "grpc-status: 0\r\n");
+    request.body = "not base64!";
+    const auto refused = routes_.handle(request, {});
+    EXPECT_EQ(refused.status, 200);
+    EXPECT_THAT(refused.body, ::testing::Not(HasSubstr("grpc-status")))
+        << "the trailers are base64 too";
+}
+
+TEST_F(GrpcWebTest, ACompressedFrameIsReadInTheGrpcEncodingItNames) {
+    v1::GetSessionRequest get;
+    get.set_id("s9");
+    HttpRequest request{"POST", "/tessera.v1.Sessions/GetSession",
+                        test::length_prefixed(gzip(get.SerializeAsString()), 1),
+                        "Bearer " + admin_token};
+    request.content_type = "application/grpc-web+proto";
+    request.grpc_encoding = "gzip";
+    // Read whole: the session it names is the one not found.
+    const auto read = frames_of(routes_.handle(request, {}).body);
+    ASSERT_EQ(read.size(), 1u);
+    EXPECT_THAT(read[0].data, HasSubstr("grpc-status: 5\r\n"));
+    EXPECT_THAT(read[0].data, HasSubstr("s9"));
+    request.grpc_encoding.clear();
+    const auto unnamed = frames_of(routes_.handle(request, {}).body);
+    ASSERT_EQ(unnamed.size(), 1u);
+    EXPECT_THAT(unnamed[0].data, HasSubstr("grpc-status: 3\r\n"));
+    EXPECT_THAT(unnamed[0].data, HasSubstr("grpc-encoding"));
 }
 
 TEST_F(GrpcWebTest, AStreamIsItsMessagesThenTrailers) {

@@ -39,6 +39,10 @@ struct HttpRequest {
     std::string connect_timeout_ms;  // Connect-Timeout-Ms; empty: none
     std::string content_encoding;    // Content-Encoding; empty: none
     std::string accept_encoding;     // Accept-Encoding; empty: none
+    // How the messages of a stream's envelopes (Connect-Content-Encoding)
+    // or of gRPC-Web's frames (grpc-encoding) are compressed; empty: none.
+    std::string connect_content_encoding;
+    std::string grpc_encoding;
 };
 
 struct HttpResponse {
