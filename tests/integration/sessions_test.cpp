@@ -324,6 +324,29 @@ TEST(Sessions, ContinuousSessionWithLatencyRendersFrameAfterFrame) {
     EXPECT_EQ(a.width, 320);
 }
 
+// DPlex across agents: node1 and node2 draw every other frame whole, the
+// framerate equalizer pacing them; each frame shown is the one process's.
+TEST(Sessions, DPlexNodesDrawFramesInTurns) {
+    const auto folder = test_folder();
+    TestServer server(folder, with_tokens({"--local-workers", "2"}));
+    ASSERT_TRUE(wait_until([&] { return alive(server) == 2; }, startup));
+    const std::string id =
+        submit(server, folder, "DPlex-2.eqc", "sphere.json", {"--continuous", "--latency", "1"});
+    ASSERT_TRUE(wait_until([&] { return session_info(server, id).session.frames_done() >= 8; },
+                           milliseconds(60000)))
+        << server.log();
+    const auto info = session_info(server, id);
+    EXPECT_EQ(info.session.state(), "running");
+    // One channel drew the newest frame: channel1 the even ones, channel2 the odd.
+    ASSERT_EQ(info.last_frame.shares_size(), 1) << info.last_frame.DebugString();
+    const std::string drew = info.last_frame.shares(0).channel();
+    EXPECT_EQ(drew, info.last_frame.frame() % 2 == 0 ? "channel1" : "channel2");
+    const Pixels distributed = read_png(fetch(server, folder, id, "dplex"));
+    const Pixels in_place = read_png(render_in_place(folder, "DPlex-2.eqc", "sphere.json"));
+    EXPECT_TRUE(distributed.rgba == in_place.rgba)
+        << "PSNR " << psnr(distributed, in_place) << " dB";
+}
+
 }  // namespace
 }  // namespace tessera::integration
 

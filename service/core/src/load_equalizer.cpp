@@ -556,9 +556,14 @@ struct SplitUpdater {
             }
         }
         // A compound none of whose children drew is not active this frame (a
-        // layout not shown, an eye not drawn): nothing was measured.
+        // layout not shown, an eye not drawn, a DPlex phase not its own):
+        // nothing was measured, and its last measurement stays for its next
+        // frame's secant.
         if (std::none_of(children.begin(), children.end(),
                          [](const ChildDraw& child) { return child.drew; })) {
+            if (const auto before = history.find(path); before != history.end()) {
+                result.history.insert(*before);
+            }
             return;
         }
         for (std::size_t i = 0; i < n; ++i) {

@@ -30,6 +30,12 @@ struct Node {
     int shift_x = 0, shift_y = 0;  // region + shift: the pixels in the channel's window
     std::optional<SwapBarrier> swap_barrier;
     std::string barrier_scope;
+    // DPlex: the compound draws frame N when N % period == phase (both
+    // inherited), and only where its parent draws that frame too; in
+    // other frames it has no task and joins no barrier.
+    int period = 1;
+    int phase = 0;
+    bool active = true;
     std::vector<Node> children;
 };
 

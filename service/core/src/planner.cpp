@@ -154,6 +154,16 @@ private:
         node.tasks = compound.tasks.value_or(
             compound.children.empty() ? all_tasks()
                                       : TaskMask(Task::clear) | Task::assemble | Task::readback);
+        node.period = compound.period.value_or(parent ? parent->period : 1);
+        node.phase = compound.phase.value_or(parent ? parent->phase : 0);
+        if (node.period < 1 || node.phase < 0 || node.phase >= node.period) {
+            throw ConfigError(compound.where,
+                              "period " + std::to_string(node.period) + " phase " +
+                                  std::to_string(node.phase) +
+                                  ": expected a period of 1 or more and 0 <= phase < period");
+        }
+        node.active = (!parent || parent->active) &&
+                      request_.frame % std::uint64_t(node.period) == std::uint64_t(node.phase);
 
         const bool in_group = parent == nullptr || parent->channel == nullptr;
         if (in_group && !compound.channel) {
@@ -168,6 +178,15 @@ private:
             return node;
         }
         if (in_group) {
+            if (node.period != 1) {
+                // What a destination shows must be there every frame; the
+                // compounds below it take turns drawing it.
+                throw ConfigError(compound.where,
+                                  "period " + std::to_string(node.period) +
+                                      " on a destination compound: a destination shows every "
+                                      "frame; give the compounds below it the period and phase "
+                                      "(DPlex)");
+            }
             if (!start_destination(node, compound)) return std::nullopt;
         } else {
             inherit_placement(node, compound, *parent);
@@ -321,7 +340,9 @@ private:
 
     // ---- frames ---------------------------------------------------------
 
-    bool renders(const Node& node, Eye eye) const { return node.channel && node.eyes.has(eye); }
+    bool renders(const Node& node, Eye eye) const {
+        return node.active && node.channel && node.eyes.has(eye);
+    }
 
     void collect_producers(const Node& node, Eye eye,
                            std::map<std::string, Producer>& producers) const {
@@ -403,6 +424,7 @@ private:
     // A compound that names a swap barrier joins it with its channel's
     // window even when it has no task (`task [ ] swapbarrier { }`).
     void join_barriers(const Node& node) {
+        if (!node.active) return;
         if (node.channel && node.compound->swap_barrier) join_barrier(node);
         for (const Node& child : node.children) join_barriers(child);
     }

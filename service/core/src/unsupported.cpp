@@ -28,6 +28,13 @@ const char* equalizer_name(Equalizer::Kind kind) {
 
 void refuse_equalizer(const Equalizer& equalizer) {
     const char* name = equalizer_name(equalizer.kind);
+    if (equalizer.kind == Equalizer::Kind::framerate) {
+        // It has no knobs in Equalizer either.
+        for (const Attribute& attribute : equalizer.attributes) {
+            throw UnsupportedError(attribute.where, std::string(name) + " " + attribute.name);
+        }
+        return;
+    }
     if (equalizer.kind != Equalizer::Kind::load && equalizer.kind != Equalizer::Kind::tree) {
         throw UnsupportedError(equalizer.where, name);
     }
@@ -44,8 +51,6 @@ void refuse_equalizer(const Equalizer& equalizer) {
 }  // namespace
 
 void refuse_unsupported(const Compound& compound) {
-    if (compound.period) throw UnsupportedError(compound.where, "period");
-    if (compound.phase) throw UnsupportedError(compound.where, "phase");
     if (compound.pixel) throw UnsupportedError(compound.pixel->where, "pixel");
     if (compound.subpixel) throw UnsupportedError(compound.subpixel->where, "subpixel");
     if (compound.zoom) throw UnsupportedError(compound.where, "zoom");

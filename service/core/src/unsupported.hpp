@@ -1,6 +1,6 @@
-// What the config language can say and the planner cannot plan yet: DPlex
-// (period, phase), pixel and subpixel decompositions, zoom, equalizers
-// other than the load and tree equalizers. Refused by
+// What the config language can say and the planner cannot plan yet: pixel
+// and subpixel decompositions, zoom, equalizers other than the load, tree
+// and framerate equalizers. Refused by
 // place, so a user sees which line the planner cannot honour.
 #pragma once
 

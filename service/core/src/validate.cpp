@@ -88,6 +88,7 @@ private:
         std::string view_text;     // how messages name that view
         bool stereo_mode = false;  // a `stereo_mode` attribute on the way down
         std::optional<int> phase;  // DPlex: the frame phase this subtree runs in
+        int period = 1;            // … of this many frames
     };
 
     struct FrameUse {
@@ -368,6 +369,15 @@ private:
                         [](const Attribute& a) { return a.name == "stereo_mode"; }))
             ctx.stereo_mode = true;
         if (c.phase) ctx.phase = c.phase;
+        if (c.period) ctx.period = *c.period;
+        if (c.period && *c.period < 1) {
+            fault(c.where, "period " + std::to_string(*c.period) + ": expected 1 or more");
+        } else if ((c.phase || c.period) &&
+                   (ctx.phase.value_or(0) < 0 || ctx.phase.value_or(0) >= ctx.period)) {
+            fault(c.where, "phase " + std::to_string(ctx.phase.value_or(0)) +
+                               ": expected 0 to period - 1 (period " + std::to_string(ctx.period) +
+                               ")");
+        }
         if (c.viewport) fraction(*c.viewport, c.where, "compound");
         if (c.range) range(*c.range, c.where);
         stereo(c, ctx);

@@ -81,28 +81,41 @@ void ControlServer::Impl::pump(Session& session, TimePoint now) {
         take_turns(now);
         return;
     }
-    while (session.wants_frame() && issue_frame(session, now)) {
+    while (session.wants_frame(now) && issue_frame(session, now)) {
     }
 }
 
-void ControlServer::Impl::rest_cameras(TimePoint now) {
+void ControlServer::Impl::send_due_frames(TimePoint now) {
     for (auto& [id, session] : sessions) {
-        const auto due = session.still_due();
-        if (!due || now < *due || session.state() != v1::SESSION_STATE_RUNNING) continue;
-        session.rest(now);
-        pump(session, now);
+        if (session.state() != v1::SESSION_STATE_RUNNING) continue;
+        const auto still = session.still_due();
+        if (still && now >= *still) {
+            session.rest(now);
+            pump(session, now);
+            continue;
+        }
+        // A frame held back by its framerate equalizer's pace, now due.
+        const auto paced = session.paced_until();
+        if (paced && now >= *paced) pump(session, now);
     }
 }
 
 std::chrono::milliseconds ControlServer::Impl::wait_before(TimePoint now) const {
     auto wait = poll_period;
     for (const auto& [id, session] : sessions) {
-        const auto due = session.still_due();
-        if (!due || session.state() != v1::SESSION_STATE_RUNNING) continue;
-        // Rounded up: a wait that ends just before the still is due would
-        // wake the loop once more for nothing.
-        const auto left = std::chrono::ceil<std::chrono::milliseconds>(*due - now);
-        wait = std::clamp(left, std::chrono::milliseconds(0), wait);
+        if (session.state() != v1::SESSION_STATE_RUNNING) continue;
+        const auto until = [&](TimePoint due) {
+            // Rounded up: a wait that ends just before it is due would
+            // wake the loop once more for nothing.
+            const auto left = std::chrono::ceil<std::chrono::milliseconds>(due - now);
+            wait = std::clamp(left, std::chrono::milliseconds(0), wait);
+        };
+        if (const auto still = session.still_due()) until(*still);
+        // A paced frame that will go then; one the latency window holds
+        // back goes when a report makes room.
+        if (const auto paced = session.paced_until(); paced && session.wants_frame(*paced)) {
+            until(*paced);
+        }
     }
     return wait;
 }
@@ -140,7 +153,7 @@ void ControlServer::Impl::take_turns(TimePoint now) {
         std::map<std::string, TurnState> states;
         for (const auto& id : turns.sessions()) {
             const Session& s = sessions.at(id);
-            states[id] = {s.state() == v1::SESSION_STATE_RUNNING && s.wants_frame(),
+            states[id] = {s.state() == v1::SESSION_STATE_RUNNING && s.wants_frame(now),
                           s.frames_under_way() > 0};
         }
         const auto picked = turns.next(states);

@@ -351,10 +351,11 @@ struct ControlServer::Impl {
     // Sends frames while the session's latency window allows, or, when it
     // shares its pipes, while it is its turn.
     void pump(Session& session, TimePoint now);
-    // On-demand sessions whose camera rested: their stills go.
-    void rest_cameras(TimePoint now);
+    // The frames that time lets go: the stills of on-demand sessions whose
+    // camera rested, the next frames of sessions a framerate equalizer paces.
+    void send_due_frames(TimePoint now);
     // How long the loop may wait for a message: the poll period, or less
-    // when a still is due sooner.
+    // when a still or a paced frame is due sooner.
     std::chrono::milliseconds wait_before(TimePoint now) const;
 
     // False when the session failed at it.

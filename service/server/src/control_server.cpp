@@ -386,7 +386,7 @@ void ControlServer::run(const std::function<bool()>& keep_running) {
         }
         impl_->agents_lost(lost);
         impl_->frames_overdue(Clock::now());
-        impl_->rest_cameras(Clock::now());
+        impl_->send_due_frames(Clock::now());
         impl_->tick(Clock::now());
     }
 }

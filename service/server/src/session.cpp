@@ -145,6 +145,9 @@ Session::Session(std::string id, SessionSetup setup, Placement placement)
     : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
     next_frame_ = frames_reserved_ = setup_.first_frame;
     place_channels();
+    for (auto& compound : core::framerate_compounds(setup_.config.configs.front())) {
+        framerate_.emplace_back(std::move(compound));
+    }
     if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
 }
 
@@ -272,9 +275,20 @@ void Session::watched(const std::string& format, std::uint32_t viewers,
     }
 }
 
-bool Session::wants_frame() const {
+std::optional<TimePoint> Session::paced_until() const {
+    std::optional<double> rate;
+    for (const auto& equalizer : framerate_) {
+        if (const auto r = equalizer.max_rate()) rate = std::min(rate.value_or(*r), *r);
+    }
+    if (!rate || !last_issued_) return std::nullopt;
+    return *last_issued_ + std::chrono::duration_cast<TimePoint::duration>(
+                               std::chrono::duration<double>(1 / *rate));
+}
+
+bool Session::wants_frame(TimePoint now) const {
     if (state_ != v1::SESSION_STATE_RUNNING) return false;
     if (under_way_.size() > setup_.latency) return false;
+    if (const auto due = paced_until(); due && now < *due) return false;
     if (requested_ > 0) return true;
     if (!setup_.request.continuous()) return false;
     // The viewers' pace: one frame past the newest one the fastest took
@@ -344,6 +358,7 @@ std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
             });
     }
     under_way_.emplace(next_frame_, std::move(frame));
+    last_issued_ = now;
     ++next_frame_;
     if (requested_ > 0) --requested_;
     return tasks;
@@ -443,7 +458,8 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
     summary.set_interactive(plan.interactive);
     // Per stage, the busiest channel's time: channels run in parallel.
     std::map<std::string, std::map<std::string, double>> stages;
-    std::vector<core::TaskTime> times;
+    std::vector<core::TaskTime> times;  // of the draws, for the load equalizers
+    std::vector<core::TaskTime> busy;   // of every task, for the framerate equalizers
     std::uint64_t bytes = 0;
     for (const auto& r : frame.reports) {
         std::map<std::string, std::size_t> next_task;
@@ -460,6 +476,9 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
             if (t.kind() == "assemble") own["wait"] += t.wait_seconds();
             channel.set_bytes(channel.bytes() + t.bytes_sent());
             const auto c = channel_index.find(t.channel());
+            if (c != channel_index.end()) {
+                busy.push_back({c->second, t.task(), t.seconds() + t.compress_seconds()});
+            }
             if (t.kind() == "draw" && c != channel_index.end() && !t.unchanged()) {
                 times.push_back({c->second, t.task(), t.seconds()});
                 (*summary.mutable_channel_draw())[t.channel()] += t.seconds();
@@ -500,6 +519,13 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
     } catch (const std::invalid_argument&) {
         // Times that do not fit the plan (a report of another build) leave
         // the splits as they were; the frame itself is fine.
+    }
+    for (auto& equalizer : framerate_) {
+        try {
+            equalizer.measure(plan, busy);
+        } catch (const std::invalid_argument&) {
+            // As for the load equalizers: the pace stays as it was.
+        }
     }
     for (const auto& [path, split] : splits_) (*summary.mutable_splits())[path] = split_text(split);
     publish(frame);

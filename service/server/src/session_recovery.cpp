@@ -109,6 +109,11 @@ void Session::degrade(const std::string& node, SessionSetup setup, Placement pla
     // The equalizers' splits and measurements were of the compound before.
     splits_.clear();
     load_history_.clear();
+    auto framerate = std::move(framerate_);
+    framerate_.clear();
+    for (auto& compound : core::framerate_compounds(setup_.config.configs.front())) {
+        framerate_.emplace_back(std::move(compound));
+    }
     try {
         std::string detail;
         for (const auto& change : changes) detail += change + "; ";
@@ -116,6 +121,7 @@ void Session::degrade(const std::string& node, SessionSetup setup, Placement pla
         record(v1::SESSION_EVENT_KIND_DEGRADED, node, detail, now);
     } catch (...) {
         setup_ = before;
+        framerate_ = std::move(framerate);
         throw;
     }
 }

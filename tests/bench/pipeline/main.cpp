@@ -50,6 +50,9 @@ const std::vector<ConfigCase> two_d_configs{
     {"1-window.eqc", 1}, {"2D-2.eqc", 2}, {"2D-3.eqc", 3}, {"2D-4.eqc", 4}};
 const std::vector<ConfigCase> db_configs{
     {"1-window.eqc", 1}, {"DB-2-ds.eqc", 2}, {"DB-3-ds.eqc", 3}, {"DB-4-ds.eqc", 4}};
+// Time multiplexing: P clients draw every P-th frame whole, P frames under way.
+const std::vector<ConfigCase> dplex_configs{
+    {"1-window.eqc", 1}, {"DPlex-2.eqc", 2}, {"DPlex-3.eqc", 3}};
 
 const std::vector<std::string> stage_order{"clear", "draw",       "readback", "compress",
                                            "wait",  "decompress", "assemble"};
@@ -224,7 +227,7 @@ private:
              int clients, const std::string& codec, const std::string& extra,
              const SessionResult& r) {
         std::ostringstream line;
-        line << std::left << std::setw(8) << bench << " " << std::setw(3) << mode << " "
+        line << std::left << std::setw(8) << bench << " " << std::setw(5) << mode << " "
              << std::setw(9) << backend << " " << clients << "  " << std::setw(16) << codec << " "
              << std::setw(10) << extra << std::right << std::fixed << std::setprecision(1)
              << std::setw(7) << r.fps << " FPS ";
@@ -242,7 +245,7 @@ private:
     }
 
     void stage_header() {
-        table_ << "bench    mode backend  n  codec            extra          fps     ";
+        table_ << "bench    mode  backend   n  codec            extra          fps     ";
         for (const auto& stage : stage_order) table_ << " " << std::setw(7) << stage.substr(0, 7);
         table_ << "   frame  bytes/frame  cpu: server agents  (ms per frame: per stage the "
                   "busiest channel's; frame: issue to last report; cpu: CPU time per frame)\n";
@@ -251,8 +254,10 @@ private:
     void run_fig23(ServerScope& server, const std::string& backend) {
         stage_header();
         for (const auto& mode : o_.modes) {
-            const auto& configs = mode == "2D" ? two_d_configs : db_configs;
-            const auto& codecs = mode == "2D" ? o_.codecs : o_.db_codecs;
+            const auto& configs = mode == "2D"   ? two_d_configs
+                                  : mode == "DB" ? db_configs
+                                                 : dplex_configs;
+            const auto& codecs = mode == "DB" ? o_.db_codecs : o_.codecs;
             for (const auto& config : configs) {
                 if (std::find(o_.clients.begin(), o_.clients.end(), config.clients) ==
                     o_.clients.end()) {
@@ -260,10 +265,10 @@ private:
                 }
                 for (const auto& codec : codecs) {
                     auto s = spec(config.file);
-                    if (mode == "2D") {
-                        s.color_codec = codec;
-                    } else {
+                    if (mode == "DB") {
                         std::tie(s.color_codec, s.depth_codec) = codec_pair(codec);
+                    } else {
+                        s.color_codec = codec;
                     }
                     const auto r =
                         measure(server, s, timing(),

@@ -105,6 +105,23 @@ TEST(SampleConfigs, RadixKConfigCompositesInARoundOfThreesThenOneOfPairs) {
     EXPECT_THAT(ops(planned), ::testing::ElementsAre(CompositeOp::tile, CompositeOp::depth));
 }
 
+TEST(SampleConfigs, DPlexConfigDrawsWholeFramesInTurns) {
+    PlanRequest request;
+    for (request.frame = 0; request.frame < 4; ++request.frame) {
+        const FramePlan planned = plan_frame(load("DPlex-2.eqc"), request);
+        ASSERT_EQ(count(planned, TaskKind::draw), 1) << "frame " << request.frame;
+        std::string drew;
+        for (const ChannelPlan& channel : planned.channels) {
+            for (const PlanTask& task : channel.tasks) {
+                if (task.kind == TaskKind::draw) drew = channel.channel;
+            }
+        }
+        EXPECT_EQ(drew, request.frame % 2 == 0 ? "channel1" : "channel2");
+        // The destination's own turn is in place; the other's is sent.
+        EXPECT_EQ(count(planned, TaskKind::assemble), request.frame % 2 == 0 ? 0 : 1);
+    }
+}
+
 TEST(SampleConfigs, VolumeConfigBlendsColorOnlySlabs) {
     EXPECT_THAT(ops(plan("volume-DB-alpha.eqc")), ::testing::ElementsAre(CompositeOp::alpha));
 }

@@ -29,28 +29,23 @@ server { config {
     return "planned";
 }
 
-TEST(Unsupported, DPlexPeriodAndPhase) {
-    EXPECT_EQ(refused("period 2"), "u.eqc:6:5: unsupported: period");
-    EXPECT_THAT(refused("phase 1"), ::testing::EndsWith("unsupported: phase"));
-}
-
 TEST(Unsupported, PixelSubpixelAndZoom) {
     EXPECT_THAT(refused("pixel [ 0 0 2 1 ]"), ::testing::EndsWith("unsupported: pixel"));
     EXPECT_THAT(refused("subpixel [ 0 2 ]"), ::testing::EndsWith("unsupported: subpixel"));
     EXPECT_THAT(refused("zoom [ .5 .5 ]"), ::testing::EndsWith("unsupported: zoom"));
 }
 
-TEST(Unsupported, EqualizersOtherThanLoadAndTree) {
+TEST(Unsupported, EqualizersOtherThanLoadTreeAndFramerate) {
     EXPECT_THAT(refused("view_equalizer {}"), ::testing::EndsWith("unsupported: view_equalizer"));
-    EXPECT_THAT(refused("framerate_equalizer {}"),
-                ::testing::EndsWith("unsupported: framerate_equalizer"));
     EXPECT_THAT(refused("DFR_equalizer { framerate 10 }"),
                 ::testing::EndsWith("unsupported: DFR_equalizer"));
 }
 
-TEST(Unsupported, LoadAndTreeEqualizersPlan) {
+TEST(Unsupported, LoadTreeAndFramerateEqualizersAndDPlexPlan) {
     EXPECT_EQ(refused("load_equalizer { mode 2D damping .5 }"), "planned");
     EXPECT_EQ(refused("tree_equalizer {}"), "planned");
+    EXPECT_EQ(refused("framerate_equalizer {}"), "planned");
+    EXPECT_EQ(refused("period 2 phase 1"), "planned");
 }
 
 }  // namespace

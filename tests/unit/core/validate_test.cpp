@@ -138,6 +138,14 @@ TEST(Validate, DPlexPhasesMayShareAnOutputFrame) {
         Faults{});
 }
 
+TEST(Validate, DPlexPhaseWithinThePeriod) {
+    EXPECT_EQ(faults("compound { channel \"channel1\"\n"
+                     "  compound { period 2 phase 2 }\n"
+                     "  compound { period 0 } }"),
+              (Faults{"t.eqc:7:3: phase 2: expected 0 to period - 1 (period 2)",
+                      "t.eqc:8:3: period 0: expected 1 or more"}));
+}
+
 TEST(Validate, CompoundViewportOutsideTheUnitSquare) {
     EXPECT_EQ(faults("compound { channel \"channel1\" viewport [ .5 0 .6 1 ] }"),
               Faults{"t.eqc:6:1: compound viewport [ 0.5 0 0.6 1 ] is outside [0,1]"});

@@ -75,6 +75,25 @@ TEST(SyntheticPipelineTest, EveryDecompositionEqualsTheSingleChannelImageBitForB
     }
 }
 
+// DPlex: whichever channel's turn a frame is, it shows the single channel's image.
+TEST(SyntheticPipelineTest, EveryDPlexPhaseEqualsTheSingleChannelImageBitForBit) {
+    const auto scene = scene_file("sphere.json");
+    Pipeline pipeline(scene, Backend::synthetic);
+    const auto full = pipeline.run(plan("1-window.eqc", scene->scene()));
+    core::PlanRequest request;
+    request.camera = scene->scene().cameras.front().camera;
+    request.window = odd;
+    const auto config = core::parse_config(read("configs/DPlex-2.eqc"), "DPlex-2.eqc");
+    for (request.frame = 0; request.frame < 4; ++request.frame) {
+        const auto frame = pipeline.run(core::plan_frame(config, request));
+        ASSERT_EQ(frame.destinations.size(), 1u);
+        EXPECT_EQ(
+            largest_difference(frame.destinations.front().image, full.destinations.front().image),
+            0)
+            << "frame " << request.frame;
+    }
+}
+
 // Each eye's image, routed from its channel to the destination, equals the
 // single channel drawing with that eye's view.
 TEST(SyntheticPipelineTest, StereoEyesEqualTheSingleChannelWithEachEyesView) {

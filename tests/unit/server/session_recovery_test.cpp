@@ -45,7 +45,8 @@ TEST(SessionRecovery, PlacedAgainItStartsOverOnTheNewAgentsAndItsFramesGoOn) {
     EXPECT_EQ(session.frames_under_way(), 0u) << "frame 1 is dropped";
     EXPECT_EQ(session.agents(), (std::vector<std::string>{"a0", "a2"}));
     EXPECT_EQ(session.channel_agents().at("channel2"), "a2");
-    EXPECT_FALSE(session.wants_frame()) << "no frame before the new render clients are ready";
+    EXPECT_FALSE(session.wants_frame(TimePoint{}))
+        << "no frame before the new render clients are ready";
     EXPECT_THROW(session.report("a1", report_of(1, "a1"), TimePoint{}), std::invalid_argument)
         << "a report of the dropped frame counts no more";
 
@@ -70,12 +71,12 @@ TEST(SessionRecovery, AnOnDemandFrameDroppedIsRenderedOnceRunningAgain) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     start_all(session);
     session.issue(TimePoint{});  // the first frame, which somebody waits for
-    EXPECT_FALSE(session.wants_frame());
+    EXPECT_FALSE(session.wants_frame(TimePoint{}));
     session.replace("name-a0", placed_on(session, {"a1"}), at);
     session.started("a1", started_at("tcp://inbox-a1"));
-    EXPECT_TRUE(session.wants_frame());
+    EXPECT_TRUE(session.wants_frame(TimePoint{}));
     session.issue(TimePoint{});
-    EXPECT_FALSE(session.wants_frame()) << "asked again once, not more";
+    EXPECT_FALSE(session.wants_frame(TimePoint{})) << "asked again once, not more";
 }
 
 TEST(SessionRecovery, AResumedSessionNumbersItsFramesPastWhatWasReserved) {

@@ -20,7 +20,8 @@ TEST(Session, RunsOnceEveryRenderClientStartedAndTellsEachWhereEveryChannelIs) {
     Session session = make_session("2D-2.eqc", 1, false, 2);
     ASSERT_EQ(session.agents().size(), 2u);
     EXPECT_EQ(session.state(), v1::SESSION_STATE_STARTING);
-    EXPECT_FALSE(session.wants_frame()) << "no frame before the render clients are ready";
+    EXPECT_FALSE(session.wants_frame(TimePoint{}))
+        << "no frame before the render clients are ready";
     EXPECT_FALSE(session.started("a0", started_at("tcp://inbox-a0", "ipc:///run/a0", "host-a")));
     EXPECT_TRUE(session.started("a1", started_at("tcp://inbox-a1")));
     EXPECT_EQ(session.state(), v1::SESSION_STATE_RUNNING);
@@ -56,7 +57,7 @@ TEST(Session, StartMessageCarriesTheStaticDataAndOnlyThatAgentsPipes) {
 TEST(Session, EachAgentGetsOnlyTheTasksOfItsChannelsWithTheirConsumers) {
     Session session = make_session("2D-2.eqc", 1, false, 2);
     start_all(session);
-    ASSERT_TRUE(session.wants_frame());
+    ASSERT_TRUE(session.wants_frame(TimePoint{}));
     auto tasks = session.issue(TimePoint{});
     ASSERT_EQ(tasks.size(), 2u);
     core::Consumers consumers;
@@ -72,9 +73,9 @@ TEST(Session, OnDemandSessionRendersOneFrameThenWaitsForARequest) {
     Session session = make_session("1-window.eqc", 1, false, 1);
     start_all(session);
     session.issue(TimePoint{});
-    EXPECT_FALSE(session.wants_frame()) << "nothing changed, nothing asked for";
+    EXPECT_FALSE(session.wants_frame(TimePoint{})) << "nothing changed, nothing asked for";
     session.request_frames(2);
-    EXPECT_TRUE(session.wants_frame());
+    EXPECT_TRUE(session.wants_frame(TimePoint{}));
 }
 
 TEST(Session, LatencyBoundsTheFramesUnderWay) {
@@ -82,20 +83,20 @@ TEST(Session, LatencyBoundsTheFramesUnderWay) {
         Session session = make_session("1-window.eqc", latency, true, 1);
         start_all(session);
         std::uint32_t sent = 0;
-        while (session.wants_frame()) {
+        while (session.wants_frame(TimePoint{})) {
             session.issue(TimePoint{});
             ++sent;
         }
         EXPECT_EQ(sent, latency + 1) << "latency " << latency;
         EXPECT_EQ(session.report("a0", report_of(0, "a0"), TimePoint{}), 0u);
-        EXPECT_TRUE(session.wants_frame()) << "a finished frame makes room for the next";
+        EXPECT_TRUE(session.wants_frame(TimePoint{})) << "a finished frame makes room for the next";
     }
 }
 
 // Frames a session issues now, as the control loop's pump does.
 std::uint32_t issue_all(Session& session) {
     std::uint32_t sent = 0;
-    for (; session.wants_frame(); ++sent) session.issue(TimePoint{});
+    for (; session.wants_frame(TimePoint{}); ++sent) session.issue(TimePoint{});
     return sent;
 }
 
@@ -211,7 +212,7 @@ TEST(Session, AReportedErrorFailsTheSessionWithTheClientAndTheReason) {
     session.report("a0", failed, TimePoint{});
     EXPECT_EQ(session.state(), v1::SESSION_STATE_FAILED);
     EXPECT_EQ(session.error(), "frame 0 failed on 'name-a0': GL went away");
-    EXPECT_FALSE(session.wants_frame());
+    EXPECT_FALSE(session.wants_frame(TimePoint{}));
 }
 
 TEST(Session, FinalImageIsPublishedWhenItArrivesAndMustHaveTheDestinationsSize) {
@@ -263,7 +264,7 @@ TEST(Session, ClosedSessionRendersNoMore) {
     start_all(session);
     session.close();
     EXPECT_EQ(session.state(), v1::SESSION_STATE_CLOSED);
-    EXPECT_FALSE(session.wants_frame());
+    EXPECT_FALSE(session.wants_frame(TimePoint{}));
 }
 
 TEST(Session, NewCameraRendersOneFrameWithItOnDemand) {
@@ -282,15 +283,15 @@ TEST(Session, NewCameraRendersOneFrameWithItOnDemand) {
         return all;
     };
     const auto before = views(session.issue(TimePoint{}));
-    ASSERT_FALSE(session.wants_frame());
+    ASSERT_FALSE(session.wants_frame(TimePoint{}));
     const core::Camera moved{{2, 0, 0}, {0, 0, 0}, {0, 1, 0}};
     EXPECT_EQ(session.set_camera(moved, TimePoint{}), 1u)
         << "frame 0 is under way with the old camera";
-    EXPECT_TRUE(session.wants_frame());
+    EXPECT_TRUE(session.wants_frame(TimePoint{}));
     const auto after = views(session.issue(TimePoint{}));
     ASSERT_FALSE(after.empty());
     EXPECT_NE(after, before);
-    EXPECT_FALSE(session.wants_frame()) << "one camera, one frame";
+    EXPECT_FALSE(session.wants_frame(TimePoint{})) << "one camera, one frame";
     EXPECT_EQ(session.camera().position.x, 2.0);
 }
 
@@ -345,15 +346,15 @@ TEST(Session, FramesWhileTheCameraMovesAreInteractiveAndARestAsksForOneStill) {
 
     // Too early: nothing asked for.
     session.rest(t0 + std::chrono::milliseconds(299));
-    EXPECT_FALSE(session.wants_frame());
+    EXPECT_FALSE(session.wants_frame(TimePoint{}));
     session.rest(t0 + std::chrono::milliseconds(300));
-    EXPECT_TRUE(session.wants_frame()) << "the still";
+    EXPECT_TRUE(session.wants_frame(TimePoint{})) << "the still";
     EXPECT_FALSE(session.still_due()) << "asked for once";
     const auto still = planned(session.issue(t0 + std::chrono::milliseconds(301)));
     EXPECT_FALSE(still.interactive);
     EXPECT_EQ(still.width, 64);
     EXPECT_EQ(still.height, 48);
-    EXPECT_FALSE(session.wants_frame()) << "one still";
+    EXPECT_FALSE(session.wants_frame(TimePoint{})) << "one still";
     EXPECT_FALSE(session.still_due());
 }
 

@@ -337,7 +337,8 @@ struct Compound {
     std::vector<Frame> output_frames;
     std::vector<Equalizer> equalizers;
     std::vector<Attribute> attributes;
-    // DPlex, pixel, subpixel and zoom: parsed, refused by the planner.
+    // DPlex: the compound draws frame N where N % period == phase.
+    // Pixel, subpixel and zoom: parsed, refused by the planner.
     std::optional<int> period;
     std::optional<int> phase;
     std::optional<PixelKernel> pixel;

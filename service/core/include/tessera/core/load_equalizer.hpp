@@ -125,9 +125,9 @@ struct EqualizedSplits {
 // channels draw in parallel), and the compound's pixel size is the hull of its
 // children's. A compound whose children did not all draw or were not all
 // timed keeps its split, and so does one none of whose children drew (not
-// active in this frame) without an `ignored` line. `history` is the previous step's, empty at
-// first. Throws std::invalid_argument for a time naming a task the plan does not have or a task
-// timed twice.
+// active in this frame) without an `ignored` line, and with its history. `history` is the previous
+// step's, empty at first. Throws std::invalid_argument for a time naming a task the plan does not
+// have or a task timed twice.
 EqualizedSplits equalize_splits(const Config& config, const FramePlan& plan,
                                 std::span<const TaskTime> times,
                                 const std::map<std::string, EqualizerSplit>& splits,

@@ -18,7 +18,8 @@
 // are still under way (the paper's config latency; 0 is strict frame
 // synchronization). A frame is done when every render client reported it;
 // its draw times then drive the load equalizers for the frames planned
-// after. A destination's final image is published when it arrives, unless
+// after, and its tasks' times the framerate equalizers, which pace how
+// often a frame is sent. A destination's final image is published when it arrives, unless
 // its channel is in a swap barrier: then the barrier's images are
 // published together, once all of them arrived.
 #pragma once
@@ -35,6 +36,7 @@
 
 #include "tessera/core/config.hpp"
 #include "tessera/core/frame_plan.hpp"
+#include "tessera/core/framerate_equalizer.hpp"
 #include "tessera/core/load_equalizer.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/server/field_error.hpp"
@@ -180,8 +182,13 @@ public:
     // viewer takes frames; unwatched, as fast as its latency window allows.
     void watched(const std::string& format, std::uint32_t viewers,
                  std::optional<std::uint64_t> taken, int destination = 0);
-    // Whether the next frame may be sent now.
-    bool wants_frame() const;
+    // Whether the next frame may be sent at `now`: its latency window has
+    // room, a frame is asked for, and a framerate equalizer's pace lets it.
+    bool wants_frame(TimePoint now) const;
+    // When the framerate equalizers' pace lets the next frame go: a
+    // period of their slowest rate after the last frame went; none while
+    // they set no pace (no framerate equalizer, or nothing measured yet).
+    std::optional<TimePoint> paced_until() const;
     std::size_t frames_under_way() const { return under_way_.size(); }
     // The number of the next frame issued.
     std::uint64_t next_frame() const { return next_frame_; }
@@ -299,6 +306,9 @@ private:
     bool still_asked_ = false;
     std::map<std::string, core::EqualizerSplit> splits_;
     core::LoadHistory load_history_;
+    // The config's framerate equalizers (DPlex) and when the last frame went.
+    std::vector<core::FramerateEqualizer> framerate_;
+    std::optional<TimePoint> last_issued_;
     std::map<int, Published> published_;
     std::deque<v1::FrameReportSummary> history_;  // the last frames, newest last
     std::deque<TimePoint> finished_at_;
