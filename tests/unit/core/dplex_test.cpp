@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "plan_tasks.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
@@ -15,6 +16,8 @@
 namespace tessera::core {
 namespace {
 
+using plan_tasks::first;
+using plan_tasks::kinds;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using enum TaskKind;
@@ -49,19 +52,6 @@ const ChannelPlan* find(const FramePlan& plan, const std::string& name) {
         if (c.channel == name) return &c;
     }
     return nullptr;
-}
-
-std::vector<TaskKind> kinds(const ChannelPlan& c) {
-    std::vector<TaskKind> out;
-    for (const PlanTask& task : c.tasks) out.push_back(task.kind);
-    return out;
-}
-
-const PlanTask& first(const ChannelPlan& c, TaskKind kind) {
-    for (const PlanTask& task : c.tasks) {
-        if (task.kind == kind) return task;
-    }
-    throw std::runtime_error("no such task on " + c.channel);
 }
 
 TEST(DPlex, EachFrameIsDrawnByTheCompoundWhosePhaseItIs) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "plan_tasks.hpp"
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/frustum.hpp"
 #include "tessera/core/matrix.hpp"
@@ -14,6 +15,8 @@
 namespace tessera::core {
 namespace {
 
+using plan_tasks::first;
+using plan_tasks::kinds;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -51,19 +54,6 @@ bool has_channel(const FramePlan& plan, const std::string& name) {
         if (c.channel == name) return true;
     }
     return false;
-}
-
-std::vector<TaskKind> kinds(const ChannelPlan& c) {
-    std::vector<TaskKind> out;
-    for (const PlanTask& task : c.tasks) out.push_back(task.kind);
-    return out;
-}
-
-const PlanTask& first(const ChannelPlan& c, TaskKind kind) {
-    for (const PlanTask& task : c.tasks) {
-        if (task.kind == kind) return task;
-    }
-    throw std::runtime_error("no such task on " + c.channel);
 }
 
 using enum TaskKind;
