@@ -217,6 +217,10 @@ struct Routes::Impl {
     v1::GetFrameResponse get_frame(const Bearer& caller, const v1::GetFrameRequest& r) const;
     void watch_frames(const Bearer& caller, const v1::WatchFramesRequest& r,
                       const StreamCall& call) const;
+    // The report of `frame` of session `id`, or, where it is still on its
+    // way, of the newest frame before it; none before the first report.
+    std::optional<v1::FrameReportSummary> report_of(const Bearer& caller, const std::string& id,
+                                                    std::uint64_t frame) const;
 
     // ---- applications, reservations and nodes (account_routes.cpp) -----------------------------
 

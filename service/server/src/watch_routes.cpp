@@ -4,6 +4,7 @@
 // frame requests that may wait at once.
 #include <google/protobuf/util/message_differencer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
@@ -101,10 +102,9 @@ void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesReque
         out.set_content_type(frame->format.content_type());
         out.set_image(reinterpret_cast<const char*>(frame->file->data()), frame->file->size());
         out.set_interactive(frame->interactive);
-        // The session's newest report, asked for as the frame goes out: a
-        // lookup on the control loop per frame sent, at most max_rate.
-        const auto info = session(caller, r.id(), false);
-        if (info.has_last_frame()) *out.mutable_report() = info.last_frame();
+        if (auto report = report_of(caller, r.id(), frame->frame)) {
+            *out.mutable_report() = std::move(*report);
+        }
         const auto started = clock::now();
         if (!call.send(out.SerializeAsString())) return;
         // At most max_rate: the next frame no sooner than a period after
@@ -112,6 +112,23 @@ void Routes::Impl::watch_frames(const Bearer& caller, const v1::WatchFramesReque
         if (!stays(call, started + period - clock::now())) return;
         subscription->ready(clock::now() - started);
     }
+}
+
+std::optional<v1::FrameReportSummary> Routes::Impl::report_of(const Bearer& caller,
+                                                              const std::string& id,
+                                                              std::uint64_t frame) const {
+    // A lookup on the control loop per frame sent, at most max_rate; the
+    // history (the last frames' reports) only where the image waited for
+    // its viewer while newer frames finished.
+    const auto info = session(caller, id, false);
+    if (!info.has_last_frame()) return std::nullopt;
+    if (info.last_frame().frame() <= frame) return info.last_frame();
+    const auto with_history = session(caller, id, true);
+    const auto& history = with_history.history();
+    const auto shown = std::find_if(history.rbegin(), history.rend(),
+                                    [&](const auto& report) { return report.frame() <= frame; });
+    if (shown == history.rend()) return std::nullopt;
+    return *shown;
 }
 
 Routes::Impl::Body Routes::Impl::framed_stream(
