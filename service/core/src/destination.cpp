@@ -139,6 +139,10 @@ std::optional<ResolvedDestination> resolve_destination(const Config& config,
     destination.eyes =
         view.mode == View::Mode::stereo ? EyeMask(Eye::left) | Eye::right : EyeMask(Eye::cyclop);
     if (segment.eyes) destination.eyes = destination.eyes & *segment.eyes;
+    // A segment for eyes the view's mode does not draw (a CYCLOP segment of
+    // a STEREO view, a LEFT one of a MONO view) shows nothing in this mode,
+    // as in Equalizer, where its channel is idle until the mode changes.
+    if (destination.eyes.empty()) return std::nullopt;
     destination.eye_base = eye_base_of(config, view);
     destination.swap_barrier = segment.swap_barrier ? segment.swap_barrier : canvas.swap_barrier;
     destination.barrier_scope =

@@ -31,7 +31,8 @@ inline constexpr double default_eye_base = .05;
 // of a view/segment reference are index 0 (of the config's canvases and
 // layouts, of the canvas's segments, of the layout's views). Returns
 // nothing for a view of a layout that is not its canvas's active one (the
-// first): such compounds are inactive. Throws ConfigError for references
+// first), or for a segment whose eyes its view's mode does not draw: such
+// compounds are inactive. Throws ConfigError for references
 // that name nothing. A plain channel shows the eyes the compound tree
 // names, else the cyclop eye.
 std::optional<ResolvedDestination> resolve_destination(const Config& config,

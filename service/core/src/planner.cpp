@@ -31,7 +31,18 @@ constexpr Eye eye_order[] = {Eye::cyclop, Eye::left, Eye::right};
 struct DestinationInfo {
     ResolvedDestination resolved;
     PixelViewport size;
+    const Compound* compound = nullptr;  // the destination's root
+    // Its root draws no eye the destination shows: a compound for another
+    // mode of its view (a CYCLOP compound of a STEREO view).
+    bool other_mode = false;
 };
+
+// Whether `compound` and every compound below it ask for no task
+// (`task [ ]`): a tree that is only there to join a swap barrier.
+bool asks_no_task(const Compound& compound) {
+    if (!compound.tasks || !compound.tasks->empty()) return false;
+    return std::all_of(compound.children.begin(), compound.children.end(), asks_no_task);
+}
 
 struct Producer {
     const Node* node;
@@ -234,7 +245,7 @@ private:
             node.swap_barrier = resolved->swap_barrier;
             node.barrier_scope = resolved->barrier_scope;
         }
-        destinations_.push_back({std::move(*resolved), size});
+        destinations_.push_back({std::move(*resolved), size, &compound, node.eyes.empty()});
         return true;
     }
 
@@ -548,9 +559,31 @@ private:
         FramePlan plan;
         plan.frame = request_.frame;
         plan.interactive = request_.interactive;
-        for (const DestinationInfo& info : destinations_) {
+        // A destination with no task shows nothing: one that asks for none
+        // (its compounds joined their barriers) or is for another mode of
+        // its view is left out; any other is a config that renders nothing
+        // there, said rather than shown black.
+        std::vector<bool> tasked(destinations_.size(), false);
+        for (const auto& [channel, tasks] : channel_tasks_) {
+            for (const PlanTask& task : tasks) tasked[std::size_t(task.destination)] = true;
+        }
+        std::vector<int> index(destinations_.size(), -1);
+        for (std::size_t d = 0; d < destinations_.size(); ++d) {
+            const DestinationInfo& info = destinations_[d];
+            if (!tasked[d]) {
+                if (info.other_mode || asks_no_task(*info.compound)) continue;
+                throw ConfigError(info.compound->where,
+                                  "destination channel " + info.resolved.channel->channel +
+                                      " plans no task in frame " + std::to_string(request_.frame) +
+                                      ": none of its compounds clears, draws or assembles there "
+                                      "for the eyes it shows");
+            }
+            index[d] = int(plan.destinations.size());
             plan.destinations.push_back({info.resolved.channel->channel, info.size,
                                          info.resolved.pixel_viewport, info.resolved.eyes});
+        }
+        for (auto& [channel, tasks] : channel_tasks_) {
+            for (PlanTask& task : tasks) task.destination = index[std::size_t(task.destination)];
         }
         for (const ChannelEntry& entry : channels_.entries()) {
             auto tasks = channel_tasks_.find(entry.index);

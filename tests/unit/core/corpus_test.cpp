@@ -23,26 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path equalizer_dir = support::equalizer_corpus();
-const fs::path samples_dir = fs::path(TESSERA_SOURCE_DIR "/configs");
 constexpr std::size_t equalizer_config_count = 101;
 
-std::vector<fs::path> eqc_files(const fs::path& dir) {
-    std::vector<fs::path> out;
-    if (!fs::is_directory(dir)) return out;
-    for (const auto& entry : fs::directory_iterator(dir)) {
-        if (entry.is_regular_file() && entry.path().extension() == ".eqc")
-            out.push_back(entry.path());
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-}
-
-std::vector<fs::path> all_files() {
-    std::vector<fs::path> out = eqc_files(samples_dir);
-    const std::vector<fs::path> equalizer = eqc_files(equalizer_dir);
-    out.insert(out.end(), equalizer.begin(), equalizer.end());
-    return out;
-}
+using support::eqc_files;
 
 std::string read(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
@@ -121,16 +104,8 @@ TEST_P(CorpusConfig, JsonToModelToJsonIsTheIdentity) {
     EXPECT_EQ(to_json(back), json);
 }
 
-std::string test_name(const ::testing::TestParamInfo<fs::path>& info) {
-    std::string name = (info.param.parent_path() == samples_dir ? "sample_" : "equalizer_") +
-                       info.param.stem().string();
-    for (char& c : name) {
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    }
-    return name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Configs, CorpusConfig, ::testing::ValuesIn(all_files()), test_name);
+INSTANTIATE_TEST_SUITE_P(Configs, CorpusConfig, ::testing::ValuesIn(support::samples_and_corpus()),
+                         [](const auto& info) { return support::config_test_name(info.param); });
 
 }  // namespace
 }  // namespace tessera::core

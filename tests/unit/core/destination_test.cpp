@@ -115,6 +115,72 @@ server { config {
     for (const PlanTask& task : p.channels.at(1).tasks) EXPECT_EQ(task.eye, Eye::right);
 }
 
+TEST(Destination, ASegmentForEyesItsViewsModeDoesNotDrawShowsNothing) {
+    // Equalizer's passive stereo: a third, cyclop segment for when the
+    // view is MONO; while it is STEREO, its channel is idle.
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config {
+  appNode { pipe { window { viewport [ 0 0 200 100 ]
+    channel { name "l" viewport [ 0 0 .5 1 ] } channel { name "r" viewport [ .5 0 .5 1 ] }
+    channel { name "mono" } } } }
+  observer {} layout { view { mode STEREO observer 0 } }
+  canvas { layout 0 wall {}
+    segment { channel "l" eye [ LEFT ] } segment { channel "r" eye [ RIGHT ] }
+    segment { channel "mono" eye [ CYCLOP ] } } } })";
+    const FramePlan p = plan(text);
+    ASSERT_EQ(p.destinations.size(), 2u);
+    EXPECT_EQ(p.destinations[0].channel, "l");
+    EXPECT_EQ(p.destinations[1].channel, "r");
+    for (const ChannelPlan& c : p.channels) EXPECT_NE(c.channel, "mono");
+}
+
+TEST(Destination, ACompoundThatAsksForNoTaskOnlyJoinsItsBarrier) {
+    // As Equalizer's issue155 config: `task [ ]` compounds that hold the
+    // segments' channels in a swap barrier; the segments' own compounds
+    // draw, their destinations numbered as if the others were not there.
+    const FramePlan p =
+        plan(config_with("layout { view { observer 0 } }", "",
+                         R"(compound { compound { channel "left" task [ ] swapbarrier { name "b" } }
+                      compound { channel "right" task [ ] swapbarrier { name "b" } } })"));
+    ASSERT_EQ(p.destinations.size(), 2u);
+    EXPECT_THAT(p.swap_barriers, ::testing::ElementsAre(::testing::ElementsAre("left", "right")));
+    for (const ChannelPlan& c : p.channels) {
+        for (const PlanTask& task : c.tasks) {
+            EXPECT_EQ(p.destinations.at(std::size_t(task.destination)).channel, c.channel);
+        }
+    }
+}
+
+TEST(Destination, ACompoundForAnotherModeOfItsViewShowsNothing) {
+    // As Equalizer's passive powerwall: a CYCLOP compound for when the view
+    // is MONO, beside the eye compounds that draw while it is STEREO.
+    const FramePlan p = plan(config_with("layout { view { mode STEREO observer 0 } }", "", R"(
+  compound { channel ( segment 0 view 0 ) eye [ CYCLOP ] }
+  compound { channel ( segment 0 view 0 ) eye [ LEFT RIGHT ] })"));
+    // Segment 0's stereo compound and segment 1's implicit one.
+    ASSERT_EQ(p.destinations.size(), 2u);
+    for (const ChannelPlan& c : p.channels) {
+        for (const PlanTask& task : c.tasks) EXPECT_NE(task.compound, "0");
+    }
+}
+
+TEST(Destination, ADestinationThatPlansNoTaskIsAnError) {
+    // It only assembles, and in odd frames its one source does not draw.
+    const std::string text = config_with("layout { view { observer 0 } }", "", R"(
+  compound { channel ( segment 0 view 0 ) task [ ASSEMBLE ]
+    compound { channel "right" period 2 phase 0 outputframe { name "f" } }
+    inputframe { name "f" } })");
+    PlanRequest odd;
+    odd.frame = 1;
+    try {
+        (void)plan_frame(parse_config(text, "d.eqc"), odd);
+        FAIL() << "planned a destination that shows nothing";
+    } catch (const ConfigError& error) {
+        EXPECT_THAT(error.what(), HasSubstr("d.eqc:"));
+        EXPECT_THAT(error.what(), HasSubstr("destination channel left plans no task in frame 1"));
+    }
+}
+
 TEST(Destination, CanvasSwapBarrierJoinsAllItsSegments) {
     const FramePlan p = plan(config_with("layout { view { observer 0 } }", "swapbarrier {}",
                                          "compound { channel ( segment 0 view 0 ) } "

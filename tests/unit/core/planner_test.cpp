@@ -346,9 +346,12 @@ TEST(Planner, SwapBarrierGathersTheChannelsThatNameIt) {
         compound { channel "channel3" task [ ] swapbarrier { name "s" } }
         compound { channel "channel4" })"));
     ASSERT_EQ(p.swap_barriers.size(), 1u);
-    // A compound without tasks still swaps its window with the others.
+    // A compound without tasks still swaps its window with the others,
+    // and is no destination: it shows nothing.
     EXPECT_THAT(p.swap_barriers[0], ElementsAre("channel1", "channel2", "channel3"));
-    EXPECT_EQ(p.destinations.size(), 4u);
+    ASSERT_EQ(p.destinations.size(), 3u);
+    EXPECT_EQ(p.destinations[1].channel, "channel2");
+    EXPECT_EQ(p.destinations[2].channel, "channel4");
 }
 
 TEST(Planner, SegmentWithoutCompoundGetsOneDrawingTheWholeView) {

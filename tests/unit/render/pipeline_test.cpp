@@ -210,6 +210,24 @@ TEST(PipelineTest, APlanWithoutTheDepthAmbientOcclusionNeedsIsRefused) {
         core::plan_frame(core::parse_config(read("configs/2D-2.eqc"), "2D-2"), request)));
 }
 
+TEST(PipelineTest, AnOpaqueSceneBlendedByAlphaIsRefused) {
+    const auto scene = load(R"({"meshes": [{"shape": "sphere"}]})");
+    core::PlanRequest request;
+    plan_for(scene->scene(), request);
+    request.camera = scene->scene().cameras.front().camera;
+    const auto plan_of = [&](const char* config) {
+        return core::plan_frame(core::parse_config(read(std::string("configs/") + config), config),
+                                request);
+    };
+    try {
+        check_compounds(scene->scene(), plan_of("volume-DB-alpha.eqc"));
+        ADD_FAILURE() << "an opaque sphere's slabs were blended back to front";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("the scene is opaque"));
+    }
+    EXPECT_NO_THROW(check_compounds(scene->scene(), plan_of("DB-2-ds.eqc")));
+}
+
 // The hard case of tiles: two of one pixel's width at the frame's left
 // edge, beside one of the rest. Effects on the composited frame do not see
 // the tiles at all; their frames, depth included, must still land where

@@ -9,13 +9,13 @@
 namespace tessera::render {
 namespace {
 
-// The first frame of `plan` composited by depth: its consumer and input.
-const core::FrameInput* depth_composited(const core::FramePlan& plan,
-                                         const core::PlanTask** consumer) {
+// The first frame of `plan` composited by `op`: its consumer and input.
+const core::FrameInput* composited(const core::FramePlan& plan, core::CompositeOp op,
+                                   const core::PlanTask** consumer) {
     for (const auto& channel : plan.channels) {
         for (const auto& task : channel.tasks) {
             for (const auto& input : task.input_frames) {
-                if (input.op != core::CompositeOp::depth) continue;
+                if (input.op != op) continue;
                 *consumer = &task;
                 return &input;
             }
@@ -41,13 +41,23 @@ const core::PlanTask* range_draw(const core::FramePlan& plan) {
 void check_compounds(const Scene& scene, const core::FramePlan& plan) {
     const core::PlanTask* consumer = nullptr;
     if (const core::FrameInput* input =
-            scene.opaque() ? nullptr : depth_composited(plan, &consumer)) {
+            scene.opaque() ? nullptr : composited(plan, core::CompositeOp::depth, &consumer)) {
         throw std::invalid_argument(fmt::format(
             "compound {}: it composites the sort-last (DB) frame '{}' by depth, which keeps the "
             "nearest slab's pixels and drops the rest of a scene with {}; give its output frames "
             "buffer [ COLOR ] to blend the slabs back to front, as volume-DB-alpha.eqc does",
             consumer->compound, input->name,
             scene.volumes.empty() ? "translucent meshes" : "volumes"));
+    }
+    // An opaque scene's frames are cleared to its background, which no
+    // back-to-front blend may start from: its slabs meet by depth.
+    if (const core::FrameInput* input =
+            scene.opaque() ? composited(plan, core::CompositeOp::alpha, &consumer) : nullptr) {
+        throw std::invalid_argument(fmt::format(
+            "compound {}: it blends the sort-last (DB) frame '{}' back to front, and the scene "
+            "is opaque: its slabs are composited by depth; give its output frames buffer "
+            "[ COLOR DEPTH ], as DB-2-ds.eqc does",
+            consumer->compound, input->name));
     }
     const bool translucent_meshes = scene.effects.has(Effect::transparency) &&
                                     std::any_of(scene.meshes.begin(), scene.meshes.end(),

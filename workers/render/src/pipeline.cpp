@@ -388,12 +388,21 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
     std::vector<std::size_t> next(channels.size(), 0);
     // When each channel's next task began to wait for its input frames.
     std::vector<std::optional<Clock::time_point>> waiting(channels.size());
-    std::vector<int> destination(channels.size(), -1);
+    // The destinations each channel shows: several where views' segments
+    // share its window, each its own part of it.
+    std::vector<std::vector<int>> destinations(channels.size());
     for (std::size_t c = 0; c < channels.size(); ++c) {
         for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
-            if (plan.destinations[d].channel == channels[c]->channel) destination[c] = int(d);
+            if (plan.destinations[d].channel == channels[c]->channel) {
+                destinations[c].push_back(int(d));
+            }
         }
     }
+    const auto show_all = [&](std::size_t c, core::Eye eye) {
+        for (const int d : destinations[c]) {
+            shown.push_back(show(plan, d, *channels[c], eye, memory));
+        }
+    };
     // What a readback reads into: memory lent for sending, else buffers
     // of earlier frames; nothing for other tasks.
     auto read_into = [&](const ChannelPlan& channel, std::size_t task) -> composite::Image {
@@ -424,10 +433,8 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                     if (!waiting[c]) waiting[c] = Clock::now();
                     break;
                 }
-                if (destination[c] >= 0 && next[c] > 0 &&
-                    channel.tasks[next[c] - 1].eye != task.eye) {
-                    shown.push_back(show(plan, destination[c], channel,
-                                         channel.tasks[next[c] - 1].eye, memory));
+                if (next[c] > 0 && channel.tasks[next[c] - 1].eye != task.eye) {
+                    show_all(c, channel.tasks[next[c] - 1].eye);
                 }
                 TaskStatistics s;
                 s.channel = channel.channel;
@@ -460,9 +467,7 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
                 stats.push_back(std::move(s));
                 ++next[c];
                 progress = true;
-                if (destination[c] >= 0 && next[c] == channel.tasks.size()) {
-                    shown.push_back(show(plan, destination[c], channel, task.eye, memory));
-                }
+                if (next[c] == channel.tasks.size()) show_all(c, task.eye);
             }
         }
         if (progress || done()) continue;

@@ -17,7 +17,8 @@ void plan_for(const Scene& scene, core::PlanRequest& request);
 
 // Throws std::invalid_argument when `plan` composites by depth a scene
 // that is not opaque (the depth test would drop whole slabs of volumes and
-// translucent meshes); draws a range of translucent meshes (no order of
+// translucent meshes); blends by alpha the slabs of an opaque scene (its
+// frames are cleared to its background); draws a range of translucent meshes (no order of
 // ranges blends them right); reads back a frame without depth for a
 // scene with ambient occlusion (a plan not made with plan_for); or draws
 // into float color planes a scene multisamples.
