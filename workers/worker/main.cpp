@@ -9,10 +9,12 @@
 #include <atomic>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 
 #include "tessera/agent/agent.hpp"
 #include "tessera/agent/pipe_probe.hpp"
 #include "tessera/agent/render_client_process.hpp"
+#include "tessera/render/compatibility.hpp"
 #include "tessera/render/standalone.hpp"
 
 namespace {
@@ -66,6 +68,19 @@ int main(int argc, char** argv) {
     render->add_option("--depth-out", options.depth_out, "the destination's depth (EXR)");
     render->add_option("--stats", options.stats, "task statistics (JSON)");
 
+    std::filesystem::path corpus, corpus_scene, table;
+    CLI::App* compatibility = app.add_subcommand(
+        "compatibility",
+        "parse, plan and render every config of a folder on the synthetic backend; write the "
+        "table of how far each got (Markdown)");
+    compatibility->add_option("folder", corpus, "a folder of .eqc configs")
+        ->required()
+        ->check(CLI::ExistingDirectory);
+    compatibility->add_option("--scene", corpus_scene, "the scene file (configs/scenes/*.json)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    compatibility->add_option("--out", table, "the Markdown table")->required();
+
     tessera::agent::AgentOptions agent;
     int pipes = 1;
     std::string join_backend = "egl";
@@ -115,6 +130,16 @@ int main(int argc, char** argv) {
             if (auto why = tessera::agent::probe(agent.pipes)) spdlog::warn("{}", *why);
             agent.render_client = std::filesystem::read_symlink("/proc/self/exe").string();
             return run_join(agent);
+        }
+        if (*compatibility) {
+            const auto rows = tessera::render::check_compatibility(corpus, corpus_scene);
+            std::ofstream out(table, std::ios::binary);
+            out << tessera::render::compatibility_markdown(
+                rows, "tessera-worker compatibility " + corpus.string() + " --scene " +
+                          corpus_scene.string() + " --out " + table.string());
+            if (!out.flush()) throw std::runtime_error(table.string() + ": cannot write the table");
+            spdlog::info("wrote {}: {} configs", table.string(), rows.size());
+            return 0;
         }
         if (!window.empty()) options.window = tessera::render::parse_window_size(window);
         options.backend = tessera::render::parse_backend(backend);
