@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tessera/core/frame_plan_json.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/render/compound_check.hpp"
@@ -24,32 +25,6 @@ std::string read_text(const std::filesystem::path& file, const char* what) {
     std::ostringstream text;
     text << in.rdbuf();
     return text.str();
-}
-
-const char* kind_name(core::TaskKind kind) {
-    switch (kind) {
-        case core::TaskKind::clear:
-            return "clear";
-        case core::TaskKind::draw:
-            return "draw";
-        case core::TaskKind::readback:
-            return "readback";
-        case core::TaskKind::assemble:
-            return "assemble";
-    }
-    return "unknown";
-}
-
-const char* eye_name(core::Eye eye) {
-    switch (eye) {
-        case core::Eye::cyclop:
-            return "cyclop";
-        case core::Eye::left:
-            return "left";
-        case core::Eye::right:
-            return "right";
-    }
-    return "unknown";
 }
 
 }  // namespace
@@ -77,8 +52,8 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
             nlohmann::json t = {
                 {"channel", s.channel},
                 {"compound", s.compound},
-                {"kind", kind_name(s.kind)},
-                {"eye", eye_name(s.eye)},
+                {"kind", core::task_name(s.kind)},
+                {"eye", core::eye_name(s.eye)},
                 {"range", {s.range.start, s.range.end}},
                 {"pixel_viewport",
                  {s.pixel_viewport.x, s.pixel_viewport.y, s.pixel_viewport.w, s.pixel_viewport.h}},
@@ -120,7 +95,7 @@ std::string statistics_json(const std::vector<FrameResult>& frames) {
         nlohmann::json destinations = nlohmann::json::array();
         for (const DestinationImage& d : frames[f].destinations) {
             destinations.push_back({{"destination", d.destination},
-                                    {"eye", eye_name(d.eye)},
+                                    {"eye", core::eye_name(d.eye)},
                                     {"seconds", d.seconds},
                                     {"ambient_occlusion", d.ambient_occlusion},
                                     {"fxaa", d.fxaa}});
