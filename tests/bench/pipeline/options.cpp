@@ -65,7 +65,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
     app.add_option("--vtk-backend", o.vtk_backend, "the agents' GL backend for vtk")
         ->check(CLI::IsMember({"egl", "osmesa"}))
         ->capture_default_str();
-    app.add_option("--modes", o.modes, "fig23: 2D, DB and/or DPlex")
+    app.add_option("--modes", o.modes, "fig23: 2D, DB and/or DPlex (time multiplexing)")
         ->delimiter(',')
         ->check(CLI::IsMember({"2D", "DB", "DPlex"}))
         ->capture_default_str();
