@@ -1,8 +1,10 @@
 // The compound tree as the planner walks it: each compound with what it
-// inherits resolved, and the checks of its frames' names, which need the
-// tree and nothing of the planner. For planner.cpp and plan_node.cpp.
+// inherits resolved, the pixel arithmetic of its region, and the checks of
+// its frames' names, which need the tree and nothing of the planner. For
+// planner.cpp and plan_node.cpp.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <string>
@@ -10,6 +12,7 @@
 
 #include "channel_index.hpp"
 #include "tessera/core/config.hpp"
+#include "tessera/core/frame_plan.hpp"
 
 namespace tessera::core::plan_tree {
 
@@ -38,6 +41,27 @@ struct Node {
     bool active = true;
     std::vector<Node> children;
 };
+
+// DPlex: the period and phase `node` inherits from `parent` (none: the
+// root) unless `compound` sets them, and whether it draws `frame`. Throws
+// ConfigError for a period below 1 or a phase outside it.
+void inherit_phase(Node& node, const Compound& compound, const Node* parent, std::uint64_t frame);
+
+// Where `region` (destination pixels) lies in the node's channel's window.
+PixelViewport in_window(const Node& node, const PixelViewport& region);
+
+// The part of the node's region its channel has, in destination pixels.
+PixelViewport clipped_region(const Node& node);
+
+// A child on its parent's channel clears what the parent has just cleared
+// (2D: the destination's own tile); nothing was drawn in between, so the
+// second clear would only cost fill rate: whether `tasks` end in a clear
+// that covers `clear`.
+bool already_cleared(const std::vector<PlanTask>& tasks, const PlanTask& clear);
+
+// Whether `compound` and every compound below it ask for no task
+// (`task [ ]`): a tree that is only there to join a swap barrier.
+bool asks_no_task(const Compound& compound);
 
 // A frame's name, or the default Equalizer gives an unnamed one.
 std::string frame_name(const Node& node, const Frame& frame);

@@ -24,6 +24,11 @@ namespace tessera::core {
 
 namespace {
 
+using plan_tree::already_cleared;
+using plan_tree::asks_no_task;
+using plan_tree::clipped_region;
+using plan_tree::in_window;
+using plan_tree::inherit_phase;
 using plan_tree::Node;
 
 constexpr Eye eye_order[] = {Eye::cyclop, Eye::left, Eye::right};
@@ -36,13 +41,6 @@ struct DestinationInfo {
     // mode of its view (a CYCLOP compound of a STEREO view).
     bool other_mode = false;
 };
-
-// Whether `compound` and every compound below it ask for no task
-// (`task [ ]`): a tree that is only there to join a swap barrier.
-bool asks_no_task(const Compound& compound) {
-    if (!compound.tasks || !compound.tasks->empty()) return false;
-    return std::all_of(compound.children.begin(), compound.children.end(), asks_no_task);
-}
 
 struct Producer {
     const Node* node;
@@ -165,16 +163,7 @@ private:
         node.tasks = compound.tasks.value_or(
             compound.children.empty() ? all_tasks()
                                       : TaskMask(Task::clear) | Task::assemble | Task::readback);
-        node.period = compound.period.value_or(parent ? parent->period : 1);
-        node.phase = compound.phase.value_or(parent ? parent->phase : 0);
-        if (node.period < 1 || node.phase < 0 || node.phase >= node.period) {
-            throw ConfigError(compound.where,
-                              "period " + std::to_string(node.period) + " phase " +
-                                  std::to_string(node.phase) +
-                                  ": expected a period of 1 or more and 0 <= phase < period");
-        }
-        node.active = (!parent || parent->active) &&
-                      request_.frame % std::uint64_t(node.period) == std::uint64_t(node.phase);
+        inherit_phase(node, compound, parent, request_.frame);
 
         const bool in_group = parent == nullptr || parent->channel == nullptr;
         if (in_group && !compound.channel) {
@@ -330,25 +319,6 @@ private:
         }
     }
 
-    static PixelViewport clip(const PixelViewport& region, const PixelViewport& channel) {
-        const int x0 = std::max(region.x, channel.x);
-        const int y0 = std::max(region.y, channel.y);
-        const int x1 = std::min(region.x + region.w, channel.x + channel.w);
-        const int y1 = std::min(region.y + region.h, channel.y + channel.h);
-        return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
-    }
-
-    // The part of the compound's region its channel has, in destination pixels.
-    static PixelViewport clipped_region(const Node& node) {
-        const PixelViewport pixels =
-            clip(in_window(node, node.region), node.channel->pixel_viewport);
-        return {pixels.x - node.shift_x, pixels.y - node.shift_y, pixels.w, pixels.h};
-    }
-
-    static PixelViewport in_window(const Node& node, const PixelViewport& region) {
-        return {region.x + node.shift_x, region.y + node.shift_y, region.w, region.h};
-    }
-
     // ---- frames ---------------------------------------------------------
 
     bool renders(const Node& node, Eye eye) const {
@@ -448,24 +418,6 @@ private:
             tasks.push_back(std::move(task));
         }
         if (node.swap_barrier) join_barrier(node);
-    }
-
-    // A child on its parent's channel clears what the parent has just
-    // cleared (2D: the destination's own tile); nothing was drawn in
-    // between, so the second clear would only cost fill rate.
-    static bool already_cleared(const std::vector<PlanTask>& tasks, const PlanTask& clear) {
-        for (auto it = tasks.rbegin(); it != tasks.rend() && it->kind == TaskKind::clear; ++it) {
-            if (it->eye == clear.eye && (it->buffers & clear.buffers) == clear.buffers &&
-                contains(it->pixel_viewport, clear.pixel_viewport)) {
-                return true;
-            }
-        }
-        return false;
-    }
-
-    static bool contains(const PixelViewport& outer, const PixelViewport& inner) {
-        return inner.x >= outer.x && inner.y >= outer.y && inner.x + inner.w <= outer.x + outer.w &&
-               inner.y + inner.h <= outer.y + outer.h;
     }
 
     void join_barrier(const Node& node) {
