@@ -13,11 +13,11 @@ where Go is.
 """
 import json
 import os
-import shutil
 import subprocess
 import sys
 
-from tessera_server import TOKEN, Checks, TesseraServer, one_synthetic_worker, test_arguments
+from tessera_server import (TOKEN, Checks, TesseraServer, buf_argument, buf_missing,
+                            one_synthetic_worker, test_arguments)
 
 SKIPPED = 77
 # A call answers in well under a second; a loaded machine may take longer.
@@ -26,11 +26,10 @@ CALL_SECONDS = 30
 
 def main():
     parser = test_arguments(__doc__)
-    parser.add_argument("--buf", default=shutil.which("buf") or "/var/cache/tessera/tools/bin/buf")
+    buf_argument(parser)
     args = parser.parse_args()
-    if not os.access(args.buf, os.X_OK):
-        print(f"buf_curl_test: skipped: no buf at {args.buf} (deploy/install-deps.sh "
-              "installs it where Go is)")
+    if skipped := buf_missing("buf_curl_test", args.buf):
+        print(skipped)
         return SKIPPED
     schema = os.path.join(os.path.abspath(args.source_dir), "api")
 

@@ -9,9 +9,10 @@ where buf is not installed; deploy/install-deps.sh installs it where Go is.
 """
 import argparse
 import os
-import shutil
 import subprocess
 import sys
+
+from tessera_server import buf_argument, buf_missing
 
 SKIPPED = 77
 SECONDS = 120
@@ -20,11 +21,10 @@ SECONDS = 120
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--source-dir", required=True)
-    parser.add_argument("--buf", default=shutil.which("buf") or "/var/cache/tessera/tools/bin/buf")
+    buf_argument(parser)
     args = parser.parse_args()
-    if not os.access(args.buf, os.X_OK):
-        print(f"buf_lint_test: skipped: no buf at {args.buf} (deploy/install-deps.sh installs "
-              "it where Go is)")
+    if skipped := buf_missing("buf_lint_test", args.buf):
+        print(skipped)
         return SKIPPED
     source = os.path.abspath(args.source_dir)
     lint = subprocess.run([args.buf, "lint", "api"], cwd=source, capture_output=True, text=True,

@@ -35,6 +35,19 @@ def missing(modules=(), tools=()):
             + [t for t in tools if not shutil.which(t)])
 
 
+def buf_argument(parser):
+    """Adds --buf, the buf program: the PATH's, else where
+    deploy/install-deps.sh builds it."""
+    parser.add_argument("--buf", default=shutil.which("buf") or "/var/cache/tessera/tools/bin/buf")
+
+
+def buf_missing(test, buf):
+    """Why `test` is skipped where `buf` is no program; None where it is."""
+    if os.access(buf, os.X_OK):
+        return None
+    return f"{test}: skipped: no buf at {buf} (deploy/install-deps.sh installs it where Go is)"
+
+
 def one_synthetic_worker(bin_dir):
     """The command line of a server on free ports with one local agent of the
     synthetic backend and TOKEN as its admin token."""

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "number_text.hpp"
+#include "tessera/core/planner.hpp"
 
 namespace tessera::core {
 
@@ -36,11 +37,6 @@ void collect(const Compound& compound, const std::string& path, int inherited,
     }
 }
 
-bool under(const std::string& path, const std::string& root) {
-    return path.size() >= root.size() && path.compare(0, root.size(), root) == 0 &&
-           (path.size() == root.size() || path[root.size()] == '/');
-}
-
 }  // namespace
 
 std::vector<FramerateCompound> framerate_compounds(const Config& config) {
@@ -48,6 +44,12 @@ std::vector<FramerateCompound> framerate_compounds(const Config& config) {
     for (std::size_t i = 0; i < config.compounds.size(); ++i) {
         collect(config.compounds[i], std::to_string(i), 1, out);
     }
+    return out;
+}
+
+std::vector<FramerateEqualizer> framerate_equalizers(const Config& config) {
+    std::vector<FramerateEqualizer> out;
+    for (auto& compound : framerate_compounds(config)) out.emplace_back(std::move(compound));
     return out;
 }
 
@@ -75,7 +77,8 @@ void FramerateEqualizer::measure(const FramePlan& plan, std::span<const TaskTime
         }
         const std::string& path = plan.channels[time.channel].tasks[time.task].compound;
         for (std::size_t c = 0; c < compound_.children.size(); ++c) {
-            if (under(path, compound_.children[c].path)) busy[{c, time.channel}] += time.time;
+            if (compound_within(path, compound_.children[c].path))
+                busy[{c, time.channel}] += time.time;
         }
     }
     if (busy.empty()) return;

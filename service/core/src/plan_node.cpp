@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tessera/core/config_error.hpp"
+#include "tessera/core/planner.hpp"
 
 namespace tessera::core::plan_tree {
 namespace {
@@ -92,3 +93,21 @@ void check_frames(const Node& tree) {
 }
 
 }  // namespace tessera::core::plan_tree
+
+namespace tessera::core {
+
+std::string compound_path(std::span<const int> indices) {
+    std::string path;
+    for (const int index : indices) {
+        if (!path.empty()) path += '/';
+        path += std::to_string(index);
+    }
+    return path;
+}
+
+bool compound_within(const std::string& path, const std::string& root) {
+    return path.size() >= root.size() && path.compare(0, root.size(), root) == 0 &&
+           (path.size() == root.size() || path[root.size()] == '/');
+}
+
+}  // namespace tessera::core

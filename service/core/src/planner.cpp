@@ -583,15 +583,6 @@ private:
 
 }  // namespace
 
-std::string compound_path(std::span<const int> indices) {
-    std::string path;
-    for (const int index : indices) {
-        if (!path.empty()) path += '/';
-        path += std::to_string(index);
-    }
-    return path;
-}
-
 FramePlan plan_frame(const Config& config, const PlanRequest& request) {
     return Planner(config, request).plan();
 }

@@ -20,14 +20,18 @@
 namespace tessera::server {
 namespace pb = google::protobuf;
 
-// The codec of a Connect unary request: its Content-Type's media type
-// (none: JSON, as curl sends it), under protocol version 1.
-Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
+void Routes::Impl::check_connect_version(const HttpRequest& request) {
     if (!request.connect_protocol_version.empty() && request.connect_protocol_version != "1") {
         throw ApiError(ApiCode::invalid_argument,
                        fmt::format("Connect-Protocol-Version: got \"{}\", expected 1",
                                    request.connect_protocol_version));
     }
+}
+
+// The codec of a Connect unary request: its Content-Type's media type
+// (none: JSON, as curl sends it), under protocol version 1.
+Routes::Impl::Codec Routes::Impl::connect_codec(const HttpRequest& request) {
+    check_connect_version(request);
     const std::string media = media_type(request);
     if (media.empty() || media == "application/json") return Codec::json;
     if (media == "application/proto") return Codec::proto;
@@ -82,11 +86,7 @@ std::optional<StreamAnswer> Routes::Impl::connect_stream(const HttpRequest& requ
     // A stream's errors, also those before its first message, are its end
     // (HTTP 200), as the protocol has them.
     try {
-        if (!request.connect_protocol_version.empty() && request.connect_protocol_version != "1") {
-            throw ApiError(ApiCode::invalid_argument,
-                           fmt::format("Connect-Protocol-Version: got \"{}\", expected 1",
-                                       request.connect_protocol_version));
-        }
+        check_connect_version(request);
         // Who asks before what, as for every route.
         const Bearer caller = judged(credential_of(request, target));
         const auto one = one_length_prefixed(request.body);

@@ -158,6 +158,9 @@ struct Routes::Impl {
     // How a Connect request's message and its answer are written.
     enum class Codec { json, proto };
     static Codec connect_codec(const HttpRequest& request);
+    // invalid_argument unless the request's Connect-Protocol-Version is
+    // none or 1.
+    static void check_connect_version(const HttpRequest& request);
     static std::optional<std::chrono::milliseconds> connect_deadline(const HttpRequest& request);
     static bool connect_compressed(const HttpRequest& request);
     static bool without_side_effects(const std::string& rpc);

@@ -145,9 +145,7 @@ Session::Session(std::string id, SessionSetup setup, Placement placement)
     : id_(std::move(id)), setup_(std::move(setup)), placement_(std::move(placement)) {
     next_frame_ = frames_reserved_ = setup_.first_frame;
     place_channels();
-    for (auto& compound : core::framerate_compounds(setup_.config.configs.front())) {
-        framerate_.emplace_back(std::move(compound));
-    }
+    framerate_ = core::framerate_equalizers(setup_.config.configs.front());
     if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
 }
 

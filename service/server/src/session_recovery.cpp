@@ -109,11 +109,8 @@ void Session::degrade(const std::string& node, SessionSetup setup, Placement pla
     // The equalizers' splits and measurements were of the compound before.
     splits_.clear();
     load_history_.clear();
-    auto framerate = std::move(framerate_);
-    framerate_.clear();
-    for (auto& compound : core::framerate_compounds(setup_.config.configs.front())) {
-        framerate_.emplace_back(std::move(compound));
-    }
+    auto framerate =
+        std::exchange(framerate_, core::framerate_equalizers(setup_.config.configs.front()));
     try {
         std::string detail;
         for (const auto& change : changes) detail += change + "; ";

@@ -38,6 +38,36 @@ std::string streamed_header(unsigned version, const std::string& content_type) {
         version / 10, version % 10, content_type);
 }
 
+// Writes the head of a streamed response into `stream` from `header`, its
+// owner's, which must outlive the write; then `written(ok)`.
+template <class Written>
+void send_streamed_header(beast::tcp_stream& stream, std::string& header, unsigned version,
+                          const std::string& content_type, std::chrono::milliseconds timeout,
+                          Written written) {
+    header = streamed_header(version, content_type);
+    stream.expires_after(timeout);
+    asio::async_write(stream, asio::buffer(header),
+                      [written = std::move(written)](beast::error_code ec, std::size_t) mutable {
+                          written(!ec);
+                      });
+}
+
+// Reads from `stream` into `byte` until the client leaves, then `left()`:
+// a streamed response's client sends nothing after its request, so EOF or
+// an error is its leaving. `left` holds the owner of `stream` and `byte`.
+template <class Left>
+void watch_leaving(beast::tcp_stream& stream, char& byte, Left left) {
+    stream.socket().async_read_some(
+        asio::buffer(&byte, 1),
+        [&stream, &byte, left = std::move(left)](beast::error_code ec, std::size_t) mutable {
+            if (ec) {
+                left();
+                return;
+            }
+            watch_leaving(stream, byte, std::move(left));
+        });
+}
+
 // What a stream sink shares whichever its transport: the newest frame
 // waits while one is written (an older one is dropped), text messages
 // queue, up to max_waiting_texts.
@@ -236,18 +266,16 @@ public:
           slot_(std::move(slot)) {}
 
     void start(unsigned version, const std::string& content_type) {
-        header_ = streamed_header(version, content_type);
-        stream_.expires_after(write_timeout_);
-        asio::async_write(stream_, asio::buffer(header_),
-                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                              if (ec) {
-                                  self->finish();
-                                  return;
-                              }
-                              self->source_->start(self);
-                              // Reading nothing but the client's leaving.
-                              self->watch_close();
-                          });
+        send_streamed_header(stream_, header_, version, content_type, write_timeout_,
+                             [self = shared_from_this()](bool written) {
+                                 if (!written) {
+                                     self->finish();
+                                     return;
+                                 }
+                                 self->source_->start(self);
+                                 watch_leaving(self->stream_, self->sink_byte_,
+                                               [self] { self->finish(); });
+                             });
     }
 
     void end(const std::string&) override {
@@ -258,20 +286,6 @@ public:
     }
 
 private:
-    void watch_close() {
-        stream_.socket().async_read_some(
-            asio::buffer(sink_byte_),
-            [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                // A client of a multipart stream sends nothing more; EOF or
-                // an error means it left.
-                if (ec) {
-                    self->finish();
-                } else {
-                    self->watch_close();
-                }
-            });
-    }
-
     auto executor() { return stream_.get_executor(); }
 
     template <class Handler>
@@ -298,7 +312,7 @@ private:
     std::chrono::milliseconds write_timeout_;
     Slot slot_;
     std::string header_;
-    char sink_byte_[1]{};
+    char sink_byte_ = 0;
 };
 
 // A response body written as it goes by a function on a pool thread: each
@@ -316,17 +330,16 @@ public:
           slot_(std::move(slot)) {}
 
     void start(unsigned version, const std::string& content_type) {
-        header_ = streamed_header(version, content_type);
-        stream_.expires_after(write_timeout_);
-        asio::async_write(stream_, asio::buffer(header_),
-                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                              if (ec) {
-                                  self->finish();
-                                  return;
-                              }
-                              self->watch_close();
-                              asio::post(self->pool_, [self] { self->run(); });
-                          });
+        send_streamed_header(stream_, header_, version, content_type, write_timeout_,
+                             [self = shared_from_this()](bool written) {
+                                 if (!written) {
+                                     self->finish();
+                                     return;
+                                 }
+                                 watch_leaving(self->stream_, self->sink_byte_,
+                                               [self] { self->gone_ = true; });
+                                 asio::post(self->pool_, [self] { self->run(); });
+                             });
     }
 
 private:
@@ -369,19 +382,6 @@ private:
         return written.get();
     }
 
-    void watch_close() {
-        stream_.socket().async_read_some(
-            asio::buffer(sink_byte_),
-            [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                // The client's request is read; EOF or an error means it left.
-                if (ec) {
-                    self->gone_ = true;
-                } else {
-                    self->watch_close();
-                }
-            });
-    }
-
     void finish() {
         gone_ = true;
         beast::error_code ec;
@@ -395,7 +395,7 @@ private:
     Slot slot_;
     std::string header_;
     std::atomic<bool> gone_{false};
-    char sink_byte_[1]{};
+    char sink_byte_ = 0;
 };
 
 }  // namespace

@@ -68,4 +68,7 @@ private:
     std::deque<std::pair<std::uint64_t, double>> times_;
 };
 
+// One framerate equalizer for each compound of `config` that has one.
+std::vector<FramerateEqualizer> framerate_equalizers(const Config& config);
+
 }  // namespace tessera::core

@@ -79,6 +79,9 @@ struct PlanRequest {
 // compound names continue the root numbering after the config's own.
 std::string compound_path(std::span<const int> indices);
 
+// Whether the compound at `path` is the one at `root` or below it.
+bool compound_within(const std::string& path, const std::string& root);
+
 // Plans one frame of `config`. Throws ConfigError naming the place of a
 // fault (unknown channel, frame without producer, …), UnsupportedError for
 // what the planner does not plan yet, std::invalid_argument for a request
