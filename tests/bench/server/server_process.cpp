@@ -7,7 +7,9 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
@@ -219,13 +221,28 @@ double ServerProcess::server_cpu_seconds() const {
 std::size_t ServerProcess::rss_bytes() const { return support::resident_bytes(pid_).value_or(0); }
 
 double ServerProcess::agents_cpu_seconds() const {
-    double seconds = 0;
+    // Every process below the server: the agents and the render clients
+    // each agent runs as a process of its own.
+    std::map<pid_t, std::vector<pid_t>> children;
+    std::map<pid_t, double> cpu;
     std::error_code error;
     for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
         const std::string name = entry.path().filename().string();
         if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
-        const auto stat = proc_stat(pid_t(std::stol(name)));
-        if (stat && stat->parent == pid_) seconds += stat->cpu_seconds;
+        const auto pid = pid_t(std::stol(name));
+        const auto stat = proc_stat(pid);
+        if (!stat) continue;
+        children[stat->parent].push_back(pid);
+        cpu[pid] = stat->cpu_seconds;
+    }
+    double seconds = 0;
+    std::vector<pid_t> below = children[pid_];
+    while (!below.empty()) {
+        const pid_t pid = below.back();
+        below.pop_back();
+        seconds += cpu[pid];
+        const auto& next = children[pid];
+        below.insert(below.end(), next.begin(), next.end());
     }
     return seconds;
 }

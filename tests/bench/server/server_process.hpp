@@ -49,8 +49,9 @@ public:
     std::string log_tail(std::size_t bytes = 2000) const;
     // Throws std::runtime_error when the server exited.
     void check_alive();
-    // CPU seconds the server and its child processes (the agents) used so
-    // far, from /proc; an agent that exited meanwhile no longer counts.
+    // CPU seconds the server, and the processes below it (the agents and
+    // their render clients), used so far, from /proc; a process that
+    // exited meanwhile no longer counts.
     double server_cpu_seconds() const;
     double agents_cpu_seconds() const;
     // The server's resident memory now (VmRSS), 0 once it is gone.
