@@ -35,6 +35,7 @@ tessera_unit_tests(tessera_composite_tests SOURCES ${composite_tests} LIBS tesse
 if(TARGET tessera_render)
   file(GLOB render_tests CONFIGURE_DEPENDS render/*_test.cpp)
   tessera_unit_tests(tessera_render_tests SOURCES ${render_tests} LIBS tessera_render tessera_core tessera_composite tessera_test_support LABEL render)
+  target_include_directories(tessera_render_tests PRIVATE ${CMAKE_SOURCE_DIR}/workers/render/src)
 endif()
 
 foreach(lib cli transport agent server)

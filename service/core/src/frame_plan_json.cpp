@@ -53,6 +53,15 @@ Json task_json(const PlanTask& task) {
     return json;
 }
 
+// The channels a mask lets through: ["red"], ["green", "blue"].
+Json mask(const ColorMask& m) {
+    Json out = Json::array();
+    if (m.red) out.push_back("red");
+    if (m.green) out.push_back("green");
+    if (m.blue) out.push_back("blue");
+    return out;
+}
+
 }  // namespace
 
 const char* task_name(TaskKind kind) {
@@ -96,10 +105,15 @@ const char* eye_name(Eye eye) {
 std::string frame_plan_json(const FramePlan& plan, int indent) {
     Json destinations = Json::array();
     for (const Destination& destination : plan.destinations) {
-        destinations.push_back({{"channel", destination.channel},
-                                {"size", Json::array({destination.size.w, destination.size.h})},
-                                {"pixel_viewport", pixels(destination.pixel_viewport)},
-                                {"eyes", eyes(destination.eyes)}});
+        Json d = {{"channel", destination.channel},
+                  {"size", Json::array({destination.size.w, destination.size.h})},
+                  {"pixel_viewport", pixels(destination.pixel_viewport)},
+                  {"eyes", eyes(destination.eyes)}};
+        if (destination.anaglyph) {
+            d["anaglyph"] = {{"left_mask", mask(destination.anaglyph->left)},
+                             {"right_mask", mask(destination.anaglyph->right)}};
+        }
+        destinations.push_back(std::move(d));
     }
     Json channels = Json::array();
     for (const ChannelPlan& channel : plan.channels) {

@@ -136,6 +136,33 @@ ColorFormat read_color_format(int value, const std::string& where) {
                            ", expected NONE, RGBA8, RGBA16F or RGBA32F");
 }
 
+ColorMask read_mask(const google::protobuf::RepeatedField<int>& values, const std::string& where) {
+    ColorMask mask;
+    for (int value : values) {
+        switch (value) {
+            case v1::COLOR_CHANNEL_RED:
+                mask.red = true;
+                break;
+            case v1::COLOR_CHANNEL_GREEN:
+                mask.green = true;
+                break;
+            case v1::COLOR_CHANNEL_BLUE:
+                mask.blue = true;
+                break;
+            default:
+                throw PlanMessageError(where + ": color channel " + std::to_string(value) +
+                                       ", expected RED, GREEN or BLUE");
+        }
+    }
+    return mask;
+}
+
+void add_mask(const ColorMask& mask, google::protobuf::RepeatedField<int>& out) {
+    if (mask.red) out.Add(v1::COLOR_CHANNEL_RED);
+    if (mask.green) out.Add(v1::COLOR_CHANNEL_GREEN);
+    if (mask.blue) out.Add(v1::COLOR_CHANNEL_BLUE);
+}
+
 }  // namespace
 
 Consumers frame_consumers(const FramePlan& plan) {
@@ -171,6 +198,11 @@ void add_destinations(const FramePlan& plan, v1::FramePlan& message) {
         *m->mutable_pixel_viewport() = message_of(d.pixel_viewport);
         for (Eye eye : {Eye::cyclop, Eye::left, Eye::right}) {
             if (d.eyes.has(eye)) m->add_eyes(message_of(eye));
+        }
+        if (d.anaglyph) {
+            auto* a = m->mutable_anaglyph();
+            add_mask(d.anaglyph->left, *a->mutable_left_mask());
+            add_mask(d.anaglyph->right, *a->mutable_right_mask());
         }
     }
 }
@@ -241,6 +273,11 @@ FramePlan from_proto(const v1::FramePlan& message, Consumers* consumers) {
         out.pixel_viewport = read(m.pixel_viewport(), where + ".pixel_viewport");
         for (int e = 0; e < m.eyes_size(); ++e) {
             out.eyes = out.eyes | read_eye(m.eyes(e), where + ".eyes");
+        }
+        if (m.has_anaglyph()) {
+            out.anaglyph =
+                Anaglyph{read_mask(m.anaglyph().left_mask(), where + ".anaglyph.left_mask"),
+                         read_mask(m.anaglyph().right_mask(), where + ".anaglyph.right_mask")};
         }
         plan.destinations.push_back(std::move(out));
     }

@@ -59,7 +59,18 @@ std::string frame_plan_text(const FramePlan& plan) {
     for (std::size_t i = 0; i < plan.destinations.size(); ++i) {
         const Destination& destination = plan.destinations[i];
         out << "destination " << i << ": " << destination.channel << ' ' << destination.size.w
-            << 'x' << destination.size.h << " at " << destination.pixel_viewport << '\n';
+            << 'x' << destination.size.h << " at " << destination.pixel_viewport;
+        if (const auto& a = destination.anaglyph) {
+            const auto channels = [](const ColorMask& m) {
+                std::string s = "[";
+                if (m.red) s += " red";
+                if (m.green) s += " green";
+                if (m.blue) s += " blue";
+                return s + " ]";
+            };
+            out << "  anaglyph left " << channels(a->left) << " right " << channels(a->right);
+        }
+        out << '\n';
     }
     for (const ChannelPlan& channel : plan.channels) {
         out << "channel " << channel.channel << "  node " << channel.node << "  pipe "

@@ -92,6 +92,14 @@ void check_frames(const Node& tree) {
     check_inputs(tree, outputs);
 }
 
+void inherit_stereo(Node& node, const Compound& compound, const Node* parent) {
+    if (parent && parent->channel && sets_stereo(compound)) {
+        throw UnsupportedError(compound.where, "stereo attribute below the destination compound");
+    }
+    node.stereo =
+        inherit(parent ? parent->stereo : StereoAttributes{}, stereo_attributes(compound));
+}
+
 }  // namespace tessera::core::plan_tree
 
 namespace tessera::core {

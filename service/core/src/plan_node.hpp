@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "channel_index.hpp"
+#include "stereo_mode.hpp"
 #include "tessera/core/config.hpp"
 #include "tessera/core/frame_plan.hpp"
 
@@ -28,6 +29,7 @@ struct Node {
     PixelViewport region;  // the same in pixels of the destination channel
     Range range;
     EyeMask eyes;
+    StereoAttributes stereo;
     Wall wall;                     // the wall this compound's frustum comes from …
     PixelViewport wall_region;     // … and the part of the destination it covers
     int shift_x = 0, shift_y = 0;  // region + shift: the pixels in the channel's window
@@ -46,6 +48,11 @@ struct Node {
 // root) unless `compound` sets them, and whether it draws `frame`. Throws
 // ConfigError for a period below 1 or a phase outside it.
 void inherit_phase(Node& node, const Compound& compound, const Node* parent, std::uint64_t frame);
+
+// The stereo attributes `node` inherits from `parent` (none: the root) and
+// those `compound` sets. Throws UnsupportedError for one set below the
+// destination compound: one image or two is the destination's to say.
+void inherit_stereo(Node& node, const Compound& compound, const Node* parent);
 
 // Where `region` (destination pixels) lies in the node's channel's window.
 PixelViewport in_window(const Node& node, const PixelViewport& region);

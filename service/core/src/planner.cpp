@@ -40,6 +40,7 @@ struct DestinationInfo {
     // Its root draws no eye the destination shows: a compound for another
     // mode of its view (a CYCLOP compound of a STEREO view).
     bool other_mode = false;
+    std::optional<Anaglyph> anaglyph;
 };
 
 struct Producer {
@@ -155,6 +156,7 @@ private:
             node.range = {node.range.start + compound.range->start * span,
                           node.range.start + compound.range->end * span};
         }
+        inherit_stereo(node, compound, parent);
         node.swap_barrier = compound.swap_barrier ? compound.swap_barrier
                             : parent              ? parent->swap_barrier
                                                   : std::nullopt;
@@ -234,7 +236,8 @@ private:
             node.swap_barrier = resolved->swap_barrier;
             node.barrier_scope = resolved->barrier_scope;
         }
-        destinations_.push_back({std::move(*resolved), size, &compound, node.eyes.empty()});
+        destinations_.push_back({std::move(*resolved), size, &compound, node.eyes.empty(),
+                                 anaglyph_of(node.stereo, node.eyes)});
         return true;
     }
 
@@ -532,7 +535,8 @@ private:
             }
             index[d] = int(plan.destinations.size());
             plan.destinations.push_back({info.resolved.channel->channel, info.size,
-                                         info.resolved.pixel_viewport, info.resolved.eyes});
+                                         info.resolved.pixel_viewport, info.resolved.eyes,
+                                         info.anaglyph});
         }
         for (auto& [channel, tasks] : channel_tasks_) {
             for (PlanTask& task : tasks) task.destination = index[std::size_t(task.destination)];

@@ -1,5 +1,6 @@
 #include "unsupported.hpp"
 
+#include "stereo_mode.hpp"
 #include "tessera/core/config_error.hpp"
 
 namespace tessera::core {
@@ -54,7 +55,10 @@ void refuse_unsupported(const Compound& compound) {
     if (compound.pixel) throw UnsupportedError(compound.pixel->where, "pixel");
     if (compound.subpixel) throw UnsupportedError(compound.subpixel->where, "subpixel");
     if (compound.zoom) throw UnsupportedError(compound.where, "zoom");
+    // The stereo attributes the planner reads; a QUAD mode is refused there.
+    stereo_attributes(compound);
     for (const Attribute& attribute : compound.attributes) {
+        if (is_stereo_attribute(attribute)) continue;
         throw UnsupportedError(attribute.where, attribute.name);
     }
     for (const Equalizer& equalizer : compound.equalizers) refuse_equalizer(equalizer);

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <stdexcept>
 
 #include "tessera/composite/roi.hpp"
@@ -151,6 +152,34 @@ TEST(TileAssembly, RefusesATileWithABrokenBuffer) {
     tile.color.resize(3);
     Image destination = make_image({0, 0, 2, 2}, ColorFormat::rgba8, false);
     EXPECT_THROW(assemble_tile(tile, destination), std::invalid_argument);
+}
+
+// A color-only tile into an image with depth and of another format: the
+// overlap's color converted, the depth left as it was, the region grown.
+TEST(PlaceColor, ConvertsTheOverlapsColorAndLeavesDepth) {
+    Image tile = make_image({2, 1, 3, 2}, ColorFormat::rgba8, false);
+    for (std::size_t i = 0; i < tile.color.size(); ++i) tile.color[i] = std::uint8_t(51 * (i % 6));
+    update_roi(tile);
+    Image into = make_image({0, 0, 4, 4}, ColorFormat::rgba32f, true);
+    for (auto& d : into.depth) d = .25f;
+    const Image before = into;
+    place_color(tile, into);
+    const Image tile_as_float = convert_color(tile, ColorFormat::rgba32f);
+    for (int y = 0; y < 4; ++y) {
+        for (int x = 0; x < 4; ++x) {
+            const std::size_t at = std::size_t(y) * 4 + std::size_t(x);
+            EXPECT_EQ(into.depth[at], .25f) << x << "," << y;
+            const bool inside = x >= 2 && x < 4 && y >= 1 && y < 3;
+            for (std::size_t c = 0; c < 16; ++c) {
+                const std::uint8_t expected =
+                    inside ? tile_as_float
+                                 .color[(std::size_t(y - 1) * 3 + std::size_t(x - 2)) * 16 + c]
+                           : before.color[at * 16 + c];
+                ASSERT_EQ(into.color[at * 16 + c], expected) << x << "," << y << " byte " << c;
+            }
+        }
+    }
+    EXPECT_EQ(into.roi, (PixelViewport{2, 1, 2, 2}));
 }
 
 }  // namespace

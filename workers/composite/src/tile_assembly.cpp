@@ -105,4 +105,20 @@ Image extract_tile(const Image& image, const PixelViewport& region, int threads)
     return tile;
 }
 
+void place_color(const Image& tile, Image& into) {
+    const auto region = intersect(tile.viewport, into.viewport);
+    const std::size_t from_bpp = bytes_per_pixel(tile.color_format);
+    const std::size_t to_bpp = bytes_per_pixel(into.color_format);
+    for (int y = region.y; y < region.y + region.h; ++y) {
+        const std::size_t from = std::size_t(y - tile.viewport.y) * std::size_t(tile.viewport.w) +
+                                 std::size_t(region.x - tile.viewport.x);
+        const std::size_t to = std::size_t(y - into.viewport.y) * std::size_t(into.viewport.w) +
+                               std::size_t(region.x - into.viewport.x);
+        convert_pixels(&tile.color[from * from_bpp], tile.color_format, &into.color[to * to_bpp],
+                       into.color_format, std::size_t(region.w));
+    }
+    into.roi = unite(into.roi,
+                     {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
+}
+
 }  // namespace tessera::composite

@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "eye_pairs.hpp"
 #include "pipe_thread.hpp"
 #include "tessera/composite/alpha_composite.hpp"
 #include "tessera/composite/ambient_occlusion.hpp"
@@ -43,26 +44,6 @@ public:
 
 std::string place(const ChannelPlan& channel, std::size_t task) {
     return "channel " + channel.channel + " task " + std::to_string(task);
-}
-
-// A color-only tile into an image with depth (or the reverse), or one of
-// another color format: the color of the overlap is copied in the image's
-// format, the depth there left as it was.
-void place_color(const composite::Image& tile, composite::Image& into) {
-    const auto region = composite::intersect(tile.viewport, into.viewport);
-    const std::size_t from_bpp = composite::bytes_per_pixel(tile.color_format);
-    const std::size_t to_bpp = composite::bytes_per_pixel(into.color_format);
-    for (int y = region.y; y < region.y + region.h; ++y) {
-        const std::size_t from = std::size_t(y - tile.viewport.y) * std::size_t(tile.viewport.w) +
-                                 std::size_t(region.x - tile.viewport.x);
-        const std::size_t to = std::size_t(y - into.viewport.y) * std::size_t(into.viewport.w) +
-                               std::size_t(region.x - into.viewport.x);
-        composite::convert_pixels(&tile.color[from * from_bpp], tile.color_format,
-                                  &into.color[to * to_bpp], into.color_format,
-                                  std::size_t(region.w));
-    }
-    into.roi = composite::unite(
-        into.roi, {region.x - into.viewport.x, region.y - into.viewport.y, region.w, region.h});
 }
 
 // The frustum of all of a destination's frame, `size` pixels, for `eye`:
@@ -188,8 +169,6 @@ DestinationImage Pipeline::Impl::show(const core::FramePlan& plan, int destinati
     }
     if (!s.opaque()) composite::flatten(shown.image, s.background);
     shown.fxaa = window.finish(shown.image);
-    const bool whole = pv.w == channel.window_size.w && pv.h == channel.window_size.h;
-    if (window.backend() == Backend::glfw && whole) window.show(shown.image);
     shown.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return shown;
 }
@@ -334,7 +313,7 @@ void Pipeline::Impl::assemble(Window& window, const PlanTask& task, const FrameE
                     frames[i]->color_format == current.color_format) {
                     composite::assemble_tile(*frames[i], current);
                 } else {
-                    place_color(*frames[i], current);
+                    composite::place_color(*frames[i], current);
                 }
                 break;
             case CompositeOp::depth:
@@ -398,9 +377,21 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             }
         }
     }
+    EyePairs pairs;
+    // A window shows on screen what fills it.
     const auto show_all = [&](std::size_t c, core::Eye eye) {
         for (const int d : destinations[c]) {
-            shown.push_back(show(plan, d, *channels[c], eye, memory));
+            const core::Destination& destination = plan.destinations[std::size_t(d)];
+            std::optional<DestinationImage> image = show(plan, d, *channels[c], eye, memory);
+            if (destination.anaglyph) image = pairs.add(std::move(*image), *destination.anaglyph);
+            if (!image) continue;
+            Window& window = window_of(*channels[c]);
+            if (window.backend() == Backend::glfw &&
+                image->image.viewport.w == channels[c]->window_size.w &&
+                image->image.viewport.h == channels[c]->window_size.h) {
+                window.show(image->image);
+            }
+            shown.push_back(std::move(*image));
         }
     };
     // What a readback reads into: memory lent for sending, else buffers
@@ -485,6 +476,7 @@ void Pipeline::Impl::run_pipe(const core::FramePlan& plan,
             }
         }
     }
+    pairs.check_done(plan);
 }
 
 Pipeline::Pipeline(std::shared_ptr<const SceneData> scene, Backend backend, bool destination_depth,

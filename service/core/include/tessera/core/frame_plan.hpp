@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tessera/core/anaglyph.hpp"
 #include "tessera/core/color_format.hpp"
 #include "tessera/core/config.hpp"
 
@@ -80,6 +81,9 @@ struct Destination {
     PixelViewport size;            // x, y = 0
     PixelViewport pixel_viewport;  // in the channel's window: a view covers part of a segment
     EyeMask eyes;                  // the eyes shown: LEFT and RIGHT for a stereo view
+    // Set: the two eyes are shown as one image (`stereo_mode ANAGLYPH`);
+    // unset: one image per eye.
+    std::optional<Anaglyph> anaglyph;
 };
 
 struct FramePlan {

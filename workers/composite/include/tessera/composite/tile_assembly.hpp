@@ -15,6 +15,12 @@ namespace tessera::composite {
 // copied region of interest.
 void assemble_tile(const Image& tile, Image& destination, int threads = 1);
 
+// The color of `tile` where it overlaps `into`, converted to `into`'s
+// color format; `into`'s depth there is left as it was, so a color-only
+// tile goes into an image with depth (and the reverse). `into`'s region of
+// interest grows to the overlap.
+void place_color(const Image& tile, Image& into);
+
 // The part of `image` inside `region` (destination-channel coordinates,
 // clipped to the image) as an image of its own, with its region of
 // interest; pixels outside the source's region of interest are not read.

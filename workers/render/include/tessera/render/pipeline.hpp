@@ -37,7 +37,8 @@ struct DestinationImage {
 
 struct FrameResult {
     // Per destination, one image per eye it shows, in plan order (a stereo
-    // destination: left, then right).
+    // destination: left, then right; an anaglyph one: one image of both
+    // eyes, eye cyclop).
     std::vector<DestinationImage> destinations;
     // Every clear, draw, readback and assemble task, pipe by pipe in order.
     std::vector<TaskStatistics> statistics;
