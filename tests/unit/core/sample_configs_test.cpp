@@ -127,13 +127,20 @@ TEST(SampleConfigs, VolumeConfigBlendsColorOnlySlabs) {
 }
 
 TEST(SampleConfigs, StereoConfigsRenderBothEyes) {
-    for (const char* name : {"eye.eqc", "eye-2D.eqc", "cave-4.eqc"}) {
+    for (const char* name : {"eye.eqc", "eye-2D.eqc", "cave-4.eqc", "eye-anaglyph.eqc"}) {
         std::set<Eye> eyes;
         for (const ChannelPlan& channel : plan(name).channels) {
             for (const PlanTask& task : channel.tasks) eyes.insert(task.eye);
         }
         EXPECT_THAT(eyes, ::testing::ElementsAre(Eye::left, Eye::right)) << name;
     }
+}
+
+TEST(SampleConfigs, AnaglyphConfigShowsBothEyesAsOneImage) {
+    const FramePlan planned = plan("eye-anaglyph.eqc");
+    ASSERT_EQ(planned.destinations.size(), 1u);
+    EXPECT_EQ(planned.destinations[0].anaglyph, Anaglyph{});
+    EXPECT_FALSE(plan("eye.eqc").destinations[0].anaglyph);
 }
 
 TEST(SampleConfigs, WallSwapsItsFourScreensTogether) {

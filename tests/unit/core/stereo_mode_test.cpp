@@ -12,6 +12,7 @@
 #include "tessera/core/config_error.hpp"
 #include "tessera/core/frame_plan_json.hpp"
 #include "tessera/core/frame_plan_proto.hpp"
+#include "tessera/core/frame_plan_text.hpp"
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 
@@ -144,6 +145,7 @@ TEST(StereoMode, TheAnaglyphTravelsInThePlanMessageAndIsPrinted) {
     EXPECT_EQ(*back.destinations[0].anaglyph, *p.destinations[0].anaglyph);
     EXPECT_THAT(frame_plan_json(p, -1),
                 HasSubstr(R"("anaglyph":{"left_mask":["red"],"right_mask":["green"]})"));
+    EXPECT_THAT(frame_plan_text(p), HasSubstr("anaglyph left [ red ] right [ green ]"));
 }
 
 TEST(StereoMode, InheritedAttributesAreOverriddenByTheCompoundsOwn) {
