@@ -35,14 +35,29 @@ struct SplitUpdater {
     const FramePlan& plan;
     const std::map<std::pair<std::size_t, std::size_t>, double>& time_of;
     const LoadHistory& history;
+    const std::map<std::string, double>& usage;
     EqualizedSplits& result;
 
     void equalize(const Compound& compound, const Equalizer& equalizer, const std::string& path) {
-        const std::size_t n = compound.children.size();
         const Mode mode = equalizer.mode.value_or(Mode::two_d);
-        const auto given = result.splits.find(path);
-        const EqualizerSplit current =
-            given != result.splits.end() ? given->second : initial_split(mode, n);
+        // The children the frame was planned with: a view equalizer may
+        // have taken some out, and weights the others.
+        std::vector<std::size_t> used;
+        std::vector<double> weights;
+        for (std::size_t i = 0; i < compound.children.size(); ++i) {
+            const auto u = usage.find(path + "/" + std::to_string(i));
+            if (u != usage.end() && u->second == 0) continue;
+            used.push_back(i);
+            weights.push_back(u == usage.end() ? 1 : u->second);
+        }
+        const std::size_t n = used.size();
+        if (n == 0) return;
+        auto given = result.splits.find(path);
+        const auto entries = [&](const EqualizerSplit& split) {
+            return mode == Mode::db ? split.ranges.size() : split.viewports.size();
+        };
+        const bool fits = given != result.splits.end() && entries(given->second) == n;
+        const EqualizerSplit current = fits ? given->second : initial_split(mode, n);
         result.splits[path] = current;
 
         std::vector<ChildDraw> children(n);
@@ -52,7 +67,8 @@ struct SplitUpdater {
                 const PlanTask& task = tasks[t];
                 if (task.kind != TaskKind::draw) continue;
                 for (std::size_t i = 0; i < n; ++i) {
-                    if (!compound_within(task.compound, path + "/" + std::to_string(i))) continue;
+                    if (!compound_within(task.compound, path + "/" + std::to_string(used[i])))
+                        continue;
                     ChildDraw& child = children[i];
                     const PixelViewport& v = task.destination_viewport;
                     const PixelBox box{v.x, v.y, v.x + v.w, v.y + v.h};
@@ -87,7 +103,7 @@ struct SplitUpdater {
         for (std::size_t i = 0; i < n; ++i) {
             if (!children[i].drew || !children[i].timed) {
                 result.ignored.push_back(
-                    "compound " + path + ": child " + std::to_string(i) +
+                    "compound " + path + ": child " + std::to_string(used[i]) +
                     (children[i].drew ? " has a draw task without a time" : " drew nothing"));
                 return;
             }
@@ -120,9 +136,15 @@ struct SplitUpdater {
             }
             samples.push_back(sample);
         }
-        const auto before = history.find(path);
+        // A split made for other children has no secant to go on.
+        const auto before = fits ? history.find(path) : history.end();
+        LoadEqualizerSettings settings = load_equalizer_settings(equalizer, outer);
+        if (n < compound.children.size() ||
+            std::any_of(weights.begin(), weights.end(), [](double w) { return w != 1; })) {
+            settings.usage = weights;
+        }
         LoadEqualizerResult next =
-            equalize_load(current, samples, load_equalizer_settings(equalizer, outer),
+            equalize_load(current, samples, settings,
                           before != history.end() ? std::span<const LoadSample>(before->second)
                                                   : std::span<const LoadSample>());
         if (next.ignored.empty()) {
@@ -150,7 +172,8 @@ struct SplitUpdater {
 EqualizedSplits equalize_splits(const Config& config, const FramePlan& plan,
                                 std::span<const TaskTime> times,
                                 const std::map<std::string, EqualizerSplit>& splits,
-                                const LoadHistory& history) {
+                                const LoadHistory& history,
+                                const std::map<std::string, double>& usage) {
     std::map<std::pair<std::size_t, std::size_t>, double> time_of;
     for (const TaskTime& t : times) {
         if (t.channel >= plan.channels.size() || t.task >= plan.channels[t.channel].tasks.size()) {
@@ -165,7 +188,7 @@ EqualizedSplits equalize_splits(const Config& config, const FramePlan& plan,
         }
     }
     EqualizedSplits result{splits, {}, {}};
-    SplitUpdater updater{plan, time_of, history, result};
+    SplitUpdater updater{plan, time_of, history, usage, result};
     for (std::size_t i = 0; i < config.compounds.size(); ++i) {
         updater.walk(config.compounds[i], std::to_string(i));
     }

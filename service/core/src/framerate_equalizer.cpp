@@ -5,7 +5,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "number_text.hpp"
+#include "task_times.hpp"
 #include "tessera/core/planner.hpp"
 
 namespace tessera::core {
@@ -14,8 +14,6 @@ namespace {
 
 // Equalizer's bound on the frames it averages.
 constexpr std::size_t most_samples = 100;
-
-using detail::number_text;
 
 void collect(const Compound& compound, const std::string& path, int inherited,
              std::vector<FramerateCompound>& out) {
@@ -64,17 +62,8 @@ FramerateEqualizer::FramerateEqualizer(FramerateCompound compound)
 void FramerateEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> times) {
     // Per child and channel, the seconds of its tasks.
     std::map<std::pair<std::size_t, std::size_t>, double> busy;
+    detail::check_task_times(plan, times, "framerate equalizer");
     for (const TaskTime& time : times) {
-        if (time.channel >= plan.channels.size() ||
-            time.task >= plan.channels[time.channel].tasks.size()) {
-            throw std::invalid_argument(
-                "framerate equalizer: a time for task " + std::to_string(time.task) +
-                " of channel " + std::to_string(time.channel) + ", which the plan does not have");
-        }
-        if (!std::isfinite(time.time) || time.time < 0) {
-            throw std::invalid_argument("framerate equalizer: task time " + number_text(time.time) +
-                                        " s: expected 0 or more");
-        }
         const std::string& path = plan.channels[time.channel].tasks[time.task].compound;
         for (std::size_t c = 0; c < compound_.children.size(); ++c) {
             if (compound_within(path, compound_.children[c].path))

@@ -1,6 +1,9 @@
 #include "tessera/core/initial_splits.hpp"
 
+#include <set>
 #include <stdexcept>
+#include <string>
+#include <variant>
 
 namespace tessera::core {
 
@@ -95,30 +98,101 @@ EqualizerSplit initial_split(Equalizer::Mode mode, std::size_t children) {
 }
 
 void apply_splits(Compound& compound, std::vector<int>& path,
-                  const std::map<std::string, EqualizerSplit>& splits) {
+                  const std::map<std::string, EqualizerSplit>& splits,
+                  const std::map<std::string, double>& usage) {
+    const std::string key = compound_path(path);
     for (const Equalizer& equalizer : compound.equalizers) {
         if (equalizer.kind != Equalizer::Kind::load && equalizer.kind != Equalizer::Kind::tree) {
             continue;
         }
         const Equalizer::Mode mode = equalizer.mode.value_or(Equalizer::Mode::two_d);
-        const std::string key = compound_path(path);
-        const auto given = splits.find(key);
-        if (given != splits.end()) check_split(given->second, mode, compound.children.size(), key);
-        const EqualizerSplit split =
-            given != splits.end() ? given->second : initial_split(mode, compound.children.size());
+        // The children a view equalizer leaves in the frame; where it has a
+        // say over them, the children of the split may be others.
+        std::vector<std::size_t> used;
+        bool governed = false;
         for (std::size_t i = 0; i < compound.children.size(); ++i) {
+            const auto u = usage.find(key + "/" + std::to_string(i));
+            governed = governed || u != usage.end();
+            if (u == usage.end() || u->second > 0) used.push_back(i);
+        }
+        if (used.empty()) continue;
+        auto given = splits.find(key);
+        const std::size_t entries = given == splits.end() ? 0
+                                    : is_db(mode)         ? given->second.ranges.size()
+                                                          : given->second.viewports.size();
+        if (given != splits.end() && governed && entries != used.size()) given = splits.end();
+        if (given != splits.end()) check_split(given->second, mode, used.size(), key);
+        const EqualizerSplit split =
+            given != splits.end() ? given->second : initial_split(mode, used.size());
+        for (std::size_t j = 0; j < used.size(); ++j) {
+            Compound& child = compound.children[used[j]];
             if (is_db(mode)) {
-                compound.children[i].range = split.ranges[i];
+                child.range = split.ranges[j];
             } else {
-                compound.children[i].viewport = split.viewports[i];
+                child.viewport = split.viewports[j];
             }
         }
     }
     for (std::size_t i = 0; i < compound.children.size(); ++i) {
         path.push_back(static_cast<int>(i));
-        apply_splits(compound.children[i], path, splits);
+        apply_splits(compound.children[i], path, splits, usage);
         path.pop_back();
     }
+}
+
+namespace {
+
+// The name an output frame goes by: its own, or `frame.<channel>` of the
+// compound's channel.
+std::string frame_name(const Frame& frame, const Compound& compound) {
+    if (!frame.name.empty()) return frame.name;
+    const auto* channel = compound.channel ? std::get_if<std::string>(&*compound.channel) : nullptr;
+    return channel ? "frame." + *channel : std::string();
+}
+
+void take_out(Compound& compound, const std::string& path,
+              const std::map<std::string, double>& usage, std::set<std::string>& gone) {
+    if (const auto u = usage.find(path); u != usage.end() && u->second == 0) {
+        for (const Frame& frame : compound.output_frames) gone.insert(frame_name(frame, compound));
+        compound.tasks = TaskMask();
+        compound.output_frames.clear();
+        compound.children.clear();
+        compound.equalizers.clear();
+        return;
+    }
+    for (std::size_t i = 0; i < compound.children.size(); ++i) {
+        take_out(compound.children[i], path + "/" + std::to_string(i), usage, gone);
+    }
+}
+
+void produced(const Compound& compound, std::set<std::string>& names) {
+    for (const Frame& frame : compound.output_frames) names.insert(frame_name(frame, compound));
+    for (const Compound& child : compound.children) produced(child, names);
+}
+
+void drop_inputs(Compound& compound, const std::set<std::string>& gone) {
+    std::erase_if(compound.input_frames,
+                  [&](const Frame& frame) { return gone.contains(frame.name); });
+    for (Compound& child : compound.children) drop_inputs(child, gone);
+}
+
+}  // namespace
+
+void apply_usage(Compound& compound, const std::string& path,
+                 const std::map<std::string, double>& usage) {
+    for (const auto& [key, u] : usage) {
+        if (!(u >= 0 && u <= 1)) {
+            throw std::invalid_argument("usage[\"" + key + "\"]: " + std::to_string(u) +
+                                        ", expected a usage in [0 1]");
+        }
+    }
+    std::set<std::string> gone;
+    take_out(compound, path, usage, gone);
+    if (gone.empty()) return;
+    std::set<std::string> still;
+    produced(compound, still);
+    for (const std::string& name : still) gone.erase(name);
+    drop_inputs(compound, gone);
 }
 
 }  // namespace tessera::core

@@ -248,6 +248,19 @@ struct Tiler {
     const std::vector<Share>* previous;  // the frame before it, when usable
     double gain;  // 1 - damping: how far a boundary goes toward the prediction
     std::vector<Box>& out;
+    const std::vector<double>* usage = nullptr;  // per child; null: every child whole
+
+    // The share of the node's time its low side is to take: its children's
+    // part of the node's usage.
+    double wanted_fraction(std::size_t first, std::size_t left, std::size_t count) const {
+        if (!usage) return static_cast<double>(left) / static_cast<double>(count);
+        double below = 0;
+        double all = 0;
+        for (std::size_t i = first; i < first + count; ++i) {
+            (i < first + left ? below : all) += (*usage)[i];
+        }
+        return below / (below + all);
+    }
 
     // The boundary that balances the node: where the secant through the last
     // two frames' measurements of this node reaches the wanted fraction, when
@@ -258,7 +271,7 @@ struct Tiler {
     // two measurements.
     double target(const Box& box, std::size_t first, std::size_t left, std::size_t count,
                   bool along_x) const {
-        const double wanted = static_cast<double>(left) / static_cast<double>(count);
+        const double wanted = wanted_fraction(first, left, count);
         const double model = cost_boundary(*cells, box, along_x, wanted);
         if (!previous) return model;
         const auto now = measure_node(*measured, first, left, count, along_x);
@@ -395,6 +408,16 @@ void check_settings(const LoadEqualizerSettings& s, std::size_t children) {
         throw std::invalid_argument("load equalizer: damping " + number_text(s.damping) +
                                     "; expected a value in [0 1]");
     }
+    if (!s.usage.empty() && s.usage.size() != children) {
+        throw std::invalid_argument("load equalizer: " + std::to_string(s.usage.size()) +
+                                    " usages for " + std::to_string(children) + " children");
+    }
+    for (const double u : s.usage) {
+        if (!(u > 0 && u <= 1)) {
+            throw std::invalid_argument("load equalizer: usage " + number_text(u) +
+                                        "; expected a value in (0 1]");
+        }
+    }
     if (is_db(s.mode)) {
         if (static_cast<double>(children) * minimum_range > 1) {
             throw std::invalid_argument("load equalizer: " + std::to_string(children) +
@@ -464,7 +487,8 @@ LoadEqualizerResult equalize_load(const EqualizerSplit& current,
           &measured,
           before.empty() ? nullptr : &before,
           damping_gain(settings.damping),
-          next}
+          next,
+          settings.usage.empty() ? nullptr : &settings.usage}
         .place(Box{0, 0, layout.width, layout.height}, 0, n, layout.first_along_x());
     if (is_db(settings.mode)) {
         for (std::size_t i = 0; i < n; ++i) {

@@ -89,7 +89,8 @@ public:
             refuse_unsupported(compound);
             const std::string path = std::to_string(i);
             std::vector<int> indices{static_cast<int>(i)};
-            apply_splits(compound, indices, request_.splits);
+            apply_usage(compound, path, request_.usage);
+            apply_splits(compound, indices, request_.splits, request_.usage);
             expand_compositing(compound, std::nullopt, path, path, owners_);
             planned_.push_back(std::move(compound));
         }

@@ -29,8 +29,8 @@ const char* equalizer_name(Equalizer::Kind kind) {
 
 void refuse_equalizer(const Equalizer& equalizer) {
     const char* name = equalizer_name(equalizer.kind);
-    if (equalizer.kind == Equalizer::Kind::framerate) {
-        // It has no knobs in Equalizer either.
+    if (equalizer.kind == Equalizer::Kind::framerate || equalizer.kind == Equalizer::Kind::view) {
+        // They have no knobs in Equalizer either.
         for (const Attribute& attribute : equalizer.attributes) {
             throw UnsupportedError(attribute.where, std::string(name) + " " + attribute.name);
         }

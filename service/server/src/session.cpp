@@ -56,17 +56,6 @@ core::Camera orbit(const core::Camera& start, double degrees) {
 
 core::Vec3 from_proto(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
-std::string split_text(const core::EqualizerSplit& split) {
-    std::string text;
-    for (const auto& v : split.viewports) {
-        text += fmt::format("{}[{} {} {} {}]", text.empty() ? "" : " ", v.x, v.y, v.w, v.h);
-    }
-    for (const auto& r : split.ranges) {
-        text += fmt::format("{}[{} {}]", text.empty() ? "" : " ", r.start, r.end);
-    }
-    return text;
-}
-
 }  // namespace
 
 namespace {
@@ -146,6 +135,7 @@ Session::Session(std::string id, SessionSetup setup, Placement placement)
     next_frame_ = frames_reserved_ = setup_.first_frame;
     place_channels();
     framerate_ = core::framerate_equalizers(setup_.config.configs.front());
+    view_ = core::view_equalizers(setup_.config.configs.front());
     if (!setup_.request.continuous()) requested_ = 1;  // the first frame, then on demand
 }
 
@@ -339,10 +329,12 @@ std::map<std::string, v1::FrameTasks> Session::issue(TimePoint now) {
             core::PixelViewport{0, 0, int(setup_.request.width()), int(setup_.request.height())};
     }
     request.splits = splits_;
+    request.usage = usage_;
     request.data = setup_.data;
     request.destination_depth = setup_.destination_depth;
     FrameUnderWay frame;
     frame.plan = core::plan_frame(setup_.config, request);
+    frame.usage = usage_;
     frame.issued = now;
     const auto consumers = core::frame_consumers(frame.plan);
     std::map<std::string, v1::FrameTasks> tasks;
@@ -458,6 +450,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
     std::map<std::string, std::map<std::string, double>> stages;
     std::vector<core::TaskTime> times;  // of the draws, for the load equalizers
     std::vector<core::TaskTime> busy;   // of every task, for the framerate equalizers
+    std::vector<core::TaskTime> loads;  // of every task drawn anew, for the view equalizers
     std::uint64_t bytes = 0;
     for (const auto& r : frame.reports) {
         std::map<std::string, std::size_t> next_task;
@@ -476,6 +469,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
             const auto c = channel_index.find(t.channel());
             if (c != channel_index.end()) {
                 busy.push_back({c->second, t.task(), t.seconds() + t.compress_seconds()});
+                if (t.kind() != "draw" || !t.unchanged()) loads.push_back(busy.back());
             }
             if (t.kind() == "draw" && c != channel_index.end() && !t.unchanged()) {
                 times.push_back({c->second, t.task(), t.seconds()});
@@ -509,23 +503,7 @@ void Session::finish(FrameUnderWay& frame, TimePoint now) {
                                                           : v1::EYE_CYCLOP);
         }
     }
-    try {
-        auto equalized = core::equalize_splits(setup_.config.configs.front(), plan, times, splits_,
-                                               load_history_);
-        splits_ = std::move(equalized.splits);
-        load_history_ = std::move(equalized.history);
-    } catch (const std::invalid_argument&) {
-        // Times that do not fit the plan (a report of another build) leave
-        // the splits as they were; the frame itself is fine.
-    }
-    for (auto& equalizer : framerate_) {
-        try {
-            equalizer.measure(plan, busy);
-        } catch (const std::invalid_argument&) {
-            // As for the load equalizers: the pace stays as it was.
-        }
-    }
-    for (const auto& [path, split] : splits_) (*summary.mutable_splits())[path] = split_text(split);
+    equalize(frame, times, busy, loads, summary);
     publish(frame);
     ++frames_done_;
     history_.push_back(std::move(summary));

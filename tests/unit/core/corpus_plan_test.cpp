@@ -43,9 +43,9 @@ TEST(CorpusPlan, EveryEqualizerConfigPlansOrIsRefusedAsUnsupported) {
     std::cout << planned << " of " << total << " Equalizer configs plan\n";
     RecordProperty("planned", planned);
     EXPECT_EQ(total, 101);
-    // Those left out use pixel, subpixel, zoom or equalizers other than
-    // load, tree and framerate; all the rest must plan.
-    EXPECT_GE(planned, 82);
+    // Those left out use pixel, subpixel, zoom or the DFR, monitor or tile
+    // equalizer; all the rest must plan.
+    EXPECT_GE(planned, 88);
 }
 
 }  // namespace

@@ -338,6 +338,23 @@ TEST(LoadEqualizer, NoisyTimesStayNearTheBalance) {
 
 // Times that are already equal are the balance: the split stays, whatever
 // damping.
+// A view equalizer's usage weights the balance: a child with half of its
+// pipe is to take half the time of one with a whole pipe, so on an even
+// cost the undamped range boundary lands at 2/3.
+TEST(LoadEqualizer, UsageWeightsTheBalance) {
+    LoadEqualizerSettings s = settings(Mode::db, 0);
+    s.usage = {1, .5};
+    const EqualizerSplit split = initial_split(Mode::db, 2);
+    const std::vector<LoadSample> samples{{{}, split.ranges[0], 1}, {{}, split.ranges[1], 1}};
+    const auto next = equalize_load(split, samples, s);
+    ASSERT_TRUE(next.ignored.empty()) << next.ignored;
+    EXPECT_NEAR(next.split.ranges[0].end, 2. / 3, 1e-12);
+    s.usage = {1, 0};
+    EXPECT_THROW(equalize_load(split, samples, s), std::invalid_argument);
+    s.usage = {1};
+    EXPECT_THROW(equalize_load(split, samples, s), std::invalid_argument);
+}
+
 TEST(LoadEqualizer, EqualTimesKeepTheSplit) {
     for (const Mode mode : {Mode::two_d, Mode::db, Mode::vertical, Mode::horizontal}) {
         EqualizerSplit split = initial_split(mode, 5);

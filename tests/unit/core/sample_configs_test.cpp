@@ -12,6 +12,7 @@
 #include "tessera/core/parse.hpp"
 #include "tessera/core/planner.hpp"
 #include "tessera/core/validate.hpp"
+#include "tessera/core/view_equalizer.hpp"
 
 namespace tessera::core {
 namespace {
@@ -141,6 +142,17 @@ TEST(SampleConfigs, AnaglyphConfigShowsBothEyesAsOneImage) {
     ASSERT_EQ(planned.destinations.size(), 1u);
     EXPECT_EQ(planned.destinations[0].anaglyph, Anaglyph{});
     EXPECT_FALSE(plan("eye.eqc").destinations[0].anaglyph);
+}
+
+// Until measured, each segment draws on both pipes: four draws, each pipe
+// helping the other's segment (the view equalizer takes them out by load).
+TEST(SampleConfigs, ViewEqualizedWallDrawsEverySegmentOnBothPipesAtFirst) {
+    const FramePlan planned = plan("wall-2-view.eqc");
+    EXPECT_EQ(planned.destinations.size(), 2u);
+    EXPECT_EQ(count(planned, TaskKind::draw), 4);
+    const auto views = view_compounds(load("wall-2-view.eqc").configs.front());
+    ASSERT_EQ(views.size(), 1u);
+    EXPECT_EQ(views[0].leaves.size(), 2u);
 }
 
 TEST(SampleConfigs, WallSwapsItsFourScreensTogether) {

@@ -35,16 +35,16 @@ TEST(Unsupported, PixelSubpixelAndZoom) {
     EXPECT_THAT(refused("zoom [ .5 .5 ]"), ::testing::EndsWith("unsupported: zoom"));
 }
 
-TEST(Unsupported, EqualizersOtherThanLoadTreeAndFramerate) {
-    EXPECT_THAT(refused("view_equalizer {}"), ::testing::EndsWith("unsupported: view_equalizer"));
+TEST(Unsupported, EqualizersOtherThanLoadTreeFramerateAndView) {
     EXPECT_THAT(refused("DFR_equalizer { framerate 10 }"),
                 ::testing::EndsWith("unsupported: DFR_equalizer"));
 }
 
-TEST(Unsupported, LoadTreeAndFramerateEqualizersAndDPlexPlan) {
+TEST(Unsupported, LoadTreeFramerateAndViewEqualizersAndDPlexPlan) {
     EXPECT_EQ(refused("load_equalizer { mode 2D damping .5 }"), "planned");
     EXPECT_EQ(refused("tree_equalizer {}"), "planned");
     EXPECT_EQ(refused("framerate_equalizer {}"), "planned");
+    EXPECT_EQ(refused("view_equalizer {}"), "planned");
     EXPECT_EQ(refused("period 2 phase 1"), "planned");
 }
 

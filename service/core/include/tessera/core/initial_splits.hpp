@@ -18,9 +18,20 @@ EqualizerSplit initial_split(Equalizer::Mode mode, std::size_t children);
 // Sets the children's viewport or range of every compound under `compound`
 // (whose path is `path`) that carries a load or tree equalizer: from
 // `splits` where it has an entry for the compound's path, from the initial
-// split otherwise. Throws std::invalid_argument for an entry that does not
-// fit the compound.
+// split otherwise. The split is of the children `usage` leaves in the
+// frame (PlanRequest::usage); where `usage` names some of them, an entry
+// made for another number of children gives way to the even split. Throws
+// std::invalid_argument for an entry that does not fit the compound.
 void apply_splits(Compound& compound, std::vector<int>& path,
-                  const std::map<std::string, EqualizerSplit>& splits);
+                  const std::map<std::string, EqualizerSplit>& splits,
+                  const std::map<std::string, double>& usage = {});
+
+// Takes every compound under `compound` (whose path is `path`) that
+// `usage` gives 0 out of the frame: it asks for no task (`task [ ]`), its
+// children and output frames go, and so do the input frames that name a
+// frame no other compound of the tree still produces. Throws
+// std::invalid_argument for a usage below 0, above 1 or not a number.
+void apply_usage(Compound& compound, const std::string& path,
+                 const std::map<std::string, double>& usage);
 
 }  // namespace tessera::core

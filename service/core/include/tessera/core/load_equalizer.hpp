@@ -58,6 +58,10 @@ struct LoadEqualizerSettings {
     // The smallest tile, in pixels, any child gets (2D, HORIZONTAL, VERTICAL).
     int minimum_width = 1;
     int minimum_height = 1;
+    // Each child's usage of its pipe (a view equalizer's, in (0 1]), child
+    // by child: the children's times are balanced in proportion to it.
+    // Empty: every child's pipe is its own.
+    std::vector<double> usage;
 };
 
 struct LoadEqualizerResult {
@@ -126,11 +130,14 @@ struct EqualizedSplits {
 // children's. A compound whose children did not all draw or were not all
 // timed keeps its split, and so does one none of whose children drew (not
 // active in this frame) without an `ignored` line, and with its history. `history` is the previous
-// step's, empty at first. Throws std::invalid_argument for a time naming a task the plan does not
-// have or a task timed twice.
+// step's, empty at first. `usage` is the one the plan was made with (PlanRequest::usage): the
+// children it takes out are not in the split, the others' times are balanced by their usage, and
+// a split made for other children starts from the even one. Throws std::invalid_argument for a
+// time naming a task the plan does not have or a task timed twice.
 EqualizedSplits equalize_splits(const Config& config, const FramePlan& plan,
                                 std::span<const TaskTime> times,
                                 const std::map<std::string, EqualizerSplit>& splits,
-                                const LoadHistory& history = {});
+                                const LoadHistory& history = {},
+                                const std::map<std::string, double>& usage = {});
 
 }  // namespace tessera::core

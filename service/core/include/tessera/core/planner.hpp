@@ -59,6 +59,11 @@ struct PlanRequest {
     // Keyed by compound_path() of the equalizer's compound; a compound with
     // an equalizer and no entry gets the equalizer's initial even split.
     std::map<std::string, EqualizerSplit> splits;
+    // A view equalizer's usage of leaf compounds, keyed by compound_path():
+    // 0 takes the compound out of the frame (no task, and its output frames
+    // leave the inputs that name them), more weights it in its load
+    // equalizer. A compound with no entry is used whole.
+    std::map<std::string, double> usage;
     DataLayout data;
     // Every channel draws this fraction of its width and height, in the
     // lower left of where it would draw at full resolution, its window

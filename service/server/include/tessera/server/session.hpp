@@ -31,6 +31,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@
 #include "tessera/core/framerate_equalizer.hpp"
 #include "tessera/core/load_equalizer.hpp"
 #include "tessera/core/planner.hpp"
+#include "tessera/core/view_equalizer.hpp"
 #include "tessera/server/field_error.hpp"
 #include "tessera/server/inventory.hpp"
 #include "tessera/server/placement.hpp"
@@ -262,12 +264,20 @@ public:
 private:
     struct FrameUnderWay {
         core::FramePlan plan;
+        std::map<std::string, double> usage;  // the view equalizers' the plan was made with
         TimePoint issued;
         std::set<std::string> reported;  // agent ids
         std::vector<v1::FrameReport> reports;
         std::map<int, std::shared_ptr<const transport::FrameMessage>> finals;  // by destination
     };
 
+    // The equalizers' step after `frame` finished (session_equalizers.cpp):
+    // draw times for the load equalizers, every task's for the framerate
+    // ones, every task drawn anew for the view ones; the splits and usage
+    // the next frames are planned with go into `summary` too.
+    void equalize(const FrameUnderWay& frame, std::span<const core::TaskTime> draws,
+                  std::span<const core::TaskTime> busy, std::span<const core::TaskTime> loads,
+                  v1::FrameReportSummary& summary);
     // Channel → agent, from the placement.
     void place_channels();
     // Starting again on `placement`, the frames under way dropped; returns
@@ -308,6 +318,9 @@ private:
     core::LoadHistory load_history_;
     // The config's framerate equalizers (DPlex) and when the last frame went.
     std::vector<core::FramerateEqualizer> framerate_;
+    // The config's view equalizers and the usage of leaves they decided last.
+    std::vector<core::ViewEqualizer> view_;
+    std::map<std::string, double> usage_;
     std::optional<TimePoint> last_issued_;
     std::map<int, Published> published_;
     std::deque<v1::FrameReportSummary> history_;  // the last frames, newest last
