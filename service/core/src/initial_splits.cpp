@@ -142,18 +142,25 @@ void apply_splits(Compound& compound, std::vector<int>& path,
 
 namespace {
 
-// The name an output frame goes by: its own, or `frame.<channel>` of the
-// compound's channel.
-std::string frame_name(const Frame& frame, const Compound& compound) {
+// The channel a compound draws on where it or a compound above it names
+// one (a view/segment destination is resolved by the planner, later):
+// what an output frame's default name `frame.<channel>` takes.
+std::string channel_of(const Compound& compound, const std::string& inherited) {
+    const auto* own = compound.channel ? std::get_if<std::string>(&*compound.channel) : nullptr;
+    return own ? *own : compound.channel ? std::string() : inherited;
+}
+
+std::string frame_name(const Frame& frame, const std::string& channel) {
     if (!frame.name.empty()) return frame.name;
-    const auto* channel = compound.channel ? std::get_if<std::string>(&*compound.channel) : nullptr;
-    return channel ? "frame." + *channel : std::string();
+    return channel.empty() ? std::string() : "frame." + channel;
 }
 
 void take_out(Compound& compound, const std::string& path,
-              const std::map<std::string, double>& usage, std::set<std::string>& gone) {
+              const std::map<std::string, double>& usage, const std::string& inherited,
+              std::set<std::string>& gone) {
+    const std::string channel = channel_of(compound, inherited);
     if (const auto u = usage.find(path); u != usage.end() && u->second == 0) {
-        for (const Frame& frame : compound.output_frames) gone.insert(frame_name(frame, compound));
+        for (const Frame& frame : compound.output_frames) gone.insert(frame_name(frame, channel));
         compound.tasks = TaskMask();
         compound.output_frames.clear();
         compound.children.clear();
@@ -161,13 +168,15 @@ void take_out(Compound& compound, const std::string& path,
         return;
     }
     for (std::size_t i = 0; i < compound.children.size(); ++i) {
-        take_out(compound.children[i], path + "/" + std::to_string(i), usage, gone);
+        take_out(compound.children[i], path + "/" + std::to_string(i), usage, channel, gone);
     }
 }
 
-void produced(const Compound& compound, std::set<std::string>& names) {
-    for (const Frame& frame : compound.output_frames) names.insert(frame_name(frame, compound));
-    for (const Compound& child : compound.children) produced(child, names);
+void produced(const Compound& compound, const std::string& inherited,
+              std::set<std::string>& names) {
+    const std::string channel = channel_of(compound, inherited);
+    for (const Frame& frame : compound.output_frames) names.insert(frame_name(frame, channel));
+    for (const Compound& child : compound.children) produced(child, channel, names);
 }
 
 void drop_inputs(Compound& compound, const std::set<std::string>& gone) {
@@ -187,10 +196,11 @@ void apply_usage(Compound& compound, const std::string& path,
         }
     }
     std::set<std::string> gone;
-    take_out(compound, path, usage, gone);
+    take_out(compound, path, usage, "", gone);
+    gone.erase("");
     if (gone.empty()) return;
     std::set<std::string> still;
-    produced(compound, still);
+    produced(compound, "", still);
     for (const std::string& name : still) gone.erase(name);
     drop_inputs(compound, gone);
 }

@@ -125,5 +125,29 @@ server { config {
     EXPECT_EQ(plan.channels[2].tasks[1].destination_viewport, (PixelViewport{600, 0, 300, 300}));
 }
 
+// A compound taken out of the frame takes the frames it sent with it, by
+// their default name too (`frame.<channel>` of the channel it inherits),
+// and only those no other compound still sends.
+TEST(ApplyUsage, ACompoundTakenOutTakesItsFramesFromTheInputs) {
+    const std::string text = R"(#Equalizer 1.1 ascii
+server { config {
+  appNode { pipe { window { viewport [ 0 0 64 48 ] channel { name "c1" } }
+                   window { viewport [ 0 0 64 48 ] channel { name "c2" } }
+                   window { viewport [ 0 0 64 48 ] channel { name "c3" } } } }
+  compound { channel "c1"
+    compound { channel "c2" compound { outputframe {} } }
+    compound { channel "c3" viewport [ 0 0 .5 1 ] outputframe { name "shared" } }
+    compound { channel "c2" viewport [ .5 0 .5 1 ] outputframe { name "shared" } }
+    inputframe { name "frame.c2" }
+    inputframe { name "shared" } } } }
+)";
+    Compound compound = parse_config(text, "usage.eqc").configs.front().compounds.front();
+    apply_usage(compound, "0", {{"0/0/0", 0}, {"0/1", 0}});
+    EXPECT_TRUE(compound.children[0].children[0].output_frames.empty());
+    EXPECT_TRUE(compound.children[1].output_frames.empty());
+    ASSERT_EQ(compound.input_frames.size(), 1u) << "frame.c2 went, shared is still sent by c2";
+    EXPECT_EQ(compound.input_frames[0].name, "shared");
+}
+
 }  // namespace
 }  // namespace tessera::core
