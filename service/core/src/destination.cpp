@@ -161,6 +161,32 @@ DestinationKey destination_key(const Config& config, const ViewSegmentRef& ref,
     return key;
 }
 
+namespace {
+
+// The compounds that start a destination: the first compound with a
+// channel on each path from a root.
+void destination_roots(const Compound& compound, std::vector<const Compound*>& out) {
+    if (compound.channel) {
+        out.push_back(&compound);
+        return;
+    }
+    for (const Compound& child : compound.children) destination_roots(child, out);
+}
+
+}  // namespace
+
+std::set<DestinationKey> named_destinations(const Config& config) {
+    std::vector<const Compound*> roots;
+    for (const Compound& compound : config.compounds) destination_roots(compound, roots);
+    std::set<DestinationKey> named;
+    for (const Compound* root : roots) {
+        if (const auto* ref = std::get_if<ViewSegmentRef>(&*root->channel)) {
+            named.insert(destination_key(config, *ref, root->channel_where));
+        }
+    }
+    return named;
+}
+
 std::vector<Compound> implicit_compounds(const Config& config, const ChannelIndex& channels,
                                          const std::set<DestinationKey>& named) {
     std::vector<Compound> compounds;

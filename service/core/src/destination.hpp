@@ -49,6 +49,10 @@ struct DestinationKey {
 DestinationKey destination_key(const Config& config, const ViewSegmentRef& ref,
                                const SourceLocation& where);
 
+// The view/segment destinations `config`'s compounds name: those of the
+// first compound with a channel on each path from a root.
+std::set<DestinationKey> named_destinations(const Config& config);
+
 // Equalizer gives every view/segment destination of a canvas's active layout
 // that no compound names a compound of its own, drawing the whole view on
 // the segment's channel. These are those compounds, in canvas, segment,

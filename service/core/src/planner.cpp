@@ -94,7 +94,8 @@ public:
             expand_compositing(compound, std::nullopt, path, path, owners_);
             planned_.push_back(std::move(compound));
         }
-        for (Compound& compound : implicit_compounds(config_, channels_, named_destinations())) {
+        for (Compound& compound :
+             implicit_compounds(config_, channels_, named_destinations(config_))) {
             planned_.push_back(std::move(compound));
         }
         for (std::size_t i = 0; i < planned_.size(); ++i) {
@@ -112,34 +113,6 @@ public:
     }
 
 private:
-    // ---- destinations no compound names ----------------------------------
-
-    // The destinations of the compounds that start one: the first compound
-    // with a channel on each path from a root.
-    void destination_roots(const Compound& compound, std::vector<const Compound*>& out) const {
-        if (compound.channel) {
-            out.push_back(&compound);
-            return;
-        }
-        for (const Compound& child : compound.children) destination_roots(child, out);
-    }
-
-    std::vector<const Compound*> destination_roots() const {
-        std::vector<const Compound*> roots;
-        for (const Compound& compound : config_.compounds) destination_roots(compound, roots);
-        return roots;
-    }
-
-    std::set<DestinationKey> named_destinations() const {
-        std::set<DestinationKey> named;
-        for (const Compound* root : destination_roots()) {
-            if (const auto* ref = std::get_if<ViewSegmentRef>(&*root->channel)) {
-                named.insert(destination_key(config_, *ref, root->channel_where));
-            }
-        }
-        return named;
-    }
-
     // ---- inheritance ----------------------------------------------------
 
     std::optional<Node> resolve(const Compound& compound, const Node* parent, std::string path,
