@@ -42,21 +42,12 @@ struct SplitUpdater {
         const Mode mode = equalizer.mode.value_or(Mode::two_d);
         // The children the frame was planned with: a view equalizer may
         // have taken some out, and weights the others.
-        std::vector<std::size_t> used;
-        std::vector<double> weights;
-        for (std::size_t i = 0; i < compound.children.size(); ++i) {
-            const auto u = usage.find(path + "/" + std::to_string(i));
-            if (u != usage.end() && u->second == 0) continue;
-            used.push_back(i);
-            weights.push_back(u == usage.end() ? 1 : u->second);
-        }
+        ChildrenUsed in_frame = children_used(compound, path, usage);
+        const std::vector<std::size_t>& used = in_frame.children;
         const std::size_t n = used.size();
         if (n == 0) return;
         auto given = result.splits.find(path);
-        const auto entries = [&](const EqualizerSplit& split) {
-            return mode == Mode::db ? split.ranges.size() : split.viewports.size();
-        };
-        const bool fits = given != result.splits.end() && entries(given->second) == n;
+        const bool fits = given != result.splits.end() && split_size(given->second, mode) == n;
         const EqualizerSplit current = fits ? given->second : initial_split(mode, n);
         result.splits[path] = current;
 
@@ -139,10 +130,7 @@ struct SplitUpdater {
         // A split made for other children has no secant to go on.
         const auto before = fits ? history.find(path) : history.end();
         LoadEqualizerSettings settings = load_equalizer_settings(equalizer, outer);
-        if (n < compound.children.size() ||
-            std::any_of(weights.begin(), weights.end(), [](double w) { return w != 1; })) {
-            settings.usage = weights;
-        }
+        settings.usage = std::move(in_frame.usage);
         LoadEqualizerResult next =
             equalize_load(current, samples, settings,
                           before != history.end() ? std::span<const LoadSample>(before->second)

@@ -50,7 +50,7 @@ void check_unit(double start, double size, const std::string& key, const char* w
 
 void check_split(const EqualizerSplit& split, Equalizer::Mode mode, std::size_t children,
                  const std::string& key) {
-    const std::size_t given = is_db(mode) ? split.ranges.size() : split.viewports.size();
+    const std::size_t given = split_size(split, mode);
     const std::size_t other = is_db(mode) ? split.viewports.size() : split.ranges.size();
     const char* kind = is_db(mode) ? "ranges" : "viewports";
     if (given != children || other != 0) {
@@ -97,6 +97,23 @@ EqualizerSplit initial_split(Equalizer::Mode mode, std::size_t children) {
     return split;
 }
 
+std::size_t split_size(const EqualizerSplit& split, Equalizer::Mode mode) {
+    return mode == Equalizer::Mode::db ? split.ranges.size() : split.viewports.size();
+}
+
+ChildrenUsed children_used(const Compound& compound, const std::string& path,
+                           const std::map<std::string, double>& usage) {
+    ChildrenUsed used;
+    for (std::size_t i = 0; i < compound.children.size(); ++i) {
+        const auto u = usage.find(path + "/" + std::to_string(i));
+        used.governed = used.governed || u != usage.end();
+        if (u != usage.end() && u->second == 0) continue;
+        used.children.push_back(i);
+        used.usage.push_back(u == usage.end() ? 1 : u->second);
+    }
+    return used;
+}
+
 void apply_splits(Compound& compound, std::vector<int>& path,
                   const std::map<std::string, EqualizerSplit>& splits,
                   const std::map<std::string, double>& usage) {
@@ -106,21 +123,14 @@ void apply_splits(Compound& compound, std::vector<int>& path,
             continue;
         }
         const Equalizer::Mode mode = equalizer.mode.value_or(Equalizer::Mode::two_d);
-        // The children a view equalizer leaves in the frame; where it has a
-        // say over them, the children of the split may be others.
-        std::vector<std::size_t> used;
-        bool governed = false;
-        for (std::size_t i = 0; i < compound.children.size(); ++i) {
-            const auto u = usage.find(key + "/" + std::to_string(i));
-            governed = governed || u != usage.end();
-            if (u == usage.end() || u->second > 0) used.push_back(i);
-        }
+        const ChildrenUsed in_frame = children_used(compound, key, usage);
+        const std::vector<std::size_t>& used = in_frame.children;
         if (used.empty()) continue;
         auto given = splits.find(key);
-        const std::size_t entries = given == splits.end() ? 0
-                                    : is_db(mode)         ? given->second.ranges.size()
-                                                          : given->second.viewports.size();
-        if (given != splits.end() && governed && entries != used.size()) given = splits.end();
+        if (given != splits.end() && in_frame.governed &&
+            split_size(given->second, mode) != used.size()) {
+            given = splits.end();
+        }
         if (given != splits.end()) check_split(given->second, mode, used.size(), key);
         const EqualizerSplit split =
             given != splits.end() ? given->second : initial_split(mode, used.size());

@@ -15,6 +15,21 @@ namespace tessera::core {
 // The even split of `children` children in `mode`.
 EqualizerSplit initial_split(Equalizer::Mode mode, std::size_t children);
 
+// How many children `split` splits among in `mode`.
+std::size_t split_size(const EqualizerSplit& split, Equalizer::Mode mode);
+
+// The children of the compound at `path` that `usage` (PlanRequest::usage)
+// leaves in the frame, in child order, each with its usage (1 where `usage`
+// has none), and whether `usage` names any of its children: then a split
+// of them may have been made for others.
+struct ChildrenUsed {
+    std::vector<std::size_t> children;
+    std::vector<double> usage;
+    bool governed = false;
+};
+ChildrenUsed children_used(const Compound& compound, const std::string& path,
+                           const std::map<std::string, double>& usage);
+
 // Sets the children's viewport or range of every compound under `compound`
 // (whose path is `path`) that carries a load or tree equalizer: from
 // `splits` where it has an entry for the compound's path, from the initial
