@@ -59,16 +59,11 @@ public:
     void use_own(std::size_t view, const std::string& own, double& resources) {
         for (const std::string& leaf : compound_.leaves[view]) {
             if (pipe_of_.at(leaf) != own) continue;
-            double& taken = taken_[own];
-            if (taken >= 1) {
+            if (taken_[own] >= 1) {
                 usage_[leaf] = 0;
-                return;
+            } else {
+                take(leaf, resources);
             }
-            const double use =
-                taken > 0 ? std::max(1 - taken, minimum_usage) : std::min(1.0, resources);
-            usage_[leaf] = use;
-            resources -= use;
-            taken = taken > 0 ? 1 : use;
             return;
         }
     }
@@ -91,23 +86,33 @@ public:
         }
     }
 
-    // Then pipes it did not use, what is left of them; a view that got
-    // nothing at all draws on its first leaf with what it needs.
-    void use_new(std::size_t view, double& resources, bool has_some) {
+    // Then, where it needs more than a least usage or has no leaf yet,
+    // pipes it did not use, what is left of them; a view that got nothing
+    // at all draws on its first leaf with what it needs.
+    void use_new(std::size_t view, double& resources) {
+        bool has_some = uses_any(view);
+        if (resources <= minimum_usage && has_some) return;
         for (const std::string& leaf : compound_.leaves[view]) {
-            if (usage_[leaf] != 0) continue;
-            const std::string& pipe = pipe_of_.at(leaf);
-            double& taken = taken_[pipe];
-            if (taken >= 1) continue;
-            const double use =
-                taken > 0 ? std::max(1 - taken, minimum_usage) : std::min(1.0, resources);
-            usage_[leaf] = use;
-            resources -= use;
-            taken = taken > 0 ? 1 : use;
+            if (usage_[leaf] != 0 || taken_[pipe_of_.at(leaf)] >= 1) continue;
+            take(leaf, resources);
             has_some = true;
             if (resources <= minimum_usage) break;
         }
         if (!has_some) usage_[compound_.leaves[view].front()] = std::max(resources, minimum_usage);
+    }
+
+    std::map<std::string, double> usage() && { return std::move(usage_); }
+
+private:
+    // `leaf` takes what the view needs of its pipe, at most the pipe, or
+    // what other views left of it (at least a least usage), which fills it.
+    void take(const std::string& leaf, double& resources) {
+        double& taken = taken_[pipe_of_.at(leaf)];
+        const double use =
+            taken > 0 ? std::max(1 - taken, minimum_usage) : std::min(1.0, resources);
+        usage_[leaf] = use;
+        resources -= use;
+        taken = taken > 0 ? 1 : use;
     }
 
     bool uses_any(std::size_t view) const {
@@ -115,9 +120,6 @@ public:
                            [&](const std::string& leaf) { return usage_.at(leaf) > 0; });
     }
 
-    std::map<std::string, double> usage() && { return std::move(usage_); }
-
-private:
     const ViewCompound& compound_;
     const std::map<std::string, std::string>& pipe_of_;
     std::map<std::string, double> usage_;
@@ -134,8 +136,7 @@ std::vector<ViewCompound> view_compounds(const Config& config) {
     return out;
 }
 
-ViewEqualizer::ViewEqualizer(ViewCompound compound)
-    : compound_(std::move(compound)), own_pipe_(compound_.leaves.size()) {}
+ViewEqualizer::ViewEqualizer(ViewCompound compound) : compound_(std::move(compound)) {}
 
 void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> times) {
     std::map<std::string, double> load;  // per leaf
@@ -156,8 +157,15 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
     // A view's own pipe: the one its destination channel is on. A leaf
     // whose draw has no time (drawn as the frame before, not measured)
     // leaves the frame undecided.
+    std::vector<std::string> shown_on(plan.destinations.size());  // per destination, its pipe
+    for (const ChannelPlan& channel : plan.channels) {
+        for (std::size_t d = 0; d < plan.destinations.size(); ++d) {
+            if (plan.destinations[d].channel == channel.channel) shown_on[d] = pipe_name(channel);
+        }
+    }
     bool untimed = false;
     std::vector<bool> active(compound_.leaves.size(), false);
+    std::vector<std::string> own_pipe(compound_.leaves.size());
     for (std::size_t c = 0; c < plan.channels.size(); ++c) {
         const ChannelPlan& channel = plan.channels[c];
         for (std::size_t t = 0; t < channel.tasks.size(); ++t) {
@@ -170,10 +178,7 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
                 const std::string view = compound_.path + "/" + std::to_string(v);
                 if (!compound_within(task.compound, view)) continue;
                 active[v] = true;
-                const std::string& shown = plan.destinations[std::size_t(task.destination)].channel;
-                for (const ChannelPlan& c : plan.channels) {
-                    if (c.channel == shown) own_pipe_[v] = pipe_name(c);
-                }
+                own_pipe[v] = shown_on[std::size_t(task.destination)];
             }
         }
     }
@@ -185,7 +190,7 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
     ViewCompound views{compound_.path, {}};
     std::vector<std::string> own;
     std::vector<double> view_load;
-    std::map<std::string, bool> pipes;
+    std::set<std::string> pipes;
     double total = 0;
     for (std::size_t v = 0; v < compound_.leaves.size(); ++v) {
         if (!active[v]) continue;
@@ -195,7 +200,7 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
         for (const std::string& leaf : compound_.leaves[v]) {
             if (!pipe_of_.contains(leaf)) continue;
             leaves.push_back(leaf);
-            pipes[pipe_of_.at(leaf)] = true;
+            pipes.insert(pipe_of_.at(leaf));
             if (const auto found = load.find(leaf); found != load.end()) {
                 time += found->second;
                 ++drawn;
@@ -207,7 +212,7 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
         view_load.push_back(std::max(time / n * std::sqrt(n), 1e-9));
         total += view_load.back();
         views.leaves.push_back(std::move(leaves));
-        own.push_back(own_pipe_[v]);
+        own.push_back(own_pipe[v]);
     }
     if (views.leaves.empty()) return;
     std::map<std::string, double> previous = usage_;
@@ -224,12 +229,7 @@ void ViewEqualizer::measure(const FramePlan& plan, std::span<const TaskTime> tim
     for (std::size_t v = 0; v < views.leaves.size(); ++v) {
         assignment.use_previous(v, own[v], resources[v]);
     }
-    for (std::size_t v = 0; v < views.leaves.size(); ++v) {
-        const bool has_some = assignment.uses_any(v);
-        if (resources[v] > minimum_usage || !has_some) {
-            assignment.use_new(v, resources[v], has_some);
-        }
-    }
+    for (std::size_t v = 0; v < views.leaves.size(); ++v) assignment.use_new(v, resources[v]);
     usage_ = std::move(assignment).usage();
 }
 

@@ -58,7 +58,6 @@ public:
 private:
     ViewCompound compound_;
     std::map<std::string, std::string> pipe_of_;  // leaf path -> "node/pipe"
-    std::vector<std::string> own_pipe_;           // per view: its destination's pipe
     std::map<std::string, double> usage_;
 };
 
